@@ -1,0 +1,83 @@
+"""Located problems in user input, and the exception that carries them.
+
+Every message a user sees about a bad file has the form
+``path:line:col: what is wrong, and what is allowed`` (lines and columns 1-based).
+"""
+from __future__ import annotations
+
+import difflib
+from dataclasses import dataclass, field
+from typing import Iterable, Sequence
+
+
+@dataclass(frozen=True)
+class Location:
+    path: str
+    line: int = 0
+    col: int = 0
+
+    def __str__(self) -> str:
+        if self.line <= 0:
+            return self.path
+        return f"{self.path}:{self.line}:{self.col}"
+
+
+@dataclass(frozen=True)
+class Problem:
+    location: Location
+    message: str
+    severity: str = "error"  # "error" or "warning"
+
+    def __str__(self) -> str:
+        tag = "" if self.severity == "error" else "warning: "
+        return f"{self.location}: {tag}{self.message}"
+
+
+class InputError(Exception):
+    """Bad user input: one or more located problems. The CLI prints them and exits 2."""
+
+    def __init__(self, problems: Problem | Sequence[Problem]):
+        if isinstance(problems, Problem):
+            problems = [problems]
+        self.problems = list(problems)
+        super().__init__("\n".join(str(p) for p in self.problems))
+
+
+@dataclass
+class ProblemList:
+    """Collects problems during validation; `raise_if_errors` ends a stage."""
+
+    problems: list[Problem] = field(default_factory=list)
+
+    def error(self, location: Location, message: str) -> None:
+        self.problems.append(Problem(location, message, "error"))
+
+    def warning(self, location: Location, message: str) -> None:
+        self.problems.append(Problem(location, message, "warning"))
+
+    @property
+    def errors(self) -> list[Problem]:
+        return [p for p in self.problems if p.severity == "error"]
+
+    @property
+    def warnings(self) -> list[Problem]:
+        return [p for p in self.problems if p.severity == "warning"]
+
+    def raise_if_errors(self) -> None:
+        if self.errors:
+            raise InputError(sorted(self.errors, key=_order))
+
+
+def _order(p: Problem):
+    return (p.location.path, p.location.line, p.location.col)
+
+
+def suggest(word: str, allowed: Iterable[str]) -> str:
+    """' (did you mean 'x'?)' for the nearest allowed word, or ''."""
+    allowed = [a for a in allowed if isinstance(a, str)]
+    close = difflib.get_close_matches(str(word), allowed, n=1, cutoff=0.6)
+    return f" (did you mean '{close[0]}'?)" if close else ""
+
+
+def one_of(allowed: Iterable[str]) -> str:
+    return ", ".join(f"'{a}'" for a in sorted(allowed))

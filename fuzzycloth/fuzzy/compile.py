@@ -1,0 +1,83 @@
+"""Compile a FuzzySystemSpec to a scikit-fuzzy `ControlSystem`.
+
+The compiled system is plain skfuzzy: users can hand it to skfuzzy's own tools
+(`ControlSystemSimulation`, `.view()`, ...). `SkfuzzySystem` keeps the mapping from the
+spec's variables and rules to skfuzzy's objects, which `explain` and the evaluator use.
+"""
+from __future__ import annotations
+
+import warnings
+from dataclasses import dataclass
+
+import numpy as np
+from skfuzzy import control as ctrl
+
+from .inference import AND_FUNCS, OR_FUNCS
+from .spec import And, Expr, FuzzySystemSpec, Is, Not, Or
+
+
+@dataclass(frozen=True)
+class SkfuzzySystem:
+    spec: FuzzySystemSpec
+    control_system: ctrl.ControlSystem
+    antecedents: dict
+    consequents: dict
+    rules: tuple  # skfuzzy Rule objects, in the spec's order
+
+    def simulation(self, **kwargs) -> ctrl.ControlSystemSimulation:
+        """A fresh skfuzzy simulation (skfuzzy keeps input state per system: use one per thread)."""
+        return ctrl.ControlSystemSimulation(self.control_system, **kwargs)
+
+    def compute(self, inputs: dict, outputs: list[str] | None = None) -> dict:
+        """Reference evaluation by skfuzzy itself (arrays allowed; nothing may be left unfired)."""
+        sim = self.simulation(cache=False)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            for name, value in inputs.items():
+                sim.input[name] = value
+            sim.compute()
+        names = outputs or self.spec.output_names
+        return {n: np.asarray(sim.output[n], dtype=float) for n in names if n in sim.output}
+
+
+def _expression(e: Expr, antecedents: dict):
+    if isinstance(e, Is):
+        term = antecedents[e.variable][e.term]
+        return ~term if e.negated else term
+    if isinstance(e, Not):
+        return ~_expression(e.operand, antecedents)
+    if isinstance(e, And):
+        return _expression(e.left, antecedents) & _expression(e.right, antecedents)
+    if isinstance(e, Or):
+        return _expression(e.left, antecedents) | _expression(e.right, antecedents)
+    raise TypeError(e)  # pragma: no cover
+
+
+def compile_spec(spec: FuzzySystemSpec, only_outputs: list[str] | None = None) -> SkfuzzySystem:
+    """Build the skfuzzy ControlSystem. With `only_outputs`, only the rules that conclude on
+    those outputs are kept (skfuzzy evaluates each output independently, so their values are
+    unchanged); this lets an output be sampled where another one has no rule firing."""
+    antecedents = {}
+    for v in spec.inputs:
+        a = ctrl.Antecedent(v.grid, v.name)
+        for t in v.terms:
+            a[t.label] = t.membership(a.universe)
+        antecedents[v.name] = a
+    consequents = {}
+    for v in spec.outputs:
+        if only_outputs is not None and v.name not in only_outputs:
+            continue
+        c = ctrl.Consequent(v.grid, v.name, defuzzify_method=v.defuzzify)
+        for t in v.terms:
+            c[t.label] = t.membership(c.universe)
+        consequents[v.name] = c
+    rules = []
+    for i, r in enumerate(spec.rules):
+        cons = [consequents[c.variable][c.term] for c in r.consequents if c.variable in consequents]
+        if not cons:
+            continue
+        if r.weight != 1.0:
+            cons = [c % r.weight for c in cons]
+        rules.append(ctrl.Rule(_expression(r.antecedent, antecedents), cons, label=r.name or f"rule{i + 1}",
+                               and_func=AND_FUNCS[spec.and_op], or_func=OR_FUNCS[spec.or_op]))
+    return SkfuzzySystem(spec, ctrl.ControlSystem(rules), antecedents, consequents, tuple(rules))

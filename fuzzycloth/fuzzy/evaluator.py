@@ -1,0 +1,351 @@
+"""A fast, thread-safe evaluator of a compiled fuzzy system, with a measured error bound.
+
+Two paths, both built from the skfuzzy system itself:
+
+* ``table`` (one input; chosen by default for centroid, whose control curve is continuous): skfuzzy's control surface sampled on a grid
+  that starts uniform, contains every breakpoint of the input terms, and is bisected
+  wherever linear interpolation misses skfuzzy at an interval's midpoint by more than
+  `tolerance` (a fraction of the output range). Evaluation is `np.interp`.
+* ``mamdani`` (any number of inputs, any method): exact vectorised fuzzification, rule
+  strengths and cut levels (see `inference.Prepared`); the clipped, max-aggregated output
+  set on the consequent universe refined `oversample` times; vectorised defuzzification.
+
+Either way, when the evaluator is built it measures its largest deviation from skfuzzy's
+own `ControlSystemSimulation` on a seeded held-out set of inputs that the table never saw,
+and exposes it as `.deviation`. Built tables and their measured deviations are cached on
+disk (``$FUZZYCLOTH_CACHE`` or ``~/.cache/fuzzycloth``), keyed by the rule file's content and
+the versions of everything that could change them.
+
+Policies: inputs outside the universe are clipped (skfuzzy's behaviour) or rejected, per
+input (`out_of_range` in the file, or the `out_of_range` argument); where no rule fires an
+output takes the file's `no_fire` value; NaN input raises `ValueError`.
+
+An `Evaluator` holds only read-only numpy arrays: share one between threads or processes.
+"""
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import tempfile
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+import numpy as np
+
+from .compile import compile_spec
+from .inference import Prepared
+from .spec import FuzzySystemSpec
+
+CACHE_VERSION = 3
+DEFAULT_TOLERANCE = 2.5e-7      # of the output range, per bisection test
+HELD_OUT = 2000
+GAP_NUDGE = 1e-9               # of the span: how close to a no-fire point the table samples
+MIN_INTERVAL = 1e-7            # of the span: intervals are not bisected below this width
+MAX_EVALUATIONS = 30_000       # skfuzzy evaluations spent on one output's table at most
+
+
+@dataclass(frozen=True)
+class Deviation:
+    """Largest |evaluator - skfuzzy| over a held-out set, per output."""
+    max_abs: dict              # output -> float
+    max_rel: dict              # output -> max_abs / output range
+    worst_input: dict          # output -> {input: value} where it happened
+    points: int                # held-out points compared
+    method: str
+
+    @property
+    def worst_rel(self) -> float:
+        return max(self.max_rel.values())
+
+    def describe(self) -> str:
+        parts = [f"{o}: {self.max_abs[o]:.3g} ({self.max_rel[o]:.3g} of range)" for o in self.max_abs]
+        return f"max |evaluator - skfuzzy| over {self.points} held-out inputs ({self.method}): " + ", ".join(parts)
+
+
+def cache_dir() -> Path | None:
+    env = os.environ.get("FUZZYCLOTH_CACHE")
+    if env == "off":
+        return None
+    return Path(env) if env else Path.home() / ".cache" / "fuzzycloth"
+
+
+def _versions() -> dict:
+    import skfuzzy
+    return {"skfuzzy": skfuzzy.__version__, "numpy": np.__version__, "cache": CACHE_VERSION}
+
+
+def _frozen(a) -> np.ndarray:
+    a = np.array(a, dtype=float)
+    a.setflags(write=False)
+    return a
+
+
+class Evaluator:
+    def __init__(self, spec: FuzzySystemSpec, *, method: str = "auto", tolerance: float = DEFAULT_TOLERANCE,
+                 oversample: int = 4, out_of_range: str | None = None, use_cache: bool = True,
+                 held_out: int = HELD_OUT, progress: bool = False):
+        if method not in ("auto", "table", "mamdani"):
+            raise ValueError(f"method must be 'auto', 'table' or 'mamdani', got {method!r}")
+        if out_of_range not in (None, "clip", "error"):
+            raise ValueError(f"out_of_range must be 'clip' or 'error', got {out_of_range!r}")
+        table_ok = len(spec.inputs) == 1 and all(o.defuzzify == "centroid" for o in spec.outputs)
+        if method == "auto":
+            method = "table" if table_ok else "mamdani"
+        if method == "table" and len(spec.inputs) != 1:
+            raise ValueError("the table method needs exactly one input")
+        self.spec = spec
+        self.method = method
+        self.tolerance = tolerance
+        self.oversample = int(oversample)
+        self._policy = {v.name: out_of_range or v.out_of_range for v in spec.inputs}
+        self._prep = Prepared(spec)
+        self._ranges = {o.name: o.universe[1] - o.universe[0] for o in spec.outputs}
+        key = self._cache_key(held_out)
+        cached = self._load(key) if use_cache else None
+        if cached is None:
+            self._build(held_out, progress)
+            if use_cache:
+                self._save(key)
+        else:
+            self._table, self.deviation, self.build_info = cached
+        self.build_info = dict(self.build_info, cached=cached is not None)
+
+    # -- public ---------------------------------------------------------------------------
+    def __call__(self, *args, **inputs):
+        """evaluator(x) for one input and one output returns an array like x;
+        evaluator(name=array, ...) returns {output: array}."""
+        if args:
+            if len(args) != 1 or inputs or len(self.spec.inputs) != 1:
+                raise TypeError("pass one positional array (one-input systems) or keyword inputs")
+            inputs = {self.spec.inputs[0].name: args[0]}
+            out = self.evaluate(inputs)
+            return out[self.spec.outputs[0].name] if len(out) == 1 else out
+        return self.evaluate(inputs)
+
+    def evaluate(self, inputs: dict) -> dict:
+        x = self._checked_inputs(inputs)
+        if self.method == "table":
+            (name,) = x
+            xv = x[name]
+            out = {}
+            for o in self.spec.outputs:
+                nodes, values, dead = self._table[o.name]
+                y = np.interp(xv, nodes, values)
+                if len(dead):
+                    gap = np.zeros(xv.shape, dtype=bool)
+                    for lo, hi in dead:
+                        gap |= (xv >= lo) & (xv <= hi)
+                    y = np.where(gap, o.no_fire if o.no_fire is not None else np.nan, y)
+                out[o.name] = y
+            return out
+        return self._mamdani(x)
+
+    @property
+    def input_names(self):
+        return self.spec.input_names
+
+    @property
+    def output_names(self):
+        return self.spec.output_names
+
+    # -- inputs ---------------------------------------------------------------------------
+    def _checked_inputs(self, inputs: dict) -> dict:
+        names = self.spec.input_names
+        missing = [n for n in names if n not in inputs]
+        unknown = [n for n in inputs if n not in names]
+        if missing or unknown:
+            raise ValueError(f"inputs {names} expected; missing {missing}, unknown {unknown}")
+        out = {}
+        for v in self.spec.inputs:
+            a = np.asarray(inputs[v.name], dtype=float)
+            if np.isnan(a).any():
+                raise ValueError(f"input '{v.name}' contains NaN ({int(np.isnan(a).sum())} of {a.size} values); "
+                                 "a fuzzy system cannot evaluate NaN")
+            lo, hi = v.universe
+            if self._policy[v.name] == "error" and ((a < lo) | (a > hi)).any():
+                bad = a[(a < lo) | (a > hi)].ravel()[0]
+                raise ValueError(f"input '{v.name}' = {bad:g} is outside its universe [{lo:g}, {hi:g}] "
+                                 "(out_of_range: error)")
+            out[v.name] = np.clip(a, lo, hi)
+        shape = np.broadcast_shapes(*(a.shape for a in out.values()))
+        return {k: np.broadcast_to(a, shape) for k, a in out.items()}
+
+    # -- mamdani path --------------------------------------------------------------------
+    def _mamdani(self, x: dict) -> dict:
+        shape = next(iter(x.values())).shape
+        flat = {k: a.ravel() for k, a in x.items()}
+        act = self._prep.activations(flat)
+        n = flat[self.spec.inputs[0].name].size
+        out = {}
+        for o in self.spec.outputs:
+            grid = np.linspace(*o.universe, (o.points - 1) * self.oversample + 1)
+            terms = [t.label for t in o.terms if (o.name, t.label) in act]
+            mfs = np.stack([np.interp(grid, self._prep.grids[o.name], self._prep.mfs[(o.name, t)]) for t in terms])
+            cuts = np.stack([act[(o.name, t)] for t in terms], axis=1)     # (n, T)
+            y = np.empty(n)
+            step = max(1, int(4e6 // (len(grid) * len(terms))))
+            for s in range(0, n, step):
+                agg = np.minimum(cuts[s:s + step, :, None], mfs[None]).max(axis=1)  # (chunk, U)
+                y[s:s + step] = defuzzify(grid, agg, o.defuzzify)
+            fired = cuts.max(axis=1) > 0
+            y = np.where(fired, y, o.no_fire if o.no_fire is not None else np.nan)
+            out[o.name] = y.reshape(shape)
+        return out
+
+    # -- building -------------------------------------------------------------------------
+    def _cache_key(self, held_out: int) -> str:
+        blob = json.dumps({"spec": repr(self.spec), "method": self.method, "tol": self.tolerance,
+                           "over": self.oversample, "held": held_out, **_versions()}, sort_keys=True)
+        return hashlib.sha256(blob.encode()).hexdigest()[:32]
+
+    def _build(self, held_out: int, progress: bool) -> None:
+        info: dict = {"method": self.method}
+        self._table = {}
+        if self.method == "table":
+            for o in self.spec.outputs:
+                self._table[o.name] = self._sample_table(o, info)
+        self.deviation = self._measure(held_out)
+        self.build_info = info
+
+    def _dead_intervals(self, output) -> list[tuple[float, float]]:
+        from .rulefile import coverage
+        return [g.intervals[self.spec.inputs[0].name] for g in coverage(self.spec) if g.output == output.name]
+
+    def _sample_table(self, o, info: dict):
+        inp = self.spec.inputs[0]
+        lo, hi = inp.universe
+        span = hi - lo
+        sub = compile_spec(self.spec, only_outputs=[o.name])
+        dead = self._dead_intervals(o)
+
+        def is_dead(xs):
+            m = np.zeros(np.shape(xs), dtype=bool)
+            for a, b in dead:
+                m |= (xs >= a) & (xs <= b)
+            return m
+
+        from .membership import SHAPES
+        bps = [p for t in inp.terms for p in (SHAPES[t.shape].breakpoints or (lambda _: []))(t.params)]
+        nodes = np.union1d(np.linspace(lo, hi, 1025), np.clip(bps, lo, hi))
+        for a, b in dead:  # sample just outside each gap: the one-sided limits
+            nodes = np.union1d(nodes, [a - GAP_NUDGE * span, b + GAP_NUDGE * span])
+        nodes = nodes[(nodes >= lo) & (nodes <= hi) & ~is_dead(nodes)]
+
+        def f(xs):
+            return sub.compute({inp.name: xs})[o.name]
+
+        values = f(nodes)
+        tol = self.tolerance * self._ranges[o.name]
+        evaluated = len(nodes)
+        rounds = 0
+        active = np.ones(len(nodes) - 1, dtype=bool)
+        while rounds < 30:
+            mids = 0.5 * (nodes[:-1] + nodes[1:])
+            # an interval whose midpoint lies in a gap straddles it: never interpolated across
+            cand = active & ~is_dead(mids) & (np.diff(nodes) > MIN_INTERVAL * span)
+            if not cand.any() or evaluated >= MAX_EVALUATIONS:
+                break
+            idx = np.flatnonzero(cand)
+            xm = mids[idx]
+            ym = f(xm)
+            evaluated += len(xm)
+            bad = np.abs(ym - 0.5 * (values[idx] + values[idx + 1])) > tol
+            # every evaluated midpoint joins the table; only the halves of intervals that
+            # missed are tested again
+            order = np.argsort(np.r_[nodes, xm], kind="stable")
+            nodes = np.r_[nodes, xm][order]
+            values = np.r_[values, ym][order]
+            missed = xm[bad]
+            active = np.isin(nodes[:-1], missed) | np.isin(nodes[1:], missed)
+            rounds += 1
+        info.setdefault("table_points", {})[o.name] = int(len(nodes))
+        info.setdefault("skfuzzy_evaluations", 0)
+        info["skfuzzy_evaluations"] += evaluated
+        info["bisection_rounds"] = rounds
+        return _frozen(nodes), _frozen(values), tuple(tuple(map(float, d)) for d in dead)
+
+    def _measure(self, held_out: int) -> Deviation:
+        rng = np.random.default_rng(20261214)
+        x = {v.name: rng.uniform(*v.universe, held_out) for v in self.spec.inputs}
+        mine = self.evaluate(x)
+        act = self._prep.activations(x)
+        max_abs, max_rel, worst = {}, {}, {}
+        for o in self.spec.outputs:
+            ok = self._prep.fired(act, o.name)
+            sub = compile_spec(self.spec, only_outputs=[o.name])
+            xs = {k: v[ok] for k, v in x.items()}
+            ref = sub.compute(xs)[o.name]
+            err = np.abs(mine[o.name][ok] - ref)
+            k = int(np.argmax(err))
+            max_abs[o.name] = float(err[k])
+            max_rel[o.name] = float(err[k] / self._ranges[o.name])
+            worst[o.name] = {n: float(xs[n][k]) for n in xs}
+        return Deviation(max_abs, max_rel, worst, held_out, self.method)
+
+    # -- cache ----------------------------------------------------------------------------
+    def _load(self, key: str):
+        d = cache_dir()
+        if d is None or not (d / f"{key}.npz").exists():
+            return None
+        try:
+            with np.load(d / f"{key}.npz", allow_pickle=False) as z:
+                meta = json.loads(str(z["meta"]))
+                table = {}
+                for o in self.spec.outputs:
+                    if self.method == "table":
+                        dead = tuple(tuple(p) for p in meta["dead"][o.name])
+                        table[o.name] = (_frozen(z[f"n_{o.name}"]), _frozen(z[f"v_{o.name}"]), dead)
+            return table, Deviation(**meta["deviation"]), meta["info"]
+        except Exception:  # a damaged cache entry is rebuilt, never trusted
+            return None
+
+    def _save(self, key: str) -> None:
+        d = cache_dir()
+        if d is None:
+            return
+        try:
+            d.mkdir(parents=True, exist_ok=True)
+            arrays = {}
+            dead = {}
+            for name, (nodes, values, gaps) in self._table.items():
+                arrays[f"n_{name}"], arrays[f"v_{name}"] = nodes, values
+                dead[name] = [list(g) for g in gaps]
+            meta = json.dumps({"deviation": asdict(self.deviation), "info": self.build_info, "dead": dead})
+            fd, tmp = tempfile.mkstemp(dir=d, suffix=".npz")
+            with os.fdopen(fd, "wb") as fh:
+                np.savez(fh, meta=np.array(meta), **arrays)
+            os.replace(tmp, d / f"{key}.npz")
+        except OSError:
+            pass  # no cache is not an error
+
+
+def defuzzify(x: np.ndarray, mf: np.ndarray, method: str) -> np.ndarray:
+    """Row-wise defuzzification of sampled sets mf (n, U) on grid x (U,), as skfuzzy's formulas."""
+    x1, x2 = x[:-1], x[1:]
+    y1, y2 = mf[:, :-1], mf[:, 1:]
+    dx = x2 - x1
+    if method in ("centroid", "bisector"):
+        area = 0.5 * dx * (y1 + y2)
+        if method == "centroid":
+            with np.errstate(invalid="ignore", divide="ignore"):
+                moment = np.where(y1 + y2 > 0, x1 + dx * (2.0 / 3.0) * (y2 + 0.5 * y1) / (y1 + y2), 0.0)
+            total = area.sum(axis=1)
+            return (moment * area).sum(axis=1) / np.fmax(total, np.finfo(float).eps)
+        cum = np.cumsum(area, axis=1)
+        half = cum[:, -1:] / 2.0
+        i = np.argmax(cum >= half, axis=1)
+        rows = np.arange(len(mf))
+        before = np.where(i > 0, cum[rows, np.maximum(i - 1, 0)], 0.0)
+        seg = area[rows, i]
+        frac = np.where(seg > 0, (half[:, 0] - before) / np.where(seg > 0, seg, 1.0), 0.0)
+        return x1[i] + frac * dx[i]
+    top = mf.max(axis=1, keepdims=True)
+    at_top = mf == top
+    if method == "mom":
+        return (at_top * x).sum(axis=1) / at_top.sum(axis=1)
+    if method == "som":
+        return x[np.argmax(at_top, axis=1)]
+    if method == "lom":
+        return x[len(x) - 1 - np.argmax(at_top[:, ::-1], axis=1)]
+    raise ValueError(f"unknown defuzzification method {method!r}")

@@ -1,0 +1,73 @@
+"""Why a fuzzy system gave the output it gave: rule firing strengths, cut levels, the
+aggregated output set and the crisp value, all read from skfuzzy's own computation."""
+from __future__ import annotations
+
+import warnings
+from dataclasses import dataclass
+
+import numpy as np
+from skfuzzy.control.controlsystem import CrispValueCalculator
+
+from .compile import SkfuzzySystem
+from .inference import Prepared
+
+
+@dataclass
+class Explanation:
+    inputs: dict                 # name -> clipped value used
+    strengths: list[float]       # per rule, before weight (skfuzzy's aggregate_firing)
+    rules: list[str]
+    cuts: dict                   # output -> {term: cut level}
+    aggregated: dict             # output -> (universe, membership) as skfuzzy built it
+    crisp: dict                  # output -> value (no_fire where no rule fires)
+    fired: dict                  # output -> bool
+
+    def table(self) -> str:
+        lines = ["inputs: " + ", ".join(f"{k} = {v:g}" for k, v in self.inputs.items()), "", "rule firing strengths:"]
+        width = max(len(r) for r in self.rules)
+        for i, (r, s) in enumerate(zip(self.rules, self.strengths), 1):
+            bar = "#" * int(round(20 * s))
+            lines.append(f"  {i:>3}. {r:<{width}}  {s:8.4f}  {bar}")
+        for o, cuts in self.cuts.items():
+            lines.append("")
+            lines.append(f"output '{o}': term cut levels " + ", ".join(f"{t}={c:.4f}" for t, c in cuts.items()))
+            if self.fired[o]:
+                lines.append(f"  crisp output = {self.crisp[o]:.10g}")
+            else:
+                lines.append(f"  no rule fires: output = no_fire = {self.crisp[o]}")
+        return "\n".join(lines)
+
+
+def explain(system: SkfuzzySystem, inputs: dict) -> Explanation:
+    spec = system.spec
+    clipped = {}
+    for v in spec.inputs:
+        value = float(inputs[v.name])
+        if np.isnan(value):
+            raise ValueError(f"input '{v.name}' is NaN")
+        clipped[v.name] = float(np.clip(value, *v.universe))
+    sim = system.simulation(cache=False, lenient=True)
+    for name, value in clipped.items():
+        sim.input[name] = value
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        try:
+            sim.compute()
+        except Exception:  # noqa: BLE001 - skfuzzy raises several kinds when nothing fires
+            pass
+    strengths = [float(np.nan_to_num(r.aggregate_firing[sim] if r.aggregate_firing[sim] is not None else 0.0))
+                 for r in system.rules]
+    prep = Prepared(spec)
+    act = prep.activations({k: np.array(v) for k, v in clipped.items()})
+    cuts, aggregated, crisp, fired = {}, {}, {}, {}
+    for o in spec.outputs:
+        cuts[o.name] = {t.label: float(act[(o.name, t.label)]) if (o.name, t.label) in act else 0.0 for t in o.terms}
+        fired[o.name] = any(c > 0 for c in cuts[o.name].values())
+        if fired[o.name]:
+            universe, mf, _ = CrispValueCalculator(system.consequents[o.name], sim).find_memberships()
+            aggregated[o.name] = (np.asarray(universe), np.asarray(mf))
+            crisp[o.name] = float(sim.output[o.name])
+        else:
+            aggregated[o.name] = (o.grid, np.zeros(o.points))
+            crisp[o.name] = o.no_fire
+    return Explanation(clipped, strengths, [str(r) for r in spec.rules], cuts, aggregated, crisp, fired)

@@ -1,0 +1,147 @@
+"""The validated, immutable description of a fuzzy system (what a rule file means)."""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Union
+
+import numpy as np
+
+from ..errors import Location
+from .membership import SHAPES
+
+
+@dataclass(frozen=True)
+class Term:
+    label: str
+    shape: str
+    params: tuple[float, ...]
+    location: Location = field(default=Location("<memory>"), compare=False)
+
+    def membership(self, universe: np.ndarray) -> np.ndarray:
+        return np.asarray(SHAPES[self.shape].evaluate(universe, self.params), dtype=float)
+
+
+@dataclass(frozen=True)
+class Variable:
+    name: str
+    kind: str                        # "input" or "output"
+    universe: tuple[float, float]
+    points: int
+    terms: tuple[Term, ...]
+    defuzzify: str = "centroid"      # outputs only
+    no_fire: float | None = None     # outputs only: crisp value when no rule fires
+    out_of_range: str = "clip"       # inputs only: "clip" or "error"
+    location: Location = field(default=Location("<memory>"), compare=False)
+
+    @property
+    def grid(self) -> np.ndarray:
+        return np.linspace(self.universe[0], self.universe[1], self.points)
+
+    def term(self, label: str) -> Term:
+        for t in self.terms:
+            if t.label == label:
+                return t
+        raise KeyError(label)
+
+    @property
+    def labels(self) -> list[str]:
+        return [t.label for t in self.terms]
+
+
+# --- rule expressions -------------------------------------------------------
+@dataclass(frozen=True)
+class Is:
+    variable: str
+    term: str
+    negated: bool = False
+    location: Location = field(default=Location("<memory>"), compare=False)
+
+    def __str__(self):
+        return f"{self.variable} is {'not ' if self.negated else ''}{self.term}"
+
+
+@dataclass(frozen=True)
+class Not:
+    operand: "Expr"
+
+    def __str__(self):
+        return f"not {_wrap(self.operand)}"
+
+
+@dataclass(frozen=True)
+class And:
+    left: "Expr"
+    right: "Expr"
+
+    def __str__(self):
+        return f"{_wrap(self.left, And)} and {_wrap(self.right, And)}"
+
+
+@dataclass(frozen=True)
+class Or:
+    left: "Expr"
+    right: "Expr"
+
+    def __str__(self):
+        return f"{_wrap(self.left, Or)} or {_wrap(self.right, Or)}"
+
+
+Expr = Union[Is, Not, And, Or]
+
+
+def _wrap(e, same=None):
+    if isinstance(e, Is) or (same is not None and isinstance(e, same)) or isinstance(e, Not):
+        return str(e)
+    return f"({e})"
+
+
+def atoms(e: Expr):
+    """Every `var is term` in an expression, left to right."""
+    if isinstance(e, Is):
+        yield e
+    elif isinstance(e, Not):
+        yield from atoms(e.operand)
+    else:
+        yield from atoms(e.left)
+        yield from atoms(e.right)
+
+
+@dataclass(frozen=True)
+class Rule:
+    antecedent: Expr
+    consequents: tuple[Is, ...]
+    weight: float = 1.0
+    name: str = ""
+    location: Location = field(default=Location("<memory>"), compare=False)
+
+    def __str__(self):
+        then = " and ".join(str(c) for c in self.consequents)
+        w = f" (weight {self.weight:g})" if self.weight != 1.0 else ""
+        return f"if {self.antecedent} then {then}{w}"
+
+
+@dataclass(frozen=True)
+class FuzzySystemSpec:
+    name: str
+    inputs: tuple[Variable, ...]
+    outputs: tuple[Variable, ...]
+    rules: tuple[Rule, ...]
+    and_op: str = "min"
+    or_op: str = "max"
+    description: str = ""
+    source: str = "<memory>"
+    sha256: str = ""
+
+    def variable(self, name: str) -> Variable:
+        for v in self.inputs + self.outputs:
+            if v.name == name:
+                return v
+        raise KeyError(name)
+
+    @property
+    def input_names(self) -> list[str]:
+        return [v.name for v in self.inputs]
+
+    @property
+    def output_names(self) -> list[str]:
+        return [v.name for v in self.outputs]

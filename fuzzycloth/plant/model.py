@@ -1,0 +1,421 @@
+"""Static cloth model and per-step state (Warp style).
+
+:class:`ClothModel` is frozen: topology, rest geometry, masses, spring
+parameters, pins and the declared force terms.  :class:`ClothState` holds what
+changes each step (positions, velocities, the paper's effective force, time).
+Steppers are pure functions ``(model, state, dt) -> new state``.
+"""
+
+from __future__ import annotations
+
+import math
+import numbers
+from dataclasses import dataclass, field
+from functools import cached_property
+from typing import Any, Iterable, Mapping, Optional, Sequence
+
+import networkx as nx
+import numpy as np
+
+from .topology import KNOWN_FAMILIES, FamilyLike, check_grid_size, grid_graph
+
+__all__ = [
+    "Pin",
+    "ClothModel",
+    "ClothState",
+    "build_cloth",
+    "from_graph",
+    "initial_state",
+    "check_dt",
+]
+
+
+def _readonly(a: np.ndarray) -> np.ndarray:
+    a.setflags(write=False)
+    return a
+
+
+@dataclass(frozen=True)
+class Pin:
+    """Node ``node`` is held fixed while ``t < release_time`` (inf = forever)."""
+
+    node: int
+    release_time: float = math.inf
+
+    def __post_init__(self) -> None:
+        if isinstance(self.node, bool) or not isinstance(self.node, numbers.Integral):
+            raise ValueError(f"pin node must be an integer node id, got {self.node!r}")
+        if self.node < 0:
+            raise ValueError(f"pin node must be >= 0, got {self.node!r}")
+        r = self.release_time
+        if isinstance(r, bool) or not isinstance(r, numbers.Real) or math.isnan(r):
+            raise ValueError(f"pin release_time must be a number, got {r!r}")
+        if r < 0:
+            raise ValueError(f"pin release_time must be >= 0, got {r!r}")
+        object.__setattr__(self, "node", int(self.node))
+        object.__setattr__(self, "release_time", float(r))
+
+
+def _as_pin(p: Any) -> Pin:
+    if isinstance(p, Pin):
+        return p
+    if isinstance(p, numbers.Integral) and not isinstance(p, bool):
+        return Pin(int(p))
+    if isinstance(p, (tuple, list)) and len(p) == 2:
+        return Pin(p[0], p[1])
+    raise ValueError(f"a pin must be a Pin, a node id or (node, release_time), got {p!r}")
+
+
+@dataclass(frozen=True, eq=False)
+class ClothModel:
+    """Everything about the cloth that does not change during a simulation.
+
+    Arrays are read-only.  ``spring_i < spring_j``; the force on node ``i`` of a
+    spring is ``k (|d| - L0) u + c ((v_j - v_i).u) u`` with ``d = x_j - x_i``,
+    ``u = d/|d|``; node ``j`` gets the opposite.
+    """
+
+    shape: tuple[int, int]
+    rest_positions: np.ndarray
+    mass: np.ndarray
+    spring_i: np.ndarray
+    spring_j: np.ndarray
+    rest_length: np.ndarray
+    stiffness: np.ndarray
+    spring_damping: np.ndarray
+    spring_family: np.ndarray
+    family_names: tuple[str, ...]
+    pins: tuple[Pin, ...]
+    forces: tuple[Any, ...]
+    graph: nx.Graph = field(repr=False)
+
+    # -- derived, cheap ------------------------------------------------------
+    def __post_init__(self) -> None:
+        nodes = np.array([p.node for p in self.pins], dtype=np.int64)
+        release = np.array([p.release_time for p in self.pins], dtype=float)
+        object.__setattr__(self, "_pin_nodes", _readonly(nodes))
+        object.__setattr__(self, "_pin_release", _readonly(release))
+
+    @property
+    def n_nodes(self) -> int:
+        return int(self.mass.shape[0])
+
+    @property
+    def n_springs(self) -> int:
+        return int(self.spring_i.shape[0])
+
+    @property
+    def n_dofs(self) -> int:
+        return 3 * self.n_nodes
+
+    def node(self, i: int, j: int) -> int:
+        rows, cols = self.shape
+        if not (0 <= i < rows and 0 <= j < cols):
+            raise ValueError(f"node ({i}, {j}) is outside the {rows} x {cols} grid")
+        return int(i) * cols + int(j)
+
+    def pinned_mask(self, t: float) -> np.ndarray:
+        """(N,) bool: nodes held at time ``t`` (pins whose release_time > t)."""
+        mask = np.zeros(self.n_nodes, dtype=bool)
+        if self._pin_nodes.size:
+            mask[self._pin_nodes[self._pin_release > t]] = True
+        return mask
+
+    @property
+    def release_times(self) -> tuple[float, ...]:
+        """Sorted finite pin release times."""
+        r = self._pin_release[np.isfinite(self._pin_release)]
+        return tuple(float(x) for x in np.unique(r))
+
+    def family_mask(self, name: str) -> np.ndarray:
+        """(S,) bool: springs of family ``name`` (all False if not built)."""
+        if name not in self.family_names:
+            return np.zeros(self.n_springs, dtype=bool)
+        return self.spring_family == self.family_names.index(name)
+
+    def family_count(self, name: str) -> int:
+        return int(np.count_nonzero(self.family_mask(name)))
+
+    def force_terms(self, kind: type) -> tuple:
+        """The declared force terms that are instances of ``kind``."""
+        return tuple(f for f in self.forces if isinstance(f, kind))
+
+    # -- derived, computed on first use only --------------------------------
+    @cached_property
+    def has_spring_damping(self) -> bool:
+        return bool(np.any(self.spring_damping != 0.0))
+
+    @cached_property
+    def inv_mass(self) -> np.ndarray:
+        return _readonly(1.0 / self.mass)
+
+    @cached_property
+    def mass_dofs(self) -> np.ndarray:
+        """(3N,) mass per degree of freedom (x, y, z of node 0, then node 1, ...)."""
+        return _readonly(np.repeat(self.mass, 3))
+
+    @cached_property
+    def _spring_scatter_index(self) -> np.ndarray:
+        # node index for bincount-based scatter of spring forces: first the
+        # i ends (force +f), then the j ends (force -f).
+        return _readonly(np.concatenate([self.spring_i, self.spring_j]))
+
+    @cached_property
+    def _jacobian_pattern(self):
+        """CSR sparsity pattern of the spring Jacobian and the map from the
+        (S, 4, 3, 3) block entries onto it; built once, on first use."""
+        i, j = self.spring_i, self.spring_j
+        # blocks in the order (i,i), (i,j), (j,i), (j,j)
+        br = np.stack([i, i, j, j], axis=1)  # (S, 4)
+        bc = np.stack([i, j, i, j], axis=1)
+        a = np.arange(3)
+        shape4 = br.shape + (3, 3)
+        rows = np.broadcast_to(3 * br[:, :, None, None] + a[None, None, :, None], shape4)
+        cols = np.broadcast_to(3 * bc[:, :, None, None] + a[None, None, None, :], shape4)
+        n = self.n_dofs
+        key = rows.ravel().astype(np.int64) * n + cols.ravel().astype(np.int64)
+        uniq, inverse = np.unique(key, return_inverse=True)
+        r_u = uniq // n
+        c_u = uniq % n
+        indptr = np.zeros(n + 1, dtype=np.int64)
+        np.cumsum(np.bincount(r_u, minlength=n), out=indptr[1:])
+        return _readonly(inverse.ravel()), _readonly(c_u), _readonly(indptr), int(uniq.size)
+
+
+@dataclass(frozen=True, eq=False)
+class ClothState:
+    """What changes each step.
+
+    x, v:  (N, 3) positions and velocities.
+    f_eff: (N, 3) the paper's "effective force" (Eq. 9, running sum of force);
+           every stepper sets ``f_eff = mass * v_new / dt`` so that
+           ``dx = f_eff dt^2 / m`` (Eq. 10) holds for symplectic Euler.
+    t:     time; step: number of steps taken.
+    """
+
+    x: np.ndarray
+    v: np.ndarray
+    f_eff: np.ndarray
+    t: float = 0.0
+    step: int = 0
+
+
+# ---------------------------------------------------------------------------
+# builders
+# ---------------------------------------------------------------------------
+
+
+def check_dt(dt) -> float:
+    """Validate a step size: a finite number > 0."""
+    if isinstance(dt, bool) or not isinstance(dt, numbers.Real):
+        raise ValueError(f"dt must be a number, got {dt!r}")
+    dt = float(dt)
+    if not math.isfinite(dt) or dt <= 0.0:
+        raise ValueError(f"dt must be > 0 and finite, got {dt!r}")
+    return dt
+
+
+def _check_vec3(v, what: str) -> np.ndarray:
+    a = np.asarray(v, dtype=float)
+    if a.shape != (3,):
+        raise ValueError(f"{what} must be a 3-vector, got {v!r}")
+    if not np.all(np.isfinite(a)):
+        raise ValueError(f"{what} must be finite, got {v!r}")
+    return a
+
+
+def _check_mass(mass, n: int) -> np.ndarray:
+    m = np.asarray(mass, dtype=float)
+    if m.ndim == 0:
+        m = np.full(n, float(m))
+    else:
+        m = m.reshape(-1) if m.size == n else m
+        if m.shape != (n,):
+            raise ValueError(f"mass must be a scalar or have {n} entries, got shape {np.shape(mass)}")
+        m = m.copy()
+    if not np.all(np.isfinite(m)):
+        raise ValueError("mass must be finite (got NaN or inf)")
+    if np.any(m <= 0):
+        raise ValueError(f"mass must be > 0, got {float(m.min())!r}")
+    return m
+
+
+def _check_forces(forces: Iterable[Any]) -> tuple:
+    out = tuple(forces)
+    for f in out:
+        if not callable(getattr(f, "force", None)):
+            raise ValueError(f"force term {f!r} has no force(model, x, v, t) method")
+    return out
+
+
+def from_graph(
+    graph: nx.Graph,
+    positions,
+    mass,
+    pins: Sequence[Any] = (),
+    forces: Iterable[Any] = (),
+    *,
+    shape: Optional[tuple[int, int]] = None,
+) -> ClothModel:
+    """Freeze a spring graph into a :class:`ClothModel`.
+
+    ``graph`` nodes must be the integers ``0..N-1``; each edge needs a
+    ``stiffness`` attribute and may carry ``damping`` (default 0), ``family``
+    (default ``"spring"``) and ``rest_length`` (default: distance in
+    ``positions``).  ``positions`` (N, 3) are the rest positions.
+    """
+    n = graph.number_of_nodes()
+    if n < 1:
+        raise ValueError("the graph has no nodes")
+    if set(graph.nodes) != set(range(n)):
+        raise ValueError("graph nodes must be the integers 0..N-1")
+    x0 = np.array(positions, dtype=float)
+    if x0.shape != (n, 3):
+        raise ValueError(f"positions must have shape ({n}, 3), got {x0.shape}")
+    if not np.all(np.isfinite(x0)):
+        raise ValueError("positions must be finite (got NaN or inf)")
+    m = _check_mass(mass, n)
+    if shape is None:
+        shape = tuple(graph.graph.get("shape", (n, 1)))
+    rows, cols = check_grid_size(*shape)
+    if rows * cols != n:
+        raise ValueError(f"shape {shape} does not match {n} nodes")
+
+    edges = list(graph.edges(data=True))
+    s = len(edges)
+    si = np.empty(s, dtype=np.int64)
+    sj = np.empty(s, dtype=np.int64)
+    k = np.empty(s)
+    c = np.empty(s)
+    L0 = np.full(s, np.nan)
+    fam_str = []
+    for e, (a, b, d) in enumerate(edges):  # build time only
+        si[e], sj[e] = min(a, b), max(a, b)
+        if "stiffness" not in d:
+            raise ValueError(f"spring ({a}, {b}) has no stiffness")
+        k[e] = d["stiffness"]
+        c[e] = d.get("damping", 0.0)
+        if "rest_length" in d:
+            L0[e] = d["rest_length"]
+        fam_str.append(str(d.get("family", "spring")))
+    if s:
+        if not np.all(np.isfinite(k)) or not np.all(np.isfinite(c)):
+            raise ValueError("spring stiffness and damping must be finite (got NaN or inf)")
+        if np.any(k < 0):
+            raise ValueError(f"spring stiffness must be >= 0, got {float(k.min())!r}")
+        if np.any(c < 0):
+            raise ValueError(f"spring damping must be >= 0, got {float(c.min())!r}")
+        if np.any(si == sj):
+            raise ValueError("a spring joins a node to itself")
+        geo = np.linalg.norm(x0[sj] - x0[si], axis=1)
+        L0 = np.where(np.isnan(L0), geo, L0)
+        if not np.all(np.isfinite(L0)) or np.any(L0 <= 0):
+            raise ValueError("every spring needs a rest length > 0 (two nodes coincide at rest?)")
+
+    present = set(fam_str)
+    names = tuple(f for f in KNOWN_FAMILIES if f in present) + tuple(
+        sorted(present - set(KNOWN_FAMILIES))
+    )
+    code_of = {name: q for q, name in enumerate(names)}
+    fam = np.array([code_of[f] for f in fam_str], dtype=np.int8)
+    order = np.lexsort((sj, si, fam)) if s else np.zeros(0, dtype=np.int64)
+
+    pin_objs = tuple(_as_pin(p) for p in pins)
+    seen = set()
+    for p in pin_objs:
+        if p.node >= n:
+            raise ValueError(f"pin node {p.node} is outside the model ({n} nodes)")
+        if p.node in seen:
+            raise ValueError(f"node {p.node} is pinned twice")
+        seen.add(p.node)
+
+    return ClothModel(
+        shape=(rows, cols),
+        rest_positions=_readonly(x0),
+        mass=_readonly(m),
+        spring_i=_readonly(si[order]),
+        spring_j=_readonly(sj[order]),
+        rest_length=_readonly(np.asarray(L0, dtype=float)[order]),
+        stiffness=_readonly(k[order]),
+        spring_damping=_readonly(c[order]),
+        spring_family=_readonly(fam[order]),
+        family_names=names,
+        pins=pin_objs,
+        forces=_check_forces(forces),
+        graph=graph,
+    )
+
+
+def build_cloth(
+    rows: int,
+    cols: int,
+    spacing: float,
+    mass,
+    families: Mapping[str, FamilyLike],
+    *,
+    origin=(0.0, 0.0, 0.0),
+    axis_i=(0.0, -1.0, 0.0),
+    axis_j=(1.0, 0.0, 0.0),
+    pins: Sequence[Any] = (),
+    forces: Iterable[Any] = (),
+) -> ClothModel:
+    """Rectangular cloth: node (i, j) rests at ``origin + spacing*(i*axis_i + j*axis_j)``.
+
+    ``axis_i``/``axis_j`` are normalised and must not be parallel.  ``mass`` is
+    per node (scalar, (N,) or (rows, cols)).  A chain is a ``n x 1`` (or
+    ``1 x n``) grid with only ``structural``.  ``pins``: Pin objects, node ids
+    or ``(node, release_time)``.  ``forces``: force terms (Gravity, Drag, Wind...).
+    """
+    rows, cols = check_grid_size(rows, cols)
+    if isinstance(spacing, bool) or not isinstance(spacing, numbers.Real):
+        raise ValueError(f"spacing must be a number, got {spacing!r}")
+    if not math.isfinite(spacing) or spacing <= 0:
+        raise ValueError(f"spacing must be > 0 and finite, got {spacing!r}")
+    o = _check_vec3(origin, "origin")
+    ai = _check_vec3(axis_i, "axis_i")
+    aj = _check_vec3(axis_j, "axis_j")
+    ni, nj = np.linalg.norm(ai), np.linalg.norm(aj)
+    if ni == 0 or nj == 0:
+        raise ValueError("axis_i and axis_j must be non-zero vectors")
+    ai, aj = ai / ni, aj / nj
+    if np.linalg.norm(np.cross(ai, aj)) < 1e-12 and rows > 1 and cols > 1:
+        raise ValueError("axis_i and axis_j must not be parallel")
+    n = rows * cols
+    _check_mass(mass, n)  # fail early, before building the graph
+
+    g = grid_graph(rows, cols, families)
+    ii, jj = np.divmod(np.arange(n), cols)
+    x0 = o + float(spacing) * (ii[:, None] * ai + jj[:, None] * aj)
+    return from_graph(g, x0, mass, pins, forces, shape=(rows, cols))
+
+
+def initial_state(
+    model: ClothModel,
+    dt_for_f_eff: Optional[float] = None,
+    *,
+    x=None,
+    v=None,
+    t: float = 0.0,
+) -> ClothState:
+    """State at rest positions with zero velocity and zero effective force.
+
+    ``x``/``v`` override positions/velocities.  Pinned nodes (at ``t``) get
+    v = 0.  ``f_eff`` is ``mass * v / dt_for_f_eff`` when a step size is given
+    (so it matches what the steppers would have produced), otherwise zero.
+    """
+    n = model.n_nodes
+    xs = np.array(model.rest_positions if x is None else x, dtype=float)
+    vs = np.zeros((n, 3)) if v is None else np.array(v, dtype=float)
+    for name, a in (("x", xs), ("v", vs)):
+        if a.shape != (n, 3):
+            raise ValueError(f"{name} must have shape ({n}, 3), got {a.shape}")
+        if not np.all(np.isfinite(a)):
+            raise ValueError(f"{name} must be finite (got NaN or inf)")
+    if isinstance(t, bool) or not isinstance(t, numbers.Real) or not math.isfinite(t):
+        raise ValueError(f"t must be a finite number, got {t!r}")
+    vs[model.pinned_mask(t)] = 0.0
+    if dt_for_f_eff is None:
+        f_eff = np.zeros((n, 3))
+    else:
+        f_eff = model.mass[:, None] * vs / check_dt(dt_for_f_eff)
+    return ClothState(x=xs, v=vs, f_eff=f_eff, t=float(t), step=0)

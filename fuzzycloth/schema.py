@@ -1,0 +1,118 @@
+"""Stage one of validation: the *form* of a YAML document, checked against a JSON Schema.
+
+Schemas live in ``fuzzycloth/schemas/*.yaml`` (shipped with the package). jsonschema
+does the checking; this module turns its errors into located, readable messages that say
+what is allowed (and suggest the nearest valid key for a typo). Stage two, the
+*meaning* (names that must exist, ordering of parameters, coverage...), belongs to the
+module that owns the document type.
+"""
+from __future__ import annotations
+
+import functools
+from importlib import resources
+
+import jsonschema
+import yaml
+
+from .errors import Problem, one_of, suggest
+from .yamlsource import Document, non_finite_problems
+
+_TYPE_NAMES = {
+    "object": "a mapping", "array": "a list", "string": "a string", "number": "a number",
+    "integer": "a whole number", "boolean": "true or false", "null": "null",
+}
+
+
+@functools.lru_cache(maxsize=None)
+def load_schema(name: str) -> dict:
+    text = resources.files("fuzzycloth").joinpath("schemas", f"{name}.yaml").read_text(encoding="utf-8")
+    schema = yaml.safe_load(text)
+    jsonschema.Draft202012Validator.check_schema(schema)
+    return schema
+
+
+def _describe(value) -> str:
+    if isinstance(value, bool):
+        return f"boolean {str(value).lower()}"
+    if value is None:
+        return "null"
+    if isinstance(value, (int, float)):
+        return f"number {value!r}"
+    if isinstance(value, str):
+        return f"string '{value}'"
+    if isinstance(value, list):
+        return f"a list of {len(value)}"
+    if isinstance(value, dict):
+        return "a mapping"
+    return repr(value)
+
+
+def _type_phrase(t) -> str:
+    if isinstance(t, list):
+        return " or ".join(_TYPE_NAMES.get(x, x) for x in t)
+    return _TYPE_NAMES.get(t, t)
+
+
+def check_form(doc: Document, schema_name: str) -> list[Problem]:
+    """All form problems of `doc` (empty list when the form is right)."""
+    problems = non_finite_problems(doc)
+    validator = jsonschema.Draft202012Validator(load_schema(schema_name))
+    seen = set()
+    for err in sorted(validator.iter_errors(doc.data), key=lambda e: list(map(str, e.absolute_path))):
+        for problem in _translate(doc, err):
+            key = (problem.location, problem.message)
+            if key not in seen:
+                seen.add(key)
+                problems.append(problem)
+    return problems
+
+
+def _translate(doc: Document, err: jsonschema.ValidationError) -> list[Problem]:
+    path = tuple(err.absolute_path)
+    where = doc.at(path)
+    schema = err.schema
+    v = err.validator
+    name = "/".join(str(p) for p in path) or "the document"
+    if v == "additionalProperties":
+        allowed = list(schema.get("properties", {}))
+        extra = [k for k in err.instance if k not in allowed]
+        out = []
+        for k in extra:
+            out.append(Problem(doc.at(path + (k,), key=True),
+                               f"unknown key '{k}'{suggest(k, allowed)}; allowed here: {one_of(allowed)}"))
+        return out
+    if v == "required":
+        missing = err.message.split("'")[1] if "'" in err.message else err.message
+        what = schema.get("properties", {}).get(missing, {}).get("description", "")
+        hint = f" ({what})" if what else ""
+        return [Problem(where, f"missing required key '{missing}' in {name}{hint}")]
+    if v == "type":
+        return [Problem(where, f"{name} must be {_type_phrase(err.validator_value)}, got {_describe(err.instance)}")]
+    if v in ("enum", "const"):
+        allowed = err.validator_value if v == "enum" else [err.validator_value]
+        return [Problem(where, f"{name}: {_describe(err.instance)} is not allowed{suggest(err.instance, allowed)}; "
+                               f"allowed: {one_of(map(str, allowed))}")]
+    if v in ("minItems", "maxItems"):
+        lo, hi = schema.get("minItems"), schema.get("maxItems")
+        n = len(err.instance)
+        if lo is not None and lo == hi:
+            want = f"exactly {lo}"
+        elif hi is None:
+            want = f"at least {lo}"
+        elif lo is None:
+            want = f"at most {hi}"
+        else:
+            want = f"{lo} to {hi}"
+        desc = schema.get("description")
+        return [Problem(where, f"{name} must have {want} items{f' ({desc})' if desc else ''}, got {n}")]
+    if v in ("minimum", "maximum", "exclusiveMinimum", "exclusiveMaximum"):
+        rel = {"minimum": ">=", "maximum": "<=", "exclusiveMinimum": ">", "exclusiveMaximum": "<"}[v]
+        return [Problem(where, f"{name} must be {rel} {err.validator_value}, got {err.instance!r}")]
+    if v == "minProperties":
+        return [Problem(where, f"{name} must not be empty")]
+    if v == "pattern":
+        desc = schema.get("description", f"matching {err.validator_value}")
+        return [Problem(where, f"{name}: {_describe(err.instance)} is not allowed; expected {desc}")]
+    if v == "propertyNames":
+        return [Problem(where, f"{name}: {err.message}")]
+    return [Problem(where, f"{name}: {err.message}")]

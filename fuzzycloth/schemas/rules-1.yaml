@@ -1,0 +1,109 @@
+# JSON Schema (draft 2020-12) of a fuzzycloth rule file, format version 1.
+# Stage one of validation (form). Meaning (names, parameter order, coverage) is checked
+# afterwards by fuzzycloth.fuzzy.rulefile.
+$schema: https://json-schema.org/draft/2020-12/schema
+type: object
+additionalProperties: false
+required: [format, version, inputs, outputs, rules]
+properties:
+  format: {const: fuzzycloth/rules, description: "always 'fuzzycloth/rules'"}
+  version: {const: 1, description: "the format version, 1"}
+  name: {type: string}
+  description: {type: string}
+  operators:
+    type: object
+    additionalProperties: false
+    properties:
+      and: {enum: [min, product]}
+      or: {enum: [max, probsum]}
+  inputs:
+    type: object
+    minProperties: 1
+    propertyNames: {$ref: "#/$defs/name"}
+    additionalProperties: {$ref: "#/$defs/input"}
+  outputs:
+    type: object
+    minProperties: 1
+    propertyNames: {$ref: "#/$defs/name"}
+    additionalProperties: {$ref: "#/$defs/output"}
+  rules:
+    type: array
+    minItems: 1
+    items: {$ref: "#/$defs/rule"}
+$defs:
+  name:
+    type: string
+    pattern: "^[A-Za-z_][A-Za-z0-9_]*$"
+    description: "a name of letters, digits and '_', not starting with a digit"
+  number: {type: number}
+  pair:
+    type: array
+    items: {type: number}
+    minItems: 2
+    maxItems: 2
+    description: "[low, high]"
+  terms:
+    type: object
+    minProperties: 1
+    propertyNames: {$ref: "#/$defs/name"}
+    additionalProperties:
+      type: object
+      additionalProperties: false
+      required: [shape, params]
+      properties:
+        shape: {enum: [trimf, trapmf, gaussmf, gauss2mf, gbellmf, sigmf, dsigmf, psigmf, pimf, smf, zmf, piecemf]}
+        params:
+          type: array
+          items: {type: number}
+          minItems: 1
+  family:
+    type: object
+    additionalProperties: false
+    required: [labels, shape, span]
+    properties:
+      labels:
+        type: array
+        minItems: 2
+        items: {$ref: "#/$defs/name"}
+      shape: {enum: [trimf, trapmf, gaussmf, gbellmf]}
+      span: {$ref: "#/$defs/pair"}
+      plateau: {type: number, minimum: 0, maximum: 1}
+      width: {type: number, exclusiveMinimum: 0}
+      slope: {type: number, exclusiveMinimum: 0}
+  input:
+    type: object
+    additionalProperties: false
+    required: [universe]
+    properties:
+      description: {type: string}
+      universe: {$ref: "#/$defs/pair"}
+      points: {type: integer, minimum: 2, maximum: 1000001}
+      resolution: {type: number, exclusiveMinimum: 0}
+      terms: {$ref: "#/$defs/terms"}
+      family: {$ref: "#/$defs/family"}
+      out_of_range: {enum: [clip, error]}
+  output:
+    type: object
+    additionalProperties: false
+    required: [universe]
+    properties:
+      description: {type: string}
+      universe: {$ref: "#/$defs/pair"}
+      points: {type: integer, minimum: 2, maximum: 1000001}
+      resolution: {type: number, exclusiveMinimum: 0}
+      terms: {$ref: "#/$defs/terms"}
+      family: {$ref: "#/$defs/family"}
+      defuzzify: {enum: [centroid, bisector, mom, som, lom]}
+      no_fire: {type: number, description: "the crisp output when no rule fires"}
+  rule:
+    type: [object, string]
+    additionalProperties: false
+    required: [if, then]
+    properties:
+      if: {type: string}
+      then:
+        type: [string, array]
+        items: {type: string}
+        minItems: 1
+      weight: {type: number, exclusiveMinimum: 0, maximum: 1}
+      name: {type: string}
