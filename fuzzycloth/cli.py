@@ -23,7 +23,7 @@ def _document_kind(path: str):
     fmt = doc.data.get("format") if isinstance(doc.data, dict) else None
     kinds = _checkers()
     if fmt not in kinds:
-        loc = doc.at(("format",)) if isinstance(doc.data, dict) and "format" in doc.data else Location(path, 1, 1)
+        loc = doc.at(("format",)) if isinstance(doc.data, dict) and "format" in doc.data else doc.at(())
         from .errors import one_of, suggest
         got = f"'{fmt}'" if fmt is not None else "no 'format' key"
         raise InputError(Problem(loc, f"unknown document format {got}{suggest(str(fmt), kinds)}; "
@@ -32,13 +32,8 @@ def _document_kind(path: str):
 
 
 def _checkers():
-    kinds = {"fuzzycloth/rules": _check_rules_doc}
-    try:
-        from .scene.config import check_scene_document
-        kinds["fuzzycloth/scene"] = check_scene_document
-    except ImportError:  # pragma: no cover - scenes arrive with the plant
-        pass
-    return kinds
+    from .scene.config import check_scene_document
+    return {"fuzzycloth/rules": _check_rules_doc, "fuzzycloth/scene": check_scene_document}
 
 
 def _check_rules_doc(doc):
@@ -179,10 +174,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def _register_plant_commands(sub) -> None:
-    try:
-        from .scene import commands
-    except ImportError:  # pragma: no cover
-        return
+    from .scene import commands
     commands.register(sub)
 
 

@@ -70,6 +70,8 @@ def check_form(doc: Document, schema_name: str) -> list[Problem]:
 def _translate(doc: Document, err: jsonschema.ValidationError) -> list[Problem]:
     path = tuple(err.absolute_path)
     where = doc.at(path)
+    if "propertyNames" in err.relative_schema_path and isinstance(err.instance, str):
+        where = doc.at(path + (err.instance,), key=True)  # the offending key, not its mapping
     schema = err.schema
     v = err.validator
     name = "/".join(str(p) for p in path) or "the document"

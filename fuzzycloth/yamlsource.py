@@ -46,12 +46,17 @@ class Document:
     value_marks: dict = field(default_factory=dict)  # KeyPath -> (line, col)
     key_marks: dict = field(default_factory=dict)  # KeyPath -> (line, col) of the key
     text: str = ""
+    origins: dict = field(default_factory=dict)  # KeyPath -> Location of a command-line override
 
     def at(self, keypath: KeyPath, key: bool = False) -> Location:
         """Location of the value (or, with key=True, of the key) at keypath.
 
-        Falls back to the nearest enclosing node that has a mark."""
+        Falls back to the nearest enclosing node that has a mark. A value set from the
+        command line (`--set`) is located at that option."""
         keypath = tuple(keypath)
+        for n in range(len(keypath), 0, -1):
+            if keypath[:n] in self.origins:
+                return self.origins[keypath[:n]]
         marks = self.key_marks if key else self.value_marks
         while True:
             if keypath in marks:
@@ -112,8 +117,18 @@ def _mark(node) -> tuple[int, int]:
     return node.start_mark.line + 1, node.start_mark.column + 1
 
 
+_PLAIN_TAGS = {yaml.MappingNode: "tag:yaml.org,2002:map", yaml.SequenceNode: "tag:yaml.org,2002:seq"}
+
+
 def _convert(node, loader, keypath: KeyPath, doc: Document):
     doc.value_marks[keypath] = _mark(node)
+    plain = _PLAIN_TAGS.get(type(node))
+    if plain is not None and node.tag != plain:
+        # SafeLoader would build these (or refuse them), but _convert walks collections itself:
+        # without this check a tag such as !!python/object/apply:... on a list would be ignored
+        raise InputError(Problem(Location(doc.path, *_mark(node)),
+                                 f"YAML tag '{node.tag}' is not allowed; fuzzycloth files use plain "
+                                 "mappings, lists and scalars"))
     if isinstance(node, yaml.MappingNode):
         out: dict = {}
         for key_node, value_node in node.value:

@@ -46,7 +46,10 @@ def explain(system: SkfuzzySystem, inputs: dict) -> Explanation:
         if np.isnan(value):
             raise ValueError(f"input '{v.name}' is NaN")
         clipped[v.name] = float(np.clip(value, *v.universe))
-    sim = system.simulation(cache=False, lenient=True)
+    # cache=True: with cache=False skfuzzy clears every intermediate value (firing strengths,
+    # term cuts) at the end of compute(), so they could not be read back; reset() below
+    # frees them once they have been read.
+    sim = system.simulation(cache=True, lenient=True)
     for name, value in clipped.items():
         sim.input[name] = value
     with warnings.catch_warnings():
@@ -70,4 +73,5 @@ def explain(system: SkfuzzySystem, inputs: dict) -> Explanation:
         else:
             aggregated[o.name] = (o.grid, np.zeros(o.points))
             crisp[o.name] = o.no_fire
+    sim.reset()
     return Explanation(clipped, strengths, [str(r) for r in spec.rules], cuts, aggregated, crisp, fired)

@@ -8,6 +8,7 @@ space no rule fires. A gap is an error unless the output declares `no_fire`.
 """
 from __future__ import annotations
 
+import bisect
 import hashlib
 import itertools
 from dataclasses import dataclass, field
@@ -179,17 +180,60 @@ def _variable(doc: Document, problems: ProblemList, name: str, kind: str) -> Var
 
 
 def _offset_locator(doc: Document, keypath):
-    """Map an offset inside a scalar string to a file location (plain or quoted scalars)."""
+    """Map an offset inside a scalar string to a file location (plain, quoted, folded or
+    literal scalars, on one line or several)."""
     base = doc.at(keypath)
-    lines = doc.text.splitlines()
-    shift = 0
-    if 0 < base.line <= len(lines):
-        first = lines[base.line - 1][base.col - 1: base.col]
-        shift = 1 if first in ("'", '"') else 0
+    value = doc.get(keypath)
+    starts = [0] + [i + 1 for i, ch in enumerate(doc.text) if ch == "\n"]
+    index = None
+    if isinstance(value, str) and 0 < base.line <= len(starts):
+        index = _align(doc.text, starts[base.line - 1] + base.col - 1, value)
+    if index is None:  # could not follow the source text: count from the scalar's start
+        lines = doc.text.splitlines()
+        shift = 0
+        if 0 < base.line <= len(lines):
+            first = lines[base.line - 1][base.col - 1: base.col]
+            shift = 1 if first in ("'", '"') else 0
+
+        def located(offset: int) -> Location:
+            return Location(base.path, base.line, base.col + shift + offset)
+        return located
 
     def located(offset: int) -> Location:
-        return Location(base.path, base.line, base.col + shift + offset)
+        i = index[min(max(offset, 0), len(index) - 1)]
+        line = bisect.bisect_right(starts, i) - 1
+        return Location(base.path, line + 1, i - starts[line] + 1)
     return located
+
+
+def _align(text: str, start: int, value: str) -> list[int] | None:
+    """Source index of every character of the scalar `value` whose node starts at
+    text[start] (plus one entry for the end), or None when the source cannot be followed
+    (escape sequences, ...). YAML folding only turns line breaks and indentation into
+    (fewer) spaces, so the value's other characters appear in the source in order."""
+    j = start
+    if j < len(text) and text[j] in "'\"":
+        j += 1
+    elif j < len(text) and text[j] in "|>":
+        j = text.find("\n", j)
+        if j < 0:
+            return None
+        j += 1
+    out = []
+    for ch in value:
+        if ch.isspace():
+            out.append(j)
+            if j < len(text) and text[j].isspace():
+                j += 1
+            continue
+        while j < len(text) and text[j] != ch and (text[j].isspace() or text[j] == "\\"):
+            j += 1
+        if j >= len(text) or text[j] != ch:
+            return None
+        out.append(j)
+        j += 1
+    out.append(j)
+    return out
 
 
 def _rule(doc: Document, problems: ProblemList, i: int, variables: dict) -> Rule | None:

@@ -1,0 +1,1 @@
+"""Scene configs (`configs/*.yaml`) and runs: config -> plant + stepper -> outputs."""

@@ -1,0 +1,87 @@
+"""Turn a validated Scene into plant objects: the model, the initial state, the stepper.
+
+Only what the scene declares is built: spring families, force terms, the Jacobian-using
+stepper, the fuzzy evaluator (and with it skfuzzy).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from ..plant import (STEPPERS, ClothModel, ClothState, Drag, FamilySpec, Gravity, Pin, Wind, build_cloth,
+                     initial_state)
+from .config import Scene
+
+
+@dataclass(frozen=True)
+class Built:
+    model: ClothModel
+    state: ClothState
+    stepper: object
+    controller: object | None
+    description: str
+
+
+def build_model(scene: Scene) -> ClothModel:
+    c = scene.data["cloth"]
+    rows, cols = c["grid"]
+    families = {name: FamilySpec(float(f["stiffness"]), float(f.get("damping", 0.0)))
+                for name, f in scene.data["springs"].items()}
+    forces = []
+    f = scene.data.get("forces", {})
+    if "gravity" in f:
+        forces.append(Gravity(tuple(f["gravity"])))
+    if f.get("damping"):
+        forces.append(Drag(float(f["damping"])))
+    if "wind" in f:
+        gust = f["wind"].get("gust", {})
+        forces.append(Wind(tuple(f["wind"]["force"]), float(gust.get("amplitude", 0.0)),
+                           float(gust.get("frequency", 0.0))))
+    pins = [Pin(i * cols + j, release) for (i, j), release in scene.pins]
+    return build_cloth(rows, cols, float(c["spacing"]), float(c["mass"]), families,
+                       origin=tuple(c.get("origin", (0, 0, 0))), axis_i=tuple(c.get("axis_i", (0, -1, 0))),
+                       axis_j=tuple(c.get("axis_j", (1, 0, 0))), pins=pins, forces=forces)
+
+
+def build_controller(scene: Scene, model: ClothModel):
+    """The controller of a fuzzy or linear scene (None otherwise)."""
+    from ..control import FunctionController, LinearController
+    ctl = scene.data["stepper"].get("controller", {}) or {}
+    method = scene.method
+    if method == "linear":
+        mass = float(model.mass[0])
+        gain = float(ctl.get("gain", scene.dt ** 2 / mass))
+        inner = LinearController(gain)
+        if ctl.get("input_scale", 1.0) == 1.0 and ctl.get("output_scale", 1.0) == 1.0:
+            return inner, f"linear controller, gain {gain:.6g}" + (" (dt^2/m)" if "gain" not in ctl else "")
+        return (FunctionController(lambda o: inner.act(o, scene.dt), ctl.get("input_scale", 1.0),
+                                   ctl.get("output_scale", 1.0), name="linear"),
+                f"linear controller, gain {gain:.6g}, scales {ctl.get('input_scale', 1.0)}/{ctl.get('output_scale', 1.0)}")
+    if method == "fuzzy":
+        from ..fuzzy.evaluator import Evaluator
+        from ..fuzzy.rulefile import load_rules
+        spec = load_rules(scene.rules_path)
+        ev = Evaluator(spec)
+        inp = ctl.get("input", spec.input_names[0])
+        out = ctl.get("output", spec.output_names[0])
+
+        def rule_base(x, _ev=ev, _inp=inp, _out=out):
+            return _ev.evaluate({_inp: x})[_out]
+
+        controller = FunctionController(rule_base, float(ctl.get("input_scale", 1.0)),
+                                        float(ctl.get("output_scale", 1.0)), name=f"fuzzy:{spec.name}")
+        return controller, (f"fuzzy controller {scene.rules_path} ({spec.name}; evaluator {ev.method}, "
+                            f"max deviation from skfuzzy {ev.deviation.worst_rel:.2g} of range)")
+    return None, ""
+
+
+def build(scene: Scene) -> Built:
+    model = build_model(scene)
+    state = initial_state(model)
+    controller, desc = build_controller(scene, model)
+    if controller is not None:
+        from ..control import controlled_stepper
+        stepper = controlled_stepper(controller)
+    else:
+        stepper = STEPPERS[scene.method]
+        desc = scene.method.replace("_", " ")
+    return Built(model, state, stepper, controller, desc)

@@ -1,0 +1,133 @@
+# JSON Schema (draft 2020-12) of a fuzzycloth scene config, format version 1.
+# Stage one of validation (form); stage two (meaning) is fuzzycloth.scene.config.
+$schema: https://json-schema.org/draft/2020-12/schema
+type: object
+additionalProperties: false
+required: [format, version, cloth, springs, stepper]
+properties:
+  format: {const: fuzzycloth/scene}
+  version: {const: 1}
+  name: {type: string}
+  description: {type: string}
+  cloth:
+    type: object
+    additionalProperties: false
+    required: [grid, spacing, mass]
+    properties:
+      grid:
+        type: array
+        items: {type: integer, minimum: 1}
+        minItems: 2
+        maxItems: 2
+        description: "[rows, cols]: nodes along i and along j"
+      spacing: {type: number, exclusiveMinimum: 0}
+      mass: {type: number, exclusiveMinimum: 0, description: "mass of each node"}
+      origin: {$ref: "#/$defs/vec3"}
+      axis_i: {$ref: "#/$defs/vec3"}
+      axis_j: {$ref: "#/$defs/vec3"}
+  springs:
+    type: object
+    additionalProperties: false
+    minProperties: 1
+    properties:
+      structural: {$ref: "#/$defs/family"}
+      shear: {$ref: "#/$defs/family"}
+      bend: {$ref: "#/$defs/family"}
+  forces:
+    type: object
+    additionalProperties: false
+    properties:
+      gravity: {$ref: "#/$defs/vec3"}
+      damping: {type: number, minimum: 0, description: "C_d of F = -C_d v"}
+      wind:
+        type: object
+        additionalProperties: false
+        required: [force]
+        properties:
+          force: {$ref: "#/$defs/vec3"}
+          gust:
+            type: object
+            additionalProperties: false
+            required: [amplitude, frequency]
+            properties:
+              amplitude: {type: number, minimum: 0}
+              frequency: {type: number, minimum: 0}
+  pins:
+    type: array
+    items:
+      type: object
+      additionalProperties: false
+      properties:
+        node: {$ref: "#/$defs/index"}
+        corner: {enum: [top_left, top_right, bottom_left, bottom_right]}
+        release_at: {type: number, minimum: 0}
+  stepper:
+    type: object
+    additionalProperties: false
+    required: [method, dt]
+    properties:
+      method: {enum: [forward_euler, symplectic_euler, implicit_euler, fuzzy, linear]}
+      dt: {type: number, exclusiveMinimum: 0}
+      duration: {type: number, exclusiveMinimum: 0}
+      steps: {type: integer, minimum: 1}
+      max_strain: {type: number, exclusiveMinimum: 0, description: "a run whose strain passes this has diverged"}
+      controller:
+        type: object
+        additionalProperties: false
+        properties:
+          rules: {type: string, description: "path of a rule file, relative to this config"}
+          input: {type: string}
+          output: {type: string}
+          input_scale: {type: number}
+          output_scale: {type: number}
+          gain: {type: number}
+  probes:
+    type: object
+    additionalProperties: false
+    properties:
+      nodes:
+        type: array
+        items: {$ref: "#/$defs/index"}
+      quantities:
+        type: array
+        items: {enum: [position, velocity, displacement, force, effective_force]}
+  reference:
+    type: object
+    additionalProperties: false
+    required: [method]
+    properties:
+      method: {enum: [DOP853, Radau, RK45, none]}
+      rtol: {type: number, exclusiveMinimum: 0}
+      atol: {type: number, exclusiveMinimum: 0}
+  outputs:
+    type: object
+    additionalProperties: false
+    properties:
+      plots:
+        type: array
+        items: {enum: [probes, energy, strain, cloth]}
+      cloth_times:
+        type: array
+        items: {type: number, minimum: 0}
+      animate: {type: boolean}
+      record_every: {type: integer, minimum: 1}
+$defs:
+  vec3:
+    type: array
+    items: {type: number}
+    minItems: 3
+    maxItems: 3
+    description: "[x, y, z]"
+  index:
+    type: array
+    items: {type: integer}
+    minItems: 2
+    maxItems: 2
+    description: "[i, j] grid index"
+  family:
+    type: object
+    additionalProperties: false
+    required: [stiffness]
+    properties:
+      stiffness: {type: number, minimum: 0}
+      damping: {type: number, minimum: 0}
