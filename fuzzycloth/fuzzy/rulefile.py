@@ -301,6 +301,8 @@ def _check_atom(problems, i, atom: Is, variables, kind, names) -> bool:
         problems.error(atom.location, f"rule {i + 1}: '{atom.variable}' is an {v.kind}; a {where} can only "
                        f"name {kind}s: {one_of(names)}")
         return False
+    if not v.labels:
+        return False  # already reported: the variable has no (valid) terms
     if atom.term not in v.labels:
         problems.error(atom.location, f"rule {i + 1}: '{atom.variable}' has no term '{atom.term}'"
                        f"{suggest(atom.term, v.labels)}; its terms: {', '.join(v.labels)}")

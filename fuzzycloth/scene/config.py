@@ -49,7 +49,8 @@ class Scene:
 
 
 def apply_overrides(doc: Document, overrides: list[str]) -> None:
-    """`--set a.b.c=value`: value is read as a YAML scalar or flow list ([1, 0, 0])."""
+    """`--set a.b.c=value`: value is read as a YAML scalar or flow list ([1, 0, 0]);
+    `--set a.b.c=null` removes the entry."""
     for item in overrides:
         loc = Location(f"--set {item}")
         key, sep, text = item.partition("=")
@@ -67,8 +68,11 @@ def apply_overrides(doc: Document, overrides: list[str]) -> None:
             node = node.setdefault(k, {})
         if not isinstance(node, dict):
             raise InputError(Problem(loc, f"cannot set {key}: its parent is not a mapping"))
-        node[parts[-1]] = value
-        doc.origins[parts] = loc
+        if value is None:
+            node.pop(parts[-1], None)
+        else:
+            node[parts[-1]] = value
+            doc.origins[parts] = loc
 
 
 def load_scene(path: str | Path, overrides: list[str] = (), text: str | None = None) -> Scene:
@@ -172,7 +176,8 @@ def _check(doc: Document, overrides) -> Scene:
                             "(default dt^2/m), input_scale, output_scale")
     elif ctl is not None:
         p.error(doc.at(("stepper", "controller"), key=True),
-                f"stepper.controller applies to methods 'fuzzy' and 'linear', not '{method}'")
+                f"stepper.controller applies to methods 'fuzzy' and 'linear', not '{method}'; remove it "
+                "(from the command line: --set stepper.controller=null)")
 
     for k, t in enumerate(d.get("outputs", {}).get("cloth_times", [])):
         if t > steps * dt + 1e-12:
