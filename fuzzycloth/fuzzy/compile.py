@@ -31,10 +31,13 @@ class SkfuzzySystem:
     def compute(self, inputs: dict, outputs: list[str] | None = None) -> dict:
         """Reference evaluation by skfuzzy itself (arrays allowed; nothing may be left unfired)."""
         sim = self.simulation(cache=False)
+        # a system compiled with `only_outputs` may not use every input: skfuzzy refuses those
+        used = {a.label for a in self.control_system.antecedents}
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
             for name, value in inputs.items():
-                sim.input[name] = value
+                if name in used:
+                    sim.input[name] = value
             sim.compute()
         names = outputs or self.spec.output_names
         return {n: np.asarray(sim.output[n], dtype=float) for n in names if n in sim.output}

@@ -111,6 +111,13 @@ class Evaluator:
             self._table, self.deviation, self.build_info = cached
         self.build_info = dict(self.build_info, cached=cached is not None)
 
+    def __setstate__(self, state):
+        # numpy unpickles arrays writeable: keep them read-only in the receiving process too
+        self.__dict__.update(state)
+        for nodes, values, _ in self._table.values():
+            nodes.setflags(write=False)
+            values.setflags(write=False)
+
     # -- public ---------------------------------------------------------------------------
     def __call__(self, *args, **inputs):
         """evaluator(x) for one input and one output returns an array like x;

@@ -39,6 +39,12 @@ class Prepared:
         self.and_func = AND_FUNCS[spec.and_op]
         self.or_func = OR_FUNCS[spec.or_op]
 
+    def __setstate__(self, state):
+        # numpy unpickles arrays writeable: keep them read-only in the receiving process too
+        self.__dict__.update(state)
+        for a in list(self.grids.values()) + list(self.mfs.values()):
+            a.setflags(write=False)
+
     # -- inputs ---------------------------------------------------------------
     def fuzzify(self, variable: str, x: np.ndarray, term: str) -> np.ndarray:
         """Membership of (already clipped) crisp x in a term, as skfuzzy interp_membership."""

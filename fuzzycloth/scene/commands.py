@@ -32,7 +32,8 @@ def register(sub) -> None:
     r.set_defaults(func=cmd_run)
     p = sub.add_parser("paper", help="reproduce the seed paper's tables and figures into plots/")
     p.add_argument("-o", "--output", metavar="DIR", default="plots")
-    p.add_argument("--config", default=None, help="the paper's scene (default configs/paper_flag.yaml)")
+    p.add_argument("--config", default=None,
+                   help="the paper's scene (default configs/paper_flag.yaml, from the current folder)")
     p.add_argument("--quick", action="store_true", help="shorter runs (for tests); figures are not the committed ones")
     p.add_argument("--quiet", action="store_true")
     p.set_defaults(func=cmd_paper)

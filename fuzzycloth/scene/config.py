@@ -116,13 +116,15 @@ def _check(doc: Document, overrides) -> Scene:
         return True
 
     # orientation
+    zero_axis = False
     for name in ("axis_i", "axis_j"):
         a = d["cloth"].get(name)
         if a is not None and math.hypot(*a) == 0:
             p.error(doc.at(("cloth", name)), f"cloth.{name} must be a non-zero direction")
+            zero_axis = True
     ai, aj = d["cloth"].get("axis_i", [0, -1, 0]), d["cloth"].get("axis_j", [1, 0, 0])
     cross = (ai[1] * aj[2] - ai[2] * aj[1], ai[2] * aj[0] - ai[0] * aj[2], ai[0] * aj[1] - ai[1] * aj[0])
-    if math.hypot(*cross) < 1e-12 * max(1e-300, math.hypot(*ai) * math.hypot(*aj)):
+    if not zero_axis and math.hypot(*cross) < 1e-12 * max(1e-300, math.hypot(*ai) * math.hypot(*aj)):
         p.error(doc.at(("cloth", "axis_j")), "cloth.axis_i and cloth.axis_j must not be parallel")
 
     # pins

@@ -17,7 +17,7 @@ from .build import build
 from .config import load_scene
 from .run import simulate
 
-DEFAULT_CONFIG = Path(__file__).resolve().parents[2] / "configs" / "paper_flag.yaml"
+DEFAULT_CONFIG = Path("configs") / "paper_flag.yaml"   # relative to where it is run (the checkout)
 PAPER_EXPLICIT = "symplectic_euler"
 STEPPERS = ("forward_euler", "symplectic_euler", "implicit_euler", "fuzzy")
 SWEEP_DT = (0.005, 0.01, 0.015, 0.02, 0.025, 0.03, 0.033, 0.036, 0.04, 0.05)
