@@ -6,21 +6,14 @@ from pathlib import Path
 
 import numpy as np
 
-from ..atomic import atomic_path
+from ..figures import pyplot as _pyplot, save_png
 from .evaluator import Evaluator
 from .explain import Explanation
 from .inference import Prepared
 from .spec import FuzzySystemSpec
 
 
-def _pyplot():
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-    return plt
-
-
-def plot_system(spec: FuzzySystemSpec, evaluator: Evaluator, path: str | Path, *, skfuzzy_check=None) -> Path:
+def plot_system(spec: FuzzySystemSpec, evaluator: Evaluator, path: str | Path) -> Path:
     """Membership functions of every variable, and the control surface (a curve for one
     input, a surface for two; for more, the surface over the first two at the others' centres)."""
     plt = _pyplot()
@@ -48,9 +41,6 @@ def plot_system(spec: FuzzySystemSpec, evaluator: Evaluator, path: str | Path, *
             v = spec.inputs[0]
             x = np.linspace(*v.universe, 4001)
             ax.plot(x, evaluator(**{v.name: x})[o.name], lw=1.6, label="fuzzycloth evaluator")
-            if skfuzzy_check is not None:
-                xs, ys = skfuzzy_check(o.name)
-                ax.plot(xs, ys, "k.", ms=3, label="skfuzzy (sampled)")
             ax.set_xlabel(v.name)
             ax.set_ylabel(o.name)
             ax.grid(alpha=0.3)
@@ -70,11 +60,7 @@ def plot_system(spec: FuzzySystemSpec, evaluator: Evaluator, path: str | Path, *
         k += 1
     fig.suptitle(f"{spec.name}: {spec.source}", fontsize=11)
     fig.tight_layout()
-    path = Path(path)
-    with atomic_path(path) as tmp:
-        fig.savefig(tmp, dpi=110, format="png")
-    plt.close(fig)
-    return path
+    return save_png(fig, path, dpi=110)
 
 
 def plot_explanation(spec: FuzzySystemSpec, ex: Explanation, path: str | Path) -> Path:
@@ -92,8 +78,4 @@ def plot_explanation(spec: FuzzySystemSpec, ex: Explanation, path: str | Path) -
         ax.set_ylim(-0.02, 1.08)
         ax.legend(fontsize=8)
     fig.tight_layout()
-    path = Path(path)
-    with atomic_path(path) as tmp:
-        fig.savefig(tmp, dpi=110, format="png")
-    plt.close(fig)
-    return path
+    return save_png(fig, path, dpi=110)

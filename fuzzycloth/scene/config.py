@@ -62,9 +62,11 @@ def apply_overrides(doc: Document, overrides: list[str]) -> None:
             raise InputError(Problem(loc, f"cannot read the value '{text}': {getattr(e, 'problem', e)}")) from None
         parts = tuple(key.split("."))
         node = doc.data
-        for k in parts[:-1]:
+        for n, k in enumerate(parts[:-1]):
             if not isinstance(node, dict):
                 raise InputError(Problem(loc, f"'{k}' is not inside a mapping; cannot set {key}"))
+            if k not in node:
+                doc.origins[parts[:n + 1]] = loc  # a mapping this override creates is located at it
             node = node.setdefault(k, {})
         if not isinstance(node, dict):
             raise InputError(Problem(loc, f"cannot set {key}: its parent is not a mapping"))

@@ -11,6 +11,8 @@ from pathlib import Path
 import numpy as np
 
 from ..atomic import write_text
+from ..figures import pyplot as _pyplot
+from ..figures import save_png as _save
 from ..plant import reference_solution
 from ..plant.diagnostics import stable_step_estimate
 from .build import build
@@ -26,21 +28,6 @@ SWEEP_DT = (0.005, 0.01, 0.015, 0.02, 0.025, 0.03, 0.033, 0.036, 0.04, 0.05)
 def _scene(config, *overrides):
     return load_scene(config, list(overrides) + ["outputs.plots=[]", "outputs.cloth_times=[]",
                                                 "reference.method=none"])
-
-
-def _pyplot():
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-    return plt
-
-
-def _save(fig, path):
-    from ..atomic import atomic_path
-    with atomic_path(path) as tmp:
-        fig.savefig(tmp, dpi=100, format="png")
-    _pyplot().close(fig)
-    return path
 
 
 def _md_table(header, rows):

@@ -6,21 +6,8 @@ from pathlib import Path
 import numpy as np
 
 from ..atomic import atomic_path
-
-
-def _pyplot():
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-    return plt
-
-
-def _save(fig, path: Path) -> Path:
-    with atomic_path(path) as tmp:
-        fig.savefig(tmp, dpi=100, format="png")
-    import matplotlib.pyplot as plt
-    plt.close(fig)
-    return path
+from ..figures import pyplot as _pyplot
+from ..figures import save_png as _save
 
 
 def _title(result) -> str:
