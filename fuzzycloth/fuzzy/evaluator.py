@@ -24,6 +24,7 @@ An `Evaluator` holds only read-only numpy arrays: share one between threads or p
 """
 from __future__ import annotations
 
+import dataclasses
 import hashlib
 import json
 import os
@@ -100,6 +101,7 @@ class Evaluator:
         self.oversample = int(oversample)
         self._policy = {v.name: out_of_range or v.out_of_range for v in spec.inputs}
         self._prep = Prepared(spec)
+        self._sets = self._build_output_sets() if method == "mamdani" else {}
         self._ranges = {o.name: o.universe[1] - o.universe[0] for o in spec.outputs}
         key = self._cache_key(held_out)
         cached = self._load(key) if use_cache else None
@@ -117,6 +119,9 @@ class Evaluator:
         for nodes, values, _ in self._table.values():
             nodes.setflags(write=False)
             values.setflags(write=False)
+        for grid, mfs in self._sets.values():
+            grid.setflags(write=False)
+            mfs.setflags(write=False)
 
     # -- public ---------------------------------------------------------------------------
     def __call__(self, *args, **inputs):
@@ -179,30 +184,77 @@ class Evaluator:
         return {k: np.broadcast_to(a, shape) for k, a in out.items()}
 
     # -- mamdani path --------------------------------------------------------------------
-    def _mamdani(self, x: dict) -> dict:
-        shape = next(iter(x.values())).shape
+    def _output_sets(self, o):
+        """The consequent's refined grid and its term memberships on it (built in __init__)."""
+        return self._sets[o.name]
+
+    def _build_output_sets(self) -> dict:
+        sets = {}
+        for o in self.spec.outputs:
+            grid = _frozen(np.linspace(*o.universe, (o.points - 1) * self.oversample + 1))
+            mfs = _frozen(np.stack([np.interp(grid, self._prep.grids[o.name], self._prep.mfs[(o.name, t.label)])
+                                    for t in o.terms]))
+            sets[o.name] = (grid, mfs)
+        return sets
+
+    def _cuts(self, x: dict):
         flat = {k: a.ravel() for k, a in x.items()}
         act = self._prep.activations(flat)
         n = flat[self.spec.inputs[0].name].size
+        cuts = {}
+        for o in self.spec.outputs:
+            zero = np.zeros(n)
+            cuts[o.name] = np.stack([act.get((o.name, t.label), zero) for t in o.terms], axis=1)  # (n, T)
+        return cuts, n
+
+    def _mamdani(self, x: dict) -> dict:
+        """Clip, aggregate and defuzzify, grouping the inputs by which terms they activate and
+        working only on the part of the universe where those terms are non-zero (the rest adds
+        nothing to any defuzzifier). Equal to `_mamdani_plain`, which a test checks."""
+        shape = next(iter(x.values())).shape
+        all_cuts, n = self._cuts(x)
         out = {}
         for o in self.spec.outputs:
-            grid = np.linspace(*o.universe, (o.points - 1) * self.oversample + 1)
-            terms = [t.label for t in o.terms if (o.name, t.label) in act]
-            mfs = np.stack([np.interp(grid, self._prep.grids[o.name], self._prep.mfs[(o.name, t)]) for t in terms])
-            cuts = np.stack([act[(o.name, t)] for t in terms], axis=1)     # (n, T)
-            y = np.empty(n)
-            step = max(1, int(4e6 // (len(grid) * len(terms))))
-            for s in range(0, n, step):
-                agg = np.minimum(cuts[s:s + step, :, None], mfs[None]).max(axis=1)  # (chunk, U)
-                y[s:s + step] = defuzzify(grid, agg, o.defuzzify)
-            fired = cuts.max(axis=1) > 0
-            y = np.where(fired, y, o.no_fire if o.no_fire is not None else np.nan)
+            grid, mfs = self._output_sets(o)
+            cuts = all_cuts[o.name]
+            active = cuts > 0
+            y = np.full(n, o.no_fire if o.no_fire is not None else np.nan)
+            groups, inverse = np.unique(active, axis=0, return_inverse=True)
+            inverse = inverse.ravel()
+            for g, terms in enumerate(groups):
+                if not terms.any():
+                    continue                       # no rule fires: no_fire
+                rows = np.flatnonzero(inverse == g)
+                sub_mfs = mfs[terms]
+                nz = np.flatnonzero(sub_mfs.max(axis=0) > 0)
+                lo, hi = max(nz[0] - 1, 0), min(nz[-1] + 2, len(grid))
+                sub_mfs = sub_mfs[:, lo:hi]
+                c = cuts[rows][:, terms]
+                step = max(1, int(4e6 // (sub_mfs.size or 1)))
+                for s in range(0, len(rows), step):
+                    agg = np.minimum(c[s:s + step, :, None], sub_mfs[None]).max(axis=1)
+                    y[rows[s:s + step]] = defuzzify(grid[lo:hi], agg, o.defuzzify)
             out[o.name] = y.reshape(shape)
+        return out
+
+    def _mamdani_plain(self, x: dict) -> dict:
+        """The obvious version of `_mamdani`: every term, the whole universe, for every input."""
+        x = self._checked_inputs(x)
+        shape = next(iter(x.values())).shape
+        all_cuts, n = self._cuts(x)
+        out = {}
+        for o in self.spec.outputs:
+            grid, mfs = self._output_sets(o)
+            cuts = all_cuts[o.name]
+            agg = np.minimum(cuts[:, :, None], mfs[None]).max(axis=1)
+            y = defuzzify(grid, agg, o.defuzzify) if n else np.empty(0)
+            fired = cuts.max(axis=1) > 0 if n else np.zeros(0, dtype=bool)
+            out[o.name] = np.where(fired, y, o.no_fire if o.no_fire is not None else np.nan).reshape(shape)
         return out
 
     # -- building -------------------------------------------------------------------------
     def _cache_key(self, held_out: int) -> str:
-        blob = json.dumps({"spec": repr(self.spec), "method": self.method, "tol": self.tolerance,
+        blob = json.dumps({"spec": _meaning(self.spec), "method": self.method, "tol": self.tolerance,
                            "over": self.oversample, "held": held_out, **_versions()}, sort_keys=True)
         return hashlib.sha256(blob.encode()).hexdigest()[:32]
 
@@ -325,6 +377,20 @@ class Evaluator:
             os.replace(tmp, d / f"{key}.npz")
         except OSError:
             pass  # no cache is not an error
+
+
+def _meaning(spec: FuzzySystemSpec):
+    """What the cache key depends on: the system's meaning, not where it was read from
+    (repr(spec) holds the file path and every node's location, so the same file loaded as
+    'rules/x.yaml' and '/abs/rules/x.yaml' would be built twice)."""
+    def walk(obj):
+        if dataclasses.is_dataclass(obj):
+            return [type(obj).__name__] + [[f.name, walk(getattr(obj, f.name))]
+                                           for f in dataclasses.fields(obj) if f.compare]
+        if isinstance(obj, (tuple, list)):
+            return [walk(v) for v in obj]
+        return repr(obj)
+    return walk(dataclasses.replace(spec, name="", description="", source="", sha256=""))
 
 
 def defuzzify(x: np.ndarray, mf: np.ndarray, method: str) -> np.ndarray:

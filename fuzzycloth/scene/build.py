@@ -42,6 +42,27 @@ def build_model(scene: Scene) -> ClothModel:
                        axis_j=tuple(c.get("axis_j", (1, 0, 0))), pins=pins, forces=forces)
 
 
+def _evaluator_class():
+    """fuzzycloth.fuzzy.evaluator, imported without matplotlib.
+
+    It imports skfuzzy.control, whose visualization module imports matplotlib.pyplot at
+    import time (for skfuzzy's own `.view()`, which fuzzycloth never calls). A run that asks
+    for no plots must not import matplotlib, so while skfuzzy.control is first imported
+    matplotlib is made unavailable (skfuzzy then sets its `matplotlib_present = False`).
+    """
+    import sys
+    if "skfuzzy.control" in sys.modules or "matplotlib" in sys.modules:
+        from ..fuzzy.evaluator import Evaluator
+        return Evaluator
+    sys.modules["matplotlib"] = None  # type: ignore[assignment]  # "import matplotlib" -> ImportError
+    try:
+        from ..fuzzy.evaluator import Evaluator
+    finally:
+        if "matplotlib" in sys.modules and sys.modules["matplotlib"] is None:
+            del sys.modules["matplotlib"]
+    return Evaluator
+
+
 def build_controller(scene: Scene, model: ClothModel):
     """The controller of a fuzzy or linear scene (None otherwise)."""
     from ..control import FunctionController, LinearController
@@ -57,7 +78,7 @@ def build_controller(scene: Scene, model: ClothModel):
                                    ctl.get("output_scale", 1.0), name="linear"),
                 f"linear controller, gain {gain:.6g}, scales {ctl.get('input_scale', 1.0)}/{ctl.get('output_scale', 1.0)}")
     if method == "fuzzy":
-        from ..fuzzy.evaluator import Evaluator
+        Evaluator = _evaluator_class()
         from ..fuzzy.rulefile import load_rules
         spec = load_rules(scene.rules_path)
         ev = Evaluator(spec)

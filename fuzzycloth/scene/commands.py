@@ -7,8 +7,8 @@ from pathlib import Path
 
 def cmd_run(args) -> int:
     from .config import load_scene
+    scene = load_scene(args.config, args.set or [])  # validate before importing the numerics
     from .run import format_summary, run_scene
-    scene = load_scene(args.config, args.set or [])
     out = Path(args.output) if args.output else Path("runs") / scene.name
     s = run_scene(scene, out, progress=not args.quiet, animate=args.animate)
     print(format_summary(s))

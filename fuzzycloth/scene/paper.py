@@ -5,6 +5,7 @@ numbers states only what follows from them (the verdicts are computed, not writt
 """
 from __future__ import annotations
 
+import os
 import time
 from pathlib import Path
 
@@ -17,7 +18,7 @@ from ..plant import reference_solution
 from ..plant.diagnostics import stable_step_estimate
 from .build import build
 from .config import load_scene
-from .run import simulate
+from .run import position_error, simulate
 
 DEFAULT_CONFIG = Path("configs") / "paper_flag.yaml"   # relative to where it is run (the checkout)
 PAPER_EXPLICIT = "symplectic_euler"
@@ -50,6 +51,7 @@ def reproduce(out_dir: Path, *, config=None, progress: bool = True, quick: bool 
              f"(Table 2 of the paper; what it leaves out is chosen and stated in the config's comments). "
              f"Simulated time per run: {duration:g} s. Probe node: {probe}. All numbers below were measured "
              "by that command on the machine that ran it.", ""]
+    summary: list[str] = []
     lines += ["**Which stepper is \"the paper's explicit Euler\".** Eqs. 6-8 do not show whether the position "
               "update uses the old or the new velocity. We take the *new* one (symplectic Euler) as the paper's: "
               "(1) the paper's own Eq. 10, Δx = F_eff Δt²/m with F_eff the running force sum, is exactly the "
@@ -80,6 +82,22 @@ def reproduce(out_dir: Path, *, config=None, progress: bool = True, quick: bool 
               f"Measured ratio displacement / effective force: {np.nanmin(ratios):.5e} … {np.nanmax(ratios):.5e}; "
               f"Δt²/m = {slope:.5e}. The rule base is a (saturating) linear map with slope "
               f"0.009/27 = {0.009 / 27:.5e}, which equals Δt²/m only at Δt = 0.01, m = 0.3.", ""]
+    # the paper's own Table 1: tiny effective forces, displacement = F_eff dt^2/m to 7 decimals
+    paper_f_eff = np.array([-0.0002413, -0.0003859, -0.0005839, -0.0008430, -0.0011707,
+                            -0.0015748, -0.0020640, -0.0026478, -0.0033359, -0.0041378])
+    rule_base = fz.built.controller
+    fuzzy_dx = rule_base.act(np.c_[paper_f_eff, np.zeros((10, 2))], dt)[:, 0]
+    steep = fuzzy_dx / paper_f_eff / slope
+    span = f"{steep.min():.4f}" if f"{steep.min():.4f}" == f"{steep.max():.4f}" else f"{steep.min():.4f}–{steep.max():.4f}"
+    summary.append(f"Table 1 of the paper obeys Eq. 10 (Δx = F_eff Δt²/m) exactly, but at its own tiny effective "
+                   f"forces the paper's rule base gives {span} × that: the table was not "
+                   "produced by the fuzzy system as specified (centroid).")
+    lines += [f"The paper's own Table 1 has tiny effective forces ({paper_f_eff[0]:.7f} … {paper_f_eff[-1]:.7f}) "
+              "and its displacements satisfy Eq. 10 to all printed digits. Fed those effective forces, "
+              f"`rules/paper.yaml` gives displacements {span} times F_eff Δt²/m: near 0 "
+              "only ZE and PS (or NS) fire, and the centroid of clipped triangles is steeper than the triangles' "
+              "peak-to-peak slope (the limit is (b²−a²)/(2a·9) / (Δt²/m) = 1.4985 with a = 0.003001, "
+              "b = 0.005999 from Table 4). So the paper's Table 1 shows Eq. 10, not its fuzzy system's output.", ""]
     fe_all = np.abs(fz.probes["effective_force"][:, 0, :])
     sat = float(np.mean(fe_all > 27))
     lines += [f"Over the whole run, {100 * sat:.1f} % of the probe's effective-force components were beyond "
@@ -125,12 +143,20 @@ def reproduce(out_dir: Path, *, config=None, progress: bool = True, quick: bool 
                         [[k.replace("_", " "), f"{v:.3f}", f"{v / t5['symplectic_euler']:.2f}"] for k, v in t5.items()]),
               "", f"The paper reports 3.73 ms (explicit Euler) and 3.59 ms (fuzzy) on a Pentium IV, a ratio of "
               f"{3.59 / 3.73:.2f}. Here fuzzy / explicit = **{ratio:.2f}**: the fuzzy step does the same force "
-              "computation plus a table look-up for 864 values, so it cannot be cheaper than the explicit step "
-              "it replaces; its saving is only against implicit Euler.", ""]
+              "computation as the explicit step plus a look-up of 864 values in the rule base's sampled control "
+              "curve, and is not cheaper; it is cheaper than implicit Euler "
+              f"({t5['implicit_euler'] / t5['fuzzy']:.0f}× here).", ""]
+    summary.append(f"Time per step (Table 5): fuzzy / explicit Euler = {ratio:.2f} here (paper: 0.96); "
+                   f"implicit Euler / fuzzy = {t5['implicit_euler'] / t5['fuzzy']:.0f}.")
 
     # ---- stability sweep + error against the reference ---------------------------------------
-    sw = _sweep(config, sweep, duration, progress)
-    lines += _sweep_report(sw, out, sweep, duration, base)
+    ref = _Reference(config, sweep, duration)
+    sw = _sweep(config, sweep, duration, progress, ref)
+    lines += _sweep_report(sw, out, sweep, duration, base, summary)
+    lines += _work_precision(sw, out, sweep)
+    rules_dir = Path(config).resolve().parent.parent / "rules"
+    if rules_dir.is_dir():
+        lines += _designs_report(_designs(config, duration, progress, ref, rules_dir), duration)
 
     # ---- Figs. 10-11 and the slow-motion effect -------------------------------------------------
     runs = {}
@@ -152,6 +178,7 @@ def reproduce(out_dir: Path, *, config=None, progress: bool = True, quick: bool 
     fig.tight_layout()
     _save(fig, out / "fig10_11_flag.png")
     a, b = runs[0.01], runs[0.03]
+    frozen = {d: frozen_components(r) for d, r in runs.items()}
     nb = len(b.times)
     by_step = np.linalg.norm(a.positions[:nb] - b.positions, axis=2).max()
     fig, ax = plt.subplots(figsize=(8, 3.6))
@@ -169,12 +196,13 @@ def reproduce(out_dir: Path, *, config=None, progress: bool = True, quick: bool 
               "", "![slow motion](slow_motion.png)", "",
               "Why the fuzzy step survives Δt = 0.03: its rule base maps effective force to displacement with a "
               "fixed slope, 0.009/27 = 0.01²/0.3, whatever Δt is, and the effective force is a sum of forces "
-              "(Eq. 9) that does not involve Δt. So each step moves the cloth exactly as a Δt = 0.01 step would "
-              "(except for the damping force, which uses Δx/Δt and is therefore 3× weaker), and a step of 0.03 s "
-              "of simulated time advances the motion by only 0.01 s of physical time. Measured: after the same "
+              "(Eq. 9) that does not involve Δt. So a step moves the cloth about as a Δt = 0.01 step would, "
+              "and a step of 0.03 s of simulated time advances the motion by roughly 0.01 s of physical time: "
+              "the flag moves about three times too slowly. Not exactly: the damping force uses Δx/Δt and is "
+              "three times weaker at 0.03, and more components freeze (below). Measured: after the same "
               f"number of steps ({nb - 1}), the Δt = 0.03 and Δt = 0.01 runs differ by at most {by_step:.3g} "
-              "length units over all nodes, while against simulated time the Δt = 0.03 run lags, as the "
-              "stretched curve shows.", ""]
+              f"length units over all nodes ({frozen[0.01]} and {frozen[0.03]} components frozen at the end), "
+              "while against simulated time the Δt = 0.03 run lags, as the stretched curve shows.", ""]
     lines += ["## What this model does not reproduce", "",
               "- The paper's remark that a point \"moves against its current direction\" when the force reaches "
               "the spring-force limit has no formula; nothing of it is modelled. In our reading, when the "
@@ -182,6 +210,8 @@ def reproduce(out_dir: Path, *, config=None, progress: bool = True, quick: bool 
               "the rule file declares the displacement 0 there (`no_fire: 0.0`): the point stops.",
               "- Grid spacing, gravity and the fixed points are ours (see the config); the paper's absolute "
               "times (Pentium IV) are not comparable, only the ratio is.", ""]
+    at = lines.index("## Table 1: force, effective force and displacement at one node")
+    lines[at:at] = ["## In short", ""] + [f"- {b}" for b in summary] + [""]
     report = out / "paper.md"
     write_text(report, "\n".join(lines))
     return report
@@ -213,30 +243,116 @@ def _time_per_step(config, methods, steps: int, blocks: int = 5) -> dict:
     return {meth: float(np.median(v) * 1e3) for meth, v in times.items()}
 
 
-def _sweep(config, dts, duration, progress):
-    base = _scene(config, f"stepper.duration={duration}")
-    model = build(base).model
-    all_t = np.unique(np.concatenate([np.round(np.arange(int(round(duration / d)) + 1) * d, 9) for d in dts]))
-    from ..plant import initial_state
-    ref = reference_solution(model, initial_state(model), all_t, method="DOP853", rtol=1e-10, atol=1e-12)
-    lookup = {float(t): i for i, t in enumerate(all_t)}
+class _Reference:
+    """One reference solution of the paper scene, sampled at every step time of every Δt used."""
+
+    def __init__(self, config, dts, duration):
+        from ..plant import initial_state
+        model = build(_scene(config, f"stepper.duration={duration}")).model
+        times = np.unique(np.concatenate([np.round(np.arange(int(round(duration / d)) + 1) * d, 9) for d in dts]))
+        self.solution = reference_solution(model, initial_state(model), times, method="DOP853", rtol=1e-10, atol=1e-12)
+        self.index = {float(t): i for i, t in enumerate(times)}
+        self.description = self.solution.describe()
+
+    def error(self, res) -> tuple[float, float]:
+        idx = [self.index[float(np.round(t, 9))] for t in res.times]
+        return position_error(res.positions, self.solution.positions[idx])
+
+
+def frozen_components(res) -> int | None:
+    """Free node components where, at the end of a fuzzy run, no rule of the controller's rule
+    file fires (its input clipped to the universe lies in a coverage gap). There the step is
+    `no_fire` (0), and since the effective force keeps summing the force, the component may
+    never move again. None for other steppers."""
+    if res.scene.method != "fuzzy":
+        return None
+    from ..fuzzy.inference import Prepared
+    from ..fuzzy.rulefile import load_rules
+    spec = load_rules(res.scene.rules_path)
+    ctl = res.scene.data["stepper"]["controller"]
+    name = ctl.get("input", spec.input_names[0])
+    out = ctl.get("output", spec.output_names[0])
+    f = res.final_state.f_eff * float(ctl.get("input_scale", 1.0))
+    f = np.clip(f[~res.built.model.pinned_mask(res.final_state.t)], *spec.variable(name).universe)
+    prep = Prepared(spec)
+    return int((~prep.fired(prep.activations({name: f}), out)).sum())
+
+
+def _outcome(res, ref: _Reference) -> dict:
+    rms, worst = ref.error(res)
+    return {"frozen": frozen_components(res), "stable": res.failure is None, "failure": res.failure, "rms": rms, "max": worst,
+            "ms": float(np.median(res.step_seconds) * 1e3), "total_s": float(np.sum(res.step_seconds)),
+            "max_strain": float(res.max_strain.max()), "reached": float(res.times[-1])}
+
+
+def _sweep(config, dts, duration, progress, ref: _Reference):
     out = {}
     for meth in STEPPERS:
         for d in dts:
             res = simulate(_scene(config, f"stepper.duration={duration}", f"stepper.dt={d}",
                                   f"stepper.method={meth}", "probes.nodes=[]", *_no_controller(meth)),
                            progress=progress)
-            idx = [lookup[float(np.round(t, 9))] for t in res.times]
-            err = np.linalg.norm(res.positions - ref.positions[idx], axis=2)
-            out[(meth, d)] = {"stable": res.failure is None, "failure": res.failure,
-                              "rms": float(np.sqrt(np.mean(err ** 2))), "max": float(err.max()),
-                              "ms": float(np.median(res.step_seconds) * 1e3), "max_strain": float(res.max_strain.max()),
-                              "reached": float(res.times[-1])}
-    out["reference"] = ref.describe() if hasattr(ref, "describe") else "DOP853 rtol 1e-10"
+            out[(meth, d)] = _outcome(res, ref)
+    out["reference"] = ref.description
     return out
 
 
-def _sweep_report(sw, out, dts, duration, base) -> list:
+def _designs(config, duration, progress, ref: _Reference, rules_dir: Path) -> list:
+    """The fuzzy step at Δt = 0.01 with every rule file in rules/, on the same flag."""
+    rows = []
+    cfg_dir = Path(config).resolve().parent
+    for f in sorted(rules_dir.glob("*.yaml")):
+        rel = Path(os.path.relpath(f.resolve(), cfg_dir)).as_posix()
+        res = simulate(_scene(config, f"stepper.duration={duration}", "stepper.dt=0.01", "probes.nodes=[]",
+                              f"stepper.controller.rules={rel}"), progress=progress)
+        rows.append((f.name, res.built.controller, _outcome(res, ref)))
+    return rows
+
+
+def _work_precision(sw, out, dts) -> list:
+    """Error against run time, one curve per stepper over its step sizes (stable runs only)."""
+    plt = _pyplot()
+    fig, ax = plt.subplots(figsize=(7, 4.5))
+    best = {}
+    for meth in STEPPERS:
+        pts = [(sw[(meth, d)]["total_s"], sw[(meth, d)]["rms"], d) for d in dts if sw[(meth, d)]["stable"]]
+        if not pts:
+            continue
+        xs, ys, ds = zip(*pts)
+        ax.loglog(xs, ys, "o-", lw=1, label=meth.replace("_", " "))
+        for x, y, d in pts:
+            ax.annotate(f"{d:g}", (x, y), fontsize=6, xytext=(3, 3), textcoords="offset points")
+        best[meth] = min(pts, key=lambda p: p[1])
+    ax.set_xlabel("run time of the whole run [s] (sum of step times)")
+    ax.set_ylabel("rms position error vs reference")
+    ax.set_title("Work-precision: stable runs only, labels are Δt", fontsize=9)
+    ax.grid(alpha=0.3, which="both")
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    _save(fig, out / "work_precision.png")
+    rows = [[m.replace("_", " "), f"{d:g}", f"{y:.3g}", f"{x:.3g}"] for m, (x, y, d) in best.items()]
+    return ["## Error against run time", "", "![work-precision](work_precision.png)", "",
+            "Most accurate stable run of each stepper:", "",
+            _md_table(["stepper", "Δt", "rms error", "run time [s]"], rows), ""]
+
+
+def _designs_report(rows, duration) -> list:
+    table = []
+    for name, controller, o in rows:
+        state = "ok" if o["stable"] else f"diverged at {o['failure']['time']:.2f} s"
+        table.append([f"`{name}`", controller.name.split(":", 1)[-1], state, f"{o['rms']:.3g}", f"{o['max']:.3g}",
+                      str(o["frozen"]), f"{o['ms']:.3f}"])
+    return ["## Membership designs compared on the flag", "",
+            f"The fuzzy step at Δt = 0.01 for {duration:g} s with every rule file in `rules/` (same spans; see "
+            "each file), error against the same reference as above.", "",
+            _md_table(["rule file", "design", "outcome", "rms error", "max error", "frozen at end", "ms per step"],
+                      table), "",
+            "*frozen at end*: free node components at which no rule fires when the run ends (their effective "
+            "force, clipped to the universe, lies where the design has no coverage; see the step-size "
+            "section). Designs whose outer terms still fire at ±36 saturate there but never freeze.", ""]
+
+
+def _sweep_report(sw, out, dts, duration, base, summary: list) -> list:
     plt = _pyplot()
     fig, ax = plt.subplots(figsize=(8, 4.5))
     for meth in STEPPERS:
@@ -307,4 +423,23 @@ def _sweep_report(sw, out, dts, duration, base) -> list:
                         [[m.replace("_", " ")] + [f"{sw[(m, d)]['rms']:.3g} / {sw[(m, d)]['max']:.3g}"
                                                   + ("" if sw[(m, d)]["stable"] else " (diverged)")
                                                   for d in (0.01, 0.03) if (m, d) in sw] for m in STEPPERS]), ""]
+    summary.append(f"Explicit Euler unstable above Δt = 0.01: {verdict(claim1).strip('*')} for symplectic Euler "
+                   f"(stable up to {max([d for d in dts if stable(PAPER_EXPLICIT, d)], default=0):g}, first diverges at "
+                   f"{first_bad}); forward Euler diverges at every Δt tried.")
+    if 0.03 in dts:
+        summary.append(f"Implicit Euler and the fuzzy step run at Δt = 0.03: {verdict(c2).strip('*')}, but the fuzzy "
+                       f"step's rms error is {sw[('fuzzy', 0.03)]['rms']:.2g} against implicit Euler's "
+                       f"{sw[('implicit_euler', 0.03)]['rms']:.2g}, and {sw[('fuzzy', 0.03)]['frozen']} node components "
+                       "have frozen by the end (no rule fires); its motion runs about 3x too slowly.")
+    summary.append(f"The fuzzy step breaks above Δt ≈ 0.033: {verdict(c3).strip('*')}; it runs at every Δt tried "
+                   f"up to {max(dts):g}, because its step depends on Δt only through the damping term.")
+    n_free = 3 * int((~model.pinned_mask(0.0)).sum())
+    lines += ["**Stable, but partly frozen.** The fuzzy step's output saturates at ±0.009 once the effective "
+              "force passes ±27, and once it reaches ±36 (the input universe's end, where inputs are clipped) "
+              "no rule of `rules/paper.yaml` fires and the step is `no_fire` = 0. The effective force is a running sum of the force "
+              "(Eq. 9), so a component whose spring pulls it back cannot move back: nothing moves it, the force "
+              "keeps adding up, and it stays frozen. Free node components where no rule fires at the end of each run "
+              f"(of {n_free}): "
+              + ", ".join(f"Δt = {d:g}: {sw[('fuzzy', d)]['frozen']}" for d in dts) + ". "
+              "Part of what looks like stability at large Δt is nodes that have stopped.", ""]
     return lines

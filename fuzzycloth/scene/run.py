@@ -96,7 +96,8 @@ def simulate(scene: Scene, *, progress: bool = True, built: Built | None = None)
     for k in range(scene.steps):
         force = total_force(model, state.x, state.v, state.t) if want_force else None
         t0 = time.perf_counter()
-        new = stepper(model, state, scene.dt)
+        with np.errstate(over="ignore", invalid="ignore"):  # a diverging run is reported, not warned about
+            new = stepper(model, state, scene.dt)
         step_seconds[k] = time.perf_counter() - t0
         done = k + 1
         reason = None
@@ -134,6 +135,12 @@ def simulate(scene: Scene, *, progress: bool = True, built: Built | None = None)
     return result
 
 
+def position_error(positions: np.ndarray, reference: np.ndarray) -> tuple[float, float]:
+    """(rms, max) over times and nodes of the distance |x - x_ref| between (T, N, 3) arrays."""
+    d = np.linalg.norm(positions - reference, axis=2)
+    return float(np.sqrt(np.mean(d ** 2))), float(d.max())
+
+
 def measure_error(result: RunResult) -> None:
     """Error of the recorded positions against the scene's reference solution (in metres)."""
     ref = result.scene.data["reference"]
@@ -144,10 +151,10 @@ def measure_error(result: RunResult) -> None:
     t_eval = result.times[pick]
     rtol, atol = float(ref.get("rtol", 1e-10)), float(ref.get("atol", 1e-12))
     sol = reference_solution(result.built.model, result.built.state, t_eval, method=ref["method"], rtol=rtol, atol=atol)
-    d = np.linalg.norm(result.positions[pick] - sol.positions, axis=2)  # (T, N)
+    rms, worst = position_error(result.positions[pick], sol.positions)
     result.error = {"reference": f"scipy solve_ivp {ref['method']} rtol={rtol:g} atol={atol:g} "
                                  f"({sol.nfev} evaluations), compared at {len(pick)} times, all nodes",
-                    "rms_position": float(np.sqrt(np.mean(d ** 2))), "max_position": float(d.max())}
+                    "rms_position": rms, "max_position": worst}
     result.reference_info = result.error["reference"]
 
 
@@ -199,6 +206,17 @@ def write_probes_csv(result: RunResult, path: Path) -> Path:
     return write_text(path, buf.getvalue())
 
 
+def _json_safe(value):
+    """Standard JSON has no NaN or Infinity (a diverged run's energy can overflow): write null."""
+    if isinstance(value, float) and not np.isfinite(value):
+        return None
+    if isinstance(value, dict):
+        return {k: _json_safe(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_json_safe(v) for v in value]
+    return value
+
+
 def run_scene(scene: Scene, out_dir: str | Path, *, progress: bool = True, animate: bool = False) -> dict:
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
@@ -211,7 +229,7 @@ def run_scene(scene: Scene, out_dir: str | Path, *, progress: bool = True, anima
         files += P.write_plots(result, out, plots, animate=animate or bool(scene.data["outputs"].get("animate")))
     result.files = [str(f) for f in files] + [str(out / "summary.json")]
     s = summary(result)
-    write_text(out / "summary.json", json.dumps(s, indent=2) + "\n")
+    write_text(out / "summary.json", json.dumps(_json_safe(s), indent=2, allow_nan=False) + "\n")
     return s
 
 

@@ -59,6 +59,8 @@ DISCRETE_OMEGA = {
     "forward_euler": lambda w, h: math.atan(w * h) / h,
     "implicit_euler": lambda w, h: math.atan(w * h) / h,
     "symplectic_euler": lambda w, h: 2.0 * math.asin(w * h / 2.0) / h,
+    # the controller-driven step with gain dt^2/m (tests/plant/conftest.py) is symplectic Euler
+    "controlled_linear": lambda w, h: 2.0 * math.asin(w * h / 2.0) / h,
 }
 
 

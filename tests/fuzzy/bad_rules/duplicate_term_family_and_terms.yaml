@@ -1,0 +1,19 @@
+# expect: duplicate term 'hi' in 'x' (also at line 8)
+# at: 10:7
+format: fuzzycloth/rules
+version: 1
+inputs:
+  x:
+    universe: [0, 10]
+    family: {labels: [lo, hi], shape: trimf, span: [0, 10]}
+    terms:
+      hi: {shape: trimf, params: [0, 10, 20]}
+outputs:
+  y:
+    universe: [0, 1]
+    terms:
+      lo: {shape: trimf, params: [-1, 0, 1]}
+      hi: {shape: trimf, params: [0, 1, 2]}
+rules:
+  - if x is lo then y is lo
+  - if x is hi then y is hi

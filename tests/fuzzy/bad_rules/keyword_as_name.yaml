@@ -1,0 +1,18 @@
+# expect: 'not' is a keyword of the rule language; choose another term name
+# at: 10:7
+format: fuzzycloth/rules
+version: 1
+inputs:
+  x:
+    universe: [0, 10]
+    terms:
+      lo: {shape: trimf, params: [-10, 0, 10]}
+      not: {shape: trimf, params: [0, 10, 20]}
+outputs:
+  y:
+    universe: [0, 1]
+    terms:
+      lo: {shape: trimf, params: [-1, 0, 1]}
+      hi: {shape: trimf, params: [0, 1, 2]}
+rules:
+  - if x is lo then y is lo

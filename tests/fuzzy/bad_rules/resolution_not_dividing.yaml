@@ -1,0 +1,20 @@
+# expect: resolution 0.3 does not divide the universe [0, 10] into whole steps
+# at: 8:17
+format: fuzzycloth/rules
+version: 1
+inputs:
+  x:
+    universe: [0, 10]
+    resolution: 0.3
+    terms:
+      lo: {shape: trimf, params: [-10, 0, 10]}
+      hi: {shape: trimf, params: [0, 10, 20]}
+outputs:
+  y:
+    universe: [0, 1]
+    terms:
+      lo: {shape: trimf, params: [-1, 0, 1]}
+      hi: {shape: trimf, params: [0, 1, 2]}
+rules:
+  - if x is lo then y is lo
+  - if x is hi then y is hi

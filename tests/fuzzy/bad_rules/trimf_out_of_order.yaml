@@ -1,0 +1,19 @@
+# expect: term 'lo': trimf parameters must satisfy a <= b <= c, got [0.0, -10.0, 10.0]
+# at: 9:34
+format: fuzzycloth/rules
+version: 1
+inputs:
+  x:
+    universe: [0, 10]
+    terms:
+      lo: {shape: trimf, params: [0.0, -10.0, 10.0]}
+      hi: {shape: trimf, params: [0, 10, 20]}
+outputs:
+  y:
+    universe: [0, 1]
+    terms:
+      lo: {shape: trimf, params: [-1, 0, 1]}
+      hi: {shape: trimf, params: [0, 1, 2]}
+rules:
+  - if x is lo then y is lo
+  - if x is hi then y is hi

@@ -1,0 +1,20 @@
+# expect: unknown key 'descripton' (did you mean 'description'?)
+# at: 5:1
+format: fuzzycloth/rules
+version: 1
+descripton: two triangles
+inputs:
+  x:
+    universe: [0, 10]
+    terms:
+      lo: {shape: trimf, params: [-10, 0, 10]}
+      hi: {shape: trimf, params: [0, 10, 20]}
+outputs:
+  y:
+    universe: [0, 1]
+    terms:
+      lo: {shape: trimf, params: [-1, 0, 1]}
+      hi: {shape: trimf, params: [0, 1, 2]}
+rules:
+  - if x is lo then y is lo
+  - if x is hi then y is hi

@@ -1,0 +1,15 @@
+# expect: give either stepper.duration or stepper.steps, not both
+# at: 14:3
+format: fuzzycloth/scene
+version: 1
+cloth:
+  grid: [4, 3]
+  spacing: 0.1
+  mass: 0.3
+springs:
+  structural: {stiffness: 180}
+stepper:
+  method: symplectic_euler
+  dt: 0.01
+  steps: 10
+  duration: 0.1

@@ -1,0 +1,2 @@
+# expect: the file is empty; expected a YAML mapping
+# at: 1:1

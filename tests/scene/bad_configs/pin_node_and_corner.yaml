@@ -1,0 +1,16 @@
+# expect: a pin names either 'node: [i, j]' or 'corner: NAME'
+# at: 16:5
+format: fuzzycloth/scene
+version: 1
+cloth:
+  grid: [4, 3]
+  spacing: 0.1
+  mass: 0.3
+springs:
+  structural: {stiffness: 180}
+stepper:
+  method: symplectic_euler
+  dt: 0.01
+  steps: 10
+pins:
+  - {node: [0, 0], corner: top_left}

@@ -1,0 +1,18 @@
+# expect: has no output 'dx'; its outputs: 'displacement'
+# at: 18:13
+format: fuzzycloth/scene
+version: 1
+cloth:
+  grid: [4, 3]
+  spacing: 0.1
+  mass: 0.3
+springs:
+  structural: {stiffness: 180}
+stepper:
+  method: fuzzy
+  dt: 0.01
+  steps: 10
+  controller:
+    rules: ../../../rules/paper.yaml
+    input: effective_force
+    output: dx

@@ -1,0 +1,16 @@
+# expect: outputs/plots/1: string 'energie' is not allowed (did you mean 'energy'?)
+# at: 16:19
+format: fuzzycloth/scene
+version: 1
+cloth:
+  grid: [4, 3]
+  spacing: 0.1
+  mass: 0.3
+springs:
+  structural: {stiffness: 180}
+stepper:
+  method: symplectic_euler
+  dt: 0.01
+  steps: 10
+outputs:
+  plots: [probes, energie]
