@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+from pathlib import Path
 
 from .errors import InputError, Location, Problem
 
@@ -25,8 +26,8 @@ def _document_kind(path: str):
     if fmt not in kinds:
         loc = doc.at(("format",)) if isinstance(doc.data, dict) and "format" in doc.data else doc.at(())
         from .errors import one_of, suggest
-        got = f"'{fmt}'" if fmt is not None else "no 'format' key"
-        raise InputError(Problem(loc, f"unknown document format {got}{suggest(str(fmt), kinds)}; "
+        got = f"unknown document format '{fmt}'{suggest(str(fmt), kinds)}" if fmt is not None else "no 'format' key"
+        raise InputError(Problem(loc, f"{got}; "
                                       f"a fuzzycloth file starts with 'format:' one of {one_of(kinds)}"))
     return doc, kinds[fmt]
 
@@ -81,7 +82,7 @@ def cmd_rules_show(args) -> int:
     for v in s.inputs + s.outputs:
         extra = ""
         if v.kind == "output":
-            extra = f", defuzzify {v.defuzzify}, no_fire {v.no_fire}"
+            extra = f", defuzzify {v.defuzzify}, no_fire {v.no_fire if v.no_fire is not None else 'not set'}"
         else:
             extra = f", out of range: {v.out_of_range}"
         print(f"\n{v.kind} {v.name}: universe [{v.universe[0]:g}, {v.universe[1]:g}], {v.points} points{extra}")
@@ -102,7 +103,15 @@ def cmd_rules_show(args) -> int:
     return 0
 
 
+def _check_figure_suffix(path: str) -> None:
+    from .figures import FORMATS
+    if Path(path).suffix.lower().lstrip(".") not in FORMATS:
+        raise InputError(Problem(Location("-o"), f"'{path}': the picture's name must end in "
+                                 + ", ".join(f".{f}" for f in FORMATS)))
+
+
 def cmd_rules_plot(args) -> int:
+    _check_figure_suffix(args.output)
     report, ev = _load_evaluator(args.file)
     from .fuzzy.plot import plot_system
     out = plot_system(report.spec, ev, args.output)
@@ -141,6 +150,13 @@ def cmd_rules_explain(args) -> int:
     from .fuzzy.rulefile import load_rules
     spec = load_rules(args.file)
     values = _parse_inputs(args.input or [], spec)
+    for v in spec.inputs:
+        lo, hi = v.universe
+        if v.out_of_range == "error" and not lo <= values[v.name] <= hi:
+            raise InputError(Problem(Location("--input"), f"{v.name}={values[v.name]:g} is outside its universe "
+                                     f"[{lo:g}, {hi:g}] and {args.file} says out_of_range: error"))
+    if args.output:
+        _check_figure_suffix(args.output)
     ex = explain(compile_spec(spec), values)
     print(ex.table())
     if args.output:

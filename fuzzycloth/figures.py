@@ -13,9 +13,14 @@ def pyplot():
     return plt
 
 
+FORMATS = ("png", "pdf", "svg")
+
+
 def save_png(fig, path, dpi: int = 100) -> Path:
+    """Save in the format the name asks for (png, pdf or svg; anything else is png)."""
     path = Path(path)
+    fmt = path.suffix.lower().lstrip(".")
     with atomic_path(path) as tmp:
-        fig.savefig(tmp, dpi=dpi, format="png")
+        fig.savefig(tmp, dpi=dpi, format=fmt if fmt in FORMATS else "png")
     pyplot().close(fig)
     return path

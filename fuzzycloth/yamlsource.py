@@ -93,7 +93,10 @@ def load_document(path: str | Path, text: str | None = None) -> Document:
         except OSError as e:
             raise InputError(Problem(Location(path_s), f"cannot read file: {e.strerror}")) from None
     doc = Document(path=path_s, data=None, text=text)
-    loader = _Loader(text)
+    try:
+        loader = _Loader(text)
+    except yaml.reader.ReaderError as e:
+        raise InputError(_reader_problem(path_s, text, e)) from None
     try:
         node = loader.get_single_node()
         if node is None:
@@ -106,11 +109,26 @@ def load_document(path: str | Path, text: str | None = None) -> Document:
         if e.context:
             what = f"{e.context}, {what}"
         raise InputError(Problem(Location(path_s, line, col), f"YAML syntax error: {what}")) from None
+    except yaml.reader.ReaderError as e:
+        raise InputError(_reader_problem(path_s, text, e)) from None
     except yaml.YAMLError as e:
         raise InputError(Problem(Location(path_s, 1, 1), f"YAML error: {e}")) from None
     finally:
         loader.dispose()
     return doc
+
+
+def _reader_problem(path: str, text: str, e) -> Problem:
+    c = e.character
+    code = c if isinstance(c, int) else ord(c) if isinstance(c, str) and len(c) == 1 else None
+    what = f"U+{code:04X}" if code is not None else repr(c)
+    return Problem(_position(path, text, e.position),
+                   f"the control character {what} is not allowed in a YAML file; remove it")
+
+
+def _position(path: str, text: str, offset: int) -> Location:
+    before = text[:offset]
+    return Location(path, before.count("\n") + 1, offset - (before.rfind("\n") + 1) + 1)
 
 
 def _mark(node) -> tuple[int, int]:
@@ -153,6 +171,11 @@ def _convert(node, loader, keypath: KeyPath, doc: Document):
         # dates, binary, sets... : keep the source text, the schema will judge it
         value = node.value
     return value
+
+
+def parse_value(text: str):
+    """A YAML value from a command line (`--set k=1e-3`), read exactly as in a file."""
+    return yaml.load(text, Loader=_Loader)  # _Loader is a SafeLoader: no tags that construct objects
 
 
 def non_finite_problems(doc: Document) -> list[Problem]:

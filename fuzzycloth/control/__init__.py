@@ -5,9 +5,9 @@
 `stepper` is the paper's step: accumulate the effective force (Eq. 9), ask the
 controller for the displacement, move the nodes.
 """
-from .contract import Controller, ContractViolation, check_controller
+from .contract import Controller, ContractViolation, ControllerError, check_controller
 from .controllers import FunctionController, LinearController
 from .stepper import controlled_stepper
 
-__all__ = ["Controller", "ContractViolation", "check_controller", "FunctionController",
+__all__ = ["Controller", "ContractViolation", "ControllerError", "check_controller", "FunctionController",
            "LinearController", "controlled_stepper"]

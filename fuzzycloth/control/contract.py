@@ -30,6 +30,11 @@ class ContractViolation(AssertionError):
     pass
 
 
+class ControllerError(RuntimeError):
+    """A controller refused an observation (for example one outside its input universe with
+    `out_of_range: error`). The run that meets it stops and records it as its failure."""
+
+
 def check_controller(controller, *, scale: float = 1.0, n: int = 37, dt: float = 0.01, seed: int = 0) -> None:
     """Raise ContractViolation with a plain reason if `controller` breaks the contract.
 

@@ -15,7 +15,7 @@ import numpy as np
 from ..plant import ClothModel, ClothState
 from ..plant.forces import total_force
 from ..plant.model import check_dt
-from .contract import Controller
+from .contract import Controller, ControllerError
 
 
 def controlled_stepper(controller: Controller):
@@ -28,7 +28,10 @@ def controlled_stepper(controller: Controller):
         f_eff = state.f_eff + force
         if pinned.any():
             f_eff[pinned] = 0.0
-        dx = controller.act(f_eff, dt)
+        try:
+            dx = controller.act(f_eff, dt)
+        except ValueError as e:
+            raise ControllerError(f"controller {controller.name} refused the observation: {e}") from None
         if pinned.any():
             dx[pinned] = 0.0
         return ClothState(x=state.x + dx, v=dx / dt, f_eff=f_eff, t=state.t + dt, step=state.step + 1)

@@ -21,13 +21,20 @@ class Explanation:
     aggregated: dict             # output -> (universe, membership) as skfuzzy built it
     crisp: dict                  # output -> value (no_fire where no rule fires)
     fired: dict                  # output -> bool
+    weights: list = None         # per rule
+    given: dict = None           # input values as given, before clipping
 
     def table(self) -> str:
-        lines = ["inputs: " + ", ".join(f"{k} = {v:g}" for k, v in self.inputs.items()), "", "rule firing strengths:"]
+        shown = []
+        for k, v in self.inputs.items():
+            given = self.given.get(k, v)
+            shown.append(f"{k} = {v:g}" + (f" (clipped from {given:g})" if given != v else ""))
+        lines = ["inputs: " + ", ".join(shown), "",
+                 "rule firing strengths (before weight) x weight = activation:"]
         width = max(len(r) for r in self.rules)
-        for i, (r, s) in enumerate(zip(self.rules, self.strengths), 1):
-            bar = "#" * int(round(20 * s))
-            lines.append(f"  {i:>3}. {r:<{width}}  {s:8.4f}  {bar}")
+        for i, (r, s, w) in enumerate(zip(self.rules, self.strengths, self.weights), 1):
+            bar = "#" * int(round(20 * s * w))
+            lines.append(f"  {i:>3}. {r:<{width}}  {s:8.4f} x {w:g} = {s * w:8.4f}  {bar}")
         for o, cuts in self.cuts.items():
             lines.append("")
             lines.append(f"output '{o}': term cut levels " + ", ".join(f"{t}={c:.4f}" for t, c in cuts.items()))
@@ -74,4 +81,5 @@ def explain(system: SkfuzzySystem, inputs: dict) -> Explanation:
             aggregated[o.name] = (o.grid, np.zeros(o.points))
             crisp[o.name] = o.no_fire
     sim.reset()
-    return Explanation(clipped, strengths, [str(r) for r in spec.rules], cuts, aggregated, crisp, fired)
+    return Explanation(clipped, strengths, [str(r) for r in spec.rules], cuts, aggregated, crisp, fired,
+                       weights=[r.weight for r in spec.rules], given={k: float(v) for k, v in inputs.items()})

@@ -60,6 +60,9 @@ def check_rules(path: str | Path, text: str | None = None) -> RuleFileReport:
 
 
 def check_rules_document(doc: Document) -> RuleFileReport:
+    if isinstance(doc.data, dict) and doc.data.get("format") == "fuzzycloth/scene":
+        raise InputError(Problem(doc.at(("format",)), "this is a scene config, not a rule file; run it with "
+                                 "'fuzzycloth run', or check it with 'fuzzycloth check'"))
     form = check_form(doc, "rules-1")
     if form:
         raise InputError(form)
@@ -109,9 +112,10 @@ def _variable(doc: Document, problems: ProblemList, name: str, kind: str) -> Var
         problems.error(doc.at(base, key=True), f"'{name}' is a keyword of the rule language; "
                        f"choose another name (not {one_of(KEYWORDS)})")
     lo, hi = v["universe"]
-    if not lo < hi:
+    universe_ok = lo < hi
+    if not universe_ok:
         problems.error(doc.at(base + ("universe",)), f"universe [{lo:g}, {hi:g}] of '{name}' must have low < high")
-        hi = lo + 1.0
+        hi = lo + 1.0  # go on checking the rest of the file, but not the terms against this universe
     if "points" in v and "resolution" in v:
         problems.error(doc.at(base + ("resolution",), key=True),
                        f"give either 'points' or 'resolution' for '{name}', not both")
@@ -149,7 +153,13 @@ def _variable(doc: Document, problems: ProblemList, name: str, kind: str) -> Var
                 if label in seen:
                     problems.error(loc, f"duplicate term '{label}' in '{name}' (also at line {seen[label].line}); "
                                    "term labels must be unique within a variable")
+                if label in KEYWORDS:
+                    problems.error(loc, f"'{label}' is a keyword of the rule language; choose another term name")
                 seen[label] = loc
+                if universe_ok:
+                    for msg in SHAPES[f["shape"]].check(params, (lo, hi)):
+                        problems.error(loc, f"family term '{label}' = {f['shape']} "
+                                            f"[{', '.join(f'{p:g}' for p in params)}]: {msg}; narrow the family's span")
                 terms.append(Term(label, f["shape"], tuple(params), loc))
     for label, t in v.get("terms", {}).items():
         key_loc = doc.at(base + ("terms", label), key=True)
@@ -160,7 +170,7 @@ def _variable(doc: Document, problems: ProblemList, name: str, kind: str) -> Var
             problems.error(key_loc, f"'{label}' is a keyword of the rule language; choose another term name")
         seen[label] = key_loc
         shape = SHAPES[t["shape"]]
-        for msg in shape.check(t["params"], (lo, hi)):
+        for msg in (shape.check(t["params"], (lo, hi)) if universe_ok else []):
             problems.error(doc.at(base + ("terms", label, "params")), f"term '{label}': {msg}")
         terms.append(Term(label, t["shape"], tuple(float(p) for p in t["params"]), key_loc))
     var = Variable(name=name, kind=kind, universe=(float(lo), float(hi)), points=int(points), terms=tuple(terms),
@@ -241,9 +251,10 @@ def _rule(doc: Document, problems: ProblemList, i: int, variables: dict) -> Rule
     if isinstance(r, str):
         text = r
         low = text.lstrip().lower()
-        if not low.startswith("if ") or " then " not in text:
-            problems.error(doc.at(("rules", i)), "a rule written as text must read 'if CONDITION then CONCLUSION'; "
-                           "or use the mapping form {if: ..., then: ..., weight: ...}")
+        if not text.lstrip().startswith("if ") or " then " not in text:
+            case = " (keywords are lowercase)" if low.startswith("if ") and " then " in text.lower() else ""
+            problems.error(doc.at(("rules", i)), "a rule written as text must read 'if CONDITION then CONCLUSION'"
+                           f"{case}; or use the mapping form {{if: ..., then: ..., weight: ...}}")
             return None
         lead = len(text) - len(text.lstrip()) + 3
         cond_text, _, then_text = text[lead:].partition(" then ")
@@ -271,7 +282,9 @@ def _rule(doc: Document, problems: ProblemList, i: int, variables: dict) -> Rule
         try:
             consequents.extend(parse_consequents(text, located))
         except ParseError as e:
-            problems.error(located(e.offset), f"rule {i + 1}: {e.message}")
+            hint = ("; a weight goes in the mapping form: {if: ..., then: ..., weight: 0.5}"
+                    if "weight" in text.split() else "")
+            problems.error(located(e.offset), f"rule {i + 1}: {e.message}{hint}")
             ok = False
     inputs = [n for n, v in variables.items() if v.kind == "input"]
     outputs = [n for n, v in variables.items() if v.kind == "output"]

@@ -19,6 +19,23 @@ class Built:
     stepper: object
     controller: object | None
     description: str
+    calibration: dict | None = None
+
+
+def calibration(controller, scene: Scene, model: ClothModel, universe: tuple[float, float] | None) -> dict:
+    """The controller's gain (displacement per unit effective force, least squares over the middle
+    half of its input range) against dt^2/m, the gain with which the step is symplectic Euler.
+    A ratio r far from 1 makes the cloth move r times too fast (or slow) for this dt and mass."""
+    import numpy as np
+    half = 0.5 * (max(abs(universe[0]), abs(universe[1])) if universe else 1.0)
+    scale = float(scene.data["stepper"].get("controller", {}).get("input_scale", 1.0))
+    f = np.linspace(-half, half, 201) / scale
+    f = f[f != 0]
+    dx = controller.act(np.c_[f, np.zeros((len(f), 2))], scene.dt)[:, 0]
+    gain = float(np.dot(f, dx) / np.dot(f, f))
+    target = scene.dt ** 2 / float(np.mean(model.mass))
+    return {"gain": gain, "dt2_over_m": target, "ratio": gain / target,
+            "over": [float(f.min()), float(f.max())]}
 
 
 def build_model(scene: Scene) -> ClothModel:
@@ -99,10 +116,19 @@ def build(scene: Scene) -> Built:
     model = build_model(scene)
     state = initial_state(model)
     controller, desc = build_controller(scene, model)
+    cal = None
+    if controller is not None:
+        universe = None
+        if scene.method == "fuzzy":
+            from ..fuzzy.rulefile import load_rules
+            spec = load_rules(scene.rules_path)
+            ctl = scene.data["stepper"].get("controller", {})
+            universe = spec.variable(ctl.get("input", spec.input_names[0])).universe
+        cal = calibration(controller, scene, model, universe)
     if controller is not None:
         from ..control import controlled_stepper
         stepper = controlled_stepper(controller)
     else:
         stepper = STEPPERS[scene.method]
         desc = scene.method.replace("_", " ")
-    return Built(model, state, stepper, controller, desc)
+    return Built(model, state, stepper, controller, desc, cal)

@@ -15,7 +15,7 @@ import yaml
 
 from ..errors import InputError, Location, Problem, ProblemList, one_of
 from ..schema import check_form
-from ..yamlsource import Document, load_document
+from ..yamlsource import Document, load_document, parse_value
 
 FORMAT = "fuzzycloth/scene"
 CORNERS = ("top_left", "top_right", "bottom_left", "bottom_right")
@@ -57,24 +57,34 @@ def apply_overrides(doc: Document, overrides: list[str]) -> None:
         if not sep or not key:
             raise InputError(Problem(loc, "an override must read KEY.PATH=VALUE, e.g. stepper.dt=0.03"))
         try:
-            value = yaml.safe_load(text) if text.strip() else None
+            value = parse_value(text) if text.strip() else None
         except yaml.YAMLError as e:
             raise InputError(Problem(loc, f"cannot read the value '{text}': {getattr(e, 'problem', e)}")) from None
-        parts = tuple(key.split("."))
+        parts = tuple(int(k) if k.isdigit() else k for k in key.split("."))
         node = doc.data
-        for n, k in enumerate(parts[:-1]):
-            if not isinstance(node, dict):
-                raise InputError(Problem(loc, f"'{k}' is not inside a mapping; cannot set {key}"))
-            if k not in node:
-                doc.origins[parts[:n + 1]] = loc  # a mapping this override creates is located at it
-            node = node.setdefault(k, {})
-        if not isinstance(node, dict):
-            raise InputError(Problem(loc, f"cannot set {key}: its parent is not a mapping"))
-        if value is None:
-            node.pop(parts[-1], None)
-        else:
-            node[parts[-1]] = value
-            doc.origins[parts] = loc
+        for n, k in enumerate(parts):
+            where = ".".join(map(str, parts[:n])) or "the config"
+            if isinstance(node, list):
+                if not isinstance(k, int) or not 0 <= k < len(node):
+                    raise InputError(Problem(loc, f"{where} is a list of {len(node)}; index it with 0..{len(node) - 1} "
+                                                  f"(e.g. {where}.0.KEY=VALUE) or set it whole"))
+            elif isinstance(node, dict):
+                k = str(k)
+            else:
+                raise InputError(Problem(loc, f"cannot set {key}: {where} is a single value, not a mapping or list"))
+            path = parts[:n] + (k,)
+            if n < len(parts) - 1:
+                if isinstance(node, dict) and k not in node:
+                    doc.origins[path] = loc  # a mapping this override creates is located at it
+                    node[k] = {}
+                node = node[k]
+            elif value is None:
+                if not isinstance(node, dict):
+                    raise InputError(Problem(loc, f"cannot remove item {k} of the list {where}; set the list whole"))
+                node.pop(k, None)
+            else:
+                node[k] = value
+                doc.origins[path] = loc
 
 
 def load_scene(path: str | Path, overrides: list[str] = (), text: str | None = None) -> Scene:
@@ -93,6 +103,9 @@ def check_scene_document(doc: Document):
 
 
 def _check(doc: Document, overrides) -> Scene:
+    if doc.data.get("format") == "fuzzycloth/rules":
+        raise InputError(Problem(doc.at(("format",)), "this is a rule file, not a scene config; a scene names it "
+                                 "under stepper.controller.rules; inspect it with 'fuzzycloth rules show'"))
     form = check_form(doc, "scene-1")
     if form:
         raise InputError(form)
@@ -183,7 +196,8 @@ def _check(doc: Document, overrides) -> Scene:
                 f"stepper.controller applies to methods 'fuzzy' and 'linear', not '{method}'; remove it "
                 "(from the command line: --set stepper.controller=null)")
 
-    for k, t in enumerate(d.get("outputs", {}).get("cloth_times", [])):
+    length_ok = ("duration" in st) != ("steps" in st)
+    for k, t in enumerate(d.get("outputs", {}).get("cloth_times", []) if length_ok else []):
         if t > steps * dt + 1e-12:
             p.error(doc.at(("outputs", "cloth_times", k)), f"cloth time {t:g} is after the end of the run "
                     f"({steps * dt:g} s)")

@@ -11,10 +11,11 @@ from ..figures import save_png as _save
 
 
 def _title(result) -> str:
+    import textwrap
     s = result.scene
-    t = f"{s.name}: {result.built.description}, dt = {s.dt:g}"
+    t = textwrap.fill(f"{s.name}: {result.built.description}, dt = {s.dt:g}", 95)
     if result.failure:
-        t += f"\nDIVERGED at step {result.failure['step']}: {result.failure['reason']}"
+        t += "\n" + textwrap.fill(f"DIVERGED at step {result.failure['step']}: {result.failure['reason']}", 95)
     return t
 
 
@@ -38,17 +39,21 @@ def plot_probes(result, path: Path) -> Path:
 
 
 def plot_energy(result, path: Path) -> Path:
+    """Kinetic energy on its own axis (it is small beside gravity's), then the potentials and the total."""
     plt = _pyplot()
-    fig, ax = plt.subplots(figsize=(8, 3.5))
+    fig, (ax1, ax2) = plt.subplots(2, 1, figsize=(8, 5.6), sharex=True)
+    ax1.plot(result.times, result.energy["kinetic"], lw=1.2, color="tab:red")
+    ax1.set_ylabel("kinetic")
+    ax1.grid(alpha=0.3)
     total = sum(result.energy.values())
-    for k, v in result.energy.items():
-        ax.plot(result.times, v, lw=1.1, label=k)
-    ax.plot(result.times, total, "k", lw=1.4, label="total mechanical")
-    ax.set_xlabel("time [s]")
-    ax.set_ylabel("energy [J]")
-    ax.grid(alpha=0.3)
-    ax.legend(fontsize=8)
-    ax.set_title(_title(result), fontsize=9)
+    for k in ("spring", "gravity"):
+        ax2.plot(result.times, result.energy[k], lw=1.1, label=f"{k} potential")
+    ax2.plot(result.times, total, "k", lw=1.4, label="total mechanical")
+    ax2.set_xlabel("time [s]")
+    ax2.set_ylabel("energy")
+    ax2.grid(alpha=0.3)
+    ax2.legend(fontsize=8)
+    fig.suptitle(_title(result), fontsize=9)
     fig.tight_layout()
     return _save(fig, path)
 
@@ -60,7 +65,7 @@ def plot_strain(result, path: Path) -> Path:
     ax.set_xlabel("time [s]")
     ax.set_ylabel("max |strain|")
     ax.grid(alpha=0.3)
-    ax.set_title(_title(result), fontsize=9)
+    ax.set_title(_title(result), fontsize=8)
     fig.tight_layout()
     return _save(fig, path)
 
@@ -102,7 +107,7 @@ def plot_cloth(result, path: Path, times) -> Path:
         draw_cloth(ax, result.built.model, result.positions[idx], f"t = {result.times[idx]:.3g} s")
         _set_limits(ax, c, r)
     fig.suptitle(_title(result), fontsize=9)
-    fig.tight_layout()
+    fig.tight_layout(rect=(0, 0, 1, 0.9 if result.failure else 0.94))
     return _save(fig, path)
 
 

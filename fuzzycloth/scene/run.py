@@ -18,6 +18,7 @@ from pathlib import Path
 import numpy as np
 
 from ..atomic import write_text
+from ..control.contract import ControllerError
 from ..plant import diagnostics as diag
 from ..plant.forces import total_force
 from .build import Built, build
@@ -25,6 +26,7 @@ from .config import Scene
 
 DEFAULT_MAX_STRAIN = 10.0      # 1000 %: far past anything a cloth survives
 MAX_ERROR_FRAMES = 2000        # recorded frames kept for the error against the reference
+OUTPUT_NAMES = {"summary.json", "probes.csv", "probes.png", "energy.png", "strain.png", "cloth.png", "cloth.gif"}
 
 
 @dataclass
@@ -40,6 +42,7 @@ class RunResult:
     step_seconds: np.ndarray                # wall time of each step
     failure: dict | None
     final_state: object
+    peak_strain: float = 0.0               # largest |strain| seen, the failing step's included
     error: dict | None = None
     reference_info: str | None = None
     files: list = field(default_factory=list)
@@ -51,7 +54,12 @@ def _node_label(model, k: int) -> str:
 
 
 def simulate(scene: Scene, *, progress: bool = True, built: Built | None = None) -> RunResult:
-    built = built or build(scene)
+    # a diverging run is a result: its overflows are recorded as its failure, not warned about
+    with np.errstate(over="ignore", invalid="ignore"):
+        return _simulate(scene, progress, built or build(scene))
+
+
+def _simulate(scene: Scene, progress: bool, built: Built) -> RunResult:
     model, state, stepper = built.model, built.state, built.stepper
     rows, cols = model.shape
     limit = float(scene.data["stepper"].get("max_strain", DEFAULT_MAX_STRAIN))
@@ -93,11 +101,15 @@ def simulate(scene: Scene, *, progress: bool = True, built: Built | None = None)
         bar = tqdm(total=scene.steps, desc=f"{scene.name} [{scene.method}, dt={scene.dt:g}]", unit="step",
                    file=sys.stderr, leave=False, mininterval=0.5)
     done = 0
+    peak = strains[0]
     for k in range(scene.steps):
         force = total_force(model, state.x, state.v, state.t) if want_force else None
         t0 = time.perf_counter()
-        with np.errstate(over="ignore", invalid="ignore"):  # a diverging run is reported, not warned about
+        try:
             new = stepper(model, state, scene.dt)
+        except ControllerError as e:
+            failure = {"step": k + 1, "time": round(state.t + scene.dt, 12), "reason": str(e)}
+            break
         step_seconds[k] = time.perf_counter() - t0
         done = k + 1
         reason = None
@@ -108,6 +120,7 @@ def simulate(scene: Scene, *, progress: bool = True, built: Built | None = None)
             s = diag.strain(model, new.x)
             worst = int(np.argmax(np.abs(s))) if len(s) else 0
             ms = float(np.abs(s[worst])) if len(s) else 0.0
+            peak = max(peak, ms)
             if ms > limit:
                 reason = (f"strain {ms:.3g} of the spring {_node_label(model, int(model.spring_i[worst]))}-"
                           f"{_node_label(model, int(model.spring_j[worst]))} is past the limit {limit:g}")
@@ -131,13 +144,14 @@ def simulate(scene: Scene, *, progress: bool = True, built: Built | None = None)
         scene=scene, built=built, times=np.array(times), steps=np.array(stepnos), positions=np.array(positions),
         probes={q: np.array(v) for q, v in probes.items()}, max_strain=np.array(strains),
         energy={k: np.array(v) for k, v in energy.items()}, step_seconds=step_seconds[:done],
-        failure=failure, final_state=state)
+        failure=failure, final_state=state, peak_strain=float(peak))
     return result
 
 
 def position_error(positions: np.ndarray, reference: np.ndarray) -> tuple[float, float]:
     """(rms, max) over times and nodes of the distance |x - x_ref| between (T, N, 3) arrays."""
-    d = np.linalg.norm(positions - reference, axis=2)
+    with np.errstate(over="ignore", invalid="ignore"):
+        d = np.linalg.norm(positions - reference, axis=2)
     return float(np.sqrt(np.mean(d ** 2))), float(d.max())
 
 
@@ -170,6 +184,11 @@ def _versions() -> dict:
 
 
 def summary(result: RunResult) -> dict:
+    with np.errstate(over="ignore", invalid="ignore"):
+        return _summary(result)
+
+
+def _summary(result: RunResult) -> dict:
     s = result.scene
     model = result.built.model
     return {
@@ -179,9 +198,10 @@ def summary(result: RunResult) -> dict:
         "sim_time": float(len(result.step_seconds) * s.dt), "nodes": model.n_nodes, "springs": model.n_springs,
         "stable": result.failure is None, "failure": result.failure,
         "ms_per_step": float(np.median(result.step_seconds) * 1e3) if len(result.step_seconds) else None,
-        "max_strain": float(np.max(result.max_strain)),
+        "max_strain": max(float(np.max(result.max_strain)), result.peak_strain),
         "final_kinetic_energy": float(diag.kinetic_energy(model, result.final_state)),
-        "error": result.error, "files": result.files, "versions": _versions(),
+        "error": result.error, "controller_calibration": result.built.calibration,
+        "files": result.files, "versions": _versions(),
     }
 
 
@@ -229,6 +249,8 @@ def run_scene(scene: Scene, out_dir: str | Path, *, progress: bool = True, anima
         files += P.write_plots(result, out, plots, animate=animate or bool(scene.data["outputs"].get("animate")))
     result.files = [str(f) for f in files] + [str(out / "summary.json")]
     s = summary(result)
+    ours = {Path(f).name for f in result.files}
+    s["stale_files"] = sorted(p.name for p in out.iterdir() if p.name in OUTPUT_NAMES and p.name not in ours)
     write_text(out / "summary.json", json.dumps(_json_safe(s), indent=2, allow_nan=False) + "\n")
     return s
 
@@ -239,12 +261,24 @@ def format_summary(s: dict) -> str:
             ("stable", "yes" if s["stable"] else f"NO - {s['failure']['reason']} at step {s['failure']['step']} "
                                                f"(t = {s['failure']['time']:g} s)"),
             ("ms per step", f"{s['ms_per_step']:.4g} (median)" if s["ms_per_step"] is not None else "-"),
-            ("max strain", f"{s['max_strain']:.4g}"), ("final kinetic energy", f"{s['final_kinetic_energy']:.4g} J")]
+            ("max strain", f"{s['max_strain']:.4g}"), ("final kinetic energy", f"{s['final_kinetic_energy']:.4g}")]
     if s["error"]:
-        rows.append(("error vs reference", f"rms {s['error']['rms_position']:.3g} m, max {s['error']['max_position']:.3g} m"))
+        rows.append(("error vs reference", f"rms {s['error']['rms_position']:.3g}, max {s['error']['max_position']:.3g} "
+                                          "(position, the config's length unit)"))
         rows.append(("reference", s["error"]["reference"]))
     else:
         rows.append(("error vs reference", "not measured (reference: none)"))
+    cal = s.get("controller_calibration")
+    if cal:
+        note = ""
+        if not 0.8 <= cal["ratio"] <= 1.25:
+            note = (f"  WARNING: the cloth moves about {cal['ratio']:.3g}x as far per step as symplectic Euler would "
+                    "at this dt and mass; scale the controller (input_scale/output_scale) or choose dt and m it "
+                    "was designed for")
+        rows.append(("controller gain", f"{cal['gain']:.4g} = {cal['ratio']:.3g} x dt^2/m{note}"))
+    if s.get("stale_files"):
+        rows.append(("note", "the output folder also holds files this run did not write: "
+                     + ", ".join(s["stale_files"])))
     width = max(len(k) for k, _ in rows)
     lines = [f"{s['scene']} ({s['config']})"] + [f"  {k:<{width}}  {v}" for k, v in rows]
     lines.append("  files:")

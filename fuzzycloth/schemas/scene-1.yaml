@@ -78,9 +78,9 @@ properties:
           rules: {type: string, description: "path of a rule file, relative to this config"}
           input: {type: string}
           output: {type: string}
-          input_scale: {type: number}
-          output_scale: {type: number}
-          gain: {type: number}
+          input_scale: {type: number, exclusiveMinimum: 0, description: "observation x this -> rule input"}
+          output_scale: {type: number, exclusiveMinimum: 0, description: "rule output x this -> displacement"}
+          gain: {type: number, exclusiveMinimum: 0, description: "linear controller gain, default dt^2/m"}
   probes:
     type: object
     additionalProperties: false

@@ -2,6 +2,7 @@
 import csv
 import hashlib
 import json
+import re
 import math
 import os
 import subprocess
@@ -307,7 +308,7 @@ outputs: {plots: [probes, strain, energy, cloth]}
     proc = _cli("run", _write(tmp_path, text), "-o", out, "--quiet")
     s = _check_diverged(out, proc, 0.05, 2000)
     assert s["final_kinetic_energy"] is None          # it overflowed to inf: written as null
-    assert "J" in proc.stdout                         # ... and the table still shows it
+    assert re.search(r"final kinetic energy\s+inf", proc.stdout)   # ... and the table still shows it
     assert _check_files(s, out) == {"summary.json", "probes.csv", "probes.png", "energy.png", "strain.png",
                                     "cloth.png"}
 

@@ -111,7 +111,7 @@ def small_config(tmp_path):
     ("nonsense", "an override must read KEY.PATH=VALUE"),
     ("=0.01", "an override must read KEY.PATH=VALUE"),
     ("stepper.dt=[1,", "cannot read the value '[1,'"),
-    ("cloth.grid.0=5", "its parent is not a mapping"),
+    ("cloth.grid.9=5", "cloth.grid is a list of 2; index it with 0..1"),
     ("stepper.methd=fuzzy", "unknown key 'methd' (did you mean 'method'?)"),
     ("stepper.method=fuzzy", "method 'fuzzy' needs stepper.controller.rules"),
     ("forces.wind.gust.amplitude=0.5", "missing required key 'force' in forces/wind"),
