@@ -79,25 +79,33 @@ def reproduce(out_dir: Path, *, config=None, progress: bool = True, quick: bool 
               "F_eff(t) − F_eff(t−Δt) − F(t) (the running sum).", "",
               _md_table(["time", "force", "effective force", "distance moved", "Eq. 9 residual",
                          "moved / eff. force"], rows), "",
-              f"Measured ratio displacement / effective force: {np.nanmin(ratios):.5e} … {np.nanmax(ratios):.5e}; "
-              f"Δt²/m = {slope:.5e}. The rule base is a (saturating) linear map with slope "
-              f"0.009/27 = {0.009 / 27:.5e}, which equals Δt²/m only at Δt = 0.01, m = 0.3.", ""]
+              f"Measured ratio displacement / effective force in these rows: {np.nanmin(ratios):.5e} … "
+              f"{np.nanmax(ratios):.5e}; Δt²/m = {slope:.5e}.", ""]
+    probe_f = np.array([0.004, 0.5, 3.0, 5.0, 9.0, 13.5, 18.0, 27.0, 31.5, 35.99])
+    gain = fz.built.controller.act(np.c_[probe_f, np.zeros((len(probe_f), 2))], dt)[:, 0] / probe_f / slope
+    lines += ["The rule base's peaks lie on the line Δx = F_eff · 0.009/27 (= Δt²/m at Δt = 0.01, m = 0.3), but "
+              "between and beyond them its gain is not that slope. Measured displacement / (F_eff Δt²/m):", "",
+              _md_table(["F_eff"] + [f"{v:g}" for v in probe_f], [["gain / (Δt²/m)"] + [f"{g:.3f}" for g in gain]]),
+              "", "Near 0 it is 1.5× too steep, it saturates past 27, and at ±36 (where inputs are clipped) no "
+              "rule fires at all.", ""]
     # the paper's own Table 1: tiny effective forces, displacement = F_eff dt^2/m to 7 decimals
     paper_f_eff = np.array([-0.0002413, -0.0003859, -0.0005839, -0.0008430, -0.0011707,
                             -0.0015748, -0.0020640, -0.0026478, -0.0033359, -0.0041378])
-    rule_base = fz.built.controller
-    fuzzy_dx = rule_base.act(np.c_[paper_f_eff, np.zeros((10, 2))], dt)[:, 0]
-    steep = fuzzy_dx / paper_f_eff / slope
-    span = f"{steep.min():.4f}" if f"{steep.min():.4f}" == f"{steep.max():.4f}" else f"{steep.min():.4f}–{steep.max():.4f}"
-    summary.append(f"Table 1 of the paper obeys Eq. 10 (Δx = F_eff Δt²/m) exactly, but at its own tiny effective "
-                   f"forces the paper's rule base gives {span} × that: the table was not "
-                   "produced by the fuzzy system as specified (centroid).")
+    per_method = _table1_under_defuzzifiers(config, paper_f_eff, slope)
+    def fmt(v):
+        return "0" if abs(v) < 5e-5 else f"{v:.4f}"
+    shown = "; ".join(f"{name} ({method}): {fmt(lo)}" + ("" if fmt(lo) == fmt(hi) else f"–{fmt(hi)}")
+                      for name, method, lo, hi in per_method)
+    summary.append("Table 1 of the paper obeys Eq. 10 (Δx = F_eff Δt²/m) to every printed digit. At its own tiny "
+                   "effective forces the paper's rule base gives, as a multiple of that: " + shown +
+                   ". No defuzzifier shipped here reproduces the table, so it was not produced by the rule base "
+                   "as Tables 3-4 give it.")
     lines += [f"The paper's own Table 1 has tiny effective forces ({paper_f_eff[0]:.7f} … {paper_f_eff[-1]:.7f}) "
-              "and its displacements satisfy Eq. 10 to all printed digits. Fed those effective forces, "
-              f"`rules/paper.yaml` gives displacements {span} times F_eff Δt²/m: near 0 "
-              "only ZE and PS (or NS) fire, and the centroid of clipped triangles is steeper than the triangles' "
-              "peak-to-peak slope (the limit is (b²−a²)/(2a·9) / (Δt²/m) = 1.4985 with a = 0.003001, "
-              "b = 0.005999 from Table 4). So the paper's Table 1 shows Eq. 10, not its fuzzy system's output.", ""]
+              "and its displacements satisfy Eq. 10 to all printed digits. Fed those effective forces, the rule base "
+              "gives these multiples of F_eff Δt²/m: " + shown + ". With centroid, near 0 only ZE and PS (or NS) "
+              "fire and the centroid of the clipped triangles is steeper than the peak-to-peak slope (the limit is "
+              "(b²−a²)/(2a·9) / (Δt²/m) = 1.4985 with a = 0.003001, b = 0.005999 from Table 4). So the paper's "
+              "Table 1 shows Eq. 10, not what its rule base outputs (the paper does not name its defuzzifier).", ""]
     fe_all = np.abs(fz.probes["effective_force"][:, 0, :])
     sat = float(np.mean(fe_all > 27))
     lines += [f"Over the whole run, {100 * sat:.1f} % of the probe's effective-force components were beyond "
@@ -178,31 +186,46 @@ def reproduce(out_dir: Path, *, config=None, progress: bool = True, quick: bool 
     fig.tight_layout()
     _save(fig, out / "fig10_11_flag.png")
     a, b = runs[0.01], runs[0.03]
-    frozen = {d: frozen_components(r) for d, r in runs.items()}
-    nb = len(b.times)
-    by_step = np.linalg.norm(a.positions[:nb] - b.positions, axis=2).max()
-    fig, ax = plt.subplots(figsize=(8, 3.6))
+    hist = {d: _frozen_history(config, d, duration) for d in ((0.01, 0.03) if quick else (0.01, 0.02, 0.03, 0.05))}
+    t03, n03 = hist[0.03]
+    first = int(np.argmax(n03 > 0)) if (n03 > 0).any() else len(n03) - 1   # steps before any component freezes
+    early = np.linalg.norm(a.positions[:first + 1] - b.positions[:first + 1], axis=2).max()
+    travel = np.linalg.norm(a.positions[:first + 1] - a.positions[0], axis=2).max()
+    n_free = 3 * int((~a.built.model.pinned_mask(0.0)).sum())
+    fig, (ax, ax2) = plt.subplots(2, 1, figsize=(8, 6.4))
     ax.plot(a.times, a.probes["position"][:, 0, 0], label="Δt = 0.01 against time")
     ax.plot(b.times, b.probes["position"][:, 0, 0], label="Δt = 0.03 against time")
+    nb = len(b.times)
     ax.plot(a.times[:nb] * 3, a.probes["position"][:nb, 0, 0], "k:", label="Δt = 0.01, time stretched ×3")
+    ax.axvline(t03[first], color="0.6", ls="--", lw=1)
     ax.set_xlabel("time [s]")
     ax.set_ylabel(f"x of node {probe}")
     ax.legend(fontsize=8)
     ax.grid(alpha=0.3)
-    ax.set_title("The fuzzy step at Δt = 0.03 is the Δt = 0.01 motion played three times slower", fontsize=9)
+    ax.set_title("Fuzzy step, Δt = 0.03 against Δt = 0.01 (dashed: first frozen component at Δt = 0.03)", fontsize=9)
+    for d, (tt, nn) in hist.items():
+        ax2.plot(tt, 100 * nn / n_free, label=f"Δt = {d:g}")
+    ax2.set_xlabel("time [s]")
+    ax2.set_ylabel("frozen components [%]")
+    ax2.grid(alpha=0.3)
+    ax2.legend(fontsize=8)
+    ax2.set_title("Free node components where no rule fires (the step is no_fire = 0)", fontsize=9)
     fig.tight_layout()
-    _save(fig, out / "slow_motion.png")
+    _save(fig, out / "frozen.png")
+    frozen_at = {d: (int(nn[len(nn) // 10]), int(nn[len(nn) // 2]), int(nn[-1])) for d, (tt, nn) in hist.items()}
     lines += ["## Figs. 10-11: the flag at Δt = 0.01 and 0.03 (fuzzy step)", "", "![Figs. 10-11](fig10_11_flag.png)",
-              "", "![slow motion](slow_motion.png)", "",
-              "Why the fuzzy step survives Δt = 0.03: its rule base maps effective force to displacement with a "
-              "fixed slope, 0.009/27 = 0.01²/0.3, whatever Δt is, and the effective force is a sum of forces "
-              "(Eq. 9) that does not involve Δt. So a step moves the cloth about as a Δt = 0.01 step would, "
-              "and a step of 0.03 s of simulated time advances the motion by roughly 0.01 s of physical time: "
-              "the flag moves about three times too slowly. Not exactly: the damping force uses Δx/Δt and is "
-              "three times weaker at 0.03, and more components freeze (below). Measured: after the same "
-              f"number of steps ({nb - 1}), the Δt = 0.03 and Δt = 0.01 runs differ by at most {by_step:.3g} "
-              f"length units over all nodes ({frozen[0.01]} and {frozen[0.03]} components frozen at the end), "
-              "while against simulated time the Δt = 0.03 run lags, as the stretched curve shows.", ""]
+              "", "![slowed, then frozen](frozen.png)", "",
+              "Why the fuzzy step does not blow up at Δt = 0.03: the rule base maps effective force to displacement "
+              "with no Δt in it, and the effective force is a sum of forces (Eq. 9) with no Δt in it either. So "
+              "until components start to freeze, a step moves the cloth roughly as a Δt = 0.01 step would, and the "
+              f"motion runs roughly three times too slowly: over the first {first} steps at Δt = 0.03 (until the "
+              f"first component freezes, t = {t03[first]:.2f} s) the two runs, compared step for step, differ by at "
+              f"most {early:.3g} length units while nodes travel up to {travel:.3g}: close, not equal, because the "
+              "damping force uses Δx/Δt and is three times weaker at 0.03. After that, components freeze, and a frozen "
+              "component's effective force keeps growing, so it rarely moves again. Frozen components (of "
+              f"{n_free}) at 10 %, 50 % and 100 % of the run: "
+              + "; ".join(f"Δt = {d:g}: {x} / {y} / {z}" for d, (x, y, z) in frozen_at.items())
+              + ". So at large Δt the flag is not a slowed-down animation for long: much of it stops.", ""]
     lines += ["## What this model does not reproduce", "",
               "- The paper's remark that a point \"moves against its current direction\" when the force reaches "
               "the spring-force limit has no formula; nothing of it is modelled. In our reading, when the "
@@ -215,6 +238,20 @@ def reproduce(out_dir: Path, *, config=None, progress: bool = True, quick: bool 
     report = out / "paper.md"
     write_text(report, "\n".join(lines))
     return report
+
+
+def _table1_under_defuzzifiers(config, f_eff, slope):
+    """(file, method, min, max) of displacement / (f_eff dt^2/m) for each paper*.yaml rule file."""
+    from ..fuzzy.evaluator import Evaluator
+    from ..fuzzy.rulefile import load_rules
+    rules_dir = Path(config).resolve().parent.parent / "rules"
+    out = []
+    for f in sorted(rules_dir.glob("paper*.yaml")):
+        spec = load_rules(f)
+        ev = Evaluator(spec)
+        r = ev.evaluate({spec.input_names[0]: f_eff})[spec.output_names[0]] / f_eff / slope
+        out.append((f.name, spec.outputs[0].defuzzify, float(r.min()), float(r.max())))
+    return out
 
 
 def _no_controller(method):
@@ -259,6 +296,25 @@ class _Reference:
         return position_error(res.positions, self.solution.positions[idx])
 
 
+class _NoFire:
+    """Which node components of a fuzzy scene sit where no rule of its rule file fires."""
+
+    def __init__(self, scene):
+        from ..fuzzy.inference import Prepared
+        from ..fuzzy.rulefile import load_rules
+        spec = load_rules(scene.rules_path)
+        ctl = scene.data["stepper"]["controller"]
+        self.input = ctl.get("input", spec.input_names[0])
+        self.output = ctl.get("output", spec.output_names[0])
+        self.scale = float(ctl.get("input_scale", 1.0))
+        self.universe = spec.variable(self.input).universe
+        self.prep = Prepared(spec)
+
+    def count(self, model, state) -> int:
+        f = np.clip((state.f_eff * self.scale)[~model.pinned_mask(state.t)], *self.universe)
+        return int((~self.prep.fired(self.prep.activations({self.input: f}), self.output)).sum())
+
+
 def frozen_components(res) -> int | None:
     """Free node components where, at the end of a fuzzy run, no rule of the controller's rule
     file fires (its input clipped to the universe lies in a coverage gap). There the step is
@@ -266,16 +322,19 @@ def frozen_components(res) -> int | None:
     never move again. None for other steppers."""
     if res.scene.method != "fuzzy":
         return None
-    from ..fuzzy.inference import Prepared
-    from ..fuzzy.rulefile import load_rules
-    spec = load_rules(res.scene.rules_path)
-    ctl = res.scene.data["stepper"]["controller"]
-    name = ctl.get("input", spec.input_names[0])
-    out = ctl.get("output", spec.output_names[0])
-    f = res.final_state.f_eff * float(ctl.get("input_scale", 1.0))
-    f = np.clip(f[~res.built.model.pinned_mask(res.final_state.t)], *spec.variable(name).universe)
-    prep = Prepared(spec)
-    return int((~prep.fired(prep.activations({name: f}), out)).sum())
+    return _NoFire(res.scene).count(res.built.model, res.final_state)
+
+
+def _frozen_history(config, dt, duration):
+    """Frozen components after every step of a fuzzy run of the paper scene."""
+    scene = _scene(config, f"stepper.duration={duration}", f"stepper.dt={dt}", "probes.nodes=[]")
+    b = build(scene)
+    nf = _NoFire(scene)
+    state, counts = b.state, [0]
+    for _ in range(scene.steps):
+        state = b.stepper(b.model, state, dt)
+        counts.append(nf.count(b.model, state))
+    return np.arange(scene.steps + 1) * dt, np.array(counts)
 
 
 def _outcome(res, ref: _Reference) -> dict:
@@ -404,36 +463,48 @@ def _sweep_report(sw, out, dts, duration, base, summary: list) -> list:
     c2 = 0.03 in dts and stable("implicit_euler", 0.03) and stable("fuzzy", 0.03)
     big = [d for d in dts if d > 0.033 + 1e-12]
     c3 = bool(big) and all(not stable("fuzzy", d) for d in big)
+    n_free = 3 * int((~model.pinned_mask(0.0)).sum())
+    frac = {d: sw[("fuzzy", d)]["frozen"] / n_free for d in dts}
+    tenth = next((d for d in dts if frac[d] >= 0.10), None)
     first_bad = next((d for d in dts if not stable(PAPER_EXPLICIT, d)), None)
     lines += ["Verdicts (computed from the table):", "",
               f"- *Explicit Euler is unstable above Δt = 0.01*: {verdict(claim1)} for symplectic Euler (the paper's "
               f"reading); it first diverges at Δt = {first_bad if first_bad is not None else 'none of those tried'}. "
               f"Forward Euler {'diverges at every Δt tried, 0.005 included' if fe_all_unstable else 'is stable at some Δt tried'}.",
-              f"- *Implicit Euler and the fuzzy step run at Δt = 0.03*: {verdict(c2)} (both stay finite and within "
-              f"the strain limit). But the errors against the reference at 0.03 are "
+              f"- *Implicit Euler and the fuzzy step run at Δt = 0.03*: {verdict(c2)} in the sense that neither "
+              f"diverges. But {100 * frac.get(0.03, 0):.0f} % of the fuzzy step's free node components are frozen "
+              "at the end of its run (below), and the errors against the reference at 0.03 are "
               f"implicit {sw[('implicit_euler', 0.03)]['rms']:.2g} and fuzzy {sw[('fuzzy', 0.03)]['rms']:.2g}, "
               f"against {sw[('implicit_euler', 0.01)]['rms']:.2g} and {sw[('fuzzy', 0.01)]['rms']:.2g} at 0.01"
               if 0.03 in dts else "- (Δt = 0.03 not in the sweep)",
-              f"- *The fuzzy step breaks above Δt ≈ 0.033*: {verdict(c3)} in this model: at "
-              + ", ".join(f"Δt = {d:g} it {'ran' if stable('fuzzy', d) else 'diverged'}" for d in big)
-              + ". What does change with Δt is the error, which grows because the motion runs slower than real time "
-              "(below).", "",
+              f"- *The fuzzy step breaks above Δt ≈ 0.033 (the animation becomes unnatural or stops)*: not as a "
+              "threshold. It never diverges ("
+              + ", ".join(f"Δt = {d:g} {'ran' if stable('fuzzy', d) else 'diverged'}" for d in big)
+              + "), but the share of frozen components grows steadily with Δt, from "
+              f"{100 * frac[dts[0]]:.0f} % at Δt = {dts[0]:g} to {100 * frac[dts[-1]]:.0f} % at {dts[-1]:g}"
+              + (f" (10 % or more from Δt = {tenth:g})" if tenth is not None else "")
+              + ": the animation does stop, progressively, with no step at 0.033.", "",
               "Error at Δt = 0.01 and 0.03 (rms / max over all nodes and steps, length units):", "",
               _md_table(["stepper", "Δt = 0.01", "Δt = 0.03"],
                         [[m.replace("_", " ")] + [f"{sw[(m, d)]['rms']:.3g} / {sw[(m, d)]['max']:.3g}"
                                                   + ("" if sw[(m, d)]["stable"] else " (diverged)")
                                                   for d in (0.01, 0.03) if (m, d) in sw] for m in STEPPERS]), ""]
+    summary.append(f"At the paper's own Δt = 0.01 the fuzzy step's rms position error is "
+                   f"{sw[('fuzzy', 0.01)]['rms']:.3g} against {sw[(PAPER_EXPLICIT, 0.01)]['rms']:.3g} for symplectic "
+                   f"Euler ({sw[('fuzzy', 0.01)]['rms'] / sw[(PAPER_EXPLICIT, 0.01)]['rms']:.0f}× larger): its output "
+                   "saturates past |F_eff| = 27 and freezes at 36; designs that still fire at ±36 do far better "
+                   "(see the design table).")
     summary.append(f"Explicit Euler unstable above Δt = 0.01: {verdict(claim1).strip('*')} for symplectic Euler "
                    f"(stable up to {max([d for d in dts if stable(PAPER_EXPLICIT, d)], default=0):g}, first diverges at "
                    f"{first_bad}); forward Euler diverges at every Δt tried.")
     if 0.03 in dts:
-        summary.append(f"Implicit Euler and the fuzzy step run at Δt = 0.03: {verdict(c2).strip('*')}, but the fuzzy "
-                       f"step's rms error is {sw[('fuzzy', 0.03)]['rms']:.2g} against implicit Euler's "
-                       f"{sw[('implicit_euler', 0.03)]['rms']:.2g}, and {sw[('fuzzy', 0.03)]['frozen']} node components "
-                       "have frozen by the end (no rule fires); its motion runs about 3x too slowly.")
-    summary.append(f"The fuzzy step breaks above Δt ≈ 0.033: {verdict(c3).strip('*')}; it runs at every Δt tried "
-                   f"up to {max(dts):g}, because its step depends on Δt only through the damping term.")
-    n_free = 3 * int((~model.pinned_mask(0.0)).sum())
+        summary.append(f"Implicit Euler and the fuzzy step run at Δt = 0.03: {verdict(c2).strip('*')} in that neither "
+                       f"diverges, but the fuzzy step's rms error is {sw[('fuzzy', 0.03)]['rms']:.2g} against implicit "
+                       f"Euler's {sw[('implicit_euler', 0.03)]['rms']:.2g}, and {100 * frac[0.03]:.0f} % of its free "
+                       "node components are frozen (no rule fires) at the end.")
+    summary.append("The fuzzy step breaks above Δt ≈ 0.033: not as a threshold. It never diverges, but the share "
+                   f"of frozen components grows steadily with Δt ({100 * frac[dts[0]]:.0f} % at {dts[0]:g}, "
+                   f"{100 * frac[dts[-1]]:.0f} % at {dts[-1]:g}): the flag stops progressively.")
     lines += ["**Stable, but partly frozen.** The fuzzy step's output saturates at ±0.009 once the effective "
               "force passes ±27, and once it reaches ±36 (the input universe's end, where inputs are clipped) "
               "no rule of `rules/paper.yaml` fires and the step is `no_fire` = 0. The effective force is a running sum of the force "
@@ -441,5 +512,5 @@ def _sweep_report(sw, out, dts, duration, base, summary: list) -> list:
               "keeps adding up, and it stays frozen. Free node components where no rule fires at the end of each run "
               f"(of {n_free}): "
               + ", ".join(f"Δt = {d:g}: {sw[('fuzzy', d)]['frozen']}" for d in dts) + ". "
-              "Part of what looks like stability at large Δt is nodes that have stopped.", ""]
+              "Much of what looks like stability at large Δt is nodes that have stopped.", ""]
     return lines
