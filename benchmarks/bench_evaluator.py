@@ -132,7 +132,7 @@ def main(argv=None) -> int:
     print(f"targets (rules/{PAPER}): speed-up >= {SPEED_TARGET:g}x, deviation <= {DEVIATION_TARGET:g} of output range")
     print()
     head = (f"{'design':<20} {'method':<8} {'skfuzzy ms':>11} {'evaluator ms':>13} {'speed-up':>10} "
-            f"{'dev (864)':>10} {'dev (held-out)':>15} {'build s':>9}  verdict")
+            f"{'dev (864)':>10} {'dev (held-out)':>15} {'build s':>9}  vs the paper targets")
     print(head)
     print("-" * len(head))
     rows = []
@@ -143,7 +143,8 @@ def main(argv=None) -> int:
             build = f"{r['build_s']:.2f}" + (" (c)" if r["cached"] else "")
             print(f"{r['design']:<20} {r['method']:<8} {r['sk_ms']:>11.1f} {r['ev_ms']:>13.4f} {r['speed']:>9.0f}x "
                   f"{r['dev_here']:>10.2e} {r['dev_held']:>10.2e} ({r['held_points']}) {build:>9}  "
-                  f"{'PASS' if r['ok'] else 'FAIL'}", flush=True)
+                  f"{('PASS' if r['ok'] else 'FAIL') if r['design'] == PAPER else ('meets' if r['ok'] else 'misses')}",
+                  flush=True)
     finally:
         if tmp:
             shutil.rmtree(tmp, ignore_errors=True)
