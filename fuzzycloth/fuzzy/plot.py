@@ -56,7 +56,8 @@ def plot_system(spec: FuzzySystemSpec, evaluator: Evaluator, path: str | Path) -
             ax.set_xlabel(a.name)
             ax.set_ylabel(b.name)
             ax.set_zlabel(o.name)
-            ax.set_title(f"control surface -> {o.name}", fontsize=10)
+            held = ", ".join(f"{v.name} = {0.5 * sum(v.universe):g}" for v in spec.inputs[2:])
+            ax.set_title(f"control surface -> {o.name}" + (f" ({held})" if held else ""), fontsize=10)
         k += 1
     fig.suptitle(f"{spec.name}: {spec.source}", fontsize=11)
     fig.tight_layout()
