@@ -14,7 +14,7 @@ from importlib import resources
 import jsonschema
 import yaml
 
-from .errors import Problem, one_of, suggest
+from .errors import InputError, Problem, one_of, suggest
 from .yamlsource import Document, non_finite_problems
 
 _TYPE_NAMES = {
@@ -51,6 +51,23 @@ def _type_phrase(t) -> str:
     if isinstance(t, list):
         return " or ".join(_TYPE_NAMES.get(x, x) for x in t)
     return _TYPE_NAMES.get(t, t)
+
+
+# What each kind of file is, for the message when one is given where the other belongs.
+KINDS = {
+    "fuzzycloth/rules": "a rule file, not a scene config; a scene names it under stepper.controller.rules; "
+                        "inspect it with 'fuzzycloth rules show'",
+    "fuzzycloth/scene": "a scene config, not a rule file; run it with 'fuzzycloth run', or check it with "
+                        "'fuzzycloth check'",
+}
+
+
+def require_kind(doc: Document, expected: str) -> None:
+    """One clear message when a fuzzycloth file of the other kind is given, instead of a list
+    of schema errors about every key that does not belong."""
+    fmt = doc.data.get("format") if isinstance(doc.data, dict) else None
+    if fmt in KINDS and fmt != expected:
+        raise InputError(Problem(doc.at(("format",)), f"this is {KINDS[fmt]}"))
 
 
 def check_form(doc: Document, schema_name: str) -> list[Problem]:

@@ -10,7 +10,6 @@ starts from rest. The stepper is a pure function of (model, state, dt), like the
 """
 from __future__ import annotations
 
-import numpy as np
 
 from ..plant import ClothModel, ClothState
 from ..plant.forces import total_force

@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import InputError, Location, Problem, ProblemList, one_of, suggest
-from ..schema import check_form
+from ..schema import check_form, require_kind
 from ..yamlsource import Document, load_document
 from .expressions import KEYWORDS, ParseError, parse_condition, parse_consequents
 from .membership import SHAPES, family_terms
@@ -60,9 +60,7 @@ def check_rules(path: str | Path, text: str | None = None) -> RuleFileReport:
 
 
 def check_rules_document(doc: Document) -> RuleFileReport:
-    if isinstance(doc.data, dict) and doc.data.get("format") == "fuzzycloth/scene":
-        raise InputError(Problem(doc.at(("format",)), "this is a scene config, not a rule file; run it with "
-                                 "'fuzzycloth run', or check it with 'fuzzycloth check'"))
+    require_kind(doc, FORMAT)
     form = check_form(doc, "rules-1")
     if form:
         raise InputError(form)

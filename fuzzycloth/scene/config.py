@@ -14,7 +14,7 @@ from pathlib import Path
 import yaml
 
 from ..errors import InputError, Location, Problem, ProblemList, one_of
-from ..schema import check_form
+from ..schema import check_form, require_kind
 from ..yamlsource import Document, load_document, parse_value
 
 FORMAT = "fuzzycloth/scene"
@@ -103,9 +103,7 @@ def check_scene_document(doc: Document):
 
 
 def _check(doc: Document, overrides) -> Scene:
-    if doc.data.get("format") == "fuzzycloth/rules":
-        raise InputError(Problem(doc.at(("format",)), "this is a rule file, not a scene config; a scene names it "
-                                 "under stepper.controller.rules; inspect it with 'fuzzycloth rules show'"))
+    require_kind(doc, FORMAT)
     form = check_form(doc, "scene-1")
     if form:
         raise InputError(form)

@@ -462,10 +462,12 @@ def _sweep_report(sw, out, dts, duration, base, summary: list) -> list:
     fe_all_unstable = all(not stable("forward_euler", d) for d in dts)
     c2 = 0.03 in dts and stable("implicit_euler", 0.03) and stable("fuzzy", 0.03)
     big = [d for d in dts if d > 0.033 + 1e-12]
-    c3 = bool(big) and all(not stable("fuzzy", d) for d in big)
     n_free = 3 * int((~model.pinned_mask(0.0)).sum())
     frac = {d: sw[("fuzzy", d)]["frozen"] / n_free for d in dts}
     tenth = next((d for d in dts if frac[d] >= 0.10), None)
+    diverged = [d for d in dts if not stable("fuzzy", d)]
+    never_phrase = ("It diverges at no Δt tried" if not diverged
+                    else "It diverges at Δt = " + ", ".join(f"{d:g}" for d in diverged))
     first_bad = next((d for d in dts if not stable(PAPER_EXPLICIT, d)), None)
     lines += ["Verdicts (computed from the table):", "",
               f"- *Explicit Euler is unstable above Δt = 0.01*: {verdict(claim1)} for symplectic Euler (the paper's "
@@ -477,8 +479,8 @@ def _sweep_report(sw, out, dts, duration, base, summary: list) -> list:
               f"implicit {sw[('implicit_euler', 0.03)]['rms']:.2g} and fuzzy {sw[('fuzzy', 0.03)]['rms']:.2g}, "
               f"against {sw[('implicit_euler', 0.01)]['rms']:.2g} and {sw[('fuzzy', 0.01)]['rms']:.2g} at 0.01"
               if 0.03 in dts else "- (Δt = 0.03 not in the sweep)",
-              f"- *The fuzzy step breaks above Δt ≈ 0.033 (the animation becomes unnatural or stops)*: not as a "
-              "threshold. It never diverges ("
+              "- *The fuzzy step breaks above Δt ≈ 0.033 (the animation becomes unnatural or stops)*: not as a "
+              f"threshold. {never_phrase} ("
               + ", ".join(f"Δt = {d:g} {'ran' if stable('fuzzy', d) else 'diverged'}" for d in big)
               + "), but the share of frozen components grows steadily with Δt, from "
               f"{100 * frac[dts[0]]:.0f} % at Δt = {dts[0]:g} to {100 * frac[dts[-1]]:.0f} % at {dts[-1]:g}"
@@ -502,7 +504,7 @@ def _sweep_report(sw, out, dts, duration, base, summary: list) -> list:
                        f"diverges, but the fuzzy step's rms error is {sw[('fuzzy', 0.03)]['rms']:.2g} against implicit "
                        f"Euler's {sw[('implicit_euler', 0.03)]['rms']:.2g}, and {100 * frac[0.03]:.0f} % of its free "
                        "node components are frozen (no rule fires) at the end.")
-    summary.append("The fuzzy step breaks above Δt ≈ 0.033: not as a threshold. It never diverges, but the share "
+    summary.append(f"The fuzzy step breaks above Δt ≈ 0.033: not as a threshold. {never_phrase}, but the share "
                    f"of frozen components grows steadily with Δt ({100 * frac[dts[0]]:.0f} % at {dts[0]:g}, "
                    f"{100 * frac[dts[-1]]:.0f} % at {dts[-1]:g}): the flag stops progressively.")
     lines += ["**Stable, but partly frozen.** The fuzzy step's output saturates at ±0.009 once the effective "

@@ -7,9 +7,9 @@ import numpy as np
 import pytest
 
 import fuzzycloth.plant as P
-from fuzzycloth.plant import Drag, FamilySpec, Gravity, build_cloth, initial_state
+from fuzzycloth.plant import FamilySpec, Gravity, build_cloth, initial_state
 from fuzzycloth.plant import diagnostics as D
-from plant_helpers import SPRING_K, SPRING_M, SPRING_OMEGA, displaced_spring_state, single_spring
+from plant_helpers import SPRING_M, SPRING_OMEGA, displaced_spring_state, single_spring
 
 
 def test_energies_and_strain_of_a_single_spring():

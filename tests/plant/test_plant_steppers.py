@@ -34,7 +34,6 @@ from fuzzycloth.plant import (
 from fuzzycloth.plant import diagnostics as D
 from plant_helpers import (
     SPRING_AMP,
-    SPRING_L0,
     SPRING_M,
     SPRING_OMEGA,
     axial_displacement,
