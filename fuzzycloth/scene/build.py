@@ -20,6 +20,7 @@ class Built:
     controller: object | None
     description: str
     calibration: dict | None = None
+    rules: object | None = None        # the FuzzySystemSpec of a fuzzy controller, as loaded once
 
 
 def calibration(controller, scene: Scene, model: ClothModel, universe: tuple[float, float] | None) -> dict:
@@ -81,7 +82,7 @@ def _evaluator_class():
 
 
 def build_controller(scene: Scene, model: ClothModel):
-    """The controller of a fuzzy or linear scene (None otherwise)."""
+    """(controller, description, rule spec) of a fuzzy or linear scene; (None, "", None) otherwise."""
     from ..control import FunctionController, LinearController
     ctl = scene.data["stepper"].get("controller", {}) or {}
     method = scene.method
@@ -90,10 +91,11 @@ def build_controller(scene: Scene, model: ClothModel):
         gain = float(ctl.get("gain", scene.dt ** 2 / mass))
         inner = LinearController(gain)
         if ctl.get("input_scale", 1.0) == 1.0 and ctl.get("output_scale", 1.0) == 1.0:
-            return inner, f"linear controller, gain {gain:.6g}" + (" (dt^2/m)" if "gain" not in ctl else "")
+            return inner, f"linear controller, gain {gain:.6g}" + (" (dt^2/m)" if "gain" not in ctl else ""), None
         return (FunctionController(lambda o: inner.act(o, scene.dt), ctl.get("input_scale", 1.0),
                                    ctl.get("output_scale", 1.0), name="linear"),
-                f"linear controller, gain {gain:.6g}, scales {ctl.get('input_scale', 1.0)}/{ctl.get('output_scale', 1.0)}")
+                f"linear controller, gain {gain:.6g}, scales {ctl.get('input_scale', 1.0)}/{ctl.get('output_scale', 1.0)}",
+                None)
     if method == "fuzzy":
         Evaluator = _evaluator_class()
         from ..fuzzy.rulefile import load_rules
@@ -108,27 +110,19 @@ def build_controller(scene: Scene, model: ClothModel):
         controller = FunctionController(rule_base, float(ctl.get("input_scale", 1.0)),
                                         float(ctl.get("output_scale", 1.0)), name=f"fuzzy:{spec.name}")
         return controller, (f"fuzzy controller {scene.rules_path} ({spec.name}; evaluator {ev.method}, "
-                            f"max deviation from skfuzzy {ev.deviation.worst_rel:.2g} of range)")
-    return None, ""
+                            f"max deviation from skfuzzy {ev.deviation.worst_rel:.2g} of range)"), spec
+    return None, "", None
 
 
 def build(scene: Scene) -> Built:
     model = build_model(scene)
     state = initial_state(model)
-    controller, desc = build_controller(scene, model)
-    cal = None
-    if controller is not None:
-        universe = None
-        if scene.method == "fuzzy":
-            from ..fuzzy.rulefile import load_rules
-            spec = load_rules(scene.rules_path)
-            ctl = scene.data["stepper"].get("controller", {})
-            universe = spec.variable(ctl.get("input", spec.input_names[0])).universe
-        cal = calibration(controller, scene, model, universe)
-    if controller is not None:
-        from ..control import controlled_stepper
-        stepper = controlled_stepper(controller)
-    else:
-        stepper = STEPPERS[scene.method]
-        desc = scene.method.replace("_", " ")
-    return Built(model, state, stepper, controller, desc, cal)
+    controller, desc, spec = build_controller(scene, model)
+    if controller is None:
+        return Built(model, state, STEPPERS[scene.method], None, scene.method.replace("_", " "))
+    from ..control import controlled_stepper
+    universe = None
+    if spec is not None:
+        universe = spec.variable(scene.data["stepper"]["controller"].get("input", spec.input_names[0])).universe
+    return Built(model, state, controlled_stepper(controller), controller, desc,
+                 calibration(controller, scene, model, universe), spec)

@@ -299,10 +299,8 @@ class _Reference:
 class _NoFire:
     """Which node components of a fuzzy scene sit where no rule of its rule file fires."""
 
-    def __init__(self, scene):
+    def __init__(self, scene, spec):
         from ..fuzzy.inference import Prepared
-        from ..fuzzy.rulefile import load_rules
-        spec = load_rules(scene.rules_path)
         ctl = scene.data["stepper"]["controller"]
         self.input = ctl.get("input", spec.input_names[0])
         self.output = ctl.get("output", spec.output_names[0])
@@ -322,14 +320,14 @@ def frozen_components(res) -> int | None:
     never move again. None for other steppers."""
     if res.scene.method != "fuzzy":
         return None
-    return _NoFire(res.scene).count(res.built.model, res.final_state)
+    return _NoFire(res.scene, res.built.rules).count(res.built.model, res.final_state)
 
 
 def _frozen_history(config, dt, duration):
     """Frozen components after every step of a fuzzy run of the paper scene."""
     scene = _scene(config, f"stepper.duration={duration}", f"stepper.dt={dt}", "probes.nodes=[]")
     b = build(scene)
-    nf = _NoFire(scene)
+    nf = _NoFire(scene, b.rules)
     state, counts = b.state, [0]
     for _ in range(scene.steps):
         state = b.stepper(b.model, state, dt)

@@ -44,7 +44,6 @@ class RunResult:
     final_state: object
     peak_strain: float = 0.0               # largest |strain| seen, the failing step's included
     error: dict | None = None
-    reference_info: str | None = None
     files: list = field(default_factory=list)
 
 
@@ -156,7 +155,7 @@ def position_error(positions: np.ndarray, reference: np.ndarray) -> tuple[float,
 
 
 def measure_error(result: RunResult) -> None:
-    """Error of the recorded positions against the scene's reference solution (in metres)."""
+    """Error of the recorded positions against the scene's reference solution (in the config's length unit)."""
     ref = result.scene.data["reference"]
     if ref["method"] == "none" or len(result.times) < 2:
         return
@@ -169,7 +168,6 @@ def measure_error(result: RunResult) -> None:
     result.error = {"reference": f"scipy solve_ivp {ref['method']} rtol={rtol:g} atol={atol:g} "
                                  f"({sol.nfev} evaluations), compared at {len(pick)} times, all nodes",
                     "rms_position": rms, "max_position": worst}
-    result.reference_info = result.error["reference"]
 
 
 def _versions() -> dict:
