@@ -1,36 +1,85 @@
 """Turn a validated Scene into plant objects: the model, the initial state, the stepper.
 
 Only what the scene declares is built: spring families, force terms, the Jacobian-using
-stepper, the fuzzy evaluator (and with it skfuzzy).
+stepper, the fuzzy evaluator (and with it skfuzzy). Everything is read from the Scene's
+typed fields.
 """
 from __future__ import annotations
 
 from dataclasses import dataclass
 
+import numpy as np
+
 from ..plant import (STEPPERS, ClothModel, ClothState, Drag, FamilySpec, Gravity, Pin, Wind, build_cloth,
                      initial_state)
-from .config import Scene
+from .config import Scene, initial_grid_positions
 
 
 @dataclass(frozen=True)
 class Built:
     model: ClothModel
-    state: ClothState
+    state: ClothState                  # the scene's initial state (its `initial` section applied)
     stepper: object
     controller: object | None
     description: str
     calibration: dict | None = None
     rules: object | None = None        # the FuzzySystemSpec of a fuzzy controller, as loaded once
+    watch: "Watch | None" = None       # fuzzy scenes: where the rule base does not apply
+
+
+class Watch:
+    """Where a fuzzy controller's rule base stops describing the step, per component.
+
+    `classify(obs)` takes the effective force (N, 3) (the controller's observation) and
+    returns three boolean (N, 3) arrays:
+
+    * `clipped`: the rule input (obs * input_scale) lies outside the input universe; the
+      evaluator clips it to the universe's end;
+    * `no_fire`: no rule fires at the (clipped) rule input, so the output is the rule file's
+      `no_fire` value (the component does not move with `no_fire: 0`);
+    * `beyond_operating`: the rule input lies outside the operating range, between the
+      peaks (centres) of the outermost input terms, where the output saturates (+-27 for
+      rules/paper.yaml).
+    """
+
+    def __init__(self, spec, input_name: str, output_name: str, input_scale: float = 1.0):
+        from ..fuzzy.inference import Prepared
+        from ..fuzzy.membership import SHAPES
+        self.input = input_name
+        self.output = output_name
+        self.input_scale = float(input_scale)
+        var = spec.variable(input_name)
+        self.universe = (float(var.universe[0]), float(var.universe[1]))
+        centres = [float(SHAPES[t.shape].centre(t.params)) for t in var.terms]
+        self.operating_range = (min(centres), max(centres))
+        self._prep = Prepared(spec)
+
+    def rule_input(self, obs: np.ndarray) -> np.ndarray:
+        return np.asarray(obs, dtype=float) * self.input_scale
+
+    def classify(self, obs: np.ndarray) -> dict:
+        x = self.rule_input(obs)
+        lo, hi = self.universe
+        olo, ohi = self.operating_range
+        with np.errstate(invalid="ignore"):
+            clipped = (x < lo) | (x > hi)
+            beyond = (x < olo) | (x > ohi)
+        xc = np.clip(x, lo, hi)
+        fired = self._prep.fired(self._prep.activations({self.input: xc}), self.output)
+        no_fire = ~np.asarray(fired, dtype=bool).reshape(x.shape)
+        return {"no_fire": no_fire, "clipped": clipped, "beyond_operating": beyond}
+
+    def __repr__(self) -> str:
+        return (f"Watch({self.input} -> {self.output}, universe {self.universe}, operating range "
+                f"{self.operating_range}, input_scale {self.input_scale:g})")
 
 
 def calibration(controller, scene: Scene, model: ClothModel, universe: tuple[float, float] | None) -> dict:
     """The controller's gain (displacement per unit effective force, least squares over the middle
     half of its input range) against dt^2/m, the gain with which the step is symplectic Euler.
     A ratio r far from 1 makes the cloth move r times too fast (or slow) for this dt and mass."""
-    import numpy as np
     half = 0.5 * (max(abs(universe[0]), abs(universe[1])) if universe else 1.0)
-    scale = float(scene.data["stepper"].get("controller", {}).get("input_scale", 1.0))
-    f = np.linspace(-half, half, 201) / scale
+    f = np.linspace(-half, half, 201) / scene.controller.input_scale
     f = f[f != 0]
     dx = controller.act(np.c_[f, np.zeros((len(f), 2))], scene.dt)[:, 0]
     gain = float(np.dot(f, dx) / np.dot(f, f))
@@ -40,24 +89,32 @@ def calibration(controller, scene: Scene, model: ClothModel, universe: tuple[flo
 
 
 def build_model(scene: Scene) -> ClothModel:
-    c = scene.data["cloth"]
-    rows, cols = c["grid"]
-    families = {name: FamilySpec(float(f["stiffness"]), float(f.get("damping", 0.0)))
-                for name, f in scene.data["springs"].items()}
+    """The static model: the rest shape is the unstretched grid (rest lengths from it)."""
+    c = scene.cloth
+    families = {name: FamilySpec(f.stiffness, f.damping) for name, f in scene.springs.families().items()}
     forces = []
-    f = scene.data.get("forces", {})
-    if "gravity" in f:
-        forces.append(Gravity(tuple(f["gravity"])))
-    if f.get("damping"):
-        forces.append(Drag(float(f["damping"])))
-    if "wind" in f:
-        gust = f["wind"].get("gust", {})
-        forces.append(Wind(tuple(f["wind"]["force"]), float(gust.get("amplitude", 0.0)),
-                           float(gust.get("frequency", 0.0))))
-    pins = [Pin(i * cols + j, release) for (i, j), release in scene.pins]
-    return build_cloth(rows, cols, float(c["spacing"]), float(c["mass"]), families,
-                       origin=tuple(c.get("origin", (0, 0, 0))), axis_i=tuple(c.get("axis_i", (0, -1, 0))),
-                       axis_j=tuple(c.get("axis_j", (1, 0, 0))), pins=pins, forces=forces)
+    fs = scene.forces
+    if fs.gravity is not None:
+        forces.append(Gravity(fs.gravity))
+    if fs.damping:
+        forces.append(Drag(fs.damping))
+    if fs.wind is not None:
+        gust = fs.wind.gust
+        forces.append(Wind(fs.wind.force, gust.amplitude if gust else 0.0, gust.frequency if gust else 0.0))
+    pins = [Pin(c.node_id(pin.node), pin.release_at) for pin in scene.pins]
+    return build_cloth(c.rows, c.cols, c.spacing, c.mass, families, origin=c.origin, axis_i=c.axis_i,
+                       axis_j=c.axis_j, pins=pins, forces=forces)
+
+
+def build_state(scene: Scene, model: ClothModel) -> ClothState:
+    """The initial state the scene declares (`initial`): stretched and displaced positions, the
+    initial velocity on free nodes, f_eff = m v / dt (what a step would have left behind)."""
+    ini = scene.initial
+    if ini.at_rest:
+        return initial_state(model, scene.dt)
+    x = np.array(initial_grid_positions(ini, scene.cloth, scene.pins), dtype=float)
+    v = np.broadcast_to(np.asarray(ini.velocity, dtype=float), x.shape)
+    return initial_state(model, scene.dt, x=x, v=v)
 
 
 def _evaluator_class():
@@ -84,45 +141,43 @@ def _evaluator_class():
 def build_controller(scene: Scene, model: ClothModel):
     """(controller, description, rule spec) of a fuzzy or linear scene; (None, "", None) otherwise."""
     from ..control import FunctionController, LinearController
-    ctl = scene.data["stepper"].get("controller", {}) or {}
+    ctl = scene.controller
     method = scene.method
     if method == "linear":
         mass = float(model.mass[0])
-        gain = float(ctl.get("gain", scene.dt ** 2 / mass))
+        gain = ctl.gain if ctl.gain is not None else scene.dt ** 2 / mass
         inner = LinearController(gain)
-        if ctl.get("input_scale", 1.0) == 1.0 and ctl.get("output_scale", 1.0) == 1.0:
-            return inner, f"linear controller, gain {gain:.6g}" + (" (dt^2/m)" if "gain" not in ctl else ""), None
-        return (FunctionController(lambda o: inner.act(o, scene.dt), ctl.get("input_scale", 1.0),
-                                   ctl.get("output_scale", 1.0), name="linear"),
-                f"linear controller, gain {gain:.6g}, scales {ctl.get('input_scale', 1.0)}/{ctl.get('output_scale', 1.0)}",
-                None)
+        if ctl.input_scale == 1.0 and ctl.output_scale == 1.0:
+            return inner, f"linear controller, gain {gain:.6g}" + (" (dt^2/m)" if ctl.gain is None else ""), None
+        return (FunctionController(lambda o: inner.act(o, scene.dt), ctl.input_scale, ctl.output_scale,
+                                   name="linear"),
+                f"linear controller, gain {gain:.6g}, scales {ctl.input_scale:g}/{ctl.output_scale:g}", None)
     if method == "fuzzy":
         Evaluator = _evaluator_class()
         from ..fuzzy.rulefile import load_rules
-        spec = load_rules(scene.rules_path)
+        spec = load_rules(ctl.rules)
         ev = Evaluator(spec)
-        inp = ctl.get("input", spec.input_names[0])
-        out = ctl.get("output", spec.output_names[0])
 
-        def rule_base(x, _ev=ev, _inp=inp, _out=out):
+        def rule_base(x, _ev=ev, _inp=ctl.input, _out=ctl.output):
             return _ev.evaluate({_inp: x})[_out]
 
-        controller = FunctionController(rule_base, float(ctl.get("input_scale", 1.0)),
-                                        float(ctl.get("output_scale", 1.0)), name=f"fuzzy:{spec.name}")
-        return controller, (f"fuzzy controller {scene.rules_path} ({spec.name}; evaluator {ev.method}, "
+        controller = FunctionController(rule_base, ctl.input_scale, ctl.output_scale, name=f"fuzzy:{spec.name}")
+        return controller, (f"fuzzy controller {ctl.rules} ({spec.name}; evaluator {ev.method}, "
                             f"max deviation from skfuzzy {ev.deviation.worst_rel:.2g} of range)"), spec
     return None, "", None
 
 
 def build(scene: Scene) -> Built:
     model = build_model(scene)
-    state = initial_state(model)
+    state = build_state(scene, model)
     controller, desc, spec = build_controller(scene, model)
     if controller is None:
         return Built(model, state, STEPPERS[scene.method], None, scene.method.replace("_", " "))
     from ..control import controlled_stepper
-    universe = None
+    universe, watch = None, None
     if spec is not None:
-        universe = spec.variable(scene.data["stepper"]["controller"].get("input", spec.input_names[0])).universe
+        ctl = scene.controller
+        universe = spec.variable(ctl.input).universe
+        watch = Watch(spec, ctl.input, ctl.output, ctl.input_scale)
     return Built(model, state, controlled_stepper(controller), controller, desc,
-                 calibration(controller, scene, model, universe), spec)
+                 calibration(controller, scene, model, universe), spec, watch)

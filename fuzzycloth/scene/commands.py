@@ -1,13 +1,15 @@
 """`fuzzycloth run` and `fuzzycloth paper`."""
 from __future__ import annotations
 
-
+import sys
 from pathlib import Path
 
 
 def cmd_run(args) -> int:
     from .config import load_scene
     scene = load_scene(args.config, args.set or [])  # validate before importing the numerics
+    for note in scene.notes:  # what the scene ignores, and why (branch scene)
+        print(note, file=sys.stderr)
     from .run import format_summary, run_scene
     out = Path(args.output) if args.output else Path("runs") / scene.name
     s = run_scene(scene, out, progress=not args.quiet, animate=args.animate)

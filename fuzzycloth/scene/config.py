@@ -1,15 +1,28 @@
 """Scene configs: load, apply `--set` overrides, check the form (schema), then the meaning.
 
+After validation a scene is a typed, immutable `Scene` (nested frozen dataclasses, tuples
+not lists), as a rule file is a `FuzzySystemSpec`. `Scene.as_dict()` is its canonical plain
+data (defaults filled, the rule file's path absolute, plus `rules_sha256`), `Scene.data` the
+same as a cached read-only view for older callers, and `Scene.physics_key()` the hash of
+exactly what fixes the exact ODE solution.
+
+Paths: a rule file named inside a config is relative to that config; one given on the
+command line (`--set stepper.controller.rules=...`) is relative to the current folder.
+A problem in a value set with `--set` is located at that option, not at the file's line.
+
 Nothing here imports skfuzzy: a fuzzy controller's rule file is validated (and skfuzzy
 imported) only when the scene declares `method: fuzzy`.
 """
 from __future__ import annotations
 
-import copy
 import hashlib
+import json
 import math
+import os
 from dataclasses import dataclass, field
+from functools import cached_property
 from pathlib import Path
+from typing import NamedTuple
 
 import yaml
 
@@ -20,37 +33,265 @@ from ..yamlsource import Document, load_document, parse_value
 FORMAT = "fuzzycloth/scene"
 CORNERS = ("top_left", "top_right", "bottom_left", "bottom_right")
 DEFAULT_QUANTITIES = ("position", "displacement")
+DEFAULT_MAX_STRAIN = 10.0       # 1000 %: far past anything a cloth survives
+DEFAULT_RTOL, DEFAULT_ATOL = 1e-10, 1e-12
+MAX_STEPS = 10_000_000
+CONTROLLED = ("fuzzy", "linear")           # the methods that take stepper.controller
+FUZZY_ONLY = ("rules", "input", "output")  # controller keys only the fuzzy controller reads
+LINEAR_ONLY = ("gain",)                    # ... only the linear one reads
+
+Vec3 = tuple  # (float, float, float)
+Index = tuple  # (int, int): grid index (i, j)
+
+
+# ---------------------------------------------------------------------------
+# the typed scene
+# ---------------------------------------------------------------------------
+
+@dataclass(frozen=True)
+class Cloth:
+    grid: Index                          # (rows, cols): nodes along i and along j
+    spacing: float
+    mass: float                          # of each node
+    origin: Vec3 = (0.0, 0.0, 0.0)       # rest position of node (0, 0)
+    axis_i: Vec3 = (0.0, -1.0, 0.0)
+    axis_j: Vec3 = (1.0, 0.0, 0.0)
+
+    @property
+    def rows(self) -> int:
+        return self.grid[0]
+
+    @property
+    def cols(self) -> int:
+        return self.grid[1]
+
+    def node_id(self, node: Index) -> int:
+        """Flat node number of grid index (i, j)."""
+        return int(node[0]) * self.cols + int(node[1])
+
+
+@dataclass(frozen=True)
+class SpringFamily:
+    stiffness: float
+    damping: float = 0.0
+
+
+@dataclass(frozen=True)
+class Springs:
+    structural: SpringFamily | None = None
+    shear: SpringFamily | None = None
+    bend: SpringFamily | None = None
+
+    def families(self) -> dict:
+        """{name: SpringFamily} of the declared families only."""
+        return {n: f for n in ("structural", "shear", "bend") if (f := getattr(self, n)) is not None}
+
+
+@dataclass(frozen=True)
+class Gust:
+    amplitude: float
+    frequency: float
+
+
+@dataclass(frozen=True)
+class WindForce:
+    force: Vec3
+    gust: Gust | None = None
+
+
+@dataclass(frozen=True)
+class Forces:
+    gravity: Vec3 | None = None
+    damping: float = 0.0                 # C_d of F = -C_d v (0: no drag term)
+    wind: WindForce | None = None
+
+
+class PinSpec(NamedTuple):
+    """A pinned node. A tuple ((i, j), release_at), so old code that unpacks
+    `for (i, j), release in scene.pins` keeps working."""
+    node: Index
+    release_at: float = math.inf         # inf: held for the whole run
+
+
+@dataclass(frozen=True)
+class Displacement:
+    node: Index
+    by: Vec3
+
+
+@dataclass(frozen=True)
+class Initial:
+    """Where the run starts. Positions: the rest grid stretched by `stretch` (s_i along
+    axis_i, s_j along axis_j) about the centroid of the nodes pinned at t = 0 (the centre
+    of the grid when none is), then each `displace` entry added to its node. Rest lengths
+    stay those of the unstretched grid, so the springs start stretched by s - 1. Velocity:
+    `velocity` on every node that is free at t = 0 (pinned nodes start, and stay, at rest,
+    held where the initial shape puts them)."""
+    stretch: tuple = (1.0, 1.0)          # (s_i, s_j)
+    velocity: Vec3 = (0.0, 0.0, 0.0)
+    displace: tuple = ()                 # of Displacement
+
+    @property
+    def at_rest(self) -> bool:
+        return self.stretch == (1.0, 1.0) and self.velocity == (0.0, 0.0, 0.0) and not self.displace
+
+
+@dataclass(frozen=True)
+class Controller:
+    """stepper.controller of a fuzzy or linear scene, resolved."""
+    rules: str | None = None             # fuzzy: absolute path of the rule file
+    rules_sha256: str | None = None      # fuzzy: sha256 of the rule file's bytes
+    input: str | None = None             # fuzzy: the rule file's input variable used
+    output: str | None = None            # fuzzy: its output variable used
+    input_scale: float = 1.0             # observation x this -> rule input
+    output_scale: float = 1.0            # rule output x this -> displacement
+    gain: float | None = None            # linear: None = dt^2/m
+
+
+@dataclass(frozen=True)
+class Stepper:
+    method: str
+    dt: float
+    steps: int
+    max_strain: float = DEFAULT_MAX_STRAIN
+    controller: Controller | None = None  # set for methods 'fuzzy' and 'linear' only
+    duration: float | None = None        # as declared (steps is what is run)
+
+    @property
+    def end_time(self) -> float:
+        return self.steps * self.dt
+
+
+@dataclass(frozen=True)
+class Probes:
+    nodes: tuple = ()                    # of Index
+    quantities: tuple = DEFAULT_QUANTITIES
+
+
+@dataclass(frozen=True)
+class Reference:
+    method: str = "none"
+    rtol: float = DEFAULT_RTOL
+    atol: float = DEFAULT_ATOL
+
+
+@dataclass(frozen=True)
+class Outputs:
+    plots: tuple = ()
+    cloth_times: tuple = ()
+    animate: bool = False
+    record_every: int = 1
+
+
+def _plain(value):
+    """Dataclasses and tuples as JSON-able dicts and lists; None-valued entries left out."""
+    if hasattr(value, "__dataclass_fields__"):
+        return {k: _plain(v) for k, v in ((f, getattr(value, f)) for f in value.__dataclass_fields__)
+                if v is not None}
+    if isinstance(value, PinSpec):
+        d = {"node": list(value.node)}
+        if math.isfinite(value.release_at):
+            d["release_at"] = value.release_at
+        return d
+    if isinstance(value, (tuple, list)):
+        return [_plain(v) for v in value]
+    return value
 
 
 @dataclass(frozen=True)
 class Scene:
-    """A validated scene. `data` is the config as plain data (after overrides, with defaults)."""
+    """A validated scene: typed, immutable. Build it with `load_scene`."""
     path: str
     name: str
-    data: dict
-    steps: int
-    dt: float
-    pins: tuple                # ((node_index (i, j), release_time), ...)
-    rules_path: str | None     # resolved rule file for method: fuzzy
-    sha256: str
-    overrides: tuple = field(default=())
+    cloth: Cloth
+    springs: Springs
+    forces: Forces
+    pins: tuple                          # of PinSpec ((i, j), release_at)
+    initial: Initial
+    stepper: Stepper
+    probes: Probes
+    reference: Reference
+    outputs: Outputs
+    description: str = ""
+    sha256: str = ""                     # of the config's text and the overrides
+    overrides: tuple = ()                # the --set options, as given
+    notes: tuple = field(default=(), compare=False)  # warning Problems: what was ignored and why
+
+    # -- compatibility ------------------------------------------------------
+    @property
+    def steps(self) -> int:
+        return self.stepper.steps
+
+    @property
+    def dt(self) -> float:
+        return self.stepper.dt
 
     @property
     def method(self) -> str:
-        return self.data["stepper"]["method"]
+        return self.stepper.method
+
+    @property
+    def controller(self) -> Controller | None:
+        return self.stepper.controller
+
+    @property
+    def rules_path(self) -> str | None:
+        """Absolute path of the rule file of a fuzzy scene, else None."""
+        c = self.stepper.controller
+        return c.rules if c is not None else None
+
+    @cached_property
+    def data(self) -> dict:
+        """`as_dict()`, computed once: for reading only (do not modify it)."""
+        return self.as_dict()
 
     def get(self, dotted: str, default=None):
         node = self.data
         for k in dotted.split("."):
-            if not isinstance(node, dict) or k not in node:
+            if isinstance(node, list) and k.isdigit() and int(k) < len(node):
+                node = node[int(k)]
+            elif isinstance(node, dict) and k in node:
+                node = node[k]
+            else:
                 return default
-            node = node[k]
         return node
 
+    # -- canonical forms ----------------------------------------------------
+    def as_dict(self) -> dict:
+        """Canonical resolved plain data (a fresh copy): every section with its defaults,
+        the rule file's path absolute, and `rules_sha256` (None without a rule file)."""
+        d = {"format": FORMAT, "version": 1, "name": self.name}
+        if self.description:
+            d["description"] = self.description
+        for section in ("cloth", "springs", "forces", "pins", "initial", "stepper", "probes", "reference",
+                        "outputs"):
+            d[section] = _plain(getattr(self, section))
+        d["stepper"].pop("duration", None)   # steps is what is run
+        if d["stepper"].get("controller"):
+            d["stepper"]["controller"].pop("rules_sha256", None)   # given once, at the top
+        d["rules_sha256"] = self.controller.rules_sha256 if self.controller is not None else None
+        return d
+
+    def physics_key(self) -> str:
+        """sha256 hex of the canonical JSON of exactly what fixes the exact ODE solution:
+        cloth, springs, forces, pins, initial and the end time steps*dt (not the method, dt,
+        controller, probes, reference or outputs)."""
+        d = self.as_dict()
+        key = {k: d[k] for k in ("cloth", "springs", "forces", "initial")}
+        key["pins"] = sorted(d["pins"], key=lambda p: p["node"])
+        key["end_time"] = float(f"{self.stepper.end_time:.12g}")
+        text = json.dumps(key, sort_keys=True, separators=(",", ":"), allow_nan=False)
+        return hashlib.sha256(text.encode()).hexdigest()
+
+
+# ---------------------------------------------------------------------------
+# loading
+# ---------------------------------------------------------------------------
 
 def apply_overrides(doc: Document, overrides: list[str]) -> None:
     """`--set a.b.c=value`: value is read as a YAML scalar or flow list ([1, 0, 0]);
-    `--set a.b.c=null` removes the entry."""
+    `--set a.b.c=null` removes the entry. Each value set is located at its option
+    (`doc.origins`), so the meaning checks point there."""
     for item in overrides:
         loc = Location(f"--set {item}")
         key, sep, text = item.partition("=")
@@ -85,6 +326,8 @@ def apply_overrides(doc: Document, overrides: list[str]) -> None:
             else:
                 node[k] = value
                 doc.origins[path] = loc
+                for old in [p for p in doc.origins if len(p) > len(path) and p[:len(path)] == path]:
+                    del doc.origins[old]   # a value set whole replaces what earlier options set inside it
 
 
 def load_scene(path: str | Path, overrides: list[str] = (), text: str | None = None) -> Scene:
@@ -98,8 +341,36 @@ def load_scene(path: str | Path, overrides: list[str] = (), text: str | None = N
 def check_scene_document(doc: Document):
     """For `fuzzycloth check`: (summary line, warnings)."""
     scene = _check(doc, ())
-    return (f"scene: {scene.data['cloth']['grid'][0]}x{scene.data['cloth']['grid'][1]} nodes, "
-            f"{scene.method}, dt {scene.dt:g}, {scene.steps} steps"), []
+    return (f"scene: {scene.cloth.rows}x{scene.cloth.cols} nodes, "
+            f"{scene.method}, dt {scene.dt:g}, {scene.steps} steps"), list(scene.notes)
+
+
+# ---------------------------------------------------------------------------
+# stage two: the meaning
+# ---------------------------------------------------------------------------
+
+def _override(doc: Document, keypath) -> Location | None:
+    """The --set option that gave the value at keypath (or a mapping holding it), if any."""
+    keypath = tuple(keypath)
+    for n in range(len(keypath), 0, -1):
+        if keypath[:n] in doc.origins:
+            return doc.origins[keypath[:n]]
+    return None
+
+
+def _at(doc: Document, keypath, key: bool = False) -> Location:
+    """Location of a value for a check on the whole of it: the --set option that set it, or
+    set something inside it (`--set probes.nodes.0.1=9`), else its place in the file."""
+    keypath = tuple(keypath)
+    loc = _override(doc, keypath)
+    if loc is not None:
+        return loc
+    inside = [o for p, o in doc.origins.items() if len(p) > len(keypath) and p[:len(keypath)] == keypath]
+    return inside[-1] if inside else doc.at(keypath, key)
+
+
+def _vec(v) -> tuple:
+    return tuple(float(x) for x in v)
 
 
 def _check(doc: Document, overrides) -> Scene:
@@ -108,39 +379,50 @@ def _check(doc: Document, overrides) -> Scene:
     if form:
         raise InputError(form)
     p = ProblemList()
+    notes = ProblemList()
     d = doc.data
-    rows, cols = d["cloth"]["grid"]
-    st = d["stepper"]
-    dt = float(st["dt"])
-    if "duration" in st and "steps" in st:
-        p.error(doc.at(("stepper", "steps"), key=True), "give either stepper.duration or stepper.steps, not both")
-    elif "duration" not in st and "steps" not in st:
-        p.error(doc.at(("stepper",), key=True), "give stepper.duration (seconds) or stepper.steps")
-    steps = int(st["steps"]) if "steps" in st else max(1, int(round(st.get("duration", dt) / dt)))
-    if steps > 10_000_000:
-        p.error(doc.at(("stepper",)), f"{steps} steps is more than the 10000000 allowed")
+    c = d["cloth"]
+    rows, cols = c["grid"]
+    grid_set = _override(doc, ("cloth", "grid"))
 
-    def in_grid(idx, keypath, what):
+    def in_grid(idx, keypath, what) -> bool:
         i, j = idx
-        if not (0 <= i < rows and 0 <= j < cols):
-            p.error(doc.at(keypath), f"{what} [{i}, {j}] is outside the {rows} x {cols} grid "
-                    f"(i in 0..{rows - 1}, j in 0..{cols - 1})")
-            return False
-        return True
+        if 0 <= i < rows and 0 <= j < cols:
+            return True
+        where, extra = _at(doc, keypath), ""
+        if grid_set is not None and _override(doc, keypath) is None:
+            # the file's node is fine; the grid the command line asked for is not
+            where, extra = grid_set, f" ({what} given at {doc.at(keypath)})"
+        p.error(where, f"{what} [{i}, {j}] is outside the {rows} x {cols} grid "
+                f"(i in 0..{rows - 1}, j in 0..{cols - 1}){extra}")
+        return False
 
-    # orientation
+    # -- cloth ----------------------------------------------------------------
     zero_axis = False
     for name in ("axis_i", "axis_j"):
-        a = d["cloth"].get(name)
+        a = c.get(name)
         if a is not None and math.hypot(*a) == 0:
-            p.error(doc.at(("cloth", name)), f"cloth.{name} must be a non-zero direction")
+            p.error(_at(doc, ("cloth", name)), f"cloth.{name} must be a non-zero direction")
             zero_axis = True
-    ai, aj = d["cloth"].get("axis_i", [0, -1, 0]), d["cloth"].get("axis_j", [1, 0, 0])
+    ai, aj = c.get("axis_i", [0, -1, 0]), c.get("axis_j", [1, 0, 0])
     cross = (ai[1] * aj[2] - ai[2] * aj[1], ai[2] * aj[0] - ai[0] * aj[2], ai[0] * aj[1] - ai[1] * aj[0])
     if not zero_axis and math.hypot(*cross) < 1e-12 * max(1e-300, math.hypot(*ai) * math.hypot(*aj)):
-        p.error(doc.at(("cloth", "axis_j")), "cloth.axis_i and cloth.axis_j must not be parallel")
+        p.error(_at(doc, ("cloth", "axis_j")), "cloth.axis_i and cloth.axis_j must not be parallel")
+    cloth = Cloth(grid=(int(rows), int(cols)), spacing=float(c["spacing"]), mass=float(c["mass"]),
+                  origin=_vec(c.get("origin", (0, 0, 0))), axis_i=_vec(ai), axis_j=_vec(aj))
 
-    # pins
+    springs = Springs(**{name: SpringFamily(float(f["stiffness"]), float(f.get("damping", 0.0)))
+                         for name, f in d["springs"].items()})
+    f = d.get("forces", {})
+    wind = None
+    if "wind" in f:
+        g = f["wind"].get("gust")
+        wind = WindForce(_vec(f["wind"]["force"]),
+                         Gust(float(g["amplitude"]), float(g["frequency"])) if g is not None else None)
+    forces = Forces(gravity=_vec(f["gravity"]) if "gravity" in f else None,
+                    damping=float(f.get("damping", 0.0)), wind=wind)
+
+    # -- pins -----------------------------------------------------------------
     pins = []
     seen = {}
     corner_index = {"top_left": (0, 0), "top_right": (0, cols - 1),
@@ -148,88 +430,224 @@ def _check(doc: Document, overrides) -> Scene:
     for k, pin in enumerate(d.get("pins", [])):
         kp = ("pins", k)
         if ("node" in pin) == ("corner" in pin):
-            p.error(doc.at(kp), "a pin names either 'node: [i, j]' or 'corner: NAME' "
+            p.error(_at(doc, kp), "a pin names either 'node: [i, j]' or 'corner: NAME' "
                     f"({one_of(CORNERS)}), exactly one of them")
             continue
         idx = tuple(pin["node"]) if "node" in pin else corner_index[pin["corner"]]
         if "node" in pin and not in_grid(idx, kp + ("node",), "pinned node"):
             continue
         if idx in seen:
-            p.error(doc.at(kp), f"node {list(idx)} is pinned twice (also pins[{seen[idx]}])")
+            p.error(_at(doc, kp), f"node {list(idx)} is pinned twice (also pins[{seen[idx]}])")
             continue
         seen[idx] = k
-        pins.append((idx, float(pin.get("release_at", math.inf))))
+        pins.append(PinSpec((int(idx[0]), int(idx[1])), float(pin.get("release_at", math.inf))))
+    probe_nodes = []
     for k, node in enumerate(d.get("probes", {}).get("nodes", [])):
-        in_grid(tuple(node), ("probes", "nodes", k), "probe node")
+        if in_grid(tuple(node), ("probes", "nodes", k), "probe node"):
+            probe_nodes.append((int(node[0]), int(node[1])))
 
-    # controller
-    method = st["method"]
-    ctl = st.get("controller")
-    rules_path = None
-    if method in ("fuzzy", "linear"):
-        if method == "fuzzy":
-            if not ctl or "rules" not in ctl:
-                p.error(doc.at(("stepper", "method")), "method 'fuzzy' needs stepper.controller.rules: "
-                        "the rule file that maps effective force to displacement")
-            else:
-                for k in ("gain",):
-                    if k in ctl:
-                        p.error(doc.at(("stepper", "controller", k), key=True),
-                                f"'{k}' belongs to the linear controller; the fuzzy one takes rules, input, "
-                                "output, input_scale, output_scale")
-                rules_path = str((Path(doc.path).parent / ctl["rules"]))
-                if not Path(rules_path).is_file():
-                    p.error(doc.at(("stepper", "controller", "rules")),
-                            f"rule file '{ctl['rules']}' not found (looked for {rules_path}; the path is relative "
-                            "to this config)")
-                    rules_path = None
+    initial = _initial(doc, p, d.get("initial", {}), in_grid, cloth, pins)
+
+    # -- stepper: length ------------------------------------------------------
+    st = d["stepper"]
+    dt = float(st["dt"])
+    length_ok = True
+    if "duration" in st and "steps" in st:
+        by_cli = {k: _override(doc, ("stepper", k)) for k in ("duration", "steps")}
+        if (by_cli["duration"] is None) != (by_cli["steps"] is None):
+            given = "duration" if by_cli["duration"] is not None else "steps"
+            other = "steps" if given == "duration" else "duration"
+            notes.warning(doc.at(("stepper", other), key=True),
+                          f"stepper.{other} ignored: {by_cli[given]} gives the length of the run")
+            st = {k: v for k, v in st.items() if k != other}
         else:
-            for k in ("rules", "input", "output"):
-                if ctl and k in ctl:
-                    p.error(doc.at(("stepper", "controller", k), key=True),
-                            f"'{k}' belongs to the fuzzy controller; the linear one takes gain "
-                            "(default dt^2/m), input_scale, output_scale")
-    elif ctl is not None:
-        p.error(doc.at(("stepper", "controller"), key=True),
-                f"stepper.controller applies to methods 'fuzzy' and 'linear', not '{method}'; remove it "
-                "(from the command line: --set stepper.controller=null)")
+            p.error(doc.at(("stepper", "steps"), key=True), "give either stepper.duration or stepper.steps, not both "
+                    "(from the command line, remove one with --set stepper.steps=null)")
+            length_ok = False
+    elif "duration" not in st and "steps" not in st:
+        p.error(doc.at(("stepper",), key=True), "give stepper.duration (seconds) or stepper.steps")
+        length_ok = False
+    length_key = ("stepper", "steps" if "steps" in st else "duration")
+    steps = int(st["steps"]) if "steps" in st else max(1, int(round(st.get("duration", dt) / dt)))
+    if length_ok and steps > MAX_STEPS:
+        p.error(_at(doc, length_key), f"{steps} steps is more than the {MAX_STEPS} allowed; shorten the run "
+                "or take a larger dt")
 
-    length_ok = ("duration" in st) != ("steps" in st)
-    for k, t in enumerate(d.get("outputs", {}).get("cloth_times", []) if length_ok else []):
+    # -- stepper: controller ----------------------------------------------------
+    method = st["method"]
+    method_set = _override(doc, ("stepper", "method"))
+    by = f" (set by {method_set})" if method_set is not None else ""
+    ctl = st.get("controller")
+    ctl_kp = ("stepper", "controller")
+    controller = None
+    if method not in CONTROLLED:
+        if ctl is not None:
+            notes.warning(_at(doc, ctl_kp, key=True),
+                          f"stepper.controller ignored: method '{method}'{by} takes no controller "
+                          "(only 'fuzzy' and 'linear' do); remove the section to silence this note")
+    else:
+        ctl = ctl or {}
+        foreign = LINEAR_ONLY if method == "fuzzy" else FUZZY_ONLY
+        ignored = [k for k in foreign if k in ctl]
+        if ignored:
+            uses = ("rules, input, output, input_scale, output_scale" if method == "fuzzy"
+                    else "gain (default dt^2/m), input_scale, output_scale")
+            keys = ", ".join(f"stepper.controller.{k}" for k in ignored)
+            notes.warning(_at(doc, ctl_kp + (ignored[0],), key=True),
+                          f"{keys} ignored: the {method} controller{by} takes {uses}")
+        scales = dict(input_scale=float(ctl.get("input_scale", 1.0)),
+                      output_scale=float(ctl.get("output_scale", 1.0)))
+        if method == "linear":
+            controller = Controller(gain=float(ctl["gain"]) if "gain" in ctl else None, **scales)
+        elif "rules" not in ctl:
+            p.error(_at(doc, ("stepper", "method")),
+                    f"method 'fuzzy' needs stepper.controller.rules: the rule file that maps effective force "
+                    "to displacement (e.g. --set stepper.controller.rules=rules/paper.yaml, relative to the "
+                    "current folder)")
+        else:
+            rules_set = _override(doc, ctl_kp + ("rules",))
+            base = Path.cwd() if rules_set is not None else Path(doc.path).parent
+            rules_path = os.path.abspath(base / ctl["rules"])
+            if not Path(rules_path).is_file():
+                rel = "the current folder (a path given with --set)" if rules_set is not None else "this config"
+                p.error(_at(doc, ctl_kp + ("rules",)),
+                        f"rule file '{ctl['rules']}' not found (looked for {rules_path}; the path is relative to "
+                        f"{rel})")
+            else:
+                controller = Controller(rules=rules_path, input=ctl.get("input"), output=ctl.get("output"),
+                                        **scales)
+
+    # -- outputs --------------------------------------------------------------
+    out = d.get("outputs", {})
+    length_set = _override(doc, length_key) or _override(doc, ("stepper", "dt"))
+    for k, t in enumerate(out.get("cloth_times", []) if length_ok else []):
         if t > steps * dt + 1e-12:
-            p.error(doc.at(("outputs", "cloth_times", k)), f"cloth time {t:g} is after the end of the run "
-                    f"({steps * dt:g} s)")
+            kp = ("outputs", "cloth_times", k)
+            if length_set is not None and _override(doc, kp) is None:
+                p.error(length_set, f"the run now ends at {steps * dt:g} s, before the cloth time {t:g} given at "
+                        f"{doc.at(kp)}; also give --set outputs.cloth_times=[...] (or =[])")
+            else:
+                p.error(_at(doc, kp), f"cloth time {t:g} is after the end of the run ({steps * dt:g} s)")
     p.raise_if_errors()
-    if rules_path is not None:
-        _check_controller_rules(doc, p, rules_path, ctl)
-    data = copy.deepcopy(d)
-    data.setdefault("forces", {})
-    data.setdefault("probes", {"nodes": [], "quantities": list(DEFAULT_QUANTITIES)})
-    data["probes"].setdefault("nodes", [])
-    data["probes"].setdefault("quantities", list(DEFAULT_QUANTITIES))
-    data.setdefault("reference", {"method": "none"})
-    data.setdefault("outputs", {})
-    data["outputs"].setdefault("plots", [])
-    data["outputs"].setdefault("cloth_times", [])
+
+    if controller is not None and controller.rules is not None:
+        controller = _check_controller_rules(doc, p, controller)
+    ref = d.get("reference", {"method": "none"})
+    probes = d.get("probes", {})
     sha = hashlib.sha256(doc.text.encode() + repr(overrides).encode()).hexdigest()
-    return Scene(path=doc.path, name=d.get("name", Path(doc.path).stem), data=data, steps=steps, dt=dt,
-                 pins=tuple(pins), rules_path=rules_path, sha256=sha, overrides=overrides)
+    return Scene(
+        path=doc.path, name=d.get("name", Path(doc.path).stem), description=d.get("description", ""),
+        cloth=cloth, springs=springs, forces=forces, pins=tuple(pins), initial=initial,
+        stepper=Stepper(method=method, dt=dt, steps=steps,
+                        max_strain=float(st.get("max_strain", DEFAULT_MAX_STRAIN)), controller=controller,
+                        duration=float(st["duration"]) if "duration" in st else None),
+        probes=Probes(nodes=tuple(probe_nodes), quantities=tuple(probes.get("quantities", DEFAULT_QUANTITIES))),
+        reference=Reference(ref["method"], float(ref.get("rtol", DEFAULT_RTOL)), float(ref.get("atol", DEFAULT_ATOL))),
+        outputs=Outputs(plots=tuple(out.get("plots", ())), cloth_times=tuple(float(t) for t in out.get("cloth_times", ())),
+                        animate=bool(out.get("animate", False)), record_every=int(out.get("record_every", 1))),
+        sha256=sha, overrides=tuple(overrides), notes=tuple(notes.problems))
 
 
-def _check_controller_rules(doc: Document, p: ProblemList, rules_path: str, ctl: dict) -> None:
+def _initial(doc: Document, p: ProblemList, ini: dict, in_grid, cloth: Cloth, pins) -> Initial:
+    """The `initial` section (its form is already checked)."""
+    s = ini.get("stretch", 1.0)
+    stretch = (float(s), float(s)) if isinstance(s, (int, float)) else (float(s[0]), float(s[1]))
+    displace = []
+    seen = {}
+    for k, item in enumerate(ini.get("displace", [])):
+        kp = ("initial", "displace", k)
+        node = tuple(item["node"])
+        if not in_grid(node, kp + ("node",), "displaced node"):
+            continue
+        if node in seen:
+            p.error(_at(doc, kp), f"node {list(node)} is displaced twice (also initial.displace[{seen[node]}]); "
+                    "give one entry per node with the whole displacement")
+            continue
+        seen[node] = k
+        displace.append(Displacement((int(node[0]), int(node[1])), _vec(item["by"])))
+    initial = Initial(stretch=stretch, velocity=_vec(ini.get("velocity", (0, 0, 0))), displace=tuple(displace))
+    if displace and not p.errors:
+        _check_no_coincident_neighbours(doc, p, initial, cloth, pins)
+    return initial
+
+
+def initial_grid_positions(initial: Initial, cloth: Cloth, pins) -> list:
+    """Start positions [(x, y, z)] of every node (plain Python: the config check uses it too).
+    See `Initial` for the meaning; the centre of the stretch is the centroid, in grid
+    coordinates, of the nodes pinned at t = 0, or the centre of the grid."""
+    rows, cols = cloth.grid
+    held = [pin.node for pin in pins if pin.release_at > 0]
+    if held:
+        ci = sum(n[0] for n in held) / len(held)
+        cj = sum(n[1] for n in held) / len(held)
+    else:
+        ci, cj = (rows - 1) / 2, (cols - 1) / 2
+    ai, aj = (_unit(cloth.axis_i), _unit(cloth.axis_j))
+    si, sj = initial.stretch
+    h = cloth.spacing
+    out = []
+    for i in range(rows):
+        gi = ci + si * (i - ci) if si != 1.0 else float(i)
+        for j in range(cols):
+            gj = cj + sj * (j - cj) if sj != 1.0 else float(j)
+            out.append(tuple(cloth.origin[a] + h * (gi * ai[a] + gj * aj[a]) for a in range(3)))
+    for dsp in initial.displace:
+        n = cloth.node_id(dsp.node)
+        out[n] = tuple(out[n][a] + dsp.by[a] for a in range(3))
+    return out
+
+
+def _unit(v) -> tuple:
+    n = math.sqrt(sum(x * x for x in v))
+    return tuple(x / n for x in v)
+
+
+def _check_no_coincident_neighbours(doc, p, initial, cloth, pins) -> None:
+    """A displaced node must not land on a node it may share a spring with (within two grid
+    steps): the spring would have no direction."""
+    x = initial_grid_positions(initial, cloth, pins)
+    rows, cols = cloth.grid
+    for k, dsp in enumerate(initial.displace):
+        i, j = dsp.node
+        a = x[cloth.node_id(dsp.node)]
+        for di in range(-2, 3):
+            for dj in range(-2, 3):
+                ni, nj = i + di, j + dj
+                if (di or dj) and 0 <= ni < rows and 0 <= nj < cols:
+                    b = x[cloth.node_id((ni, nj))]
+                    if math.dist(a, b) <= 1e-12 * cloth.spacing:
+                        p.error(_at(doc, ("initial", "displace", k, "by")),
+                                f"this displacement puts node [{i}, {j}] on node [{ni}, {nj}]; nodes joined by a "
+                                "spring must not start at the same place")
+                        return
+
+
+def _check_controller_rules(doc: Document, p: ProblemList, ctl: Controller) -> Controller:
+    """Load the rule file (its own problems carry its path:line:col), check the input and output
+    named, and return the controller with both names and the file's sha256 filled in."""
+    from dataclasses import replace
+
     from ..fuzzy.rulefile import load_rules  # imported only for scenes with a fuzzy controller
-    spec = load_rules(rules_path)           # its own problems carry the rule file's path:line:col
+    spec = load_rules(ctl.rules)
+    rules_path = ctl.rules
+    chosen = {}
     for key, names, kind in (("input", spec.input_names, "inputs"), ("output", spec.output_names, "outputs")):
-        if key in ctl:
-            if ctl[key] not in names:
-                p.error(doc.at(("stepper", "controller", key)),
-                        f"rule file {rules_path} has no {key} '{ctl[key]}'; its {kind}: {one_of(names)}")
+        given = getattr(ctl, key)
+        if given is not None:
+            if given not in names:
+                p.error(_at(doc, ("stepper", "controller", key)),
+                        f"rule file {rules_path} has no {key} '{given}'; its {kind}: {one_of(names)}")
+            chosen[key] = given
         elif len(names) != 1:
-            p.error(doc.at(("stepper", "controller"), key=True),
+            p.error(_at(doc, ("stepper", "controller"), key=True),
                     f"rule file {rules_path} has {len(names)} {kind}; say which one the controller uses "
                     f"with controller.{key} ({one_of(names)})")
+        else:
+            chosen[key] = names[0]
     if len(spec.input_names) > 1:
-        p.error(doc.at(("stepper", "controller", "rules")),
+        p.error(_at(doc, ("stepper", "controller", "rules")),
                 f"the cloth controller feeds one observation (the effective force); rule file {rules_path} "
                 f"has {len(spec.input_names)} inputs")
     p.raise_if_errors()
+    sha = hashlib.sha256(Path(rules_path).read_bytes()).hexdigest()
+    return replace(ctl, rules_sha256=sha, **chosen)

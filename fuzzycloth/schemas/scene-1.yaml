@@ -61,6 +61,36 @@ properties:
         node: {$ref: "#/$defs/index"}
         corner: {enum: [top_left, top_right, bottom_left, bottom_right]}
         release_at: {type: number, minimum: 0}
+  initial:
+    type: object
+    additionalProperties: false
+    description: >-
+      where the run starts (default: at rest in the rest shape). Positions: the rest grid
+      stretched by 'stretch' about the centroid of the nodes pinned at t = 0 (the centre of
+      the grid when none is), then each 'displace' entry added to its node; rest lengths stay
+      those of the unstretched grid, so the springs start stretched by stretch - 1. Velocity:
+      'velocity' on every node free at t = 0. Pinned nodes start at rest and are held where
+      this initial shape puts them.
+    properties:
+      stretch:
+        type: [number, array]
+        exclusiveMinimum: 0
+        items: {type: number, exclusiveMinimum: 0}
+        minItems: 2
+        maxItems: 2
+        description: "s (both axes) or [s_i, s_j]: factor on the rest spacing along axis_i and axis_j; 2 = twice the rest length"
+      velocity:
+        $ref: "#/$defs/vec3"
+        description: "[vx, vy, vz] of every free node at t = 0"
+      displace:
+        type: array
+        items:
+          type: object
+          additionalProperties: false
+          required: [node, by]
+          properties:
+            node: {$ref: "#/$defs/index"}
+            by: {$ref: "#/$defs/vec3"}
   stepper:
     type: object
     additionalProperties: false
@@ -75,7 +105,7 @@ properties:
         type: object
         additionalProperties: false
         properties:
-          rules: {type: string, description: "path of a rule file, relative to this config"}
+          rules: {type: string, description: "path of a rule file, relative to this config (given with --set: relative to the current folder)"}
           input: {type: string}
           output: {type: string}
           input_scale: {type: number, exclusiveMinimum: 0, description: "observation x this -> rule input"}

@@ -49,6 +49,27 @@ def corpus_results(tmp_path_factory):
     return {(name, cmd): (rel, out, proc) for (name, cmd, rel, out, _), proc in zip(jobs, done)}
 
 
+NOTED = sorted((HERE / "noted_configs").glob("*.yaml"))
+
+
+@pytest.mark.parametrize("path", NOTED, ids=lambda p: p.stem)
+def test_ignored_controller_keys_are_noted_not_refused(path, tmp_path):
+    """A controller section (or key) the method does not use is ignored with one located
+    note on stderr, from `check` and from `run` alike; the scene is valid."""
+    lines = path.read_text(encoding="utf-8").splitlines()
+    assert lines[0].startswith("# note: ") and lines[1].startswith("# at: "), path
+    expect = lines[0][len("# note: "):]
+    line, col = (int(n) for n in lines[1][len("# at: "):].split(":"))
+    rel = path.relative_to(ROOT)
+    for args in (("check", rel), ("run", rel, "-o", tmp_path / "out", "--quiet")):
+        proc = _cli(*args)
+        assert proc.returncode == 0, proc.stderr
+        messages = proc.stderr.strip().splitlines()
+        assert messages == [m for m in messages if m.startswith(f"{rel}:{line}:{col}: warning: ")], messages
+        assert len(messages) == 1 and expect in messages[0], messages
+    assert (tmp_path / "out" / "summary.json").is_file()
+
+
 def test_corpus_is_big_enough():
     assert len(CORPUS) >= 18
 

@@ -1,5 +1,5 @@
 # expect: 100000000 steps is more than the 10000000 allowed
-# at: 12:3
+# at: 14:13
 format: fuzzycloth/scene
 version: 1
 cloth:

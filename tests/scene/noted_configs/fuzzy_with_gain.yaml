@@ -1,4 +1,4 @@
-# expect: 'gain' belongs to the linear controller
+# note: stepper.controller.gain ignored: the fuzzy controller takes rules
 # at: 17:5
 format: fuzzycloth/scene
 version: 1

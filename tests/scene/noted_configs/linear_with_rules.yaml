@@ -1,4 +1,4 @@
-# expect: 'rules' belongs to the fuzzy controller
+# note: stepper.controller.rules ignored: the linear controller takes gain (default dt^2/m)
 # at: 15:16
 format: fuzzycloth/scene
 version: 1

@@ -1,4 +1,4 @@
-# expect: stepper.controller applies to methods 'fuzzy' and 'linear', not 'forward_euler'
+# note: stepper.controller ignored: method 'forward_euler' takes no controller
 # at: 15:3
 format: fuzzycloth/scene
 version: 1
