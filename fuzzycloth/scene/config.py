@@ -384,17 +384,17 @@ def _check(doc: Document, overrides) -> Scene:
     c = d["cloth"]
     rows, cols = c["grid"]
     grid_set = _override(doc, ("cloth", "grid"))
+    left_out = []   # nodes named in the file that a grid set with --set does not have
 
     def in_grid(idx, keypath, what) -> bool:
         i, j = idx
         if 0 <= i < rows and 0 <= j < cols:
             return True
-        where, extra = _at(doc, keypath), ""
         if grid_set is not None and _override(doc, keypath) is None:
-            # the file's node is fine; the grid the command line asked for is not
-            where, extra = grid_set, f" ({what} given at {doc.at(keypath)})"
-        p.error(where, f"{what} [{i}, {j}] is outside the {rows} x {cols} grid "
-                f"(i in 0..{rows - 1}, j in 0..{cols - 1}){extra}")
+            left_out.append(f"{what} [{i}, {j}] (at {doc.at(keypath)})")
+            return False
+        p.error(_at(doc, keypath), f"{what} [{i}, {j}] is outside the {rows} x {cols} grid "
+                f"(i in 0..{rows - 1}, j in 0..{cols - 1})")
         return False
 
     # -- cloth ----------------------------------------------------------------
@@ -447,6 +447,9 @@ def _check(doc: Document, overrides) -> Scene:
             probe_nodes.append((int(node[0]), int(node[1])))
 
     initial = _initial(doc, p, d.get("initial", {}), in_grid, cloth, pins)
+    if left_out:
+        p.error(grid_set, f"the {rows} x {cols} grid (i in 0..{rows - 1}, j in 0..{cols - 1}) has no "
+                + ", no ".join(left_out) + "; set those too (e.g. --set probes.nodes=[[0, 0]]) or choose a larger grid")
 
     # -- stepper: length ------------------------------------------------------
     st = d["stepper"]
@@ -470,7 +473,7 @@ def _check(doc: Document, overrides) -> Scene:
     length_key = ("stepper", "steps" if "steps" in st else "duration")
     steps = int(st["steps"]) if "steps" in st else max(1, int(round(st.get("duration", dt) / dt)))
     if length_ok and steps > MAX_STEPS:
-        p.error(_at(doc, length_key), f"{steps} steps is more than the {MAX_STEPS} allowed; shorten the run "
+        p.error(_override(doc, ("stepper", "dt")) or _at(doc, length_key), f"{steps} steps is more than the {MAX_STEPS} allowed; shorten the run "
                 "or take a larger dt")
 
     # -- stepper: controller ----------------------------------------------------
@@ -520,14 +523,19 @@ def _check(doc: Document, overrides) -> Scene:
     # -- outputs --------------------------------------------------------------
     out = d.get("outputs", {})
     length_set = _override(doc, length_key) or _override(doc, ("stepper", "dt"))
+    cloth_times, dropped = [], []
     for k, t in enumerate(out.get("cloth_times", []) if length_ok else []):
-        if t > steps * dt + 1e-12:
-            kp = ("outputs", "cloth_times", k)
-            if length_set is not None and _override(doc, kp) is None:
-                p.error(length_set, f"the run now ends at {steps * dt:g} s, before the cloth time {t:g} given at "
-                        f"{doc.at(kp)}; also give --set outputs.cloth_times=[...] (or =[])")
-            else:
-                p.error(_at(doc, kp), f"cloth time {t:g} is after the end of the run ({steps * dt:g} s)")
+        kp = ("outputs", "cloth_times", k)
+        if t <= steps * dt + 1e-12:
+            cloth_times.append(float(t))
+        elif length_set is not None and _override(doc, kp) is None:
+            dropped.append(f"{t:g}")   # the command line shortened the run the file's pictures were chosen for
+        else:
+            p.error(_at(doc, kp), f"cloth time {t:g} is after the end of the run ({steps * dt:g} s)")
+    if dropped:
+        notes.warning(doc.at(("outputs", "cloth_times")),
+                      f"cloth time(s) {', '.join(dropped)} s ignored: after the end of the run ({steps * dt:g} s, "
+                      f"set by {length_set})")
     p.raise_if_errors()
 
     if controller is not None and controller.rules is not None:
@@ -543,7 +551,7 @@ def _check(doc: Document, overrides) -> Scene:
                         duration=float(st["duration"]) if "duration" in st else None),
         probes=Probes(nodes=tuple(probe_nodes), quantities=tuple(probes.get("quantities", DEFAULT_QUANTITIES))),
         reference=Reference(ref["method"], float(ref.get("rtol", DEFAULT_RTOL)), float(ref.get("atol", DEFAULT_ATOL))),
-        outputs=Outputs(plots=tuple(out.get("plots", ())), cloth_times=tuple(float(t) for t in out.get("cloth_times", ())),
+        outputs=Outputs(plots=tuple(out.get("plots", ())), cloth_times=tuple(cloth_times),
                         animate=bool(out.get("animate", False)), record_every=int(out.get("record_every", 1))),
         sha256=sha, overrides=tuple(overrides), notes=tuple(notes.problems))
 

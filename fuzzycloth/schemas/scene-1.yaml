@@ -54,6 +54,7 @@ properties:
               frequency: {type: number, minimum: 0}
   pins:
     type: array
+    description: "nodes held fixed, where the initial shape puts them (see initial), until release_at (default: the whole run)"
     items:
       type: object
       additionalProperties: false

@@ -1,0 +1,16 @@
+# expect: unknown key 'velocty' (did you mean 'velocity'?)
+# at: 16:3
+format: fuzzycloth/scene
+version: 1
+cloth:
+  grid: [4, 3]
+  spacing: 0.1
+  mass: 0.3
+springs:
+  structural: {stiffness: 180}
+stepper:
+  method: symplectic_euler
+  dt: 0.01
+  steps: 10
+initial:
+  velocty: [10, 0, 0]
