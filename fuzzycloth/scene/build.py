@@ -12,7 +12,7 @@ import numpy as np
 
 from ..plant import (STEPPERS, ClothModel, ClothState, Drag, FamilySpec, Gravity, Pin, Wind, build_cloth,
                      initial_state)
-from .config import Scene, initial_grid_positions
+from .config import Scene, initial_positions
 
 
 @dataclass(frozen=True)
@@ -112,7 +112,7 @@ def build_state(scene: Scene, model: ClothModel) -> ClothState:
     ini = scene.initial
     if ini.at_rest:
         return initial_state(model, scene.dt)
-    x = np.array(initial_grid_positions(ini, scene.cloth, scene.pins), dtype=float)
+    x = initial_positions(ini, scene.cloth, scene.pins, model.rest_positions)
     v = np.broadcast_to(np.asarray(ini.velocity, dtype=float), x.shape)
     return initial_state(model, scene.dt, x=x, v=v)
 

@@ -279,6 +279,7 @@ class Scene:
         d = self.as_dict()
         key = {k: d[k] for k in ("cloth", "springs", "forces", "initial")}
         key["pins"] = sorted(d["pins"], key=lambda p: p["node"])
+        key["initial"]["displace"] = sorted(key["initial"]["displace"], key=lambda e: e["node"])
         key["end_time"] = float(f"{self.stepper.end_time:.12g}")
         text = json.dumps(key, sort_keys=True, separators=(",", ":"), allow_nan=False)
         return hashlib.sha256(text.encode()).hexdigest()
@@ -367,6 +368,10 @@ def _at(doc: Document, keypath, key: bool = False) -> Location:
         return loc
     inside = [o for p, o in doc.origins.items() if len(p) > len(keypath) and p[:len(keypath)] == keypath]
     return inside[-1] if inside else doc.at(keypath, key)
+
+
+def _num(stretch) -> str:
+    return f"{stretch[0]:g}" if stretch[0] == stretch[1] else f"[{stretch[0]:g}, {stretch[1]:g}]"
 
 
 def _vec(v) -> tuple:
@@ -476,6 +481,14 @@ def _check(doc: Document, overrides) -> Scene:
         p.error(_override(doc, ("stepper", "dt")) or _at(doc, length_key), f"{steps} steps is more than the {MAX_STEPS} allowed; shorten the run "
                 "or take a larger dt")
 
+    max_strain = float(st.get("max_strain", DEFAULT_MAX_STRAIN))
+    start = max(abs(v - 1.0) for v in initial.stretch)
+    if start >= max_strain:
+        p.error(_override(doc, ("stepper", "max_strain")) or _at(doc, ("initial", "stretch")),
+                f"initial.stretch {_num(initial.stretch)} starts the springs at strain {start:g}, at or past "
+                f"stepper.max_strain {max_strain:g} (where a run counts as diverged); raise stepper.max_strain "
+                "or stretch less")
+
     # -- stepper: controller ----------------------------------------------------
     method = st["method"]
     method_set = _override(doc, ("stepper", "method"))
@@ -547,7 +560,7 @@ def _check(doc: Document, overrides) -> Scene:
         path=doc.path, name=d.get("name", Path(doc.path).stem), description=d.get("description", ""),
         cloth=cloth, springs=springs, forces=forces, pins=tuple(pins), initial=initial,
         stepper=Stepper(method=method, dt=dt, steps=steps,
-                        max_strain=float(st.get("max_strain", DEFAULT_MAX_STRAIN)), controller=controller,
+                        max_strain=max_strain, controller=controller,
                         duration=float(st["duration"]) if "duration" in st else None),
         probes=Probes(nodes=tuple(probe_nodes), quantities=tuple(probes.get("quantities", DEFAULT_QUANTITIES))),
         reference=Reference(ref["method"], float(ref.get("rtol", DEFAULT_RTOL)), float(ref.get("atol", DEFAULT_ATOL))),
@@ -579,41 +592,36 @@ def _initial(doc: Document, p: ProblemList, ini: dict, in_grid, cloth: Cloth, pi
     return initial
 
 
-def initial_grid_positions(initial: Initial, cloth: Cloth, pins) -> list:
-    """Start positions [(x, y, z)] of every node (plain Python: the config check uses it too).
-    See `Initial` for the meaning; the centre of the stretch is the centroid, in grid
-    coordinates, of the nodes pinned at t = 0, or the centre of the grid."""
+def initial_positions(initial: Initial, cloth: Cloth, pins, rest=None):
+    """(N, 3) start positions of every node. See `Initial` for the meaning; the centre of the
+    stretch is the centroid, in grid coordinates, of the nodes pinned at t = 0 (pins with
+    release_at > 0), or the centre of the grid when none is. `rest`: the model's rest
+    positions (default: computed here as `build_cloth` does); with stretch 1 they are kept
+    bit for bit."""
+    import numpy as np
     rows, cols = cloth.grid
-    held = [pin.node for pin in pins if pin.release_at > 0]
-    if held:
-        ci = sum(n[0] for n in held) / len(held)
-        cj = sum(n[1] for n in held) / len(held)
-    else:
-        ci, cj = (rows - 1) / 2, (cols - 1) / 2
-    ai, aj = (_unit(cloth.axis_i), _unit(cloth.axis_j))
+    ii, jj = np.divmod(np.arange(rows * cols), cols)
+    ai = np.asarray(cloth.axis_i, dtype=float)
+    aj = np.asarray(cloth.axis_j, dtype=float)
+    ai, aj = ai / np.linalg.norm(ai), aj / np.linalg.norm(aj)
+    if rest is None:
+        rest = np.asarray(cloth.origin, dtype=float) + cloth.spacing * (ii[:, None] * ai + jj[:, None] * aj)
+    x = np.array(rest, dtype=float)
     si, sj = initial.stretch
-    h = cloth.spacing
-    out = []
-    for i in range(rows):
-        gi = ci + si * (i - ci) if si != 1.0 else float(i)
-        for j in range(cols):
-            gj = cj + sj * (j - cj) if sj != 1.0 else float(j)
-            out.append(tuple(cloth.origin[a] + h * (gi * ai[a] + gj * aj[a]) for a in range(3)))
+    if (si, sj) != (1.0, 1.0):
+        held = [pin.node for pin in pins if pin.release_at > 0]
+        ci, cj = (np.mean([n[0] for n in held]), np.mean([n[1] for n in held])) if held else \
+            ((rows - 1) / 2, (cols - 1) / 2)
+        x += cloth.spacing * (((si - 1.0) * (ii - ci))[:, None] * ai + ((sj - 1.0) * (jj - cj))[:, None] * aj)
     for dsp in initial.displace:
-        n = cloth.node_id(dsp.node)
-        out[n] = tuple(out[n][a] + dsp.by[a] for a in range(3))
-    return out
-
-
-def _unit(v) -> tuple:
-    n = math.sqrt(sum(x * x for x in v))
-    return tuple(x / n for x in v)
+        x[cloth.node_id(dsp.node)] += dsp.by
+    return x
 
 
 def _check_no_coincident_neighbours(doc, p, initial, cloth, pins) -> None:
     """A displaced node must not land on a node it may share a spring with (within two grid
     steps): the spring would have no direction."""
-    x = initial_grid_positions(initial, cloth, pins)
+    x = initial_positions(initial, cloth, pins)
     rows, cols = cloth.grid
     for k, dsp in enumerate(initial.displace):
         i, j = dsp.node

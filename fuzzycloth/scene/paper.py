@@ -5,7 +5,6 @@ numbers states only what follows from them (the verdicts are computed, not writt
 """
 from __future__ import annotations
 
-import os
 import time
 from pathlib import Path
 
@@ -357,11 +356,9 @@ def _sweep(config, dts, duration, progress, ref: _Reference):
 def _designs(config, duration, progress, ref: _Reference, rules_dir: Path) -> list:
     """The fuzzy step at Δt = 0.01 with every rule file in rules/, on the same flag."""
     rows = []
-    cfg_dir = Path(config).resolve().parent
     for f in sorted(rules_dir.glob("*.yaml")):
-        rel = Path(os.path.relpath(f.resolve(), cfg_dir)).as_posix()
         res = simulate(_scene(config, f"stepper.duration={duration}", "stepper.dt=0.01", "probes.nodes=[]",
-                              f"stepper.controller.rules={rel}"), progress=progress)
+                              f"stepper.controller.rules={f.resolve()}"), progress=progress)  # absolute: see scene.config
         rows.append((f.name, res.built.controller, _outcome(res, ref)))
     return rows
 
