@@ -87,6 +87,8 @@ def test_old_accessors_keep_working(small):
 
 def test_as_dict_is_canonical_and_fresh(tmp_path):
     s = load_scene(FLAG)
+    assert isinstance(s.controller, Controller) and s.controller is s.stepper.controller
+    assert s.rules_path == s.controller.rules == str(RULES / "paper.yaml")
     d = s.as_dict()
     c = d["stepper"]["controller"]
     assert c["rules"] == str(RULES / "paper.yaml") and Path(c["rules"]).is_absolute()
