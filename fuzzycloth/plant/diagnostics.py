@@ -23,6 +23,8 @@ __all__ = [
     "forward_euler_dt_limit",
     "symplectic_euler_dt_limit",
     "stable_step_estimate",
+    "step_work",
+    "omega_max",
 ]
 
 
@@ -157,3 +159,50 @@ def stable_step_estimate(model: ClothModel, damping_ratio: float = 0.0) -> dict:
             symplectic_euler_dt_max_with_drag=symplectic_euler_dt_limit(omega, z),
         )
     return out
+
+
+def step_work(model: ClothModel, x: np.ndarray, v: np.ndarray, t: float, dx: np.ndarray) -> dict:
+    """Work done in one step by the non-conservative forces, evaluated at the step's start
+    (x, v, t) on the step's displacement dx: {"wind", "drag", "spring_damping"}.
+
+    Gravity and the springs' elastic force are potentials (their energies are
+    :func:`gravity_potential_energy` and :func:`spring_potential_energy`), so the balance
+    ``E(t) - E(0) - sum of these works`` measures how far a stepper conserves energy: it is
+    O(dt) for a first-order stepper. Only declared terms are evaluated.
+    """
+    out = {"wind": 0.0, "drag": 0.0, "spring_damping": 0.0}
+    winds = model.force_terms(_forces.Wind)
+    if winds:
+        total = dx.sum(axis=0)
+        out["wind"] = float(sum(np.dot(np.asarray(w.vector) * w.magnitude_factor(t), total) for w in winds))
+    drags = model.force_terms(_forces.Drag)
+    if drags:
+        vdx = float(np.einsum("na,na->", v, dx))
+        out["drag"] = float(sum(-d.c * vdx for d in drags))
+    if model.n_springs and model.has_spring_damping:
+        _, _, _, u = _forces._spring_geometry(model, x)
+        i, j = model.spring_i, model.spring_j
+        wu = np.einsum("sa,sa->s", v[j] - v[i], u)
+        out["spring_damping"] = float(np.sum(model.spring_damping * wu * np.einsum("sa,sa->s", u, dx[i] - dx[j])))
+    return out
+
+
+def omega_max(model: ClothModel, x: np.ndarray | None = None, t: float = 0.0) -> float:
+    """Largest sqrt(eigenvalue) of M^-1 K on the free DOFs (pinned at t), K = -df_spring/dx at
+    positions x (the rest positions if None). At a stretched state K includes the geometric
+    stiffness, so this is the step-limiting frequency of the state the run reached."""
+    free = np.repeat(~model.pinned_mask(t), 3)
+    idx = np.flatnonzero(free)
+    if model.n_springs == 0 or idx.size == 0:
+        return 0.0
+    xx = np.asarray(model.rest_positions if x is None else x, dtype=float)
+    dfdx, _ = _forces.spring_jacobian(model, xx, np.zeros_like(xx))
+    k = (-dfdx).tocsr()[idx][:, idx]
+    s = sp.diags(1.0 / np.sqrt(model.mass_dofs[idx]))
+    a = (s @ k @ s).tocsr()
+    a = 0.5 * (a + a.T)
+    if idx.size <= 64:
+        w = float(np.linalg.eigvalsh(a.toarray())[-1])
+    else:
+        w = float(spla.eigsh(a, k=1, which="LA", return_eigenvectors=False, tol=1e-8)[0])
+    return math.sqrt(max(w, 0.0))

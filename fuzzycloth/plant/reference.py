@@ -7,6 +7,7 @@ its node on ``[.., t_r)`` and frees it (with zero velocity) from ``t_r`` on.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -16,7 +17,7 @@ from scipy.integrate import solve_ivp
 from . import forces as _forces
 from .model import ClothModel, ClothState
 
-__all__ = ["ReferenceResult", "reference_solution"]
+__all__ = ["ReferenceResult", "reference_solution", "ReferenceIntegrator", "ReferenceFailed"]
 
 _NEEDS_JACOBIAN = {"Radau", "BDF", "LSODA"}
 
@@ -137,3 +138,118 @@ def reference_solution(
         t=te, positions=pos, velocities=vel, method=method, rtol=float(rtol),
         atol=float(atol), nfev=nfev, segments=tuple(segments),
     )
+
+
+class ReferenceFailed(RuntimeError):
+    """The integrator gave up (step size too small, ...) at time ``t``."""
+
+    def __init__(self, t: float, message: str):
+        super().__init__(f"reference integration failed at t = {t:.6g}: {message}")
+        self.t = float(t)
+
+
+_SOLVERS = {"DOP853", "RK45", "RK23", "Radau", "BDF", "LSODA"}
+
+
+class ReferenceIntegrator:
+    """The exact ODE from ``state0`` integrated on demand: ``positions_at(t)`` for increasing t.
+
+    It steps scipy's solver (``scipy.integrate.DOP853`` etc.) only as far as the latest time
+    asked for, and answers from the solver's dense output, as ``solve_ivp(t_eval=...)`` does;
+    so memory does not grow with the number of output times, and a caller that stops early
+    (a diverged run) stops the integration there. Pin releases split the integration as in
+    :func:`reference_solution`. ``on_time(t)`` is called after every solver step (progress).
+    """
+
+    def __init__(self, model: ClothModel, state0: ClothState, t_end: float, *, method: str = "DOP853",
+                 rtol: float = 1e-10, atol: float = 1e-12, on_time=None):
+        if method not in _SOLVERS:
+            raise ValueError(f"unknown method {method!r}")
+        import scipy.integrate as si
+        self._cls = getattr(si, method)
+        self.model, self.method, self.rtol, self.atol = model, method, float(rtol), float(atol)
+        self.on_time = on_time
+        n = model.n_nodes
+        t0 = float(state0.t)
+        self.t_end = float(t_end)
+        cuts = [r for r in model.release_times if t0 < r < self.t_end]
+        self._bounds = [t0] + cuts + [self.t_end]
+        y = np.concatenate([np.asarray(state0.x, float).ravel(), np.asarray(state0.v, float).ravel()])
+        y[3 * n:].reshape(n, 3)[model.pinned_mask(t0)] = 0.0
+        self._seg = -1
+        self._y = y
+        self.nfev = 0
+        self.njev = 0
+        self.nlu = 0
+        self.steps = 0
+        self._last_t = -math.inf
+        self._next_segment()
+
+    def _next_segment(self) -> None:
+        self._seg += 1
+        a, b = self._bounds[self._seg], self._bounds[self._seg + 1]
+        self._a, self._b = a, b
+        self._dense = None
+        self._counted = False
+        if b > a:
+            rhs, jac = _rhs_factory(self.model, self.model.pinned_mask(a))
+            kw = {"jac": jac} if self.method in _NEEDS_JACOBIAN else {}
+            self._solver = self._cls(rhs, a, self._y, b, rtol=self.rtol, atol=self.atol, **kw)
+        else:
+            self._solver = None
+
+    def _count(self, s) -> None:
+        if not self._counted:
+            self.nfev += int(getattr(s, "nfev", 0))
+            self.njev += int(getattr(s, "njev", 0))
+            self.nlu += int(getattr(s, "nlu", 0))
+            self._counted = True
+
+    def _finish_segment(self) -> None:
+        s = self._solver
+        while s is not None and s.status == "running":
+            self._step(s)
+        if s is not None:
+            self._y = np.array(s.y)
+            self._count(s)
+        self._solver = None
+
+    def _step(self, s) -> None:
+        msg = s.step()
+        self.steps += 1
+        self._dense = None
+        if s.status == "failed":
+            raise ReferenceFailed(s.t, str(msg))
+        if self.on_time is not None:
+            self.on_time(float(s.t))
+
+    def state_at(self, t: float) -> np.ndarray:
+        """(6N,) [x, v] at time t (t not before the last time asked for, not after t_end)."""
+        t = float(t)
+        if t < self._last_t:
+            raise ValueError(f"times must not decrease ({t!r} after {self._last_t!r})")
+        if t > self.t_end * (1 + 1e-12) + 1e-300:
+            raise ValueError(f"time {t!r} is after the end {self.t_end!r}")
+        self._last_t = t
+        while t >= self._b and self._seg < len(self._bounds) - 2:
+            self._finish_segment()
+            self._next_segment()
+        s = self._solver
+        if s is None:
+            return self._y.copy()
+        while s.t < t and s.status == "running":
+            self._step(s)
+        if t >= s.t:
+            return np.array(s.y)
+        if self._dense is None:
+            self._dense = s.dense_output()
+        return self._dense(t)
+
+    def positions_at(self, t: float) -> np.ndarray:
+        n = self.model.n_nodes
+        return self.state_at(t)[: 3 * n].reshape(n, 3)
+
+    def evaluations(self) -> int:
+        """Right-hand-side evaluations so far."""
+        s = self._solver
+        return self.nfev + (int(getattr(s, "nfev", 0)) if s is not None and not self._counted else 0)

@@ -2,7 +2,10 @@
 from __future__ import annotations
 
 
+import sys
 from pathlib import Path
+
+EXIT_NOT_OK = 1     # --strict: the run finished but its outcome is not ok (2 is bad input)
 
 
 def cmd_run(args) -> int:
@@ -12,6 +15,9 @@ def cmd_run(args) -> int:
     out = Path(args.output) if args.output else Path("runs") / scene.name
     s = run_scene(scene, out, progress=not args.quiet, animate=args.animate)
     print(format_summary(s))
+    if args.strict and s["outcome"] != "ok":
+        print(f"--strict: the outcome is {s['outcome']}, not ok", file=sys.stderr)
+        return EXIT_NOT_OK
     return 0
 
 
@@ -29,6 +35,8 @@ def register(sub) -> None:
     r.add_argument("--set", action="append", metavar="KEY.PATH=VALUE", help="override a config entry")
     r.add_argument("--animate", action="store_true", help="also write a GIF of the cloth")
     r.add_argument("--quiet", action="store_true", help="no progress bar")
+    r.add_argument("--strict", action="store_true",
+                   help="exit 1 unless the outcome is ok (not diverged, frozen or saturated)")
     r.set_defaults(func=cmd_run)
     p = sub.add_parser("paper", help="reproduce the seed paper's tables and figures into plots/")
     p.add_argument("-o", "--output", metavar="DIR", default="plots")

@@ -1,6 +1,10 @@
-"""Pictures of a run (matplotlib is imported only here, only when a scene asks for plots)."""
+"""Pictures of a run, drawn after it from the files it streamed (probes.csv, energy.csv, the frames
+file). matplotlib is imported only here, only when a scene asks for plots. Files longer than
+PLOT_ROWS rows are subsampled (every k-th row, the last one always kept)."""
 from __future__ import annotations
 
+import sys
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -9,63 +13,142 @@ from ..atomic import atomic_path
 from ..figures import pyplot as _pyplot
 from ..figures import save_png as _save
 
+PLOT_ROWS = 5000
 
-def _title(result) -> str:
-    import textwrap
-    s = result.scene
-    t = textwrap.fill(f"{s.name}: {result.built.description}, dt = {s.dt:g}", 95)
-    if result.failure:
-        t += "\n" + textwrap.fill(f"DIVERGED at step {result.failure['step']}: {result.failure['reason']}", 95)
+
+def read_csv_columns(path: Path, max_rows: int = PLOT_ROWS) -> dict:
+    """{column: array} of a numeric CSV, every k-th row so that at most about max_rows are read."""
+    with open(path, encoding="utf-8") as fh:
+        header = fh.readline().strip().split(",")
+        total = sum(1 for _ in fh)
+    every = max(1, -(-total // max_rows))
+    rows = []
+    last = None
+    with open(path, encoding="utf-8") as fh:
+        fh.readline()
+        for k, line in enumerate(fh):
+            last = line
+            if k % every == 0:
+                rows.append(line)
+    if last is not None and (total - 1) % every != 0:
+        rows.append(last)
+    data = np.array([[float(v) for v in r.strip().split(",")] for r in rows]) if rows else np.zeros((0, len(header)))
+    return {name: data[:, k] for k, name in enumerate(header)}
+
+
+@dataclass
+class RunView:
+    """What the plots show, read back from the run's files."""
+    scene: object
+    model: object
+    info: dict
+    cols: dict                  # probes.csv columns
+    energy: dict                # energy.csv columns
+    reference: list             # [(t, (P, 3) positions at the probe nodes)]
+    frames: dict                # step -> (t, (N, 3) positions)
+    labels: list = field(default_factory=list)
+
+    @classmethod
+    def from_files(cls, scene, built, info, out: Path, reference, frames):
+        return cls(scene=scene, model=built.model, info=info, cols=read_csv_columns(out / "probes.csv"),
+                   energy=read_csv_columns(out / "energy.csv"), reference=reference, frames=frames,
+                   labels=[tuple(p) for p in scene.data["probes"]["nodes"]])
+
+    @property
+    def failure(self):
+        return self.info["failure"]
+
+    @property
+    def times(self):
+        return self.cols["time"]
+
+    @property
+    def failed(self):
+        return self.cols["failed"].astype(bool)
+
+
+def _title(view) -> str:
+    s = view.scene
+    t = f"{s.name}: {view.info['method_label']}, dt = {s.dt:g}"
+    f = view.failure
+    if f:
+        t += f"\nDIVERGED at step {f['step']} (t = {f['time']:g} s)"
+    elif view.info["outcome"] != "ok":
+        t += f"  [{view.info['outcome'].upper()}]"
     return t
 
 
-def plot_probes(result, path: Path) -> Path:
+def _mark_failure(ax, view, y):
+    bad = view.failed
+    if bad.any():
+        ax.plot(view.times[bad], np.asarray(y)[bad], "x", color="red", ms=8, mew=2, label="failing step")
+
+
+def plot_probes(view, path: Path) -> Path:
     plt = _pyplot()
-    qs = list(result.probes)
-    nodes = result.scene.data["probes"]["nodes"]
+    qs = [q for q in view.scene.data["probes"]["quantities"]]
     fig, axes = plt.subplots(len(qs), 1, figsize=(8, 2.6 * len(qs)), squeeze=False, sharex=True)
+    colors = {"x": "tab:blue", "y": "tab:orange", "z": "tab:green"}
+    styles = ["-", "--", ":", "-."]
     for ax, q in zip(axes[:, 0], qs):
-        arr = result.probes[q]
-        for p, (i, j) in enumerate(nodes):
-            for c, comp in enumerate("xyz"):
-                ax.plot(result.times, arr[:, p, c], lw=1.1, label=f"({i},{j}) {comp}")
-        ax.set_ylabel(q)
+        for p, (i, j) in enumerate(view.labels):
+            for c in "xyz":
+                y = view.cols[f"{q}_{i}_{j}_{c}"]
+                ax.plot(view.times, y, styles[p % 4], color=colors[c], lw=1.1, label=f"({i},{j}) {c}")
+                if q == "position" and view.reference:
+                    rt = np.array([r[0] for r in view.reference])
+                    rx = np.array([r[1][p, "xyz".index(c)] for r in view.reference])
+                    ax.plot(rt, rx, color="k", lw=0.8, alpha=0.6, ls=(0, (2, 2)),
+                            label="reference" if (p == 0 and c == "x") else None)
+                _mark_failure(ax, view, y)
+        ax.set_ylabel(q.replace("_", " "))
         ax.grid(alpha=0.3)
-        ax.legend(fontsize=7, ncol=3)
+        ax.legend(fontsize=7, ncol=4, loc="best")
     axes[-1, 0].set_xlabel("time [s]")
-    fig.suptitle(_title(result), fontsize=9)
+    fig.suptitle(_title(view), fontsize=9)
     fig.tight_layout()
     return _save(fig, path)
 
 
-def plot_energy(result, path: Path) -> Path:
-    """Kinetic energy on its own axis (it is small beside gravity's), then the potentials and the total."""
+def plot_energy(view, path: Path) -> Path:
+    """Changes since t = 0: of each energy, the work of wind and damping, and the balance
+    E - E0 - W (how far the stepper conserves energy)."""
     plt = _pyplot()
-    fig, (ax1, ax2) = plt.subplots(2, 1, figsize=(8, 5.6), sharex=True)
-    ax1.plot(result.times, result.energy["kinetic"], lw=1.2, color="tab:red")
-    ax1.set_ylabel("kinetic")
+    e = view.energy
+    t = e["time"]
+    fig, (ax1, ax2) = plt.subplots(2, 1, figsize=(8, 5.8), sharex=True, gridspec_kw={"height_ratios": [2, 1]})
+    for key, label in (("kinetic", "ΔE kinetic"), ("spring", "ΔE spring"), ("gravity", "ΔE gravity")):
+        ax1.plot(t, e[key] - e[key][0], lw=1.2, label=label)
+    for key, label in (("work_wind", "W wind"), ("work_drag", "W drag"), ("work_spring_damping", "W spring damping")):
+        if np.any(e[key] != 0):
+            ax1.plot(t, e[key], lw=1.1, ls="--", label=label)
+    ax1.set_ylabel("energy change since t = 0")
     ax1.grid(alpha=0.3)
-    total = sum(result.energy.values())
-    for k in ("spring", "gravity"):
-        ax2.plot(result.times, result.energy[k], lw=1.1, label=f"{k} potential")
-    ax2.plot(result.times, total, "k", lw=1.4, label="total mechanical")
+    ax1.legend(fontsize=8, ncol=3)
+    ax2.plot(t, e["balance"], "k", lw=1.3)
+    ax2.set_ylabel("E − E0 − W")
     ax2.set_xlabel("time [s]")
-    ax2.set_ylabel("energy")
     ax2.grid(alpha=0.3)
-    ax2.legend(fontsize=8)
-    fig.suptitle(_title(result), fontsize=9)
+    ax2.set_title("balance: 0 if energy were conserved exactly", fontsize=8)
+    fig.suptitle(_title(view), fontsize=9)
     fig.tight_layout()
     return _save(fig, path)
 
 
-def plot_strain(result, path: Path) -> Path:
+def plot_strain(view, path: Path) -> Path:
     plt = _pyplot()
-    fig, ax = plt.subplots(figsize=(8, 3.2))
-    ax.plot(result.times, result.max_strain, lw=1.2)
+    fig, ax = plt.subplots(figsize=(8, 3.4))
+    y = view.cols["max_strain"]
+    ax.plot(view.times, y, lw=1.2, label="largest |strain| of any spring")
+    _mark_failure(ax, view, y)
+    limit = view.scene.data["stepper"].get("max_strain")
+    if view.failure and limit is not None:
+        ax.axhline(float(limit), color="red", lw=0.8, ls=":", label=f"limit {limit:g}")
     ax.set_xlabel("time [s]")
     ax.set_ylabel("max |strain|")
     ax.grid(alpha=0.3)
-    ax.set_title(_title(result), fontsize=8)
+    ax.legend(fontsize=8)
+    ax.set_title(_title(view), fontsize=9)
     fig.tight_layout()
     return _save(fig, path)
 
@@ -73,7 +156,8 @@ def plot_strain(result, path: Path) -> Path:
 def draw_cloth(ax, model, x, title=""):
     rows, cols = model.shape
     g = x.reshape(rows, cols, 3)
-    ax.plot_wireframe(g[..., 0], g[..., 2], g[..., 1], color="tab:blue", lw=0.6)
+    stride = max(1, max(rows, cols) // 48)     # a readable wireframe on large grids
+    ax.plot_wireframe(g[..., 0], g[..., 2], g[..., 1], color="tab:blue", lw=0.6, rstride=stride, cstride=stride)
     pinned = model.pinned_mask(0.0)
     if pinned.any():
         ax.scatter(x[pinned, 0], x[pinned, 2], x[pinned, 1], color="red", s=14)
@@ -86,6 +170,10 @@ def draw_cloth(ax, model, x, title=""):
 def _limits(positions):
     finite = positions[np.isfinite(positions).all(axis=-1)]
     lo, hi = finite.min(axis=0), finite.max(axis=0)
+    return _from_box(lo, hi)
+
+
+def _from_box(lo, hi):
     c, r = (lo + hi) / 2, max((hi - lo).max() / 2, 1e-6)
     return c, r
 
@@ -96,51 +184,67 @@ def _set_limits(ax, c, r):
     ax.set_zlim(c[1] - r, c[1] + r)
 
 
-def plot_cloth(result, path: Path, times) -> Path:
+def plot_cloth(view, path: Path) -> Path:
+    """One panel per distinct time kept (the cloth_times reached; the failing state last)."""
     plt = _pyplot()
-    times = list(times) or [result.times[-1]]
-    fig = plt.figure(figsize=(4.2 * len(times), 4.4))
-    c, r = _limits(result.positions)
-    for k, t in enumerate(times):
-        idx = int(np.argmin(np.abs(result.times - t)))
-        ax = fig.add_subplot(1, len(times), k + 1, projection="3d")
-        draw_cloth(ax, result.built.model, result.positions[idx], f"t = {result.times[idx]:.3g} s")
+    items = sorted(view.frames.items())
+    fig = plt.figure(figsize=(4.2 * len(items), 4.4))
+    lo = np.min([x.min(axis=0) for _, (_, x) in items], axis=0)
+    hi = np.max([x.max(axis=0) for _, (_, x) in items], axis=0)
+    c, r = _from_box(lo, hi)
+    f = view.failure
+    for k, (step, (t, x)) in enumerate(items):
+        ax = fig.add_subplot(1, len(items), k + 1, projection="3d")
+        label = f"t = {t:.3g} s"
+        if f and step == items[-1][0]:
+            label += " (failing step)" if step == f["step"] else " (last finite)"
+        draw_cloth(ax, view.model, x, label)
         _set_limits(ax, c, r)
-    fig.suptitle(_title(result), fontsize=9)
-    fig.tight_layout(rect=(0, 0, 1, 0.9 if result.failure else 0.94))
+    fig.suptitle(_title(view), fontsize=9)
+    fig.tight_layout(rect=(0, 0, 1, 0.9 if f else 0.94))
     return _save(fig, path)
 
 
-def animate_cloth(result, path: Path, frames: int = 80) -> Path:
+def animate_cloth(view, sink, path: Path, *, progress: bool = False) -> Path:
+    """cloth.gif from the frames streamed to disk during the run (a progress bar while encoding)."""
     plt = _pyplot()
     from matplotlib.animation import FuncAnimation, PillowWriter
     fig = plt.figure(figsize=(5, 5))
     ax = fig.add_subplot(projection="3d")
-    c, r = _limits(result.positions)
-    pick = np.unique(np.linspace(0, len(result.times) - 1, frames).round().astype(int))
+    c, r = _from_box(sink.anim_lo, sink.anim_hi)
+    index = sink.anim_index
+    bar = None
+    if progress:
+        from tqdm import tqdm
+        bar = tqdm(total=len(index), desc="cloth.gif", unit="frame", file=sys.stderr, leave=False, mininterval=0.5)
 
     def frame(n):
         ax.cla()
-        draw_cloth(ax, result.built.model, result.positions[pick[n]], f"t = {result.times[pick[n]]:.3g} s")
+        step, t = index[n]
+        draw_cloth(ax, view.model, sink.read_frame(n), f"t = {t:.3g} s")
         _set_limits(ax, c, r)
+        if bar is not None:
+            bar.update(1)
 
-    anim = FuncAnimation(fig, frame, frames=len(pick))
-    with atomic_path(path) as tmp:
-        anim.save(tmp, writer=PillowWriter(fps=20))
+    anim = FuncAnimation(fig, frame, frames=len(index))
+    try:
+        with atomic_path(path) as tmp:
+            anim.save(tmp, writer=PillowWriter(fps=20))
+    finally:
+        if bar is not None:
+            bar.close()
     plt.close(fig)
     return path
 
 
-def write_plots(result, out: Path, plots, *, animate: bool = False) -> list:
+def write_plots(view, out: Path, plots) -> list:
     files = []
-    if "probes" in plots and result.probes:
-        files.append(plot_probes(result, out / "probes.png"))
-    if "energy" in plots and result.energy:
-        files.append(plot_energy(result, out / "energy.png"))
+    if "probes" in plots and view.labels:
+        files.append(plot_probes(view, out / "probes.png"))
+    if "energy" in plots:
+        files.append(plot_energy(view, out / "energy.png"))
     if "strain" in plots:
-        files.append(plot_strain(result, out / "strain.png"))
-    if "cloth" in plots:
-        files.append(plot_cloth(result, out / "cloth.png", result.scene.data["outputs"]["cloth_times"]))
-    if animate:
-        files.append(animate_cloth(result, out / "cloth.gif"))
+        files.append(plot_strain(view, out / "strain.png"))
+    if "cloth" in plots and view.frames:
+        files.append(plot_cloth(view, out / "cloth.png"))
     return files

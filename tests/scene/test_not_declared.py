@@ -123,7 +123,7 @@ def test_run_without_plots_never_imports_matplotlib(tmp_path, how, method):
     mods = imported_after(how, cfg, tmp_path / "out")
     assert not _top(mods, "matplotlib")
     if how != "cli_check":
-        assert {p.name for p in (tmp_path / "out").iterdir()} == {"summary.json", "probes.csv"}
+        assert {p.name for p in (tmp_path / "out").iterdir()} == {"summary.json", "probes.csv", "energy.csv"}
 
 
 @pytest.mark.parametrize("plots, how", [("strain", "run_scene"), ("", "run_scene_animate")])
@@ -164,7 +164,7 @@ def test_no_wind_no_wind_work(tmp_path, monkeypatch, method):
     scene = _load(tmp_path, method=method, quantities="position, force")
     assert not build_model(scene).force_terms(Wind)
     s = _run(scene, tmp_path)
-    assert s["stable"] and s["steps"] == 20
+    assert s["failure"] is None and s["steps"] == 20
     # the patch is live: the same scene with wind declared does reach Wind.force
     windy = _load(tmp_path, method=method, wind=True)
     assert len(build_model(windy).force_terms(Wind)) == 1
@@ -236,6 +236,7 @@ def test_reference_none_never_integrates_a_reference(tmp_path, monkeypatch, meth
     monkeypatch.setattr(plant, "reference_solution", _boom)
     monkeypatch.setattr(reference, "reference_solution", _boom)
     monkeypatch.setattr(reference, "solve_ivp", _boom)
+    monkeypatch.setattr(reference, "ReferenceIntegrator", _boom)
     s = _run(_load(tmp_path, method=method, reference="none"), tmp_path)
     assert s["error"] is None
     # the patch is live: a declared reference reaches it

@@ -26,7 +26,7 @@ def test_controller_refusal_is_a_recorded_failure(tmp_path):
     r = cli("run", tmp_path / "configs" / "paper_flag.yaml", "-o", out, *QUICK)
     assert r.returncode == 0 and "Traceback" not in r.stderr, r.stderr
     s = json.loads((out / "summary.json").read_text())
-    assert s["stable"] is False
+    assert s["outcome"] == "diverged"
     assert "outside its universe [-36, 36]" in s["failure"]["reason"]
     assert s["steps"] == s["failure"]["step"] - 1 and (out / "probes.csv").exists()
 

@@ -15,7 +15,7 @@ import pytest
 ROOT = Path(__file__).resolve().parents[2]
 PAPER_FLAG = ROOT / "configs" / "paper_flag.yaml"
 
-SUMMARY_KEYS = {"stepper", "dt", "steps", "sim_time", "stable", "failure", "ms_per_step", "max_strain",
+SUMMARY_KEYS = {"stepper", "dt", "steps", "sim_time", "outcome", "outcome_reason", "failure", "ms_per_step", "max_strain",
                 "final_kinetic_energy", "error", "files", "config_sha256", "versions"}
 PNG = b"\x89PNG\r\n\x1a\n"
 
@@ -58,13 +58,13 @@ def _check_files(summary, out: Path):
 
 def _check_summary_types(s):
     assert SUMMARY_KEYS <= set(s), SUMMARY_KEYS - set(s)
-    assert isinstance(s["stepper"], str) and isinstance(s["stable"], bool)
+    assert isinstance(s["stepper"], str) and s["outcome"] in ("ok", "diverged", "frozen", "saturated")
     assert isinstance(s["steps"], int) and s["steps"] >= 1
     assert s["sim_time"] == pytest.approx(s["steps"] * s["dt"], rel=1e-12)
     assert isinstance(s["ms_per_step"], float) and 0 < s["ms_per_step"] < 1e4
     for key in ("max_strain", "final_kinetic_energy"):
         if s[key] is None:      # a number past float range: only after a divergence
-            assert s["stable"] is False, key
+            assert s["outcome"] == "diverged", key
         else:
             assert isinstance(s[key], float) and 0 <= s[key] < math.inf, key
     sha = s["config_sha256"]
@@ -72,13 +72,15 @@ def _check_summary_types(s):
     v = s["versions"]
     assert v["numpy"] == np.__version__ and v["fuzzycloth"] and v["python"]
     if s["failure"] is None:
-        assert s["stable"] is True
+        assert s["outcome"] != "diverged"
     else:
-        assert s["stable"] is False
+        assert s["outcome"] == "diverged"
         assert set(s["failure"]) == {"step", "time", "reason"}
+    for key in ("frozen_share", "frozen_still_seconds", "frozen_still_steps", "saturated_share", "force_scale"):
+        assert isinstance(s["thresholds"][key], (int, float)), key
     if s["error"] is not None:
         e = s["error"]
-        assert set(e) == {"reference", "rms_position", "max_position"}
+        assert set(e) == {"reference", "rms_position", "max_position", "final_position", "final_time"}
         assert isinstance(e["reference"], str) and e["reference"]
         assert 0 < e["rms_position"] <= e["max_position"] < math.inf
 
@@ -107,14 +109,14 @@ def test_paper_run_summary(paper_run):
     _check_summary_types(s)
     assert s["stepper"] == "fuzzy" and s["dt"] == 0.01 and s["steps"] == 30
     assert s["sim_time"] == pytest.approx(0.3)
-    assert s["stable"] is True and s["failure"] is None
+    assert s["outcome"] == "ok" and s["failure"] is None
     assert s["final_kinetic_energy"] > 0
     assert s["error"] is not None and "DOP853" in s["error"]["reference"]
     assert s["overrides"] == PAPER_SET
     names = _check_files(s, out)
-    assert names == {"summary.json", "probes.csv", "probes.png", "energy.png", "strain.png", "cloth.png"}
+    assert names == {"summary.json", "probes.csv", "energy.csv", "probes.png", "energy.png", "strain.png", "cloth.png"}
     # the table at the end names the same things
-    assert "stable" in proc.stdout and "error vs reference" in proc.stdout
+    assert "outcome               ok" in proc.stdout and "error vs reference" in proc.stdout
     assert str(out / "summary.json") in proc.stdout
 
 
@@ -125,7 +127,8 @@ def test_paper_run_probes_csv(paper_run):
     expected = ["step", "time"]
     for q in ("position", "displacement", "force", "effective_force"):
         expected += [f"{q}_8_7_{c}" for c in "xyz"]
-    assert header == expected + ["max_strain"]
+    assert header == expected + ["max_strain", "failed"]
+    assert not cols["failed"].any()
     np.testing.assert_array_equal(cols["step"], np.arange(31))
     np.testing.assert_allclose(cols["time"], cols["step"] * 0.01, rtol=1e-9, atol=1e-12)
     pos = _columns(cols, "position_8_7")
@@ -191,9 +194,9 @@ def test_small_run_probes_consistent(tmp_path):
     s = _strict_json(out / "summary.json")
     _check_summary_types(s)
     assert s["stepper"] == "symplectic_euler" and s["steps"] == 100 and s["error"] is None
-    assert _check_files(s, out) == {"summary.json", "probes.csv", "probes.png", "energy.png"}
+    assert _check_files(s, out) == {"summary.json", "probes.csv", "energy.csv", "probes.png", "energy.png"}
     header, cols = _read_csv(out / "probes.csv")
-    assert len(header) == 2 + 5 * 2 * 3 + 1
+    assert len(header) == 2 + 5 * 2 * 3 + 2
     assert len(cols["step"]) == 101
     dt, m = 0.004, 0.3
     for node in ("4_0", "2_1"):
@@ -268,15 +271,24 @@ def _check_diverged(out: Path, proc, dt, steps_requested):
     s = _strict_json(out / "summary.json")
     _check_summary_types(s)
     f = s["failure"]
-    assert s["stable"] is False and f is not None
+    assert s["outcome"] == "diverged" and f is not None
     assert isinstance(f["step"], int) and 1 <= f["step"] < steps_requested
     assert f["time"] == pytest.approx(f["step"] * dt, rel=1e-9)
     assert isinstance(f["reason"], str) and f["reason"]
     assert s["steps"] == f["step"] and s["steps_requested"] == steps_requested
-    assert "NO" in proc.stdout and f["reason"] in proc.stdout
+    assert "DIVERGED" in proc.stdout and f["reason"] in proc.stdout
     header, cols = _read_csv(out / "probes.csv")
-    # every step before the failing one is recorded; the failing state is not
-    np.testing.assert_array_equal(cols["step"], np.arange(f["step"]))
+    if f["reason"].startswith("strain"):
+        # every step is recorded, the failing one last and marked as such
+        np.testing.assert_array_equal(cols["step"], np.arange(f["step"] + 1))
+        np.testing.assert_array_equal(cols["failed"], np.arange(f["step"] + 1) == f["step"])
+        assert s["final_step"] == f["step"]
+    else:
+        # a non-finite state is not recorded: the last row is the last finite state, as the summary says
+        np.testing.assert_array_equal(cols["step"], np.arange(f["step"]))
+        assert not cols["failed"].any() and s["final_step"] == f["step"] - 1
+    _, energy = _read_csv(out / "energy.csv")
+    np.testing.assert_array_equal(energy["step"], cols["step"])
     return s
 
 
@@ -287,8 +299,8 @@ def test_forward_euler_diverges_on_paper_flag_at_dt_003(tmp_path):
     s = _check_diverged(out, proc, 0.03, round(5.0 / 0.03))
     assert "strain" in s["failure"]["reason"] and "past the limit 5" in s["failure"]["reason"]
     assert s["error"] is not None                       # measured up to the failure
-    assert _check_files(s, out) == {"summary.json", "probes.csv", "probes.png", "energy.png", "strain.png",
-                                    "cloth.png"}
+    assert _check_files(s, out) == {"summary.json", "probes.csv", "energy.csv", "probes.png", "energy.png",
+                                    "strain.png", "cloth.png"}
 
 
 def test_stiff_scene_with_huge_strain_limit_still_writes_standard_json(tmp_path):
@@ -309,8 +321,8 @@ outputs: {plots: [probes, strain, energy, cloth]}
     s = _check_diverged(out, proc, 0.05, 2000)
     assert s["final_kinetic_energy"] is None          # it overflowed to inf: written as null
     assert re.search(r"final kinetic energy\s+inf", proc.stdout)   # ... and the table still shows it
-    assert _check_files(s, out) == {"summary.json", "probes.csv", "probes.png", "energy.png", "strain.png",
-                                    "cloth.png"}
+    assert _check_files(s, out) == {"summary.json", "probes.csv", "energy.csv", "probes.png", "energy.png",
+                                    "strain.png", "cloth.png"}
 
 
 def test_non_finite_state_is_caught_at_its_step(tmp_path):

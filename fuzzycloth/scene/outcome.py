@@ -1,0 +1,121 @@
+"""What a run's outcome is: ok, diverged, frozen or saturated, with the thresholds that decide it.
+
+* **diverged**: the run stopped at a non-finite state or a strain past the scene's limit (or a
+  controller refused its observation). It wins over the others.
+* **frozen**: at least FROZEN_SHARE of the free node components are frozen at the end, where
+  a component is frozen if no rule of the controller's rule file fires at its (clipped) input,
+  or if it has not moved (|dx| <= STILL_REL x spacing) for the last
+  max(FROZEN_STILL_SECONDS / dt, FROZEN_STILL_STEPS) steps while the force on it is not zero
+  (|F| > FROZEN_FORCE_REL x the force scale, m|g| + |wind| per node, 1 if both are 0).
+* **saturated**: at least SATURATED_SHARE of the (free component, step) inputs of the rule base,
+  over the whole run, lie beyond its operating range (between the peaks of the outermost
+  input terms: there the output no longer grows with the input; a speed limit).
+* **ok**: none of these.
+
+Why these numbers. 5 % frozen is one component in twenty: a visible patch of a cloth that has
+stopped, where a few stuck components (the paper flag at dt = 0.01 has 28 of 858, 3.3 %) are a
+local defect the count reports without calling the whole run frozen. 0.5 s (or 20 steps on
+coarse steps) is longer than any rest of a swinging component under a non-zero force in a
+stepper that moves with its force, and short enough to catch a stop within a 5 s run. 10 % of
+all inputs on the speed limit means the rule base's answer, not the physics, sets the motion
+of a tenth of the cloth-time. The counts are always reported, whatever the outcome.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+FROZEN_SHARE = 0.05
+FROZEN_STILL_SECONDS = 0.5
+FROZEN_STILL_STEPS = 20
+FROZEN_FORCE_REL = 1e-3
+STILL_REL = 1e-12
+SATURATED_SHARE = 0.10
+
+
+def still_steps_needed(dt: float) -> int:
+    return max(int(math.ceil(FROZEN_STILL_SECONDS / dt - 1e-9)), FROZEN_STILL_STEPS)
+
+
+def thresholds(dt: float, force_scale: float) -> dict:
+    """The thresholds as summary.json states them."""
+    return {
+        "frozen_share": FROZEN_SHARE,
+        "frozen_still_seconds": FROZEN_STILL_SECONDS, "frozen_still_steps_min": FROZEN_STILL_STEPS,
+        "frozen_still_steps": still_steps_needed(dt),
+        "frozen_force_rel": FROZEN_FORCE_REL, "force_scale": force_scale, "still_rel_spacing": STILL_REL,
+        "saturated_share": SATURATED_SHARE,
+        "saturated_measured": "over the run: (free component, step) inputs beyond the operating range",
+        "frozen_measured": "at the end: free components where no rule fires, or still for frozen_still_steps "
+                           "steps while |F| > frozen_force_rel x force_scale",
+    }
+
+
+def force_scale(model) -> float:
+    """m|g| + |wind| per node (the external force a node feels at rest); 1 when both are zero."""
+    from ..plant.forces import Gravity, Wind
+    m = float(np.mean(model.mass)) if model.n_nodes else 0.0
+    s = sum(m * float(np.linalg.norm(g.g)) for g in model.force_terms(Gravity))
+    s += sum(float(np.linalg.norm(w.vector)) * (1.0 + abs(w.gust_amplitude)) for w in model.force_terms(Wind))
+    return s if s > 0 else 1.0
+
+
+def decide(diverged: bool, free: int, frozen: int, saturated_share) -> tuple[str, str]:
+    """(outcome, reason) from the counts; the thresholds are the module's constants."""
+    if diverged:
+        return "diverged", "the run diverged (see failure)"
+    if free and frozen / free >= FROZEN_SHARE:
+        return "frozen", (f"{frozen} of {free} free node components ({100 * frozen / free:.1f} %) are frozen "
+                          f"at the end (threshold {100 * FROZEN_SHARE:g} %)")
+    if saturated_share is not None and saturated_share >= SATURATED_SHARE:
+        return "saturated", (f"{100 * saturated_share:.1f} % of the rule base's inputs over the run were beyond "
+                             f"its operating range (threshold {100 * SATURATED_SHARE:g} %)")
+    parts = [f"{frozen} of {free} components frozen at the end"]
+    if saturated_share is not None:
+        parts.append(f"{100 * saturated_share:.2f} % of inputs beyond the operating range")
+    return "ok", "; ".join(parts) + " (below the thresholds)"
+
+
+class LocalWatch:
+    """Stand-in for `Built.watch` (contract 1 of the team brief) until branch scene provides it:
+    which components of a fuzzy scene's rule input sit where no rule fires, are clipped to the
+    universe, or lie beyond the operating range."""
+
+    def __init__(self, scene, spec):
+        from ..fuzzy.inference import Prepared
+        ctl = scene.data["stepper"].get("controller", {}) or {}
+        self.input = ctl.get("input", spec.input_names[0])
+        self.output = ctl.get("output", spec.output_names[0])
+        self.input_scale = float(ctl.get("input_scale", 1.0))
+        var = spec.variable(self.input)
+        self.universe = tuple(float(u) for u in var.universe)
+        grid = var.grid
+        tops = []
+        for t in var.terms:
+            mf = t.membership(grid)
+            top = grid[mf >= mf.max() - 1e-12]
+            tops.append((float(top.min()), float(top.max())))
+        left = min(tops, key=lambda p: p[0])
+        right = max(tops, key=lambda p: p[1])
+        self.operating_range = (left[1], right[0])
+        self._prep = Prepared(spec)
+
+    def classify(self, obs: np.ndarray) -> dict:
+        u = np.asarray(obs, dtype=float) * self.input_scale
+        lo, hi = self.universe
+        clipped = (u < lo) | (u > hi)
+        c = np.clip(u, lo, hi)
+        fired = self._prep.fired(self._prep.activations({self.input: c.ravel()}), self.output).reshape(u.shape)
+        olo, ohi = self.operating_range
+        return {"no_fire": ~fired, "clipped": clipped, "beyond_operating": (u < olo) | (u > ohi)}
+
+
+def watch_for(scene, built):
+    """The scene's watch: built.watch where branch scene provides it, else the local stand-in."""
+    w = getattr(built, "watch", None)
+    if w is not None:
+        return w
+    if getattr(built, "rules", None) is None or scene.method != "fuzzy":
+        return None
+    return LocalWatch(scene, built.rules)
