@@ -386,6 +386,8 @@ def _execute(scene: Scene, built: Built, *, track=None, progress=False, sink=Non
                 final, final_ln, final_strain = new, ln, ms
             else:
                 frames[k] = (state.t, state.x.copy())
+            if len(frames) < 2 and cloth_steps and 0 not in frames:   # none of cloth_times reached: show the start too
+                frames[0] = (built.state.t, built.state.x.copy())
             break
         if sink is not None:
             if (k + 1) % every == 0 or k + 1 == steps:
@@ -449,6 +451,7 @@ def _execute(scene: Scene, built: Built, *, track=None, progress=False, sink=Non
         "error_final": err_final, "error_final_time": err_final_t, "error_max": err_max if err_n else None,
         "error_compared_times": n_cmp, "reference": reference, "reference_failure": ref_failure,
         "energy_final": e_final, "thresholds": O.thresholds(dt, fscale),
+        "cloth_panels": [float(frames[k][0]) for k in sorted(frames)] if cloth_steps else None,
         "method": scene.method, "method_label": _method_label(scene), "nodes": n, "springs": model.n_springs,
     }
     if want_stability:
