@@ -114,10 +114,9 @@ class ReferenceTrack:
 def _model_and_state(scene, built=None):
     if built is not None:
         return built.model, built.state
-    from ..plant import initial_state
-    from .build import build_model
+    from .build import build_model, build_state
     model = build_model(scene)
-    return model, initial_state(model)
+    return model, build_state(scene, model)
 
 
 def estimate_explicit_seconds(model, state, duration: float) -> dict:

@@ -231,3 +231,17 @@ def test_huge_wind_reports_real_energy_and_error(tmp_path):
     assert s["final_kinetic_energy"] == pytest.approx(0.5 * 0.3 * v * v * 286, rel=0.01)
     assert s["error"] is not None and s["error_rms"] > 0 and "DOP853" in s["reference"]
     assert "reference: none" not in r.stdout
+
+
+def test_animate_shows_progress_unless_quiet(tmp_path):
+    p = tmp_path / "hang.yaml"
+    p.write_text(HANG.replace("DRAG", ""), encoding="utf-8")
+    loud = _cli("run", p, "-o", tmp_path / "a", "--animate", "--set", "stepper.duration=0.1")
+    quiet = _cli("run", p, "-o", tmp_path / "b", "--animate", "--quiet", "--set", "stepper.duration=0.1")
+    assert loud.returncode == 0 and quiet.returncode == 0, loud.stderr + quiet.stderr
+    assert "cloth.gif" in loud.stderr and "frame" in loud.stderr
+    assert quiet.stderr == ""
+    from PIL import Image
+    with Image.open(tmp_path / "b" / "cloth.gif") as im:
+        assert im.n_frames == 51          # steps 0..50, every one of them a frame (fewer steps than 80)
+    assert not list(tmp_path.glob("b/.*"))  # no temporary files left beside the outputs

@@ -1,5 +1,5 @@
-# expect: 'gain' belongs to the linear controller
-# at: 17:5
+# expect: initial/velocity must have exactly 3 items
+# at: 16:13
 format: fuzzycloth/scene
 version: 1
 cloth:
@@ -9,9 +9,8 @@ cloth:
 springs:
   structural: {stiffness: 180}
 stepper:
-  method: fuzzy
+  method: symplectic_euler
   dt: 0.01
   steps: 10
-  controller:
-    rules: ../../../rules/paper.yaml
-    gain: 0.0003
+initial:
+  velocity: [10, 0]

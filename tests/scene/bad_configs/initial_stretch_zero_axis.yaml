@@ -1,5 +1,5 @@
-# expect: stepper.controller applies to methods 'fuzzy' and 'linear', not 'forward_euler'
-# at: 15:3
+# expect: initial/stretch/1 must be > 0, got 0
+# at: 16:16
 format: fuzzycloth/scene
 version: 1
 cloth:
@@ -9,7 +9,8 @@ cloth:
 springs:
   structural: {stiffness: 180}
 stepper:
-  method: forward_euler
+  method: symplectic_euler
   dt: 0.01
   steps: 10
-  controller: {gain: 0.001}
+initial:
+  stretch: [2, 0]
