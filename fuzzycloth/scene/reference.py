@@ -6,15 +6,19 @@ integrates the exact ODE (plant/reference.py) and returns a `ReferenceTrack`, wh
 save once (`track.save(folder)`, `ReferenceTrack.load(folder)`) and pass to every case of the
 same `scene.physics_key()`.
 
-Method and fallback. The scene's `reference.method` is used (DOP853 by default in the shipped
-scenes), except where an explicit method (DOP853, RK45) would take longer than
-REFERENCE_BUDGET_S: its cost is estimated before starting as
-    DOP853_EVALS_PER_RAD * duration * omega_bound * (seconds per force evaluation, measured),
+Method and fallback. The scene's `reference.method` is used (DOP853 in the shipped scenes).
+For an explicit method (DOP853, RK45) the cost is estimated before starting:
+    evaluations = DOP853_EVALS_PER_RAD * duration * omega_bound + EVALS_TO_START
 with omega_bound the Gershgorin bound on sqrt(eig M^-1 K) at rest (an explicit method's step is
-limited by the fastest mode; the constant was measured on the paper flag and variants,
-nfev / (duration * omega_bound) = 9-15). Then Radau (implicit, L-stable, with the analytic sparse
-Jacobian), whose steps follow the smooth motion instead of the fastest spring, is used, at the
-same tolerances; the description and summary name the fallback and the estimate.
+limited by the fastest mode; nfev / (duration * omega_bound) measured 9-20 on the paper flag, a small
+shear-only cloth and their variants), times the seconds per evaluation measured on the solver's first ESTIMATE_STEPS
+steps. Where that exceeds REFERENCE_BUDGET_S, the fallback is DOP853 at rtol FALLBACK_RTOL, atol
+FALLBACK_ATOL: about 0.35x the evaluations, still within 1e-8 of the 1e-10 solution on the paper
+flag at k = 1e4 and 1e5 (far below any stepper's error). Radau with the analytic sparse Jacobian,
+the other candidate, was measured 15-40x SLOWER than DOP853 on those scenes (at rtol 1e-10 and
+1e-6: the cloth's fast modes are undamped oscillations, which an implicit method must resolve
+too, at the price of sparse LU factorisations), so it is not the fallback; it stays available
+as `reference.method: Radau`. The description and summary name the fallback and the estimates.
 """
 from __future__ import annotations
 
@@ -31,11 +35,14 @@ from pathlib import Path
 import numpy as np
 
 MAX_ERROR_FRAMES = 2000
-DOP853_EVALS_PER_RAD = 16.0
+DOP853_EVALS_PER_RAD = 24.0
 REFERENCE_BUDGET_S = 120.0
 MEMMAP_BYTES = 64 * 2 ** 20          # tracks larger than this live in .npy files mapped from disk
 EXPLICIT = ("DOP853", "RK45", "RK23")
-FALLBACK = "Radau"
+ESTIMATE_STEPS = 8                   # solver steps timed to measure the cost of one evaluation
+EVALS_TO_START = 300                 # evaluations a short run needs whatever its omega (measured: 644 for 0.4 s at omega 90)
+FALLBACK_RTOL, FALLBACK_ATOL = 1e-7, 1e-9
+FALLBACK_EVALS_RATIO = 0.4           # evaluations at the fallback tolerance / at 1e-10 (measured 0.34-0.37)
 
 
 def comparison_times(scene) -> np.ndarray:
@@ -119,14 +126,17 @@ def _model_and_state(scene, built=None):
     return model, build_state(scene, model)
 
 
-def estimate_explicit_seconds(model, state, duration: float) -> dict:
-    """Estimated cost of an explicit reference (see the module docstring)."""
-    from ..plant.diagnostics import stable_step_estimate  # noqa: F401  (same module as omega_max)
-    from ..plant.forces import total_force
+def estimate_explicit_seconds(model, state, duration: float, method: str = "DOP853", rtol: float = 1e-10,
+                              atol: float = 1e-12) -> dict:
+    """Estimated cost of an explicit reference (see the module docstring): the number of
+    evaluations from the Gershgorin bound on omega, the time per evaluation measured on the
+    solver's first steps (its own overhead included)."""
+    import scipy.integrate as si
     import scipy.sparse as sp
     from ..plant import forces as F
-    free = np.repeat(~model.pinned_mask(state.t), 3)
-    idx = np.flatnonzero(free)
+    from ..plant.reference import _rhs_factory
+    pinned = model.pinned_mask(state.t)
+    idx = np.flatnonzero(np.repeat(~pinned, 3))
     if model.n_springs and idx.size:
         dfdx, _ = F.spring_jacobian(model, np.asarray(model.rest_positions), np.zeros((model.n_nodes, 3)))
         k = (-dfdx).tocsr()[idx][:, idx]
@@ -134,31 +144,45 @@ def estimate_explicit_seconds(model, state, duration: float) -> dict:
         omega = math.sqrt(max(float(np.max(np.asarray(abs(s @ k @ s).sum(axis=1)).ravel())), 0.0))
     else:
         omega = 0.0
-    reps = []
-    for _ in range(3):
-        t0 = time.perf_counter()
-        total_force(model, state.x, state.v, state.t)
-        reps.append(time.perf_counter() - t0)
-    per_eval = float(np.median(reps))
-    nfev = DOP853_EVALS_PER_RAD * duration * omega + 100
+    rhs, _ = _rhs_factory(model, pinned)
+    y0 = np.concatenate([np.asarray(state.x, float).ravel(), np.asarray(state.v, float).ravel()])
+    solver = getattr(si, method)(rhs, float(state.t), y0, float(state.t) + max(duration, 1e-9), rtol=rtol, atol=atol)
+    t0 = time.perf_counter()
+    for _ in range(ESTIMATE_STEPS):
+        if solver.status != "running":
+            break
+        solver.step()
+    per_eval = (time.perf_counter() - t0) / max(1, solver.nfev)
+    nfev = DOP853_EVALS_PER_RAD * duration * omega + EVALS_TO_START
+    if rtol >= FALLBACK_RTOL:
+        nfev *= FALLBACK_EVALS_RATIO
     return {"omega_bound": omega, "seconds_per_evaluation": per_eval, "evaluations": nfev,
             "seconds": nfev * per_eval}
 
 
-def choose_method(scene, model, state, method=None, *, t_end=None) -> tuple[str, str, dict | None]:
-    """(method to use, note for the description, estimate) for a reference of `scene`."""
+def choose_method(scene, model, state, method=None, *, t_end=None) -> dict:
+    """How a reference of `scene` is solved: {method, rtol, atol, note, estimate}."""
     ref = scene.data["reference"]
     asked = method or ref["method"]
     if asked == "none":
         raise ValueError(f"scene {scene.name} declares no reference (reference.method: none)")
+    rtol, atol = float(ref.get("rtol", 1e-10)), float(ref.get("atol", 1e-12))
+    out = {"method": asked, "rtol": rtol, "atol": atol, "note": "", "estimate": None}
     duration = float(t_end if t_end is not None else scene.steps * scene.dt)
     if asked not in EXPLICIT:
-        return asked, "", None
-    est = estimate_explicit_seconds(model, state, duration)
-    if est["seconds"] > REFERENCE_BUDGET_S:
-        return FALLBACK, (f"; fallback: {asked} estimated {est['seconds']:.0f} s (> budget {REFERENCE_BUDGET_S:g} s, "
-                          f"omega_bound {est['omega_bound']:.3g} rad/s), so {FALLBACK} with the analytic Jacobian"), est
-    return asked, "", est
+        return out
+    est = estimate_explicit_seconds(model, state, duration, asked, rtol, atol)
+    out["estimate"] = est
+    if est["seconds"] > REFERENCE_BUDGET_S and rtol < FALLBACK_RTOL:
+        loose = dict(est, evaluations=est["evaluations"] * FALLBACK_EVALS_RATIO,
+                     seconds=est["seconds"] * FALLBACK_EVALS_RATIO)
+        out.update(method="DOP853", rtol=FALLBACK_RTOL, atol=FALLBACK_ATOL, estimate=loose,
+                   note=(f"; fallback: {asked} at rtol={rtol:g} estimated {est['seconds']:.0f} s (> budget "
+                         f"{REFERENCE_BUDGET_S:g} s; omega_bound {est['omega_bound']:.3g} rad/s), so DOP853 at "
+                         f"rtol={FALLBACK_RTOL:g} atol={FALLBACK_ATOL:g}, estimated {loose['seconds']:.0f} s"))
+        if loose["seconds"] > REFERENCE_BUDGET_S:
+            out["note"] += " (still over budget: no cheaper reference of this accuracy)"
+    return out
 
 
 class ReferenceBar:
@@ -186,11 +210,10 @@ class ReferenceBar:
 def integrator_for(scene, model, state, t_end: float, method=None, on_time=None):
     """(ReferenceIntegrator, description prefix, method used, estimate)."""
     from ..plant.reference import ReferenceIntegrator
-    ref = scene.data["reference"]
-    used, note, est = choose_method(scene, model, state, method, t_end=t_end)
-    rtol, atol = float(ref.get("rtol", 1e-10)), float(ref.get("atol", 1e-12))
-    integ = ReferenceIntegrator(model, state, t_end, method=used, rtol=rtol, atol=atol, on_time=on_time)
-    return integ, f"scipy {used} rtol={rtol:g} atol={atol:g}{note}", used, est
+    c = choose_method(scene, model, state, method, t_end=t_end)
+    integ = ReferenceIntegrator(model, state, t_end, method=c["method"], rtol=c["rtol"], atol=c["atol"],
+                                on_time=on_time)
+    return integ, f"scipy {c['method']} rtol={c['rtol']:g} atol={c['atol']:g}{c['note']}", c["method"], c["estimate"]
 
 
 def solve_reference(scene, times, method=None, *, progress: bool = False, built=None) -> ReferenceTrack:

@@ -113,11 +113,26 @@ def test_fallback_named_when_dop853_too_slow(cfg, monkeypatch):
     s = load_scene(cfg, ["stepper.duration=0.1"])
     monkeypatch.setattr(R, "REFERENCE_BUDGET_S", 0.0)
     track = R.solve_reference(s, R.comparison_times(s))
-    assert track.method == "Radau" and "fallback: DOP853 estimated" in track.description
+    assert "fallback: DOP853 at rtol=1e-10 estimated" in track.description
+    assert f"DOP853 rtol={R.FALLBACK_RTOL:g}" in track.description and "still over budget" in track.description
     monkeypatch.setattr(R, "REFERENCE_BUDGET_S", 1e9)
     exact = R.solve_reference(s, R.comparison_times(s))
-    assert exact.method == "DOP853"
+    assert "fallback" not in exact.description and exact.info["estimate"]["evaluations"] > 0
     np.testing.assert_allclose(track.positions, exact.positions, rtol=0, atol=1e-6)
+    radau = R.solve_reference(s, R.comparison_times(s), method="Radau")       # asked for by name
+    assert radau.method == "Radau"
+    np.testing.assert_allclose(radau.positions, exact.positions, rtol=0, atol=1e-6)
+
+
+def test_cost_estimate_is_not_below_the_real_count(cfg):
+    """The evaluation count estimated before a DOP853 solve is not an underestimate."""
+    from fuzzycloth.scene import reference as R
+    from fuzzycloth.scene.config import load_scene
+    for over in ([], ["springs.structural.stiffness=5000"], ["forces.damping=0"]):
+        s = load_scene(cfg, over)
+        track = R.solve_reference(s, R.comparison_times(s))
+        est = track.info["estimate"]["evaluations"]
+        assert track.info["evaluations"] <= est < 4 * track.info["evaluations"], (over, est, track.info)
 
 
 def test_stability_want(cfg):
