@@ -78,10 +78,11 @@ def _title(view) -> str:
     return t
 
 
-def _mark_failure(ax, view, y):
+def _mark_failure(ax, view, y, label=True):
     bad = view.failed
     if bad.any():
-        ax.plot(view.times[bad], np.asarray(y)[bad], "x", color="red", ms=8, mew=2, label="failing step")
+        ax.plot(view.times[bad], np.asarray(y)[bad], "x", color="red", ms=8, mew=2,
+                label="failing step" if label else None)
 
 
 def plot_probes(view, path: Path) -> Path:
@@ -100,7 +101,7 @@ def plot_probes(view, path: Path) -> Path:
                     rx = np.array([r[1][p, "xyz".index(c)] for r in view.reference])
                     ax.plot(rt, rx, color="k", lw=0.8, alpha=0.6, ls=(0, (2, 2)),
                             label="reference" if (p == 0 and c == "x") else None)
-                _mark_failure(ax, view, y)
+                _mark_failure(ax, view, y, label=(p == 0 and c == "x"))
         ax.set_ylabel(q.replace("_", " "))
         ax.grid(alpha=0.3)
         ax.legend(fontsize=7, ncol=4, loc="best")
