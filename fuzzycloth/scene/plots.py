@@ -142,6 +142,9 @@ def plot_strain(view, path: Path) -> Path:
     y = view.cols["max_strain"]
     ax.plot(view.times, y, lw=1.2, label="largest |strain| of any spring")
     _mark_failure(ax, view, y)
+    peak = view.info.get("max_strain")
+    if peak is not None and len(y) and peak > np.nanmax(y) * (1 + 1e-9):   # record_every > 1 skipped it
+        ax.plot([view.info["max_strain_time"]], [peak], "v", color="tab:purple", label="peak (between recorded rows)")
     limit = view.scene.data["stepper"].get("max_strain")
     if view.failure and limit is not None:
         ax.axhline(float(limit), color="red", lw=0.8, ls=":", label=f"limit {limit:g}")

@@ -245,3 +245,20 @@ def test_animate_shows_progress_unless_quiet(tmp_path):
     with Image.open(tmp_path / "b" / "cloth.gif") as im:
         assert im.n_frames == 51          # steps 0..50, every one of them a frame (fewer steps than 80)
     assert not list(tmp_path.glob("b/.*"))  # no temporary files left beside the outputs
+
+
+def test_record_every_keeps_summary_peak_and_error_on_every_step(tmp_path):
+    """Rows every 7 steps; the error is still measured at every step and the peak strain over all."""
+    from fuzzycloth.scene.run import run_case
+    p = tmp_path / "hang.yaml"
+    p.write_text(HANG.replace("DRAG", "") + "reference: {method: DOP853}\noutputs: {record_every: 7, plots: [strain]}\n",
+                 encoding="utf-8")
+    out = tmp_path / "o"
+    r = _cli("run", p, "-o", out, "--quiet", "--set", "stepper.duration=0.1")
+    assert r.returncode == 0, r.stderr
+    s = json.loads((out / "summary.json").read_text())
+    rows = _csv(out / "probes.csv")
+    assert list(rows["step"]) == list(range(0, 50, 7)) + [50]
+    assert s["error_compared_times"] == 51 and s["max_strain"] >= rows["max_strain"].max() * (1 - 1e-9)
+    from fuzzycloth.scene.config import load_scene
+    assert run_case(load_scene(p, ["stepper.duration=0.1"]))["error_rms"] == pytest.approx(s["error_rms"], rel=1e-9)
