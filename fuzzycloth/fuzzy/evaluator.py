@@ -64,6 +64,19 @@ class Deviation:
         return f"max |evaluator - skfuzzy| over {self.points} held-out inputs ({self.method}): " + ", ".join(parts)
 
 
+PROGRESS_CHUNK = 256   # skfuzzy evaluations between two updates of the build's progress bar
+
+
+def _build_bar(spec: FuzzySystemSpec, held_out: int):
+    import sys
+
+    from tqdm import tqdm
+    name = Path(spec.source).name if spec.source else spec.name
+    # the held-out comparison with skfuzzy, one per output; a table adds its samples as it goes
+    return tqdm(total=held_out * len(spec.outputs), desc=f"building evaluator for {name} (once, then cached)",
+                unit=" skfuzzy evals", file=sys.stderr, dynamic_ncols=True)
+
+
 def cache_dir() -> Path | None:
     env = os.environ.get("FUZZYCLOTH_CACHE")
     if env == "off":
@@ -261,11 +274,35 @@ class Evaluator:
     def _build(self, held_out: int, progress: bool) -> None:
         info: dict = {"method": self.method}
         self._table = {}
-        if self.method == "table":
-            for o in self.spec.outputs:
-                self._table[o.name] = self._sample_table(o, info)
-        self.deviation = self._measure(held_out)
+        # progress: a tqdm bar on stderr counting skfuzzy evaluations (a table's total grows
+        # as its bisection adds points); shown only when the evaluator is built, not loaded
+        self._bar = _build_bar(self.spec, held_out) if progress else None
+        try:
+            if self.method == "table":
+                for o in self.spec.outputs:
+                    self._table[o.name] = self._sample_table(o, info)
+            self.deviation = self._measure(held_out)
+        finally:
+            if self._bar is not None:
+                self._bar.close()
+            del self._bar
         self.build_info = info
+
+    def _skfuzzy(self, sub, xs: dict, output: str) -> np.ndarray:
+        """skfuzzy's output for the inputs xs, in chunks when a progress bar is shown (skfuzzy
+        computes each input point on its own, so chunking does not change a value)."""
+        bar = getattr(self, "_bar", None)
+        n = len(next(iter(xs.values()))) if xs else 0
+        if bar is None or n <= PROGRESS_CHUNK:
+            y = sub.compute(xs)[output]
+            if bar is not None:
+                bar.update(n)
+            return y
+        parts = []
+        for i in range(0, n, PROGRESS_CHUNK):
+            parts.append(np.asarray(sub.compute({k: v[i:i + PROGRESS_CHUNK] for k, v in xs.items()})[output]))
+            bar.update(len(parts[-1]))
+        return np.concatenate(parts)
 
     def _dead_intervals(self, output) -> list[tuple[float, float]]:
         from .rulefile import coverage
@@ -292,8 +329,11 @@ class Evaluator:
         nodes = nodes[(nodes >= lo) & (nodes <= hi) & ~is_dead(nodes)]
 
         def f(xs):
-            return sub.compute({inp.name: xs})[o.name]
+            return self._skfuzzy(sub, {inp.name: xs}, o.name)
 
+        if getattr(self, "_bar", None) is not None:
+            self._bar.total += len(nodes)
+            self._bar.refresh()
         values = f(nodes)
         tol = self.tolerance * self._ranges[o.name]
         evaluated = len(nodes)
@@ -307,6 +347,9 @@ class Evaluator:
                 break
             idx = np.flatnonzero(cand)
             xm = mids[idx]
+            if getattr(self, "_bar", None) is not None:
+                self._bar.total += len(xm)
+                self._bar.refresh()
             ym = f(xm)
             evaluated += len(xm)
             bad = np.abs(ym - 0.5 * (values[idx] + values[idx + 1])) > tol
@@ -334,7 +377,9 @@ class Evaluator:
             ok = self._prep.fired(act, o.name)
             sub = compile_spec(self.spec, only_outputs=[o.name])
             xs = {k: v[ok] for k, v in x.items()}
-            ref = sub.compute(xs)[o.name]
+            if getattr(self, "_bar", None) is not None:  # only the inputs where a rule fires are compared
+                self._bar.total -= held_out - int(np.count_nonzero(ok))
+            ref = self._skfuzzy(sub, xs, o.name)
             err = np.abs(mine[o.name][ok] - ref)
             k = int(np.argmax(err))
             max_abs[o.name] = float(err[k])

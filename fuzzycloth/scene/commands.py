@@ -6,8 +6,9 @@ from pathlib import Path
 
 
 def cmd_run(args) -> int:
+    from ..examples import resolve
     from .config import load_scene
-    scene = load_scene(args.config, args.set or [])  # validate before importing the numerics
+    scene = load_scene(resolve(args.config, "scene"), args.set or [])  # validate before importing the numerics
     from .run import format_summary, run_scene
     out = Path(args.output) if args.output else Path("runs") / scene.name
     s = run_scene(scene, out, progress=not args.quiet, animate=args.animate)
@@ -16,27 +17,37 @@ def cmd_run(args) -> int:
 
 
 def cmd_paper(args) -> int:
+    from ..examples import resolve
     from .paper import reproduce
-    report = reproduce(Path(args.output), config=args.config, progress=not args.quiet, quick=args.quick)
+    config = resolve(args.config, "scene") if args.config else None
+    report = reproduce(Path(args.output), config=config, progress=not args.quiet, quick=args.quick)
     print(f"wrote {report}")
     return 0
 
 
 def register(sub) -> None:
-    r = sub.add_parser("run", help="run a scene config and write its outputs")
-    r.add_argument("config")
+    import argparse
+    fmt = argparse.RawDescriptionHelpFormatter
+    r = sub.add_parser("run", help="run a scene config and write its outputs", formatter_class=fmt,
+                       description="Run a scene config and write its outputs (summary.json, probes.csv, plots).",
+                       epilog="example:\n  fuzzycloth run paper_flag -o runs/flag --set stepper.duration=2\n"
+                              "  fuzzycloth run configs/paper_flag.yaml --set stepper.dt=0.005 --animate")
+    r.add_argument("config", metavar="SCENE",
+                   help="the scene config: a path, or a shipped scene's name (paper_flag; see `fuzzycloth examples`)")
     r.add_argument("-o", "--output", metavar="DIR", help="output folder (default runs/SCENE_NAME)")
-    r.add_argument("--set", action="append", metavar="KEY.PATH=VALUE", help="override a config entry")
+    r.add_argument("--set", action="append", metavar="KEY.PATH=VALUE",
+                   help="override a config entry, read as YAML (repeatable; KEY.PATH=null removes one)")
     r.add_argument("--animate", action="store_true", help="also write a GIF of the cloth")
     r.add_argument("--quiet", action="store_true", help="no progress bar")
     r.set_defaults(func=cmd_run)
-    p = sub.add_parser("paper", help="reproduce the seed paper's tables and figures into plots/")
-    p.add_argument("-o", "--output", metavar="DIR", default="plots")
-    p.add_argument("--config", default=None,
-                   help="the paper's scene (default configs/paper_flag.yaml, from the current folder)")
+    p = sub.add_parser("paper", help="reproduce the seed paper's tables and figures into plots/", formatter_class=fmt,
+                       description="Reproduce the seed paper's tables and figures on our model, with a report "
+                                   "(DIR/paper.md) saying where its claims hold.",
+                       epilog="example:\n  fuzzycloth paper -o plots\n  fuzzycloth paper --quick -o /tmp/paper")
+    p.add_argument("-o", "--output", metavar="DIR", default="plots", help="output folder (default plots)")
+    p.add_argument("--config", default=None, metavar="SCENE",
+                   help="the paper's scene: a path or a shipped scene's name (default paper_flag: "
+                        "configs/paper_flag.yaml in the working folder if there is one, else the shipped one)")
     p.add_argument("--quick", action="store_true", help="shorter runs (for tests); figures are not the committed ones")
-    p.add_argument("--quiet", action="store_true")
+    p.add_argument("--quiet", action="store_true", help="no progress bars")
     p.set_defaults(func=cmd_paper)
-
-
-

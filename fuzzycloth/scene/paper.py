@@ -20,7 +20,7 @@ from .build import build
 from .config import load_scene
 from .run import position_error, simulate
 
-DEFAULT_CONFIG = Path("configs") / "paper_flag.yaml"   # relative to where it is run (the checkout)
+DEFAULT_CONFIG = Path("configs") / "paper_flag.yaml"   # where it is run, else the shipped example
 PAPER_EXPLICIT = "symplectic_euler"
 STEPPERS = ("forward_euler", "symplectic_euler", "implicit_euler", "fuzzy")
 SWEEP_DT = (0.005, 0.01, 0.015, 0.02, 0.025, 0.03, 0.033, 0.036, 0.04, 0.05)
@@ -38,7 +38,10 @@ def _md_table(header, rows):
 
 
 def reproduce(out_dir: Path, *, config=None, progress: bool = True, quick: bool = False) -> Path:
-    config = str(config or DEFAULT_CONFIG)
+    if config is None:  # configs/paper_flag.yaml where it is run, else the shipped copy (fuzzycloth.examples)
+        from ..examples import resolve
+        config = resolve(str(DEFAULT_CONFIG), "scene")
+    config = str(config)
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     duration = 1.0 if quick else 5.0

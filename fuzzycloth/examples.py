@@ -1,0 +1,175 @@
+"""The shipped examples: the scenes (`configs/*.yaml`), studies (`configs/studies/*.yaml`) and
+rule files (`rules/*.yaml`) that come with fuzzycloth, found by name from any folder.
+
+They live at the repository's top level (`rules/`, `configs/`). An installed package carries a
+copy of both folders in `fuzzycloth/shipped/`, with the same layout (made by setup.py's build
+step, so git holds one copy), so a scene's `rules: ../rules/paper.yaml` still points at the
+rule file beside it. Running from a checkout, the checkout's own folders are used.
+
+A name is looked up in this order:
+ 1. a file of that name where the user stands (a file in the working folder wins over a
+    shipped example of the same name);
+ 2. a shipped example's path inside the examples (`configs/paper_flag.yaml`, `rules/paper.yaml`);
+ 3. a shipped example's name, the file's name without `.yaml` (`paper_flag`, `paper`), of the
+    kind the command reads (scene, study or rules) when it says.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+from .errors import InputError, Location, Problem
+
+KINDS = ("scene", "study", "rules")
+# kind -> folder inside the examples root, in the order they are listed
+FOLDERS = {"scene": "configs", "study": "configs/studies", "rules": "rules"}
+_PACKAGE = Path(__file__).resolve().parent
+SHIPPED = _PACKAGE / "shipped"            # in an installed package (see setup.py)
+CHECKOUT = _PACKAGE.parent                # the repository's top level, running from a checkout
+
+
+@dataclass(frozen=True)
+class Example:
+    kind: str           # scene | study | rules
+    name: str           # file name without .yaml
+    relpath: str        # path inside the examples root, e.g. configs/paper_flag.yaml
+    path: Path          # where it is on this machine
+    description: str
+
+    def as_dict(self) -> dict:
+        return {"kind": self.kind, "name": self.name, "relpath": self.relpath, "path": str(self.path),
+                "description": self.description}
+
+
+def root(base: Path | None = None) -> Path | None:
+    """The folder holding `configs/` and `rules/`: the installed copy if there is one, else
+    the checkout's top level; None if neither is there (a broken install)."""
+    if base is not None:
+        return Path(base)
+    for candidate in (SHIPPED, CHECKOUT):
+        if (candidate / "rules").is_dir() and (candidate / "configs").is_dir():
+            return candidate
+    return None
+
+
+def _describe(path: Path) -> str:
+    """The file's `description`, first line; else its first comment line."""
+    text = path.read_text(encoding="utf-8", errors="replace")
+    try:
+        import yaml
+        data = yaml.safe_load(text)
+    except Exception:  # noqa: BLE001 - a listing never fails on one odd file
+        data = None
+    if isinstance(data, dict) and isinstance(data.get("description"), str) and data["description"].strip():
+        return " ".join(data["description"].split())
+    for line in text.splitlines():
+        if line.startswith("#"):
+            return line.lstrip("# ").strip()
+    return ""
+
+
+def examples(base: Path | None = None) -> list[Example]:
+    """Every shipped example, scenes first, then studies, then rule files, each sorted by name."""
+    r = root(base)
+    if r is None:
+        return []
+    found = []
+    for kind in KINDS:
+        folder = r / FOLDERS[kind]
+        for f in sorted(folder.glob("*.yaml")):
+            found.append(Example(kind, f.stem, f.relative_to(r).as_posix(), f, _describe(f)))
+    return found
+
+
+def find(name: str, kind: str | None = None, base: Path | None = None) -> Example | None:
+    """The shipped example called `name` (by its path inside the examples, or by its name),
+    of `kind` if given; None if there is none."""
+    text = str(name).replace("\\", "/")
+    stem = text[:-5] if text.endswith(".yaml") else text
+    candidates = [e for e in examples(base) if kind is None or e.kind == kind]
+    for e in candidates:
+        if text == e.relpath:
+            return e
+    matches = [e for e in candidates if stem == e.name or stem == e.relpath[:-5]]
+    if len(matches) == 1 or (matches and kind is not None):
+        return matches[0]
+    if matches:  # the same name in two kinds and the command did not say which: scenes first
+        return matches[0]
+    return None
+
+
+def resolve(name: str, kind: str | None = None, *, where: str = "", base: Path | None = None) -> str:
+    """The file a command should read for `name`: the file itself if it exists where the user
+    stands, else the shipped example of that name. Raises InputError naming the examples of
+    that kind if neither exists."""
+    if Path(name).exists():
+        return str(name)
+    e = find(name, kind, base)
+    if e is not None:
+        return str(e.path)
+    names = [x.name for x in examples(base) if kind is None or x.kind == kind]
+    what = {"scene": "scene", "study": "study", "rules": "rule file", None: "example"}[kind]
+    shipped = (f"; shipped {what}s: {', '.join(names)} (`fuzzycloth examples` lists them)" if names
+               else "")
+    raise InputError(Problem(Location(where or str(name)),
+                             f"file not found, and no shipped {what} of that name{shipped}"))
+
+
+def copy(names: list[str], dest: Path, *, base: Path | None = None, overwrite: bool = False) -> list[Path]:
+    """Copy examples into `dest`, keeping their paths inside the examples (`configs/...`,
+    `rules/...`) so a scene's `../rules/x.yaml` still finds its rule file. No names: all.
+    A scene or study brings the rule files it names along. Nothing is overwritten unless
+    asked; every name is checked before anything is written."""
+    every = examples(base)
+    if not names:
+        chosen = list(every)
+    else:
+        chosen = []
+        for n in names:
+            e = find(n, None, base)
+            if e is None:
+                raise InputError(Problem(Location(n), "no shipped example of that name; shipped: "
+                                         + ", ".join(x.name for x in every)))
+            chosen.append(e)
+    by_path = {e.path.resolve(): e for e in every}
+    for e in list(chosen):
+        if e.kind != "rules":
+            for ref in _referenced_files(e.path):
+                extra = by_path.get(ref)
+                if extra is not None and extra not in chosen:
+                    chosen.append(extra)
+    targets = [(e, Path(dest) / e.relpath) for e in chosen]
+    clash = [str(t) for _, t in targets if t.exists() and not overwrite]
+    if clash:
+        raise InputError(Problem(Location(str(dest)), f"{', '.join(clash)} already exist(s); nothing copied "
+                                 "(give --force to overwrite, or another folder)"))
+    from .atomic import write_text
+    written = []
+    for e, t in targets:
+        t.parent.mkdir(parents=True, exist_ok=True)
+        write_text(t, e.path.read_text(encoding="utf-8"))
+        written.append(t)
+    return written
+
+
+def _referenced_files(path: Path) -> list[Path]:
+    """Files a scene or study names by a relative path (any string value ending in .yaml)."""
+    try:
+        import yaml
+        data = yaml.safe_load(path.read_text(encoding="utf-8"))
+    except Exception:  # noqa: BLE001
+        return []
+    out = []
+
+    def walk(x):
+        if isinstance(x, dict):
+            for v in x.values():
+                walk(v)
+        elif isinstance(x, list):
+            for v in x:
+                walk(v)
+        elif isinstance(x, str) and x.endswith(".yaml"):
+            out.append((path.parent / x).resolve())
+    walk(data)
+    return out
+
