@@ -173,3 +173,9 @@ def _referenced_files(path: Path) -> list[Path]:
     walk(data)
     return out
 
+
+
+def path(name: str, kind: str | None = None) -> Path:
+    """The file for `name` (see `resolve`), for Python callers:
+    `load_rules(examples.path("paper"))`, `load_scene(examples.path("paper_flag"))`."""
+    return Path(resolve(name, kind))
