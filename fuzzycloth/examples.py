@@ -118,7 +118,7 @@ def resolve(name: str, kind: str | None = None, *, where: str = "", base: Path |
 def copy(names: list[str], dest: Path, *, base: Path | None = None, overwrite: bool = False) -> list[Path]:
     """Copy examples into `dest`, keeping their paths inside the examples (`configs/...`,
     `rules/...`) so a scene's `../rules/x.yaml` still finds its rule file. No names: all.
-    A scene or study brings the rule files it names along. Nothing is overwritten unless
+    A study brings the scenes it names along, a scene the rule files it names. Nothing is overwritten unless
     asked; every name is checked before anything is written."""
     every = examples(base)
     if not names:
@@ -132,12 +132,14 @@ def copy(names: list[str], dest: Path, *, base: Path | None = None, overwrite: b
                                          + ", ".join(x.name for x in every)))
             chosen.append(e)
     by_path = {e.path.resolve(): e for e in every}
-    for e in list(chosen):
-        if e.kind != "rules":
-            for ref in _referenced_files(e.path):
+    i = 0
+    while i < len(chosen):  # a study names scenes, a scene names rule files: bring them all
+        if chosen[i].kind != "rules":
+            for ref in _referenced_files(chosen[i].path):
                 extra = by_path.get(ref)
                 if extra is not None and extra not in chosen:
                     chosen.append(extra)
+        i += 1
     targets = [(e, Path(dest) / e.relpath) for e in chosen]
     clash = [str(t) for _, t in targets if t.exists() and not overwrite]
     if clash:

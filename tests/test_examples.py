@@ -162,3 +162,23 @@ def test_the_wheel_contains_the_shipped_files(tmp_path):
     names = zipfile.ZipFile(next(tmp_path.glob("*.whl"))).namelist()
     assert "fuzzycloth/shipped/configs/paper_flag.yaml" in names
     assert "fuzzycloth/shipped/rules/paper.yaml" in names
+
+
+def test_copy_follows_references_through_a_study(tmp_path):
+    """A study naming a scene brings the scene, and the scene its rule file."""
+    base = _installed_layout(tmp_path)
+    (base / "configs" / "studies").mkdir()
+    (base / "configs" / "studies" / "s.yaml").write_text("format: fuzzycloth/study\nscene: ../paper_flag.yaml\n")
+    written = examples.copy(["s"], tmp_path / "out", base=base)
+    assert sorted(p.relative_to(tmp_path / "out").as_posix() for p in written) == \
+        ["configs/paper_flag.yaml", "configs/studies/s.yaml", "rules/paper.yaml"]
+    assert examples.find("s", base=base).kind == "study"
+
+
+def test_paper_finds_its_scene_from_any_folder(tmp_path, monkeypatch):
+    from fuzzycloth.scene import paper
+    monkeypatch.chdir(tmp_path)
+    got = examples.resolve(str(paper.DEFAULT_CONFIG), "scene")
+    assert Path(got).resolve() == (examples.root() / "configs" / "paper_flag.yaml").resolve()
+    r = cli("paper", "--config", "nosuch", "-o", "p", cwd=tmp_path)
+    assert r.returncode == 2 and "shipped scenes: paper_flag" in r.stderr and not (tmp_path / "p").exists()
