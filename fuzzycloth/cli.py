@@ -16,6 +16,7 @@ Bad input prints `path:line:col: message` lines on stderr and exits with status 
 from __future__ import annotations
 
 import argparse
+import re
 import sys
 from pathlib import Path
 
@@ -283,7 +284,8 @@ def cmd_examples(args) -> int:
         if group:
             print(f"\n{title}:")
             for e in group:
-                desc = e.description if len(e.description) <= 90 else e.description[:87] + "..."
+                desc = re.split(r"\.\s+(?=[A-Z])", e.description)[0].rstrip(".")   # its first sentence
+                desc = desc if len(desc) <= 80 else desc[:77] + "..."
                 print(f"  {e.name:<{width}}  {e.relpath:<28} {desc}")
     print("\nfuzzycloth examples copy [NAME...] --to DIR   copies them (all without a NAME), keeping configs/ and rules/")
     return 0
@@ -357,7 +359,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     cv = _command(rs, "curve", "the control curve (one input) or control grid (two inputs) as CSV",
                   "  fuzzycloth rules curve paper -o curve.csv\n"
-                  "  fuzzycloth rules curve rules/two_inputs.yaml --points 101 -o grid.csv",
+                  "  fuzzycloth rules curve my_two_input_rules.yaml --points 101 -o grid.csv",
                   description="The control curve as CSV: one column per input, then one per output. One "
                               "input: a row per point of its universe. Two inputs: a row per point of the "
                               "grid over both universes (first input slowest). More: the first two are "

@@ -30,7 +30,7 @@ def register(sub) -> None:
     fmt = argparse.RawDescriptionHelpFormatter
     r = sub.add_parser("run", help="run a scene config and write its outputs", formatter_class=fmt,
                        description="Run a scene config and write its outputs (summary.json, probes.csv, plots).",
-                       epilog="example:\n  fuzzycloth run paper_flag -o runs/flag --set stepper.duration=2\n"
+                       epilog="example:\n  fuzzycloth run paper_flag -o runs/flag --set stepper.dt=0.005\n"
                               "  fuzzycloth run configs/paper_flag.yaml --set stepper.dt=0.005 --animate")
     r.add_argument("config", metavar="SCENE",
                    help="the scene config: a path, or a shipped scene's name (paper_flag; see `fuzzycloth examples`)")
