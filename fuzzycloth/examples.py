@@ -155,7 +155,7 @@ def copy(names: list[str], dest: Path, *, base: Path | None = None, overwrite: b
 
 
 def _referenced_files(path: Path) -> list[Path]:
-    """Files a scene or study names by a relative path (any string value ending in .yaml)."""
+    """Files a scene or study names by a relative path or pattern (any string value ending in .yaml)."""
     try:
         import yaml
         data = yaml.safe_load(path.read_text(encoding="utf-8"))
@@ -171,7 +171,10 @@ def _referenced_files(path: Path) -> list[Path]:
             for v in x:
                 walk(v)
         elif isinstance(x, str) and x.endswith(".yaml"):
-            out.append((path.parent / x).resolve())
+            if any(c in x for c in "*?["):   # a study's `rules: ../../rules/*.yaml`
+                out.extend(p.resolve() for p in sorted(path.parent.glob(x)))
+            else:
+                out.append((path.parent / x).resolve())
     walk(data)
     return out
 

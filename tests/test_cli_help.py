@@ -36,10 +36,11 @@ def test_every_command_help_shows_an_example():
     walked = list(_commands(build_parser()))
     assert len(walked) >= 9     # fuzzycloth, check, rules (show, plot, explain, curve), examples (copy), run, paper
     for path, parser in walked:
-        epilog = parser.epilog or ""
-        assert "example" in epilog and "fuzzycloth " in epilog, f"fuzzycloth {' '.join(path)} --help has no example"
-        # the example is a command of this very command
-        assert f"fuzzycloth {' '.join(path)}".strip() in epilog or not path
+        text = parser.format_help()
+        command = f"fuzzycloth {' '.join(path)}".strip()
+        # an example (epilog or description) that is a command line of this very command
+        after = text.lower().split("example", 1)
+        assert len(after) == 2 and f"{command} " in after[1], f"{command} --help shows no example of it"
 
 
 def test_help_through_the_cli_lists_examples_and_arguments():

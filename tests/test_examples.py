@@ -168,10 +168,15 @@ def test_copy_follows_references_through_a_study(tmp_path):
     """A study naming a scene brings the scene, and the scene its rule file."""
     base = _installed_layout(tmp_path)
     (base / "configs" / "studies").mkdir()
-    (base / "configs" / "studies" / "s.yaml").write_text("format: fuzzycloth/study\nscene: ../paper_flag.yaml\n")
+    (base / "configs" / "studies" / "s.yaml").write_text("format: fuzzycloth/study\nscene: [../paper_flag.yaml]\n")
     written = examples.copy(["s"], tmp_path / "out", base=base)
     assert sorted(p.relative_to(tmp_path / "out").as_posix() for p in written) == \
         ["configs/paper_flag.yaml", "configs/studies/s.yaml", "rules/paper.yaml"]
+    (base / "configs" / "studies" / "t.yaml").write_text("format: fuzzycloth/study\nscene: ../paper_flag.yaml\n"
+                                                         "axes:\n  - {name: design, rules: ../../rules/tri*.yaml}\n")
+    written = examples.copy(["t"], tmp_path / "out2", base=base)
+    assert sorted(p.relative_to(tmp_path / "out2").as_posix() for p in written) == \
+        ["configs/paper_flag.yaml", "configs/studies/t.yaml", "rules/paper.yaml", "rules/tri5.yaml", "rules/tri9.yaml"]
     assert examples.find("s", base=base).kind == "study"
 
 
