@@ -52,7 +52,8 @@ def test_lookup_by_name_and_by_path_on_both_layouts(layout, tmp_path, monkeypatc
     # the kind a command reads decides: there is no scene called paper
     with pytest.raises(InputError) as e:
         examples.resolve("paper", "scene", base=base)
-    assert "no shipped scene of that name; shipped scenes: paper_flag" in str(e.value.problems[0])
+    message = str(e.value.problems[0])
+    assert "no shipped scene of that name; shipped scenes: " in message and "paper_flag" in message
     # a scene's relative rule path still points at the shipped rule file
     from fuzzycloth.scene.config import load_scene
     scene = load_scene(examples.resolve("paper_flag", "scene", base=base))
@@ -101,7 +102,7 @@ def test_cli_from_another_folder(tmp_path):
     assert "paper (" in r.stdout and "rules: 1 input(s), 1 output(s), 7 rule(s)" in r.stdout
     r = cli("run", "nosuch", cwd=tmp_path)
     assert r.returncode == 2 and r.stderr.count("\n") == 1 and "Traceback" not in r.stderr
-    assert "nosuch:" in r.stderr and "shipped scenes: paper_flag" in r.stderr
+    assert "nosuch:" in r.stderr and "shipped scenes: " in r.stderr and "paper_flag" in r.stderr
 
 
 def test_cli_run_by_name_from_another_folder(tmp_path):
@@ -167,17 +168,17 @@ def test_the_wheel_contains_the_shipped_files(tmp_path):
 def test_copy_follows_references_through_a_study(tmp_path):
     """A study naming a scene brings the scene, and the scene its rule file."""
     base = _installed_layout(tmp_path)
-    (base / "configs" / "studies").mkdir()
-    (base / "configs" / "studies" / "s.yaml").write_text("format: fuzzycloth/study\nscene: [../paper_flag.yaml]\n")
-    written = examples.copy(["s"], tmp_path / "out", base=base)
+    (base / "configs" / "studies").mkdir(exist_ok=True)
+    (base / "configs" / "studies" / "s_test.yaml").write_text("format: fuzzycloth/study\nscene: [../paper_flag.yaml]\n")
+    written = examples.copy(["s_test"], tmp_path / "out", base=base)
     assert sorted(p.relative_to(tmp_path / "out").as_posix() for p in written) == \
-        ["configs/paper_flag.yaml", "configs/studies/s.yaml", "rules/paper.yaml"]
-    (base / "configs" / "studies" / "t.yaml").write_text("format: fuzzycloth/study\nscene: ../paper_flag.yaml\n"
+        ["configs/paper_flag.yaml", "configs/studies/s_test.yaml", "rules/paper.yaml"]
+    (base / "configs" / "studies" / "t_test.yaml").write_text("format: fuzzycloth/study\nscene: ../paper_flag.yaml\n"
                                                          "axes:\n  - {name: design, rules: ../../rules/tri*.yaml}\n")
-    written = examples.copy(["t"], tmp_path / "out2", base=base)
+    written = examples.copy(["t_test"], tmp_path / "out2", base=base)
     assert sorted(p.relative_to(tmp_path / "out2").as_posix() for p in written) == \
-        ["configs/paper_flag.yaml", "configs/studies/t.yaml", "rules/paper.yaml", "rules/tri5.yaml", "rules/tri9.yaml"]
-    assert examples.find("s", base=base).kind == "study"
+        ["configs/paper_flag.yaml", "configs/studies/t_test.yaml", "rules/paper.yaml", "rules/tri5.yaml", "rules/tri9.yaml"]
+    assert examples.find("s_test", base=base).kind == "study"
 
 
 def test_paper_finds_its_scene_from_any_folder(tmp_path, monkeypatch):
@@ -186,4 +187,5 @@ def test_paper_finds_its_scene_from_any_folder(tmp_path, monkeypatch):
     got = examples.resolve(str(paper.DEFAULT_CONFIG), "scene")
     assert Path(got).resolve() == (examples.root() / "configs" / "paper_flag.yaml").resolve()
     r = cli("paper", "--config", "nosuch", "-o", "p", cwd=tmp_path)
-    assert r.returncode == 2 and "shipped scenes: paper_flag" in r.stderr and not (tmp_path / "p").exists()
+    assert r.returncode == 2 and "shipped scenes: " in r.stderr and "paper_flag" in r.stderr
+    assert not (tmp_path / "p").exists()
