@@ -36,7 +36,7 @@ def test_every_command_help_shows_an_example():
     walked = list(_commands(build_parser()))
     assert len(walked) >= 9     # fuzzycloth, check, rules (show, plot, explain, curve), examples (copy), run, paper
     for path, parser in walked:
-        text = parser.format_help()
+        text = " ".join(parser.format_help().split())   # argparse may wrap a description's example
         command = f"fuzzycloth {' '.join(path)}".strip()
         # an example (epilog or description) that is a command line of this very command
         after = text.lower().split("example", 1)
