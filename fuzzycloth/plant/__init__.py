@@ -6,7 +6,7 @@ are pure functions ``(model, state, dt) -> new state``.
 """
 
 from .topology import KNOWN_FAMILIES, FamilySpec, as_family_spec, grid_edges, grid_graph, node_id
-from .model import ClothModel, ClothState, Pin, build_cloth, check_dt, from_graph, initial_state
+from .model import ClothModel, ClothState, Pin, SolveStats, build_cloth, check_dt, from_graph, initial_state
 from .forces import (
     Drag,
     Gravity,
@@ -34,7 +34,7 @@ from .diagnostics import (
 
 __all__ = [
     "KNOWN_FAMILIES", "FamilySpec", "as_family_spec", "grid_edges", "grid_graph", "node_id",
-    "ClothModel", "ClothState", "Pin", "build_cloth", "check_dt", "from_graph", "initial_state",
+    "ClothModel", "ClothState", "Pin", "SolveStats", "build_cloth", "check_dt", "from_graph", "initial_state",
     "Drag", "Gravity", "Wind", "spring_forces", "spring_jacobian", "total_force", "total_jacobian",
     "STEPPERS", "StepperTraits", "forward_euler", "implicit_euler", "symplectic_euler",
     "ReferenceResult", "reference_solution",

@@ -20,6 +20,8 @@ from typing import Optional, Tuple
 import numpy as np
 import scipy.sparse as sp
 
+from . import kernels as _kernels
+
 __all__ = [
     "Gravity",
     "Drag",
@@ -90,6 +92,15 @@ def spring_forces(model, x: np.ndarray, v: np.ndarray) -> np.ndarray:
     ``f_i = k (|d| - L0) u + c ((v_j - v_i) . u) u`` and ``f_j = -f_i``.
     The damping part is only computed if some spring has ``c != 0``.
     """
+    if model.n_springs == 0:
+        return np.zeros((model.n_nodes, 3))
+    if _kernels.fast():
+        return _kernels.spring_forces(model, x, v)
+    return spring_forces_reference(model, x, v)
+
+
+def spring_forces_reference(model, x: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """The plain numpy :func:`spring_forces` (the reference the kernels are tested against)."""
     if model.n_springs == 0:
         return np.zeros((model.n_nodes, 3))
     _, length, _, u = _spring_geometry(model, x)
@@ -208,9 +219,12 @@ class Wind:
             return 1.0
         return 1.0 + self.gust_amplitude * math.sin(2.0 * math.pi * self.gust_frequency * t)
 
+    def force_vector(self, t: float) -> np.ndarray:
+        """(3,) the force on every node at time t (the compiled kernels read this)."""
+        return np.asarray(self.vector) * self.magnitude_factor(t)
+
     def force(self, model, x, v, t) -> np.ndarray:
-        f = np.asarray(self.vector) * self.magnitude_factor(t)
-        return np.broadcast_to(f, (model.n_nodes, 3)).copy()
+        return np.broadcast_to(self.force_vector(t), (model.n_nodes, 3)).copy()
 
     def jacobian(self, model, x, v, t):
         return None, None
@@ -226,8 +240,15 @@ def total_force(model, x: np.ndarray, v: np.ndarray, t: float) -> np.ndarray:
 
     Pinned nodes' force is returned too; the steppers zero their motion.
     """
+    if _kernels.fast() and model.n_springs:
+        return _kernels.total_force(model, x, v, t)
+    return total_force_reference(model, x, v, t)
+
+
+def total_force_reference(model, x: np.ndarray, v: np.ndarray, t: float) -> np.ndarray:
+    """The plain numpy :func:`total_force`."""
     if model.n_springs:
-        f = spring_forces(model, x, v)
+        f = spring_forces_reference(model, x, v)
     else:
         f = np.zeros((model.n_nodes, 3))
     for term in model.forces:

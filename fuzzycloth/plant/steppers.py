@@ -20,7 +20,7 @@ registry; a stepper added to it is picked up by the physics tests.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Callable, Optional
 
 import numpy as np
@@ -28,7 +28,8 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
 from . import forces as _forces
-from .model import ClothModel, ClothState, check_dt
+from . import kernels as _kernels
+from .model import ClothModel, ClothState, SolveStats, check_dt
 
 __all__ = [
     "StepperTraits",
@@ -80,8 +81,23 @@ def _finish(model, state, dt, pinned, any_pinned, x_new, v_new) -> ClothState:
     return ClothState(x=x_new, v=v_new, f_eff=f_eff, t=state.t + dt, step=state.step + 1)
 
 
+def _explicit_fast(model, state, dt, symplectic: bool) -> ClothState:
+    dt, pinned, anyp, v = _begin(model, state, dt)
+    x = np.ascontiguousarray(state.x, dtype=float)
+    v = np.ascontiguousarray(v, dtype=float)
+    x_new, v_new, f_eff = _kernels.explicit_step(model, x, v, state.t, dt, pinned, symplectic)
+    return ClothState(x=x_new, v=v_new, f_eff=f_eff, t=state.t + dt, step=state.step + 1)
+
+
 def forward_euler(model: ClothModel, state: ClothState, dt: float) -> ClothState:
     """a = F(x, v, t)/m;  x' = x + v dt (old v);  v' = v + a dt."""
+    if _kernels.fast() and model.n_springs:
+        return _explicit_fast(model, state, dt, False)
+    return forward_euler_reference(model, state, dt)
+
+
+def forward_euler_reference(model: ClothModel, state: ClothState, dt: float) -> ClothState:
+    """forward_euler in plain numpy (the kernels' reference)."""
     dt, pinned, anyp, v = _begin(model, state, dt)
     a = _forces.total_force(model, state.x, v, state.t) * model.inv_mass[:, None]
     return _finish(model, state, dt, pinned, anyp, state.x + v * dt, v + a * dt)
@@ -89,6 +105,13 @@ def forward_euler(model: ClothModel, state: ClothState, dt: float) -> ClothState
 
 def symplectic_euler(model: ClothModel, state: ClothState, dt: float) -> ClothState:
     """a = F(x, v, t)/m;  v' = v + a dt;  x' = x + v' dt (new v), Eq. 6-8."""
+    if _kernels.fast() and model.n_springs:
+        return _explicit_fast(model, state, dt, True)
+    return symplectic_euler_reference(model, state, dt)
+
+
+def symplectic_euler_reference(model: ClothModel, state: ClothState, dt: float) -> ClothState:
+    """symplectic_euler in plain numpy (the kernels' reference)."""
     dt, pinned, anyp, v = _begin(model, state, dt)
     a = _forces.total_force(model, state.x, v, state.t) * model.inv_mass[:, None]
     v_new = v + a * dt
@@ -100,12 +123,45 @@ def symplectic_euler(model: ClothModel, state: ClothState, dt: float) -> ClothSt
 def implicit_euler(model: ClothModel, state: ClothState, dt: float) -> ClothState:
     """Baraff & Witkin 1998, one linearised solve per step.
 
-    ``(M - dt df/dv - dt^2 df/dx) dv = dt (f + dt df/dx v)``, solved with a
-    sparse LU on the free degrees of freedom only (dv = 0 on pinned nodes,
-    which is exact, not a penalty).  ``v' = v + dv``, ``x' = x + v' dt``.
-    With no springs and no velocity-dependent force the matrix is M and no
-    solve is done.
+    ``(M - dt df/dv - dt^2 df/dx) dv = dt (f + dt df/dx v)`` on the free degrees
+    of freedom only (dv = 0 on pinned nodes, which is exact, not a penalty).
+    ``v' = v + dv``, ``x' = x + v' dt``.
+
+    With the compiled kernels the system is assembled into a fixed block pattern
+    and solved by block-Jacobi preconditioned CG (BiCGSTAB when springs are
+    damped, which makes the matrix unsymmetric) to a relative residual of
+    ``kernels.IMPLICIT_RTOL``, starting from the previous step's ``state.dv``;
+    if it does not converge (or the matrix is not positive definite for CG)
+    the step falls back to the sparse LU of :func:`implicit_euler_reference`.
+    The new state carries ``dv`` (the next step's start) and ``solve``
+    (:class:`SolveStats`: method, iterations, residual).
     """
+    if _kernels.fast() and model.n_springs and _kernels.known_terms_only(model):
+        return _implicit_fast(model, state, dt)
+    return implicit_euler_reference(model, state, dt)
+
+
+def _implicit_fast(model: ClothModel, state: ClothState, dt: float) -> ClothState:
+    dt, pinned, anyp, v = _begin(model, state, dt)
+    x = np.ascontiguousarray(state.x, dtype=float)
+    v = np.ascontiguousarray(v, dtype=float)
+    rhs, D, G = _kernels.implicit_system(model, x, v, state.t, dt, pinned)
+    start = state.dv if state.dv is not None and state.dv.shape == x.shape else None
+    dv, iterations, residual, ok = _kernels.implicit_solve(model, rhs, D, G, pinned, start)
+    if not ok:
+        out = implicit_euler_reference(model, state, dt)
+        method = "cg" if not model.has_spring_damping else "bicgstab"
+        return replace(out, solve=SolveStats(f"{method}->splu", iterations, out.solve.residual))
+    v_new = v + dv
+    if anyp:
+        v_new[pinned] = 0.0
+    out = _finish(model, state, dt, pinned, anyp, x + v_new * dt, v_new)
+    method = "cg" if not model.has_spring_damping else "bicgstab"
+    return replace(out, dv=dv, solve=SolveStats(method, iterations, residual))
+
+
+def implicit_euler_reference(model: ClothModel, state: ClothState, dt: float) -> ClothState:
+    """implicit_euler with a sparse LU (scipy splu) of the free DOFs' matrix (the reference)."""
     dt, pinned, anyp, v = _begin(model, state, dt)
     x = state.x
     f = _forces.total_force(model, x, v, state.t).ravel()
@@ -115,24 +171,29 @@ def implicit_euler(model: ClothModel, state: ClothState, dt: float) -> ClothStat
     rhs = dt * rhs
     free = np.repeat(~pinned, 3)
     dv = np.zeros(model.n_dofs)
+    method, residual = "diagonal", 0.0
     if dfdx is None and dfdv is None:
         dv[free] = rhs[free] / model.mass_dofs[free]
     elif free.any():
+        method = "splu"
         a = sp.diags(model.mass_dofs, format="csr")
         if dfdv is not None:
             a = a - dt * dfdv
         if dfdx is not None:
             a = a - (dt * dt) * dfdx
+        idx = np.flatnonzero(free)
         if anyp:
-            idx = np.flatnonzero(free)
             a = a[idx][:, idx]
-            dv[idx] = spla.splu(a.tocsc(), permc_spec="MMD_AT_PLUS_A").solve(rhs[idx])
-        else:
-            dv = spla.splu(a.tocsc(), permc_spec="MMD_AT_PLUS_A").solve(rhs)
+        b = rhs[idx]
+        sol = spla.splu(a.tocsc(), permc_spec="MMD_AT_PLUS_A").solve(b)
+        dv[idx] = sol
+        bn = float(np.linalg.norm(b))
+        residual = float(np.linalg.norm(b - a @ sol) / bn) if bn > 0 else 0.0
     v_new = (vr + dv).reshape(-1, 3)
     if anyp:
         v_new[pinned] = 0.0
-    return _finish(model, state, dt, pinned, anyp, x + v_new * dt, v_new)
+    out = _finish(model, state, dt, pinned, anyp, x + v_new * dt, v_new)
+    return replace(out, dv=dv.reshape(-1, 3), solve=SolveStats(method, 0, residual))
 
 
 forward_euler.traits = StepperTraits(

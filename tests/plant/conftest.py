@@ -12,6 +12,9 @@ symplectic Euler, so it carries symplectic Euler's traits and has to pass the
 same physics tests.  It lives here, not in the plant package: the plant does not
 depend on fuzzycloth.control.
 
+Each of those tests also runs twice, on the compiled kernels and on the numpy reference
+(the ``kernels`` fixture, ``fuzzycloth.plant.kernels.use``).
+
 A stepper may carry ``.traits`` (``fuzzycloth.plant.StepperTraits``); tests of
 a convergence order are skipped, with a reason, for steppers that declare no
 order.  Invariant tests (pins, purity, validation) run for every stepper.
@@ -58,8 +61,20 @@ def pytest_generate_tests(metafunc):
         metafunc.parametrize("stepper_name", sorted(ALL_STEPPERS))
 
 
+from fuzzycloth.plant import kernels as _kernels  # noqa: E402
+
+#: every physics test runs on the compiled kernels and on the numpy reference
+KERNELS = ("numba", "numpy") if _kernels.HAVE_NUMBA else ("numpy",)
+
+
+@pytest.fixture(params=KERNELS)
+def kernels(request):
+    with _kernels.use(request.param):
+        yield request.param
+
+
 @pytest.fixture
-def stepper(stepper_name):
+def stepper(stepper_name, kernels):
     return ALL_STEPPERS[stepper_name]
 
 

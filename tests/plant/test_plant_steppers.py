@@ -299,7 +299,8 @@ def _boom(*args, **kwargs):
 
 
 def test_undeclared_wind_is_never_evaluated(stepper, monkeypatch):
-    monkeypatch.setattr(Wind, "force", _boom)
+    # Wind.force (numpy path) and the compiled kernels both read Wind.force_vector
+    monkeypatch.setattr(Wind, "force_vector", _boom)
     model = build_cloth(3, 3, 0.1, 0.3, ALL_FAMILIES, pins=[0], forces=[Gravity(), Drag(1.0)])
     state = initial_state(model)
     for _ in range(3):
@@ -316,10 +317,20 @@ def test_no_springs_means_no_spring_code(stepper, monkeypatch):
 
     monkeypatch.setattr(forces, "spring_forces", _boom)
     monkeypatch.setattr(forces, "spring_jacobian", _boom)
+    from fuzzycloth.plant import kernels
+    monkeypatch.setattr(kernels, "_spring_pass", _boom)
+    monkeypatch.setattr(kernels, "implicit_system", _boom)
     model = build_cloth(2, 2, 0.1, 0.3, {}, forces=[Gravity(), Drag(0.5)])
     assert model.n_springs == 0
     state = stepper(model, initial_state(model), 0.01)
     assert state.v[0, 1] < 0  # it did fall
+
+
+def counting_kernel(real, calls):
+    def counting(*args, **kwargs):
+        calls.append(1)
+        return real(*args, **kwargs)
+    return counting
 
 
 def test_jacobian_assembled_only_by_steppers_that_declare_it(stepper, traits, monkeypatch):
@@ -334,6 +345,9 @@ def test_jacobian_assembled_only_by_steppers_that_declare_it(stepper, traits, mo
         return real(*args, **kwargs)
 
     monkeypatch.setattr(forces, "spring_jacobian", counting if uses else _boom)
+    # the compiled implicit step assembles its matrix in plant.kernels instead
+    from fuzzycloth.plant import kernels
+    monkeypatch.setattr(kernels, "implicit_system", counting_kernel(kernels.implicit_system, calls) if uses else _boom)
     model = _flag([0, 4])
     state = initial_state(model)
     for _ in range(4):

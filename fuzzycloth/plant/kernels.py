@@ -1,0 +1,719 @@
+"""Compiled kernels for the cloth's hot loops (numba), and the switch between them and numpy.
+
+The plain numpy code in :mod:`.forces`, :mod:`.steppers` and :mod:`fuzzycloth.control.stepper`
+is the reference; every kernel here is tested against it to rounding (tests/plant/
+test_kernels.py).  Which one runs:
+
+* ``FUZZYCLOTH_KERNELS=numba`` (or unset, or ``auto``): the kernels, when numba imports;
+  otherwise the numpy path, with a one-time note on stderr;
+* ``FUZZYCLOTH_KERNELS=numpy``: always the numpy reference;
+* :func:`use` (a context manager) overrides both, for tests and benchmarks;
+* ``FUZZYCLOTH_THREADS=n`` (or :func:`set_threads`): threads of the parallel kernels (default:
+  numba's, i.e. all cores); 1 = serial kernels only (set it in sweep workers that already
+  use one process per core).
+
+How a step is computed (no races, no atomics):
+
+1. *spring pass*, one iteration per spring: the spring's force on its ``i`` end,
+   ``f_s = (k (l - L0) + c (w . u)) u``, written to a (S, 3) scratch array;
+2. *node pass*, one iteration per node: the node gathers ``+f_s`` / ``-f_s`` of its springs
+   through a node-centred CSR adjacency (built once per model), adds gravity, drag, wind and
+   any other declared force, and integrates (forward / symplectic Euler, or the controlled
+   step: effective force, controller, pins) in the same loop.
+
+Each pass writes only its own row, so the parallel kernels (``prange``) give results equal
+bit for bit to the serial ones (the sum over a node's springs is always taken in the same
+CSR order); the serial kernels run for small models, where starting threads costs more than
+it saves (:data:`PARALLEL_MIN_SPRINGS`).
+"""
+from __future__ import annotations
+
+import math
+import os
+import sys
+from contextlib import contextmanager
+
+import numpy as np
+
+ENV = "FUZZYCLOTH_KERNELS"
+CHOICES = ("auto", "numba", "numpy")
+#: below this many springs the serial kernels run (thread start-up outweighs the work)
+PARALLEL_MIN_SPRINGS = 20_000
+_TINY_LENGTH = 1e-300          # as forces._TINY_LENGTH
+
+# libgomp's default spin before a waiting worker sleeps is too short on a loaded VM: a
+# parallel region then waits a scheduler tick (~16 ms here) for its second thread. Spin a
+# few ms instead (before numba loads its OpenMP layer; a user's own setting wins).
+os.environ.setdefault("GOMP_SPINCOUNT", "10000000")
+THREADS_ENV = "FUZZYCLOTH_THREADS"
+
+try:  # numba is optional at run time: without it everything runs on the numpy reference
+    import numba as _nb
+    from numba import njit, prange
+    HAVE_NUMBA = True
+    _IMPORT_ERROR = None
+except ImportError as _e:       # pragma: no cover - exercised in a subprocess test
+    _nb = None
+    HAVE_NUMBA = False
+    _IMPORT_ERROR = _e
+    prange = range
+
+    def njit(*args, **kwargs):
+        if args and callable(args[0]):
+            return args[0]
+        return lambda f: f
+
+_override: str | None = None
+_noted = False
+
+
+def backend() -> str:
+    """'numba' or 'numpy': the kernels the steppers use now."""
+    global _noted
+    choice = _override or os.environ.get(ENV, "auto").strip().lower() or "auto"
+    if choice not in CHOICES:
+        raise ValueError(f"{ENV}={choice!r}: allowed values are {', '.join(CHOICES)}")
+    if choice == "numpy":
+        return "numpy"
+    if not HAVE_NUMBA:
+        if not _noted:
+            _noted = True
+            print(f"fuzzycloth: numba is not importable ({_IMPORT_ERROR}); the cloth runs on the "
+                  f"numpy reference kernels (slower, same results). pip install numba for the fast path.",
+                  file=sys.stderr)
+        return "numpy"
+    return "numba"
+
+
+def fast() -> bool:
+    return backend() == "numba"
+
+
+@contextmanager
+def use(kind: str):
+    """Run the block with kernels ``kind`` ('numba' or 'numpy')."""
+    global _override
+    if kind not in ("numba", "numpy"):
+        raise ValueError(f"kernels must be 'numba' or 'numpy', got {kind!r}")
+    if kind == "numba" and not HAVE_NUMBA:
+        raise RuntimeError("numba is not installed")
+    old, _override = _override, kind
+    try:
+        yield
+    finally:
+        _override = old
+
+
+def set_threads(n: int) -> None:
+    """Threads the parallel kernels use (numba.set_num_threads)."""
+    if HAVE_NUMBA:
+        _nb.set_num_threads(int(n))
+
+
+def threads() -> int:
+    return int(_nb.get_num_threads()) if HAVE_NUMBA else 1
+
+
+# ---------------------------------------------------------------------------
+# per-model data (built once, cached on the model)
+# ---------------------------------------------------------------------------
+
+
+def adjacency(spring_i: np.ndarray, spring_j: np.ndarray, n_nodes: int):
+    """Node-centred CSR over the springs: node n's springs are ``adj[ptr[n]:ptr[n+1]]``
+    (in increasing spring order), ``sign`` +1 where n is the spring's i end, -1 at its j end."""
+    s = spring_i.shape[0]
+    ends = np.concatenate([spring_i, spring_j]).astype(np.int64)
+    springs = np.concatenate([np.arange(s), np.arange(s)]).astype(np.int64)
+    sign = np.concatenate([np.ones(s), -np.ones(s)])
+    order = np.lexsort((springs, ends))
+    ptr = np.zeros(n_nodes + 1, dtype=np.int64)
+    np.cumsum(np.bincount(ends, minlength=n_nodes), out=ptr[1:])
+    return ptr, springs[order], sign[order]
+
+
+class ExternalForces:
+    """The declared force terms reduced to what the kernels need:
+    per node ``m g + wind - c v + extra``."""
+
+    __slots__ = ("g", "wind", "drag", "extra", "generic")
+
+    def __init__(self, g, wind, drag, generic):
+        self.g = g
+        self.wind = wind
+        self.drag = drag
+        self.generic = generic     # terms the kernels do not know: evaluated by their .force()
+
+
+def external(model, t: float) -> ExternalForces:
+    from .forces import Drag, Gravity, Wind
+    g = np.zeros(3)
+    wind = np.zeros(3)
+    drag = 0.0
+    generic = []
+    for term in model.forces:
+        kind = type(term)
+        if kind is Gravity:
+            g += term.g
+        elif kind is Drag:
+            drag += term.c
+        elif kind is Wind:
+            wind += term.force_vector(t)
+        else:
+            generic.append(term)
+    return ExternalForces(g, wind, drag, tuple(generic))
+
+
+def generic_force(model, ext: ExternalForces, x, v, t):
+    """(N, 3) sum of the force terms the kernels do not know, or a (0, 3) placeholder."""
+    if not ext.generic:
+        return np.zeros((0, 3))
+    f = np.zeros((model.n_nodes, 3))
+    for term in ext.generic:
+        f += term.force(model, x, v, t)
+    return f
+
+
+# ---------------------------------------------------------------------------
+# numba kernels, each made twice by a factory: serial (range) and parallel (prange).
+# The loop bodies are written out in full (no per-item helper functions: a call that
+# passes arrays costs reference counting per argument per item).
+# ---------------------------------------------------------------------------
+
+# node pass modes
+GATHER, FORWARD, SYMPLECTIC, CONTROLLED_OUTSIDE, CONTROLLED_LINEAR, CONTROLLED_CURVE = range(6)
+
+
+def _make_kernels(parallel: bool):
+    loop = prange if parallel else range
+    tag = 1 if parallel else 0   # referenced in the bodies: keeps the two versions apart in numba's cache
+
+    @njit(cache=True, parallel=parallel)
+    def spring_pass(x, v, si, sj, L0, k, c, damped, fs):
+        assert tag >= 0
+        for s in loop(si.shape[0]):
+            i = si[s]
+            j = sj[s]
+            dx = x[j, 0] - x[i, 0]
+            dy = x[j, 1] - x[i, 1]
+            dz = x[j, 2] - x[i, 2]
+            length = math.sqrt(dx * dx + dy * dy + dz * dz)
+            inv = 1.0 / length if length > _TINY_LENGTH else 0.0
+            ux = dx * inv
+            uy = dy * inv
+            uz = dz * inv
+            mag = k[s] * (length - L0[s])
+            if damped:
+                mag += c[s] * ((v[j, 0] - v[i, 0]) * ux + (v[j, 1] - v[i, 1]) * uy
+                               + (v[j, 2] - v[i, 2]) * uz)
+            fs[s, 0] = mag * ux
+            fs[s, 1] = mag * uy
+            fs[s, 2] = mag * uz
+
+    @njit(cache=True, parallel=parallel)
+    def node_pass(mode, x, v, feff, fs, ptr, adj, sign, mass, inv_mass, g, wind, drag, extra, pinned, dt,
+                  gain, in_scale, out_scale, u_lo, u_hi, clip_error, nodes, values, slopes, dead_lo, dead_hi,
+                  no_fire, x_out, v_out, feff_out):
+        """Gather each node's spring forces, add the external ones, then by ``mode``:
+        GATHER: feff_out = force; FORWARD / SYMPLECTIC: Euler step (x_out, v_out, feff_out =
+        m v'/dt); CONTROLLED_*: feff_out = f_eff + force (0 on pins) and, for LINEAR / CURVE,
+        dx = gain f_eff' / out_scale curve(clip(in_scale f_eff')), x_out = x + dx, v_out = dx/dt.
+        Returns how many controller inputs the curve refused (NaN, or outside the universe
+        with clip_error)."""
+        assert tag >= 0
+        bad = 0
+        last = nodes.shape[0] - 1
+        has_extra = extra.shape[0] > 0
+        for n in loop(mass.shape[0]):
+            if mode != GATHER and pinned[n]:
+                for a in range(3):
+                    feff_out[n, a] = 0.0
+                    if mode != CONTROLLED_OUTSIDE:
+                        x_out[n, a] = x[n, a]
+                        v_out[n, a] = 0.0
+                continue
+            fx = 0.0
+            fy = 0.0
+            fz = 0.0
+            for q in range(ptr[n], ptr[n + 1]):
+                sp = adj[q]
+                sg = sign[q]
+                fx += sg * fs[sp, 0]
+                fy += sg * fs[sp, 1]
+                fz += sg * fs[sp, 2]
+            m = mass[n]
+            fx += m * g[0] - drag * v[n, 0] + wind[0]
+            fy += m * g[1] - drag * v[n, 1] + wind[1]
+            fz += m * g[2] - drag * v[n, 2] + wind[2]
+            if has_extra:
+                fx += extra[n, 0]
+                fy += extra[n, 1]
+                fz += extra[n, 2]
+            if mode == GATHER:
+                feff_out[n, 0] = fx
+                feff_out[n, 1] = fy
+                feff_out[n, 2] = fz
+                continue
+            for a in range(3):
+                f = fx if a == 0 else (fy if a == 1 else fz)
+                if mode == FORWARD or mode == SYMPLECTIC:
+                    vn = v[n, a] + (f * inv_mass[n]) * dt
+                    if mode == SYMPLECTIC:
+                        x_out[n, a] = x[n, a] + vn * dt
+                    else:
+                        x_out[n, a] = x[n, a] + v[n, a] * dt
+                    v_out[n, a] = vn
+                    feff_out[n, a] = m * vn / dt
+                    continue
+                fe = feff[n, a] + f
+                feff_out[n, a] = fe
+                if mode == CONTROLLED_OUTSIDE:
+                    continue
+                if mode == CONTROLLED_LINEAR:
+                    d = gain * fe
+                else:
+                    z = in_scale * fe
+                    if z != z:
+                        bad += 1
+                        z = 0.0
+                    if z < u_lo:
+                        if clip_error:
+                            bad += 1
+                        z = u_lo
+                    elif z > u_hi:
+                        if clip_error:
+                            bad += 1
+                        z = u_hi
+                    # np.interp(z, nodes, values) by numpy's formula; no_fire in a dead interval
+                    dead = False
+                    for q in range(dead_lo.shape[0]):
+                        if z >= dead_lo[q] and z <= dead_hi[q]:
+                            dead = True
+                    if dead:
+                        y = no_fire
+                    elif z <= nodes[0]:
+                        y = values[0]
+                    elif z >= nodes[last]:
+                        y = values[last]
+                    else:
+                        lo = 0
+                        hi = last
+                        while hi - lo > 1:          # nodes[lo] <= z < nodes[hi]
+                            mid = (lo + hi) >> 1
+                            if nodes[mid] <= z:
+                                lo = mid
+                            else:
+                                hi = mid
+                        if nodes[lo] == z:
+                            y = values[lo]
+                        else:
+                            y = slopes[lo] * (z - nodes[lo]) + values[lo]
+                    d = out_scale * y
+                x_out[n, a] = x[n, a] + d
+                v_out[n, a] = d / dt
+        return bad
+
+    return spring_pass, node_pass
+
+
+if HAVE_NUMBA:
+    _spring_pass_serial, _node_pass_serial = _make_kernels(False)
+    _spring_pass_parallel, _node_pass_parallel = _make_kernels(True)
+
+
+# ---------------------------------------------------------------------------
+# Python entry points (called by forces / steppers / control.stepper when fast())
+# ---------------------------------------------------------------------------
+
+
+_threads_set = False
+
+
+def _parallel(model) -> bool:
+    global _threads_set
+    if not _threads_set:
+        _threads_set = True
+        env = os.environ.get(THREADS_ENV, "").strip()
+        if env:
+            try:
+                set_threads(max(1, min(int(env), _nb.config.NUMBA_NUM_THREADS)))
+            except ValueError:
+                raise ValueError(f"{THREADS_ENV}={env!r}: expected a whole number of threads") from None
+    return model.n_springs >= PARALLEL_MIN_SPRINGS and _nb.get_num_threads() > 1
+
+
+def _spring_pass(model, x, v):
+    fs = np.empty((model.n_springs, 3))
+    if model.n_springs:
+        run = _spring_pass_parallel if _parallel(model) else _spring_pass_serial
+        run(x, v, model.spring_i, model.spring_j, model.rest_length, model.stiffness,
+            model.spring_damping, model.has_spring_damping, fs)
+    return fs
+
+
+_EMPTY = np.zeros((0, 3))
+_NO_CURVE = (np.zeros(1), np.zeros(1), np.zeros(1), np.zeros(0), np.zeros(0))
+
+
+def _node_pass(mode, model, x, v, feff, fs, ext, extra, pinned, dt, gain=0.0, curve=None, outputs=True):
+    ptr, adj, sign = model._adjacency
+    n = model.n_nodes
+    feff_out = np.empty((n, 3))
+    x_out = np.empty((n, 3)) if outputs else _EMPTY
+    v_out = np.empty((n, 3)) if outputs else _EMPTY
+    if curve is None:
+        in_s, out_s, lo, hi, err, nf = 1.0, 1.0, 0.0, 0.0, False, 0.0
+        nodes, values, slopes, dlo, dhi = _NO_CURVE
+    else:
+        in_s, out_s, lo, hi, err = curve.input_scale, curve.output_scale, curve.lo, curve.hi, curve.clip_error
+        nodes, values, slopes, dlo, dhi = curve.nodes, curve.values, curve.slopes, curve.dead_lo, curve.dead_hi
+        nf = curve.no_fire
+    run = _node_pass_parallel if _parallel(model) else _node_pass_serial
+    bad = run(mode, x, v, feff, fs, ptr, adj, sign, model.mass, model.inv_mass, ext.g, ext.wind, ext.drag,
+              extra, pinned, dt, float(gain), in_s, out_s, lo, hi, err, nodes, values, slopes, dlo, dhi, nf,
+              x_out, v_out, feff_out)
+    return x_out, v_out, feff_out, int(bad)
+
+
+def _c(a):
+    return np.ascontiguousarray(a, dtype=float)
+
+
+_NO_PINS = np.zeros(0, dtype=bool)
+
+
+def spring_forces(model, x, v):
+    """As forces.spring_forces (springs only)."""
+    x, v = _c(x), _c(v)
+    fs = _spring_pass(model, x, v)
+    ext = ExternalForces(np.zeros(3), np.zeros(3), 0.0, ())
+    zero_mass = np.zeros(model.n_nodes)
+    ptr, adj, sign = model._adjacency
+    out = np.empty((model.n_nodes, 3))
+    run = _node_pass_parallel if _parallel(model) else _node_pass_serial
+    nodes, values, slopes, dlo, dhi = _NO_CURVE
+    run(GATHER, x, v, _EMPTY, fs, ptr, adj, sign, zero_mass, zero_mass, ext.g, ext.wind, 0.0, _EMPTY,
+        _NO_PINS, 1.0, 0.0, 1.0, 1.0, 0.0, 0.0, False, nodes, values, slopes, dlo, dhi, 0.0, _EMPTY, _EMPTY, out)
+    return out
+
+
+def total_force(model, x, v, t):
+    """As forces.total_force."""
+    x, v = _c(x), _c(v)
+    ext = external(model, t)
+    extra = generic_force(model, ext, x, v, t)
+    fs = _spring_pass(model, x, v)
+    return _node_pass(GATHER, model, x, v, _EMPTY, fs, ext, extra, _NO_PINS, 1.0, outputs=False)[2]
+
+
+def explicit_step(model, x, v, t, dt, pinned, symplectic: bool):
+    """(x', v', f_eff') of forward (symplectic=False) or symplectic Euler; ``v`` has the pinned
+    nodes' velocity zeroed already."""
+    x, v = _c(x), _c(v)
+    ext = external(model, t)
+    extra = generic_force(model, ext, x, v, t)
+    fs = _spring_pass(model, x, v)
+    x_out, v_out, feff, _ = _node_pass(SYMPLECTIC if symplectic else FORWARD, model, x, v, _EMPTY, fs, ext,
+                                       extra, pinned, dt)
+    return x_out, v_out, feff
+
+
+def controlled_step(model, x, v, feff, t, dt, pinned, kind: int, gain=0.0, curve=None):
+    """The controlled step's compiled part. kind 0 returns (None, None, f_eff', 0): the caller
+    runs the controller; kind 1 (linear, ``gain``) and 2 (``curve``, a CurveController's
+    compiled table) return (x', v', f_eff', refused) where refused counts the node components
+    whose controller input the curve refuses (the caller then re-runs the plain path, which
+    raises the controller's own error)."""
+    x, v, feff = _c(x), _c(v), _c(feff)
+    ext = external(model, t)
+    extra = generic_force(model, ext, x, v, t)
+    fs = _spring_pass(model, x, v)
+    mode = (CONTROLLED_OUTSIDE, CONTROLLED_LINEAR, CONTROLLED_CURVE)[kind]
+    x_out, v_out, feff_out, bad = _node_pass(mode, model, x, v, feff, fs, ext, extra, pinned, dt, gain, curve,
+                                             outputs=kind != 0)
+    if kind == 0:
+        return None, None, feff_out, 0
+    return x_out, v_out, feff_out, bad
+
+
+def curve_slopes(nodes: np.ndarray, values: np.ndarray) -> np.ndarray:
+    """np.interp's slopes, (len-1,), plus a trailing 0."""
+    out = np.zeros(len(nodes))
+    if len(nodes) > 1:
+        out[:-1] = (values[1:] - values[:-1]) / (nodes[1:] - nodes[:-1])
+    return out
+
+
+# ---------------------------------------------------------------------------
+# implicit Euler: the linear system in a fixed block pattern, block-Jacobi CG / BiCGSTAB
+# ---------------------------------------------------------------------------
+#
+# The matrix A = M - dt df/dv - dt^2 df/dx has, per spring s, the 3x3 block
+# G_s = dt (df_i/dw) + dt^2 (df_i/dd) on (i,i) and (j,j) with +, on (i,j) and (j,i) with -,
+# and (m + dt c_drag) I on every diagonal. It is stored in the node-centred pattern the
+# force gather already uses: the diagonal blocks D (N, 3, 3) and one block G_s per spring
+# (the off-diagonal block of node n and the other end of spring s is -G_s). A matrix-vector
+# product is then one pass over the nodes, reading each node's springs through the same
+# CSR adjacency; pinned nodes' rows and columns are left out (dv = 0 there exactly).
+# G_s is symmetric when no spring is damped (CG), not otherwise (BiCGSTAB).
+
+#: relative residual ||b - A dv|| / ||b|| the Krylov solve stops at
+IMPLICIT_RTOL = 1e-10
+IMPLICIT_MAXITER = 2000
+
+
+@njit(cache=True)
+def _implicit_assemble(x, v, si, sj, L0, k, c, damped, dt, ptr, adj, sign, mass, g, wind, drag, extra,
+                       pinned, rhs, D, G):
+    S = si.shape[0]
+    N = mass.shape[0]
+    fs = np.empty((S, 3))
+    kv = np.empty((S, 3))
+    dt2 = dt * dt
+    for s in range(S):
+        i = si[s]
+        j = sj[s]
+        d0 = x[j, 0] - x[i, 0]
+        d1 = x[j, 1] - x[i, 1]
+        d2 = x[j, 2] - x[i, 2]
+        length = math.sqrt(d0 * d0 + d1 * d1 + d2 * d2)
+        safe = length if length > _TINY_LENGTH else 1.0
+        u = np.empty(3)
+        w = np.empty(3)
+        if length > _TINY_LENGTH:
+            u[0] = d0 / safe
+            u[1] = d1 / safe
+            u[2] = d2 / safe
+        else:
+            u[0] = 0.0
+            u[1] = 0.0
+            u[2] = 0.0
+        for a in range(3):
+            w[a] = v[j, a] - v[i, a]
+        wu = w[0] * u[0] + w[1] * u[1] + w[2] * u[2]
+        mag = k[s] * (length - L0[s])
+        if damped:
+            mag += c[s] * wu
+        ratio = L0[s] / safe
+        kk = k[s]
+        cl = c[s] / safe
+        for a in range(3):
+            fs[s, a] = mag * u[a]
+            acc = 0.0
+            for b in range(3):
+                uu = u[a] * u[b]
+                eye = 1.0 if a == b else 0.0
+                bx = kk * (1.0 - ratio) * eye + kk * ratio * uu
+                bv = 0.0
+                if damped:
+                    bx += cl * (u[a] * (w[b] - wu * u[b]) + wu * (eye - uu))
+                    bv = c[s] * uu
+                G[s, a, b] = dt * bv + dt2 * bx
+                acc += bx * w[b]
+            kv[s, a] = acc
+    for n in range(N):
+        f = np.zeros(3)
+        q3 = np.zeros(3)
+        for a in range(3):
+            for b in range(3):
+                D[n, a, b] = 0.0
+        for q in range(ptr[n], ptr[n + 1]):
+            sp = adj[q]
+            sg = sign[q]
+            for a in range(3):
+                f[a] += sg * fs[sp, a]
+                q3[a] += sg * kv[sp, a]
+                for b in range(3):
+                    D[n, a, b] += G[sp, a, b]
+        m = mass[n]
+        for a in range(3):
+            D[n, a, a] += m + dt * drag
+            fa = f[a] + m * g[a] - drag * v[n, a] + wind[a]
+            if extra.shape[0]:
+                fa += extra[n, a]
+            rhs[n, a] = 0.0 if pinned[n] else dt * (fa + dt * q3[a])
+
+
+@njit(cache=True)
+def _matvec(D, G, si, sj, ptr, adj, sign, pinned, p, y):
+    for n in range(D.shape[0]):
+        if pinned[n]:
+            y[n, 0] = 0.0
+            y[n, 1] = 0.0
+            y[n, 2] = 0.0
+            continue
+        y0 = D[n, 0, 0] * p[n, 0] + D[n, 0, 1] * p[n, 1] + D[n, 0, 2] * p[n, 2]
+        y1 = D[n, 1, 0] * p[n, 0] + D[n, 1, 1] * p[n, 1] + D[n, 1, 2] * p[n, 2]
+        y2 = D[n, 2, 0] * p[n, 0] + D[n, 2, 1] * p[n, 1] + D[n, 2, 2] * p[n, 2]
+        for q in range(ptr[n], ptr[n + 1]):
+            s = adj[q]
+            o = sj[s] if sign[q] > 0 else si[s]
+            if pinned[o]:
+                continue
+            y0 -= G[s, 0, 0] * p[o, 0] + G[s, 0, 1] * p[o, 1] + G[s, 0, 2] * p[o, 2]
+            y1 -= G[s, 1, 0] * p[o, 0] + G[s, 1, 1] * p[o, 1] + G[s, 1, 2] * p[o, 2]
+            y2 -= G[s, 2, 0] * p[o, 0] + G[s, 2, 1] * p[o, 1] + G[s, 2, 2] * p[o, 2]
+        y[n, 0] = y0
+        y[n, 1] = y1
+        y[n, 2] = y2
+
+
+@njit(cache=True)
+def _block_inverse(D, pinned):
+    N = D.shape[0]
+    inv = np.zeros((N, 3, 3))
+    for n in range(N):
+        if pinned[n]:
+            continue
+        a = D[n]
+        c00 = a[1, 1] * a[2, 2] - a[1, 2] * a[2, 1]
+        c01 = a[1, 2] * a[2, 0] - a[1, 0] * a[2, 2]
+        c02 = a[1, 0] * a[2, 1] - a[1, 1] * a[2, 0]
+        det = a[0, 0] * c00 + a[0, 1] * c01 + a[0, 2] * c02
+        if det == 0.0 or det != det:
+            inv[n, 0, 0] = 1.0 / a[0, 0] if a[0, 0] != 0 else 1.0   # Jacobi fallback
+            inv[n, 1, 1] = 1.0 / a[1, 1] if a[1, 1] != 0 else 1.0
+            inv[n, 2, 2] = 1.0 / a[2, 2] if a[2, 2] != 0 else 1.0
+            continue
+        r = 1.0 / det
+        inv[n, 0, 0] = c00 * r
+        inv[n, 1, 0] = c01 * r
+        inv[n, 2, 0] = c02 * r
+        inv[n, 0, 1] = (a[0, 2] * a[2, 1] - a[0, 1] * a[2, 2]) * r
+        inv[n, 1, 1] = (a[0, 0] * a[2, 2] - a[0, 2] * a[2, 0]) * r
+        inv[n, 2, 1] = (a[0, 1] * a[2, 0] - a[0, 0] * a[2, 1]) * r
+        inv[n, 0, 2] = (a[0, 1] * a[1, 2] - a[0, 2] * a[1, 1]) * r
+        inv[n, 1, 2] = (a[0, 2] * a[1, 0] - a[0, 0] * a[1, 2]) * r
+        inv[n, 2, 2] = (a[0, 0] * a[1, 1] - a[0, 1] * a[1, 0]) * r
+    return inv
+
+
+@njit(cache=True)
+def _precond(inv, r, z):
+    for n in range(inv.shape[0]):
+        for a in range(3):
+            z[n, a] = inv[n, a, 0] * r[n, 0] + inv[n, a, 1] * r[n, 1] + inv[n, a, 2] * r[n, 2]
+
+
+@njit(cache=True)
+def _dot(a, b):
+    acc = 0.0
+    for n in range(a.shape[0]):
+        acc += a[n, 0] * b[n, 0] + a[n, 1] * b[n, 1] + a[n, 2] * b[n, 2]
+    return acc
+
+
+@njit(cache=True)
+def _krylov(D, G, si, sj, ptr, adj, sign, pinned, b, x, symmetric, rtol, maxiter):
+    """Solve A x = b (x holds the start, zero on pins) by block-Jacobi preconditioned CG
+    (symmetric) or BiCGSTAB. Returns (iterations, relative residual, converged)."""
+    N = b.shape[0]
+    inv = _block_inverse(D, pinned)
+    bnorm = math.sqrt(_dot(b, b))
+    if bnorm == 0.0:
+        x[:] = 0.0
+        return 0, 0.0, True
+    target = rtol * bnorm
+    r = np.empty((N, 3))
+    _matvec(D, G, si, sj, ptr, adj, sign, pinned, x, r)
+    r[:] = b - r
+    z = np.empty((N, 3))
+    ap = np.empty((N, 3))
+    it = 0
+    ok = False
+    if symmetric:
+        _precond(inv, r, z)
+        p = z.copy()
+        rz = _dot(r, z)
+        while it < maxiter:
+            if math.sqrt(_dot(r, r)) <= target:
+                ok = True
+                break
+            _matvec(D, G, si, sj, ptr, adj, sign, pinned, p, ap)
+            pap = _dot(p, ap)
+            if not pap > 0.0:        # not positive definite along p: give up (LU takes over)
+                break
+            alpha = rz / pap
+            x += alpha * p
+            r -= alpha * ap
+            _precond(inv, r, z)
+            rz_new = _dot(r, z)
+            p[:] = z + (rz_new / rz) * p
+            rz = rz_new
+            it += 1
+    else:
+        rhat = r.copy()
+        rho = 1.0
+        alpha = 1.0
+        omega = 1.0
+        vv = np.zeros((N, 3))
+        p = np.zeros((N, 3))
+        phat = np.empty((N, 3))
+        shat = np.empty((N, 3))
+        t = np.empty((N, 3))
+        while it < maxiter:
+            if math.sqrt(_dot(r, r)) <= target:
+                ok = True
+                break
+            rho_new = _dot(rhat, r)
+            if rho_new == 0.0 or omega == 0.0:
+                break
+            beta = (rho_new / rho) * (alpha / omega)
+            p[:] = r + beta * (p - omega * vv)
+            _precond(inv, p, phat)
+            _matvec(D, G, si, sj, ptr, adj, sign, pinned, phat, vv)
+            den = _dot(rhat, vv)
+            if den == 0.0:
+                break
+            alpha = rho_new / den
+            s = r - alpha * vv
+            it += 1
+            if math.sqrt(_dot(s, s)) <= target:
+                x += alpha * phat
+                r[:] = s
+                ok = True
+                break
+            _precond(inv, s, shat)
+            _matvec(D, G, si, sj, ptr, adj, sign, pinned, shat, t)
+            tt = _dot(t, t)
+            if tt == 0.0:
+                break
+            omega = _dot(t, s) / tt
+            x += alpha * phat + omega * shat
+            r[:] = s - omega * t
+            rho = rho_new
+    # the true residual of what is returned
+    _matvec(D, G, si, sj, ptr, adj, sign, pinned, x, ap)
+    res = math.sqrt(_dot(b - ap, b - ap)) / bnorm
+    return it, res, ok and res <= 10.0 * rtol
+
+
+def implicit_system(model, x, v, t, dt, pinned):
+    """(rhs, D, G) of the implicit step's linear system (see above); rhs is 0 on pins."""
+    ext = external(model, t)
+    extra = generic_force(model, ext, x, v, t)
+    ptr, adj, sign = model._adjacency
+    n, s = model.n_nodes, model.n_springs
+    rhs = np.empty((n, 3))
+    D = np.empty((n, 3, 3))
+    G = np.empty((s, 3, 3))
+    _implicit_assemble(x, v, model.spring_i, model.spring_j, model.rest_length, model.stiffness,
+                       model.spring_damping, model.has_spring_damping, dt, ptr, adj, sign, model.mass,
+                       ext.g, ext.wind, ext.drag, extra, pinned, rhs, D, G)
+    return rhs, D, G
+
+
+def implicit_solve(model, rhs, D, G, pinned, start=None, rtol=IMPLICIT_RTOL, maxiter=IMPLICIT_MAXITER):
+    """dv (N, 3), iterations, relative residual, converged."""
+    ptr, adj, sign = model._adjacency
+    dv = np.zeros((model.n_nodes, 3)) if start is None else np.array(start, dtype=float)
+    dv[pinned] = 0.0
+    it, res, ok = _krylov(D, G, model.spring_i, model.spring_j, ptr, adj, sign, pinned, rhs, dv,
+                          not model.has_spring_damping, float(rtol), int(maxiter))
+    return dv, int(it), float(res), bool(ok)
+
+
+def known_terms_only(model) -> bool:
+    """Whether every force term is one the compiled implicit step knows (its Jacobian)."""
+    from .forces import Drag, Gravity, Wind
+    return all(type(f) in (Gravity, Drag, Wind) for f in model.forces)

@@ -1,0 +1,349 @@
+"""The compiled kernels (fuzzycloth.plant.kernels) against the plain numpy reference.
+
+Every fast path is compared on random states (random positions, velocities and effective
+forces) with pins, a pin released inside the run, and every force term (gravity, drag, wind
+with a gust, spring damping, and a force term the kernels do not know), to rounding:
+relative 1e-12 of the quantity's scale.  The implicit step's Krylov solve is compared with
+the sparse LU of the reference to the stated tolerance.  The parallel kernels must equal
+the serial ones bit for bit.
+"""
+import math
+import os
+import subprocess
+import sys
+from dataclasses import dataclass, replace
+
+import numpy as np
+import pytest
+
+from fuzzycloth.plant import (
+    STEPPERS,
+    ClothState,
+    Drag,
+    FamilySpec,
+    Gravity,
+    Pin,
+    Wind,
+    build_cloth,
+    grid_graph,
+    from_graph,
+    initial_state,
+    spring_forces,
+    total_force,
+)
+from fuzzycloth.plant import kernels as K
+
+pytestmark = pytest.mark.skipif(not K.HAVE_NUMBA, reason="numba is not installed")
+
+ROOT = os.path.abspath(os.path.join(os.path.dirname(__file__), os.pardir, os.pardir))
+RTOL = 1e-12
+DAMPED = {"structural": FamilySpec(180.0, 0.7), "shear": FamilySpec(120.0, 0.3), "bend": FamilySpec(60.0, 0.1)}
+UNDAMPED = {"structural": FamilySpec(180.0), "shear": FamilySpec(180.0), "bend": FamilySpec(60.0)}
+
+
+@dataclass(frozen=True)
+class Spin:
+    """A force term the kernels do not know (evaluated through .force)."""
+    w: float = 0.7
+
+    def force(self, model, x, v, t):
+        return self.w * np.cross(np.array([0.0, 0.0, 1.0]), x - x.mean(axis=0))
+
+
+def _model(families, *, extra=False, rows=7, cols=6, release=0.004):
+    forces = [Gravity((0.3, -9.81, 0.1)), Drag(2.5), Wind((2.0, 0.0, 0.1), 0.4, 3.0)]
+    if extra:
+        forces.append(Spin())
+    return build_cloth(rows, cols, 0.1, 0.3, families, pins=[Pin(0), Pin(cols - 1, release), Pin(17)],
+                       forces=forces)
+
+
+def _random_state(model, seed, t=0.0):
+    rng = np.random.default_rng(seed)
+    x = model.rest_positions * 1.05 + 0.01 * rng.standard_normal(model.rest_positions.shape)
+    v = rng.standard_normal(x.shape)
+    f_eff = 3.0 * rng.standard_normal(x.shape)
+    return ClothState(x=x, v=v, f_eff=f_eff, t=t, step=3)
+
+
+def _close(a, b, what, rtol=RTOL):
+    scale = max(1.0, float(np.max(np.abs(b))))
+    err = float(np.max(np.abs(np.asarray(a) - np.asarray(b)))) / scale
+    assert err <= rtol, f"{what}: max relative difference {err:.3g} > {rtol:g}"
+
+
+def _both(fn):
+    with K.use("numba"):
+        fast = fn()
+    with K.use("numpy"):
+        ref = fn()
+    return fast, ref
+
+
+def _compare_states(a, b, rtol=RTOL):
+    for name in ("x", "v", "f_eff"):
+        _close(getattr(a, name), getattr(b, name), name, rtol)
+    assert a.t == b.t and a.step == b.step
+
+
+MODELS = {
+    "damped": lambda: _model(DAMPED),
+    "undamped": lambda: _model(UNDAMPED),
+    "damped+unknown_term": lambda: _model(DAMPED, extra=True),
+}
+
+
+@pytest.mark.parametrize("which", sorted(MODELS))
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_forces_equal_reference(which, seed):
+    model = MODELS[which]()
+    s = _random_state(model, seed)
+    fast, ref = _both(lambda: spring_forces(model, s.x, s.v))
+    _close(fast, ref, "spring_forces")
+    for t in (0.0, 0.123):
+        fast, ref = _both(lambda: total_force(model, s.x, s.v, t))
+        _close(fast, ref, "total_force")
+
+
+@pytest.mark.parametrize("name", ["forward_euler", "symplectic_euler"])
+@pytest.mark.parametrize("which", sorted(MODELS))
+@pytest.mark.parametrize("seed", [0, 1])
+def test_explicit_steps_equal_reference(name, which, seed):
+    model = MODELS[which]()
+    step = STEPPERS[name]
+    # before and after the release time of the second pin (0.004)
+    for t in (0.0, 0.002, 0.004, 0.01):
+        s = _random_state(model, seed, t)
+        fast, ref = _both(lambda: step(model, s, 0.002))
+        _compare_states(fast, ref)
+        pinned = model.pinned_mask(t)
+        assert np.array_equal(fast.x[pinned], s.x[pinned]) and np.all(fast.v[pinned] == 0)
+
+
+@pytest.mark.parametrize("name", ["forward_euler", "symplectic_euler"])
+def test_explicit_runs_equal_reference_through_a_release(name):
+    model = _model(DAMPED, release=20 * 2.0**-10)
+    step = STEPPERS[name]
+    s0 = initial_state(model)
+    a = b = s0
+    for _ in range(60):
+        with K.use("numba"):
+            a = step(model, a, 2.0**-10)
+        with K.use("numpy"):
+            b = step(model, b, 2.0**-10)
+    _compare_states(a, b, 1e-10)
+
+
+def _controllers():
+    from fuzzycloth.control import FunctionController, LinearController
+    return {
+        "linear": LinearController(0.01**2 / 0.3),
+        "function": FunctionController(np.tanh, 0.2, 0.004, name="tanh"),
+    }
+
+
+@pytest.mark.parametrize("kind", ["linear", "function"])
+@pytest.mark.parametrize("which", sorted(MODELS))
+def test_controlled_steps_equal_reference(kind, which):
+    from fuzzycloth.control import controlled_stepper
+    model = MODELS[which]()
+    step = controlled_stepper(_controllers()[kind])
+    for t in (0.0, 0.004, 0.01):
+        s = _random_state(model, 5, t)
+        fast, ref = _both(lambda: step(model, s, 0.01))
+        _compare_states(fast, ref)
+
+
+# -- the fused control curve -------------------------------------------------------------
+
+def _evaluator(rules):
+    from fuzzycloth.fuzzy.evaluator import Evaluator
+    from fuzzycloth.fuzzy.rulefile import load_rules
+    return Evaluator(load_rules(os.path.join(ROOT, "rules", rules)))
+
+
+@pytest.fixture(scope="module", params=["paper.yaml", "tri5.yaml"])
+def curve_pair(request):
+    """(fused CurveController, unfused FunctionController) for a rule file: paper.yaml has
+    dead intervals (no rule fires at the universe's ends, +-36), tri5.yaml none."""
+    from fuzzycloth.control import CurveController, FunctionController, controller_from_evaluator
+    ev = _evaluator(request.param)
+    inp, out = ev.input_names[0], ev.output_names[0]
+    fused = controller_from_evaluator(ev, inp, out, 1.5, 0.8, name="fused")
+    assert isinstance(fused, CurveController)
+    plain = FunctionController(lambda x: ev.evaluate({inp: x})[out], 1.5, 0.8, name="plain")
+    return request.param, ev, fused, plain
+
+
+def test_curve_controller_acts_as_the_evaluator(curve_pair):
+    rules, ev, fused, plain = curve_pair
+    lo, hi = fused.universe
+    rng = np.random.default_rng(3)
+    obs = rng.uniform(2 * lo, 2 * hi, (400, 3)) / 1.5      # beyond the universe too (clipped)
+    obs[0] = [lo / 1.5, hi / 1.5, 0.0]
+    if fused.dead:                                          # inside and at the ends of the gaps
+        a, b = fused.dead[0]
+        obs[1] = [a / 1.5, b / 1.5, 0.5 * (a + b) / 1.5]
+    assert (len(fused.dead) > 0) == (rules == "paper.yaml")  # tri5 has none
+    np.testing.assert_array_equal(fused.act(obs, 0.01), plain.act(obs, 0.01))
+
+
+def _flag_for_curve():
+    return build_cloth(9, 8, 1.0, 0.3, UNDAMPED, pins=[Pin(0), Pin(7, 0.03)],
+                       forces=[Gravity(), Drag(3.0), Wind((2.0, 0.0, 0.1), 0.3, 1.0)])
+
+
+def test_fused_curve_step_equals_function_controller_step(curve_pair):
+    from fuzzycloth.control import controlled_stepper
+    rules, ev, fused, plain = curve_pair
+    model = _flag_for_curve()
+    lo, hi = fused.universe
+    rng = np.random.default_rng(11)
+    for t in (0.0, 0.03, 0.05):
+        s = _random_state(model, 2, t)
+        # effective forces spread over the whole input range, some beyond it
+        s = replace(s, f_eff=rng.uniform(1.3 * lo, 1.3 * hi, s.x.shape) / 1.5)
+        with K.use("numba"):
+            a = controlled_stepper(fused)(model, s, 0.01)
+        with K.use("numpy"):
+            b = controlled_stepper(plain)(model, s, 0.01)
+        _compare_states(a, b)
+    # and a run of the paper's step, fused against unfused, from rest
+    a = b = initial_state(model)
+    for _ in range(80):
+        with K.use("numba"):
+            a = controlled_stepper(fused)(model, a, 0.01)
+        with K.use("numpy"):
+            b = controlled_stepper(plain)(model, b, 0.01)
+    _compare_states(a, b, 1e-9)
+
+
+def test_fused_curve_refuses_as_the_evaluator():
+    from fuzzycloth.control import ControllerError, CurveController, controlled_stepper
+    ev = _evaluator("paper.yaml")
+    nodes, values, dead, no_fire = ev.curve("displacement")
+    strict = CurveController(nodes, values, dead, no_fire, (-36.0, 36.0), out_of_range="error",
+                             input_name="effective_force", name="strict")
+    model = _flag_for_curve()
+    s = initial_state(model)
+    s = replace(s, f_eff=np.full(s.x.shape, 50.0))
+    with K.use("numba"):
+        with pytest.raises(ControllerError, match="outside its universe"):
+            controlled_stepper(strict)(model, s, 0.01)
+    s = replace(s, f_eff=np.full(s.x.shape, np.nan))
+    with K.use("numba"):
+        with pytest.raises(ControllerError, match="NaN"):
+            controlled_stepper(strict)(model, s, 0.01)
+
+
+# -- implicit Euler: CG / BiCGSTAB against splu -------------------------------------------
+
+@pytest.mark.parametrize("which", ["damped", "undamped"])
+@pytest.mark.parametrize("dt", [0.002, 0.03])
+def test_implicit_krylov_equals_splu(which, dt):
+    model = MODELS[which]()
+    for t, seed in ((0.0, 0), (0.01, 1)):
+        s = _random_state(model, seed, t)
+        fast, ref = _both(lambda: STEPPERS["implicit_euler"](model, s, dt))
+        assert fast.solve.method == ("bicgstab" if which == "damped" else "cg"), fast.solve
+        assert ref.solve.method == "splu"
+        assert fast.solve.residual <= 10 * K.IMPLICIT_RTOL and fast.solve.iterations > 0
+        # dv agrees to the solve's tolerance, relative to |dv| (condition number small here)
+        _close(fast.dv, ref.dv, "dv", 1e-8 * max(1.0, float(np.abs(ref.dv).max())))
+        _compare_states(fast, ref, 1e-8)
+        pinned = model.pinned_mask(t)
+        assert np.array_equal(fast.x[pinned], s.x[pinned]) and np.all(fast.dv[pinned] == 0)
+
+
+def test_implicit_warm_start_is_used_and_cuts_iterations():
+    model = build_cloth(16, 16, 0.1, 0.3, {"structural": 1800.0, "shear": 1800.0, "bend": 600.0},
+                        pins=[0, 15], forces=[Gravity(), Drag(3.0), Wind((2.0, 0.0, 0.1))])
+    s = initial_state(model)
+    with K.use("numba"):
+        for _ in range(10):
+            s = STEPPERS["implicit_euler"](model, s, 0.01)
+        warm = STEPPERS["implicit_euler"](model, s, 0.01)
+        cold = STEPPERS["implicit_euler"](model, replace(s, dv=None), 0.01)
+    with K.use("numpy"):
+        ref = STEPPERS["implicit_euler"](model, s, 0.01)
+    assert warm.solve.iterations < cold.solve.iterations, (warm.solve, cold.solve)
+    _compare_states(warm, ref, 1e-8)
+    _compare_states(cold, ref, 1e-8)
+
+
+def test_implicit_with_unknown_force_term_uses_the_reference():
+    model = _model(DAMPED, extra=True)
+    with K.use("numba"):
+        s = STEPPERS["implicit_euler"](model, _random_state(model, 0), 0.01)
+    assert s.solve.method == "splu"
+
+
+# -- parallel = serial, bit for bit --------------------------------------------------------
+
+def test_parallel_kernels_equal_serial_bit_for_bit(monkeypatch):
+    model = build_cloth(40, 30, 0.1, 0.3, DAMPED, pins=[0, 29], forces=[Gravity(), Drag(1.0), Wind((1, 0, 0))])
+    s = _random_state(model, 4)
+    from fuzzycloth.control import LinearController, controlled_stepper
+    steps = {**{n: STEPPERS[n] for n in ("forward_euler", "symplectic_euler")},
+             "linear": controlled_stepper(LinearController(1e-4))}
+    threads = K.threads()
+    out = {}
+    try:
+        for label, par, nthreads in (("serial", 10**9, 1), ("parallel", 1, max(2, threads))):
+            monkeypatch.setattr(K, "PARALLEL_MIN_SPRINGS", par)
+            K.set_threads(min(nthreads, K._nb.config.NUMBA_NUM_THREADS))
+            with K.use("numba"):
+                out[label] = {n: f(model, s, 0.001) for n, f in steps.items()}
+                out[label]["force"] = total_force(model, s.x, s.v, 0.0)
+    finally:
+        K.set_threads(threads)
+    for n in steps:
+        for q in ("x", "v", "f_eff"):
+            assert np.array_equal(getattr(out["serial"][n], q), getattr(out["parallel"][n], q)), (n, q)
+    assert np.array_equal(out["serial"]["force"], out["parallel"]["force"])
+
+
+# -- building ---------------------------------------------------------------------------
+
+def test_build_cloth_equals_the_graph_route():
+    for fam in (DAMPED, {"structural": 10.0}, {"shear": 3.0, "bend": 2.0}):
+        for rows, cols in ((7, 6), (1, 5), (5, 1), (3, 3)):
+            a = build_cloth(rows, cols, 0.1, 0.3, fam, pins=[0])
+            x0 = a.rest_positions
+            b = from_graph(grid_graph(rows, cols, fam), x0, 0.3, pins=[0], shape=(rows, cols))
+            for f in ("spring_i", "spring_j", "rest_length", "stiffness", "spring_damping", "spring_family"):
+                assert np.array_equal(getattr(a, f), getattr(b, f)), f
+            assert a.family_names == b.family_names
+            # the lazily built graph has the same springs
+            assert sorted(map(tuple, map(sorted, a.graph.edges()))) == sorted(map(tuple, map(sorted, b.graph.edges())))
+
+
+# -- selection --------------------------------------------------------------------------
+
+def test_env_var_selects_the_numpy_reference(monkeypatch):
+    monkeypatch.setenv(K.ENV, "numpy")
+    assert K.backend() == "numpy"
+    monkeypatch.setenv(K.ENV, "numba")
+    assert K.backend() == "numba"
+    monkeypatch.setenv(K.ENV, "fortran")
+    with pytest.raises(ValueError, match="allowed values"):
+        K.backend()
+
+
+def test_runs_without_numba_on_the_numpy_path():
+    code = (
+        "import sys; sys.modules['numba'] = None\n"
+        "from fuzzycloth.plant import STEPPERS, build_cloth, initial_state, Gravity, kernels\n"
+        "m = build_cloth(4, 3, 0.1, 0.3, {'structural': 180.0}, pins=[0], forces=[Gravity()])\n"
+        "s = initial_state(m)\n"
+        "for name in sorted(STEPPERS):\n"
+        "    s = STEPPERS[name](m, s, 0.01)\n"
+        "s = STEPPERS['symplectic_euler'](m, s, 0.01)\n"
+        "print(kernels.HAVE_NUMBA, kernels.backend(), s.step, bool((s.v[1:, 1] < 0).all()))\n"
+    )
+    env = {**os.environ, "PYTHONPATH": ROOT}
+    env.pop(K.ENV, None)
+    out = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True, env=env)
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.split() == ["False", "numpy", "4", "True"]
+    assert out.stderr.count("numba is not importable") == 1   # the note, once
