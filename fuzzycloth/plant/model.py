@@ -17,12 +17,13 @@ from typing import Any, Iterable, Mapping, Optional, Sequence
 import networkx as nx
 import numpy as np
 
-from .topology import KNOWN_FAMILIES, FamilyLike, check_grid_size, grid_graph
+from .topology import KNOWN_FAMILIES, FamilyLike, check_grid_size, family_specs, grid_edges
 
 __all__ = [
     "Pin",
     "ClothModel",
     "ClothState",
+    "SolveStats",
     "build_cloth",
     "from_graph",
     "initial_state",
@@ -87,7 +88,9 @@ class ClothModel:
     family_names: tuple[str, ...]
     pins: tuple[Pin, ...]
     forces: tuple[Any, ...]
-    graph: nx.Graph = field(repr=False)
+    #: the networkx graph the model was frozen from (from_graph), or None (build_cloth);
+    #: :attr:`graph` builds one from the arrays on first use when there is none
+    source_graph: Optional[nx.Graph] = field(default=None, repr=False)
 
     # -- derived, cheap ------------------------------------------------------
     def __post_init__(self) -> None:
@@ -141,6 +144,31 @@ class ClothModel:
         return tuple(f for f in self.forces if isinstance(f, kind))
 
     # -- derived, computed on first use only --------------------------------
+    @cached_property
+    def graph(self) -> nx.Graph:
+        """The spring graph (networkx): the one given to from_graph, else built from the
+        arrays on first use (nodes with ``index``, edges with family/stiffness/damping/
+        rest_length), since nothing in a simulation needs it."""
+        if self.source_graph is not None:
+            return self.source_graph
+        rows, cols = self.shape
+        g = nx.Graph(shape=(rows, cols), families=self.family_names)
+        g.add_nodes_from((k, {"index": divmod(k, cols)}) for k in range(self.n_nodes))
+        names = self.family_names
+        g.add_edges_from(
+            (int(a), int(b), {"family": names[f], "stiffness": float(k), "damping": float(c),
+                              "rest_length": float(L)})
+            for a, b, f, k, c, L in zip(self.spring_i, self.spring_j, self.spring_family,
+                                        self.stiffness, self.spring_damping, self.rest_length))
+        return g
+
+    @cached_property
+    def _adjacency(self):
+        """Node-centred CSR over the springs, for the compiled kernels' gather
+        (``kernels.adjacency``): (ptr, spring, sign)."""
+        from .kernels import adjacency
+        return tuple(_readonly(a) for a in adjacency(self.spring_i, self.spring_j, self.n_nodes))
+
     @cached_property
     def has_spring_damping(self) -> bool:
         return bool(np.any(self.spring_damping != 0.0))
@@ -198,6 +226,27 @@ class ClothState:
     f_eff: np.ndarray
     t: float = 0.0
     step: int = 0
+    #: implicit Euler only: the velocity change dv of the step that made this state (the
+    #: next step's linear solve starts from it), else None
+    dv: Optional[np.ndarray] = field(default=None, repr=False)
+    #: implicit Euler only: how the step's linear system was solved (:class:`SolveStats`)
+    solve: Optional["SolveStats"] = None
+
+
+@dataclass(frozen=True)
+class SolveStats:
+    """How one implicit step's linear system was solved.
+
+    method:     "cg" / "bicgstab" (block-Jacobi preconditioned, warm-started), "splu",
+                or "cg->splu" when the Krylov solve did not converge and LU took over;
+                "diagonal" when the matrix was the mass matrix.
+    iterations: Krylov iterations (0 for splu / diagonal).
+    residual:   ||b - A dv|| / ||b|| of the returned dv on the free DOFs (0 when b = 0).
+    """
+
+    method: str
+    iterations: int = 0
+    residual: float = 0.0
 
 
 # ---------------------------------------------------------------------------
@@ -298,6 +347,21 @@ def from_graph(
         if "rest_length" in d:
             L0[e] = d["rest_length"]
         fam_str.append(str(d.get("family", "spring")))
+    present = set(fam_str)
+    names = tuple(f for f in KNOWN_FAMILIES if f in present) + tuple(
+        sorted(present - set(KNOWN_FAMILIES))
+    )
+    code_of = {name: q for q, name in enumerate(names)}
+    fam = np.array([code_of[f] for f in fam_str], dtype=np.int8)
+    return _from_arrays(x0, m, (rows, cols), si, sj, k, c, L0, fam, names, pins, forces, graph)
+
+
+def _from_arrays(x0, m, shape, si, sj, k, c, L0, fam, names, pins, forces, graph=None) -> ClothModel:
+    """Validate spring arrays (``si < sj`` per spring; ``L0`` NaN = distance at rest), sort
+    them by (family, i, j) and freeze the model."""
+    n = x0.shape[0]
+    rows, cols = shape
+    s = len(si)
     if s:
         if not np.all(np.isfinite(k)) or not np.all(np.isfinite(c)):
             raise ValueError("spring stiffness and damping must be finite (got NaN or inf)")
@@ -312,12 +376,6 @@ def from_graph(
         if not np.all(np.isfinite(L0)) or np.any(L0 <= 0):
             raise ValueError("every spring needs a rest length > 0 (two nodes coincide at rest?)")
 
-    present = set(fam_str)
-    names = tuple(f for f in KNOWN_FAMILIES if f in present) + tuple(
-        sorted(present - set(KNOWN_FAMILIES))
-    )
-    code_of = {name: q for q, name in enumerate(names)}
-    fam = np.array([code_of[f] for f in fam_str], dtype=np.int8)
     order = np.lexsort((sj, si, fam)) if s else np.zeros(0, dtype=np.int64)
 
     pin_objs = tuple(_as_pin(p) for p in pins)
@@ -342,7 +400,7 @@ def from_graph(
         family_names=names,
         pins=pin_objs,
         forces=_check_forces(forces),
-        graph=graph,
+        source_graph=graph,
     )
 
 
@@ -383,10 +441,23 @@ def build_cloth(
     n = rows * cols
     _check_mass(mass, n)  # fail early, before building the graph
 
-    g = grid_graph(rows, cols, families)
+    specs = family_specs(families)
     ii, jj = np.divmod(np.arange(n), cols)
     x0 = o + float(spacing) * (ii[:, None] * ai + jj[:, None] * aj)
-    return from_graph(g, x0, mass, pins, forces, shape=(rows, cols))
+    # the same springs as grid_graph(rows, cols, families) gives, built with array operations
+    # (family code, name, edges) of the families that have springs on this grid (as from_graph)
+    parts = [(name, e) for name in specs if len(e := grid_edges(rows, cols, name))]
+    parts = [(q, name, e) for q, (name, e) in enumerate(parts)]
+    e = np.concatenate([p[2] for p in parts]) if parts else np.zeros((0, 2), dtype=np.int64)
+    fam = np.concatenate([np.full(len(p[2]), p[0], dtype=np.int8) for p in parts]) if parts else np.zeros(0, np.int8)
+    k = np.concatenate([np.full(len(p[2]), specs[p[1]].stiffness) for p in parts]) if parts else np.zeros(0)
+    c = np.concatenate([np.full(len(p[2]), specs[p[1]].damping) for p in parts]) if parts else np.zeros(0)
+    si, sj = np.minimum(e[:, 0], e[:, 1]), np.maximum(e[:, 0], e[:, 1])
+    x0 = np.array(x0, dtype=float)
+    if not np.all(np.isfinite(x0)):
+        raise ValueError("positions must be finite (got NaN or inf)")
+    return _from_arrays(x0, _check_mass(mass, n), (rows, cols), si, sj, k, c, np.full(len(si), np.nan),
+                        fam, tuple(p[1] for p in parts), pins, forces)
 
 
 def initial_state(

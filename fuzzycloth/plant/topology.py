@@ -8,9 +8,11 @@ that are declared are built:
 * ``shear``:      ``[i,j]-[i+1,j+1]`` and ``[i+1,j]-[i,j+1]``
 * ``bend``:       ``[i,j]-[i+2,j]`` and ``[i,j]-[i,j+2]``
 
-The result is a :class:`networkx.Graph`; :func:`fuzzycloth.plant.model.from_graph`
-freezes it into flat arrays.  Graph construction is done once, at build time,
-so it is the only place where edges are handled one by one (inside networkx).
+:func:`grid_edges` gives a family's springs as an array (vectorised); ``build_cloth``
+freezes those straight into the model's flat arrays.  :func:`grid_graph` gives the same
+topology as a :class:`networkx.Graph` (for :func:`fuzzycloth.plant.model.from_graph`, or to
+inspect it); building it handles edges one by one inside networkx, so the simulation path
+never does.
 """
 
 from __future__ import annotations
@@ -28,6 +30,7 @@ __all__ = [
     "KNOWN_FAMILIES",
     "as_family_spec",
     "grid_graph",
+    "family_specs",
     "grid_edges",
     "node_id",
 ]
@@ -135,6 +138,18 @@ def grid_edges(rows: int, cols: int, family: str) -> np.ndarray:
     return np.concatenate(chunks).astype(np.int64)
 
 
+def family_specs(families: Mapping[str, FamilyLike]) -> dict[str, FamilySpec]:
+    """The declared families as FamilySpecs, in canonical order (ValueError for unknown ones)."""
+    if not isinstance(families, Mapping):
+        raise ValueError(f"families must be a mapping name -> FamilySpec, got {families!r}")
+    unknown = [f for f in families if f not in _FAMILY_STENCILS]
+    if unknown:
+        raise ValueError(
+            f"unknown spring family {unknown[0]!r} (known: {', '.join(KNOWN_FAMILIES)})"
+        )
+    return {name: as_family_spec(families[name], name) for name in KNOWN_FAMILIES if name in families}
+
+
 def grid_graph(rows: int, cols: int, families: Mapping[str, FamilyLike]) -> nx.Graph:
     """Build the cloth topology.
 
@@ -144,14 +159,7 @@ def grid_graph(rows: int, cols: int, families: Mapping[str, FamilyLike]) -> nx.G
     ``shape=(rows, cols)`` and ``families`` (the names built, canonical order).
     """
     rows, cols = check_grid_size(rows, cols)
-    if not isinstance(families, Mapping):
-        raise ValueError(f"families must be a mapping name -> FamilySpec, got {families!r}")
-    unknown = [f for f in families if f not in _FAMILY_STENCILS]
-    if unknown:
-        raise ValueError(
-            f"unknown spring family {unknown[0]!r} (known: {', '.join(KNOWN_FAMILIES)})"
-        )
-    specs = {name: as_family_spec(families[name], name) for name in KNOWN_FAMILIES if name in families}
+    specs = family_specs(families)
 
     g = nx.Graph(shape=(rows, cols), families=tuple(specs))
     ids = np.arange(rows * cols)
