@@ -6,8 +6,8 @@
 controller for the displacement, move the nodes.
 """
 from .contract import Controller, ContractViolation, ControllerError, check_controller
-from .controllers import FunctionController, LinearController
+from .controllers import CurveController, FunctionController, LinearController, controller_from_evaluator
 from .stepper import controlled_stepper
 
-__all__ = ["Controller", "ContractViolation", "ControllerError", "check_controller", "FunctionController",
-           "LinearController", "controlled_stepper"]
+__all__ = ["Controller", "ContractViolation", "ControllerError", "check_controller", "CurveController",
+           "FunctionController", "LinearController", "controlled_stepper", "controller_from_evaluator"]

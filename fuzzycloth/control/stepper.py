@@ -7,33 +7,72 @@
 
 Pinned nodes do not move and their effective force is kept at zero, so a released pin
 starts from rest. The stepper is a pure function of (model, state, dt), like the plant's.
+
+With the compiled kernels (fuzzycloth.plant.kernels) the whole step is one compiled pass
+for a `LinearController` and for a `CurveController` (a one-input rule base's control curve,
+looked up inside the step); any other controller gets the compiled force and effective
+force, then its own `act`. `controlled_step_reference` is the plain numpy step the fused
+ones are tested against.
 """
 from __future__ import annotations
 
-
 from ..plant import ClothModel, ClothState
+from ..plant import kernels as _kernels
 from ..plant.forces import total_force
 from ..plant.model import check_dt
 from .contract import Controller, ControllerError
+from .controllers import CurveController, LinearController
 
 
-def controlled_stepper(controller: Controller):
-    """A stepper (model, state, dt) -> state that moves the cloth by `controller`'s actions."""
+def controlled_step_reference(controller: Controller, model: ClothModel, state: ClothState,
+                              dt: float) -> ClothState:
+    dt = check_dt(dt)
+    pinned = model.pinned_mask(state.t)
+    force = total_force(model, state.x, state.v, state.t)
+    f_eff = state.f_eff + force
+    if pinned.any():
+        f_eff[pinned] = 0.0
+    try:
+        dx = controller.act(f_eff, dt)
+    except ValueError as e:
+        raise ControllerError(f"controller {controller.name} refused the observation: {e}") from None
+    if pinned.any():
+        dx[pinned] = 0.0
+    return ClothState(x=state.x + dx, v=dx / dt, f_eff=f_eff, t=state.t + dt, step=state.step + 1)
 
-    def step(model: ClothModel, state: ClothState, dt: float) -> ClothState:
-        dt = check_dt(dt)
-        pinned = model.pinned_mask(state.t)
-        force = total_force(model, state.x, state.v, state.t)
-        f_eff = state.f_eff + force
-        if pinned.any():
-            f_eff[pinned] = 0.0
+
+def _fast_step(controller, model: ClothModel, state: ClothState, dt: float) -> ClothState:
+    dt = check_dt(dt)
+    pinned = model.pinned_mask(state.t)
+    if type(controller) is LinearController:
+        kind, gain, curve = 1, controller.gain, None
+    elif type(controller) is CurveController:
+        kind, gain, curve = 2, 0.0, controller.compiled
+    else:
+        kind, gain, curve = 0, 0.0, None
+    x_new, v_new, f_eff, refused = _kernels.controlled_step(model, state.x, state.v, state.f_eff, state.t,
+                                                            dt, pinned, kind, gain, curve)
+    if refused:   # the plain path raises the controller's own message
+        with _kernels.use("numpy"):
+            return controlled_step_reference(controller, model, state, dt)
+    if kind == 0:
         try:
             dx = controller.act(f_eff, dt)
         except ValueError as e:
             raise ControllerError(f"controller {controller.name} refused the observation: {e}") from None
         if pinned.any():
             dx[pinned] = 0.0
-        return ClothState(x=state.x + dx, v=dx / dt, f_eff=f_eff, t=state.t + dt, step=state.step + 1)
+        x_new, v_new = state.x + dx, dx / dt
+    return ClothState(x=x_new, v=v_new, f_eff=f_eff, t=state.t + dt, step=state.step + 1)
+
+
+def controlled_stepper(controller: Controller):
+    """A stepper (model, state, dt) -> state that moves the cloth by `controller`'s actions."""
+
+    def step(model: ClothModel, state: ClothState, dt: float) -> ClothState:
+        if _kernels.fast() and model.n_springs:
+            return _fast_step(controller, model, state, dt)
+        return controlled_step_reference(controller, model, state, dt)
 
     step.__name__ = f"controlled_{controller.name}"
     step.controller = controller

@@ -153,6 +153,22 @@ class Evaluator:
             return out
         return self._mamdani(x)
 
+    def curve(self, output: str | None = None):
+        """(nodes, values, dead, no_fire) of a one-input table evaluator's control curve:
+        ``evaluate`` gives np.interp(x, nodes, values) at the clipped input x, and no_fire
+        (NaN when the file gives none) where x lies in a closed interval of ``dead``."""
+        if self.method != "table":
+            raise ValueError(f"only a table evaluator has a control curve (this one is {self.method})")
+        o = next((o for o in self.spec.outputs if o.name == (output or self.spec.outputs[0].name)), None)
+        if o is None:
+            raise ValueError(f"no output {output!r}; outputs: {self.spec.output_names}")
+        nodes, values, dead = self._table[o.name]
+        return nodes, values, dead, float(o.no_fire) if o.no_fire is not None else float("nan")
+
+    def out_of_range(self, input: str) -> str:
+        """The policy for input values outside the universe: 'clip' or 'error'."""
+        return self._policy[input]
+
     @property
     def input_names(self):
         return self.spec.input_names
