@@ -37,12 +37,14 @@ class _CompiledCurve:
     """The arrays the compiled controlled step reads (fuzzycloth.plant.kernels)."""
 
     def __init__(self, c: "CurveController"):
-        from ..plant.kernels import curve_slopes
-        self.nodes = np.ascontiguousarray(c.nodes, dtype=float)
-        self.values = np.ascontiguousarray(c.values, dtype=float)
-        self.slopes = curve_slopes(self.nodes, self.values)
-        self.dead_lo = np.array([d[0] for d in c.dead], dtype=float)
-        self.dead_hi = np.array([d[1] for d in c.dead], dtype=float)
+        from ..plant.kernels import curve_index, curve_slopes
+        nodes = np.ascontiguousarray(c.nodes, dtype=float)
+        values = np.ascontiguousarray(c.values, dtype=float)
+        if len(nodes) < 2 or np.any(np.diff(nodes) <= 0):
+            raise ValueError("a control curve needs at least two strictly increasing nodes")
+        self.tab = np.stack([nodes, values, curve_slopes(nodes, values)])      # (3, L)
+        self.bucket = curve_index(nodes)
+        self.dead_bounds = np.array([[d[0] for d in c.dead], [d[1] for d in c.dead]], dtype=float).reshape(2, -1)
         self.no_fire = float(c.no_fire)
         self.lo, self.hi = float(c.universe[0]), float(c.universe[1])
         self.input_scale = float(c.input_scale)

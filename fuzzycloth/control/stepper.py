@@ -43,7 +43,7 @@ def controlled_step_reference(controller: Controller, model: ClothModel, state: 
 
 def _fast_step(controller, model: ClothModel, state: ClothState, dt: float) -> ClothState:
     dt = check_dt(dt)
-    pinned = model.pinned_mask(state.t)
+    pinned = model._pinned(state.t)
     if type(controller) is LinearController:
         kind, gain, curve = 1, controller.gain, None
     elif type(controller) is CurveController:

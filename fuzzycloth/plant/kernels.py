@@ -8,9 +8,10 @@ test_kernels.py).  Which one runs:
   otherwise the numpy path, with a one-time note on stderr;
 * ``FUZZYCLOTH_KERNELS=numpy``: always the numpy reference;
 * :func:`use` (a context manager) overrides both, for tests and benchmarks;
-* ``FUZZYCLOTH_THREADS=n`` (or :func:`set_threads`): threads of the parallel kernels (default:
-  numba's, i.e. all cores); 1 = serial kernels only (set it in sweep workers that already
-  use one process per core).
+* ``FUZZYCLOTH_THREADS=n`` (or :func:`set_threads`): threads of the parallel kernels, used for
+  models of at least PARALLEL_MIN_SPRINGS springs. Default 1 (the serial kernels): sweeps
+  already use one worker process per core, and on a shared, loaded machine a second thread
+  often waits for a core.
 
 How a step is computed (no races, no atomics):
 
@@ -41,10 +42,10 @@ CHOICES = ("auto", "numba", "numpy")
 PARALLEL_MIN_SPRINGS = 20_000
 _TINY_LENGTH = 1e-300          # as forces._TINY_LENGTH
 
-# libgomp's default spin before a waiting worker sleeps is too short on a loaded VM: a
-# parallel region then waits a scheduler tick (~16 ms here) for its second thread. Spin a
-# few ms instead (before numba loads its OpenMP layer; a user's own setting wins).
-os.environ.setdefault("GOMP_SPINCOUNT", "10000000")
+# libgomp's default spin before a waiting worker sleeps was too short on our loaded VM: each
+# parallel region then waited a scheduler tick (~16 ms) for its second thread. Spin ~1 ms
+# instead (set before numba loads its OpenMP layer; a user's own setting wins).
+os.environ.setdefault("GOMP_SPINCOUNT", "2000000")
 THREADS_ENV = "FUZZYCLOTH_THREADS"
 
 try:  # numba is optional at run time: without it everything runs on the numpy reference
@@ -105,7 +106,9 @@ def use(kind: str):
 
 
 def set_threads(n: int) -> None:
-    """Threads the parallel kernels use (numba.set_num_threads)."""
+    """Threads the kernels use (numba.set_num_threads); 1 = the serial kernels."""
+    global _threads_set
+    _threads_set = True
     if HAVE_NUMBA:
         _nb.set_num_threads(int(n))
 
@@ -145,12 +148,13 @@ class ExternalForces:
         self.generic = generic     # terms the kernels do not know: evaluated by their .force()
 
 
-def external(model, t: float) -> ExternalForces:
+def static_terms(model):
+    """(g, drag, wind terms, generic terms) of the model's force terms, computed once per model
+    (ClothModel._kernel_terms)."""
     from .forces import Drag, Gravity, Wind
     g = np.zeros(3)
-    wind = np.zeros(3)
     drag = 0.0
-    generic = []
+    winds, generic = [], []
     for term in model.forces:
         kind = type(term)
         if kind is Gravity:
@@ -158,10 +162,18 @@ def external(model, t: float) -> ExternalForces:
         elif kind is Drag:
             drag += term.c
         elif kind is Wind:
-            wind += term.force_vector(t)
+            winds.append(term)
         else:
             generic.append(term)
-    return ExternalForces(g, wind, drag, tuple(generic))
+    return g, float(drag), tuple(winds), tuple(generic)
+
+
+def external(model, t: float) -> ExternalForces:
+    g, drag, winds, generic = model._kernel_terms
+    wind = np.zeros(3)
+    for term in winds:
+        wind += term.force_vector(t)
+    return ExternalForces(g, wind, drag, generic)
 
 
 def generic_force(model, ext: ExternalForces, x, v, t):
@@ -211,9 +223,8 @@ def _make_kernels(parallel: bool):
             fs[s, 2] = mag * uz
 
     @njit(cache=True, parallel=parallel)
-    def node_pass(mode, x, v, feff, fs, ptr, adj, sign, mass, inv_mass, g, wind, drag, extra, pinned, dt,
-                  gain, in_scale, out_scale, u_lo, u_hi, clip_error, nodes, values, slopes, dead_lo, dead_hi,
-                  no_fire, x_out, v_out, feff_out):
+    def node_pass(mode, x, v, feff, fs, ptr, adj, sign, mass, inv_mass, extra, pinned, prm, tab, bucket, dead,
+                  x_out, v_out, feff_out):
         """Gather each node's spring forces, add the external ones, then by ``mode``:
         GATHER: feff_out = force; FORWARD / SYMPLECTIC: Euler step (x_out, v_out, feff_out =
         m v'/dt); CONTROLLED_*: feff_out = f_eff + force (0 on pins) and, for LINEAR / CURVE,
@@ -221,8 +232,18 @@ def _make_kernels(parallel: bool):
         Returns how many controller inputs the curve refused (NaN, or outside the universe
         with clip_error)."""
         assert tag >= 0
-        bad = 0
+        g0, g1, g2, w0, w1, w2, drag, dt = prm[0], prm[1], prm[2], prm[3], prm[4], prm[5], prm[6], prm[7]
+        gain, in_scale, out_scale, u_lo, u_hi = prm[8], prm[9], prm[10], prm[11], prm[12]
+        clip_error = prm[13] != 0.0
+        no_fire = prm[14]
+        nodes = tab[0]
+        values = tab[1]
+        slopes = tab[2]
         last = nodes.shape[0] - 1
+        nb = bucket.shape[0]
+        x_first = nodes[0]
+        inv_h = nb / (nodes[last] - nodes[0]) if last > 0 else 0.0
+        bad = 0
         has_extra = extra.shape[0] > 0
         for n in loop(mass.shape[0]):
             if mode != GATHER and pinned[n]:
@@ -242,9 +263,9 @@ def _make_kernels(parallel: bool):
                 fy += sg * fs[sp, 1]
                 fz += sg * fs[sp, 2]
             m = mass[n]
-            fx += m * g[0] - drag * v[n, 0] + wind[0]
-            fy += m * g[1] - drag * v[n, 1] + wind[1]
-            fz += m * g[2] - drag * v[n, 2] + wind[2]
+            fx += m * g0 - drag * v[n, 0] + w0
+            fy += m * g1 - drag * v[n, 1] + w1
+            fz += m * g2 - drag * v[n, 2] + w2
             if has_extra:
                 fx += extra[n, 0]
                 fy += extra[n, 1]
@@ -285,25 +306,26 @@ def _make_kernels(parallel: bool):
                             bad += 1
                         z = u_hi
                     # np.interp(z, nodes, values) by numpy's formula; no_fire in a dead interval
-                    dead = False
-                    for q in range(dead_lo.shape[0]):
-                        if z >= dead_lo[q] and z <= dead_hi[q]:
-                            dead = True
-                    if dead:
+                    is_dead = False
+                    for q in range(dead.shape[1]):
+                        if z >= dead[0, q] and z <= dead[1, q]:
+                            is_dead = True
+                    if is_dead:
                         y = no_fire
                     elif z <= nodes[0]:
                         y = values[0]
                     elif z >= nodes[last]:
                         y = values[last]
                     else:
-                        lo = 0
-                        hi = last
-                        while hi - lo > 1:          # nodes[lo] <= z < nodes[hi]
-                            mid = (lo + hi) >> 1
-                            if nodes[mid] <= z:
-                                lo = mid
-                            else:
-                                hi = mid
+                        # lo with nodes[lo] <= z < nodes[lo + 1]: start at the uniform bucket's
+                        # first node (curve_index), then step (a binary search mispredicts)
+                        b = int((z - x_first) * inv_h)
+                        b = 0 if b < 0 else (nb - 1 if b >= nb else b)
+                        lo = bucket[b]
+                        while lo > 0 and nodes[lo] > z:
+                            lo -= 1
+                        while nodes[lo + 1] <= z:
+                            lo += 1
                         if nodes[lo] == z:
                             y = values[lo]
                         else:
@@ -330,15 +352,13 @@ _threads_set = False
 
 
 def _parallel(model) -> bool:
-    global _threads_set
     if not _threads_set:
-        _threads_set = True
-        env = os.environ.get(THREADS_ENV, "").strip()
-        if env:
-            try:
-                set_threads(max(1, min(int(env), _nb.config.NUMBA_NUM_THREADS)))
-            except ValueError:
-                raise ValueError(f"{THREADS_ENV}={env!r}: expected a whole number of threads") from None
+        env = os.environ.get(THREADS_ENV, "").strip() or "1"
+        try:
+            n = int(env)
+        except ValueError:
+            raise ValueError(f"{THREADS_ENV}={env!r}: expected a whole number of threads") from None
+        set_threads(max(1, min(n, _nb.config.NUMBA_NUM_THREADS)))
     return model.n_springs >= PARALLEL_MIN_SPRINGS and _nb.get_num_threads() > 1
 
 
@@ -352,7 +372,10 @@ def _spring_pass(model, x, v):
 
 
 _EMPTY = np.zeros((0, 3))
-_NO_CURVE = (np.zeros(1), np.zeros(1), np.zeros(1), np.zeros(0), np.zeros(0))
+_NO_TAB = np.zeros((3, 2))
+_NO_TAB[0, 1] = 1.0
+_NO_BUCKET = np.zeros(1, dtype=np.int64)
+_NO_DEAD = np.zeros((2, 0))
 
 
 def _node_pass(mode, model, x, v, feff, fs, ext, extra, pinned, dt, gain=0.0, curve=None, outputs=True):
@@ -361,17 +384,22 @@ def _node_pass(mode, model, x, v, feff, fs, ext, extra, pinned, dt, gain=0.0, cu
     feff_out = np.empty((n, 3))
     x_out = np.empty((n, 3)) if outputs else _EMPTY
     v_out = np.empty((n, 3)) if outputs else _EMPTY
+    prm = np.empty(16)
+    prm[0:3] = ext.g
+    prm[3:6] = ext.wind
+    prm[6] = ext.drag
+    prm[7] = dt
+    prm[8] = gain
     if curve is None:
-        in_s, out_s, lo, hi, err, nf = 1.0, 1.0, 0.0, 0.0, False, 0.0
-        nodes, values, slopes, dlo, dhi = _NO_CURVE
+        prm[9:15] = (1.0, 1.0, 0.0, 0.0, 0.0, 0.0)
+        tab, bucket, dead = _NO_TAB, _NO_BUCKET, _NO_DEAD
     else:
-        in_s, out_s, lo, hi, err = curve.input_scale, curve.output_scale, curve.lo, curve.hi, curve.clip_error
-        nodes, values, slopes, dlo, dhi = curve.nodes, curve.values, curve.slopes, curve.dead_lo, curve.dead_hi
-        nf = curve.no_fire
+        prm[9:15] = (curve.input_scale, curve.output_scale, curve.lo, curve.hi, float(curve.clip_error),
+                     curve.no_fire)
+        tab, bucket, dead = curve.tab, curve.bucket, curve.dead_bounds
     run = _node_pass_parallel if _parallel(model) else _node_pass_serial
-    bad = run(mode, x, v, feff, fs, ptr, adj, sign, model.mass, model.inv_mass, ext.g, ext.wind, ext.drag,
-              extra, pinned, dt, float(gain), in_s, out_s, lo, hi, err, nodes, values, slopes, dlo, dhi, nf,
-              x_out, v_out, feff_out)
+    bad = run(mode, x, v, feff, fs, ptr, adj, sign, model.mass, model.inv_mass, extra, pinned, prm, tab, bucket,
+              dead, x_out, v_out, feff_out)
     return x_out, v_out, feff_out, int(bad)
 
 
@@ -387,13 +415,13 @@ def spring_forces(model, x, v):
     x, v = _c(x), _c(v)
     fs = _spring_pass(model, x, v)
     ext = ExternalForces(np.zeros(3), np.zeros(3), 0.0, ())
-    zero_mass = np.zeros(model.n_nodes)
+    zero = np.zeros(model.n_nodes)
     ptr, adj, sign = model._adjacency
     out = np.empty((model.n_nodes, 3))
+    prm = np.zeros(16)
     run = _node_pass_parallel if _parallel(model) else _node_pass_serial
-    nodes, values, slopes, dlo, dhi = _NO_CURVE
-    run(GATHER, x, v, _EMPTY, fs, ptr, adj, sign, zero_mass, zero_mass, ext.g, ext.wind, 0.0, _EMPTY,
-        _NO_PINS, 1.0, 0.0, 1.0, 1.0, 0.0, 0.0, False, nodes, values, slopes, dlo, dhi, 0.0, _EMPTY, _EMPTY, out)
+    run(GATHER, x, v, _EMPTY, fs, ptr, adj, sign, zero, zero, _EMPTY, _NO_PINS, prm, _NO_TAB, _NO_BUCKET,
+        _NO_DEAD, _EMPTY, _EMPTY, out)
     return out
 
 
@@ -434,6 +462,17 @@ def controlled_step(model, x, v, feff, t, dt, pinned, kind: int, gain=0.0, curve
     if kind == 0:
         return None, None, feff_out, 0
     return x_out, v_out, feff_out, bad
+
+
+def curve_index(nodes: np.ndarray, per_node: int = 4) -> np.ndarray:
+    """For ``per_node * len(nodes)`` uniform buckets over [nodes[0], nodes[-1]]: the index of
+    the last node at or before each bucket's start (where the curve lookup starts)."""
+    nb = max(1, per_node * len(nodes))
+    if len(nodes) < 2:
+        return np.zeros(1, dtype=np.int64)
+    starts = nodes[0] + (nodes[-1] - nodes[0]) * np.arange(nb) / nb
+    idx = np.searchsorted(nodes, starts, side="right") - 1
+    return np.clip(idx, 0, len(nodes) - 2).astype(np.int64)
 
 
 def curve_slopes(nodes: np.ndarray, values: np.ndarray) -> np.ndarray:

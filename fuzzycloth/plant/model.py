@@ -124,6 +124,24 @@ class ClothModel:
             mask[self._pin_nodes[self._pin_release > t]] = True
         return mask
 
+    def _pinned(self, t: float) -> np.ndarray:
+        """pinned_mask(t), read-only and shared between calls when no pin is ever released
+        (the steppers' fast path; pinned_mask gives a fresh array)."""
+        if self._pins_forever is not None:
+            return self._pins_forever
+        return self.pinned_mask(t)
+
+    @cached_property
+    def _pins_forever(self):
+        if np.isfinite(self._pin_release).any():
+            return None
+        return _readonly(self.pinned_mask(0.0))
+
+    @cached_property
+    def _kernel_terms(self):
+        from .kernels import static_terms
+        return static_terms(self)
+
     @property
     def release_times(self) -> tuple[float, ...]:
         """Sorted finite pin release times."""

@@ -64,7 +64,7 @@ class StepperTraits:
 
 def _begin(model: ClothModel, state: ClothState, dt):
     dt = check_dt(dt)
-    pinned = model.pinned_mask(state.t)
+    pinned = model._pinned(state.t)
     any_pinned = bool(pinned.any())
     v = state.v
     if any_pinned:

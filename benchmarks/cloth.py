@@ -1,0 +1,374 @@
+"""Cloth step benchmarks (issue 7): one command, one printed table, everything side by side.
+
+    python -m benchmarks                      # 18x16, 64x64, 128x128, 512x512; memory run of 300 steps
+    python -m benchmarks --quick              # 18x16, 64x64, 128x128, fewer repeats, 50-step memory run
+    python -m benchmarks --sizes 18x16,128x128 --steppers symplectic,fuzzy
+    python -m benchmarks --memory-steps 10000 # the issue's long run (512x512, in a subprocess)
+    python -m benchmarks --cold-jit           # also time numba's compilation from an empty cache
+
+The cloth is the paper's flag topology (structural + shear + bend springs, k = 180, m = 0.3,
+spacing 1, gravity, drag 3, wind (2, 0, 0.1), two pins), on each grid. Every candidate at a
+size (our steppers on the compiled kernels, the same steppers on the numpy reference, on one
+thread and on two, warp-lang's CPU step when installed) is timed in the same process, in
+interleaved rounds (one block of steps of each in turn), so that the load of a shared machine
+falls on all of them alike; the table shows per-step median, min and max over the rounds and
+the ratios of medians. JIT compilation never falls inside a timing: every candidate takes
+warm-up steps first, and the compile (or cache load) time is reported on its own.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import platform
+import resource
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from contextlib import redirect_stdout
+from io import StringIO
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+if str(ROOT) not in sys.path:
+    sys.path.insert(0, str(ROOT))
+
+SIZES = ((18, 16), (64, 64), (128, 128), (512, 512))
+STEPPERS = ("forward", "symplectic", "fuzzy", "implicit")
+DT = 0.01
+RULES = ROOT / "rules" / "paper.yaml"
+SCENE = ROOT / "configs" / "paper_flag.yaml"
+#: implicit Euler is timed up to this many nodes (the numpy/splu reference up to the second)
+IMPLICIT_MAX_NODES, IMPLICIT_REF_MAX_NODES = 128 * 128, 128 * 128
+
+
+def flag_model(rows: int, cols: int):
+    from fuzzycloth.plant import Drag, FamilySpec, Gravity, Wind, build_cloth
+    fam = {"structural": FamilySpec(180.0), "shear": FamilySpec(180.0), "bend": FamilySpec(180.0)}
+    return build_cloth(rows, cols, 1.0, 0.3, fam, origin=(0, 0, 0), axis_i=(1, 0, 0), axis_j=(0, -1, 0),
+                       pins=[0, cols - 1], forces=[Gravity((0, -9.81, 0)), Drag(3.0), Wind((2.0, 0.0, 0.1))])
+
+
+_EVALUATOR = None
+
+
+def fuzzy_controller():
+    global _EVALUATOR
+    from fuzzycloth.control import controller_from_evaluator
+    from fuzzycloth.fuzzy.evaluator import Evaluator
+    from fuzzycloth.fuzzy.rulefile import load_rules
+    if _EVALUATOR is None:
+        _EVALUATOR = Evaluator(load_rules(RULES))
+    return controller_from_evaluator(_EVALUATOR, "effective_force", "displacement")
+
+
+def stepper_fn(name: str):
+    from fuzzycloth.control import controlled_stepper
+    from fuzzycloth.plant import STEPPERS as PS
+    if name == "fuzzy":
+        return controlled_stepper(fuzzy_controller())
+    return PS[{"forward": "forward_euler", "symplectic": "symplectic_euler", "implicit": "implicit_euler"}[name]]
+
+
+class Candidate:
+    """One thing to time: advances its own state in blocks of `block` steps."""
+
+    def __init__(self, label, model, step, *, kernels="numba", threads=1, block=1, warp=None):
+        from fuzzycloth.plant import initial_state
+        self.label, self.model, self.step, self.kernels = label, model, step, kernels
+        self.threads, self.block, self.warp = threads, block, warp
+        self.state = initial_state(model)
+        self.times: list[float] = []
+        self.stats: list = []
+
+    def run_block(self) -> None:
+        from fuzzycloth.plant import kernels as K
+        if self.warp is not None:
+            t0 = time.perf_counter()
+            for _ in range(self.block):
+                self.warp.step(DT)
+            self.times.append((time.perf_counter() - t0) / self.block)
+            return
+        K.set_threads(self.threads)
+        with K.use(self.kernels):
+            s = self.state
+            t0 = time.perf_counter()
+            for _ in range(self.block):
+                s = self.step(self.model, s, DT)
+            self.times.append((time.perf_counter() - t0) / self.block)
+        if s.solve is not None:
+            self.stats.append(s.solve)
+        self.state = s
+
+    @property
+    def median(self) -> float:
+        return statistics.median(self.times)
+
+
+def _block_for(model, kernels: str) -> int:
+    """Steps per timed block: enough that a block takes ~2 ms on the fast path."""
+    per_step = 1e-8 * model.n_springs * (20 if kernels == "numpy" else 1)
+    return max(1, int(2e-3 / max(per_step, 1e-6)))
+
+
+def compile_times(cold: bool) -> dict:
+    """Seconds to get each compiled step ready on 18x16: in a fresh subprocess, with numba's
+    cache as it is (a cache load, usually) or, with cold=True, with an empty cache
+    (a full compilation)."""
+    code = (
+        "import time, sys, json\n"
+        f"sys.path.insert(0, {str(ROOT)!r}); sys.path.insert(0, {str(ROOT / 'benchmarks')!r})\n"
+        "t0 = time.perf_counter()\n"
+        "import cloth as B\n"
+        "from fuzzycloth.plant import initial_state, kernels as K\n"
+        "t_import = time.perf_counter() - t0\n"
+        "m = B.flag_model(18, 16); out = {'import': t_import}\n"
+        "for name in ('symplectic', 'forward', 'fuzzy', 'implicit'):\n"
+        "    f = B.stepper_fn(name); s = initial_state(m)\n"
+        "    t0 = time.perf_counter(); f(m, s, 0.01); out[name] = time.perf_counter() - t0\n"
+        "print(json.dumps(out))\n"
+    )
+    env = dict(os.environ)
+    with tempfile.TemporaryDirectory() as tmp:
+        if cold:
+            env["NUMBA_CACHE_DIR"] = tmp
+        p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env)
+    if p.returncode != 0:
+        return {"error": p.stderr.strip().splitlines()[-1] if p.stderr.strip() else "failed"}
+    return json.loads(p.stdout.strip().splitlines()[-1])
+
+
+def memory_run(steps: int, grid=(512, 512)) -> dict:
+    """Peak resident memory of a run of `steps` steps of the paper flag scene on `grid`, in a
+    subprocess (run_case if branch run's streaming is present, else scene.run.simulate)."""
+    code = (
+        "import sys, json, resource, time\n"
+        f"sys.path.insert(0, {str(ROOT)!r})\n"
+        "from fuzzycloth.scene.config import load_scene\n"
+        "from fuzzycloth.scene import run as R\n"
+        f"steps = {int(steps)}\n"
+        f"ov = ['cloth.grid=[{grid[0]}, {grid[1]}]', 'stepper.duration=' + repr(steps * {DT}),\n"
+        "      'outputs.cloth_times=[' + repr(steps * 0.25 * 0.01) + ', ' + repr(steps * 0.01) + ']']\n"
+        f"scene = load_scene({str(SCENE)!r}, ov)\n"
+        "before = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss\n"
+        "t0 = time.perf_counter()\n"
+        "if hasattr(R, 'run_case'):\n"
+        "    res = R.run_case(scene, progress=False); how = 'run_case'; done = res.get('steps')\n"
+        "else:\n"
+        "    res = R.simulate(scene, progress=False); how = 'simulate'; done = getattr(res, 'steps', None)\n"
+        "wall = time.perf_counter() - t0\n"
+        "peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss\n"
+        "print(json.dumps({'how': how, 'steps': done, 'peak_mib': peak / 1024, 'before_mib': before / 1024,\n"
+        "                  'wall_s': wall}))\n"
+    )
+    p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    if p.returncode != 0:
+        tail = p.stderr.strip().splitlines()[-1] if p.stderr.strip() else "failed"
+        return {"error": tail}
+    return json.loads(p.stdout.strip().splitlines()[-1])
+
+
+def build_times(rows: int, cols: int, repeats: int) -> dict:
+    """build_cloth alone, and a whole scene build (scene.build.build: model, state, fuzzy
+    controller from its cached evaluator, calibration), medians."""
+    from fuzzycloth.scene.build import build
+    from fuzzycloth.scene.config import load_scene
+    scene = load_scene(SCENE, [f"cloth.grid=[{rows}, {cols}]"])
+    out = {"cloth": [], "scene": []}
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        flag_model(rows, cols)
+        out["cloth"].append(time.perf_counter() - t0)
+        t0 = time.perf_counter()
+        build(scene)
+        out["scene"].append(time.perf_counter() - t0)
+    return {k: statistics.median(v) for k, v in out.items()}
+
+
+def fit_exponent(springs, times) -> float | None:
+    if len(springs) < 2:
+        return None
+    return float(np.polyfit(np.log(springs), np.log(times), 1)[0])
+
+
+def _fmt_t(s: float) -> str:
+    if s >= 1.0:
+        return f"{s:.2f} s"
+    if s >= 1e-3:
+        return f"{s * 1e3:.3g} ms"
+    return f"{s * 1e6:.3g} us"
+
+
+def _fmt_r(r) -> str:
+    return "—" if r is None else f"{r:.2f}x"
+
+
+def bench_size(rows, cols, steppers, rounds, *, warp_ok, two_threads, quick):
+    from fuzzycloth.plant import kernels as K
+    model = flag_model(rows, cols)
+    n = model.n_nodes
+    cands = {}
+    for name in steppers:
+        if name == "implicit" and n > IMPLICIT_MAX_NODES:
+            continue
+        f = stepper_fn(name)
+        cands[(name, "numba", 1)] = Candidate(f"{name}", model, f, block=_block_for(model, "numba"))
+        if name != "implicit" or n <= IMPLICIT_REF_MAX_NODES:
+            blk = 1 if name == "implicit" else _block_for(model, "numpy")
+            cands[(name, "numpy", 1)] = Candidate(f"{name} numpy", model, f, kernels="numpy", block=blk)
+        if two_threads and name in ("symplectic", "fuzzy") and model.n_springs >= K.PARALLEL_MIN_SPRINGS:
+            cands[(name, "numba", 2)] = Candidate(f"{name} 2 threads", model, f, threads=2,
+                                                  block=_block_for(model, "numba"))
+    if warp_ok:
+        from warp_cloth import WarpCloth
+        with redirect_stdout(StringIO()):
+            w = WarpCloth(model)
+            w.step(DT)
+        cands[("warp", "warp", 1)] = Candidate("warp-lang CPU", model, None, warp=w, block=_block_for(model, "numba"))
+    # warm-up (JIT / cache load, first-touch of arrays), then interleaved rounds
+    for c in cands.values():
+        c.run_block()
+        c.times.clear()
+        c.stats.clear()
+    slow_rounds = max(3, rounds // 4)
+    for r in range(rounds):
+        for key, c in cands.items():
+            slow = c.kernels == "numpy" and (model.n_springs > 200_000 or key[0] == "implicit")
+            if slow and r >= slow_rounds:
+                continue
+            c.run_block()
+    K.set_threads(K._nb.config.NUMBA_NUM_THREADS if K.HAVE_NUMBA else 1)
+    return model, cands
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m benchmarks", description=__doc__.splitlines()[0])
+    ap.add_argument("--sizes", help="comma-separated RxC grids (default 18x16,64x64,128x128,512x512)")
+    ap.add_argument("--steppers", default=",".join(STEPPERS), help=f"subset of {','.join(STEPPERS)}")
+    ap.add_argument("--rounds", type=int, help="interleaved timing rounds per size (default 30, quick 10)")
+    ap.add_argument("--quick", action="store_true", help="small sizes, fewer rounds, a short memory run")
+    ap.add_argument("--memory-steps", type=int, help="steps of the 512x512 memory run (default 300, quick 50; "
+                                                       "the issue's figure: 10000); 0 skips it")
+    ap.add_argument("--no-warp", action="store_true", help="leave out the warp-lang comparison")
+    ap.add_argument("--cold-jit", action="store_true", help="also time numba's compilation from an empty cache")
+    ap.add_argument("--json", help="also write the measurements to this JSON file")
+    a = ap.parse_args(argv)
+
+    from fuzzycloth.plant import kernels as K
+    if not K.HAVE_NUMBA:
+        print("numba is not installed: only the numpy reference can be timed; pip install numba", file=sys.stderr)
+        return 1
+    sizes = SIZES[:3] if a.quick else SIZES
+    if a.sizes:
+        sizes = tuple(tuple(int(p) for p in s.lower().split("x")) for s in a.sizes.split(","))
+    steppers = tuple(s.strip() for s in a.steppers.split(",") if s.strip())
+    bad = [s for s in steppers if s not in STEPPERS]
+    if bad:
+        ap.error(f"unknown stepper {bad[0]!r}; choose from {', '.join(STEPPERS)}")
+    rounds = a.rounds or (10 if a.quick else 30)
+    mem_steps = a.memory_steps if a.memory_steps is not None else (50 if a.quick else 300)
+    try:
+        sys.path.insert(0, str(ROOT / "benchmarks"))
+        import warp_cloth
+        warp_ok = warp_cloth.HAVE_WARP and not a.no_warp
+        warp_note = "not installed" if not warp_cloth.HAVE_WARP else ("left out" if a.no_warp else "")
+    except Exception as e:  # pragma: no cover
+        warp_ok, warp_note = False, f"unavailable ({e})"
+    ncores = os.cpu_count()
+    two = (K._nb.config.NUMBA_NUM_THREADS >= 2)
+
+    print(f"# fuzzycloth cloth benchmark — {platform.processor() or platform.machine()}, {ncores} cores, "
+          f"python {platform.python_version()}, numpy {np.__version__}, numba {K._nb.__version__}, "
+          f"warp-lang {warp_cloth.wp.__version__ if warp_ok else warp_note}; load average "
+          f"{', '.join(f'{x:.1f}' for x in os.getloadavg())}")
+    print(f"# paper flag topology, dt = {DT}; per-step times: median (min-max) over {rounds} interleaved rounds; "
+          "ratios are of medians measured side by side in this process", flush=True)
+
+    t0 = time.perf_counter()
+    fuzzy_controller()      # the evaluator (cached on disk after the first build)
+    t_eval = time.perf_counter() - t0
+    jit = compile_times(cold=False)
+    cold = compile_times(cold=True) if a.cold_jit else None
+
+    results = []
+    fit = {}
+    for rows, cols in sizes:
+        model, cands = bench_size(rows, cols, steppers, rounds, warp_ok=warp_ok, two_threads=two, quick=a.quick)
+        bt = build_times(rows, cols, 1 if rows * cols > 100_000 else 3)
+        res = {"grid": f"{rows}x{cols}", "springs": model.n_springs, "build_cloth_s": bt["cloth"],
+               "build_scene_s": bt["scene"], "rows": []}
+        med = {k: c.median for k, c in cands.items()}
+        warp = med.get(("warp", "warp", 1))
+        sym = med.get(("symplectic", "numba", 1))
+        for (name, kern, thr), c in cands.items():
+            if kern != "numba" or thr != 1:
+                continue
+            m = c.median
+            row = {"stepper": name, "median": m, "min": min(c.times), "max": max(c.times),
+                   "updates_per_s": model.n_springs / m,
+                   "vs_warp": (warp / m) if warp and name != "implicit" else None,
+                   "vs_numpy": (med[(name, "numpy", 1)] / m) if (name, "numpy", 1) in med else None,
+                   "two_threads": (m / med[(name, "numba", 2)]) if (name, "numba", 2) in med else None,
+                   "vs_symplectic": (m / sym) if sym and name in ("fuzzy", "implicit") else None,
+                   "numpy_median": med.get((name, "numpy", 1)), "rounds": len(c.times)}
+            if c.stats:
+                row["iterations"] = statistics.median(s.iterations for s in c.stats)
+                row["residual"] = max(s.residual for s in c.stats)
+                row["solve"] = sorted({s.method for s in c.stats})
+            res["rows"].append(row)
+            if rows * cols >= 64 * 64:
+                fit.setdefault(name, []).append((model.n_springs, m))
+        if warp:
+            res["warp_median"] = warp
+            c = cands[("warp", "warp", 1)]
+            res["warp_min"], res["warp_max"] = min(c.times), max(c.times)
+        results.append(res)
+        _print_size(res)
+
+    exps = {k: fit_exponent([s for s, _ in v], [t for _, t in v]) for k, v in fit.items() if len(v) >= 2}
+    if exps:
+        span = f"{[r['grid'] for r in results if r['springs'] >= fit[next(iter(fit))][0][0]][0]} .. {results[-1]['grid']}"
+        print(f"\nfitted exponent of time per step vs springs ({span}; target <= 1.05): " +
+              ", ".join(f"{k} {v:.3f}" for k, v in exps.items()))
+    print(f"\nJIT: compiled kernels ready in a fresh process (numba cache as found): import {jit.get('import', 0):.2f} s, "
+          + ", ".join(f"{k} {v:.2f} s" for k, v in jit.items() if k != "import") if "error" not in jit else f"\nJIT: {jit}")
+    if cold:
+        print("JIT, empty numba cache (full compile): " + (", ".join(f"{k} {v:.2f} s" for k, v in cold.items())
+                                                           if "error" not in cold else str(cold)))
+    print(f"fuzzy evaluator for {RULES.name} ready in {t_eval:.2f} s (disk cache as found)")
+    mem = None
+    if mem_steps:
+        mem = memory_run(mem_steps)
+        if "error" in mem:
+            print(f"memory run: failed: {mem['error']}")
+        else:
+            print(f"memory: 512x512 paper-flag run of {mem['steps']} steps ({mem['how']}): peak RSS "
+                  f"{mem['peak_mib']:.0f} MiB (after loading, before stepping: {mem['before_mib']:.0f} MiB), "
+                  f"wall {mem['wall_s']:.1f} s")
+    if a.json:
+        Path(a.json).write_text(json.dumps({"sizes": results, "exponents": exps, "jit": jit, "jit_cold": cold,
+                                            "memory": mem}, indent=1, default=str))
+    return 0
+
+
+def _print_size(res) -> None:
+    print(f"\n## {res['grid']}: {res['springs']:,} springs; build_cloth {_fmt_t(res['build_cloth_s'])}, "
+          f"scene build {_fmt_t(res['build_scene_s'])}")
+    if "warp_median" in res:
+        print(f"   warp-lang CPU symplectic step: {_fmt_t(res['warp_median'])} "
+              f"({_fmt_t(res['warp_min'])}-{_fmt_t(res['warp_max'])}), {res['springs'] / res['warp_median'] / 1e6:.1f} M spring updates/s")
+    hdr = (f"   {'stepper':<11}{'median':>10}{'min':>10}{'max':>10}{'M upd/s':>9}{'vs warp':>9}{'vs numpy':>10}"
+           f"{'2 thr/1':>9}{'/sympl.':>9}  numpy ref median, solver")
+    print(hdr)
+    for r in res["rows"]:
+        extra = f"{_fmt_t(r['numpy_median'])}" if r.get("numpy_median") else "—"
+        if "iterations" in r:
+            extra += f"; {'/'.join(r['solve'])}, median {r['iterations']:.0f} it, residual <= {r['residual']:.1e}"
+        print(f"   {r['stepper']:<11}{_fmt_t(r['median']):>10}{_fmt_t(r['min']):>10}{_fmt_t(r['max']):>10}"
+              f"{r['updates_per_s'] / 1e6:>9.1f}{_fmt_r(r['vs_warp']):>9}{_fmt_r(r['vs_numpy']):>10}"
+              f"{_fmt_r(r['two_threads']):>9}{_fmt_r(r['vs_symplectic']):>9}  {extra}", flush=True)
