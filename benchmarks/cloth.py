@@ -152,7 +152,7 @@ def memory_run(steps: int, grid=(512, 512)) -> dict:
         "from fuzzycloth.scene.config import load_scene\n"
         "from fuzzycloth.scene import run as R\n"
         f"steps = {int(steps)}\n"
-        f"ov = ['cloth.grid=[{grid[0]}, {grid[1]}]', 'stepper.duration=' + repr(steps * {DT}),\n"
+        f"ov = {scene_overrides(*grid)!r} + ['stepper.duration=' + repr(steps * {DT}),\n"
         "      'outputs.cloth_times=[' + repr(steps * 0.25 * 0.01) + ', ' + repr(steps * 0.01) + ']']\n"
         f"scene = load_scene({str(SCENE)!r}, ov)\n"
         "before = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss\n"
@@ -160,10 +160,10 @@ def memory_run(steps: int, grid=(512, 512)) -> dict:
         "if hasattr(R, 'run_case'):\n"
         "    res = R.run_case(scene, progress=False); how = 'run_case'; done = res.get('steps')\n"
         "else:\n"
-        "    res = R.simulate(scene, progress=False); how = 'simulate'; done = getattr(res, 'steps', None)\n"
+        "    res = R.simulate(scene, progress=False); how = 'simulate'; done = steps\n"
         "wall = time.perf_counter() - t0\n"
         "peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss\n"
-        "print(json.dumps({'how': how, 'steps': done, 'peak_mib': peak / 1024, 'before_mib': before / 1024,\n"
+        "print(json.dumps({'how': how, 'steps': int(done) if done is not None else None, 'peak_mib': peak / 1024, 'before_mib': before / 1024,\n"
         "                  'wall_s': wall}))\n"
     )
     p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
@@ -173,12 +173,19 @@ def memory_run(steps: int, grid=(512, 512)) -> dict:
     return json.loads(p.stdout.strip().splitlines()[-1])
 
 
+def scene_overrides(rows: int, cols: int) -> list:
+    """--set overrides that put configs/paper_flag.yaml on a rows x cols grid (pins at the
+    hoist corners, as flag_model; the probe in the middle)."""
+    return [f"cloth.grid=[{rows}, {cols}]", f"pins=[{{node: [0, 0]}}, {{node: [0, {cols - 1}]}}]",
+            f"probes.nodes=[[{rows // 2}, {cols // 2}]]"]
+
+
 def build_times(rows: int, cols: int, repeats: int) -> dict:
     """build_cloth alone, and a whole scene build (scene.build.build: model, state, fuzzy
     controller from its cached evaluator, calibration), medians."""
     from fuzzycloth.scene.build import build
     from fuzzycloth.scene.config import load_scene
-    scene = load_scene(SCENE, [f"cloth.grid=[{rows}, {cols}]"])
+    scene = load_scene(SCENE, scene_overrides(rows, cols))
     out = {"cloth": [], "scene": []}
     for _ in range(repeats):
         t0 = time.perf_counter()
@@ -205,7 +212,7 @@ def _fmt_t(s: float) -> str:
 
 
 def _fmt_r(r) -> str:
-    return "—" if r is None else f"{r:.2f}x"
+    return "—" if r is None else f"{r[0]:.2f} ({r[1]:.2f})"
 
 
 def bench_size(rows, cols, steppers, rounds, *, warp_ok, two_threads, quick):
@@ -287,7 +294,8 @@ def main(argv=None) -> int:
           f"warp-lang {warp_cloth.wp.__version__ if warp_ok else warp_note}; load average "
           f"{', '.join(f'{x:.1f}' for x in os.getloadavg())}")
     print(f"# paper flag topology, dt = {DT}; per-step times: median (min-max) over {rounds} interleaved rounds; "
-          "ratios are of medians measured side by side in this process", flush=True)
+          "ratios: of medians (of minimums), measured side by side in this process; > 1 = ours faster for "
+          "warp/ours, numpy/ours, 1thr/2thr", flush=True)
 
     t0 = time.perf_counter()
     fuzzy_controller()      # the evaluator (cached on disk after the first build)
@@ -303,26 +311,33 @@ def main(argv=None) -> int:
         res = {"grid": f"{rows}x{cols}", "springs": model.n_springs, "build_cloth_s": bt["cloth"],
                "build_scene_s": bt["scene"], "rows": []}
         med = {k: c.median for k, c in cands.items()}
-        warp = med.get(("warp", "warp", 1))
-        sym = med.get(("symplectic", "numba", 1))
+        mins = {k: min(c.times) for k, c in cands.items()}
+
+        def ratios(num, den):
+            """(ratio of medians, ratio of minimums) of candidates num / den, or None."""
+            if num not in med or den not in med:
+                return None
+            return med[num] / med[den], mins[num] / mins[den]
+
         for (name, kern, thr), c in cands.items():
             if kern != "numba" or thr != 1:
                 continue
+            me = (name, "numba", 1)
             m = c.median
             row = {"stepper": name, "median": m, "min": min(c.times), "max": max(c.times),
                    "updates_per_s": model.n_springs / m,
-                   "vs_warp": (warp / m) if warp and name != "implicit" else None,
-                   "vs_numpy": (med[(name, "numpy", 1)] / m) if (name, "numpy", 1) in med else None,
-                   "two_threads": (m / med[(name, "numba", 2)]) if (name, "numba", 2) in med else None,
-                   "vs_symplectic": (m / sym) if sym and name in ("fuzzy", "implicit") else None,
+                   "vs_warp": ratios(("warp", "warp", 1), me) if name != "implicit" else None,
+                   "vs_numpy": ratios((name, "numpy", 1), me),
+                   "two_threads": ratios(me, (name, "numba", 2)),
+                   "vs_symplectic": ratios(me, ("symplectic", "numba", 1)) if name in ("fuzzy", "implicit") else None,
                    "numpy_median": med.get((name, "numpy", 1)), "rounds": len(c.times)}
             if c.stats:
                 row["iterations"] = statistics.median(s.iterations for s in c.stats)
                 row["residual"] = max(s.residual for s in c.stats)
                 row["solve"] = sorted({s.method for s in c.stats})
             res["rows"].append(row)
-            if rows * cols >= 64 * 64:
-                fit.setdefault(name, []).append((model.n_springs, m))
+            fit.setdefault(name, []).append((model.n_springs, m, min(c.times), rows * cols >= 64 * 64))
+        warp = med.get(("warp", "warp", 1))
         if warp:
             res["warp_median"] = warp
             c = cands[("warp", "warp", 1)]
@@ -330,11 +345,15 @@ def main(argv=None) -> int:
         results.append(res)
         _print_size(res)
 
-    exps = {k: fit_exponent([s for s, _ in v], [t for _, t in v]) for k, v in fit.items() if len(v) >= 2}
+    # the issue's span: 64x64 and up, when at least two such grids were run
+    fit = {k: ([p for p in v if p[3]] if sum(p[3] for p in v) >= 2 else v) for k, v in fit.items()}
+    exps = {k: (fit_exponent([p[0] for p in v], [p[1] for p in v]),
+                fit_exponent([p[0] for p in v], [p[2] for p in v])) for k, v in fit.items() if len(v) >= 2}
     if exps:
-        span = f"{[r['grid'] for r in results if r['springs'] >= fit[next(iter(fit))][0][0]][0]} .. {results[-1]['grid']}"
-        print(f"\nfitted exponent of time per step vs springs ({span}; target <= 1.05): " +
-              ", ".join(f"{k} {v:.3f}" for k, v in exps.items()))
+        first = min(p[0] for v in fit.values() for p in v)
+        span = f"{[r['grid'] for r in results if r['springs'] >= first][0]} .. {results[-1]['grid']}"
+        print(f"\nfitted exponent of time per step vs springs, {span} (target <= 1.05), medians (minimums): " +
+              ", ".join(f"{k} {v[0]:.3f} ({v[1]:.3f})" for k, v in exps.items()))
     print(f"\nJIT: compiled kernels ready in a fresh process (numba cache as found): import {jit.get('import', 0):.2f} s, "
           + ", ".join(f"{k} {v:.2f} s" for k, v in jit.items() if k != "import") if "error" not in jit else f"\nJIT: {jit}")
     if cold:
@@ -362,13 +381,13 @@ def _print_size(res) -> None:
     if "warp_median" in res:
         print(f"   warp-lang CPU symplectic step: {_fmt_t(res['warp_median'])} "
               f"({_fmt_t(res['warp_min'])}-{_fmt_t(res['warp_max'])}), {res['springs'] / res['warp_median'] / 1e6:.1f} M spring updates/s")
-    hdr = (f"   {'stepper':<11}{'median':>10}{'min':>10}{'max':>10}{'M upd/s':>9}{'vs warp':>9}{'vs numpy':>10}"
-           f"{'2 thr/1':>9}{'/sympl.':>9}  numpy ref median, solver")
+    hdr = (f"   {'stepper':<11}{'median':>10}{'min':>10}{'max':>10}{'M upd/s':>9}{'warp/ours':>14}{'numpy/ours':>14}"
+           f"{'1thr/2thr':>14}{'ours/sympl':>14}  numpy ref median; solver")
     print(hdr)
     for r in res["rows"]:
         extra = f"{_fmt_t(r['numpy_median'])}" if r.get("numpy_median") else "—"
         if "iterations" in r:
             extra += f"; {'/'.join(r['solve'])}, median {r['iterations']:.0f} it, residual <= {r['residual']:.1e}"
         print(f"   {r['stepper']:<11}{_fmt_t(r['median']):>10}{_fmt_t(r['min']):>10}{_fmt_t(r['max']):>10}"
-              f"{r['updates_per_s'] / 1e6:>9.1f}{_fmt_r(r['vs_warp']):>9}{_fmt_r(r['vs_numpy']):>10}"
-              f"{_fmt_r(r['two_threads']):>9}{_fmt_r(r['vs_symplectic']):>9}  {extra}", flush=True)
+              f"{r['updates_per_s'] / 1e6:>9.1f}{_fmt_r(r['vs_warp']):>14}{_fmt_r(r['vs_numpy']):>14}"
+              f"{_fmt_r(r['two_threads']):>14}{_fmt_r(r['vs_symplectic']):>14}  {extra}", flush=True)
