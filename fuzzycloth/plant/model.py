@@ -389,12 +389,25 @@ def _from_arrays(x0, m, shape, si, sj, k, c, L0, fam, names, pins, forces, graph
             raise ValueError(f"spring damping must be >= 0, got {float(c.min())!r}")
         if np.any(si == sj):
             raise ValueError("a spring joins a node to itself")
-        geo = np.linalg.norm(x0[sj] - x0[si], axis=1)
-        L0 = np.where(np.isnan(L0), geo, L0)
+        missing = np.isnan(L0)
+        if missing.any():
+            L0 = np.array(L0, dtype=float)
+            step = 1 << 16         # in chunks: a few MB of temporaries, not (S, 3) arrays
+            for a in range(0, s, step):
+                m_ = missing[a:a + step]
+                if m_.any():
+                    geo = np.linalg.norm(x0[sj[a:a + step]] - x0[si[a:a + step]], axis=1)
+                    L0[a:a + step][m_] = geo[m_]
         if not np.all(np.isfinite(L0)) or np.any(L0 <= 0):
             raise ValueError("every spring needs a rest length > 0 (two nodes coincide at rest?)")
 
-    order = np.lexsort((sj, si, fam)) if s else np.zeros(0, dtype=np.int64)
+    if not s:
+        order = np.zeros(0, dtype=np.int64)
+    elif (int(fam.max()) + 1) * n * n < 2**62:
+        # one int64 key sorts as lexsort((sj, si, fam)) (keys differ unless a spring is repeated)
+        order = np.argsort((fam.astype(np.int64) * n + si) * n + sj, kind="stable")
+    else:
+        order = np.lexsort((sj, si, fam))
 
     pin_objs = tuple(_as_pin(p) for p in pins)
     seen = set()
