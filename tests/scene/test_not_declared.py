@@ -212,21 +212,35 @@ def test_steppers_without_jacobian_never_assemble_one(tmp_path, monkeypatch, met
     assert "_jacobian_pattern" not in vars(result.built.model)      # not even its sparsity pattern
 
 
-def test_implicit_euler_assembles_the_jacobian_once_per_step(tmp_path, monkeypatch):
+@pytest.fixture(params=["numba", "numpy"])
+def kernels(request):
+    """Run the test on the compiled kernels and on the numpy reference (fuzzycloth.plant.kernels)."""
+    from fuzzycloth.plant import kernels as K
+    if request.param == "numba" and not K.HAVE_NUMBA:
+        pytest.skip("numba is not installed")
+    with K.use(request.param):
+        yield request.param
+
+
+def test_implicit_euler_assembles_the_jacobian_once_per_step(tmp_path, monkeypatch, kernels):
     from fuzzycloth.plant import forces
+    from fuzzycloth.plant import kernels as K
     from fuzzycloth.scene.run import simulate
     calls = []
-    real = forces.spring_jacobian
+    # the numpy step assembles through forces.spring_jacobian, the compiled one in kernels
+    module, name = (forces, "spring_jacobian") if kernels == "numpy" else (K, "implicit_system")
+    real = getattr(module, name)
 
     def counting(*args, **kwargs):
         calls.append(1)
         return real(*args, **kwargs)
 
-    monkeypatch.setattr(forces, "spring_jacobian", counting)
+    monkeypatch.setattr(module, name, counting)
     result = simulate(_load(tmp_path, method="implicit_euler", steps=13), progress=False)
     assert result.failure is None
     assert len(calls) == 13
-    assert "_jacobian_pattern" in vars(result.built.model)
+    if kernels == "numpy":
+        assert "_jacobian_pattern" in vars(result.built.model)
 
 
 @pytest.mark.parametrize("method", ["symplectic_euler", "fuzzy"])
@@ -243,11 +257,23 @@ def test_reference_none_never_integrates_a_reference(tmp_path, monkeypatch, meth
         _run(_load(tmp_path, method=method, reference="DOP853"), tmp_path)
 
 
-def _count_total_force(monkeypatch):
-    """Count every call of plant.forces.total_force, whichever module's name for it is used."""
+def _count_total_force(monkeypatch, kernels="numpy"):
+    """Count every call of plant.forces.total_force, whichever module's name for it is used;
+    on the compiled kernels, every force evaluation (fused steps and total_force alike) goes
+    through plant.kernels.external once, so that is counted instead."""
     from fuzzycloth.plant import forces
-    real = forces.total_force
+    from fuzzycloth.plant import kernels as K
     calls = []
+    if kernels == "numba":
+        real_external = K.external
+
+        def counting_external(*args, **kwargs):
+            calls.append(1)
+            return real_external(*args, **kwargs)
+
+        monkeypatch.setattr(K, "external", counting_external)
+        return calls
+    real = forces.total_force
 
     def counting(*args, **kwargs):
         calls.append(1)
@@ -267,12 +293,12 @@ def _count_total_force(monkeypatch):
     ("position, velocity, displacement, effective_force", 1),
     ("position, force", 2),          # asking for the force probe costs one more evaluation per step
 ])
-def test_force_evaluations_per_step(tmp_path, monkeypatch, method, quantities, per_step):
+def test_force_evaluations_per_step(tmp_path, monkeypatch, method, quantities, per_step, kernels):
     from fuzzycloth.scene.build import build
     from fuzzycloth.scene.run import simulate
     scene = _load(tmp_path, method=method, quantities=quantities, steps=17, plots="energy, strain")
     built = build(scene)                       # the fuzzy evaluator is built before counting starts
-    calls = _count_total_force(monkeypatch)
+    calls = _count_total_force(monkeypatch, kernels)
     result = simulate(scene, progress=False, built=built)
     assert result.failure is None
     assert len(calls) == per_step * 17
