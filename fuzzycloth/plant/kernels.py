@@ -1,0 +1,886 @@
+"""Compiled kernels for the cloth's hot loops (numba), and the switch between them and numpy.
+
+The plain numpy code in :mod:`.forces`, :mod:`.steppers` and :mod:`fuzzycloth.control.stepper`
+is the reference; every kernel here is tested against it to rounding (tests/plant/
+test_kernels.py).  Which one runs:
+
+* ``FUZZYCLOTH_KERNELS=numba`` (or unset, or ``auto``): the kernels, when numba imports;
+  otherwise the numpy path, with a one-time note on stderr;
+* ``FUZZYCLOTH_KERNELS=numpy``: always the numpy reference;
+* :func:`use` (a context manager) overrides both, for tests and benchmarks;
+* ``FUZZYCLOTH_THREADS=n`` (or :func:`set_threads`): threads of the parallel kernels, used for
+  models of at least PARALLEL_MIN_SPRINGS springs. Default 1 (the serial kernels): sweeps
+  already use one worker process per core, and on a shared, loaded machine a second thread
+  often waits for a core.
+
+How a step is computed (no races, no atomics):
+
+1. *spring pass*, one iteration per spring: the spring's force on its ``i`` end,
+   ``f_s = (k (l - L0) + c (w . u)) u``, written to a (S, 3) scratch array;
+2. *node pass*, one iteration per node: the node gathers ``+f_s`` / ``-f_s`` of its springs
+   through a node-centred CSR adjacency (built once per model), adds gravity, drag, wind and
+   any other declared force, and integrates (forward / symplectic Euler, or the controlled
+   step: effective force, controller, pins) in the same loop.
+
+Each pass writes only its own row, so the parallel kernels (``prange``) give results equal
+bit for bit to the serial ones (the sum over a node's springs is always taken in the same
+CSR order); the serial kernels run for small models, where starting threads costs more than
+it saves (:data:`PARALLEL_MIN_SPRINGS`).
+"""
+from __future__ import annotations
+
+import math
+import os
+import sys
+import threading
+import weakref
+from contextlib import contextmanager
+
+import numpy as np
+
+ENV = "FUZZYCLOTH_KERNELS"
+CHOICES = ("auto", "numba", "numpy")
+#: below this many springs the serial kernels run (thread start-up outweighs the work)
+PARALLEL_MIN_SPRINGS = 20_000
+_TINY_LENGTH = 1e-300          # as forces._TINY_LENGTH
+
+# libgomp's default spin before a waiting worker sleeps was too short on our loaded VM: each
+# parallel region then waited a scheduler tick (~16 ms) for its second thread. Spin ~1 ms
+# instead (set before numba loads its OpenMP layer; a user's own setting wins).
+os.environ.setdefault("GOMP_SPINCOUNT", "2000000")
+THREADS_ENV = "FUZZYCLOTH_THREADS"
+
+try:  # numba is optional at run time: without it everything runs on the numpy reference
+    import numba as _nb
+    from numba import njit, prange
+    HAVE_NUMBA = True
+    _IMPORT_ERROR = None
+except ImportError as _e:       # pragma: no cover - exercised in a subprocess test
+    _nb = None
+    HAVE_NUMBA = False
+    _IMPORT_ERROR = _e
+    prange = range
+
+    def njit(*args, **kwargs):
+        if args and callable(args[0]):
+            return args[0]
+        return lambda f: f
+
+_override: str | None = None
+_noted = False
+
+
+def backend() -> str:
+    """'numba' or 'numpy': the kernels the steppers use now."""
+    global _noted
+    choice = _override or os.environ.get(ENV, "auto").strip().lower() or "auto"
+    if choice not in CHOICES:
+        raise ValueError(f"{ENV}={choice!r}: allowed values are {', '.join(CHOICES)}")
+    if choice == "numpy":
+        return "numpy"
+    if not HAVE_NUMBA:
+        if not _noted:
+            _noted = True
+            print(f"fuzzycloth: numba is not importable ({_IMPORT_ERROR}); the cloth runs on the "
+                  f"numpy reference kernels (slower, same results). pip install numba for the fast path.",
+                  file=sys.stderr)
+        return "numpy"
+    return "numba"
+
+
+def fast() -> bool:
+    return backend() == "numba"
+
+
+@contextmanager
+def use(kind: str):
+    """Run the block with kernels ``kind`` ('numba' or 'numpy')."""
+    global _override
+    if kind not in ("numba", "numpy"):
+        raise ValueError(f"kernels must be 'numba' or 'numpy', got {kind!r}")
+    if kind == "numba" and not HAVE_NUMBA:
+        raise RuntimeError("numba is not installed")
+    old, _override = _override, kind
+    try:
+        yield
+    finally:
+        _override = old
+
+
+def set_threads(n: int) -> None:
+    """Threads the kernels use (numba.set_num_threads); 1 = the serial kernels."""
+    global _threads_set
+    _threads_set = True
+    if HAVE_NUMBA:
+        _nb.set_num_threads(int(n))
+
+
+def threads() -> int:
+    return int(_nb.get_num_threads()) if HAVE_NUMBA else 1
+
+
+# ---------------------------------------------------------------------------
+# scratch buffers: reused between steps, per model and per thread (fresh large arrays cost
+# page faults on every step); never part of a result
+# ---------------------------------------------------------------------------
+
+_local = threading.local()
+
+
+def _scratch(model, key: str, shape) -> np.ndarray:
+    bufs = getattr(_local, "bufs", None)
+    if bufs is None:
+        bufs = _local.bufs = weakref.WeakKeyDictionary()
+    per = bufs.get(model)
+    if per is None:
+        per = bufs[model] = {}
+    a = per.get(key)
+    if a is None or a.shape != tuple(shape):
+        a = per[key] = np.empty(shape)
+    return a
+
+
+# ---------------------------------------------------------------------------
+# per-model data (built once, cached on the model)
+# ---------------------------------------------------------------------------
+
+
+def adjacency(spring_i: np.ndarray, spring_j: np.ndarray, n_nodes: int):
+    """Node-centred CSR over the springs: node n's springs are ``adj[ptr[n]:ptr[n+1]]``
+    (those where n is the i end, then those where it is the j end, each in spring order),
+    ``sign`` +1 where n is the spring's i end, -1 at its j end."""
+    s = spring_i.shape[0]
+    ends = np.concatenate([spring_i, spring_j]).astype(np.int64)
+    springs = np.concatenate([np.arange(s), np.arange(s)]).astype(np.int64)
+    sign = np.concatenate([np.ones(s), -np.ones(s)])
+    order = np.argsort(ends, kind="stable")
+    ptr = np.zeros(n_nodes + 1, dtype=np.int64)
+    np.cumsum(np.bincount(ends, minlength=n_nodes), out=ptr[1:])
+    return ptr, springs[order], sign[order]
+
+
+class ExternalForces:
+    """The declared force terms reduced to what the kernels need:
+    per node ``m g + wind - c v + extra``."""
+
+    __slots__ = ("g", "wind", "drag", "extra", "generic")
+
+    def __init__(self, g, wind, drag, generic):
+        self.g = g
+        self.wind = wind
+        self.drag = drag
+        self.generic = generic     # terms the kernels do not know: evaluated by their .force()
+
+
+def static_terms(model):
+    """(g, drag, wind terms, generic terms) of the model's force terms, computed once per model
+    (ClothModel._kernel_terms)."""
+    from .forces import Drag, Gravity, Wind
+    g = np.zeros(3)
+    drag = 0.0
+    winds, generic = [], []
+    for term in model.forces:
+        kind = type(term)
+        if kind is Gravity:
+            g += term.g
+        elif kind is Drag:
+            drag += term.c
+        elif kind is Wind:
+            winds.append(term)
+        else:
+            generic.append(term)
+    return g, float(drag), tuple(winds), tuple(generic)
+
+
+def external(model, t: float) -> ExternalForces:
+    g, drag, winds, generic = model._kernel_terms
+    wind = np.zeros(3)
+    for term in winds:
+        wind += term.force_vector(t)
+    return ExternalForces(g, wind, drag, generic)
+
+
+def generic_force(model, ext: ExternalForces, x, v, t):
+    """(N, 3) sum of the force terms the kernels do not know, or a (0, 3) placeholder."""
+    if not ext.generic:
+        return np.zeros((0, 3))
+    f = np.zeros((model.n_nodes, 3))
+    for term in ext.generic:
+        f += term.force(model, x, v, t)
+    return f
+
+
+# ---------------------------------------------------------------------------
+# numba kernels, each made twice by a factory: serial (range) and parallel (prange).
+# The loop bodies are written out in full (no per-item helper functions: a call that
+# passes arrays costs reference counting per argument per item).
+# ---------------------------------------------------------------------------
+
+# node pass modes
+GATHER, FORWARD, SYMPLECTIC, CONTROLLED_OUTSIDE, CONTROLLED_LINEAR, CONTROLLED_CURVE = range(6)
+
+
+def _make_kernels(parallel: bool):
+    loop = prange if parallel else range
+    tag = 1 if parallel else 0   # referenced in the bodies: keeps the two versions apart in numba's cache
+
+    @njit(cache=True, parallel=parallel)
+    def spring_pass(x, v, si, sj, L0, k, c, damped, fs):
+        assert tag >= 0
+        for s in loop(si.shape[0]):
+            i = si[s]
+            j = sj[s]
+            dx = x[j, 0] - x[i, 0]
+            dy = x[j, 1] - x[i, 1]
+            dz = x[j, 2] - x[i, 2]
+            length = math.sqrt(dx * dx + dy * dy + dz * dz)
+            inv = 1.0 / length if length > _TINY_LENGTH else 0.0
+            ux = dx * inv
+            uy = dy * inv
+            uz = dz * inv
+            mag = k[s] * (length - L0[s])
+            if damped:
+                mag += c[s] * ((v[j, 0] - v[i, 0]) * ux + (v[j, 1] - v[i, 1]) * uy
+                               + (v[j, 2] - v[i, 2]) * uz)
+            fs[s, 0] = mag * ux
+            fs[s, 1] = mag * uy
+            fs[s, 2] = mag * uz
+
+    @njit(cache=True, parallel=parallel)
+    def node_pass(mode, x, v, feff, fs, ptr, adj, sign, mass, inv_mass, extra, pinned, prm, tab, bucket, dead,
+                  x_out, v_out, feff_out):
+        """Gather each node's spring forces, add the external ones, then by ``mode``:
+        GATHER: feff_out = force; FORWARD / SYMPLECTIC: Euler step (x_out, v_out, feff_out =
+        m v'/dt); CONTROLLED_*: feff_out = f_eff + force (0 on pins) and, for LINEAR / CURVE,
+        dx = gain f_eff' / out_scale curve(clip(in_scale f_eff')), x_out = x + dx, v_out = dx/dt.
+        Returns how many controller inputs the curve refused (NaN, or outside the universe
+        with clip_error)."""
+        assert tag >= 0
+        g0, g1, g2, w0, w1, w2, drag, dt = prm[0], prm[1], prm[2], prm[3], prm[4], prm[5], prm[6], prm[7]
+        gain, in_scale, out_scale, u_lo, u_hi = prm[8], prm[9], prm[10], prm[11], prm[12]
+        clip_error = prm[13] != 0.0
+        no_fire = prm[14]
+        nodes = tab[0]
+        values = tab[1]
+        slopes = tab[2]
+        last = nodes.shape[0] - 1
+        nb = bucket.shape[0]
+        x_first = nodes[0]
+        inv_h = nb / (nodes[last] - nodes[0]) if last > 0 else 0.0
+        bad = 0
+        has_extra = extra.shape[0] > 0
+        for n in loop(mass.shape[0]):
+            if mode != GATHER and pinned[n]:
+                for a in range(3):
+                    feff_out[n, a] = 0.0
+                    if mode != CONTROLLED_OUTSIDE:
+                        x_out[n, a] = x[n, a]
+                        v_out[n, a] = 0.0
+                continue
+            fx = 0.0
+            fy = 0.0
+            fz = 0.0
+            for q in range(ptr[n], ptr[n + 1]):
+                sp = adj[q]
+                sg = sign[q]
+                fx += sg * fs[sp, 0]
+                fy += sg * fs[sp, 1]
+                fz += sg * fs[sp, 2]
+            m = mass[n]
+            fx += m * g0 - drag * v[n, 0] + w0
+            fy += m * g1 - drag * v[n, 1] + w1
+            fz += m * g2 - drag * v[n, 2] + w2
+            if has_extra:
+                fx += extra[n, 0]
+                fy += extra[n, 1]
+                fz += extra[n, 2]
+            if mode == GATHER:
+                feff_out[n, 0] = fx
+                feff_out[n, 1] = fy
+                feff_out[n, 2] = fz
+                continue
+            for a in range(3):
+                f = fx if a == 0 else (fy if a == 1 else fz)
+                if mode == FORWARD or mode == SYMPLECTIC:
+                    vn = v[n, a] + (f * inv_mass[n]) * dt
+                    if mode == SYMPLECTIC:
+                        x_out[n, a] = x[n, a] + vn * dt
+                    else:
+                        x_out[n, a] = x[n, a] + v[n, a] * dt
+                    v_out[n, a] = vn
+                    feff_out[n, a] = m * vn / dt
+                    continue
+                fe = feff[n, a] + f
+                feff_out[n, a] = fe
+                if mode == CONTROLLED_OUTSIDE:
+                    continue
+                if mode == CONTROLLED_LINEAR:
+                    d = gain * fe
+                else:
+                    z = in_scale * fe
+                    if z != z:
+                        bad += 1
+                        z = 0.0
+                    if z < u_lo:
+                        if clip_error:
+                            bad += 1
+                        z = u_lo
+                    elif z > u_hi:
+                        if clip_error:
+                            bad += 1
+                        z = u_hi
+                    # np.interp(z, nodes, values) by numpy's formula; no_fire in a dead interval
+                    is_dead = False
+                    for q in range(dead.shape[1]):
+                        if z >= dead[0, q] and z <= dead[1, q]:
+                            is_dead = True
+                    if is_dead:
+                        y = no_fire
+                    elif z <= nodes[0]:
+                        y = values[0]
+                    elif z >= nodes[last]:
+                        y = values[last]
+                    else:
+                        # lo with nodes[lo] <= z < nodes[lo + 1]: start at the uniform bucket's
+                        # first node (curve_index), then step (a binary search mispredicts)
+                        b = int((z - x_first) * inv_h)
+                        b = 0 if b < 0 else (nb - 1 if b >= nb else b)
+                        lo = bucket[b]
+                        while lo > 0 and nodes[lo] > z:
+                            lo -= 1
+                        while nodes[lo + 1] <= z:
+                            lo += 1
+                        if nodes[lo] == z:
+                            y = values[lo]
+                        else:
+                            y = slopes[lo] * (z - nodes[lo]) + values[lo]
+                    d = out_scale * y
+                x_out[n, a] = x[n, a] + d
+                v_out[n, a] = d / dt
+        return bad
+
+    return spring_pass, node_pass
+
+
+if HAVE_NUMBA:
+    _spring_pass_serial, _node_pass_serial = _make_kernels(False)
+    _spring_pass_parallel, _node_pass_parallel = _make_kernels(True)
+
+
+# ---------------------------------------------------------------------------
+# Python entry points (called by forces / steppers / control.stepper when fast())
+# ---------------------------------------------------------------------------
+
+
+_threads_set = False
+
+
+def _parallel(model) -> bool:
+    if not _threads_set:
+        env = os.environ.get(THREADS_ENV, "").strip() or "1"
+        try:
+            n = int(env)
+        except ValueError:
+            raise ValueError(f"{THREADS_ENV}={env!r}: expected a whole number of threads") from None
+        set_threads(max(1, min(n, _nb.config.NUMBA_NUM_THREADS)))
+    return model.n_springs >= PARALLEL_MIN_SPRINGS and _nb.get_num_threads() > 1
+
+
+def _spring_pass(model, x, v):
+    fs = _scratch(model, "fs", (model.n_springs, 3))
+    if model.n_springs:
+        run = _spring_pass_parallel if _parallel(model) else _spring_pass_serial
+        run(x, v, model.spring_i, model.spring_j, model.rest_length, model.stiffness,
+            model.spring_damping, model.has_spring_damping, fs)
+    return fs
+
+
+_EMPTY = np.zeros((0, 3))
+_NO_TAB = np.zeros((3, 2))
+_NO_TAB[0, 1] = 1.0
+_NO_BUCKET = np.zeros(1, dtype=np.int64)
+_NO_DEAD = np.zeros((2, 0))
+
+
+def _node_pass(mode, model, x, v, feff, fs, ext, extra, pinned, dt, gain=0.0, curve=None, outputs=True):
+    ptr, adj, sign = model._adjacency
+    n = model.n_nodes
+    feff_out = np.empty((n, 3))
+    x_out = np.empty((n, 3)) if outputs else _EMPTY
+    v_out = np.empty((n, 3)) if outputs else _EMPTY
+    prm = np.empty(16)
+    prm[0:3] = ext.g
+    prm[3:6] = ext.wind
+    prm[6] = ext.drag
+    prm[7] = dt
+    prm[8] = gain
+    if curve is None:
+        prm[9:15] = (1.0, 1.0, 0.0, 0.0, 0.0, 0.0)
+        tab, bucket, dead = _NO_TAB, _NO_BUCKET, _NO_DEAD
+    else:
+        prm[9:15] = (curve.input_scale, curve.output_scale, curve.lo, curve.hi, float(curve.clip_error),
+                     curve.no_fire)
+        tab, bucket, dead = curve.tab, curve.bucket, curve.dead_bounds
+    run = _node_pass_parallel if _parallel(model) else _node_pass_serial
+    bad = run(mode, x, v, feff, fs, ptr, adj, sign, model.mass, model.inv_mass, extra, pinned, prm, tab, bucket,
+              dead, x_out, v_out, feff_out)
+    return x_out, v_out, feff_out, int(bad)
+
+
+def _c(a):
+    return np.ascontiguousarray(a, dtype=float)
+
+
+_NO_PINS = np.zeros(0, dtype=bool)
+
+
+def spring_forces(model, x, v):
+    """As forces.spring_forces (springs only)."""
+    x, v = _c(x), _c(v)
+    fs = _spring_pass(model, x, v)
+    ext = ExternalForces(np.zeros(3), np.zeros(3), 0.0, ())
+    zero = np.zeros(model.n_nodes)
+    ptr, adj, sign = model._adjacency
+    out = np.empty((model.n_nodes, 3))
+    prm = np.zeros(16)
+    run = _node_pass_parallel if _parallel(model) else _node_pass_serial
+    run(GATHER, x, v, _EMPTY, fs, ptr, adj, sign, zero, zero, _EMPTY, _NO_PINS, prm, _NO_TAB, _NO_BUCKET,
+        _NO_DEAD, _EMPTY, _EMPTY, out)
+    return out
+
+
+def total_force(model, x, v, t):
+    """As forces.total_force."""
+    x, v = _c(x), _c(v)
+    ext = external(model, t)
+    extra = generic_force(model, ext, x, v, t)
+    fs = _spring_pass(model, x, v)
+    return _node_pass(GATHER, model, x, v, _EMPTY, fs, ext, extra, _NO_PINS, 1.0, outputs=False)[2]
+
+
+def explicit_step(model, x, v, t, dt, pinned, symplectic: bool):
+    """(x', v', f_eff') of forward (symplectic=False) or symplectic Euler; ``v`` has the pinned
+    nodes' velocity zeroed already."""
+    x, v = _c(x), _c(v)
+    ext = external(model, t)
+    extra = generic_force(model, ext, x, v, t)
+    fs = _spring_pass(model, x, v)
+    x_out, v_out, feff, _ = _node_pass(SYMPLECTIC if symplectic else FORWARD, model, x, v, _EMPTY, fs, ext,
+                                       extra, pinned, dt)
+    return x_out, v_out, feff
+
+
+def controlled_step(model, x, v, feff, t, dt, pinned, kind: int, gain=0.0, curve=None):
+    """The controlled step's compiled part. kind 0 returns (None, None, f_eff', 0): the caller
+    runs the controller; kind 1 (linear, ``gain``) and 2 (``curve``, a CurveController's
+    compiled table) return (x', v', f_eff', refused) where refused counts the node components
+    whose controller input the curve refuses (the caller then re-runs the plain path, which
+    raises the controller's own error)."""
+    x, v, feff = _c(x), _c(v), _c(feff)
+    ext = external(model, t)
+    extra = generic_force(model, ext, x, v, t)
+    fs = _spring_pass(model, x, v)
+    mode = (CONTROLLED_OUTSIDE, CONTROLLED_LINEAR, CONTROLLED_CURVE)[kind]
+    x_out, v_out, feff_out, bad = _node_pass(mode, model, x, v, feff, fs, ext, extra, pinned, dt, gain, curve,
+                                             outputs=kind != 0)
+    if kind == 0:
+        return None, None, feff_out, 0
+    return x_out, v_out, feff_out, bad
+
+
+def curve_index(nodes: np.ndarray, per_node: int = 4) -> np.ndarray:
+    """For ``per_node * len(nodes)`` uniform buckets over [nodes[0], nodes[-1]]: the index of
+    the last node at or before each bucket's start (where the curve lookup starts)."""
+    nb = max(1, per_node * len(nodes))
+    if len(nodes) < 2:
+        return np.zeros(1, dtype=np.int64)
+    starts = nodes[0] + (nodes[-1] - nodes[0]) * np.arange(nb) / nb
+    idx = np.searchsorted(nodes, starts, side="right") - 1
+    return np.clip(idx, 0, len(nodes) - 2).astype(np.int64)
+
+
+def curve_slopes(nodes: np.ndarray, values: np.ndarray) -> np.ndarray:
+    """np.interp's slopes, (len-1,), plus a trailing 0."""
+    out = np.zeros(len(nodes))
+    if len(nodes) > 1:
+        out[:-1] = (values[1:] - values[:-1]) / (nodes[1:] - nodes[:-1])
+    return out
+
+
+# ---------------------------------------------------------------------------
+# implicit Euler: the linear system in a fixed block pattern, block-Jacobi CG / BiCGSTAB
+# ---------------------------------------------------------------------------
+#
+# The matrix A = M - dt df/dv - dt^2 df/dx has, per spring s, the 3x3 block
+# G_s = dt (df_i/dw) + dt^2 (df_i/dd) on (i,i) and (j,j) with +, on (i,j) and (j,i) with -,
+# and (m + dt c_drag) I on every diagonal. Its pattern is fixed by the springs: the diagonal
+# blocks D (N, 3, 3), assembled, and the off-diagonal blocks -G_s, one per spring, kept in
+# the factored form G_s = alpha I + beta u u^T + gamma u pw^T (3 + 3 + 3 numbers, of which
+# pw only with spring damping), which halves the memory a product reads compared with a
+# 3x3 block CSR. A matrix-vector product is D p plus one pass over the springs; pinned
+# nodes' rows and columns are left out (dv = 0 there exactly). G_s is symmetric when no
+# spring is damped (CG), not otherwise (BiCGSTAB).
+
+#: relative residual ||b - A dv|| / ||b|| the Krylov solve stops at
+IMPLICIT_RTOL = 1e-10
+IMPLICIT_MAXITER = 2000
+
+
+@njit(cache=True)
+def _implicit_assemble(x, v, si, sj, L0, k, c, damped, dt, mass, g, wind, drag, extra, pinned, rhs, D, coef,
+                       uvec, pw, f, kv):
+    """Per spring, G_s = alpha I + beta u u^T + gamma u pw^T (coef = (alpha, beta, gamma),
+    uvec = u, pw = P (v_j - v_i)); D = (m + dt c_drag) I + sum of the node's G_s; rhs =
+    dt (f + dt df/dx v), 0 on pins. One serial pass over the springs (scattering into D and
+    the force), one over the nodes."""
+    S = si.shape[0]
+    N = mass.shape[0]
+    dt2 = dt * dt
+    f[:] = 0.0
+    kv[:] = 0.0
+    D[:] = 0.0
+    for s in range(S):
+        i = si[s]
+        j = sj[s]
+        d0 = x[j, 0] - x[i, 0]
+        d1 = x[j, 1] - x[i, 1]
+        d2 = x[j, 2] - x[i, 2]
+        length = math.sqrt(d0 * d0 + d1 * d1 + d2 * d2)
+        if length > _TINY_LENGTH:
+            safe = length
+            u0 = d0 / safe
+            u1 = d1 / safe
+            u2 = d2 / safe
+        else:
+            safe = 1.0
+            u0 = 0.0
+            u1 = 0.0
+            u2 = 0.0
+        w0 = v[j, 0] - v[i, 0]
+        w1 = v[j, 1] - v[i, 1]
+        w2 = v[j, 2] - v[i, 2]
+        wu = w0 * u0 + w1 * u1 + w2 * u2
+        kk = k[s]
+        ratio = L0[s] / safe
+        mag = kk * (length - L0[s])
+        # df_i/dd = a1 I + b1 u u^T + c1 u pw^T
+        a1 = kk * (1.0 - ratio)
+        b1 = kk * ratio
+        c1 = 0.0
+        p0 = 0.0
+        p1 = 0.0
+        p2 = 0.0
+        bv = 0.0
+        if damped:
+            cs = c[s]
+            mag += cs * wu
+            cl = cs / safe
+            a1 += cl * wu
+            b1 -= cl * wu
+            c1 = cl
+            p0 = w0 - wu * u0
+            p1 = w1 - wu * u1
+            p2 = w2 - wu * u2
+            bv = cs
+        alpha = dt2 * a1
+        beta = dt * bv + dt2 * b1
+        gamma = dt2 * c1
+        coef[s, 0] = alpha
+        coef[s, 1] = beta
+        coef[s, 2] = gamma
+        uvec[s, 0] = u0
+        uvec[s, 1] = u1
+        uvec[s, 2] = u2
+        pw[s, 0] = p0
+        pw[s, 1] = p1
+        pw[s, 2] = p2
+        # force and df_i/dd w
+        f0 = mag * u0
+        f1 = mag * u1
+        f2 = mag * u2
+        pww = p0 * w0 + p1 * w1 + p2 * w2
+        k0 = a1 * w0 + (b1 * wu + c1 * pww) * u0
+        k1 = a1 * w1 + (b1 * wu + c1 * pww) * u1
+        k2 = a1 * w2 + (b1 * wu + c1 * pww) * u2
+        f[i, 0] += f0
+        f[i, 1] += f1
+        f[i, 2] += f2
+        f[j, 0] -= f0
+        f[j, 1] -= f1
+        f[j, 2] -= f2
+        kv[i, 0] += k0
+        kv[i, 1] += k1
+        kv[i, 2] += k2
+        kv[j, 0] -= k0
+        kv[j, 1] -= k1
+        kv[j, 2] -= k2
+        g00 = alpha + beta * u0 * u0 + gamma * u0 * p0
+        g01 = beta * u0 * u1 + gamma * u0 * p1
+        g02 = beta * u0 * u2 + gamma * u0 * p2
+        g10 = beta * u1 * u0 + gamma * u1 * p0
+        g11 = alpha + beta * u1 * u1 + gamma * u1 * p1
+        g12 = beta * u1 * u2 + gamma * u1 * p2
+        g20 = beta * u2 * u0 + gamma * u2 * p0
+        g21 = beta * u2 * u1 + gamma * u2 * p1
+        g22 = alpha + beta * u2 * u2 + gamma * u2 * p2
+        for e in (i, j):
+            D[e, 0, 0] += g00
+            D[e, 0, 1] += g01
+            D[e, 0, 2] += g02
+            D[e, 1, 0] += g10
+            D[e, 1, 1] += g11
+            D[e, 1, 2] += g12
+            D[e, 2, 0] += g20
+            D[e, 2, 1] += g21
+            D[e, 2, 2] += g22
+    for n in range(N):
+        m = mass[n]
+        for a in range(3):
+            D[n, a, a] += m + dt * drag
+            fa = f[n, a] + m * g[a] - drag * v[n, a] + wind[a]
+            if extra.shape[0]:
+                fa += extra[n, a]
+            rhs[n, a] = 0.0 if pinned[n] else dt * (fa + dt * kv[n, a])
+
+
+@njit(cache=True)
+def _matvec(D, coef, uvec, pw, si, sj, pinned, p, y):
+    """y = A p on the free nodes (0 on pins; p is 0 there): y = D p, then per spring
+    y_i -= G_s p_j and y_j -= G_s p_i (serial, so the scatter has no race)."""
+    N = D.shape[0]
+    for n in range(N):
+        if pinned[n]:
+            y[n, 0] = 0.0
+            y[n, 1] = 0.0
+            y[n, 2] = 0.0
+            continue
+        for a in range(3):
+            y[n, a] = D[n, a, 0] * p[n, 0] + D[n, a, 1] * p[n, 1] + D[n, a, 2] * p[n, 2]
+    for s in range(si.shape[0]):
+        i = si[s]
+        j = sj[s]
+        al = coef[s, 0]
+        be = coef[s, 1]
+        ga = coef[s, 2]
+        u0 = uvec[s, 0]
+        u1 = uvec[s, 1]
+        u2 = uvec[s, 2]
+        # G p_j -> node i
+        qj0 = p[j, 0]
+        qj1 = p[j, 1]
+        qj2 = p[j, 2]
+        qi0 = p[i, 0]
+        qi1 = p[i, 1]
+        qi2 = p[i, 2]
+        sj_ = be * (u0 * qj0 + u1 * qj1 + u2 * qj2)
+        si_ = be * (u0 * qi0 + u1 * qi1 + u2 * qi2)
+        if ga != 0.0:
+            sj_ += ga * (pw[s, 0] * qj0 + pw[s, 1] * qj1 + pw[s, 2] * qj2)
+            si_ += ga * (pw[s, 0] * qi0 + pw[s, 1] * qi1 + pw[s, 2] * qi2)
+        if not pinned[i]:
+            y[i, 0] -= al * qj0 + sj_ * u0
+            y[i, 1] -= al * qj1 + sj_ * u1
+            y[i, 2] -= al * qj2 + sj_ * u2
+        if not pinned[j]:
+            y[j, 0] -= al * qi0 + si_ * u0
+            y[j, 1] -= al * qi1 + si_ * u1
+            y[j, 2] -= al * qi2 + si_ * u2
+
+
+@njit(cache=True)
+def _block_inverse(D, pinned, inv):
+    N = D.shape[0]
+    inv[:] = 0.0
+    for n in range(N):
+        if pinned[n]:
+            continue
+        a = D[n]
+        c00 = a[1, 1] * a[2, 2] - a[1, 2] * a[2, 1]
+        c01 = a[1, 2] * a[2, 0] - a[1, 0] * a[2, 2]
+        c02 = a[1, 0] * a[2, 1] - a[1, 1] * a[2, 0]
+        det = a[0, 0] * c00 + a[0, 1] * c01 + a[0, 2] * c02
+        if det == 0.0 or det != det:
+            inv[n, 0, 0] = 1.0 / a[0, 0] if a[0, 0] != 0 else 1.0   # Jacobi fallback
+            inv[n, 1, 1] = 1.0 / a[1, 1] if a[1, 1] != 0 else 1.0
+            inv[n, 2, 2] = 1.0 / a[2, 2] if a[2, 2] != 0 else 1.0
+            continue
+        r = 1.0 / det
+        inv[n, 0, 0] = c00 * r
+        inv[n, 1, 0] = c01 * r
+        inv[n, 2, 0] = c02 * r
+        inv[n, 0, 1] = (a[0, 2] * a[2, 1] - a[0, 1] * a[2, 2]) * r
+        inv[n, 1, 1] = (a[0, 0] * a[2, 2] - a[0, 2] * a[2, 0]) * r
+        inv[n, 2, 1] = (a[0, 1] * a[2, 0] - a[0, 0] * a[2, 1]) * r
+        inv[n, 0, 2] = (a[0, 1] * a[1, 2] - a[0, 2] * a[1, 1]) * r
+        inv[n, 1, 2] = (a[0, 2] * a[1, 0] - a[0, 0] * a[1, 2]) * r
+        inv[n, 2, 2] = (a[0, 0] * a[1, 1] - a[0, 1] * a[1, 0]) * r
+
+
+@njit(cache=True)
+def _precond(inv, r, z):
+    for n in range(inv.shape[0]):
+        for a in range(3):
+            z[n, a] = inv[n, a, 0] * r[n, 0] + inv[n, a, 1] * r[n, 1] + inv[n, a, 2] * r[n, 2]
+
+
+@njit(cache=True)
+def _dot(a, b):
+    acc = 0.0
+    for n in range(a.shape[0]):
+        acc += a[n, 0] * b[n, 0] + a[n, 1] * b[n, 1] + a[n, 2] * b[n, 2]
+    return acc
+
+
+@njit(cache=True)
+def _axpy(alpha, xv, y):
+    """y += alpha * x"""
+    for n in range(y.shape[0]):
+        for a in range(3):
+            y[n, a] += alpha * xv[n, a]
+
+
+@njit(cache=True)
+def _xpby(xv, beta, y):
+    """y = x + beta * y"""
+    for n in range(y.shape[0]):
+        for a in range(3):
+            y[n, a] = xv[n, a] + beta * y[n, a]
+
+
+@njit(cache=True)
+def _sub(a_, b_, out):
+    """out = a - b"""
+    for n in range(out.shape[0]):
+        for a in range(3):
+            out[n, a] = a_[n, a] - b_[n, a]
+
+
+@njit(cache=True)
+def _krylov(D, coef, uvec, pw, si, sj, pinned, b, x, symmetric, rtol, maxiter, work, inv):
+    """Solve A x = b (x holds the start, zero on pins) by block-Jacobi preconditioned CG
+    (symmetric) or BiCGSTAB. Returns (iterations, relative residual, converged)."""
+    N = b.shape[0]
+    _block_inverse(D, pinned, inv)
+    bnorm = math.sqrt(_dot(b, b))
+    if bnorm == 0.0:
+        x[:] = 0.0
+        return 0, 0.0, True
+    target = rtol * bnorm
+    r = work[0]
+    _matvec(D, coef, uvec, pw, si, sj, pinned, x, r)
+    _sub(b, r, r)
+    z = work[1]
+    ap = work[2]
+    it = 0
+    ok = False
+    if symmetric:
+        _precond(inv, r, z)
+        p = work[3]
+        p[:] = z
+        rz = _dot(r, z)
+        while it < maxiter:
+            if math.sqrt(_dot(r, r)) <= target:
+                ok = True
+                break
+            _matvec(D, coef, uvec, pw, si, sj, pinned, p, ap)
+            pap = _dot(p, ap)
+            if not pap > 0.0:        # not positive definite along p: give up (LU takes over)
+                break
+            alpha = rz / pap
+            _axpy(alpha, p, x)
+            _axpy(-alpha, ap, r)
+            _precond(inv, r, z)
+            rz_new = _dot(r, z)
+            _xpby(z, rz_new / rz, p)
+            rz = rz_new
+            it += 1
+    else:
+        rhat = work[3]
+        rhat[:] = r
+        rho = 1.0
+        alpha = 1.0
+        omega = 1.0
+        vv = work[4]
+        vv[:] = 0.0
+        p = work[5]
+        p[:] = 0.0
+        phat = work[6]
+        sv = work[7]
+        shat = work[8]
+        t = z
+        while it < maxiter:
+            if math.sqrt(_dot(r, r)) <= target:
+                ok = True
+                break
+            rho_new = _dot(rhat, r)
+            if rho_new == 0.0 or omega == 0.0:
+                break
+            beta = (rho_new / rho) * (alpha / omega)
+            _axpy(-omega, vv, p)          # p = r + beta (p - omega v)
+            _xpby(r, beta, p)
+            _precond(inv, p, phat)
+            _matvec(D, coef, uvec, pw, si, sj, pinned, phat, vv)
+            den = _dot(rhat, vv)
+            if den == 0.0:
+                break
+            alpha = rho_new / den
+            sv[:] = r
+            _axpy(-alpha, vv, sv)         # s = r - alpha v
+            it += 1
+            if math.sqrt(_dot(sv, sv)) <= target:
+                _axpy(alpha, phat, x)
+                r[:] = sv
+                ok = True
+                break
+            _precond(inv, sv, shat)
+            _matvec(D, coef, uvec, pw, si, sj, pinned, shat, t)
+            tt = _dot(t, t)
+            if tt == 0.0:
+                break
+            omega = _dot(t, sv) / tt
+            _axpy(alpha, phat, x)
+            _axpy(omega, shat, x)
+            r[:] = sv
+            _axpy(-omega, t, r)           # r = s - omega t
+            rho = rho_new
+    # the true residual of what is returned
+    _matvec(D, coef, uvec, pw, si, sj, pinned, x, ap)
+    _sub(b, ap, ap)
+    res = math.sqrt(_dot(ap, ap)) / bnorm
+    return it, res, ok and res <= 10.0 * rtol
+
+
+def implicit_system(model, x, v, t, dt, pinned):
+    """(rhs, D, (coef, u, pw)) of the implicit step's linear system (see above); rhs is 0 on pins.
+    The arrays are scratch buffers of the model, valid until its next implicit step."""
+    ext = external(model, t)
+    extra = generic_force(model, ext, x, v, t)
+    n, s = model.n_nodes, model.n_springs
+    rhs = _scratch(model, "rhs", (n, 3))
+    D = _scratch(model, "D", (n, 3, 3))
+    coef = _scratch(model, "coef", (s, 3))
+    uvec = _scratch(model, "uvec", (s, 3))
+    pw = _scratch(model, "pw", (s, 3))
+    _implicit_assemble(x, v, model.spring_i, model.spring_j, model.rest_length, model.stiffness,
+                       model.spring_damping, model.has_spring_damping, dt, model.mass, ext.g, ext.wind, ext.drag,
+                       extra, pinned, rhs, D, coef, uvec, pw, _scratch(model, "f", (n, 3)),
+                       _scratch(model, "kv", (n, 3)))
+    return rhs, D, (coef, uvec, pw)
+
+
+def implicit_solve(model, rhs, D, G, pinned, start=None, rtol=IMPLICIT_RTOL, maxiter=IMPLICIT_MAXITER):
+    """dv (N, 3), iterations, relative residual, converged."""
+    coef, uvec, pw = G
+    dv = np.zeros((model.n_nodes, 3)) if start is None else np.array(start, dtype=float)
+    dv[pinned] = 0.0
+    work = tuple(_scratch(model, f"krylov{q}", (model.n_nodes, 3)) for q in range(9))
+    inv = _scratch(model, "blockinv", (model.n_nodes, 3, 3))
+    it, res, ok = _krylov(D, coef, uvec, pw, model.spring_i, model.spring_j, pinned, rhs, dv,
+                          not model.has_spring_damping, float(rtol), int(maxiter), work, inv)
+    return dv, int(it), float(res), bool(ok)
+
+
+def known_terms_only(model) -> bool:
+    """Whether every force term is one the compiled implicit step knows (its Jacobian)."""
+    from .forces import Drag, Gravity, Wind
+    return all(type(f) in (Gravity, Drag, Wind) for f in model.forces)
