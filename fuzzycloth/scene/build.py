@@ -157,11 +157,9 @@ def build_controller(scene: Scene, model: ClothModel):
         from ..fuzzy.rulefile import load_rules
         spec = load_rules(ctl.rules)
         ev = Evaluator(spec)
-
-        def rule_base(x, _ev=ev, _inp=ctl.input, _out=ctl.output):
-            return _ev.evaluate({_inp: x})[_out]
-
-        controller = FunctionController(rule_base, ctl.input_scale, ctl.output_scale, name=f"fuzzy:{spec.name}")
+        from ..control import controller_from_evaluator   # the control curve fused into the compiled step
+        controller = controller_from_evaluator(ev, ctl.input, ctl.output, ctl.input_scale, ctl.output_scale,
+                                               name=f"fuzzy:{spec.name}")
         return controller, (f"fuzzy controller {ctl.rules} ({spec.name}; evaluator {ev.method}, "
                             f"max deviation from skfuzzy {ev.deviation.worst_rel:.2g} of range)"), spec
     return None, "", None
