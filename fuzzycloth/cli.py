@@ -192,6 +192,7 @@ def build_parser() -> argparse.ArgumentParser:
 def _register_plant_commands(sub) -> None:
     from .scene import commands
     commands.register(sub)
+    from .study import commands as study_commands; study_commands.register(sub)  # noqa: E702 - study, compare, sweep
 
 
 def main(argv=None) -> int:

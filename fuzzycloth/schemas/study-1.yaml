@@ -1,0 +1,93 @@
+# JSON Schema (draft 2020-12) of a fuzzycloth study file, format version 1.
+# Stage one of validation (form); stage two (meaning) is fuzzycloth.study.spec.
+$schema: https://json-schema.org/draft/2020-12/schema
+type: object
+additionalProperties: false
+required: [format, version, scene]
+properties:
+  format: {const: fuzzycloth/study}
+  version: {const: 1}
+  name: {type: string, pattern: "^[A-Za-z0-9_.-]+$", description: "letters, digits, '_', '-', '.'"}
+  description: {type: string}
+  scene:
+    description: "the base scene (path relative to this file), or a list of them (an axis named 'scene')"
+    oneOf:
+      - {type: string}
+      - {type: array, items: {type: string}, minItems: 1}
+  set: {$ref: "#/$defs/overrides"}
+  axes: {$ref: "#/$defs/axes"}
+  groups:
+    type: array
+    minItems: 1
+    description: "parts of the study, each crossed with the top-level axes; the study is their union"
+    items:
+      type: object
+      additionalProperties: false
+      required: [name]
+      properties:
+        name: {type: string}
+        set: {$ref: "#/$defs/overrides"}
+        axes: {$ref: "#/$defs/axes"}
+  metrics:
+    type: array
+    minItems: 1
+    items:
+      enum: [outcome, outcome_reason, steps, steps_requested, dt, sim_time, ms_per_step, cpu_s, cpu_s_per_sim_s,
+             max_strain, final_kinetic_energy, free_components, no_fire_components, clipped_components,
+             frozen_components, saturated_share, error_rms, error_final, error_max, omega_max_rest,
+             omega_max_deformed, wall_s]
+  report:
+    type: object
+    additionalProperties: false
+    properties:
+      kind: {enum: [table, work_precision, stability, designs]}
+      title: {type: string}
+      error: {enum: [error_rms, error_final, error_max]}
+  scheduler: {type: string, description: "tcp://HOST:PORT of a dask.distributed scheduler"}
+  workers: {type: integer, minimum: 1}
+$defs:
+  overrides:
+    description: "fixed overrides: a mapping KEY.PATH: VALUE, or a list of KEY.PATH=VALUE strings"
+    oneOf:
+      - {type: object}
+      - {type: array, items: {type: string}}
+  axes:
+    type: array
+    items: {$ref: "#/$defs/axis"}
+  range:
+    type: object
+    additionalProperties: false
+    required: [from, to, num]
+    properties:
+      from: {type: number}
+      to: {type: number}
+      num: {type: integer, minimum: 1}
+  axis:
+    type: object
+    additionalProperties: false
+    description: "one of: key + values | key + linear | key + log | rules (a glob) | variants | zip"
+    properties:
+      name: {type: string}
+      key:
+        oneOf:
+          - {type: string}
+          - {type: array, items: {type: string}, minItems: 1}
+      values: {type: array, minItems: 1}
+      linear: {$ref: "#/$defs/range"}
+      log: {$ref: "#/$defs/range"}
+      rules: {type: string, description: "a glob of rule files, relative to this file"}
+      variants:
+        type: array
+        minItems: 1
+        items:
+          type: object
+          additionalProperties: false
+          required: [label]
+          properties:
+            label: {type: string}
+            set: {$ref: "#/$defs/overrides"}
+            rules: {type: string, description: "a glob of rule files: one variant per file ({rules} in the label)"}
+      zip:
+        type: array
+        minItems: 2
+        items: {$ref: "#/$defs/axis"}

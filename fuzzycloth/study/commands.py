@@ -1,0 +1,155 @@
+"""`fuzzycloth study`, `fuzzycloth compare` and `fuzzycloth sweep`."""
+from __future__ import annotations
+
+import shlex
+import sys
+from pathlib import Path
+
+from ..errors import InputError, Location, Problem
+
+
+def _run(study, out, args, command: str) -> int:
+    from .executors import run_study
+    from .report import write_report
+    from .spec import check_cases
+    check_cases(study)  # a bad key or value in the study: one located message before anything runs
+    try:
+        outcome = run_study(study, out, workers=args.workers, scheduler=args.scheduler, progress=not args.quiet,
+                            fresh=getattr(args, "fresh", False))
+    except KeyboardInterrupt:
+        print(f"interrupted: the finished cases are stored in {Path(out) / 'study.sqlite'}; run the same command "
+              "again to resume", file=sys.stderr)
+        return 130
+    files = write_report(study, outcome, command=command)
+    counts = {}
+    for r in outcome.rows:
+        counts[r.get("outcome", "failed")] = counts.get(r.get("outcome", "failed"), 0) + 1
+    print(f"{study.name}: {len(outcome.rows)} cases (" + ", ".join(f"{n} {o}" for o, n in sorted(counts.items()))
+          + f"); {outcome.ran} computed, {outcome.skipped} from the store, {outcome.seconds:.1f} s")
+    print("  files:")
+    for f in files + [Path(out) / "study.sqlite"]:
+        print(f"    {f}")
+    return 0
+
+
+def _command_line(argv_name: str, args) -> str:
+    return "fuzzycloth " + " ".join(shlex.quote(a) for a in sys.argv[1:]) if sys.argv[1:] else argv_name
+
+
+def cmd_study(args) -> int:
+    from .spec import load_study
+    study = load_study(args.file, args.set or [])
+    out = Path(args.output) if args.output else Path("runs") / study.name
+    return _run(study, out, args, _command_line("fuzzycloth study", args))
+
+
+def _scene_stem(path: str) -> str:
+    return Path(path).stem
+
+
+def cmd_compare(args) -> int:
+    from ..scene.config import load_scene
+    from .spec import study_from_data
+    fixed = list(args.set or [])
+    base = load_scene(args.scene, fixed)  # validate the scene first (located at the file or --set)
+    missing = [r for r in args.rules if not Path(r).is_file()]
+    if missing:
+        raise InputError(Problem(Location(missing[0]), "rule file not found"))
+    if base.method != "fuzzy":
+        fixed = ["stepper.method=fuzzy"] + fixed
+    variants = [{"label": Path(r).stem, "set": {"stepper.controller.rules": str(Path(r).resolve())}} for r in args.rules]
+    if len({v["label"] for v in variants}) != len(variants):
+        variants = [{"label": str(Path(r)), "set": v["set"]} for r, v in zip(args.rules, variants)]
+    data = {"format": "fuzzycloth/study", "version": 1, "name": f"compare-{_scene_stem(args.scene)}",
+            "scene": str(Path(args.scene).resolve()), "set": fixed,
+            "axes": [{"name": "design", "variants": variants}],
+            "metrics": ["outcome", "outcome_reason", "dt", "ms_per_step", "cpu_s_per_sim_s", "max_strain",
+                        "frozen_components", "saturated_share", "error_rms", "error_final", "error_max"],
+            "report": {"kind": "designs", "title": f"{len(variants)} rule files compared on {Path(args.scene).name}"}}
+    study = study_from_data(data, args.scene)
+    out = Path(args.output) if args.output else Path("runs") / study.name
+    return _run(study, out, args, _command_line("fuzzycloth compare", args))
+
+
+def _split_axis(item: str):
+    """'key=a,b,c' -> (key, ['a', 'b', 'c']) when the value has a comma outside brackets; else None."""
+    key, sep, text = item.partition("=")
+    if not sep:
+        return None
+    parts, depth, cur = [], 0, ""
+    for ch in text:
+        depth += ch in "[{"
+        depth -= ch in "]}"
+        if ch == "," and depth == 0:
+            parts.append(cur)
+            cur = ""
+        else:
+            cur += ch
+    parts.append(cur)
+    return (key, parts) if len(parts) > 1 else None
+
+
+def cmd_sweep(args) -> int:
+    import yaml
+    from ..scene.config import load_scene
+    from ..yamlsource import parse_value
+    from .spec import study_from_data
+    fixed, axes = [], []
+    for item in args.set or []:
+        ax = _split_axis(item)
+        if ax is None:
+            fixed.append(item)
+            continue
+        key, texts = ax
+        values = []
+        for t in texts:
+            try:
+                values.append(parse_value(t.strip()))
+            except yaml.YAMLError as e:
+                raise InputError(Problem(Location(f"--set {item}"), f"cannot read the value '{t}': "
+                                                                   f"{getattr(e, 'problem', e)}")) from None
+        axes.append({"key": key, "values": values})
+    if not axes:
+        raise InputError(Problem(Location("--set"), "a sweep needs at least one axis: a --set whose value is a "
+                                                     "comma list, e.g. --set stepper.dt=0.005,0.01,0.02"))
+    load_scene(args.scene, fixed)  # validate the scene and the fixed overrides first
+    data = {"format": "fuzzycloth/study", "version": 1, "name": f"sweep-{_scene_stem(args.scene)}",
+            "scene": str(Path(args.scene).resolve()), "set": fixed, "axes": axes,
+            "report": {"kind": "table", "title": f"Sweep of {Path(args.scene).name} over "
+                                                 + " × ".join(a["key"] for a in axes)}}
+    study = study_from_data(data, args.scene)
+    out = Path(args.output) if args.output else Path("runs") / study.name
+    return _run(study, out, args, _command_line("fuzzycloth sweep", args))
+
+
+def _common(p, set_help):
+    p.add_argument("-o", "--output", metavar="DIR", help="study folder: report.md, results.csv, the store "
+                                                          "(default runs/NAME)")
+    p.add_argument("--set", action="append", metavar="KEY.PATH=VALUE", help=set_help)
+    p.add_argument("--workers", type=int, metavar="N", help="worker processes (default: all cores)")
+    p.add_argument("--scheduler", metavar="ADDRESS", help="run on a dask.distributed scheduler, e.g. tcp://host:8786 "
+                                                           "(its workers must see the study folder at the same path)")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+
+
+def register(sub) -> None:
+    s = sub.add_parser("study", help="run a study file (axes over any scene key) into report.md and results.csv",
+                       description="Run a study: every case in worker processes (or on --scheduler), each stored "
+                                   "as it finishes; a rerun resumes. Example: fuzzycloth study "
+                                   "configs/studies/designs.yaml -o plots/studies/designs")
+    s.add_argument("file", metavar="FILE", help="a study file (format: fuzzycloth/study)")
+    _common(s, "override an entry of every case's scene (applied last)")
+    s.add_argument("--fresh", action="store_true", help="forget the stored cases and references and run all again")
+    s.set_defaults(func=cmd_study)
+    c = sub.add_parser("compare", help="run a scene with each of several rule files and compare them",
+                       description="Example: fuzzycloth compare configs/paper_flag.yaml rules/paper.yaml rules/tri9.yaml")
+    c.add_argument("scene", metavar="SCENE")
+    c.add_argument("rules", nargs="+", metavar="RULES")
+    _common(c, "override a scene entry for every case")
+    c.set_defaults(func=cmd_compare)
+    w = sub.add_parser("sweep", help="run a scene over the values of one or more --set axes",
+                       description="A --set whose value is a comma list is an axis; a plain value is a fixed override. "
+                                   "Example: fuzzycloth sweep configs/paper_flag.yaml --set stepper.dt=0.005,0.01,0.02")
+    w.add_argument("scene", metavar="SCENE")
+    _common(w, "KEY=a,b,c sweeps KEY over a, b, c; KEY=VALUE fixes it")
+    w.set_defaults(func=cmd_sweep)

@@ -1,0 +1,238 @@
+"""Study files (`format: fuzzycloth/study`, version 1): load, check the form (schema), then the
+meaning, and expand to cases.
+
+    format: fuzzycloth/study
+    version: 1
+    name: dt_sweep
+    scene: ../paper_flag.yaml          # relative to this file; a list makes an axis 'scene'
+    set: {stepper.duration: 2}         # fixed overrides (or a list of KEY=VALUE strings)
+    axes:
+      - {key: stepper.dt, log: {from: 0.001, to: 0.05, num: 6}}
+      - {rules: ../../rules/*.yaml}
+    groups: [...]                      # optional parts, each crossed with the top-level axes
+    metrics: [outcome, error_rms, cpu_s_per_sim_s]
+    report: {kind: work_precision}
+    scheduler: tcp://host:8786         # optional: run on a dask.distributed cluster
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from ..errors import InputError, Location, Problem, ProblemList, one_of, suggest
+from ..schema import KINDS, check_form, load_schema
+from ..yamlsource import Document, load_document
+from .axes import Axis, axis_name, axis_points, overrides_of, product, rule_files
+
+FORMAT = "fuzzycloth/study"
+DEFAULT_METRICS = ("outcome", "outcome_reason", "dt", "steps", "ms_per_step", "cpu_s_per_sim_s", "max_strain",
+                   "frozen_components", "saturated_share", "error_rms", "error_final", "error_max")
+STABILITY_METRICS = {"omega_max_rest", "omega_max_deformed"}
+AXIS_KINDS = ("values", "linear", "log", "rules", "variants", "zip")
+MAX_CASES = 100_000
+
+
+@dataclass(frozen=True)
+class Case:
+    scene: str              # absolute path of the base scene
+    overrides: tuple        # KEY=VALUE strings, applied in order
+    labels: dict            # axis name -> value (or label)
+    group: str = ""
+
+
+@dataclass(frozen=True)
+class Study:
+    path: str
+    name: str
+    description: str
+    cases: tuple
+    axis_names: tuple
+    metrics: tuple
+    want: tuple
+    report: dict
+    scheduler: str | None = None
+    workers: int | None = None
+    data: dict = field(default_factory=dict, compare=False)
+
+
+def load_study(path, overrides=(), text=None) -> Study:
+    doc = load_document(path, text)
+    if not isinstance(doc.data, dict):
+        raise InputError(Problem(doc.at(()), "a study file must be a YAML mapping"))
+    fmt = doc.data.get("format")
+    if fmt in KINDS and fmt != FORMAT:
+        raise InputError(Problem(doc.at(("format",)), f"this is {KINDS[fmt]}; 'fuzzycloth study' takes a study "
+                                                      "file (format: fuzzycloth/study)"))
+    form = check_form(doc, "study-1")
+    if form:
+        raise InputError(form)
+    return study_from_document(doc, tuple(overrides))
+
+
+def study_from_data(data: dict, where: str, overrides=()) -> Study:
+    """A study built in code (the `compare`/`sweep` shortcuts, `fuzzycloth paper`): the same checks,
+    located at `where` (a file path relative to which the data's paths are read)."""
+    doc = Document(path=str(where), data=data, text="")
+    form = check_form(doc, "study-1")
+    if form:
+        raise InputError(form)
+    return study_from_document(doc, tuple(overrides))
+
+
+def _key_problem(key: str) -> str | None:
+    """Why `key` is not a key path of a scene (None when it is)."""
+    schema = load_schema("scene-1")
+    node = schema
+    parts = key.split(".")
+    for n, part in enumerate(parts):
+        while "$ref" in node:
+            node = schema["$defs"][node["$ref"].rsplit("/", 1)[-1]]
+        if node.get("type") == "array" or "items" in node:
+            if not part.isdigit():
+                return f"{'.'.join(parts[:n])} is a list: index it with a number"
+            node = node.get("items", {})
+            continue
+        props = node.get("properties")
+        if props is None:
+            return None if node.get("type") == "object" else (
+                f"{'.'.join(parts[:n])} is a single value, not a mapping" if n else None)
+        if part not in props:
+            where = ".".join(parts[:n]) or "a scene"
+            return f"'{part}' is not a key of {where}{suggest(part, props)}; allowed: {one_of(props)}"
+        node = props[part]
+    return None
+
+
+def study_from_document(doc: Document, cli_overrides: tuple) -> Study:
+    d = doc.data
+    base = Path(doc.path).resolve().parent
+    p = ProblemList()
+    scenes = d["scene"] if isinstance(d["scene"], list) else [d["scene"]]
+    scene_paths = []
+    for k, s in enumerate(scenes):
+        full = (base / s).resolve()
+        kp = ("scene", k) if isinstance(d["scene"], list) else ("scene",)
+        if not full.is_file():
+            p.error(doc.at(kp), f"scene '{s}' not found (looked for {full}; the path is relative to this study file)")
+        scene_paths.append(str(full))
+
+    def check_set(spec, kp):
+        items = spec.items() if isinstance(spec, dict) else enumerate(spec or [])
+        for k, v in items:
+            key = k if isinstance(spec, dict) else str(v).partition("=")[0]
+            if not isinstance(spec, dict) and "=" not in str(v):
+                p.error(doc.at(kp + (k,)), f"'{v}' must read KEY.PATH=VALUE, e.g. stepper.dt=0.01")
+                continue
+            why = _key_problem(key)
+            if why:
+                p.error(doc.at(kp + (k,), key=isinstance(spec, dict)), f"{key}: {why}")
+
+    def check_axis(ax, kp):
+        kinds = [k for k in AXIS_KINDS if k in ax]
+        if len(kinds) != 1:
+            p.error(doc.at(kp), "an axis takes exactly one of " + one_of(AXIS_KINDS)
+                    + (f"; this one has {one_of(kinds)}" if kinds else ""))
+            return 0
+        kind = kinds[0]
+        keys = ax.get("key")
+        keys = [keys] if isinstance(keys, str) else list(keys or [])
+        if kind in ("values", "linear", "log") and not keys:
+            p.error(doc.at(kp), f"an axis with '{kind}' needs 'key': the scene entry it sets, e.g. stepper.dt")
+        if kind in ("variants", "zip") and keys:
+            p.error(doc.at(kp + ("key",), key=True), f"an axis with '{kind}' takes no 'key' (its parts name theirs)")
+        for i, key in enumerate(keys):
+            why = _key_problem(key)
+            if why:
+                p.error(doc.at(kp + ("key",) + ((i,) if isinstance(ax["key"], list) else ())), f"{key}: {why}")
+        if kind == "log":
+            r = ax["log"]
+            if r["from"] <= 0 or r["to"] <= 0:
+                p.error(doc.at(kp + ("log",)), f"a log range needs from > 0 and to > 0, got {r['from']:g}..{r['to']:g}")
+        if kind == "rules":
+            if not rule_files(ax["rules"], base):
+                p.error(doc.at(kp + ("rules",)), f"no rule file matches '{ax['rules']}' (relative to this study file)")
+        if kind == "variants":
+            seen = {}
+            for i, v in enumerate(ax["variants"]):
+                check_set(v.get("set"), kp + ("variants", i, "set"))
+                if "rules" in v and not rule_files(v["rules"], base):
+                    p.error(doc.at(kp + ("variants", i, "rules")),
+                            f"no rule file matches '{v['rules']}' (relative to this study file)")
+                if "rules" not in v and v["label"] in seen:
+                    p.error(doc.at(kp + ("variants", i, "label")),
+                            f"variant label '{v['label']}' is used twice (also variants[{seen[v['label']]}])")
+                seen.setdefault(v["label"], i)
+        if kind == "zip":
+            lengths = [check_axis(m, kp + ("zip", i)) for i, m in enumerate(ax["zip"])]
+            if len(set(lengths)) > 1:
+                p.error(doc.at(kp + ("zip",)), "zipped axes must have the same number of points, got "
+                        + ", ".join(map(str, lengths)))
+            return lengths[0] if lengths else 0
+        try:
+            return len(axis_points(ax, base))
+        except Exception:  # noqa: BLE001 - reported above
+            return 0
+
+    check_set(d.get("set"), ("set",))
+    top = d.get("axes", [])
+    for k, ax in enumerate(top):
+        check_axis(ax, ("axes", k))
+    for g, grp in enumerate(d.get("groups", [])):
+        check_set(grp.get("set"), ("groups", g, "set"))
+        for k, ax in enumerate(grp.get("axes", [])):
+            check_axis(ax, ("groups", g, "axes", k))
+    names = [axis_name(ax, k) for k, ax in enumerate(top)]
+    for g, grp in enumerate(d.get("groups", [])):
+        gn = [axis_name(ax, k) for k, ax in enumerate(grp.get("axes", []))]
+        for k, n in enumerate(gn):
+            if n in names:
+                p.error(doc.at(("groups", g, "axes", k)), f"axis name '{n}' is also a top-level axis; give it "
+                        "another name with 'name:'")
+    dup = {n for n in names if names.count(n) > 1}
+    for k, n in enumerate(names):
+        if n in dup:
+            p.error(doc.at(("axes", k)), f"two axes are named '{n}'; give one another name with 'name:'")
+    metrics = tuple(d.get("metrics", DEFAULT_METRICS))
+    kind = d.get("report", {}).get("kind", "table")
+    need = {"work_precision": ("error_rms", "cpu_s_per_sim_s"), "designs": ("error_rms", "ms_per_step")}.get(kind, ())
+    lacking = [m for m in need if m not in metrics]
+    if lacking:
+        p.error(doc.at(("metrics",)), f"report kind '{kind}' needs the metric{'s' if len(lacking) > 1 else ''} "
+                + ", ".join(f"'{m}'" for m in lacking))
+    p.raise_if_errors()
+
+    fixed = overrides_of(d.get("set"))
+    top_axes = [Axis(n, tuple(axis_points(ax, base))) for n, ax in zip(names, top)]
+    if len(scene_paths) > 1:
+        from .axes import Point
+        top_axes.insert(0, Axis("scene", tuple(Point(Path(s).stem, ()) for s in scene_paths)))
+    groups = d.get("groups") or [{"name": ""}]
+    cases = []
+    all_names = [a.name for a in top_axes]
+    for grp in groups:
+        g_axes = [Axis(axis_name(ax, k), tuple(axis_points(ax, base))) for k, ax in enumerate(grp.get("axes", []))]
+        all_names += [a.name for a in g_axes if a.name not in all_names]
+        g_fixed = overrides_of(grp.get("set"))
+        for labels, ovr in product(top_axes + g_axes):
+            scene = scene_paths[[Path(s).stem for s in scene_paths].index(labels["scene"])] \
+                if len(scene_paths) > 1 else scene_paths[0]
+            if grp["name"]:
+                labels = {"group": grp["name"], **labels}
+            cases.append(Case(scene, tuple(fixed) + tuple(g_fixed) + ovr + tuple(cli_overrides), labels, grp["name"]))
+            if len(cases) > MAX_CASES:
+                raise InputError(Problem(doc.at(("axes",)), f"the study has more than {MAX_CASES} cases"))
+    if d.get("groups"):
+        all_names.insert(0, "group")
+    want = ("stability",) if STABILITY_METRICS & set(metrics) else ()
+    return Study(path=str(doc.path), name=d.get("name", Path(doc.path).stem), description=d.get("description", ""),
+                 cases=tuple(cases), axis_names=tuple(all_names), metrics=metrics, want=want,
+                 report=dict(d.get("report", {})), scheduler=d.get("scheduler"), workers=d.get("workers"), data=d)
+
+
+def check_cases(study: Study):
+    """Load the base scene of the study with each distinct override of its first case, so that a
+    bad key or value in the study is reported before anything runs (located at the override)."""
+    from .cases import load_case_scene
+    if not study.cases:
+        raise InputError(Problem(Location(study.path), "the study has no cases (an axis is empty)"))
+    return load_case_scene(study.cases[0].scene, study.cases[0].overrides)
