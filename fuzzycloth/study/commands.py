@@ -63,7 +63,7 @@ def cmd_compare(args) -> int:
     data = {"format": "fuzzycloth/study", "version": 1, "name": f"compare-{_scene_stem(args.scene)}",
             "scene": str(Path(args.scene).resolve()), "set": fixed,
             "axes": [{"name": "design", "variants": variants}],
-            "metrics": ["outcome", "outcome_reason", "dt", "ms_per_step", "cpu_s_per_sim_s", "max_strain",
+            "metrics": ["outcome", "outcome_reason", "dt", "steps", "ms_per_step", "cpu_s_per_sim_s", "max_strain",
                         "frozen_components", "saturated_share", "error_rms", "error_final", "error_max"],
             "report": {"kind": "designs", "title": f"{len(variants)} rule files compared on {Path(args.scene).name}"}}
     study = study_from_data(data, args.scene)

@@ -1,0 +1,54 @@
+"""`fuzzycloth compare` and `fuzzycloth sweep` through the real CLI: the same report and results.csv
+as a study."""
+import csv
+
+from study_helpers import DATA, cli
+
+
+def _rows(path):
+    with open(path) as fh:
+        return list(csv.DictReader(fh))
+
+
+def test_compare_two_rule_files(tmp_path):
+    out = tmp_path / "cmp"
+    code, stdout, err = cli("compare", DATA / "tiny.yaml", DATA / "tri3.yaml", DATA / "tri3_mom.yaml",
+                            "-o", out, "--set", "stepper.duration=0.1", "--workers", "2", "--quiet")
+    assert code == 0, err
+    rows = _rows(out / "results.csv")
+    assert [r["design"] for r in rows] == ["tri3", "tri3_mom"]
+    assert all(r["outcome"] in ("ok", "frozen", "saturated") and float(r["error_rms"]) > 0 for r in rows)
+    assert all(r["steps"] == "10" for r in rows)
+    report = (out / "report.md").read_text()
+    assert "Ranking rule" in report and "![control curves](control_curves.png)" in report
+    assert (out / "control_curves.png").stat().st_size > 1000
+    assert str(out / "report.md") in stdout and str(out / "results.csv") in stdout
+
+
+def test_sweep_comma_list_is_an_axis_plain_value_is_fixed(tmp_path):
+    out = tmp_path / "sw"
+    code, stdout, err = cli("sweep", DATA / "tiny.yaml", "--set", "stepper.dt=0.01,0.02", "--set",
+                            "forces.damping=1", "--set", "stepper.method=symplectic_euler,implicit_euler",
+                            "-o", out, "--quiet")
+    assert code == 0, err
+    rows = _rows(out / "results.csv")
+    assert [(r["stepper.dt"], r["stepper.method"]) for r in rows] == [
+        ("0.01", "symplectic_euler"), ("0.01", "implicit_euler"), ("0.02", "symplectic_euler"),
+        ("0.02", "implicit_euler")]
+    assert [r["steps"] for r in rows] == ["20", "20", "10", "10"]
+    assert "forces.damping" not in rows[0]
+    assert "4 cases" in stdout and "4 computed" in stdout
+    # rerun: nothing recomputed
+    code, stdout, _ = cli("sweep", DATA / "tiny.yaml", "--set", "stepper.dt=0.01,0.02", "--set",
+                          "forces.damping=1", "--set", "stepper.method=symplectic_euler,implicit_euler",
+                          "-o", out, "--quiet")
+    assert code == 0 and "0 computed, 4 from the store" in stdout
+
+
+def test_sweep_without_an_axis_and_with_a_bad_value(tmp_path):
+    code, _, err = cli("sweep", DATA / "tiny.yaml", "--set", "stepper.dt=0.01", "-o", tmp_path / "x", "--quiet")
+    assert code == 2 and "needs at least one axis" in err and len(err.strip().splitlines()) == 1
+    code, _, err = cli("sweep", DATA / "tiny.yaml", "--set", "stepper.dt=0.01,-2", "-o", tmp_path / "x", "--quiet")
+    assert code == 0  # a refused case is a recorded failure, not a crash
+    rows = _rows(tmp_path / "x" / "results.csv")
+    assert [r["outcome"] for r in rows] == ["ok", "failed"] and "refused" in rows[1]["outcome_reason"]
