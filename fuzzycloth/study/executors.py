@@ -175,7 +175,7 @@ def run_study(study, out_dir, *, workers=None, scheduler=None, progress=True, fr
         todo.append(row)
     skipped = len({r["key"] for r in prep.rows if r["key"] in have})
     needed = {r["ref"] for r in todo if r.get("ref")}
-    missing = [k for k in sorted(needed) if fresh or not C.ReferenceTrack.exists(prep.refs[k]["path"])]
+    missing = [k for k in sorted(needed) if fresh or not C.reference_exists(prep.refs[k]["path"])]
     ex = executor or make_executor(workers, scheduler or study.scheduler)
     failed = 0
     try:
@@ -222,9 +222,11 @@ def run_study(study, out_dir, *, workers=None, scheduler=None, progress=True, fr
     rows = []
     refs_desc = {}
     for k, r in prep.refs.items():
-        meta = Path(r["path"]).with_suffix(".json")
-        if meta.is_file():
-            refs_desc[k] = json.loads(meta.read_text())["description"]
+        desc = C.reference_description(r["path"])
+        if desc:
+            refs_desc[k] = desc
+        elif r.get("error"):
+            refs_desc[k] = f"not solved: {r['error']} (its cases ran without a reference)"
     for row in prep.rows:
         rec = results.get(row["key"], {"outcome": "failed", "outcome_reason": "not run"})
         rows.append({"labels": row["case"].labels, "key": row["key"], "scene": row.get("scene_name", ""),

@@ -15,7 +15,6 @@ from pathlib import Path
 import numpy as np
 
 from ..atomic import write_text
-from .cases import OUTCOME_RULES
 
 OUTCOMES = ("ok", "diverged", "frozen", "saturated", "failed")
 COLORS = {"ok": "#4caf50", "diverged": "#e53935", "frozen": "#1e88e5", "saturated": "#fb8c00", "failed": "#9e9e9e"}
@@ -76,6 +75,7 @@ def short_reason(r) -> str:
 
 
 def write_report(study, outcome, *, command: str = "") -> list[Path]:
+    from .cases import outcome_rules
     out = outcome.out_dir
     rows = outcome.rows
     files = [write_csv(study, rows, out / "results.csv")]
@@ -92,7 +92,7 @@ def write_report(study, outcome, *, command: str = "") -> list[Path]:
               + f". Wall time of the last run: {outcome.seconds:.0f} s ({outcome.ran} cases computed, "
               f"{outcome.skipped} taken from the store). Every number below is read from `results.csv` "
               "(one row per case) in this folder.", "",
-              f"Outcomes: {OUTCOME_RULES}", ""]
+              f"Outcomes: {outcome_rules()}", ""]
     if outcome.references:
         lines += ["References (one per physical scene, solved once and shared by its cases):", ""]
         lines += [f"- `{k[:12]}`: {d}" for k, d in outcome.references.items()] + [""]
@@ -389,15 +389,13 @@ def control_curve(rules_path: str, dt: float, mass: float):
 def departure(f, dx, line, var) -> tuple[float, float]:
     """(largest |dx - F dt²/m| over the operating range (between the peaks of the outermost input
     terms) relative to the line's largest |value| there, share of the universe where no rule fires)."""
-    from .cases import _operating_range
-    from ..fuzzy.inference import Prepared
-    lo, hi = _operating_range(var)
+    from ..scene.build import Watch
+    spec = control_curve.spec
+    w = Watch(spec, var.name, spec.output_names[0])
+    lo, hi = w.operating_range
     inside = (f >= lo) & (f <= hi)
     dep = float(np.max(np.abs(dx - line)[inside]) / np.max(np.abs(line[inside])))
-    spec = control_curve.spec
-    prep = Prepared(spec)
-    fired = prep.fired(prep.activations({var.name: f}), spec.output_names[0])
-    return dep, float(np.mean(~fired))
+    return dep, float(np.mean(w.classify(f)["no_fire"]))
 
 
 def _designs(study, rows, out):

@@ -1,6 +1,5 @@
 """The sweep engine: failing cases recorded, resume without recomputation, case keys that follow
 the rule file's content, one reference per physical scene, errors equal to a plain computation."""
-import json
 import shutil
 
 import numpy as np
@@ -81,11 +80,10 @@ axes:
       - {label: ie, set: {stepper.method: implicit_euler}}
 """)
     out = run_study(s, tmp_path / "out", workers=2, progress=False)
-    refs = sorted((tmp_path / "out" / "references").glob("*.json"))
+    refs = sorted((tmp_path / "out" / "references").glob("*/track.json"))
     assert len(refs) == 2 and len(out.references) == 2
-    times = json.loads(refs[0].read_text())["times"]
-    assert np.allclose(sorted(times), sorted(set(np.round(np.r_[np.arange(1, 21) * 0.01, np.arange(1, 11) * 0.02,
-                                                          np.arange(1, 5) * 0.05], 9))))
+    assert np.allclose(np.load(refs[0].parent / "times.npy"), sorted(set(np.round(np.r_[
+        np.arange(0, 21) * 0.01, np.arange(0, 11) * 0.02, np.arange(0, 5) * 0.05], 9))))
     assert all(r["error_rms"] is not None and r["error_rms"] > 0 for r in out.rows)
 
 
@@ -101,8 +99,8 @@ def test_error_equals_a_plain_computation(tmp_path):
         scene = load_scene(DATA / "tiny.yaml", [f"stepper.dt={dt}"])
         res = simulate(scene, progress=False)
         b = build(scene)
-        ref = reference_solution(b.model, b.state, res.times[1:], rtol=1e-9, atol=1e-11)
-        d = np.linalg.norm(res.positions[1:] - ref.positions, axis=2)
+        ref = reference_solution(b.model, b.state, res.times, rtol=1e-9, atol=1e-11)
+        d = np.linalg.norm(res.positions - ref.positions, axis=2)   # every step, t = 0 included
         assert row["error_rms"] == pytest.approx(float(np.sqrt(np.mean(d ** 2))), rel=1e-5)
         assert row["error_max"] == pytest.approx(float(d.max()), rel=1e-5)
         assert row["error_final"] == pytest.approx(float(np.sqrt(np.mean(d[-1] ** 2))), rel=1e-5)
