@@ -102,7 +102,12 @@ def build_model(scene: Scene) -> ClothModel:
         gust = fs.wind.gust
         forces.append(Wind(fs.wind.force, gust.amplitude if gust else 0.0, gust.frequency if gust else 0.0))
     pins = [Pin(c.node_id(pin.node), pin.release_at) for pin in scene.pins]
-    return build_cloth(c.rows, c.cols, c.spacing, c.mass, families, origin=c.origin, axis_i=c.axis_i,
+    mass = c.mass
+    if c.heavy_nodes:  # per-node masses (cloth.heavy_nodes)
+        mass = np.full(c.rows * c.cols, c.mass)
+        for node, m in c.heavy_nodes:
+            mass[c.node_id(node)] = m
+    return build_cloth(c.rows, c.cols, c.spacing, mass, families, origin=c.origin, axis_i=c.axis_i,
                        axis_j=c.axis_j, pins=pins, forces=forces)
 
 

@@ -56,6 +56,7 @@ class Cloth:
     origin: Vec3 = (0.0, 0.0, 0.0)       # rest position of node (0, 0)
     axis_i: Vec3 = (0.0, -1.0, 0.0)
     axis_j: Vec3 = (1.0, 0.0, 0.0)
+    heavy_nodes: tuple = ()              # ((i, j), mass) of nodes whose mass is not `mass` (study branch)
 
     @property
     def rows(self) -> int:
@@ -408,8 +409,21 @@ def _check(doc: Document, overrides) -> Scene:
     cross = (ai[1] * aj[2] - ai[2] * aj[1], ai[2] * aj[0] - ai[0] * aj[2], ai[0] * aj[1] - ai[1] * aj[0])
     if not zero_axis and math.hypot(*cross) < 1e-12 * max(1e-300, math.hypot(*ai) * math.hypot(*aj)):
         p.error(_at(doc, ("cloth", "axis_j")), "cloth.axis_i and cloth.axis_j must not be parallel")
+    # -- per-node masses (cloth.heavy_nodes; added by the study branch for the heavy-node case) --
+    heavy, seen_heavy = [], {}
+    for k, h in enumerate(c.get("heavy_nodes", [])):
+        node = (int(h["node"][0]), int(h["node"][1]))
+        if not in_grid(node, ("cloth", "heavy_nodes", k, "node"), "heavy node"):
+            continue
+        if node in seen_heavy:
+            p.error(_at(doc, ("cloth", "heavy_nodes", k, "node")), f"node {list(node)} is given twice in "
+                    f"cloth.heavy_nodes (also heavy_nodes[{seen_heavy[node]}])")
+            continue
+        seen_heavy[node] = k
+        heavy.append((node, float(h["mass"])))
     cloth = Cloth(grid=(int(rows), int(cols)), spacing=float(c["spacing"]), mass=float(c["mass"]),
-                  origin=_vec(c.get("origin", (0, 0, 0))), axis_i=_vec(ai), axis_j=_vec(aj))
+                  origin=_vec(c.get("origin", (0, 0, 0))), axis_i=_vec(ai), axis_j=_vec(aj),
+                  heavy_nodes=tuple(heavy))
 
     springs = Springs(**{name: SpringFamily(float(f["stiffness"]), float(f.get("damping", 0.0)))
                          for name, f in d["springs"].items()})

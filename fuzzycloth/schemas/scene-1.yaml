@@ -22,6 +22,16 @@ properties:
         description: "[rows, cols]: nodes along i and along j"
       spacing: {type: number, exclusiveMinimum: 0}
       mass: {type: number, exclusiveMinimum: 0, description: "mass of each node"}
+      heavy_nodes:
+        type: array
+        description: "nodes whose mass is not cloth.mass: [{node: [i, j], mass: M}, ...]"
+        items:
+          type: object
+          additionalProperties: false
+          required: [node, mass]
+          properties:
+            node: {$ref: "#/$defs/index"}
+            mass: {type: number, exclusiveMinimum: 0}
       origin: {$ref: "#/$defs/vec3"}
       axis_i: {$ref: "#/$defs/vec3"}
       axis_j: {$ref: "#/$defs/vec3"}
