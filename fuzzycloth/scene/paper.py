@@ -5,7 +5,9 @@ numbers states only what follows from them (the verdicts are computed, not writt
 """
 from __future__ import annotations
 
-import os
+import hashlib
+import sys
+import tempfile
 import time
 from pathlib import Path
 
@@ -14,11 +16,10 @@ import numpy as np
 from ..atomic import write_text
 from ..figures import pyplot as _pyplot
 from ..figures import save_png as _save
-from ..plant import reference_solution
 from ..plant.diagnostics import stable_step_estimate
 from .build import build
 from .config import load_scene
-from .run import position_error, simulate
+from .run import simulate
 
 DEFAULT_CONFIG = Path("configs") / "paper_flag.yaml"   # relative to where it is run (the checkout)
 PAPER_EXPLICIT = "symplectic_euler"
@@ -59,6 +60,7 @@ def reproduce(out_dir: Path, *, config=None, progress: bool = True, quick: bool 
               "size tried (see below), so it cannot be what the paper ran at Δt = 0.01 for Fig. 9.", ""]
 
     # ---- Table 1 ------------------------------------------------------------------------
+    _phase(f"Table 1: the fuzzy step on the flag, {duration:g} s", progress)
     fz = simulate(load_scene(config, [f"stepper.duration={duration}", "outputs.plots=[]", "reference.method=none",
                                       "outputs.cloth_times=[]", "probes.quantities=[position, displacement, force, effective_force]"]),
                   progress=progress)
@@ -91,6 +93,8 @@ def reproduce(out_dir: Path, *, config=None, progress: bool = True, quick: bool 
     # the paper's own Table 1: tiny effective forces, displacement = F_eff dt^2/m to 7 decimals
     paper_f_eff = np.array([-0.0002413, -0.0003859, -0.0005839, -0.0008430, -0.0011707,
                             -0.0015748, -0.0020640, -0.0026478, -0.0033359, -0.0041378])
+    _phase("Table 1 under each defuzzifier (builds each paper*.yaml evaluator; cached after the first time)",
+           progress)
     per_method = _table1_under_defuzzifiers(config, paper_f_eff, slope)
     def fmt(v):
         return "0" if abs(v) < 5e-5 else f"{v:.4f}"
@@ -113,6 +117,7 @@ def reproduce(out_dir: Path, *, config=None, progress: bool = True, quick: bool 
               f"(a speed limit of {0.009 / dt:.3g} length units per second at this Δt).", ""]
 
     # ---- Fig. 9 and Table 5 ------------------------------------------------------------------
+    _phase(f"Fig. 9: explicit (symplectic) Euler on the flag, {duration:g} s", progress)
     ex = simulate(_scene(config, f"stepper.duration={duration}", f"stepper.method={PAPER_EXPLICIT}", "stepper.controller=null",
                          "probes.quantities=[displacement]"), progress=progress)
     n = min(len(ex.times), len(fz.times))
@@ -125,7 +130,10 @@ def reproduce(out_dir: Path, *, config=None, progress: bool = True, quick: bool 
     a1.set_ylabel("x displacement per step")
     a1.legend(fontsize=8)
     a1.grid(alpha=0.3)
-    a2.semilogy(ex.times[:n], np.maximum(diff, 1e-18), "tab:red", lw=1)
+    pos = diff[diff > 0]
+    a2.semilogy(ex.times[:n], np.where(diff > 0, diff, np.nan), "tab:red", lw=1)
+    if pos.size:  # the data's own range: no axis running down to a floor like 1e-18
+        a2.set_ylim(max(pos.min(), pos.max() * 1e-8) / 2, pos.max() * 2)
     a2.set_ylabel("|difference|")
     a2.set_xlabel("time [s]")
     a2.grid(alpha=0.3)
@@ -140,6 +148,7 @@ def reproduce(out_dir: Path, *, config=None, progress: bool = True, quick: bool 
               f"{np.median(diff):.3g}.", ""]
 
     # Table 5: time per step in one run, interleaved blocks so that load drifts hit both
+    _phase("Table 5: time per step, interleaved blocks", progress)
     t5 = _time_per_step(config, ("symplectic_euler", "fuzzy", "forward_euler", "implicit_euler"),
                         steps=200 if quick else 500)
     ratio = t5["fuzzy"] / t5["symplectic_euler"]
@@ -157,17 +166,20 @@ def reproduce(out_dir: Path, *, config=None, progress: bool = True, quick: bool 
     summary.append(f"Time per step (Table 5): fuzzy / explicit Euler = {ratio:.2f} here (paper: 0.96); "
                    f"implicit Euler / fuzzy = {t5['implicit_euler'] / t5['fuzzy']:.0f}.")
 
-    # ---- stability sweep + error against the reference ---------------------------------------
-    ref = _Reference(config, sweep, duration)
-    sw = _sweep(config, sweep, duration, progress, ref)
-    lines += _sweep_report(sw, out, sweep, duration, base, summary)
-    lines += _work_precision(sw, out, sweep)
+    # ---- stability sweep, error against run time, designs: one study on the sweep engine --------
     rules_dir = Path(config).resolve().parent.parent / "rules"
-    if rules_dir.is_dir():
-        lines += _designs_report(_designs(config, duration, progress, ref, rules_dir), duration)
+    _phase("stability sweep, work-precision and design comparison (one study, run by the study engine)", progress)
+    study, outcome = _paper_study(config, sweep, duration, rules_dir, progress, quick)
+    sw = _sweep_table(outcome.rows, outcome.references)
+    lines += _sweep_report(sw, out, sweep, duration, base, summary)
+    lines += _work_precision(study, [r for r in outcome.rows if r["group"] == "sweep"], out)
+    designs = [r for r in outcome.rows if r["group"] == "designs"]
+    if designs:
+        lines += _designs_report(designs, duration)
 
     # ---- Figs. 10-11 and the slow-motion effect -------------------------------------------------
     runs = {}
+    _phase("Figs. 10-11: the fuzzy step at Δt = 0.01 and 0.03", progress)
     for d in (0.01, 0.03):
         runs[d] = simulate(_scene(config, f"stepper.duration={duration}", f"stepper.dt={d}",
                                   "probes.quantities=[position]"), progress=progress)
@@ -186,7 +198,8 @@ def reproduce(out_dir: Path, *, config=None, progress: bool = True, quick: bool 
     fig.tight_layout()
     _save(fig, out / "fig10_11_flag.png")
     a, b = runs[0.01], runs[0.03]
-    hist = {d: _frozen_history(config, d, duration) for d in ((0.01, 0.03) if quick else (0.01, 0.02, 0.03, 0.05))}
+    _phase("frozen components after every step (fuzzy runs)", progress)
+    hist = {d: _frozen_history(config, d, duration, progress) for d in ((0.01, 0.03) if quick else (0.01, 0.02, 0.03, 0.05))}
     t03, n03 = hist[0.03]
     first = int(np.argmax(n03 > 0)) if (n03 > 0).any() else len(n03) - 1   # steps before any component freezes
     early = np.linalg.norm(a.positions[:first + 1] - b.positions[:first + 1], axis=2).max()
@@ -280,132 +293,97 @@ def _time_per_step(config, methods, steps: int, blocks: int = 5) -> dict:
     return {meth: float(np.median(v) * 1e3) for meth, v in times.items()}
 
 
-class _Reference:
-    """One reference solution of the paper scene, sampled at every step time of every Δt used."""
-
-    def __init__(self, config, dts, duration):
-        from ..plant import initial_state
-        model = build(_scene(config, f"stepper.duration={duration}")).model
-        times = np.unique(np.concatenate([np.round(np.arange(int(round(duration / d)) + 1) * d, 9) for d in dts]))
-        self.solution = reference_solution(model, initial_state(model), times, method="DOP853", rtol=1e-10, atol=1e-12)
-        self.index = {float(t): i for i, t in enumerate(times)}
-        self.description = self.solution.describe()
-
-    def error(self, res) -> tuple[float, float]:
-        idx = [self.index[float(np.round(t, 9))] for t in res.times]
-        return position_error(res.positions, self.solution.positions[idx])
+def _phase(text: str, progress: bool) -> None:
+    """One line on stderr when a phase of the report starts (quiet with --quiet)."""
+    if progress:
+        print(f"paper: {text} ...", file=sys.stderr, flush=True)
 
 
-class _NoFire:
-    """Which node components of a fuzzy scene sit where no rule of its rule file fires."""
-
-    def __init__(self, scene, spec):
-        from ..fuzzy.inference import Prepared
-        ctl = scene.data["stepper"]["controller"]
-        self.input = ctl.get("input", spec.input_names[0])
-        self.output = ctl.get("output", spec.output_names[0])
-        self.scale = float(ctl.get("input_scale", 1.0))
-        self.universe = spec.variable(self.input).universe
-        self.prep = Prepared(spec)
-
-    def count(self, model, state) -> int:
-        f = np.clip((state.f_eff * self.scale)[~model.pinned_mask(state.t)], *self.universe)
-        return int((~self.prep.fired(self.prep.activations({self.input: f}), self.output)).sum())
+def _store_dir(config, quick: bool) -> Path:
+    """Where the paper's study keeps its store and references (resumable, outside the checkout)."""
+    from ..fuzzy.evaluator import cache_dir
+    base = cache_dir() or Path(tempfile.gettempdir()) / "fuzzycloth"
+    tag = hashlib.sha256(str(Path(config).resolve()).encode()).hexdigest()[:12]
+    return base / "studies" / f"paper-{tag}{'-quick' if quick else ''}"
 
 
-def frozen_components(res) -> int | None:
-    """Free node components where, at the end of a fuzzy run, no rule of the controller's rule
-    file fires (its input clipped to the universe lies in a coverage gap). There the step is
-    `no_fire` (0), and since the effective force keeps summing the force, the component may
-    never move again. None for other steppers."""
-    if res.scene.method != "fuzzy":
-        return None
-    return _NoFire(res.scene, res.built.rules).count(res.built.model, res.final_state)
+def _paper_study(config, dts, duration, rules_dir: Path, progress: bool, quick: bool):
+    """Each stepper at each Δt, and the fuzzy step at Δt = 0.01 with every rule file in rules/, as one
+    study run by the study engine (worker processes, one shared reference, resumable store)."""
+    from ..study.executors import run_study
+    from ..study.spec import study_from_data
+    variants = [{"label": m, "set": {"stepper.method": m, **({} if m in ("fuzzy", "linear")
+                                                               else {"stepper.controller": None})}}
+                for m in STEPPERS]
+    groups = [{"name": "sweep", "axes": [{"name": "method", "variants": variants},
+                                         {"key": "stepper.dt", "values": list(dts)}]}]
+    if rules_dir.is_dir() and any(rules_dir.glob("*.yaml")):
+        groups.append({"name": "designs", "set": {"stepper.method": "fuzzy", "stepper.dt": 0.01},
+                       "axes": [{"name": "design", "rules": str(rules_dir / "*.yaml")}]})
+    data = {"format": "fuzzycloth/study", "version": 1, "name": "paper", "scene": str(Path(config).resolve()),
+            "set": {"stepper.duration": duration, "outputs.plots": [], "outputs.cloth_times": [], "probes.nodes": []},
+            "groups": groups,
+            "metrics": ["outcome", "outcome_reason", "dt", "steps", "ms_per_step", "cpu_s", "cpu_s_per_sim_s",
+                        "max_strain", "frozen_components", "no_fire_components", "saturated_share", "error_rms",
+                        "error_final", "error_max"],
+            "report": {"kind": "work_precision"}}
+    study = study_from_data(data, config)
+    return study, run_study(study, _store_dir(config, quick), progress=progress)
 
 
-def _frozen_history(config, dt, duration):
-    """Frozen components after every step of a fuzzy run of the paper scene."""
+def _sweep_table(rows, references) -> dict:
+    """{(method, dt): the numbers the paper's tables and verdicts read} from the study's records."""
+    sw = {}
+    for r in rows:
+        if r["group"] != "sweep":
+            continue
+        sw[(r["labels"]["method"], r["labels"]["stepper.dt"])] = {
+            "stable": r.get("outcome") not in ("diverged", "failed"), "outcome": r.get("outcome"),
+            "failure": r.get("failure") or ({"time": float("nan"), "reason": r.get("outcome_reason")}
+                                            if r.get("outcome") == "failed" else None),
+            "frozen": r.get("no_fire_components"), "rms": r.get("error_rms") or float("nan"),
+            "max": r.get("error_max") or float("nan"), "ms": r.get("ms_per_step"), "total_s": r.get("cpu_s")}
+    sw["reference"] = "; ".join(references.values()) or "none"
+    return sw
+
+
+def _frozen_history(config, dt, duration, progress: bool = False):
+    """Free node components where no rule fires, after every step of a fuzzy run of the paper scene."""
+    from tqdm import tqdm
     scene = _scene(config, f"stepper.duration={duration}", f"stepper.dt={dt}", "probes.nodes=[]")
     b = build(scene)
-    nf = _NoFire(scene, b.rules)
     state, counts = b.state, [0]
-    for _ in range(scene.steps):
+    for _ in tqdm(range(scene.steps), desc=f"frozen components, Δt = {dt:g}", unit="step", file=sys.stderr,
+                  disable=not progress, leave=False, mininterval=0.5):
         state = b.stepper(b.model, state, dt)
-        counts.append(nf.count(b.model, state))
+        free = ~b.model.pinned_mask(state.t)
+        counts.append(int(b.watch.classify(state.f_eff)["no_fire"][free].sum()))
     return np.arange(scene.steps + 1) * dt, np.array(counts)
 
 
-def _outcome(res, ref: _Reference) -> dict:
-    rms, worst = ref.error(res)
-    return {"frozen": frozen_components(res), "stable": res.failure is None, "failure": res.failure, "rms": rms, "max": worst,
-            "ms": float(np.median(res.step_seconds) * 1e3), "total_s": float(np.sum(res.step_seconds)),
-            "max_strain": float(res.max_strain.max()), "reached": float(res.times[-1])}
-
-
-def _sweep(config, dts, duration, progress, ref: _Reference):
-    out = {}
-    for meth in STEPPERS:
-        for d in dts:
-            res = simulate(_scene(config, f"stepper.duration={duration}", f"stepper.dt={d}",
-                                  f"stepper.method={meth}", "probes.nodes=[]", *_no_controller(meth)),
-                           progress=progress)
-            out[(meth, d)] = _outcome(res, ref)
-    out["reference"] = ref.description
-    return out
-
-
-def _designs(config, duration, progress, ref: _Reference, rules_dir: Path) -> list:
-    """The fuzzy step at Δt = 0.01 with every rule file in rules/, on the same flag."""
-    rows = []
-    cfg_dir = Path(config).resolve().parent
-    for f in sorted(rules_dir.glob("*.yaml")):
-        rel = Path(os.path.relpath(f.resolve(), cfg_dir)).as_posix()
-        res = simulate(_scene(config, f"stepper.duration={duration}", "stepper.dt=0.01", "probes.nodes=[]",
-                              f"stepper.controller.rules={rel}"), progress=progress)
-        rows.append((f.name, res.built.controller, _outcome(res, ref)))
-    return rows
-
-
-def _work_precision(sw, out, dts) -> list:
-    """Error against run time, one curve per stepper over its step sizes (stable runs only)."""
-    plt = _pyplot()
-    fig, ax = plt.subplots(figsize=(7, 4.5))
-    best = {}
-    for meth in STEPPERS:
-        pts = [(sw[(meth, d)]["total_s"], sw[(meth, d)]["rms"], d) for d in dts if sw[(meth, d)]["stable"]]
-        if not pts:
-            continue
-        xs, ys, ds = zip(*pts)
-        ax.loglog(xs, ys, "o-", lw=1, label=meth.replace("_", " "))
-        for x, y, d in pts:
-            ax.annotate(f"{d:g}", (x, y), fontsize=6, xytext=(3, 3), textcoords="offset points")
-        best[meth] = min(pts, key=lambda p: p[1])
-    ax.set_xlabel("run time of the whole run [s] (sum of step times)")
-    ax.set_ylabel("rms position error vs reference")
-    ax.set_title("Work-precision: stable runs only, labels are Δt", fontsize=9)
-    ax.grid(alpha=0.3, which="both")
-    ax.legend(fontsize=8)
-    fig.tight_layout()
-    _save(fig, out / "work_precision.png")
-    rows = [[m.replace("_", " "), f"{d:g}", f"{y:.3g}", f"{x:.3g}"] for m, (x, y, d) in best.items()]
-    return ["## Error against run time", "", "![work-precision](work_precision.png)", "",
-            "Most accurate stable run of each stepper:", "",
-            _md_table(["stepper", "Δt", "rms error", "run time [s]"], rows), ""]
+def _work_precision(study, rows, out) -> list:
+    """Error against run time, drawn by the study report (one curve per stepper, Pareto front)."""
+    from ..study.report import _work_precision as draw
+    lines, _ = draw(study, rows, out)
+    return ["## Error against run time", ""] + lines[2:]
 
 
 def _designs_report(rows, duration) -> list:
     table = []
-    for name, controller, o in rows:
-        state = "ok" if o["stable"] else f"diverged at {o['failure']['time']:.2f} s"
-        table.append([f"`{name}`", controller.name.split(":", 1)[-1], state, f"{o['rms']:.3g}", f"{o['max']:.3g}",
-                      str(o["frozen"]), f"{o['ms']:.3f}"])
+    for r in rows:
+        state = r.get("outcome") if r.get("outcome") != "diverged" else \
+            f"diverged at {(r.get('failure') or {}).get('time', float('nan')):.2f} s"
+        table.append([f"`{r['labels']['design']}`", state, f"{r.get('error_rms') or float('nan'):.3g}",
+                      f"{r.get('error_max') or float('nan'):.3g}", str(r.get("no_fire_components")),
+                      f"{r.get('ms_per_step') or float('nan'):.3f}"])
     return ["## Membership designs compared on the flag", "",
             f"The fuzzy step at Δt = 0.01 for {duration:g} s with every rule file in `rules/` (same spans; see "
-            "each file), error against the same reference as above.", "",
-            _md_table(["rule file", "design", "outcome", "rms error", "max error", "frozen at end", "ms per step"],
+            "each file), error against the same reference as above. (The shipped study "
+            "`configs/studies/designs.yaml` compares them on two scenes and several Δt.)", "",
+            _md_table(["rule file", "outcome", "rms error", "max error", "no rule fires at end", "ms per step"],
                       table), "",
-            "*frozen at end*: free node components at which no rule fires when the run ends (their effective "
-            "force, clipped to the universe, lies where the design has no coverage; see the step-size "
+            "*no rule fires at end*: free node components at which no rule fires when the run ends (their "
+            "effective force, clipped to the universe, lies where the design has no coverage; see the step-size "
             "section). Designs whose outer terms still fire at ±36 saturate there but never freeze.", ""]
 
 

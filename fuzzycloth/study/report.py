@@ -167,8 +167,9 @@ def _work_precision(study, rows, out):
     lines, files = ["## Error against run time", ""], []
     scenes = sorted({r["scene"] for r in rows})
     methods = sorted({r["labels"].get("method") for r in rows if r["labels"].get("method") is not None}, key=str)
-    cmap = plt.get_cmap("tab20")
-    color = {m: cmap(i % 20) for i, m in enumerate(methods)}
+    cmap = plt.get_cmap("tab10")
+    color = {m: cmap(i % 10) for i, m in enumerate(methods)}
+    style = {m: ("-", "--", ":")[(i // 10) % 3] for i, m in enumerate(methods)}
     front_rows = []
     stable_rows = []
     for sc in scenes:
@@ -182,7 +183,7 @@ def _work_precision(study, rows, out):
                         key=_dt)
             if not mr:
                 continue
-            ax.loglog([cost(r) for r in mr], [r[err_key] for r in mr], "-", lw=1, color=color[m], label=str(m))
+            ax.loglog([cost(r) for r in mr], [r[err_key] for r in mr], style[m], lw=1.2, color=color[m], label=str(m))
             for o in OUTCOMES:
                 pts = [r for r in mr if r.get("outcome") == o]
                 if pts:
