@@ -327,21 +327,28 @@ def _stability(study, rows, out):
         if ratio_rows:
             t = []
             for m, k, pr_, pd_, best, bad in ratio_rows:
-                meas = f"{fmt(best, 'g')}..{fmt(bad, 'g')}" if bad is not None else f"≥ {fmt(best, 'g')}"
-                ratio = f"{pr_ / best:.2f}" if best else "-"
-                ratio_hi = f"{pr_ / bad:.2f}" if bad else "-"
-                t.append([m, f"{k:g}", fmt(pr_), fmt(pd_), meas, f"{ratio_hi}..{ratio}",
+                if best is not None and bad is not None:
+                    meas, ratio = f"{fmt(best, 'g')}..{fmt(bad, 'g')}", f"{pr_ / bad:.2f}..{pr_ / best:.2f}"
+                elif best is not None:
+                    meas, ratio = f"≥ {fmt(best, 'g')}", f"≤ {pr_ / best:.2f}"
+                else:
+                    meas, ratio = f"< {fmt(bad, 'g')}", f"> {pr_ / bad:.2g}"
+                t.append([m, f"{k:g}", fmt(pr_), fmt(pd_), meas, ratio,
                           f"{pd_ / best:.2f}" if best and pd_ else "-"])
             lines += ["Predicted step limit against the measured one. The measured limit lies between the largest ok "
-                      "Δt of the sweep and the first one that is not, so the ratio predicted/measured is a range.", "",
+                      "Δt of the sweep and the first one that is not, so the ratio predicted/measured is a range. "
+                      "A run is judged over its own length only: an instability that grows too slowly to reach "
+                      "the strain limit within the run is not caught, so a measured limit above the predicted one "
+                      "(ratio below 1, as for forward Euler, whose growth per step at these Δt is slow under the "
+                      "drag) says the run ended first, not that the linear analysis is wrong.", "",
                       md_table(["stepper", "k", "predicted Δt (rest)", "predicted Δt (deformed)", "measured Δt",
                                 "predicted(rest)/measured", "predicted(deformed)/largest ok"], t), ""]
     if xrows:
         cases = list(dict.fromkeys(r["labels"].get("case") for r in xrows))
         dts = sorted({_dt(r) for r in xrows})
         lines += ["### Extreme cases", "",
-                  "Each cell: outcome and reason of the case at that Δt (the scene's other settings as in the map "
-                  "group's base, its own stiffness).", ""]
+                  "Each cell: outcome and reason of the case at that Δt, at the scene's own stiffness k = "
+                  "180 unless the case says otherwise.", ""]
         fig, axes = plt.subplots(1, len(methods), figsize=(4.2 * len(methods), 0.5 * len(cases) + 1.6), squeeze=False)
         cmap = ListedColormap([COLORS[o] for o in OUTCOMES])
         for ax, m in zip(axes[0], methods):
