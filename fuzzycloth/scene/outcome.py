@@ -77,45 +77,6 @@ def decide(diverged: bool, free: int, frozen: int, saturated_share) -> tuple[str
     return "ok", "; ".join(parts) + " (below the thresholds)"
 
 
-class LocalWatch:
-    """Stand-in for `Built.watch` (contract 1 of the team brief) until branch scene provides it:
-    which components of a fuzzy scene's rule input sit where no rule fires, are clipped to the
-    universe, or lie beyond the operating range."""
-
-    def __init__(self, scene, spec):
-        from ..fuzzy.inference import Prepared
-        ctl = scene.data["stepper"].get("controller", {}) or {}
-        self.input = ctl.get("input", spec.input_names[0])
-        self.output = ctl.get("output", spec.output_names[0])
-        self.input_scale = float(ctl.get("input_scale", 1.0))
-        var = spec.variable(self.input)
-        self.universe = tuple(float(u) for u in var.universe)
-        grid = var.grid
-        tops = []
-        for t in var.terms:
-            mf = t.membership(grid)
-            top = grid[mf >= mf.max() - 1e-12]
-            tops.append((float(top.min()), float(top.max())))
-        left = min(tops, key=lambda p: p[0])
-        right = max(tops, key=lambda p: p[1])
-        self.operating_range = (left[1], right[0])
-        self._prep = Prepared(spec)
-
-    def classify(self, obs: np.ndarray) -> dict:
-        u = np.asarray(obs, dtype=float) * self.input_scale
-        lo, hi = self.universe
-        clipped = (u < lo) | (u > hi)
-        c = np.clip(u, lo, hi)
-        fired = self._prep.fired(self._prep.activations({self.input: c.ravel()}), self.output).reshape(u.shape)
-        olo, ohi = self.operating_range
-        return {"no_fire": ~fired, "clipped": clipped, "beyond_operating": (u < olo) | (u > ohi)}
-
-
 def watch_for(scene, built):
-    """The scene's watch: built.watch where branch scene provides it, else the local stand-in."""
-    w = getattr(built, "watch", None)
-    if w is not None:
-        return w
-    if getattr(built, "rules", None) is None or scene.method != "fuzzy":
-        return None
-    return LocalWatch(scene, built.rules)
+    """The scene's `Built.watch` (None for scenes without a fuzzy controller)."""
+    return getattr(built, "watch", None)

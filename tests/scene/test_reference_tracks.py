@@ -126,3 +126,30 @@ def test_stability_want(cfg):
     r = run_case(load_scene(cfg, ["reference.method=none"]), want=("stability",))
     assert r["error_rms"] is None and r["reference"] is None
     assert r["omega_max_rest"] > 0 and r["omega_max_deformed"] > 0
+
+
+def test_reference_progress_on_stderr_unless_quiet(cfg, capsys):
+    from fuzzycloth.scene.config import load_scene
+    from fuzzycloth.scene.reference import comparison_times, solve_reference
+    s = load_scene(cfg)
+    solve_reference(s, comparison_times(s), progress=False)
+    assert capsys.readouterr().err == ""
+    solve_reference(s, comparison_times(s), progress=True)
+    err = capsys.readouterr().err
+    assert "reference small" in err and "sim s" in err
+
+
+def test_reference_starts_where_the_scene_starts(cfg):
+    """A cloth thrown at speed and started stretched: run and reference share the initial state,
+    so the error still falls as O(dt) (a reference from rest would leave an O(1) error)."""
+    from fuzzycloth.scene.config import load_scene
+    from fuzzycloth.scene.reference import comparison_times, solve_reference
+    from fuzzycloth.scene.run import run_case
+    over = ["initial.velocity=[2.0, 1.0, 0.5]", "initial.stretch=1.5", "stepper.duration=0.2"]
+    base = load_scene(cfg, over)
+    track = solve_reference(base, comparison_times(base))
+    np.testing.assert_allclose(track.positions[1] - track.positions[0], 0.004 * np.array([2.0, 1.0, 0.5]) *
+                               ~np.isin(np.arange(20), [0, 3])[:, None], atol=2e-3)
+    errs = [run_case(load_scene(cfg, over + [f"stepper.dt={dt}"]), reference=track)["error_final"]
+            for dt in (0.004, 0.002)]
+    assert 1.7 < errs[0] / errs[1] < 2.3, errs
