@@ -115,6 +115,16 @@ def make_executor(workers=None, scheduler=None):
     return _Pool(int(workers or os.cpu_count() or 1))
 
 
+def _stop_on_sigterm():
+    """SIGTERM (a batch system's stop) stops the study as Ctrl-C does: workers stopped, stored cases kept."""
+    def handler(signum, frame):
+        raise KeyboardInterrupt
+    try:
+        return signal.signal(signal.SIGTERM, handler)
+    except ValueError:  # not the main thread (e.g. called from a Dask worker or a notebook thread)
+        return None
+
+
 def _failed_key(case) -> str:
     return hashlib.sha256(json.dumps([case.scene, list(case.overrides), C.code_version()]).encode()).hexdigest()
 
@@ -178,6 +188,7 @@ def run_study(study, out_dir, *, workers=None, scheduler=None, progress=True, fr
     missing = [k for k in sorted(needed) if fresh or not C.reference_exists(prep.refs[k]["path"])]
     ex = executor or make_executor(workers, scheduler or study.scheduler)
     failed = 0
+    previous = _stop_on_sigterm()
     try:
         rules = sorted({r["rules"] for r in todo if r.get("rules")})
         if missing or rules:
@@ -217,6 +228,9 @@ def run_study(study, out_dir, *, workers=None, scheduler=None, progress=True, fr
     else:
         if executor is None:
             ex.stop(hard=False)
+    finally:
+        if previous is not None:
+            signal.signal(signal.SIGTERM, previous)
     results = store.results()
     store.close()
     rows = []
