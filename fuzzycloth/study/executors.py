@@ -48,6 +48,7 @@ class Outcome:
     seconds: float
     references: dict           # reference key -> description
     files: list = field(default_factory=list)
+    runs: list = field(default_factory=list)   # every run of this study folder that computed cases
 
 
 def _ignore_sigint():
@@ -231,6 +232,12 @@ def run_study(study, out_dir, *, workers=None, scheduler=None, progress=True, fr
     finally:
         if previous is not None:
             signal.signal(signal.SIGTERM, previous)
+    seconds = time.perf_counter() - t_start
+    runs = store.meta("runs", [])
+    if todo:
+        runs.append({"computed": len(todo), "seconds": round(seconds, 1), "executor": ex.description,
+                     "finished": time.strftime("%Y-%m-%d %H:%M:%S UTC", time.gmtime())})
+        store.set_meta("runs", runs)
     results = store.results()
     store.close()
     rows = []
@@ -245,7 +252,7 @@ def run_study(study, out_dir, *, workers=None, scheduler=None, progress=True, fr
         rec = results.get(row["key"], {"outcome": "failed", "outcome_reason": "not run"})
         rows.append({"labels": row["case"].labels, "key": row["key"], "scene": row.get("scene_name", ""),
                      "group": row["case"].group, "overrides": list(row["case"].overrides), **rec})
-    return Outcome(out, rows, len(todo), skipped, failed, time.perf_counter() - t_start, refs_desc)
+    return Outcome(out, rows, len(todo), skipped, failed, seconds, refs_desc, runs=runs)
 
 
 def _solve_references(ex, prep: Prepared, keys, rules, progress: bool) -> None:
