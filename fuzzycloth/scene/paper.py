@@ -347,6 +347,24 @@ def _sweep_table(rows, references) -> dict:
     return sw
 
 
+class _NoFire:
+    """A plain count of the free node components of a fuzzy scene where no rule of its rule file
+    fires (inputs clipped to the universe); Built.watch is tested against it."""
+
+    def __init__(self, scene, spec):
+        from ..fuzzy.inference import Prepared
+        ctl = scene.data["stepper"]["controller"]
+        self.input = ctl.get("input", spec.input_names[0])
+        self.output = ctl.get("output", spec.output_names[0])
+        self.scale = float(ctl.get("input_scale", 1.0))
+        self.universe = spec.variable(self.input).universe
+        self.prep = Prepared(spec)
+
+    def count(self, model, state) -> int:
+        f = np.clip((state.f_eff * self.scale)[~model.pinned_mask(state.t)], *self.universe)
+        return int((~self.prep.fired(self.prep.activations({self.input: f}), self.output)).sum())
+
+
 def _frozen_history(config, dt, duration, progress: bool = False):
     """Free node components where no rule fires, after every step of a fuzzy run of the paper scene."""
     from tqdm import tqdm
