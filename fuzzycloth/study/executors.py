@@ -165,11 +165,14 @@ def run_study(study, out_dir, *, workers=None, scheduler=None, progress=True, fr
     t_start = time.perf_counter()
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    if fresh and (out / STORE_NAME).exists():
+    if fresh:  # forget the stored cases and the references
+        import shutil
         for suffix in ("", "-wal", "-shm"):
             p = out / (STORE_NAME + suffix)
             if p.exists():
                 p.unlink()
+        if (out / REFS_DIR).is_dir():
+            shutil.rmtree(out / REFS_DIR)
     prep = prepare(study, out, progress)
     store = Store(out / STORE_NAME)
     store.set_meta("study", {"name": study.name, "path": study.path, "code_version": C.code_version()})
