@@ -42,7 +42,20 @@ def _document_kind(path: str):
 
 def _checkers():
     from .scene.config import check_scene_document
-    return {"fuzzycloth/rules": _check_rules_doc, "fuzzycloth/scene": check_scene_document}
+    return {"fuzzycloth/rules": _check_rules_doc, "fuzzycloth/scene": check_scene_document,
+            "fuzzycloth/study": _check_study_doc}
+
+
+def _check_study_doc(doc):
+    from .schema import check_form
+    from .study.spec import check_cases, study_from_document
+    form = check_form(doc, "study-1")
+    if form:
+        raise InputError(form)
+    study = study_from_document(doc, ())
+    check_cases(study)
+    scenes = len({c.scene for c in study.cases})
+    return f"study: {len(study.cases)} case(s) over {len(study.axis_names)} axis/axes, {scenes} base scene(s)", []
 
 
 def _check_rules_doc(doc):

@@ -37,8 +37,9 @@ def _command_line(argv_name: str, args) -> str:
 
 
 def cmd_study(args) -> int:
+    from ..examples import resolve
     from .spec import load_study
-    study = load_study(args.file, args.set or [])
+    study = load_study(resolve(args.file, "study"), args.set or [])
     out = Path(args.output) if args.output else Path("runs") / study.name
     return _run(study, out, args, _command_line("fuzzycloth study", args))
 
@@ -48,8 +49,11 @@ def _scene_stem(path: str) -> str:
 
 
 def cmd_compare(args) -> int:
+    from ..examples import resolve
     from ..scene.config import load_scene
     from .spec import study_from_data
+    args.scene = resolve(args.scene, "scene")
+    args.rules = [resolve(r, "rules") for r in args.rules]
     fixed = list(args.set or [])
     base = load_scene(args.scene, fixed)  # validate the scene first (located at the file or --set)
     missing = [r for r in args.rules if not Path(r).is_file()]
@@ -91,6 +95,8 @@ def _split_axis(item: str):
 
 def cmd_sweep(args) -> int:
     import yaml
+    from ..examples import resolve
+    args.scene = resolve(args.scene, "scene")
     from ..scene.config import load_scene
     from ..yamlsource import parse_value
     from .spec import study_from_data
@@ -137,19 +143,21 @@ def register(sub) -> None:
                        description="Run a study: every case in worker processes (or on --scheduler), each stored "
                                    "as it finishes; a rerun resumes. Example: fuzzycloth study "
                                    "configs/studies/designs.yaml -o plots/studies/designs")
-    s.add_argument("file", metavar="FILE", help="a study file (format: fuzzycloth/study)")
+    s.add_argument("file", metavar="FILE", help="a study file (format: fuzzycloth/study): a path, or a shipped "
+                                                "study's name (designs, stability, work_precision)")
     _common(s, "override an entry of every case's scene (applied last)")
     s.add_argument("--fresh", action="store_true", help="forget the stored cases and references and run all again")
     s.set_defaults(func=cmd_study)
     c = sub.add_parser("compare", help="run a scene with each of several rule files and compare them",
                        description="Example: fuzzycloth compare configs/paper_flag.yaml rules/paper.yaml rules/tri9.yaml")
-    c.add_argument("scene", metavar="SCENE")
-    c.add_argument("rules", nargs="+", metavar="RULES")
+    c.add_argument("scene", metavar="SCENE", help="the scene config: a path or a shipped scene's name")
+    c.add_argument("rules", nargs="+", metavar="RULES",
+                   help="rule files to compare: paths or shipped names (paper, tri5, ...)")
     _common(c, "override a scene entry for every case")
     c.set_defaults(func=cmd_compare)
     w = sub.add_parser("sweep", help="run a scene over the values of one or more --set axes",
                        description="A --set whose value is a comma list is an axis; a plain value is a fixed override. "
                                    "Example: fuzzycloth sweep configs/paper_flag.yaml --set stepper.dt=0.005,0.01,0.02")
-    w.add_argument("scene", metavar="SCENE")
+    w.add_argument("scene", metavar="SCENE", help="the scene config: a path or a shipped scene's name")
     _common(w, "KEY=a,b,c sweeps KEY over a, b, c; KEY=VALUE fixes it")
     w.set_defaults(func=cmd_sweep)
