@@ -330,6 +330,12 @@ def _execute(scene: Scene, built: Built, *, track=None, progress=False, sink=Non
         extra = " + reference" if integ is not None else ""
         bar = tqdm(total=steps, desc=f"{scene.name} [{scene.method}, dt={scene.dt:g}{extra}]", unit="step",
                    file=sys.stderr, leave=False, mininterval=0.5)
+    # compile (numba JIT) and warm the stepper outside the timed loop: steppers are pure, so this
+    # step's result is dropped; an error it raises is raised again, and recorded, by the loop below
+    try:
+        stepper(model, state, dt)
+    except Exception:  # noqa: BLE001 - reported by the timed loop
+        pass
     done = 0
     final = state
     final_ln = ln0
