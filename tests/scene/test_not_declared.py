@@ -236,9 +236,21 @@ def test_implicit_euler_assembles_the_jacobian_once_per_step(tmp_path, monkeypat
         return real(*args, **kwargs)
 
     monkeypatch.setattr(module, name, counting)
-    result = simulate(_load(tmp_path, method="implicit_euler", steps=13), progress=False)
+    import dataclasses
+    from fuzzycloth.scene.build import build
+    scene = _load(tmp_path, method="implicit_euler", steps=13)
+    built = build(scene)
+    steps_taken = []
+
+    def stepper(model, state, dt, _step=built.stepper):
+        steps_taken.append(1)
+        return _step(model, state, dt)
+
+    result = simulate(scene, progress=False, built=dataclasses.replace(built, stepper=stepper))
     assert result.failure is None
-    assert len(calls) == 13
+    # the run takes its 13 steps plus one untimed warm-up step (JIT) whose result it drops
+    assert len(steps_taken) == 14
+    assert len(calls) == len(steps_taken)
     if kernels == "numpy":
         assert "_jacobian_pattern" in vars(result.built.model)
 
