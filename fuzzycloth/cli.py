@@ -23,10 +23,15 @@ def _document_kind(path: str):
     doc = load_document(path)
     fmt = doc.data.get("format") if isinstance(doc.data, dict) else None
     kinds = _checkers()
+    # --- harden (issue 9): a list or mapping as the format name, a long one quoted short
+    from .limits import excerpt
+    from .schema import document_format
+    fmt = document_format(doc)
+    # --- end harden
     if fmt not in kinds:
         loc = doc.at(("format",)) if isinstance(doc.data, dict) and "format" in doc.data else doc.at(())
         from .errors import one_of, suggest
-        got = f"unknown document format '{fmt}'{suggest(str(fmt), kinds)}" if fmt is not None else "no 'format' key"
+        got = f"unknown document format '{excerpt(fmt)}'{suggest(str(fmt)[:200], kinds)}" if fmt is not None else "no 'format' key"
         raise InputError(Problem(loc, f"{got}; "
                                       f"a fuzzycloth file starts with 'format:' one of {one_of(kinds)}"))
     return doc, kinds[fmt]

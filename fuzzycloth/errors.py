@@ -75,6 +75,8 @@ def _order(p: Problem):
 def suggest(word: str, allowed: Iterable[str]) -> str:
     """' (did you mean 'x'?)' for the nearest allowed word, or ''."""
     allowed = [a for a in allowed if isinstance(a, str)]
+    if len(str(word)) > 100:  # difflib is quadratic: a long word is no typo of a short name
+        return ""
     close = difflib.get_close_matches(str(word), allowed, n=1, cutoff=0.6)
     return f" (did you mean '{close[0]}'?)" if close else ""
 

@@ -15,6 +15,7 @@ import jsonschema
 import yaml
 
 from .errors import InputError, Problem, one_of, suggest
+from .limits import excerpt
 from .yamlsource import Document, non_finite_problems
 
 _TYPE_NAMES = {
@@ -39,12 +40,12 @@ def _describe(value) -> str:
     if isinstance(value, (int, float)):
         return f"number {value!r}"
     if isinstance(value, str):
-        return f"string '{value}'"
+        return f"string '{excerpt(value)}'"
     if isinstance(value, list):
         return f"a list of {len(value)}"
     if isinstance(value, dict):
         return "a mapping"
-    return repr(value)
+    return excerpt(repr(value))
 
 
 def _type_phrase(t) -> str:
@@ -62,12 +63,25 @@ KINDS = {
 }
 
 
+def document_format(doc: Document):
+    """The document's `format:` string, or None when it has none; a list, mapping or number
+    there is refused with one message (it cannot name a format)."""
+    fmt = doc.data.get("format") if isinstance(doc.data, dict) else None
+    if fmt is not None and not isinstance(fmt, str):
+        raise InputError(Problem(doc.at(("format",)), f"format must be a string such as '{FORMATS[0]}' or "
+                                                      f"'{FORMATS[1]}', got {_describe(fmt)}"))
+    return fmt
+
+
 def require_kind(doc: Document, expected: str) -> None:
     """One clear message when a fuzzycloth file of the other kind is given, instead of a list
     of schema errors about every key that does not belong."""
-    fmt = doc.data.get("format") if isinstance(doc.data, dict) else None
+    fmt = document_format(doc)
     if fmt in KINDS and fmt != expected:
         raise InputError(Problem(doc.at(("format",)), f"this is {KINDS[fmt]}"))
+
+
+FORMATS = tuple(KINDS)
 
 
 def check_form(doc: Document, schema_name: str) -> list[Problem]:
@@ -91,14 +105,14 @@ def _translate(doc: Document, err: jsonschema.ValidationError) -> list[Problem]:
         where = doc.at(path + (err.instance,), key=True)  # the offending key, not its mapping
     schema = err.schema
     v = err.validator
-    name = "/".join(str(p) for p in path) or "the document"
+    name = excerpt("/".join(str(p) for p in path) or "the document", 120)
     if v == "additionalProperties":
         allowed = list(schema.get("properties", {}))
         extra = [k for k in err.instance if k not in allowed]
         out = []
         for k in extra:
             out.append(Problem(doc.at(path + (k,), key=True),
-                               f"unknown key '{k}'{suggest(k, allowed)}; allowed here: {one_of(allowed)}"))
+                               f"unknown key '{excerpt(k)}'{suggest(k, allowed)}; allowed here: {one_of(allowed)}"))
         return out
     if v == "required":
         missing = err.message.split("'")[1] if "'" in err.message else err.message
@@ -126,12 +140,12 @@ def _translate(doc: Document, err: jsonschema.ValidationError) -> list[Problem]:
         return [Problem(where, f"{name} must have {want} items{f' ({desc})' if desc else ''}, got {n}")]
     if v in ("minimum", "maximum", "exclusiveMinimum", "exclusiveMaximum"):
         rel = {"minimum": ">=", "maximum": "<=", "exclusiveMinimum": ">", "exclusiveMaximum": "<"}[v]
-        return [Problem(where, f"{name} must be {rel} {err.validator_value}, got {err.instance!r}")]
+        return [Problem(where, f"{name} must be {rel} {err.validator_value}, got {excerpt(repr(err.instance))}")]
     if v == "minProperties":
         return [Problem(where, f"{name} must not be empty")]
     if v == "pattern":
         desc = schema.get("description", f"matching {err.validator_value}")
         return [Problem(where, f"{name}: {_describe(err.instance)} is not allowed; expected {desc}")]
     if v == "propertyNames":
-        return [Problem(where, f"{name}: {err.message}")]
-    return [Problem(where, f"{name}: {err.message}")]
+        return [Problem(where, f"{name}: {excerpt(err.message, 200)}")]
+    return [Problem(where, f"{name}: {excerpt(err.message, 200)}")]

@@ -13,7 +13,50 @@ from __future__ import annotations
 
 import re
 
+from .. import limits
 from .spec import And, Expr, Is, Not, Or
+
+_PRECEDENCE = {"not": 3, "and": 2, "or": 1}
+_LEFT_FOLD = 16   # chains up to this long keep the left-to-right order of a plain parser exactly
+
+
+class _Chain:
+    """a op b op c ... while parsing; becomes a tree of And/Or when it is closed."""
+    __slots__ = ("op", "items")
+
+    def __init__(self, op: str, items: list):
+        self.op, self.items = op, items
+
+
+def _close(e):
+    """An Expr from a parsed operand: a chain of one operator becomes a left fold (short
+    chains) or a balanced tree of left folds (long ones: depth grows as log n, not n)."""
+    if not isinstance(e, _Chain):
+        return e
+    node = And if e.op == "and" else Or
+    items = e.items
+
+    def build(lo: int, hi: int):
+        if hi - lo <= _LEFT_FOLD:
+            acc = items[lo]
+            for k in range(lo + 1, hi):
+                acc = node(acc, items[k])
+            return acc
+        mid = (lo + hi) // 2
+        return node(build(lo, mid), build(mid, hi))
+    return build(0, len(items))
+
+
+def _reduce(operands: list, op: str) -> None:
+    if op == "not":
+        operands[-1] = Not(_close(operands[-1]))
+        return
+    right = _close(operands.pop())
+    left = operands[-1]
+    if isinstance(left, _Chain) and left.op == op:
+        left.items.append(right)
+    else:
+        operands[-1] = _Chain(op, [_close(left), right])
 
 KEYWORDS = {"is", "not", "and", "or", "if", "then"}
 _TOKEN = re.compile(r"\s*(?:(?P<name>[A-Za-z_][A-Za-z0-9_]*)|(?P<punct>[()])|(?P<bad>\S))")
@@ -69,40 +112,59 @@ class _Parser:
         return self.take()
 
     def parse(self) -> Expr:
+        """Operator precedence with explicit stacks (no recursion, so a condition of 2,000
+        parentheses or 'or's cannot exhaust Python's stack). Atoms and nesting are bounded by
+        limits.RULE_ATOMS and RULE_DEPTH; long chains of one operator become balanced trees,
+        so every later walk over the tree (skfuzzy's included) stays shallow."""
         if not self.tokens:
             raise ParseError("empty condition; write e.g. 'force is NB'", 0)
-        e = self.expr()
-        if self.peek() is not None:
-            raise ParseError(f"unexpected '{self.peek()}'; expected 'and', 'or' or the end", self.offset())
-        return e
-
-    def expr(self) -> Expr:
-        e = self.term()
-        while self.peek() == "or":
-            self.take()
-            e = Or(e, self.term())
-        return e
-
-    def term(self) -> Expr:
-        e = self.factor()
-        while self.peek() == "and":
-            self.take()
-            e = And(e, self.factor())
-        return e
-
-    def factor(self) -> Expr:
-        tok = self.peek()
-        if tok == "not":
-            self.take()
-            return Not(self.factor())
-        if tok == "(":
-            self.take()
-            e = self.expr()
-            if self.peek() != ")":
+        max_atoms, max_depth = int(limits.RULE_ATOMS.value), int(limits.RULE_DEPTH.value)
+        operands: list = []          # Expr or _Chain
+        ops: list = []               # '(' | 'not' | 'and' | 'or'
+        nesting = 0                  # open '(' and pending 'not'
+        n_atoms = 0
+        expect_operand = True
+        while True:
+            tok = self.peek()
+            if expect_operand:
+                if tok in ("not", "("):
+                    nesting += 1
+                    if nesting > max_depth:
+                        raise ParseError(limits.RULE_DEPTH.exceeded("the nesting of this condition", nesting),
+                                         self.offset())
+                    ops.append(tok)
+                    self.take()
+                    continue
+                operands.append(self.atom())
+                n_atoms += 1
+                if n_atoms > max_atoms:
+                    raise ParseError(limits.RULE_ATOMS.exceeded("this condition", n_atoms), self.offset())
+                expect_operand = False
+                continue
+            if tok in ("and", "or"):
+                while ops and ops[-1] != "(" and _PRECEDENCE[ops[-1]] >= _PRECEDENCE[tok]:
+                    nesting -= ops[-1] == "not"
+                    _reduce(operands, ops.pop())
+                ops.append(tok)
+                self.take()
+                expect_operand = True
+                continue
+            if tok == ")" and "(" in ops:
+                while ops[-1] != "(":
+                    nesting -= ops[-1] == "not"
+                    _reduce(operands, ops.pop())
+                ops.pop()
+                nesting -= 1
+                operands[-1] = _close(operands[-1])
+                self.take()
+                continue
+            if "(" in ops:
                 raise ParseError("missing ')'", self.offset())
-            self.take()
-            return e
-        return self.atom()
+            if tok is not None:
+                raise ParseError(f"unexpected '{tok}'; expected 'and', 'or' or the end", self.offset())
+            while ops:
+                _reduce(operands, ops.pop())
+            return _close(operands[0])
 
     def atom(self) -> Is:
         var, off = self.expect_name("a variable name")

@@ -16,6 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .. import limits
 from ..errors import InputError, Location, Problem, ProblemList, one_of, suggest
 from ..schema import check_form, require_kind
 from ..yamlsource import Document, load_document
@@ -64,6 +65,7 @@ def check_rules_document(doc: Document) -> RuleFileReport:
     form = check_form(doc, "rules-1")
     if form:
         raise InputError(form)
+    _budgets(doc)
     problems = ProblemList()
     spec = _build(doc, problems)
     problems.raise_if_errors()
@@ -78,6 +80,38 @@ def check_rules_document(doc: Document) -> RuleFileReport:
                            "the output is then")
     problems.raise_if_errors()
     return RuleFileReport(spec, gaps, problems.warnings)
+
+
+# --- budgets: refused before any work --------------------------------------------------------
+def _budgets(doc: Document) -> None:
+    """Terms, rules and universe points against limits.TERMS / RULES / UNIVERSE_POINTS /
+    TERM_SAMPLES, estimated from the form alone (before any membership is sampled)."""
+    d = doc.data
+    n_terms = 0
+    for section in ("inputs", "outputs"):
+        for name, v in d[section].items():
+            base = (section, name)
+            terms = len(v.get("terms", {})) + len(v.get("family", {}).get("labels", []))
+            n_terms += terms
+            if n_terms > limits.TERMS.value:
+                raise InputError(Problem(doc.at(base, key=True), limits.TERMS.exceeded(
+                    f"the terms up to '{limits.excerpt(name)}'", n_terms)))
+            lo, hi = v["universe"]
+            points = v.get("points", DEFAULT_POINTS)
+            if "resolution" in v and v["resolution"] > 0 and hi > lo:
+                points = (hi - lo) / v["resolution"] + 1
+                where = doc.at(base + ("resolution",))
+            else:
+                where = doc.at(base + ("points",)) if "points" in v else doc.at(base, key=True)
+            if points > limits.UNIVERSE_POINTS.value:
+                raise InputError(Problem(where, limits.UNIVERSE_POINTS.exceeded(
+                    f"the universe of '{limits.excerpt(name)}'", round(points))))
+            if points * terms > limits.TERM_SAMPLES.value:
+                raise InputError(Problem(doc.at(base, key=True), limits.TERM_SAMPLES.exceeded(
+                    f"'{limits.excerpt(name)}' ({terms} terms on {round(points)} points)", round(points * terms))))
+    if len(d["rules"]) > limits.RULES.value:
+        raise InputError(Problem(doc.at(("rules", int(limits.RULES.value))),
+                                 limits.RULES.exceeded("the rule list", len(d["rules"]))))
 
 
 # --- stage two: meaning --------------------------------------------------------------------
@@ -124,9 +158,6 @@ def _variable(doc: Document, problems: ProblemList, name: str, kind: str) -> Var
             problems.error(doc.at(base + ("resolution",)),
                            f"resolution {v['resolution']:g} does not divide the universe [{lo:g}, {hi:g}] "
                            f"into whole steps ({steps:.6g}); choose a divisor of {hi - lo:g} or give 'points'")
-        elif round(steps) + 1 > 1_000_001:
-            problems.error(doc.at(base + ("resolution",)),
-                           f"resolution {v['resolution']:g} gives {round(steps) + 1} points; at most 1000001 are allowed")
         else:
             points = int(round(steps)) + 1
     if "terms" not in v and "family" not in v:
@@ -192,16 +223,13 @@ def _offset_locator(doc: Document, keypath):
     literal scalars, on one line or several)."""
     base = doc.at(keypath)
     value = doc.get(keypath)
-    starts = [0] + [i + 1 for i, ch in enumerate(doc.text) if ch == "\n"]
+    starts = doc.line_starts
     index = None
     if isinstance(value, str) and 0 < base.line <= len(starts):
         index = _align(doc.text, starts[base.line - 1] + base.col - 1, value)
     if index is None:  # could not follow the source text: count from the scalar's start
-        lines = doc.text.splitlines()
-        shift = 0
-        if 0 < base.line <= len(lines):
-            first = lines[base.line - 1][base.col - 1: base.col]
-            shift = 1 if first in ("'", '"') else 0
+        first = doc.line(base.line)[base.col - 1: base.col]
+        shift = 1 if first in ("'", '"') else 0
 
         def located(offset: int) -> Location:
             return Location(base.path, base.line, base.col + shift + offset)
@@ -344,39 +372,85 @@ def _usage(doc: Document, problems: ProblemList, spec: FuzzySystemSpec) -> None:
 
 
 # --- coverage -------------------------------------------------------------------------------
-MAX_COVERAGE_POINTS = 400_000
+MAX_COVERAGE_POINTS = limits.COVERAGE_POINTS.default  # kept for old callers; the limit in force is limits.COVERAGE_POINTS
+CHUNK_BYTES = 128 * 1024 ** 2                         # memory of one block of the coverage evaluation
+
+
+def _work_per_point(spec: FuzzySystemSpec) -> int:
+    """Arrays of one grid point's size the coverage evaluation holds at once: one per distinct
+    atom, one per rule strength, one per consequent term."""
+    distinct = {(a.variable, a.term, a.negated) for r in spec.rules for a in atoms(r.antecedent)}
+    return max(1, len(distinct) + len(spec.rules) + sum(len(o.terms) for o in spec.outputs))
+
+
+def coverage_budget(spec: FuzzySystemSpec) -> int:
+    """Most coverage grid points for this spec: limits.COVERAGE_POINTS, and fewer when many rules
+    make each point dear (points x (atoms + rules + terms) <= limits.COVERAGE_WORK)."""
+    return int(max(2, min(limits.COVERAGE_POINTS.value, limits.COVERAGE_WORK.value // _work_per_point(spec))))
 
 
 def coverage_grid(spec: FuzzySystemSpec) -> dict[str, np.ndarray]:
     """The points at which coverage is checked: each input's own universe samples (exact for one
     input, since skfuzzy interpolates linearly between them), thinned for several inputs so the
-    product stays under MAX_COVERAGE_POINTS, always keeping the terms' breakpoints."""
+    product stays under the budget (`coverage_budget`), always keeping the terms' breakpoints.
+    If the breakpoints alone make more points than the budget, InputError names the estimate."""
     n = len(spec.inputs)
-    per = int(MAX_COVERAGE_POINTS ** (1.0 / n))
-    grids = {}
+    budget = coverage_budget(spec)
+    extras = {}
     for v in spec.inputs:
-        g = v.grid
-        if len(g) > per:
-            keep = np.linspace(0, len(g) - 1, per).round().astype(int)
-            extra = [p for t in v.terms for p in (SHAPES[t.shape].breakpoints or (lambda _: []))(t.params)]
-            g = np.union1d(g[keep], np.clip(extra, *v.universe))
-        grids[v.name] = g
+        extra = [p for t in v.terms for p in (SHAPES[t.shape].breakpoints or (lambda _: []))(t.params)]
+        extras[v.name] = np.clip(np.asarray(extra, dtype=float), *v.universe)
+    per = max(2, int(budget ** (1.0 / n)))
+    while True:
+        grids = {}
+        for v in spec.inputs:
+            g = v.grid
+            if len(g) > per:
+                keep = np.linspace(0, len(g) - 1, per).round().astype(int)
+                g = np.union1d(g[keep], extras[v.name])
+            grids[v.name] = g
+        total = float(np.prod([float(len(g)) for g in grids.values()]))
+        if total <= budget or per <= 2:
+            break
+        per = max(2, int(per * 0.8))
+    if total > budget:
+        raise InputError(Problem(spec.inputs[0].location, limits.COVERAGE_POINTS.exceeded(
+            f"the coverage check of {n} inputs (their terms' breakpoints alone: "
+            + " x ".join(str(len(g)) for g in grids.values()) + ")", total)
+            + (f" (with {len(spec.rules)} rules the budget here is {budget}; limit coverage_work = "
+               f"{limits.COVERAGE_WORK.value}, {limits.COVERAGE_WORK.env})" if budget < limits.COVERAGE_POINTS.value
+               else "")))
     return grids
+
+
+def _dead_sets(spec: FuzzySystemSpec, grids: dict) -> dict:
+    """For each output, a boolean array on the product grid: True where none of its rules fires.
+    Evaluated in blocks of flat indices, so memory stays near CHUNK_BYTES whatever the rules."""
+    from .inference import Prepared
+
+    prep = Prepared(spec)
+    names = list(grids)
+    shape = tuple(len(grids[n]) for n in names)
+    total = int(np.prod(shape))
+    dead = {o.name: np.zeros(total, dtype=bool) for o in spec.outputs}
+    block = max(1, CHUNK_BYTES // (8 * _work_per_point(spec)))
+    for start in range(0, total, block):
+        idx = np.unravel_index(np.arange(start, min(total, start + block)), shape)
+        x = {n: grids[n][i] for n, i in zip(names, idx)}
+        act = prep.activations(x)
+        for o in spec.outputs:
+            dead[o.name][start:start + block] = ~prep.fired(act, o.name)
+    return {k: v.reshape(shape) for k, v in dead.items()}
 
 
 def coverage(spec: FuzzySystemSpec) -> list[Gap]:
     """Regions of the input space where no rule of an output fires (cut level 0 for all terms)."""
-    from .inference import Prepared
-
-    prep = Prepared(spec)
     grids = coverage_grid(spec)
     names = list(grids)
-    mesh = np.meshgrid(*(grids[n] for n in names), indexing="ij")
-    x = dict(zip(names, mesh))
-    act = prep.activations(x)
+    dead_sets = _dead_sets(spec, grids)
     gaps = []
     for out in spec.outputs:
-        dead = ~prep.fired(act, out.name)
+        dead = dead_sets[out.name]
         if not dead.any():
             continue
         if len(names) == 1:

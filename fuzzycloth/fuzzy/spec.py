@@ -96,14 +96,17 @@ def _wrap(e, same=None):
 
 
 def atoms(e: Expr):
-    """Every `var is term` in an expression, left to right."""
-    if isinstance(e, Is):
-        yield e
-    elif isinstance(e, Not):
-        yield from atoms(e.operand)
-    else:
-        yield from atoms(e.left)
-        yield from atoms(e.right)
+    """Every `var is term` in an expression, left to right (iterative: no recursion limit)."""
+    stack = [e]
+    while stack:
+        e = stack.pop()
+        if isinstance(e, Is):
+            yield e
+        elif isinstance(e, Not):
+            stack.append(e.operand)
+        else:
+            stack.append(e.right)
+            stack.append(e.left)
 
 
 @dataclass(frozen=True)
