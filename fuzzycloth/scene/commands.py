@@ -10,7 +10,15 @@ def cmd_run(args) -> int:
     scene = load_scene(args.config, args.set or [])  # validate before importing the numerics
     from .run import format_summary, run_scene
     out = Path(args.output) if args.output else Path("runs") / scene.name
-    s = run_scene(scene, out, progress=not args.quiet, animate=args.animate)
+    # --- harden (issue 9): the output folder is checked before any work, created only now,
+    # locked against a second run and marked while this one writes
+    from ..errors import Location
+    from ..outdir import check_output_dir, claim_output_dir
+    where = Location(f"-o {out}" if args.output else f"output folder {out}")
+    check_output_dir(out, where)
+    with claim_output_dir(out, where):
+        s = run_scene(scene, out, progress=not args.quiet, animate=args.animate)
+    # --- end harden
     print(format_summary(s))
     return 0
 

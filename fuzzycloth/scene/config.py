@@ -60,7 +60,7 @@ def apply_overrides(doc: Document, overrides: list[str]) -> None:
             value = parse_value(text) if text.strip() else None
         except yaml.YAMLError as e:
             raise InputError(Problem(loc, f"cannot read the value '{text}': {getattr(e, 'problem', e)}")) from None
-        parts = tuple(int(k) if k.isdigit() else k for k in key.split("."))
+        parts = tuple(int(k) if k.isdecimal() and len(k) < 10 else k for k in key.split("."))  # harden: bounded
         node = doc.data
         for n, k in enumerate(parts):
             where = ".".join(map(str, parts[:n])) or "the config"
@@ -117,8 +117,17 @@ def _check(doc: Document, overrides) -> Scene:
     elif "duration" not in st and "steps" not in st:
         p.error(doc.at(("stepper",), key=True), "give stepper.duration (seconds) or stepper.steps")
     steps = int(st["steps"]) if "steps" in st else max(1, int(round(st.get("duration", dt) / dt)))
-    if steps > 10_000_000:
-        p.error(doc.at(("stepper",)), f"{steps} steps is more than the 10000000 allowed")
+    # --- harden (issue 9): budgets estimated before any work (fuzzycloth/limits.py)
+    from .. import limits
+    n_probes = len(d.get("probes", {}).get("nodes", []))
+    n_quant = len(d.get("probes", {}).get("quantities", DEFAULT_QUANTITIES))
+    for which, msg in limits.scene_budget_problems(rows, cols, steps, d.get("outputs", {}).get("record_every", 1),
+                                                   n_probes, n_quant):
+        key = {"grid": ("cloth", "grid"), "steps": ("stepper", "steps" if "steps" in st else "duration"),
+               "frames": ("outputs", "record_every") if "record_every" in d.get("outputs", {}) else
+               ("stepper", "steps" if "steps" in st else "duration"), "memory": ("cloth", "grid")}[which]
+        p.error(doc.at(key), msg)
+    # --- end harden
 
     def in_grid(idx, keypath, what):
         i, j = idx

@@ -20,7 +20,7 @@ from pathlib import Path
 
 from .mutate import ROOT
 
-LOCATED = re.compile(r"^[^:\n]+:\d+:\d+: |^--set [^\n]*: |^--input: |^-o: ")
+LOCATED = re.compile(r"^[^:\n]+:\d+:\d+: |^--set [^\n]*: |^--input: |^-o [^\n]*: |^output folder [^\n]*: ")
 TIME_BOUND = int(os.environ.get("FUZZ_TIME_BOUND", "20"))
 
 

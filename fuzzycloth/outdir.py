@@ -1,0 +1,149 @@
+"""The output folder of a run: checked before any work, claimed while the run writes.
+
+* `check_output_dir(path, where)` refuses, with one located message, a path that names an
+  existing file, lies under a file, is too long, or whose nearest existing folder is not
+  writable. Nothing is created: call it before the simulation starts.
+* `claim_output_dir(path, where)` (a context manager) creates the folder (only now, when the
+  input has been accepted), takes an exclusive lock on ``DIR/.fuzzycloth-lock`` (fcntl.flock,
+  so a second run into the same folder refuses at once instead of mixing its files with the
+  first's), removes the temporary files that an interrupted atomic write left behind, and marks
+  the run in progress in ``DIR/.fuzzycloth-run.json`` (pid, host, start time, command). The
+  marker is removed when the run completes; a marker found by the next run means that run was
+  killed or crashed, and the next run says so on stderr (and in `previous_incomplete`).
+"""
+from __future__ import annotations
+
+import contextlib
+import errno
+import fcntl
+import json
+import os
+import socket
+import sys
+import time
+from pathlib import Path
+
+from . import limits
+from .atomic import TMP_MARK, write_text
+from .errors import InputError, Location, Problem
+
+MARKER = ".fuzzycloth-run.json"
+LOCK = ".fuzzycloth-lock"
+
+
+def check_output_dir(path: str | Path, where: Location | None = None) -> Path:
+    """The output folder if a run may write there; InputError (one message) otherwise."""
+    p = Path(path)
+    loc = where or Location(limits.excerpt(str(path)))
+    s = str(path)
+    if len(s) > limits.PATH_CHARS.value:
+        raise InputError(Problem(loc, limits.PATH_CHARS.exceeded("the output folder's name", len(s))))
+    if any(len(part.encode("utf-8", "surrogatepass")) > 255 for part in p.parts):
+        raise InputError(Problem(loc, "a part of the output folder's name is longer than 255 bytes"))
+    if "\0" in s:
+        raise InputError(Problem(loc, "the output folder's name contains a NUL character"))
+    shown = limits.excerpt(s, 200)
+    if p.exists() and not p.is_dir():
+        raise InputError(Problem(loc, f"'{shown}' is an existing file, not a folder; choose a folder for the "
+                                      "outputs (it is created if missing)"))
+    probe = p
+    while not probe.exists():
+        if probe.is_symlink():
+            raise InputError(Problem(loc, f"'{limits.excerpt(str(probe), 200)}' is a broken symbolic link"))
+        parent = probe.parent
+        if parent == probe:
+            break
+        probe = parent
+    if probe.exists() and not probe.is_dir():
+        raise InputError(Problem(loc, f"'{shown}' lies under '{limits.excerpt(str(probe), 200)}', which is a file, "
+                                      "not a folder"))
+    if probe.exists() and not os.access(probe, os.W_OK | os.X_OK):
+        what = "the output folder" if probe == p else f"'{limits.excerpt(str(probe), 200)}', where it would be created,"
+        raise InputError(Problem(loc, f"cannot write into {what}: permission denied; choose another folder with -o"))
+    return p
+
+
+def read_marker(path: str | Path) -> dict | None:
+    """The in-progress marker of the folder (a run still going, or one that was killed), or None."""
+    m = Path(path) / MARKER
+    try:
+        if m.stat().st_size > 65536:
+            return {"unreadable": True}
+        return json.loads(m.read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        return None
+    except (OSError, ValueError):
+        return {"unreadable": True}
+
+
+def _describe(marker: dict) -> str:
+    if marker.get("unreadable"):
+        return "a run whose marker is unreadable"
+    started = marker.get("started")
+    when = time.strftime("%Y-%m-%d %H:%M:%S UTC", time.gmtime(started)) if isinstance(started, (int, float)) else "?"
+    return f"pid {marker.get('pid', '?')} on {marker.get('host', '?')}, started {when}"
+
+
+def clean_temporaries(path: str | Path) -> list[str]:
+    """Remove the temporary files an interrupted atomic write left in the folder."""
+    removed = []
+    for p in Path(path).iterdir():
+        if p.name.startswith(".") and TMP_MARK in p.name and p.is_file():
+            with contextlib.suppress(OSError):
+                p.unlink()
+                removed.append(p.name)
+    return removed
+
+
+class Claim:
+    """What `claim_output_dir` found and did: `previous_incomplete` (the marker of a killed run,
+    or None) and `removed_temporaries`."""
+
+    def __init__(self, path: Path, previous: dict | None, removed: list[str]):
+        self.path, self.previous_incomplete, self.removed_temporaries = path, previous, removed
+
+
+@contextlib.contextmanager
+def claim_output_dir(path: str | Path, where: Location | None = None, *, note=None):
+    p = check_output_dir(path, where)
+    loc = where or Location(limits.excerpt(str(path)))
+    created = [q for q in [p, *p.parents] if not q.exists()]
+    try:
+        p.mkdir(parents=True, exist_ok=True)
+        fd = os.open(p / LOCK, os.O_RDWR | os.O_CREAT, 0o666)
+    except OSError as e:
+        raise InputError(Problem(loc, f"cannot create the output folder: {e.strerror}")) from None
+    try:
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError as e:
+            if e.errno not in (errno.EAGAIN, errno.EACCES, errno.EWOULDBLOCK):
+                raise
+            other = read_marker(p)
+            who = f" ({_describe(other)})" if other else ""
+            raise InputError(Problem(loc, f"another run{who} is writing into '{limits.excerpt(str(p), 200)}'; "
+                                          "wait for it to finish or choose another folder with -o")) from None
+        previous = read_marker(p)
+        removed = clean_temporaries(p)
+        if previous is not None:
+            msg = (f"note: '{p}' holds the outputs of a run that did not finish ({_describe(previous)}; killed or "
+                   "crashed): its files may be partial or missing; this run replaces them")
+            (note or (lambda m: print(m, file=sys.stderr)))(msg)
+        write_text(p / MARKER, json.dumps({"pid": os.getpid(), "host": socket.gethostname(),
+                                           "started": time.time(), "argv": sys.argv[:20]}) + "\n")
+        try:
+            yield Claim(p, previous, removed)
+        except InputError:
+            # refused before it wrote anything: leave the folder as it was (or not at all)
+            with contextlib.suppress(FileNotFoundError):
+                (p / MARKER).unlink()
+            if created:
+                with contextlib.suppress(OSError):
+                    (p / LOCK).unlink()
+                    for q in created:
+                        q.rmdir()
+            raise
+        with contextlib.suppress(FileNotFoundError):
+            (p / MARKER).unlink()
+    finally:
+        os.close(fd)  # releases the lock
