@@ -111,6 +111,10 @@ RULE_ATOMS = _limit("rule_atoms", 2_000, "atoms", "Most 'var is term' atoms in o
 RULE_DEPTH = _limit("rule_depth", 100, "levels",
                     "Deepest nesting of parentheses and 'not' in one rule's condition.")
 
+CACHE_ENTRY_BYTES = _limit("cache_entry_bytes", 8 * 1024 ** 2, "bytes",
+                           "Largest evaluator cache entry loaded (checked from the file's size and every "
+                           "array's header before anything is allocated; a larger one is rebuilt).")
+
 # --- budgets: scenes ----------------------------------------------------------------------------
 GRID_NODES = _limit("grid_nodes", 1_000_000, "nodes", "Most cloth nodes (rows x cols).")
 STEPS = _limit("steps", 10_000_000, "steps", "Most time steps of one run.")

@@ -24,26 +24,33 @@ An `Evaluator` holds only read-only numpy arrays: share one between threads or p
 """
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import hashlib
 import json
+import math
 import os
-import tempfile
+import sys
+import zipfile
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
 import numpy as np
 
+from .. import limits
+from ..atomic import atomic_path
 from .compile import compile_spec
 from .inference import Prepared
 from .spec import FuzzySystemSpec
 
-CACHE_VERSION = 3
+CACHE_VERSION = 4
 DEFAULT_TOLERANCE = 2.5e-7      # of the output range, per bisection test
 HELD_OUT = 2000
 GAP_NUDGE = 1e-9               # of the span: how close to a no-fire point the table samples
 MIN_INTERVAL = 1e-7            # of the span: intervals are not bisected below this width
 MAX_EVALUATIONS = 30_000       # skfuzzy evaluations spent on one output's table at most
+MAX_TABLE_POINTS = 200_000     # nodes a cached table may hold (a real one has < MAX_EVALUATIONS + 2000)
+SPOT_CHECKS = 8                # held-out inputs recomputed with skfuzzy when a cache entry is loaded
 
 
 @dataclass(frozen=True)
@@ -112,6 +119,8 @@ class Evaluator:
         else:
             self._table, self.deviation, self.build_info = cached
         self.build_info = dict(self.build_info, cached=cached is not None)
+        if getattr(self, "_cache_rejected", None):
+            self.build_info["cache_rejected"] = self._cache_rejected
 
     def __setstate__(self, state):
         # numpy unpickles arrays writeable: keep them read-only in the receiving process too
@@ -343,21 +352,62 @@ class Evaluator:
         return Deviation(max_abs, max_rel, worst, held_out, self.method)
 
     # -- cache ----------------------------------------------------------------------------
+    # An entry is never trusted blindly (issue 9): its size and every array's header are
+    # checked before anything is allocated, no pickle is ever loaded, a checksum covers the
+    # arrays and the metadata, the arrays' shapes, finiteness, order and range are checked,
+    # and a few inputs (the recorded worst one among them) are recomputed with skfuzzy. An
+    # entry that fails any of these is removed and rebuilt, with a note on stderr and in
+    # build_info["cache_rejected"].
     def _load(self, key: str):
         d = cache_dir()
-        if d is None or not (d / f"{key}.npz").exists():
+        path = d / f"{key}.npz" if d is not None else None
+        if path is None or not path.exists():
             return None
         try:
-            with np.load(d / f"{key}.npz", allow_pickle=False) as z:
-                meta = json.loads(str(z["meta"]))
-                table = {}
-                for o in self.spec.outputs:
-                    if self.method == "table":
-                        dead = tuple(tuple(p) for p in meta["dead"][o.name])
-                        table[o.name] = (_frozen(z[f"n_{o.name}"]), _frozen(z[f"v_{o.name}"]), dead)
-            return table, Deviation(**meta["deviation"]), meta["info"]
-        except Exception:  # a damaged cache entry is rebuilt, never trusted
+            table, deviation, info = _read_entry(path, key, self.spec, self.method)
+            self._spot_check(table, deviation)
+        except Exception as e:  # noqa: BLE001 - whatever is wrong with it, the entry is not used
+            reason = e.reason if isinstance(e, BadCacheEntry) else f"unreadable ({type(e).__name__})"
+            self._cache_rejected = reason
+            print(f"note: evaluator cache entry {path} rejected ({reason}); rebuilding it", file=sys.stderr)
+            with contextlib.suppress(OSError):
+                path.unlink()
             return None
+        return table, deviation, info
+
+    def _spot_check(self, table: dict, deviation: Deviation) -> None:
+        """Recompute the recorded worst input and a few held-out inputs with skfuzzy: the entry's
+        evaluator must miss skfuzzy by the recorded deviation there, and by no more elsewhere."""
+        saved = getattr(self, "_table", None)
+        self._table = table
+        try:
+            held = int(deviation.points)
+            rng = np.random.default_rng(20261214)
+            x = {v.name: rng.uniform(*v.universe, held) for v in self.spec.inputs}
+            act = self._prep.activations(x)
+            for o in self.spec.outputs:
+                ok = np.flatnonzero(self._prep.fired(act, o.name))[:SPOT_CHECKS]
+                worst = deviation.worst_input[o.name]
+                xs = {n: np.r_[float(worst[n]), x[n][ok]] for n in self.spec.input_names}
+                mine = self.evaluate(xs)[o.name]
+                ref = compile_spec(self.spec, only_outputs=[o.name]).compute(xs)[o.name]
+                err = np.abs(mine - ref)
+                slack = 1e-9 * self._ranges[o.name]
+                claimed = float(deviation.max_abs[o.name])
+                if not np.all(np.isfinite(err)):
+                    raise BadCacheEntry(f"output '{o.name}' is not finite at a checked input")
+                if abs(err[0] - claimed) > slack + 1e-3 * claimed:
+                    raise BadCacheEntry(f"output '{o.name}': the recorded deviation {claimed:.3g} is not what the "
+                                        f"entry gives at its recorded worst input ({err[0]:.3g})")
+                if err.max() > claimed + slack:
+                    raise BadCacheEntry(f"output '{o.name}' misses skfuzzy by {err.max():.3g} at a held-out input, "
+                                        f"more than its recorded deviation {claimed:.3g}")
+        finally:
+            if saved is None:
+                with contextlib.suppress(AttributeError):
+                    del self._table
+            else:
+                self._table = saved
 
     def _save(self, key: str) -> None:
         d = cache_dir()
@@ -370,13 +420,118 @@ class Evaluator:
             for name, (nodes, values, gaps) in self._table.items():
                 arrays[f"n_{name}"], arrays[f"v_{name}"] = nodes, values
                 dead[name] = [list(g) for g in gaps]
-            meta = json.dumps({"deviation": asdict(self.deviation), "info": self.build_info, "dead": dead})
-            fd, tmp = tempfile.mkstemp(dir=d, suffix=".npz")
-            with os.fdopen(fd, "wb") as fh:
-                np.savez(fh, meta=np.array(meta), **arrays)
-            os.replace(tmp, d / f"{key}.npz")
+            info = {k: v for k, v in self.build_info.items() if k != "cache_rejected"}
+            meta = json.dumps({"deviation": asdict(self.deviation), "info": info, "dead": dead})
+            checksum = _checksum(key, meta, arrays)
+            with atomic_path(d / f"{key}.npz") as tmp:  # a failed write leaves no stray file
+                with open(tmp, "wb") as fh:
+                    np.savez(fh, meta=np.array(meta), checksum=np.array(checksum), **arrays)
         except OSError:
             pass  # no cache is not an error
+
+
+class BadCacheEntry(Exception):
+    def __init__(self, reason: str):
+        super().__init__(reason)
+        self.reason = reason
+
+
+def _checksum(key: str, meta: str, arrays: dict) -> str:
+    h = hashlib.sha256(key.encode())
+    h.update(meta.encode())
+    for name in sorted(arrays):
+        a = np.ascontiguousarray(arrays[name], dtype="<f8")
+        h.update(name.encode())
+        h.update(str(a.shape).encode())
+        h.update(a.tobytes())
+    return h.hexdigest()
+
+
+def _member_header(zf: zipfile.ZipFile, member: str):
+    """(shape, dtype) of an .npy member, read from its header alone (nothing allocated)."""
+    with zf.open(member) as fh:
+        version = np.lib.format.read_magic(fh)
+        if version == (1, 0):
+            shape, _, dtype = np.lib.format.read_array_header_1_0(fh)
+        elif version == (2, 0):
+            shape, _, dtype = np.lib.format.read_array_header_2_0(fh)
+        else:
+            raise BadCacheEntry(f"member {member} has an unknown .npy version {version}")
+    return shape, dtype
+
+
+def _finite_number(v) -> bool:
+    return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+
+
+def _read_entry(path: Path, key: str, spec: FuzzySystemSpec, method: str):
+    """The entry's (table, Deviation, info), after every check that needs no skfuzzy."""
+    size = path.stat().st_size
+    if size > limits.CACHE_ENTRY_BYTES.value:
+        raise BadCacheEntry(limits.CACHE_ENTRY_BYTES.exceeded("the entry", size))
+    outputs = spec.output_names
+    want = {"meta.npy", "checksum.npy"}
+    if method == "table":
+        want |= {f"{p}_{o}.npy" for o in outputs for p in "nv"}
+    with zipfile.ZipFile(path) as zf:
+        names = set(zf.namelist())
+        if names != want:
+            raise BadCacheEntry(f"it holds {sorted(names)[:6]}, expected {sorted(want)[:6]}")
+        for member in sorted(names):
+            shape, dtype = _member_header(zf, member)
+            if member in ("meta.npy", "checksum.npy"):
+                if dtype.kind != "U" or shape != () or dtype.itemsize > 4 * 1024 ** 2:
+                    raise BadCacheEntry(f"{member} is not a short text ({dtype}, shape {shape})")
+            else:
+                if dtype != np.dtype("<f8") or len(shape) != 1 or not 2 <= shape[0] <= MAX_TABLE_POINTS:
+                    raise BadCacheEntry(f"{member} is not a list of 2 to {MAX_TABLE_POINTS} floats "
+                                        f"({dtype}, shape {shape})")
+    with np.load(path, allow_pickle=False) as z:  # no code is ever loaded from an entry
+        meta_text = str(z["meta"])
+        checksum = str(z["checksum"])
+        arrays = {m[:-4]: np.array(z[m[:-4]], dtype=float) for m in want if m[:2] in ("n_", "v_")}
+    if _checksum(key, meta_text, arrays) != checksum:
+        raise BadCacheEntry("its checksum does not match its contents")
+    meta = json.loads(meta_text)
+    dev = meta.get("deviation") if isinstance(meta, dict) else None
+    if not isinstance(dev, dict) or not isinstance(meta.get("info"), dict):
+        raise BadCacheEntry("its metadata is not in the expected form")
+    for field_name in ("max_abs", "max_rel", "worst_input"):
+        if not isinstance(dev.get(field_name), dict) or sorted(dev[field_name]) != sorted(outputs):
+            raise BadCacheEntry(f"deviation.{field_name} does not name the outputs {outputs}")
+    for o in outputs:
+        if not (_finite_number(dev["max_abs"][o]) and dev["max_abs"][o] >= 0 and _finite_number(dev["max_rel"][o])):
+            raise BadCacheEntry(f"the deviation of '{o}' is not a finite number >= 0")
+        w = dev["worst_input"][o]
+        if not isinstance(w, dict) or sorted(w) != sorted(spec.input_names) or \
+                not all(_finite_number(v) for v in w.values()):
+            raise BadCacheEntry(f"the worst input of '{o}' is not a point of the inputs")
+    if not (isinstance(dev.get("points"), int) and 1 <= dev["points"] <= 10 ** 6) or dev.get("method") != method:
+        raise BadCacheEntry("its held-out count or method is wrong")
+    deviation = Deviation(max_abs=dev["max_abs"], max_rel=dev["max_rel"], worst_input=dev["worst_input"],
+                          points=dev["points"], method=dev["method"])
+    table = {}
+    if method == "table":
+        lo, hi = spec.inputs[0].universe
+        for o in spec.outputs:
+            nodes, values = arrays[f"n_{o.name}"], arrays[f"v_{o.name}"]
+            if nodes.shape != values.shape:
+                raise BadCacheEntry(f"the table of '{o.name}' has {len(nodes)} nodes but {len(values)} values")
+            if not (np.isfinite(nodes).all() and np.isfinite(values).all()):
+                raise BadCacheEntry(f"the table of '{o.name}' holds non-finite numbers")
+            if not (np.all(np.diff(nodes) > 0) and nodes[0] >= lo and nodes[-1] <= hi):
+                raise BadCacheEntry(f"the nodes of '{o.name}' are not increasing inside [{lo:g}, {hi:g}]")
+            olo, ohi = o.universe
+            pad = 1e-9 * (ohi - olo)
+            if values.min() < olo - pad or values.max() > ohi + pad:
+                raise BadCacheEntry(f"the table of '{o.name}' leaves its universe [{olo:g}, {ohi:g}]")
+            dead = meta.get("dead", {}).get(o.name) if isinstance(meta.get("dead"), dict) else None
+            if not isinstance(dead, list) or not all(
+                    isinstance(g, list) and len(g) == 2 and all(_finite_number(v) for v in g) and g[0] <= g[1]
+                    for g in dead):
+                raise BadCacheEntry(f"the no-fire intervals of '{o.name}' are not pairs low <= high")
+            table[o.name] = (_frozen(nodes), _frozen(values), tuple(tuple(map(float, g)) for g in dead))
+    return table, deviation, meta["info"]
 
 
 def _meaning(spec: FuzzySystemSpec):
