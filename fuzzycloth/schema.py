@@ -76,12 +76,27 @@ def document_format(doc: Document):
 def require_kind(doc: Document, expected: str) -> None:
     """One clear message when a fuzzycloth file of the other kind is given, instead of a list
     of schema errors about every key that does not belong."""
+    if not isinstance(doc.data, dict) or "format" not in doc.data:
+        # not a fuzzycloth file at all: one message, quoting none of its contents
+        got = "a YAML mapping without a 'format' key" if isinstance(doc.data, dict) else \
+            f"{_TYPE_NAMES.get(_json_type(doc.data), 'a value')}, not a mapping"
+        raise InputError(Problem(doc.at(()), f"no 'format' key: this is not a fuzzycloth file ({got}); "
+                                             f"a {KIND_NAMES[expected]} starts with 'format: {expected}'"))
     fmt = document_format(doc)
     if fmt in KINDS and fmt != expected:
         raise InputError(Problem(doc.at(("format",)), f"this is {KINDS[fmt]}"))
 
 
 FORMATS = tuple(KINDS)
+KIND_NAMES = {"fuzzycloth/rules": "rule file", "fuzzycloth/scene": "scene config"}
+
+
+def _json_type(value) -> str:
+    if isinstance(value, bool):
+        return "boolean"
+    if value is None:
+        return "null"
+    return {str: "string", int: "integer", float: "number", list: "array", dict: "object"}.get(type(value), "")
 
 
 def check_form(doc: Document, schema_name: str) -> list[Problem]:

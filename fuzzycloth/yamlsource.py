@@ -111,16 +111,22 @@ class Document:
         return node
 
 
-def check_path(path_s: str, where: Location | None = None) -> None:
-    """Refuse an over-long path with a message (the OS would raise ENAMETOOLONG deep inside)."""
-    loc = where or Location(limits.excerpt(path_s))
+def path_problem(path_s: str) -> str | None:
+    """Why a path cannot name a file (too long, NUL), or None. The OS would raise deep inside."""
     if len(path_s) > limits.PATH_CHARS.value:
-        raise InputError(Problem(loc, limits.PATH_CHARS.exceeded("the file name", len(path_s))))
+        return limits.PATH_CHARS.exceeded("the file name", len(path_s))
     if any(len(part.encode("utf-8", "surrogatepass")) > 255 for part in Path(path_s).parts):
-        raise InputError(Problem(loc, "a part of the file name is longer than 255 bytes, which no file system "
-                                      "allows"))
+        return "a part of the file name is longer than 255 bytes, which no file system allows"
     if "\0" in path_s:
-        raise InputError(Problem(loc, "the file name contains a NUL character"))
+        return "the file name contains a NUL character"
+    return None
+
+
+def check_path(path_s: str, where: Location | None = None) -> None:
+    """Refuse an over-long path with one message."""
+    problem = path_problem(path_s)
+    if problem:
+        raise InputError(Problem(where or Location(limits.excerpt(path_s)), problem))
 
 
 def read_text(path: str | Path, what: str = "a YAML file") -> str:

@@ -187,7 +187,11 @@ def _check(doc: Document, overrides) -> Scene:
                                 f"'{k}' belongs to the linear controller; the fuzzy one takes rules, input, "
                                 "output, input_scale, output_scale")
                 rules_path = str((Path(doc.path).parent / ctl["rules"]))
-                if not Path(rules_path).is_file():
+                from ..yamlsource import path_problem  # harden: an over-long name is an error, not an OSError
+                if path_problem(rules_path):
+                    p.error(doc.at(("stepper", "controller", "rules")), f"rule file: {path_problem(rules_path)}")
+                    rules_path = None
+                elif not Path(rules_path).is_file():
                     p.error(doc.at(("stepper", "controller", "rules")),
                             f"rule file '{ctl['rules']}' not found (looked for {rules_path}; the path is relative "
                             "to this config)")
