@@ -43,6 +43,13 @@ class InputError(Exception):
         super().__init__("\n".join(str(p) for p in self.problems))
 
 
+class RefusedInput(ValueError):
+    """A component deliberately refused a value outside what it accepts (for example an
+    evaluator input outside its universe with `out_of_range: error`). Distinct from the
+    ValueError of a bug: the controlled stepper reports only this one as a controller
+    "refusing the observation"; anything else a controller raises propagates as what it is."""
+
+
 @dataclass
 class ProblemList:
     """Collects problems during validation; `raise_if_errors` ends a stage."""

@@ -32,7 +32,9 @@ class ContractViolation(AssertionError):
 
 class ControllerError(RuntimeError):
     """A controller refused an observation (for example one outside its input universe with
-    `out_of_range: error`). The run that meets it stops and records it as its failure."""
+    `out_of_range: error`). The run that meets it stops and records it as its failure.
+    A controller refuses by raising `fuzzycloth.errors.RefusedInput`; any other exception it
+    raises is a bug in it and propagates unchanged (it is not reported as a refusal)."""
 
 
 def check_controller(controller, *, scale: float = 1.0, n: int = 37, dt: float = 0.01, seed: int = 0) -> None:

@@ -13,7 +13,8 @@ from __future__ import annotations
 
 from ..plant import ClothModel, ClothState
 from ..plant.forces import total_force
-from ..plant.model import check_dt
+from ..errors import RefusedInput
+from ..plant.model import check_dt, check_state
 from .contract import Controller, ControllerError
 
 
@@ -22,6 +23,7 @@ def controlled_stepper(controller: Controller):
 
     def step(model: ClothModel, state: ClothState, dt: float) -> ClothState:
         dt = check_dt(dt)
+        check_state(model, state)  # harden (issue 9)
         pinned = model.pinned_mask(state.t)
         force = total_force(model, state.x, state.v, state.t)
         f_eff = state.f_eff + force
@@ -29,7 +31,7 @@ def controlled_stepper(controller: Controller):
             f_eff[pinned] = 0.0
         try:
             dx = controller.act(f_eff, dt)
-        except ValueError as e:
+        except RefusedInput as e:  # harden: a deliberate refusal only; a controller's bug propagates as itself
             raise ControllerError(f"controller {controller.name} refused the observation: {e}") from None
         if pinned.any():
             dx[pinned] = 0.0

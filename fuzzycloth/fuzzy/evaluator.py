@@ -32,6 +32,7 @@ import math
 import os
 import sys
 import zipfile
+from collections.abc import Mapping
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
@@ -39,6 +40,7 @@ import numpy as np
 
 from .. import limits
 from ..atomic import atomic_path
+from ..errors import RefusedInput
 from .compile import compile_spec
 from .inference import Prepared
 from .spec import FuzzySystemSpec
@@ -93,6 +95,7 @@ class Evaluator:
     def __init__(self, spec: FuzzySystemSpec, *, method: str = "auto", tolerance: float = DEFAULT_TOLERANCE,
                  oversample: int = 4, out_of_range: str | None = None, use_cache: bool = True,
                  held_out: int = HELD_OUT, progress: bool = False):
+        _check_arguments(spec, method, tolerance, oversample, held_out)
         if method not in ("auto", "table", "mamdani"):
             raise ValueError(f"method must be 'auto', 'table' or 'mamdani', got {method!r}")
         if out_of_range not in (None, "clip", "error"):
@@ -172,6 +175,8 @@ class Evaluator:
 
     # -- inputs ---------------------------------------------------------------------------
     def _checked_inputs(self, inputs: dict) -> dict:
+        if not isinstance(inputs, Mapping):
+            raise TypeError(f"inputs must be a mapping {{input name: array}}, got {type(inputs).__name__}")
         names = self.spec.input_names
         missing = [n for n in names if n not in inputs]
         unknown = [n for n in inputs if n not in names]
@@ -179,17 +184,23 @@ class Evaluator:
             raise ValueError(f"inputs {names} expected; missing {missing}, unknown {unknown}")
         out = {}
         for v in self.spec.inputs:
-            a = np.asarray(inputs[v.name], dtype=float)
-            if np.isnan(a).any():
-                raise ValueError(f"input '{v.name}' contains NaN ({int(np.isnan(a).sum())} of {a.size} values); "
-                                 "a fuzzy system cannot evaluate NaN")
+            a = _as_numbers(inputs[v.name], f"input '{v.name}'")
+            bad = ~np.isfinite(a)
+            if bad.any():
+                what = "NaN" if np.isnan(a[bad]).any() else "infinity"
+                raise ValueError(f"input '{v.name}' contains {what} ({int(bad.sum())} of {a.size} values); "
+                                 "a fuzzy system evaluates finite numbers only")
             lo, hi = v.universe
             if self._policy[v.name] == "error" and ((a < lo) | (a > hi)).any():
-                bad = a[(a < lo) | (a > hi)].ravel()[0]
-                raise ValueError(f"input '{v.name}' = {bad:g} is outside its universe [{lo:g}, {hi:g}] "
-                                 "(out_of_range: error)")
+                first = a[(a < lo) | (a > hi)].ravel()[0]
+                raise RefusedInput(f"input '{v.name}' = {first:g} is outside its universe [{lo:g}, {hi:g}] "
+                                   "(out_of_range: error)")
             out[v.name] = np.clip(a, lo, hi)
-        shape = np.broadcast_shapes(*(a.shape for a in out.values()))
+        try:
+            shape = np.broadcast_shapes(*(a.shape for a in out.values()))
+        except ValueError:
+            raise ValueError("the inputs' shapes do not broadcast together: "
+                             + ", ".join(f"'{k}' {a.shape}" for k, a in out.items())) from None
         return {k: np.broadcast_to(a, shape) for k, a in out.items()}
 
     # -- mamdani path --------------------------------------------------------------------
@@ -532,6 +543,39 @@ def _read_entry(path: Path, key: str, spec: FuzzySystemSpec, method: str):
                 raise BadCacheEntry(f"the no-fire intervals of '{o.name}' are not pairs low <= high")
             table[o.name] = (_frozen(nodes), _frozen(values), tuple(tuple(map(float, g)) for g in dead))
     return table, deviation, meta["info"]
+
+
+def _as_numbers(value, what: str) -> np.ndarray:
+    """A float array from a number or an array of numbers; TypeError naming `what` otherwise
+    (None, strings, mappings, booleans, complex numbers, objects)."""
+    if value is None or isinstance(value, (str, bytes, dict, set)):
+        raise TypeError(f"{what} must be a number or an array of numbers, got {type(value).__name__}")
+    try:
+        a = np.asarray(value)
+    except Exception as e:  # noqa: BLE001 - ragged lists and the like
+        raise TypeError(f"{what} must be a number or an array of numbers ({e})") from None
+    if a.dtype.kind not in "iuf":
+        raise TypeError(f"{what} must be a number or an array of numbers, got "
+                        f"{'booleans' if a.dtype.kind == 'b' else f'an array of dtype {a.dtype}'}")
+    return a.astype(float, copy=False)
+
+
+def _check_arguments(spec, method, tolerance, oversample, held_out) -> None:
+    if not isinstance(spec, FuzzySystemSpec):
+        hint = (" (a path: load it first with fuzzycloth.fuzzy.rulefile.load_rules(path))"
+                if isinstance(spec, (str, os.PathLike)) else "")
+        raise TypeError(f"spec must be a FuzzySystemSpec{hint}, got {type(spec).__name__}")
+    if not isinstance(method, str):
+        raise TypeError(f"method must be a string, got {type(method).__name__}")
+    for name, value, lo, hi in (("oversample", oversample, 1, 64), ("held_out", held_out, 1, 1_000_000)):
+        if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
+            raise TypeError(f"{name} must be a whole number, got {value!r}")
+        if not lo <= value <= hi:
+            raise ValueError(f"{name} must be in {lo}..{hi}, got {value}")
+    if isinstance(tolerance, bool) or not isinstance(tolerance, (int, float, np.floating)):
+        raise TypeError(f"tolerance must be a number, got {tolerance!r}")
+    if not (math.isfinite(tolerance) and 0 < tolerance < 1):
+        raise ValueError(f"tolerance must be a fraction of the output range, 0 < tolerance < 1, got {tolerance!r}")
 
 
 def _meaning(spec: FuzzySystemSpec):

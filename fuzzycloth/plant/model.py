@@ -27,6 +27,7 @@ __all__ = [
     "from_graph",
     "initial_state",
     "check_dt",
+    "check_state",
 ]
 
 
@@ -205,14 +206,49 @@ class ClothState:
 # ---------------------------------------------------------------------------
 
 
+MAX_DT = 1e6  # seconds: a longer step is no time step (and dt**2 would overflow past ~1e154)
+
+
 def check_dt(dt) -> float:
-    """Validate a step size: a finite number > 0."""
+    """Validate a step size: a real number with 0 < dt <= MAX_DT (TypeError for a non-number,
+    ValueError for NaN, infinity, <= 0 or too large), named `dt` in the message."""
     if isinstance(dt, bool) or not isinstance(dt, numbers.Real):
-        raise ValueError(f"dt must be a number, got {dt!r}")
+        raise TypeError(f"dt must be a number, got {type(dt).__name__} {dt!r:.60}")
     dt = float(dt)
     if not math.isfinite(dt) or dt <= 0.0:
         raise ValueError(f"dt must be > 0 and finite, got {dt!r}")
+    if dt > MAX_DT:
+        raise ValueError(f"dt = {dt:g} s is larger than the largest step accepted ({MAX_DT:g} s)")
     return dt
+
+
+def check_state(model: "ClothModel", state: "ClothState") -> None:
+    """Validate a state against its model before a stepper uses it: a ClothState whose x, v
+    and f_eff are float arrays of shape (model.n_nodes, 3), all finite, and whose t is a finite
+    number. TypeError for a wrong type, ValueError for a wrong shape or a NaN/inf, each naming
+    the argument (`state.x`, ...). Steppers call it at their start."""
+    if not isinstance(model, ClothModel):
+        raise TypeError(f"model must be a ClothModel, got {type(model).__name__}")
+    if not isinstance(state, ClothState):
+        raise TypeError(f"state must be a ClothState, got {type(state).__name__}")
+    n = model.n_nodes
+    for name in ("x", "v", "f_eff"):
+        a = getattr(state, name)
+        if not isinstance(a, np.ndarray):
+            raise TypeError(f"state.{name} must be a numpy array of shape ({n}, 3), got {type(a).__name__}")
+        if a.dtype.kind != "f":
+            raise TypeError(f"state.{name} must hold floats, got dtype {a.dtype}")
+        if a.shape != (n, 3):
+            raise ValueError(f"state.{name} must have shape ({n}, 3) for this model, got {a.shape}")
+        if not np.isfinite(a).all():
+            bad = int(np.flatnonzero(~np.isfinite(a).all(axis=1))[0])
+            raise ValueError(f"state.{name} is not finite at node {bad} ({a[bad].tolist()}); "
+                             "a stepper steps finite states only")
+    t = state.t
+    if isinstance(t, bool) or not isinstance(t, numbers.Real):
+        raise TypeError(f"state.t must be a number, got {type(t).__name__}")
+    if not math.isfinite(t):
+        raise ValueError(f"state.t must be finite, got {t!r}")
 
 
 def _check_vec3(v, what: str) -> np.ndarray:

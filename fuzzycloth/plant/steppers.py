@@ -28,7 +28,7 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
 from . import forces as _forces
-from .model import ClothModel, ClothState, check_dt
+from .model import ClothModel, ClothState, check_dt, check_state
 
 __all__ = [
     "StepperTraits",
@@ -63,6 +63,7 @@ class StepperTraits:
 
 def _begin(model: ClothModel, state: ClothState, dt):
     dt = check_dt(dt)
+    check_state(model, state)  # harden (issue 9): wrong type, shape, NaN/inf named, not stepped
     pinned = model.pinned_mask(state.t)
     any_pinned = bool(pinned.any())
     v = state.v
