@@ -53,8 +53,10 @@ class Limit:
 
 
 def _fmt(v) -> str:
-    if isinstance(v, float) and not v.is_integer():
+    if isinstance(v, float) and (not v == v or abs(v) > 1e18 or not v.is_integer()):
         return f"{v:.3g}"
+    if isinstance(v, int) and abs(v) > 10 ** 18:
+        return f"{float(v):.3g}"
     v = int(v)
     return f"{v:,}".replace(",", "_") if v >= 100_000 else str(v)
 
@@ -83,9 +85,10 @@ NODES = _limit("nodes", 200_000, "nodes",
                "aliases cannot expand to millions of nodes.")
 SCALAR_CHARS = _limit("scalar_chars", 100_000, "characters",
                       "Longest single scalar (string, number) in a YAML file.")
-NUMBER_MAGNITUDE = _limit("number_magnitude", 1e15, "",
-                          "Largest magnitude of a number in a file (integers of hundreds of digits would "
-                          "overflow floating point).")
+NUMBER_MAGNITUDE = _limit("number_magnitude", 1e300, "",
+                          "Largest magnitude of a number in a file: integers of hundreds of digits would "
+                          "overflow floating point, and below 1e300 the sum or difference of two numbers "
+                          "stays finite. (Use a large number such as 1e300 to mean 'no limit'.)")
 NUMBER_TINY = _limit("number_tiny", 1e-15, "",
                      "Smallest magnitude of a non-zero number in a file (5e-324 and other subnormal "
                      "numbers overflow when divided by).")

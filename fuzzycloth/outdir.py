@@ -4,8 +4,8 @@
   existing file, lies under a file, is too long, or whose nearest existing folder is not
   writable. Nothing is created: call it before the simulation starts.
 * `claim_output_dir(path, where)` (a context manager) creates the folder (only now, when the
-  input has been accepted), takes an exclusive lock on ``DIR/.fuzzycloth-lock`` (fcntl.flock,
-  so a second run into the same folder refuses at once instead of mixing its files with the
+  input has been accepted), takes an exclusive lock on the folder itself (fcntl.flock on its
+  descriptor, so nothing is left behind; a second run into the same folder refuses at once instead of mixing its files with the
   first's), removes the temporary files that an interrupted atomic write left behind, and marks
   the run in progress in ``DIR/.fuzzycloth-run.json`` (pid, host, start time, command). The
   marker is removed when the run completes; a marker found by the next run means that run was
@@ -28,7 +28,6 @@ from .atomic import TMP_MARK, write_text
 from .errors import InputError, Location, Problem
 
 MARKER = ".fuzzycloth-run.json"
-LOCK = ".fuzzycloth-lock"
 
 
 def check_output_dir(path: str | Path, where: Location | None = None) -> Path:
@@ -110,7 +109,7 @@ def claim_output_dir(path: str | Path, where: Location | None = None, *, note=No
     created = [q for q in [p, *p.parents] if not q.exists()]
     try:
         p.mkdir(parents=True, exist_ok=True)
-        fd = os.open(p / LOCK, os.O_RDWR | os.O_CREAT, 0o666)
+        fd = os.open(p, os.O_RDONLY | os.O_DIRECTORY)  # the folder itself is locked: no lock file left behind
     except OSError as e:
         raise InputError(Problem(loc, f"cannot create the output folder: {e.strerror}")) from None
     try:
@@ -139,7 +138,6 @@ def claim_output_dir(path: str | Path, where: Location | None = None, *, note=No
                 (p / MARKER).unlink()
             if created:
                 with contextlib.suppress(OSError):
-                    (p / LOCK).unlink()
                     for q in created:
                         q.rmdir()
             raise

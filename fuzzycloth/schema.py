@@ -100,17 +100,122 @@ def _json_type(value) -> str:
 
 
 def check_form(doc: Document, schema_name: str) -> list[Problem]:
-    """All form problems of `doc` (empty list when the form is right)."""
+    """All form problems of `doc` (empty list when the form is right), one per mistake, in
+    line order: a misspelt key is one message (not also 'missing required key'), several
+    unknown keys in one mapping are one message, and an entry that looks mis-indented (a
+    known key where a free name is expected, with errors in all it holds) is one message."""
     problems = non_finite_problems(doc)
-    validator = jsonschema.Draft202012Validator(load_schema(schema_name))
+    schema = load_schema(schema_name)
+    validator = jsonschema.Draft202012Validator(schema)
+    errors = list(validator.iter_errors(doc.data))
+    known = _property_names(schema)
+    collapsed = _misindented(doc, errors, known, schema)
+    typos: dict = {}
+    for err in errors:
+        if err.validator == "additionalProperties" and isinstance(err.instance, dict):
+            allowed = list(err.schema.get("properties", {}))
+            for k in err.instance:
+                if k not in allowed:
+                    close = suggest(k, allowed)
+                    if close:
+                        typos.setdefault(tuple(err.absolute_path), set()).add(close.split("'")[1])
     seen = set()
-    for err in sorted(validator.iter_errors(doc.data), key=lambda e: list(map(str, e.absolute_path))):
+    for path, problem in collapsed:
+        problems.append(problem)
+    for err in errors:
+        path = tuple(err.absolute_path)
+        if any(path[:len(c)] == c for c, _ in collapsed):
+            continue
+        if err.validator == "required" and "'" in err.message and err.message.split("'")[1] in typos.get(path, ()):
+            continue  # the misspelt key's message says it
         for problem in _translate(doc, err):
             key = (problem.location, problem.message)
             if key not in seen:
                 seen.add(key)
                 problems.append(problem)
-    return problems
+    return sorted(problems, key=lambda p: (p.location.line, p.location.col, p.message))
+
+
+def _property_names(schema) -> set:
+    out = set()
+    stack = [schema]
+    while stack:
+        node = stack.pop()
+        if isinstance(node, dict):
+            props = node.get("properties")
+            if isinstance(props, dict):
+                out.update(props)
+            stack.extend(node.values())
+        elif isinstance(node, list):
+            stack.extend(node)
+    return out
+
+
+def _subschema(schema: dict, path) -> dict | None:
+    """The schema that applies at `path` (following properties, additionalProperties, items and
+    local $refs; None where the path leaves the schema or meets a combinator)."""
+    node = schema
+    for k in list(path) + [None]:
+        for _ in range(20):
+            if isinstance(node, dict) and "$ref" in node and node["$ref"].startswith("#/"):
+                target = schema
+                for part in node["$ref"][2:].split("/"):
+                    target = target.get(part, {}) if isinstance(target, dict) else {}
+                node = target
+            else:
+                break
+        if k is None:
+            return node if isinstance(node, dict) else None
+        if not isinstance(node, dict):
+            return None
+        if isinstance(k, int):
+            node = node.get("items")
+        elif k in node.get("properties", {}):
+            node = node["properties"][k]
+        else:
+            node = node.get("additionalProperties")
+    return None
+
+
+def _free_names(schema: dict, path) -> bool:
+    sub = _subschema(schema, path)
+    return isinstance(sub, dict) and isinstance(sub.get("additionalProperties"), dict)
+
+
+def _misindented(doc: Document, errors, known: set, schema: dict) -> list:
+    """[(path, Problem)] for entries that look mis-indented: a mapping entry named like a
+    known key (e.g. 'terms') sitting where free names go (e.g. among the inputs), right after a
+    sibling mapping that lacks that key, with form errors inside it. All its errors become one."""
+    out = []
+    paths = {tuple(e.absolute_path) for e in errors}
+    candidates = set()
+    for p in paths:
+        for n in range(1, len(p) + 1):
+            candidates.add(p[:n])
+    for path in sorted(candidates, key=len):
+        if not path or not isinstance(path[-1], str) or path[-1] not in known:
+            continue
+        if any(path[:len(c)] == c for c, _ in out):
+            continue
+        parent = doc.get(path[:-1])
+        if not isinstance(parent, dict):
+            continue
+        keys = list(parent)
+        idx = keys.index(path[-1]) if path[-1] in keys else -1
+        if idx <= 0:
+            continue
+        prev = keys[idx - 1]
+        if not isinstance(parent[prev], dict) or path[-1] in parent[prev]:
+            continue
+        # the parent must take free names (a schema of additionalProperties, not fixed properties)
+        if not _free_names(schema, path[:-1]):
+            continue
+        where = "/".join(map(str, path[:-1])) or "the document"
+        out.append((path, Problem(doc.at(path, key=True),
+                                  f"'{path[-1]}' is indented as an entry of {excerpt(where, 80)}, where it is read as a "
+                                  f"name; if it belongs to '{excerpt(prev)}' above, indent it (and the lines under "
+                                  f"it) one level more")))
+    return out
 
 
 def _translate(doc: Document, err: jsonschema.ValidationError) -> list[Problem]:
@@ -125,9 +230,21 @@ def _translate(doc: Document, err: jsonschema.ValidationError) -> list[Problem]:
         allowed = list(schema.get("properties", {}))
         extra = [k for k in err.instance if k not in allowed]
         out = []
+        plain = []
         for k in extra:
+            if suggest(k, allowed):
+                out.append(Problem(doc.at(path + (k,), key=True),
+                                   f"unknown key '{excerpt(k)}'{suggest(k, allowed)}; allowed here: {one_of(allowed)}"))
+            else:
+                plain.append(k)
+        if len(plain) == 1:
+            k = plain[0]
             out.append(Problem(doc.at(path + (k,), key=True),
-                               f"unknown key '{excerpt(k)}'{suggest(k, allowed)}; allowed here: {one_of(allowed)}"))
+                               f"unknown key '{excerpt(k)}'; allowed here: {one_of(allowed)}"))
+        elif plain:  # several unknown keys in one mapping: one message
+            shown = ", ".join(f"'{excerpt(k, 30)}'" for k in plain[:8]) + (" ..." if len(plain) > 8 else "")
+            out.append(Problem(doc.at(path + (plain[0],), key=True),
+                               f"unknown keys {shown} ({len(plain)} in {name}); allowed here: {one_of(allowed)}"))
         return out
     if v == "required":
         missing = err.message.split("'")[1] if "'" in err.message else err.message

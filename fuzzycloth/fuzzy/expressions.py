@@ -176,8 +176,8 @@ class _Parser:
         if self.peek() == "not":
             self.take()
             negated = True
-        term, _ = self.expect_name(f"a term name after '{var} is'")
-        return Is(var, term, negated, self.located(off))
+        term, term_off = self.expect_name(f"a term name after '{var} is'")
+        return Is(var, term, negated, self.located(off), self.located(term_off))
 
 
 def parse_condition(text: str, located=lambda off: None) -> Expr:

@@ -105,10 +105,10 @@ def _budgets(doc: Document) -> None:
                 where = doc.at(base + ("points",)) if "points" in v else doc.at(base, key=True)
             if points > limits.UNIVERSE_POINTS.value:
                 raise InputError(Problem(where, limits.UNIVERSE_POINTS.exceeded(
-                    f"the universe of '{limits.excerpt(name)}'", round(points))))
+                    f"the universe of '{limits.excerpt(name)}'", float(points))))
             if points * terms > limits.TERM_SAMPLES.value:
                 raise InputError(Problem(doc.at(base, key=True), limits.TERM_SAMPLES.exceeded(
-                    f"'{limits.excerpt(name)}' ({terms} terms on {round(points)} points)", round(points * terms))))
+                    f"'{limits.excerpt(name)}' ({terms} terms on {points:.0f} points)", float(points * terms))))
     if len(d["rules"]) > limits.RULES.value:
         raise InputError(Problem(doc.at(("rules", int(limits.RULES.value))),
                                  limits.RULES.exceeded("the rule list", len(d["rules"]))))
@@ -126,6 +126,7 @@ def _build(doc: Document, problems: ProblemList) -> FuzzySystemSpec:
                            "every variable needs its own name")
     variables = {v.name: v for v in inputs + outputs}
     rules = tuple(r for i in range(len(d["rules"])) if (r := _rule(doc, problems, i, variables)) is not None)
+    _emit_name_errors(problems)
     ops = d.get("operators", {})
     spec = FuzzySystemSpec(
         name=d.get("name", Path(doc.path).stem), inputs=inputs, outputs=outputs, rules=rules,
@@ -330,23 +331,44 @@ def _rule(doc: Document, problems: ProblemList, i: int, variables: dict) -> Rule
 
 
 def _check_atom(problems, i, atom: Is, variables, kind, names) -> bool:
+    """Whether the atom names an existing variable of the right kind and one of its terms. A
+    name error is reported once, at its first use (pointing at the name itself), with the other
+    rules that repeat it listed (`problems.repeats`, emitted by `_emit_name_errors`)."""
     v = variables.get(atom.variable)
     where = "condition" if kind == "input" else "conclusion"
     if v is None:
-        problems.error(atom.location, f"rule {i + 1}: unknown {kind} '{atom.variable}' in the {where}"
-                       f"{suggest(atom.variable, names)}; {kind}s: {one_of(names)}")
+        _name_error(problems, ("var", kind, atom.variable), i, atom.location,
+                    f"rule {i + 1}: unknown {kind} '{atom.variable}' in the {where}"
+                    f"{suggest(atom.variable, names)}; {kind}s: {one_of(names)}")
         return False
     if v.kind != kind:
-        problems.error(atom.location, f"rule {i + 1}: '{atom.variable}' is an {v.kind}; a {where} can only "
-                       f"name {kind}s: {one_of(names)}")
+        _name_error(problems, ("kind", kind, atom.variable), i, atom.location,
+                    f"rule {i + 1}: '{atom.variable}' is an {v.kind}; a {where} can only name {kind}s: {one_of(names)}")
         return False
     if not v.labels:
         return False  # already reported: the variable has no (valid) terms
     if atom.term not in v.labels:
-        problems.error(atom.location, f"rule {i + 1}: '{atom.variable}' has no term '{atom.term}'"
-                       f"{suggest(atom.term, v.labels)}; its terms: {', '.join(v.labels)}")
+        _name_error(problems, ("term", atom.variable, atom.term), i, atom.term_location or atom.location,
+                    f"rule {i + 1}: '{atom.variable}' has no term '{atom.term}'"
+                    f"{suggest(atom.term, v.labels)}; its terms: {', '.join(v.labels)}")
         return False
     return True
+
+
+def _name_error(problems, key, i, location, message) -> None:
+    repeats = problems.__dict__.setdefault("name_errors", {})
+    if key in repeats:
+        repeats[key][2].append(i + 1)
+    else:
+        repeats[key] = [location, message, []]
+
+
+def _emit_name_errors(problems) -> None:
+    for location, message, others in problems.__dict__.pop("name_errors", {}).values():
+        if others:
+            shown = ", ".join(map(str, others[:10])) + (" ..." if len(others) > 10 else "")
+            message += f" (the same name is used in rule{'s' if len(others) > 1 else ''} {shown})"
+        problems.error(location, message)
 
 
 def _usage(doc: Document, problems: ProblemList, spec: FuzzySystemSpec) -> None:
@@ -357,12 +379,15 @@ def _usage(doc: Document, problems: ProblemList, spec: FuzzySystemSpec) -> None:
     for v in spec.inputs + spec.outputs:
         names_used = [t for t in v.terms if (v.name, t.label) in used]
         if not names_used:
-            problems.error(v.location, f"{v.kind} '{v.name}' is not used by any rule; use it or remove it")
+            if v.kind == "input":  # parked while editing: a warning (an unused output is an error)
+                problems.warning(v.location, f"input '{v.name}' is not used by any rule; use it or remove it")
+            else:
+                problems.error(v.location, f"output '{v.name}' is not used by any rule; use it or remove it")
             continue
         for t in v.terms:
             if (v.name, t.label) not in used:
-                problems.error(t.location, f"term '{t.label}' of '{v.name}' is not used by any rule; "
-                               "use it in a rule or remove it")
+                problems.warning(t.location, f"term '{t.label}' of '{v.name}' is not used by any rule; "
+                                 "use it in a rule or remove it")
     seen: dict = {}
     for r in spec.rules:
         key = (str(r.antecedent), r.consequents)

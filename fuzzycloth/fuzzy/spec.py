@@ -54,7 +54,8 @@ class Is:
     variable: str
     term: str
     negated: bool = False
-    location: Location = field(default=Location("<memory>"), compare=False)
+    location: Location = field(default=Location("<memory>"), compare=False)       # of the variable name
+    term_location: Location | None = field(default=None, compare=False)         # of the term name
 
     def __str__(self):
         return f"{self.variable} is {'not ' if self.negated else ''}{self.term}"

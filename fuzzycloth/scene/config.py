@@ -116,7 +116,9 @@ def _check(doc: Document, overrides) -> Scene:
         p.error(doc.at(("stepper", "steps"), key=True), "give either stepper.duration or stepper.steps, not both")
     elif "duration" not in st and "steps" not in st:
         p.error(doc.at(("stepper",), key=True), "give stepper.duration (seconds) or stepper.steps")
-    steps = int(st["steps"]) if "steps" in st else max(1, int(round(st.get("duration", dt) / dt)))
+    # harden: duration / dt can overflow (1e300 / 1e-15): bounded before it becomes an int
+    ratio = st.get("duration", dt) / dt
+    steps = int(st["steps"]) if "steps" in st else max(1, int(round(min(ratio, 1e18))))
     # --- harden (issue 9): budgets estimated before any work (fuzzycloth/limits.py)
     from .. import limits
     n_probes = len(d.get("probes", {}).get("nodes", []))

@@ -1,5 +1,5 @@
 # expect: rule 2: 'x' has no term 'mid'; its terms: lo, hi
-# at: 19:8
+# at: 19:13
 format: fuzzycloth/rules
 version: 1
 inputs:

@@ -1,5 +1,5 @@
 # expect: rule 2: 'x' has no term 'hig' (did you mean 'hi'?); its terms: lo, hi
-# at: 22:13
+# at: 22:18
 format: fuzzycloth/rules
 version: 1
 inputs:
