@@ -58,7 +58,7 @@ def _fmt(v) -> str:
     if isinstance(v, int) and abs(v) > 10 ** 18:
         return f"{float(v):.3g}"
     v = int(v)
-    return f"{v:,}".replace(",", "_") if v >= 100_000 else str(v)
+    return str(v)
 
 
 _ALL: dict[str, Limit] = {}
@@ -177,7 +177,8 @@ def scene_budget_problems(rows: int, cols: int, steps: int, record_every: int = 
     if e["nodes"] > GRID_NODES.value:
         out.append(("grid", GRID_NODES.exceeded(f"the cloth grid {rows} x {cols}", e["nodes"])))
     if steps > STEPS.value:
-        out.append(("steps", STEPS.exceeded("the run", steps)))
+        out.append(("steps", f"{steps} steps is more than the {_fmt(STEPS.value)} allowed (limit steps; to go "
+                             f"past it on purpose set {STEPS.env}=N)"))
     if not out and e["frames"] > FRAMES.value:
         out.append(("frames", FRAMES.exceeded(f"recording every {record_every} step(s) of {steps}", e["frames"])
                     + " (or raise outputs.record_every)"))

@@ -125,7 +125,7 @@ def _check(doc: Document, overrides) -> Scene:
     n_quant = len(d.get("probes", {}).get("quantities", DEFAULT_QUANTITIES))
     for which, msg in limits.scene_budget_problems(rows, cols, steps, d.get("outputs", {}).get("record_every", 1),
                                                    n_probes, n_quant):
-        key = {"grid": ("cloth", "grid"), "steps": ("stepper", "steps" if "steps" in st else "duration"),
+        key = {"grid": ("cloth", "grid"), "steps": ("stepper",),
                "frames": ("outputs", "record_every") if "record_every" in d.get("outputs", {}) else
                ("stepper", "steps" if "steps" in st else "duration"), "memory": ("cloth", "grid")}[which]
         p.error(doc.at(key), msg)
