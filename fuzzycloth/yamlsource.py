@@ -311,7 +311,7 @@ def number_problem(value) -> str | None:
         return (f"{shown} is too large; numbers in a fuzzycloth file are at most {big:g} in magnitude "
                 f"(limit number_magnitude, {limits.NUMBER_MAGNITUDE.env})")
     if value != 0 and abs(value) < tiny:
-        return (f"{value:g} is too small; a non-zero number is at least {tiny:g} in magnitude "
+        return (f"{value!r} is too small; a non-zero number is at least {tiny:g} in magnitude "
                 f"(limit number_tiny, {limits.NUMBER_TINY.env}); write 0 for zero")
     return None
 
