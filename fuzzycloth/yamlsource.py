@@ -234,8 +234,9 @@ def _convert(node, loader, keypath: KeyPath, doc: Document, count: list, depth: 
     count[0] += 1
     if count[0] > limits.NODES.value:
         raise _LimitReached(Location(doc.path, *_mark(node)),
-                            limits.NODES.exceeded("the document, with its aliases expanded,", count[0])
-                            .replace(f"is {count[0]} nodes", f"has more than {count[0] - 1} nodes"))
+                            f"the document, with its aliases expanded, has more nodes than the limit nodes = "
+                            f"{limits.NODES.value} (counted up to here); to go past it on purpose set "
+                            f"{limits.NODES.env}=N")
     if depth > limits.DEPTH.value:
         raise _LimitReached(Location(doc.path, *_mark(node)),
                             limits.DEPTH.exceeded("the nesting here (with aliases expanded)", depth)
