@@ -5,7 +5,7 @@ Mutated YAML trees and texts of rules/paper.yaml and configs/paper_flag.yaml go 
 does before any work). The property (tests/fuzz/harness.py): exit 0, or exit 2 with only
 located messages, within FUZZ_TIME_BOUND seconds, no traceback, nothing written.
 
-FUZZ_EXAMPLES sets the examples per format (default 100: about a minute in all). The long
+FUZZ_EXAMPLES sets the examples per format (default 300: under a minute in all). The long
 run is `python -m tests.fuzz.long_run --inputs 10000` (see its docstring).
 """
 from __future__ import annotations
@@ -18,7 +18,7 @@ from hypothesis import strategies as st
 from .harness import check_overrides, check_text
 from .mutate import HypothesisChooser, mutant, set_items
 
-EXAMPLES = int(os.environ.get("FUZZ_EXAMPLES", "100"))
+EXAMPLES = int(os.environ.get("FUZZ_EXAMPLES", "300"))
 SETTINGS = settings(max_examples=EXAMPLES, derandomize=True, deadline=None, database=None, print_blob=True,
                     suppress_health_check=list(HealthCheck))
 
