@@ -43,6 +43,13 @@ class InputError(Exception):
         super().__init__("\n".join(str(p) for p in self.problems))
 
 
+class RefusedInput(ValueError):
+    """A component deliberately refused a value outside what it accepts (for example an
+    evaluator input outside its universe with `out_of_range: error`). Distinct from the
+    ValueError of a bug: the controlled stepper reports only this one as a controller
+    "refusing the observation"; anything else a controller raises propagates as what it is."""
+
+
 @dataclass
 class ProblemList:
     """Collects problems during validation; `raise_if_errors` ends a stage."""
@@ -75,6 +82,8 @@ def _order(p: Problem):
 def suggest(word: str, allowed: Iterable[str]) -> str:
     """' (did you mean 'x'?)' for the nearest allowed word, or ''."""
     allowed = [a for a in allowed if isinstance(a, str)]
+    if len(str(word)) > 100:  # difflib is quadratic: a long word is no typo of a short name
+        return ""
     close = difflib.get_close_matches(str(word), allowed, n=1, cutoff=0.6)
     return f" (did you mean '{close[0]}'?)" if close else ""
 

@@ -7,6 +7,8 @@ from typing import Callable
 
 import numpy as np
 
+from ..errors import RefusedInput
+
 
 @dataclass(frozen=True)
 class LinearController:
@@ -84,8 +86,8 @@ class CurveController:
         lo, hi = self.universe
         if self.out_of_range == "error" and ((z < lo) | (z > hi)).any():
             bad = z[(z < lo) | (z > hi)].ravel()[0]
-            raise ValueError(f"input '{self.input_name}' = {bad:g} is outside its universe [{lo:g}, {hi:g}] "
-                             "(out_of_range: error)")
+            raise RefusedInput(f"input '{self.input_name}' = {bad:g} is outside its universe [{lo:g}, {hi:g}] "
+                               "(out_of_range: error)")
         z = np.clip(z, lo, hi)
         y = np.interp(z, self.nodes, self.values)
         if len(self.dead):

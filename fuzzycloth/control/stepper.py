@@ -19,7 +19,8 @@ from __future__ import annotations
 from ..plant import ClothModel, ClothState
 from ..plant import kernels as _kernels
 from ..plant.forces import total_force
-from ..plant.model import check_dt
+from ..errors import RefusedInput
+from ..plant.model import check_dt, check_state
 from .contract import Controller, ControllerError
 from .controllers import CurveController, LinearController
 
@@ -27,6 +28,7 @@ from .controllers import CurveController, LinearController
 def controlled_step_reference(controller: Controller, model: ClothModel, state: ClothState,
                               dt: float) -> ClothState:
     dt = check_dt(dt)
+    check_state(model, state)
     pinned = model.pinned_mask(state.t)
     force = total_force(model, state.x, state.v, state.t)
     f_eff = state.f_eff + force
@@ -34,7 +36,7 @@ def controlled_step_reference(controller: Controller, model: ClothModel, state: 
         f_eff[pinned] = 0.0
     try:
         dx = controller.act(f_eff, dt)
-    except ValueError as e:
+    except RefusedInput as e:  # a deliberate refusal only; a controller's bug propagates as itself
         raise ControllerError(f"controller {controller.name} refused the observation: {e}") from None
     if pinned.any():
         dx[pinned] = 0.0
@@ -43,6 +45,7 @@ def controlled_step_reference(controller: Controller, model: ClothModel, state: 
 
 def _fast_step(controller, model: ClothModel, state: ClothState, dt: float) -> ClothState:
     dt = check_dt(dt)
+    check_state(model, state)
     pinned = model._pinned(state.t)
     if type(controller) is LinearController:
         kind, gain, curve = 1, controller.gain, None
@@ -58,7 +61,7 @@ def _fast_step(controller, model: ClothModel, state: ClothState, dt: float) -> C
     if kind == 0:
         try:
             dx = controller.act(f_eff, dt)
-        except ValueError as e:
+        except RefusedInput as e:  # a deliberate refusal only; a controller's bug propagates as itself
             raise ControllerError(f"controller {controller.name} refused the observation: {e}") from None
         if pinned.any():
             dx[pinned] = 0.0

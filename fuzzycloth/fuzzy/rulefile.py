@@ -16,6 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .. import limits
 from ..errors import InputError, Location, Problem, ProblemList, one_of, suggest
 from ..schema import check_form, require_kind
 from ..yamlsource import Document, load_document
@@ -64,6 +65,7 @@ def check_rules_document(doc: Document) -> RuleFileReport:
     form = check_form(doc, "rules-1")
     if form:
         raise InputError(form)
+    _budgets(doc)
     problems = ProblemList()
     spec = _build(doc, problems)
     problems.raise_if_errors()
@@ -80,6 +82,38 @@ def check_rules_document(doc: Document) -> RuleFileReport:
     return RuleFileReport(spec, gaps, problems.warnings)
 
 
+# --- budgets: refused before any work --------------------------------------------------------
+def _budgets(doc: Document) -> None:
+    """Terms, rules and universe points against limits.TERMS / RULES / UNIVERSE_POINTS /
+    TERM_SAMPLES, estimated from the form alone (before any membership is sampled)."""
+    d = doc.data
+    n_terms = 0
+    for section in ("inputs", "outputs"):
+        for name, v in d[section].items():
+            base = (section, name)
+            terms = len(v.get("terms", {})) + len(v.get("family", {}).get("labels", []))
+            n_terms += terms
+            if n_terms > limits.TERMS.value:
+                raise InputError(Problem(doc.at(base, key=True), limits.TERMS.exceeded(
+                    f"the terms up to '{limits.excerpt(name)}'", n_terms)))
+            lo, hi = v["universe"]
+            points = v.get("points", DEFAULT_POINTS)
+            if "resolution" in v and v["resolution"] > 0 and hi > lo:
+                points = (hi - lo) / v["resolution"] + 1
+                where = doc.at(base + ("resolution",))
+            else:
+                where = doc.at(base + ("points",)) if "points" in v else doc.at(base, key=True)
+            if points > limits.UNIVERSE_POINTS.value:
+                raise InputError(Problem(where, limits.UNIVERSE_POINTS.exceeded(
+                    f"the universe of '{limits.excerpt(name)}'", float(points))))
+            if points * terms > limits.TERM_SAMPLES.value:
+                raise InputError(Problem(doc.at(base, key=True), limits.TERM_SAMPLES.exceeded(
+                    f"'{limits.excerpt(name)}' ({terms} terms on {points:.0f} points)", float(points * terms))))
+    if len(d["rules"]) > limits.RULES.value:
+        raise InputError(Problem(doc.at(("rules", int(limits.RULES.value))),
+                                 limits.RULES.exceeded("the rule list", len(d["rules"]))))
+
+
 # --- stage two: meaning --------------------------------------------------------------------
 def _build(doc: Document, problems: ProblemList) -> FuzzySystemSpec:
     d = doc.data
@@ -92,6 +126,7 @@ def _build(doc: Document, problems: ProblemList) -> FuzzySystemSpec:
                            "every variable needs its own name")
     variables = {v.name: v for v in inputs + outputs}
     rules = tuple(r for i in range(len(d["rules"])) if (r := _rule(doc, problems, i, variables)) is not None)
+    _emit_name_errors(problems)
     ops = d.get("operators", {})
     spec = FuzzySystemSpec(
         name=d.get("name", Path(doc.path).stem), inputs=inputs, outputs=outputs, rules=rules,
@@ -124,9 +159,6 @@ def _variable(doc: Document, problems: ProblemList, name: str, kind: str) -> Var
             problems.error(doc.at(base + ("resolution",)),
                            f"resolution {v['resolution']:g} does not divide the universe [{lo:g}, {hi:g}] "
                            f"into whole steps ({steps:.6g}); choose a divisor of {hi - lo:g} or give 'points'")
-        elif round(steps) + 1 > 1_000_001:
-            problems.error(doc.at(base + ("resolution",)),
-                           f"resolution {v['resolution']:g} gives {round(steps) + 1} points; at most 1000001 are allowed")
         else:
             points = int(round(steps)) + 1
     if "terms" not in v and "family" not in v:
@@ -192,16 +224,13 @@ def _offset_locator(doc: Document, keypath):
     literal scalars, on one line or several)."""
     base = doc.at(keypath)
     value = doc.get(keypath)
-    starts = [0] + [i + 1 for i, ch in enumerate(doc.text) if ch == "\n"]
+    starts = doc.line_starts
     index = None
     if isinstance(value, str) and 0 < base.line <= len(starts):
         index = _align(doc.text, starts[base.line - 1] + base.col - 1, value)
     if index is None:  # could not follow the source text: count from the scalar's start
-        lines = doc.text.splitlines()
-        shift = 0
-        if 0 < base.line <= len(lines):
-            first = lines[base.line - 1][base.col - 1: base.col]
-            shift = 1 if first in ("'", '"') else 0
+        first = doc.line(base.line)[base.col - 1: base.col]
+        shift = 1 if first in ("'", '"') else 0
 
         def located(offset: int) -> Location:
             return Location(base.path, base.line, base.col + shift + offset)
@@ -302,23 +331,44 @@ def _rule(doc: Document, problems: ProblemList, i: int, variables: dict) -> Rule
 
 
 def _check_atom(problems, i, atom: Is, variables, kind, names) -> bool:
+    """Whether the atom names an existing variable of the right kind and one of its terms. A
+    name error is reported once, at its first use (pointing at the name itself), with the other
+    rules that repeat it listed (`problems.repeats`, emitted by `_emit_name_errors`)."""
     v = variables.get(atom.variable)
     where = "condition" if kind == "input" else "conclusion"
     if v is None:
-        problems.error(atom.location, f"rule {i + 1}: unknown {kind} '{atom.variable}' in the {where}"
-                       f"{suggest(atom.variable, names)}; {kind}s: {one_of(names)}")
+        _name_error(problems, ("var", kind, atom.variable), i, atom.location,
+                    f"rule {i + 1}: unknown {kind} '{atom.variable}' in the {where}"
+                    f"{suggest(atom.variable, names)}; {kind}s: {one_of(names)}")
         return False
     if v.kind != kind:
-        problems.error(atom.location, f"rule {i + 1}: '{atom.variable}' is an {v.kind}; a {where} can only "
-                       f"name {kind}s: {one_of(names)}")
+        _name_error(problems, ("kind", kind, atom.variable), i, atom.location,
+                    f"rule {i + 1}: '{atom.variable}' is an {v.kind}; a {where} can only name {kind}s: {one_of(names)}")
         return False
     if not v.labels:
         return False  # already reported: the variable has no (valid) terms
     if atom.term not in v.labels:
-        problems.error(atom.location, f"rule {i + 1}: '{atom.variable}' has no term '{atom.term}'"
-                       f"{suggest(atom.term, v.labels)}; its terms: {', '.join(v.labels)}")
+        _name_error(problems, ("term", atom.variable, atom.term), i, atom.term_location or atom.location,
+                    f"rule {i + 1}: '{atom.variable}' has no term '{atom.term}'"
+                    f"{suggest(atom.term, v.labels)}; its terms: {', '.join(v.labels)}")
         return False
     return True
+
+
+def _name_error(problems, key, i, location, message) -> None:
+    repeats = problems.__dict__.setdefault("name_errors", {})
+    if key in repeats:
+        repeats[key][2].append(i + 1)
+    else:
+        repeats[key] = [location, message, []]
+
+
+def _emit_name_errors(problems) -> None:
+    for location, message, others in problems.__dict__.pop("name_errors", {}).values():
+        if others:
+            shown = ", ".join(map(str, others[:10])) + (" ..." if len(others) > 10 else "")
+            message += f" (the same name is used in rule{'s' if len(others) > 1 else ''} {shown})"
+        problems.error(location, message)
 
 
 def _usage(doc: Document, problems: ProblemList, spec: FuzzySystemSpec) -> None:
@@ -329,12 +379,15 @@ def _usage(doc: Document, problems: ProblemList, spec: FuzzySystemSpec) -> None:
     for v in spec.inputs + spec.outputs:
         names_used = [t for t in v.terms if (v.name, t.label) in used]
         if not names_used:
-            problems.error(v.location, f"{v.kind} '{v.name}' is not used by any rule; use it or remove it")
+            if v.kind == "input":  # parked while editing: a warning (an unused output is an error)
+                problems.warning(v.location, f"input '{v.name}' is not used by any rule; use it or remove it")
+            else:
+                problems.error(v.location, f"output '{v.name}' is not used by any rule; use it or remove it")
             continue
         for t in v.terms:
             if (v.name, t.label) not in used:
-                problems.error(t.location, f"term '{t.label}' of '{v.name}' is not used by any rule; "
-                               "use it in a rule or remove it")
+                problems.warning(t.location, f"term '{t.label}' of '{v.name}' is not used by any rule; "
+                                 "use it in a rule or remove it")
     seen: dict = {}
     for r in spec.rules:
         key = (str(r.antecedent), r.consequents)
@@ -344,39 +397,85 @@ def _usage(doc: Document, problems: ProblemList, spec: FuzzySystemSpec) -> None:
 
 
 # --- coverage -------------------------------------------------------------------------------
-MAX_COVERAGE_POINTS = 400_000
+MAX_COVERAGE_POINTS = limits.COVERAGE_POINTS.default  # kept for old callers; the limit in force is limits.COVERAGE_POINTS
+CHUNK_BYTES = 128 * 1024 ** 2                         # memory of one block of the coverage evaluation
+
+
+def _work_per_point(spec: FuzzySystemSpec) -> int:
+    """Arrays of one grid point's size the coverage evaluation holds at once: one per distinct
+    atom, one per rule strength, one per consequent term."""
+    distinct = {(a.variable, a.term, a.negated) for r in spec.rules for a in atoms(r.antecedent)}
+    return max(1, len(distinct) + len(spec.rules) + sum(len(o.terms) for o in spec.outputs))
+
+
+def coverage_budget(spec: FuzzySystemSpec) -> int:
+    """Most coverage grid points for this spec: limits.COVERAGE_POINTS, and fewer when many rules
+    make each point dear (points x (atoms + rules + terms) <= limits.COVERAGE_WORK)."""
+    return int(max(2, min(limits.COVERAGE_POINTS.value, limits.COVERAGE_WORK.value // _work_per_point(spec))))
 
 
 def coverage_grid(spec: FuzzySystemSpec) -> dict[str, np.ndarray]:
     """The points at which coverage is checked: each input's own universe samples (exact for one
     input, since skfuzzy interpolates linearly between them), thinned for several inputs so the
-    product stays under MAX_COVERAGE_POINTS, always keeping the terms' breakpoints."""
+    product stays under the budget (`coverage_budget`), always keeping the terms' breakpoints.
+    If the breakpoints alone make more points than the budget, InputError names the estimate."""
     n = len(spec.inputs)
-    per = int(MAX_COVERAGE_POINTS ** (1.0 / n))
-    grids = {}
+    budget = coverage_budget(spec)
+    extras = {}
     for v in spec.inputs:
-        g = v.grid
-        if len(g) > per:
-            keep = np.linspace(0, len(g) - 1, per).round().astype(int)
-            extra = [p for t in v.terms for p in (SHAPES[t.shape].breakpoints or (lambda _: []))(t.params)]
-            g = np.union1d(g[keep], np.clip(extra, *v.universe))
-        grids[v.name] = g
+        extra = [p for t in v.terms for p in (SHAPES[t.shape].breakpoints or (lambda _: []))(t.params)]
+        extras[v.name] = np.clip(np.asarray(extra, dtype=float), *v.universe)
+    per = max(2, int(budget ** (1.0 / n)))
+    while True:
+        grids = {}
+        for v in spec.inputs:
+            g = v.grid
+            if len(g) > per:
+                keep = np.linspace(0, len(g) - 1, per).round().astype(int)
+                g = np.union1d(g[keep], extras[v.name])
+            grids[v.name] = g
+        total = float(np.prod([float(len(g)) for g in grids.values()]))
+        if total <= budget or per <= 2:
+            break
+        per = max(2, int(per * 0.8))
+    if total > budget:
+        raise InputError(Problem(spec.inputs[0].location, limits.COVERAGE_POINTS.exceeded(
+            f"the coverage check of {n} inputs (their terms' breakpoints alone: "
+            + " x ".join(str(len(g)) for g in grids.values()) + ")", total)
+            + (f" (with {len(spec.rules)} rules the budget here is {budget}; limit coverage_work = "
+               f"{limits.COVERAGE_WORK.value}, {limits.COVERAGE_WORK.env})" if budget < limits.COVERAGE_POINTS.value
+               else "")))
     return grids
+
+
+def _dead_sets(spec: FuzzySystemSpec, grids: dict) -> dict:
+    """For each output, a boolean array on the product grid: True where none of its rules fires.
+    Evaluated in blocks of flat indices, so memory stays near CHUNK_BYTES whatever the rules."""
+    from .inference import Prepared
+
+    prep = Prepared(spec)
+    names = list(grids)
+    shape = tuple(len(grids[n]) for n in names)
+    total = int(np.prod(shape))
+    dead = {o.name: np.zeros(total, dtype=bool) for o in spec.outputs}
+    block = max(1, CHUNK_BYTES // (8 * _work_per_point(spec)))
+    for start in range(0, total, block):
+        idx = np.unravel_index(np.arange(start, min(total, start + block)), shape)
+        x = {n: grids[n][i] for n, i in zip(names, idx)}
+        act = prep.activations(x)
+        for o in spec.outputs:
+            dead[o.name][start:start + block] = ~prep.fired(act, o.name)
+    return {k: v.reshape(shape) for k, v in dead.items()}
 
 
 def coverage(spec: FuzzySystemSpec) -> list[Gap]:
     """Regions of the input space where no rule of an output fires (cut level 0 for all terms)."""
-    from .inference import Prepared
-
-    prep = Prepared(spec)
     grids = coverage_grid(spec)
     names = list(grids)
-    mesh = np.meshgrid(*(grids[n] for n in names), indexing="ij")
-    x = dict(zip(names, mesh))
-    act = prep.activations(x)
+    dead_sets = _dead_sets(spec, grids)
     gaps = []
     for out in spec.outputs:
-        dead = ~prep.fired(act, out.name)
+        dead = dead_sets[out.name]
         if not dead.any():
             continue
         if len(names) == 1:

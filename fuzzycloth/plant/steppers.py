@@ -29,7 +29,7 @@ import scipy.sparse.linalg as spla
 
 from . import forces as _forces
 from . import kernels as _kernels
-from .model import ClothModel, ClothState, SolveStats, check_dt
+from .model import ClothModel, ClothState, SolveStats, check_dt, check_state
 
 __all__ = [
     "StepperTraits",
@@ -64,6 +64,7 @@ class StepperTraits:
 
 def _begin(model: ClothModel, state: ClothState, dt):
     dt = check_dt(dt)
+    check_state(model, state)  # wrong type, shape, NaN/inf named, not stepped
     pinned = model._pinned(state.t)
     any_pinned = bool(pinned.any())
     v = state.v

@@ -15,7 +15,15 @@ def cmd_run(args) -> int:
         print(note, file=sys.stderr)
     from .run import format_summary, run_scene
     out = Path(args.output) if args.output else Path("runs") / scene.name
-    s = run_scene(scene, out, progress=not args.quiet, animate=args.animate)
+    # --- harden (issue 9): the output folder is checked before any work, created only now,
+    # locked against a second run and marked while this one writes
+    from ..errors import Location
+    from ..outdir import check_output_dir, claim_output_dir
+    where = Location(f"-o {out}" if args.output else f"output folder {out}")
+    check_output_dir(out, where)
+    with claim_output_dir(out, where):
+        s = run_scene(scene, out, progress=not args.quiet, animate=args.animate)
+    # --- end harden
     print(format_summary(s))
     if args.strict and s["outcome"] != "ok":
         print(f"--strict: the outcome is {s['outcome']}, not ok", file=sys.stderr)

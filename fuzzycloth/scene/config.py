@@ -303,7 +303,7 @@ def apply_overrides(doc: Document, overrides: list[str]) -> None:
             value = parse_value(text) if text.strip() else None
         except yaml.YAMLError as e:
             raise InputError(Problem(loc, f"cannot read the value '{text}': {getattr(e, 'problem', e)}")) from None
-        parts = tuple(int(k) if k.isdigit() else k for k in key.split("."))
+        parts = tuple(int(k) if k.isdecimal() and len(k) < 10 else k for k in key.split("."))  # harden: bounded
         node = doc.data
         for n, k in enumerate(parts):
             where = ".".join(map(str, parts[:n])) or "the config"
@@ -490,10 +490,25 @@ def _check(doc: Document, overrides) -> Scene:
         p.error(doc.at(("stepper",), key=True), "give stepper.duration (seconds) or stepper.steps")
         length_ok = False
     length_key = ("stepper", "steps" if "steps" in st else "duration")
-    steps = int(st["steps"]) if "steps" in st else max(1, int(round(st.get("duration", dt) / dt)))
-    if length_ok and steps > MAX_STEPS:
-        p.error(_override(doc, ("stepper", "dt")) or _at(doc, length_key), f"{steps} steps is more than the {MAX_STEPS} allowed; shorten the run "
-                "or take a larger dt")
+    # duration / dt can overflow (1e300 / 1e-15): bounded before it becomes an int
+    steps = int(st["steps"]) if "steps" in st else max(1, int(round(min(st.get("duration", dt) / dt, 1e18))))
+    if length_ok:
+        # budgets estimated before any work (fuzzycloth/limits.py): grid, steps, frames, memory
+        from .. import limits
+        outs = d.get("outputs", {})
+        for which, msg in limits.scene_budget_problems(rows, cols, steps, outs.get("record_every", 1),
+                                                       len(d.get("probes", {}).get("nodes", [])),
+                                                       len(d.get("probes", {}).get("quantities", DEFAULT_QUANTITIES)),
+                                                       len(outs.get("cloth_times", []))):
+            if which == "steps":
+                where = _override(doc, ("stepper", "dt")) or _at(doc, length_key)
+            elif which == "frames" and "record_every" in outs:
+                where = _at(doc, ("outputs", "record_every"))
+            elif which == "frames":
+                where = _at(doc, length_key)
+            else:
+                where = _at(doc, ("cloth", "grid"))
+            p.error(where, msg)
 
     max_strain = float(st.get("max_strain", DEFAULT_MAX_STRAIN))
     start = max(abs(v - 1.0) for v in initial.stretch)
@@ -538,7 +553,10 @@ def _check(doc: Document, overrides) -> Scene:
             rules_set = _override(doc, ctl_kp + ("rules",))
             base = Path.cwd() if rules_set is not None else Path(doc.path).parent
             rules_path = os.path.abspath(base / ctl["rules"])
-            if not Path(rules_path).is_file():
+            from ..yamlsource import path_problem  # an over-long name is an error, not an OSError
+            if path_problem(rules_path):
+                p.error(_at(doc, ctl_kp + ("rules",)), f"rule file: {path_problem(rules_path)}")
+            elif not Path(rules_path).is_file():
                 rel = "the current folder (a path given with --set)" if rules_set is not None else "this config"
                 p.error(_at(doc, ctl_kp + ("rules",)),
                         f"rule file '{ctl['rules']}' not found (looked for {rules_path}; the path is relative to "
