@@ -12,15 +12,25 @@ def _run(study, out, args, command: str) -> int:
     from .executors import run_study
     from .report import write_report
     from .spec import check_cases
+    from ..outdir import check_output_dir, claim_output_dir
     check_cases(study)  # a bad key or value in the study: one located message before anything runs
+    where = Location(f"-o {out}" if args.output else f"study folder {out}")
+    check_output_dir(out, where)  # an unusable folder is refused before any work
+
+    def resumed(_msg):
+        print(f"note: the last study into '{out}' did not finish (killed or interrupted); its finished cases are "
+              "kept in the store and this run resumes from them", file=sys.stderr)
+
     try:
-        outcome = run_study(study, out, workers=args.workers, scheduler=args.scheduler, progress=not args.quiet,
-                            fresh=getattr(args, "fresh", False))
+        # one study at a time per folder (a second one refuses); marked in progress while it runs
+        with claim_output_dir(out, where, note=resumed):
+            outcome = run_study(study, out, workers=args.workers, scheduler=args.scheduler,
+                                progress=not args.quiet, fresh=getattr(args, "fresh", False))
+            files = write_report(study, outcome, command=command)
     except KeyboardInterrupt:
         print(f"interrupted: the finished cases are stored in {Path(out) / 'study.sqlite'}; run the same command "
               "again to resume", file=sys.stderr)
         return 130
-    files = write_report(study, outcome, command=command)
     counts = {}
     for r in outcome.rows:
         counts[r.get("outcome", "failed")] = counts.get(r.get("outcome", "failed"), 0) + 1

@@ -52,3 +52,22 @@ def test_sweep_without_an_axis_and_with_a_bad_value(tmp_path):
     assert code == 0  # a refused case is a recorded failure, not a crash
     rows = _rows(tmp_path / "x" / "results.csv")
     assert [r["outcome"] for r in rows] == ["ok", "failed"] and "refused" in rows[1]["outcome_reason"]
+
+
+def test_a_second_study_into_a_folder_in_use_refuses_and_an_unusable_folder_is_refused_first(tmp_path):
+    from fuzzycloth.outdir import MARKER, claim_output_dir
+    out = tmp_path / "busy"
+    args = ("sweep", DATA / "tiny.yaml", "--set", "stepper.dt=0.01,0.02", "--quiet", "-o")
+    with claim_output_dir(out):          # another study (here: this process) is writing there
+        code, _, err = cli(*args, out)
+    assert code == 2 and "another run" in err and len(err.strip().splitlines()) == 1
+    assert not (out / "results.csv").exists()
+    # a killed study leaves its marker: the next one says it resumes, and finishes
+    (out / MARKER).write_text('{"pid": 1, "host": "h", "started": 0}\n')
+    code, _, err = cli(*args, out)
+    assert code == 0 and "resumes" in err and not (out / MARKER).exists()
+    # an existing file as the folder: one message, nothing computed
+    f = tmp_path / "file"
+    f.write_text("x")
+    code, _, err = cli(*args, f)
+    assert code == 2 and "existing file" in err and f.read_text() == "x"
