@@ -82,7 +82,7 @@ class Candidate:
         from fuzzycloth.plant import initial_state
         self.label, self.model, self.step, self.kernels = label, model, step, kernels
         self.threads, self.block, self.warp = threads, block, warp
-        self.state = initial_state(model)
+        self.state = self.start = initial_state(model)
         self.times: list[float] = []
         self.stats: list = []
 
@@ -99,7 +99,10 @@ class Candidate:
             s = self.state
             t0 = time.perf_counter()
             for _ in range(self.block):
-                s = self.step(self.model, s, DT)
+                try:
+                    s = self.step(self.model, s, DT)
+                except ValueError:  # forward Euler diverges on the flag: steppers refuse a non-finite state,
+                    s = self.start  # so time it from the start again (a step of a finite state)
             self.times.append((time.perf_counter() - t0) / self.block)
         if s.solve is not None:
             self.stats.append(s.solve)

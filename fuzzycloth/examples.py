@@ -102,6 +102,8 @@ def resolve(name: str, kind: str | None = None, *, where: str = "", base: Path |
     """The file a command should read for `name`: the file itself if it exists where the user
     stands, else the shipped example of that name. Raises InputError naming the examples of
     that kind if neither exists."""
+    from .yamlsource import check_path
+    check_path(str(name))  # an over-long name or a NUL: one message, not an OSError from the file system
     if Path(name).exists():
         return str(name)
     e = find(name, kind, base)

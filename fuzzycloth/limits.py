@@ -158,7 +158,7 @@ def excerpt(value, limit: int | None = None) -> str:
 def scene_estimate(rows: int, cols: int, steps: int, record_every: int = 1, probes: int = 0,
                    quantities: int = 0, cloth_frames: int = 0) -> dict:
     """What a run of a scene will ask for, before it starts: nodes, springs, recorded rows and
-    the memory in bytes (state and forces ~ 20 arrays of N x 3 floats, springs ~ 12 numbers
+    the memory in bytes (state and forces ~ 20 arrays of N x 3 floats, springs ~ 96 numbers
     each, and the cloth frames kept for cloth.png: one N x 3 position array per cloth time plus
     the last state). Recorded rows (probes, energy) are streamed to disk as the run goes and
     cost no memory; they are bounded by FRAMES for the size of the files."""
@@ -166,7 +166,10 @@ def scene_estimate(rows: int, cols: int, steps: int, record_every: int = 1, prob
     springs = 6 * n  # structural + shear + bend, about six per node
     frames = int(steps) // max(1, int(record_every)) + 1
     state = 20 * n * 3 * 8
-    spring_mem = springs * 12 * 8
+    # ~96 numbers per spring: the spring arrays, the sorted topology, the node adjacency and the
+    # build's temporaries; calibrated on `fuzzycloth run` of a 512 x 512 flag (1.57 M springs),
+    # whose peak resident memory was 1.27 GiB, the same at 100 and 400 steps
+    spring_mem = springs * 96 * 8
     frame_mem = (int(cloth_frames) + 1) * n * 3 * 8
     return {"nodes": n, "springs": springs, "frames": frames, "memory": state + spring_mem + frame_mem,
             "rows_bytes": frames * (probes * max(1, quantities) * 3 * 17 + 200)}

@@ -73,7 +73,7 @@ def controlled_stepper(controller: Controller):
     """A stepper (model, state, dt) -> state that moves the cloth by `controller`'s actions."""
 
     def step(model: ClothModel, state: ClothState, dt: float) -> ClothState:
-        if _kernels.fast() and model.n_springs:
+        if _kernels.fast() and isinstance(model, ClothModel) and model.n_springs:
             return _fast_step(controller, model, state, dt)
         return controlled_step_reference(controller, model, state, dt)
 

@@ -92,7 +92,7 @@ def _explicit_fast(model, state, dt, symplectic: bool) -> ClothState:
 
 def forward_euler(model: ClothModel, state: ClothState, dt: float) -> ClothState:
     """a = F(x, v, t)/m;  x' = x + v dt (old v);  v' = v + a dt."""
-    if _kernels.fast() and model.n_springs:
+    if _kernels.fast() and isinstance(model, ClothModel) and model.n_springs:
         return _explicit_fast(model, state, dt, False)
     return forward_euler_reference(model, state, dt)
 
@@ -106,7 +106,7 @@ def forward_euler_reference(model: ClothModel, state: ClothState, dt: float) -> 
 
 def symplectic_euler(model: ClothModel, state: ClothState, dt: float) -> ClothState:
     """a = F(x, v, t)/m;  v' = v + a dt;  x' = x + v' dt (new v), Eq. 6-8."""
-    if _kernels.fast() and model.n_springs:
+    if _kernels.fast() and isinstance(model, ClothModel) and model.n_springs:
         return _explicit_fast(model, state, dt, True)
     return symplectic_euler_reference(model, state, dt)
 
@@ -137,7 +137,7 @@ def implicit_euler(model: ClothModel, state: ClothState, dt: float) -> ClothStat
     The new state carries ``dv`` (the next step's start) and ``solve``
     (:class:`SolveStats`: method, iterations, residual).
     """
-    if _kernels.fast() and model.n_springs and _kernels.known_terms_only(model):
+    if _kernels.fast() and isinstance(model, ClothModel) and model.n_springs and _kernels.known_terms_only(model):
         return _implicit_fast(model, state, dt)
     return implicit_euler_reference(model, state, dt)
 

@@ -33,7 +33,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..atomic import write_text
+from ..atomic import TMP_MARK, write_text
 from ..control.contract import ControllerError
 from ..plant import diagnostics as diag
 from ..plant.forces import total_force
@@ -156,7 +156,8 @@ class _StreamSink:
         self.n_nodes = model.n_nodes
 
     def _open(self, name):
-        fd, tmp = tempfile.mkstemp(dir=self.out, prefix=f".{Path(name).stem}.", suffix=".csv")
+        # named as atomic.py names its temporaries, so a killed run's are recognised and cleaned (outdir.py)
+        fd, tmp = tempfile.mkstemp(dir=self.out, prefix=f".{Path(name).stem}{TMP_MARK}", suffix=".csv")
         self._tmp[name] = tmp
         return os.fdopen(fd, "w", newline="", encoding="utf-8")
 

@@ -117,7 +117,7 @@ def test_killed_run_is_recognisable(tmp_path, moment):
     if incomplete and killed:
         assert "holds the outputs of a run that did not finish" in r.stderr, r.stderr
     names = sorted(p.name for p in out.iterdir())
-    assert names == ["probes.csv", "summary.json"], names     # temporaries and marker gone
+    assert names == ["energy.csv", "probes.csv", "summary.json"], names     # temporaries and marker gone
     assert json.loads((out / "summary.json").read_text())["steps"] == 5
 
 
@@ -129,7 +129,7 @@ def test_next_run_says_the_previous_was_incomplete(tmp_path):
     r = cli("run", FLAG, "-o", out, *QUICK, "--set", "stepper.duration=0.05")
     assert r.returncode == 0, r.stderr
     assert "holds the outputs of a run that did not finish (pid 12345 on h" in r.stderr
-    assert sorted(p.name for p in out.iterdir()) == ["probes.csv", "summary.json"]
+    assert sorted(p.name for p in out.iterdir()) == ["energy.csv", "probes.csv", "summary.json"]
 
 
 def test_second_writer_refuses_while_the_first_writes(tmp_path):

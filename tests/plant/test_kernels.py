@@ -231,8 +231,8 @@ def test_fused_curve_refuses_as_the_evaluator():
         with pytest.raises(ControllerError, match="outside its universe"):
             controlled_stepper(strict)(model, s, 0.01)
     s = replace(s, f_eff=np.full(s.x.shape, np.nan))
-    with K.use("numba"):
-        with pytest.raises(ControllerError, match="NaN"):
+    with K.use("numba"):  # a NaN state is not stepped at all (plant.model.check_state), fused or not
+        with pytest.raises(ValueError, match=r"state\.f_eff is not finite"):
             controlled_stepper(strict)(model, s, 0.01)
 
 

@@ -314,4 +314,5 @@ def test_force_evaluations_per_step(tmp_path, monkeypatch, method, quantities, p
     calls = _count_total_force(monkeypatch, kernels)
     result = simulate(scene, progress=False, built=built)
     assert result.failure is None
-    assert len(calls) == per_step * 17
+    # per_step in each of the 17 steps, plus the stepper's own one in the untimed warm-up step
+    assert len(calls) == per_step * 17 + 1
