@@ -1,4 +1,4 @@
-"""What a run's outcome is: ok, diverged, frozen or saturated, with the thresholds that decide it.
+"""What a run's outcome is: ok, diverged, frozen, saturated or slowed, with the thresholds that decide it.
 
 * **diverged**: the run stopped at a non-finite state or a strain past the scene's limit (or a
   controller refused its observation). It wins over the others.
@@ -10,6 +10,12 @@
 * **saturated**: at least SATURATED_SHARE of the (free component, step) inputs of the rule base,
   over the whole run, lie beyond its operating range (between the peaks of the outermost
   input terms: there the output no longer grows with the input; a speed limit).
+* **slowed**: a controlled step whose controller moves the cloth at less than SLOWED_TIME_SCALE
+  of its real speed at this dt. The controller's gain g (displacement per unit effective force,
+  the run's `controller_calibration`) against dt^2/m makes the step symplectic Euler at an
+  effective step sqrt(g m), so the motion runs at time scale sqrt(g m)/dt = sqrt(g / (dt^2/m)):
+  the paper's rule base is calibrated for dt = 0.01 and moves the cloth at about 0.1x its real
+  speed at dt = 0.1. Such a run neither diverges nor freezes within a short run, and is not ok.
 * **ok**: none of these.
 
 Why these numbers. 5 % frozen is one component in twenty: a visible patch of a cloth that has
@@ -32,6 +38,7 @@ FROZEN_STILL_STEPS = 20
 FROZEN_FORCE_REL = 1e-3
 STILL_REL = 1e-12
 SATURATED_SHARE = 0.10
+SLOWED_TIME_SCALE = 0.5
 
 
 def still_steps_needed(dt: float) -> int:
@@ -46,6 +53,8 @@ def thresholds(dt: float, force_scale: float) -> dict:
         "frozen_still_steps": still_steps_needed(dt),
         "frozen_force_rel": FROZEN_FORCE_REL, "force_scale": force_scale, "still_rel_spacing": STILL_REL,
         "saturated_share": SATURATED_SHARE,
+        "slowed_time_scale": SLOWED_TIME_SCALE,
+        "slowed_measured": "time scale sqrt(controller gain / (dt^2/m)) of a controlled step",
         "saturated_measured": "over the run: (free component, step) inputs beyond the operating range",
         "frozen_measured": "at the end: free components where no rule fires, or still for frozen_still_steps "
                            "steps while |F| > frozen_force_rel x force_scale",
@@ -61,7 +70,15 @@ def force_scale(model) -> float:
     return s if s > 0 else 1.0
 
 
-def decide(diverged: bool, free: int, frozen: int, saturated_share) -> tuple[str, str]:
+def time_scale(calibration) -> float | None:
+    """How fast a controlled step moves the cloth against real time, from its calibration
+    (gain / (dt^2/m) = ratio): sqrt(ratio); None without a controller."""
+    if not calibration or not (calibration.get("ratio") or 0) > 0:
+        return None
+    return math.sqrt(float(calibration["ratio"]))
+
+
+def decide(diverged: bool, free: int, frozen: int, saturated_share, speed=None) -> tuple[str, str]:
     """(outcome, reason) from the counts; the thresholds are the module's constants."""
     if diverged:
         return "diverged", "the run diverged (see failure)"
@@ -71,9 +88,14 @@ def decide(diverged: bool, free: int, frozen: int, saturated_share) -> tuple[str
     if saturated_share is not None and saturated_share >= SATURATED_SHARE:
         return "saturated", (f"{100 * saturated_share:.1f} % of the rule base's inputs over the run were beyond "
                              f"its operating range (threshold {100 * SATURATED_SHARE:g} %)")
+    if speed is not None and speed < SLOWED_TIME_SCALE:
+        return "slowed", (f"the controller moves the cloth at about {speed:.2g}x its real speed at this dt "
+                          f"(gain = {speed * speed:.3g} x dt^2/m; threshold {SLOWED_TIME_SCALE:g}x)")
     parts = [f"{frozen} of {free} components frozen at the end"]
     if saturated_share is not None:
         parts.append(f"{100 * saturated_share:.2f} % of inputs beyond the operating range")
+    if speed is not None:
+        parts.append(f"moves at {speed:.2g}x real speed")
     return "ok", "; ".join(parts) + " (below the thresholds)"
 
 

@@ -424,7 +424,8 @@ def _execute(scene: Scene, built: Built, *, track=None, progress=False, sink=Non
         frozen_mask = still_frozen | nf
     frozen = int(frozen_mask.sum())
     sat_share = (sat_count / sat_total if sat_total else 0.0) if watch is not None else None
-    outcome, outcome_reason = O.decide(failure is not None, free_components, frozen, sat_share)
+    speed = O.time_scale(built.calibration)
+    outcome, outcome_reason = O.decide(failure is not None, free_components, frozen, sat_share, speed)
     if failure is not None:
         outcome_reason = f"diverged at step {failure['step']} (t = {failure['time']:g} s): {failure['reason']}"
     sim_time = done * dt
@@ -454,6 +455,7 @@ def _execute(scene: Scene, built: Built, *, track=None, progress=False, sink=Non
         "final_kinetic_energy": e_final["kinetic"], "final_kinetic_energy_note": ke_note,
         "free_components": free_components, "no_fire_components": no_fire, "clipped_components": clipped,
         "frozen_components": frozen, "still_components": int(still_frozen.sum()), "saturated_share": sat_share,
+        "time_scale": speed,
         "error_rms": float(np.sqrt(err_sq / err_n)) if err_n else None,
         "error_final": err_final, "error_final_time": err_final_t, "error_max": err_max if err_n else None,
         "error_compared_times": n_cmp, "reference": reference, "reference_failure": ref_failure,

@@ -28,7 +28,9 @@ def outcome_rules() -> str:
             f"max({O.FROZEN_STILL_SECONDS:g} s, {O.FROZEN_STILL_STEPS} steps) while the force on it is above "
             f"{O.FROZEN_FORCE_REL:g} of m|g| + |wind|). saturated: at least {100 * O.SATURATED_SHARE:g} % of the "
             "rule base's inputs over the run beyond its operating range (between the peaks of its outermost "
-            "input terms). failed: the case could not run (refused input or an exception); its reason is stored.")
+            f"input terms). slowed: a controlled step moving the cloth at less than {O.SLOWED_TIME_SCALE:g}x its "
+            "real speed (time scale sqrt(controller gain / (dt^2/m)); the rule base's gain has no dt in it). "
+            "failed: the case could not run (refused input or an exception); its reason is stored.")
 
 
 def load_case_scene(path: str, overrides):

@@ -26,7 +26,7 @@ from .axes import Axis, axis_name, axis_points, overrides_of, product, rule_file
 
 FORMAT = "fuzzycloth/study"
 DEFAULT_METRICS = ("outcome", "outcome_reason", "dt", "steps", "ms_per_step", "cpu_s_per_sim_s", "max_strain",
-                   "frozen_components", "saturated_share", "error_rms", "error_final", "error_max")
+                   "frozen_components", "saturated_share", "time_scale", "error_rms", "error_final", "error_max")
 STABILITY_METRICS = {"omega_max_rest", "omega_max_deformed"}
 AXIS_KINDS = ("values", "linear", "log", "rules", "variants", "zip")
 MAX_CASES = 100_000

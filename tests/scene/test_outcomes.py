@@ -112,6 +112,27 @@ def test_decide_precedence():
     assert O.decide(False, 100, 4, O.SATURATED_SHARE / 2)[0] == "ok"
     assert O.decide(False, 100, 0, None)[0] == "ok"
     assert O.still_steps_needed(0.01) == 50 and O.still_steps_needed(0.05) == O.FROZEN_STILL_STEPS
+    assert O.decide(False, 100, 4, 0.0, O.SLOWED_TIME_SCALE * 0.99)[0] == "slowed"
+    assert O.decide(False, 100, 4, 0.0, O.SLOWED_TIME_SCALE)[0] == "ok"
+    assert O.decide(False, 100, 4, O.SATURATED_SHARE, 0.1)[0] == "saturated"   # saturated wins over slowed
+    assert O.time_scale({"ratio": 0.25}) == pytest.approx(0.5) and O.time_scale(None) is None
+
+
+@pytest.mark.parametrize("dt, slowed", [(0.01, False), (0.1, True)])
+def test_a_fuzzy_step_too_slow_for_its_dt_is_slowed_not_ok(dt, slowed):
+    """The paper's rule base has no dt in it: calibrated for dt = 0.01, at dt = 0.1 it moves the
+    cloth at sqrt(gain / (dt^2/m)) ~ 0.1x real speed, which a short run neither diverges nor
+    freezes in. That run is 'slowed', with the time scale in its reason."""
+    from fuzzycloth.scene.config import load_scene
+    from fuzzycloth.scene.run import run_case
+    scene = load_scene(FLAG, [f"stepper.dt={dt}", "stepper.duration=0.5", "reference.method=none",
+                              "outputs.plots=[]", "outputs.cloth_times=[]", "forces.wind.force=[0.2,0,0]"])
+    r = run_case(scene)
+    if slowed:
+        assert r["outcome"] == "slowed" and "real speed" in r["outcome_reason"]
+        assert r["time_scale"] == pytest.approx(0.1, rel=0.05)    # the gain is that of dt = 0.01
+    else:
+        assert r["outcome"] != "slowed" and r["time_scale"] == pytest.approx(1.0, rel=0.05)
 
 
 def test_frozen_fuzzy_run_is_reported_and_strict_fails(tmp_path):
