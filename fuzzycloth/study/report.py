@@ -222,7 +222,7 @@ def _work_precision(study, rows, out):
         files.append(_save(fig, out / name))
         lines += [f"### {sc}", "", f"![work-precision {sc}]({name})", "",
                   "Markers: filled circle ok, x diverged (error up to the failure), hollow square frozen, hollow "
-                  "triangle saturated; larger markers are larger Δt. The dashed line is the Pareto front of the ok "
+                  "triangle saturated, hollow down-triangle slowed; larger markers are larger Δt. The dashed line is the Pareto front of the ok "
                   "runs (no other ok run is both cheaper and more accurate).", ""]
         if ok:
             levels = sorted({10.0 ** e for e in range(int(math.floor(math.log10(min(r[err_key] for r in ok)))),
@@ -487,7 +487,7 @@ def _designs(study, rows, out):
               f"(Δt = {dt_line:g}, m = {mass:g}); 0 would be symplectic Euler's step. *No-fire share*: the share of "
               "the input universe where no rule fires (the step is the file's no_fire value there).", "",
               f"**Ranking rule**: a design is ranked by its worst outcome over the scenes at Δt = {rank_dt:g} "
-              "(ok, then saturated, frozen, diverged, failed: a design is as good as the scene it handles worst); "
+              "(ok, then slowed, saturated, frozen, diverged, failed: a design is as good as the scene it handles worst); "
               f"among equals, the smaller geometric mean over the scenes of the rms position error at Δt = "
               f"{rank_dt:g} ranks first.", "",
               md_table(header, table), ""]
