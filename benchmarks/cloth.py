@@ -155,7 +155,7 @@ def memory_run(steps: int, grid=(512, 512)) -> dict:
         "from fuzzycloth.scene.config import load_scene\n"
         "from fuzzycloth.scene import run as R\n"
         f"steps = {int(steps)}\n"
-        f"ov = {scene_overrides(*grid)!r} + ['stepper.duration=' + repr(steps * {DT}),\n"
+        f"ov = {scene_overrides(*grid)!r} + ['reference.method=none', 'stepper.duration=' + repr(steps * {DT}),\n"
         "      'outputs.cloth_times=[' + repr(steps * 0.25 * 0.01) + ', ' + repr(steps * 0.01) + ']']\n"
         f"scene = load_scene({str(SCENE)!r}, ov)\n"
         "before = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss\n"

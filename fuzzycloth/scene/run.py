@@ -621,7 +621,8 @@ def format_summary(s: dict) -> str:
     rows.append(("components", counts))
     rows.append(("thresholds", f"frozen >= {100 * th['frozen_share']:g} % (no rule fires, or still for "
                                f"{th['frozen_still_steps']} steps under |F| > {th['frozen_force_rel']:g} x "
-                               f"{th['force_scale']:.3g}), saturated >= {100 * th['saturated_share']:g} % of inputs"))
+                               f"{th['force_scale']:.3g}), saturated >= {100 * th['saturated_share']:g} % of inputs, "
+                               f"slowed below {th.get('slowed_time_scale', 0.5):g}x real speed"))
     rows.append(("ms per step", f"{s['ms_per_step']:.4g} (median), {s['cpu_s']:.3g} s in all"
                  if s["ms_per_step"] is not None else "-"))
     rows.append(("max strain", f"{_num(s['max_strain'])} (t = {s['max_strain_time']:g} s)"))
