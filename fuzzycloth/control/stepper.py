@@ -34,13 +34,21 @@ def controlled_step_reference(controller: Controller, model: ClothModel, state: 
     f_eff = state.f_eff + force
     if pinned.any():
         f_eff[pinned] = 0.0
+    dx = _act(controller, f_eff, dt, pinned)
+    return ClothState(x=state.x + dx, v=dx / dt, f_eff=f_eff, t=state.t + dt, step=state.step + 1)
+
+
+def _act(controller, f_eff, dt, pinned):
+    """The controller's displacement for `f_eff`; pinned nodes do not move. A deliberate refusal
+    (RefusedInput) becomes a ControllerError, which a run records as its failure; any other
+    error of a controller propagates as itself."""
     try:
         dx = controller.act(f_eff, dt)
-    except RefusedInput as e:  # a deliberate refusal only; a controller's bug propagates as itself
+    except RefusedInput as e:
         raise ControllerError(f"controller {controller.name} refused the observation: {e}") from None
     if pinned.any():
         dx[pinned] = 0.0
-    return ClothState(x=state.x + dx, v=dx / dt, f_eff=f_eff, t=state.t + dt, step=state.step + 1)
+    return dx
 
 
 def _fast_step(controller, model: ClothModel, state: ClothState, dt: float) -> ClothState:
@@ -59,12 +67,7 @@ def _fast_step(controller, model: ClothModel, state: ClothState, dt: float) -> C
         with _kernels.use("numpy"):
             return controlled_step_reference(controller, model, state, dt)
     if kind == 0:
-        try:
-            dx = controller.act(f_eff, dt)
-        except RefusedInput as e:  # a deliberate refusal only; a controller's bug propagates as itself
-            raise ControllerError(f"controller {controller.name} refused the observation: {e}") from None
-        if pinned.any():
-            dx[pinned] = 0.0
+        dx = _act(controller, f_eff, dt, pinned)
         x_new, v_new = state.x + dx, dx / dt
     return ClothState(x=x_new, v=v_new, f_eff=f_eff, t=state.t + dt, step=state.step + 1)
 
