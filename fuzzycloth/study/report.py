@@ -317,7 +317,7 @@ def _stability(study, rows, out):
             ax.set_ylabel("Δt [s]")
             ax.set_title(str(m).replace("_", " "), fontsize=9)
             ax.legend(fontsize=6, loc="lower left")
-        fig.suptitle("Outcome per Δt × stiffness (green ok, red diverged, blue frozen, orange saturated, grey failed)",
+        fig.suptitle("Outcome per Δt × stiffness (green ok, red diverged, blue frozen, orange saturated, purple slowed, grey failed)",
                      fontsize=9)
         fig.tight_layout()
         files.append(_save(fig, out / "stability_map.png"))
