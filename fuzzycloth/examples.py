@@ -7,11 +7,14 @@ step, so git holds one copy), so a scene's `rules: ../rules/paper.yaml` still po
 rule file beside it. Running from a checkout, the checkout's own folders are used.
 
 A name is looked up in this order:
- 1. a file of that name where the user stands (a file in the working folder wins over a
-    shipped example of the same name);
- 2. a shipped example's path inside the examples (`configs/paper_flag.yaml`, `rules/paper.yaml`);
- 3. a shipped example's name, the file's name without `.yaml` (`paper_flag`, `paper`), of the
-    kind the command reads (scene, study or rules) when it says.
+ 1. a file of that name where the user stands;
+ 2. in the working folder, the name with `.yaml` added, or the path inside the examples of the
+    example the name names (`paper_flag` -> `configs/paper_flag.yaml`, `paper` ->
+    `rules/paper.yaml`): so after `fuzzycloth examples copy paper_flag --to myflag`, in
+    `myflag/`, `paper_flag` is your edited copy, and a stderr note says so;
+ 3. the shipped example named by its path inside the examples (`configs/paper_flag.yaml`,
+    `rules/paper.yaml`) or by its name, the file's name without `.yaml` (`paper_flag`,
+    `paper`), of the kind the command reads (scene, study or rules) when it says.
 """
 from __future__ import annotations
 
@@ -98,23 +101,56 @@ def find(name: str, kind: str | None = None, base: Path | None = None) -> Exampl
     return None
 
 
-def resolve(name: str, kind: str | None = None, *, where: str = "", base: Path | None = None) -> str:
-    """The file a command should read for `name`: the file itself if it exists where the user
-    stands, else the shipped example of that name. Raises InputError naming the examples of
-    that kind if neither exists."""
+def resolve(name: str, kind: str | None = None, *, where: str = "", base: Path | None = None,
+            announce: bool = True) -> str:
+    """The file a command should read for `name`, in this order: the file itself if it exists
+    where the user stands; `name.yaml` there; the shipped example's path inside the examples
+    (`configs/paper_flag.yaml`, `rules/paper.yaml`) there, e.g. after `fuzzycloth examples copy`
+    or inside a checkout; else the shipped example itself. Raises InputError naming the examples
+    of that kind if none exists. When a file in the working folder wins over a shipped example
+    that `name` also names, a note on stderr says which file is used (`announce=False`: silent)."""
     from .yamlsource import check_path
     check_path(str(name))  # an over-long name or a NUL: one message, not an OSError from the file system
-    if Path(name).exists():
+    if Path(name).is_file() or (Path(name).exists() and not Path(name).is_dir()):
         return str(name)
     e = find(name, kind, base)
+    local = local_copy(name, e)
+    if local is not None:
+        if announce and e is not None:
+            import sys
+            print(f"{name}: using {local} in the working folder (it wins over the shipped "
+                  f"{_WHAT[e.kind]} {e.relpath})", file=sys.stderr)
+        return local
+    if Path(name).exists():
+        return str(name)
     if e is not None:
         return str(e.path)
     names = [x.name for x in examples(base) if kind is None or x.kind == kind]
-    what = {"scene": "scene", "study": "study", "rules": "rule file", None: "example"}[kind]
+    what = _WHAT[kind]
     shipped = (f"; shipped {what}s: {', '.join(names)} (`fuzzycloth examples` lists them)" if names
                else "")
     raise InputError(Problem(Location(where or str(name)),
                              f"file not found, and no shipped {what} of that name{shipped}"))
+
+
+_WHAT = {"scene": "scene", "study": "study", "rules": "rule file", None: "example"}
+
+
+def local_copy(name: str, example: Example | None) -> str | None:
+    """The working folder's own file for `name` that is not `name` itself: `name.yaml`, or the
+    example's path inside the examples (`configs/paper_flag.yaml` for `paper_flag`); None if
+    there is none, or if it is the shipped file itself (a checkout's own folders)."""
+    text = str(name)
+    candidates = [] if text.endswith(".yaml") else [text + ".yaml"]
+    if example is not None:
+        candidates.append(example.relpath)
+    for c in candidates:
+        p = Path(c)
+        if p.is_file():
+            if example is not None and p.resolve() == example.path.resolve():
+                return None   # inside a checkout: the shipped file itself, no note needed
+            return c
+    return None
 
 
 def copy(names: list[str], dest: Path, *, base: Path | None = None, overwrite: bool = False) -> list[Path]:
@@ -185,4 +221,4 @@ def _referenced_files(path: Path) -> list[Path]:
 def path(name: str, kind: str | None = None) -> Path:
     """The file for `name` (see `resolve`), for Python callers:
     `load_rules(examples.path("paper"))`, `load_scene(examples.path("paper_flag"))`."""
-    return Path(resolve(name, kind))
+    return Path(resolve(name, kind, announce=False))

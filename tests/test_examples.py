@@ -189,3 +189,38 @@ def test_paper_finds_its_scene_from_any_folder(tmp_path, monkeypatch):
     r = cli("paper", "--config", "nosuch", "-o", "p", cwd=tmp_path)
     assert r.returncode == 2 and "shipped scenes: " in r.stderr and "paper_flag" in r.stderr
     assert not (tmp_path / "p").exists()
+
+
+def test_an_edited_copy_wins_by_name_and_by_path_and_the_command_says_so(tmp_path):
+    """Issue 16 item 1: in a folder made by `examples copy`, after an edit, `paper_flag`,
+    `configs/paper_flag.yaml`, `paper` and `rules/paper.yaml` all read the edited copies (the
+    scene's `rules: ../rules/paper.yaml` the copied rule file), and each command names the file."""
+    r = cli("examples", "copy", "paper_flag", "--to", "myflag", cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    here = tmp_path / "myflag"
+    cfg, rules = here / "configs" / "paper_flag.yaml", here / "rules" / "paper.yaml"
+    cfg.write_text(cfg.read_text().replace("name: paper_flag", "name: my_flag")
+                   .replace("duration: 5.0", "duration: 0.03").replace("cloth_times: [0.5, 2.0, 5.0]", "cloth_times: [0.03]"))
+    rules.write_text(rules.read_text().replace("name: paper\n", "name: my_rules\n"))
+    for typed in ("paper_flag", "configs/paper_flag.yaml"):
+        r = cli("check", typed, cwd=here)
+        assert r.returncode == 0, r.stderr
+        assert "3 steps" in r.stdout, r.stdout                      # the edited duration, not the shipped 500 steps
+        assert "configs/paper_flag.yaml" in r.stdout and str(ROOT) not in r.stdout
+    assert "paper_flag: using configs/paper_flag.yaml in the working folder" in cli("check", "paper_flag", cwd=here).stderr
+    for typed in ("paper", "rules/paper.yaml"):
+        r = cli("rules", "show", typed, "--quiet", cwd=here)
+        assert r.returncode == 0, r.stderr
+        assert r.stdout.startswith("my_rules (rules/paper.yaml, "), r.stdout
+    assert "paper: using rules/paper.yaml in the working folder" in cli("rules", "show", "paper", "--quiet", cwd=here).stderr
+    r = cli("run", "paper_flag", "-o", "out", "--quiet", "--set", "outputs.plots=[]", "--set", "outputs.cloth_times=null",
+            "--set", "reference.method=none", cwd=here)
+    assert r.returncode == 0, r.stderr
+    assert "paper_flag: using configs/paper_flag.yaml" in r.stderr
+    assert r.stdout.startswith("my_flag (configs/paper_flag.yaml)"), r.stdout
+    summary = json.loads((here / "out" / "summary.json").read_text())
+    assert summary["scene"] == "my_flag" and summary["steps"] == 3
+    assert "my_rules" in summary["stepper_description"]            # the scene's ../rules/paper.yaml is the copy
+    # the shipped example is still what runs from a folder without a copy, and no note is printed
+    r = cli("check", "paper_flag", cwd=tmp_path)
+    assert r.returncode == 0 and "500 steps" in r.stdout and "using" not in r.stderr
