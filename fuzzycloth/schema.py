@@ -109,7 +109,8 @@ def check_form(doc: Document, schema_name: str) -> list[Problem]:
     validator = jsonschema.Draft202012Validator(schema)
     errors = list(validator.iter_errors(doc.data))
     known = _property_names(schema)
-    collapsed = _misindented(doc, errors, known, schema)
+    moved: set = set()   # (mapping path, key) of a key found mis-indented elsewhere: not also 'missing'
+    collapsed = _misindented(doc, errors, known, schema, moved)
     typos: dict = {}
     for err in errors:
         if err.validator == "additionalProperties" and isinstance(err.instance, dict):
@@ -128,6 +129,8 @@ def check_form(doc: Document, schema_name: str) -> list[Problem]:
             continue
         if err.validator == "required" and "'" in err.message and err.message.split("'")[1] in typos.get(path, ()):
             continue  # the misspelt key's message says it
+        if err.validator == "required" and "'" in err.message and (path, err.message.split("'")[1]) in moved:
+            continue  # the mis-indented key's message says it
         for problem in _translate(doc, err):
             key = (problem.location, problem.message)
             if key not in seen:
@@ -182,7 +185,7 @@ def _free_names(schema: dict, path) -> bool:
     return isinstance(sub, dict) and isinstance(sub.get("additionalProperties"), dict)
 
 
-def _misindented(doc: Document, errors, known: set, schema: dict) -> list:
+def _misindented(doc: Document, errors, known: set, schema: dict, moved: set | None = None) -> list:
     """[(path, Problem)] for entries that look mis-indented: a mapping entry named like a
     known key (e.g. 'terms') sitting where free names go (e.g. among the inputs), right after a
     sibling mapping that lacks that key, with form errors inside it. All its errors become one."""
@@ -211,11 +214,36 @@ def _misindented(doc: Document, errors, known: set, schema: dict) -> list:
         if not _free_names(schema, path[:-1]):
             continue
         where = "/".join(map(str, path[:-1])) or "the document"
-        out.append((path, Problem(doc.at(path, key=True),
-                                  f"'{path[-1]}' is indented as an entry of {excerpt(where, 80)}, where it is read as a "
-                                  f"name; if it belongs to '{excerpt(prev)}' above, indent it (and the lines under "
-                                  f"it) one level more")))
+        here = doc.at(path, key=True)
+        # newuser (issue 16 item 5): the direction of the fix. A key that an enclosing mapping
+        # takes (e.g. 'outputs' under 'inputs') is indented too far: less, to line up with the
+        # entry of that mapping it sits under; a key the entry above takes, one level more.
+        home = next((path[:n] for n in range(len(path) - 2, -1, -1)
+                     if path[-1] in ((_subschema(schema, path[:n]) or {}).get("properties") or {})), None)
+        below = (_subschema(schema, path[:-1] + (prev,)) or {}).get("properties") or {}
+        if home is not None and path[-1] not in below:
+            sibling = doc.at(path[:len(home) + 1], key=True)
+            inside = "/".join(map(str, home)) or "the top level"
+            text = (f"'{path[-1]}' is indented under '{excerpt(path[len(home)])}' (line {sibling.line}), where it "
+                    f"is read as the name of an entry of {excerpt(where, 80)}; '{path[-1]}' belongs to "
+                    f"{excerpt(inside, 80)}: indent it (and the lines under it) less, to column {sibling.col}, "
+                    f"in line with '{excerpt(path[len(home)])}:'")
+            if moved is not None:
+                moved.add((home, path[-1]))
+        else:
+            text = (f"'{path[-1]}' is indented as an entry of {excerpt(where, 80)}, where it is read as a "
+                    f"name; if it belongs to '{excerpt(prev)}' above (line {doc.at(path[:-1] + (prev,), key=True).line}), "
+                    f"indent it (and the lines under it) one level more, to column {_child_column(doc, path[:-1] + (prev,))}")
+        out.append((path, Problem(here, text)))
     return out
+
+
+def _child_column(doc: Document, path) -> int:
+    """The column of the first key inside the mapping at `path` (its key's column + 2 if empty)."""
+    value = doc.get(path)
+    if isinstance(value, dict) and value:
+        return doc.at(tuple(path) + (next(iter(value)),), key=True).col
+    return doc.at(path, key=True).col + 2
 
 
 def _translate(doc: Document, err: jsonschema.ValidationError) -> list[Problem]:

@@ -191,12 +191,8 @@ def load_document(path: str | Path, text: str | None = None) -> Document:
     except _LimitReached as e:
         raise InputError(e.problem) from None
     except yaml.MarkedYAMLError as e:
-        mark = e.problem_mark or e.context_mark
-        line, col = (mark.line + 1, mark.column + 1) if mark else (1, 1)
-        what = limits.excerpt(e.problem or "invalid YAML", 200)
-        if e.context:
-            what = f"{e.context}, {what}"
-        raise InputError(Problem(Location(path_s, line, col), f"YAML syntax error: {what}")) from None
+        line, col, what = syntax_message(text, e)   # newuser (issue 16 item 5): plain words, a direction
+        raise InputError(Problem(Location(path_s, line, col), what)) from None
     except yaml.reader.ReaderError as e:
         raise InputError(_reader_problem(path_s, text, e)) from None
     except yaml.YAMLError as e:
@@ -270,6 +266,10 @@ def _convert(node, loader, keypath: KeyPath, doc: Document, count: list, depth: 
             out[key] = _convert(value_node, loader, keypath + (key,), doc, count, depth + 1)
         return out
     if isinstance(node, yaml.SequenceNode):
+        for item in node.value:   # newuser (issue 16 item 5): an over-indented item read as text
+            problem = continued_list_item(item, doc)
+            if problem is not None:
+                raise InputError(problem)
         return [_convert(item, loader, keypath + (i,), doc, count, depth + 1) for i, item in enumerate(node.value)]
     return _scalar(node, loader, doc)
 
@@ -355,3 +355,223 @@ def non_finite_problems(doc: Document) -> list[Problem]:
 
     walk(doc.data, ())
     return found
+
+
+# --- newuser (issue 16 item 5): YAML syntax errors, indentation above all, as one plain message
+# with the direction of the fix. PyYAML's own words ("while parsing a block mapping, expected
+# <block end>, but found '<block mapping start>'", "mapping values are not allowed here") say
+# what the parser met, not what the writer did; the lines around the mark say that.
+_BLOCK_SCALAR = re.compile(r"^(?:- +)*(?:[^#\s][^#]*?:\s+|-\s+)?[|>][-+0-9]*\s*(?:#.*)?$")
+
+
+@dataclass
+class _Line:
+    number: int          # 1-based
+    indent: int          # leading spaces
+    text: str            # without indentation and trailing comment/space
+    in_text_block: bool  # a line of a `key: >` / `key: |` block's text
+
+
+def _content_lines(text: str) -> list:
+    """Every line with its indentation, and whether it lies inside a block scalar's text."""
+    out, block_of = [], None   # block_of: the indentation of the `key: >` line whose text we are in
+    for number, raw in enumerate(text.split("\n"), 1):
+        stripped = raw.strip()
+        indent = len(raw) - len(raw.lstrip(" "))
+        if block_of is not None and (not stripped or indent > block_of):
+            out.append(_Line(number, indent, stripped, True))
+            continue
+        block_of = None
+        if not stripped or stripped.startswith("#"):
+            continue
+        body = re.sub(r"\s+#.*$", "", stripped)
+        out.append(_Line(number, indent, body, False))
+        if _BLOCK_SCALAR.match(body):
+            block_of = indent
+    return out
+
+
+def _show(line: "_Line") -> str:
+    t = line.text
+    shown = t.split(":", 1)[0] + ":" if (":" in t and not t.startswith(("-", "{", "["))) else t
+    return "`" + limits.excerpt(shown, 40) + "`"
+
+
+def _col(indent: int) -> str:
+    return f"column {indent + 1}"
+
+
+def _opens_block(line: "_Line") -> bool:
+    return line.text.endswith(":") or bool(_BLOCK_SCALAR.match(line.text))
+
+
+def _levels(lines, before: int):
+    """The lines whose indentation a line after line `before` may line up with: the content
+    line just above (outside a text block), then each line above it that is indented less."""
+    chain, limit = [], None
+    for ln in reversed([x for x in lines if x.number < before and not x.in_text_block]):
+        if limit is None or ln.indent < limit:
+            chain.append(ln)
+            limit = ln.indent
+            if limit == 0:
+                break
+    return chain
+
+
+def _options(chain, n: int, more_than: int | None = None) -> str:
+    opts = [ln for ln in chain if (more_than is None or ln.indent < more_than) and ln.indent != n][:3]
+    return " or ".join(f"{_col(ln.indent)}, as {_show(ln)} on line {ln.number}" for ln in opts)
+
+
+def _spaces(k: int) -> str:
+    return f"{k} space{'s' if k != 1 else ''}"
+
+
+def syntax_message(text: str, error) -> tuple[int, int, str]:
+    """(line, column, message) for a PyYAML MarkedYAMLError on `text`."""
+    mark = error.problem_mark or error.context_mark
+    line_no, col = (mark.line + 1, mark.column + 1) if mark else (1, 1)
+    problem, context = (error.problem or ""), (error.context or "")
+    raw = (problem if not context else f"{context}, {problem}")
+    lines = _content_lines(text)
+    here = next((ln for ln in lines if ln.number == line_no), None)
+    if "\t" in problem or "'\\t'" in problem or ("tab" in problem.lower()):
+        return line_no, col, ("a tab character here: YAML indents with spaces only; replace the tab with spaces, "
+                              "lining the line up with its siblings")
+    if here is None:
+        return line_no, col, _plain_fallback(problem, context, raw, error.context_mark)
+    n = here.indent
+    above = [ln for ln in lines if ln.number < line_no and not ln.in_text_block]
+    prev = above[-1] if above else None
+    chain = _levels(lines, line_no)
+    found = problem.split("but found", 1)[-1].strip() if "but found" in problem else ""
+    # 1. the text of a `key: >` block, one of whose lines is indented less than its first line
+    block = [ln for ln in lines if ln.number < line_no and ln.in_text_block]
+    if block and prev is not None and block[-1].number > prev.number and n > prev.indent \
+            and n < block[0 if block[0].number > prev.number else -1].indent:
+        first = next(ln for ln in block if ln.number > prev.number and ln.text)
+        return line_no, col, (f"this line of the text under {_show(prev)} (line {prev.number}) is indented "
+                              f"{_spaces(n)}, less than the text's first line (line {first.number}, "
+                              f"{_col(first.indent)}); indent the text's lines alike: this one "
+                              f"{_spaces(first.indent - n)} more, or line {first.number} less")
+    # 2. the document's first entry indented more than the top-level entries after it
+    if "document start" in problem and lines:
+        first = lines[0]
+        return line_no, col, (f"this top-level entry is at {_col(n)}, but the file's first entry, {_show(first)} "
+                              f"on line {first.number}, is at {_col(first.indent)}: the top-level entries must "
+                              f"start in the same column; indent line {first.number} less, to {_col(n)}")
+    # 3a. the line above indented less than the entries on either side of it: it is the odd one
+    if (len(above) >= 2 and prev.indent < n == above[-2].indent and not _opens_block(above[-2])
+            and not prev.in_text_block and ("<block" in found or "mapping values" in problem or found)):
+        return prev.number, prev.indent + 1, (
+            f"this line is indented {_spaces(n - prev.indent)} less than the entries on either side of it "
+            f"(line {above[-2].number} and line {line_no}, {_col(n)}): indent it {_spaces(n - prev.indent)} more, "
+            f"to {_col(n)}")
+    # 3. a line indented more than the line above, which already has its value
+    if prev is not None and n > prev.indent and not _opens_block(prev) and (
+            "mapping values are not allowed" in problem or "<block mapping start>" in found
+            or "<block sequence start>" in found or found in ("'?'", "'-'", "'<scalar>'")):
+        extra = (" YAML reads it as the rest of that value, hence the ':'" if "mapping values" in problem else "")
+        after = next((ln for ln in lines if ln.number > line_no and not ln.in_text_block), None)
+        first_in_block = len(above) >= 2 and _opens_block(above[-2]) and above[-2].indent < prev.indent
+        odd = (f" (or, as line {after.number} is at {_col(n)} too, indent line {prev.number} more, to {_col(n)})"
+               if first_in_block and after is not None and after.indent == n else "")
+        item = here.text.startswith("-")
+        target = next((ln for ln in chain if ln.indent < n and ln.text.startswith("-") == item), chain[0])
+        return line_no, col, (f"this line is indented {_spaces(n - prev.indent)} more than {_show(prev)} on the "
+                              f"line above (line {prev.number}), which already has its value;{extra} indent it "
+                              f"less, to {_col(target.indent)}, in line with {_show(target)}"
+                              + (f" on line {target.number}" if target is not prev else "") + odd)
+    # 4. a second ': ' on one line
+    if "mapping values are not allowed" in problem:
+        return line_no, col, ("a second ': ' on this line: a value cannot hold 'key: value' on the same line; "
+                              "put the value in quotes if the colon belongs to it, or move the inner key to its own "
+                              "line, indented under its parent")
+    # 5. a list item where the mapping above goes on (a `key:` above it opens a block it is not in)
+    if found == "'-'" or ("block collection" in context and found):
+        opener = next((ln for ln in reversed(above) if _opens_block(ln) and ln.indent >= n), None)
+        item_above = next((ln for ln in reversed(above) if ln.text.startswith("-") and ln.indent > n), None)
+        if found == "'-'" and item_above is not None and (opener is None or item_above.number > opener.number):
+            return line_no, col, (f"this list item is indented {_spaces(item_above.indent - n)} less than the item "
+                                  f"above (line {item_above.number}, {_col(item_above.indent)}): the items of one "
+                                  f"list start in the same column; indent it {_spaces(item_above.indent - n)} more, "
+                                  f"to {_col(item_above.indent)}")
+        if opener is not None and found == "'-'":
+            return line_no, col, (f"this list item, at {_col(n)}, is not inside {_show(opener)} (line "
+                                  f"{opener.number}, {_col(opener.indent)}), and a list cannot start among the "
+                                  f"keys of a mapping: indent the list's items more than {_show(opener)} "
+                                  f"(to {_col(opener.indent + 2)}), or that key less")
+    # 6. a line between two levels of the lines above
+    if chain and n not in {ln.indent for ln in chain}:
+        deeper = [ln for ln in chain if ln.indent > n]
+        shallower = [ln for ln in chain if ln.indent < n]
+        parts = []
+        if deeper:
+            d = deeper[-1]
+            parts.append(f"{_spaces(d.indent - n)} more, to {_col(d.indent)} as {_show(d)} on line {d.number}")
+        if shallower:
+            s = shallower[0]
+            parts.append(f"{_spaces(n - s.indent)} less, to {_col(s.indent)} as {_show(s)} on line {s.number}")
+        return line_no, col, (f"this line is indented {_spaces(n)}, which lines it up with no entry above; "
+                              f"entries of one mapping or list start in the same column: indent it "
+                              + ", or ".join(parts))
+    # 7. a line with no 'key:' that is not inside a value
+    if "could not find expected ':'" in problem:
+        deeper = prev is not None and prev.indent > n
+        hint = (f"if it continues the text on line {prev.number}, indent it like that line ({_col(prev.indent)}); "
+                if deeper else "")
+        return line_no, col, (f"this line is neither 'key: value' nor a list item '- ...': {hint}otherwise "
+                              "write it as 'key: value' (or put quotes around a text that has a ':' in it)")
+    if found and chain:
+        return line_no, col, (f"this line, at {_col(n)}, does not fit the structure above: line it up with "
+                              f"{_options(chain, -1)}")
+    return line_no, col, _plain_fallback(problem, context, raw, error.context_mark)
+
+
+_PLAIN = (
+    ("found unexpected end of stream", "the file ends inside a quoted text: close the quote"),
+    ("found unknown escape character", "an unknown escape (\\x) in a double-quoted text: write \\\\ for a "
+                                       "backslash, or use single quotes"),
+    ("expected ',' or ']'", "a list in brackets [...] is not closed, or lacks a ',' between items: add the ']' "
+                            "or the ','"),
+    ("expected ',' or '}'", "a mapping in braces {...} is not closed, or lacks a ',' between entries: add the "
+                            "'}' or the ','"),
+    ("found undefined alias", "an alias (*name) that no anchor (&name) defines above it: define the anchor or "
+                              "write the value out"),
+    ("found character '@' that cannot start any token", "a value cannot start with '@' or '`': put it in quotes"),
+    ("found character '`' that cannot start any token", "a value cannot start with '@' or '`': put it in quotes"),
+    ("found character '%' that cannot start any token", "a value cannot start with '%': put it in quotes"),
+    ("could not find expected ':'", "expected 'key: value' here: add the ':' (and a space after it)"),
+)
+
+
+def _plain_fallback(problem: str, context: str, raw: str, opened=None) -> str:
+    for needle, message in _PLAIN:
+        if needle in raw:
+            if opened is not None and ("flow" in context or "quoted" in context):
+                message += f" (it opens on line {opened.line + 1}, column {opened.column + 1})"
+            return message
+    return f"YAML syntax error: {limits.excerpt(raw, 200)}"
+
+
+def continued_list_item(node, doc: "Document"):
+    """A list item written as plain text that goes on over lines, one of which starts with '- ':
+    an item indented more than the one above, which YAML reads as the rest of that item's text.
+    Returns the Problem, or None."""
+    if not isinstance(node, yaml.ScalarNode) or node.style is not None:
+        return None
+    first, last = node.start_mark.line, node.end_mark.line
+    if first == last:
+        return None
+    lines = doc.text.split("\n")
+    dash_col = node.start_mark.column - 2   # where the item's '- ' is (the text starts after it)
+    for i in range(first + 1, min(last, len(lines) - 1) + 1):
+        stripped = lines[i].lstrip(" ")
+        if stripped.startswith("- ") or stripped == "-":
+            n = len(lines[i]) - len(stripped)
+            return Problem(Location(doc.path, i + 1, n + 1),
+                           f"this list item is indented {_spaces(n - max(dash_col, 0))} more than the item above "
+                           f"(line {first + 1}), so YAML reads it as the rest of that item's text; indent it less, "
+                           f"to {_col(max(dash_col, 0))}, as the '-' on line {first + 1}")
+    return None
+# --- end newuser

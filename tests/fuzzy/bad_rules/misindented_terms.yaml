@@ -1,4 +1,4 @@
-# expect: 'terms' is indented as an entry of inputs
+# expect: 'terms' is indented as an entry of inputs, where it is read as a name; if it belongs to 'effective_force' above (line 14), indent it (and the lines under it) one level more, to column 5
 # at: 17:3
 # The paper's fuzzy system, exactly as its Tables 3 and 4 and Fig. 6 give it:
 # one input (the "effective force" of one component), one output (the displacement of

@@ -1,4 +1,4 @@
-# expect: YAML syntax error: mapping values are not allowed here
+# expect: a second ': ' on this line
 # at: 6:14
 format: fuzzycloth/rules
 version: 1

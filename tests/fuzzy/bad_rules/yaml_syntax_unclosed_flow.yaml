@@ -1,4 +1,4 @@
-# expect: YAML syntax error: while parsing a flow sequence, expected ',' or ']', but got ':'
+# expect: a list in brackets [...] is not closed, or lacks a ',' between items: add the ']' or the ',' (it opens on line 7
 # at: 8:10
 format: fuzzycloth/rules
 version: 1

@@ -1,4 +1,4 @@
-# expect: YAML syntax error: while parsing a block mapping, expected <block end>, but found '<block mapping start>'
+# expect: this line is indented 1 space more than `grid:` on the line above (line 6), which already has its value; indent it less, to column 3
 # at: 7:4
 format: fuzzycloth/scene
 version: 1

@@ -1,4 +1,4 @@
-# expect: YAML syntax error: mapping values are not allowed here
+# expect: a second ': ' on this line
 # at: 8:12
 format: fuzzycloth/scene
 version: 1
