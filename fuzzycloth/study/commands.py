@@ -74,12 +74,14 @@ def cmd_compare(args) -> int:
     variants = [{"label": Path(r).stem, "set": {"stepper.controller.rules": str(Path(r).resolve())}} for r in args.rules]
     if len({v["label"] for v in variants}) != len(variants):
         variants = [{"label": str(Path(r)), "set": v["set"]} for r, v in zip(args.rules, variants)]
+    # newuser (issue 16 item 4): symplectic Euler on the same cases, for scale (not ranked)
+    variants.append({"label": "symplectic_euler", "set": {"stepper.method": "symplectic_euler", "stepper.controller": None}})
     data = {"format": "fuzzycloth/study", "version": 1, "name": f"compare-{_scene_stem(args.scene)}",
             "scene": str(Path(args.scene).resolve()), "set": fixed,
             "axes": [{"name": "design", "variants": variants}],
             "metrics": ["outcome", "outcome_reason", "dt", "steps", "ms_per_step", "cpu_s_per_sim_s", "max_strain",
                         "frozen_components", "saturated_share", "error_rms", "error_final", "error_max"],
-            "report": {"kind": "designs", "title": f"{len(variants)} rule files compared on {Path(args.scene).name}"}}
+            "report": {"kind": "designs", "title": f"{len(args.rules)} rule files compared on {Path(args.scene).name}"}}
     study = study_from_data(data, args.scene)
     out = Path(args.output) if args.output else Path("runs") / study.name
     return _run(study, out, args, _command_line("fuzzycloth compare", args))

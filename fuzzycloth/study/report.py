@@ -16,9 +16,12 @@ import numpy as np
 
 from ..atomic import write_text
 
+from ..figures import MIN_FONT_PT, OUTCOME_COLOURS as COLORS, colour, look
+
 OUTCOMES = ("ok", "diverged", "frozen", "saturated", "slowed", "failed")
-COLORS = {"ok": "#4caf50", "diverged": "#e53935", "frozen": "#1e88e5", "saturated": "#fb8c00", "slowed": "#8e24aa", "failed": "#9e9e9e"}
+FONT = MIN_FONT_PT          # the smallest text in a report's figures (issue 16 item 6)
 MARKERS = {"ok": "o", "diverged": "x", "frozen": "s", "saturated": "^", "slowed": "v", "failed": "D"}
+HOLLOW = ("frozen", "saturated", "slowed")
 
 
 def md_table(header, rows) -> str:
@@ -39,6 +42,7 @@ def write_csv(study, rows, path: Path) -> Path:
     buf = io.StringIO()
     w = csv.writer(buf)
     metrics = [m for m in study.metrics if m not in ("outcome", "outcome_reason")]
+    metrics += [m for m in FIRST_COLUMNS if m not in metrics and any(r.get(m) is not None for r in rows)]
     scene_col = [] if "scene" in study.axis_names else ["scene"]
     header = list(study.axis_names) + scene_col + ["outcome"] + metrics + ["outcome_reason", "case_key"]
     w.writerow(header)
@@ -99,6 +103,8 @@ def write_report(study, outcome, *, command: str = "") -> list[Path]:
         lines += ["References (one per physical scene, solved once and shared by its cases):", ""]
         lines += [f"- `{k[:12]}`: {d}" for k, d in outcome.references.items()] + [""]
     extra = {"work_precision": _work_precision, "stability": _stability, "designs": _designs}.get(kind)
+    if extra is None and DT_AXIS in study.axis_names:
+        extra = _dt_sweep
     if extra:
         section, figs = extra(study, rows, out)
         lines += section
@@ -116,8 +122,20 @@ def _runs_line(runs) -> str:
     return f"Computing the stored cases took {total:.0f} s wall in all: {parts}. "
 
 
+FIRST_COLUMNS = ("error_rms", "accuracy")   # every case table shows these first (when a row has them)
+
+
+def case_columns(study, rows) -> list:
+    """The metrics a case table shows: the rms error and the accuracy class (the run record's
+    `accuracy`, where the record has one) first, whatever the study's metrics, then the study's
+    own metrics, at most 8 in all."""
+    first = [m for m in FIRST_COLUMNS if m in study.metrics or any(r.get(m) is not None for r in rows)]
+    rest = [m for m in study.metrics if m not in ("outcome", "outcome_reason") and m not in first]
+    return (first + rest)[:8]
+
+
 def _case_table(study, rows) -> str:
-    shown = [m for m in study.metrics if m not in ("outcome", "outcome_reason")][:8]
+    shown = case_columns(study, rows)
     scene_col = [] if "scene" in study.axis_names else ["scene"]
     header = list(study.axis_names) + scene_col + ["outcome"] + shown
     body = [[fmt(r["labels"].get(a, "")) for a in study.axis_names] + ([r["scene"]] if scene_col else [])
@@ -177,9 +195,8 @@ def _work_precision(study, rows, out):
     lines, files = ["## Error against run time", ""], []
     scenes = sorted({r["scene"] for r in rows})
     methods = sorted({r["labels"].get("method") for r in rows if r["labels"].get("method") is not None}, key=str)
-    cmap = plt.get_cmap("tab10")
-    color = {m: cmap(i % 10) for i, m in enumerate(methods)}
-    style = {m: ("-", "--", ":")[(i // 10) % 3] for i, m in enumerate(methods)}
+    color = {m: colour(m) for m in methods}          # one colour per stepper and design in every figure
+    style = {m: look(m)["linestyle"] for m in methods}
     front_rows = []
     stable_rows = []
     for sc in scenes:
@@ -216,7 +233,8 @@ def _work_precision(study, rows, out):
         ax.set_ylabel(f"{err_key.replace('_', ' ')} vs reference [length]")
         ax.set_title(f"{sc}: error against run time (marker size grows with Δt)", fontsize=10)
         ax.grid(alpha=0.3, which="both")
-        ax.legend(fontsize=7, loc="center left", bbox_to_anchor=(1.01, 0.5), frameon=False)
+        ax.tick_params(which="both", labelsize=FONT)
+        ax.legend(fontsize=FONT, loc="center left", bbox_to_anchor=(1.01, 0.5), frameon=False)
         fig.tight_layout()
         name = f"work_precision_{sc}.png"
         files.append(_save(fig, out / name))
@@ -274,16 +292,22 @@ def _stability(study, rows, out):
     if mrows:
         ks = sorted({r["labels"]["k"] for r in mrows})
         dts = sorted({_dt(r) for r in mrows})
-        fig, axes = plt.subplots(1, len(methods), figsize=(4.2 * len(methods), 4.4), squeeze=False)
+        ncols = min(2, len(methods))
+        nrows = math.ceil(len(methods) / ncols)
+        cw, ch = 0.95, 0.5                      # inches per cell: two lines of 8 pt text fit
+        pw, ph = len(ks) * cw + 1.3, len(dts) * ch + 1.1
+        fig, axes = plt.subplots(nrows, ncols, figsize=(pw * ncols, ph * nrows + 1.0), squeeze=False)
         cmap = ListedColormap([COLORS[o] for o in OUTCOMES])
-        for ax, m in zip(axes[0], methods):
+        for ax in axes.flat[len(methods):]:
+            ax.set_visible(False)
+        for ax, m in zip(axes.flat, methods):
             grid = np.full((len(dts), len(ks)), np.nan)
             cell = _by([r for r in mrows if r["labels"].get("method") == m], "k", "stepper.dt")
             for (k, dt), rs in cell.items():
                 r = rs[0]
                 grid[dts.index(dt), ks.index(k)] = OUTCOMES.index(r.get("outcome", "failed"))
                 ax.text(ks.index(k), dts.index(dt), short_reason(r).replace(" ", "\n", 1), ha="center", va="center",
-                        fontsize=5.5)
+                        fontsize=FONT)
             ax.imshow(grid, origin="lower", cmap=cmap, vmin=-0.5, vmax=len(OUTCOMES) - 0.5, aspect="auto")
             # predicted limits (rest, deformed) and measured boundary, on the cell grid (log-interpolated)
             def yidx(dt):
@@ -308,18 +332,19 @@ def _stability(study, rows, out):
             xs = np.arange(len(ks))
             ax.step(xs, meas, "k-", where="mid", lw=2, label="measured: largest ok Δt")
             if any(v is not None for v in pr):
-                ax.plot(xs, [np.nan if v is None else v for v in pr], "w--", lw=1.8, label="predicted at rest")
+                import matplotlib.patheffects as pe
+                ax.plot(xs, [np.nan if v is None else v for v in pr], "w--", lw=1.8, label="predicted at rest",
+                        path_effects=[pe.Stroke(linewidth=3.2, foreground="0.25"), pe.Normal()])
                 ax.plot(xs, [np.nan if v is None else v for v in pd], "m:", lw=1.8, label="predicted, deformed")
-            ax.set_xticks(xs, [f"{k:g}" for k in ks], fontsize=7)
-            ax.set_yticks(range(len(dts)), [f"{d:g}" for d in dts], fontsize=7)
+            ax.set_xticks(xs, [f"{k:g}" for k in ks], fontsize=FONT)
+            ax.set_yticks(range(len(dts)), [f"{d:g}" for d in dts], fontsize=FONT)
             ax.set_ylim(-0.5, len(dts) - 0.5)
             ax.set_xlabel("spring stiffness k")
             ax.set_ylabel("Δt [s]")
-            ax.set_title(str(m).replace("_", " "), fontsize=9)
-            ax.legend(fontsize=6, loc="lower left")
-        fig.suptitle("Outcome per Δt × stiffness (green ok, red diverged, blue frozen, orange saturated, purple slowed, grey failed)",
-                     fontsize=9)
-        fig.tight_layout()
+            ax.set_title(str(m).replace("_", " "), fontsize=10, color=colour(m) if colour(m) != "#000000" else "k")
+        _outcome_legend(fig, axes.flat[0], lines=True)
+        fig.suptitle("Outcome per Δt × stiffness", fontsize=10)
+        fig.tight_layout(rect=(0, 1.0 / (ph * nrows + 1.0), 1, 1))
         files.append(_save(fig, out / "stability_map.png"))
         lines += ["### Δt × stiffness", "", "![stability map](stability_map.png)", "",
                   "Each cell: outcome and reason (NaN / strain: diverged by a non-finite state or by strain past "
@@ -359,9 +384,15 @@ def _stability(study, rows, out):
         lines += ["### Extreme cases", "",
                   "Each cell: outcome and reason of the case at that Δt, at the scene's own stiffness k = "
                   "180 unless the case says otherwise.", ""]
-        fig, axes = plt.subplots(1, len(methods), figsize=(4.2 * len(methods), 0.5 * len(cases) + 1.6), squeeze=False)
+        ncols = min(2, len(methods))
+        nrows = math.ceil(len(methods) / ncols)
+        label_w = 0.075 * max(len(str(c)) for c in cases) + 0.4
+        pw, ph = len(dts) * 1.05 + label_w + 0.4, 0.42 * len(cases) + 1.1
+        fig, axes = plt.subplots(nrows, ncols, figsize=(pw * ncols, ph * nrows + 0.7), squeeze=False)
         cmap = ListedColormap([COLORS[o] for o in OUTCOMES])
-        for ax, m in zip(axes[0], methods):
+        for ax in axes.flat[len(methods):]:
+            ax.set_visible(False)
+        for ax, m in zip(axes.flat, methods):
             tab = []
             grid = np.full((len(cases), len(dts)), np.nan)
             for i, c in enumerate(cases):
@@ -372,15 +403,16 @@ def _stability(study, rows, out):
                     row.append(short_reason(r) if r else "")
                     if r:
                         grid[i, j] = OUTCOMES.index(r.get("outcome", "failed"))
-                        ax.text(j, i, short_reason(r), ha="center", va="center", fontsize=5.5)
+                        ax.text(j, i, short_reason(r), ha="center", va="center", fontsize=FONT)
                 tab.append(row)
             ax.imshow(grid, cmap=cmap, vmin=-0.5, vmax=len(OUTCOMES) - 0.5, aspect="auto")
-            ax.set_xticks(range(len(dts)), [f"{d:g}" for d in dts], fontsize=7)
-            ax.set_yticks(range(len(cases)), cases if ax is axes[0][0] else [""] * len(cases), fontsize=7)
+            ax.set_xticks(range(len(dts)), [f"{d:g}" for d in dts], fontsize=FONT)
+            ax.set_yticks(range(len(cases)), cases, fontsize=FONT)
             ax.set_xlabel("Δt [s]")
-            ax.set_title(str(m).replace("_", " "), fontsize=9)
+            ax.set_title(str(m).replace("_", " "), fontsize=10)
             lines += [f"**{m}**", "", md_table(["case \\ Δt"] + [f"{d:g}" for d in dts], tab), ""]
-        fig.tight_layout()
+        _outcome_legend(fig, axes.flat[0], lines=False)
+        fig.tight_layout(rect=(0, 0.7 / (ph * nrows + 0.7), 1, 1))
         files.append(_save(fig, out / "stability_extremes.png"))
         lines += ["![extreme cases](stability_extremes.png)", ""]
         why = [[r["labels"].get("method"), r["labels"].get("case"), fmt(_dt(r), "g"), r.get("outcome"),
@@ -388,6 +420,18 @@ def _stability(study, rows, out):
         if why:
             lines += ["Reasons in full (cases not ok):", "", md_table(["stepper", "case", "Δt", "outcome", "reason"], why), ""]
     return lines, files
+
+
+def _outcome_legend(fig, ax, lines: bool):
+    """One legend for the whole figure, below the panels (never over a cell): the outcome colours,
+    and the boundary lines of the stability map."""
+    from matplotlib.patches import Patch
+    handles = [Patch(facecolor=COLORS[o], label=o) for o in OUTCOMES]
+    if lines:
+        got = {h.get_label(): h for h in ax.get_lines()}
+        handles += [got[k] for k in ("measured: largest ok Δt", "predicted at rest", "predicted, deformed") if k in got]
+    fig.legend(handles=handles, loc="lower center", ncol=len(handles) if len(handles) <= 6 else math.ceil(len(handles) / 2),
+               fontsize=FONT, frameon=False)
 
 
 # -- designs ------------------------------------------------------------------------------------
@@ -416,47 +460,142 @@ def departure(f, dx, line, var) -> tuple[float, float]:
     return dep, float(np.mean(w.classify(f)["no_fire"]))
 
 
+def operating_half_range(var) -> float:
+    """Half the width of a rule base's operating range (between the peaks of its outermost input terms)."""
+    from ..scene.build import Watch
+    spec = control_curve.spec
+    lo, hi = Watch(spec, var.name, spec.output_names[0]).operating_range
+    return 0.5 * (hi - lo)
+
+
+SEVERITY = {"ok": 0, "slowed": 1, "saturated": 2, "frozen": 3, "diverged": 4, "failed": 5}
+
+
+def _control_curves(designs, curves, dep, line_f, line, dt_line, mass, path):
+    """Small multiples: one panel per design, its curve bold in its own colour over the others in
+    grey and the line F Δt²/m (symplectic Euler's step), so no design hides under another."""
+    plt = _plt()
+    n = len(designs)
+    ncols = min(3, max(n, 1))
+    nrows = max(1, math.ceil(n / ncols))
+    fig, axes = plt.subplots(nrows, ncols, figsize=(4.3 * ncols, 3.2 * nrows + 0.5), sharex=True, sharey=True,
+                             squeeze=False)
+    for i, d in enumerate(designs):
+        ax = axes[i // ncols][i % ncols]
+        for other in designs:
+            if other != d:
+                ax.plot(curves[other][0], curves[other][1], color="0.78", lw=0.9, label="_other")
+        if line is not None:
+            ax.plot(line_f, line, "k--", lw=1.2, label="_line")
+        st = look(d)
+        ax.plot(curves[d][0], curves[d][1], color=st["color"], lw=2.2, label=d)
+        ax.set_title(f"{i + 1}. {d}: departure {dep[d][0]:.2f}, no-fire {dep[d][1]:.3f}", fontsize=9)
+        ax.tick_params(labelsize=FONT)
+        ax.grid(alpha=0.3)
+        if i % ncols == 0:
+            ax.set_ylabel("displacement per step", fontsize=9)
+        if i // ncols == nrows - 1:
+            ax.set_xlabel("effective force (rule input)", fontsize=9)
+    for j in range(n, nrows * ncols):
+        axes[j // ncols][j % ncols].set_visible(False)
+    from matplotlib.lines import Line2D
+    handles = [Line2D([], [], color="0.3", lw=2.2, label="the panel's design (its colour in every figure)"),
+               Line2D([], [], color="0.78", lw=0.9, label="the other designs"),
+               Line2D([], [], color="k", ls="--", lw=1.2,
+                      label=f"F Δt²/m: symplectic Euler's step (Δt = {dt_line:g}, m = {mass:g})")]
+    fig.legend(handles=handles, loc="lower center", ncol=3, fontsize=FONT, frameon=False)
+    fig.suptitle("Control curves of the designs against the linear map Δt²/m", fontsize=10)
+    fig.tight_layout(rect=(0, 0.45 / (3.2 * nrows + 0.5), 1, 1 - 0.35 / (3.2 * nrows + 0.5)))
+    return _save(fig, path)
+
+
+def _why_first(ranking, facts, names, rank_dt, baseline_rows) -> str:
+    """One paragraph: why the top design ranks first, from the measured numbers."""
+    if not ranking:
+        return ""
+    w_worst, w_gm, w, _, _ = ranking[0]
+    fw = facts[w]
+    text = [f"**Why `{w}` ranks first.**"]
+    if len(ranking) == 1:
+        text.append(f"It is the only design compared; its worst outcome at Δt = {rank_dt:g} is {names[w_worst]}.")
+    else:
+        r_worst, r_gm, r = ranking[1][0], ranking[1][1], ranking[1][2]
+        fr = facts[r]
+        if w_worst < r_worst:
+            same = (fr["half_range"] and fw["half_range"]
+                    and abs(fr["half_range"] - fw["half_range"]) <= 0.01 * fw["half_range"])
+            ranges = (f"the same operating range as `{w}`, ±{fw['half_range']:.3g}" if same else
+                      f"its operating range ±{fr['half_range']:.3g}, against ±{fw['half_range']:.3g} for `{w}`")
+            cause = {"saturated": f"{100 * fr['saturated']:.0f} % of its inputs lie beyond its operating range "
+                                  f"({ranges}; {100 * fw['saturated']:.0f} % of `{w}`'s inputs lie beyond it)",
+                     "frozen": f"{fr['frozen']} free components are frozen at the end ({fr['no_fire']} where no rule "
+                               f"fires; no rule fires on {100 * fr['no_fire_share']:.1f} % of its input universe, "
+                               f"{100 * fw['no_fire_share']:.1f} % for `{w}`)",
+                     "slowed": f"it moves the cloth at {fr['time_scale'] or 0:.2g}x its real speed",
+                     "diverged": "it diverges", "failed": "its run failed"}.get(names[r_worst], names[r_worst])
+            text.append(f"Its worst outcome at Δt = {rank_dt:g} is {names[w_worst]}, better than that of the next, "
+                        f"`{r}`, which is {names[r_worst]}: {cause}.")
+            if math.isfinite(w_gm) and math.isfinite(r_gm) and r_gm < w_gm:
+                text.append(f"The ranking puts the outcome before the error: `{r}`'s rms error is smaller "
+                            f"({r_gm:.3g} against {w_gm:.3g}).")
+        else:
+            ratio = r_gm / w_gm if w_gm > 0 and math.isfinite(r_gm) else math.inf
+            text.append(f"Its worst outcome at Δt = {rank_dt:g} ({names[w_worst]}) is that of the next, `{r}`, and its "
+                        f"rms error is smaller: {w_gm:.3g} against {r_gm:.3g} ({ratio:.2g}x).")
+            measures = [("departure from Δt²/m", fw["departure"], fr["departure"], "{:.3g}"),
+                        ("share of the universe where no rule fires", fw["no_fire_share"], fr["no_fire_share"], "{:.3f}"),
+                        ("share of inputs beyond the operating range", fw["saturated"], fr["saturated"], "{:.3f}")]
+            favour = [(b / a if a > 0 else (math.inf if b > 0 else 1.0), name, a, b, f) for name, a, b, f in measures
+                      if a is not None and b is not None]
+            favour = [m for m in favour if m[0] > 1.05]
+            if favour:
+                best = max(favour, key=lambda m: m[0])
+                text.append(f"The measured difference that most favours it: {best[1]} "
+                            f"{best[4].format(best[2])} against {best[4].format(best[3])} for `{r}`.")
+            else:
+                text.append("None of departure from Δt²/m, no-fire share and saturated share favours it over "
+                            f"`{r}` (" + "; ".join(f"{n} {f.format(a)} against {f.format(b)}" for n, a, b, f in measures
+                                                   if a is not None and b is not None) + ").")
+    for label, r in baseline_rows:
+        if r is not None:
+            text.append(f"For scale, {label.replace('_', ' ')} on the same cases at Δt = {rank_dt:g}: rms error "
+                        f"{fmt(r.get('error_rms'))} ({short_reason(r)}).")
+    return " ".join(text)
+
+
 def _designs(study, rows, out):
     from .axes import RULES_KEY
-    plt = _plt()
     lines, files = ["## Designs", ""], []
-    designs = sorted({r["labels"].get("design") for r in rows if r["labels"].get("design")}, key=str)
+    labels = sorted({r["labels"].get("design") for r in rows if r["labels"].get("design")}, key=str)
     scenes = sorted({r["scene"] for r in rows})
-    dts_all = sorted({_dt(r) for r in rows})
+    dts_all = sorted({_dt(r) for r in rows if _dt(r) is not None})
     shown = [d for d in (0.01, 0.03) if d in dts_all] or dts_all[:3]
     rank_dt = shown[0]
+    several_dt = len(dts_all) > 1     # with one Δt, "largest ok Δt" could only ever be that Δt
     rules_of = {}
     for r in rows:
         for o in r["overrides"]:
             if o.startswith(RULES_KEY + "="):
                 rules_of[r["labels"]["design"]] = o.split("=", 1)[1].strip('"')
+    designs = [d for d in labels if d in rules_of]
+    baseline = [d for d in labels if d not in rules_of]   # e.g. symplectic Euler, for scale
     from .cases import load_case_scene
     sc0 = load_case_scene(study.cases[0].scene, [])
     mass, dt_line = float(sc0.data["cloth"]["mass"]), 0.01
-    fig, ax = plt.subplots(figsize=(8, 5))
-    dep = {}
-    line = None
+    dep, curves, half = {}, {}, {}
+    line = line_f = None
     for d in designs:
-        if d not in rules_of:
-            continue
         f, dx, line, var = control_curve(rules_of[d], dt_line, mass)
+        line_f = f
+        curves[d] = (f, dx)
         dep[d] = departure(f, dx, line, var)
-        ax.plot(f, dx, lw=1.2, label=f"{d} (departure {dep[d][0]:.2f})")
-    if line is not None:
-        ax.plot(f, line, "k--", lw=1.5, label=f"Δt²/m · F (Δt = {dt_line:g}, m = {mass:g})")
-    ax.set_xlabel("effective force (rule input)")
-    ax.set_ylabel("displacement per step (rule output)")
-    ax.set_title("Control curves of the designs against the linear map Δt²/m", fontsize=10)
-    ax.grid(alpha=0.3)
-    ax.legend(fontsize=7, loc="upper left")
-    fig.tight_layout()
-    files.append(_save(fig, out / "control_curves.png"))
-    severity = {"ok": 0, "slowed": 1, "saturated": 2, "frozen": 3, "diverged": 4, "failed": 5}
-    ranking = []
-    for d in designs:
+        half[d] = operating_half_range(var)
+    ranking, facts = [], {}
+    for d in designs + baseline:
         drs = [r for r in rows if r["labels"].get("design") == d]
         errs, worst = [], 0
         cols = []
+        fact = {"saturated": 0.0, "frozen": 0, "no_fire": 0, "time_scale": None}
         for sc in scenes:
             srs = [r for r in drs if r["scene"] == sc]
             best, bad, why = largest_stable(srs)
@@ -466,22 +605,46 @@ def _designs(study, rows, out):
                 if r and dt == rank_dt:
                     if r.get("error_rms"):
                         errs.append(r["error_rms"])
-                    worst = max(worst, severity.get(r.get("outcome"), 4))
-            cols.append(fmt(best, "g") if best is not None else f"none ({why})")
+                    worst = max(worst, SEVERITY.get(r.get("outcome"), 4))
+                    fact["saturated"] = max(fact["saturated"], r.get("saturated_share") or 0.0)
+                    fact["frozen"] = max(fact["frozen"], r.get("frozen_components") or 0)
+                    fact["no_fire"] = max(fact["no_fire"], r.get("no_fire_components") or 0)
+                    if r.get("time_scale") is not None:
+                        fact["time_scale"] = r["time_scale"]
+            if several_dt:
+                cols.append(fmt(best, "g") if best is not None else f"none ({why})")
         ms = [r.get("ms_per_step") for r in drs if r.get("ms_per_step")]
         gm = float(np.exp(np.mean(np.log(errs)))) if errs else math.inf
-        ranking.append((worst, gm, d, cols, float(np.median(ms)) if ms else None))
+        fact.update(departure=dep.get(d, (None, None))[0], no_fire_share=dep.get(d, (None, None))[1],
+                    half_range=half.get(d))
+        facts[d] = fact
+        entry = (worst, gm, d, cols, float(np.median(ms)) if ms else None)
+        if d in rules_of:
+            ranking.append(entry)
+        else:
+            facts[d]["entry"] = entry
     ranking.sort(key=lambda t: (t[0], t[1]))
+    if designs:   # panels in the order of the ranking
+        files.append(_control_curves([t[2] for t in ranking], curves, dep, line_f, line, dt_line, mass,
+                                     out / "control_curves.png"))
     header = ["rank", "design", f"worst outcome at Δt={rank_dt:g}"]
     for sc in scenes:
-        header += [f"{sc}: rms error (outcome) Δt={dt:g}" for dt in shown] + [f"{sc}: largest ok Δt"]
+        header += [f"{sc}: rms error (outcome) Δt={dt:g}" for dt in shown]
+        if several_dt:
+            header += [f"{sc}: largest ok Δt"]
     header += ["ms per step (median)", "departure from Δt²/m", "no-fire share of the universe",
                f"geo-mean rms error at Δt={rank_dt:g}"]
-    names = {v: k for k, v in severity.items()}
-    table = [[i + 1, f"`{d}`", names[w]] + cols + [fmt(ms), fmt(dep.get(d, (None,))[0]), fmt(dep.get(d, (None, None))[1], ".3f"),
-                                         fmt(gm)]
+    names = {v: k for k, v in SEVERITY.items()}
+    table = [[i + 1, f"`{d}`", names[w]] + cols + [fmt(ms), fmt(dep.get(d, (None,))[0]),
+                                                   fmt(dep.get(d, (None, None))[1], ".3f"), fmt(gm)]
              for i, (w, gm, d, cols, ms) in enumerate(ranking)]
-    lines += ["![control curves](control_curves.png)", "",
+    for d in baseline:
+        w, gm, _, cols, ms = facts[d]["entry"]
+        table.append(["for scale", f"{d.replace('_', ' ')} (not ranked)", names[w]] + cols
+                     + [fmt(ms), "0 (its step is the line)", "-", fmt(gm)])
+    base_rows = [(d, next((r for r in rows if r["labels"].get("design") == d and _dt(r) == rank_dt), None))
+                 for d in baseline]
+    lines += (["![control curves](control_curves.png)", ""] if designs else []) + [
               "*Departure*: the largest |Δx(F) − F Δt²/m| over the rule base's operating range (between the peaks "
               "of its outermost input terms), relative to the line's largest value there "
               f"(Δt = {dt_line:g}, m = {mass:g}); 0 would be symplectic Euler's step. *No-fire share*: the share of "
@@ -489,6 +652,77 @@ def _designs(study, rows, out):
               f"**Ranking rule**: a design is ranked by its worst outcome over the scenes at Δt = {rank_dt:g} "
               "(ok, then slowed, saturated, frozen, diverged, failed: a design is as good as the scene it handles worst); "
               f"among equals, the smaller geometric mean over the scenes of the rms position error at Δt = "
-              f"{rank_dt:g} ranks first.", "",
-              md_table(header, table), ""]
+              f"{rank_dt:g} ranks first." + ("" if several_dt else " With one Δt in the study, there is no "
+                                            "largest ok Δt to show."), "",
+              md_table(header, table), "",
+              _why_first(ranking, facts, names, rank_dt, base_rows), ""]
+    return lines, files
+
+
+# -- a sweep over dt ----------------------------------------------------------------------------
+DT_AXIS = "stepper.dt"
+
+
+def _series_name(r, others) -> str:
+    parts = [str(r["labels"].get(a)) for a in others if r["labels"].get(a) is not None]
+    return ", ".join(parts) or str(r.get("scene") or "run")
+
+
+def _legend_outside(ax, **kw):
+    """A legend to the right of the axes, never over the data."""
+    return ax.legend(fontsize=FONT, loc="upper left", bbox_to_anchor=(1.02, 1.0), frameon=False, borderaxespad=0, **kw)
+
+
+def _dt_sweep(study, rows, out):
+    """A sweep with stepper.dt as an axis: rms error and cost against dt, one curve per value of
+    the other axes (and scene), a marker per outcome."""
+    plt = _plt()
+    others = [a for a in study.axis_names if a != DT_AXIS]
+    if len({r["scene"] for r in rows}) > 1 and "scene" not in others:
+        others.append("scene")
+    series = defaultdict(list)
+    for r in rows:
+        lab = dict(r["labels"], scene=r["scene"])
+        series[_series_name({"labels": lab, "scene": r["scene"]}, others)].append(r)
+    fig, (a1, a2) = plt.subplots(1, 2, figsize=(11, 4.4))
+    drawn = False
+    for name, rs in sorted(series.items()):
+        rs = sorted([r for r in rs if _dt(r) is not None], key=_dt)
+        style = look(rs[0]["labels"].get("method") or rs[0]["labels"].get("design") or name) if rs else {}
+        for ax, key in ((a1, "error_rms"), (a2, "cpu_s_per_sim_s")):
+            pts = [(r, r.get(key)) for r in rs if isinstance(r.get(key), (int, float)) and r.get(key) > 0]
+            if not pts:
+                continue
+            drawn = True
+            ax.plot([_dt(r) for r, _ in pts], [v for _, v in pts], color=style["color"],
+                    linestyle=style["linestyle"], lw=1.4, label=name if ax is a1 else "_" + name)
+            for o in OUTCOMES:
+                sel = [(r, v) for r, v in pts if r.get("outcome") == o]
+                if sel:
+                    ax.scatter([_dt(r) for r, _ in sel], [v for _, v in sel], marker=MARKERS[o], s=36,
+                               color=style["color"], facecolors="none" if o in HOLLOW else style["color"], zorder=3)
+    if not drawn:
+        plt.close(fig)
+        return [], []
+    for o in OUTCOMES:
+        if any(r.get("outcome") == o for r in rows):
+            a1.scatter([], [], marker=MARKERS[o], color="k", facecolors="none" if o in HOLLOW else "k", label=f"marker: {o}")
+    for ax, ylabel, title in ((a1, "rms position error vs reference [length]", "error against Δt"),
+                              (a2, "CPU time per simulated second [s/s]", "cost against Δt")):
+        ax.set_xscale("log")
+        ax.set_yscale("log")
+        ax.set_xlabel("Δt [s]", fontsize=10)
+        ax.set_ylabel(ylabel, fontsize=10)
+        ax.set_title(title, fontsize=10)
+        ax.tick_params(which="both", labelsize=FONT)
+        ax.grid(alpha=0.3, which="both")
+    handles, labels = a1.get_legend_handles_labels()
+    fig.legend(handles, labels, fontsize=FONT, loc="center left", bbox_to_anchor=(0.86, 0.5), frameon=False)
+    fig.tight_layout(rect=(0, 0, 0.85, 1))
+    files = [_save(fig, out / "dt_sweep.png")]
+    lines = ["## Error and cost against Δt", "", "![error and cost against dt](dt_sweep.png)", "",
+             "Left: rms position error against the reference (up to the failure for a diverged run); right: CPU "
+             "time per simulated second. " + (f"One curve per value of {', '.join(others)}" if others else
+                                              "One curve per scene") + "; markers: filled circle ok, x diverged, hollow square frozen, hollow triangle saturated, hollow "
+             "down-triangle slowed, diamond failed.", ""]
     return lines, files
