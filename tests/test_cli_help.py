@@ -55,3 +55,89 @@ def test_help_through_the_cli_lists_examples_and_arguments():
 def test_version():
     r = cli("--version")
     assert r.returncode == 0 and r.stdout.strip() == f"fuzzycloth {__version__}"
+
+
+# -- issue 16 item 7: help and README say what the code does ------------------------------------
+import json
+import re
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def _flat(text):
+    return " ".join(text.split())
+
+
+def test_run_help_lists_every_outcome_strict_rejects_from_the_codes_list():
+    from fuzzycloth.scene import outcome as O
+    # the list is the one `decide` draws from: every outcome it gives is in it, and each is given
+    given = {O.decide(True, 10, 0, 0.0)[0], O.decide(False, 10, 5, 0.0)[0], O.decide(False, 10, 0, 0.5)[0],
+             O.decide(False, 10, 0, 0.0, speed=0.1)[0], O.decide(False, 10, 0, 0.0, speed=1.0)[0]}
+    assert given == set(O.OUTCOMES)
+    r = cli("run", "--help")
+    assert r.returncode == 0
+    strict = _flat(r.stdout).split("--strict exit 1 unless", 1)[1]   # the option's help, not the usage line
+    rejected = [o for o in O.OUTCOMES if o != "ok"]
+    assert "slowed" in rejected
+    for o in rejected:
+        assert o in strict.split(")")[0], (o, strict[:200])
+
+
+def test_a_run_without_a_rule_base_prints_no_rule_base_thresholds(tmp_path):
+    common = ("--quiet", "--set", "stepper.duration=0.05", "--set", "outputs.plots=[]", "--set",
+              "outputs.cloth_times=null", "--set", "reference.method=none")
+    r = subprocess.run([sys.executable, "-m", "fuzzycloth", "run", "paper_flag", "-o", tmp_path / "s", *common,
+                        "--set", "stepper.method=symplectic_euler", "--set", "stepper.controller=null"],
+                       capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    line = next(l for l in r.stdout.splitlines() if l.strip().startswith("thresholds"))
+    assert "frozen >= 5 %" in line
+    assert "no rule fires" not in line and "saturated" not in line and "slowed" not in line, line
+    r = subprocess.run([sys.executable, "-m", "fuzzycloth", "run", "paper_flag", "-o", tmp_path / "f", *common],
+                       capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    line = next(l for l in r.stdout.splitlines() if l.strip().startswith("thresholds"))
+    assert "no rule fires" in line and "saturated >= 10 %" in line and "slowed below" in line, line
+
+
+def test_the_readme_says_at_which_times_a_run_is_compared():
+    from fuzzycloth.scene.config import load_scene
+    from fuzzycloth.scene.reference import comparison_times
+    tiny = ROOT / "tests" / "study" / "data" / "tiny.yaml"
+    short = load_scene(str(tiny), ["stepper.dt=0.01", "stepper.duration=19.99"])
+    long = load_scene(str(tiny), ["stepper.dt=0.01", "stepper.duration=20"])
+    assert short.steps == 1999 and len(comparison_times(short)) == 2000            # every step time, t = 0 too
+    assert long.steps == 2000 and len(comparison_times(long)) == 2000              # 2,000 of its 2,001 times
+    readme = _flat((ROOT / "README.md").read_text())
+    assert "every step time, t = 0 included, of a run of up to 1,999 steps" in readme
+    assert "a 2,000-step run is compared at 2,000 of its 2,001 times" in readme
+
+
+def _readme_commands():
+    text = (ROOT / "README.md").read_text()
+    block = text.split("## Commands", 1)[1].split("```sh", 1)[1].split("```", 1)[0]
+    return [l.split("#", 1)[0].strip() for l in block.strip().splitlines() if l.startswith("fuzzycloth")]
+
+
+def test_the_readme_command_list_names_every_command_and_only_options_that_exist():
+    walked = {path: parser for path, parser in _commands(build_parser())}
+    lines = _readme_commands()
+    words = {tuple(w for w in l.split()[1:] if re.fullmatch(r"[a-z]+", w))[:2] for l in lines}
+    for path in walked:
+        if len(path) == 1:
+            assert any(w[:1] == path for w in words), f"fuzzycloth {path[0]} is not in the README's command list"
+        if len(path) == 2 and path[0] == "rules":
+            assert path in words, f"fuzzycloth {' '.join(path)} is not in the README's command list"
+    for line in lines:
+        for part in line.split(";"):
+            tokens = part.split()
+            if len(tokens) < 2 or tokens[0] != "fuzzycloth" or tokens[1].isupper():   # `fuzzycloth COMMAND --help`
+                continue
+            path = tuple(tokens[1:3]) if tuple(tokens[1:3]) in walked else tuple(tokens[1:2])
+            if path not in walked:
+                assert tokens[1].startswith("-"), f"README names an unknown command: {part}"
+                path = ()
+            options = {s for a in walked[path]._actions for s in a.option_strings}
+            for opt in re.findall(r"(?<![\w-])(--?[a-zA-Z][\w-]*)", part):
+                assert opt in options, f"README: `{part.strip()}` uses {opt}, which `fuzzycloth {' '.join(path)}` lacks"

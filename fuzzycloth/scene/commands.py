@@ -40,6 +40,21 @@ def cmd_paper(args) -> int:
     return 0
 
 
+def not_ok_outcomes() -> list:
+    """The outcomes `--strict` rejects, read from the code's own list (scene/outcome.py), so the
+    help cannot leave one out."""
+    from . import outcome as O
+    names = getattr(O, "OUTCOMES", None)
+    if names is None and hasattr(O, "Outcome"):   # an enum of outcomes
+        names = [getattr(o, "value", o) for o in O.Outcome]
+    return [str(n) for n in names if str(n) != "ok"]
+
+
+def _or_list(names) -> str:
+    names = list(names)
+    return ", ".join(names[:-1]) + f" or {names[-1]}" if len(names) > 1 else "".join(names)
+
+
 def register(sub) -> None:
     import argparse
     fmt = argparse.RawDescriptionHelpFormatter
@@ -55,7 +70,7 @@ def register(sub) -> None:
     r.add_argument("--animate", action="store_true", help="also write a GIF of the cloth")
     r.add_argument("--quiet", action="store_true", help="no progress bar")
     r.add_argument("--strict", action="store_true",
-                   help="exit 1 unless the outcome is ok (not diverged, frozen or saturated)")
+                   help=f"exit 1 unless the outcome is ok (not {_or_list(not_ok_outcomes())})")
     r.set_defaults(func=cmd_run)
     p = sub.add_parser("paper", help="reproduce the seed paper's tables and figures into plots/", formatter_class=fmt,
                        description="Reproduce the seed paper's tables and figures on our model, with a report "

@@ -39,6 +39,8 @@ FROZEN_FORCE_REL = 1e-3
 STILL_REL = 1e-12
 SATURATED_SHARE = 0.10
 SLOWED_TIME_SCALE = 0.5
+# Every outcome `decide` gives, "ok" first; `run --help` reads its --strict text from here.
+OUTCOMES = ("ok", "diverged", "frozen", "saturated", "slowed")
 
 
 def still_steps_needed(dt: float) -> int:

@@ -619,10 +619,16 @@ def format_summary(s: dict) -> str:
                    f"{s['clipped_components']} clipped; {100 * s['saturated_share']:.2f} % of inputs beyond the "
                    "operating range")
     rows.append(("components", counts))
-    rows.append(("thresholds", f"frozen >= {100 * th['frozen_share']:g} % (no rule fires, or still for "
-                               f"{th['frozen_still_steps']} steps under |F| > {th['frozen_force_rel']:g} x "
-                               f"{th['force_scale']:.3g}), saturated >= {100 * th['saturated_share']:g} % of inputs, "
-                               f"slowed below {th.get('slowed_time_scale', 0.5):g}x real speed"))
+    # newuser (issue 16 item 7): only the thresholds that apply: a run without a rule base has no
+    # no-fire or saturated inputs, and one without a controller is never slowed
+    rules = s["no_fire_components"] is not None
+    still = f"still for {th['frozen_still_steps']} steps under |F| > {th['frozen_force_rel']:g} x {th['force_scale']:.3g}"
+    parts = [f"frozen >= {100 * th['frozen_share']:g} % ({'no rule fires, or ' if rules else ''}{still})"]
+    if rules:
+        parts.append(f"saturated >= {100 * th['saturated_share']:g} % of inputs")
+    if s.get("controller_calibration"):
+        parts.append(f"slowed below {th.get('slowed_time_scale', 0.5):g}x real speed")
+    rows.append(("thresholds", ", ".join(parts)))
     rows.append(("ms per step", f"{s['ms_per_step']:.4g} (median), {s['cpu_s']:.3g} s in all"
                  if s["ms_per_step"] is not None else "-"))
     rows.append(("max strain", f"{_num(s['max_strain'])} (t = {s['max_strain_time']:g} s)"))

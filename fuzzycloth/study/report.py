@@ -547,6 +547,11 @@ def _why_first(ranking, facts, names, rank_dt, baseline_rows) -> str:
                         ("share of inputs beyond the operating range", fw["saturated"], fr["saturated"], "{:.3f}")]
             favour = [(b / a if a > 0 else (math.inf if b > 0 else 1.0), name, a, b, f) for name, a, b, f in measures
                       if a is not None and b is not None]
+            tw, tr = fw.get("time_scale"), fr.get("time_scale")
+            if tw and tr and tw > 0 and tr > 0:   # speed against real time: the nearer 1, the better
+                lw, lr = abs(math.log(tw)), abs(math.log(tr))
+                measures.append(("speed against real time (1 = real speed)", tw, tr, "{:.2g}x"))
+                favour.append((lr / lw if lw > 0 else (math.inf if lr > 0 else 1.0), measures[-1][0], tw, tr, "{:.2g}x"))
             favour = [m for m in favour if m[0] > 1.05]
             if favour:
                 best = max(favour, key=lambda m: m[0])

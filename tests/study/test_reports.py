@@ -80,3 +80,130 @@ report: {kind: stability}
     se = {r["stepper.dt"]: r["outcome"] for r in rows if r["group"] == "map" and r["k"] == "10000"
           and r["method"] == "symplectic_euler"}
     assert se["0.002"] == "ok" and se["0.1"] == "diverged"
+
+
+# -- issue 16 items 3, 4 and 6 ---------------------------------------------------------------------
+import json
+import os
+import subprocess
+import sys
+
+
+def _cli_audited(tmp_path, *args):
+    """The real CLI with the figure audit on: (exit code, stdout, stderr, {figure name: audit})."""
+    log = tmp_path / "audit.jsonl"
+    env = dict(os.environ, FUZZYCLOTH_FIGURE_AUDIT=str(log))
+    p = subprocess.run([sys.executable, "-m", "fuzzycloth", *map(str, args)], capture_output=True, text=True,
+                       env=env, timeout=900)
+    audits = {}
+    if log.exists():
+        for line in log.read_text().splitlines():
+            a = json.loads(line)
+            audits[os.path.basename(a["file"])] = a
+    return p.returncode, p.stdout, p.stderr, audits
+
+
+def _readable(audit):
+    assert audit["min_font_pt"] >= 8, audit
+    assert audit["legend_covers"] == [], audit
+
+
+def _case_table(report):
+    part = report.split("## Every case", 1)[1].strip().splitlines()
+    header = [c.strip() for c in part[0].strip("|").split("|")]
+    body = [[c.strip() for c in row.strip("|").split("|")] for row in part[2:] if row.startswith("|")]
+    return header, body
+
+
+def test_a_dt_sweep_report_shows_the_error_and_draws_error_and_cost_against_dt(tmp_path):
+    out = tmp_path / "sw"
+    code, _, err, audits = _cli_audited(tmp_path, "sweep", DATA / "tiny.yaml", "--set", "stepper.dt=0.005,0.01,0.02",
+                                        "--set", "stepper.duration=0.1", "-o", out, "--quiet", "--workers", "2")
+    assert code == 0, err
+    report = (out / "report.md").read_text()
+    header, body = _case_table(report)
+    assert header[:4] == ["stepper.dt", "scene", "outcome", "error_rms"], header   # the error right after the outcome
+    with open(out / "results.csv") as fh:
+        rows = list(csv.DictReader(fh))
+    got = {b[0]: float(b[3]) for b in body}
+    for r in rows:      # the table's error is the run's error (3 significant digits)
+        assert got[r["stepper.dt"]] == pytest.approx(float(r["error_rms"]), rel=5e-3)
+    errs = [float(r["error_rms"]) for r in sorted(rows, key=lambda r: float(r["stepper.dt"]))]
+    assert errs[0] < errs[1] < errs[2]                                    # first order: the error grows with dt
+    assert "![error and cost against dt](dt_sweep.png)" in report
+    assert (out / "dt_sweep.png").stat().st_size > 1000
+    _readable(audits["dt_sweep.png"])
+
+
+def test_the_case_table_shows_an_accuracy_column_when_the_record_has_one():
+    from types import SimpleNamespace
+    from fuzzycloth.study.report import _case_table, case_columns
+    study = SimpleNamespace(metrics=("outcome", "dt", "steps", "error_rms"), axis_names=("stepper.dt",))
+    rows = [{"labels": {"stepper.dt": 0.01}, "scene": "s", "outcome": "ok", "dt": 0.01, "steps": 5,
+             "error_rms": 0.25, "accuracy": "coarse"}]
+    assert case_columns(study, rows)[:2] == ["error_rms", "accuracy"]
+    table = _case_table(study, rows)
+    assert "| outcome | error_rms | accuracy |" in table and "| ok | 0.25 | coarse |" in table
+    rows[0].pop("accuracy")
+    assert "accuracy" not in _case_table(study, rows)           # no column a record cannot fill
+
+
+def test_compare_says_why_the_first_ranks_first_and_shows_symplectic_euler_for_scale(tmp_path):
+    out = tmp_path / "cmp"
+    code, _, err, audits = _cli_audited(tmp_path, "compare", DATA / "tiny.yaml", DATA / "tri3.yaml",
+                                        DATA / "tri3_mom.yaml", "-o", out, "--set", "stepper.duration=0.1",
+                                        "--workers", "2", "--quiet")
+    assert code == 0, err
+    report = (out / "report.md").read_text()
+    with open(out / "results.csv") as fh:
+        rows = {r["design"]: r for r in csv.DictReader(fh)}
+    assert set(rows) == {"tri3", "tri3_mom", "symplectic_euler"}
+    # symplectic Euler is a row of the table for scale, not a ranked design
+    se = f"| for scale | symplectic euler (not ranked) | {rows['symplectic_euler']['outcome']} |"
+    assert se in report, report
+    first = next(line for line in report.splitlines() if line.startswith("| 1 | "))
+    winner = first.split("|")[2].strip().strip("`")
+    assert winner in ("tri3", "tri3_mom")
+    why = next(line for line in report.splitlines() if line.startswith(f"**Why `{winner}` ranks first.**"))
+    other = ({"tri3", "tri3_mom"} - {winner}).pop()
+    assert f"`{other}`" in why and "For scale, symplectic euler on the same cases" in why
+    # the sentence quotes the measured numbers of the table
+    assert format(float(rows["symplectic_euler"]["error_rms"]), ".3g") in why
+    if rows[winner]["outcome"] == rows[other]["outcome"]:
+        assert format(float(rows[winner]["error_rms"]), ".3g") in why and "rms error is smaller" in why
+    # one dt: no "largest ok dt" column, which could only repeat that dt
+    assert ": largest ok Δt |" not in report and "With one Δt in the study" in report
+    # control curves: one panel per design, readable, each design in its own colour
+    a = audits["control_curves.png"]
+    _readable(a)
+    assert set(a["colours"]) == {"tri3", "tri3_mom"} and len(set(a["colours"].values())) == 2
+
+
+def test_every_figure_of_a_report_keeps_one_colour_per_method(tmp_path):
+    study = write_study(tmp_path, """
+axes:
+  - name: method
+    variants:
+      - {label: symplectic_euler, set: {stepper.method: symplectic_euler}}
+      - {label: implicit_euler, set: {stepper.method: implicit_euler}}
+  - {key: stepper.dt, values: [0.01, 0.02]}
+set: {stepper.duration: 0.1}
+metrics: [outcome, dt, error_rms, cpu_s_per_sim_s]
+report: {kind: work_precision}
+""")
+    code, _, err, audits = _cli_audited(tmp_path, "study", study, "-o", tmp_path / "wp", "--quiet", "--workers", "2")
+    assert code == 0, err
+    a = audits["work_precision_tiny.png"]
+    _readable(a)
+    from fuzzycloth.figures import colour
+    assert a["colours"]["symplectic_euler"] == colour("symplectic_euler")
+    assert a["colours"]["implicit_euler"] == colour("implicit_euler")
+
+
+def test_the_colour_map_gives_each_name_one_colour():
+    from fuzzycloth.figures import DESIGN_COLOURS, STEPPER_COLOURS, colour, look
+    named = list(STEPPER_COLOURS.values()) + list(DESIGN_COLOURS.values())
+    assert len(set(named)) == len(named)                              # no two listed names share a colour
+    assert colour("fuzzy") == colour("paper") == colour("fuzzy paper") == colour("rules/paper.yaml")
+    assert colour("fuzzy tri5") == colour("tri5") != colour("symplectic_euler")
+    assert colour("my_design") == colour("my_design") and look("my_design") == look("fuzzy my_design")

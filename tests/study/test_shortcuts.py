@@ -16,7 +16,7 @@ def test_compare_two_rule_files(tmp_path):
                             "-o", out, "--set", "stepper.duration=0.1", "--workers", "2", "--quiet")
     assert code == 0, err
     rows = _rows(out / "results.csv")
-    assert [r["design"] for r in rows] == ["tri3", "tri3_mom"]
+    assert [r["design"] for r in rows] == ["tri3", "tri3_mom", "symplectic_euler"]   # symplectic Euler for scale
     assert all(r["outcome"] in ("ok", "frozen", "saturated", "slowed") and float(r["error_rms"]) > 0 for r in rows)
     assert all(r["steps"] == "10" for r in rows)
     report = (out / "report.md").read_text()
