@@ -220,7 +220,7 @@ def _work_precision(study, rows, out):
         ok = [r for r in srows if r.get("outcome") == "ok" and r.get(err_key) and cost(r)]
         fr = [ok[i] for i in pareto([(cost(r), r[err_key]) for r in ok])]
         if fr:
-            ax.step([cost(r) for r in fr], [r[err_key] for r in fr], "k--", where="post", lw=1.4,
+            ax.step([cost(r) for r in fr], [r[err_key] for r in fr], "--", color="0.5", where="post", lw=1.6,
                     label="Pareto front (ok runs)", zorder=4)
         for o in OUTCOMES:
             ax.scatter([], [], marker=MARKERS[o], color="k", facecolors="none" if o in ("frozen", "saturated", "slowed") else "k",
