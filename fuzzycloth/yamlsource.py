@@ -191,7 +191,7 @@ def load_document(path: str | Path, text: str | None = None) -> Document:
     except _LimitReached as e:
         raise InputError(e.problem) from None
     except yaml.MarkedYAMLError as e:
-        line, col, what = syntax_message(text, e)   # newuser (issue 16 item 5): plain words, a direction
+        line, col, what = _syntax_message_or_raw(text, e)   # newuser (issue 16 item 5): plain words, a direction
         raise InputError(Problem(Location(path_s, line, col), what)) from None
     except yaml.reader.ReaderError as e:
         raise InputError(_reader_problem(path_s, text, e)) from None
@@ -427,6 +427,20 @@ def _spaces(k: int) -> str:
     return f"{k} space{'s' if k != 1 else ''}"
 
 
+def _syntax_message_or_raw(text: str, error) -> tuple[int, int, str]:
+    """`syntax_message`, or the parser's own words if working out plain ones fails (a message is
+    never lost to a bug in the translation)."""
+    try:
+        return syntax_message(text, error)
+    except Exception:  # noqa: BLE001
+        mark = error.problem_mark or error.context_mark
+        line, col = (mark.line + 1, mark.column + 1) if mark else (1, 1)
+        what = limits.excerpt(error.problem or "invalid YAML", 200)
+        if error.context:
+            what = f"{error.context}, {what}"
+        return line, col, f"YAML syntax error: {what}"
+
+
 def syntax_message(text: str, error) -> tuple[int, int, str]:
     """(line, column, message) for a PyYAML MarkedYAMLError on `text`."""
     mark = error.problem_mark or error.context_mark
@@ -438,6 +452,13 @@ def syntax_message(text: str, error) -> tuple[int, int, str]:
     if "\t" in problem or "'\\t'" in problem or ("tab" in problem.lower()):
         return line_no, col, ("a tab character here: YAML indents with spaces only; replace the tab with spaces, "
                               "lining the line up with its siblings")
+    quote = next((ln for ln in reversed(lines) if ln.number < line_no and not ln.in_text_block
+                  and _unclosed_quote(ln.text)), None)
+    if quote is not None and "expected <block end>" in problem:
+        q = _unclosed_quote(quote.text)
+        return line_no, col, (f"the {q} on line {quote.number} opens a quoted text that is never closed on its line, "
+                              f"so YAML reads on into the lines after it: close the quote on line {quote.number}, "
+                              "or remove it")
     if here is None:
         return line_no, col, _plain_fallback(problem, context, raw, error.context_mark)
     n = here.indent
@@ -455,8 +476,8 @@ def syntax_message(text: str, error) -> tuple[int, int, str]:
                               f"{_col(first.indent)}); indent the text's lines alike: this one "
                               f"{_spaces(first.indent - n)} more, or line {first.number} less")
     # 2. the document's first entry indented more than the top-level entries after it
-    if "document start" in problem and lines:
-        first = lines[0]
+    first = lines[0] if lines else None
+    if "document start" in problem and first is not None and first.indent > n:
         return line_no, col, (f"this top-level entry is at {_col(n)}, but the file's first entry, {_show(first)} "
                               f"on line {first.number}, is at {_col(first.indent)}: the top-level entries must "
                               f"start in the same column; indent line {first.number} less, to {_col(n)}")
@@ -471,7 +492,8 @@ def syntax_message(text: str, error) -> tuple[int, int, str]:
     if prev is not None and n > prev.indent and not _opens_block(prev) and (
             "mapping values are not allowed" in problem or "<block mapping start>" in found
             or "<block sequence start>" in found or found in ("'?'", "'-'", "'<scalar>'")):
-        extra = (" YAML reads it as the rest of that value, hence the ':'" if "mapping values" in problem else "")
+        extra = (" YAML reads it as the rest of that value, where a 'key:' cannot stand;" if "mapping values" in problem
+                 else "")
         after = next((ln for ln in lines if ln.number > line_no and not ln.in_text_block), None)
         first_in_block = len(above) >= 2 and _opens_block(above[-2]) and above[-2].indent < prev.indent
         odd = (f" (or, as line {after.number} is at {_col(n)} too, indent line {prev.number} more, to {_col(n)})"
@@ -542,7 +564,28 @@ _PLAIN = (
     ("found character '`' that cannot start any token", "a value cannot start with '@' or '`': put it in quotes"),
     ("found character '%' that cannot start any token", "a value cannot start with '%': put it in quotes"),
     ("could not find expected ':'", "expected 'key: value' here: add the ':' (and a space after it)"),
+    ("expected '<document start>'", "this text goes on after the file's top-level entries ended (a value that "
+                                    "runs on after a closing quote or bracket, or a line outside any entry): end the "
+                                    "value there, or put all of it in quotes"),
+    ("while scanning a block scalar", "after '|' or '>' only '+', '-' or an indentation digit may follow on the line: "
+                                      "start the text on the next line, or put the value in quotes"),
+    ("expected <block end>", "this line does not fit the structure of the lines above it: check their "
+                             "indentation, and that every quote or bracket opened above is closed"),
+    ("while scanning an alias", "a value starting with '*' is read as an alias (*name): put the value in quotes"),
+    ("while scanning an anchor", "a value starting with '&' is read as an anchor (&name): put the value in quotes"),
+    ("that cannot start any token", "a value cannot start with this character here: put the value in quotes"),
 )
+
+
+def _unclosed_quote(text: str) -> str | None:
+    """The quote character that starts a quoted value on this line and is not closed on it, or None
+    (an apostrophe inside plain text is not a quote)."""
+    m = re.search(r"""(?:^|:\s|-\s|[\[{,]\s*)(['"])""", text)
+    if not m:
+        return None
+    q, rest = m.group(1), text[m.end():]
+    rest = rest.replace("''", "") if q == "'" else re.sub(r'\\.', "", rest)
+    return None if q in rest else q
 
 
 def _plain_fallback(problem: str, context: str, raw: str, opened=None) -> str:

@@ -138,3 +138,44 @@ def test_every_one_line_reindentation_reads_as_plain_words_near_the_line(name, t
         # located at the changed line or at the first line after it that the change broke
         assert changed <= p.location.line <= changed + 8, (changed, d, str(p))
     assert broken > 100
+
+
+def test_random_edits_never_leave_parser_words_or_break_the_translation():
+    """Lines re-indented, cut, doubled, deleted; characters YAML treats specially inserted: every
+    syntax error still reads as plain words (the translation never falls back to PyYAML's)."""
+    import random
+    import yaml
+    from fuzzycloth.yamlsource import syntax_message
+    sources = [PAPER, FLAG, (ROOT / "configs" / "studies" / "work_precision.yaml").read_text()]
+    rnd = random.Random(16)
+    seen = 0
+    for _ in range(800):
+        t = rnd.choice(sources).split("\n")
+        for _ in range(rnd.randint(1, 3)):
+            i = rnd.randrange(len(t))
+            op = rnd.random()
+            if op < .3:
+                t[i] = " " * rnd.randint(1, 5) + t[i]
+            elif op < .5:
+                t[i] = t[i][rnd.randint(1, 4):]
+            elif op < .6:
+                t.insert(i, t[i])
+            elif op < .7:
+                del t[i]
+            elif op < .85 and t[i]:
+                j = rnd.randrange(len(t[i]))
+                t[i] = t[i][:j] + rnd.choice(":-[]{}'\"#\t&*!|>%@` ") + t[i][j:]
+            else:
+                t[i] = t[i].replace(":", "", 1)
+        text = "\n".join(t)
+        try:
+            yaml.SafeLoader(text).get_single_node()
+            continue
+        except yaml.MarkedYAMLError as e:
+            line, col, message = syntax_message(text, e)
+        except yaml.YAMLError:
+            continue
+        seen += 1
+        assert 1 <= line <= len(t) + 1 and col >= 1
+        assert not any(raw in message for raw in RAW), message
+    assert seen > 300
