@@ -27,6 +27,9 @@ EXIT_BAD_INPUT = 2
 
 
 def _document_kind(path: str):
+    from .fuzzy.formats import check_document, is_foreign, load_document as load_foreign  # interop (#15)
+    if is_foreign(path):
+        return load_foreign(path), lambda doc: _check_rules_doc(doc, check_document)
     from .yamlsource import load_document
     doc = load_document(path)
     fmt = doc.data.get("format") if isinstance(doc.data, dict) else None
@@ -63,9 +66,9 @@ def _check_study_doc(doc):
     return f"study: {len(study.cases)} case(s) over {len(study.axis_names)} axis/axes, {scenes} base scene(s)", []
 
 
-def _check_rules_doc(doc):
+def _check_rules_doc(doc, check=None):
     from .fuzzy.rulefile import check_rules_document
-    report = check_rules_document(doc)
+    report = (check or check_rules_document)(doc)
     s = report.spec
     gaps = f", {len(report.gaps)} no-fire region(s) covered by no_fire" if report.gaps else ""
     summary = f"rules: {len(s.inputs)} input(s), {len(s.outputs)} output(s), {len(s.rules)} rule(s){gaps}"

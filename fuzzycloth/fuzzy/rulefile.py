@@ -56,6 +56,9 @@ def load_rules(path: str | Path, text: str | None = None) -> FuzzySystemSpec:
 
 
 def check_rules(path: str | Path, text: str | None = None) -> RuleFileReport:
+    from .formats import check_foreign, is_foreign  # interop (#15): .fis / .fll / .fcl rule files
+    if is_foreign(path):
+        return check_foreign(path, text)
     doc = load_document(path, text)
     return check_rules_document(doc)
 

@@ -1,0 +1,79 @@
+"""Rule files in other tools' formats: MATLAB `.fis`, fuzzylite `.fll`, IEC 61131-7 `.fcl`.
+
+`load_document(path)` reads any of them into the same located document a YAML rule file
+gives, so `fuzzycloth.fuzzy.rulefile` validates it in the same two stages and reports
+problems at path:line:col in the user's file. `write(spec, path)` writes a spec in the
+format its extension names (atomically). `convert(src, dst)` does both.
+"""
+from __future__ import annotations
+
+from pathlib import Path
+
+from ...errors import InputError, Location, Problem
+from ...yamlsource import Document, read_text
+
+FOREIGN = {".fis": "MATLAB FIS", ".fll": "fuzzylite FLL", ".fcl": "IEC 61131-7 FCL"}
+YAML = (".yaml", ".yml")
+ALL = tuple(FOREIGN) + YAML
+
+
+def is_foreign(path) -> bool:
+    """Whether a rule file path names a .fis, .fll or .fcl file (by extension, any case)."""
+    return Path(str(path)).suffix.lower() in FOREIGN
+
+
+def load_document(path, text: str | None = None) -> Document:
+    """The rule-file document of a .fis, .fll or .fcl file (bounded like the YAML loader:
+    a regular file under limits.FILE_BYTES; terms and rules counted while reading)."""
+    from . import fcl, fis, fll
+    path_s = str(path)
+    if text is None:
+        text = read_text(path_s, f"a {FOREIGN[Path(path_s).suffix.lower()]} file")
+    if "\0" in text:
+        raise InputError(Problem(Location(path_s), "the file contains NUL characters; it is not a text file"))
+    text = text.replace("\r\n", "\n").replace("\r", "\n")
+    if text.startswith("\ufeff"):
+        text = text[1:]
+    reader = {".fis": fis.read, ".fll": fll.read, ".fcl": fcl.read}[Path(path_s).suffix.lower()]
+    return reader(path_s, text)
+
+
+def render(spec, suffix: str) -> str:
+    """The text of `spec` in the format of `suffix` (.fis, .fll, .fcl, .yaml); InputError,
+    located in the source, for what the target cannot hold."""
+    from . import fcl, fis, fll, yamlout
+    suffix = suffix.lower()
+    writers = {".fis": fis.write, ".fll": fll.write, ".fcl": fcl.write, ".yaml": yamlout.write, ".yml": yamlout.write}
+    if suffix not in writers:
+        raise InputError(Problem(Location("-o"), f"cannot write '{suffix or 'no extension'}' files; the output's "
+                                                 f"name must end in {', '.join(ALL)}"))
+    return writers[suffix](spec)
+
+
+def write(spec, path) -> Path:
+    """Write `spec` to `path` in the format its extension names, atomically (all or nothing)."""
+    from ...atomic import write_text
+    text = render(spec, Path(str(path)).suffix)
+    return write_text(Path(path), text)
+
+
+def convert(src, dst):
+    """Load `src` (any of the four formats, fully validated) and write it to `dst`. Returns the
+    rule file's report (its warnings included)."""
+    from ..rulefile import check_rules
+    report = check_rules(src)
+    write(report.spec, dst)
+    return report
+
+
+def check_document(doc: Document):
+    """The rule loader's two stages on a foreign document, with the reader's own warnings."""
+    from ..rulefile import check_rules_document
+    report = check_rules_document(doc)
+    report.warnings[:0] = getattr(doc, "foreign_warnings", [])
+    return report
+
+
+def check_foreign(path, text: str | None = None):
+    """`rulefile.check_rules` for a .fis, .fll or .fcl file."""
+    return check_document(load_document(path, text))

@@ -1,0 +1,60 @@
+"""What the writers share: rules as fuzzylite text (negations pushed onto the terms), and the
+located refusals of what a target format cannot hold."""
+from __future__ import annotations
+
+from ...errors import InputError, Location, Problem
+from ..spec import And, Is, Not, Or
+
+DUALS = {("min", "max"), ("product", "probsum")}
+
+
+def refuse_at(location: Location, message: str):
+    raise InputError(Problem(location, message))
+
+
+def refuse_term(spec, v, t, target: str):
+    refuse_at(t.location, f"term '{t.label}' of '{v.name}' is a {t.shape}, which {target} has no term for; "
+                          "use trimf or trapmf (the same points) instead")
+
+
+def push_not(e, negate: bool, rule, spec):
+    """The expression with every `not (...)` moved onto the terms (De Morgan), exact when the
+    system's and/or are duals (min/max or product/probsum)."""
+    if isinstance(e, Is):
+        return Is(e.variable, e.term, e.negated != negate) if negate else e
+    if isinstance(e, Not):
+        return push_not(e.operand, not negate, rule, spec)
+    if negate and (spec.and_op, spec.or_op) not in DUALS:
+        refuse_at(rule.location, f"this rule negates a compound condition, which the target format can only write "
+                                 f"by De Morgan's law; with and = {spec.and_op}, or = {spec.or_op} that would change "
+                                 "its meaning; negate single terms ('x is not T') instead")
+    left, right = push_not(e.left, negate, rule, spec), push_not(e.right, negate, rule, spec)
+    flip = isinstance(e, And) == negate
+    return Or(left, right) if flip else And(left, right)
+
+
+def expression_text(e) -> str:
+    if isinstance(e, Is):
+        return f"{e.variable} is {'not ' if e.negated else ''}{e.term}"
+    if isinstance(e, And):
+        return f"{_wrap(e.left, And)} and {_wrap(e.right, And)}"
+    return f"{_wrap(e.left, Or)} or {_wrap(e.right, Or)}"
+
+
+def _wrap(e, same):
+    if isinstance(e, (Is, same)):
+        return expression_text(e)
+    return f"({expression_text(e)})"
+
+
+def rule_texts(spec, keyword_case=str.lower) -> list[str]:
+    out = []
+    for r in spec.rules:
+        cond = expression_text(push_not(r.antecedent, False, r, spec))
+        then = " and ".join(f"{c.variable} is {c.term}" for c in r.consequents)
+        text = f"if {cond} then {then}"
+        if r.weight != 1.0:
+            from ._common import num
+            text += f" with {num(r.weight)}"
+        out.append(text)
+    return out

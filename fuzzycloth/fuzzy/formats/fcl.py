@@ -1,0 +1,305 @@
+"""IEC 61131-7 Fuzzy Control Language (`.fcl`, also jFuzzyLogic's and fuzzylite's): read into
+a rule-file document, write from a spec (in the dialect fuzzylite writes and reads).
+
+Read: one FUNCTION_BLOCK with VAR_INPUT / VAR_OUTPUT, FUZZIFY (RANGE, TERM), DEFUZZIFY
+(RANGE, TERM, METHOD, ACCU, DEFAULT, LOCK) and one RULEBLOCK (AND, OR, ACT, ACCU,
+`RULE n : IF ... THEN ... [WITH w]`). Terms: point lists `(x, y) ...` that form a triangle,
+trapezoid or shoulder; fuzzylite's term classes (`Triangle 0 5 10`, ...); jFuzzyLogic's
+`trian`, `trape`, `gauss`, `gbell`, `sigm`. METHOD COG / COA / MM (MOM) / LM (SOM) /
+RM (LOM); AND MIN / PROD; OR MAX / ASUM; ACT MIN; ACCU MAX; DEFAULT v -> no_fire v (NaN: none).
+Singletons (COGS), product activation, other norms, several rule blocks are refused.
+"""
+from __future__ import annotations
+
+import re
+
+from ...yamlsource import Document
+from ._common import (DEFAULT_POINTS, Builder, Unsupported, apply_extras, discrete_term, extras_of,
+                      fuzzylite_rule, fuzzylite_term, header_lines, num, number, numbers, read_extras)
+
+METHODS = {"COG": "centroid", "COA": "bisector", "MM": "mom", "MOM": "mom", "LM": "som", "SOM": "som",
+           "RM": "lom", "LOM": "lom"}
+AND = {"MIN": "min", "PROD": "product"}
+OR = {"MAX": "max", "ASUM": "probsum"}
+JFUZZY = {"TRIAN": ("Triangle", 3), "TRAPE": ("Trapezoid", 4), "GAUSS": ("Gaussian", 2)}
+
+
+def _strip_comments(text: str) -> str:
+    """Comments (* ... *), // ... and # ... replaced by spaces (lines and columns kept)."""
+    text = re.sub(r"\(\*.*?\*\)", lambda m: re.sub(r"[^\n]", " ", m.group(0)), text, flags=re.S)
+    return re.sub(r"(//|#)[^\n]*", lambda m: " " * len(m.group(0)), text)
+
+
+def read(path: str, text: str) -> Document:
+    b = Builder(path, text, "fcl")
+    raw_lines = text.split("\n")
+    extras = read_extras(b, raw_lines, ("//", "#"))
+    lines = _strip_comments(text).split("\n")
+    block = None          # (kind, name, first line)
+    pending: dict = {}
+    blocks_seen = {"FUNCTION_BLOCK": 0, "RULEBLOCK": 0}
+    declared = {"inputs": [], "outputs": []}
+    ops: dict = {}
+    for n, line in enumerate(lines, 1):
+        s = line.strip()
+        if not s:
+            continue
+        col = len(line) - len(line.lstrip()) + 1
+        body = s[:-1].rstrip() if s.endswith(";") else s
+        head = body.split(None, 1)
+        word = head[0].upper()
+        rest = head[1] if len(head) > 1 else ""
+        rcol = col + (s.find(rest) if rest else len(s))
+        if word in ("FUNCTION_BLOCK", "END_FUNCTION_BLOCK"):
+            if word == "FUNCTION_BLOCK":
+                blocks_seen[word] += 1
+                if blocks_seen[word] > 1:
+                    b.refuse(n, col, "a second FUNCTION_BLOCK; one file holds one fuzzy system")
+                if rest:
+                    b.data["name"] = rest.strip()
+                    b.mark(("name",), n, rcol)
+            continue
+        if word in ("VAR_INPUT", "VAR_OUTPUT"):
+            block = ("inputs" if word == "VAR_INPUT" else "outputs", None, n)
+            continue
+        if word == "END_VAR":
+            block = None
+            continue
+        if word in ("FUZZIFY", "DEFUZZIFY"):
+            kind = "inputs" if word == "FUZZIFY" else "outputs"
+            name = rest.strip()
+            if name not in declared[kind]:
+                b.refuse(n, rcol, f"{word} {name}: '{name}' is not declared in "
+                                  f"{'VAR_INPUT' if kind == 'inputs' else 'VAR_OUTPUT'}"
+                                  + (f"; declared: {', '.join(declared[kind])}" if declared[kind] else ""))
+            if name in b.data[kind]:
+                b.refuse(n, rcol, f"a second {word} {name}")
+            block = (kind, name, n)
+            pending = {"terms": [], "range": None}
+            v = {"universe": [0.0, 1.0], "terms": {}}
+            if kind == "outputs":
+                v["points"] = DEFAULT_POINTS
+            else:
+                v["out_of_range"] = "clip"
+            b.data[kind][name] = v
+            b.mark((kind, name), n, rcol, key=True)
+            continue
+        if word in ("END_FUZZIFY", "END_DEFUZZIFY"):
+            if block is None or block[1] is None:
+                b.refuse(n, col, f"{word} without its block")
+            _finish_variable(b, block, pending)
+            block = None
+            continue
+        if word == "RULEBLOCK":
+            blocks_seen[word] += 1
+            if blocks_seen[word] > 1:
+                b.refuse(n, col, "a second RULEBLOCK: several rule blocks have no scikit-fuzzy equivalent (one "
+                                 "system, one rule base); merge them into one RULEBLOCK")
+            block = ("rules", rest, n)
+            continue
+        if word == "END_RULEBLOCK":
+            block = None
+            continue
+        if block is None:
+            b.refuse(n, col, f"'{head[0]}' outside any block; FCL has FUNCTION_BLOCK, VAR_INPUT, VAR_OUTPUT, "
+                             "FUZZIFY, DEFUZZIFY and RULEBLOCK")
+        kind = block[0]
+        if block[1] is None and kind in ("inputs", "outputs"):      # VAR_INPUT / VAR_OUTPUT declarations
+            name, sep, typ = body.partition(":")
+            if not sep:
+                b.refuse(n, col, "a declaration reads 'name : REAL;'")
+            declared[kind].append(name.strip())
+            continue
+        if kind == "rules":
+            _ruleblock_line(b, word, body, s, n, col, ops)
+            continue
+        _variable_line(b, block, pending, word, body, s, n, col, rest, rcol)
+    if ops:
+        b.data["operators"] = ops
+    for kind in ("inputs", "outputs"):
+        missing = [x for x in declared[kind] if x not in b.data[kind]]
+        if missing:
+            b.refuse(1, 1, f"{', '.join(missing)} declared but with no "
+                           f"{'FUZZIFY' if kind == 'inputs' else 'DEFUZZIFY'} block")
+    apply_extras(b, extras)
+    return b.document()
+
+
+def _value_after(body: str, sep: str):
+    key, found, value = body.partition(sep)
+    return value.strip() if found else None
+
+
+def _ruleblock_line(b, word, body, s, n, col, ops) -> None:
+    if word == "RULE":
+        m = re.match(r"\s*RULE\s+[^:]*:\s*", s, re.I)
+        if not m:
+            b.refuse(n, col, "a rule reads 'RULE n : IF ... THEN ...;'")
+        text = s[m.end():]
+        text = text[:-1].rstrip() if text.endswith(";") else text
+        fuzzylite_rule(b, text, n, col + m.end())
+        return
+    value = _value_after(body, ":")
+    vcol = col + s.find(":") + 1 + (len(s[s.find(":") + 1:]) - len(s[s.find(":") + 1:].lstrip()))
+    v = (value or "").upper()
+    if word == "AND":
+        if v not in AND:
+            b.refuse(n, vcol, f"AND : {value} has no scikit-fuzzy equivalent; supported: MIN, PROD (nearest: MIN)")
+        ops["and"] = AND[v]
+        b.mark(("operators", "and"), n, vcol)
+    elif word == "OR":
+        if v not in OR:
+            b.refuse(n, vcol, f"OR : {value} has no scikit-fuzzy equivalent; supported: MAX, ASUM (nearest: MAX)")
+        ops["or"] = OR[v]
+        b.mark(("operators", "or"), n, vcol)
+    elif word == "ACT":
+        if v != "MIN":
+            what = "product activation (implication)" if v == "PROD" else f"ACT : {value}"
+            b.refuse(n, vcol, f"{what} has no scikit-fuzzy equivalent: skfuzzy clips the output term at the rule's "
+                              "strength; use ACT : MIN")
+    elif word == "ACCU":
+        _accu(b, v, value, n, vcol)
+    else:
+        b.refuse(n, col, f"unknown RULEBLOCK statement '{word}'; a rule block has AND, OR, ACT, ACCU and RULE")
+
+
+def _accu(b, v, value, n, vcol):
+    if v != "MAX":
+        b.refuse(n, vcol, f"ACCU : {value} has no scikit-fuzzy equivalent (skfuzzy aggregates with the maximum); "
+                          "use ACCU : MAX")
+
+
+def _variable_line(b, block, pending, word, body, s, n, col, rest, rcol) -> None:
+    kind, name, _ = block
+    v = b.data[kind][name]
+    base = (kind, name)
+    if word == "RANGE":
+        value = _value_after(body, ":=")
+        if value is None:
+            b.refuse(n, col, "RANGE reads 'RANGE := (low .. high);'")
+        vcol = col + s.find(":=") + 2
+        inner = value.strip().lstrip("(").rstrip(")").replace("..", " ")
+        nums = numbers(b, inner, n, vcol, "RANGE")
+        if len(nums) != 2:
+            b.refuse(n, vcol, "RANGE takes two numbers: (low .. high)")
+        v["universe"] = [nums[0][0], nums[1][0]]
+        pending["range"] = (n, vcol)
+        b.mark(base + ("universe",), n, vcol)
+    elif word == "TERM":
+        m = re.match(r"\s*TERM\s+([A-Za-z_][A-Za-z0-9_]*)\s*:=\s*", s, re.I)
+        if not m:
+            b.refuse(n, col, "a term reads 'TERM name := definition;'")
+        definition = s[m.end():].rstrip().rstrip(";").rstrip()
+        b.count_term(n, col)
+        pending["terms"].append((m.group(1), definition, n, col + m.start(1) - (len(s) - len(s.lstrip())) ,
+                                 col + m.end() - (len(s) - len(s.lstrip()))))
+    elif kind == "outputs" and word == "METHOD":
+        value = (_value_after(body, ":") or "").upper()
+        vcol = col + s.find(":") + 1
+        if value in ("COGS", "COGSS"):
+            b.refuse(n, vcol, f"METHOD : {value} defuzzifies singletons (a Takagi-Sugeno output), which scikit-fuzzy "
+                              "cannot evaluate; use METHOD : COG with membership functions")
+        if value not in METHODS:
+            b.refuse(n, vcol, f"METHOD : {value} is not one scikit-fuzzy has; supported: COG, COA, MM, LM, RM")
+        v["defuzzify"] = METHODS[value]
+        b.mark(base + ("defuzzify",), n, vcol)
+    elif kind == "outputs" and word == "ACCU":
+        value = _value_after(body, ":") or ""
+        _accu(b, value.upper(), value, n, col + s.find(":") + 1)
+    elif kind == "outputs" and word == "DEFAULT":
+        value = _value_after(body, ":=")
+        if value is None:
+            b.refuse(n, col, "DEFAULT reads 'DEFAULT := value;'")
+        vcol = col + s.find(":=") + 2
+        first = value.split("|")[0].strip()
+        d = number(b, first, n, vcol, "DEFAULT", allow_nan=True)
+        if d == d:
+            v["no_fire"] = d
+            b.mark(base + ("no_fire",), n, vcol)
+    elif kind == "outputs" and word == "LOCK":
+        value = (_value_after(body, ":") or "").upper()
+        if "PREVIOUS" in value or "VALID" in value:
+            b.refuse(n, col, "LOCK : PREVIOUS keeps the previous output where no rule fires, a state scikit-fuzzy "
+                             "does not keep; remove it and give DEFAULT := value")
+    else:
+        b.refuse(n, col, f"unknown statement '{word}' in {'FUZZIFY' if kind == 'inputs' else 'DEFUZZIFY'} {name}")
+
+
+def _finish_variable(b: Builder, block, pending) -> None:
+    kind, name, line0 = block
+    v = b.data[kind][name]
+    base = (kind, name)
+    if pending["range"] is None:
+        xs = []
+        for label, definition, n, lcol, dcol in pending["terms"]:
+            if definition.startswith("("):
+                xs += [float(x) for x in re.findall(r"\(\s*([-+0-9.eE]+)\s*,", definition)]
+        if not xs or len(xs) < 2 or min(xs) == max(xs):
+            b.refuse(line0, 1, f"'{name}' has no RANGE; give 'RANGE := (low .. high);'")
+        v["universe"] = [min(xs), max(xs)]
+        b.warn(line0, 1, f"'{name}' has no RANGE; its universe is taken from its terms' points "
+                         f"[{min(xs):g}, {max(xs):g}]")
+    universe = tuple(v["universe"])
+    for label, definition, n, lcol, dcol in pending["terms"]:
+        if label in v["terms"]:
+            b.refuse(n, lcol, f"duplicate term '{label}' in '{name}'; term labels must be unique within a variable")
+        try:
+            if definition.startswith("("):
+                pts = re.findall(r"\(\s*([^,()]+?)\s*,\s*([^,()]+?)\s*\)", definition)
+                if not pts or "".join(f"({x},{y})" for x, y in pts).replace(" ", "") != definition.replace(" ", ""):
+                    b.refuse(n, dcol, f"term '{label}': points read '(x, y) (x, y) ...'")
+                flat = []
+                for x, y in pts:
+                    flat += [number(b, x, n, dcol, f"term '{label}'"), number(b, y, n, dcol, f"term '{label}'")]
+                shape, params = discrete_term(flat, universe)
+            else:
+                parts = definition.split(None, 1)
+                cls = parts[0]
+                params = [p for p, _ in numbers(b, parts[1] if len(parts) > 1 else "", n, dcol, f"term '{label}'")]
+                if cls.upper() in JFUZZY:
+                    cls = JFUZZY[cls.upper()][0]
+                elif cls.upper() == "GBELL":       # jFuzzyLogic: gbell a b mean
+                    cls, params = "Bell", ([params[2], params[0], params[1]] if len(params) == 3 else params)
+                elif cls.upper() == "SIGM":        # jFuzzyLogic: sigm gain center
+                    cls, params = "Sigmoid", ([params[1], params[0]] if len(params) == 2 else params)
+                elif cls.upper() == "SINGLETON" or re.fullmatch(r"[-+0-9.eE]+", cls):
+                    b.refuse(n, dcol, f"term '{label}' is a singleton, a Takagi-Sugeno output scikit-fuzzy cannot "
+                                      "evaluate; use a narrow Triangle instead")
+                shape, params = fuzzylite_term(cls, params, universe)
+        except Unsupported as e:
+            b.refuse(n, dcol, f"term '{label}' of '{name}': {e}")
+        v["terms"][label] = {"shape": shape, "params": [float(p) for p in params]}
+        b.mark(base + ("terms", label), n, lcol, key=True)
+        b.mark(base + ("terms", label, "params"), n, dcol)
+
+
+# --- writing ---------------------------------------------------------------------------------
+METHOD_OUT = {"centroid": "COG", "bisector": "COA", "mom": "MM", "som": "LM", "lom": "RM"}
+AND_OUT = {"min": "MIN", "product": "PROD"}
+OR_OUT = {"max": "MAX", "probsum": "ASUM"}
+
+
+def write(spec) -> str:
+    from ._write import rule_texts
+    from .fll import term_text
+    rules = rule_texts(spec)
+    extras = extras_of(spec, no_fire_in_file=True)
+    out = header_lines(spec, "//", "IEC 61131-7 FCL", extras)
+    out += ["", f"FUNCTION_BLOCK {spec.name}", "", "VAR_INPUT"]
+    out += [f"  {v.name}: REAL;" for v in spec.inputs]
+    out += ["END_VAR", "", "VAR_OUTPUT"]
+    out += [f"  {v.name}: REAL;" for v in spec.outputs]
+    out += ["END_VAR", ""]
+    for v in spec.inputs:
+        out += [f"FUZZIFY {v.name}", f"  RANGE := ({num(v.universe[0])} .. {num(v.universe[1])});"]
+        out += [f"  TERM {t.label} := {term_text(spec, v, t)};" for t in v.terms]
+        out += ["END_FUZZIFY", ""]
+    for v in spec.outputs:
+        out += [f"DEFUZZIFY {v.name}", f"  RANGE := ({num(v.universe[0])} .. {num(v.universe[1])});"]
+        out += [f"  TERM {t.label} := {term_text(spec, v, t)};" for t in v.terms]
+        out += [f"  METHOD : {METHOD_OUT[v.defuzzify]};", "  ACCU : MAX;",
+                f"  DEFAULT := {num(v.no_fire) if v.no_fire is not None else 'nan'};", "END_DEFUZZIFY", ""]
+    out += ["RULEBLOCK rules", f"  AND : {AND_OUT[spec.and_op]};", f"  OR : {OR_OUT[spec.or_op]};", "  ACT : MIN;"]
+    out += [f"  RULE {i} : {r}" for i, r in enumerate(rules, 1)]   # as fuzzylite writes it (no ";")
+    out += ["END_RULEBLOCK", "", "END_FUNCTION_BLOCK"]
+    return "\n".join(out) + "\n"

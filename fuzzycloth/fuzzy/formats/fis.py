@@ -1,0 +1,364 @@
+"""MATLAB Fuzzy Logic Toolbox `.fis` files: read into a rule-file document, write from a spec.
+
+Read: `[System]` (Name, Type, And/Or/Imp/Agg/DefuzzMethod; counts are checked), `[InputN]` /
+`[OutputN]` (Name, Range, `MFk='label':'type',[params]` in MATLAB's parameter order), `[Rules]`
+rows `i1 i2 ..., o1 ... (weight) : connection` (also without the comma): a negative index is
+NOT, 0 is "don't care" (an output 0: the rule does not conclude on it), connection 1 is AND,
+2 is OR; fractional codes are fuzzylite's hedges (.05 somewhat, .2 very, exact on Gaussians).
+
+Mapped onto scikit-fuzzy exactly: AndMethod min / prod, OrMethod max / probor,
+ImpMethod min, AggMethod max, DefuzzMethod centroid / bisector / mom / som / lom. An output
+is no_fire = the middle of its range, which is what MATLAB's evalfis returns where no rule
+fires. Outputs are sampled on 1001 points (MATLAB's evalfis uses 101 by default: a
+discretisation difference, not a meaning one). Sugeno systems, product implication, other
+aggregations, NOT on a conclusion and custom membership functions are refused.
+"""
+from __future__ import annotations
+
+import re
+
+from ...yamlsource import Document
+from ._common import (DEFAULT_POINTS, MATLAB_MFS, MATLAB_OTHER, TO_MATLAB, Builder, Unsupported, apply_extras,
+                      extras_of, hedged_term, header_lines, num, number, numbers, read_extras)
+from ._write import push_not, refuse_at, refuse_term
+from ..spec import And, Is, Or, atoms
+
+AND = {"min": "min", "prod": "product"}
+OR = {"max": "max", "probor": "probsum"}
+DEFUZZ = {"centroid": "centroid", "bisector": "bisector", "mom": "mom", "som": "som", "lom": "lom"}
+_SECTION = re.compile(r"^\[(System|Input(\d+)|Output(\d+)|Rules)\]\s*$")
+_MF = re.compile(r"^'?([^':]*)'?\s*:\s*'?([A-Za-z0-9_]+)'?\s*,\s*\[(.*)\]\s*$")
+FRACTION_HEDGES = {0.05: "somewhat", 0.2: "very", 0.3: "extremely", 0.4: "very very"}
+
+
+def _unquote(s: str) -> str:
+    s = s.strip()
+    return s[1:-1] if len(s) >= 2 and s[0] == s[-1] == "'" else s
+
+
+def read(path: str, text: str) -> Document:
+    b = Builder(path, text, "fis")
+    lines = text.split("\n")
+    extras = read_extras(b, lines, ("%", "#"))
+    system: dict = {}
+    variables: list = []          # [kind, number, dict of key -> (value, line, col)]
+    rules: list = []              # (line, text)
+    current = None
+    for n, raw in enumerate(lines, 1):
+        s = raw.strip()
+        if not s or s[0] in "%#":
+            continue
+        m = _SECTION.match(s)
+        if m:
+            if m.group(1) == "System":
+                current = system
+            elif m.group(1) == "Rules":
+                current = rules
+            else:
+                kind = "inputs" if m.group(2) else "outputs"
+                current = {"_line": n}
+                if len(variables) > 1000:
+                    b.refuse(n, 1, "more than 1000 variables")
+                variables.append((kind, int(m.group(2) or m.group(3)), current))
+            continue
+        if current is None:
+            b.refuse(n, 1, "a line before the first section; a .fis file starts with [System]")
+        if current is rules:
+            rules.append((n, raw))
+            continue
+        key, sep, value = raw.partition("=")
+        if not sep:
+            b.refuse(n, 1, "expected Key=Value in this section")
+        key = key.strip()
+        vcol = len(key) + 1 + (len(raw) - len(raw.lstrip())) + 1 + (len(value) - len(value.lstrip()))
+        if key in current:
+            b.refuse(n, 1, f"'{key}' is given twice in this section")
+        current[key] = (value.strip(), n, vcol)
+    if not system:
+        b.refuse(1, 1, "no [System] section; a .fis file starts with [System] (Name, Type, methods)")
+    _system(b, system)
+    names: dict = {"inputs": [], "outputs": []}
+    for kind, k, props in sorted(variables, key=lambda x: (x[0] != "inputs", x[1])):
+        names[kind].append(_variable(b, kind, k, props))
+    for kind, count_key in (("inputs", "NumInputs"), ("outputs", "NumOutputs")):
+        if count_key in system:
+            value, n, col = system[count_key]
+            if number(b, value, n, col, count_key) != len(names[kind]):
+                b.refuse(n, col, f"{count_key}={value} but the file has {len(names[kind])} [{kind[:-1].title()}N] "
+                                 "section(s)")
+    for n, raw in rules:
+        _rule(b, raw, n, names)
+    if "NumRules" in system:
+        value, n, col = system["NumRules"]
+        if number(b, value, n, col, "NumRules") != len(b.data["rules"]):
+            b.refuse(n, col, f"NumRules={value} but [Rules] has {len(b.data['rules'])} row(s)")
+    apply_extras(b, extras)
+    return finish(b.document())
+
+
+def _system(b: Builder, system: dict) -> None:
+    if "Name" in system:
+        value, n, col = system["Name"]
+        b.data["name"] = _unquote(value)
+        b.mark(("name",), n, col + (1 if value.startswith("'") else 0))
+    typ = _unquote(system.get("Type", ("'mamdani'", 1, 1))[0]).lower()
+    if typ != "mamdani":
+        value, n, col = system["Type"]
+        b.refuse(n, col, f"Type={value}: a {'Takagi-Sugeno' if 'sugeno' in typ else typ} system, which scikit-fuzzy "
+                         "cannot evaluate (it is Mamdani only); the nearest supported is Type='mamdani' with "
+                         "membership functions on the outputs")
+    ops = {}
+    for key, table, op, nearest in (("AndMethod", AND, "and", "min"), ("OrMethod", OR, "or", "max")):
+        if key in system:
+            value, n, col = system[key]
+            v = _unquote(value)
+            if v not in table:
+                b.refuse(n, col, f"{key}={value} has no scikit-fuzzy equivalent; supported: "
+                                 f"{', '.join(table)} (nearest: {nearest})")
+            ops[op] = table[v]
+            b.mark(("operators", op), n, col)
+    if ops:
+        b.data["operators"] = ops
+    if "ImpMethod" in system:
+        value, n, col = system["ImpMethod"]
+        if _unquote(value) != "min":
+            what = "product implication" if _unquote(value) == "prod" else f"implication {value}"
+            b.refuse(n, col, f"ImpMethod={value}: {what} has no scikit-fuzzy equivalent (skfuzzy clips the output "
+                             "term at the rule's strength); use ImpMethod='min'")
+    if "AggMethod" in system:
+        value, n, col = system["AggMethod"]
+        if _unquote(value) != "max":
+            b.refuse(n, col, f"AggMethod={value} has no scikit-fuzzy equivalent (skfuzzy aggregates with the "
+                             "maximum); use AggMethod='max'")
+    b.defuzz = None
+    if "DefuzzMethod" in system:
+        value, n, col = system["DefuzzMethod"]
+        v = _unquote(value)
+        if v in ("wtaver", "wtsum"):
+            b.refuse(n, col, f"DefuzzMethod={value} is a Sugeno defuzzification; use 'centroid'")
+        if v not in DEFUZZ:
+            b.refuse(n, col, f"DefuzzMethod={value} is not one scikit-fuzzy has; supported: {', '.join(DEFUZZ)}")
+        b.defuzz = (DEFUZZ[v], n, col)
+
+
+def _variable(b: Builder, kind: str, k: int, props: dict) -> str:
+    line0 = props["_line"]
+    if "Name" not in props:
+        b.refuse(line0, 1, f"[{'Input' if kind == 'inputs' else 'Output'}{k}] has no Name=")
+    value, n, col = props["Name"]
+    name = _unquote(value)
+    if name in b.data["inputs"] or name in b.data["outputs"]:
+        b.refuse(n, col, f"a second variable named '{name}'; every variable needs its own name")
+    v: dict = {"universe": [0.0, 1.0], "terms": {}, "points": DEFAULT_POINTS}
+    b.data[kind][name] = v
+    b.mark((kind, name), n, col + (1 if value.startswith("'") else 0), key=True)
+    if "Range" in props:
+        value, n, col = props["Range"]
+        inner = value.strip().lstrip("[").rstrip("]")
+        nums = numbers(b, inner, n, col + 1, "Range")
+        if len(nums) != 2:
+            b.refuse(n, col, f"Range takes two numbers [low high]; got {len(nums)}")
+        v["universe"] = [nums[0][0], nums[1][0]]
+        b.mark((kind, name, "universe"), n, col)
+    else:
+        b.refuse(line0, 1, f"'{name}' has no Range=[low high]")
+    if kind == "outputs":
+        lo, hi = v["universe"]
+        v["no_fire"] = 0.5 * (lo + hi)     # MATLAB evalfis: the middle of the range where no rule fires
+        b.mark((kind, name, "no_fire"), line0, 1)
+        if b.defuzz:
+            v["defuzzify"] = b.defuzz[0]
+            b.mark((kind, name, "defuzzify"), b.defuzz[1], b.defuzz[2])
+    else:
+        v["out_of_range"] = "clip"
+    mfs = sorted(((int(key[2:]), val) for key, val in props.items() if re.fullmatch(r"MF\d+", key)),
+                 key=lambda x: x[0])
+    labels = []
+    for i, (value, n, col) in mfs:
+        m = _MF.match(value)
+        if not m:
+            b.refuse(n, col, "a membership function reads MFk='label':'type',[parameters]")
+        label, typ = m.group(1), m.group(2)
+        b.count_term(n, col)
+        if label in v["terms"]:
+            b.refuse(n, col, f"duplicate term '{label}' in '{name}'; term labels must be unique within a variable")
+        pcol = col + value.find("[") + 1
+        params = [p for p, _ in numbers(b, m.group(3), n, pcol, f"MF{i} '{label}'")]
+        tcol = col + value.find(typ)
+        if typ in MATLAB_OTHER:
+            b.refuse(n, tcol, f"'{typ}' is {MATLAB_OTHER[typ]}")
+        if typ not in MATLAB_MFS:
+            b.refuse(n, tcol, f"membership function '{typ}' has no scikit-fuzzy equivalent; supported: "
+                              f"{', '.join(MATLAB_MFS)} (nearest for a custom one: trimf or trapmf)")
+        count, shape, reorder = MATLAB_MFS[typ]
+        if len(params) != count:
+            b.refuse(n, pcol, f"{typ} takes {count} parameters, got {len(params)}")
+        v["terms"][label] = {"shape": shape, "params": [float(p) for p in reorder(params)]}
+        b.mark((kind, name, "terms", label), n, col + (1 if value.startswith("'") else 0), key=True)
+        b.mark((kind, name, "terms", label, "params"), n, pcol)
+        labels.append(label)
+    if "NumMFs" in props:
+        value, n, col = props["NumMFs"]
+        if number(b, value, n, col, "NumMFs") != len(labels):
+            b.refuse(n, col, f"NumMFs={value} but '{name}' has {len(labels)} MF line(s)")
+    v["_labels"] = labels
+    return name
+
+
+def _code(b: Builder, text: str, n: int, col: int, kind: str, name: str, what: str):
+    """(label or None, negated) of one rule code; hedged Gaussian terms become their own."""
+    code = number(b, text, n, col, what)
+    v = b.data[kind][name]
+    whole = int(abs(code))
+    frac = round(abs(code) - whole, 6)
+    if whole == 0:
+        if frac:
+            b.refuse(n, col, f"{what} {text}: a hedge needs a term index")
+        return None, False
+    labels = v["_labels"]
+    if whole > len(labels):
+        b.refuse(n, col, f"{what} {text}: '{name}' has {len(labels)} membership functions (1..{len(labels)}, "
+                         "negative for NOT, 0 for don't care)")
+    label = labels[whole - 1]
+    if frac:
+        hedge = FRACTION_HEDGES.get(frac)
+        if hedge is None or " " in hedge:
+            b.refuse(n, col, f"{what} {text}: the fraction .{str(frac)[2:]} is "
+                             + ("'very very', which has no scikit-fuzzy term" if hedge else "no FIS hedge")
+                             + "; use a whole index")
+        t = v["terms"][label]
+        try:
+            params = hedged_term(hedge, t["shape"], t["params"])
+        except Unsupported as e:
+            b.refuse(n, col, f"{what} {text}: {e}")
+        new = f"{hedge}_{label}"
+        if new not in v["terms"]:
+            b.count_term(n, col)
+            v["terms"][new] = {"shape": t["shape"], "params": params}
+            b.mark((kind, name, "terms", new), n, col, key=True)
+            b.mark((kind, name, "terms", new, "params"), n, col)
+        label = new
+    return label, code < 0
+
+
+def _rule(b: Builder, raw: str, n: int, names: dict) -> None:
+    i = len(b.data["rules"])
+    b.count_rule(n, 1)
+    what = f"rule {i + 1}"
+    body, sep, conn = raw.partition(":")
+    if not sep:
+        b.refuse(n, 1, f"{what}: a rule row reads 'i1 i2 ..., o1 ... (weight) : 1|2'")
+    m = re.search(r"\(([^)]*)\)\s*$", body)
+    if not m:
+        b.refuse(n, 1, f"{what}: the weight in parentheses is missing, as in '1 2, 1 (1) : 1'")
+    weight = number(b, m.group(1), n, m.start(1) + 1, f"{what} weight")
+    codes = [(t.group(0), t.start() + 1) for t in re.finditer(r"[^\s,]+", body[:m.start()])]
+    n_in, n_out = len(names["inputs"]), len(names["outputs"])
+    if "," in body[:m.start()]:
+        left = body[:body.index(",")]
+        n_left = len(left.split())
+        if n_left != n_in or len(codes) - n_left != n_out:
+            b.refuse(n, 1, f"{what}: {n_left} input code(s) and {len(codes) - n_left} output code(s); the file has "
+                           f"{n_in} input(s) and {n_out} output(s)")
+    elif len(codes) != n_in + n_out:
+        b.refuse(n, 1, f"{what}: {len(codes)} codes; the file has {n_in} input(s) and {n_out} output(s)")
+    c = conn.strip()
+    ccol = len(body) + 2 + (len(conn) - len(conn.lstrip()))
+    if c not in ("1", "2"):
+        b.refuse(n, ccol, f"{what}: connection '{c}' must be 1 (AND) or 2 (OR)")
+    atoms_text = []
+    for (text, col), name in zip(codes[:n_in], names["inputs"]):
+        label, neg = _code(b, text, n, col, "inputs", name, f"{what} input code")
+        if label is not None:
+            atoms_text.append(f"{name} is {'not ' if neg else ''}{label}")
+    then = []
+    for (text, col), name in zip(codes[n_in:], names["outputs"]):
+        label, neg = _code(b, text, n, col, "outputs", name, f"{what} output code")
+        if neg:
+            b.refuse(n, col, f"{what}: output code {text} is NOT on a conclusion (the complement of the output's "
+                             "term), which scikit-fuzzy has no equivalent for; conclude on a term whose shape is "
+                             "that complement")
+        if label is not None:
+            then.append(f"{name} is {label}")
+    if not atoms_text:
+        b.refuse(n, 1, f"{what}: every input code is 0, a rule that always fires, which a fuzzycloth rule cannot "
+                       "say; give it a condition")
+    if not then:
+        b.refuse(n, 1, f"{what}: every output code is 0; the rule concludes nothing")
+    rule = {"if": (" and " if c == "1" else " or ").join(atoms_text), "then": " and ".join(then)}
+    if weight != 1.0:
+        rule["weight"] = weight
+        b.mark(("rules", i, "weight"), n, m.start(1) + 1)
+    b.data["rules"].append(rule)
+    b.mark(("rules", i), n, 1)
+    b.mark(("rules", i, "if"), n, 1)
+    b.mark(("rules", i, "then"), n, 1)
+
+
+def finish(doc: Document) -> Document:
+    for kind in ("inputs", "outputs"):
+        for v in doc.data[kind].values():
+            v.pop("_labels", None)
+    return doc
+
+
+# --- writing ---------------------------------------------------------------------------------
+AND_OUT = {"min": "min", "product": "prod"}
+OR_OUT = {"max": "max", "probsum": "probor"}
+
+
+def _flat(e, rule, spec):
+    """The atoms of a condition a .fis row can hold (all joined by one of and / or, one
+    term per input) and the connection, or a located refusal."""
+    e = push_not(e, False, rule, spec)
+    if isinstance(e, Is):
+        return [e], 1
+    op = And if isinstance(e, And) else Or
+    out, stack = [], [e]
+    while stack:
+        x = stack.pop()
+        if isinstance(x, op):
+            stack += [x.right, x.left]
+        elif isinstance(x, Is):
+            out.append(x)
+        else:
+            refuse_at(rule.location, "this rule mixes 'and' and 'or'; a .fis rule row joins its terms by one of "
+                                     "them: split it into several rules, or write .fll or .fcl, which keep it")
+    return out, 1 if op is And else 2
+
+
+def write(spec) -> str:
+    defuzz = {o.defuzzify for o in spec.outputs}
+    if len(defuzz) > 1:
+        refuse_at(spec.outputs[1].location, "the outputs are defuzzified differently; a .fis file has one "
+                                            "DefuzzMethod for all outputs: write .fll or .fcl instead")
+    extras = extras_of(spec)
+    out = header_lines(spec, "%", "MATLAB FIS", extras)
+    out += ["[System]", f"Name='{spec.name}'", "Type='mamdani'", "Version=2.0", f"NumInputs={len(spec.inputs)}",
+            f"NumOutputs={len(spec.outputs)}", f"NumRules={len(spec.rules)}", f"AndMethod='{AND_OUT[spec.and_op]}'",
+            f"OrMethod='{OR_OUT[spec.or_op]}'", "ImpMethod='min'", "AggMethod='max'",
+            f"DefuzzMethod='{defuzz.pop()}'"]
+    for kind, vs in (("Input", spec.inputs), ("Output", spec.outputs)):
+        for k, v in enumerate(vs, 1):
+            out += ["", f"[{kind}{k}]", f"Name='{v.name}'", f"Range=[{num(v.universe[0])} {num(v.universe[1])}]",
+                    f"NumMFs={len(v.terms)}"]
+            for j, t in enumerate(v.terms, 1):
+                if t.shape not in TO_MATLAB:
+                    refuse_term(spec, v, t, "MATLAB")
+                mf, f = TO_MATLAB[t.shape]
+                out.append(f"MF{j}='{t.label}':'{mf}',[{' '.join(num(p) for p in f(list(t.params)))}]")
+    out += ["", "[Rules]"]
+    index = {v.name: {t.label: j for j, t in enumerate(v.terms, 1)} for v in spec.inputs + spec.outputs}
+    for r in spec.rules:
+        found, conn = _flat(r.antecedent, r, spec)
+        codes = {}
+        for a in found:
+            if a.variable in codes:
+                refuse_at(r.location, f"this rule names '{a.variable}' twice; a .fis row has one code per input: "
+                                      "split it into several rules, or write .fll or .fcl")
+            codes[a.variable] = -index[a.variable][a.term] if a.negated else index[a.variable][a.term]
+        outs = {c.variable: index[c.variable][c.term] for c in r.consequents}
+        row = " ".join(str(codes.get(v.name, 0)) for v in spec.inputs) + ", " + \
+            " ".join(str(outs.get(v.name, 0)) for v in spec.outputs)
+        out.append(f"{row} ({num(r.weight)}) : {conn}")
+    return "\n".join(out) + "\n"

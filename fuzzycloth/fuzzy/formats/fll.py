@@ -1,0 +1,277 @@
+"""fuzzylite's FLL text format (`.fll`): read into a rule-file document, write from a spec.
+
+Read: `Engine:`, `InputVariable:` / `OutputVariable:` (enabled, range, lock-range, term,
+aggregation (or fuzzylite 6's accumulation), defuzzifier with its resolution, default,
+lock-previous), one `RuleBlock:` (enabled, conjunction, disjunction, implication,
+activation, rule). Mapped onto scikit-fuzzy exactly:
+
+* conjunction Minimum / AlgebraicProduct -> and min / product; disjunction Maximum /
+  AlgebraicSum -> or max / probsum; implication Minimum and aggregation Maximum only (the
+  only ones skfuzzy has); activation General only;
+* defuzzifier Centroid, Bisector, MeanOfMaximum, SmallestOfMaximum, LargestOfMaximum with
+  resolution R -> the output universe sampled on R + 1 points (pyfuzzylite's default R is 1000);
+* default V -> no_fire V (nan: no value, so the coverage check requires rules everywhere);
+* input lock-range true -> out_of_range clip (fuzzylite clamps the input, as skfuzzy does);
+  false -> out_of_range error (fuzzylite would evaluate the terms beyond the range, which a
+  sampled universe cannot);
+* hedges: `not`; `very` / `somewhat` on Gaussian terms (exactly a Gaussian of sigma / sqrt 2,
+  sigma * sqrt 2), other hedges refused.
+
+Takagi-Sugeno (Constant, Linear, Function terms; WeightedAverage / WeightedSum), product
+implication, other norms, several rule blocks, disabled parts and lock-previous are refused.
+"""
+from __future__ import annotations
+
+import re
+
+from ...errors import InputError
+from ...yamlsource import Document
+from ._common import (DEFAULT_POINTS, Builder, Unsupported, apply_extras, extras_of, fuzzylite_rule,
+                      fuzzylite_term, header_lines, num, number, numbers, read_extras, TO_FUZZYLITE)
+
+CONJUNCTIONS = {"Minimum": "min", "AlgebraicProduct": "product"}
+DISJUNCTIONS = {"Maximum": "max", "AlgebraicSum": "probsum"}
+DEFUZZIFIERS = {"Centroid": "centroid", "Bisector": "bisector", "MeanOfMaximum": "mom",
+                "SmallestOfMaximum": "som", "LargestOfMaximum": "lom"}
+SUGENO_DEFUZZIFIERS = {"WeightedAverage", "WeightedSum", "WeightedAverageCustom", "WeightedSumCustom"}
+NONE = {"", "none"}
+_KEY = re.compile(r"^(\s*)([A-Za-z][A-Za-z-]*)\s*:(.*)$")
+
+
+def _norm(b, value, col, line, allowed: dict, what: str, nearest: str):
+    v = value.strip()
+    if v in NONE:
+        return None
+    if v not in allowed:
+        b.refuse(line, col, f"{what} {v} has no scikit-fuzzy equivalent; supported: {', '.join(allowed)} "
+                            f"(nearest: {nearest})")
+    return allowed[v]
+
+
+def read(path: str, text: str) -> Document:
+    b = Builder(path, text, "fll")
+    lines = text.split("\n")
+    extras = read_extras(b, lines, ("#",))
+    section = None          # ("engine"|"input"|"output"|"rules", name)
+    blocks = 0
+    ops = {}
+    engine_seen = False
+    for n, raw in enumerate(lines, 1):
+        line = raw.split("#", 1)[0].rstrip()
+        if not line.strip():
+            continue
+        m = _KEY.match(line)
+        if not m:
+            b.refuse(n, 1, "expected 'key: value' (FLL: Engine:, InputVariable:, OutputVariable:, RuleBlock: "
+                           "and their indented properties)")
+        key, value = m.group(2), m.group(3)
+        vcol = m.start(3) + 1 + (len(value) - len(value.lstrip()))
+        value = value.strip()
+        if key == "Engine":
+            if engine_seen:
+                b.refuse(n, 1, "a second Engine; one file holds one fuzzy system")
+            engine_seen = True
+            section = ("engine", value)
+            if value:
+                b.data["name"] = value
+                b.mark(("name",), n, vcol)
+            continue
+        if key in ("InputVariable", "OutputVariable"):
+            kind = "inputs" if key == "InputVariable" else "outputs"
+            if not value:
+                b.refuse(n, m.start(2) + 1, f"{key} needs a name")
+            if value in b.data["inputs"] or value in b.data["outputs"]:
+                b.refuse(n, vcol, f"a second variable named '{value}'; every variable needs its own name")
+            b.data[kind][value] = {"universe": [0.0, 1.0], "terms": {}}
+            if kind == "outputs":
+                b.data[kind][value]["points"] = DEFAULT_POINTS
+            else:
+                b.data[kind][value]["out_of_range"] = "error"
+            b.mark((kind, value), n, vcol, key=True)
+            section = (kind, value)
+            continue
+        if key == "RuleBlock":
+            blocks += 1
+            if blocks > 1:
+                b.refuse(n, 1, "a second RuleBlock: several rule blocks have no scikit-fuzzy equivalent (one "
+                               "system, one rule base); merge them into one RuleBlock")
+            section = ("rules", value)
+            continue
+        if section is None:
+            b.refuse(n, 1, f"'{key}' outside any Engine, InputVariable, OutputVariable or RuleBlock")
+        where = section[0]
+        if key == "description":
+            if where == "engine":
+                b.data["description"] = value
+                b.mark(("description",), n, vcol)
+            elif where in ("inputs", "outputs"):
+                b.data[where][section[1]]["description"] = value
+                b.mark((where, section[1], "description"), n, vcol)
+            continue
+        if key == "enabled":
+            if value.lower() != "true":
+                b.refuse(n, vcol, f"enabled: {value}: a disabled {'rule block' if where == 'rules' else 'variable'} "
+                                  "has no scikit-fuzzy equivalent; remove it, or enable it")
+            continue
+        if where in ("inputs", "outputs"):
+            _variable_property(b, where, section[1], key, value, n, vcol)
+            continue
+        if where == "rules":
+            if key == "rule":
+                fuzzylite_rule(b, value, n, vcol)
+            elif key == "conjunction":
+                ops["and"] = _norm(b, value, vcol, n, CONJUNCTIONS, "conjunction", "Minimum")
+                if ops["and"] is None:
+                    ops.pop("and")
+                else:
+                    b.mark(("operators", "and"), n, vcol)
+            elif key == "disjunction":
+                ops["or"] = _norm(b, value, vcol, n, DISJUNCTIONS, "disjunction", "Maximum")
+                if ops["or"] is None:
+                    ops.pop("or")
+                else:
+                    b.mark(("operators", "or"), n, vcol)
+            elif key == "implication":
+                if value not in NONE and value != "Minimum":
+                    what = "product implication" if value == "AlgebraicProduct" else f"implication {value}"
+                    b.refuse(n, vcol, f"{what} has no scikit-fuzzy equivalent: skfuzzy always clips the output "
+                                      "term at the rule's strength; use implication: Minimum")
+            elif key == "activation":
+                act = value.split()[0] if value else ""
+                if act not in ("", "none", "General"):
+                    b.refuse(n, vcol, f"activation {act} has no scikit-fuzzy equivalent (every rule fires with its "
+                                      "strength); use activation: General")
+            else:
+                b.refuse(n, m.start(2) + 1, f"unknown RuleBlock property '{key}'; FLL rule blocks have enabled, "
+                                            "conjunction, disjunction, implication, activation, rule")
+            continue
+        b.refuse(n, m.start(2) + 1, f"unknown Engine property '{key}'; an Engine has a name and a description")
+    if ops:
+        b.data["operators"] = ops
+    apply_extras(b, extras)
+    return b.document()
+
+
+def _variable_property(b: Builder, kind: str, name: str, key: str, value: str, n: int, vcol: int) -> None:
+    v = b.data[kind][name]
+    base = (kind, name)
+    if key == "range":
+        nums = numbers(b, value, n, vcol, "range")
+        if len(nums) != 2:
+            b.refuse(n, vcol, f"range takes two numbers, minimum and maximum; got {len(nums)}")
+        v["universe"] = [nums[0][0], nums[1][0]]
+        b.mark(base + ("universe",), n, vcol)
+    elif key == "lock-range":
+        lock = value.lower() == "true"
+        if kind == "inputs":
+            v["out_of_range"] = "clip" if lock else "error"
+            b.mark(base + ("out_of_range",), n, vcol)
+    elif key == "term":
+        parts = value.split(None, 2)
+        if len(parts) < 2:
+            b.refuse(n, vcol, "a term reads 'term: NAME CLASS PARAMETERS...'")
+        label, cls = parts[0], parts[1]
+        rest = parts[2] if len(parts) > 2 else ""
+        pcol = vcol + (value.find(rest, value.find(cls) + len(cls)) if rest else len(value))
+        b.count_term(n, vcol)
+        if label in v["terms"]:
+            b.refuse(n, vcol, f"duplicate term '{label}' in '{name}'; term labels must be unique within a variable")
+        if cls in ("Constant", "Linear", "Function") and kind == "outputs":
+            b.refuse(n, vcol + value.find(cls), f"the term {cls} makes '{name}' a Takagi-Sugeno output, which "
+                     "scikit-fuzzy cannot evaluate (it is Mamdani only); the nearest supported is a Mamdani output "
+                     "with Triangle, Trapezoid or Gaussian terms and defuzzifier: Centroid")
+        params = [p for p, _ in numbers(b, rest, n, pcol, f"term '{label}'")] if cls not in ("Function",) else []
+        try:
+            shape, ours = fuzzylite_term(cls, params, tuple(v["universe"]))
+        except Unsupported as e:
+            b.refuse(n, vcol + value.find(cls), f"term '{label}' of '{name}': {e}")
+        v["terms"][label] = {"shape": shape, "params": [float(p) for p in ours]}
+        b.mark(base + ("terms", label), n, vcol, key=True)
+        b.mark(base + ("terms", label, "params"), n, pcol)
+    elif kind == "inputs":
+        b.refuse(n, vcol, f"unknown InputVariable property '{key}'; inputs have enabled, range, lock-range, term")
+    elif key in ("aggregation", "accumulation"):
+        if value not in NONE and value != "Maximum":
+            b.refuse(n, vcol, f"{key} {value} has no scikit-fuzzy equivalent: skfuzzy aggregates the rules of an "
+                              "output with the maximum; use aggregation: Maximum")
+    elif key == "defuzzifier":
+        parts = value.split()
+        cls = parts[0] if parts else ""
+        if cls in SUGENO_DEFUZZIFIERS:
+            b.refuse(n, vcol, f"defuzzifier {cls} belongs to a Takagi-Sugeno or Tsukamoto output, which "
+                              "scikit-fuzzy cannot evaluate; use a Mamdani output with defuzzifier: Centroid")
+        if cls not in DEFUZZIFIERS:
+            b.refuse(n, vcol, f"defuzzifier '{cls}' is not one scikit-fuzzy has; supported: {', '.join(DEFUZZIFIERS)}")
+        v["defuzzify"] = DEFUZZIFIERS[cls]
+        b.mark(base + ("defuzzify",), n, vcol)
+        if len(parts) > 2:
+            b.refuse(n, vcol, f"defuzzifier {cls} takes one number, its resolution")
+        if len(parts) == 2:
+            r = number(b, parts[1], n, vcol + value.find(parts[1]), "resolution")
+            if r != int(r) or r < 1:
+                b.refuse(n, vcol + value.find(parts[1]), f"resolution {parts[1]} must be a whole number >= 1")
+            v["points"] = int(r) + 1
+        else:
+            v["points"] = 1001   # pyfuzzylite's default resolution is 1000
+        b.mark(base + ("points",), n, vcol + len(cls) + 1)
+    elif key == "default":
+        d = number(b, value, n, vcol, "default", allow_nan=True)
+        if d == d:
+            v["no_fire"] = d
+            b.mark(base + ("no_fire",), n, vcol)
+    elif key in ("lock-previous", "lock-valid"):
+        if value.lower() == "true":
+            b.refuse(n, vcol, f"{key}: true keeps the previous output where no rule fires, a state scikit-fuzzy "
+                              "does not keep; use lock-previous: false and default: VALUE")
+    elif key == "lock-range":
+        pass
+    else:
+        b.refuse(n, vcol, f"unknown OutputVariable property '{key}'; outputs have enabled, range, lock-range, "
+                          "aggregation, defuzzifier, default, lock-previous, term")
+
+
+# --- writing ---------------------------------------------------------------------------------
+AND_NAMES = {"min": "Minimum", "product": "AlgebraicProduct"}
+OR_NAMES = {"max": "Maximum", "probsum": "AlgebraicSum"}
+DEFUZZ_NAMES = {v: k for k, v in DEFUZZIFIERS.items()}
+
+
+def term_text(spec, v, t) -> str:
+    from ._write import refuse_term
+    if t.shape not in TO_FUZZYLITE:
+        refuse_term(spec, v, t, "fuzzylite")
+    cls, f = TO_FUZZYLITE[t.shape]
+    if t.shape == "dsigmf":
+        import numpy as np
+        from ._common import _sig
+        x = v.grid
+        if (_sig(x, t.params[0], t.params[1]) - _sig(x, t.params[2], t.params[3])).min() < -1e-12:
+            from ._write import refuse_at
+            refuse_at(t.location, f"term '{t.label}' of '{v.name}': dsigmf goes below 0 on the universe, where "
+                                  "fuzzylite's SigmoidDifference (|s1 - s2|) would differ; use psigmf or pimf")
+    return f"{cls} " + " ".join(num(p) for p in f(list(t.params)))
+
+
+def write(spec, *, what: str = "FLL") -> str:
+    from ._write import rule_texts
+    rules = rule_texts(spec)
+    extras = extras_of(spec, points_in_file=True, no_fire_in_file=True, out_of_range_in_file=True)
+    extras.pop("description", None)
+    out = header_lines(spec, "#", "fuzzylite FLL", extras)
+    out.append(f"Engine: {spec.name}")
+    if spec.description:
+        out.append(f"  description: {' '.join(spec.description.split())}")
+    for v in spec.inputs:
+        out += [f"InputVariable: {v.name}", "  enabled: true", f"  range: {num(v.universe[0])} {num(v.universe[1])}",
+                f"  lock-range: {'true' if v.out_of_range == 'clip' else 'false'}"]
+        out += [f"  term: {t.label} {term_text(spec, v, t)}" for t in v.terms]
+    for v in spec.outputs:
+        out += [f"OutputVariable: {v.name}", "  enabled: true", f"  range: {num(v.universe[0])} {num(v.universe[1])}",
+                "  lock-range: false", "  aggregation: Maximum",
+                f"  defuzzifier: {DEFUZZ_NAMES[v.defuzzify]} {v.points - 1}",
+                f"  default: {num(v.no_fire) if v.no_fire is not None else 'nan'}", "  lock-previous: false"]
+        out += [f"  term: {t.label} {term_text(spec, v, t)}" for t in v.terms]
+    out += ["RuleBlock: rules", "  enabled: true", f"  conjunction: {AND_NAMES[spec.and_op]}",
+            f"  disjunction: {OR_NAMES[spec.or_op]}", "  implication: Minimum", "  activation: General"]
+    out += [f"  rule: {r}" for r in rules]
+    return "\n".join(out) + "\n"

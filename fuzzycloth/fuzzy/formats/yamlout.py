@@ -1,0 +1,47 @@
+"""A spec written back as a fuzzycloth YAML rule file (format version 1)."""
+from __future__ import annotations
+
+import json
+
+from ._common import num
+
+
+def _q(s: str) -> str:
+    return json.dumps(s, ensure_ascii=False)   # a JSON string is a YAML double-quoted scalar
+
+
+def write(spec) -> str:
+    from ... import __version__
+    out = [f"# fuzzycloth rule file written by fuzzycloth {__version__} from {spec.source}"
+           + (f" (sha256 {spec.sha256[:16]})" if spec.sha256 else ""),
+           "format: fuzzycloth/rules", "version: 1", f"name: {_q(spec.name)}"]
+    if spec.description:
+        out.append(f"description: {_q(spec.description)}")
+    out += ["operators:", f"  and: {spec.and_op}", f"  or: {spec.or_op}"]
+    for section, vs in (("inputs", spec.inputs), ("outputs", spec.outputs)):
+        out.append(f"{section}:")
+        for v in vs:
+            out += [f"  {v.name}:", f"    universe: [{num(v.universe[0])}, {num(v.universe[1])}]",
+                    f"    points: {v.points}"]
+            if v.kind == "input":
+                out.append(f"    out_of_range: {v.out_of_range}")
+            else:
+                out.append(f"    defuzzify: {v.defuzzify}")
+                if v.no_fire is not None:
+                    out.append(f"    no_fire: {num(v.no_fire)}")
+            out.append("    terms:")
+            for t in v.terms:
+                out.append(f"      {t.label}: {{shape: {t.shape}, params: [{', '.join(num(p) for p in t.params)}]}}")
+    out.append("rules:")
+    for r in spec.rules:
+        then = " and ".join(f"{c.variable} is {c.term}" for c in r.consequents)
+        if r.weight == 1.0 and not r.name:
+            out.append(f"  - {_q(f'if {r.antecedent} then {then}')}")
+        else:
+            item = f"  - {{if: {_q(str(r.antecedent))}, then: {_q(then)}"
+            if r.weight != 1.0:
+                item += f", weight: {num(r.weight)}"
+            if r.name:
+                item += f", name: {_q(r.name)}"
+            out.append(item + "}")
+    return "\n".join(out) + "\n"
