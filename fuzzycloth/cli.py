@@ -5,6 +5,8 @@
     fuzzycloth rules plot FILE -o PNG            membership functions and control surface
     fuzzycloth rules explain FILE --input N=V    rule firing strengths, output set, crisp value
     fuzzycloth rules curve FILE -o CSV           the control curve (one input) or grid (two) as CSV
+    fuzzycloth rules convert IN -o OUT           between .yaml, .fis, .fll and .fcl (by extension)
+    fuzzycloth rules eval RULES (DATA | --grid N) outputs on a CSV / .fld data set or a grid
     fuzzycloth examples [copy NAME... --to DIR]  the shipped scenes, studies and rule files
     fuzzycloth run SCENE, fuzzycloth paper       (fuzzycloth/scene/commands.py)
 
@@ -394,6 +396,7 @@ def build_parser() -> argparse.ArgumentParser:
                     help="hold an input beyond the first two at VALUE (default: its universe's centre)")
     cv.add_argument("--quiet", action="store_true", help=quiet)
     cv.set_defaults(func=cmd_rules_curve)
+    from .fuzzy.formats import commands as interop; interop.register(rs, _command)  # noqa: E702 - convert, eval (#15)
 
     e = _command(sub, "examples", "list the shipped scenes, studies and rule files, or copy them out",
                  "  fuzzycloth examples\n  fuzzycloth examples copy paper_flag --to myflag\n"

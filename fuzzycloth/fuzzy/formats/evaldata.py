@@ -1,0 +1,273 @@
+"""Evaluate a rule file on a data set: rows of a CSV (or of a fuzzylite .fld file), or a grid.
+
+Rows are read, evaluated and written in blocks (`BLOCK` rows at a time), so memory does not
+grow with the number of rows. Columns are named by the rule file's input variables; a column
+named like an output is a reference (another engine's outputs, as in a fuzzylite .fld
+file): the largest difference between it and ours is reported per output, relative to the
+output's range.
+
+Python::
+
+    from fuzzycloth.fuzzy.formats.evaldata import evaluate_file, evaluate_grid
+    cmp = evaluate_file("tipper.fll", "tipper.fld", "ours.csv")   # writes ours.csv
+    cmp.describe()                                                # deviations per output
+"""
+from __future__ import annotations
+
+import csv
+import itertools
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Iterator
+
+import numpy as np
+
+from ... import limits
+from ...errors import InputError, Location, Problem, RefusedInput, one_of
+from ...yamlsource import check_path
+
+BLOCK = 4096
+MAX_GRID_ROWS = 10_000_000
+
+
+@dataclass
+class Comparison:
+    """Largest |ours - reference| per output column found in the data, and where."""
+    rows: int = 0
+    max_abs: dict = field(default_factory=dict)
+    max_rel: dict = field(default_factory=dict)
+    worst_row: dict = field(default_factory=dict)       # output -> (line of the data file, {input: value})
+    both_nan: dict = field(default_factory=dict)        # rows where neither engine gives a value
+    nan_mismatch: dict = field(default_factory=dict)    # rows where exactly one of them gives NaN
+
+    def describe(self) -> str:
+        if not self.max_abs:
+            return f"{self.rows} row(s) evaluated; no reference output columns to compare with"
+        parts = []
+        for o in self.max_abs:
+            line, where = self.worst_row.get(o, (0, {}))
+            at = ", ".join(f"{k} = {v:g}" for k, v in where.items())
+            extra = ""
+            if self.both_nan.get(o):
+                extra += f"; {self.both_nan[o]} row(s) where no rule fires in either (NaN)"
+            if self.nan_mismatch.get(o):
+                extra += f"; {self.nan_mismatch[o]} row(s) where only one engine gives NaN"
+            parts.append(f"{o}: max |ours - reference| = {self.max_abs[o]:.3g} ({self.max_rel[o]:.3g} of its range)"
+                         + (f" at line {line} ({at})" if at else "") + extra)
+        return f"{self.rows} row(s) compared; " + "; ".join(parts)
+
+    def as_dict(self) -> dict:
+        return {"rows": self.rows, "max_abs": self.max_abs, "max_rel": self.max_rel,
+                "both_nan": self.both_nan, "nan_mismatch": self.nan_mismatch,
+                "worst": {o: {"line": w[0], "inputs": w[1]} for o, w in self.worst_row.items()}}
+
+
+def _reader(path: str) -> tuple[Iterator, str]:
+    """(rows as (line number, [fields])) and the separator kind, from a CSV or .fld file."""
+    check_path(path)
+    p = Path(path)
+    if not p.is_file():
+        raise InputError(Problem(Location(path), "file not found (or not a regular file)"))
+    fld = p.suffix.lower() == ".fld"
+    fh = open(p, newline="", encoding="utf-8", errors="replace")
+
+    def rows():
+        with fh:
+            if fld:
+                for n, line in enumerate(fh, 1):
+                    if len(line) > limits.SCALAR_CHARS.value:
+                        raise InputError(Problem(Location(path, n, 1), "line longer than "
+                                                 f"{limits.SCALAR_CHARS.value} characters"))
+                    s = line.split("#", 1)[0].strip()
+                    if s:
+                        yield n, s.split()
+            else:
+                for row in csv.reader(l for l in fh if not l.startswith("#")):
+                    if row and any(c.strip() for c in row):
+                        yield None, [c.strip() for c in row]
+    return rows(), "fld" if fld else "csv"
+
+
+def _columns(path: str, header: list[str], line: int, spec) -> tuple[list[int], dict]:
+    names = spec.input_names
+    outs = spec.output_names
+    seen = {}
+    for i, h in enumerate(header):
+        if h in seen:
+            raise InputError(Problem(Location(path, line, 1), f"column '{h}' is given twice"))
+        if h not in names and h not in outs:
+            raise InputError(Problem(Location(path, line, 1),
+                                     f"unknown column '{limits.excerpt(h)}'; columns are the inputs "
+                                     f"{one_of(names)} and, as reference values, the outputs {one_of(outs)}"))
+        seen[h] = i
+    missing = [n for n in names if n not in seen]
+    if missing:
+        raise InputError(Problem(Location(path, line, 1), f"no column for input(s) {', '.join(missing)}; "
+                                                          f"the header must name every input: {', '.join(names)}"))
+    return [seen[n] for n in names], {o: seen[o] for o in outs if o in seen}
+
+
+def _blocks(path, rows, width, kind):
+    """Blocks of (lines, float array rows x width)."""
+    lines, values = [], []
+    counter = itertools.count(2)
+    for n, fields in rows:
+        n = n if n is not None else next(counter)
+        if len(fields) != width:
+            raise InputError(Problem(Location(path, n, 1), f"{len(fields)} value(s) where the header has {width}"))
+        try:
+            row = [float(f) for f in fields]
+        except ValueError:
+            bad = next(f for f in fields if not _is_float(f))
+            raise InputError(Problem(Location(path, n, 1), f"'{limits.excerpt(bad)}' is not a number")) from None
+        lines.append(n)
+        values.append(row)
+        if len(values) == BLOCK:
+            yield lines, np.array(values, dtype=float)
+            lines, values = [], []
+    if values:
+        yield lines, np.array(values, dtype=float)
+
+
+def _is_float(s):
+    try:
+        float(s)
+        return True
+    except ValueError:
+        return False
+
+
+def _evaluate(ev, path, lines, x: dict) -> dict:
+    for name, a in x.items():
+        bad = ~np.isfinite(a)
+        if bad.any():
+            i = int(np.flatnonzero(bad)[0])
+            raise InputError(Problem(Location(path, lines[i], 1), f"input '{name}' is {a[i]}; inputs must be "
+                                                                  "finite numbers"))
+    try:
+        return ev.evaluate(x)
+    except RefusedInput as e:
+        v = next(v for v in ev.spec.inputs if ev.out_of_range(v.name) == "error"
+                 and ((x[v.name] < v.universe[0]) | (x[v.name] > v.universe[1])).any())
+        bad = (x[v.name] < v.universe[0]) | (x[v.name] > v.universe[1])
+        i = int(np.flatnonzero(bad)[0])
+        raise InputError(Problem(Location(path, lines[i], 1), f"{e}; the rule file refuses inputs outside the "
+                                                              "universe")) from None
+
+
+def header_comment(spec, ev, what: str) -> list[str]:
+    return [f"# fuzzycloth rules eval of {spec.source} (sha256 {spec.sha256[:16]}) on {what}",
+            f"# evaluator: {ev.method}; deviation bound: {ev.deviation.describe()}"]
+
+
+def _writer(output):
+    if output in (None, "-"):
+        import sys
+        return None, sys.stdout
+    from ...atomic import atomic_path
+    ctx = atomic_path(Path(output))
+    tmp = ctx.__enter__()
+    return ctx, open(tmp, "w", encoding="utf-8", newline="")
+
+
+def _finish(ctx, fh, ok: bool):
+    if ctx is None:
+        fh.flush()
+        return
+    fh.close()
+    if ok:
+        ctx.__exit__(None, None, None)
+    else:
+        ctx.__exit__(RuntimeError, RuntimeError(), None)
+
+
+def _format(a: np.ndarray) -> list[str]:
+    return ["nan" if v != v else f"{v:.10g}" for v in a]
+
+
+def evaluate_file(rules, data: str, output: str | None = None, *, evaluator=None) -> Comparison:
+    """Evaluate the rule file (path or spec) on every row of `data` (CSV with a header, or a
+    fuzzylite .fld file) and write inputs and outputs as CSV to `output` (None: no file,
+    "-": standard output). Reference output columns in the data are compared with ours."""
+    spec, ev = _spec_and_evaluator(rules, evaluator)
+    rows, kind = _reader(str(data))
+    first = next(rows, None)
+    if first is None:
+        raise InputError(Problem(Location(str(data)), "no header line; the first line names the columns"))
+    hline, header = first
+    hline = hline or 1
+    in_cols, ref_cols = _columns(str(data), header, hline, spec)
+    cmp = Comparison()
+    ranges = {o.name: o.universe[1] - o.universe[0] for o in spec.outputs}
+    ctx, fh = (None, None) if output is None else _writer(output)
+    ok = False
+    try:
+        if fh is not None:
+            fh.write("\n".join(header_comment(spec, ev, str(data))) + "\n")
+            fh.write(",".join(spec.input_names + spec.output_names) + "\n")
+        for lines, block in _blocks(str(data), rows, len(header), kind):
+            x = {n: block[:, c] for n, c in zip(spec.input_names, in_cols)}
+            out = _evaluate(ev, str(data), lines, x)
+            cmp.rows += len(lines)
+            for o, c in ref_cols.items():
+                ours, ref = np.asarray(out[o], dtype=float), block[:, c]
+                nan_o, nan_r = np.isnan(ours), np.isnan(ref)
+                cmp.both_nan[o] = cmp.both_nan.get(o, 0) + int((nan_o & nan_r).sum())
+                cmp.nan_mismatch[o] = cmp.nan_mismatch.get(o, 0) + int((nan_o ^ nan_r).sum())
+                d = np.where(nan_o | nan_r, -1.0, np.abs(ours - ref))
+                i = int(np.argmax(d))
+                if d[i] >= 0 and d[i] >= cmp.max_abs.get(o, -1.0):
+                    cmp.max_abs[o] = float(d[i])
+                    cmp.max_rel[o] = float(d[i] / ranges[o])
+                    cmp.worst_row[o] = (lines[i], {n: float(x[n][i]) for n in spec.input_names})
+            if fh is not None:
+                cols = [_format(x[n]) for n in spec.input_names] + [_format(np.asarray(out[o], dtype=float))
+                                                                     for o in spec.output_names]
+                fh.write("\n".join(",".join(r) for r in zip(*cols)) + "\n")
+        ok = True
+    finally:
+        if fh is not None:
+            _finish(ctx, fh, ok)
+    return cmp
+
+
+def grid_rows(spec, n: int) -> int:
+    return int(n) ** len(spec.inputs)
+
+
+def evaluate_grid(rules, n: int, output: str | None = None, *, evaluator=None) -> int:
+    """Evaluate on an n-point-per-input grid over the universes (first input slowest) and write
+    it as CSV; returns the number of rows. Streamed in blocks."""
+    spec, ev = _spec_and_evaluator(rules, evaluator)
+    total = grid_rows(spec, n)
+    if n < 2 or total > MAX_GRID_ROWS:
+        raise InputError(Problem(Location("--grid"), f"--grid {n}: give at least 2 points per input and at most "
+                                                     f"{MAX_GRID_ROWS} rows in all ({len(spec.inputs)} input(s): "
+                                                     f"{n}^{len(spec.inputs)} = {total:.3g})"))
+    axes = [np.linspace(*v.universe, n) for v in spec.inputs]
+    ctx, fh = _writer(output)
+    ok = False
+    try:
+        fh.write("\n".join(header_comment(spec, ev, f"a {' x '.join([str(n)] * len(axes))} grid")) + "\n")
+        fh.write(",".join(spec.input_names + spec.output_names) + "\n")
+        shape = tuple(len(a) for a in axes)
+        for start in range(0, total, BLOCK):
+            idx = np.unravel_index(np.arange(start, min(total, start + BLOCK)), shape)
+            x = {v.name: axes[k][i] for k, (v, i) in enumerate(zip(spec.inputs, idx))}
+            out = ev.evaluate(x)
+            cols = [_format(x[v]) for v in spec.input_names] + [_format(np.asarray(out[o], dtype=float))
+                                                                 for o in spec.output_names]
+            fh.write("\n".join(",".join(r) for r in zip(*cols)) + "\n")
+        ok = True
+    finally:
+        _finish(ctx, fh, ok)
+    return total
+
+
+def _spec_and_evaluator(rules, evaluator):
+    from ..evaluator import Evaluator
+    from ..rulefile import load_rules
+    from ..spec import FuzzySystemSpec
+    spec = rules if isinstance(rules, FuzzySystemSpec) else load_rules(rules)
+    return spec, evaluator or Evaluator(spec)
