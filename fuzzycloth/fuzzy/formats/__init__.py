@@ -7,6 +7,7 @@ format its extension names (atomically). `convert(src, dst)` does both.
 """
 from __future__ import annotations
 
+import re
 from pathlib import Path
 
 from ...errors import InputError, Location, Problem
@@ -69,7 +70,10 @@ def convert(src, dst):
 def check_document(doc: Document):
     """The rule loader's two stages on a foreign document, with the reader's own warnings."""
     from ..rulefile import check_rules_document
-    report = check_rules_document(doc)
+    try:
+        report = check_rules_document(doc)
+    except InputError as e:
+        raise InputError([_in_own_terms(p, doc) for p in e.problems]) from None
     report.warnings[:0] = getattr(doc, "foreign_warnings", [])
     return report
 
@@ -77,3 +81,19 @@ def check_document(doc: Document):
 def check_foreign(path, text: str | None = None):
     """`rulefile.check_rules` for a .fis, .fll or .fcl file."""
     return check_document(load_document(path, text))
+
+
+_NO_FIRE = re.compile(r"declare 'no_fire: VALUE' under outputs/(\w+) to say what the output is then")
+
+
+def _in_own_terms(p: Problem, doc: Document) -> Problem:
+    """A loader message that names a YAML key, said in the words of the user's format."""
+    kind = Path(doc.path).suffix.lower()
+    m = _NO_FIRE.search(p.message)
+    if m and kind in (".fll", ".fcl"):
+        say = (f"give 'default: VALUE' under OutputVariable: {m.group(1)}" if kind == ".fll"
+               else f"give 'DEFAULT := VALUE;' in DEFUZZIFY {m.group(1)}")
+        msg = p.message[:m.start()] + say + (" to say what the output is then (fuzzylite's NaN there is no value "
+                                              "a fuzzycloth output can take)")
+        return Problem(p.location, msg, p.severity)
+    return p

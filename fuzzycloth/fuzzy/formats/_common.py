@@ -65,6 +65,7 @@ class Builder:
             self.refuse(line, col, limits.RULES.exceeded("the rule list", len(self.data["rules"]) + 1))
 
     def document(self) -> Document:
+        clamp_shoulders(self)
         doc = Document(self.path, self.data, self.value_marks, self.key_marks, self.text)
         doc.foreign_warnings = list(self.warnings)
         return doc
@@ -98,8 +99,9 @@ def numbers(b: Builder, text: str, line: int, col: int, what: str) -> list[tuple
     """Every whitespace/comma separated number of `text` with its column."""
     out = []
     for m in re.finditer(r"[^\s,;]+", text):
-        if len(out) > 64:
-            b.refuse(line, col + m.start(), f"{what}: more than 64 numbers; no membership function takes so many")
+        if len(out) > 2 * limits.RULE_ATOMS.value:
+            b.refuse(line, col + m.start(), f"{what}: more than {2 * limits.RULE_ATOMS.value} numbers; no "
+                                            "membership function takes so many")
         out.append((number(b, m.group(0), line, col + m.start(), what), col + m.start()))
     return out
 
@@ -505,3 +507,25 @@ def _hedged(b: Builder, section: str, var: str, label: str, hedge: str, line: in
         b.mark((section, var, "terms", new, "params"), line, col)
         b.derived.append((section, var, new, hedge, label))
     return new
+
+
+def clamp_shoulders(b: Builder) -> None:
+    """A trapezoid whose flat top runs past an end of the universe (a shoulder, as MATLAB and
+    fuzzylite files write them: [-30 -30 -15 0] on [-20, 20]) becomes the trapezoid with that
+    side at the universe's end ([-20 -20 -15 0]): the same membership at every point of the
+    universe, where all evaluation happens. Only when the file's centre lies outside the
+    universe (which the rule loader refuses); other terms are kept as written."""
+    for section in ("inputs", "outputs"):
+        for v in b.data[section].values():
+            lo, hi = v["universe"]
+            for t in v.get("terms", {}).values():
+                if t["shape"] != "trapmf" or len(t["params"]) != 4:
+                    continue
+                a, p, c, d = t["params"]
+                if lo <= 0.5 * (p + c) <= hi or not a <= p <= c <= d:
+                    continue
+                if p <= lo <= c:
+                    a, p = lo, lo
+                if p <= hi <= c:
+                    c, d = hi, hi
+                t["params"] = [a, p, c, d]

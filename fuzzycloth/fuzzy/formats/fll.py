@@ -26,7 +26,7 @@ import re
 
 from ...errors import InputError
 from ...yamlsource import Document
-from ._common import (DEFAULT_POINTS, Builder, Unsupported, apply_extras, extras_of, fuzzylite_rule,
+from ._common import (FL_REFUSED, DEFAULT_POINTS, Builder, Unsupported, apply_extras, extras_of, fuzzylite_rule,
                       fuzzylite_term, header_lines, num, number, numbers, read_extras, TO_FUZZYLITE)
 
 CONJUNCTIONS = {"Minimum": "min", "AlgebraicProduct": "product"}
@@ -180,7 +180,10 @@ def _variable_property(b: Builder, kind: str, name: str, key: str, value: str, n
             b.refuse(n, vcol + value.find(cls), f"the term {cls} makes '{name}' a Takagi-Sugeno output, which "
                      "scikit-fuzzy cannot evaluate (it is Mamdani only); the nearest supported is a Mamdani output "
                      "with Triangle, Trapezoid or Gaussian terms and defuzzifier: Centroid")
-        params = [p for p, _ in numbers(b, rest, n, pcol, f"term '{label}'")] if cls not in ("Function",) else []
+        if cls in FL_REFUSED:
+            b.refuse(n, vcol + value.find(cls), f"term '{label}' of '{name}': the term {cls} has no scikit-fuzzy "
+                                                f"equivalent; the nearest supported is {FL_REFUSED[cls]}")
+        params = [p for p, _ in numbers(b, rest, n, pcol, f"term '{label}'")]
         try:
             shape, ours = fuzzylite_term(cls, params, tuple(v["universe"]))
         except Unsupported as e:
