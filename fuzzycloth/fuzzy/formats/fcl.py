@@ -26,7 +26,7 @@ JFUZZY = {"TRIAN": ("Triangle", 3), "TRAPE": ("Trapezoid", 4), "GAUSS": ("Gaussi
 
 def _strip_comments(text: str) -> str:
     """Comments (* ... *), // ... and # ... replaced by spaces (lines and columns kept)."""
-    text = re.sub(r"\(\*.*?\*\)", lambda m: re.sub(r"[^\n]", " ", m.group(0)), text, flags=re.S)
+    text = re.sub(r"\(\*.*?\*\)|/\*.*?\*/", lambda m: re.sub(r"[^\n]", " ", m.group(0)), text, flags=re.S)
     return re.sub(r"(//|#)[^\n]*", lambda m: " " * len(m.group(0)), text)
 
 
@@ -99,6 +99,12 @@ def read(path: str, text: str) -> Document:
             continue
         if word == "END_RULEBLOCK":
             block = None
+            continue
+        if word == "ENABLED" and block is not None:
+            value = (_value_after(body, ":") or "").upper()
+            if value != "TRUE":
+                b.refuse(n, col, f"ENABLED : {value}: a disabled block has no scikit-fuzzy equivalent; remove it, "
+                                 "or enable it")
             continue
         if block is None:
             b.refuse(n, col, f"'{head[0]}' outside any block; FCL has FUNCTION_BLOCK, VAR_INPUT, VAR_OUTPUT, "

@@ -107,18 +107,6 @@ def _system(b: Builder, system: dict) -> None:
         b.refuse(n, col, f"Type={value}: a {'Takagi-Sugeno' if 'sugeno' in typ else typ} system, which scikit-fuzzy "
                          "cannot evaluate (it is Mamdani only); the nearest supported is Type='mamdani' with "
                          "membership functions on the outputs")
-    ops = {}
-    for key, table, op, nearest in (("AndMethod", AND, "and", "min"), ("OrMethod", OR, "or", "max")):
-        if key in system:
-            value, n, col = system[key]
-            v = _unquote(value)
-            if v not in table:
-                b.refuse(n, col, f"{key}={value} has no scikit-fuzzy equivalent; supported: "
-                                 f"{', '.join(table)} (nearest: {nearest})")
-            ops[op] = table[v]
-            b.mark(("operators", op), n, col)
-    if ops:
-        b.data["operators"] = ops
     if "ImpMethod" in system:
         value, n, col = system["ImpMethod"]
         if _unquote(value) != "min":
@@ -130,6 +118,18 @@ def _system(b: Builder, system: dict) -> None:
         if _unquote(value) != "max":
             b.refuse(n, col, f"AggMethod={value} has no scikit-fuzzy equivalent (skfuzzy aggregates with the "
                              "maximum); use AggMethod='max'")
+    ops = {}
+    for key, table, op, nearest in (("AndMethod", AND, "and", "min"), ("OrMethod", OR, "or", "max")):
+        if key in system and _unquote(system[key][0]):        # '' (as fuzzylite writes): the default
+            value, n, col = system[key]
+            v = _unquote(value)
+            if v not in table:
+                b.refuse(n, col, f"{key}={value} has no scikit-fuzzy equivalent; supported: "
+                                 f"{', '.join(table)} (nearest: {nearest})")
+            ops[op] = table[v]
+            b.mark(("operators", op), n, col)
+    if ops:
+        b.data["operators"] = ops
     b.defuzz = None
     if "DefuzzMethod" in system:
         value, n, col = system["DefuzzMethod"]
@@ -162,10 +162,25 @@ def _variable(b: Builder, kind: str, k: int, props: dict) -> str:
         b.mark((kind, name, "universe"), n, col)
     else:
         b.refuse(line0, 1, f"'{name}' has no Range=[low high]")
+    if "Enabled" in props and _unquote(props["Enabled"][0]) not in ("1", "true"):
+        value, n, col = props["Enabled"]
+        b.refuse(n, col, f"Enabled={value}: a disabled variable has no scikit-fuzzy equivalent; remove it, or enable it")
     if kind == "outputs":
         lo, hi = v["universe"]
         v["no_fire"] = 0.5 * (lo + hi)     # MATLAB evalfis: the middle of the range where no rule fires
         b.mark((kind, name, "no_fire"), line0, 1)
+        if "Default" in props:             # fuzzylite's extension of .fis: the value where no rule fires
+            value, n, col = props["Default"]
+            d = number(b, value, n, col, "Default", allow_nan=True)
+            if d == d:
+                v["no_fire"] = d
+                b.mark((kind, name, "no_fire"), n, col)
+            else:
+                v.pop("no_fire")
+        if "LockValid" in props and _unquote(props["LockValid"][0]) not in ("0", "false"):
+            value, n, col = props["LockValid"]
+            b.refuse(n, col, f"LockValid={value} keeps the previous output where no rule fires, a state scikit-fuzzy "
+                             "does not keep; use LockValid=0 and Default=VALUE")
         if b.defuzz:
             v["defuzzify"] = b.defuzz[0]
             b.mark((kind, name, "defuzzify"), b.defuzz[1], b.defuzz[2])
