@@ -259,11 +259,8 @@ def write(spec, *, what: str = "FLL") -> str:
     from ._write import rule_texts
     rules = rule_texts(spec)
     extras = extras_of(spec, points_in_file=True, no_fire_in_file=True, out_of_range_in_file=True)
-    extras.pop("description", None)
     out = header_lines(spec, "#", "fuzzylite FLL", extras)
     out.append(f"Engine: {spec.name}")
-    if spec.description:
-        out.append(f"  description: {' '.join(spec.description.split())}")
     for v in spec.inputs:
         out += [f"InputVariable: {v.name}", "  enabled: true", f"  range: {num(v.universe[0])} {num(v.universe[1])}",
                 f"  lock-range: {'true' if v.out_of_range == 'clip' else 'false'}"]

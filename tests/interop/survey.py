@@ -1,0 +1,158 @@
+"""Real rule files from the field: which import, which are refused (and for what), and how far
+fuzzycloth's outputs are from the ones their own engine published.
+
+    PYTHONPATH=. python tests/interop/survey.py          # prints the table and the counts
+
+Files: the .fis / .fcl files in tests/interop/data/ and every .fll that ships with pyfuzzylite
+(fuzzylite/examples/), compared with the .fld outputs shipped beside them.
+"""
+from __future__ import annotations
+
+import re
+import sys
+from dataclasses import dataclass
+from pathlib import Path
+
+HERE = Path(__file__).resolve().parent
+sys.path.insert(0, str(HERE.parents[1]))
+
+from fuzzycloth.errors import InputError  # noqa: E402
+
+# the committed files and the published outputs of the same system (pyfuzzylite's examples)
+PUBLISHED = {"tipper": "mamdani/matlab/tipper.fld", "mam21": "mamdani/matlab/mam21.fld",
+             "shower": "mamdani/matlab/shower.fld", "tipper1": "mamdani/matlab/tipper1.fld",
+             "SimpleDimmer": "mamdani/simple_dimmer.fld", "tank": "mamdani/matlab/tank.fld"}
+# Both engines sample the output universe in steps of range / 1000 (fuzzylite: resolution 1000,
+# midpoint rule; fuzzycloth: 1001 points, skfuzzy's centroid of the piecewise-linear set): we
+# state one such step as the bound of their difference, relative to the output's range.
+BOUND_REL = 1e-3
+
+
+@dataclass
+class Outcome:
+    fmt: str
+    name: str
+    status: str            # imported | refused
+    detail: str = ""       # the refusal message, or the comparison
+    max_rel: float | None = None
+    nan_mismatch: int = 0
+    with_default: str = ""      # for a file refused for NaN where no rule fires: the same with a default
+    with_default_rel: float | None = None
+
+
+def examples_root():
+    try:
+        import fuzzylite
+    except ImportError:
+        return None
+    p = Path(fuzzylite.__file__).parent / "examples"
+    return p if p.is_dir() else None
+
+
+def files():
+    """(format, path, published .fld or None) of every real file tried."""
+    root = examples_root()
+    out = []
+    for p in sorted((HERE / "data").rglob("*")):
+        if p.suffix in (".fis", ".fcl"):
+            fld = root / PUBLISHED[p.stem] if root and p.stem in PUBLISHED and p.parent.name == "fuzzylite" else None
+            out.append((p.suffix[1:], p, fld))
+    if root:
+        for p in sorted(root.rglob("*.fll")):
+            fld = p.with_suffix(".fld")
+            out.append(("fll", p, fld if fld.exists() else None))
+    return out
+
+
+def construct(message: str) -> str:
+    """The refused construct, for the counts."""
+    for pattern, name in [(r"Takagi-Sugeno|Tsukamoto|singleton", "Takagi-Sugeno/Tsukamoto output"),
+                          (r"product (implication|activation)", "product implication"),
+                          (r"aggregation|AggMethod|ACCU", "aggregation other than max"),
+                          (r"no rule for output", "default NaN where no rule fires"),
+                          (r"the term (\w+) has no", None), (r"points are not a triangle", "general Discrete term"),
+                          (r"OrMethod|disjunction|AndMethod|conjunction", "norm without skfuzzy equivalent")]:
+        m = re.search(pattern, message)
+        if m:
+            return name or f"{m.group(1)} term"
+    return message[:60]
+
+
+def survey() -> list[Outcome]:
+    from fuzzycloth.fuzzy.formats.evaldata import evaluate_file
+    from fuzzycloth.fuzzy.rulefile import check_rules
+    root = examples_root()
+    results = []
+    for fmt, path, fld in files():
+        name = str(path.relative_to(root)) if root and root in path.parents else str(path.relative_to(HERE))
+        try:
+            report = check_rules(path)
+        except InputError as e:
+            out = Outcome(fmt, name, "refused", str(e.problems[0]))
+            if "no rule for output" in out.detail and fld is not None and fmt == "fll":
+                out.with_default, out.with_default_rel = _with_default(path, fld)
+            results.append(out)
+            continue
+        if fld is None:
+            results.append(Outcome(fmt, name, "imported", "no published outputs"))
+            continue
+        cmp = evaluate_file(report.spec, fld)
+        results.append(Outcome(fmt, name, "imported", cmp.describe(), max(cmp.max_rel.values()),
+                               sum(cmp.nan_mismatch.values())))
+    return results
+
+
+def _with_default(path: Path, fld: Path):
+    """The file with each output's `default: nan` replaced by the middle of its range, compared
+    with the published outputs where fuzzylite gives a number (it gives NaN where no rule fires):
+    this checks the term mapping of files refused only for that NaN."""
+    from fuzzycloth.fuzzy.formats import check_foreign
+    from fuzzycloth.fuzzy.formats.evaldata import evaluate_file
+    text = path.read_text()
+    out, lo_hi = [], None
+    for line in text.split("\n"):
+        m = re.match(r"\s*range:\s*(\S+)\s+(\S+)", line)
+        if m:
+            lo_hi = (float(m.group(1)), float(m.group(2)))
+        if re.match(r"\s*default:\s*nan", line) and lo_hi:
+            line = f"  default: {0.5 * sum(lo_hi)!r}"
+        out.append(line)
+    try:
+        report = check_foreign(path, "\n".join(out))
+    except InputError as e:
+        return f"still refused: {e.problems[0].message[:80]}", None
+    cmp = evaluate_file(report.spec, fld)
+    return cmp.describe(), max(cmp.max_rel.values())
+
+
+def summary(results) -> str:
+    lines = []
+    for fmt in ("fis", "fll", "fcl"):
+        mine = [r for r in results if r.fmt == fmt]
+        imported = [r for r in mine if r.status == "imported"]
+        refused = [r for r in mine if r.status == "refused"]
+        devs = [r.max_rel for r in imported if r.max_rel is not None]
+        why: dict = {}
+        for r in refused:
+            c = construct(r.detail)
+            why[c] = why.get(c, 0) + 1
+        lines.append(f"{fmt}: {len(mine)} tried, {len(imported)} imported ({len(devs)} with published outputs, "
+                     f"largest deviation {max(devs):.3g} of the output range)" if devs else
+                     f"{fmt}: {len(mine)} tried, {len(imported)} imported")
+        lines.append(f"     {len(refused)} refused: " + ", ".join(f"{k} ({v})" for k, v in sorted(why.items())))
+        retried = [r for r in refused if r.with_default_rel is not None]
+        if retried:
+            lines.append(f"     of those refused for NaN where no rule fires, {len(retried)} imported once given a "
+                         f"default; largest deviation there {max(r.with_default_rel for r in retried):.3g} of the "
+                         "range (rows where fuzzylite gives a number)")
+    return "\n".join(lines)
+
+
+if __name__ == "__main__":
+    res = survey()
+    for r in res:
+        print(f"{r.fmt:4} {r.status:9} {r.name:50} {r.detail[:160]}")
+        if r.with_default:
+            print(f"{'':15}with a default: {r.with_default[:160]}")
+    print()
+    print(summary(res))
