@@ -22,10 +22,18 @@ def fuzzylite_examples() -> Path | None:
 
 
 def canonical(spec):
-    """A spec without its source, hash and the spelling of negations (not (x is T) == x is not T)."""
+    """A spec without its source, hash and the spelling of negations (not (x is T) == x is not T);
+    numbers below the loaders' number_tiny (1e-15, e.g. -8.7e-19 from a family's arithmetic) are 0,
+    as every file format writes them."""
     from fuzzycloth.fuzzy.formats._write import push_not
     rules = tuple(dataclasses.replace(r, antecedent=push_not(r.antecedent, False, r, spec)) for r in spec.rules)
-    return dataclasses.replace(spec, source="", sha256="", rules=rules)
+
+    def var(v):
+        terms = tuple(dataclasses.replace(t, params=tuple(0.0 if abs(p) < 1e-15 else p for p in t.params))
+                      for t in v.terms)
+        return dataclasses.replace(v, terms=terms)
+    return dataclasses.replace(spec, source="", sha256="", rules=rules, inputs=tuple(map(var, spec.inputs)),
+                               outputs=tuple(map(var, spec.outputs)))
 
 
 def run_cli(*args, cwd=None):

@@ -201,8 +201,11 @@ def header_lines(spec, comment: str, kind: str, extras: dict) -> list[str]:
 
 
 def num(x: float) -> str:
-    """A number as text that reads back to the same float."""
+    """A number as text that reads back to the same float (one below the loaders' number_tiny,
+    such as the -8.7e-19 a family's arithmetic leaves for 0, is written as 0)."""
     x = float(x)
+    if abs(x) < limits.NUMBER_TINY.value:
+        return "0"
     if x.is_integer() and abs(x) < 1e15:
         return str(int(x))
     return repr(x)

@@ -1,0 +1,63 @@
+"""Real files from the field, imported and compared with the outputs their own engine published
+(pyfuzzylite's .fld files), within one output step of the two engines' discretisation."""
+import pytest
+
+from fuzzycloth.errors import InputError
+
+from .survey import BOUND_REL, examples_root, files, summary, survey
+
+pytestmark = pytest.mark.skipif(examples_root() is None, reason="pyfuzzylite (test extra) is not installed")
+
+
+@pytest.fixture(scope="module")
+def results():
+    return survey()
+
+
+def test_every_real_file_imports_or_is_refused_with_one_located_message(results):
+    assert len(results) == len(files()) >= 60
+    for r in results:
+        if r.status == "refused":
+            where, _, message = r.detail.partition(": ")
+            path, line, col = where.rsplit(":", 2)
+            assert path.endswith(r.name.split("/")[-1]) and int(line) > 0 and int(col) > 0, r.detail
+            assert "no scikit-fuzzy equivalent" in message or "cannot evaluate" in message \
+                or "no rule for output" in message or "not a triangle" in message, r.detail
+
+
+def test_imported_files_agree_with_their_published_outputs(results):
+    compared = [r for r in results if r.max_rel is not None]
+    assert len(compared) >= 10
+    for r in compared:
+        assert r.max_rel <= BOUND_REL, (r.name, r.detail)
+
+
+def test_term_mappings_agree_with_published_outputs_where_fuzzylite_gives_a_number(results):
+    """The terms/*.fll examples are refused as published only for their NaN where no rule fires;
+    given a default they check every mapped term class (Triangle ... Rectangle, Ramp, Sigmoid*)."""
+    retried = [r for r in results if r.with_default_rel is not None]
+    assert len(retried) >= 12
+    for r in retried:
+        assert r.with_default_rel <= BOUND_REL, (r.name, r.with_default)
+        assert "only one engine gives NaN" in r.with_default   # the published NaN rows, not compared
+
+
+def test_the_three_formats_of_one_system_give_one_spec():
+    from fuzzycloth.fuzzy.rulefile import load_rules
+    from .conftest import DATA, canonical
+    import dataclasses
+    specs = [load_rules(DATA / "fuzzylite" / f"shower.{x}") for x in ("fis", "fcl")]
+    specs.append(load_rules(examples_root() / "mamdani" / "matlab" / "shower.fll"))
+    # the formats differ only in what the file leaves unsaid: MATLAB's no-rule value is the middle
+    # of the range, fuzzylite's is NaN (none); fuzzylite's lock-range false refuses inputs outside
+    fis, fcl, fll = (canonical(s) for s in specs)
+    strip = lambda s: dataclasses.replace(s, inputs=tuple(dataclasses.replace(v, out_of_range="clip") for v in s.inputs),
+                                          outputs=tuple(dataclasses.replace(v, no_fire=None) for v in s.outputs))
+    assert strip(fis) == strip(fcl) == strip(fll)
+
+
+def test_survey_summary_names_counts_per_format(results):
+    text = summary(results)
+    for fmt in ("fis", "fll", "fcl"):
+        assert f"{fmt}: " in text
+    assert "product implication" in text and "Takagi-Sugeno" in text
