@@ -50,6 +50,14 @@ def read(path: str, text: str) -> Document:
         word = head[0].upper()
         rest = head[1] if len(head) > 1 else ""
         rcol = col + (s.find(rest) if rest else len(s))
+        opening = {"VAR_INPUT": "END_VAR", "VAR_OUTPUT": "END_VAR", "FUZZIFY": "END_FUZZIFY",
+                   "DEFUZZIFY": "END_DEFUZZIFY", "RULEBLOCK": "END_RULEBLOCK"}
+        if word in opening and block is not None:
+            b.refuse(n, col, f"{word} inside the block opened at line {block[2]}; close that one first "
+                             f"({block[3]})")
+        if word in opening.values() and (block is None or block[3] != word):
+            b.refuse(n, col, f"{word} closes no open block" + (f"; the block opened at line {block[2]} ends with "
+                                                               f"{block[3]}" if block else ""))
         if word in ("FUNCTION_BLOCK", "END_FUNCTION_BLOCK"):
             if word == "FUNCTION_BLOCK":
                 blocks_seen[word] += 1
@@ -60,7 +68,7 @@ def read(path: str, text: str) -> Document:
                     b.mark(("name",), n, rcol)
             continue
         if word in ("VAR_INPUT", "VAR_OUTPUT"):
-            block = ("inputs" if word == "VAR_INPUT" else "outputs", None, n)
+            block = ("inputs" if word == "VAR_INPUT" else "outputs", None, n, "END_VAR")
             continue
         if word == "END_VAR":
             block = None
@@ -74,7 +82,7 @@ def read(path: str, text: str) -> Document:
                                   + (f"; declared: {', '.join(declared[kind])}" if declared[kind] else ""))
             if name in b.data[kind]:
                 b.refuse(n, rcol, f"a second {word} {name}")
-            block = (kind, name, n)
+            block = (kind, name, n, "END_" + word)
             pending = {"terms": [], "range": None}
             v = {"universe": [0.0, 1.0], "terms": {}}
             if kind == "outputs":
@@ -95,7 +103,7 @@ def read(path: str, text: str) -> Document:
             if blocks_seen[word] > 1:
                 b.refuse(n, col, "a second RULEBLOCK: several rule blocks have no scikit-fuzzy equivalent (one "
                                  "system, one rule base); merge them into one RULEBLOCK")
-            block = ("rules", rest, n)
+            block = ("rules", rest, n, "END_RULEBLOCK")
             continue
         if word == "END_RULEBLOCK":
             block = None
@@ -120,6 +128,8 @@ def read(path: str, text: str) -> Document:
             _ruleblock_line(b, word, body, s, n, col, ops)
             continue
         _variable_line(b, block, pending, word, body, s, n, col, rest, rcol)
+    if block is not None:
+        b.refuse(block[2], 1, f"this block is never closed; end it with {block[3]}")
     if ops:
         b.data["operators"] = ops
     for kind in ("inputs", "outputs"):
@@ -176,7 +186,7 @@ def _accu(b, v, value, n, vcol):
 
 
 def _variable_line(b, block, pending, word, body, s, n, col, rest, rcol) -> None:
-    kind, name, _ = block
+    kind, name, _, _ = block
     v = b.data[kind][name]
     base = (kind, name)
     if word == "RANGE":
@@ -232,7 +242,7 @@ def _variable_line(b, block, pending, word, body, s, n, col, rest, rcol) -> None
 
 
 def _finish_variable(b: Builder, block, pending) -> None:
-    kind, name, line0 = block
+    kind, name, line0, _ = block
     v = b.data[kind][name]
     base = (kind, name)
     if pending["range"] is None:

@@ -1,0 +1,59 @@
+"""The three readers on hostile input: structure-aware mutations of real files give a loaded
+spec or an InputError at a location inside the file, never another exception, and no input
+makes a reader work past its budgets."""
+import os
+import string
+
+from hypothesis import HealthCheck, given, settings, strategies as st
+
+from fuzzycloth.errors import InputError
+from fuzzycloth.fuzzy.formats import check_foreign
+
+from .conftest import DATA
+from .test_formats import TIPPER_FLL
+
+SEEDS = {".fis": (DATA / "fuzzylite" / "shower.fis").read_text(), ".fll": TIPPER_FLL,
+         ".fcl": (DATA / "fuzzylite" / "shower.fcl").read_text(),
+         ".fcl2": (DATA / "jfuzzylogic" / "tipper.fcl").read_text()}
+TOKENS = ["nan", "inf", "-inf", "1e400", "1e-320", "0", "-1", "(", ")", ",", ":", ";", "=", "[", "]", "'", "\0",
+          "not", "very", "any", "with", "and", "or", "is", "if", "then", "RULE", "TERM", "END_FUZZIFY",
+          "RuleBlock:", "[Rules]", "[Input1]", "MF1=", "Triangle", "Discrete", "\n", " " * 3, "x" * 300]
+
+
+@st.composite
+def mutated(draw):
+    kind = draw(st.sampled_from(sorted(SEEDS)))
+    lines = SEEDS[kind].split("\n")
+    for _ in range(draw(st.integers(1, 4))):
+        i = draw(st.integers(0, len(lines) - 1))
+        op = draw(st.sampled_from(["token", "drop", "dup", "chars", "swap"]))
+        line = lines[i]
+        if op == "token":
+            pos = draw(st.integers(0, len(line)))
+            lines[i] = line[:pos] + draw(st.sampled_from(TOKENS)) + line[pos:]
+        elif op == "drop":
+            del lines[i]
+            if not lines:
+                lines = [""]
+        elif op == "dup":
+            lines[i:i] = [line] * draw(st.integers(1, 50))
+        elif op == "chars":
+            lines[i] = draw(st.text(string.printable, max_size=40))
+        else:
+            j = draw(st.integers(0, len(lines) - 1))
+            lines[i], lines[j] = lines[j], lines[i]
+    return kind[:4], "\n".join(lines)
+
+
+@settings(max_examples=int(os.environ.get("FUZZYCLOTH_FUZZ_EXAMPLES", 120)), deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(mutated())
+def test_readers_never_crash(case):
+    suffix, text = case
+    path = f"fuzzed{suffix}"
+    try:
+        check_foreign(path, text)
+    except InputError as e:
+        n_lines = text.count("\n") + 1
+        for p in e.problems:
+            assert p.location.path == path
+            assert 0 <= p.location.line <= n_lines, str(p)
