@@ -68,6 +68,7 @@ class Builder:
         clamp_shoulders(self)
         doc = Document(self.path, self.data, self.value_marks, self.key_marks, self.text)
         doc.foreign_warnings = list(self.warnings)
+        doc.foreign_hedged = {(var, label) for _, var, _, _, label in self.derived}
         return doc
 
 
