@@ -57,3 +57,18 @@ def test_readers_never_crash(case):
         for p in e.problems:
             assert p.location.path == path
             assert 0 <= p.location.line <= n_lines, str(p)
+
+
+# inputs the fuzzer broke, kept as regressions
+FOUND = [
+    (".fcl", SEEDS[".fcl"].replace("\nVAR_INPUT", "\n;\nVAR_INPUT", 1)),                       # an empty statement
+    (".fcl", SEEDS[".fcl2"].replace("\nEND_FUZZIFY\n\nDEFUZZIFY", "\nRULEBLOCK No1\nEND_FUZZIFY\n\nDEFUZZIFY", 1)),
+]
+
+
+def test_inputs_the_fuzzer_broke():
+    for suffix, text in FOUND:
+        try:
+            check_foreign(f"found{suffix}", text)
+        except InputError as e:
+            assert e.problems[0].location.line > 0

@@ -46,6 +46,8 @@ def read(path: str, text: str) -> Document:
             continue
         col = len(line) - len(line.lstrip()) + 1
         body = s[:-1].rstrip() if s.endswith(";") else s
+        if not body:            # an empty statement ';'
+            continue
         head = body.split(None, 1)
         word = head[0].upper()
         rest = head[1] if len(head) > 1 else ""
