@@ -5,6 +5,8 @@
     fuzzycloth rules plot FILE -o PNG            membership functions and control surface
     fuzzycloth rules explain FILE --input N=V    rule firing strengths, output set, crisp value
     fuzzycloth rules curve FILE -o CSV           the control curve (one input) or grid (two) as CSV
+    fuzzycloth rules convert IN -o OUT           between .yaml, .fis, .fll and .fcl (by extension)
+    fuzzycloth rules eval RULES (DATA | --grid N) outputs on a CSV / .fld data set or a grid
     fuzzycloth examples [copy NAME... --to DIR]  the shipped scenes, studies and rule files
     fuzzycloth run SCENE, fuzzycloth paper       (fuzzycloth/scene/commands.py)
 
@@ -27,6 +29,9 @@ EXIT_BAD_INPUT = 2
 
 
 def _document_kind(path: str):
+    from .fuzzy.formats import check_document, is_foreign, load_document as load_foreign  # interop (#15)
+    if is_foreign(path):
+        return load_foreign(path), lambda doc: _check_rules_doc(doc, check_document)
     from .yamlsource import load_document
     doc = load_document(path)
     fmt = doc.data.get("format") if isinstance(doc.data, dict) else None
@@ -63,9 +68,9 @@ def _check_study_doc(doc):
     return f"study: {len(study.cases)} case(s) over {len(study.axis_names)} axis/axes, {scenes} base scene(s)", []
 
 
-def _check_rules_doc(doc):
+def _check_rules_doc(doc, check=None):
     from .fuzzy.rulefile import check_rules_document
-    report = check_rules_document(doc)
+    report = (check or check_rules_document)(doc)
     s = report.spec
     gaps = f", {len(report.gaps)} no-fire region(s) covered by no_fire" if report.gaps else ""
     summary = f"rules: {len(s.inputs)} input(s), {len(s.outputs)} output(s), {len(s.rules)} rule(s){gaps}"
@@ -391,6 +396,7 @@ def build_parser() -> argparse.ArgumentParser:
                     help="hold an input beyond the first two at VALUE (default: its universe's centre)")
     cv.add_argument("--quiet", action="store_true", help=quiet)
     cv.set_defaults(func=cmd_rules_curve)
+    from .fuzzy.formats import commands as interop; interop.register(rs, _command)  # noqa: E702 - convert, eval (#15)
 
     e = _command(sub, "examples", "list the shipped scenes, studies and rule files, or copy them out",
                  "  fuzzycloth examples\n  fuzzycloth examples copy paper_flag --to myflag\n"
