@@ -12,8 +12,10 @@ from ..errors import RefusedInput
 
 @dataclass(frozen=True)
 class LinearController:
-    """action = gain * observation. With gain dt^2/m the controlled step is symplectic Euler."""
-    gain: float
+    """action = gain * observation. With gain dt^2/m the controlled step is symplectic Euler.
+    `gain` is a number, or an (N, 1) array of one gain per node (dt^2/m_i: symplectic Euler with
+    any masses)."""
+    gain: "float | np.ndarray"
     name: str = "linear"
 
     def act(self, observation: np.ndarray, dt: float) -> np.ndarray:

@@ -16,6 +16,8 @@ ones are tested against.
 """
 from __future__ import annotations
 
+import numpy as np
+
 from ..plant import ClothModel, ClothState
 from ..plant import kernels as _kernels
 from ..plant.forces import total_force
@@ -55,7 +57,7 @@ def _fast_step(controller, model: ClothModel, state: ClothState, dt: float) -> C
     dt = check_dt(dt)
     check_state(model, state)
     pinned = model._pinned(state.t)
-    if type(controller) is LinearController:
+    if type(controller) is LinearController and np.ndim(controller.gain) == 0:   # per-node gains: kind 0
         kind, gain, curve = 1, controller.gain, None
     elif type(controller) is CurveController:
         kind, gain, curve = 2, 0.0, controller.compiled

@@ -25,6 +25,7 @@ class Built:
     calibration: dict | None = None
     rules: object | None = None        # the FuzzySystemSpec of a fuzzy controller, as loaded once
     watch: "Watch | None" = None       # fuzzy scenes: where the rule base does not apply
+    node_gain: "np.ndarray | None" = None   # a linear controller's gain per node (N,), when not uniform
 
 
 class Watch:
@@ -81,11 +82,31 @@ def calibration(controller, scene: Scene, model: ClothModel, universe: tuple[flo
     half = 0.5 * (max(abs(universe[0]), abs(universe[1])) if universe else 1.0)
     f = np.linspace(-half, half, 201) / scene.controller.input_scale
     f = f[f != 0]
-    dx = controller.act(np.c_[f, np.zeros((len(f), 2))], scene.dt)[:, 0]
-    gain = float(np.dot(f, dx) / np.dot(f, f))
+    gain_nodes = _linear_gain(scene, model)
+    if scene.method == "linear" and np.ndim(gain_nodes) > 0:    # per node: the nodes' own gains
+        g = np.asarray(gain_nodes, dtype=float).ravel() * scene.controller.input_scale * scene.controller.output_scale
+        gain = float(np.median(g))
+    else:
+        dx = controller.act(np.c_[f, np.zeros((len(f), 2))], scene.dt)[:, 0]
+        gain = float(np.dot(f, dx) / np.dot(f, f))
+        g = np.full(model.n_nodes, gain)
     target = scene.dt ** 2 / float(np.mean(model.mass))
+    ratios = g * np.asarray(model.mass, dtype=float) / scene.dt ** 2     # each node with its own mass
     return {"gain": gain, "dt2_over_m": target, "ratio": gain / target,
+            "ratio_min": float(ratios.min()), "ratio_max": float(ratios.max()),
             "over": [float(f.min()), float(f.max())]}
+
+
+def _linear_gain(scene: Scene, model: ClothModel):
+    """A linear controller's gain: the scene's `controller.gain`, else dt^2/m of each node's own
+    mass (a scalar when the masses are uniform, else an (N, 1) array), with which the controlled
+    step is exactly symplectic Euler whatever the masses."""
+    if scene.controller.gain is not None:
+        return float(scene.controller.gain)
+    m = np.asarray(model.mass, dtype=float)
+    if np.all(m == m[0]):
+        return scene.dt ** 2 / float(m[0])
+    return (scene.dt ** 2 / m)[:, None]
 
 
 def build_model(scene: Scene) -> ClothModel:
@@ -149,14 +170,14 @@ def build_controller(scene: Scene, model: ClothModel):
     ctl = scene.controller
     method = scene.method
     if method == "linear":
-        mass = float(model.mass[0])
-        gain = ctl.gain if ctl.gain is not None else scene.dt ** 2 / mass
+        gain = _linear_gain(scene, model)
         inner = LinearController(gain)
+        shown = f"{gain:.6g}" if np.ndim(gain) == 0 else f"dt^2/m per node ({float(np.min(gain)):.6g} to {float(np.max(gain)):.6g})"
         if ctl.input_scale == 1.0 and ctl.output_scale == 1.0:
-            return inner, f"linear controller, gain {gain:.6g}" + (" (dt^2/m)" if ctl.gain is None else ""), None
+            return inner, f"linear controller, gain {shown}" + (" (dt^2/m)" if ctl.gain is None and np.ndim(gain) == 0 else ""), None
         return (FunctionController(lambda o: inner.act(o, scene.dt), ctl.input_scale, ctl.output_scale,
                                    name="linear"),
-                f"linear controller, gain {gain:.6g}, scales {ctl.input_scale:g}/{ctl.output_scale:g}", None)
+                f"linear controller, gain {shown}, scales {ctl.input_scale:g}/{ctl.output_scale:g}", None)
     if method == "fuzzy":
         Evaluator = _evaluator_class()
         from ..fuzzy.rulefile import load_rules
@@ -182,5 +203,10 @@ def build(scene: Scene) -> Built:
         ctl = scene.controller
         universe = spec.variable(ctl.input).universe
         watch = Watch(spec, ctl.input, ctl.output, ctl.input_scale)
+    node_gain = None
+    if scene.method == "linear":
+        g = _linear_gain(scene, model)
+        if np.ndim(g):
+            node_gain = np.asarray(g, dtype=float).ravel() * scene.controller.input_scale * scene.controller.output_scale
     return Built(model, state, controlled_stepper(controller), controller, desc,
-                 calibration(controller, scene, model, universe), spec, watch)
+                 calibration(controller, scene, model, universe), spec, watch, node_gain)

@@ -1,30 +1,39 @@
-"""What a run's outcome is: ok, diverged, frozen, saturated or slowed, with the thresholds that decide it.
+"""What a run's outcome is, with the thresholds that decide it (the monitors of
+fuzzycloth.scene.monitors measure; `verdict` decides). The outcomes, in their precedence (the
+first that applies wins; the others found are named in the reason):
 
 * **diverged**: the run stopped at a non-finite state or a strain past the scene's limit (or a
-  controller refused its observation). It wins over the others.
-* **frozen**: at least FROZEN_SHARE of the free node components are frozen at the end, where
-  a component is frozen if no rule of the controller's rule file fires at its (clipped) input,
-  or if it has not moved (|dx| <= STILL_REL x spacing) for the last
-  max(FROZEN_STILL_SECONDS / dt, FROZEN_STILL_STEPS) steps while the force on it is not zero
-  (|F| > FROZEN_FORCE_REL x the force scale, m|g| + |wind| per node, 1 if both are 0).
+  controller refused its observation).
+* **frozen**: at least FROZEN_SHARE of the free node components were frozen over the run: no
+  rule of the controller's rule file fires at the component's (clipped) input at the end, or it
+  did not move (|dx| <= STILL_REL x spacing) for a sustained window of
+  max(FROZEN_STILL_SECONDS / dt, FROZEN_STILL_STEPS) consecutive steps at any time of the run
+  while the force on it was not zero (|F| > FROZEN_FORCE_REL x the force scale, m|g| + |wind|
+  per node with the mean mass, 1 if both are 0).
 * **saturated**: at least SATURATED_SHARE of the (free component, step) inputs of the rule base,
   over the whole run, lie beyond its operating range (between the peaks of the outermost
   input terms: there the output no longer grows with the input; a speed limit).
-* **slowed**: a controlled step whose controller moves the cloth at less than SLOWED_TIME_SCALE
-  of its real speed at this dt. The controller's gain g (displacement per unit effective force,
-  the run's `controller_calibration`) against dt^2/m makes the step symplectic Euler at an
-  effective step sqrt(g m), so the motion runs at time scale sqrt(g m)/dt = sqrt(g / (dt^2/m)):
-  the paper's rule base is calibrated for dt = 0.01 and moves the cloth at about 0.1x its real
-  speed at dt = 0.1. Such a run neither diverges nor freezes within a short run, and is not ok.
+* **wrong_speed**: a controlled step moving some free node at a time scale outside
+  [SPEED_LOW, SPEED_HIGH] of its real speed at this dt, each node with its own mass: the
+  controller's gain g against dt^2/m_i makes the step symplectic Euler at an effective step
+  sqrt(g m_i), time scale sqrt(g / (dt^2/m_i)). Too slow (the paper's rule base at dt = 0.1:
+  0.1x) and too fast (the same rule base at dt = 0.001: about 10x) alike.
+* **unstable**: the energy balance E - E0 - W (energy minus its start minus the work of wind,
+  drag and spring damping) exceeded ENERGY_GAIN_SHARE of the energy exchanged (the initial
+  kinetic and elastic energy, the gravity energy released, and all work in or out): the
+  stepper gave the cloth energy it was never given, NaN or not. Independent of any strain limit.
 * **ok**: none of these.
 
 Why these numbers. 5 % frozen is one component in twenty: a visible patch of a cloth that has
 stopped, where a few stuck components (the paper flag at dt = 0.01 has 28 of 858, 3.3 %) are a
 local defect the count reports without calling the whole run frozen. 0.5 s (or 20 steps on
 coarse steps) is longer than any rest of a swinging component under a non-zero force in a
-stepper that moves with its force, and short enough to catch a stop within a 5 s run. 10 % of
-all inputs on the speed limit means the rule base's answer, not the physics, sets the motion
-of a tenth of the cloth-time. The counts are always reported, whatever the outcome.
+stepper that moves with its force. 10 % of all inputs on the speed limit means the rule base's
+answer, not the physics, sets the motion of a tenth of the cloth-time. [0.5, 2] is a factor of
+two either way: a motion twice too fast or slow is visibly wrong in an animation. Half the
+energy exchanged: symplectic Euler's balance stays within a few % of it at every stable step,
+forward Euler past its limit passes it by orders of magnitude. The counts are always reported,
+whatever the outcome.
 """
 from __future__ import annotations
 
@@ -38,7 +47,8 @@ FROZEN_STILL_STEPS = 20
 FROZEN_FORCE_REL = 1e-3
 STILL_REL = 1e-12
 SATURATED_SHARE = 0.10
-SLOWED_TIME_SCALE = 0.5
+SPEED_LOW, SPEED_HIGH = 0.5, 2.0          # read by monitors/speed.py
+ENERGY_GAIN_SHARE = 0.5                   # read by monitors/energy.py
 
 
 def still_steps_needed(dt: float) -> int:
@@ -53,11 +63,13 @@ def thresholds(dt: float, force_scale: float) -> dict:
         "frozen_still_steps": still_steps_needed(dt),
         "frozen_force_rel": FROZEN_FORCE_REL, "force_scale": force_scale, "still_rel_spacing": STILL_REL,
         "saturated_share": SATURATED_SHARE,
-        "slowed_time_scale": SLOWED_TIME_SCALE,
-        "slowed_measured": "time scale sqrt(controller gain / (dt^2/m)) of a controlled step",
+        "speed_range": [SPEED_LOW, SPEED_HIGH],
+        "speed_measured": "per free node: time scale sqrt(controller gain / (dt^2/m_i)) of a controlled step",
+        "energy_gain_share": ENERGY_GAIN_SHARE,
+        "energy_measured": "max over the run of (E - E0 - W) / (K0 + V_spring0 + gravity energy released + sum |dW|)",
         "saturated_measured": "over the run: (free component, step) inputs beyond the operating range",
-        "frozen_measured": "at the end: free components where no rule fires, or still for frozen_still_steps "
-                           "steps while |F| > frozen_force_rel x force_scale",
+        "frozen_measured": "over the run: free components still for frozen_still_steps consecutive steps while "
+                           "|F| > frozen_force_rel x force_scale, or where no rule fires at the end",
     }
 
 
@@ -70,33 +82,20 @@ def force_scale(model) -> float:
     return s if s > 0 else 1.0
 
 
-def time_scale(calibration) -> float | None:
-    """How fast a controlled step moves the cloth against real time, from its calibration
-    (gain / (dt^2/m) = ratio): sqrt(ratio); None without a controller."""
-    if not calibration or not (calibration.get("ratio") or 0) > 0:
-        return None
-    return math.sqrt(float(calibration["ratio"]))
-
-
-def decide(diverged: bool, free: int, frozen: int, saturated_share, speed=None) -> tuple[str, str]:
-    """(outcome, reason) from the counts; the thresholds are the module's constants."""
-    if diverged:
-        return "diverged", "the run diverged (see failure)"
-    if free and frozen / free >= FROZEN_SHARE:
-        return "frozen", (f"{frozen} of {free} free node components ({100 * frozen / free:.1f} %) are frozen "
-                          f"at the end (threshold {100 * FROZEN_SHARE:g} %)")
-    if saturated_share is not None and saturated_share >= SATURATED_SHARE:
-        return "saturated", (f"{100 * saturated_share:.1f} % of the rule base's inputs over the run were beyond "
-                             f"its operating range (threshold {100 * SATURATED_SHARE:g} %)")
-    if speed is not None and speed < SLOWED_TIME_SCALE:
-        return "slowed", (f"the controller moves the cloth at about {speed:.2g}x its real speed at this dt "
-                          f"(gain = {speed * speed:.3g} x dt^2/m; threshold {SLOWED_TIME_SCALE:g}x)")
-    parts = [f"{frozen} of {free} components frozen at the end"]
-    if saturated_share is not None:
-        parts.append(f"{100 * saturated_share:.2f} % of inputs beyond the operating range")
-    if speed is not None:
-        parts.append(f"moves at {speed:.2g}x real speed")
-    return "ok", "; ".join(parts) + " (below the thresholds)"
+def verdict(failure, findings, notes) -> tuple[str, str]:
+    """(outcome value, reason) from a run's failure (or None), the monitors' findings
+    [(Outcome, reason)] and their notes (what an ok run's reason lists)."""
+    from .record import PRECEDENCE, Outcome
+    if failure is not None:
+        return (Outcome.DIVERGED.value,
+                f"diverged at step {failure['step']} (t = {failure['time']:g} s): {failure['reason']}")
+    rank = {o: i for i, o in enumerate(PRECEDENCE)}
+    found = sorted(findings, key=lambda f: rank[f[0]])
+    if found:
+        (first, why), rest = found[0], found[1:]
+        also = "; also " + ", ".join(o.value for o, _ in rest) if rest else ""
+        return first.value, f"{first.value}: {why}{also}"
+    return Outcome.OK.value, "; ".join(notes) + " (below the thresholds)" if notes else "ok"
 
 
 def watch_for(scene, built):

@@ -1,7 +1,9 @@
-"""Run a scene: step the plant, watch for divergence, measure the error against the reference as
-the run goes, decide the outcome, and (for `fuzzycloth run`) stream the outputs to files.
+"""Run a scene: a small loop steps the plant and shows each state to the monitors the scene selects
+(fuzzycloth.scene.monitors: divergence, strain, energy and work, stillness, saturation, speed,
+reference error, recording); the outcome is decided from what they found, into a typed
+RunRecord (fuzzycloth.scene.record).
 
-One engine (`_execute`) serves three callers:
+One engine (`run_monitored`) serves three callers:
 
 * `run_case(scene, reference=None, progress=False, want=())`: simulates, writes no files and
   returns a flat JSON-able dict (contract 2 of the team brief; used by studies);
@@ -40,13 +42,14 @@ from ..plant.forces import total_force
 from . import outcome as O
 from .build import Built, build
 from .config import Scene
+from .monitors import EVERY_STEP, Monitor, RunContext, RunEnd, RunOptions, monitors_for
+from .monitors.energy import ENERGY_COLUMNS
+from .monitors.strain import DEFAULT_MAX_STRAIN  # noqa: F401  (re-exported)
+from .record import Outcome, RunRecord  # noqa: F401
 from .reference import MAX_ERROR_FRAMES, comparison_times, integrator_for, match_steps  # noqa: F401
-
-DEFAULT_MAX_STRAIN = 10.0      # 1000 %: far past anything a cloth survives
 ANIMATION_FRAMES = 80          # frames of cloth.gif, chosen before the run
 OUTPUT_NAMES = {"summary.json", "probes.csv", "energy.csv", "probes.png", "energy.png", "strain.png", "cloth.png",
                 "cloth.gif"}
-ENERGY_COLUMNS = ("kinetic", "spring", "gravity", "work_wind", "work_drag", "work_spring_damping", "balance")
 
 
 @dataclass
@@ -66,11 +69,7 @@ class RunResult:
     error: dict | None = None
     files: list = field(default_factory=list)
     info: dict = field(default_factory=dict)   # the run_case dict of this run
-
-
-def _node_label(model, k: int) -> str:
-    rows, cols = model.shape
-    return f"({k // cols},{k % cols})"
+    record: RunRecord | None = None            # the typed record of this run
 
 
 # ---------------------------------------------------------------------------------------------
@@ -214,121 +213,44 @@ def _method_label(scene) -> str:
     return scene.method.replace("_", " ")
 
 
-def _execute(scene: Scene, built: Built, *, track=None, progress=False, sink=None, want=(), cloth_steps=()):
-    model, state, stepper = built.model, built.state, built.stepper
+def _block_size(k: int, steps: int, monitors) -> int:
+    """The largest number of steps every monitor lets the stepper take in one call from step k."""
+    nxt = steps
+    for m in monitors:
+        if m._always:
+            return 1
+        if m._next is not None and m._next < nxt:
+            nxt = m._next
+    return max(1, nxt - k)
+
+
+def run_monitored(scene: Scene, built: Built, options: RunOptions | None = None):
+    """The run loop: step the scene and show each state to the monitors that asked for it
+    (fuzzycloth.scene.monitors); it knows nothing of what they watch. Returns
+    (RunRecord, RunContext, RunEnd).
+
+    Block stepping: when the stepper offers `advance(model, state, dt, n)` (n steps in one call)
+    and no monitor asks for every step, the loop advances straight to the nearest step some
+    monitor asked for; otherwise it steps one by one."""
+    options = options or RunOptions()
+    model, stepper = built.model, built.stepper
     steps, dt = int(scene.steps), float(scene.dt)
-    rows_, cols_ = model.shape
-    limit = float(scene.data["stepper"].get("max_strain", DEFAULT_MAX_STRAIN))
-    probe_nodes = [i * cols_ + j for i, j in scene.data["probes"]["nodes"]]
-    quantities = list(scene.data["probes"]["quantities"]) if probe_nodes else []
-    want_force = sink is not None and "force" in quantities
-    every = int(scene.data["outputs"].get("record_every", 1))
-    want_stability = "stability" in want
-    n = model.n_nodes
-
-    # outcome watchers (O(N) memory)
-    watch = O.watch_for(scene, built)
-    spacing = float(scene.data["cloth"]["spacing"])
-    move_tol = O.STILL_REL * spacing
-    fscale = O.force_scale(model)
-    force_tol = O.FROZEN_FORCE_REL * fscale
-    still = np.zeros((n, 3), dtype=np.int32)
-    sat_count, sat_total = 0, 0
-    if watch is not None:
-        olo, ohi = watch.operating_range
-        iscale = float(watch.input_scale)
-
-    # the reference: a passed track, or integrated alongside the run
-    ref_method = scene.data["reference"]["method"]
-    integ = None
-    ref_desc = None
-    ref_failure = None
-    cmp_k = np.zeros(0, dtype=np.int64)
-    if track is not None:
-        cmp_k, cmp_row = match_steps(track.times, dt, steps)
-        cmp_t = None
-        ref_desc = track.description
-    elif ref_method != "none":
-        cmp_t = comparison_times(scene)
-        cmp_k = np.rint(cmp_t / dt).astype(np.int64)
-        integ, ref_desc, _, _ = integrator_for(scene, model, state, steps * dt)
-    ci = 0
-    err_sq, err_n, err_max, err_final, err_final_t, n_cmp = 0.0, 0, 0.0, None, None, 0
-
-    def compare(k, x):
-        nonlocal ci, err_sq, err_n, err_max, err_final, err_final_t, n_cmp, ref_failure, integ
-        while ci < len(cmp_k) and cmp_k[ci] < k:
-            ci += 1
-        if ci >= len(cmp_k) or cmp_k[ci] != k or ref_failure is not None:
-            return
-        if track is not None:
-            ref = np.asarray(track.positions[cmp_row[ci]])
-        else:
-            try:
-                ref = integ.positions_at(cmp_t[ci])
-            except Exception as e:      # the integrator gave up: the error is measured up to here
-                ref_failure = str(e)
-                return
-        d = np.linalg.norm(x - ref, axis=1)
-        sq = float(np.dot(d, d))
-        err_sq += sq
-        err_n += n
-        err_max = max(err_max, float(d.max()) if n else 0.0)
-        err_final = float(np.sqrt(sq / n)) if n else 0.0
-        err_final_t = k * dt
-        n_cmp += 1
-        if sink is not None and probe_nodes:
-            sink.reference(k * dt, ref)
-        ci += 1
-
-    # energy
-    def lengths(x):
-        if model.n_springs == 0:
-            return np.zeros(0)
-        d = x[model.spring_j] - x[model.spring_i]
-        return np.sqrt(np.einsum("sa,sa->s", d, d))
-
-    def energies(s, ln):
-        ext = ln - model.rest_length
-        return {"kinetic": diag.kinetic_energy(model, s),
-                "spring": float(0.5 * np.sum(model.stiffness * ext * ext)) if model.n_springs else 0.0,
-                "gravity": diag.gravity_potential_energy(model, s.x)}
-
-    work = {"wind": 0.0, "drag": 0.0, "spring_damping": 0.0}
-
-    def energy_row(s, ln):
-        e = energies(s, ln)
-        e["work_wind"], e["work_drag"], e["work_spring_damping"] = work["wind"], work["drag"], work["spring_damping"]
-        e["balance"] = (e["kinetic"] + e["spring"] + e["gravity"]) - e0 - sum(work.values())
-        return e
-
-    def strain_of(ln):
-        if model.n_springs == 0:
-            return np.zeros(0)
-        return (ln - model.rest_length) / model.rest_length
-
-    ln0 = lengths(state.x)
-    e_start = energies(state, ln0)
-    e0 = e_start["kinetic"] + e_start["spring"] + e_start["gravity"]
-    s0 = strain_of(ln0)
-    peak = float(np.abs(s0).max()) if s0.size else 0.0
-    peak_x = state.x.copy() if want_stability else None
-    peak_t = state.t
-    cloth_steps = {int(k) for k in cloth_steps}
-    frames = {}
-    if 0 in cloth_steps:
-        frames[0] = (state.t, state.x.copy())
-    if sink is not None:
-        sink.row(0, state, None, None, peak, energy_row(state, ln0))
-        sink.animation_frame(0, state)
-    compare(0, state.x)
-
-    step_seconds = np.empty(steps)
-    failure = None
+    ctx = RunContext(scene, built, options)
+    ctx.monitors = monitors_for(scene, built, options)
+    ctx.finite = True
+    state = built.state
+    ctx.prev = state
+    for m in ctx.monitors:
+        m.start(ctx, state)
+    for m in ctx.monitors:
+        m._always = m.every == EVERY_STEP and type(m).next_step is Monitor.next_step
+        m._next = None if m._always else m.next_step(0)
+    advance = getattr(stepper, "advance", None)
     bar = None
-    if progress:
+    if options.progress:
         from tqdm import tqdm
-        extra = " + reference" if integ is not None else ""
+        ref = ctx.monitor("reference")
+        extra = " + reference" if ref is not None and ref.integ is not None else ""
         bar = tqdm(total=steps, desc=f"{scene.name} [{scene.method}, dt={scene.dt:g}{extra}]", unit="step",
                    file=sys.stderr, leave=False, mininterval=0.5)
     # compile (numba JIT) and warm the stepper outside the timed loop: steppers are pure, so this
@@ -337,136 +259,69 @@ def _execute(scene: Scene, built: Built, *, track=None, progress=False, sink=Non
         stepper(model, state, dt)
     except Exception:  # noqa: BLE001 - reported by the timed loop
         pass
-    done = 0
-    final = state
-    final_ln = ln0
-    final_strain = peak
-    for k in range(steps):
-        force = total_force(model, state.x, state.v, state.t) if want_force else None
+    step_seconds = np.empty(steps)
+    failure, final, k = None, state, 0
+    monitors = ctx.monitors
+    while k < steps:
+        n = _block_size(k, steps, monitors) if advance is not None else 1
         t0 = time.perf_counter()
         try:
-            new = stepper(model, state, dt)
+            new = stepper(model, state, dt) if n == 1 else advance(model, state, dt, n)
         except ControllerError as e:
             failure = {"step": k + 1, "time": round(state.t + dt, 12), "reason": str(e)}
             break
-        step_seconds[k] = time.perf_counter() - t0
-        done = k + 1
+        step_seconds[k:k + n] = (time.perf_counter() - t0) / n
+        k += n
+        ctx.prev = state
         reason = None
-        finite = bool(np.isfinite(new.x).all() and np.isfinite(new.v).all())
-        if not finite:
-            bad = int(np.flatnonzero(~np.isfinite(new.x).all(axis=1) | ~np.isfinite(new.v).all(axis=1))[0])
-            reason = f"non-finite position or velocity at node {_node_label(model, bad)}"
-        else:
-            ln = lengths(new.x)
-            s = strain_of(ln)
-            worst = int(np.argmax(np.abs(s))) if len(s) else 0
-            ms = float(np.abs(s[worst])) if len(s) else 0.0
-            if ms > peak:
-                peak = ms
-                peak_t = new.t
-                if want_stability:
-                    peak_x = new.x.copy()
-            if ms > limit:
-                reason = (f"strain {ms:.3g} of the spring {_node_label(model, int(model.spring_i[worst]))}-"
-                          f"{_node_label(model, int(model.spring_j[worst]))} is past the limit {limit:g}")
-            dx = new.x - state.x
-            w = diag.step_work(model, state.x, state.v, state.t, dx)
-            for key in work:
-                work[key] += w[key]
-            pinned = model.pinned_mask(state.t)
-            free = ~pinned
-            # frozen: not moving while the force on it is not zero
-            still += 1
-            still[(np.abs(dx) > move_tol) | (np.abs(new.f_eff - state.f_eff) <= force_tol)] = 0
-            if watch is not None:
-                u = new.f_eff[free] * iscale
-                sat_count += int(np.count_nonzero((u < olo) | (u > ohi)))
-                sat_total += u.size
-        if reason is not None:
-            failure = {"step": k + 1, "time": round(new.t, 12), "reason": reason}
-            if finite:          # the failing state is recorded, marked as the failing one
-                if sink is not None:
-                    sink.row(k + 1, new, state, force, ms, energy_row(new, ln), failed=True)
-                    sink.animation_frame(k + 1, new)
-                compare(k + 1, new.x)
-                frames[k + 1] = (new.t, new.x.copy())
-                final, final_ln, final_strain = new, ln, ms
+        for m in monitors:
+            if not m._always:
+                if m._next is None or m._next > k:
+                    continue
+                r = m.observe(ctx, k, state, new)
+                m._next = m.next_step(k)
             else:
-                frames[k] = (state.t, state.x.copy())
-            if len(frames) < 2 and cloth_steps and 0 not in frames:   # none of cloth_times reached: show the start too
-                frames[0] = (built.state.t, built.state.x.copy())
+                r = m.observe(ctx, k, state, new)
+            if r is not None and reason is None:
+                reason = ctx.failing = r
+            if not ctx.finite:
+                break
+        if reason is not None:
+            failure = {"step": k, "time": round(new.t, 12), "reason": reason}
+            kept = new if ctx.finite else state
+            for m in monitors:
+                m.stopped(ctx, k, kept, ctx.finite)
+            final = kept
             break
-        if sink is not None:
-            if (k + 1) % every == 0 or k + 1 == steps:
-                sink.row(k + 1, new, state, force, ms, energy_row(new, ln))
-            if k + 1 in getattr(sink, "anim_steps", ()):
-                sink.animation_frame(k + 1, new)
-        if k + 1 in cloth_steps:
-            frames[k + 1] = (new.t, new.x.copy())
-        compare(k + 1, new.x)
-        state = new
-        final, final_ln, final_strain = new, ln, ms
+        state = final = new
         if bar is not None:
-            bar.update(1)
+            bar.update(n)
     if bar is not None:
         bar.close()
-    # at the end
-    end_free = ~model.pinned_mask(final.t)
-    free_components = 3 * int(end_free.sum())
-    still_frozen = (still >= O.still_steps_needed(dt)) & end_free[:, None]
-    no_fire = clipped = None
-    frozen_mask = still_frozen
-    if watch is not None and np.isfinite(final.f_eff).all():
-        cls = watch.classify(final.f_eff)
-        nf = np.asarray(cls["no_fire"]) & end_free[:, None]
-        no_fire = int(nf.sum())
-        clipped = int((np.asarray(cls["clipped"]) & end_free[:, None]).sum())
-        frozen_mask = still_frozen | nf
-    frozen = int(frozen_mask.sum())
-    sat_share = (sat_count / sat_total if sat_total else 0.0) if watch is not None else None
-    speed = O.time_scale(built.calibration)
-    outcome, outcome_reason = O.decide(failure is not None, free_components, frozen, sat_share, speed)
-    if failure is not None:
-        outcome_reason = f"diverged at step {failure['step']} (t = {failure['time']:g} s): {failure['reason']}"
+    end = RunEnd(final=final, failure=failure, done=k, step_seconds=step_seconds[:k], finite=ctx.finite)
+    return _record(ctx, end), ctx, end
+
+
+def _record(ctx: RunContext, end: RunEnd) -> RunRecord:
+    scene, model = ctx.scene, ctx.model
+    dt, done = ctx.dt, end.done
+    secs = end.step_seconds
+    cpu = float(np.sum(secs))
     sim_time = done * dt
-    cpu = float(np.sum(step_seconds[:done]))
-    e_final = energy_row(final, final_ln)
-    e_final["total"] = e_final["kinetic"] + e_final["spring"] + e_final["gravity"]
-    e_final["initial_total"] = e0
-    ke_note = None
-    if not np.isfinite(e_final["kinetic"]):
-        ke_note = f"the kinetic energy at step {final.step} overflows float range"
-    if failure is not None and final.step < failure["step"]:
-        ke_note = (ke_note or "") + (f"; " if ke_note else "") + \
-            f"the state at the failing step {failure['step']} is not recorded; the values are those of step {final.step}"
-    reference = None
-    if ref_desc is not None:
-        extra = f" ({integ.evaluations()} evaluations)" if integ is not None else ""
-        upto = f" up to t = {err_final_t:.6g} s" if err_final_t is not None else ""
-        reference = f"{ref_desc}{extra}, compared at {n_cmp} times{upto}, all nodes"
-        if ref_failure:
-            reference += f"; {ref_failure}"
-    info = {
-        "outcome": outcome, "outcome_reason": outcome_reason, "failure": failure,
-        "steps": done, "steps_requested": steps, "final_step": int(final.step), "dt": dt, "sim_time": sim_time,
-        "ms_per_step": float(np.median(step_seconds[:done]) * 1e3) if done else None,
+    values = {
+        "failure": end.failure, "steps": done, "steps_requested": ctx.steps, "final_step": int(end.final.step),
+        "dt": dt, "sim_time": sim_time, "ms_per_step": float(np.median(secs) * 1e3) if done else None,
         "cpu_s": cpu, "cpu_s_per_sim_s": cpu / sim_time if sim_time else None,
-        "max_strain": peak, "max_strain_time": peak_t, "final_max_strain": final_strain,
-        "final_kinetic_energy": e_final["kinetic"], "final_kinetic_energy_note": ke_note,
-        "free_components": free_components, "no_fire_components": no_fire, "clipped_components": clipped,
-        "frozen_components": frozen, "still_components": int(still_frozen.sum()), "saturated_share": sat_share,
-        "time_scale": speed,
-        "error_rms": float(np.sqrt(err_sq / err_n)) if err_n else None,
-        "error_final": err_final, "error_final_time": err_final_t, "error_max": err_max if err_n else None,
-        "error_compared_times": n_cmp, "reference": reference, "reference_failure": ref_failure,
-        "energy_final": e_final, "thresholds": O.thresholds(dt, fscale),
-        "cloth_panels": [float(frames[k][0]) for k in sorted(frames)] if cloth_steps else None,
-        "method": scene.method, "method_label": _method_label(scene), "nodes": n, "springs": model.n_springs,
+        "method": scene.method, "method_label": _method_label(scene), "nodes": model.n_nodes,
+        "springs": model.n_springs,
+        "free_components": 3 * int((~model.pinned_mask(end.final.t)).sum()),
+        "thresholds": O.thresholds(dt, O.force_scale(model)),
     }
-    if want_stability:
-        info["omega_max_rest"] = diag.omega_max(model, None, 0.0)
-        info["omega_max_deformed"] = diag.omega_max(model, peak_x, peak_t)
-    return info, final, failure, frames, step_seconds[:done]
+    for m in ctx.monitors:
+        values.update(m.finish(ctx, end))
+    outcome, values["outcome_reason"] = O.verdict(end.failure, ctx.findings, ctx.notes)
+    values["outcome"] = Outcome(outcome)
+    return RunRecord.from_fields(values)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -494,8 +349,16 @@ def run_case(scene: Scene, *, reference=None, progress: bool = False, want=(), b
     want: ("stability",) adds omega_max_rest and omega_max_deformed."""
     with np.errstate(over="ignore", invalid="ignore"):
         built = built or build(scene)
-        info, *_ = _execute(scene, built, track=reference, progress=progress, want=tuple(want))
-    return _json_safe(info)
+        record, *_ = run_monitored(scene, built, RunOptions(track=reference, progress=progress, want=tuple(want)))
+    return _json_safe(record.as_dict())
+
+
+def run_record(scene: Scene, *, reference=None, progress: bool = False, want=(), built: Built | None = None) -> RunRecord:
+    """As run_case, the typed RunRecord (fuzzycloth.scene.record) instead of its dict."""
+    with np.errstate(over="ignore", invalid="ignore"):
+        built = built or build(scene)
+        record, *_ = run_monitored(scene, built, RunOptions(track=reference, progress=progress, want=tuple(want)))
+    return record
 
 
 def simulate(scene: Scene, *, progress: bool = True, built: Built | None = None, reference=None,
@@ -508,8 +371,10 @@ def simulate(scene: Scene, *, progress: bool = True, built: Built | None = None,
         nodes = [i * cols + j for i, j in scene.data["probes"]["nodes"]]
         quantities = list(scene.data["probes"]["quantities"]) if nodes else []
         sink = _MemorySink(quantities, nodes)
-        info, final, failure, _, secs = _execute(scene, built, track=reference, progress=progress, sink=sink,
-                                                 want=tuple(want))
+        record, ctx, end = run_monitored(scene, built, RunOptions(track=reference, progress=progress, sink=sink,
+                                                                  want=tuple(want)))
+        info = _json_safe(record.as_dict())
+        final, failure, secs = end.final, end.failure, end.step_seconds
     err = None
     if info["error_rms"] is not None:
         err = {"reference": info["reference"], "rms_position": info["error_rms"], "max_position": info["error_max"],
@@ -519,7 +384,7 @@ def simulate(scene: Scene, *, progress: bool = True, built: Built | None = None,
         positions=np.array(sink.positions), probes={q: np.array(v) for q, v in sink.probes.items()},
         max_strain=np.array(sink.strain), energy={k: np.array(v) for k, v in sink.energy.items()},
         step_seconds=secs, failure=failure, final_state=final, peak_strain=float(info["max_strain"]), error=err,
-        info=info)
+        info=info, record=record)
 
 
 def position_error(positions: np.ndarray, reference: np.ndarray) -> tuple[float, float]:
@@ -565,8 +430,10 @@ def run_scene(scene: Scene, out_dir: str | Path, *, progress: bool = True, anima
         sink = _StreamSink(out, built.model, quantities, nodes, labels, anim_steps)
         ok = False
         try:
-            info, final, failure, frames, _ = _execute(scene, built, track=reference, progress=progress, sink=sink,
-                                                       cloth_steps=_cloth_steps(scene) if "cloth" in plots else ())
+            record, ctx, _ = run_monitored(scene, built, RunOptions(
+                track=reference, progress=progress, sink=sink,
+                cloth_steps=tuple(_cloth_steps(scene)) if "cloth" in plots else ()))
+            info, frames = record.as_dict(), ctx.frames
             ok = True
         finally:
             sink.close(ok)

@@ -104,35 +104,36 @@ def test_energy_csv_and_summary_agree(tmp_path):
 # outcomes
 # ---------------------------------------------------------------------------------------------
 
-def test_decide_precedence():
+def test_verdict_precedence():
     from fuzzycloth.scene import outcome as O
-    assert O.decide(True, 100, 100, 1.0)[0] == "diverged"
-    assert O.decide(False, 100, 5, 1.0)[0] == "frozen"
-    assert O.decide(False, 100, 4, O.SATURATED_SHARE)[0] == "saturated"
-    assert O.decide(False, 100, 4, O.SATURATED_SHARE / 2)[0] == "ok"
-    assert O.decide(False, 100, 0, None)[0] == "ok"
+    from fuzzycloth.scene.record import Outcome as E
+    fail = {"step": 3, "time": 0.03, "reason": "non-finite"}
+    assert O.verdict(fail, [(E.FROZEN, "x")], [])[0] == "diverged"
+    assert O.verdict(None, [(E.UNSTABLE, "u"), (E.FROZEN, "f")], [])[0] == "frozen"
+    assert O.verdict(None, [(E.WRONG_SPEED, "w"), (E.SATURATED, "s")], [])[0] == "saturated"   # saturated wins
+    assert O.verdict(None, [(E.UNSTABLE, "u"), (E.WRONG_SPEED, "w")], [])[0] == "wrong_speed"
+    out, why = O.verdict(None, [(E.UNSTABLE, "u"), (E.WRONG_SPEED, "w")], [])
+    assert "also unstable" in why
+    assert O.verdict(None, [], ["a", "b"]) == ("ok", "a; b (below the thresholds)")
     assert O.still_steps_needed(0.01) == 50 and O.still_steps_needed(0.05) == O.FROZEN_STILL_STEPS
-    assert O.decide(False, 100, 4, 0.0, O.SLOWED_TIME_SCALE * 0.99)[0] == "slowed"
-    assert O.decide(False, 100, 4, 0.0, O.SLOWED_TIME_SCALE)[0] == "ok"
-    assert O.decide(False, 100, 4, O.SATURATED_SHARE, 0.1)[0] == "saturated"   # saturated wins over slowed
-    assert O.time_scale({"ratio": 0.25}) == pytest.approx(0.5) and O.time_scale(None) is None
 
 
-@pytest.mark.parametrize("dt, slowed", [(0.01, False), (0.1, True)])
-def test_a_fuzzy_step_too_slow_for_its_dt_is_slowed_not_ok(dt, slowed):
+@pytest.mark.parametrize("dt, label", [(0.01, None), (0.1, "slow"), (0.001, "fast")])
+def test_a_fuzzy_step_at_the_wrong_speed_for_its_dt_is_wrong_speed(dt, label):
     """The paper's rule base has no dt in it: calibrated for dt = 0.01, at dt = 0.1 it moves the
-    cloth at sqrt(gain / (dt^2/m)) ~ 0.1x real speed, which a short run neither diverges nor
-    freezes in. That run is 'slowed', with the time scale in its reason."""
+    cloth at sqrt(gain / (dt^2/m)) ~ 0.1x real speed, at dt = 0.001 at ~10x. Both are
+    'wrong_speed' (was: 'slowed' for the first, 'ok' for the second), with the factor."""
     from fuzzycloth.scene.config import load_scene
     from fuzzycloth.scene.run import run_case
-    scene = load_scene(FLAG, [f"stepper.dt={dt}", "stepper.duration=0.5", "reference.method=none",
+    scene = load_scene(FLAG, [f"stepper.dt={dt}", "stepper.duration=0.3", "reference.method=none",
                               "outputs.plots=[]", "outputs.cloth_times=[]", "forces.wind.force=[0.2,0,0]"])
     r = run_case(scene)
-    if slowed:
-        assert r["outcome"] == "slowed" and "real speed" in r["outcome_reason"]
-        assert r["time_scale"] == pytest.approx(0.1, rel=0.05)    # the gain is that of dt = 0.01
+    if label:
+        assert r["outcome"] == "wrong_speed" and label in r["outcome_reason"]
+        assert r["time_scale"] == pytest.approx(0.01 / dt, rel=0.05)    # the gain is that of dt = 0.01
+        assert r["wrong_speed_nodes"] == 18 * 16 - 2
     else:
-        assert r["outcome"] != "slowed" and r["time_scale"] == pytest.approx(1.0, rel=0.05)
+        assert r["outcome"] != "wrong_speed" and r["time_scale"] == pytest.approx(1.0, rel=0.05)
 
 
 def test_frozen_fuzzy_run_is_reported_and_strict_fails(tmp_path):

@@ -1,0 +1,149 @@
+"""The typed result of one run: `RunRecord` (a dataclass), its outcome an `Outcome` enum.
+
+Every reader of a run's result (summary.json, the study store, the reports, `paper`) reads this
+record. `RunRecord.as_dict()` gives the flat, JSON-able dict that summary.json and the study store
+have always read (the same keys, the outcome as its string value), plus the new fields, so
+consumers can move to the typed fields one at a time.
+
+Fields are filled by the run engine's monitors (fuzzycloth.scene.monitors): each monitor's
+`finish` returns some of them by name; `RunRecord.from_fields` checks that every field it is
+given is a field of the record (a misspelt key fails loudly instead of vanishing).
+"""
+from __future__ import annotations
+
+import enum
+from dataclasses import asdict, dataclass, field, fields
+from typing import Optional
+
+
+class Outcome(str, enum.Enum):
+    """What a run did. The precedence (the first that applies wins) is the order below, from
+    diverged to unstable; ok when none applies. `failed` is a case that could not run at all
+    (a study's bookkeeping: an exception or a refused input before the first step)."""
+    DIVERGED = "diverged"        # non-finite state, a strain past max_strain, or a refused observation
+    FROZEN = "frozen"            # >= FROZEN_SHARE of free components stuck for a sustained window
+    SATURATED = "saturated"      # >= SATURATED_SHARE of the rule inputs beyond the operating range
+    WRONG_SPEED = "wrong_speed"  # a controlled step moving some node outside [0.5, 2] x its real speed
+    UNSTABLE = "unstable"        # energy gained beyond a share of the energy exchanged (no NaN needed)
+    OK = "ok"
+    FAILED = "failed"
+
+    def __str__(self) -> str:     # f"{outcome}" -> "ok"
+        return self.value
+
+
+#: the order in which outcomes are decided (and in which tables sort them, worst last)
+PRECEDENCE = (Outcome.DIVERGED, Outcome.FROZEN, Outcome.SATURATED, Outcome.WRONG_SPEED, Outcome.UNSTABLE)
+#: every outcome value, as tables list them
+OUTCOME_VALUES = tuple(o.value for o in (Outcome.OK, Outcome.DIVERGED, Outcome.UNSTABLE, Outcome.FROZEN,
+                                         Outcome.SATURATED, Outcome.WRONG_SPEED, Outcome.FAILED))
+
+
+class Accuracy(str, enum.Enum):
+    """The rms position error against the reference, relative to the reference's own motion (the
+    rms distance of the reference from its start over the compared times and nodes)."""
+    ACCURATE = "accurate"     # error <= 1 % of the motion
+    FAIR = "fair"             # <= 10 %
+    POOR = "poor"             # <= 100 %
+    WRONG = "wrong"           # the error is larger than the motion itself
+
+    def __str__(self) -> str:
+        return self.value
+
+
+ACCURACY_BOUNDS = ((0.01, Accuracy.ACCURATE), (0.1, Accuracy.FAIR), (1.0, Accuracy.POOR))
+
+
+def accuracy_class(relative_error: Optional[float]) -> Optional[Accuracy]:
+    if relative_error is None or relative_error != relative_error:   # None or NaN
+        return None
+    for bound, cls in ACCURACY_BOUNDS:
+        if relative_error <= bound:
+            return cls
+    return Accuracy.WRONG
+
+
+@dataclass
+class RunRecord:
+    # the verdict
+    outcome: Outcome
+    outcome_reason: str
+    failure: Optional[dict]                 # {"step", "time", "reason"} of a diverged run, else None
+    # extent and cost
+    steps: int
+    steps_requested: int
+    final_step: int
+    dt: float
+    sim_time: float
+    ms_per_step: Optional[float]
+    cpu_s: float
+    cpu_s_per_sim_s: Optional[float]
+    method: str
+    method_label: str
+    nodes: int
+    springs: int
+    # strain
+    max_strain: float = 0.0
+    max_strain_time: float = 0.0
+    final_max_strain: float = 0.0
+    max_strain_limit: Optional[float] = None
+    # energy and work
+    final_kinetic_energy: Optional[float] = None
+    final_kinetic_energy_note: Optional[str] = None
+    energy_final: dict = field(default_factory=dict)
+    energy_gain_share: Optional[float] = None     # max over the run of (E - E0 - W) / energy exchanged
+    energy_gain_time: Optional[float] = None      # when that maximum was reached
+    energy_exchanged: Optional[float] = None      # the energy exchanged at that time
+    # stillness, rule base
+    free_components: int = 0
+    frozen_components: int = 0                    # stuck for a sustained window at any time, or no rule at the end
+    still_components: int = 0                     # of those: stuck for the window under force
+    frozen_at_end: int = 0                        # stuck at the last step (the old measure)
+    no_fire_components: Optional[int] = None
+    clipped_components: Optional[int] = None
+    saturated_share: Optional[float] = None
+    # speed of a controlled step, per node (each node's own mass)
+    time_scale: Optional[float] = None            # median over free nodes of the per-node time scale
+    speed_factor: Optional[float] = None          # the free node's time scale farthest from 1 (log scale)
+    speed_factor_min: Optional[float] = None
+    speed_factor_max: Optional[float] = None
+    wrong_speed_nodes: Optional[int] = None       # free nodes outside [SPEED_LOW, SPEED_HIGH]
+    # against the reference
+    error_rms: Optional[float] = None
+    error_final: Optional[float] = None
+    error_final_time: Optional[float] = None
+    error_max: Optional[float] = None
+    error_compared_times: int = 0
+    reference: Optional[str] = None
+    reference_failure: Optional[str] = None
+    reference_motion_rms: Optional[float] = None  # rms distance of the reference from its start
+    error_relative: Optional[float] = None        # error_rms / reference_motion_rms
+    accuracy: Optional[Accuracy] = None
+    # stated thresholds, pictures, stability extras
+    thresholds: dict = field(default_factory=dict)
+    cloth_panels: Optional[list] = None
+    omega_max_rest: Optional[float] = None
+    omega_max_deformed: Optional[float] = None
+
+    @classmethod
+    def from_fields(cls, values: dict) -> "RunRecord":
+        known = {f.name for f in fields(cls)}
+        unknown = sorted(set(values) - known)
+        if unknown:
+            raise TypeError(f"not fields of RunRecord: {', '.join(unknown)}")
+        return cls(**values)
+
+    @property
+    def ok(self) -> bool:
+        return self.outcome is Outcome.OK
+
+    def as_dict(self) -> dict:
+        """The flat dict summary.json and the study store read (enums as their values; the
+        stability extras only when measured, as before)."""
+        d = asdict(self)
+        d["outcome"] = self.outcome.value
+        d["accuracy"] = self.accuracy.value if self.accuracy is not None else None
+        for k in ("omega_max_rest", "omega_max_deformed"):
+            if d[k] is None:
+                del d[k]
+        return d
