@@ -19,7 +19,7 @@ first that applies wins; the others found are named in the reason):
   sqrt(g m_i), time scale sqrt(g / (dt^2/m_i)). Too slow (the paper's rule base at dt = 0.1:
   0.1x) and too fast (the same rule base at dt = 0.001: about 10x) alike.
 * **unstable**: the energy balance E - E0 - W (energy minus its start minus the work of wind,
-  drag and spring damping) exceeded ENERGY_GAIN_SHARE of the energy exchanged (the initial
+  drag and spring damping) at the end of the run exceeds ENERGY_GAIN_SHARE of the energy exchanged (the initial
   kinetic and elastic energy, the gravity energy released, and all work in or out): the
   stepper gave the cloth energy it was never given, NaN or not. Independent of any strain limit.
 * **ok**: none of these.
@@ -66,7 +66,7 @@ def thresholds(dt: float, force_scale: float) -> dict:
         "speed_range": [SPEED_LOW, SPEED_HIGH],
         "speed_measured": "per free node: time scale sqrt(controller gain / (dt^2/m_i)) of a controlled step",
         "energy_gain_share": ENERGY_GAIN_SHARE,
-        "energy_measured": "max over the run of (E - E0 - W) / (K0 + V_spring0 + gravity energy released + sum |dW|)",
+        "energy_measured": "at the end: (E - E0 - W) / (K0 + V_spring0 + gravity energy released + sum |dW|)",
         "saturated_measured": "over the run: (free component, step) inputs beyond the operating range",
         "frozen_measured": "over the run: free components still for frozen_still_steps consecutive steps while "
                            "|F| > frozen_force_rel x force_scale, or where no rule fires at the end",

@@ -91,9 +91,10 @@ class RunRecord:
     final_kinetic_energy: Optional[float] = None
     final_kinetic_energy_note: Optional[str] = None
     energy_final: dict = field(default_factory=dict)
-    energy_gain_share: Optional[float] = None     # max over the run of (E - E0 - W) / energy exchanged
-    energy_gain_time: Optional[float] = None      # when that maximum was reached
-    energy_exchanged: Optional[float] = None      # the energy exchanged at that time
+    energy_gain_share: Optional[float] = None     # (E - E0 - W) / energy exchanged, at the end (judged)
+    energy_exchanged: Optional[float] = None      # the energy exchanged over the run
+    energy_gain_peak: Optional[float] = None      # the largest (E - E0 - W) / exchanged seen in the run
+    energy_gain_peak_time: Optional[float] = None
     # stillness, rule base
     free_components: int = 0
     frozen_components: int = 0                    # stuck for a sustained window at any time, or no rule at the end

@@ -43,6 +43,7 @@ from . import outcome as O
 from .build import Built, build
 from .config import Scene
 from .monitors import EVERY_STEP, Monitor, RunContext, RunEnd, RunOptions, monitors_for
+from .monitors import measure
 from .monitors.energy import ENERGY_COLUMNS
 from .monitors.strain import DEFAULT_MAX_STRAIN  # noqa: F401  (re-exported)
 from .record import Outcome, RunRecord  # noqa: F401
@@ -213,6 +214,9 @@ def _method_label(scene) -> str:
     return scene.method.replace("_", " ")
 
 
+_WARMED: set = set()     # (id(stepper), id(model)) already stepped once in this process
+
+
 def _block_size(k: int, steps: int, monitors) -> int:
     """The largest number of steps every monitor lets the stepper take in one call from step k."""
     nxt = steps
@@ -233,6 +237,7 @@ def run_monitored(scene: Scene, built: Built, options: RunOptions | None = None)
     and no monitor asks for every step, the loop advances straight to the nearest step some
     monitor asked for; otherwise it steps one by one."""
     options = options or RunOptions()
+    measure.refresh()
     model, stepper = built.model, built.stepper
     steps, dt = int(scene.steps), float(scene.dt)
     ctx = RunContext(scene, built, options)
@@ -253,12 +258,15 @@ def run_monitored(scene: Scene, built: Built, options: RunOptions | None = None)
         extra = " + reference" if ref is not None and ref.integ is not None else ""
         bar = tqdm(total=steps, desc=f"{scene.name} [{scene.method}, dt={scene.dt:g}{extra}]", unit="step",
                    file=sys.stderr, leave=False, mininterval=0.5)
-    # compile (numba JIT) and warm the stepper outside the timed loop: steppers are pure, so this
-    # step's result is dropped; an error it raises is raised again, and recorded, by the loop below
-    try:
-        stepper(model, state, dt)
-    except Exception:  # noqa: BLE001 - reported by the timed loop
-        pass
+    # compile (numba JIT) and warm the stepper outside the timed loop, once per (stepper, model):
+    # steppers are pure, so this step's result is dropped; an error it raises is raised again, and
+    # recorded, by the loop below
+    if (id(stepper), id(model)) not in _WARMED:
+        try:
+            stepper(model, state, dt)
+            _WARMED.add((id(stepper), id(model)))
+        except Exception:  # noqa: BLE001 - reported by the timed loop
+            pass
     step_seconds = np.empty(steps)
     failure, final, k = None, state, 0
     monitors = ctx.monitors
@@ -315,10 +323,10 @@ def _record(ctx: RunContext, end: RunEnd) -> RunRecord:
         "method": scene.method, "method_label": _method_label(scene), "nodes": model.n_nodes,
         "springs": model.n_springs,
         "free_components": 3 * int((~model.pinned_mask(end.final.t)).sum()),
-        "thresholds": O.thresholds(dt, O.force_scale(model)),
     }
     for m in ctx.monitors:
         values.update(m.finish(ctx, end))
+    values["thresholds"] = {**O.thresholds(dt, O.force_scale(model)), **ctx.thresholds_extra}
     outcome, values["outcome_reason"] = O.verdict(end.failure, ctx.findings, ctx.notes)
     values["outcome"] = Outcome(outcome)
     return RunRecord.from_fields(values)

@@ -86,6 +86,7 @@ class RunContext:
     notes: list = field(default_factory=list)        # what an ok run's reason says
     frames: dict = field(default_factory=dict)       # step -> (t, x) cloth frames for the pictures
     failing: Optional[str] = None                    # the reason of the step being observed, if it fails
+    thresholds_extra: dict = field(default_factory=dict)   # monitors' own stated settings, into thresholds
     _springs: tuple = (None, None)
     _nodes: tuple = (None, None)
 

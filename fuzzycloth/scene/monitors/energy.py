@@ -2,7 +2,8 @@
 forces (wind, drag, spring damping) step by step, their balance B = E - E0 - W, and the energy
 criterion of numerical instability.
 
-**unstable**: at some step the balance exceeds ENERGY_GAIN_SHARE of the energy exchanged so far,
+**unstable**: at the end of the run the balance exceeds ENERGY_GAIN_SHARE of the energy
+exchanged over the run,
 
     X(t) = K(0) + V_spring(0) + max(0, max_{s <= t} (V_gravity(0) - V_gravity(s))) + sum |dW|,
 
@@ -14,9 +15,13 @@ NaN. The criterion needs no strain limit: it is the same for every scene and eve
 lost (B < 0: implicit Euler's numerical damping) is never unstable.
 
 Work is summed every step (a fused pass over the nodes, shared with the divergence monitor);
-the energies are state functions, so they are exact wherever they are sampled: the balance is
-checked every `sample_every` steps (the strain monitor's cadence, whose spring pass gives the
-spring energy of the same step), and always at the end.
+the energies are state functions, so they are exact wherever they are sampled. The verdict reads
+the balance at the end (`energy_gain_share`): judged at one instant of the first steps it would
+call forward Euler's first step unstable (its velocity leads its position by a step, so K(dt) >
+0 before any gravity energy is released: B/X is O(1) when X is still ~0), and an energy gain
+that grows (the instability) is largest at the end anyway. The largest B/X seen (checked every
+`sample_every` steps: the strain monitor's cadence, whose spring pass gives the spring energy of
+the same step) is reported beside it (`energy_gain_peak`, with its time).
 """
 from __future__ import annotations
 
@@ -40,7 +45,7 @@ class EnergyMonitor(Monitor):
 
     def start(self, ctx, state):
         m = ctx.model
-        self.winds = m.force_terms(Wind)
+        self.winds = [(w, np.asarray(w.vector, dtype=float)) for w in m.force_terms(Wind)]
         self.drag_c = float(sum(d.c for d in m.force_terms(Drag)))
         self.spring_damping = bool(m.n_springs and m.has_spring_damping)
         self.work = {"wind": 0.0, "drag": 0.0, "spring_damping": 0.0}
@@ -68,7 +73,9 @@ class EnergyMonitor(Monitor):
 
     def observe(self, ctx, k, prev, new):
         _, sdx, vdx, ke, pe = ctx.nodes_at(k, prev, new)
-        w_wind = sum(float(np.dot(np.asarray(w.vector) * w.magnitude_factor(prev.t), sdx)) for w in self.winds)
+        w_wind = 0.0
+        for w, vec in self.winds:
+            w_wind += w.magnitude_factor(prev.t) * float(vec @ sdx)
         w_drag = -self.drag_c * vdx
         w_sd = 0.0
         if self.spring_damping:
@@ -105,21 +112,19 @@ class EnergyMonitor(Monitor):
 
     def finish(self, ctx, end):
         e = self._with_work(self.energies(ctx, end.final))
-        # the balance at the last state kept counts too (a run can end between samples)
-        if end.finite:
-            x = self.exchanged()
-            share = e["balance"] / max(x, self.floor)
-            if share > self.worst[0]:
-                self.worst = (share, end.final.t, x)
+        x = self.exchanged()
+        share = e["balance"] / max(x, self.floor)
+        if share > self.worst[0]:
+            self.worst = (share, end.final.t, x)
         e["total"] = e["kinetic"] + e["spring"] + e["gravity"]
         e["initial_total"] = self.e0
-        share, t, x = self.worst
+        peak, t, _ = self.worst
         if share > ENERGY_GAIN_SHARE:
             ctx.find(Outcome.UNSTABLE,
-                     f"the cloth gained energy it was never given: E - E0 - W reached {100 * share:.3g} % of the "
-                     f"energy exchanged ({x:.3g}) at t = {t:.4g} s (threshold {100 * ENERGY_GAIN_SHARE:g} %)")
+                     f"the cloth gained energy it was never given: E - E0 - W = {e['balance']:.3g} at the end, "
+                     f"{100 * share:.3g} % of the energy exchanged ({x:.3g}; threshold {100 * ENERGY_GAIN_SHARE:g} %)")
         else:
-            ctx.note(f"energy gained at most {100 * max(share, 0.0):.2g} % of the energy exchanged")
+            ctx.note(f"energy gained {100 * max(share, 0.0):.2g} % of the energy exchanged")
         note = None
         if not np.isfinite(e["kinetic"]):
             note = f"the kinetic energy at step {end.final.step} overflows float range"
@@ -127,4 +132,5 @@ class EnergyMonitor(Monitor):
             note = (note + "; " if note else "") + (f"the state at the failing step {end.failure['step']} is not "
                                                    f"recorded; the values are those of step {end.final.step}")
         return {"energy_final": e, "final_kinetic_energy": e["kinetic"], "final_kinetic_energy_note": note,
-                "energy_gain_share": float(share), "energy_gain_time": float(t), "energy_exchanged": float(x)}
+                "energy_gain_share": float(share), "energy_exchanged": float(x), "energy_gain_peak": float(peak),
+                "energy_gain_peak_time": float(t)}

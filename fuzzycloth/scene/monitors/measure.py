@@ -166,8 +166,20 @@ def _beyond_count(f, free, scale, lo, hi):
     return c
 
 
+_FAST = None
+
+
+def refresh() -> None:
+    """Read the plant's kernel choice (numba or numpy) once; the run engine calls this when a run
+    starts, so the choice is not read from the environment on every step."""
+    global _FAST
+    _FAST = _kernels.fast()
+
+
 def _fast() -> bool:
-    return _kernels.fast()
+    if _FAST is None:
+        refresh()
+    return _FAST
 
 
 def first_nonfinite(x, v) -> int:

@@ -2,8 +2,13 @@
 divergence on a strain past the scene's limit (stepper.max_strain): the run stops there, naming
 the spring.
 
-It watches every step (the peak is exact), computing lengths in one compiled pass over the
-springs that also yields the spring energy, which the energy monitor reads at the same step.
+It watches every step (the peak is exact) on models of up to EVERY_STEP_MAX_SPRINGS springs,
+computing lengths in one compiled pass over the springs that also yields the spring energy, which
+the energy monitor reads at the same step. On larger models that pass would cost a fifth of a
+step, so it runs every LARGE_MODEL_EVERY steps (and at the end): the peak is then the largest
+of the sampled steps (the record says so in `thresholds.strain_sampled_every`), and a strain past
+the limit stops the run at the first sampled step past it, at most LARGE_MODEL_EVERY - 1 steps
+late.
 """
 from __future__ import annotations
 
@@ -11,13 +16,21 @@ from .base import EVERY_STEP, Monitor
 from .divergence import node_label
 
 DEFAULT_MAX_STRAIN = 10.0
+EVERY_STEP_MAX_SPRINGS = 250_000
+LARGE_MODEL_EVERY = 10
 
 
 class StrainMonitor(Monitor):
     name = "strain"
     every = EVERY_STEP
 
+    def next_step(self, k):
+        nxt = super().next_step(k)
+        return min(nxt, self._steps) if k < self._steps else None
+
     def start(self, ctx, state):
+        self.every = EVERY_STEP if ctx.model.n_springs <= EVERY_STEP_MAX_SPRINGS else LARGE_MODEL_EVERY
+        self._steps = ctx.steps
         self.limit = float(ctx.scene.data["stepper"].get("max_strain") or DEFAULT_MAX_STRAIN)
         ms, _, _ = ctx.springs_at(0, state.x)
         self.peak, self.peak_t, self.last = ms, state.t, ms
@@ -38,5 +51,6 @@ class StrainMonitor(Monitor):
         return None
 
     def finish(self, ctx, end):
+        ctx.thresholds_extra["strain_sampled_every"] = self.every
         return {"max_strain": self.peak, "max_strain_time": self.peak_t, "final_max_strain": self.last,
                 "max_strain_limit": self.limit}
