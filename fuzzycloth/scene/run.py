@@ -228,10 +228,10 @@ def _block_size(k: int, steps: int, monitors) -> int:
     return max(1, nxt - k)
 
 
-def run_monitored(scene: Scene, built: Built, options: RunOptions | None = None):
+def run_monitored(scene: Scene, built: Built, options: RunOptions | None = None, monitors: list | None = None):
     """The run loop: step the scene and show each state to the monitors that asked for it
     (fuzzycloth.scene.monitors); it knows nothing of what they watch. Returns
-    (RunRecord, RunContext, RunEnd).
+    (RunRecord, RunContext, RunEnd). `monitors`: these instead of the scene's selection (tests).
 
     Block stepping: when the stepper offers `advance(model, state, dt, n)` (n steps in one call)
     and no monitor asks for every step, the loop advances straight to the nearest step some
@@ -241,7 +241,7 @@ def run_monitored(scene: Scene, built: Built, options: RunOptions | None = None)
     model, stepper = built.model, built.stepper
     steps, dt = int(scene.steps), float(scene.dt)
     ctx = RunContext(scene, built, options)
-    ctx.monitors = monitors_for(scene, built, options)
+    ctx.monitors = list(monitors) if monitors is not None else monitors_for(scene, built, options)
     ctx.finite = True
     state = built.state
     ctx.prev = state
@@ -410,6 +410,9 @@ def _versions() -> dict:
             out[name] = md.version(name)
         except md.PackageNotFoundError:
             out[name] = None
+    if out["fuzzycloth"] is None:       # run from a checkout (PYTHONPATH), not installed
+        import fuzzycloth
+        out["fuzzycloth"] = getattr(fuzzycloth, "__version__", None)
     return out
 
 

@@ -44,6 +44,8 @@ class SpeedMonitor(Monitor):
 
     def finish(self, ctx, end):
         s = node_time_scales(ctx.built, ctx.dt)
+        if s is None:
+            return {}
         m = ctx.model
         free = ~(m.pinned_mask(0.0) & m.pinned_mask(end.final.t))
         s = s[free] if free.any() else s
