@@ -28,7 +28,7 @@ if str(ROOT) not in sys.path:
 
 SCENE = ROOT / "configs" / "paper_flag.yaml"
 SIZES = ((18, 16), (128, 128), (512, 512))
-STEPS = {18 * 16: 1000, 128 * 128: 100, 512 * 512: 10}
+STEPS = {18 * 16: 1000, 128 * 128: 100, 512 * 512: 30}
 TARGETS = {18 * 16: 2.0, 512 * 512: 1.25}
 
 

@@ -18,7 +18,8 @@ axes:
   - {name: design, rules: ../../rules/*.yaml}
   - {key: stepper.dt, values: [0.01, 0.02, 0.03, 0.05, 0.1]}
 metrics: [outcome, outcome_reason, dt, steps, ms_per_step, cpu_s_per_sim_s, max_strain, frozen_components,
-          saturated_share, error_rms, error_final, error_max]
+          saturated_share, error_rms, error_final, error_max, accuracy, error_relative, speed_factor,
+          energy_gain_share]
 report:
   kind: designs
   title: Membership designs compared

@@ -47,7 +47,7 @@ groups:
           - {label: "pin released 0.5 s", set: {pins: [{corner: top_left}, {corner: top_right, release_at: 0.5}]}}
       - {key: stepper.dt, values: [0.001, 0.01, 0.03, 0.1]}
 metrics: [outcome, outcome_reason, dt, steps, ms_per_step, max_strain, frozen_components, saturated_share,
-          omega_max_rest, omega_max_deformed]
+          omega_max_rest, omega_max_deformed, speed_factor, energy_gain_share]
 report:
   kind: stability
   title: Stability on stiff and extreme cases

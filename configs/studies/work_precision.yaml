@@ -37,7 +37,8 @@ groups:
           - {label: "fuzzy {rules}", set: {stepper.method: fuzzy}, rules: "../../rules/paper_*.yaml"}
       - {key: stepper.dt, values: [0.005, 0.01, 0.02, 0.025, 0.05]}
 metrics: [outcome, outcome_reason, dt, steps, ms_per_step, cpu_s, cpu_s_per_sim_s, max_strain,
-          frozen_components, saturated_share, error_rms, error_final, error_max]
+          frozen_components, saturated_share, error_rms, error_final, error_max, accuracy, error_relative,
+          speed_factor, energy_gain_share]
 report:
   kind: work_precision
   title: Error against run time

@@ -82,6 +82,24 @@ def force_scale(model) -> float:
     return s if s > 0 else 1.0
 
 
+def rules_text() -> str:
+    """The outcome rules in one paragraph, for reports (study/report.py)."""
+    return (f"ok: none of the below. diverged: a non-finite state, a strain past the scene's max_strain, or a "
+            f"controller that refused its input. frozen: at least {100 * FROZEN_SHARE:g} % of the free node "
+            "components frozen over the run (still for a sustained window of "
+            f"max({FROZEN_STILL_SECONDS:g} s, {FROZEN_STILL_STEPS} steps) at any time while the force on it is above "
+            f"{FROZEN_FORCE_REL:g} of m|g| + |wind|, or no rule fires at its input at the end). saturated: at least "
+            f"{100 * SATURATED_SHARE:g} % of the rule base's inputs over the run beyond its operating range (between "
+            f"the peaks of its outermost input terms). wrong_speed: a controlled step moving some free node outside "
+            f"[{SPEED_LOW:g}, {SPEED_HIGH:g}]x its real speed (time scale sqrt(controller gain / (dt^2/m)) with each "
+            f"node's own mass), slow or fast. unstable: energy gained beyond what was given: at the end, E - E0 - W "
+            f"above {100 * ENERGY_GAIN_SHARE:g} % of the energy exchanged (initial kinetic and elastic energy, gravity "
+            "energy released, all work in or out), NaN or not. Precedence in that order (diverged first); the "
+            "accuracy class (accurate <= 1 %, fair <= 10 %, poor <= 100 %, wrong: the rms error against the "
+            "reference relative to the reference's own motion) is given beside the outcome. "
+            "failed: the case could not run (refused input or an exception); its reason is stored.")
+
+
 def verdict(failure, findings, notes) -> tuple[str, str]:
     """(outcome value, reason) from a run's failure (or None), the monitors' findings
     [(Outcome, reason)] and their notes (what an ok run's reason lists)."""
@@ -94,7 +112,7 @@ def verdict(failure, findings, notes) -> tuple[str, str]:
     if found:
         (first, why), rest = found[0], found[1:]
         also = "; also " + ", ".join(o.value for o, _ in rest) if rest else ""
-        return first.value, f"{first.value}: {why}{also}"
+        return first.value, f"{why}{also}"
     return Outcome.OK.value, "; ".join(notes) + " (below the thresholds)" if notes else "ok"
 
 

@@ -7,7 +7,9 @@ consumers can move to the typed fields one at a time.
 
 Fields are filled by the run engine's monitors (fuzzycloth.scene.monitors): each monitor's
 `finish` returns some of them by name; `RunRecord.from_fields` checks that every field it is
-given is a field of the record (a misspelt key fails loudly instead of vanishing).
+given is a field of the record (a misspelt key fails loudly instead of vanishing). A new monitor
+that measures something the record has no field for returns it under "extras" (a dict merged
+into `RunRecord.extras`), so adding a monitor needs no edit here.
 """
 from __future__ import annotations
 
@@ -125,6 +127,8 @@ class RunRecord:
     cloth_panels: Optional[list] = None
     omega_max_rest: Optional[float] = None
     omega_max_deformed: Optional[float] = None
+    # what a monitor measures beyond these fields (name -> JSON-able value), under "extras"
+    extras: dict = field(default_factory=dict)
 
     @classmethod
     def from_fields(cls, values: dict) -> "RunRecord":

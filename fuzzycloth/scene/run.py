@@ -24,6 +24,7 @@ and then the last row is the last finite state (`final_step` in the summary).
 from __future__ import annotations
 
 import csv
+import math
 import json
 import os
 import platform
@@ -324,8 +325,12 @@ def _record(ctx: RunContext, end: RunEnd) -> RunRecord:
         "springs": model.n_springs,
         "free_components": 3 * int((~model.pinned_mask(end.final.t)).sum()),
     }
+    extras = {}
     for m in ctx.monitors:
-        values.update(m.finish(ctx, end))
+        got = dict(m.finish(ctx, end))
+        extras.update(got.pop("extras", {}))
+        values.update(got)
+    values["extras"] = extras
     values["thresholds"] = {**O.thresholds(dt, O.force_scale(model)), **ctx.thresholds_extra}
     outcome, values["outcome_reason"] = O.verdict(end.failure, ctx.findings, ctx.notes)
     values["outcome"] = Outcome(outcome)
@@ -498,9 +503,13 @@ def format_summary(s: dict) -> str:
                    "operating range")
     rows.append(("components", counts))
     rows.append(("thresholds", f"frozen >= {100 * th['frozen_share']:g} % (no rule fires, or still for "
-                               f"{th['frozen_still_steps']} steps under |F| > {th['frozen_force_rel']:g} x "
+                               f"{th['frozen_still_steps']} steps in a row under |F| > {th['frozen_force_rel']:g} x "
                                f"{th['force_scale']:.3g}), saturated >= {100 * th['saturated_share']:g} % of inputs, "
-                               f"slowed below {th.get('slowed_time_scale', 0.5):g}x real speed"))
+                               f"speed outside {th['speed_range'][0]:g}-{th['speed_range'][1]:g}x, unstable when E - E0 - W "
+                               f"> {100 * th['energy_gain_share']:g} % of the energy exchanged"))
+    if s.get("speed_factor") is not None:
+        rows.append(("speed", f"{s['time_scale']:.3g}x real speed (median over free nodes; {s['speed_factor_min']:.3g}"
+                              f"-{s['speed_factor_max']:.3g}x per node, {s['wrong_speed_nodes']} outside the range)"))
     rows.append(("ms per step", f"{s['ms_per_step']:.4g} (median), {s['cpu_s']:.3g} s in all"
                  if s["ms_per_step"] is not None else "-"))
     rows.append(("max strain", f"{_num(s['max_strain'])} (t = {s['max_strain_time']:g} s)"))
@@ -510,10 +519,15 @@ def format_summary(s: dict) -> str:
     e = s["energy_final"]
     rows.append(("energy", f"E - E0 = {_num(None if e['total'] is None or e['initial_total'] is None else e['total'] - e['initial_total'])}; "
                            f"work by wind {_num(e['work_wind'])}, drag {_num(e['work_drag'])}, spring damping "
-                           f"{_num(e['work_spring_damping'])}; balance (E - E0 - W) {_num(e['balance'])}"))
+                           f"{_num(e['work_spring_damping'])}; balance (E - E0 - W) {_num(e['balance'])}"
+                           + (f" = {100 * s['energy_gain_share']:.3g} % of the {_num(s['energy_exchanged'])} exchanged"
+                              if s.get("energy_gain_share") is not None else "")))
     if s["error"]:
         rows.append(("error vs reference", f"rms {s['error_rms']:.3g}, max {s['error_max']:.3g}, at the end "
                                           f"{s['error_final']:.3g} (position, the config's length unit)"))
+        if s.get("accuracy"):
+            rows.append(("accuracy", f"{s['accuracy']} (rms error {_num(s['error_relative'], '.3g')} of the reference's "
+                                     f"own motion, rms {_num(s['reference_motion_rms'], '.3g')})"))
         rows.append(("reference", s["reference"]))
     elif s["reference"]:
         rows.append(("error vs reference", f"not measured: {s['reference']}"))
@@ -526,7 +540,10 @@ def format_summary(s: dict) -> str:
             note = (f"  WARNING: the cloth moves about {cal['ratio']:.3g}x as far per step as symplectic Euler would "
                     "at this dt and mass; scale the controller (input_scale/output_scale) or choose dt and m it "
                     "was designed for")
-        rows.append(("controller gain", f"{cal['gain']:.4g} = {cal['ratio']:.3g} x dt^2/m{note}"))
+        per_node = ""
+        if "ratio_min" in cal and not math.isclose(cal["ratio_min"], cal["ratio_max"], rel_tol=1e-9):
+            per_node = f" of the mean mass; {cal['ratio_min']:.3g}-{cal['ratio_max']:.3g} x dt^2/m of each node's own"
+        rows.append(("controller gain", f"{cal['gain']:.4g} = {cal['ratio']:.3g} x dt^2/m{per_node}{note}"))
     if s.get("stale_files"):
         rows.append(("note", "the output folder also holds files this run did not write: "
                      + ", ".join(s["stale_files"])))

@@ -35,7 +35,8 @@ properties:
       enum: [outcome, outcome_reason, steps, steps_requested, dt, sim_time, ms_per_step, cpu_s, cpu_s_per_sim_s,
              max_strain, final_kinetic_energy, free_components, no_fire_components, clipped_components,
              frozen_components, saturated_share, error_rms, error_final, error_max, omega_max_rest,
-             omega_max_deformed, time_scale, wall_s]
+             omega_max_deformed, time_scale, wall_s, accuracy, error_relative, speed_factor, wrong_speed_nodes,
+             energy_gain_share, frozen_at_end]
   report:
     type: object
     additionalProperties: false

@@ -22,15 +22,7 @@ import numpy as np
 def outcome_rules() -> str:
     """The outcome thresholds, as the run level states them (fuzzycloth.scene.outcome)."""
     from ..scene import outcome as O
-    return (f"ok: none of the below. diverged: a non-finite state, a strain past the scene's max_strain, or a "
-            f"controller that refused its input. frozen: at least {100 * O.FROZEN_SHARE:g} % of the free node "
-            "components frozen at the end (no rule fires at the component's input, or it has not moved for "
-            f"max({O.FROZEN_STILL_SECONDS:g} s, {O.FROZEN_STILL_STEPS} steps) while the force on it is above "
-            f"{O.FROZEN_FORCE_REL:g} of m|g| + |wind|). saturated: at least {100 * O.SATURATED_SHARE:g} % of the "
-            "rule base's inputs over the run beyond its operating range (between the peaks of its outermost "
-            f"input terms). slowed: a controlled step moving the cloth at less than {O.SLOWED_TIME_SCALE:g}x its "
-            "real speed (time scale sqrt(controller gain / (dt^2/m)); the rule base's gain has no dt in it). "
-            "failed: the case could not run (refused input or an exception); its reason is stored.")
+    return O.rules_text()
 
 
 def load_case_scene(path: str, overrides):

@@ -16,9 +16,10 @@ import numpy as np
 
 from ..atomic import write_text
 
-OUTCOMES = ("ok", "diverged", "frozen", "saturated", "slowed", "failed")
-COLORS = {"ok": "#4caf50", "diverged": "#e53935", "frozen": "#1e88e5", "saturated": "#fb8c00", "slowed": "#8e24aa", "failed": "#9e9e9e"}
-MARKERS = {"ok": "o", "diverged": "x", "frozen": "s", "saturated": "^", "slowed": "v", "failed": "D"}
+OUTCOMES = ("ok", "diverged", "unstable", "frozen", "saturated", "wrong_speed", "failed")   # fuzzycloth.scene.record
+COLORS = {"ok": "#4caf50", "diverged": "#e53935", "unstable": "#f06292", "frozen": "#1e88e5", "saturated": "#fb8c00",
+          "wrong_speed": "#8e24aa", "failed": "#9e9e9e"}
+MARKERS = {"ok": "o", "diverged": "x", "unstable": "P", "frozen": "s", "saturated": "^", "wrong_speed": "v", "failed": "D"}
 
 
 def md_table(header, rows) -> str:
@@ -71,8 +72,11 @@ def short_reason(r) -> str:
         return f"frozen {100 * n / f:.0f}%" if n is not None and f else "frozen"
     if o == "saturated":
         return f"sat {100 * (r.get('saturated_share') or 0):.0f}%"
-    if o == "slowed":
-        return f"slow {r.get('time_scale') or 0:.2g}x"
+    if o == "wrong_speed":
+        f = r.get("speed_factor") or r.get("time_scale") or 0
+        return f"{'slow' if f < 1 else 'fast'} {f:.2g}x"
+    if o == "unstable":
+        return f"E gain {100 * (r.get('energy_gain_share') or 0):.3g}%"
     return "failed"
 
 
@@ -199,14 +203,14 @@ def _work_precision(study, rows, out):
                 if pts:
                     ax.scatter([cost(r) for r in pts], [r[err_key] for r in pts], marker=MARKERS[o],
                                s=[14 + 700 * _dt(r) for r in pts], color=color[m],
-                               facecolors="none" if o in ("frozen", "saturated", "slowed") else color[m], lw=1.2, zorder=3)
+                               facecolors="none" if o in ("frozen", "saturated", "wrong_speed", "unstable") else color[m], lw=1.2, zorder=3)
         ok = [r for r in srows if r.get("outcome") == "ok" and r.get(err_key) and cost(r)]
         fr = [ok[i] for i in pareto([(cost(r), r[err_key]) for r in ok])]
         if fr:
             ax.step([cost(r) for r in fr], [r[err_key] for r in fr], "k--", where="post", lw=1.4,
                     label="Pareto front (ok runs)", zorder=4)
         for o in OUTCOMES:
-            ax.scatter([], [], marker=MARKERS[o], color="k", facecolors="none" if o in ("frozen", "saturated", "slowed") else "k",
+            ax.scatter([], [], marker=MARKERS[o], color="k", facecolors="none" if o in ("frozen", "saturated", "wrong_speed", "unstable") else "k",
                        label=f"marker: {o}")
         if ys:
             ax.set_ylim(min(ys) / 2, max(ys) * 2)   # the data's own range: no axis running down to 1e-18
@@ -451,7 +455,7 @@ def _designs(study, rows, out):
     ax.legend(fontsize=7, loc="upper left")
     fig.tight_layout()
     files.append(_save(fig, out / "control_curves.png"))
-    severity = {"ok": 0, "slowed": 1, "saturated": 2, "frozen": 3, "diverged": 4, "failed": 5}
+    severity = {"ok": 0, "wrong_speed": 1, "unstable": 2, "saturated": 3, "frozen": 4, "diverged": 5, "failed": 6}
     ranking = []
     for d in designs:
         drs = [r for r in rows if r["labels"].get("design") == d]
@@ -487,7 +491,7 @@ def _designs(study, rows, out):
               f"(Δt = {dt_line:g}, m = {mass:g}); 0 would be symplectic Euler's step. *No-fire share*: the share of "
               "the input universe where no rule fires (the step is the file's no_fire value there).", "",
               f"**Ranking rule**: a design is ranked by its worst outcome over the scenes at Δt = {rank_dt:g} "
-              "(ok, then slowed, saturated, frozen, diverged, failed: a design is as good as the scene it handles worst); "
+              "(ok, then wrong_speed, unstable, saturated, frozen, diverged, failed: a design is as good as the scene it handles worst); "
               f"among equals, the smaller geometric mean over the scenes of the rms position error at Δt = "
               f"{rank_dt:g} ranks first.", "",
               md_table(header, table), ""]

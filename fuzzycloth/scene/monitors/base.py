@@ -13,7 +13,7 @@ reference, ...). The engine (fuzzycloth.scene.run.run_monitored) calls, for each
 * ``stopped(ctx, k, state, finite)`` when the run stops early at step k (``state`` is the
   failing state when it is finite, else the last finite one);
 * ``finish(ctx, end)`` at the end: the record fields it fills (a dict, field names of
-  fuzzycloth.scene.record.RunRecord). A monitor that finds an outcome calls ``ctx.find``; one
+  fuzzycloth.scene.record.RunRecord; anything else under the key "extras"). A monitor that finds an outcome calls ``ctx.find``; one
   with something to say in an ok run's reason calls ``ctx.note``.
 
 The engine asks every monitor for its next step and advances the stepper to the nearest one in

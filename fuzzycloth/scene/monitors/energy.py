@@ -64,7 +64,7 @@ class EnergyMonitor(Monitor):
 
     def energies(self, ctx, state) -> dict:
         m = ctx.model
-        _, _, spring = measure.spring_pass(state.x, m.spring_i, m.spring_j, m.rest_length, m.stiffness)
+        spring = ctx.springs_at(state.step, state.x)[2]       # shared with the strain monitor at that step
         ke, pe = measure.node_energies(state.x, state.v, m.mass, ctx.gravity)
         return {"kinetic": ke, "spring": spring, "gravity": pe}
 
