@@ -255,3 +255,12 @@ def test_linear_default_gain_is_symplectic_euler_with_a_heavy_node():
         b = STEPPERS["symplectic_euler"](sym.model, b, 0.01)
     np.testing.assert_allclose(a.x, b.x, rtol=0, atol=1e-9)
     assert lin.calibration["ratio_min"] == pytest.approx(1.0) and lin.calibration["ratio_max"] == pytest.approx(1.0)
+
+
+def test_pin_monitor_reports_no_drift():
+    from fuzzycloth.scene.build import build
+    from fuzzycloth.scene.run import run_monitored
+    sc = _scene(["stepper.method=symplectic_euler", "stepper.controller=null"])
+    rec, ctx, _ = run_monitored(sc, build(sc))
+    assert ctx.monitor("pins") is not None and rec.extras["pin_drift"] == 0.0
+    assert rec.as_dict()["extras"] == {"pin_drift": 0.0}

@@ -11,6 +11,7 @@ from typing import Callable, NamedTuple
 
 from .base import AT_END, EVERY_STEP, Monitor, RunContext, RunEnd, RunOptions
 from .divergence import DivergenceMonitor
+from .pins import PinMonitor
 from .energy import EnergyMonitor
 from .recording import RecordingMonitor
 from .reference_error import ReferenceErrorMonitor
@@ -60,6 +61,7 @@ REGISTRY: list[Registration] = [
     Registration("speed", SpeedMonitor, _controlled),
     Registration("reference", ReferenceErrorMonitor, _reference),
     Registration("stability", StabilityMonitor, _stability),
+    Registration("pins", PinMonitor, lambda scene, built, options: bool(built.model.pinned_mask(0.0).any())),
     Registration("recording", RecordingMonitor, _recording),
 ]
 
