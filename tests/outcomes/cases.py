@@ -43,6 +43,14 @@ def pluck(*sets):
     return ("pluck", list(sets))
 
 
+STAB = ["cloth.grid=[8, 8]", "stepper.duration=1.0", "stepper.max_strain=6.2", "probes.nodes=[]", "outputs.plots=[]",
+        "stepper.controller=null"]          # a map case of configs/studies/stability.yaml, with a reference
+
+
+def stab(k, *sets):
+    return ("hang", STAB + [f"springs.{f}.stiffness={k}" for f in ("structural", "shear", "bend")] + list(sets))
+
+
 CASES = [
     # --- the plain steppers ---------------------------------------------------------------------
     dict(name="symplectic hanging dt 0.01", scene=hang("stepper.method=symplectic_euler", *PLAIN), label="ok",
@@ -104,6 +112,25 @@ CASES = [
     dict(name="pluck symplectic dt 2e-5", scene=pluck("stepper.method=symplectic_euler", "stepper.dt=2e-5",
                                                       "stepper.steps=1000"), label="ok", accuracy="accurate",
          why="omega dt ~ 0.06: symplectic Euler's phase error (omega dt)^2/24 per radian is 1e-4"),
+    # --- issue 12's "wrong physics is ok": the outcome and the accuracy class beside it ---------
+    dict(name="stability map symplectic k 10 dt 0.1", scene=stab(10, "stepper.method=symplectic_euler",
+                                                                "stepper.dt=0.1"), label="ok", accuracy="poor",
+         why="omega_max dt = 1.76 < 2: stable, but near the limit its fast modes are far off (18 % error)"),
+    dict(name="stability map symplectic k 10 dt 0.001", scene=stab(10, "stepper.method=symplectic_euler",
+                                                                  "stepper.dt=0.001"), label="ok", accuracy="accurate",
+         why="omega_max dt = 0.018: symplectic Euler is accurate"),
+    dict(name="stability map forward Euler k 100 dt 0.1", scene=stab(100, "stepper.method=forward_euler",
+                                                                    "stepper.dt=0.1"), label="diverged",
+         accuracy="wrong", why="strain 17 (implicit runs stay below 0.1) is past 3 x the static strain: a blow-up "
+                               "(was 'ok' under the guessed limit 30)"),
+    dict(name="flag fuzzy dt 0.01 vs reference", scene=("flag", ["stepper.duration=2.0", "probes.nodes=[]",
+                                                                 "outputs.plots=[]", "outputs.cloth_times=[]"]),
+         label="ok", accuracy="poor", why="the paper's own case: it runs, but its error is half of the flag's own "
+                                          "motion (issue 12: 244x symplectic Euler's over 5 s)"),
+    dict(name="flag symplectic dt 0.01 vs reference", scene=("flag", ["stepper.duration=2.0", "probes.nodes=[]",
+                                                                      "outputs.plots=[]", "outputs.cloth_times=[]",
+                                                                      *PLAIN, "stepper.method=symplectic_euler"]),
+         label="ok", accuracy="accurate", why="the same flag, symplectic Euler: error < 1 % of the motion"),
     # --- the linear controller --------------------------------------------------------------------
     dict(name="linear default gain", scene=hang("stepper.method=linear", "stepper.controller={}"), label="ok",
          why="gain dt^2/m: exactly symplectic Euler"),

@@ -17,7 +17,7 @@ def test_compare_two_rule_files(tmp_path):
     assert code == 0, err
     rows = _rows(out / "results.csv")
     assert [r["design"] for r in rows] == ["tri3", "tri3_mom"]
-    assert all(r["outcome"] in ("ok", "frozen", "saturated", "slowed") and float(r["error_rms"]) > 0 for r in rows)
+    assert all(r["outcome"] in ("ok", "frozen", "saturated", "wrong_speed") and float(r["error_rms"]) > 0 for r in rows)
     assert all(r["steps"] == "10" for r in rows)
     report = (out / "report.md").read_text()
     assert "Ranking rule" in report and "![control curves](control_curves.png)" in report
