@@ -6,11 +6,17 @@ stillness, saturation and speed) against the stepper's own step, side by side.
     python -m benchmarks run --sizes 18x16 --steppers fuzzy --rounds 5
 
 The scene is configs/paper_flag.yaml on each grid (pins at the hoist corners), no reference, no
-probes, no pictures. Each round times, in turn, `steps` calls of the stepper alone and one run of
-`steps` steps (the whole call: monitors' start and finish included), so the load of a shared
-machine falls on both alike; the table gives the medians over the rounds and their ratio. The
-targets (issue 12): at 512x512 a run step at most 1.25x the stepper step; at 18x16 a 1,000-step
-run at most 2x its steps.
+probes, no pictures. Each round times, in turn, 2n calls of the stepper alone, one run of n steps
+and one run of 2n steps (whole calls: the monitors' start and finish included), so the load of a
+shared machine falls on all alike; the table gives medians over the rounds:
+
+* `run/step`: a 2n-step run's wall time against 2n stepper steps (what a short run costs);
+* `marginal`: (run(2n) - run(n)) / n against a stepper step: what one more step of a run costs,
+  without the once-per-run work (the monitors' start and finish: at the end a fuzzy run
+  classifies every component against the rule base, a few steps' worth at 512x512).
+
+The targets (issue 12): at 512x512 a run step at most 1.25x the stepper step (`marginal`); at
+18x16 a 1,000-step run at most 2x its steps (`run/step` with 2n = 1000).
 """
 from __future__ import annotations
 
@@ -28,7 +34,7 @@ if str(ROOT) not in sys.path:
 
 SCENE = ROOT / "configs" / "paper_flag.yaml"
 SIZES = ((18, 16), (128, 128), (512, 512))
-STEPS = {18 * 16: 1000, 128 * 128: 100, 512 * 512: 30}
+STEPS = {18 * 16: 500, 128 * 128: 50, 512 * 512: 15}    # n; the runs take n and 2n steps
 TARGETS = {18 * 16: 2.0, 512 * 512: 1.25}
 
 
@@ -46,25 +52,31 @@ def measure(rows, cols, stepper, rounds):
     from fuzzycloth.scene.build import build
     from fuzzycloth.scene.run import run_monitored
     n = rows * cols
-    steps = STEPS.get(n, max(10, min(1000, 2_000_000 // n)))
-    scene = scene_for(rows, cols, stepper, steps)
-    built = build(scene)
-    model, dt = built.model, float(scene.dt)
-    run_monitored(scene, built)                     # warm: numba compiles or loads every kernel
-    step_t, run_t = [], []
+    steps = STEPS.get(n, max(5, min(500, 1_000_000 // n)))
+    short, long_ = scene_for(rows, cols, stepper, steps), scene_for(rows, cols, stepper, 2 * steps)
+    built = build(long_)
+    model, dt = built.model, float(long_.dt)
+    run_monitored(short, built)                     # warm: numba compiles or loads every kernel
+    step_t, run1, run2 = [], [], []
     with np.errstate(over="ignore", invalid="ignore"):
         for _ in range(rounds):
             s = built.state
             t0 = time.perf_counter()
-            for _ in range(steps):
+            for _ in range(2 * steps):
                 s = built.stepper(model, s, dt)
-            step_t.append((time.perf_counter() - t0) / steps)
+            step_t.append((time.perf_counter() - t0) / (2 * steps))
             t0 = time.perf_counter()
-            rec, _, _ = run_monitored(scene, built)
-            run_t.append((time.perf_counter() - t0) / steps)
-    return {"grid": f"{rows}x{cols}", "stepper": stepper, "steps": steps, "outcome": rec.outcome.value,
-            "done": rec.steps, "step_ms": 1e3 * statistics.median(step_t), "run_ms": 1e3 * statistics.median(run_t),
-            "ratio": statistics.median(run_t) / statistics.median(step_t), "target": TARGETS.get(n)}
+            run_monitored(short, built)
+            run1.append(time.perf_counter() - t0)
+            t0 = time.perf_counter()
+            rec, _, _ = run_monitored(long_, built)
+            run2.append(time.perf_counter() - t0)
+    st = statistics.median(step_t)
+    whole = statistics.median(run2) / (2 * steps)
+    marginal = statistics.median([b - a for a, b in zip(run1, run2)]) / steps
+    return {"grid": f"{rows}x{cols}", "stepper": stepper, "steps": 2 * steps, "outcome": rec.outcome.value,
+            "done": rec.steps, "step_ms": 1e3 * st, "run_ms": 1e3 * whole, "ratio": whole / st,
+            "marginal_ms": 1e3 * marginal, "marginal": marginal / st, "target": TARGETS.get(n)}
 
 
 def main(argv=None) -> int:
@@ -78,16 +90,16 @@ def main(argv=None) -> int:
         sizes = tuple(tuple(int(p) for p in s.lower().split("x")) for s in a.sizes.split(","))
     rows = []
     print(f"{'grid':>9} {'stepper':>10} {'steps':>6} {'stepper ms':>11} {'run ms':>9} {'run/step':>9} "
-          f"{'target':>7}  outcome")
+          f"{'marginal':>9} {'target':>7}  outcome")
     for r, c in sizes:
         for st in a.steppers.split(","):
             m = measure(r, c, st.strip(), a.rounds)
             rows.append(m)
             tgt = f"{m['target']:.2f}" if m["target"] else "-"
             print(f"{m['grid']:>9} {m['stepper']:>10} {m['steps']:>6} {m['step_ms']:>11.4f} {m['run_ms']:>9.4f} "
-                  f"{m['ratio']:>9.3f} {tgt:>7}  {m['outcome']} ({m['done']} steps)", flush=True)
-    print("medians over rounds; run = run_monitored with the scene's default monitors (whole call), "
-          "stepper = the same number of bare stepper calls")
+                  f"{m['ratio']:>9.3f} {m['marginal']:>9.3f} {tgt:>7}  {m['outcome']} ({m['done']} steps)", flush=True)
+    print("medians over rounds; run = run_monitored with the scene's default monitors (whole call of `steps` "
+          "steps), stepper = bare stepper calls; marginal = (run(steps) - run(steps/2)) / (steps/2) per stepper step")
     return 0
 
 

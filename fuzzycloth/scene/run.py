@@ -38,8 +38,6 @@ import numpy as np
 
 from ..atomic import TMP_MARK, write_text
 from ..control.contract import ControllerError
-from ..plant import diagnostics as diag
-from ..plant.forces import total_force
 from . import outcome as O
 from .build import Built, build
 from .config import Scene

@@ -6,7 +6,6 @@ from __future__ import annotations
 
 import bisect
 
-import numpy as np
 
 from ...plant.forces import total_force
 from .base import Monitor
