@@ -41,7 +41,7 @@ from ..control.contract import ControllerError
 from . import outcome as O
 from .build import Built, build
 from .config import Scene
-from .monitors import EVERY_STEP, Monitor, RunContext, RunEnd, RunOptions, monitors_for
+from .monitors import EVERY_STEP, WHEN_SEEN, Monitor, RunContext, RunEnd, RunOptions, monitors_for
 from .monitors import measure
 from .monitors.energy import ENERGY_COLUMNS
 from .monitors.strain import DEFAULT_MAX_STRAIN  # noqa: F401  (re-exported)
@@ -221,7 +221,9 @@ def _block_size(k: int, steps: int, monitors) -> int:
     nxt = steps
     for m in monitors:
         if m._always:
-            return 1
+            if m.every != WHEN_SEEN:
+                return 1
+            continue                    # sees whatever is shown, asks for nothing
         if m._next is not None and m._next < nxt:
             nxt = m._next
     return max(1, nxt - k)
@@ -232,9 +234,13 @@ def run_monitored(scene: Scene, built: Built, options: RunOptions | None = None,
     (fuzzycloth.scene.monitors); it knows nothing of what they watch. Returns
     (RunRecord, RunContext, RunEnd). `monitors`: these instead of the scene's selection (tests).
 
-    Block stepping: when the stepper offers `advance(model, state, dt, n)` (n steps in one call)
-    and no monitor asks for every step, the loop advances straight to the nearest step some
-    monitor asked for; otherwise it steps one by one."""
+    Block stepping: when the stepper offers `advance(model, state, dt, n)` (n steps in one call,
+    returning the state after them) and no monitor asks for every step, the loop advances
+    straight to the nearest step some monitor asked for; otherwise it steps one by one.
+    Monitors that only need the states they are shown (WHEN_SEEN: divergence, strain on small
+    models, energy when no force does work) never hold a block back; those that do (EVERY_STEP:
+    energy with wind, drag or spring damping, whose work is a sum over every step; stillness and
+    saturation of a controlled step) keep the run step by step."""
     options = options or RunOptions()
     measure.refresh()
     model, stepper = built.model, built.stepper
@@ -247,7 +253,7 @@ def run_monitored(scene: Scene, built: Built, options: RunOptions | None = None,
     for m in ctx.monitors:
         m.start(ctx, state)
     for m in ctx.monitors:
-        m._always = m.every == EVERY_STEP and type(m).next_step is Monitor.next_step
+        m._always = m.every == WHEN_SEEN or (m.every == EVERY_STEP and type(m).next_step is Monitor.next_step)
         m._next = None if m._always else m.next_step(0)
     advance = getattr(stepper, "advance", None)
     bar = None

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from typing import Callable, NamedTuple
 
-from .base import AT_END, EVERY_STEP, Monitor, RunContext, RunEnd, RunOptions
+from .base import AT_END, EVERY_STEP, WHEN_SEEN, Monitor, RunContext, RunEnd, RunOptions
 from .divergence import DivergenceMonitor
 from .pins import PinMonitor
 from .energy import EnergyMonitor
@@ -71,5 +71,5 @@ def monitors_for(scene, built, options: RunOptions) -> list[Monitor]:
     return [r.make() for r in REGISTRY if r.selected(scene, built, options)]
 
 
-__all__ = ["AT_END", "EVERY_STEP", "Monitor", "REGISTRY", "Registration", "RunContext", "RunEnd", "RunOptions",
+__all__ = ["AT_END", "EVERY_STEP", "WHEN_SEEN", "Monitor", "REGISTRY", "Registration", "RunContext", "RunEnd", "RunOptions",
            "monitors_for"]

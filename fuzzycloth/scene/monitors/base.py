@@ -5,7 +5,9 @@ reference, ...). The engine (fuzzycloth.scene.run.run_monitored) calls, for each
 
 * ``start(ctx, state)`` once, with the initial state;
 * ``observe(ctx, k, prev, new)`` at the steps the monitor asked for: every step
-  (``every = EVERY_STEP``), every N steps (``every = N``), or never (``every = AT_END``); a monitor
+  (``every = EVERY_STEP``), every N steps (``every = N``), never (``every = AT_END``), or every
+  state the engine happens to show without asking for any (``every = WHEN_SEEN``: a monitor
+  whose measure stays valid when some steps are skipped, such as a NaN, which persists); a monitor
   with irregular needs (the reference's comparison times, the recorded rows) overrides
   ``next_step(k)``. ``prev`` is the state the engine last showed any monitor: step k - 1 when
   every monitor asks for every step, further back when a block stepper advanced several steps
@@ -31,6 +33,7 @@ from . import measure
 
 EVERY_STEP = 1
 AT_END = 0
+WHEN_SEEN = -1
 
 
 class Monitor:
@@ -39,7 +42,7 @@ class Monitor:
 
     def next_step(self, k: int) -> Optional[int]:
         """The next step after k at which this monitor must see the state (None: none before the end)."""
-        if self.every == AT_END:
+        if self.every in (AT_END, WHEN_SEEN):
             return None
         return (k // self.every + 1) * self.every
 

@@ -1,8 +1,10 @@
 """Divergence: the run stops at the first step whose state is not finite (a NaN or an infinity
-in a position or a velocity), naming the first such node."""
+in a position or a velocity), naming the first such node. A non-finite state stays non-finite,
+so this monitor does not hold a block stepper back (WHEN_SEEN): stepping one by one it sees
+every step; advanced by blocks, it names the end of the block where the NaN appeared."""
 from __future__ import annotations
 
-from .base import EVERY_STEP, Monitor
+from .base import WHEN_SEEN, Monitor
 
 
 def node_label(model, k: int) -> str:
@@ -12,7 +14,7 @@ def node_label(model, k: int) -> str:
 
 class DivergenceMonitor(Monitor):
     name = "divergence"
-    every = EVERY_STEP
+    every = WHEN_SEEN
 
     def observe(self, ctx, k, prev, new):
         bad = ctx.nodes_at(k, prev, new)[0]      # fused with the energy monitor's pass

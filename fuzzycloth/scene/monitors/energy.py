@@ -15,7 +15,9 @@ NaN. The criterion needs no strain limit: it is the same for every scene and eve
 lost (B < 0: implicit Euler's numerical damping) is never unstable.
 
 Work is summed every step (a fused pass over the nodes, shared with the divergence monitor);
-the energies are state functions, so they are exact wherever they are sampled. The verdict reads
+the energies are state functions, so they are exact wherever they are sampled. Without wind,
+drag or spring damping there is no work to sum, and the monitor does not hold a block stepper
+back (WHEN_SEEN). The verdict reads
 the balance at the end (`energy_gain_share`): judged at one instant of the first steps it would
 call forward Euler's first step unstable (its velocity leads its position by a step, so K(dt) >
 0 before any gravity energy is released: B/X is O(1) when X is still ~0), and an energy gain
@@ -31,7 +33,7 @@ from ...plant import diagnostics as diag
 from ...plant.forces import Drag, Wind
 from ..record import Outcome
 from . import measure
-from .base import EVERY_STEP, Monitor
+from .base import EVERY_STEP, WHEN_SEEN, Monitor
 
 #: unstable when E - E0 - W exceeds this share of the energy exchanged
 from ..outcome import ENERGY_GAIN_SHARE  # noqa: E402
@@ -48,6 +50,7 @@ class EnergyMonitor(Monitor):
         self.winds = [(w, np.asarray(w.vector, dtype=float)) for w in m.force_terms(Wind)]
         self.drag_c = float(sum(d.c for d in m.force_terms(Drag)))
         self.spring_damping = bool(m.n_springs and m.has_spring_damping)
+        self.every = EVERY_STEP if (self.winds or self.drag_c or self.spring_damping) else WHEN_SEEN
         self.work = {"wind": 0.0, "drag": 0.0, "spring_damping": 0.0}
         self.moved = 0.0                           # sum |dW| over the steps
         e = self.energies(ctx, state)
@@ -60,7 +63,7 @@ class EnergyMonitor(Monitor):
         self.floor = 1e-12 + 1e-9 * m.n_nodes * force_scale(m) * spacing
         self.worst = (0.0, state.t, self.exchanged())      # (share, time, X) at the largest share
         strain = ctx.monitor("strain")
-        self.sample_every = strain.every if strain is not None else 1
+        self.sample_every = max(strain.every, 1) if strain is not None else 1
 
     def energies(self, ctx, state) -> dict:
         m = ctx.model
