@@ -48,7 +48,7 @@ DESIGN_COLOURS = {
 SPARE_COLOURS = ("#393b79", "#637939", "#8c6d31", "#843c39", "#7b4173", "#3182bd", "#e6550d", "#31a354",
                  "#756bb1", "#636363", "#ad494a", "#a55194")
 OUTCOME_COLOURS = {"ok": "#4caf50", "diverged": "#e53935", "frozen": "#1e88e5", "saturated": "#fb8c00",
-                   "slowed": "#8e24aa", "failed": "#9e9e9e"}
+                   "wrong_speed": "#8e24aa", "unstable": "#f06292", "failed": "#9e9e9e"}
 _STYLES = ("-", "--", "-.", ":")
 _MARKERS = ("o", "s", "^", "D", "v", "P", "X", "*")
 

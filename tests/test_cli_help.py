@@ -71,15 +71,16 @@ def _flat(text):
 
 def test_run_help_lists_every_outcome_strict_rejects_from_the_codes_list():
     from fuzzycloth.scene import outcome as O
-    # the list is the one `decide` draws from: every outcome it gives is in it, and each is given
-    given = {O.decide(True, 10, 0, 0.0)[0], O.decide(False, 10, 5, 0.0)[0], O.decide(False, 10, 0, 0.5)[0],
-             O.decide(False, 10, 0, 0.0, speed=0.1)[0], O.decide(False, 10, 0, 0.0, speed=1.0)[0]}
-    assert given == set(O.OUTCOMES)
+    from fuzzycloth.scene.record import PRECEDENCE, Outcome
+    # the list is the one `verdict` draws from: every outcome it can give is in it
+    given = {O.verdict({"step": 1, "time": 0.01, "reason": "x"}, [], [])[0], O.verdict(None, [], [])[0]}
+    given |= {O.verdict(None, [(o, "why")], [])[0] for o in PRECEDENCE}
+    assert given == set(O.OUTCOMES) == {o.value for o in Outcome} - {"failed"}
     r = cli("run", "--help")
     assert r.returncode == 0
     strict = _flat(r.stdout).split("--strict exit 1 unless", 1)[1]   # the option's help, not the usage line
     rejected = [o for o in O.OUTCOMES if o != "ok"]
-    assert "slowed" in rejected
+    assert "wrong_speed" in rejected and "unstable" in rejected
     for o in rejected:
         assert o in strict.split(")")[0], (o, strict[:200])
 
@@ -93,12 +94,12 @@ def test_a_run_without_a_rule_base_prints_no_rule_base_thresholds(tmp_path):
     assert r.returncode == 0, r.stderr
     line = next(l for l in r.stdout.splitlines() if l.strip().startswith("thresholds"))
     assert "frozen >= 5 %" in line
-    assert "no rule fires" not in line and "saturated" not in line and "slowed" not in line, line
+    assert "no rule fires" not in line and "saturated" not in line and "speed outside" not in line, line
     r = subprocess.run([sys.executable, "-m", "fuzzycloth", "run", "paper_flag", "-o", tmp_path / "f", *common],
                        capture_output=True, text=True)
     assert r.returncode == 0, r.stderr
     line = next(l for l in r.stdout.splitlines() if l.strip().startswith("thresholds"))
-    assert "no rule fires" in line and "saturated >= 10 %" in line and "slowed below" in line, line
+    assert "no rule fires" in line and "saturated >= 10 %" in line and "speed outside" in line, line
 
 
 def test_the_readme_says_at_which_times_a_run_is_compared():

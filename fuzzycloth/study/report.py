@@ -17,11 +17,11 @@ import numpy as np
 from ..atomic import write_text
 
 from ..figures import MIN_FONT_PT, OUTCOME_COLOURS as COLORS, colour, look
+from ..scene.record import OUTCOME_VALUES as OUTCOMES   # ok, diverged, unstable, frozen, saturated, wrong_speed, failed
 
-OUTCOMES = ("ok", "diverged", "frozen", "saturated", "slowed", "failed")
 FONT = MIN_FONT_PT          # the smallest text in a report's figures (issue 16 item 6)
-MARKERS = {"ok": "o", "diverged": "x", "frozen": "s", "saturated": "^", "slowed": "v", "failed": "D"}
-HOLLOW = ("frozen", "saturated", "slowed")
+MARKERS = {"ok": "o", "diverged": "x", "unstable": "P", "frozen": "s", "saturated": "^", "wrong_speed": "v", "failed": "D"}
+HOLLOW = ("frozen", "saturated", "wrong_speed", "unstable")
 
 
 def md_table(header, rows) -> str:
@@ -75,8 +75,11 @@ def short_reason(r) -> str:
         return f"frozen {100 * n / f:.0f}%" if n is not None and f else "frozen"
     if o == "saturated":
         return f"sat {100 * (r.get('saturated_share') or 0):.0f}%"
-    if o == "slowed":
-        return f"slow {r.get('time_scale') or 0:.2g}x"
+    if o == "wrong_speed":
+        f = r.get("speed_factor") or r.get("time_scale") or 0
+        return f"{'slow' if f < 1 else 'fast'} {f:.2g}x"
+    if o == "unstable":
+        return f"E gain {100 * (r.get('energy_gain_share') or 0):.3g}%"
     return "failed"
 
 
@@ -216,14 +219,14 @@ def _work_precision(study, rows, out):
                 if pts:
                     ax.scatter([cost(r) for r in pts], [r[err_key] for r in pts], marker=MARKERS[o],
                                s=[14 + 700 * _dt(r) for r in pts], color=color[m],
-                               facecolors="none" if o in ("frozen", "saturated", "slowed") else color[m], lw=1.2, zorder=3)
+                               facecolors="none" if o in ("frozen", "saturated", "wrong_speed", "unstable") else color[m], lw=1.2, zorder=3)
         ok = [r for r in srows if r.get("outcome") == "ok" and r.get(err_key) and cost(r)]
         fr = [ok[i] for i in pareto([(cost(r), r[err_key]) for r in ok])]
         if fr:
             ax.step([cost(r) for r in fr], [r[err_key] for r in fr], "--", color="0.5", where="post", lw=1.6,
                     label="Pareto front (ok runs)", zorder=4)
         for o in OUTCOMES:
-            ax.scatter([], [], marker=MARKERS[o], color="k", facecolors="none" if o in ("frozen", "saturated", "slowed") else "k",
+            ax.scatter([], [], marker=MARKERS[o], color="k", facecolors="none" if o in HOLLOW else "k",
                        label=f"marker: {o}")
         if ys:
             ax.set_ylim(min(ys) / 2, max(ys) * 2)   # the data's own range: no axis running down to 1e-18
@@ -240,7 +243,7 @@ def _work_precision(study, rows, out):
         files.append(_save(fig, out / name))
         lines += [f"### {sc}", "", f"![work-precision {sc}]({name})", "",
                   "Markers: filled circle ok, x diverged (error up to the failure), hollow square frozen, hollow "
-                  "triangle saturated, hollow down-triangle slowed; larger markers are larger Δt. The dashed line is the Pareto front of the ok "
+                  "triangle saturated, hollow down-triangle wrong speed, hollow plus unstable; larger markers are larger Δt. The dashed line is the Pareto front of the ok "
                   "runs (no other ok run is both cheaper and more accurate).", ""]
         if ok:
             levels = sorted({10.0 ** e for e in range(int(math.floor(math.log10(min(r[err_key] for r in ok)))),
@@ -468,7 +471,7 @@ def operating_half_range(var) -> float:
     return 0.5 * (hi - lo)
 
 
-SEVERITY = {"ok": 0, "slowed": 1, "saturated": 2, "frozen": 3, "diverged": 4, "failed": 5}
+SEVERITY = {"ok": 0, "wrong_speed": 1, "unstable": 2, "saturated": 3, "frozen": 4, "diverged": 5, "failed": 6}
 
 
 def _control_curves(designs, curves, dep, line_f, line, dt_line, mass, path):
@@ -531,7 +534,8 @@ def _why_first(ranking, facts, names, rank_dt, baseline_rows) -> str:
                      "frozen": f"{fr['frozen']} free components are frozen at the end ({fr['no_fire']} where no rule "
                                f"fires; no rule fires on {100 * fr['no_fire_share']:.1f} % of its input universe, "
                                f"{100 * fw['no_fire_share']:.1f} % for `{w}`)",
-                     "slowed": f"it moves the cloth at {fr['time_scale'] or 0:.2g}x its real speed",
+                     "wrong_speed": f"it moves the cloth at {fr['time_scale'] or 0:.2g}x its real speed",
+                     "unstable": "it gains energy it was never given",
                      "diverged": "it diverges", "failed": "its run failed"}.get(names[r_worst], names[r_worst])
             text.append(f"Its worst outcome at Δt = {rank_dt:g} is {names[w_worst]}, better than that of the next, "
                         f"`{r}`, which is {names[r_worst]}: {cause}.")
@@ -655,7 +659,7 @@ def _designs(study, rows, out):
               f"(Δt = {dt_line:g}, m = {mass:g}); 0 would be symplectic Euler's step. *No-fire share*: the share of "
               "the input universe where no rule fires (the step is the file's no_fire value there).", "",
               f"**Ranking rule**: a design is ranked by its worst outcome over the scenes at Δt = {rank_dt:g} "
-              "(ok, then slowed, saturated, frozen, diverged, failed: a design is as good as the scene it handles worst); "
+              "(ok, then wrong_speed, unstable, saturated, frozen, diverged, failed: a design is as good as the scene it handles worst); "
               f"among equals, the smaller geometric mean over the scenes of the rms position error at Δt = "
               f"{rank_dt:g} ranks first." + ("" if several_dt else " With one Δt in the study, there is no "
                                             "largest ok Δt to show."), "",
@@ -729,5 +733,5 @@ def _dt_sweep(study, rows, out):
              "Left: rms position error against the reference (up to the failure for a diverged run); right: CPU "
              "time per simulated second. " + (f"One curve per value of {', '.join(others)}" if others else
                                               "One curve per scene") + "; markers: filled circle ok, x diverged, hollow square frozen, hollow triangle saturated, hollow "
-             "down-triangle slowed, diamond failed.", ""]
+             "down-triangle wrong speed, hollow plus unstable, diamond failed.", ""]
     return lines, files

@@ -1,0 +1,107 @@
+"""What the run engine's monitors cost: a `run` step (fuzzycloth.scene.run.run_monitored with the
+default monitors of the scene: divergence, strain, energy and work, and for a controlled step
+stillness, saturation and speed) against the stepper's own step, side by side.
+
+    python -m benchmarks run                          # 18x16, 128x128, 512x512; symplectic and fuzzy
+    python -m benchmarks run --sizes 18x16 --steppers fuzzy --rounds 5
+
+The scene is configs/paper_flag.yaml on each grid (pins at the hoist corners), no reference, no
+probes, no pictures. Each round times, in turn, 2n calls of the stepper alone, one run of n steps
+and one run of 2n steps (whole calls: the monitors' start and finish included), so the load of a
+shared machine falls on all alike; the table gives medians over the rounds:
+
+* `run/step`: a 2n-step run's wall time against 2n stepper steps (what a short run costs);
+* `marginal`: (run(2n) - run(n)) / n against a stepper step: what one more step of a run costs,
+  without the once-per-run work (the monitors' start and finish: at the end a fuzzy run
+  classifies every component against the rule base, a few steps' worth at 512x512).
+
+The targets (issue 12): at 512x512 a run step at most 1.25x the stepper step (`marginal`); at
+18x16 a 1,000-step run at most 2x its steps (`run/step` with 2n = 1000).
+"""
+from __future__ import annotations
+
+import argparse
+import statistics
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+if str(ROOT) not in sys.path:
+    sys.path.insert(0, str(ROOT))
+
+SCENE = ROOT / "configs" / "paper_flag.yaml"
+SIZES = ((18, 16), (128, 128), (512, 512))
+STEPS = {18 * 16: 500, 128 * 128: 50, 512 * 512: 15}    # n; the runs take n and 2n steps
+TARGETS = {18 * 16: 2.0, 512 * 512: 1.25}
+
+
+def scene_for(rows, cols, stepper, steps):
+    from fuzzycloth.scene.config import load_scene
+    ov = [f"cloth.grid=[{rows}, {cols}]", f"pins=[{{node: [0, 0]}}, {{node: [0, {cols - 1}]}}]",
+          "probes.nodes=[]", "reference.method=none", "outputs.plots=[]", "outputs.cloth_times=[]",
+          "stepper.duration=null", f"stepper.steps={steps}", "stepper.max_strain=1e9"]
+    if stepper == "symplectic":
+        ov += ["stepper.method=symplectic_euler", "stepper.controller=null"]
+    return load_scene(SCENE, ov)
+
+
+def measure(rows, cols, stepper, rounds):
+    from fuzzycloth.scene.build import build
+    from fuzzycloth.scene.run import run_monitored
+    n = rows * cols
+    steps = STEPS.get(n, max(5, min(500, 1_000_000 // n)))
+    short, long_ = scene_for(rows, cols, stepper, steps), scene_for(rows, cols, stepper, 2 * steps)
+    built = build(long_)
+    model, dt = built.model, float(long_.dt)
+    run_monitored(short, built)                     # warm: numba compiles or loads every kernel
+    step_t, run1, run2 = [], [], []
+    with np.errstate(over="ignore", invalid="ignore"):
+        for _ in range(rounds):
+            s = built.state
+            t0 = time.perf_counter()
+            for _ in range(2 * steps):
+                s = built.stepper(model, s, dt)
+            step_t.append((time.perf_counter() - t0) / (2 * steps))
+            t0 = time.perf_counter()
+            run_monitored(short, built)
+            run1.append(time.perf_counter() - t0)
+            t0 = time.perf_counter()
+            rec, _, _ = run_monitored(long_, built)
+            run2.append(time.perf_counter() - t0)
+    st = statistics.median(step_t)
+    whole = statistics.median(run2) / (2 * steps)
+    marginal = statistics.median([b - a for a, b in zip(run1, run2)]) / steps
+    return {"grid": f"{rows}x{cols}", "stepper": stepper, "steps": 2 * steps, "outcome": rec.outcome.value,
+            "done": rec.steps, "step_ms": 1e3 * st, "run_ms": 1e3 * whole, "ratio": whole / st,
+            "marginal_ms": 1e3 * marginal, "marginal": marginal / st, "target": TARGETS.get(n)}
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m benchmarks run", description=__doc__.splitlines()[0])
+    ap.add_argument("--sizes", help="comma-separated RxC grids (default 18x16,128x128,512x512)")
+    ap.add_argument("--steppers", default="symplectic,fuzzy")
+    ap.add_argument("--rounds", type=int, default=5)
+    a = ap.parse_args(argv)
+    sizes = SIZES
+    if a.sizes:
+        sizes = tuple(tuple(int(p) for p in s.lower().split("x")) for s in a.sizes.split(","))
+    rows = []
+    print(f"{'grid':>9} {'stepper':>10} {'steps':>6} {'stepper ms':>11} {'run ms':>9} {'run/step':>9} "
+          f"{'marginal':>9} {'target':>7}  outcome")
+    for r, c in sizes:
+        for st in a.steppers.split(","):
+            m = measure(r, c, st.strip(), a.rounds)
+            rows.append(m)
+            tgt = f"{m['target']:.2f}" if m["target"] else "-"
+            print(f"{m['grid']:>9} {m['stepper']:>10} {m['steps']:>6} {m['step_ms']:>11.4f} {m['run_ms']:>9.4f} "
+                  f"{m['ratio']:>9.3f} {m['marginal']:>9.3f} {tgt:>7}  {m['outcome']} ({m['done']} steps)", flush=True)
+    print("medians over rounds; run = run_monitored with the scene's default monitors (whole call of `steps` "
+          "steps), stepper = bare stepper calls; marginal = (run(steps) - run(steps/2)) / (steps/2) per stepper step")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

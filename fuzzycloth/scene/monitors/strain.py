@@ -1,0 +1,57 @@
+"""Strain: the largest |strain| of any spring over the run (and when), the last step's, and the
+divergence on a strain past the scene's limit (stepper.max_strain): the run stops there, naming
+the spring.
+
+It watches every step (the peak is exact) on models of up to EVERY_STEP_MAX_SPRINGS springs,
+computing lengths in one compiled pass over the springs that also yields the spring energy, which
+the energy monitor reads at the same step. On larger models that pass would cost a fifth of a
+step, so it runs every LARGE_MODEL_EVERY steps (and at the end): the peak is then the largest
+of the sampled steps (the record says so in `thresholds.strain_sampled_every`), and a strain past
+the limit stops the run at the first sampled step past it, at most LARGE_MODEL_EVERY - 1 steps
+late. It does not hold a block stepper back (WHEN_SEEN) on small models: advanced by blocks,
+the peak is that of the block ends.
+"""
+from __future__ import annotations
+
+from .base import WHEN_SEEN, Monitor
+from .divergence import node_label
+
+DEFAULT_MAX_STRAIN = 10.0
+EVERY_STEP_MAX_SPRINGS = 250_000
+LARGE_MODEL_EVERY = 10
+
+
+class StrainMonitor(Monitor):
+    name = "strain"
+    every = WHEN_SEEN
+
+    def next_step(self, k):
+        nxt = super().next_step(k)
+        return min(nxt, self._steps) if nxt is not None and k < self._steps else None
+
+    def start(self, ctx, state):
+        self.every = WHEN_SEEN if ctx.model.n_springs <= EVERY_STEP_MAX_SPRINGS else LARGE_MODEL_EVERY
+        self._steps = ctx.steps
+        self.limit = float(ctx.scene.data["stepper"].get("max_strain") or DEFAULT_MAX_STRAIN)
+        ms, _, _ = ctx.springs_at(0, state.x)
+        self.peak, self.peak_t, self.last = ms, state.t, ms
+        self.keep_peak_state = "stability" in ctx.options.want
+        self.peak_x = state.x.copy() if self.keep_peak_state else None
+
+    def observe(self, ctx, k, prev, new):
+        ms, worst, _ = ctx.springs_at(k, new.x)
+        self.last = ms
+        if ms > self.peak:
+            self.peak, self.peak_t = ms, new.t
+            if self.keep_peak_state:
+                self.peak_x = new.x.copy()
+        if ms > self.limit:
+            m = ctx.model
+            return (f"strain {ms:.3g} of the spring {node_label(m, int(m.spring_i[worst]))}-"
+                    f"{node_label(m, int(m.spring_j[worst]))} is past the limit {self.limit:g}")
+        return None
+
+    def finish(self, ctx, end):
+        ctx.thresholds_extra["strain_sampled_every"] = max(self.every, 1)
+        return {"max_strain": self.peak, "max_strain_time": self.peak_t, "final_max_strain": self.last,
+                "max_strain_limit": self.limit}
