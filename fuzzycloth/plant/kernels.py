@@ -436,6 +436,9 @@ _NO_PINS = np.zeros(0, dtype=bool)
 
 def spring_forces(model, x, v):
     """As forces.spring_forces (springs only)."""
+    if model.stencil is not None:
+        ext = ExternalForces(np.zeros(3), np.zeros(3), 0.0, ())
+        return _stencil_gather(model, x, v, ext, _EMPTY)
     x, v = _c(x), _c(v)
     fs = _spring_pass(model, x, v)
     ext = ExternalForces(np.zeros(3), np.zeros(3), 0.0, ())
@@ -451,6 +454,9 @@ def spring_forces(model, x, v):
 
 def total_force(model, x, v, t):
     """As forces.total_force."""
+    if model.stencil is not None:
+        ext = external(model, t)
+        return _stencil_gather(model, x, v, ext, generic_force(model, ext, x, v, t))
     x, v = _c(x), _c(v)
     ext = external(model, t)
     extra = generic_force(model, ext, x, v, t)
@@ -461,6 +467,11 @@ def total_force(model, x, v, t):
 def explicit_step(model, x, v, t, dt, pinned, symplectic: bool):
     """(x', v', f_eff') of forward (symplectic=False) or symplectic Euler; ``v`` has the pinned
     nodes' velocity zeroed already."""
+    if model.stencil is not None:
+        mode = STENCIL_SYMPLECTIC if symplectic else STENCIL_FORWARD
+        extra = generic_force(model, external(model, t), x, v, t)
+        x_out, v_out, feff, _, _, _ = stencil_steps(model, mode, x, v, _EMPTY, t, dt, pinned, 1, extra=extra)
+        return x_out, v_out, feff
     x, v = _c(x), _c(v)
     ext = external(model, t)
     extra = generic_force(model, ext, x, v, t)
@@ -476,6 +487,14 @@ def controlled_step(model, x, v, feff, t, dt, pinned, kind: int, gain=0.0, curve
     compiled table) return (x', v', f_eff', refused) where refused counts the node components
     whose controller input the curve refuses (the caller then re-runs the plain path, which
     raises the controller's own error)."""
+    if model.stencil is not None:
+        mode = (STENCIL_OUTSIDE, STENCIL_LINEAR, STENCIL_CURVE)[kind]
+        extra = generic_force(model, external(model, t), x, v, t)
+        x_out, v_out, feff_out, _, bad, _ = stencil_steps(model, mode, x, v, feff, t, dt, pinned, 1, gain, curve,
+                                                          extra=extra, outputs=kind != 0)
+        if kind == 0:
+            return None, None, feff_out, 0
+        return x_out, v_out, feff_out, bad
     x, v, feff = _c(x), _c(v), _c(feff)
     ext = external(model, t)
     extra = generic_force(model, ext, x, v, t)
@@ -884,3 +903,414 @@ def known_terms_only(model) -> bool:
     """Whether every force term is one the compiled implicit step knows (its Jacobian)."""
     from .forces import Drag, Gravity, Wind
     return all(type(f) in (Gravity, Drag, Wind) for f in model.forces)
+
+
+# ---------------------------------------------------------------------------
+# stencil kernels: a regular grid with uniform springs per offset (model.stencil)
+# ---------------------------------------------------------------------------
+#
+# No spring index arrays, no (S, 3) scratch, one pass per step. Rows are taken in order; each
+# spring is computed once, from its i end's row (the offsets point forward: to the same row's
+# later columns or to the next two rows), its force added to a ring of three row accumulators
+# (+f at the i end, -f at the j end). When row r's springs are done, every spring touching row r
+# has been counted (rows r-2, r-1 and r), so row r is integrated at once and its accumulator
+# cleared for row r + 3. A thread takes a contiguous band of rows [r0, r1) and first replays the
+# springs of rows r0-2 and r0-1 into its own ring (their sums are discarded): no atomics, and a
+# node's forces are summed in the same order whatever the number of threads, so any thread count
+# gives the serial result bit for bit.
+#
+# A block call advances n steps in one compiled call, ping-ponging between the output arrays and
+# one scratch array per quantity. f_eff of the explicit steps (m v / dt) is written at the last
+# step only. The controlled step's v' = act(f_eff') / dt is a function of f_eff', so inside a
+# block without spring damping v is not stored between steps but recomputed from f_eff (bit for
+# bit the value the previous step wrote); v is written at the last step.
+
+STENCIL_GATHER, STENCIL_FORWARD, STENCIL_SYMPLECTIC, STENCIL_OUTSIDE, STENCIL_LINEAR, STENCIL_CURVE = range(6)
+
+
+@njit(cache=True, boundscheck=False)
+def _stencil_row_springs(x, v, pinned, a0, b0, L, k, L0, c, damped, zero_pin, tmp):
+    """Forces on the i ends of L springs of one offset: i ends a0 .. a0+L-1, j ends b0 .. b0+L-1,
+    into tmp[:, :L]. One loop over contiguous nodes (the compiler vectorises it when the state
+    arrays are column-major, (N, 3) order 'F')."""
+    for j in range(L):
+        a = a0 + j
+        b = b0 + j
+        dx = x[b, 0] - x[a, 0]
+        dy = x[b, 1] - x[a, 1]
+        dz = x[b, 2] - x[a, 2]
+        length = math.sqrt(dx * dx + dy * dy + dz * dz)
+        inv = 1.0 / length if length > _TINY_LENGTH else 0.0
+        ux = dx * inv
+        uy = dy * inv
+        uz = dz * inv
+        mag = k * (length - L0)
+        if damped:
+            # the explicit steppers move pinned nodes with v = 0; the force and the
+            # controlled step read v as given
+            pa = zero_pin and pinned[a]
+            pb = zero_pin and pinned[b]
+            w0 = (0.0 if pb else v[b, 0]) - (0.0 if pa else v[a, 0])
+            w1 = (0.0 if pb else v[b, 1]) - (0.0 if pa else v[a, 1])
+            w2 = (0.0 if pb else v[b, 2]) - (0.0 if pa else v[a, 2])
+            mag += c * (w0 * ux + w1 * uy + w2 * uz)
+        tmp[0, j] = mag * ux
+        tmp[1, j] = mag * uy
+        tmp[2, j] = mag * uz
+
+
+@njit(cache=True, boundscheck=False)
+def _stencil_rows(r0, r1, mode, x, v, feff, x_out, v_out, feff_out, v_from_f, write_v, write_f,
+                  cols, offs, kk, LL, cc, damped, mass, m_uniform, pinned, extra, prm, tab, bucket, dead, ring, tmp):
+    """One step of rows [r0, r1) (see above). Returns (refused controller inputs, non-finite outputs).
+    v_from_f: the node's own v is act(feff)/dt (0 on pins) instead of v[n] (controlled modes, no
+    spring damping); write_v / write_f: whether v_out / feff_out are written (explicit modes)."""
+    rows = x.shape[0] // cols
+    g0, g1, g2, w0, w1, w2, drag, dt = prm[0], prm[1], prm[2], prm[3], prm[4], prm[5], prm[6], prm[7]
+    gain, in_scale, out_scale, u_lo, u_hi = prm[8], prm[9], prm[10], prm[11], prm[12]
+    clip_error = prm[13] != 0.0
+    no_fire = prm[14]
+    nodes = tab[0]
+    values = tab[1]
+    slopes = tab[2]
+    last = nodes.shape[0] - 1
+    nb = bucket.shape[0]
+    x_first = nodes[0]
+    inv_h = nb / (nodes[last] - nodes[0]) if last > 0 else 0.0
+    uniform = m_uniform == m_uniform
+    has_extra = extra.shape[0] > 0
+    nf = offs.shape[0]
+    zero_pin = mode == STENCIL_FORWARD or mode == STENCIL_SYMPLECTIC
+    bad = 0
+    nonfinite = 0
+    ring[:] = 0.0
+    start = r0 - 2 if r0 >= 2 else 0
+    for r in range(start, r1):
+        acc = ring[r % 3]
+        # -- the springs whose i end is in row r: +f on row r, -f on the j ends' row
+        for q in range(nf):
+            di = offs[q, 0]
+            dj = offs[q, 1]
+            if r + di >= rows:
+                continue
+            tgt = ring[(r + di) % 3]
+            j0 = -dj if dj < 0 else 0
+            j1 = cols - dj if dj > 0 else cols
+            L = j1 - j0
+            _stencil_row_springs(x, v, pinned, r * cols + j0, (r + di) * cols + dj + j0, L, kk[q], LL[q], cc[q],
+                                 damped, zero_pin, tmp)
+            for a in range(3):
+                for j in range(L):
+                    acc[a, j0 + j] += tmp[a, j]
+                for j in range(L):
+                    tgt[a, j0 + dj + j] -= tmp[a, j]
+        if r < r0:            # a replayed row of the band above: its sums belong to another band
+            acc[:] = 0.0
+            continue
+        # -- row r is complete: external forces and the step
+        base = r * cols
+        for a in range(3):
+            ga = g0 if a == 0 else (g1 if a == 1 else g2)
+            wa = w0 if a == 0 else (w1 if a == 1 else w2)
+            for j in range(cols):
+                n = base + j
+                f = acc[a, j]
+                acc[a, j] = 0.0
+                pin = pinned[n]
+                if mode != STENCIL_GATHER and pin:
+                    feff_out[n, a] = 0.0
+                    if mode != STENCIL_OUTSIDE:
+                        x_out[n, a] = x[n, a]
+                        if write_v:
+                            v_out[n, a] = 0.0
+                    continue
+                m = m_uniform if uniform else mass[n]
+                if v_from_f:
+                    # v is the last step's displacement / dt, a function of feff (not pinned here)
+                    fprev = feff[n, a]
+                    # the controller's displacement for fprev (written out: a helper taking the table's
+                    # arrays would pay reference counting per call)
+                    if mode == STENCIL_LINEAR:
+                        dprev = gain * fprev
+                    else:
+                        z = in_scale * fprev
+                        if z != z:
+                            z = 0.0
+                        if z < u_lo:
+                            z = u_lo
+                        elif z > u_hi:
+                            z = u_hi
+                        is_dead = False
+                        for q in range(dead.shape[1]):
+                            if z >= dead[0, q] and z <= dead[1, q]:
+                                is_dead = True
+                        if is_dead:
+                            y = no_fire
+                        elif z <= nodes[0]:
+                            y = values[0]
+                        elif z >= nodes[last]:
+                            y = values[last]
+                        else:
+                            bk = int((z - x_first) * inv_h)
+                            bk = 0 if bk < 0 else (nb - 1 if bk >= nb else bk)
+                            lo = bucket[bk]
+                            while lo > 0 and nodes[lo] > z:
+                                lo -= 1
+                            while nodes[lo + 1] <= z:
+                                lo += 1
+                            if nodes[lo] == z:
+                                y = values[lo]
+                            else:
+                                y = slopes[lo] * (z - nodes[lo]) + values[lo]
+                        dprev = out_scale * y
+                    va = dprev / dt
+                elif pin and zero_pin:
+                    va = 0.0
+                else:
+                    va = v[n, a]
+                f += m * ga - drag * va + wa
+                if has_extra:
+                    f += extra[n, a]
+                if mode == STENCIL_GATHER:
+                    feff_out[n, a] = f
+                    continue
+                if mode == STENCIL_FORWARD or mode == STENCIL_SYMPLECTIC:
+                    vn = va + (f * (1.0 / m)) * dt
+                    if mode == STENCIL_SYMPLECTIC:
+                        xn = x[n, a] + vn * dt
+                    else:
+                        xn = x[n, a] + va * dt
+                    x_out[n, a] = xn
+                    if write_v:
+                        v_out[n, a] = vn
+                    if write_f:
+                        feff_out[n, a] = m * vn / dt
+                    if not (xn - xn == 0.0 and vn - vn == 0.0):
+                        nonfinite += 1
+                    continue
+                fe = feff[n, a] + f
+                feff_out[n, a] = fe
+                if mode == STENCIL_OUTSIDE:
+                    continue
+                if mode == STENCIL_CURVE:
+                    z0 = in_scale * fe
+                    if z0 != z0 or (clip_error and (z0 < u_lo or z0 > u_hi)):
+                        bad += 1
+                # the controller's displacement for fe (written out: a helper taking the table's
+                # arrays would pay reference counting per call)
+                if mode == STENCIL_LINEAR:
+                    d = gain * fe
+                else:
+                    z = in_scale * fe
+                    if z != z:
+                        z = 0.0
+                    if z < u_lo:
+                        z = u_lo
+                    elif z > u_hi:
+                        z = u_hi
+                    is_dead = False
+                    for q in range(dead.shape[1]):
+                        if z >= dead[0, q] and z <= dead[1, q]:
+                            is_dead = True
+                    if is_dead:
+                        y = no_fire
+                    elif z <= nodes[0]:
+                        y = values[0]
+                    elif z >= nodes[last]:
+                        y = values[last]
+                    else:
+                        bk = int((z - x_first) * inv_h)
+                        bk = 0 if bk < 0 else (nb - 1 if bk >= nb else bk)
+                        lo = bucket[bk]
+                        while lo > 0 and nodes[lo] > z:
+                            lo -= 1
+                        while nodes[lo + 1] <= z:
+                            lo += 1
+                        if nodes[lo] == z:
+                            y = values[lo]
+                        else:
+                            y = slopes[lo] * (z - nodes[lo]) + values[lo]
+                    d = out_scale * y
+                xn = x[n, a] + d
+                x_out[n, a] = xn
+                vn = d / dt
+                if write_v:
+                    v_out[n, a] = vn
+                if not (xn - xn == 0.0 and vn - vn == 0.0 and fe - fe == 0.0):
+                    nonfinite += 1
+    return bad, nonfinite
+
+
+def _make_stencil_block(parallel: bool):
+    loop = prange if parallel else range
+    tag = 1 if parallel else 0
+
+    @njit(cache=True, parallel=parallel)
+    def sweep(bands, mode, x, v, feff, x_out, v_out, feff_out, v_from_f, write_v, write_f, cols, offs, kk, LL,
+              cc, damped, mass, m_uniform, pinned, extra, prm, tab, bucket, dead, rings, tmps, counts):
+        assert tag >= 0
+        nbands = bands.shape[0] - 1
+        for t in loop(nbands):
+            b_, nf_ = _stencil_rows(bands[t], bands[t + 1], mode, x, v, feff, x_out, v_out, feff_out, v_from_f,
+                                    write_v, write_f, cols, offs, kk, LL, cc, damped, mass, m_uniform, pinned,
+                                    extra, prm, tab, bucket, dead, rings[t], tmps[t])
+            counts[t, 0] = b_
+            counts[t, 1] = nf_
+        bad = 0
+        nonfinite = 0
+        for t in range(nbands):
+            bad += counts[t, 0]
+            nonfinite += counts[t, 1]
+        return bad, nonfinite
+
+    @njit(cache=True)
+    def block(nsteps, bands, mode, x, v, feff, x_out, v_out, feff_out, x_s, v_s, f_s, cols, offs, kk, LL, cc,
+              damped, mass, m_uniform, pinned, extra, prm, winds, tab, bucket, dead, rings, tmps, counts):
+        """nsteps steps from (x, v, feff) into (x_out, v_out, feff_out) (x_s, v_s, f_s: scratch of the
+        same shapes). Returns (steps done, refused inputs, non-finite outputs): it stops after the
+        first step that refuses a controller input or makes a non-finite value."""
+        assert tag >= 0
+        controlled = mode == STENCIL_LINEAR or mode == STENCIL_CURVE
+        keep_v = not controlled or damped        # v stored between steps
+        p = prm.copy()
+        for s in range(nsteps):
+            w = winds[s] if winds.shape[0] > 1 else winds[0]
+            p[3] = w[0]
+            p[4] = w[1]
+            p[5] = w[2]
+            lastone = s == nsteps - 1
+            to_out = (nsteps - 1 - s) % 2 == 0
+            write_v = lastone or keep_v
+            write_f = lastone or controlled
+            v_from_f = s > 0 and not keep_v
+            if s == 0:
+                if to_out:
+                    bad, nf = sweep(bands, mode, x, v, feff, x_out, v_out, feff_out, v_from_f, write_v, write_f,
+                                    cols, offs, kk, LL, cc, damped, mass, m_uniform, pinned, extra, p, tab, bucket,
+                                    dead, rings, tmps, counts)
+                else:
+                    bad, nf = sweep(bands, mode, x, v, feff, x_s, v_s, f_s, v_from_f, write_v, write_f,
+                                    cols, offs, kk, LL, cc, damped, mass, m_uniform, pinned, extra, p, tab, bucket,
+                                    dead, rings, tmps, counts)
+            elif to_out:
+                bad, nf = sweep(bands, mode, x_s, v_s, f_s, x_out, v_out, feff_out, v_from_f, write_v, write_f,
+                                cols, offs, kk, LL, cc, damped, mass, m_uniform, pinned, extra, p, tab, bucket,
+                                dead, rings, tmps, counts)
+            else:
+                bad, nf = sweep(bands, mode, x_out, v_out, feff_out, x_s, v_s, f_s, v_from_f, write_v, write_f,
+                                cols, offs, kk, LL, cc, damped, mass, m_uniform, pinned, extra, p, tab, bucket,
+                                dead, rings, tmps, counts)
+            if bad or nf:
+                return s + 1, bad, nf
+        return nsteps, 0, 0
+
+    return block
+
+
+if HAVE_NUMBA:
+    _stencil_block_serial = _make_stencil_block(False)
+    _stencil_block_parallel = _make_stencil_block(True)
+
+
+_EMPTY_F = np.zeros((0, 3), order="F")
+
+
+def _f(a):
+    """a as a column-major float array (the stencil kernels' layout: each component contiguous)."""
+    if a.shape[0] == 0:
+        return _EMPTY_F
+    return np.asfortranarray(a, dtype=float)
+
+
+def _scratch_f(model, key, n):
+    a = _scratch(model, key, (3, n))
+    return a.T            # (n, 3), column-major
+
+
+def _stencil_buffers(model, nbands):
+    cols = model.stencil.cols
+    return (_scratch(model, f"stencil_ring{nbands}", (nbands, 3, 3, cols)),
+            _scratch(model, f"stencil_tmp{nbands}", (nbands, 3, cols)))
+
+
+def _bands(model, threads: int) -> np.ndarray:
+    rows = model.stencil.rows
+    nb = max(1, min(int(threads), rows))
+    return np.linspace(0, rows, nb + 1).round().astype(np.int64)
+
+
+def _stencil_threads(model) -> int:
+    return _nb.get_num_threads() if _parallel(model) else 1
+
+
+def stencil_steps(model, mode, x, v, feff, t, dt, pinned, n=1, gain=0.0, curve=None, winds=None, extra=_EMPTY,
+                  outputs=True):
+    """n steps (mode STENCIL_*) of a model with ``model.stencil`` in one compiled call:
+    (x', v', f_eff', steps done, refused, non-finite). ``winds``: (n, 3) wind force per step or
+    None (the wind at ``t`` for every step); ``extra``: (N, 3) forces of terms the kernels do not
+    know (single steps only). Stops after the first step that refuses a controller input or
+    makes a non-finite value."""
+    st = model.stencil
+    N = model.n_nodes
+    if winds is None:
+        ext = external(model, t)
+        winds = ext.wind.reshape(1, 3)
+    else:
+        ext = external(model, t)
+    x, v, feff = _f(x), _f(v), _f(feff)
+    feff_out = np.empty((N, 3), order="F")
+    x_out = np.empty((N, 3), order="F") if outputs else _EMPTY_F
+    v_out = np.empty((N, 3), order="F") if outputs else _EMPTY_F
+    if n > 1:
+        x_s = _scratch_f(model, "stencil_x", N)
+        v_s = _scratch_f(model, "stencil_v", N)
+        f_s = _scratch_f(model, "stencil_f", N)
+    else:
+        x_s = v_s = f_s = _EMPTY_F
+    prm = np.zeros(16)
+    prm[0:3] = ext.g
+    prm[6] = ext.drag
+    prm[7] = dt
+    prm[8] = gain
+    if curve is None:
+        prm[9:15] = (1.0, 1.0, 0.0, 0.0, 0.0, 0.0)
+        tab, bucket, dead = _NO_TAB, _NO_BUCKET, _NO_DEAD
+    else:
+        prm[9:15] = (curve.input_scale, curve.output_scale, curve.lo, curve.hi, float(curve.clip_error),
+                     curve.no_fire)
+        tab, bucket, dead = curve.tab, curve.bucket, curve.dead_bounds
+    nthr = _stencil_threads(model)
+    bands = _bands(model, nthr)
+    run = _stencil_block_parallel if nthr > 1 else _stencil_block_serial
+    rings, tmps = _stencil_buffers(model, len(bands) - 1)
+    counts = np.zeros((len(bands) - 1, 2), dtype=np.int64)
+    if pinned.shape[0] != N:
+        pinned = np.zeros(N, dtype=bool)
+    done, bad, nf = run(int(n), bands, int(mode), x, v, feff, x_out, v_out, feff_out, x_s, v_s, f_s, st.cols,
+                        st.offsets, st.stiffness, st.rest_length, st.damping, st.damped, model.mass, st.mass,
+                        pinned, extra, prm, np.ascontiguousarray(winds, dtype=float), tab, bucket, dead, rings,
+                        tmps, counts)
+    return x_out, v_out, feff_out, int(done), int(bad), int(nf)
+
+
+def _stencil_gather(model, x, v, ext, extra):
+    st = model.stencil
+    N = model.n_nodes
+    prm = np.zeros(16)
+    prm[0:3] = ext.g
+    prm[3:6] = ext.wind
+    prm[6] = ext.drag
+    prm[7] = 1.0
+    prm[9:11] = 1.0
+    x, v = _f(x), _f(v)
+    out = np.empty((N, 3), order="F")
+    nthr = _stencil_threads(model)
+    bands = _bands(model, nthr)
+    rings, tmps = _stencil_buffers(model, len(bands) - 1)
+    counts = np.zeros((len(bands) - 1, 2), dtype=np.int64)
+    run = _stencil_block_parallel if nthr > 1 else _stencil_block_serial
+    run(1, bands, STENCIL_GATHER, x, v, _EMPTY_F, _EMPTY_F, _EMPTY_F, out, _EMPTY_F, _EMPTY_F, _EMPTY_F, st.cols, st.offsets,
+        st.stiffness, st.rest_length, st.damping, st.damped, model.mass, st.mass, np.zeros(N, dtype=bool), extra, prm,
+        prm[3:6].reshape(1, 3).copy(), _NO_TAB, _NO_BUCKET, _NO_DEAD, rings, tmps, counts)
+    return out
+

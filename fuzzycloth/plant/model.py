@@ -29,6 +29,8 @@ __all__ = [
     "initial_state",
     "check_dt",
     "check_state",
+    "GridStencil",
+    "detect_stencil",
 ]
 
 
@@ -68,6 +70,77 @@ def _as_pin(p: Any) -> Pin:
     raise ValueError(f"a pin must be a Pin, a node id or (node, release_time), got {p!r}")
 
 
+#: the spring offsets (d_row, d_col) from a spring's i end to its j end that the stencil kernels
+#: step (structural (0,1) (1,0); shear (1,1) (1,-1); bend (0,2) (2,0)); a row reaches <= 2 rows on
+STENCIL_OFFSETS = ((0, 1), (1, 0), (1, 1), (1, -1), (0, 2), (2, 0))
+#: rest lengths of one offset count as uniform when they agree to this relative spread (they
+#: come from the rest geometry, whose rounding differs from spring to spring by an ulp or two)
+STENCIL_LENGTH_RTOL = 8 * np.finfo(float).eps
+
+
+@dataclass(frozen=True, eq=False)
+class GridStencil:
+    """What the stencil kernels need of a model whose springs are a regular grid (detected from
+    the model's own arrays by :func:`detect_stencil`, never from a label): per offset class
+    ``offsets[q] = (d_row, d_col)``, every grid position that has both ends inside the grid has
+    exactly one spring of that offset, all with stiffness ``stiffness[q]``, damping ``damping[q]``
+    and rest length ``rest_length[q]`` (the class's mean; the spread is within
+    STENCIL_LENGTH_RTOL), and there is no other spring. ``mass``: the one mass of every node, or
+    NaN when masses differ (the kernels then read ``model.mass``)."""
+
+    rows: int
+    cols: int
+    offsets: np.ndarray          # (F, 2) int64
+    stiffness: np.ndarray        # (F,)
+    damping: np.ndarray          # (F,)
+    rest_length: np.ndarray      # (F,)
+    mass: float
+
+    @property
+    def damped(self) -> bool:
+        return bool(np.any(self.damping != 0.0))
+
+
+def detect_stencil(shape, mass, si, sj, L0, k, c) -> Optional[GridStencil]:
+    """The model's :class:`GridStencil`, or None when its springs are not a full regular grid of
+    the STENCIL_OFFSETS with uniform parameters per offset (a torn cloth, springs of mixed
+    stiffness within an offset, a spring joining far nodes: the general spring-list kernels)."""
+    rows, cols = shape
+    s = len(si)
+    if s == 0:
+        return None
+    ri, ci = np.divmod(si, cols)
+    rj, cj = np.divmod(sj, cols)
+    dr = rj - ri
+    dc = cj - ci
+    code = np.full(s, -1, dtype=np.int64)
+    for q, (a, b) in enumerate(STENCIL_OFFSETS):
+        code[(dr == a) & (dc == b)] = q
+    if np.any(code < 0):
+        return None
+    offs, ks, cs, ls = [], [], [], []
+    for q, (a, b) in enumerate(STENCIL_OFFSETS):
+        sel = np.flatnonzero(code == q)
+        if sel.size == 0:
+            continue
+        full = max(0, rows - a) * max(0, cols - abs(b))
+        if sel.size != full or np.unique(si[sel]).size != full:
+            return None
+        kq, cq, lq = k[sel], c[sel], L0[sel]
+        if np.any(kq != kq[0]) or np.any(cq != cq[0]):
+            return None
+        mean = float(np.mean(lq))
+        if float(lq.max() - lq.min()) > STENCIL_LENGTH_RTOL * mean:
+            return None
+        offs.append((a, b))
+        ks.append(float(kq[0]))
+        cs.append(float(cq[0]))
+        ls.append(mean)
+    m = float(mass[0]) if np.all(mass == mass[0]) else math.nan
+    return GridStencil(int(rows), int(cols), _readonly(np.array(offs, dtype=np.int64).reshape(-1, 2)),
+                       _readonly(np.array(ks)), _readonly(np.array(cs)), _readonly(np.array(ls)), m)
+
+
 @dataclass(frozen=True, eq=False)
 class ClothModel:
     """Everything about the cloth that does not change during a simulation.
@@ -92,6 +165,9 @@ class ClothModel:
     #: the networkx graph the model was frozen from (from_graph), or None (build_cloth);
     #: :attr:`graph` builds one from the arrays on first use when there is none
     source_graph: Optional[nx.Graph] = field(default=None, repr=False)
+    #: the regular-grid description the stencil kernels step (:class:`GridStencil`), or None for
+    #: any other topology (the general spring list); set by __post_init__ from the arrays above
+    stencil: Optional[GridStencil] = field(default=None, init=False, repr=False)
 
     # -- derived, cheap ------------------------------------------------------
     def __post_init__(self) -> None:
@@ -99,6 +175,9 @@ class ClothModel:
         release = np.array([p.release_time for p in self.pins], dtype=float)
         object.__setattr__(self, "_pin_nodes", _readonly(nodes))
         object.__setattr__(self, "_pin_release", _readonly(release))
+        # detected when the model is frozen, from its own arrays (no flag is trusted)
+        object.__setattr__(self, "stencil", detect_stencil(self.shape, self.mass, self.spring_i, self.spring_j,
+                                                           self.rest_length, self.stiffness, self.spring_damping))
 
     @property
     def n_nodes(self) -> int:
@@ -556,4 +635,7 @@ def initial_state(
         f_eff = np.zeros((n, 3))
     else:
         f_eff = model.mass[:, None] * vs / check_dt(dt_for_f_eff)
+    if model.stencil is not None:
+        # column-major (each component contiguous): the layout the stencil kernels read and write
+        xs, vs, f_eff = np.asfortranarray(xs), np.asfortranarray(vs), np.asfortranarray(f_eff)
     return ClothState(x=xs, v=vs, f_eff=f_eff, t=float(t), step=0)

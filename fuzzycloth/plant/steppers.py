@@ -39,6 +39,8 @@ __all__ = [
     "implicit_euler",
     "STEPPERS",
     "Stepper",
+    "advance",
+    "block_advance",
 ]
 
 Stepper = Callable[[ClothModel, ClothState, float], ClothState]
@@ -83,7 +85,17 @@ def _finish(model, state, dt, pinned, any_pinned, x_new, v_new) -> ClothState:
 
 
 def _explicit_fast(model, state, dt, symplectic: bool) -> ClothState:
+    if model.stencil is not None and not model._kernel_terms[3]:
+        # the stencil kernels treat pinned nodes' input velocity as 0 themselves (no copy of v)
+        dt = check_dt(dt)
+        check_state(model, state)
+        pinned = model._pinned(state.t)
+        x_new, v_new, f_eff = _kernels.explicit_step(model, state.x, state.v, state.t, dt, pinned, symplectic)
+        return ClothState(x=x_new, v=v_new, f_eff=f_eff, t=state.t + dt, step=state.step + 1)
     dt, pinned, anyp, v = _begin(model, state, dt)
+    if model.stencil is not None:
+        x_new, v_new, f_eff = _kernels.explicit_step(model, state.x, v, state.t, dt, pinned, symplectic)
+        return ClothState(x=x_new, v=v_new, f_eff=f_eff, t=state.t + dt, step=state.step + 1)
     x = np.ascontiguousarray(state.x, dtype=float)
     v = np.ascontiguousarray(v, dtype=float)
     x_new, v_new, f_eff = _kernels.explicit_step(model, x, v, state.t, dt, pinned, symplectic)
@@ -196,6 +208,92 @@ def implicit_euler_reference(model: ClothModel, state: ClothState, dt: float) ->
     out = _finish(model, state, dt, pinned, anyp, x + v_new * dt, v_new)
     return replace(out, dv=dv.reshape(-1, 3), solve=SolveStats(method, 0, residual))
 
+
+# ---------------------------------------------------------------------------
+# many steps per call
+# ---------------------------------------------------------------------------
+
+
+def _check_n(n) -> int:
+    import numbers
+    if isinstance(n, bool) or not isinstance(n, numbers.Integral) or n < 0:
+        raise ValueError(f"n must be a whole number of steps >= 0, got {n!r}")
+    return int(n)
+
+
+def advance(stepper: Stepper, model: ClothModel, state: ClothState, dt: float, n: int) -> ClothState:
+    """The state after ``n`` steps of ``stepper`` from ``state``: its ``.advance(model, state, dt,
+    n)`` when it has one (a block of steps per compiled call), else ``n`` calls. Pure, as the
+    stepper. Equal (bit for bit on the compiled kernels) to ``n`` single steps, except that a
+    block stops at the first step whose result is not finite and returns that state (its
+    ``step`` says how many were taken; a further single step would refuse it)."""
+    n = _check_n(n)
+    adv = getattr(stepper, "advance", None)
+    if adv is not None:
+        return adv(model, state, dt, n)
+    for _ in range(n):
+        state = stepper(model, state, dt)
+    return state
+
+
+def block_advance(model: ClothModel, state: ClothState, dt: float, n: int, mode: int, single: Stepper,
+                  gain: float = 0.0, curve=None) -> ClothState:
+    """``n`` steps in compiled blocks (``kernels.STENCIL_*`` ``mode``) when the model is a stencil
+    grid on the compiled kernels and has no force term the kernels do not know; otherwise ``n``
+    calls of ``single``. A block never spans a pin release (the pinned set is fixed inside a
+    compiled call) and reads the wind of each step's own time. ``single`` is also what runs the
+    step a block refuses (a controller input it must refuse: the single step raises the
+    controller's own error)."""
+    n = _check_n(n)
+    if n == 0:
+        return state
+    if not (_kernels.fast() and isinstance(model, ClothModel) and model.stencil is not None
+            and not model._kernel_terms[3]):
+        for _ in range(n):
+            state = single(model, state, dt)
+        return state
+    dt = check_dt(dt)
+    check_state(model, state)
+    ts = np.empty(n + 1)
+    ts[0] = state.t
+    ts[1:] = dt
+    np.cumsum(ts, out=ts)            # sequential sums: the t of n single steps, bit for bit
+    release = np.unique(model._pin_release[np.isfinite(model._pin_release)])
+    seg = np.searchsorted(release, ts[:n], side="right") if release.size else np.zeros(n, dtype=np.int64)
+    cuts = np.flatnonzero(np.diff(seg)) + 1
+    bounds = [0, *cuts.tolist(), n]
+    winds = model._kernel_terms[2]
+    gusty = any(w.gust_amplitude != 0.0 for w in winds)
+    x, v, f = state.x, state.v, state.f_eff
+    for a, b in zip(bounds[:-1], bounds[1:]):
+        t0 = float(ts[a])
+        pinned = model._pinned(t0)
+        wind = None
+        if gusty:
+            wind = np.zeros((b - a, 3))
+            for w in winds:
+                wind += np.array([w.force_vector(float(t)) for t in ts[a:b]])
+        xo, vo, fo, done, bad, nf = _kernels.stencil_steps(model, mode, x, v, f, t0, dt, pinned, b - a, gain, curve,
+                                                          winds=wind)
+        if done < b - a or bad or nf:
+            # stopped early: redo the steps before the one that stopped it (they land in fresh
+            # arrays), then that step on its own (it raises a refusal, or gives the non-finite state)
+            keep = done - 1
+            if keep > 0:
+                xo, vo, fo, _, _, _ = _kernels.stencil_steps(model, mode, x, v, f, t0, dt, pinned, keep, gain, curve,
+                                                            winds=None if wind is None else wind[:keep])
+            else:
+                xo, vo, fo = x, v, f
+            s = ClothState(x=xo, v=vo, f_eff=fo, t=float(ts[a + keep]), step=state.step + a + keep)
+            return single(model, s, dt)
+        x, v, f = xo, vo, fo
+    return ClothState(x=x, v=v, f_eff=f, t=float(ts[n]), step=state.step + n)
+
+
+forward_euler.advance = lambda model, state, dt, n: block_advance(model, state, dt, n, _kernels.STENCIL_FORWARD,
+                                                                  forward_euler)
+symplectic_euler.advance = lambda model, state, dt, n: block_advance(model, state, dt, n,
+                                                                     _kernels.STENCIL_SYMPLECTIC, symplectic_euler)
 
 forward_euler.traits = StepperTraits(
     global_order=1, frequency_order=2, free_fall_coeff=-0.5, uses_jacobian=False
