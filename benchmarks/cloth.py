@@ -78,10 +78,11 @@ def stepper_fn(name: str):
 class Candidate:
     """One thing to time: advances its own state in blocks of `block` steps."""
 
-    def __init__(self, label, model, step, *, kernels="numba", threads=1, block=1, warp=None):
+    def __init__(self, label, model, step, *, kernels="numba", threads=1, block=1, warp=None, advance=False,
+                 copy=None):
         from fuzzycloth.plant import initial_state
         self.label, self.model, self.step, self.kernels = label, model, step, kernels
-        self.threads, self.block, self.warp = threads, block, warp
+        self.threads, self.block, self.warp, self.advance, self.copy = threads, block, warp, advance, copy
         self.state = self.start = initial_state(model)
         self.times: list[float] = []
         self.stats: list = []
@@ -94,9 +95,26 @@ class Candidate:
                 self.warp.step(DT)
             self.times.append((time.perf_counter() - t0) / self.block)
             return
+        if self.copy is not None:
+            K.set_threads(self.threads)
+            src, dst, fn = self.copy
+            t0 = time.perf_counter()
+            for _ in range(self.block):
+                fn(src, dst)
+            self.times.append((time.perf_counter() - t0) / self.block)
+            return
         K.set_threads(self.threads)
         with K.use(self.kernels):
             s = self.state
+            if self.advance:
+                from fuzzycloth.plant.steppers import advance
+                t0 = time.perf_counter()
+                s = advance(self.step, self.model, s, DT, self.block)
+                self.times.append((time.perf_counter() - t0) / self.block)
+                if not np.isfinite(s.x).all():
+                    s = self.start
+                self.state = s
+                return
             t0 = time.perf_counter()
             for _ in range(self.block):
                 try:
@@ -117,6 +135,38 @@ def _block_for(model, kernels: str) -> int:
     """Steps per timed block: enough that a block takes ~2 ms on the fast path."""
     per_step = 1e-8 * model.n_springs * (20 if kernels == "numpy" else 1)
     return max(1, int(2e-3 / max(per_step, 1e-6)))
+
+
+def _copy_kernels():
+    from numba import njit, prange
+
+    @njit(cache=True)
+    def copy1(src, dst):
+        for i in range(src.shape[0]):
+            dst[i] = src[i]
+
+    @njit(cache=True, parallel=True)
+    def copy2(src, dst):
+        for i in prange(src.shape[0]):
+            dst[i] = src[i]
+
+    return copy1, copy2
+
+
+def step_bytes(model, name: str, block: bool) -> int:
+    """Bytes a stencil step must move at least (each array read or written once per step;
+    write-allocate not counted, as STREAM does not): symplectic / forward Euler read x, v and
+    write x', v' (and f_eff' = m v'/dt on a single step or a block's last); the fuzzy (controlled)
+    step reads x, v, f_eff and writes all three on a single step; inside a block without spring
+    damping v is a function of f_eff (v = act(f_eff)/dt) and is neither read nor written. Plus
+    the pinned flags (1 byte a node), and the masses when they differ."""
+    n = model.n_nodes
+    arrays = {"symplectic": 4 if block else 5, "forward": 4 if block else 5,
+              "fuzzy": 4 if block else 6}.get(name)
+    if arrays is None or model.stencil is None:
+        return 0
+    extra = n + (0 if model.stencil.mass == model.stencil.mass else 8 * n)
+    return arrays * 24 * n + extra
 
 
 def compile_times(cold: bool) -> dict:
@@ -148,32 +198,53 @@ def compile_times(cold: bool) -> dict:
 
 def memory_run(steps: int, grid=(512, 512)) -> dict:
     """Peak resident memory of a run of `steps` steps of the paper flag scene on `grid`, in a
-    subprocess (run_case if branch run's streaming is present, else scene.run.simulate)."""
+    subprocess (run_case if present, else scene.run.simulate). `baseline_mib`: the interpreter
+    with fuzzycloth, numpy, numba and the compiled kernels loaded (a 4x4 scene built and stepped),
+    before the big model exists; `arrays_mib`: the model's arrays (rest positions, masses, springs)
+    plus one state (x, v, f_eff); the target is peak <= baseline + 3 x arrays."""
     code = (
         "import sys, json, resource, time\n"
         f"sys.path.insert(0, {str(ROOT)!r})\n"
+        "import numpy as np\n"
         "from fuzzycloth.scene.config import load_scene\n"
         "from fuzzycloth.scene import run as R\n"
+        "from fuzzycloth.scene.build import build\n"
+        "def rss():\n"
+        "    for line in open('/proc/self/status'):\n"
+        "        if line.startswith('VmRSS:'): return int(line.split()[1]) / 1024\n"
         f"steps = {int(steps)}\n"
-        f"ov = {scene_overrides(*grid)!r} + ['reference.method=none', 'stepper.duration=' + repr(steps * {DT}),\n"
-        "      'outputs.cloth_times=[' + repr(steps * 0.25 * 0.01) + ', ' + repr(steps * 0.01) + ']']\n"
-        f"scene = load_scene({str(SCENE)!r}, ov)\n"
-        "before = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss\n"
+        "def scene_for(grid, n):\n"
+        f"    ov = {scene_overrides(*grid)!r} if grid == {tuple(grid)!r} else {scene_overrides(4, 4)!r}\n"
+        f"    ov = ov + ['reference.method=none', 'stepper.duration=' + repr(n * {DT}),\n"
+        "          'outputs.cloth_times=[' + repr(n * 0.25 * 0.01) + ', ' + repr(n * 0.01) + ']']\n"
+        f"    return load_scene({str(SCENE)!r}, ov)\n"
+        "small = scene_for((4, 4), 3)\n"
+        "(R.run_case(small, progress=False) if hasattr(R, 'run_case') else R.simulate(small, progress=False))\n"
+        "base = rss()\n"
+        "base_peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024\n"
+        f"scene = scene_for({tuple(grid)!r}, steps)\n"
+        "b = build(scene)\n"
+        "m = b.model\n"
+        "model_b = sum(a.nbytes for a in (m.rest_positions, m.mass, m.spring_i, m.spring_j, m.rest_length, m.stiffness, m.spring_damping, m.spring_family))\n"
+        "state_b = sum(a.nbytes for a in (b.state.x, b.state.v, b.state.f_eff))\n"
         "t0 = time.perf_counter()\n"
         "if hasattr(R, 'run_case'):\n"
-        "    res = R.run_case(scene, progress=False); how = 'run_case'; done = res.get('steps')\n"
+        "    res = R.run_case(scene, progress=False, built=b); how = 'run_case'; done = res.get('steps')\n"
         "else:\n"
-        "    res = R.simulate(scene, progress=False); how = 'simulate'; done = steps\n"
+        "    res = R.simulate(scene, progress=False, built=b); how = 'simulate'; done = steps\n"
         "wall = time.perf_counter() - t0\n"
-        "peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss\n"
-        "print(json.dumps({'how': how, 'steps': int(done) if done is not None else None, 'peak_mib': peak / 1024, 'before_mib': before / 1024,\n"
-        "                  'wall_s': wall}))\n"
+        "peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024\n"
+        "print(json.dumps({'how': how, 'steps': int(done) if done is not None else None, 'peak_mib': peak,\n"
+        "                  'baseline_mib': base, 'baseline_peak_mib': base_peak, 'model_mib': model_b / 2**20,\n"
+        "                  'state_mib': state_b / 2**20, 'arrays_mib': (model_b + state_b) / 2**20, 'wall_s': wall}))\n"
     )
     p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
     if p.returncode != 0:
         tail = p.stderr.strip().splitlines()[-1] if p.stderr.strip() else "failed"
         return {"error": tail}
-    return json.loads(p.stdout.strip().splitlines()[-1])
+    out = json.loads(p.stdout.strip().splitlines()[-1])
+    out["budget_mib"] = out["baseline_mib"] + 3 * out["arrays_mib"]
+    return out
 
 
 def scene_overrides(rows: int, cols: int) -> list:
@@ -218,28 +289,62 @@ def _fmt_r(r) -> str:
     return "—" if r is None else f"{r[0]:.2f} ({r[1]:.2f})"
 
 
+RUN_STEPS = 1000          # the issue's small-grid target: a 1,000-step run, one call against 1,000 launches
+BLOCKED = ("forward", "symplectic", "fuzzy")
+
+
 def bench_size(rows, cols, steppers, rounds, *, warp_ok, two_threads, quick):
+    """Candidates keyed (stepper, kernels, threads, variant): variant "" = one stepper call per
+    step, "block" = advance() over a block of steps in one compiled call, "run" = a RUN_STEPS-step
+    run (ours in one advance() call, warp-lang's RUN_STEPS launches), "copy" = the STREAM-like copy
+    of as many bytes as a symplectic block step must move."""
     from fuzzycloth.plant import kernels as K
     model = flag_model(rows, cols)
     n = model.n_nodes
     cands = {}
+    big = model.n_springs >= K.PARALLEL_MIN_SPRINGS
+    blk = _block_for(model, "numba")
     for name in steppers:
         if name == "implicit" and n > IMPLICIT_MAX_NODES:
             continue
         f = stepper_fn(name)
-        cands[(name, "numba", 1)] = Candidate(f"{name}", model, f, block=_block_for(model, "numba"))
+        cands[(name, "numba", 1, "")] = Candidate(f"{name}", model, f, block=blk)
+        if name in BLOCKED and model.stencil is not None:
+            cands[(name, "numba", 1, "block")] = Candidate(f"{name} block", model, f, block=max(blk, 4), advance=True)
         if name != "implicit" or n <= IMPLICIT_REF_MAX_NODES:
-            blk = 1 if name == "implicit" else _block_for(model, "numpy")
-            cands[(name, "numpy", 1)] = Candidate(f"{name} numpy", model, f, kernels="numpy", block=blk)
-        if two_threads and name in ("symplectic", "fuzzy") and model.n_springs >= K.PARALLEL_MIN_SPRINGS:
-            cands[(name, "numba", 2)] = Candidate(f"{name} 2 threads", model, f, threads=2,
-                                                  block=_block_for(model, "numba"))
+            nb = 1 if name == "implicit" else _block_for(model, "numpy")
+            cands[(name, "numpy", 1, "")] = Candidate(f"{name} numpy", model, f, kernels="numpy", block=nb)
+        if two_threads and name in ("symplectic", "fuzzy") and big:
+            cands[(name, "numba", 2, "")] = Candidate(f"{name} 2 threads", model, f, threads=2, block=blk)
+            if model.stencil is not None:
+                cands[(name, "numba", 2, "block")] = Candidate(f"{name} block 2 threads", model, f, threads=2,
+                                                               block=max(blk, 4), advance=True)
+        if name in ("symplectic", "fuzzy") and n <= 1000 and model.stencil is not None:
+            cands[(name, "numba", 1, "run")] = Candidate(f"{name} {RUN_STEPS}-step run", model, f, block=RUN_STEPS,
+                                                         advance=True)
     if warp_ok:
         from warp_cloth import WarpCloth
         with redirect_stdout(StringIO()):
             w = WarpCloth(model)
             w.step(DT)
-        cands[("warp", "warp", 1)] = Candidate("warp-lang CPU", model, None, warp=w, block=_block_for(model, "numba"))
+        cands[("warp", "warp", 1, "")] = Candidate("warp-lang CPU", model, None, warp=w, block=blk)
+        if n <= 1000:
+            with redirect_stdout(StringIO()):
+                w2 = WarpCloth(model)
+            cands[("warp", "warp", 1, "run")] = Candidate(f"warp-lang {RUN_STEPS} launches", model, None, warp=w2,
+                                                          block=RUN_STEPS)
+    nbytes = step_bytes(model, "symplectic", True)
+    if nbytes:
+        copy1, copy2 = _copy_kernels()
+        half = max(1, nbytes // 16)
+        for thr, fn in ((1, copy1), (2, copy2)) if (two_threads and big) else ((1, copy1),):
+            src = np.random.default_rng(0).standard_normal(half)
+            dst = np.empty_like(src)
+            cands[("copy", "numba", thr, "copy")] = Candidate(f"copy {thr} thread", model, None, threads=thr,
+                                                              block=max(4, blk), copy=(src, dst, fn))
+        src = np.random.default_rng(1).standard_normal(half)
+        cands[("copy", "numpy", 1, "copy")] = Candidate("numpy copyto", model, None, block=max(4, blk),
+                                                        copy=(src, np.empty_like(src), np.copyto))
     # warm-up (JIT / cache load, first-touch of arrays), then interleaved rounds
     for c in cands.values():
         c.run_block()
@@ -311,8 +416,9 @@ def main(argv=None) -> int:
     for rows, cols in sizes:
         model, cands = bench_size(rows, cols, steppers, rounds, warp_ok=warp_ok, two_threads=two, quick=a.quick)
         bt = build_times(rows, cols, 1 if rows * cols > 100_000 else 3)
-        res = {"grid": f"{rows}x{cols}", "springs": model.n_springs, "build_cloth_s": bt["cloth"],
-               "build_scene_s": bt["scene"], "rows": []}
+        res = {"grid": f"{rows}x{cols}", "springs": model.n_springs, "nodes": model.n_nodes,
+               "stencil": model.stencil is not None, "build_cloth_s": bt["cloth"], "build_scene_s": bt["scene"],
+               "rows": []}
         med = {k: c.median for k, c in cands.items()}
         mins = {k: min(c.times) for k, c in cands.items()}
 
@@ -322,29 +428,56 @@ def main(argv=None) -> int:
                 return None
             return med[num] / med[den], mins[num] / mins[den]
 
-        for (name, kern, thr), c in cands.items():
-            if kern != "numba" or thr != 1:
+        # the machine's bandwidth, measured here: the best copy (numba loop or numpy) of as many
+        # bytes as a symplectic block step moves, GB/s counting read + write as STREAM does
+        bw = {}
+        for thr in (1, 2):
+            keys = [k for k in cands if k[0] == "copy" and k[2] == thr]
+            if keys:
+                size = 2 * cands[keys[0]].copy[0].nbytes
+                bw[thr] = max(size / med[k] for k in keys) / 1e9
+        res["copy_gbs"] = bw
+        for (name, kern, thr, var), c in cands.items():
+            if kern != "numba" or thr != 1 or var not in ("", "block"):
                 continue
-            me = (name, "numba", 1)
+            me = (name, "numba", 1, var)
             m = c.median
-            row = {"stepper": name, "median": m, "min": min(c.times), "max": max(c.times),
+            nbytes = step_bytes(model, name, var == "block")
+            row = {"stepper": name + (" block" if var else ""), "median": m, "min": min(c.times), "max": max(c.times),
                    "updates_per_s": model.n_springs / m,
-                   "vs_warp": ratios(("warp", "warp", 1), me) if name != "implicit" else None,
-                   "vs_numpy": ratios((name, "numpy", 1), me),
-                   "two_threads": ratios(me, (name, "numba", 2)),
-                   "vs_symplectic": ratios(me, ("symplectic", "numba", 1)) if name in ("fuzzy", "implicit") else None,
-                   "numpy_median": med.get((name, "numpy", 1)), "rounds": len(c.times)}
+                   "vs_warp": ratios(("warp", "warp", 1, ""), me) if name != "implicit" else None,
+                   "vs_numpy": ratios((name, "numpy", 1, ""), me),
+                   "two_threads": ratios(me, (name, "numba", 2, var)),
+                   "vs_symplectic": (ratios(me, ("symplectic", "numba", 1, var))
+                                     if name in ("fuzzy", "implicit", "forward") else None),
+                   "numpy_median": med.get((name, "numpy", 1, "")), "rounds": len(c.times), "bytes": nbytes}
+            if nbytes and 1 in bw:
+                row["gbs"] = nbytes / m / 1e9
+                row["limit_s"] = nbytes / (bw[1] * 1e9)
+                row["vs_limit"] = m / row["limit_s"]
+            two_key = (name, "numba", 2, var)
+            if two_key in med and nbytes and 2 in bw:
+                row["two_median"] = med[two_key]
+                row["two_vs_limit"] = med[two_key] / (nbytes / (bw[2] * 1e9))
             if c.stats:
                 row["iterations"] = statistics.median(s.iterations for s in c.stats)
                 row["residual"] = max(s.residual for s in c.stats)
                 row["solve"] = sorted({s.method for s in c.stats})
             res["rows"].append(row)
-            fit.setdefault(name, []).append((model.n_springs, m, min(c.times), rows * cols >= 64 * 64))
-        warp = med.get(("warp", "warp", 1))
+            if not var:
+                fit.setdefault(name, []).append((model.n_springs, m, min(c.times), rows * cols >= 64 * 64))
+        warp = med.get(("warp", "warp", 1, ""))
         if warp:
             res["warp_median"] = warp
-            c = cands[("warp", "warp", 1)]
+            c = cands[("warp", "warp", 1, "")]
             res["warp_min"], res["warp_max"] = min(c.times), max(c.times)
+        runs = {}
+        for name in ("symplectic", "fuzzy"):
+            r = ratios(("warp", "warp", 1, "run"), (name, "numba", 1, "run"))
+            if (name, "numba", 1, "run") in med:
+                runs[name] = {"ours_s": med[(name, "numba", 1, "run")] * RUN_STEPS, "vs_warp": r,
+                              "warp_s": med[("warp", "warp", 1, "run")] * RUN_STEPS if r else None}
+        res["runs"] = runs
         results.append(res)
         _print_size(res)
 
@@ -370,27 +503,92 @@ def main(argv=None) -> int:
             print(f"memory run: failed: {mem['error']}")
         else:
             print(f"memory: 512x512 paper-flag run of {mem['steps']} steps ({mem['how']}): peak RSS "
-                  f"{mem['peak_mib']:.0f} MiB (after loading, before stepping: {mem['before_mib']:.0f} MiB), "
+                  f"{mem['peak_mib']:.0f} MiB; interpreter baseline {mem['baseline_mib']:.0f} MiB (fuzzycloth and "
+                  f"the compiled kernels loaded), model arrays {mem['model_mib']:.0f} MiB + state {mem['state_mib']:.0f} "
+                  f"MiB = {mem['arrays_mib']:.0f} MiB; budget baseline + 3 x arrays = {mem['budget_mib']:.0f} MiB; "
                   f"wall {mem['wall_s']:.1f} s")
+    targets = check_targets(results, mem)
+    print(f"\ntargets of issue 14 (medians side by side; load average now "
+          f"{', '.join(f'{x:.1f}' for x in os.getloadavg())} on {ncores} cores):")
+    for t in targets:
+        print(f"   {'MET    ' if t['met'] else ('NOT MET' if t['met'] is not None else 'n/a    ')}  {t['what']}: {t['figure']}")
     if a.json:
         Path(a.json).write_text(json.dumps({"sizes": results, "exponents": exps, "jit": jit, "jit_cold": cold,
-                                            "memory": mem}, indent=1, default=str))
+                                            "memory": mem, "targets": targets}, indent=1, default=str))
     return 0
+
+
+def check_targets(results, mem) -> list:
+    """Issue 14's targets, each with the measured figure (ratio of medians) and met / not met
+    (None when not measured in this run)."""
+    out = []
+
+    def add(what, value, ok, fmt):
+        out.append({"what": what, "figure": fmt if value is not None else "not measured",
+                    "met": (bool(ok) if value is not None else None), "value": value})
+
+    for res in results:
+        g = res["grid"]
+        rows = {r["stepper"]: r for r in res["rows"]}
+        for name, r in res.get("runs", {}).items():
+            v = r["vs_warp"][0] if r["vs_warp"] else None
+            add(f"{g}: a {RUN_STEPS}-step {name} run >= 3x faster than warp-lang's {RUN_STEPS} launches", v,
+                v is not None and v >= 3, f"{v:.2f}x" if v else "")
+        if res["nodes"] >= 128 * 128:
+            for key in ("symplectic", "symplectic block", "fuzzy", "fuzzy block"):
+                r = rows.get(key)
+                if r is None:
+                    continue
+                v = r["vs_warp"][0] if r["vs_warp"] else None
+                add(f"{g}: {key} step >= 1.5x warp-lang CPU", v, v is not None and v >= 1.5,
+                    f"{v:.2f}x" if v else "")
+                v = r.get("vs_limit")
+                add(f"{g}: {key} step within 2x of the copy bandwidth limit", v, v is not None and v <= 2,
+                    f"{v:.2f}x the limit ({_fmt_t(r['limit_s'])} at {res['copy_gbs'].get(1, 0):.1f} GB/s), "
+                    f"{r['gbs']:.1f} GB/s achieved" if v else "")
+        for key in ("fuzzy", "fuzzy block"):
+            r = rows.get(key)
+            if r and r["vs_symplectic"]:
+                v = r["vs_symplectic"][0]
+                add(f"{g}: {key} step <= 1.1x a symplectic step", v, v <= 1.1, f"{v:.2f}x")
+        if res["nodes"] >= 512 * 512:
+            for key in ("symplectic", "symplectic block", "fuzzy", "fuzzy block"):
+                r = rows.get(key)
+                if r and r["two_threads"]:
+                    v = r["two_threads"][0]
+                    add(f"{g}: {key}: two threads >= 1.7x one", v, v >= 1.7, f"{v:.2f}x")
+    if mem and "error" not in mem:
+        v = mem["peak_mib"]
+        add("512x512 run: peak RSS <= baseline + 3 x (model + state arrays)", v, v <= mem["budget_mib"],
+            f"{v:.0f} MiB against {mem['baseline_mib']:.0f} + 3 x {mem['arrays_mib']:.0f} = {mem['budget_mib']:.0f} MiB")
+    return out
 
 
 def _print_size(res) -> None:
     print(f"\n## {res['grid']}: {res['springs']:,} springs; build_cloth {_fmt_t(res['build_cloth_s'])}, "
-          f"scene build {_fmt_t(res['build_scene_s'])}")
+          f"scene build {_fmt_t(res['build_scene_s'])}; "
+          f"{'stencil kernels (regular grid)' if res['stencil'] else 'spring-list kernels'}")
     if "warp_median" in res:
         print(f"   warp-lang CPU symplectic step: {_fmt_t(res['warp_median'])} "
               f"({_fmt_t(res['warp_min'])}-{_fmt_t(res['warp_max'])}), {res['springs'] / res['warp_median'] / 1e6:.1f} M spring updates/s")
-    hdr = (f"   {'stepper':<11}{'median':>10}{'min':>10}{'max':>10}{'M upd/s':>9}{'warp/ours':>14}{'numpy/ours':>14}"
-           f"{'1thr/2thr':>14}{'ours/sympl':>14}  numpy ref median; solver")
+    if res.get("copy_gbs"):
+        print("   STREAM-like copy of a symplectic block step's bytes (read + write): " +
+              ", ".join(f"{t} thread{'s' if t > 1 else ''} {g:.1f} GB/s" for t, g in sorted(res["copy_gbs"].items())))
+    for name, r in res.get("runs", {}).items():
+        wr = f"warp-lang's {RUN_STEPS} launches {_fmt_t(r['warp_s'])}, warp/ours {_fmt_r(r['vs_warp'])}" if r["vs_warp"] else "warp-lang not run"
+        print(f"   a {RUN_STEPS}-step {name} run in one advance() call: {_fmt_t(r['ours_s'])}; {wr}")
+    hdr = (f"   {'stepper':<17}{'median':>10}{'min':>10}{'max':>10}{'M upd/s':>9}{'warp/ours':>12}{'numpy/ours':>13}"
+           f"{'1thr/2thr':>12}{'ours/sympl':>12}{'B/step':>9}{'GB/s':>7}{'ours/limit':>11}  numpy ref median; solver")
     print(hdr)
     for r in res["rows"]:
         extra = f"{_fmt_t(r['numpy_median'])}" if r.get("numpy_median") else "—"
         if "iterations" in r:
             extra += f"; {'/'.join(r['solve'])}, median {r['iterations']:.0f} it, residual <= {r['residual']:.1e}"
-        print(f"   {r['stepper']:<11}{_fmt_t(r['median']):>10}{_fmt_t(r['min']):>10}{_fmt_t(r['max']):>10}"
-              f"{r['updates_per_s'] / 1e6:>9.1f}{_fmt_r(r['vs_warp']):>14}{_fmt_r(r['vs_numpy']):>14}"
-              f"{_fmt_r(r['two_threads']):>14}{_fmt_r(r['vs_symplectic']):>14}  {extra}", flush=True)
+        if "two_vs_limit" in r:
+            extra += f"; 2 threads {_fmt_t(r['two_median'])} = {r['two_vs_limit']:.2f}x their copy limit"
+        mb = f"{r['bytes'] / 1e6:.3g}M" if r.get("bytes") else "—"
+        gbs = f"{r['gbs']:.1f}" if "gbs" in r else "—"
+        lim = f"{r['vs_limit']:.2f}" if "vs_limit" in r else "—"
+        print(f"   {r['stepper']:<17}{_fmt_t(r['median']):>10}{_fmt_t(r['min']):>10}{_fmt_t(r['max']):>10}"
+              f"{r['updates_per_s'] / 1e6:>9.1f}{_fmt_r(r['vs_warp']):>12}{_fmt_r(r['vs_numpy']):>13}"
+              f"{_fmt_r(r['two_threads']):>12}{_fmt_r(r['vs_symplectic']):>12}{mb:>9}{gbs:>7}{lim:>11}  {extra}", flush=True)

@@ -12,11 +12,12 @@ from .forces import (
     Gravity,
     Wind,
     spring_forces,
+    spring_lengths,
     spring_jacobian,
     total_force,
     total_jacobian,
 )
-from .steppers import STEPPERS, StepperTraits, forward_euler, implicit_euler, symplectic_euler
+from .steppers import STEPPERS, StepperTraits, advance, forward_euler, implicit_euler, symplectic_euler
 from .reference import ReferenceResult, reference_solution
 from .diagnostics import (
     forward_euler_dt_limit,
@@ -35,8 +36,8 @@ from .diagnostics import (
 __all__ = [
     "KNOWN_FAMILIES", "FamilySpec", "as_family_spec", "grid_edges", "grid_graph", "node_id",
     "ClothModel", "ClothState", "Pin", "SolveStats", "build_cloth", "check_dt", "from_graph", "initial_state",
-    "Drag", "Gravity", "Wind", "spring_forces", "spring_jacobian", "total_force", "total_jacobian",
-    "STEPPERS", "StepperTraits", "forward_euler", "implicit_euler", "symplectic_euler",
+    "Drag", "Gravity", "Wind", "spring_forces", "spring_lengths", "spring_jacobian", "total_force", "total_jacobian",
+    "STEPPERS", "StepperTraits", "advance", "forward_euler", "implicit_euler", "symplectic_euler",
     "ReferenceResult", "reference_solution",
     "forward_euler_dt_limit", "gravity_potential_energy", "is_finite", "kinetic_energy",
     "max_strain", "mechanical_energy", "spring_potential_energy", "stable_step_estimate",

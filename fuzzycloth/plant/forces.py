@@ -28,6 +28,7 @@ __all__ = [
     "Wind",
     "spring_forces",
     "spring_jacobian",
+    "spring_lengths",
     "total_force",
     "total_jacobian",
 ]
@@ -109,6 +110,23 @@ def spring_forces_reference(model, x: np.ndarray, v: np.ndarray) -> np.ndarray:
         w = v[model.spring_j] - v[model.spring_i]
         mag = mag + model.spring_damping * np.einsum("sa,sa->s", w, u)
     return _scatter(model, mag[:, None] * u)
+
+
+def spring_lengths(model, x: np.ndarray) -> np.ndarray:
+    """(S,) length of every spring at positions x, in the model's spring order. On the compiled
+    kernels one pass with no (S, 3) temporaries (a monitor that needs the strain every step
+    costs the (S,) result only)."""
+    if _kernels.fast() and model.n_springs:
+        return _kernels.spring_lengths(model, x)
+    return spring_lengths_reference(model, x)
+
+
+def spring_lengths_reference(model, x: np.ndarray) -> np.ndarray:
+    """The plain numpy :func:`spring_lengths`."""
+    if model.n_springs == 0:
+        return np.zeros(0)
+    d = x[model.spring_j] - x[model.spring_i]
+    return np.sqrt(np.einsum("sa,sa->s", d, d))
 
 
 def _assemble(model, block: np.ndarray) -> sp.csr_matrix:

@@ -1141,78 +1141,102 @@ def _stencil_rows(r0, r1, mode, x, v, feff, x_out, v_out, feff_out, v_from_f, wr
     return bad, nonfinite
 
 
-def _make_stencil_block(parallel: bool):
-    loop = prange if parallel else range
-    tag = 1 if parallel else 0
-
-    @njit(cache=True, parallel=parallel)
-    def sweep(bands, mode, x, v, feff, x_out, v_out, feff_out, v_from_f, write_v, write_f, cols, offs, kk, LL,
+# (module-level functions, not made by a factory: numba's cache reloads these in a new process)
+@njit(cache=True)
+def _stencil_sweep_serial(bands, mode, x, v, feff, x_out, v_out, feff_out, v_from_f, write_v, write_f, cols, offs, kk, LL,
               cc, damped, mass, m_uniform, pinned, extra, prm, tab, bucket, dead, rings, tmps, counts):
-        assert tag >= 0
-        nbands = bands.shape[0] - 1
-        for t in loop(nbands):
-            b_, nf_ = _stencil_rows(bands[t], bands[t + 1], mode, x, v, feff, x_out, v_out, feff_out, v_from_f,
-                                    write_v, write_f, cols, offs, kk, LL, cc, damped, mass, m_uniform, pinned,
-                                    extra, prm, tab, bucket, dead, rings[t], tmps[t])
-            counts[t, 0] = b_
-            counts[t, 1] = nf_
-        bad = 0
-        nonfinite = 0
-        for t in range(nbands):
-            bad += counts[t, 0]
-            nonfinite += counts[t, 1]
-        return bad, nonfinite
+    nbands = bands.shape[0] - 1
+    for t in range(nbands):
+        b_, nf_ = _stencil_rows(bands[t], bands[t + 1], mode, x, v, feff, x_out, v_out, feff_out, v_from_f,
+                                write_v, write_f, cols, offs, kk, LL, cc, damped, mass, m_uniform, pinned,
+                                extra, prm, tab, bucket, dead, rings[t], tmps[t])
+        counts[t, 0] = b_
+        counts[t, 1] = nf_
+    bad = 0
+    nonfinite = 0
+    for t in range(nbands):
+        bad += counts[t, 0]
+        nonfinite += counts[t, 1]
+    return bad, nonfinite
 
-    @njit(cache=True)
-    def block(nsteps, bands, mode, x, v, feff, x_out, v_out, feff_out, x_s, v_s, f_s, cols, offs, kk, LL, cc,
-              damped, mass, m_uniform, pinned, extra, prm, winds, tab, bucket, dead, rings, tmps, counts):
-        """nsteps steps from (x, v, feff) into (x_out, v_out, feff_out) (x_s, v_s, f_s: scratch of the
-        same shapes). Returns (steps done, refused inputs, non-finite outputs): it stops after the
-        first step that refuses a controller input or makes a non-finite value."""
-        assert tag >= 0
-        controlled = mode == STENCIL_LINEAR or mode == STENCIL_CURVE
-        keep_v = not controlled or damped        # v stored between steps
-        p = prm.copy()
-        for s in range(nsteps):
-            w = winds[s] if winds.shape[0] > 1 else winds[0]
-            p[3] = w[0]
-            p[4] = w[1]
-            p[5] = w[2]
-            lastone = s == nsteps - 1
-            to_out = (nsteps - 1 - s) % 2 == 0
-            write_v = lastone or keep_v
-            write_f = lastone or controlled
-            v_from_f = s > 0 and not keep_v
-            if s == 0:
-                if to_out:
-                    bad, nf = sweep(bands, mode, x, v, feff, x_out, v_out, feff_out, v_from_f, write_v, write_f,
-                                    cols, offs, kk, LL, cc, damped, mass, m_uniform, pinned, extra, p, tab, bucket,
-                                    dead, rings, tmps, counts)
-                else:
-                    bad, nf = sweep(bands, mode, x, v, feff, x_s, v_s, f_s, v_from_f, write_v, write_f,
-                                    cols, offs, kk, LL, cc, damped, mass, m_uniform, pinned, extra, p, tab, bucket,
-                                    dead, rings, tmps, counts)
-            elif to_out:
-                bad, nf = sweep(bands, mode, x_s, v_s, f_s, x_out, v_out, feff_out, v_from_f, write_v, write_f,
-                                cols, offs, kk, LL, cc, damped, mass, m_uniform, pinned, extra, p, tab, bucket,
-                                dead, rings, tmps, counts)
+
+@njit(cache=True, parallel=True)
+def _stencil_sweep_parallel(bands, mode, x, v, feff, x_out, v_out, feff_out, v_from_f, write_v, write_f, cols, offs, kk, LL,
+              cc, damped, mass, m_uniform, pinned, extra, prm, tab, bucket, dead, rings, tmps, counts):
+    nbands = bands.shape[0] - 1
+    for t in prange(nbands):
+        b_, nf_ = _stencil_rows(bands[t], bands[t + 1], mode, x, v, feff, x_out, v_out, feff_out, v_from_f,
+                                write_v, write_f, cols, offs, kk, LL, cc, damped, mass, m_uniform, pinned,
+                                extra, prm, tab, bucket, dead, rings[t], tmps[t])
+        counts[t, 0] = b_
+        counts[t, 1] = nf_
+    bad = 0
+    nonfinite = 0
+    for t in range(nbands):
+        bad += counts[t, 0]
+        nonfinite += counts[t, 1]
+    return bad, nonfinite
+
+
+@njit(cache=True)
+def _stencil_sweep(par, bands, mode, x, v, feff, x_out, v_out, feff_out, v_from_f, write_v, write_f, cols, offs, kk,
+                   LL, cc, damped, mass, m_uniform, pinned, extra, prm, tab, bucket, dead, rings, tmps, counts):
+    if par:
+        return _stencil_sweep_parallel(bands, mode, x, v, feff, x_out, v_out, feff_out, v_from_f, write_v, write_f,
+                                       cols, offs, kk, LL, cc, damped, mass, m_uniform, pinned, extra, prm, tab,
+                                       bucket, dead, rings, tmps, counts)
+    return _stencil_sweep_serial(bands, mode, x, v, feff, x_out, v_out, feff_out, v_from_f, write_v, write_f,
+                                 cols, offs, kk, LL, cc, damped, mass, m_uniform, pinned, extra, prm, tab,
+                                 bucket, dead, rings, tmps, counts)
+
+
+@njit(cache=True)
+def _stencil_block(par, nsteps, bands, mode, x, v, feff, x_out, v_out, feff_out, x_s, v_s, f_s, cols, offs, kk, LL,
+                   cc, damped, mass, m_uniform, pinned, extra, prm, winds, tab, bucket, dead, rings, tmps, counts):
+    """nsteps steps from (x, v, feff) into (x_out, v_out, feff_out) (x_s, v_s, f_s: scratch of the
+    same shapes), threads over row bands when ``par``. Returns (steps done, refused inputs,
+    non-finite outputs): it stops after the first step that refuses a controller input or makes a
+    non-finite value."""
+    controlled = mode == STENCIL_LINEAR or mode == STENCIL_CURVE
+    keep_v = not controlled or damped        # v stored between steps
+    p = prm.copy()
+    for s in range(nsteps):
+        w = winds[s] if winds.shape[0] > 1 else winds[0]
+        p[3] = w[0]
+        p[4] = w[1]
+        p[5] = w[2]
+        lastone = s == nsteps - 1
+        to_out = (nsteps - 1 - s) % 2 == 0
+        write_v = lastone or keep_v
+        write_f = lastone or controlled
+        v_from_f = s > 0 and not keep_v
+        if s == 0:
+            if to_out:
+                bad, nf = _stencil_sweep(par, bands, mode, x, v, feff, x_out, v_out, feff_out, v_from_f, write_v,
+                                         write_f, cols, offs, kk, LL, cc, damped, mass, m_uniform, pinned, extra, p,
+                                         tab, bucket, dead, rings, tmps, counts)
             else:
-                bad, nf = sweep(bands, mode, x_out, v_out, feff_out, x_s, v_s, f_s, v_from_f, write_v, write_f,
-                                cols, offs, kk, LL, cc, damped, mass, m_uniform, pinned, extra, p, tab, bucket,
-                                dead, rings, tmps, counts)
-            if bad or nf:
-                return s + 1, bad, nf
-        return nsteps, 0, 0
+                bad, nf = _stencil_sweep(par, bands, mode, x, v, feff, x_s, v_s, f_s, v_from_f, write_v, write_f,
+                                         cols, offs, kk, LL, cc, damped, mass, m_uniform, pinned, extra, p, tab,
+                                         bucket, dead, rings, tmps, counts)
+        elif to_out:
+            bad, nf = _stencil_sweep(par, bands, mode, x_s, v_s, f_s, x_out, v_out, feff_out, v_from_f, write_v,
+                                     write_f, cols, offs, kk, LL, cc, damped, mass, m_uniform, pinned, extra, p, tab,
+                                     bucket, dead, rings, tmps, counts)
+        else:
+            bad, nf = _stencil_sweep(par, bands, mode, x_out, v_out, feff_out, x_s, v_s, f_s, v_from_f, write_v,
+                                     write_f, cols, offs, kk, LL, cc, damped, mass, m_uniform, pinned, extra, p, tab,
+                                     bucket, dead, rings, tmps, counts)
+        if bad or nf:
+            return s + 1, bad, nf
+    return nsteps, 0, 0
 
-    return block
 
 
-if HAVE_NUMBA:
-    _stencil_block_serial = _make_stencil_block(False)
-    _stencil_block_parallel = _make_stencil_block(True)
 
-
-_EMPTY_F = np.zeros((0, 3), order="F")
+#: placeholder for an array a kernel call does not touch: (2, 3) so that it is column-major only
+#: (a (0, 3) array is also row-major, which numba would type, and compile, apart)
+_EMPTY_F = np.zeros((2, 3), order="F")
 
 
 def _f(a):
@@ -1281,12 +1305,11 @@ def stencil_steps(model, mode, x, v, feff, t, dt, pinned, n=1, gain=0.0, curve=N
         tab, bucket, dead = curve.tab, curve.bucket, curve.dead_bounds
     nthr = _stencil_threads(model)
     bands = _bands(model, nthr)
-    run = _stencil_block_parallel if nthr > 1 else _stencil_block_serial
     rings, tmps = _stencil_buffers(model, len(bands) - 1)
     counts = np.zeros((len(bands) - 1, 2), dtype=np.int64)
-    if pinned.shape[0] != N:
-        pinned = np.zeros(N, dtype=bool)
-    done, bad, nf = run(int(n), bands, int(mode), x, v, feff, x_out, v_out, feff_out, x_s, v_s, f_s, st.cols,
+    # a writable copy (N bytes): one compiled version, not one for read-only masks too
+    pinned = np.array(pinned, dtype=bool) if pinned.shape[0] == N else np.zeros(N, dtype=bool)
+    done, bad, nf = _stencil_block(nthr > 1, int(n), bands, int(mode), x, v, feff, x_out, v_out, feff_out, x_s, v_s, f_s, st.cols,
                         st.offsets, st.stiffness, st.rest_length, st.damping, st.damped, model.mass, st.mass,
                         pinned, extra, prm, np.ascontiguousarray(winds, dtype=float), tab, bucket, dead, rings,
                         tmps, counts)
@@ -1308,9 +1331,28 @@ def _stencil_gather(model, x, v, ext, extra):
     bands = _bands(model, nthr)
     rings, tmps = _stencil_buffers(model, len(bands) - 1)
     counts = np.zeros((len(bands) - 1, 2), dtype=np.int64)
-    run = _stencil_block_parallel if nthr > 1 else _stencil_block_serial
-    run(1, bands, STENCIL_GATHER, x, v, _EMPTY_F, _EMPTY_F, _EMPTY_F, out, _EMPTY_F, _EMPTY_F, _EMPTY_F, st.cols, st.offsets,
-        st.stiffness, st.rest_length, st.damping, st.damped, model.mass, st.mass, np.zeros(N, dtype=bool), extra, prm,
-        prm[3:6].reshape(1, 3).copy(), _NO_TAB, _NO_BUCKET, _NO_DEAD, rings, tmps, counts)
+    _stencil_block(nthr > 1, 1, bands, STENCIL_GATHER, x, v, _EMPTY_F, _EMPTY_F, _EMPTY_F, out, _EMPTY_F, _EMPTY_F,
+                   _EMPTY_F, st.cols, st.offsets, st.stiffness, st.rest_length, st.damping, st.damped, model.mass,
+                   st.mass, np.zeros(N, dtype=bool), extra, prm, prm[3:6].reshape(1, 3).copy(), _NO_TAB, _NO_BUCKET,
+                   _NO_DEAD, rings, tmps, counts)
     return out
 
+
+
+@njit(cache=True)
+def _spring_lengths(x, si, sj, out):
+    for s in range(si.shape[0]):
+        i = si[s]
+        j = sj[s]
+        dx = x[j, 0] - x[i, 0]
+        dy = x[j, 1] - x[i, 1]
+        dz = x[j, 2] - x[i, 2]
+        out[s] = math.sqrt(dx * dx + dy * dy + dz * dz)
+
+
+def spring_lengths(model, x):
+    """As forces.spring_lengths: (S,) lengths, no (S, 3) temporaries."""
+    x = _f(x) if model.stencil is not None else _c(x)
+    out = np.empty(model.n_springs)
+    _spring_lengths(x, model.spring_i, model.spring_j, out)
+    return out

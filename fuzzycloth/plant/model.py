@@ -73,9 +73,10 @@ def _as_pin(p: Any) -> Pin:
 #: the spring offsets (d_row, d_col) from a spring's i end to its j end that the stencil kernels
 #: step (structural (0,1) (1,0); shear (1,1) (1,-1); bend (0,2) (2,0)); a row reaches <= 2 rows on
 STENCIL_OFFSETS = ((0, 1), (1, 0), (1, 1), (1, -1), (0, 2), (2, 0))
-#: rest lengths of one offset count as uniform when they agree to this relative spread (they
-#: come from the rest geometry, whose rounding differs from spring to spring by an ulp or two)
-STENCIL_LENGTH_RTOL = 8 * np.finfo(float).eps
+#: rest lengths of one offset count as uniform when their spread is within this many units of
+#: rounding of the rest geometry (eps times the largest rest coordinate or the length, whichever
+#: is larger): lengths computed from positions differ from spring to spring by that rounding
+STENCIL_LENGTH_ULPS = 64
 
 
 @dataclass(frozen=True, eq=False)
@@ -85,8 +86,9 @@ class GridStencil:
     ``offsets[q] = (d_row, d_col)``, every grid position that has both ends inside the grid has
     exactly one spring of that offset, all with stiffness ``stiffness[q]``, damping ``damping[q]``
     and rest length ``rest_length[q]`` (the class's mean; the spread is within
-    STENCIL_LENGTH_RTOL), and there is no other spring. ``mass``: the one mass of every node, or
-    NaN when masses differ (the kernels then read ``model.mass``)."""
+    STENCIL_LENGTH_ULPS of the rest geometry's rounding), and there is no other spring.
+    ``mass``: the one mass of every node, or NaN when masses differ (the kernels then read
+    ``model.mass``)."""
 
     rows: int
     cols: int
@@ -101,7 +103,7 @@ class GridStencil:
         return bool(np.any(self.damping != 0.0))
 
 
-def detect_stencil(shape, mass, si, sj, L0, k, c) -> Optional[GridStencil]:
+def detect_stencil(shape, mass, si, sj, L0, k, c, x0=None) -> Optional[GridStencil]:
     """The model's :class:`GridStencil`, or None when its springs are not a full regular grid of
     the STENCIL_OFFSETS with uniform parameters per offset (a torn cloth, springs of mixed
     stiffness within an offset, a spring joining far nodes: the general spring-list kernels)."""
@@ -118,6 +120,7 @@ def detect_stencil(shape, mass, si, sj, L0, k, c) -> Optional[GridStencil]:
         code[(dr == a) & (dc == b)] = q
     if np.any(code < 0):
         return None
+    coord = float(np.max(np.abs(x0))) if x0 is not None and x0.size else 0.0
     offs, ks, cs, ls = [], [], [], []
     for q, (a, b) in enumerate(STENCIL_OFFSETS):
         sel = np.flatnonzero(code == q)
@@ -130,7 +133,8 @@ def detect_stencil(shape, mass, si, sj, L0, k, c) -> Optional[GridStencil]:
         if np.any(kq != kq[0]) or np.any(cq != cq[0]):
             return None
         mean = float(np.mean(lq))
-        if float(lq.max() - lq.min()) > STENCIL_LENGTH_RTOL * mean:
+        scale = max(mean, coord)
+        if float(lq.max() - lq.min()) > STENCIL_LENGTH_ULPS * np.finfo(float).eps * scale:
             return None
         offs.append((a, b))
         ks.append(float(kq[0]))
@@ -177,7 +181,8 @@ class ClothModel:
         object.__setattr__(self, "_pin_release", _readonly(release))
         # detected when the model is frozen, from its own arrays (no flag is trusted)
         object.__setattr__(self, "stencil", detect_stencil(self.shape, self.mass, self.spring_i, self.spring_j,
-                                                           self.rest_length, self.stiffness, self.spring_damping))
+                                                           self.rest_length, self.stiffness, self.spring_damping,
+                                                           self.rest_positions))
 
     @property
     def n_nodes(self) -> int:

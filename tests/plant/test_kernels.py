@@ -86,10 +86,24 @@ def _compare_states(a, b, rtol=RTOL):
     assert a.t == b.t and a.step == b.step
 
 
+def _torn(families, *, extra=False, rows=7, cols=6, release=0.004):
+    """The grid of _model with one spring cut: not a regular grid, so the spring-list kernels."""
+    full = _model(families, extra=extra, rows=rows, cols=cols, release=release)
+    g = grid_graph(rows, cols, families)
+    g.remove_edge(8, 9)
+    m = from_graph(g, full.rest_positions, 0.3, pins=full.pins, forces=full.forces, shape=(rows, cols))
+    assert m.stencil is None and full.stencil is not None
+    return m
+
+
 MODELS = {
     "damped": lambda: _model(DAMPED),
     "undamped": lambda: _model(UNDAMPED),
     "damped+unknown_term": lambda: _model(DAMPED, extra=True),
+    # the same on the general spring list (the stencil kernels run for the three above)
+    "torn damped": lambda: _torn(DAMPED),
+    "torn undamped": lambda: _torn(UNDAMPED),
+    "torn damped+unknown_term": lambda: _torn(DAMPED, extra=True),
 }
 
 
@@ -122,8 +136,11 @@ def test_explicit_steps_equal_reference(name, which, seed):
 
 @pytest.mark.parametrize("name", ["forward_euler", "symplectic_euler"])
 def test_explicit_runs_equal_reference_through_a_release(name):
-    model = _model(DAMPED, release=20 * 2.0**-10)
-    step = STEPPERS[name]
+    for model in (_model(DAMPED, release=20 * 2.0**-10), _torn(DAMPED, release=20 * 2.0**-10)):
+        _run_through_release(model, STEPPERS[name])
+
+
+def _run_through_release(model, step):
     s0 = initial_state(model)
     a = b = s0
     for _ in range(60):
@@ -280,8 +297,14 @@ def test_implicit_with_unknown_force_term_uses_the_reference():
 
 # -- parallel = serial, bit for bit --------------------------------------------------------
 
-def test_parallel_kernels_equal_serial_bit_for_bit(monkeypatch):
+@pytest.mark.parametrize("topology", ["grid", "torn"])
+def test_parallel_kernels_equal_serial_bit_for_bit(monkeypatch, topology):
     model = build_cloth(40, 30, 0.1, 0.3, DAMPED, pins=[0, 29], forces=[Gravity(), Drag(1.0), Wind((1, 0, 0))])
+    if topology == "torn":
+        g = grid_graph(40, 30, DAMPED)
+        g.remove_edge(31, 32)
+        model = from_graph(g, model.rest_positions, 0.3, pins=model.pins, forces=model.forces, shape=(40, 30))
+    assert (model.stencil is None) == (topology == "torn")
     s = _random_state(model, 4)
     from fuzzycloth.control import LinearController, controlled_stepper
     steps = {**{n: STEPPERS[n] for n in ("forward_euler", "symplectic_euler")},
