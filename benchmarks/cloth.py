@@ -111,8 +111,8 @@ class Candidate:
                 t0 = time.perf_counter()
                 s = advance(self.step, self.model, s, DT, self.block)
                 self.times.append((time.perf_counter() - t0) / self.block)
-                if not np.isfinite(s.x).all():
-                    s = self.start
+                if not (np.isfinite(s.x).all() and np.isfinite(s.v).all() and np.isfinite(s.f_eff).all()):
+                    s = self.start      # forward Euler diverged (the block stopped there): start again
                 self.state = s
                 return
             t0 = time.perf_counter()
@@ -157,12 +157,10 @@ def step_bytes(model, name: str, block: bool) -> int:
     """Bytes a stencil step must move at least (each array read or written once per step;
     write-allocate not counted, as STREAM does not): symplectic / forward Euler read x, v and
     write x', v' (and f_eff' = m v'/dt on a single step or a block's last); the fuzzy (controlled)
-    step reads x, v, f_eff and writes all three on a single step; inside a block without spring
-    damping v is a function of f_eff (v = act(f_eff)/dt) and is neither read nor written. Plus
-    the pinned flags (1 byte a node), and the masses when they differ."""
+    step reads x, v, f_eff and writes all three. Plus the pinned flags (1 byte a node), and the
+    masses when they differ."""
     n = model.n_nodes
-    arrays = {"symplectic": 4 if block else 5, "forward": 4 if block else 5,
-              "fuzzy": 4 if block else 6}.get(name)
+    arrays = {"symplectic": 4 if block else 5, "forward": 4 if block else 5, "fuzzy": 6}.get(name)
     if arrays is None or model.stencil is None:
         return 0
     extra = n + (0 if model.stencil.mass == model.stencil.mass else 8 * n)

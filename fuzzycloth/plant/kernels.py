@@ -921,9 +921,8 @@ def known_terms_only(model) -> bool:
 #
 # A block call advances n steps in one compiled call, ping-ponging between the output arrays and
 # one scratch array per quantity. f_eff of the explicit steps (m v / dt) is written at the last
-# step only. The controlled step's v' = act(f_eff') / dt is a function of f_eff', so inside a
-# block without spring damping v is not stored between steps but recomputed from f_eff (bit for
-# bit the value the previous step wrote); v is written at the last step.
+# step only. (The controlled step's v' = act(f_eff')/dt could be recomputed from f_eff instead of
+# stored: measured, the second curve lookup per component cost more than the bytes it saves.)
 
 STENCIL_GATHER, STENCIL_FORWARD, STENCIL_SYMPLECTIC, STENCIL_OUTSIDE, STENCIL_LINEAR, STENCIL_CURVE = range(6)
 
@@ -960,11 +959,10 @@ def _stencil_row_springs(x, v, pinned, a0, b0, L, k, L0, c, damped, zero_pin, tm
 
 
 @njit(cache=True, boundscheck=False)
-def _stencil_rows(r0, r1, mode, x, v, feff, x_out, v_out, feff_out, v_from_f, write_v, write_f,
+def _stencil_rows(r0, r1, mode, x, v, feff, x_out, v_out, feff_out, write_v, write_f,
                   cols, offs, kk, LL, cc, damped, mass, m_uniform, pinned, extra, prm, tab, bucket, dead, ring, tmp):
     """One step of rows [r0, r1) (see above). Returns (refused controller inputs, non-finite outputs).
-    v_from_f: the node's own v is act(feff)/dt (0 on pins) instead of v[n] (controlled modes, no
-    spring damping); write_v / write_f: whether v_out / feff_out are written (explicit modes)."""
+    write_v / write_f: whether v_out / feff_out are written (explicit modes)."""
     rows = x.shape[0] // cols
     g0, g1, g2, w0, w1, w2, drag, dt = prm[0], prm[1], prm[2], prm[3], prm[4], prm[5], prm[6], prm[7]
     gain, in_scale, out_scale, u_lo, u_hi = prm[8], prm[9], prm[10], prm[11], prm[12]
@@ -1025,46 +1023,7 @@ def _stencil_rows(r0, r1, mode, x, v, feff, x_out, v_out, feff_out, v_from_f, wr
                             v_out[n, a] = 0.0
                     continue
                 m = m_uniform if uniform else mass[n]
-                if v_from_f:
-                    # v is the last step's displacement / dt, a function of feff (not pinned here)
-                    fprev = feff[n, a]
-                    # the controller's displacement for fprev (written out: a helper taking the table's
-                    # arrays would pay reference counting per call)
-                    if mode == STENCIL_LINEAR:
-                        dprev = gain * fprev
-                    else:
-                        z = in_scale * fprev
-                        if z != z:
-                            z = 0.0
-                        if z < u_lo:
-                            z = u_lo
-                        elif z > u_hi:
-                            z = u_hi
-                        is_dead = False
-                        for q in range(dead.shape[1]):
-                            if z >= dead[0, q] and z <= dead[1, q]:
-                                is_dead = True
-                        if is_dead:
-                            y = no_fire
-                        elif z <= nodes[0]:
-                            y = values[0]
-                        elif z >= nodes[last]:
-                            y = values[last]
-                        else:
-                            bk = int((z - x_first) * inv_h)
-                            bk = 0 if bk < 0 else (nb - 1 if bk >= nb else bk)
-                            lo = bucket[bk]
-                            while lo > 0 and nodes[lo] > z:
-                                lo -= 1
-                            while nodes[lo + 1] <= z:
-                                lo += 1
-                            if nodes[lo] == z:
-                                y = values[lo]
-                            else:
-                                y = slopes[lo] * (z - nodes[lo]) + values[lo]
-                        dprev = out_scale * y
-                    va = dprev / dt
-                elif pin and zero_pin:
+                if pin and zero_pin:
                     va = 0.0
                 else:
                     va = v[n, a]
@@ -1143,11 +1102,11 @@ def _stencil_rows(r0, r1, mode, x, v, feff, x_out, v_out, feff_out, v_from_f, wr
 
 # (module-level functions, not made by a factory: numba's cache reloads these in a new process)
 @njit(cache=True)
-def _stencil_sweep_serial(bands, mode, x, v, feff, x_out, v_out, feff_out, v_from_f, write_v, write_f, cols, offs, kk, LL,
+def _stencil_sweep_serial(bands, mode, x, v, feff, x_out, v_out, feff_out, write_v, write_f, cols, offs, kk, LL,
               cc, damped, mass, m_uniform, pinned, extra, prm, tab, bucket, dead, rings, tmps, counts):
     nbands = bands.shape[0] - 1
     for t in range(nbands):
-        b_, nf_ = _stencil_rows(bands[t], bands[t + 1], mode, x, v, feff, x_out, v_out, feff_out, v_from_f,
+        b_, nf_ = _stencil_rows(bands[t], bands[t + 1], mode, x, v, feff, x_out, v_out, feff_out,
                                 write_v, write_f, cols, offs, kk, LL, cc, damped, mass, m_uniform, pinned,
                                 extra, prm, tab, bucket, dead, rings[t], tmps[t])
         counts[t, 0] = b_
@@ -1161,11 +1120,11 @@ def _stencil_sweep_serial(bands, mode, x, v, feff, x_out, v_out, feff_out, v_fro
 
 
 @njit(cache=True, parallel=True)
-def _stencil_sweep_parallel(bands, mode, x, v, feff, x_out, v_out, feff_out, v_from_f, write_v, write_f, cols, offs, kk, LL,
+def _stencil_sweep_parallel(bands, mode, x, v, feff, x_out, v_out, feff_out, write_v, write_f, cols, offs, kk, LL,
               cc, damped, mass, m_uniform, pinned, extra, prm, tab, bucket, dead, rings, tmps, counts):
     nbands = bands.shape[0] - 1
     for t in prange(nbands):
-        b_, nf_ = _stencil_rows(bands[t], bands[t + 1], mode, x, v, feff, x_out, v_out, feff_out, v_from_f,
+        b_, nf_ = _stencil_rows(bands[t], bands[t + 1], mode, x, v, feff, x_out, v_out, feff_out,
                                 write_v, write_f, cols, offs, kk, LL, cc, damped, mass, m_uniform, pinned,
                                 extra, prm, tab, bucket, dead, rings[t], tmps[t])
         counts[t, 0] = b_
@@ -1179,13 +1138,13 @@ def _stencil_sweep_parallel(bands, mode, x, v, feff, x_out, v_out, feff_out, v_f
 
 
 @njit(cache=True)
-def _stencil_sweep(par, bands, mode, x, v, feff, x_out, v_out, feff_out, v_from_f, write_v, write_f, cols, offs, kk,
+def _stencil_sweep(par, bands, mode, x, v, feff, x_out, v_out, feff_out, write_v, write_f, cols, offs, kk,
                    LL, cc, damped, mass, m_uniform, pinned, extra, prm, tab, bucket, dead, rings, tmps, counts):
     if par:
-        return _stencil_sweep_parallel(bands, mode, x, v, feff, x_out, v_out, feff_out, v_from_f, write_v, write_f,
+        return _stencil_sweep_parallel(bands, mode, x, v, feff, x_out, v_out, feff_out, write_v, write_f,
                                        cols, offs, kk, LL, cc, damped, mass, m_uniform, pinned, extra, prm, tab,
                                        bucket, dead, rings, tmps, counts)
-    return _stencil_sweep_serial(bands, mode, x, v, feff, x_out, v_out, feff_out, v_from_f, write_v, write_f,
+    return _stencil_sweep_serial(bands, mode, x, v, feff, x_out, v_out, feff_out, write_v, write_f,
                                  cols, offs, kk, LL, cc, damped, mass, m_uniform, pinned, extra, prm, tab,
                                  bucket, dead, rings, tmps, counts)
 
@@ -1198,7 +1157,6 @@ def _stencil_block(par, nsteps, bands, mode, x, v, feff, x_out, v_out, feff_out,
     non-finite outputs): it stops after the first step that refuses a controller input or makes a
     non-finite value."""
     controlled = mode == STENCIL_LINEAR or mode == STENCIL_CURVE
-    keep_v = not controlled or damped        # v stored between steps
     p = prm.copy()
     for s in range(nsteps):
         w = winds[s] if winds.shape[0] > 1 else winds[0]
@@ -1207,24 +1165,23 @@ def _stencil_block(par, nsteps, bands, mode, x, v, feff, x_out, v_out, feff_out,
         p[5] = w[2]
         lastone = s == nsteps - 1
         to_out = (nsteps - 1 - s) % 2 == 0
-        write_v = lastone or keep_v
+        write_v = True
         write_f = lastone or controlled
-        v_from_f = s > 0 and not keep_v
         if s == 0:
             if to_out:
-                bad, nf = _stencil_sweep(par, bands, mode, x, v, feff, x_out, v_out, feff_out, v_from_f, write_v,
+                bad, nf = _stencil_sweep(par, bands, mode, x, v, feff, x_out, v_out, feff_out, write_v,
                                          write_f, cols, offs, kk, LL, cc, damped, mass, m_uniform, pinned, extra, p,
                                          tab, bucket, dead, rings, tmps, counts)
             else:
-                bad, nf = _stencil_sweep(par, bands, mode, x, v, feff, x_s, v_s, f_s, v_from_f, write_v, write_f,
+                bad, nf = _stencil_sweep(par, bands, mode, x, v, feff, x_s, v_s, f_s, write_v, write_f,
                                          cols, offs, kk, LL, cc, damped, mass, m_uniform, pinned, extra, p, tab,
                                          bucket, dead, rings, tmps, counts)
         elif to_out:
-            bad, nf = _stencil_sweep(par, bands, mode, x_s, v_s, f_s, x_out, v_out, feff_out, v_from_f, write_v,
+            bad, nf = _stencil_sweep(par, bands, mode, x_s, v_s, f_s, x_out, v_out, feff_out, write_v,
                                      write_f, cols, offs, kk, LL, cc, damped, mass, m_uniform, pinned, extra, p, tab,
                                      bucket, dead, rings, tmps, counts)
         else:
-            bad, nf = _stencil_sweep(par, bands, mode, x_out, v_out, feff_out, x_s, v_s, f_s, v_from_f, write_v,
+            bad, nf = _stencil_sweep(par, bands, mode, x_out, v_out, feff_out, x_s, v_s, f_s, write_v,
                                      write_f, cols, offs, kk, LL, cc, damped, mass, m_uniform, pinned, extra, p, tab,
                                      bucket, dead, rings, tmps, counts)
         if bad or nf:
