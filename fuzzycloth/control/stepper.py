@@ -92,8 +92,8 @@ def _advance(controller, step, model, state, dt, n):
     """n controlled steps: in compiled blocks (plant.steppers.block_advance) for a linear or curve
     controller, else n calls of `step`."""
     from ..plant.steppers import _check_n, block_advance
-    if type(controller) is LinearController:
-        return block_advance(model, state, dt, n, _kernels.STENCIL_LINEAR, step, gain=controller.gain)
+    if type(controller) is LinearController and np.ndim(controller.gain) == 0:   # per-node gains: one by one
+        return block_advance(model, state, dt, n, _kernels.STENCIL_LINEAR, step, gain=float(controller.gain))
     if type(controller) is CurveController:
         return block_advance(model, state, dt, n, _kernels.STENCIL_CURVE, step, curve=controller.compiled)
     for _ in range(_check_n(n)):     # a controller acting in Python: one step per call
