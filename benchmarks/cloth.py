@@ -41,6 +41,12 @@ if str(ROOT) not in sys.path:
 SIZES = ((18, 16), (64, 64), (128, 128), (512, 512))
 STEPPERS = ("forward", "symplectic", "fuzzy", "implicit")
 DT = 0.01
+#: the clock the per-step times are read from: "wall" (time.perf_counter) or "cpu"
+#: (time.process_time: this process's CPU time, so time spent waiting for a core on a shared
+#: machine is not counted; the two-thread rows always use the wall clock, since CPU time sums
+#: the threads)
+CLOCK = {"wall": time.perf_counter, "cpu": time.process_time}
+_clock = time.perf_counter
 RULES = ROOT / "rules" / "paper.yaml"
 SCENE = ROOT / "configs" / "paper_flag.yaml"
 #: implicit Euler is timed up to this many nodes (the numpy/splu reference up to the second)
@@ -89,39 +95,40 @@ class Candidate:
 
     def run_block(self) -> None:
         from fuzzycloth.plant import kernels as K
+        clock = _clock if self.threads == 1 else time.perf_counter
         if self.warp is not None:
-            t0 = time.perf_counter()
+            t0 = clock()
             for _ in range(self.block):
                 self.warp.step(DT)
-            self.times.append((time.perf_counter() - t0) / self.block)
+            self.times.append((clock() - t0) / self.block)
             return
         if self.copy is not None:
             K.set_threads(self.threads)
             src, dst, fn = self.copy
-            t0 = time.perf_counter()
+            t0 = clock()
             for _ in range(self.block):
                 fn(src, dst)
-            self.times.append((time.perf_counter() - t0) / self.block)
+            self.times.append((clock() - t0) / self.block)
             return
         K.set_threads(self.threads)
         with K.use(self.kernels):
             s = self.state
             if self.advance:
                 from fuzzycloth.plant.steppers import advance
-                t0 = time.perf_counter()
+                t0 = clock()
                 s = advance(self.step, self.model, s, DT, self.block)
-                self.times.append((time.perf_counter() - t0) / self.block)
+                self.times.append((clock() - t0) / self.block)
                 if not (np.isfinite(s.x).all() and np.isfinite(s.v).all() and np.isfinite(s.f_eff).all()):
                     s = self.start      # forward Euler diverged (the block stopped there): start again
                 self.state = s
                 return
-            t0 = time.perf_counter()
+            t0 = clock()
             for _ in range(self.block):
                 try:
                     s = self.step(self.model, s, DT)
                 except ValueError:  # forward Euler diverges on the flag: steppers refuse a non-finite state,
                     s = self.start  # so time it from the start again (a step of a finite state)
-            self.times.append((time.perf_counter() - t0) / self.block)
+            self.times.append((clock() - t0) / self.block)
         if s.solve is not None:
             self.stats.append(s.solve)
         self.state = s
@@ -370,7 +377,12 @@ def main(argv=None) -> int:
     ap.add_argument("--no-warp", action="store_true", help="leave out the warp-lang comparison")
     ap.add_argument("--cold-jit", action="store_true", help="also time numba's compilation from an empty cache")
     ap.add_argument("--json", help="also write the measurements to this JSON file")
+    ap.add_argument("--clock", choices=sorted(CLOCK), default="wall",
+                    help="per-step times from the wall clock (default) or this process's CPU time (a machine "
+                         "shared with other jobs; two-thread rows stay on the wall clock)")
     a = ap.parse_args(argv)
+    global _clock
+    _clock = CLOCK[a.clock]
 
     from fuzzycloth.plant import kernels as K
     if not K.HAVE_NUMBA:
@@ -399,7 +411,10 @@ def main(argv=None) -> int:
           f"python {platform.python_version()}, numpy {np.__version__}, numba {K._nb.__version__}, "
           f"warp-lang {warp_cloth.wp.__version__ if warp_ok else warp_note}; load average "
           f"{', '.join(f'{x:.1f}' for x in os.getloadavg())}")
-    print(f"# paper flag topology, dt = {DT}; per-step times: median (min-max) over {rounds} interleaved rounds; "
+    clock_note = ("CPU time of this process; the two-thread rows and copy on the wall clock" if a.clock == "cpu"
+                  else "wall clock")
+    print(f"# paper flag topology, dt = {DT}; per-step times ({clock_note}): median (min-max) over {rounds} "
+          "interleaved rounds; "
           "ratios: of medians (of minimums), measured side by side in this process; > 1 = ours faster for "
           "warp/ours, numpy/ours, 1thr/2thr", flush=True)
 
@@ -575,8 +590,8 @@ def _print_size(res) -> None:
     for name, r in res.get("runs", {}).items():
         wr = f"warp-lang's {RUN_STEPS} launches {_fmt_t(r['warp_s'])}, warp/ours {_fmt_r(r['vs_warp'])}" if r["vs_warp"] else "warp-lang not run"
         print(f"   a {RUN_STEPS}-step {name} run in one advance() call: {_fmt_t(r['ours_s'])}; {wr}")
-    hdr = (f"   {'stepper':<17}{'median':>10}{'min':>10}{'max':>10}{'M upd/s':>9}{'warp/ours':>12}{'numpy/ours':>13}"
-           f"{'1thr/2thr':>12}{'ours/sympl':>12}{'B/step':>9}{'GB/s':>7}{'ours/limit':>11}  numpy ref median; solver")
+    hdr = (f"   {'stepper':<17}{'median':>10}{'min':>10}{'max':>10}{'M upd/s':>9}{'warp/ours':>14}{'numpy/ours':>15}"
+           f"{'1thr/2thr':>14}{'ours/sympl':>14}{'B/step':>9}{'GB/s':>7}{'ours/limit':>11}  numpy ref median; solver")
     print(hdr)
     for r in res["rows"]:
         extra = f"{_fmt_t(r['numpy_median'])}" if r.get("numpy_median") else "—"
@@ -588,5 +603,5 @@ def _print_size(res) -> None:
         gbs = f"{r['gbs']:.1f}" if "gbs" in r else "—"
         lim = f"{r['vs_limit']:.2f}" if "vs_limit" in r else "—"
         print(f"   {r['stepper']:<17}{_fmt_t(r['median']):>10}{_fmt_t(r['min']):>10}{_fmt_t(r['max']):>10}"
-              f"{r['updates_per_s'] / 1e6:>9.1f}{_fmt_r(r['vs_warp']):>12}{_fmt_r(r['vs_numpy']):>13}"
-              f"{_fmt_r(r['two_threads']):>12}{_fmt_r(r['vs_symplectic']):>12}{mb:>9}{gbs:>7}{lim:>11}  {extra}", flush=True)
+              f"{r['updates_per_s'] / 1e6:>9.1f}{_fmt_r(r['vs_warp']):>14}{_fmt_r(r['vs_numpy']):>15}"
+              f"{_fmt_r(r['two_threads']):>14}{_fmt_r(r['vs_symplectic']):>14}{mb:>9}{gbs:>7}{lim:>11}  {extra}", flush=True)

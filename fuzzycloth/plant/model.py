@@ -111,19 +111,25 @@ def detect_stencil(shape, mass, si, sj, L0, k, c, x0=None) -> Optional[GridStenc
     s = len(si)
     if s == 0:
         return None
-    ri, ci = np.divmod(si, cols)
-    rj, cj = np.divmod(sj, cols)
-    dr = rj - ri
-    dc = cj - ci
-    code = np.full(s, -1, dtype=np.int64)
+    # one (S,) difference of node ids, then per offset its springs' columns only: a few MB of
+    # temporaries at the 1,000,000-node limit, not (S,) arrays of rows and columns
+    diff = sj - si
+    assigned = 0
+    members = []
     for q, (a, b) in enumerate(STENCIL_OFFSETS):
-        code[(dr == a) & (dc == b)] = q
-    if np.any(code < 0):
+        sel = np.flatnonzero(diff == a * cols + b)
+        if sel.size:
+            c_i = si[sel] % cols
+            sel = sel[(si[sel] + a * cols + b) % cols - c_i == b]      # not a wrap to another row
+        members.append(sel)
+        assigned += sel.size
+    del diff
+    if assigned != s:
         return None
     coord = float(np.max(np.abs(x0))) if x0 is not None and x0.size else 0.0
     offs, ks, cs, ls = [], [], [], []
     for q, (a, b) in enumerate(STENCIL_OFFSETS):
-        sel = np.flatnonzero(code == q)
+        sel = members[q]
         if sel.size == 0:
             continue
         full = max(0, rows - a) * max(0, cols - abs(b))
@@ -494,9 +500,10 @@ def from_graph(
     return _from_arrays(x0, m, (rows, cols), si, sj, k, c, L0, fam, names, pins, forces, graph)
 
 
-def _from_arrays(x0, m, shape, si, sj, k, c, L0, fam, names, pins, forces, graph=None) -> ClothModel:
+def _from_arrays(x0, m, shape, si, sj, k, c, L0, fam, names, pins, forces, graph=None,
+                 presorted=False) -> ClothModel:
     """Validate spring arrays (``si < sj`` per spring; ``L0`` NaN = distance at rest), sort
-    them by (family, i, j) and freeze the model."""
+    them by (family, i, j) (unless ``presorted``: already in that order) and freeze the model."""
     n = x0.shape[0]
     rows, cols = shape
     s = len(si)
@@ -521,13 +528,18 @@ def _from_arrays(x0, m, shape, si, sj, k, c, L0, fam, names, pins, forces, graph
         if not np.all(np.isfinite(L0)) or np.any(L0 <= 0):
             raise ValueError("every spring needs a rest length > 0 (two nodes coincide at rest?)")
 
-    if not s:
+    if presorted:
+        order = None
+    elif not s:
         order = np.zeros(0, dtype=np.int64)
     elif (int(fam.max()) + 1) * n * n < 2**62:
         # one int64 key sorts as lexsort((sj, si, fam)) (keys differ unless a spring is repeated)
         order = np.argsort((fam.astype(np.int64) * n + si) * n + sj, kind="stable")
     else:
         order = np.lexsort((sj, si, fam))
+
+    def take(a):
+        return a if order is None else a[order]
 
     pin_objs = tuple(_as_pin(p) for p in pins)
     seen = set()
@@ -542,12 +554,12 @@ def _from_arrays(x0, m, shape, si, sj, k, c, L0, fam, names, pins, forces, graph
         shape=(rows, cols),
         rest_positions=_readonly(x0),
         mass=_readonly(m),
-        spring_i=_readonly(si[order]),
-        spring_j=_readonly(sj[order]),
-        rest_length=_readonly(np.asarray(L0, dtype=float)[order]),
-        stiffness=_readonly(k[order]),
-        spring_damping=_readonly(c[order]),
-        spring_family=_readonly(fam[order]),
+        spring_i=_readonly(take(si)),
+        spring_j=_readonly(take(sj)),
+        rest_length=_readonly(take(np.asarray(L0, dtype=float))),
+        stiffness=_readonly(take(k)),
+        spring_damping=_readonly(take(c)),
+        spring_family=_readonly(take(fam)),
         family_names=names,
         pins=pin_objs,
         forces=_check_forces(forces),
@@ -601,14 +613,27 @@ def build_cloth(
     parts = [(q, name, e) for q, (name, e) in enumerate(parts)]
     e = np.concatenate([p[2] for p in parts]) if parts else np.zeros((0, 2), dtype=np.int64)
     fam = np.concatenate([np.full(len(p[2]), p[0], dtype=np.int8) for p in parts]) if parts else np.zeros(0, np.int8)
-    k = np.concatenate([np.full(len(p[2]), specs[p[1]].stiffness) for p in parts]) if parts else np.zeros(0)
-    c = np.concatenate([np.full(len(p[2]), specs[p[1]].damping) for p in parts]) if parts else np.zeros(0)
     si, sj = np.minimum(e[:, 0], e[:, 1]), np.maximum(e[:, 0], e[:, 1])
+    del e
+    # sorted here, by the same key as _from_arrays, before the per-spring parameters exist: the
+    # build's peak memory is a few (S,) arrays, not two copies of every spring array
+    if len(si):
+        key = fam.astype(np.int64)
+        key *= n
+        key += si
+        key *= n
+        key += sj
+        order = np.argsort(key, kind="stable")
+        del key
+        si, sj, fam = si[order], sj[order], fam[order]
+        del order
+    k = np.array([specs[p[1]].stiffness for p in parts] or [0.0])[fam]
+    c = np.array([specs[p[1]].damping for p in parts] or [0.0])[fam]
     x0 = np.array(x0, dtype=float)
     if not np.all(np.isfinite(x0)):
         raise ValueError("positions must be finite (got NaN or inf)")
     return _from_arrays(x0, _check_mass(mass, n), (rows, cols), si, sj, k, c, np.full(len(si), np.nan),
-                        fam, tuple(p[1] for p in parts), pins, forces)
+                        fam, tuple(p[1] for p in parts), pins, forces, presorted=True)
 
 
 def initial_state(
