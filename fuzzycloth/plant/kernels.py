@@ -469,8 +469,9 @@ def explicit_step(model, x, v, t, dt, pinned, symplectic: bool):
     nodes' velocity zeroed already."""
     if model.stencil is not None:
         mode = STENCIL_SYMPLECTIC if symplectic else STENCIL_FORWARD
-        extra = generic_force(model, external(model, t), x, v, t)
-        x_out, v_out, feff, _, _, _ = stencil_steps(model, mode, x, v, _EMPTY, t, dt, pinned, 1, extra=extra)
+        ext = external(model, t)
+        extra = generic_force(model, ext, x, v, t)
+        x_out, v_out, feff, _, _, _ = stencil_steps(model, mode, x, v, _EMPTY, t, dt, pinned, 1, extra=extra, ext=ext)
         return x_out, v_out, feff
     x, v = _c(x), _c(v)
     ext = external(model, t)
@@ -489,9 +490,10 @@ def controlled_step(model, x, v, feff, t, dt, pinned, kind: int, gain=0.0, curve
     raises the controller's own error)."""
     if model.stencil is not None:
         mode = (STENCIL_OUTSIDE, STENCIL_LINEAR, STENCIL_CURVE)[kind]
-        extra = generic_force(model, external(model, t), x, v, t)
+        ext = external(model, t)
+        extra = generic_force(model, ext, x, v, t)
         x_out, v_out, feff_out, _, bad, _ = stencil_steps(model, mode, x, v, feff, t, dt, pinned, 1, gain, curve,
-                                                          extra=extra, outputs=kind != 0)
+                                                          extra=extra, outputs=kind != 0, ext=ext)
         if kind == 0:
             return None, None, feff_out, 0
         return x_out, v_out, feff_out, bad
@@ -1225,7 +1227,7 @@ def _stencil_threads(model) -> int:
 
 
 def stencil_steps(model, mode, x, v, feff, t, dt, pinned, n=1, gain=0.0, curve=None, winds=None, extra=_EMPTY,
-                  outputs=True):
+                  outputs=True, ext=None):
     """n steps (mode STENCIL_*) of a model with ``model.stencil`` in one compiled call:
     (x', v', f_eff', steps done, refused, non-finite). ``winds``: (n, 3) wind force per step or
     None (the wind at ``t`` for every step); ``extra``: (N, 3) forces of terms the kernels do not
@@ -1233,11 +1235,10 @@ def stencil_steps(model, mode, x, v, feff, t, dt, pinned, n=1, gain=0.0, curve=N
     makes a non-finite value."""
     st = model.stencil
     N = model.n_nodes
+    if ext is None:
+        ext = external(model, t)
     if winds is None:
-        ext = external(model, t)
         winds = ext.wind.reshape(1, 3)
-    else:
-        ext = external(model, t)
     x, v, feff = _f(x), _f(v), _f(feff)
     feff_out = np.empty((N, 3), order="F")
     x_out = np.empty((N, 3), order="F") if outputs else _EMPTY_F
