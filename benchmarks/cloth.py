@@ -205,7 +205,9 @@ def memory_run(steps: int, grid=(512, 512)) -> dict:
     """Peak resident memory of a run of `steps` steps of the paper flag scene on `grid`, in a
     subprocess (run_case if present, else scene.run.simulate). `baseline_mib`: the interpreter
     with fuzzycloth, numpy, numba and the compiled kernels loaded (a 4x4 scene built and stepped),
-    before the big model exists; `arrays_mib`: the model's arrays (rest positions, masses, springs)
+    before the big model exists; then a 2-step run of the big scene compiles whatever numba's
+    cache lacks for it, and the peak is reset (Linux: /proc/self/clear_refs) before the measured
+    run; `arrays_mib`: the model's arrays (rest positions, masses, springs)
     plus one state (x, v, f_eff); the target is peak <= baseline + 3 x arrays."""
     code = (
         "import sys, json, resource, time\n"
@@ -223,10 +225,25 @@ def memory_run(steps: int, grid=(512, 512)) -> dict:
         f"    ov = ov + ['reference.method=none', 'stepper.duration=' + repr(n * {DT}),\n"
         "          'outputs.cloth_times=[' + repr(n * 0.25 * 0.01) + ', ' + repr(n * 0.01) + ']']\n"
         f"    return load_scene({str(SCENE)!r}, ov)\n"
+        "def hwm():\n"
+        "    for line in open('/proc/self/status'):\n"
+        "        if line.startswith('VmHWM:'): return int(line.split()[1]) / 1024\n"
+        "go = R.run_case if hasattr(R, 'run_case') else R.simulate\n"
         "small = scene_for((4, 4), 3)\n"
-        "(R.run_case(small, progress=False) if hasattr(R, 'run_case') else R.simulate(small, progress=False))\n"
+        "go(small, progress=False)\n"
         "base = rss()\n"
         "base_peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024\n"
+        "# a 2-step run of the big scene first: whatever numba still compiles for it (a cache miss)\n"
+        "# is compiled here, and the peak is then reset (/proc/self/clear_refs), so the run's peak\n"
+        "# counts the run, not the compiler\n"
+        f"go(scene_for({tuple(grid)!r}, 2), progress=False)\n"
+        "import gc; gc.collect()\n"
+        "warm_peak = hwm()\n"
+        "try:\n"
+        "    open('/proc/self/clear_refs', 'w').write('5'); reset = True\n"
+        "except OSError:\n"
+        "    reset = False\n"
+        "after_warm = rss()\n"
         f"scene = scene_for({tuple(grid)!r}, steps)\n"
         "b = build(scene)\n"
         "m = b.model\n"
@@ -238,8 +255,9 @@ def memory_run(steps: int, grid=(512, 512)) -> dict:
         "else:\n"
         "    res = R.simulate(scene, progress=False, built=b); how = 'simulate'; done = steps\n"
         "wall = time.perf_counter() - t0\n"
-        "peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024\n"
+        "peak = hwm() if reset else resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024\n"
         "print(json.dumps({'how': how, 'steps': int(done) if done is not None else None, 'peak_mib': peak,\n"
+        "                  'peak_reset': reset, 'warmup_peak_mib': warm_peak, 'after_warmup_mib': after_warm,\n"
         "                  'baseline_mib': base, 'baseline_peak_mib': base_peak, 'model_mib': model_b / 2**20,\n"
         "                  'state_mib': state_b / 2**20, 'arrays_mib': (model_b + state_b) / 2**20, 'wall_s': wall}))\n"
     )
@@ -519,7 +537,10 @@ def main(argv=None) -> int:
                   f"{mem['peak_mib']:.0f} MiB; interpreter baseline {mem['baseline_mib']:.0f} MiB (fuzzycloth and "
                   f"the compiled kernels loaded), model arrays {mem['model_mib']:.0f} MiB + state {mem['state_mib']:.0f} "
                   f"MiB = {mem['arrays_mib']:.0f} MiB; budget baseline + 3 x arrays = {mem['budget_mib']:.0f} MiB; "
-                  f"wall {mem['wall_s']:.1f} s")
+                  f"wall {mem['wall_s']:.1f} s" +
+                  (f"; peak counted from after a 2-step warm-up run of the same scene (its own peak, numba "
+                   f"compiling what the cache lacked included: {mem['warmup_peak_mib']:.0f} MiB; RSS after it "
+                   f"{mem['after_warmup_mib']:.0f} MiB)" if mem.get("peak_reset") else ""))
     targets = check_targets(results, mem)
     print(f"\ntargets of issue 14 (medians side by side; load average now "
           f"{', '.join(f'{x:.1f}' for x in os.getloadavg())} on {ncores} cores):")
