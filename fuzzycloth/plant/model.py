@@ -29,6 +29,8 @@ __all__ = [
     "initial_state",
     "check_dt",
     "check_state",
+    "GridStencil",
+    "detect_stencil",
 ]
 
 
@@ -68,6 +70,87 @@ def _as_pin(p: Any) -> Pin:
     raise ValueError(f"a pin must be a Pin, a node id or (node, release_time), got {p!r}")
 
 
+#: the spring offsets (d_row, d_col) from a spring's i end to its j end that the stencil kernels
+#: step (structural (0,1) (1,0); shear (1,1) (1,-1); bend (0,2) (2,0)); a row reaches <= 2 rows on
+STENCIL_OFFSETS = ((0, 1), (1, 0), (1, 1), (1, -1), (0, 2), (2, 0))
+#: rest lengths of one offset count as uniform when their spread is within this many units of
+#: rounding of the rest geometry (eps times the largest rest coordinate or the length, whichever
+#: is larger): lengths computed from positions differ from spring to spring by that rounding
+STENCIL_LENGTH_ULPS = 64
+
+
+@dataclass(frozen=True, eq=False)
+class GridStencil:
+    """What the stencil kernels need of a model whose springs are a regular grid (detected from
+    the model's own arrays by :func:`detect_stencil`, never from a label): per offset class
+    ``offsets[q] = (d_row, d_col)``, every grid position that has both ends inside the grid has
+    exactly one spring of that offset, all with stiffness ``stiffness[q]``, damping ``damping[q]``
+    and rest length ``rest_length[q]`` (the class's mean; the spread is within
+    STENCIL_LENGTH_ULPS of the rest geometry's rounding), and there is no other spring.
+    ``mass``: the one mass of every node, or NaN when masses differ (the kernels then read
+    ``model.mass``)."""
+
+    rows: int
+    cols: int
+    offsets: np.ndarray          # (F, 2) int64
+    stiffness: np.ndarray        # (F,)
+    damping: np.ndarray          # (F,)
+    rest_length: np.ndarray      # (F,)
+    mass: float
+
+    @property
+    def damped(self) -> bool:
+        return bool(np.any(self.damping != 0.0))
+
+
+def detect_stencil(shape, mass, si, sj, L0, k, c, x0=None) -> Optional[GridStencil]:
+    """The model's :class:`GridStencil`, or None when its springs are not a full regular grid of
+    the STENCIL_OFFSETS with uniform parameters per offset (a torn cloth, springs of mixed
+    stiffness within an offset, a spring joining far nodes: the general spring-list kernels)."""
+    rows, cols = shape
+    s = len(si)
+    if s == 0:
+        return None
+    # one (S,) difference of node ids, then per offset its springs' columns only: a few MB of
+    # temporaries at the 1,000,000-node limit, not (S,) arrays of rows and columns
+    diff = sj - si
+    assigned = 0
+    members = []
+    for q, (a, b) in enumerate(STENCIL_OFFSETS):
+        sel = np.flatnonzero(diff == a * cols + b)
+        if sel.size:
+            c_i = si[sel] % cols
+            sel = sel[(si[sel] + a * cols + b) % cols - c_i == b]      # not a wrap to another row
+        members.append(sel)
+        assigned += sel.size
+    del diff
+    if assigned != s:
+        return None
+    coord = float(np.max(np.abs(x0))) if x0 is not None and x0.size else 0.0
+    offs, ks, cs, ls = [], [], [], []
+    for q, (a, b) in enumerate(STENCIL_OFFSETS):
+        sel = members[q]
+        if sel.size == 0:
+            continue
+        full = max(0, rows - a) * max(0, cols - abs(b))
+        if sel.size != full or np.unique(si[sel]).size != full:
+            return None
+        kq, cq, lq = k[sel], c[sel], L0[sel]
+        if np.any(kq != kq[0]) or np.any(cq != cq[0]):
+            return None
+        mean = float(np.mean(lq))
+        scale = max(mean, coord)
+        if float(lq.max() - lq.min()) > STENCIL_LENGTH_ULPS * np.finfo(float).eps * scale:
+            return None
+        offs.append((a, b))
+        ks.append(float(kq[0]))
+        cs.append(float(cq[0]))
+        ls.append(mean)
+    m = float(mass[0]) if np.all(mass == mass[0]) else math.nan
+    return GridStencil(int(rows), int(cols), _readonly(np.array(offs, dtype=np.int64).reshape(-1, 2)),
+                       _readonly(np.array(ks)), _readonly(np.array(cs)), _readonly(np.array(ls)), m)
+
+
 @dataclass(frozen=True, eq=False)
 class ClothModel:
     """Everything about the cloth that does not change during a simulation.
@@ -92,6 +175,9 @@ class ClothModel:
     #: the networkx graph the model was frozen from (from_graph), or None (build_cloth);
     #: :attr:`graph` builds one from the arrays on first use when there is none
     source_graph: Optional[nx.Graph] = field(default=None, repr=False)
+    #: the regular-grid description the stencil kernels step (:class:`GridStencil`), or None for
+    #: any other topology (the general spring list); set by __post_init__ from the arrays above
+    stencil: Optional[GridStencil] = field(default=None, init=False, repr=False)
 
     # -- derived, cheap ------------------------------------------------------
     def __post_init__(self) -> None:
@@ -99,6 +185,10 @@ class ClothModel:
         release = np.array([p.release_time for p in self.pins], dtype=float)
         object.__setattr__(self, "_pin_nodes", _readonly(nodes))
         object.__setattr__(self, "_pin_release", _readonly(release))
+        # detected when the model is frozen, from its own arrays (no flag is trusted)
+        object.__setattr__(self, "stencil", detect_stencil(self.shape, self.mass, self.spring_i, self.spring_j,
+                                                           self.rest_length, self.stiffness, self.spring_damping,
+                                                           self.rest_positions))
 
     @property
     def n_nodes(self) -> int:
@@ -410,9 +500,10 @@ def from_graph(
     return _from_arrays(x0, m, (rows, cols), si, sj, k, c, L0, fam, names, pins, forces, graph)
 
 
-def _from_arrays(x0, m, shape, si, sj, k, c, L0, fam, names, pins, forces, graph=None) -> ClothModel:
+def _from_arrays(x0, m, shape, si, sj, k, c, L0, fam, names, pins, forces, graph=None,
+                 presorted=False) -> ClothModel:
     """Validate spring arrays (``si < sj`` per spring; ``L0`` NaN = distance at rest), sort
-    them by (family, i, j) and freeze the model."""
+    them by (family, i, j) (unless ``presorted``: already in that order) and freeze the model."""
     n = x0.shape[0]
     rows, cols = shape
     s = len(si)
@@ -437,13 +528,18 @@ def _from_arrays(x0, m, shape, si, sj, k, c, L0, fam, names, pins, forces, graph
         if not np.all(np.isfinite(L0)) or np.any(L0 <= 0):
             raise ValueError("every spring needs a rest length > 0 (two nodes coincide at rest?)")
 
-    if not s:
+    if presorted:
+        order = None
+    elif not s:
         order = np.zeros(0, dtype=np.int64)
     elif (int(fam.max()) + 1) * n * n < 2**62:
         # one int64 key sorts as lexsort((sj, si, fam)) (keys differ unless a spring is repeated)
         order = np.argsort((fam.astype(np.int64) * n + si) * n + sj, kind="stable")
     else:
         order = np.lexsort((sj, si, fam))
+
+    def take(a):
+        return a if order is None else a[order]
 
     pin_objs = tuple(_as_pin(p) for p in pins)
     seen = set()
@@ -458,12 +554,12 @@ def _from_arrays(x0, m, shape, si, sj, k, c, L0, fam, names, pins, forces, graph
         shape=(rows, cols),
         rest_positions=_readonly(x0),
         mass=_readonly(m),
-        spring_i=_readonly(si[order]),
-        spring_j=_readonly(sj[order]),
-        rest_length=_readonly(np.asarray(L0, dtype=float)[order]),
-        stiffness=_readonly(k[order]),
-        spring_damping=_readonly(c[order]),
-        spring_family=_readonly(fam[order]),
+        spring_i=_readonly(take(si)),
+        spring_j=_readonly(take(sj)),
+        rest_length=_readonly(take(np.asarray(L0, dtype=float))),
+        stiffness=_readonly(take(k)),
+        spring_damping=_readonly(take(c)),
+        spring_family=_readonly(take(fam)),
         family_names=names,
         pins=pin_objs,
         forces=_check_forces(forces),
@@ -517,14 +613,27 @@ def build_cloth(
     parts = [(q, name, e) for q, (name, e) in enumerate(parts)]
     e = np.concatenate([p[2] for p in parts]) if parts else np.zeros((0, 2), dtype=np.int64)
     fam = np.concatenate([np.full(len(p[2]), p[0], dtype=np.int8) for p in parts]) if parts else np.zeros(0, np.int8)
-    k = np.concatenate([np.full(len(p[2]), specs[p[1]].stiffness) for p in parts]) if parts else np.zeros(0)
-    c = np.concatenate([np.full(len(p[2]), specs[p[1]].damping) for p in parts]) if parts else np.zeros(0)
     si, sj = np.minimum(e[:, 0], e[:, 1]), np.maximum(e[:, 0], e[:, 1])
+    del e
+    # sorted here, by the same key as _from_arrays, before the per-spring parameters exist: the
+    # build's peak memory is a few (S,) arrays, not two copies of every spring array
+    if len(si):
+        key = fam.astype(np.int64)
+        key *= n
+        key += si
+        key *= n
+        key += sj
+        order = np.argsort(key, kind="stable")
+        del key
+        si, sj, fam = si[order], sj[order], fam[order]
+        del order
+    k = np.array([specs[p[1]].stiffness for p in parts] or [0.0])[fam]
+    c = np.array([specs[p[1]].damping for p in parts] or [0.0])[fam]
     x0 = np.array(x0, dtype=float)
     if not np.all(np.isfinite(x0)):
         raise ValueError("positions must be finite (got NaN or inf)")
     return _from_arrays(x0, _check_mass(mass, n), (rows, cols), si, sj, k, c, np.full(len(si), np.nan),
-                        fam, tuple(p[1] for p in parts), pins, forces)
+                        fam, tuple(p[1] for p in parts), pins, forces, presorted=True)
 
 
 def initial_state(
@@ -556,4 +665,7 @@ def initial_state(
         f_eff = np.zeros((n, 3))
     else:
         f_eff = model.mass[:, None] * vs / check_dt(dt_for_f_eff)
+    if model.stencil is not None:
+        # column-major (each component contiguous): the layout the stencil kernels read and write
+        xs, vs, f_eff = np.asfortranarray(xs), np.asfortranarray(vs), np.asfortranarray(f_eff)
     return ClothState(x=xs, v=vs, f_eff=f_eff, t=float(t), step=0)
