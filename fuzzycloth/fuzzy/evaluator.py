@@ -42,7 +42,7 @@ from .. import limits
 from ..atomic import atomic_path
 from ..errors import RefusedInput
 from .compile import compile_spec
-from .inference import Prepared
+from .inference import Prepared, consequent_values, consequent_values_plain
 from .spec import FuzzySystemSpec
 
 CACHE_VERSION = 4
@@ -106,7 +106,7 @@ def _frozen(a) -> np.ndarray:
 
 class Evaluator:
     def __init__(self, spec: FuzzySystemSpec, *, method: str = "auto", tolerance: float = DEFAULT_TOLERANCE,
-                 oversample: int = 4, out_of_range: str | None = None, use_cache: bool = True,
+                 oversample: int = 1, out_of_range: str | None = None, use_cache: bool = True,
                  held_out: int = HELD_OUT, progress: bool = False):
         _check_arguments(spec, method, tolerance, oversample, held_out)
         if method not in ("auto", "table", "mamdani"):
@@ -144,7 +144,7 @@ class Evaluator:
         for nodes, values, _ in self._table.values():
             nodes.setflags(write=False)
             values.setflags(write=False)
-        for grid, mfs in self._sets.values():
+        for grid, mfs, _ in self._sets.values():
             grid.setflags(write=False)
             mfs.setflags(write=False)
 
@@ -234,16 +234,26 @@ class Evaluator:
 
     # -- mamdani path --------------------------------------------------------------------
     def _output_sets(self, o):
-        """The consequent's refined grid and its term memberships on it (built in __init__)."""
+        """The consequent's grid, its named terms and their memberships on it (built in __init__)."""
         return self._sets[o.name]
 
     def _build_output_sets(self) -> dict:
+        """Per output: skfuzzy's own universe (refined `oversample` times when asked: the default
+        1 is skfuzzy's), the labels of the terms some rule names (skfuzzy aggregates only those)
+        and their sampled memberships."""
         sets = {}
+        named = {(c.variable, c.term) for r in self.spec.rules for c in r.consequents}
         for o in self.spec.outputs:
-            grid = _frozen(np.linspace(*o.universe, (o.points - 1) * self.oversample + 1))
-            mfs = _frozen(np.stack([np.interp(grid, self._prep.grids[o.name], self._prep.mfs[(o.name, t.label)])
-                                    for t in o.terms]))
-            sets[o.name] = (grid, mfs)
+            labels = tuple(t.label for t in o.terms if (o.name, t.label) in named)
+            base = self._prep.grids[o.name]
+            if self.oversample == 1:
+                grid = base
+                mfs = [self._prep.mfs[(o.name, t)] for t in labels]
+            else:
+                grid = np.linspace(*o.universe, (o.points - 1) * self.oversample + 1)
+                mfs = [np.interp(grid, base, self._prep.mfs[(o.name, t)]) for t in labels]
+            mfs = np.stack(mfs) if mfs else np.zeros((0, len(grid)))
+            sets[o.name] = (_frozen(grid), _frozen(mfs), labels)
         return sets
 
     def _cuts(self, x: dict):
@@ -252,53 +262,59 @@ class Evaluator:
         n = flat[self.spec.inputs[0].name].size
         cuts = {}
         for o in self.spec.outputs:
-            zero = np.zeros(n)
-            cuts[o.name] = np.stack([act.get((o.name, t.label), zero) for t in o.terms], axis=1)  # (n, T)
+            labels = self._sets[o.name][2]
+            cuts[o.name] = (np.stack([np.broadcast_to(act[(o.name, t)], (n,)) for t in labels], axis=1)
+                            if labels else np.zeros((n, 0)))  # (n, T)
         return cuts, n
 
     def _mamdani(self, x: dict) -> dict:
-        """Clip, aggregate and defuzzify, grouping the inputs by which terms they activate and
-        working only on the part of the universe where those terms are non-zero (the rest adds
-        nothing to any defuzzifier). Equal to `_mamdani_plain`, which a test checks."""
+        """skfuzzy's aggregation and defuzzification (`inference.consequent_values`), grouping
+        the inputs by which terms they activate and working only on the part of the universe
+        where those terms are non-zero (the rest adds nothing to any defuzzifier). Equal to
+        `_mamdani_plain`, which a test checks."""
         shape = next(iter(x.values())).shape
         all_cuts, n = self._cuts(x)
         out = {}
         for o in self.spec.outputs:
-            grid, mfs = self._output_sets(o)
+            grid, mfs, _ = self._output_sets(o)
             cuts = all_cuts[o.name]
             active = cuts > 0
             y = np.full(n, o.no_fire if o.no_fire is not None else np.nan)
-            groups, inverse = np.unique(active, axis=0, return_inverse=True)
-            inverse = inverse.ravel()
-            for g, terms in enumerate(groups):
-                if not terms.any():
-                    continue                       # no rule fires: no_fire
-                rows = np.flatnonzero(inverse == g)
-                sub_mfs = mfs[terms]
-                nz = np.flatnonzero(sub_mfs.max(axis=0) > 0)
-                lo, hi = max(nz[0] - 1, 0), min(nz[-1] + 2, len(grid))
-                sub_mfs = sub_mfs[:, lo:hi]
-                c = cuts[rows][:, terms]
-                step = max(1, int(4e6 // (sub_mfs.size or 1)))
-                for s in range(0, len(rows), step):
-                    agg = np.minimum(c[s:s + step, :, None], sub_mfs[None]).max(axis=1)
-                    y[rows[s:s + step]] = defuzzify(grid[lo:hi], agg, o.defuzzify)
+            if cuts.shape[1]:
+                groups, inverse = np.unique(active, axis=0, return_inverse=True)
+                inverse = inverse.ravel()
+                for g, terms in enumerate(groups):
+                    if not terms.any():
+                        continue                       # no rule fires: no_fire
+                    rows = np.flatnonzero(inverse == g)
+                    nz = np.flatnonzero(mfs[terms].max(axis=0) > 0)
+                    if not nz.size:
+                        continue                       # the fired terms are zero on the universe
+                    lo, hi = max(nz[0] - 1, 0), min(nz[-1] + 2, len(grid))
+                    sub_mfs = mfs[:, lo:hi]
+                    step = max(1, int(2e6 // (sub_mfs.size or 1)))
+                    for s in range(0, len(rows), step):
+                        r = rows[s:s + step]
+                        y[r] = consequent_values(grid[lo:hi], sub_mfs, cuts[r], o.defuzzify)
             out[o.name] = y.reshape(shape)
         return out
 
     def _mamdani_plain(self, x: dict) -> dict:
-        """The obvious version of `_mamdani`: every term, the whole universe, for every input."""
+        """The obvious version of `_mamdani`: skfuzzy's own functions, one input point at a time."""
         x = self._checked_inputs(x)
         shape = next(iter(x.values())).shape
         all_cuts, n = self._cuts(x)
         out = {}
         for o in self.spec.outputs:
-            grid, mfs = self._output_sets(o)
+            grid, mfs, _ = self._output_sets(o)
             cuts = all_cuts[o.name]
-            agg = np.minimum(cuts[:, :, None], mfs[None]).max(axis=1)
-            y = defuzzify(grid, agg, o.defuzzify) if n else np.empty(0)
-            fired = cuts.max(axis=1) > 0 if n else np.zeros(0, dtype=bool)
-            out[o.name] = np.where(fired, y, o.no_fire if o.no_fire is not None else np.nan).reshape(shape)
+            # fired: some term's cut set is not empty (as the grouped path decides it)
+            fired = (np.minimum(cuts[:, :, None], mfs[None]).max(axis=(1, 2)) > 0 if cuts.shape[1]
+                     else np.zeros(n, dtype=bool))
+            y = np.full(n, o.no_fire if o.no_fire is not None else np.nan)
+            if fired.any():
+                y[fired] = consequent_values_plain(grid, mfs, cuts[fired], o.defuzzify)
+            out[o.name] = y.reshape(shape)
         return out
 
     # -- building -------------------------------------------------------------------------
