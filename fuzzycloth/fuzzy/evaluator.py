@@ -45,14 +45,21 @@ from .compile import compile_spec
 from .inference import Prepared, consequent_values, consequent_values_plain
 from .spec import FuzzySystemSpec
 
-CACHE_VERSION = 4
+CACHE_VERSION = 5
 DEFAULT_TOLERANCE = 2.5e-7      # of the output range, per bisection test
 HELD_OUT = 2000
 GAP_NUDGE = 1e-9               # of the span: how close to a no-fire point the table samples
-MIN_INTERVAL = 1e-7            # of the span: intervals are not bisected below this width
 MAX_EVALUATIONS = 30_000       # skfuzzy evaluations spent on one output's table at most
+MAX_ROUNDS = 64                # bisection rounds (enough to reach adjacent floats from 1/1024 of a span)
+MAX_CRITICAL = 1400            # critical points of one input (bounds, breakpoints, crossings, beside each)
+STAIR_TOLERANCE = 5e-4         # of the output range: the bisection test of mom, som and lom tables
+BISECTOR_TOLERANCE = 2e-5      # of the output range: the bisection test of bisector tables
+TABLE_BOUND = 2e-3             # of the output range: auto keeps a table only if its bound is within this
+BOUND_MARGIN = 2.0             # the claimed bound is this times the largest deviation measured
+BOUND_FLOOR = 1e-12            # of the output range: the least bound claimed (float rounding)
 MAX_TABLE_POINTS = 200_000     # nodes a cached table may hold (a real one has < MAX_EVALUATIONS + 2000)
-SPOT_CHECKS = 8                # held-out inputs recomputed with skfuzzy when a cache entry is loaded
+SPOT_CHECKS = 8                # random inputs recomputed with skfuzzy when a cache entry is loaded
+SPOT_BENDS = 24                # and a table's nodes where it bends most
 
 
 @dataclass(frozen=True)
@@ -61,29 +68,127 @@ class Deviation:
     max_abs: dict              # output -> float
     max_rel: dict              # output -> max_abs / output range
     worst_input: dict          # output -> {input: value} where it happened
-    points: int                # held-out points compared
+    points: int                # probe points compared (where some rule fires), all kinds
     method: str
+    worst_kind: dict = dataclasses.field(default_factory=dict)   # output -> where the worst was found
+    probes: dict = dataclasses.field(default_factory=dict)       # kind of probe -> how many points
+    bound: dict = dataclasses.field(default_factory=dict)        # output -> the claimed bound (abs)
+    bound_rel: dict = dataclasses.field(default_factory=dict)    # output -> bound / output range
+
+    # kinds of probe: "critical" (universe bounds, term breakpoints, crossings of two terms and
+    # points just beside each, in every combination for several inputs), "random" (seeded,
+    # uniform) and "held-out" (another seed; it confirms the claim made from the others)
+
+    # The claim: BOUND_MARGIN x the largest deviation found at the critical and random probes,
+    # at least BOUND_FLOOR of the range (float rounding); the held-out probes confirm it when
+    # none of them exceeds it, else the bound is raised to BOUND_MARGIN x theirs (and
+    # build_info["held_out_confirms"] says it was not confirmed).
 
     @property
     def worst_rel(self) -> float:
         return max(self.max_rel.values())
 
+    @property
+    def bound_worst_rel(self) -> float:
+        return max(self.bound_rel.values()) if self.bound_rel else self.worst_rel
+
     def describe(self) -> str:
-        parts = [f"{o}: {self.max_abs[o]:.3g} ({self.max_rel[o]:.3g} of range)" for o in self.max_abs]
-        return f"max |evaluator - skfuzzy| over {self.points} held-out inputs ({self.method}): " + ", ".join(parts)
+        parts = [f"{o}: {self.max_abs[o]:.3g} ({self.max_rel[o]:.3g} of range; claimed bound "
+                 f"{self.bound_rel.get(o, self.max_rel[o]):.3g} of range)" for o in self.max_abs]
+        kinds = " + ".join(f"{n} {k}" for k, n in self.probes.items()) or f"{self.points}"
+        return (f"max |evaluator - skfuzzy| over {kinds} inputs ({self.method}; bounds, breakpoints and "
+                "crossings included): " + ", ".join(parts))
 
 
-PROGRESS_CHUNK = 256   # skfuzzy evaluations between two updates of the build's progress bar
+PROGRESS_CHUNK = 128   # skfuzzy evaluations between two updates of the build's progress bar
 
 
-def _build_bar(spec: FuzzySystemSpec, held_out: int):
-    import sys
-
+def _build_bar(spec: FuzzySystemSpec, upper: int):
     from tqdm import tqdm
     name = Path(spec.source).name if spec.source else spec.name
-    # the held-out comparison with skfuzzy, one per output; a table adds its samples as it goes
-    return tqdm(total=held_out * len(spec.outputs), desc=f"building evaluator for {name} (once, then cached)",
+    # total: an upper bound of the skfuzzy evaluations, lowered as the work turns out smaller
+    return tqdm(total=upper, desc=f"building evaluator for {name} (once, then cached)",
                 unit=" skfuzzy evals", file=sys.stderr, dynamic_ncols=True)
+
+
+def table_tolerance(defuzzify: str, tolerance: float) -> float:
+    """The bisection test of a table, as a fraction of the output range. mom, som and lom are
+    staircases (skfuzzy's maxima are grid points, picked by exact equality): steps below
+    STAIR_TOLERANCE are not chased, larger jumps are located to adjacent floats."""
+    if defuzzify == "centroid":
+        return tolerance
+    return max(tolerance, BISECTOR_TOLERANCE if defuzzify == "bisector" else STAIR_TOLERANCE)
+
+
+def _beside(p: np.ndarray, span: float) -> np.ndarray:
+    """p and points just either side of each: the adjacent floats, and 1e-9 and 1e-6 of the span."""
+    out = [p, np.nextafter(p, -np.inf), np.nextafter(p, np.inf)]
+    for d in (1e-9, 1e-6):
+        out += [p - d * span, p + d * span]
+    return np.concatenate(out)
+
+
+def critical_points(v) -> np.ndarray:
+    """Where an input's evaluation can be worst: its universe bounds (every clipped input lands
+    there), every term's breakpoints and centre, every crossing of two terms (on the sampled
+    memberships, as skfuzzy interpolates them), each with the points just either side; inside
+    the universe, at most MAX_CRITICAL (evenly thinned beyond)."""
+    from .membership import SHAPES
+    lo, hi = v.universe
+    span = hi - lo
+    pts = [lo, hi]
+    for t in v.terms:
+        shape = SHAPES[t.shape]
+        pts += list((shape.breakpoints or (lambda _: []))(t.params))
+        if shape.centre is not None:
+            pts.append(shape.centre(t.params))
+    g = v.grid
+    mfs = [t.membership(g) for t in v.terms]
+    for a in range(len(mfs)):
+        for b in range(a + 1, len(mfs)):
+            d = mfs[a] - mfs[b]
+            i = np.flatnonzero(np.sign(d[:-1]) * np.sign(d[1:]) < 0)[:64]
+            pts += list(g[i] + d[i] * (g[i + 1] - g[i]) / (d[i] - d[i + 1]))
+    base = np.unique(np.clip(np.asarray(pts, dtype=float), lo, hi))
+    if len(base) > MAX_CRITICAL // 7:
+        base = base[np.linspace(0, len(base) - 1, MAX_CRITICAL // 7).round().astype(int)]
+    out = _beside(base, span)
+    return np.unique(out[(out >= lo) & (out <= hi)])
+
+
+def probe_points(spec: FuzzySystemSpec, held_out: int) -> dict:
+    """{kind: {input: array}} of the points the deviation is measured at (see Deviation)."""
+    names = spec.input_names
+    crit = {v.name: critical_points(v) for v in spec.inputs}
+    rng = np.random.default_rng(20261214)
+    cap = max(2 * held_out, 64)
+    total = float(np.prod([float(len(c)) for c in crit.values()]))
+    if total <= cap:
+        mesh = np.meshgrid(*(crit[n] for n in names), indexing="ij")
+        critical = {n: m.ravel() for n, m in zip(names, mesh)}
+    else:
+        # each input's critical points, the others at random or at their bounds; and the corners
+        parts = {n: [] for n in names}
+        per = max(1, cap // len(names))
+        for v in spec.inputs:
+            c = crit[v.name]
+            c = c[np.linspace(0, len(c) - 1, min(len(c), per)).round().astype(int)]
+            for w in spec.inputs:
+                if w.name == v.name:
+                    parts[w.name].append(c)
+                else:
+                    r = rng.uniform(*w.universe, len(c))
+                    r[::3] = w.universe[0]
+                    r[1::3] = w.universe[1]
+                    parts[w.name].append(r)
+        corners = np.meshgrid(*(np.asarray(w.universe, dtype=float) for w in spec.inputs), indexing="ij")
+        for n, m in zip(names, corners):
+            parts[n].append(m.ravel())
+        critical = {n: np.concatenate(parts[n]) for n in names}
+    random = {v.name: rng.uniform(*v.universe, held_out) for v in spec.inputs}
+    rng2 = np.random.default_rng(20261215)
+    held = {v.name: rng2.uniform(*v.universe, held_out) for v in spec.inputs}
+    return {"critical": critical, "random": random, "held-out": held}
 
 
 def cache_dir() -> Path | None:
@@ -113,18 +218,19 @@ class Evaluator:
             raise ValueError(f"method must be 'auto', 'table' or 'mamdani', got {method!r}")
         if out_of_range not in (None, "clip", "error"):
             raise ValueError(f"out_of_range must be 'clip' or 'error', got {out_of_range!r}")
-        table_ok = len(spec.inputs) == 1 and all(o.defuzzify == "centroid" for o in spec.outputs)
-        if method == "auto":
-            method = "table" if table_ok else "mamdani"
         if method == "table" and len(spec.inputs) != 1:
             raise ValueError("the table method needs exactly one input")
         self.spec = spec
-        self.method = method
+        self.requested = method
+        # auto: one input is tabulated (any defuzzifier) and kept if its measured deviation is
+        # within TABLE_BOUND of the range, else the exact Mamdani path is used, with a note
+        self.method = "table" if method == "auto" and len(spec.inputs) == 1 else \
+            ("mamdani" if method == "auto" else method)
         self.tolerance = tolerance
         self.oversample = int(oversample)
         self._policy = {v.name: out_of_range or v.out_of_range for v in spec.inputs}
         self._prep = Prepared(spec)
-        self._sets = self._build_output_sets() if method == "mamdani" else {}
+        self._sets = self._build_output_sets()
         self._ranges = {o.name: o.universe[1] - o.universe[0] for o in spec.outputs}
         key = self._cache_key(held_out)
         cached = self._load(key) if use_cache else None
@@ -134,6 +240,7 @@ class Evaluator:
                 self._save(key)
         else:
             self._table, self.deviation, self.build_info = cached
+            self.method = self.deviation.method
         self.build_info = dict(self.build_info, cached=cached is not None)
         if getattr(self, "_cache_rejected", None):
             self.build_info["cache_rejected"] = self._cache_rejected
@@ -319,26 +426,65 @@ class Evaluator:
 
     # -- building -------------------------------------------------------------------------
     def _cache_key(self, held_out: int) -> str:
-        blob = json.dumps({"spec": _meaning(self.spec), "method": self.method, "tol": self.tolerance,
+        blob = json.dumps({"spec": _meaning(self.spec), "method": self.requested, "tol": self.tolerance,
                            "over": self.oversample, "held": held_out, **_versions()}, sort_keys=True)
         return hashlib.sha256(blob.encode()).hexdigest()[:32]
 
+    def _fired(self, x: dict) -> dict:
+        """Per output: where some rule fires on a term that is not zero on the whole universe
+        (elsewhere the evaluator gives no_fire and skfuzzy gives no value)."""
+        cuts, n = self._cuts(x)
+        out = {}
+        for o in self.spec.outputs:
+            c = cuts[o.name]
+            _, mfs, _ = self._sets[o.name]
+            alive = mfs.max(axis=1) > 0 if mfs.size else np.zeros(0, dtype=bool)
+            out[o.name] = ((c > 0) & alive[None, :]).any(axis=1) if c.shape[1] else np.zeros(n, dtype=bool)
+        return out
+
     def _build(self, held_out: int, progress: bool) -> None:
-        info: dict = {"method": self.method}
+        info: dict = {}
         self._table = {}
-        # progress: a tqdm bar on stderr counting skfuzzy evaluations (a table's total grows
-        # as its bisection adds points); shown only when the evaluator is built, not loaded
-        self._bar = _build_bar(self.spec, held_out) if progress else None
+        probes = probe_points(self.spec, held_out)
+        n_probe = sum(len(next(iter(p.values()))) for p in probes.values())
+        n_out = len(self.spec.outputs)
+        # progress: a tqdm bar on stderr counting skfuzzy evaluations, shown only when the
+        # evaluator is built, not loaded. Its total starts as an upper bound (every table's
+        # evaluation budget, the measurement, and a second measurement should the table be
+        # refused) and only ever shrinks as the work turns out smaller: the bar only moves forward.
+        self._bar = None
+        if progress:
+            upper = n_probe * n_out
+            if self.method == "table":
+                upper += n_out * MAX_EVALUATIONS + (n_probe * n_out if self.requested == "auto" else 0)
+            self._bar = _build_bar(self.spec, upper)
         try:
             if self.method == "table":
                 for o in self.spec.outputs:
                     self._table[o.name] = self._sample_table(o, info)
-            self.deviation = self._measure(held_out)
+                self.deviation = self._measure(probes, info)
+                if self.requested == "auto" and self.deviation.bound_worst_rel > TABLE_BOUND:
+                    info["table_refused"] = (f"the table's deviation bound {self.deviation.bound_worst_rel:.3g} of "
+                                             f"the range exceeds {TABLE_BOUND:g}: the exact Mamdani path is used")
+                    self.method, self._table = "mamdani", {}
+                    self.deviation = self._measure(probes, info)
+                elif self._bar is not None and self.requested == "auto":
+                    self._shrink(n_probe * n_out)
+            else:
+                self.deviation = self._measure(probes, info)
         finally:
             if self._bar is not None:
+                self._bar.n = self._bar.total
                 self._bar.close()
             del self._bar
+        info["method"] = self.method
         self.build_info = info
+
+    def _shrink(self, by: int) -> None:
+        bar = getattr(self, "_bar", None)
+        if bar is not None and by > 0:
+            bar.total = max(bar.n, bar.total - by)
+            bar.refresh()
 
     def _skfuzzy(self, sub, xs: dict, output: str) -> np.ndarray:
         """skfuzzy's output for the inputs xs, in chunks when a progress bar is shown (skfuzzy
@@ -346,13 +492,14 @@ class Evaluator:
         bar = getattr(self, "_bar", None)
         n = len(next(iter(xs.values()))) if xs else 0
         if bar is None or n <= PROGRESS_CHUNK:
-            y = sub.compute(xs)[output]
+            y = sub.compute(xs)[output] if n else np.zeros(0)
             if bar is not None:
                 bar.update(n)
-            return y
+            return np.asarray(y, dtype=float).reshape(n)
         parts = []
         for i in range(0, n, PROGRESS_CHUNK):
-            parts.append(np.asarray(sub.compute({k: v[i:i + PROGRESS_CHUNK] for k, v in xs.items()})[output]))
+            parts.append(np.asarray(sub.compute({k: v[i:i + PROGRESS_CHUNK] for k, v in xs.items()})[output],
+                                    dtype=float).reshape(-1))
             bar.update(len(parts[-1]))
         return np.concatenate(parts)
 
@@ -361,6 +508,11 @@ class Evaluator:
         return [g.intervals[self.spec.inputs[0].name] for g in coverage(self.spec) if g.output == output.name]
 
     def _sample_table(self, o, info: dict):
+        """skfuzzy's control curve on nodes that start uniform, hold every critical point of the
+        input (bounds, breakpoints, crossings of two terms, and points just beside each), and
+        are bisected wherever linear interpolation misses skfuzzy at an interval's midpoint by
+        more than the tolerance, down to adjacent floats: a jump (mom, som, lom switch from
+        one term's plateau to another's) is then located exactly, with no float in between."""
         inp = self.spec.inputs[0]
         lo, hi = inp.universe
         span = hi - lo
@@ -373,35 +525,35 @@ class Evaluator:
                 m |= (xs >= a) & (xs <= b)
             return m
 
-        from .membership import SHAPES
-        bps = [p for t in inp.terms for p in (SHAPES[t.shape].breakpoints or (lambda _: []))(t.params)]
-        nodes = np.union1d(np.linspace(lo, hi, 1025), np.clip(bps, lo, hi))
+        nodes = np.union1d(np.linspace(lo, hi, 1025), critical_points(inp))
         for a, b in dead:  # sample just outside each gap: the one-sided limits
-            nodes = np.union1d(nodes, [a - GAP_NUDGE * span, b + GAP_NUDGE * span])
+            nodes = np.union1d(nodes, [a - GAP_NUDGE * span, b + GAP_NUDGE * span,
+                                       np.nextafter(a, -np.inf), np.nextafter(b, np.inf)])
         nodes = nodes[(nodes >= lo) & (nodes <= hi) & ~is_dead(nodes)]
+        fired = self._fired({inp.name: nodes})[o.name]
+        nodes = nodes[fired]
 
         def f(xs):
             return self._skfuzzy(sub, {inp.name: xs}, o.name)
 
-        if getattr(self, "_bar", None) is not None:
-            self._bar.total += len(nodes)
-            self._bar.refresh()
         values = f(nodes)
-        tol = self.tolerance * self._ranges[o.name]
+        tol = table_tolerance(o.defuzzify, self.tolerance) * self._ranges[o.name]
         evaluated = len(nodes)
         rounds = 0
         active = np.ones(len(nodes) - 1, dtype=bool)
-        while rounds < 30:
+        while rounds < MAX_ROUNDS:
             mids = 0.5 * (nodes[:-1] + nodes[1:])
-            # an interval whose midpoint lies in a gap straddles it: never interpolated across
-            cand = active & ~is_dead(mids) & (np.diff(nodes) > MIN_INTERVAL * span)
-            if not cand.any() or evaluated >= MAX_EVALUATIONS:
-                break
+            # an interval whose midpoint lies in a gap straddles it: never interpolated across;
+            # adjacent floats have no midpoint
+            cand = active & ~is_dead(mids) & (mids > nodes[:-1]) & (mids < nodes[1:])
             idx = np.flatnonzero(cand)
+            if not idx.size:
+                break
+            room = MAX_EVALUATIONS - evaluated
+            if room <= 0:
+                break
+            idx = idx[:room]
             xm = mids[idx]
-            if getattr(self, "_bar", None) is not None:
-                self._bar.total += len(xm)
-                self._bar.refresh()
             ym = f(xm)
             evaluated += len(xm)
             bad = np.abs(ym - 0.5 * (values[idx] + values[idx + 1])) > tol
@@ -413,70 +565,124 @@ class Evaluator:
             missed = xm[bad]
             active = np.isin(nodes[:-1], missed) | np.isin(nodes[1:], missed)
             rounds += 1
+        self._shrink(MAX_EVALUATIONS - evaluated)
         info.setdefault("table_points", {})[o.name] = int(len(nodes))
         info.setdefault("skfuzzy_evaluations", 0)
         info["skfuzzy_evaluations"] += evaluated
-        info["bisection_rounds"] = rounds
+        info["bisection_rounds"] = max(rounds, info.get("bisection_rounds", 0))
+        if evaluated >= MAX_EVALUATIONS:
+            info.setdefault("table_budget_spent", []).append(o.name)
         return _frozen(nodes), _frozen(values), tuple(tuple(map(float, d)) for d in dead)
 
-    def _measure(self, held_out: int) -> Deviation:
-        rng = np.random.default_rng(20261214)
-        x = {v.name: rng.uniform(*v.universe, held_out) for v in self.spec.inputs}
-        mine = self.evaluate(x)
-        act = self._prep.activations(x)
-        max_abs, max_rel, worst = {}, {}, {}
+    def _measure(self, probes: dict, info: dict) -> Deviation:
+        """The largest |evaluator - skfuzzy| per output over the probe points: where it can be
+        worst (bounds, breakpoints, crossings and points beside them, every combination for
+        several inputs), seeded random points, and a held-out random set that confirms the
+        claim (`info['held_out_confirms']`: it does when the held-out set finds no larger one)."""
+        max_abs, max_rel, worst, where, bound = {}, {}, {}, {}, {}
+        confirms = {}
+        points = 0
+        mine = {kind: self.evaluate(x) for kind, x in probes.items()}
+        fired = {kind: self._fired(x) for kind, x in probes.items()}
         for o in self.spec.outputs:
-            ok = self._prep.fired(act, o.name)
             sub = compile_spec(self.spec, only_outputs=[o.name])
-            xs = {k: v[ok] for k, v in x.items()}
-            if getattr(self, "_bar", None) is not None:  # only the inputs where a rule fires are compared
-                self._bar.total -= held_out - int(np.count_nonzero(ok))
-            ref = self._skfuzzy(sub, xs, o.name)
-            err = np.abs(mine[o.name][ok] - ref)
-            k = int(np.argmax(err))
-            max_abs[o.name] = float(err[k])
-            max_rel[o.name] = float(err[k] / self._ranges[o.name])
-            worst[o.name] = {n: float(xs[n][k]) for n in xs}
-        return Deviation(max_abs, max_rel, worst, held_out, self.method)
+            best = {}
+            for kind, x in probes.items():
+                ok = fired[kind][o.name]
+                n_kind = len(next(iter(x.values())))
+                self._shrink(n_kind - int(np.count_nonzero(ok)))  # only where a rule fires
+                xs = {k: v[ok] for k, v in x.items()}
+                if not ok.any():
+                    best[kind] = (0.0, {n: float(x[n][0]) for n in x})
+                    continue
+                ref = self._skfuzzy(sub, xs, o.name)
+                err = np.abs(mine[kind][o.name][ok] - ref)
+                points += int(ok.sum())
+                k = int(np.argmax(err))
+                best[kind] = (float(err[k]), {n: float(xs[n][k]) for n in xs})
+            floor = BOUND_FLOOR * self._ranges[o.name]
+            claim = max(BOUND_MARGIN * max(best[k][0] for k in best if k != "held-out"), floor)
+            confirms[o.name] = best["held-out"][0] <= claim
+            if not confirms[o.name]:
+                claim = BOUND_MARGIN * best["held-out"][0]
+            bound[o.name] = claim
+            kind = max(best, key=lambda k: best[k][0])
+            max_abs[o.name] = best[kind][0]
+            max_rel[o.name] = best[kind][0] / self._ranges[o.name]
+            worst[o.name] = best[kind][1]
+            where[o.name] = kind
+        info["held_out_confirms"] = confirms
+        counts = {kind: len(next(iter(x.values()))) for kind, x in probes.items()}
+        return Deviation(max_abs, max_rel, worst, points, self.method, where, counts, bound,
+                         {o: b / self._ranges[o] for o, b in bound.items()})
 
     # -- cache ----------------------------------------------------------------------------
-    # An entry is never trusted blindly (issue 9): its size and every array's header are
-    # checked before anything is allocated, no pickle is ever loaded, a checksum covers the
-    # arrays and the metadata, the arrays' shapes, finiteness, order and range are checked,
-    # and a few inputs (the recorded worst one among them) are recomputed with skfuzzy. An
-    # entry that fails any of these is removed and rebuilt, with a note on stderr and in
+    # An entry is never trusted blindly (issues 9 and 17): it is read only from a regular file
+    # (opened without following a symbolic link and without blocking, checked with fstat:
+    # a FIFO, device, directory or link is refused unread) of bounded size, read once into
+    # memory; every array's header is checked before anything is allocated, no pickle is ever
+    # loaded, an HMAC with this install's secret key (SECRET_NAME in the cache folder, 32
+    # random bytes, mode 0600) covers the arrays and the metadata, so an edit cannot be made
+    # consistent from public data alone; the arrays' shapes, finiteness, order and range are
+    # checked, and a few inputs (the recorded worst one and the universe's corners among them)
+    # are recomputed with skfuzzy. An entry that fails any of these is removed (whatever it
+    # is: a directory too) and rebuilt once, with a note on stderr and in
     # build_info["cache_rejected"].
     def _load(self, key: str):
         d = cache_dir()
-        path = d / f"{key}.npz" if d is not None else None
-        if path is None or not path.exists():
+        if d is None:
             return None
+        path = d / f"{key}.npz"
         try:
-            table, deviation, info = _read_entry(path, key, self.spec, self.method)
+            os.lstat(path)
+        except OSError:
+            return None       # no entry (a dangling link is an entry: lstat sees it)
+        try:
+            secret = _secret(d, create=False)
+            if secret is None:
+                raise BadCacheEntry("this install's cache key is missing or unusable, so the entry cannot be verified")
+            data = _read_regular(path, limits.CACHE_ENTRY_BYTES.value)
+            table, deviation, info = _read_entry(data, key, self.spec, self.requested, secret)
             self._spot_check(table, deviation)
         except Exception as e:  # noqa: BLE001 - whatever is wrong with it, the entry is not used
             reason = e.reason if isinstance(e, BadCacheEntry) else f"unreadable ({type(e).__name__})"
             self._cache_rejected = reason
             print(f"note: evaluator cache entry {path} rejected ({reason}); rebuilding it", file=sys.stderr)
-            with contextlib.suppress(OSError):
-                path.unlink()
+            _remove_entry(path)
             return None
         return table, deviation, info
 
     def _spot_check(self, table: dict, deviation: Deviation) -> None:
-        """Recompute the recorded worst input and a few held-out inputs with skfuzzy: the entry's
-        evaluator must miss skfuzzy by the recorded deviation there, and by no more elsewhere."""
-        saved = getattr(self, "_table", None)
-        self._table = table
+        """Recompute the recorded worst input, the universe's corners and a few random inputs
+        with skfuzzy: the entry's evaluator must miss skfuzzy by the recorded deviation at the
+        worst input, and by no more than the recorded bound elsewhere."""
+        saved_table, saved_method = getattr(self, "_table", None), self.method
+        self._table, self.method = table, deviation.method
         try:
-            held = int(deviation.points)
-            rng = np.random.default_rng(20261214)
-            x = {v.name: rng.uniform(*v.universe, held) for v in self.spec.inputs}
-            act = self._prep.activations(x)
+            rng = np.random.default_rng(20261216)
+            corners = np.meshgrid(*(np.asarray(v.universe, dtype=float) for v in self.spec.inputs), indexing="ij")
+            x = {v.name: np.r_[c.ravel(), rng.uniform(*v.universe, SPOT_CHECKS)]
+                 for v, c in zip(self.spec.inputs, corners)}
+            fired = self._fired(x)
             for o in self.spec.outputs:
-                ok = np.flatnonzero(self._prep.fired(act, o.name))[:SPOT_CHECKS]
+                ok = np.flatnonzero(fired[o.name])
                 worst = deviation.worst_input[o.name]
                 xs = {n: np.r_[float(worst[n]), x[n][ok]] for n in self.spec.input_names}
+                if o.name in table:
+                    # and the table's own nodes where it bends most (an edited value makes a
+                    # zigzag there), and a few at random: each must be skfuzzy's value
+                    nodes, values, _ = table[o.name]
+                    bend = np.zeros(len(nodes))
+                    if len(nodes) > 2:
+                        slope = np.diff(values) / np.diff(nodes)
+                        bend[1:-1] = np.abs(np.diff(slope)) * np.minimum(np.diff(nodes)[:-1], np.diff(nodes)[1:])
+                    pick = np.r_[np.argsort(bend)[-SPOT_BENDS:], rng.integers(0, len(nodes), SPOT_CHECKS)]
+                    xs = {n: np.r_[xs[n], nodes[pick]] for n in xs}
+                    keep = self._fired(xs)[o.name]
+                    keep[0] = True
+                    xs = {n: v[keep] for n, v in xs.items()}
+                if not self._fired(xs)[o.name][0]:
+                    raise BadCacheEntry(f"output '{o.name}': no rule fires at its recorded worst input")
                 mine = self.evaluate(xs)[o.name]
                 ref = compile_spec(self.spec, only_outputs=[o.name]).compute(xs)[o.name]
                 err = np.abs(mine - ref)
@@ -487,15 +693,17 @@ class Evaluator:
                 if abs(err[0] - claimed) > slack + 1e-3 * claimed:
                     raise BadCacheEntry(f"output '{o.name}': the recorded deviation {claimed:.3g} is not what the "
                                         f"entry gives at its recorded worst input ({err[0]:.3g})")
-                if err.max() > claimed + slack:
-                    raise BadCacheEntry(f"output '{o.name}' misses skfuzzy by {err.max():.3g} at a held-out input, "
-                                        f"more than its recorded deviation {claimed:.3g}")
+                bound = float(deviation.bound.get(o.name, claimed))
+                if err.max() > bound + slack:
+                    raise BadCacheEntry(f"output '{o.name}' misses skfuzzy by {err.max():.3g} at a checked input, "
+                                        f"more than its recorded bound {bound:.3g}")
         finally:
-            if saved is None:
+            self.method = saved_method
+            if saved_table is None:
                 with contextlib.suppress(AttributeError):
                     del self._table
             else:
-                self._table = saved
+                self._table = saved_table
 
     def _save(self, key: str) -> None:
         d = cache_dir()
@@ -503,6 +711,9 @@ class Evaluator:
             return
         try:
             d.mkdir(parents=True, exist_ok=True)
+            secret = _secret(d, create=True)
+            if secret is None:
+                return
             arrays = {}
             dead = {}
             for name, (nodes, values, gaps) in self._table.items():
@@ -510,8 +721,10 @@ class Evaluator:
                 dead[name] = [list(g) for g in gaps]
             info = {k: v for k, v in self.build_info.items() if k != "cache_rejected"}
             meta = json.dumps({"deviation": asdict(self.deviation), "info": info, "dead": dead})
-            checksum = _checksum(key, meta, arrays)
-            with atomic_path(d / f"{key}.npz") as tmp:  # a failed write leaves no stray file
+            checksum = _checksum(key, meta, arrays, secret)
+            path = d / f"{key}.npz"
+            _remove_entry(path, only_if_not_file=True)   # os.replace cannot replace a directory
+            with atomic_path(path) as tmp:  # a failed write leaves no stray file
                 with open(tmp, "wb") as fh:
                     np.savez(fh, meta=np.array(meta), checksum=np.array(checksum), **arrays)
         except OSError:
@@ -524,8 +737,113 @@ class BadCacheEntry(Exception):
         self.reason = reason
 
 
-def _checksum(key: str, meta: str, arrays: dict) -> str:
-    h = hashlib.sha256(key.encode())
+SECRET_NAME = "secret.key"
+SECRET_BYTES = 32
+
+
+def _secret(d: Path, create: bool) -> bytes | None:
+    """This install's cache key: SECRET_NAME in the cache folder, SECRET_BYTES from
+    secrets.token_bytes, mode 0600, owned by this user. Created once (atomically: written
+    beside, then hard-linked into place, so two processes agree on one key); a key file that
+    is not exactly that (a link, wrong size, readable by others) is replaced when `create`,
+    which invalidates every entry (they are rebuilt). None when there is none to use."""
+    import secrets
+    path = d / SECRET_NAME
+    try:
+        return _read_secret(path)
+    except FileNotFoundError:
+        pass
+    except (OSError, BadCacheEntry):
+        if not create:
+            return None
+        _remove_entry(path)
+    if not create:
+        return None
+    tmp = d / f".{SECRET_NAME}.{os.getpid()}.{secrets.token_hex(4)}"
+    fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL | getattr(os, "O_NOFOLLOW", 0), 0o600)
+    try:
+        with os.fdopen(fd, "wb") as fh:
+            fh.write(secrets.token_bytes(SECRET_BYTES))
+        try:
+            os.link(tmp, path)
+        except FileExistsError:
+            pass            # another process made it first: use theirs
+    finally:
+        with contextlib.suppress(OSError):
+            os.unlink(tmp)
+    try:
+        return _read_secret(path)
+    except (OSError, BadCacheEntry):
+        return None
+
+
+def _read_secret(path: Path) -> bytes:
+    data = _read_regular(path, SECRET_BYTES, check=lambda st: (
+        "it is readable or writable by others" if st.st_mode & 0o077 else
+        "it belongs to another user" if hasattr(os, "getuid") and st.st_uid != os.getuid() else None))
+    if len(data) != SECRET_BYTES:
+        raise BadCacheEntry(f"the cache key {path} is not {SECRET_BYTES} bytes")
+    return data
+
+
+def _read_regular(path: Path, max_bytes: int, check=None) -> bytes:
+    """The bytes of a regular file of at most max_bytes, read once; BadCacheEntry for anything
+    else (a symbolic link is not followed, a FIFO or device is not waited on or read)."""
+    import stat
+    flags = os.O_RDONLY | getattr(os, "O_NOFOLLOW", 0) | getattr(os, "O_NONBLOCK", 0) | getattr(os, "O_CLOEXEC", 0)
+    try:
+        fd = os.open(path, flags)
+    except OSError as e:
+        if os.path.islink(path):
+            raise BadCacheEntry("it is a symbolic link, not a regular file") from None
+        raise e
+    try:
+        st = os.fstat(fd)
+        if not stat.S_ISREG(st.st_mode):
+            kind = ("a directory" if stat.S_ISDIR(st.st_mode) else "a FIFO" if stat.S_ISFIFO(st.st_mode)
+                    else "a device" if stat.S_ISCHR(st.st_mode) or stat.S_ISBLK(st.st_mode)
+                    else "a socket" if stat.S_ISSOCK(st.st_mode) else "not a file")
+            raise BadCacheEntry(f"it is {kind}, not a regular file")
+        if st.st_size > max_bytes:
+            raise BadCacheEntry(limits.CACHE_ENTRY_BYTES.exceeded("the entry", st.st_size))
+        if check is not None and (why := check(st)):
+            raise BadCacheEntry(why)
+        chunks, got = [], 0
+        while got <= max_bytes:
+            b = os.read(fd, min(1 << 20, max_bytes + 1 - got))
+            if not b:
+                break
+            chunks.append(b)
+            got += len(b)
+        if got > max_bytes:
+            raise BadCacheEntry(limits.CACHE_ENTRY_BYTES.exceeded("the entry", got))
+        return b"".join(chunks)
+    finally:
+        os.close(fd)
+
+
+def _remove_entry(path: Path, only_if_not_file: bool = False) -> None:
+    """Remove whatever is at path (a file, link, FIFO, device node or directory tree; a link
+    is removed, never what it points to). With only_if_not_file, a regular file is left."""
+    import shutil
+    import stat
+    try:
+        st = os.lstat(path)
+    except OSError:
+        return
+    if only_if_not_file and stat.S_ISREG(st.st_mode):
+        return
+    with contextlib.suppress(OSError):
+        if stat.S_ISDIR(st.st_mode):
+            shutil.rmtree(path)
+        else:
+            os.unlink(path)
+
+
+def _checksum(key: str, meta: str, arrays: dict, secret: bytes) -> str:
+    """HMAC-SHA256 of the key, the metadata and every array, keyed by this install's secret."""
+    import hmac
+    h = hmac.new(secret, key.encode(), hashlib.sha256)
     h.update(meta.encode())
     for name in sorted(arrays):
         a = np.ascontiguousarray(arrays[name], dtype="<f8")
@@ -552,19 +870,19 @@ def _finite_number(v) -> bool:
     return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
 
 
-def _read_entry(path: Path, key: str, spec: FuzzySystemSpec, method: str):
+def _read_entry(data: bytes, key: str, spec: FuzzySystemSpec, requested: str, secret: bytes):
     """The entry's (table, Deviation, info), after every check that needs no skfuzzy."""
-    size = path.stat().st_size
-    if size > limits.CACHE_ENTRY_BYTES.value:
-        raise BadCacheEntry(limits.CACHE_ENTRY_BYTES.exceeded("the entry", size))
+    import hmac
+    import io
     outputs = spec.output_names
-    want = {"meta.npy", "checksum.npy"}
-    if method == "table":
-        want |= {f"{p}_{o}.npy" for o in outputs for p in "nv"}
-    with zipfile.ZipFile(path) as zf:
+    tables = {f"{p}_{o}.npy" for o in outputs for p in "nv"}
+    with zipfile.ZipFile(io.BytesIO(data)) as zf:
         names = set(zf.namelist())
-        if names != want:
-            raise BadCacheEntry(f"it holds {sorted(names)[:6]}, expected {sorted(want)[:6]}")
+        base = {"meta.npy", "checksum.npy"}
+        allowed = {"table": [base | tables], "mamdani": [base], "auto": [base | tables, base]}[requested]
+        if names not in allowed:
+            raise BadCacheEntry(f"it holds {sorted(names)[:6]}, expected {sorted(allowed[0])[:6]}")
+        method = "table" if names == base | tables and len(spec.inputs) == 1 else "mamdani"
         for member in sorted(names):
             shape, dtype = _member_header(zf, member)
             if member in ("meta.npy", "checksum.npy"):
@@ -574,12 +892,12 @@ def _read_entry(path: Path, key: str, spec: FuzzySystemSpec, method: str):
                 if dtype != np.dtype("<f8") or len(shape) != 1 or not 2 <= shape[0] <= MAX_TABLE_POINTS:
                     raise BadCacheEntry(f"{member} is not a list of 2 to {MAX_TABLE_POINTS} floats "
                                         f"({dtype}, shape {shape})")
-    with np.load(path, allow_pickle=False) as z:  # no code is ever loaded from an entry
+    with np.load(io.BytesIO(data), allow_pickle=False) as z:  # no code is ever loaded from an entry
         meta_text = str(z["meta"])
         checksum = str(z["checksum"])
-        arrays = {m[:-4]: np.array(z[m[:-4]], dtype=float) for m in want if m[:2] in ("n_", "v_")}
-    if _checksum(key, meta_text, arrays) != checksum:
-        raise BadCacheEntry("its checksum does not match its contents")
+        arrays = {m[:-4]: np.array(z[m[:-4]], dtype=float) for m in names if m[:2] in ("n_", "v_")}
+    if not hmac.compare_digest(_checksum(key, meta_text, arrays, secret), checksum):
+        raise BadCacheEntry("its checksum (an HMAC with this install's key) does not match its contents")
     meta = json.loads(meta_text)
     dev = meta.get("deviation") if isinstance(meta, dict) else None
     if not isinstance(dev, dict) or not isinstance(meta.get("info"), dict):
@@ -594,10 +912,17 @@ def _read_entry(path: Path, key: str, spec: FuzzySystemSpec, method: str):
         if not isinstance(w, dict) or sorted(w) != sorted(spec.input_names) or \
                 not all(_finite_number(v) for v in w.values()):
             raise BadCacheEntry(f"the worst input of '{o}' is not a point of the inputs")
-    if not (isinstance(dev.get("points"), int) and 1 <= dev["points"] <= 10 ** 6) or dev.get("method") != method:
-        raise BadCacheEntry("its held-out count or method is wrong")
+    if not (isinstance(dev.get("points"), int) and 0 <= dev["points"] <= 10 ** 7) or dev.get("method") != method:
+        raise BadCacheEntry("its probe count or method is wrong")
+    extra = {k: dev.get(k) for k in ("worst_kind", "probes", "bound", "bound_rel")}
+    if not all(isinstance(v, dict) for v in extra.values()):
+        raise BadCacheEntry("its metadata is not in the expected form")
+    for o in outputs:
+        b = extra["bound"].get(o)
+        if not (_finite_number(b) and b >= dev["max_abs"][o] and _finite_number(extra["bound_rel"].get(o))):
+            raise BadCacheEntry(f"the bound of '{o}' is not a finite number >= its deviation")
     deviation = Deviation(max_abs=dev["max_abs"], max_rel=dev["max_rel"], worst_input=dev["worst_input"],
-                          points=dev["points"], method=dev["method"])
+                          points=dev["points"], method=dev["method"], **extra)
     table = {}
     if method == "table":
         lo, hi = spec.inputs[0].universe

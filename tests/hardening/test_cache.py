@@ -1,14 +1,22 @@
-"""The evaluator cache is never trusted blindly (issue 9, item 5).
+"""The evaluator cache is never trusted blindly (issue 9 item 5, issue 17 items 4 and 5).
 
-Each test damages a real cache entry in one of the ways the issue lists, either naively
-(the checksum no longer matches) or forged with a recomputed checksum (so the later checks,
-shapes, ranges and the spot check against skfuzzy, must catch it), then loads the evaluator
-again: the entry must be rejected with a note, rebuilt, and the physics must be skfuzzy's.
+Each test damages a real cache entry in one of the ways the issues list: naively (the HMAC
+no longer matches), forged from public data alone (a checksum recomputed without the
+install's secret key: the HMAC catches it), or forged with the install's own key (as an
+attacker who can read it would; then the later checks, shapes, ranges and the spot check
+against skfuzzy, must catch it), or replaced by something that is not a regular file (a FIFO,
+a link to /dev/zero, a directory). Then the evaluator is loaded again: the entry must be
+rejected with a note, replaced, and the physics must be skfuzzy's; the next load uses the
+replacement without a note.
 """
 from __future__ import annotations
 
+import hashlib
 import json
+import os
 import shutil
+import stat
+import threading
 import zipfile
 from pathlib import Path
 
@@ -33,6 +41,7 @@ def pristine(tmp_path_factory):
     ev = E.Evaluator(spec, **KW)
     mp.undo()
     (entry,) = d.glob("*.npz")
+    assert (d / E.SECRET_NAME).exists()
     return spec, entry, ev
 
 
@@ -41,6 +50,7 @@ def cache(pristine, tmp_path, monkeypatch):
     spec, entry, ev = pristine
     monkeypatch.setenv("FUZZYCLOTH_CACHE", str(tmp_path))
     shutil.copy(entry, tmp_path / entry.name)
+    shutil.copy(entry.parent / E.SECRET_NAME, tmp_path / E.SECRET_NAME)   # the install's key, mode 0600
     return spec, tmp_path / entry.name, ev
 
 
@@ -49,12 +59,31 @@ def _read(path: Path):
         return {k: z[k] for k in z.files}
 
 
-def _write(path: Path, arrays: dict, forge: bool):
+def _secret(path: Path) -> bytes:
+    return (path.parent / E.SECRET_NAME).read_bytes()
+
+
+def _public_checksum(key: str, meta: str, arrays: dict) -> str:
+    """The checksum as it was built before issue 17: from public data only (sha256)."""
+    h = hashlib.sha256(key.encode())
+    h.update(meta.encode())
+    for name in sorted(arrays):
+        a = np.ascontiguousarray(arrays[name], dtype="<f8")
+        h.update(name.encode())
+        h.update(str(a.shape).encode())
+        h.update(a.tobytes())
+    return h.hexdigest()
+
+
+def _write(path: Path, arrays: dict, forge):
+    """forge: False (checksum left as it was), "public" (recomputed from public data alone),
+    True (recomputed with the install's secret key, to reach the checks behind the HMAC)."""
     arrays = dict(arrays)
     if forge:
         key = path.stem
         nums = {k: v for k, v in arrays.items() if k not in ("meta", "checksum")}
-        arrays["checksum"] = np.array(E._checksum(key, str(arrays["meta"]), nums))
+        arrays["checksum"] = np.array(_public_checksum(key, str(arrays["meta"]), nums) if forge == "public"
+                                      else E._checksum(key, str(arrays["meta"]), nums, _secret(path)))
     with open(path, "wb") as fh:
         np.savez(fh, **arrays)
 
@@ -69,7 +98,8 @@ def _reload_and_check(spec, path, capsys, expect_reason: str):
     ref = compile_spec(spec).compute({"e": x})["u"]
     assert np.max(np.abs(ev(x) - ref)) <= ev.deviation.max_abs["u"] + 1e-9
     assert ev.deviation.max_rel["u"] < 1e-3
-    # and the rebuilt entry is trusted next time
+    # the entry was replaced by a regular file, and the replacement is trusted next time
+    assert stat.S_ISREG(os.lstat(path).st_mode)
     again = E.Evaluator(spec, **KW)
     assert again.build_info["cached"] is True and "cache_rejected" not in again.build_info
     assert capsys.readouterr().err == ""
@@ -91,6 +121,107 @@ def test_negated_table(cache, capsys, forge):
     a["v_u"] = -a["v_u"]
     _write(path, a, forge)
     _reload_and_check(spec, path, capsys, "checksum" if not forge else "recorded worst input")
+
+
+@pytest.mark.parametrize("forge", ["public", True], ids=["public-checksum", "install-key"])
+def test_two_adjacent_table_values_swapped(cache, capsys, forge):
+    """Issue 17 item 5: a consistent edit. With the checksum recomputed from public data the
+    HMAC catches it; even with the install's key the spot check or range checks must."""
+    spec, path, ev = cache
+    a = _read(path)
+    v = a["v_u"].copy()
+    i = int(np.argmax(np.abs(np.diff(v))))       # the pair whose swap matters most
+    v[i], v[i + 1] = v[i + 1], v[i]
+    assert not np.array_equal(v, a["v_u"])
+    a["v_u"] = v
+    _write(path, a, forge)
+    if forge == "public":
+        _reload_and_check(spec, path, capsys, "checksum")
+    else:
+        # behind the HMAC the load recomputes the table's most bent nodes: the zigzag is caught
+        _reload_and_check(spec, path, capsys, "misses skfuzzy")
+
+
+def test_secret_key_is_private_and_made_once(pristine):
+    _, entry, _ = pristine
+    key = entry.parent / E.SECRET_NAME
+    st = os.lstat(key)
+    assert stat.S_ISREG(st.st_mode) and stat.S_IMODE(st.st_mode) == 0o600
+    assert st.st_size == E.SECRET_BYTES
+    first = key.read_bytes()
+    assert E._secret(entry.parent, create=True) == first   # not made again
+
+
+def test_entry_with_a_replaced_key_is_rebuilt(cache, capsys):
+    spec, path, _ = cache
+    key = path.parent / E.SECRET_NAME
+    key.write_bytes(os.urandom(E.SECRET_BYTES))
+    _reload_and_check(spec, path, capsys, "checksum")
+
+
+def test_world_readable_key_is_not_used(cache, capsys):
+    spec, path, _ = cache
+    key = path.parent / E.SECRET_NAME
+    os.chmod(key, 0o644)
+    ev = E.Evaluator(spec, **KW)
+    note = capsys.readouterr().err
+    assert ev.build_info["cached"] is False and "cache key" in note
+    st = os.lstat(key)
+    assert stat.S_IMODE(st.st_mode) == 0o600     # replaced by a private one
+    again = E.Evaluator(spec, **KW)
+    assert again.build_info["cached"] is True
+
+
+def _in_thread_with_timeout(fn, seconds: float):
+    out = {}
+
+    def run():
+        try:
+            out["value"] = fn()
+        except BaseException as e:  # noqa: BLE001
+            out["error"] = e
+    t = threading.Thread(target=run, daemon=True)
+    t.start()
+    t.join(seconds)
+    assert not t.is_alive(), f"still running after {seconds} s (hangs)"
+    if "error" in out:
+        raise out["error"]
+    return out["value"]
+
+
+def test_fifo_entry_does_not_hang(cache, capsys):
+    """Issue 17 item 4: a FIFO in an entry's place hung every load forever."""
+    spec, path, _ = cache
+    path.unlink()
+    os.mkfifo(path)
+    _in_thread_with_timeout(lambda: _reload_and_check(spec, path, capsys, "FIFO"), 120)
+
+
+def test_link_to_dev_zero_is_not_read(cache, capsys):
+    """A symbolic link to /dev/zero was read until memory ran out."""
+    spec, path, _ = cache
+    path.unlink()
+    os.symlink("/dev/zero", path)
+    _in_thread_with_timeout(lambda: _reload_and_check(spec, path, capsys, "symbolic link"), 120)
+    assert os.path.exists("/dev/zero")               # the link was removed, not its target
+
+
+def test_link_to_a_good_entry_is_not_followed(cache, tmp_path_factory, capsys):
+    spec, path, _ = cache
+    elsewhere = tmp_path_factory.mktemp("elsewhere") / "entry.npz"
+    shutil.move(path, elsewhere)
+    os.symlink(elsewhere, path)
+    _reload_and_check(spec, path, capsys, "symbolic link")
+    assert elsewhere.exists()
+
+
+def test_directory_entry_is_replaced_not_rebuilt_every_time(cache, capsys):
+    """A directory in an entry's place was rejected, rebuilt on every call and never repaired."""
+    spec, path, _ = cache
+    path.unlink()
+    path.mkdir()
+    (path / "inner").write_text("x")
+    _reload_and_check(spec, path, capsys, "directory")
 
 
 @pytest.mark.parametrize("forge", [False, True], ids=["naive", "forged-checksum"])
@@ -188,4 +319,4 @@ def test_failed_write_leaves_no_stray_file(pristine, tmp_path, monkeypatch):
     monkeypatch.setattr(np, "savez", broken)
     ev = E.Evaluator(spec, **KW)
     assert ev.build_info["cached"] is False
-    assert list(tmp_path.iterdir()) == []
+    assert [p.name for p in tmp_path.iterdir()] == [E.SECRET_NAME]   # the key, made once; no entry, no stray
