@@ -445,6 +445,7 @@ class Evaluator:
     def _build(self, held_out: int, progress: bool) -> None:
         info: dict = {}
         self._table = {}
+        self._table_floor = {}
         probes = probe_points(self.spec, held_out)
         n_probe = sum(len(next(iter(p.values()))) for p in probes.values())
         n_out = len(self.spec.outputs)
@@ -541,7 +542,9 @@ class Evaluator:
         evaluated = len(nodes)
         rounds = 0
         active = np.ones(len(nodes) - 1, dtype=bool)
-        while rounds < MAX_ROUNDS:
+        misses = [0.0, 0.0]          # the largest misses of the last two rounds' failed intervals
+        unresolved = False
+        while True:
             mids = 0.5 * (nodes[:-1] + nodes[1:])
             # an interval whose midpoint lies in a gap straddles it: never interpolated across;
             # adjacent floats have no midpoint
@@ -550,13 +553,18 @@ class Evaluator:
             if not idx.size:
                 break
             room = MAX_EVALUATIONS - evaluated
-            if room <= 0:
+            if room <= 0 or rounds >= MAX_ROUNDS:
+                unresolved = True
                 break
-            idx = idx[:room]
+            if len(idx) > room:
+                unresolved = True
+                idx = idx[:room]
             xm = mids[idx]
             ym = f(xm)
             evaluated += len(xm)
-            bad = np.abs(ym - 0.5 * (values[idx] + values[idx + 1])) > tol
+            miss = np.abs(ym - 0.5 * (values[idx] + values[idx + 1]))
+            bad = miss > tol
+            misses = [misses[1], float(miss[bad].max()) if bad.any() else 0.0]
             # every evaluated midpoint joins the table; only the halves of intervals that
             # missed are tested again
             order = np.argsort(np.r_[nodes, xm], kind="stable")
@@ -565,12 +573,21 @@ class Evaluator:
             missed = xm[bad]
             active = np.isin(nodes[:-1], missed) | np.isin(nodes[1:], missed)
             rounds += 1
+            if unresolved:
+                break
+        # what the table is known to guarantee: the bisection test everywhere it was passed;
+        # where the budget ran out first, the misses of the intervals left untested
+        floor = tol
+        if unresolved:
+            floor = max(floor, *misses)
+            info.setdefault("table_unresolved_miss", {})[o.name] = max(misses) / self._ranges[o.name]
+        self._table_floor[o.name] = floor
         self._shrink(MAX_EVALUATIONS - evaluated)
         info.setdefault("table_points", {})[o.name] = int(len(nodes))
         info.setdefault("skfuzzy_evaluations", 0)
         info["skfuzzy_evaluations"] += evaluated
         info["bisection_rounds"] = max(rounds, info.get("bisection_rounds", 0))
-        if evaluated >= MAX_EVALUATIONS:
+        if unresolved:
             info.setdefault("table_budget_spent", []).append(o.name)
         return _frozen(nodes), _frozen(values), tuple(tuple(map(float, d)) for d in dead)
 
@@ -601,6 +618,8 @@ class Evaluator:
                 k = int(np.argmax(err))
                 best[kind] = (float(err[k]), {n: float(xs[n][k]) for n in xs})
             floor = BOUND_FLOOR * self._ranges[o.name]
+            if self.method == "table":
+                floor = max(floor, self._table_floor.get(o.name, 0.0))
             claim = max(BOUND_MARGIN * max(best[k][0] for k in best if k != "held-out"), floor)
             confirms[o.name] = best["held-out"][0] <= claim
             if not confirms[o.name]:

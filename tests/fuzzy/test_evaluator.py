@@ -422,16 +422,26 @@ def test_every_defuzzify_method_compiles_and_skfuzzy_accepts_it(paper_skfuzzy_wi
     assert len({round(v, 9) for v in at5.values()}) == 5, at5
 
 
+@pytest.mark.parametrize("path", ["auto", "mamdani"])
 @pytest.mark.parametrize("method", ["bisector", "mom", "som", "lom"])
-def test_mamdani_path_for_other_defuzzifiers(method, sk):
-    """The evaluator's Mamdani path defuzzifies every method within its own reported deviation."""
+def test_other_defuzzifiers_within_their_claimed_bound(method, path, sk):
+    """Every defuzzifier, both paths: one input is tabulated (auto; the table is kept when its
+    bound is within TABLE_BOUND), the Mamdani path is skfuzzy's own arithmetic. Checked at fresh
+    random points and just beside every breakpoint and crossing (where mom/som/lom jump)."""
+    from fuzzycloth.fuzzy.evaluator import TABLE_BOUND
     text = PAPER.read_text().replace("defuzzify: centroid", f"defuzzify: {method}")
     spec = load_rules(f"paper_{method}.yaml", text=text)
-    ev = Evaluator(spec, held_out=300)
-    assert ev.method == "mamdani"
-    x = np.random.default_rng(9).uniform(-35.5, 35.5, 200)
+    ev = Evaluator(spec, held_out=300, method=path, tolerance=1e-5)
+    if path == "mamdani":
+        assert ev.method == "mamdani" and ev.deviation.bound_rel["displacement"] <= 1e-9
+    else:
+        assert ev.method == "table" and ev.deviation.bound_rel["displacement"] <= TABLE_BOUND, ev.build_info
+    rng = np.random.default_rng(9)
+    beside = np.r_[[-31.5, -22.5, -13.5, -4.5, 4.5, 13.5, 22.5, 31.5], np.arange(-27, 28, 9.0)]
+    beside = np.r_[beside, np.nextafter(beside, -np.inf), np.nextafter(beside, np.inf), beside + 1e-7, beside - 1e-7]
+    x = np.r_[rng.uniform(-35.5, 35.5, 200), beside]
     ref = sk(compile_spec(spec).control_system, {"effective_force": x})["displacement"]
-    assert np.max(np.abs(ev(x) - ref)) <= 2 * ev.deviation.max_abs["displacement"] + 1e-12
+    assert np.max(np.abs(ev(x) - ref)) <= ev.deviation.bound["displacement"]
 
 
 # --- explain -----------------------------------------------------------------------------------
