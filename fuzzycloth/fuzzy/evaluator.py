@@ -475,7 +475,8 @@ class Evaluator:
                 self.deviation = self._measure(probes, info)
         finally:
             if self._bar is not None:
-                self._bar.n = self._bar.total
+                if self._bar.total > self._bar.n:
+                    self._bar.update(self._bar.total - self._bar.n)   # any budget left unspent
                 self._bar.close()
             del self._bar
         info["method"] = self.method

@@ -3,6 +3,7 @@ coverage reports, the family shorthand, every shape and defuzzifier, and `explai
 from __future__ import annotations
 
 import multiprocessing
+import os
 import pickle
 import threading
 from concurrent.futures import ProcessPoolExecutor, ThreadPoolExecutor
@@ -478,3 +479,37 @@ def test_explain_where_no_rule_fires(paper_spec):
     ex = explain(compile_spec(paper_spec), {"effective_force": -80.0})   # clipped to -36
     assert ex.inputs == {"effective_force": -36.0}
     assert not ex.fired["displacement"]
+
+
+# --- the build's progress bar (issue 16 item 7) -------------------------------------------------
+@pytest.mark.parametrize("rules, method", [("tests/hardening/small_rules.yaml", "auto"),
+                                           ("tests/fuzzy/good_rules/two_inputs.yaml", "auto")])
+def test_build_progress_bar_only_moves_forward(rules, method, monkeypatch):
+    """Its total never grows and its fraction never falls (it went 51% -> 39% when a table's
+    bisection added to the total); it ends full."""
+    from tqdm import tqdm
+
+    from fuzzycloth.fuzzy import evaluator as E
+    seen = []
+
+    class Recording(tqdm):
+        def update(self, n=1):
+            r = super().update(n)
+            seen.append((self.n, self.total))
+            return r
+
+        def refresh(self, *a, **k):
+            seen.append((self.n, self.total))
+            return super().refresh(*a, **k)
+
+    def bar(spec, upper):
+        return Recording(total=upper, file=open(os.devnull, "w"))
+    monkeypatch.setattr(E, "_build_bar", bar)
+    ev = Evaluator(load_rules(ROOT / rules), method=method, use_cache=False, held_out=300, progress=True)
+    assert len(seen) >= 3
+    totals = [t for _, t in seen]
+    fractions = [n / t for n, t in seen]
+    assert all(b <= a for a, b in zip(totals, totals[1:])), totals
+    assert all(b >= a - 1e-12 for a, b in zip(fractions, fractions[1:])), fractions
+    assert seen[-1][0] == seen[-1][1]
+    assert ev.build_info["cached"] is False
