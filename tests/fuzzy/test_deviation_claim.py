@@ -11,6 +11,7 @@ rule it must give no_fire.
 """
 from __future__ import annotations
 
+import os
 import warnings
 
 import numpy as np
@@ -235,7 +236,12 @@ def small_budget(monkeypatch, tmp_path):
     monkeypatch.setenv("FUZZYCLOTH_CACHE", "off")
 
 
-@settings(max_examples=60, deadline=None, suppress_health_check=list(HealthCheck), derandomize=True)
+# CI: 60 fixed examples; a longer, random campaign: FUZZYCLOTH_CLAIM_EXAMPLES=N
+CAMPAIGN = int(os.environ.get("FUZZYCLOTH_CLAIM_EXAMPLES", "0"))
+
+
+@settings(max_examples=CAMPAIGN or 60, deadline=None, suppress_health_check=list(HealthCheck),
+          derandomize=not CAMPAIGN)
 @given(d=rule_files(), seed=st.integers(0, 2 ** 32 - 1), mamdani=st.booleans())
 def test_deviation_never_exceeds_the_claim(small_budget, d, seed, mamdani):
     text = _text(d)
