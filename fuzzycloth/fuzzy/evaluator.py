@@ -2,17 +2,22 @@
 
 Two paths, both built from the skfuzzy system itself:
 
-* ``table`` (one input; chosen by default for centroid, whose control curve is continuous): skfuzzy's control surface sampled on a grid
-  that starts uniform, contains every breakpoint of the input terms, and is bisected
-  wherever linear interpolation misses skfuzzy at an interval's midpoint by more than
-  `tolerance` (a fraction of the output range). Evaluation is `np.interp`.
+* ``table`` (one input, any defuzzifier; auto's choice when its bound is within TABLE_BOUND
+  of the output range): skfuzzy's control curve sampled on nodes that start uniform, hold
+  every critical point of the input (bounds, breakpoints, crossings of two terms and the
+  points beside each), and are bisected wherever linear interpolation misses skfuzzy at an
+  interval's midpoint by more than the tolerance (`table_tolerance`), down to adjacent
+  floats: a jump of mom/som/lom is located exactly. Evaluation is `np.interp`.
 * ``mamdani`` (any number of inputs, any method): exact vectorised fuzzification, rule
-  strengths and cut levels (see `inference.Prepared`); the clipped, max-aggregated output
-  set on the consequent universe refined `oversample` times; vectorised defuzzification.
+  strengths and cut levels (`inference.Prepared`), then skfuzzy's own aggregation and
+  defuzzification (`inference.consequent_values`: its inserted cut points on its own
+  universe, its defuzz case distinctions), so it equals skfuzzy to rounding on any universe.
 
 Either way, when the evaluator is built it measures its largest deviation from skfuzzy's
-own `ControlSystemSimulation` on a seeded held-out set of inputs that the table never saw,
-and exposes it as `.deviation`. Built tables and their measured deviations are cached on
+own `ControlSystemSimulation` where it can be worst (`probe_points`: bounds, breakpoints,
+crossings and the points beside them, in combination for several inputs), at seeded random
+points, and on a held-out set that confirms the claim, and exposes it as `.deviation`
+(with `.bound`, the claimed bound). Built tables and their measured deviations are cached on
 disk (``$FUZZYCLOTH_CACHE`` or ``~/.cache/fuzzycloth``), keyed by the rule file's content and
 the versions of everything that could change them.
 
@@ -463,8 +468,13 @@ class Evaluator:
             if self.method == "table":
                 for o in self.spec.outputs:
                     self._table[o.name] = self._sample_table(o, info)
-                self.deviation = self._measure(probes, info)
-                if self.requested == "auto" and self.deviation.bound_worst_rel > TABLE_BOUND:
+                if any(t is None for t in self._table.values()):
+                    if self.requested != "auto":
+                        raise ValueError("the table method needs some rule to fire at two or more input values")
+                    self.method, self._table = "mamdani", {}
+                    info["table_refused"] = "a rule fires at fewer than two input values: nothing to tabulate"
+                    self.deviation = self._measure(probes, info)
+                elif self.requested == "auto" and self._measured(probes, info).bound_worst_rel > TABLE_BOUND:
                     info["table_refused"] = (f"the table's deviation bound {self.deviation.bound_worst_rel:.3g} of "
                                              f"the range exceeds {TABLE_BOUND:g}: the exact Mamdani path is used")
                     self.method, self._table = "mamdani", {}
@@ -481,6 +491,10 @@ class Evaluator:
             del self._bar
         info["method"] = self.method
         self.build_info = info
+
+    def _measured(self, probes: dict, info: dict) -> Deviation:
+        self.deviation = self._measure(probes, info)
+        return self.deviation
 
     def _shrink(self, by: int) -> None:
         bar = getattr(self, "_bar", None)
@@ -534,6 +548,8 @@ class Evaluator:
         nodes = nodes[(nodes >= lo) & (nodes <= hi) & ~is_dead(nodes)]
         fired = self._fired({inp.name: nodes})[o.name]
         nodes = nodes[fired]
+        if len(nodes) < 2:
+            return None          # a rule fires at fewer than two nodes: nothing to tabulate
 
         def f(xs):
             return self._skfuzzy(sub, {inp.name: xs}, o.name)
@@ -1013,33 +1029,3 @@ def _meaning(spec: FuzzySystemSpec):
         return repr(obj)
     return walk(dataclasses.replace(spec, name="", description="", source="", sha256=""))
 
-
-def defuzzify(x: np.ndarray, mf: np.ndarray, method: str) -> np.ndarray:
-    """Row-wise defuzzification of sampled sets mf (n, U) on grid x (U,), as skfuzzy's formulas."""
-    x1, x2 = x[:-1], x[1:]
-    y1, y2 = mf[:, :-1], mf[:, 1:]
-    dx = x2 - x1
-    if method in ("centroid", "bisector"):
-        area = 0.5 * dx * (y1 + y2)
-        if method == "centroid":
-            with np.errstate(invalid="ignore", divide="ignore"):
-                moment = np.where(y1 + y2 > 0, x1 + dx * (2.0 / 3.0) * (y2 + 0.5 * y1) / (y1 + y2), 0.0)
-            total = area.sum(axis=1)
-            return (moment * area).sum(axis=1) / np.fmax(total, np.finfo(float).eps)
-        cum = np.cumsum(area, axis=1)
-        half = cum[:, -1:] / 2.0
-        i = np.argmax(cum >= half, axis=1)
-        rows = np.arange(len(mf))
-        before = np.where(i > 0, cum[rows, np.maximum(i - 1, 0)], 0.0)
-        seg = area[rows, i]
-        frac = np.where(seg > 0, (half[:, 0] - before) / np.where(seg > 0, seg, 1.0), 0.0)
-        return x1[i] + frac * dx[i]
-    top = mf.max(axis=1, keepdims=True)
-    at_top = mf == top
-    if method == "mom":
-        return (at_top * x).sum(axis=1) / at_top.sum(axis=1)
-    if method == "som":
-        return x[np.argmax(at_top, axis=1)]
-    if method == "lom":
-        return x[len(x) - 1 - np.argmax(at_top[:, ::-1], axis=1)]
-    raise ValueError(f"unknown defuzzification method {method!r}")
