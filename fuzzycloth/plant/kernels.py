@@ -70,10 +70,22 @@ _override: str | None = None
 _noted = False
 
 
+_chosen = None                 # the backend chosen from the environment (once: see fast())
+
+
 def backend() -> str:
-    """'numba' or 'numpy': the kernels the steppers use now."""
-    global _noted
+    """'numba' or 'numpy': the kernels the steppers use now. Reads FUZZYCLOTH_KERNELS and makes
+    that the choice the steppers use (fast() chooses once, at the first step, by calling this)."""
+    global _chosen
     choice = _override or os.environ.get(ENV, "auto").strip().lower() or "auto"
+    resolved = _resolve(choice)
+    if not _override:
+        _chosen = resolved
+    return resolved
+
+
+def _resolve(choice: str) -> str:
+    global _noted
     if choice not in CHOICES:
         raise ValueError(f"{ENV}={choice!r}: allowed values are {', '.join(CHOICES)}")
     if choice == "numpy":
@@ -89,7 +101,11 @@ def backend() -> str:
 
 
 def fast() -> bool:
-    return backend() == "numba"
+    """True when the numba kernels run. Called on every step: the environment is not read here
+    (the backend is chosen once, by the first call, or again by an explicit backend())."""
+    if _override:
+        return _override == "numba"
+    return (_chosen or backend()) == "numba"
 
 
 @contextmanager
