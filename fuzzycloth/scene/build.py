@@ -159,8 +159,10 @@ def build_controller(scene: Scene, model: ClothModel):
                 f"linear controller, gain {gain:.6g}, scales {ctl.input_scale:g}/{ctl.output_scale:g}", None)
     if method == "fuzzy":
         Evaluator = _evaluator_class()
-        from ..fuzzy.rulefile import load_rules
-        spec = load_rules(ctl.rules)
+        spec = ctl.spec   # parsed when the scene was loaded (once per scene)
+        if spec is None:
+            from ..fuzzy.rulefile import load_rules
+            spec = load_rules(ctl.rules)
         ev = Evaluator(spec)
         from ..control import controller_from_evaluator   # the control curve fused into the compiled step
         controller = controller_from_evaluator(ev, ctl.input, ctl.output, ctl.input_scale, ctl.output_scale,

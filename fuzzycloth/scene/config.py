@@ -147,6 +147,9 @@ class Controller:
     input_scale: float = 1.0             # observation x this -> rule input
     output_scale: float = 1.0            # rule output x this -> displacement
     gain: float | None = None            # linear: None = dt^2/m
+    # fuzzy: the rule file as parsed and validated when the scene was loaded (the rule file is
+    # parsed once per scene: build uses this, and a study ships it to its workers with the scene)
+    spec: object = field(default=None, compare=False, repr=False)
 
 
 @dataclass(frozen=True)
@@ -184,11 +187,14 @@ class Outputs:
     record_every: int = 1
 
 
+_NOT_DATA = ("spec",)   # fields that are a parsed form of other data (Controller.spec: of the rule file)
+
+
 def _plain(value):
     """Dataclasses and tuples as JSON-able dicts and lists; None-valued entries left out."""
     if hasattr(value, "__dataclass_fields__"):
-        return {k: _plain(v) for k, v in ((f, getattr(value, f)) for f in value.__dataclass_fields__)
-                if v is not None}
+        return {k: _plain(v) for k, v in ((f, getattr(value, f)) for f in value.__dataclass_fields__
+                                          if f not in _NOT_DATA) if v is not None}
     if isinstance(value, PinSpec):
         d = {"node": list(value.node)}
         if math.isfinite(value.release_at):
@@ -675,9 +681,11 @@ def _check_controller_rules(doc: Document, p: ProblemList, ctl: Controller) -> C
     named, and return the controller with both names and the file's sha256 filled in."""
     from dataclasses import replace
 
-    from ..fuzzy.rulefile import load_rules  # imported only for scenes with a fuzzy controller
-    spec = load_rules(ctl.rules)
     rules_path = ctl.rules
+    from ..yamlsource import read_text   # bounded, regular files only; utf-8 (so encode() gives the bytes)
+    text = read_text(rules_path, "a rule file")
+    sha = hashlib.sha256(text.encode("utf-8")).hexdigest()
+    spec = _parsed_rules(rules_path, sha, text)
     chosen = {}
     for key, names, kind in (("input", spec.input_names, "inputs"), ("output", spec.output_names, "outputs")):
         given = getattr(ctl, key)
@@ -697,5 +705,18 @@ def _check_controller_rules(doc: Document, p: ProblemList, ctl: Controller) -> C
                 f"the cloth controller feeds one observation (the effective force); rule file {rules_path} "
                 f"has {len(spec.input_names)} inputs")
     p.raise_if_errors()
-    sha = hashlib.sha256(Path(rules_path).read_bytes()).hexdigest()
-    return replace(ctl, rules_sha256=sha, **chosen)
+    return replace(ctl, rules_sha256=sha, spec=spec, **chosen)
+
+
+_PARSED: dict = {}
+
+
+def _parsed_rules(path: str, sha: str, text: str):
+    """The rule file parsed and validated once per content (a study's cases share one rule file)."""
+    key = (path, sha)
+    if key not in _PARSED:
+        from ..fuzzy.rulefile import load_rules  # imported only for scenes with a fuzzy controller
+        if len(_PARSED) > 64:
+            _PARSED.clear()
+        _PARSED[key] = load_rules(path, text)
+    return _PARSED[key]
