@@ -6,8 +6,10 @@ solving and storing that reference, and running the case to a flat, JSON-able re
 
 It is written against the shared contracts: `run_case`, `comparison_times`, `solve_reference`
 and `ReferenceTrack` of the run level (fuzzycloth.scene.run, fuzzycloth.scene.reference) and the
-typed Scene's `physics_key()` and `as_dict()` (fuzzycloth.scene.config). Workers receive only the
-case's scene path, its overrides and the path of its reference on disk, and call `execute`.
+typed Scene's `physics_key()` and `as_dict()` (fuzzycloth.scene.config). The parent resolves each
+case's scene once; a worker receives a `CaseJob` (the typed scene, its rule file parsed into it)
+and the case's reference (`TrackData` through Dask, or `StoredTrack` on a shared disk), calls
+`execute` and returns the record: it reads no study file and writes nothing.
 """
 from __future__ import annotations
 
@@ -15,6 +17,7 @@ import functools
 import hashlib
 import json
 import time
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -134,42 +137,129 @@ def run_case(scene, *, reference=None, want=()) -> dict:
     return rec
 
 
-def execute(payload: dict) -> dict:
-    """Worker entry point: load the case's scene, its reference from disk, run it. Never raises:
-    an exception or refusal becomes a record with outcome 'failed' and its reason."""
+# -- what travels to a worker ----------------------------------------------------------------
+@dataclass(frozen=True)
+class TrackData:
+    """A reference track as plain data (what is shipped to a worker or returned by one)."""
+    times: np.ndarray
+    positions: np.ndarray
+    description: str
+    method: str
+    info: dict
+
+    @classmethod
+    def of(cls, track) -> "TrackData":
+        return cls(np.asarray(track.times, dtype=float), np.array(track.positions, dtype=float),
+                   track.description, track.method, dict(track.info))
+
+    def track(self):
+        from ..scene.reference import ReferenceTrack
+        return ReferenceTrack(times=self.times, positions=self.positions, description=self.description,
+                              method=self.method, info=self.info)
+
+    def save(self, path) -> None:
+        self.track().save(path)
+
+
+@dataclass(frozen=True)
+class StoredTrack:
+    """A reference track saved in the study folder, for workers that share the client's file
+    system (the local process pool): loaded, memory-mapped, where the case runs."""
+    path: str
+
+    def track(self):
+        from ..scene.reference import ReferenceTrack
+        return ReferenceTrack.load(self.path)
+
+
+@dataclass(frozen=True)
+class CaseJob:
+    """Everything a worker needs to run one case: its resolved, typed scene (the rule file parsed
+    into it) and what the study wants measured. No path is read where the case runs."""
+    scene: object
+    want: tuple = ()
+
+
+def failed_record(reason: str, failure=None) -> dict:
+    return {"outcome": "failed", "outcome_reason": reason, "failure": failure}
+
+
+def execute(job: CaseJob, reference=None) -> dict:
+    """Worker entry point: run the case against its reference (a TrackData or StoredTrack, or
+    None). Writes nothing, never raises: an exception becomes a record with outcome 'failed'
+    and its reason."""
     t0 = time.perf_counter()
     try:
-        scene = load_case_scene(payload["scene"], payload["overrides"])
-        ref = None
-        if payload.get("reference"):
-            from ..scene.reference import ReferenceTrack
-            ref = _own_times(ReferenceTrack.load(payload["reference"]), scene)
-        rec = run_case(scene, reference=ref, want=tuple(payload.get("want", ())))
+        ref = _own_times(reference.track(), job.scene) if reference is not None else None
+        rec = run_case(job.scene, reference=ref, want=tuple(job.want))
     except Exception as e:  # noqa: BLE001 - a failing case is a result, recorded with its reason
         from ..errors import InputError
         kind = "refused" if isinstance(e, InputError) else type(e).__name__
-        rec = {"outcome": "failed", "outcome_reason": f"{kind}: {e}".strip()[:2000], "failure": {"reason": str(e)}}
+        rec = failed_record(f"{kind}: {e}".strip()[:2000], {"reason": str(e)})
     rec["wall_s"] = time.perf_counter() - t0
     return rec
 
 
-def execute_reference(payload: dict) -> dict:
-    """Worker entry point for a reference: solve and save it; returns its description."""
+def execute_reference(scene, times) -> TrackData:
+    """Worker entry point for a reference: solve it and return it (the client stores it)."""
     from ..scene.reference import solve_reference
-    scene = load_case_scene(payload["scene"], payload["overrides"])
-    track = solve_reference(scene, np.asarray(payload["times"]))
-    track.save(payload["path"])
-    return {"description": track.description, "method": track.method}
+    return TrackData.of(solve_reference(scene, np.asarray(times, dtype=float)))
 
 
-def execute_warm(payload: dict) -> dict:
-    """Worker entry point: build a rule file's evaluator once (it is cached on disk), so that the
-    cases using it do not all build it at the same time."""
-    from ..fuzzy.rulefile import load_rules
+def execute_warm(spec) -> str:
+    """Worker entry point: build a rule base's evaluator once (it is cached in the worker's own
+    evaluator cache), so that the cases using it do not all build it at the same time."""
     from ..scene.build import _evaluator_class
-    Evaluator = _evaluator_class()
-    Evaluator(load_rules(payload["rules"]))
-    return {"rules": payload["rules"]}
+    _evaluator_class()(spec)
+    return spec.name
+
+
+def probe() -> dict:
+    """Worker entry point: what a scheduler's workers run (checked before a study starts)."""
+    import fuzzycloth
+    return {"version": fuzzycloth.__version__, "code_version": code_version()}
+
+
+# -- the cost of a case, timed in a quiet pass ------------------------------------------------
+COST_REPEATS = 5          # timed repetitions of the same steps; the cost is the fastest
+COST_BUDGET_S = 0.04      # about this long per repetition (whole run if shorter)
+COST_MIN_STEPS = 5
+
+
+def time_case(job: CaseJob, steps: int, repeats: int = COST_REPEATS, budget_s: float = COST_BUDGET_S) -> dict:
+    """The stepper's cost per step of a case, timed alone: the first `n` steps of its run from its
+    initial state (n = all `steps` it ran, or as many as fit `budget_s`), repeated `repeats` times;
+    the cost is the fastest repetition (interference only ever adds time), the spread the
+    relative gap from the fastest to the median repetition. No monitor, no reference: the same
+    work for every stepper, timed the same way."""
+    from ..scene.build import build
+    scene = job.scene
+    with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
+        built = build(scene)
+        model, stepper, dt = built.model, built.stepper, float(scene.dt)
+        steps = max(1, int(steps))
+
+        def run(n):
+            s = built.state
+            t0 = time.perf_counter()
+            for _ in range(n):
+                s = stepper(model, s, dt)
+            return time.perf_counter() - t0
+
+        first = run(min(steps, COST_MIN_STEPS))          # warm-up (compiles the kernels once per process)
+        per = max(first / min(steps, COST_MIN_STEPS), 1e-9)
+        n = int(min(steps, max(COST_MIN_STEPS, budget_s / per)))
+        reps = sorted(run(n) / n for _ in range(max(1, int(repeats))))
+    best, median = reps[0], reps[len(reps) // 2]
+    return {"cost_s_per_step": best, "cost_s_per_sim_s": best / dt, "cost_spread": (median - best) / best,
+            "cost_steps": n, "cost_repeats": len(reps)}
+
+
+def timed_steps(rec: dict) -> int:
+    """How many steps of a stored case the cost pass times: the steps it ran (0: nothing to time)."""
+    if rec.get("outcome") == "failed":
+        return 0
+    return int(rec.get("steps") or 0)
 
 
 def rules_of(scene) -> str | None:

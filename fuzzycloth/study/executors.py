@@ -1,13 +1,27 @@
 """The sweep engine: resolve a study's cases, solve one reference per physical scene, run the cases
-in worker processes (default) or on a dask.distributed cluster, store each as it finishes.
+in worker processes (default) or on a dask.distributed cluster, store each as it arrives, then
+time each case's stepper alone (the quiet cost pass).
 
     run_study(study, out_dir, workers=None, scheduler=None, progress=True, fresh=False) -> Outcome
 
-Cases run in a `concurrent.futures.ProcessPoolExecutor` with all cores by default; with a
-scheduler address (`tcp://HOST:PORT`) they run on that dask cluster instead (its workers must
-see the study folder at the same path: they load the references from it). A failing case is a
-record with its reason; it never stops the study. Ctrl-C (SIGINT) stops the workers and keeps
-every stored case; rerunning the study resumes.
+The parent resolves every case once into its typed scene (the rule file parsed into it); a
+worker receives that scene and its reference, runs the case and returns the record. Workers
+read no study file and write nothing: on a Dask cluster (a scheduler address `tcp://HOST:PORT`)
+the reference of each physical scene is scattered to the cluster once and shared by its cases,
+so the workers need no file system in common with the client; the local process pool loads the
+same references from the study folder, which it shares. Only the client writes the study folder:
+each record in its own transaction as it arrives, so resume and kill-safety are the same on both.
+
+A failing case is a record with its reason; it never stops the study. A worker lost mid-case is
+replaced by Dask (the case reruns elsewhere) or, past Dask's allowed failures, recorded as failed
+with the reason; a cluster left with no worker, or a lost scheduler, stops the study with a
+message and keeps every stored case. Ctrl-C (SIGINT) stops the workers and keeps every stored
+case; rerunning the study resumes.
+
+Cost: a case's `cpu_s_per_sim_s` is measured while the other cases run, so equal work can read
+differently. After the cases, each one's stepper is timed alone, one case at a time
+(`cases.time_case`: the fastest of repeated timings and their spread), stored in the store's
+`costs` table and reported as `cost_s_per_sim_s` and `cost_spread`.
 """
 from __future__ import annotations
 
@@ -23,19 +37,51 @@ from pathlib import Path
 
 import numpy as np
 
+from ..errors import InputError, Location, Problem
 from . import cases as C
 from .store import Store
 
 STORE_NAME = "study.sqlite"
 REFS_DIR = "references"
-POLL_S = 0.5
+POLL_S = 0.2
+CONNECT_TIMEOUT_S = 4.0     # an unreachable scheduler is reported after this long
+WORKER_WAIT_S = 4.0         # ... a scheduler with no worker
+PROBE_TIMEOUT_S = 20.0      # ... workers that do not answer a probe task
+NO_WORKERS_S = 30.0         # a running study whose cluster has had no worker this long stops
+
+
+class StudyStopped(Exception):
+    """The study cannot go on (its cluster is gone); the stored cases are kept."""
+
+
+@dataclass(frozen=True)
+class ResolvedCase:
+    """A study case after the parent resolved it: its typed scene (None if refused), its keys."""
+    case: object                     # spec.Case: labels, group, the overrides as given
+    key: str
+    scene: object = None             # config.Scene; None when the case was refused
+    error: str | None = None         # why it was refused
+    ref: str | None = None           # the key of its physical scene's reference, if it wants one
+
+    @property
+    def rules(self) -> str | None:
+        return C.rules_of(self.scene) if self.scene is not None else None
+
+
+@dataclass
+class Reference:
+    """One physical scene's reference, shared by its cases."""
+    key: str
+    scene: object                    # the first case's scene (its physics is the reference's)
+    times: set
+    path: str
+    error: str | None = None
 
 
 @dataclass
 class Prepared:
-    """A study's cases after their scenes were loaded: keys and what each one needs."""
-    rows: list                              # per study case: dict(case=, key=, physics=, ref=, error=)
-    refs: dict = field(default_factory=dict)  # reference key -> dict(scene case, times set, path)
+    cases: list                      # of ResolvedCase, one per study case
+    refs: dict = field(default_factory=dict)  # reference key -> Reference
 
 
 @dataclass
@@ -49,20 +95,28 @@ class Outcome:
     references: dict           # reference key -> description
     files: list = field(default_factory=list)
     runs: list = field(default_factory=list)   # every run of this study folder that computed cases
+    cost_seconds: float = 0.0  # the quiet cost pass of this call
 
 
 def _ignore_sigint():
     signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 
+# -- executors: where the cases run -------------------------------------------------------------
 class _Pool:
+    """Local worker processes. They share the client's disk: a reference travels as its path."""
+    lost = ()
+
     def __init__(self, workers: int):
         self.workers = workers
         self.ex = cf.ProcessPoolExecutor(max_workers=workers, initializer=_ignore_sigint)
         self.description = f"{workers} worker process{'es' if workers != 1 else ''}"
 
-    def submit(self, fn, payload):
-        return self.ex.submit(fn, payload)
+    def submit(self, fn, *args):
+        return self.ex.submit(fn, *args)
+
+    def share_track(self, path: str, data=None):
+        return C.StoredTrack(path)
 
     def wait(self, futures, timeout):
         done, _ = cf.wait(futures, timeout=timeout, return_when=cf.FIRST_COMPLETED)
@@ -74,40 +128,149 @@ class _Pool:
     def stop(self, hard: bool):
         if hard:
             for p in list(getattr(self.ex, "_processes", {}).values()):
-                p.terminate()
+                p.kill()
         self.ex.shutdown(wait=not hard, cancel_futures=True)
 
 
+def _scheduler_problem(address, text: str) -> InputError:
+    return InputError(Problem(Location(f"--scheduler {address}"), text))
+
+
 class _Dask:
+    """A dask.distributed cluster. Nothing is shared but what Dask moves: the cases' scenes go with
+    their tasks, each reference is scattered once."""
+
     def __init__(self, address):
         try:
             from distributed import Client
         except ImportError:
-            from ..errors import InputError, Location, Problem
-            raise InputError(Problem(Location(f"--scheduler {address}"), "running on a scheduler needs "
-                                     "dask.distributed: pip install 'fuzzycloth[dask]'")) from None
-        self.client = address if not isinstance(address, str) else Client(address, timeout="20s")
+            raise _scheduler_problem(address, "running on a scheduler needs dask.distributed: pip install "
+                                              "'fuzzycloth[dask]'") from None
         self.own = isinstance(address, str)
+        if self.own:
+            self.client = _connect(Client, address)
+        else:
+            self.client = address
+        self.address = self.client.scheduler.address
+        try:
+            self._check_workers()
+        except BaseException:
+            self.stop(hard=True)
+            raise
         n = len(self.client.scheduler_info().get("workers", {}))
-        self.description = f"dask scheduler {self.client.scheduler.address} ({n} workers)"
+        self.description = f"dask scheduler {self.address} ({n} worker{'s' if n != 1 else ''})"
+        self._no_workers_since = None
+        from concurrent.futures import CancelledError
+        self.lost = (CancelledError,)
 
-    def submit(self, fn, payload):
-        return self.client.submit(fn, payload, pure=False)
+    def _check_workers(self):
+        """A scheduler with no worker, or whose workers cannot run a case (fuzzycloth missing or of
+        another version there), is refused before the study starts: one message, the remedy."""
+        addr = self.address
+        try:
+            self.client.wait_for_workers(1, timeout=WORKER_WAIT_S)
+        except Exception:  # noqa: BLE001 - distributed raises TimeoutError (of asyncio or builtins)
+            raise _scheduler_problem(addr, f"the scheduler has no worker (waited {WORKER_WAIT_S:g} s); start "
+                                           f"workers with `dask worker {addr}`, each in a Python environment "
+                                           "with fuzzycloth installed") from None
+        # every worker runs the probe (client.run: no task graph, so a worker that cannot even load
+        # fuzzycloth answers with the ImportError at once); bounded, in case a worker hangs
+        th = cf.ThreadPoolExecutor(1)
+        job = th.submit(self.client.run, C.probe, on_error="return")
+        try:
+            answers = job.result(timeout=PROBE_TIMEOUT_S)
+        except cf.TimeoutError:
+            answers = None
+        except Exception as e:  # noqa: BLE001 - whatever stops the probe reaching the workers
+            answers = {"?": e}
+        finally:
+            th.shutdown(wait=False)
+        if answers is None:
+            raise _scheduler_problem(addr, f"the scheduler's workers did not answer a probe in {PROBE_TIMEOUT_S:g} s; "
+                                           "check that they are running and reachable from the scheduler")
+        mine = C.code_version()
+        for worker, got in sorted(answers.items()):
+            if isinstance(got, BaseException):
+                text = (str(got).strip().splitlines() or [""])[0][:200]   # dask wraps it: Exception('KindError("...")')
+                why = text if type(got) is Exception else f"{type(got).__name__}: {text}"
+                raise _scheduler_problem(addr, f"the scheduler's workers cannot run a fuzzycloth case (worker {worker}: "
+                                               f"{why}); install fuzzycloth {_version()} in the workers' Python "
+                                               "environment (pip install fuzzycloth[dask]) and restart them")
+            if got.get("code_version") != mine:
+                raise _scheduler_problem(addr, f"worker {worker} runs fuzzycloth {got.get('version')} (code "
+                                               f"{got.get('code_version')}), this machine {_version()} (code {mine}); "
+                                               "install the same fuzzycloth on the workers and restart them")
+
+    def submit(self, fn, *args):
+        return self.client.submit(fn, *args, pure=False)
+
+    def share_track(self, path: str, data=None):
+        if data is None:
+            from ..scene.reference import ReferenceTrack
+            data = C.TrackData.of(ReferenceTrack.load(path))
+        return self.client.scatter(data, hash=False)
 
     def wait(self, futures, timeout):
         from distributed import wait
         try:
             done, _ = wait(list(futures), timeout=timeout, return_when="FIRST_COMPLETED")
-        except Exception:  # noqa: BLE001 - dask raises a TimeoutError when nothing finished
+        except TimeoutError:  # nothing finished
+            self._watch()
             return set()
+        self._no_workers_since = None
         return set(done)
+
+    def _watch(self):
+        """Never wait for workers that are gone: a cluster without a worker for NO_WORKERS_S, or a
+        closed connection, stops the study (its stored cases are kept)."""
+        if self.client.status not in ("running", "connecting"):
+            raise StudyStopped(f"lost the connection to the dask scheduler at {self.address}")
+        try:
+            n = len(self.client.scheduler_info().get("workers", {}))
+        except Exception as e:  # noqa: BLE001
+            raise StudyStopped(f"lost the connection to the dask scheduler at {self.address} ({e})") from None
+        if n:
+            self._no_workers_since = None
+            return
+        now = time.monotonic()
+        self._no_workers_since = self._no_workers_since or now
+        if now - self._no_workers_since > NO_WORKERS_S:
+            raise StudyStopped(f"the dask scheduler at {self.address} has had no worker for {NO_WORKERS_S:g} s")
 
     def result(self, fut):
         return fut.result()
 
     def stop(self, hard: bool):
         if self.own:
-            self.client.close()
+            try:
+                self.client.close(timeout=2 if hard else 10)
+            except Exception:  # noqa: BLE001 - closing a client whose scheduler is gone
+                pass
+
+
+def _version() -> str:
+    import fuzzycloth
+    return fuzzycloth.__version__
+
+
+def _connect(Client, address):
+    """A client of the scheduler at `address`, or one message naming it and the remedy."""
+    import logging
+    quiet = [logging.getLogger(n) for n in ("distributed", "distributed.client", "distributed.comm")]
+    levels = [lg.level for lg in quiet]
+    for lg in quiet:   # the connection attempts' own log lines: the message below says it all
+        lg.setLevel(logging.CRITICAL)
+    try:
+        return Client(address, timeout=f"{CONNECT_TIMEOUT_S}s")
+    except (OSError, TimeoutError, ValueError) as e:
+        why = f"{e}".split("\n")[0][:200]
+        raise _scheduler_problem(address, f"cannot reach a dask scheduler at {address} within "
+                                          f"{CONNECT_TIMEOUT_S:g} s ({why}); start one there (`dask scheduler`, "
+                                          f"then `dask worker {address}`), check the address and port, or leave "
+                                          "out --scheduler to run on this machine's cores") from None
+    finally:
+        for lg, lv in zip(quiet, levels):
+            lg.setLevel(lv)
 
 
 def make_executor(workers=None, scheduler=None):
@@ -131,39 +294,34 @@ def _failed_key(case) -> str:
 
 
 def prepare(study, out_dir: Path, progress: bool = True) -> Prepared:
-    """Load every case's scene (a refusal becomes a failed case), and group the cases that need a
-    reference by physical scene: one reference each, at the union of their comparison times."""
+    """Resolve every case once into its typed scene (a refusal becomes a failed case), and group the
+    cases that need a reference by physical scene: one reference each, at the union of their
+    comparison times. Writes nothing."""
     from tqdm import tqdm
-    from ..errors import InputError
-    rows, refs = [], {}
+    resolved, refs = [], {}
     bar = tqdm(study.cases, desc=f"{study.name}: preparing cases", unit="case", file=sys.stderr,
                disable=not progress, leave=False, mininterval=0.5)
     for case in bar:
-        row = {"case": case}
         try:
             scene = C.load_case_scene(case.scene, case.overrides)
         except InputError as e:
-            row.update(key=_failed_key(case), error=f"refused: {e}")
-            rows.append(row)
+            resolved.append(ResolvedCase(case, _failed_key(case), error=f"refused: {e}"))
             continue
-        row["key"] = C.case_key(scene, study.want)
-        row["scene_name"] = scene.name
-        row["rules"] = C.rules_of(scene)
+        rk = None
         if C.wants_reference(scene):
             rk = C.reference_key(scene)
-            r = refs.setdefault(rk, {"case": case, "times": set(), "physics": C.physics_key(scene),
-                                     "path": str(out_dir / REFS_DIR / rk)})
-            r["times"].update(np.round(C.comparison_times(scene), 9).tolist())
-            row["ref"] = rk
-        rows.append(row)
-    return Prepared(rows, refs)
+            r = refs.setdefault(rk, Reference(rk, scene, set(), str(Path(out_dir) / REFS_DIR / rk)))
+            r.times.update(np.round(C.comparison_times(scene), 9).tolist())
+        resolved.append(ResolvedCase(case, C.case_key(scene, study.want), scene, ref=rk))
+    return Prepared(resolved, refs)
 
 
 def run_study(study, out_dir, *, workers=None, scheduler=None, progress=True, fresh=False,
-              executor=None) -> Outcome:
-    from tqdm import tqdm
+              executor=None, cost_pass=True) -> Outcome:
     t_start = time.perf_counter()
     out = Path(out_dir)
+    prep = prepare(study, out, progress)
+    ex = executor or make_executor(workers, scheduler or study.scheduler)  # refused before anything is written
     out.mkdir(parents=True, exist_ok=True)
     if fresh:  # forget the stored cases and the references
         import shutil
@@ -173,62 +331,40 @@ def run_study(study, out_dir, *, workers=None, scheduler=None, progress=True, fr
                 p.unlink()
         if (out / REFS_DIR).is_dir():
             shutil.rmtree(out / REFS_DIR)
-    prep = prepare(study, out, progress)
     store = Store(out / STORE_NAME)
     store.set_meta("study", {"name": study.name, "path": study.path, "code_version": C.code_version()})
     have = store.keys()
     todo, seen = [], set()
-    for row in prep.rows:
-        if row["key"] in have or row["key"] in seen:
+    for rc in prep.cases:
+        if rc.key in have or rc.key in seen:
             continue
-        seen.add(row["key"])
-        if "error" in row:  # refused before it ran: recorded at once
-            store.put(row["key"], {"outcome": "failed", "outcome_reason": row["error"], "failure": None},
-                      row["case"].scene, row["case"].overrides)
+        seen.add(rc.key)
+        if rc.error is not None:  # refused before it ran: recorded at once
+            store.put(rc.key, C.failed_record(rc.error), rc.case.scene, rc.case.overrides)
             continue
-        todo.append(row)
-    skipped = len({r["key"] for r in prep.rows if r["key"] in have})
-    needed = {r["ref"] for r in todo if r.get("ref")}
-    missing = [k for k in sorted(needed) if fresh or not C.reference_exists(prep.refs[k]["path"])]
-    ex = executor or make_executor(workers, scheduler or study.scheduler)
+        todo.append(rc)
+    skipped = len({rc.key for rc in prep.cases if rc.key in have})
     failed = 0
+    cost_seconds = 0.0
     previous = _stop_on_sigterm()
     try:
-        rules = sorted({r["rules"] for r in todo if r.get("rules")})
-        if missing or rules:
-            _solve_references(ex, prep, missing, rules, progress)
-        payloads = []
-        for row in todo:
-            case = row["case"]
-            payloads.append((row, {"scene": case.scene, "overrides": list(case.overrides), "want": list(study.want),
-                                   "reference": prep.refs[row["ref"]]["path"]
-                                   if row.get("ref") and "error" not in prep.refs[row["ref"]] else None}))
-        futures = {ex.submit(C.execute, p): row for row, p in payloads}
-        bar = tqdm(total=len(futures), desc=f"{study.name} ({ex.description})", unit="case", file=sys.stderr,
-                   disable=not progress, mininterval=0.5, dynamic_ncols=True)
-        bar.set_postfix_str(f"done 0, failed 0, left {len(futures)}, skipped {skipped}")
-        pending = set(futures)
-        done_n = 0
-        while pending:
-            for fut in ex.wait(pending, POLL_S):
-                pending.discard(fut)
-                row = futures[fut]
-                try:
-                    rec = ex.result(fut)
-                except Exception as e:  # noqa: BLE001 - a worker that died is a failed case
-                    rec = {"outcome": "failed", "outcome_reason": f"{type(e).__name__}: {e}", "failure": None}
-                store.put(row["key"], rec, row["case"].scene, row["case"].overrides)
-                done_n += 1
-                failed += rec.get("outcome") in ("failed", "diverged")
-                bar.update(1)
-                bar.set_postfix_str(f"done {done_n}, failed {failed}, left {len(pending)}, skipped {skipped}",
-                                    refresh=False)
-            bar.refresh()
-        bar.close()
+        handles = _references(ex, prep, todo, fresh, progress)
+        failed = _run_cases(ex, study, todo, handles, store, skipped, progress)
+        if cost_pass:
+            t_cost = time.perf_counter()
+            _cost_pass(ex, prep, store, progress)
+            cost_seconds = time.perf_counter() - t_cost
     except KeyboardInterrupt:
         ex.stop(hard=True)
         store.close()
         raise
+    except StudyStopped as e:
+        ex.stop(hard=True)
+        store.close()
+        where = f"--scheduler {getattr(ex, 'address', '')}".strip()
+        raise InputError(Problem(Location(where), f"{e}; the finished cases are stored in {out / STORE_NAME}: "
+                                                  "start workers (or another scheduler) and run the same command "
+                                                  "again to resume")) from None
     else:
         if executor is None:
             ex.stop(hard=False)
@@ -241,48 +377,129 @@ def run_study(study, out_dir, *, workers=None, scheduler=None, progress=True, fr
         runs.append({"computed": len(todo), "seconds": round(seconds, 1), "executor": ex.description,
                      "finished": time.strftime("%Y-%m-%d %H:%M:%S UTC", time.gmtime())})
         store.set_meta("runs", runs)
-    results = store.results()
+    results, costs = store.results(), store.costs()
     store.close()
-    rows = []
     refs_desc = {}
     for k, r in prep.refs.items():
-        desc = C.reference_description(r["path"])
+        desc = C.reference_description(r.path)
         if desc:
             refs_desc[k] = desc
-        elif r.get("error"):
-            refs_desc[k] = f"not solved: {r['error']} (its cases ran without a reference)"
-    for row in prep.rows:
-        rec = results.get(row["key"], {"outcome": "failed", "outcome_reason": "not run"})
-        rows.append({"labels": row["case"].labels, "key": row["key"], "scene": row.get("scene_name", ""),
-                     "group": row["case"].group, "overrides": list(row["case"].overrides), **rec})
-    return Outcome(out, rows, len(todo), skipped, failed, seconds, refs_desc, runs=runs)
+        elif r.error:
+            refs_desc[k] = f"not solved: {r.error} (its cases ran without a reference)"
+    rows = []
+    for rc in prep.cases:
+        rec = results.get(rc.key, {"outcome": "failed", "outcome_reason": "not run"})
+        rows.append({"labels": rc.case.labels, "key": rc.key, "scene": rc.scene.name if rc.scene else "",
+                     "group": rc.case.group, "overrides": list(rc.case.overrides),
+                     "method": rc.scene.method if rc.scene else None, "rules": rc.rules,
+                     **rec, **costs.get(rc.key, {})})
+    return Outcome(out, rows, len(todo), skipped, failed, seconds, refs_desc, runs=runs, cost_seconds=cost_seconds)
 
 
-def _solve_references(ex, prep: Prepared, keys, rules, progress: bool) -> None:
-    """Solve the missing references and build the rule files' evaluators (cached on disk) in the
-    workers, with a progress bar that keeps ticking."""
-    from tqdm import tqdm
-    futs = {}
-    for r in rules:
-        futs[ex.submit(C.execute_warm, {"rules": r})] = None
-    for k in keys:
-        r = prep.refs[k]
-        payload = {"scene": r["case"].scene, "overrides": list(r["case"].overrides),
-                   "times": sorted(r["times"]), "path": r["path"]}
-        Path(r["path"]).parent.mkdir(parents=True, exist_ok=True)
-        futs[ex.submit(C.execute_reference, payload)] = k
-    bar = tqdm(total=len(futs), desc=f"{len(keys)} reference solution(s) (one per physical scene), "
-                                     f"{len(rules)} rule base(s)", unit="task", file=sys.stderr,
-               disable=not progress, mininterval=0.5)
+def _drain(ex, futs: dict, bar, on_done):
+    """Wait for every future in `futs`, calling on_done(value of futs[f], f) as each finishes."""
     pending = set(futs)
     while pending:
         for fut in ex.wait(pending, POLL_S):
             pending.discard(fut)
-            try:
-                ex.result(fut)
-            except Exception as e:  # noqa: BLE001 - its cases run without a reference and say why
-                if futs[fut] is not None:  # (a rule base that fails to build fails its cases, with the reason)
-                    prep.refs[futs[fut]]["error"] = f"{type(e).__name__}: {e}"
-            bar.update(1)
-        bar.refresh()
+            on_done(futs[fut], fut)
+            if bar is not None:
+                bar.update(1)
+        if bar is not None:
+            bar.refresh()
+
+
+def _references(ex, prep: Prepared, todo, fresh: bool, progress: bool) -> dict:
+    """Solve the missing references in the workers (each returns its track; the client stores it in
+    the study folder), build each rule base's evaluator once, and share every reference the cases
+    need with the workers: {reference key: handle for `cases.execute`}."""
+    from tqdm import tqdm
+    needed = sorted({rc.ref for rc in todo if rc.ref})
+    missing = [k for k in needed if fresh or not C.reference_exists(prep.refs[k].path)]
+    specs = {}
+    for rc in todo:
+        ctl = rc.scene.controller
+        if rc.rules and ctl is not None and ctl.spec is not None:
+            specs.setdefault(ctl.rules_sha256, ctl.spec)
+    futs = {ex.submit(C.execute_warm, spec): None for spec in specs.values()}
+    for k in missing:
+        r = prep.refs[k]
+        futs[ex.submit(C.execute_reference, r.scene, sorted(r.times))] = k
+    solved = {}
+
+    def done(k, fut):
+        try:
+            value = ex.result(fut)
+        except ex.lost:
+            raise StudyStopped("the cluster cancelled the reference solutions") from None
+        except Exception as e:  # noqa: BLE001 - its cases run without a reference and say why
+            if k is not None:   # (a rule base that fails to build fails its cases, with the reason)
+                prep.refs[k].error = f"{type(e).__name__}: {e}"
+            return
+        if k is not None:
+            value.save(prep.refs[k].path)
+            solved[k] = value
+
+    bar = tqdm(total=len(futs), desc=f"{len(missing)} reference solution(s) (one per physical scene), "
+                                     f"{len(specs)} rule base(s)", unit="task", file=sys.stderr,
+               disable=not progress or not futs, mininterval=0.5)
+    _drain(ex, futs, bar, done)
+    bar.close()
+    return {k: ex.share_track(prep.refs[k].path, solved.get(k)) for k in needed if prep.refs[k].error is None}
+
+
+def _run_cases(ex, study, todo, handles, store, skipped, progress) -> int:
+    from tqdm import tqdm
+    futures = {ex.submit(C.execute, C.CaseJob(rc.scene, tuple(study.want)), handles.get(rc.ref)): rc for rc in todo}
+    bar = tqdm(total=len(futures), desc=f"{study.name} ({ex.description})", unit="case", file=sys.stderr,
+               disable=not progress, mininterval=0.5, dynamic_ncols=True)
+    state = {"done": 0, "failed": 0}
+    bar.set_postfix_str(f"done 0, failed 0, left {len(futures)}, skipped {skipped}")
+
+    def done(rc, fut):
+        try:
+            rec = ex.result(fut)
+        except ex.lost:
+            raise StudyStopped("the cluster cancelled the cases in flight") from None
+        except Exception as e:  # noqa: BLE001 - a worker that died (past Dask's retries) is a failed case
+            rec = C.failed_record(f"{type(e).__name__}: {e}")
+        store.put(rc.key, rec, rc.case.scene, rc.case.overrides)   # one transaction, as it arrives
+        state["done"] += 1
+        state["failed"] += rec.get("outcome") in ("failed", "diverged")
+        bar.set_postfix_str(f"done {state['done']}, failed {state['failed']}, left {len(futures) - state['done']}, "
+                            f"skipped {skipped}", refresh=False)
+
+    _drain(ex, futures, bar, done)
+    bar.close()
+    return state["failed"]
+
+
+def _cost_pass(ex, prep: Prepared, store, progress: bool) -> None:
+    """Time each stored case's stepper alone, one case at a time (nothing else of the study runs),
+    for every case that has no cost yet: the cost is comparable between cases, its spread says how
+    far to trust a difference."""
+    from tqdm import tqdm
+    results, costs = store.results(), store.costs()
+    todo, seen = [], set()
+    for rc in prep.cases:
+        if rc.scene is None or rc.key in seen or rc.key in costs or rc.key not in results:
+            continue
+        seen.add(rc.key)
+        n = C.timed_steps(results[rc.key])
+        if n > 0:
+            todo.append((rc, n))
+    bar = tqdm(todo, desc="timing each case's steps alone (quiet pass)", unit="case", file=sys.stderr,
+               disable=not progress or not todo, mininterval=0.5)
+    for rc, n in bar:
+        fut = ex.submit(C.time_case, C.CaseJob(rc.scene), n)
+        while not ex.wait({fut}, POLL_S):
+            pass
+        try:
+            cost = ex.result(fut)
+        except ex.lost:
+            raise StudyStopped("the cluster cancelled the cost pass") from None
+        except Exception as e:  # noqa: BLE001 - a case whose stepper cannot be timed keeps no cost
+            print(f"note: could not time case {rc.case.labels}: {type(e).__name__}: {e}", file=sys.stderr)
+            continue
+        store.put_cost(rc.key, cost)
     bar.close()

@@ -160,15 +160,42 @@ def largest_stable(rows):
 
 
 # -- work-precision --------------------------------------------------------------------------
-def pareto(points):
-    """Indices of the points (cost, error) not dominated by another (less cost and less error)."""
-    order = sorted(range(len(points)), key=lambda i: (points[i][0], points[i][1]))
-    front, best = [], math.inf
-    for i in order:
-        if points[i][1] < best:
+ERROR_SAME_REL = 1e-6   # errors equal to 6 digits: the same arithmetic (linear vs symplectic Euler: 3e-9)
+
+
+def cost_of(r):
+    """A case's cost per simulated second: timed alone in the quiet pass when it was (the fastest of
+    repeated timings), else as measured during the run."""
+    return r.get("cost_s_per_sim_s") or r.get("cpu_s_per_sim_s")
+
+
+def same_cost(a: float, b: float, noise: float) -> bool:
+    """Costs within the measured relative noise of each other count as equal."""
+    return abs(a - b) <= noise * min(a, b)
+
+
+def pareto(points, noise=None):
+    """Indices of the points (cost, error) no other point dominates. `noise`: per point, the relative
+    spread of its measured cost; two costs within the larger of their spreads are equal, as are
+    errors within ERROR_SAME_REL. A point dominates another when it is no costlier and no less
+    accurate, and better in one of the two beyond that noise: points equal within the noise all
+    stay on the front, so the front never chooses between them on timing noise."""
+    noise = list(noise) if noise is not None else [0.0] * len(points)
+    front = []
+    for i, (ci, ei) in enumerate(points):
+        dominated = False
+        for j, (cj, ej) in enumerate(points):
+            if j == i:
+                continue
+            tol = max(noise[i], noise[j])
+            cost_eq, err_eq = same_cost(ci, cj, tol), abs(ei - ej) <= ERROR_SAME_REL * min(ei, ej)
+            no_worse = (cost_eq or cj < ci) and (err_eq or ej < ei)
+            if no_worse and not (cost_eq and err_eq):
+                dominated = True
+                break
+        if not dominated:
             front.append(i)
-            best = points[i][1]
-    return front
+    return sorted(front, key=lambda i: (points[i][0], points[i][1]))
 
 
 def _work_precision(study, rows, out):
@@ -185,7 +212,7 @@ def _work_precision(study, rows, out):
     for sc in scenes:
         srows = [r for r in rows if r["scene"] == sc]
         fig, ax = plt.subplots(figsize=(10, 5.6))
-        cost = lambda r: r.get("cpu_s_per_sim_s")  # noqa: E731
+        cost = cost_of
         ys = [r.get(err_key) for r in srows if r.get(err_key) and r.get(err_key) > 0]
         xs = [cost(r) for r in srows if cost(r) and cost(r) > 0]
         for m in methods:
@@ -201,7 +228,7 @@ def _work_precision(study, rows, out):
                                s=[14 + 700 * _dt(r) for r in pts], color=color[m],
                                facecolors="none" if o in ("frozen", "saturated", "slowed") else color[m], lw=1.2, zorder=3)
         ok = [r for r in srows if r.get("outcome") == "ok" and r.get(err_key) and cost(r)]
-        fr = [ok[i] for i in pareto([(cost(r), r[err_key]) for r in ok])]
+        fr = [ok[i] for i in pareto([(cost(r), r[err_key]) for r in ok], [r.get("cost_spread") or 0.0 for r in ok])]
         if fr:
             ax.step([cost(r) for r in fr], [r[err_key] for r in fr], "k--", where="post", lw=1.4,
                     label="Pareto front (ok runs)", zorder=4)
@@ -223,7 +250,11 @@ def _work_precision(study, rows, out):
         lines += [f"### {sc}", "", f"![work-precision {sc}]({name})", "",
                   "Markers: filled circle ok, x diverged (error up to the failure), hollow square frozen, hollow "
                   "triangle saturated, hollow down-triangle slowed; larger markers are larger Δt. The dashed line is the Pareto front of the ok "
-                  "runs (no other ok run is both cheaper and more accurate).", ""]
+                  "runs (no other ok run is both cheaper and more accurate).", "",
+                  "Cost: each case's steps timed alone after the study ran (`cost_s_per_sim_s`: the fastest of "
+                  "repeated timings of the same steps, no other case running; `± spread`: median against fastest). "
+                  "Costs within their spread, and errors equal to 6 digits, count as equal: such runs are all on "
+                  "the front, and a table row names every one of them (a = b).", ""]
         if ok:
             levels = sorted({10.0 ** e for e in range(int(math.floor(math.log10(min(r[err_key] for r in ok)))),
                                                       int(math.ceil(math.log10(max(r[err_key] for r in ok)))) + 1)},
@@ -231,10 +262,17 @@ def _work_precision(study, rows, out):
             table = []
             for lev in levels:
                 cand = [r for r in fr if r[err_key] <= lev]
-                if cand:
+                if cand:   # the cheapest, and those costing the same within the measured noise
                     r = min(cand, key=cost)
-                    table.append([f"≤ {lev:g}", str(r["labels"].get("method")), fmt(_dt(r), "g"), fmt(r[err_key]),
-                                  fmt(cost(r))])
+                    tied = sorted((c for c in cand if same_cost(cost(c), cost(r), max(c.get("cost_spread") or 0.0,
+                                                                                  r.get("cost_spread") or 0.0))),
+                                  key=lambda c: (c[err_key], cost(c)))
+                    r = tied[0]
+                    same = [c for c in tied if abs(c[err_key] - r[err_key]) <= ERROR_SAME_REL * r[err_key]]
+                    table.append([f"≤ {lev:g}", " = ".join(str(c["labels"].get("method")) for c in same),
+                                  fmt(_dt(r), "g"), fmt(r[err_key]),
+                                  fmt(cost(r)) + (f" ± {100 * r['cost_spread']:.0f} %" if r.get("cost_spread") is not None
+                                                  else "")])
                     front_rows.append((sc, lev, r))
             lines += ["Cheapest ok run reaching each error level (it lies on the Pareto front):", "",
                       md_table(["error", "method", "Δt", err_key, "CPU s per sim s"], table), ""]
@@ -417,7 +455,6 @@ def departure(f, dx, line, var) -> tuple[float, float]:
 
 
 def _designs(study, rows, out):
-    from .axes import RULES_KEY
     plt = _plt()
     lines, files = ["## Designs", ""], []
     designs = sorted({r["labels"].get("design") for r in rows if r["labels"].get("design")}, key=str)
@@ -425,11 +462,7 @@ def _designs(study, rows, out):
     dts_all = sorted({_dt(r) for r in rows})
     shown = [d for d in (0.01, 0.03) if d in dts_all] or dts_all[:3]
     rank_dt = shown[0]
-    rules_of = {}
-    for r in rows:
-        for o in r["overrides"]:
-            if o.startswith(RULES_KEY + "="):
-                rules_of[r["labels"]["design"]] = o.split("=", 1)[1].strip('"')
+    rules_of = {r["labels"]["design"]: r["rules"] for r in rows if r.get("rules") and r["labels"].get("design")}
     from .cases import load_case_scene
     sc0 = load_case_scene(study.cases[0].scene, [])
     mass, dt_line = float(sc0.data["cloth"]["mass"]), 0.01
@@ -468,7 +501,8 @@ def _designs(study, rows, out):
                         errs.append(r["error_rms"])
                     worst = max(worst, severity.get(r.get("outcome"), 4))
             cols.append(fmt(best, "g") if best is not None else f"none ({why})")
-        ms = [r.get("ms_per_step") for r in drs if r.get("ms_per_step")]
+        ms = [1e3 * r["cost_s_per_step"] if r.get("cost_s_per_step") else r.get("ms_per_step") for r in drs
+              if r.get("cost_s_per_step") or r.get("ms_per_step")]   # timed alone when it was
         gm = float(np.exp(np.mean(np.log(errs)))) if errs else math.inf
         ranking.append((worst, gm, d, cols, float(np.median(ms)) if ms else None))
     ranking.sort(key=lambda t: (t[0], t[1]))

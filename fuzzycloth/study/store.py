@@ -71,3 +71,18 @@ class Store:
     def meta(self, name: str, default=None):
         row = self.db.execute("SELECT value FROM meta WHERE name = ?", (name,)).fetchone()
         return json.loads(row[0]) if row else default
+
+    # -- costs: each case's stepper timed alone in the quiet pass after the cases ran (studycost) --
+    _COSTS = "CREATE TABLE IF NOT EXISTS costs (key TEXT PRIMARY KEY, cost TEXT NOT NULL)"
+
+    def put_cost(self, key: str, cost: dict) -> None:
+        """Store one case's quiet-pass cost (one transaction)."""
+        with self.db:
+            self.db.execute(self._COSTS)
+            self.db.execute("INSERT OR REPLACE INTO costs (key, cost) VALUES (?, ?)",
+                            (key, json.dumps(cost, allow_nan=False)))
+
+    def costs(self) -> dict[str, dict]:
+        with self.db:
+            self.db.execute(self._COSTS)
+        return {k: json.loads(c) for k, c in self.db.execute("SELECT key, cost FROM costs")}
