@@ -144,7 +144,7 @@ def _common(p, set_help):
     p.add_argument("--set", action="append", metavar="KEY.PATH=VALUE", help=set_help)
     p.add_argument("--workers", type=int, metavar="N", help="worker processes (default: all cores)")
     p.add_argument("--scheduler", metavar="ADDRESS", help="run on a dask.distributed scheduler, e.g. tcp://host:8786 "
-                                                           "(its workers must see the study folder at the same path)")
+                                                           "(its workers need fuzzycloth, not the study folder)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
 
 

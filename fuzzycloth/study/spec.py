@@ -28,6 +28,7 @@ FORMAT = "fuzzycloth/study"
 DEFAULT_METRICS = ("outcome", "outcome_reason", "dt", "steps", "ms_per_step", "cpu_s_per_sim_s", "max_strain",
                    "frozen_components", "saturated_share", "time_scale", "error_rms", "error_final", "error_max")
 STABILITY_METRICS = {"omega_max_rest", "omega_max_deformed"}
+COST_METRICS = ("cost_s_per_sim_s", "cost_spread")   # the quiet pass (executors._cost_pass)
 AXIS_KINDS = ("values", "linear", "log", "rules", "variants", "zip")
 MAX_CASES = 100_000
 
@@ -193,6 +194,8 @@ def study_from_document(doc: Document, cli_overrides: tuple) -> Study:
         if n in dup:
             p.error(doc.at(("axes", k)), f"two axes are named '{n}'; give one another name with 'name:'")
     metrics = tuple(d.get("metrics", DEFAULT_METRICS))
+    if {"cpu_s_per_sim_s", "ms_per_step"} & set(metrics):   # a cost measured in the crowd: its quiet-pass twin too
+        metrics += tuple(m for m in COST_METRICS if m not in metrics)
     kind = d.get("report", {}).get("kind", "table")
     need = {"work_precision": ("error_rms", "cpu_s_per_sim_s"), "designs": ("error_rms", "ms_per_step")}.get(kind, ())
     lacking = [m for m in need if m not in metrics]

@@ -91,3 +91,41 @@ def test_sigint_mid_run_then_resume(tmp_path):
     before = _stored(out / "study.sqlite")
     assert 2 <= len(before) < N
     _check_resumed(study, out, before)
+
+
+SLOW = """
+set: {stepper.method: symplectic_euler, stepper.dt: 0.0005, stepper.duration: 30, cloth.grid: [8, 8],
+      reference.method: DOP853}
+axes:
+  - {key: forces.damping, values: [1, 2, 3, 4]}
+"""
+
+
+@pytest.mark.parametrize("phase", ["references", "cases"])
+def test_ctrl_c_stops_the_study_within_2_s(tmp_path, phase):
+    """Ctrl-C at a terminal sends SIGINT to the whole process group (the study and its workers),
+    while the workers solve the references or run the cases: the study exits within 2 s (it was
+    7.8 s), with status 130, its message and no traceback, and leaves no worker behind."""
+    study = write_study(tmp_path, SLOW if phase == "references" else BODY)
+    out = tmp_path / "out"
+    proc = subprocess.Popen([sys.executable, "-m", "fuzzycloth", "study", str(study), "-o", str(out), "--workers", "2",
+                             "--quiet"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            start_new_session=True)
+    if phase == "cases":
+        _wait_for_some(proc, out / "study.sqlite")
+    else:   # the references of 30 s runs at dt 0.0005 take far longer than this to solve
+        t0 = time.time()
+        while not (out / "study.sqlite").exists() and time.time() - t0 < 120:
+            time.sleep(0.05)
+        time.sleep(1.0)
+        assert proc.poll() is None and not list(out.glob("references/*/track.json"))
+    t0 = time.monotonic()
+    os.killpg(proc.pid, signal.SIGINT)
+    _, err = proc.communicate(timeout=60)
+    took = time.monotonic() - t0
+    assert proc.returncode == 130, err
+    assert "interrupted" in err and "Traceback" not in err, err
+    assert took < 2.0, f"the study took {took:.2f} s to stop after Ctrl-C"
+    time.sleep(0.2)
+    with pytest.raises(ProcessLookupError):   # nothing of the group is left running
+        os.killpg(proc.pid, 0)
