@@ -228,12 +228,15 @@ COST_MIN_STEPS = 5
 
 def time_case(job: CaseJob, steps: int, repeats: int = COST_REPEATS, budget_s: float = COST_BUDGET_S) -> dict:
     """The stepper's cost per step of a case, timed alone: the first `n` steps of its run from its
-    initial state (n = all `steps` it ran, or as many as fit `budget_s`), repeated `repeats` times;
-    the cost is the fastest repetition (interference only ever adds time), the spread the
-    relative gap from the fastest to the median repetition. No monitor, no reference: the same
-    work for every stepper, timed the same way."""
+    initial state (n = all `steps` it ran, or as many as fit `budget_s`), repeated `repeats` times.
+    Each repetition is timed in CPU seconds of this process (time.process_time: the time the
+    process was not running, waiting for a core another process holds, is not counted); the cost
+    is the fastest repetition (interference only ever adds time), the spread the relative gap from
+    the fastest to the median repetition. No monitor, no reference: the same work for every
+    stepper, timed the same way."""
     from ..scene.build import build
     scene = job.scene
+    clock = time.process_time
     with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
         built = build(scene)
         model, stepper, dt = built.model, built.stepper, float(scene.dt)
@@ -241,16 +244,18 @@ def time_case(job: CaseJob, steps: int, repeats: int = COST_REPEATS, budget_s: f
 
         def run(n):
             s = built.state
-            t0 = time.perf_counter()
+            t0 = clock()
             for _ in range(n):
                 s = stepper(model, s, dt)
-            return time.perf_counter() - t0
+            return clock() - t0
 
-        first = run(min(steps, COST_MIN_STEPS))          # warm-up (compiles the kernels once per process)
-        per = max(first / min(steps, COST_MIN_STEPS), 1e-9)
+        run(min(steps, 2))                                  # warm-up: compiles the kernels once per process
+        m = min(steps, 4 * COST_MIN_STEPS)
+        per = max(run(m) / m, 1e-9)
         n = int(min(steps, max(COST_MIN_STEPS, budget_s / per)))
         reps = sorted(run(n) / n for _ in range(max(1, int(repeats))))
     best, median = reps[0], reps[len(reps) // 2]
+    best = max(best, 1e-12)
     return {"cost_s_per_step": best, "cost_s_per_sim_s": best / dt, "cost_spread": (median - best) / best,
             "cost_steps": n, "cost_repeats": len(reps)}
 
