@@ -416,6 +416,7 @@ def _register_plant_commands(sub) -> None:
     from .scene import commands
     commands.register(sub)
     from .study import commands as study_commands; study_commands.register(sub)  # noqa: E702 - study, compare, sweep
+    from . import paper; paper.register(sub)  # noqa: E702 - paper (runs scenes and a study: above both)
 
 
 def main(argv=None) -> int:

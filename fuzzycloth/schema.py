@@ -28,8 +28,22 @@ _TYPE_NAMES = {
 def load_schema(name: str) -> dict:
     text = resources.files("fuzzycloth").joinpath("schemas", f"{name}.yaml").read_text(encoding="utf-8")
     schema = yaml.safe_load(text)
+    _fill_registries(schema)
     jsonschema.Draft202012Validator.check_schema(schema)
     return schema
+
+
+def _fill_registries(node) -> None:
+    """`{x-enum-from: methods}` in a schema: the enum is the registry's names (fuzzycloth.methods)."""
+    if isinstance(node, dict):
+        if node.get("x-enum-from") == "methods":
+            from .methods import NAMES
+            node["enum"] = list(NAMES)
+        for v in node.values():
+            _fill_registries(v)
+    elif isinstance(node, list):
+        for v in node:
+            _fill_registries(v)
 
 
 def _describe(value) -> str:

@@ -182,7 +182,7 @@ def test_copy_follows_references_through_a_study(tmp_path):
 
 
 def test_paper_finds_its_scene_from_any_folder(tmp_path, monkeypatch):
-    from fuzzycloth.scene import paper
+    from fuzzycloth import paper
     monkeypatch.chdir(tmp_path)
     got = examples.resolve(str(paper.DEFAULT_CONFIG), "scene")
     assert Path(got).resolve() == (examples.root() / "configs" / "paper_flag.yaml").resolve()

@@ -10,7 +10,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..plant import (STEPPERS, ClothModel, ClothState, Drag, FamilySpec, Gravity, Pin, Wind, build_cloth,
+from ..plant import (ClothModel, ClothState, Drag, FamilySpec, Gravity, Pin, Wind, build_cloth,
                      initial_state)
 from .config import Scene, initial_positions
 
@@ -177,7 +177,8 @@ def build(scene: Scene) -> Built:
     state = build_state(scene, model)
     controller, desc, spec = build_controller(scene, model)
     if controller is None:
-        return Built(model, state, STEPPERS[scene.method], None, scene.method.replace("_", " "))
+        from ..methods import get, plant_stepper
+        return Built(model, state, plant_stepper(scene.method), None, get(scene.method).label)
     from ..control import controlled_stepper
     universe, watch = None, None
     if spec is not None:

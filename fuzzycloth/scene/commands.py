@@ -1,4 +1,5 @@
-"""`fuzzycloth run` and `fuzzycloth paper`."""
+"""`fuzzycloth run` (`fuzzycloth paper` is in fuzzycloth/paper.py: it runs a study, and scene/ does not
+import study/)."""
 from __future__ import annotations
 
 import sys
@@ -31,15 +32,6 @@ def cmd_run(args) -> int:
     return 0
 
 
-def cmd_paper(args) -> int:
-    from ..examples import resolve
-    from .paper import reproduce
-    config = resolve(args.config, "scene") if args.config else None
-    report = reproduce(Path(args.output), config=config, progress=not args.quiet, quick=args.quick)
-    print(f"wrote {report}")
-    return 0
-
-
 def register(sub) -> None:
     import argparse
     fmt = argparse.RawDescriptionHelpFormatter
@@ -57,14 +49,3 @@ def register(sub) -> None:
     r.add_argument("--strict", action="store_true",
                    help="exit 1 unless the outcome is ok (not diverged, frozen or saturated)")
     r.set_defaults(func=cmd_run)
-    p = sub.add_parser("paper", help="reproduce the seed paper's tables and figures into plots/", formatter_class=fmt,
-                       description="Reproduce the seed paper's tables and figures on our model, with a report "
-                                   "(DIR/paper.md) saying where its claims hold.",
-                       epilog="example:\n  fuzzycloth paper -o plots\n  fuzzycloth paper --quick -o /tmp/paper")
-    p.add_argument("-o", "--output", metavar="DIR", default="plots", help="output folder (default plots)")
-    p.add_argument("--config", default=None, metavar="SCENE",
-                   help="the paper's scene: a path or a shipped scene's name (default paper_flag: "
-                        "configs/paper_flag.yaml in the working folder if there is one, else the shipped one)")
-    p.add_argument("--quick", action="store_true", help="shorter runs (for tests); figures are not the committed ones")
-    p.add_argument("--quiet", action="store_true", help="no progress bars")
-    p.set_defaults(func=cmd_paper)

@@ -36,7 +36,7 @@ DEFAULT_QUANTITIES = ("position", "displacement")
 DEFAULT_MAX_STRAIN = 10.0       # 1000 %: far past anything a cloth survives
 DEFAULT_RTOL, DEFAULT_ATOL = 1e-10, 1e-12
 MAX_STEPS = 10_000_000
-CONTROLLED = ("fuzzy", "linear")           # the methods that take stepper.controller
+from ..methods import CONTROLLED          # the methods that take stepper.controller (the one registry)
 FUZZY_ONLY = ("rules", "input", "output")  # controller keys only the fuzzy controller reads
 LINEAR_ONLY = ("gain",)                    # ... only the linear one reads
 

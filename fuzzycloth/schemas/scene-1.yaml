@@ -107,7 +107,7 @@ properties:
     additionalProperties: false
     required: [method, dt]
     properties:
-      method: {enum: [forward_euler, symplectic_euler, implicit_euler, fuzzy, linear]}
+      method: {x-enum-from: methods}   # the names of fuzzycloth/methods.py's registry
       dt: {type: number, exclusiveMinimum: 0}
       duration: {type: number, exclusiveMinimum: 0}
       steps: {type: integer, minimum: 1}

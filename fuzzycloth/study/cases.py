@@ -43,7 +43,7 @@ def load_case_scene(path: str, overrides):
 
 # -- code version ------------------------------------------------------------------------
 _NOT_RESULTS = {"study/report.py", "study/commands.py", "study/executors.py", "study/store.py", "study/spec.py",
-                "study/axes.py", "scene/paper.py", "cli.py", "figures.py", "scene/plots.py", "fuzzy/plot.py"}
+                "study/axes.py", "paper.py", "cli.py", "figures.py", "scene/plots.py", "fuzzy/plot.py"}
 
 
 @functools.lru_cache(maxsize=1)

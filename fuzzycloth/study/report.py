@@ -287,6 +287,9 @@ def _work_precision(study, rows, out):
     return lines, files
 
 
+work_precision_section = _work_precision   # public: `fuzzycloth paper` draws its own with it
+
+
 # -- stability ---------------------------------------------------------------------------------
 def predicted_dt(method: str, omega: float | None, drag: float, mass: float) -> float | None:
     """Linear step limit for a mode omega with the drag's damping ratio zeta = c / (2 m omega)."""
@@ -294,9 +297,11 @@ def predicted_dt(method: str, omega: float | None, drag: float, mass: float) -> 
     if not omega:
         return None
     zeta = drag / (2 * mass * omega)
-    if method == "forward_euler":
+    from ..methods import METHODS
+    limit = METHODS[method].step_limit if method in METHODS else None
+    if limit == "forward":
         return forward_euler_dt_limit(omega, zeta)
-    if method == "symplectic_euler":
+    if limit == "symplectic":
         return symplectic_euler_dt_limit(omega, zeta)
     return None
 

@@ -213,9 +213,9 @@ def test_outer_terms_firing_at_the_universe_edge_never_freeze(rules):
 
 
 def test_watch_agrees_with_the_paper_frozen_count():
-    """The paper's own count of no-fire components (scene/paper.py) on a state where the wind
+    """The paper's own count of no-fire components (fuzzycloth/paper.py) on a state where the wind
     has driven the effective force past the universe."""
-    from fuzzycloth.scene.paper import _NoFire
+    from fuzzycloth.paper import _NoFire
     built, w = _watch("paper.yaml", "forces.wind.force=[200, 0, 10]")
     scene = load_scene(FLAG, ["forces.wind.force=[200, 0, 10]", "outputs.cloth_times=[]"])
     state = built.state

@@ -1,5 +1,8 @@
 """`fuzzycloth paper`: the seed paper's tables and figures, regenerated on our model.
 
+It runs single scenes (fuzzycloth.scene) and a study (fuzzycloth.study), so it lives above both:
+scene/ does not import study/.
+
 Everything in the report is measured by this module when it runs; the text around the
 numbers states only what follows from them (the verdicts are computed, not written in).
 """
@@ -13,17 +16,17 @@ from pathlib import Path
 
 import numpy as np
 
-from ..atomic import write_text
-from ..figures import pyplot as _pyplot
-from ..figures import save_png as _save
-from ..plant.diagnostics import stable_step_estimate
-from .build import build
-from .config import load_scene
-from .run import simulate
+from .atomic import write_text
+from .figures import pyplot as _pyplot
+from .figures import save_png as _save
+from .plant.diagnostics import stable_step_estimate
+from .scene.build import build
+from .scene.config import load_scene
+from .scene.run import simulate
 
 DEFAULT_CONFIG = Path("configs") / "paper_flag.yaml"   # where it is run, else the shipped example
 PAPER_EXPLICIT = "symplectic_euler"
-STEPPERS = ("forward_euler", "symplectic_euler", "implicit_euler", "fuzzy")
+from .methods import METHODS, PAPER as STEPPERS   # the steppers the paper compares (the one registry)
 SWEEP_DT = (0.005, 0.01, 0.015, 0.02, 0.025, 0.03, 0.033, 0.036, 0.04, 0.05)
 
 
@@ -40,7 +43,7 @@ def _md_table(header, rows):
 
 def reproduce(out_dir: Path, *, config=None, progress: bool = True, quick: bool = False) -> Path:
     if config is None:  # configs/paper_flag.yaml where it is run, else the shipped copy (fuzzycloth.examples)
-        from ..examples import resolve
+        from .examples import resolve
         config = resolve(str(DEFAULT_CONFIG), "scene")
     config = str(config)
     out = Path(out_dir)
@@ -187,7 +190,7 @@ def reproduce(out_dir: Path, *, config=None, progress: bool = True, quick: bool 
         runs[d] = simulate(_scene(config, f"stepper.duration={duration}", f"stepper.dt={d}",
                                   "probes.quantities=[position]"), progress=progress)
     times = [duration * f for f in (0.2, 0.5, 1.0)]
-    from .plots import _limits, _set_limits, draw_cloth
+    from .scene.plots import _limits, _set_limits, draw_cloth
     fig = plt.figure(figsize=(12, 8))
     c, r = _limits(np.concatenate([runs[0.01].positions, runs[0.03].positions]))
     for row, d in enumerate((0.01, 0.03)):
@@ -258,8 +261,8 @@ def reproduce(out_dir: Path, *, config=None, progress: bool = True, quick: bool 
 
 def _table1_under_defuzzifiers(config, f_eff, slope):
     """(file, method, min, max) of displacement / (f_eff dt^2/m) for each paper*.yaml rule file."""
-    from ..fuzzy.evaluator import Evaluator
-    from ..fuzzy.rulefile import load_rules
+    from .fuzzy.evaluator import Evaluator
+    from .fuzzy.rulefile import load_rules
     rules_dir = Path(config).resolve().parent.parent / "rules"
     out = []
     for f in sorted(rules_dir.glob("paper*.yaml")):
@@ -304,7 +307,7 @@ def _phase(text: str, progress: bool) -> None:
 
 def _store_dir(config, quick: bool) -> Path:
     """Where the paper's study keeps its store and references (resumable, outside the checkout)."""
-    from ..fuzzy.evaluator import cache_dir
+    from .fuzzy.evaluator import cache_dir
     base = cache_dir() or Path(tempfile.gettempdir()) / "fuzzycloth"
     tag = hashlib.sha256(str(Path(config).resolve()).encode()).hexdigest()[:12]
     return base / "studies" / f"paper-{tag}{'-quick' if quick else ''}"
@@ -313,9 +316,9 @@ def _store_dir(config, quick: bool) -> Path:
 def _paper_study(config, dts, duration, rules_dir: Path, progress: bool, quick: bool):
     """Each stepper at each Δt, and the fuzzy step at Δt = 0.01 with every rule file in rules/, as one
     study run by the study engine (worker processes, one shared reference, resumable store)."""
-    from ..study.executors import run_study
-    from ..study.spec import study_from_data
-    variants = [{"label": m, "set": {"stepper.method": m, **({} if m in ("fuzzy", "linear")
+    from .study.executors import run_study
+    from .study.spec import study_from_data
+    variants = [{"label": m, "set": {"stepper.method": m, **({} if METHODS[m].controlled
                                                                else {"stepper.controller": None})}}
                 for m in STEPPERS]
     groups = [{"name": "sweep", "axes": [{"name": "method", "variants": variants},
@@ -355,7 +358,7 @@ class _NoFire:
     fires (inputs clipped to the universe); Built.watch is tested against it."""
 
     def __init__(self, scene, spec):
-        from ..fuzzy.inference import Prepared
+        from .fuzzy.inference import Prepared
         ctl = scene.data["stepper"]["controller"]
         self.input = ctl.get("input", spec.input_names[0])
         self.output = ctl.get("output", spec.output_names[0])
@@ -384,7 +387,7 @@ def _frozen_history(config, dt, duration, progress: bool = False):
 
 def _work_precision(study, rows, out) -> list:
     """Error against run time, drawn by the study report (one curve per stepper, Pareto front)."""
-    from ..study.report import _work_precision as draw
+    from .study.report import work_precision_section as draw
     lines, _ = draw(study, rows, out)
     return ["## Error against run time", ""] + lines[2:]
 
@@ -513,3 +516,28 @@ def _sweep_report(sw, out, dts, duration, base, summary: list) -> list:
               + ", ".join(f"Δt = {d:g}: {sw[('fuzzy', d)]['frozen']}" for d in dts) + ". "
               "Much of what looks like stability at large Δt is nodes that have stopped.", ""]
     return lines
+
+
+# -- the command ------------------------------------------------------------------------------
+def cmd_paper(args) -> int:
+    from .examples import resolve
+    config = resolve(args.config, "scene") if args.config else None
+    report = reproduce(Path(args.output), config=config, progress=not args.quiet, quick=args.quick)
+    print(f"wrote {report}")
+    return 0
+
+
+def register(sub) -> None:
+    import argparse
+    fmt = argparse.RawDescriptionHelpFormatter
+    p = sub.add_parser("paper", help="reproduce the seed paper's tables and figures into plots/", formatter_class=fmt,
+                       description="Reproduce the seed paper's tables and figures on our model, with a report "
+                                   "(DIR/paper.md) saying where its claims hold.",
+                       epilog="example:\n  fuzzycloth paper -o plots\n  fuzzycloth paper --quick -o /tmp/paper")
+    p.add_argument("-o", "--output", metavar="DIR", default="plots", help="output folder (default plots)")
+    p.add_argument("--config", default=None, metavar="SCENE",
+                   help="the paper's scene: a path or a shipped scene's name (default paper_flag: "
+                        "configs/paper_flag.yaml in the working folder if there is one, else the shipped one)")
+    p.add_argument("--quick", action="store_true", help="shorter runs (for tests); figures are not the committed ones")
+    p.add_argument("--quiet", action="store_true", help="no progress bars")
+    p.set_defaults(func=cmd_paper)
