@@ -216,3 +216,45 @@ def test_workers_without_fuzzycloth_one_message_exit_2_nothing_written(tmp_path)
     assert cluster.address in err and "cannot run a fuzzycloth case" in err and "fuzzycloth" in err, err
     assert "No module named 'fuzzycloth'" in err, err
     assert not out.exists()
+
+
+def test_a_cluster_left_without_workers_stops_the_study_with_a_message(tmp_path, monkeypatch):
+    """Every worker gone mid-study: the study does not wait for ever; after NO_WORKERS_S it stops with
+    one message naming the scheduler and the remedy, and the cases stored so far are kept."""
+    from fuzzycloth.errors import InputError
+    from fuzzycloth.study import executors
+    monkeypatch.setattr(executors, "NO_WORKERS_S", 3.0)
+    home = tmp_path / "elsewhere"
+    home.mkdir()
+    cluster = Cluster(home, dict(os.environ, PYTHONPATH=str(REPO), FUZZYCLOTH_CACHE=str(home / "cache")))
+    shutil.copy(DATA / "tiny.yaml", tmp_path / "tiny.yaml")
+    study = _study(tmp_path, f"""
+set: {{stepper.method: implicit_euler, stepper.dt: 0.002, stepper.duration: 0.5, reference.method: none,
+       cloth.grid: [5, 5]}}
+axes:
+  - {{key: forces.damping, linear: {{from: 1, to: 6, num: 6}}}}
+""")
+    out = tmp_path / "out"
+    try:
+        only = cluster.add_worker()
+        cluster.wait_for(1)
+
+        def kill_after_first():
+            t0 = time.time()
+            while time.time() - t0 < 300 and _stored_count(out / "study.sqlite") < 1:
+                time.sleep(0.05)
+            os.kill(only.pid, signal.SIGKILL)
+
+        t = threading.Thread(target=kill_after_first)
+        t.start()
+        t0 = time.monotonic()
+        with pytest.raises(InputError) as e:
+            run_study(study, out, scheduler=cluster.address, progress=False, cost_pass=False)
+        took = time.monotonic() - t0
+        t.join()
+    finally:
+        cluster.close()
+    text = str(e.value)
+    assert cluster.address in text and "no worker for 3 s" in text and "resume" in text, text
+    assert 1 <= _stored_count(out / "study.sqlite") < 6
+    assert took < 240
