@@ -213,19 +213,21 @@ def probe() -> dict:
 
 
 # -- the cost of a case, timed in a quiet pass ------------------------------------------------
-COST_REPEATS = 5          # timed repetitions of the same steps; the cost is the fastest
-COST_BUDGET_S = 0.04      # about this long per repetition (whole run if shorter)
+COST_REPEATS = 7          # timed repetitions of the same steps
+COST_BUDGET_S = 0.03      # about this long per repetition (whole run if shorter)
+COST_BLOCK_S = 0.002      # each repetition timed in blocks of about this long
 COST_MIN_STEPS = 5
 
 
 def time_case(job: CaseJob, steps: int, repeats: int = COST_REPEATS, budget_s: float = COST_BUDGET_S) -> dict:
     """The stepper's cost per step of a case, timed alone: the first `n` steps of its run from its
-    initial state (n = all `steps` it ran, or as many as fit `budget_s`), repeated `repeats` times.
-    Each repetition is timed in CPU seconds of this process (time.process_time: the time the
-    process was not running, waiting for a core another process holds, is not counted); the cost
-    is the fastest repetition (interference only ever adds time), the spread the relative gap from
-    the fastest to the median repetition. No monitor, no reference: the same work for every
-    stepper, timed the same way."""
+    initial state (n = all `steps` it ran, or as many as fit `budget_s`), repeated `repeats` times,
+    each repetition timed in short blocks of steps (about COST_BLOCK_S each). Time is CPU seconds of
+    this process (time.process_time: time spent waiting for a core another process holds is not
+    counted). Interference only ever adds time, and a short block often escapes it: the cost is the
+    sum over the blocks of each block's fastest repetition, per step; the spread the relative gap
+    from that to the sum of the blocks' median repetitions. No monitor, no reference: the same work
+    for every stepper, timed the same way."""
     from ..scene.build import build
     scene = job.scene
     clock = time.process_time
@@ -234,22 +236,25 @@ def time_case(job: CaseJob, steps: int, repeats: int = COST_REPEATS, budget_s: f
         model, stepper, dt = built.model, built.stepper, float(scene.dt)
         steps = max(1, int(steps))
 
-        def run(n):
-            s = built.state
-            t0 = clock()
-            for _ in range(n):
-                s = stepper(model, s, dt)
-            return clock() - t0
+        def run(n, block):
+            s, out = built.state, []
+            for a in range(0, n, block):
+                t0 = clock()
+                for _ in range(min(block, n - a)):
+                    s = stepper(model, s, dt)
+                out.append(clock() - t0)
+            return out
 
-        run(min(steps, 2))                                  # warm-up: compiles the kernels once per process
+        run(min(steps, 2), 2)                               # warm-up: compiles the kernels once per process
         m = min(steps, 4 * COST_MIN_STEPS)
-        per = max(run(m) / m, 1e-9)
+        per = max(sum(run(m, m)) / m, 1e-9)
         n = int(min(steps, max(COST_MIN_STEPS, budget_s / per)))
-        reps = sorted(run(n) / n for _ in range(max(1, int(repeats))))
-    best, median = reps[0], reps[len(reps) // 2]
-    best = max(best, 1e-12)
+        block = int(max(1, min(n, COST_BLOCK_S / per)))
+        times = np.array([run(n, block) for _ in range(max(1, int(repeats)))])   # (repeats, blocks)
+    best = max(float(times.min(axis=0).sum()) / n, 1e-12)
+    median = float(np.median(times, axis=0).sum()) / n
     return {"cost_s_per_step": best, "cost_s_per_sim_s": best / dt, "cost_spread": (median - best) / best,
-            "cost_steps": n, "cost_repeats": len(reps)}
+            "cost_steps": n, "cost_repeats": int(times.shape[0])}
 
 
 def timed_steps(rec: dict) -> int:

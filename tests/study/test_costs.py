@@ -36,7 +36,7 @@ axes:
     assert len(ran) == 4 and len(out.rows) == 6
     for r in ran:
         assert r["cost_s_per_sim_s"] > 0 and r["cost_s_per_step"] * (1 / r["dt"]) == r["cost_s_per_sim_s"]
-        assert r["cost_spread"] >= 0 and 1 <= r["cost_steps"] <= r["steps"] and r["cost_repeats"] == 5
+        assert r["cost_spread"] >= 0 and 1 <= r["cost_steps"] <= r["steps"] and r["cost_repeats"] == 7
     assert all("cost_s_per_sim_s" not in r for r in out.rows if r["outcome"] == "failed")
     con = sqlite3.connect(tmp_path / "out" / "study.sqlite")
     before = dict(con.execute("SELECT key, cost FROM costs"))
