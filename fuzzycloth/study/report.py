@@ -255,8 +255,9 @@ def _work_precision(study, rows, out):
                   "Markers: filled circle ok, x diverged (error up to the failure), hollow square frozen, hollow "
                   "triangle saturated, hollow down-triangle slowed; larger markers are larger Δt. The dashed line is the Pareto front of the ok "
                   "runs (no other ok run is both cheaper and more accurate).", "",
-                  "Cost: each case's steps timed alone after the study ran (`cost_s_per_sim_s`: the fastest of "
-                  "repeated timings of the same steps, no other case running; `± spread`: median against fastest). "
+                  "Cost: each case's steps timed alone after the study ran (`cost_s_per_sim_s`: 7 repetitions of the "
+                  "same steps in CPU seconds, in ~2 ms blocks, each block's fastest kept, no other case running; "
+                  "`± spread`: the blocks' medians against that). "
                   "Costs within their spread, and errors equal to 6 digits, count as equal: such runs are all on "
                   "the front, and a table row names every one of them (a = b).", ""]
         if ok:
