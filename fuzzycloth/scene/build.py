@@ -10,7 +10,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..plant import (STEPPERS, ClothModel, ClothState, Drag, FamilySpec, Gravity, Pin, Wind, build_cloth,
+from ..plant import (ClothModel, ClothState, Drag, FamilySpec, Gravity, Pin, Wind, build_cloth,
                      initial_state)
 from .config import Scene, initial_positions
 
@@ -180,8 +180,10 @@ def build_controller(scene: Scene, model: ClothModel):
                 f"linear controller, gain {shown}, scales {ctl.input_scale:g}/{ctl.output_scale:g}", None)
     if method == "fuzzy":
         Evaluator = _evaluator_class()
-        from ..fuzzy.rulefile import load_rules
-        spec = load_rules(ctl.rules)
+        spec = ctl.spec   # parsed when the scene was loaded (once per scene)
+        if spec is None:
+            from ..fuzzy.rulefile import load_rules
+            spec = load_rules(ctl.rules)
         ev = Evaluator(spec)
         from ..control import controller_from_evaluator   # the control curve fused into the compiled step
         controller = controller_from_evaluator(ev, ctl.input, ctl.output, ctl.input_scale, ctl.output_scale,
@@ -196,7 +198,8 @@ def build(scene: Scene) -> Built:
     state = build_state(scene, model)
     controller, desc, spec = build_controller(scene, model)
     if controller is None:
-        return Built(model, state, STEPPERS[scene.method], None, scene.method.replace("_", " "))
+        from ..methods import get, plant_stepper
+        return Built(model, state, plant_stepper(scene.method), None, get(scene.method).label)
     from ..control import controlled_stepper
     universe, watch = None, None
     if spec is not None:

@@ -35,7 +35,9 @@ def _run(study, out, args, command: str) -> int:
     for r in outcome.rows:
         counts[r.get("outcome", "failed")] = counts.get(r.get("outcome", "failed"), 0) + 1
     print(f"{study.name}: {len(outcome.rows)} cases (" + ", ".join(f"{n} {o}" for o, n in sorted(counts.items()))
-          + f"); {outcome.ran} computed, {outcome.skipped} from the store, {outcome.seconds:.1f} s")
+          + f"); {outcome.ran} computed, {outcome.skipped} from the store, {outcome.seconds:.1f} s"
+          + (f" (of which {outcome.cost_seconds:.1f} s timing each case's steps alone)" if outcome.cost_seconds >= 0.05
+             else ""))
     print("  files:")
     for f in files + [Path(out) / "study.sqlite"]:
         print(f"    {f}")
@@ -146,7 +148,7 @@ def _common(p, set_help):
     p.add_argument("--set", action="append", metavar="KEY.PATH=VALUE", help=set_help)
     p.add_argument("--workers", type=int, metavar="N", help="worker processes (default: all cores)")
     p.add_argument("--scheduler", metavar="ADDRESS", help="run on a dask.distributed scheduler, e.g. tcp://host:8786 "
-                                                           "(its workers must see the study folder at the same path)")
+                                                           "(its workers need fuzzycloth, not the study folder)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
 
 
