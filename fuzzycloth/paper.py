@@ -131,7 +131,7 @@ def reproduce(out_dir: Path, *, config=None, progress: bool = True, quick: bool 
     diff = np.abs(d_ex - d_fz)
     plt = _pyplot()
     fig, (a1, a2) = plt.subplots(2, 1, figsize=(8, 5.5), sharex=True)
-    from ..figures import colour  # one colour per stepper in every figure
+    from .figures import colour  # one colour per stepper in every figure
     a1.plot(ex.times[:n], d_ex, "--", color=colour(PAPER_EXPLICIT), lw=1.2, label="explicit (symplectic) Euler")
     a1.plot(fz.times[:n], d_fz, color=colour("fuzzy"), lw=1.2, label="fuzzy step (rules/paper.yaml)")
     a1.set_ylabel("x displacement per step")
@@ -418,7 +418,7 @@ def _sweep_report(sw, out, dts, duration, base, summary: list) -> list:
     for meth in STEPPERS:
         xs = [d for d in dts]
         ys = [sw[(meth, d)]["rms"] for d in dts]
-        from ..figures import colour  # one colour per stepper in every figure
+        from .figures import colour  # one colour per stepper in every figure
         ax.semilogy(xs, ys, "-", lw=1, color=colour(meth), label=meth.replace("_", " "))
         st = [d for d in dts if sw[(meth, d)]["stable"]]
         un = [d for d in dts if not sw[(meth, d)]["stable"]]
