@@ -206,7 +206,7 @@ def _variable(doc: Document, problems: ProblemList, name: str, kind: str) -> Var
     var = Variable(name=name, kind=kind, universe=(float(lo), float(hi)), points=int(points), terms=tuple(terms),
                    defuzzify=v.get("defuzzify", "centroid"),
                    no_fire=float(v["no_fire"]) if "no_fire" in v else None,
-                   out_of_range=v.get("out_of_range", "clip"), location=doc.at(base, key=True))
+                   out_of_range=v.get("out_of_range", "clip"), unit=v.get("unit"), location=doc.at(base, key=True))
     if "no_fire" in v and not lo <= v["no_fire"] <= hi:
         problems.error(doc.at(base + ("no_fire",)),
                        f"no_fire {v['no_fire']:g} lies outside the universe [{lo:g}, {hi:g}] of '{name}'")

@@ -31,6 +31,7 @@ class Variable:
     defuzzify: str = "centroid"      # outputs only
     no_fire: float | None = None     # outputs only: crisp value when no rule fires
     out_of_range: str = "clip"       # inputs only: "clip" or "error"
+    unit: str | None = None          # None: absolute values; else a scale the host supplies (e.g. "force_scale")
     location: Location = field(default=Location("<memory>"), compare=False)
 
     @property

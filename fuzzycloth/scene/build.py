@@ -74,12 +74,43 @@ class Watch:
                 f"{self.operating_range}, input_scale {self.input_scale:g})")
 
 
-def calibration(controller, scene: Scene, model: ClothModel, universe: tuple[float, float] | None) -> dict:
+def relative_scales(spec, ctl, scene: Scene, model: ClothModel):
+    """(input_scale, output_scale, note) of a fuzzy controller whose rule file states its variables
+    relative to the scene's natural scales (`unit` in the rule file; none: the scene's scales as given):
+
+    * input `unit: force_scale`: the rule input is the effective force in units of the force
+      scale m|g| + |wind| per node (fuzzycloth.scene.outcome.force_scale);
+    * output `unit: dt2_over_m`: the rule output is the displacement in units of dt^2/m per node
+      (each node's own mass) times the input's unit, so a curve output = input is symplectic Euler
+      at every dt and mass.
+
+    output_scale is a float for equal masses and an (N, 1) array otherwise. The scene's own
+    input_scale / output_scale multiply these."""
+    from .outcome import force_scale
+    unit_in = spec.variable(ctl.input).unit
+    unit_out = spec.variable(ctl.output).unit
+    fs = force_scale(model) if unit_in == "force_scale" else 1.0
+    input_scale = ctl.input_scale / fs
+    output_scale = ctl.output_scale
+    notes = []
+    if unit_in == "force_scale":
+        notes.append(f"input in units of the force scale {fs:.4g} N")
+    if unit_out == "dt2_over_m":
+        mass = np.asarray(model.mass, dtype=float)
+        per = scene.dt ** 2 / mass * fs
+        output_scale = ctl.output_scale * (float(per[0]) if np.all(mass == mass[0]) else per.reshape(-1, 1))
+        notes.append(f"output in units of dt^2/m{' x force scale' if unit_in else ''} "
+                     f"({float(np.mean(per)):.4g} per unit)")
+    return input_scale, output_scale, "; ".join(notes)
+
+
+def calibration(controller, scene: Scene, model: ClothModel, universe: tuple[float, float] | None,
+                input_scale: float | None = None) -> dict:
     """The controller's gain (displacement per unit effective force, least squares over the middle
     half of its input range) against dt^2/m, the gain with which the step is symplectic Euler.
     A ratio r far from 1 makes the cloth move r times too fast (or slow) for this dt and mass."""
     half = 0.5 * (max(abs(universe[0]), abs(universe[1])) if universe else 1.0)
-    f = np.linspace(-half, half, 201) / scene.controller.input_scale
+    f = np.linspace(-half, half, 201) / (scene.controller.input_scale if input_scale is None else input_scale)
     f = f[f != 0]
     dx = controller.act(np.c_[f, np.zeros((len(f), 2))], scene.dt)[:, 0]
     gain = float(np.dot(f, dx) / np.dot(f, f))
@@ -163,10 +194,17 @@ def build_controller(scene: Scene, model: ClothModel):
         spec = load_rules(ctl.rules)
         ev = Evaluator(spec)
         from ..control import controller_from_evaluator   # the control curve fused into the compiled step
-        controller = controller_from_evaluator(ev, ctl.input, ctl.output, ctl.input_scale, ctl.output_scale,
-                                               name=f"fuzzy:{spec.name}")
+        in_scale, out_scale, note = relative_scales(spec, ctl, scene, model)
+        if np.ndim(out_scale):   # per-node output scale (unequal masses): the plain controller path
+            curve = controller_from_evaluator(ev, ctl.input, ctl.output, 1.0, 1.0, name=f"fuzzy:{spec.name}")
+            controller = FunctionController(lambda x, _c=curve: _c.act(x, scene.dt), in_scale, out_scale,
+                                            name=f"fuzzy:{spec.name}")
+        else:
+            controller = controller_from_evaluator(ev, ctl.input, ctl.output, in_scale, out_scale,
+                                                   name=f"fuzzy:{spec.name}")
         return controller, (f"fuzzy controller {ctl.rules} ({spec.name}; evaluator {ev.method}, "
-                            f"max deviation from skfuzzy {ev.deviation.worst_rel:.2g} of range)"), spec
+                            f"max deviation from skfuzzy {ev.deviation.worst_rel:.2g} of range"
+                            + (f"; {note}" if note else "") + ")"), spec
     return None, "", None
 
 
@@ -178,9 +216,15 @@ def build(scene: Scene) -> Built:
         return Built(model, state, STEPPERS[scene.method], None, scene.method.replace("_", " "))
     from ..control import controlled_stepper
     universe, watch = None, None
+    in_scale, calibrated = None, controller
     if spec is not None:
         ctl = scene.controller
         universe = spec.variable(ctl.input).universe
-        watch = Watch(spec, ctl.input, ctl.output, ctl.input_scale)
+        in_scale, out_scale, _ = relative_scales(spec, ctl, scene, model)
+        watch = Watch(spec, ctl.input, ctl.output, in_scale)
+        if np.ndim(out_scale):  # calibrated at the mean mass, as the target dt^2/m is
+            from ..control import FunctionController
+            at_mean_mass = float(out_scale[0, 0] * model.mass[0] / np.mean(model.mass))  # out_scale * m is constant
+            calibrated = FunctionController(controller.function, in_scale, at_mean_mass, name=controller.name)
     return Built(model, state, controlled_stepper(controller), controller, desc,
-                 calibration(controller, scene, model, universe), spec, watch)
+                 calibration(calibrated, scene, model, universe, in_scale), spec, watch)

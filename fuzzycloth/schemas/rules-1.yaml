@@ -82,6 +82,9 @@ $defs:
       terms: {$ref: "#/$defs/terms"}
       family: {$ref: "#/$defs/family"}
       out_of_range: {enum: [clip, error]}
+      unit:
+        enum: [force_scale]
+        description: "force_scale: the input is in units of the scene's force scale (m|g| + |wind| per node), not in newtons"
   output:
     type: object
     additionalProperties: false
@@ -95,6 +98,9 @@ $defs:
       family: {$ref: "#/$defs/family"}
       defuzzify: {enum: [centroid, bisector, mom, som, lom]}
       no_fire: {type: number, description: "the crisp output when no rule fires"}
+      unit:
+        enum: [dt2_over_m]
+        description: "dt2_over_m: the output is in units of dt^2/m per node times the input's unit, so output = input is symplectic Euler at every dt and mass"
   rule:
     type: [object, string]
     additionalProperties: false
