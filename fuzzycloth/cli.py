@@ -416,6 +416,7 @@ def _register_plant_commands(sub) -> None:
     from .scene import commands
     commands.register(sub)
     from .study import commands as study_commands; study_commands.register(sub)  # noqa: E702 - study, compare, sweep
+    from .tune import commands as tune_commands; tune_commands.register(sub)  # noqa: E702 - tune (branch tune)
 
 
 def main(argv=None) -> int:

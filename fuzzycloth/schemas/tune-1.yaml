@@ -1,0 +1,98 @@
+# JSON Schema (draft 2020-12) of a fuzzycloth tuning file, format version 1.
+# Stage one of validation (form). `training` and `validation` are studies: their form is checked
+# against study-1.yaml (without format/version/metrics/report). Meaning (names in the rule file,
+# shapes that can be tuned, sampler and objectives that fit together) is fuzzycloth.tune.spec.
+$schema: https://json-schema.org/draft/2020-12/schema
+type: object
+additionalProperties: false
+required: [format, version, rules, free, training, objective]
+properties:
+  format: {const: fuzzycloth/tune, description: "always 'fuzzycloth/tune'"}
+  version: {const: 1, description: "the format version, 1"}
+  name: {type: string, pattern: "^[A-Za-z0-9_.-]+$", description: "letters, digits, '_', '-', '.'"}
+  description: {type: string}
+  rules: {type: string, description: "the starting rule file (path relative to this file)"}
+  free:
+    type: object
+    additionalProperties: false
+    minProperties: 1
+    properties:
+      terms:
+        type: array
+        minItems: 1
+        items: {$ref: "#/$defs/free_terms"}
+      scales:
+        type: array
+        minItems: 1
+        items: {$ref: "#/$defs/free_scale"}
+      consequents: {type: boolean, description: "each rule's output term is a free choice among the output's terms"}
+  training: {type: object, description: "the training cases, written as a study (scene, set, axes, groups)"}
+  validation: {type: object, description: "held-out cases, written as a study; never seen by the search"}
+  objective: {$ref: "#/$defs/objective"}
+  second: {$ref: "#/$defs/objective"}
+  non_ok:
+    type: object
+    additionalProperties: false
+    required: [penalty]
+    properties:
+      penalty: {type: number, exclusiveMinimum: 0, description: "the metric value a case counts with when its outcome is not ok (or its metric is missing)"}
+      constraint: {type: boolean, description: "also mark a trial with any non-ok case infeasible (samplers tpe and nsga2)"}
+  sampler:
+    type: object
+    additionalProperties: false
+    properties:
+      name: {enum: [tpe, cmaes, nsga2, random]}
+      seed: {type: integer, minimum: 0}
+      startup_trials: {type: integer, minimum: 0}
+  budget:
+    type: object
+    additionalProperties: false
+    properties:
+      trials: {type: integer, minimum: 1, maximum: 100000}
+      batch: {type: integer, minimum: 1, maximum: 1000, description: "trials evaluated together (default: the worker count)"}
+  baselines:
+    type: array
+    items: {enum: [symplectic_euler, implicit_euler, forward_euler, linear]}
+    description: "steppers run on the same cases for the report (default symplectic_euler, implicit_euler)"
+$defs:
+  name:
+    type: string
+    pattern: "^[A-Za-z_][A-Za-z0-9_]*$"
+  factor_range:
+    type: array
+    items: {type: number, exclusiveMinimum: 0}
+    minItems: 2
+    maxItems: 2
+    description: "[low, high] factors on the starting value, searched in log scale"
+  free_terms:
+    type: object
+    additionalProperties: false
+    required: [variable]
+    properties:
+      variable: {$ref: "#/$defs/name"}
+      terms:
+        type: array
+        minItems: 1
+        items: {$ref: "#/$defs/name"}
+        description: "the terms whose parameters are free (default: all of the variable's terms)"
+      range: {$ref: "#/$defs/factor_range"}
+      symmetric: {type: boolean, description: "mirror the breakpoints about the one nearest the universe's middle"}
+      points: {type: integer, minimum: 2, maximum: 1000001, description: "universe points of this variable in the trial files"}
+  free_scale:
+    type: object
+    additionalProperties: false
+    required: [variable]
+    properties:
+      variable: {$ref: "#/$defs/name"}
+      range: {$ref: "#/$defs/factor_range"}
+      with: {$ref: "#/$defs/name", description: "another variable scaled by the same factor (e.g. input and output together)"}
+  objective:
+    type: object
+    additionalProperties: false
+    required: [metric]
+    properties:
+      metric:
+        enum: [error_rms, error_final, error_max, ms_per_step, cpu_s_per_sim_s, max_strain, frozen_components,
+               saturated_share, time_scale, dt, final_kinetic_energy]
+      aggregate: {enum: [gmean, mean, median, max, min, max_ok, share_ok]}
+      direction: {enum: [minimize, maximize]}

@@ -1,0 +1,67 @@
+"""The one place where tuning reads a case's record (what the study store holds for a case).
+
+Today a record is a dict with an outcome string and metric keys (error_rms, ms_per_step, ...);
+when the run record becomes a typed dataclass (branch verdicts) its `.as_dict()` keeps these
+keys, and only this module changes if they do.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+OK = "ok"
+
+
+def as_dict(rec) -> dict:
+    return rec.as_dict() if hasattr(rec, "as_dict") else dict(rec)
+
+
+def outcome(rec) -> str:
+    o = as_dict(rec).get("outcome", "failed")
+    return getattr(o, "value", o)       # an enum member or its string
+
+
+def is_ok(rec) -> bool:
+    return outcome(rec) == OK
+
+
+def value(rec, metric: str) -> float | None:
+    """The metric of a case as a finite float, or None (missing, null, NaN or infinite)."""
+    v = as_dict(rec).get(metric)
+    if isinstance(v, bool) or v is None:
+        return None
+    try:
+        v = float(v)
+    except (TypeError, ValueError):
+        return None
+    return v if math.isfinite(v) else None
+
+
+def aggregate(recs, objective, penalty: float) -> float:
+    """One number for a trial's cases. For gmean/mean/median/max/min a case that is not ok, or
+    has no finite value, counts as `penalty`; max_ok is the largest value among ok cases (0 if
+    none is ok); share_ok the share of ok cases."""
+    agg, metric = objective.aggregate, objective.metric
+    if agg == "share_ok":
+        return float(np.mean([is_ok(r) for r in recs])) if recs else 0.0
+    if agg == "max_ok":
+        ok = [value(r, metric) for r in recs if is_ok(r) and value(r, metric) is not None]
+        return float(max(ok)) if ok else 0.0
+    vals = []
+    for r in recs:
+        v = value(r, metric)
+        vals.append(v if is_ok(r) and v is not None else penalty)
+    if not vals:
+        return penalty
+    a = np.asarray(vals, dtype=float)
+    if agg == "gmean":
+        return float(np.exp(np.mean(np.log(np.maximum(a, 1e-300)))))
+    return float({"mean": np.mean, "median": np.median, "max": np.max, "min": np.min}[agg](a))
+
+
+def counts(recs) -> dict:
+    out = {}
+    for r in recs:
+        out[outcome(r)] = out.get(outcome(r), 0) + 1
+    return dict(sorted(out.items()))

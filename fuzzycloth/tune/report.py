@@ -1,0 +1,305 @@
+"""What a tuning run writes: best.yaml (the best rule file, with a header saying where it came
+from), the Pareto set (two objectives), trials.csv, convergence.png, curves.png and report.md
+(training and validation tables side by side with the baselines, parameter importances)."""
+from __future__ import annotations
+
+import csv
+import io
+import math
+import shlex
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from ..atomic import write_text
+from . import records as R
+from .run import _base_trial, best_trials, feasible
+
+METRICS_SHOWN = ("error_rms", "ms_per_step")
+
+
+def _fmt(v, spec=".3g"):
+    return "—" if v is None else format(v, spec)
+
+
+def _command() -> str:
+    return "fuzzycloth " + " ".join(shlex.quote(a) for a in sys.argv[1:]) if sys.argv[1:] else "fuzzycloth tune"
+
+
+def write_best(tuning, result, trial, path: Path, score_text: str) -> Path:
+    header = (f"Tuned by `fuzzycloth tune` ({tuning.path}).\n"
+              f"Base design: {tuning.rules}\n"
+              f"Objective: {'; '.join(o.describe() for o in tuning.objectives)}; non-ok cases count as "
+              f"{tuning.penalty:g}{' (and are a constraint)' if tuning.constraint else ''}\n"
+              f"Trial: {trial.number} of {len(result.study.trials)}; score: {score_text}\n"
+              f"Training cases: {len(tuning.training.cases)}; command: {_command()}")
+    text = result.space.rule_text(trial.params, name=f"{tuning.name}", header=header,
+                                  description=f"{Path(tuning.rules).stem} tuned by '{tuning.name}' (trial {trial.number}, "
+                                              f"score {score_text})")
+    write_text(path, text)
+    return path
+
+
+def _score_text(tuning, t) -> str:
+    return ", ".join(f"{o.metric} {o.aggregate} {v:.6g}" for o, v in zip(tuning.objectives, t.values))
+
+
+def _trials_csv(tuning, study) -> str:
+    buf = io.StringIO()
+    w = csv.writer(buf)
+    names = sorted({k for t in study.trials for k in t.params})
+    w.writerow(["trial", "state"] + [o.metric + "_" + o.aggregate for o in tuning.objectives]
+               + ["outcomes", "failure"] + names)
+    for t in study.trials:
+        vals = list(t.values) if t.values else [""] * len(tuning.objectives)
+        w.writerow([t.number, t.state.name] + vals + [
+            " ".join(f"{k}:{n}" for k, n in t.user_attrs.get("outcomes", {}).items()),
+            str(t.user_attrs.get("failure", "")).splitlines()[0][:200] if t.user_attrs.get("failure") else ""]
+            + [t.params.get(n, "") for n in names])
+    return buf.getvalue()
+
+
+def convergence_plot(tuning, study, path: Path):
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    fig, ax = plt.subplots(figsize=(6.4, 3.8))
+    o = tuning.objectives[0]
+    sign = 1 if o.direction == "minimize" else -1
+    xs, ys, best, bx = [], [], [], []
+    cur = None
+    fails = []
+    for t in sorted(study.trials, key=lambda t: t.number):
+        if t.state.name == "COMPLETE":
+            v = t.values[0]
+            xs.append(t.number)
+            ys.append(v)
+            if feasible(t, tuning) and (cur is None or sign * v < sign * cur):
+                cur = v
+        elif t.state.name == "FAIL":
+            fails.append(t.number)
+        if cur is not None:
+            bx.append(t.number)
+            best.append(cur)
+    ax.plot(xs, ys, ".", color="0.6", label="trial")
+    ax.step(bx, best, where="post", color="C0", label="best so far")
+    if fails:
+        ax.plot(fails, [min(ys) if ys else 0] * len(fails), "x", color="C3", label="failed (could not be built)")
+    if ys and min(ys) > 0 and o.aggregate not in ("share_ok",):
+        ax.set_yscale("log")
+    ax.set_xlabel("trial")
+    ax.set_ylabel(f"{o.aggregate} of {o.metric}")
+    ax.set_title(f"{tuning.name}: best score against trials")
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def curves_plot(tuning, result, trials: dict, path: Path):
+    """The control curves (displacement against effective force, in the units the first training
+    case's scene gives them) of the starting and the best design, with the line dt^2/m (symplectic Euler)."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from ..scene.build import build
+    from ..study.cases import load_case_scene
+    from .run import fuzzy_front
+    case = tuning.training.cases[0]
+    fig, ax = plt.subplots(figsize=(6.4, 4.0))
+    span = 0.0
+    scene = None
+    for label, t in trials.items():
+        if t is None:
+            continue
+        rules = (result.out_dir / t.user_attrs["rules"]).resolve()
+        scene = load_case_scene(case.scene, fuzzy_front(tuning) + tuple(case.overrides)
+                                + (f"stepper.controller.rules={rules}",))
+        b = build(scene)
+        lo, hi = b.rules.variable(tuning.input).universe
+        f_hi = 1.15 * max(abs(lo), abs(hi)) / b.watch.input_scale
+        span = max(span, f_hi)
+    if scene is None:
+        plt.close(fig)
+        return None
+    f = np.linspace(-span, span, 801)
+    obs = np.c_[f, np.zeros((len(f), 2))]
+    for label, t in trials.items():
+        if t is None:
+            continue
+        rules = (result.out_dir / t.user_attrs["rules"]).resolve()
+        sc = load_case_scene(case.scene, fuzzy_front(tuning) + tuple(case.overrides)
+                             + (f"stepper.controller.rules={rules}",))
+        b = build(sc)
+        ctl = b.controller
+        m0 = float(b.model.mass[0])
+        if np.ndim(getattr(ctl, "output_scale", 1.0)):
+            dx = ctl.function(ctl.input_scale * obs)[:, 0] * float(np.ravel(ctl.output_scale)[0])
+        else:
+            dx = ctl.act(obs, sc.dt)[:, 0]
+        ax.plot(f, dx, label=f"{label} (trial {t.number})")
+    ax.plot(f, f * scene.dt ** 2 / m0, "k--", lw=0.8, label="dt²/m·F (symplectic Euler)")
+    ax.set_xlabel("effective force F (N)")
+    ax.set_ylabel("displacement per step")
+    ax.set_title(f"control curves at dt = {scene.dt:g}, m = {m0:g} (first training case)")
+    ax.legend(fontsize=8)
+    ax.grid(alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def _case_label(row, axis_names) -> str:
+    labels = row["labels"]
+    parts = [f"{k}={labels[k]}" for k in axis_names if k in labels and k != "design"]
+    return ", ".join(parts) or row.get("scene", "") or "case"
+
+
+def side_by_side(columns: dict, axis_names) -> list[str]:
+    """A markdown table: one row per case, for each design its outcome, rms error and ms per step."""
+    columns = {k: v for k, v in columns.items() if v}
+    if not columns:
+        return ["(no cases)"]
+    first = next(iter(columns.values()))
+    head = "| case | " + " | ".join(f"{name}: outcome | rms error | ms/step" for name in columns) + " |"
+    lines = [head, "|" + "---|" * (1 + 3 * len(columns))]
+    for i in range(len(first)):
+        cells = [_case_label(first[i], axis_names)]
+        for rows in columns.values():
+            r = rows[i] if i < len(rows) else {}
+            cells += [R.outcome(r), _fmt(R.value(r, "error_rms")), _fmt(R.value(r, "ms_per_step"))]
+        lines.append("| " + " | ".join(cells) + " |")
+    agg = ["**gmean rms / median ms; ok**"]
+    for rows in columns.values():
+        errs = [R.value(r, "error_rms") for r in rows if R.is_ok(r) and R.value(r, "error_rms")]
+        ms = [R.value(r, "ms_per_step") for r in rows if R.value(r, "ms_per_step") is not None]
+        ok = sum(R.is_ok(r) for r in rows)
+        agg += [f"{ok}/{len(rows)} ok", _fmt(float(np.exp(np.mean(np.log(errs)))) if errs else None),
+                _fmt(float(np.median(ms)) if ms else None)]
+    lines.append("| " + " | ".join(agg) + " |")
+    return lines
+
+
+def importances(tuning, study) -> list[str]:
+    import optuna
+    done = [t for t in study.trials if t.state.name == "COMPLETE"]
+    if len(done) < 3 or not done[0].params:
+        return ["(too few finished trials to estimate importances)"]
+    out = []
+    for k, o in enumerate(tuning.objectives):
+        sign = 1.0 if o.direction == "minimize" else -1.0
+        try:
+            import warnings
+            with warnings.catch_warnings():   # PED-ANOVA says it ranks for low targets: the sign is set so
+                warnings.simplefilter("ignore")
+                imp = optuna.importance.get_param_importances(
+                    study, evaluator=optuna.importance.PedAnovaImportanceEvaluator(),
+                    target=lambda t, k=k: sign * t.values[k])
+        except Exception as e:  # noqa: BLE001 - importances are a report item, not a result
+            out.append(f"(importances for {o.metric} could not be computed: {type(e).__name__}: {e})")
+            continue
+        out.append(f"For {o.describe()} (optuna.importance.get_param_importances, PED-ANOVA: how much each parameter's distribution differs between the best trials and all trials):")
+        out.append("")
+        out.append("| parameter | importance |")
+        out.append("|---|---|")
+        out += [f"| {n} | {v:.3f} |" for n, v in imp.items()]
+        out.append("")
+    return out
+
+
+def write_report(tuning, result):
+    out = result.out_dir
+    study = result.study
+    files = []
+    best = best_trials(study, tuning)
+    base = _base_trial(study)
+    lines = [f"# Tuning {tuning.name}", ""]
+    if tuning.description:
+        lines += [tuning.description.strip(), ""]
+    states = {}
+    for t in study.trials:
+        key = "interrupted" if t.user_attrs.get("interrupted") else t.state.name.lower()
+        states[key] = states.get(key, 0) + 1
+    lines += [f"- tuning file: `{tuning.path}`; base design `{tuning.rules}`",
+              f"- command: `{_command()}`",
+              f"- sampler {tuning.sampler} (seed {tuning.seed}); trials: "
+              + ", ".join(f"{n} {s}" for s, n in sorted(states.items()))
+              + f"; {result.computed} computed by this call in {result.seconds:.0f} s",
+              f"- objective: {'; '.join(o.describe() for o in tuning.objectives)}; a case that is not ok counts "
+              f"as {tuning.penalty:g}" + (" and makes the trial infeasible" if tuning.constraint else ""),
+              f"- training cases: {len(tuning.training.cases)}; validation cases: "
+              f"{len(tuning.validation.cases) if tuning.validation else 0} (never seen by the search)",
+              f"- every case is stored in `study.sqlite` (the study store), the search in `tune.sqlite` "
+              f"(`optuna-dashboard sqlite:///{(out / 'tune.sqlite').as_posix()}`)", ""]
+    if best:
+        b = best[0]
+        path = write_best(tuning, result, b, out / "best.yaml", _score_text(tuning, b))
+        files.append(path)
+        lines += ["## Best design", "",
+                  f"Trial {b.number}: {_score_text(tuning, b)}; outcomes on the training cases: "
+                  + ", ".join(f"{n} {k}" for k, n in b.user_attrs.get("outcomes", {}).items())
+                  + f". Rule file: `best.yaml` (trial file `{b.user_attrs.get('rules')}`).", ""]
+        if base is not None:
+            lines += [f"Starting design (trial {base.number}): {_score_text(tuning, base)}.", ""]
+        if b.params:
+            lines += ["Its parameters (a factor on the starting increment, width or scale; or the chosen term):", "",
+                      "| parameter | value |", "|---|---|"]
+            lines += [f"| {n} | " + (f"x{math.exp(v):.4g}" if isinstance(v, float) else str(v)) + " |"
+                      for n, v in b.params.items()]
+            lines.append("")
+        if len(tuning.objectives) == 2:
+            pdir = out / "pareto"
+            rows = ["| trial | " + " | ".join(f"{o.aggregate} {o.metric}" for o in tuning.objectives)
+                    + " | outcomes | rule file |", "|---|---|---|---|---|"]
+            for t in best:
+                p = write_best(tuning, result, t, pdir / f"trial-{t.number:05d}.yaml", _score_text(tuning, t))
+                files.append(p)
+                rows.append(f"| {t.number} | " + " | ".join(f"{v:.4g}" for v in t.values) + " | "
+                            + ", ".join(f"{n} {k}" for k, n in t.user_attrs.get("outcomes", {}).items())
+                            + f" | `pareto/{p.name}` |")
+            lines += ["## Pareto set", "", *rows, ""]
+    else:
+        lines += ["## Best design", "", "No trial finished; see trials.csv for the reasons.", ""]
+    files.append(write_text(out / "trials.csv", _trials_csv(tuning, study)))
+    conv = convergence_plot(tuning, study, out / "convergence.png")
+    files.append(conv)
+    lines += ["## Convergence", "", "![convergence](convergence.png)", ""]
+    if best:
+        curves = curves_plot(tuning, result, {"starting design": base, "best": best[0]}, out / "curves.png")
+        if curves:
+            files.append(curves)
+            lines += ["## Control curves before and after", "", "![control curves](curves.png)", ""]
+    design_cols = {}
+    if base is not None:
+        design_cols[f"starting (trial {base.number})"] = f"trial {base.number}"
+    for t in best[:1]:
+        design_cols[f"best (trial {t.number})"] = f"trial {t.number}"
+    for section, rows_by, axis_names in (
+            ("Training", {**result.training_rows, **result.baselines.get("training", {})},
+             tuning.training.axis_names),
+            ("Validation (held out)", result.validation,
+             tuning.validation.axis_names if tuning.validation else ())):
+        if not rows_by:
+            continue
+        cols = {name: rows_by.get(key, []) for name, key in design_cols.items()}
+        for m in tuning.baselines:
+            cols[m.replace("_", " ")] = rows_by.get(m, [])
+        lines += [f"## {section} cases", "", *side_by_side(cols, axis_names), ""]
+    lines += ["## Parameter importances", "", *importances(tuning, study), ""]
+    failed = [t for t in study.trials if t.state.name == "FAIL" and not t.user_attrs.get("interrupted")]
+    if failed:
+        lines += ["## Failed trials", "", "Trials whose rule file did not pass validation (or could not be "
+                  "evaluated), with the first line of the reason:", ""]
+        for t in failed[:20]:
+            lines.append(f"- trial {t.number}: {str(t.user_attrs.get('failure', '?')).splitlines()[0][:300]}")
+        lines.append("")
+    files.append(write_text(out / "report.md", "\n".join(lines)))
+    files += [out / "tune.sqlite", out / "study.sqlite"]
+    summary = (f"{tuning.name}: {len(study.trials)} trials ("
+               + ", ".join(f"{n} {s}" for s, n in sorted(states.items())) + f"), {result.computed} computed now, "
+               f"{result.seconds:.0f} s; " + (f"best trial {best[0].number}: {_score_text(tuning, best[0])}"
+                                              if best else "no trial finished"))
+    return files, summary
