@@ -31,7 +31,8 @@ from .space import Space
 
 DB = "tune.sqlite"
 TRIALS_DIR = "trials"
-INTERRUPTED = "interrupted: the process running this trial stopped before it finished; its parameters were queued again"
+INTERRUPTED = ("interrupted: the process running this trial stopped before it finished; its parameters (if all "
+               "were drawn) were queued again")
 
 
 @dataclass
@@ -97,16 +98,19 @@ def open_study(tuning, out: Path, space: Space):
     return study
 
 
-def recover(study) -> int:
-    """Trials a killed process left running: told failed (reason: interrupted), parameters queued again."""
+def recover(study, space: Space) -> int:
+    """Trials a killed process left running: told failed (reason: interrupted); those whose
+    parameters were all drawn (the kill did not fall inside `ask`) are queued again with them."""
     from optuna.trial import TrialState
     n = 0
+    names = {p.name for p in space.params}
     for t in study.get_trials(deepcopy=False, states=(TrialState.RUNNING,)):
         study._storage.set_trial_user_attr(t._trial_id, "failure", INTERRUPTED)
         study._storage.set_trial_user_attr(t._trial_id, "interrupted", True)
         study.tell(t.number, state=TrialState.FAIL)
-        study.enqueue_trial(t.params, user_attrs={k: v for k, v in t.user_attrs.items()
-                                                  if k == "role"}, skip_if_exists=False)
+        if set(t.params) == names:
+            study.enqueue_trial(t.params, user_attrs={k: v for k, v in t.user_attrs.items()
+                                                      if k == "role"}, skip_if_exists=False)
         n += 1
     return n
 
@@ -173,7 +177,7 @@ def run_tuning(tuning, out_dir, *, trials=None, workers=None, scheduler=None, pr
     out.mkdir(parents=True, exist_ok=True)
     space = Space(tuning)
     study = open_study(tuning, out, space)
-    recovered = recover(study)
+    recovered = recover(study, space)
     if recovered and progress:
         print(f"note: {recovered} trial(s) left running by a stopped tuning were marked failed (interrupted) and "
               "queued again", file=sys.stderr)
