@@ -31,12 +31,19 @@ ROLES = {
 }
 
 
+MERGE = 1e-9   # of the universe's width: breakpoints closer than this are one (float noise of a family)
+
+
 def breakpoint_values(variable, labels) -> list:
-    vals = set()
-    for t in variable.terms:
-        if t.label in labels:
-            vals.update(float(t.params[i]) for i in ROLES[t.shape][0])
-    return sorted(vals)
+    """The distinct location parameters of the chosen terms, sorted (values within MERGE of the
+    universe's width of each other count as one)."""
+    vals = sorted({float(t.params[i]) for t in variable.terms if t.label in labels for i in ROLES[t.shape][0]})
+    tol = MERGE * (variable.universe[1] - variable.universe[0])
+    out = []
+    for v in vals:
+        if not out or v - out[-1] > tol:
+            out.append(v)
+    return out
 
 
 @dataclass(frozen=True)
@@ -82,13 +89,14 @@ class _TermsMap:
                 new[i] = 2 * new[self.anchor] - new[2 * self.anchor - i]
             else:
                 new[i] = new[i + 1] - (x[i + 1] - x[i]) * math.exp(params[f"{v}.down{k + 1}"])
-        where = {val: new[j] for j, val in enumerate(x)}
+        def where(val):
+            return new[int(np.argmin([abs(val - q) for q in x]))]
         terms = {}
         for t in self.var.terms:
             p = list(t.params)
             if t.label in self.free.terms:
                 for i in ROLES[t.shape][0]:
-                    p[i] = where[float(t.params[i])]
+                    p[i] = where(float(t.params[i]))
                 for i in ROLES[t.shape][1]:
                     p[i] = p[i] * math.exp(params[f"{v}.{t.label}.{SHAPES[t.shape].params[i]}"])
             terms[t.label] = p
