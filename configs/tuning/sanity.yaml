@@ -26,7 +26,7 @@ training:
     outputs.cloth_times: []
     probes.nodes: []
 validation:
-  scene: ../paper_flag.yaml
+  scene: [../paper_flag.yaml, ../hanging_cloth.yaml]
   set:
     stepper.dt: 0.01
     stepper.duration: 5.0
