@@ -391,16 +391,23 @@ def _stability(study, rows, out):
 
 
 # -- designs ------------------------------------------------------------------------------------
-def control_curve(rules_path: str, dt: float, mass: float):
-    """(F, dx, line) of a rule file over its input universe; line = F dt^2/m."""
+def control_curve(rules_path: str, dt: float, mass: float, force_scale: float = 1.0):
+    """(F, dx, line) of a rule file over its input universe; line = F dt^2/m. A file whose scales
+    follow the scene (`unit` in the rule file) is drawn in newtons and lengths: force_scale is the
+    scene's m|g| + |wind| per node (fuzzycloth.scene.build.relative_scales)."""
     from ..fuzzy.evaluator import Evaluator
     from ..fuzzy.rulefile import load_rules
     spec = load_rules(rules_path)
     control_curve.spec = spec
     ev = Evaluator(spec)
     var = spec.variable(spec.input_names[0])
-    f = np.linspace(var.universe[0], var.universe[1], 721)
-    dx = np.asarray(ev.evaluate({var.name: f})[spec.output_names[0]], dtype=float)
+    x = np.linspace(var.universe[0], var.universe[1], 721)
+    dx = np.asarray(ev.evaluate({var.name: x})[spec.output_names[0]], dtype=float)
+    fs = force_scale if var.unit == "force_scale" else 1.0
+    if spec.variable(spec.output_names[0]).unit == "dt2_over_m":
+        dx = dx * dt * dt / mass * fs
+    control_curve.input_scale = 1.0 / fs
+    f = x * fs
     return f, dx, f * dt * dt / mass, var
 
 
@@ -409,9 +416,9 @@ def departure(f, dx, line, var) -> tuple[float, float]:
     terms) relative to the line's largest |value| there, share of the universe where no rule fires)."""
     from ..scene.build import Watch
     spec = control_curve.spec
-    w = Watch(spec, var.name, spec.output_names[0])
+    w = Watch(spec, var.name, spec.output_names[0], getattr(control_curve, "input_scale", 1.0))
     lo, hi = w.operating_range
-    inside = (f >= lo) & (f <= hi)
+    inside = (w.rule_input(f) >= lo) & (w.rule_input(f) <= hi)
     dep = float(np.max(np.abs(dx - line)[inside]) / np.max(np.abs(line[inside])))
     return dep, float(np.mean(w.classify(f)["no_fire"]))
 
@@ -433,13 +440,16 @@ def _designs(study, rows, out):
     from .cases import load_case_scene
     sc0 = load_case_scene(study.cases[0].scene, [])
     mass, dt_line = float(sc0.data["cloth"]["mass"]), 0.01
+    from ..scene.build import build_model
+    from ..scene.outcome import force_scale
+    fscale = force_scale(build_model(sc0))   # for designs stated in the scene's units
     fig, ax = plt.subplots(figsize=(8, 5))
     dep = {}
     line = None
     for d in designs:
         if d not in rules_of:
             continue
-        f, dx, line, var = control_curve(rules_of[d], dt_line, mass)
+        f, dx, line, var = control_curve(rules_of[d], dt_line, mass, fscale)
         dep[d] = departure(f, dx, line, var)
         ax.plot(f, dx, lw=1.2, label=f"{d} (departure {dep[d][0]:.2f})")
     if line is not None:
