@@ -183,6 +183,62 @@ def side_by_side(columns: dict, axis_names) -> list[str]:
     return lines
 
 
+def max_stable_ratio(omega: float, zeta: float, dt: float) -> float:
+    """Largest slope ratio r (controller gain / (dt^2/m)) for which the linearised fuzzy step is
+    stable on the mode omega: with gain r dt^2/m the step is symplectic Euler with mass m/r, i.e.
+    omega' = omega sqrt(r), zeta' = zeta sqrt(r), stable while omega' dt <= 2 (sqrt(1 + zeta'^2) - zeta')."""
+    from scipy.optimize import brentq
+
+    def margin(q):   # q = sqrt(r)
+        return 2.0 * (math.sqrt(1.0 + (zeta * q) ** 2) - zeta * q) - omega * q * dt
+    if margin(4.0) >= 0:
+        return 16.0
+    return brentq(margin, 1e-9, 4.0) ** 2
+
+
+def stability_lines(tuning, result, best) -> list[str]:
+    """Per case: omega_max of the cloth at rest, omega dt, the largest stable slope ratio of a
+    linear step, and the best design's measured slope ratio (time_scale^2)."""
+    from ..plant import diagnostics as diag
+    from ..plant.forces import Drag
+    from ..scene.build import build_model
+    from ..scene.outcome import SLOWED_TIME_SCALE
+    from ..study.cases import load_case_scene
+    key = f"trial {best.number}" if best is not None else None
+    out = ["The fuzzy step with a curve of slope r dt²/m is symplectic Euler with mass m/r: on the stiffest "
+           "mode ω_max it is stable while √r ω dt ≤ 2(√(1+ζ'²) − ζ'), ζ' = √r c/(2mω) (c the drag per node). "
+           f"It is not slowed while √r ≥ {SLOWED_TIME_SCALE:g}, i.e. r ≥ {SLOWED_TIME_SCALE ** 2:g}. ω_max is "
+           "computed at rest (springs stiffen as they stretch, so this limit is optimistic); r of the best design "
+           "is its measured time scale squared (its gain over the middle half of its input range).", "",
+           "| case | ω_max at rest (rad/s) | ω_max dt | largest stable r | best design's r | best design's outcome |",
+           "|---|---|---|---|---|---|"]
+    for section, spec, rows_by in (("training", tuning.training, result.training_rows),
+                                   ("validation", tuning.validation, result.validation)):
+        if spec is None:
+            continue
+        rows = rows_by.get(key, []) if key else []
+        for i, c in enumerate(spec.cases):
+            sc = load_case_scene(c.scene, tuple(c.overrides) + ("reference.method=none",))
+            model = build_model(sc)
+            omega = diag.omega_max(model, None, 0.0)
+            m = float(np.mean(model.mass))
+            cdrag = float(sum(d.c for d in model.force_terms(Drag)))
+            zeta = cdrag / (2 * m * omega) if omega > 0 else 0.0
+            rmax = max_stable_ratio(omega, zeta, sc.dt)
+            row = rows[i] if i < len(rows) else None
+            ts = R.value(row, "time_scale") if row else None
+            label = f"{section}: {sc.name}" + "".join(f", {k}={v}" for k, v in c.labels.items()
+                                                    if k not in ("design", "scene"))
+            out.append(f"| {label} | {omega:.1f} | {omega * sc.dt:.2f} | {rmax:.3g} | "
+                       f"{_fmt(ts * ts if ts is not None else None)} | {R.outcome(row) if row else '—'} |")
+    return out
+
+
+def json_key(v) -> str:
+    import json
+    return json.dumps(v, sort_keys=True, default=str)
+
+
 def importances(tuning, study) -> list[str]:
     import optuna
     done = [t for t in study.trials if t.state.name == "COMPLETE"]
@@ -288,6 +344,11 @@ def write_report(tuning, result):
         for m in tuning.baselines:
             cols[m.replace("_", " ")] = rows_by.get(m, [])
         lines += [f"## {section} cases", "", *side_by_side(cols, axis_names), ""]
+    try:
+        lines += ["## Linear stability of the step", "", *stability_lines(tuning, result, best[0] if best else None),
+                  ""]
+    except Exception as e:  # noqa: BLE001 - an explanation, not a result: say it could not be made
+        lines += ["## Linear stability of the step", "", f"(not computed: {type(e).__name__}: {e})", ""]
     lines += ["## Parameter importances", "", *importances(tuning, study), ""]
     failed = [t for t in study.trials if t.state.name == "FAIL" and not t.user_attrs.get("interrupted")]
     if failed:
