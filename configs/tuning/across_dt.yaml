@@ -5,7 +5,7 @@ version: 1
 name: across_dt
 description: >
   Seven triangles stated in the scene's units (rules/paper_scaled.yaml), tuned once on the
-  paper's flag at dt 0.01 and 0.02 (2 s each): the input's and the output's scale and the
+  paper's flag at dt 0.01 and 0.03 (2 s each): the input's and the output's scale and the
   breakpoints of both variables (symmetric). Validated, unseen, on the flag and the hanging cloth over
   5 s at dt 0.005, 0.01, 0.02, 0.03, 0.04 and 0.05.
 rules: ../../rules/paper_scaled.yaml
@@ -24,7 +24,7 @@ training:
     outputs.cloth_times: []
     probes.nodes: []
   axes:
-    - {key: stepper.dt, values: [0.01, 0.02]}
+    - {key: stepper.dt, values: [0.01, 0.03]}
 validation:
   scene: [../paper_flag.yaml, ../hanging_cloth.yaml]
   set:
@@ -37,4 +37,4 @@ validation:
 objective: {metric: error_rms, aggregate: gmean}
 non_ok: {penalty: 10.0}
 sampler: {name: tpe, seed: 11, startup_trials: 10}
-budget: {trials: 40, batch: 2}
+budget: {trials: 60, batch: 2}

@@ -43,5 +43,5 @@ validation:
       values: [180, 900]
 objective: {metric: error_rms, aggregate: gmean}
 non_ok: {penalty: 10.0}
-sampler: {name: tpe, seed: 7, startup_trials: 12}
-budget: {trials: 60, batch: 2}
+sampler: {name: tpe, seed: 7, startup_trials: 20}
+budget: {trials: 150, batch: 2}
