@@ -38,3 +38,5 @@ objective: {metric: error_rms, aggregate: gmean}
 non_ok: {penalty: 10.0}
 sampler: {name: tpe, seed: 11, startup_trials: 10}
 budget: {trials: 60, batch: 2}
+goals:
+  - {name: "ok on every validation case (dt 0.005 .. 0.05, flag and hanging cloth)", cases: validation, outcome: ok}

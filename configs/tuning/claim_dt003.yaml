@@ -45,3 +45,11 @@ objective: {metric: error_rms, aggregate: gmean}
 non_ok: {penalty: 10.0}
 sampler: {name: tpe, seed: 7, startup_trials: 20}
 budget: {trials: 150, batch: 2}
+goals:
+  - {name: "ok at dt 0.03 on the flag (5 s)", cases: training, outcome: ok}
+  - {name: "rms error at most implicit Euler's at dt 0.03", cases: training, metric: error_rms, at_most: implicit_euler}
+  - {name: "step cost at most 1.2x symplectic Euler's (ms per step)", cases: training, metric: ms_per_step,
+     at_most: symplectic_euler, factor: 1.2}
+  - {name: "ok on the held-out hanging cloth", cases: validation, where: {scene: hanging_cloth, stiffness: 180}, outcome: ok}
+  - {name: "ok on the held-out flag five times stiffer", cases: validation, where: {scene: paper_flag, stiffness: 900},
+     outcome: ok}

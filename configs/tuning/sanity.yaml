@@ -37,3 +37,8 @@ objective: {metric: error_rms, aggregate: gmean}
 non_ok: {penalty: 10.0}
 sampler: {name: tpe, seed: 1, startup_trials: 8}
 budget: {trials: 30, batch: 2}
+goals:
+  - {name: "rms error within 1.5x of symplectic Euler's (training: flag, dt 0.01, 2 s)", cases: training,
+     metric: error_rms, at_most: symplectic_euler, factor: 1.5}
+  - {name: "the same on the held-out 5 s flag and hanging cloth", cases: validation, metric: error_rms,
+     at_most: symplectic_euler, factor: 1.5}

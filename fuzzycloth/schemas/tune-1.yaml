@@ -54,7 +54,25 @@ properties:
     type: array
     items: {enum: [symplectic_euler, implicit_euler, forward_euler, linear]}
     description: "steppers run on the same cases for the report (default symplectic_euler, implicit_euler)"
+  goals:
+    type: array
+    description: "statements checked on the best design, reported met or not (they do not steer the search)"
+    items: {$ref: "#/$defs/goal"}
 $defs:
+  goal:
+    type: object
+    additionalProperties: false
+    required: [cases]
+    properties:
+      name: {type: string}
+      cases: {enum: [training, validation]}
+      where: {type: object, description: "only the cases with these labels, e.g. {scene: hanging_cloth}"}
+      outcome: {const: ok, description: "every case is ok"}
+      metric:
+        enum: [error_rms, error_final, error_max, ms_per_step, cpu_s_per_sim_s, max_strain]
+      at_most: {enum: [symplectic_euler, implicit_euler, forward_euler, linear], description: "a baseline on the same cases"}
+      factor: {type: number, exclusiveMinimum: 0, description: "metric <= factor x the baseline's (default 1)"}
+      aggregate: {enum: [each, median, gmean], description: "each: case by case (default); median/gmean: over the cases"}
   name:
     type: string
     pattern: "^[A-Za-z_][A-Za-z0-9_]*$"

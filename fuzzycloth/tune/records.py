@@ -22,6 +22,12 @@ def outcome(rec) -> str:
     return getattr(o, "value", o)       # an enum member or its string
 
 
+def accuracy(rec) -> str | None:
+    """The accuracy class beside the outcome (accurate / fair / poor / wrong), when a reference was solved."""
+    a = as_dict(rec).get("accuracy")
+    return getattr(a, "value", a) if a else None
+
+
 def is_ok(rec) -> bool:
     return outcome(rec) == OK
 

@@ -164,13 +164,15 @@ def side_by_side(columns: dict, axis_names) -> list[str]:
     if not columns:
         return ["(no cases)"]
     first = next(iter(columns.values()))
-    head = "| case | " + " | ".join(f"{name}: outcome | rms error | ms/step" for name in columns) + " |"
+    head = "| case | " + " | ".join(f"{name}: outcome (accuracy) | rms error | ms/step" for name in columns) + " |"
     lines = [head, "|" + "---|" * (1 + 3 * len(columns))]
     for i in range(len(first)):
         cells = [_case_label(first[i], axis_names)]
         for rows in columns.values():
             r = rows[i] if i < len(rows) else {}
-            cells += [R.outcome(r), _fmt(R.value(r, "error_rms")), _fmt(R.value(r, "ms_per_step"))]
+            acc = R.accuracy(r)
+            cells += [R.outcome(r) + (f" ({acc})" if acc else ""), _fmt(R.value(r, "error_rms")),
+                      _fmt(R.value(r, "ms_per_step"))]
         lines.append("| " + " | ".join(cells) + " |")
     agg = ["**gmean rms / median ms; ok**"]
     for rows in columns.values():
@@ -237,6 +239,48 @@ def stability_lines(tuning, result, best) -> list[str]:
 def json_key(v) -> str:
     import json
     return json.dumps(v, sort_keys=True, default=str)
+
+
+def check_goals(tuning, result, best) -> list[dict]:
+    """Each goal of the tuning file on the best design: {text, met, detail}."""
+    out = []
+    key = f"trial {best.number}"
+    for g in tuning.goals:
+        spec = tuning.training if g["cases"] == "training" else tuning.validation
+        rows_by = result.training_rows if g["cases"] == "training" else result.validation
+        base_by = result.baselines.get("training", {}) if g["cases"] == "training" else result.validation
+        where = {k: v for k, v in (g.get("where") or {}).items()}
+        idx = [i for i, c in enumerate(spec.cases)
+               if all(str(c.labels.get(k, "")) == str(v) for k, v in where.items())]
+        mine = [rows_by.get(key, [])[i] for i in idx if i < len(rows_by.get(key, []))]
+        scope = f"{g['cases']} cases" + (" with " + ", ".join(f"{k}={v}" for k, v in where.items()) if where else "")
+        if not mine:
+            out.append({"text": g.get("name", scope), "met": False, "detail": "no such case was run"})
+            continue
+        if "outcome" in g:
+            bad = [R.outcome(r) for r in mine if not R.is_ok(r)]
+            out.append({"text": g.get("name") or f"ok on every {scope}", "met": not bad,
+                        "detail": f"{len(mine) - len(bad)} of {len(mine)} ok" + (f" (not ok: {', '.join(bad)})" if bad else "")})
+            continue
+        metric, factor, agg = g["metric"], float(g.get("factor", 1.0)), g.get("aggregate", "each")
+        base = [base_by.get(g["at_most"], [])[i] if i < len(base_by.get(g["at_most"], [])) else {} for i in idx]
+        mv = [R.value(r, metric) if R.is_ok(r) else None for r in mine]
+        bv = [R.value(r, metric) for r in base]
+        text = g.get("name") or f"{metric} at most {factor:g} x {g['at_most'].replace('_', ' ')}'s on the {scope}"
+        if agg == "each":
+            ratios = [a / b if a is not None and b else None for a, b in zip(mv, bv)]
+            met = all(q is not None and q <= factor for q in ratios)
+            detail = "; ".join(f"{_fmt(a)} against {_fmt(b)} (x{_fmt(q)})" for a, b, q in zip(mv, bv, ratios))
+        else:
+            fn = np.median if agg == "median" else (lambda a: float(np.exp(np.mean(np.log(a)))))
+            ok = [(a, b) for a, b in zip(mv, bv) if a is not None and b]
+            if len(ok) < len(mv):
+                met, detail = False, f"{len(mv) - len(ok)} case(s) without a value (not ok)"
+            else:
+                a, b = float(fn([x for x, _ in ok])), float(fn([y for _, y in ok]))
+                met, detail = a / b <= factor, f"{agg} {_fmt(a)} against {_fmt(b)} (x{a / b:.3g})"
+        out.append({"text": text, "met": met, "detail": detail})
+    return out
 
 
 def importances(tuning, study) -> list[str]:
@@ -319,6 +363,14 @@ def write_report(tuning, result):
             lines += ["## Pareto set", "", *rows, ""]
     else:
         lines += ["## Best design", "", "No trial finished; see trials.csv for the reasons.", ""]
+    goals = check_goals(tuning, result, best[0]) if best and tuning.goals else []
+    if goals:
+        met = sum(g["met"] for g in goals)
+        lines += ["## Goals", "", f"The best design (trial {best[0].number}) meets {met} of {len(goals)} goals"
+                  + (" (all of them)." if met == len(goals) else "; the goal of this tuning is NOT reached."), "",
+                  "| goal | met | figures |", "|---|---|---|"]
+        lines += [f"| {g['text']} | {'yes' if g['met'] else '**no**'} | {g['detail']} |" for g in goals]
+        lines.append("")
     files.append(write_text(out / "trials.csv", _trials_csv(tuning, study)))
     conv = convergence_plot(tuning, study, out / "convergence.png")
     files.append(conv)
@@ -359,8 +411,12 @@ def write_report(tuning, result):
         lines.append("")
     files.append(write_text(out / "report.md", "\n".join(lines)))
     files += [out / "tune.sqlite", out / "study.sqlite"]
+    if goals:
+        summary_goals = f"; goals met: {sum(g['met'] for g in goals)} of {len(goals)}"
+    else:
+        summary_goals = ""
     summary = (f"{tuning.name}: {len(study.trials)} trials ("
                + ", ".join(f"{n} {s}" for s, n in sorted(states.items())) + f"), {result.computed} computed now, "
                f"{result.seconds:.0f} s; " + (f"best trial {best[0].number}: {_score_text(tuning, best[0])}"
-                                              if best else "no trial finished"))
+                                              if best else "no trial finished") + summary_goals)
     return files, summary

@@ -90,6 +90,7 @@ class Tuning:
     baselines: tuple
     input: str                      # the controller's input and output variables (from the training scene)
     output: str
+    goals: tuple = ()               # dicts: checked on the best design, reported met or not
     data: dict = field(default_factory=dict, compare=False)
 
 
@@ -232,6 +233,19 @@ def _meaning(doc: Document) -> Tuning:
         p.error(doc.at(("non_ok", "constraint")), "cmaes takes no constraints; use a penalty, or sampler tpe / nsga2")
     if sampler == "nsga2" and len(objectives) == 1:
         p.error(doc.at(("sampler", "name")), "nsga2 is for two objectives; add 'second', or take tpe or cmaes")
+    goals = []
+    for k, g in enumerate(d.get("goals", [])):
+        kp = ("goals", k)
+        if ("metric" in g) != ("at_most" in g):
+            p.error(doc.at(kp), "a goal on a metric names both 'metric' and 'at_most' (the baseline it is compared with)")
+        if "metric" not in g and "outcome" not in g:
+            p.error(doc.at(kp), "a goal says 'outcome: ok' or compares a 'metric' 'at_most' a baseline")
+        if g.get("at_most") and g["at_most"] not in d.get("baselines", BASELINES):
+            p.error(doc.at(kp + ("at_most",)), f"'{g['at_most']}' is not among the baselines run "
+                                               f"({one_of(d.get('baselines', BASELINES))}); add it to 'baselines'")
+        if g["cases"] == "validation" and "validation" not in d:
+            p.error(doc.at(kp + ("cases",)), "the tuning has no validation cases")
+        goals.append(dict(g))
     p.raise_if_errors()
 
     metrics = tuple(dict.fromkeys(DEFAULT_METRICS + tuple(o.metric for o in objectives)))
@@ -263,4 +277,5 @@ def _meaning(doc: Document) -> Tuning:
                   sampler=sampler, seed=int(d.get("sampler", {}).get("seed", 0)),
                   startup_trials=d.get("sampler", {}).get("startup_trials"),
                   trials=int(budget.get("trials", DEFAULT_TRIALS)), batch=budget.get("batch"),
-                  baselines=tuple(d.get("baselines", BASELINES)), input=ctl.input, output=ctl.output, data=d)
+                  baselines=tuple(d.get("baselines", BASELINES)), input=ctl.input, output=ctl.output,
+                  goals=tuple(goals), data=d)
