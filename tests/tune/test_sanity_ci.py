@@ -3,6 +3,8 @@ come within 1.5x of symplectic Euler's rms error, since a design on the line dt^
 search space. The starting design is far from it (its inputs are clipped), so passing needs the search."""
 from pathlib import Path
 
+import pytest
+
 from fuzzycloth.tune import records as R
 from fuzzycloth.tune.report import write_report
 from fuzzycloth.tune.run import best_trials, run_tuning
@@ -22,7 +24,7 @@ def test_small_budget_sanity_tuning_reaches_symplectic_euler(tmp_path):
     assert base.values[0] > 1.5 * target                      # the starting design is not already there
     assert best.values[0] <= 1.5 * target, (best.values[0], target)
     (row,) = result.training_rows[f"trial {best.number}"]    # the stored case of the best trial agrees
-    assert R.is_ok(row) and R.value(row, "error_rms") == best.values[0]
+    assert R.is_ok(row) and R.value(row, "error_rms") == pytest.approx(best.values[0], rel=1e-12)
     files, _ = write_report(tuning, result)
     text = (tmp_path / "report.md").read_text()
     assert "symplectic euler" in text and (tmp_path / "best.yaml").is_file() and (tmp_path / "convergence.png").is_file()
