@@ -116,8 +116,11 @@ def _sub_document(doc: Document, section: str) -> Document:
     n = 1
     marks = {k[n:]: v for k, v in doc.value_marks.items() if k[:n] == (section,)}
     keys = {k[n:]: v for k, v in doc.key_marks.items() if k[:n] == (section,)}
-    data = {"format": "fuzzycloth/study", "version": 1, "name": doc.data.get("name", Path(doc.path).stem)
-            + f"-{section}", **doc.data[section]}
+    import re
+    name = doc.data.get("name")
+    name = name if isinstance(name, str) and re.fullmatch(r"[A-Za-z0-9_.-]+", name) else \
+        (re.sub(r"[^A-Za-z0-9_.-]", "_", Path(doc.path).stem) or "tuning")
+    data = {"format": "fuzzycloth/study", "version": 1, "name": f"{name}-{section}", **doc.data[section]}
     return Document(path=doc.path, data=data, value_marks=marks, key_marks=keys, text=doc.text)
 
 
