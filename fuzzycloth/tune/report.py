@@ -204,12 +204,15 @@ def stability_lines(tuning, result, best) -> list[str]:
     from ..plant import diagnostics as diag
     from ..plant.forces import Drag
     from ..scene.build import build_model
-    from ..scene.outcome import SLOWED_TIME_SCALE
+    from ..scene import outcome as O
+    low = float(getattr(O, "SPEED_LOW", getattr(O, "SLOWED_TIME_SCALE", 0.5)))
+    high = float(getattr(O, "SPEED_HIGH", math.inf))
     from ..study.cases import load_case_scene
     key = f"trial {best.number}" if best is not None else None
     out = ["The fuzzy step with a curve of slope r dt²/m is symplectic Euler with mass m/r: on the stiffest "
            "mode ω_max it is stable while √r ω dt ≤ 2(√(1+ζ'²) − ζ'), ζ' = √r c/(2mω) (c the drag per node). "
-           f"It is not slowed while √r ≥ {SLOWED_TIME_SCALE:g}, i.e. r ≥ {SLOWED_TIME_SCALE ** 2:g}. ω_max is "
+           f"It moves at its real speed (not wrong_speed) while {low:g} ≤ √r ≤ {high:g}, i.e. {low * low:g} ≤ r ≤ "
+           f"{high * high:g}: a stable step at the real speed needs the largest stable r ≥ {low * low:g}. ω_max is "
            "computed at rest (springs stiffen as they stretch, so this limit is optimistic); r of the best design "
            "is its measured time scale squared (its gain over the middle half of its input range).", "",
            "| case | ω_max at rest (rad/s) | ω_max dt | largest stable r | best design's r | best design's outcome |",
