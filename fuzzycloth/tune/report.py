@@ -27,9 +27,17 @@ def _command() -> str:
     return "fuzzycloth " + " ".join(shlex.quote(a) for a in sys.argv[1:]) if sys.argv[1:] else "fuzzycloth tune"
 
 
+def _rel(path) -> str:
+    """A path relative to the working folder when it lies below it (shipped files name no machine's paths)."""
+    import os
+    p = os.path.abspath(path)
+    cwd = os.getcwd()
+    return os.path.relpath(p, cwd) if p.startswith(cwd + os.sep) else p
+
+
 def write_best(tuning, result, trial, path: Path, score_text: str) -> Path:
-    header = (f"Tuned by `fuzzycloth tune` ({tuning.path}).\n"
-              f"Base design: {tuning.rules}\n"
+    header = (f"Tuned by `fuzzycloth tune` ({_rel(tuning.path)}).\n"
+              f"Base design: {_rel(tuning.rules)}\n"
               f"Objective: {'; '.join(o.describe() for o in tuning.objectives)}; non-ok cases count as "
               f"{tuning.penalty:g}{' (and are a constraint)' if tuning.constraint else ''}\n"
               f"Trial: {trial.number} of {len(result.study.trials)}; score: {score_text}\n"
@@ -326,7 +334,7 @@ def write_report(tuning, result):
     for t in study.trials:
         key = "interrupted" if t.user_attrs.get("interrupted") else t.state.name.lower()
         states[key] = states.get(key, 0) + 1
-    lines += [f"- tuning file: `{tuning.path}`; base design `{tuning.rules}`",
+    lines += [f"- tuning file: `{_rel(tuning.path)}`; base design `{_rel(tuning.rules)}`",
               f"- command: `{_command()}`",
               f"- sampler {tuning.sampler} (seed {tuning.seed}); trials: "
               + ", ".join(f"{n} {s}" for s, n in sorted(states.items()))
@@ -336,7 +344,7 @@ def write_report(tuning, result):
               f"- training cases: {len(tuning.training.cases)}; validation cases: "
               f"{len(tuning.validation.cases) if tuning.validation else 0} (never seen by the search)",
               f"- every case is stored in `study.sqlite` (the study store), the search in `tune.sqlite` "
-              f"(`optuna-dashboard sqlite:///{(out / 'tune.sqlite').as_posix()}`)", ""]
+              f"(`optuna-dashboard sqlite:///{_rel(out / 'tune.sqlite')}`)", ""]
     if best:
         b = best[0]
         path = write_best(tuning, result, b, out / "best.yaml", _score_text(tuning, b))

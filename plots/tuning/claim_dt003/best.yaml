@@ -1,5 +1,5 @@
 # Tuned by `fuzzycloth tune` (configs/tuning/claim_dt003.yaml).
-# Base design: /work/wt/tune/rules/paper_scaled.yaml
+# Base design: rules/paper_scaled.yaml
 # Objective: gmean of error_rms over the cases (minimize); non-ok cases count as 10
 # Trial: 140 of 150; score: error_rms gmean 0.0333116
 # Training cases: 1; command: fuzzycloth tune configs/tuning/claim_dt003.yaml -o plots/tuning/claim_dt003 --workers 2 --quiet
