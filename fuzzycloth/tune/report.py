@@ -1,0 +1,433 @@
+"""What a tuning run writes: best.yaml (the best rule file, with a header saying where it came
+from), the Pareto set (two objectives), trials.csv, convergence.png, curves.png and report.md
+(training and validation tables side by side with the baselines, parameter importances)."""
+from __future__ import annotations
+
+import csv
+import io
+import math
+import shlex
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from ..atomic import write_text
+from . import records as R
+from .run import _base_trial, best_trials, feasible
+
+METRICS_SHOWN = ("error_rms", "ms_per_step")
+
+
+def _fmt(v, spec=".3g"):
+    return "—" if v is None else format(v, spec)
+
+
+def _command() -> str:
+    return "fuzzycloth " + " ".join(shlex.quote(a) for a in sys.argv[1:]) if sys.argv[1:] else "fuzzycloth tune"
+
+
+def _rel(path) -> str:
+    """A path relative to the working folder when it lies below it (shipped files name no machine's paths)."""
+    import os
+    p = os.path.abspath(path)
+    cwd = os.getcwd()
+    return os.path.relpath(p, cwd) if p.startswith(cwd + os.sep) else p
+
+
+def write_best(tuning, result, trial, path: Path, score_text: str) -> Path:
+    header = (f"Tuned by `fuzzycloth tune` ({_rel(tuning.path)}).\n"
+              f"Base design: {_rel(tuning.rules)}\n"
+              f"Objective: {'; '.join(o.describe() for o in tuning.objectives)}; non-ok cases count as "
+              f"{tuning.penalty:g}{' (and are a constraint)' if tuning.constraint else ''}\n"
+              f"Trial: {trial.number} of {len(result.study.trials)}; score: {score_text}\n"
+              f"Training cases: {len(tuning.training.cases)}; command: {_command()}")
+    text = result.space.rule_text(trial.params, name=f"{tuning.name}", header=header,
+                                  description=f"{Path(tuning.rules).stem} tuned by '{tuning.name}' (trial {trial.number}, "
+                                              f"score {score_text})")
+    write_text(path, text)
+    return path
+
+
+def _score_text(tuning, t) -> str:
+    return ", ".join(f"{o.metric} {o.aggregate} {v:.6g}" for o, v in zip(tuning.objectives, t.values))
+
+
+def _trials_csv(tuning, study) -> str:
+    buf = io.StringIO()
+    w = csv.writer(buf)
+    names = sorted({k for t in study.trials for k in t.params})
+    w.writerow(["trial", "state"] + [o.metric + "_" + o.aggregate for o in tuning.objectives]
+               + ["outcomes", "failure"] + names)
+    for t in study.trials:
+        vals = list(t.values) if t.values else [""] * len(tuning.objectives)
+        w.writerow([t.number, t.state.name] + vals + [
+            " ".join(f"{k}:{n}" for k, n in t.user_attrs.get("outcomes", {}).items()),
+            str(t.user_attrs.get("failure", "")).splitlines()[0][:200] if t.user_attrs.get("failure") else ""]
+            + [t.params.get(n, "") for n in names])
+    return buf.getvalue()
+
+
+def convergence_plot(tuning, study, path: Path):
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    fig, ax = plt.subplots(figsize=(6.4, 3.8))
+    o = tuning.objectives[0]
+    sign = 1 if o.direction == "minimize" else -1
+    xs, ys, best, bx = [], [], [], []
+    cur = None
+    fails = []
+    for t in sorted(study.trials, key=lambda t: t.number):
+        if t.state.name == "COMPLETE":
+            v = t.values[0]
+            xs.append(t.number)
+            ys.append(v)
+            if feasible(t, tuning) and (cur is None or sign * v < sign * cur):
+                cur = v
+        elif t.state.name == "FAIL":
+            fails.append(t.number)
+        if cur is not None:
+            bx.append(t.number)
+            best.append(cur)
+    ax.plot(xs, ys, ".", color="0.6", label="trial")
+    ax.step(bx, best, where="post", color="C0", label="best so far")
+    if fails:
+        ax.plot(fails, [min(ys) if ys else 0] * len(fails), "x", color="C3", label="failed (could not be built)")
+    if ys and min(ys) > 0 and o.aggregate not in ("share_ok",):
+        ax.set_yscale("log")
+    ax.set_xlabel("trial")
+    ax.set_ylabel(f"{o.aggregate} of {o.metric}")
+    ax.set_title(f"{tuning.name}: best score against trials")
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def curves_plot(tuning, result, trials: dict, path: Path):
+    """The control curves (displacement against effective force, in the units the first training
+    case's scene gives them) of the starting and the best design, with the line dt^2/m (symplectic Euler)."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from ..scene.build import build
+    from ..study.cases import load_case_scene
+    from .run import fuzzy_front
+    case = tuning.training.cases[0]
+    fig, ax = plt.subplots(figsize=(6.4, 4.0))
+    span = 0.0
+    scene = None
+    for label, t in trials.items():
+        if t is None:
+            continue
+        rules = (result.out_dir / t.user_attrs["rules"]).resolve()
+        scene = load_case_scene(case.scene, fuzzy_front(tuning) + tuple(case.overrides)
+                                + (f"stepper.controller.rules={rules}",))
+        b = build(scene)
+        lo, hi = b.rules.variable(tuning.input).universe
+        f_hi = 1.15 * max(abs(lo), abs(hi)) / b.watch.input_scale
+        span = max(span, f_hi)
+    if scene is None:
+        plt.close(fig)
+        return None
+    f = np.linspace(-span, span, 801)
+    obs = np.c_[f, np.zeros((len(f), 2))]
+    for label, t in trials.items():
+        if t is None:
+            continue
+        rules = (result.out_dir / t.user_attrs["rules"]).resolve()
+        sc = load_case_scene(case.scene, fuzzy_front(tuning) + tuple(case.overrides)
+                             + (f"stepper.controller.rules={rules}",))
+        b = build(sc)
+        ctl = b.controller
+        m0 = float(b.model.mass[0])
+        if np.ndim(getattr(ctl, "output_scale", 1.0)):
+            dx = ctl.function(ctl.input_scale * obs)[:, 0] * float(np.ravel(ctl.output_scale)[0])
+        else:
+            dx = ctl.act(obs, sc.dt)[:, 0]
+        ax.plot(f, dx, label=f"{label} (trial {t.number})")
+    ax.plot(f, f * scene.dt ** 2 / m0, "k--", lw=0.8, label="dt²/m·F (symplectic Euler)")
+    ax.set_xlabel("effective force F (N)")
+    ax.set_ylabel("displacement per step")
+    ax.set_title(f"control curves at dt = {scene.dt:g}, m = {m0:g} (first training case)")
+    ax.legend(fontsize=8)
+    ax.grid(alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def _case_label(row, axis_names) -> str:
+    labels = row["labels"]
+    parts = [f"{k}={labels[k]}" for k in axis_names if k in labels and k != "design"]
+    return ", ".join(parts) or row.get("scene", "") or "case"
+
+
+def side_by_side(columns: dict, axis_names) -> list[str]:
+    """A markdown table: one row per case, for each design its outcome, rms error and ms per step."""
+    columns = {k: v for k, v in columns.items() if v}
+    if not columns:
+        return ["(no cases)"]
+    first = next(iter(columns.values()))
+    head = "| case | " + " | ".join(f"{name}: outcome (accuracy) | rms error | ms/step" for name in columns) + " |"
+    lines = [head, "|" + "---|" * (1 + 3 * len(columns))]
+    for i in range(len(first)):
+        cells = [_case_label(first[i], axis_names)]
+        for rows in columns.values():
+            r = rows[i] if i < len(rows) else {}
+            acc = R.accuracy(r)
+            cells += [R.outcome(r) + (f" ({acc})" if acc else ""), _fmt(R.value(r, "error_rms")),
+                      _fmt(R.value(r, "ms_per_step"))]
+        lines.append("| " + " | ".join(cells) + " |")
+    agg = ["**gmean rms / median ms; ok**"]
+    for rows in columns.values():
+        errs = [R.value(r, "error_rms") for r in rows if R.is_ok(r) and R.value(r, "error_rms")]
+        ms = [R.value(r, "ms_per_step") for r in rows if R.value(r, "ms_per_step") is not None]
+        ok = sum(R.is_ok(r) for r in rows)
+        agg += [f"{ok}/{len(rows)} ok", _fmt(float(np.exp(np.mean(np.log(errs)))) if errs else None),
+                _fmt(float(np.median(ms)) if ms else None)]
+    lines.append("| " + " | ".join(agg) + " |")
+    return lines
+
+
+def max_stable_ratio(omega: float, zeta: float, dt: float) -> float:
+    """Largest slope ratio r (controller gain / (dt^2/m)) for which the linearised fuzzy step is
+    stable on the mode omega: with gain r dt^2/m the step is symplectic Euler with mass m/r, i.e.
+    omega' = omega sqrt(r), zeta' = zeta sqrt(r), stable while omega' dt <= 2 (sqrt(1 + zeta'^2) - zeta')."""
+    from scipy.optimize import brentq
+
+    def margin(q):   # q = sqrt(r)
+        return 2.0 * (math.sqrt(1.0 + (zeta * q) ** 2) - zeta * q) - omega * q * dt
+    if margin(4.0) >= 0:
+        return 16.0
+    return brentq(margin, 1e-9, 4.0) ** 2
+
+
+def stability_lines(tuning, result, best) -> list[str]:
+    """Per case: omega_max of the cloth at rest, omega dt, the largest stable slope ratio of a
+    linear step, and the best design's measured slope ratio (time_scale^2)."""
+    from ..plant import diagnostics as diag
+    from ..plant.forces import Drag
+    from ..scene.build import build_model
+    from ..scene import outcome as O
+    low = float(getattr(O, "SPEED_LOW", getattr(O, "SLOWED_TIME_SCALE", 0.5)))
+    high = float(getattr(O, "SPEED_HIGH", math.inf))
+    from ..study.cases import load_case_scene
+    key = f"trial {best.number}" if best is not None else None
+    out = ["The fuzzy step with a curve of slope r dt²/m is symplectic Euler with mass m/r: on the stiffest "
+           "mode ω_max it is stable while √r ω dt ≤ 2(√(1+ζ'²) − ζ'), ζ' = √r c/(2mω) (c the drag per node). "
+           f"It moves at its real speed (not wrong_speed) while {low:g} ≤ √r ≤ {high:g}, i.e. {low * low:g} ≤ r ≤ "
+           f"{high * high:g}: a stable step at the real speed needs the largest stable r ≥ {low * low:g}. ω_max is "
+           "computed at rest (springs stiffen as they stretch, so this limit is optimistic); r of the best design "
+           "is its measured time scale squared (its gain over the middle half of its input range).", "",
+           "| case | ω_max at rest (rad/s) | ω_max dt | largest stable r | best design's r | best design's outcome |",
+           "|---|---|---|---|---|---|"]
+    for section, spec, rows_by in (("training", tuning.training, result.training_rows),
+                                   ("validation", tuning.validation, result.validation)):
+        if spec is None:
+            continue
+        rows = rows_by.get(key, []) if key else []
+        for i, c in enumerate(spec.cases):
+            sc = load_case_scene(c.scene, tuple(c.overrides) + ("reference.method=none",))
+            model = build_model(sc)
+            omega = diag.omega_max(model, None, 0.0)
+            m = float(np.mean(model.mass))
+            cdrag = float(sum(d.c for d in model.force_terms(Drag)))
+            zeta = cdrag / (2 * m * omega) if omega > 0 else 0.0
+            rmax = max_stable_ratio(omega, zeta, sc.dt)
+            row = rows[i] if i < len(rows) else None
+            ts = R.value(row, "time_scale") if row else None
+            label = f"{section}: {sc.name}" + "".join(f", {k}={v}" for k, v in c.labels.items()
+                                                    if k not in ("design", "scene"))
+            out.append(f"| {label} | {omega:.1f} | {omega * sc.dt:.2f} | {rmax:.3g} | "
+                       f"{_fmt(ts * ts if ts is not None else None)} | {R.outcome(row) if row else '—'} |")
+    return out
+
+
+def json_key(v) -> str:
+    import json
+    return json.dumps(v, sort_keys=True, default=str)
+
+
+def check_goals(tuning, result, best) -> list[dict]:
+    """Each goal of the tuning file on the best design: {text, met, detail}."""
+    out = []
+    key = f"trial {best.number}"
+    for g in tuning.goals:
+        spec = tuning.training if g["cases"] == "training" else tuning.validation
+        rows_by = result.training_rows if g["cases"] == "training" else result.validation
+        base_by = result.baselines.get("training", {}) if g["cases"] == "training" else result.validation
+        where = {k: v for k, v in (g.get("where") or {}).items()}
+        idx = [i for i, c in enumerate(spec.cases)
+               if all(str(c.labels.get(k, "")) == str(v) for k, v in where.items())]
+        mine = [rows_by.get(key, [])[i] for i in idx if i < len(rows_by.get(key, []))]
+        scope = f"{g['cases']} cases" + (" with " + ", ".join(f"{k}={v}" for k, v in where.items()) if where else "")
+        if not mine:
+            out.append({"text": g.get("name", scope), "met": False, "detail": "no such case was run"})
+            continue
+        if "outcome" in g:
+            bad = [R.outcome(r) for r in mine if not R.is_ok(r)]
+            out.append({"text": g.get("name") or f"ok on every {scope}", "met": not bad,
+                        "detail": f"{len(mine) - len(bad)} of {len(mine)} ok" + (f" (not ok: {', '.join(bad)})" if bad else "")})
+            continue
+        metric, factor, agg = g["metric"], float(g.get("factor", 1.0)), g.get("aggregate", "each")
+        base = [base_by.get(g["at_most"], [])[i] if i < len(base_by.get(g["at_most"], [])) else {} for i in idx]
+        mv = [R.value(r, metric) if R.is_ok(r) else None for r in mine]
+        bv = [R.value(r, metric) for r in base]
+        text = g.get("name") or f"{metric} at most {factor:g} x {g['at_most'].replace('_', ' ')}'s on the {scope}"
+        if agg == "each":
+            ratios = [a / b if a is not None and b else None for a, b in zip(mv, bv)]
+            met = all(q is not None and q <= factor for q in ratios)
+            detail = "; ".join(f"{_fmt(a)} against {_fmt(b)} (x{_fmt(q)})" for a, b, q in zip(mv, bv, ratios))
+        else:
+            fn = np.median if agg == "median" else (lambda a: float(np.exp(np.mean(np.log(a)))))
+            ok = [(a, b) for a, b in zip(mv, bv) if a is not None and b]
+            if len(ok) < len(mv):
+                met, detail = False, f"{len(mv) - len(ok)} case(s) without a value (not ok)"
+            else:
+                a, b = float(fn([x for x, _ in ok])), float(fn([y for _, y in ok]))
+                met, detail = a / b <= factor, f"{agg} {_fmt(a)} against {_fmt(b)} (x{a / b:.3g})"
+        out.append({"text": text, "met": met, "detail": detail})
+    return out
+
+
+def importances(tuning, study) -> list[str]:
+    import optuna
+    done = [t for t in study.trials if t.state.name == "COMPLETE"]
+    if len(done) < 3 or not done[0].params:
+        return ["(too few finished trials to estimate importances)"]
+    out = []
+    for k, o in enumerate(tuning.objectives):
+        sign = 1.0 if o.direction == "minimize" else -1.0
+        try:
+            import warnings
+            with warnings.catch_warnings():   # PED-ANOVA says it ranks for low targets: the sign is set so
+                warnings.simplefilter("ignore")
+                imp = optuna.importance.get_param_importances(
+                    study, evaluator=optuna.importance.PedAnovaImportanceEvaluator(),
+                    target=lambda t, k=k: sign * t.values[k])
+        except Exception as e:  # noqa: BLE001 - importances are a report item, not a result
+            out.append(f"(importances for {o.metric} could not be computed: {type(e).__name__}: {e})")
+            continue
+        out.append(f"For {o.describe()} (optuna.importance.get_param_importances, PED-ANOVA: how much each parameter's distribution differs between the best trials and all trials):")
+        out.append("")
+        out.append("| parameter | importance |")
+        out.append("|---|---|")
+        out += [f"| {n} | {v:.3f} |" for n, v in imp.items()]
+        out.append("")
+    return out
+
+
+def write_report(tuning, result):
+    out = result.out_dir
+    study = result.study
+    files = []
+    best = best_trials(study, tuning)
+    base = _base_trial(study)
+    lines = [f"# Tuning {tuning.name}", ""]
+    if tuning.description:
+        lines += [tuning.description.strip(), ""]
+    states = {}
+    for t in study.trials:
+        key = "interrupted" if t.user_attrs.get("interrupted") else t.state.name.lower()
+        states[key] = states.get(key, 0) + 1
+    lines += [f"- tuning file: `{_rel(tuning.path)}`; base design `{_rel(tuning.rules)}`",
+              f"- command: `{_command()}`",
+              f"- sampler {tuning.sampler} (seed {tuning.seed}); trials: "
+              + ", ".join(f"{n} {s}" for s, n in sorted(states.items()))
+              + f"; {result.computed} computed by this call in {result.seconds:.0f} s",
+              f"- objective: {'; '.join(o.describe() for o in tuning.objectives)}; a case that is not ok counts "
+              f"as {tuning.penalty:g}" + (" and makes the trial infeasible" if tuning.constraint else ""),
+              f"- training cases: {len(tuning.training.cases)}; validation cases: "
+              f"{len(tuning.validation.cases) if tuning.validation else 0} (never seen by the search)",
+              f"- every case is stored in `study.sqlite` (the study store), the search in `tune.sqlite` "
+              f"(`optuna-dashboard sqlite:///{_rel(out / 'tune.sqlite')}`)", ""]
+    if best:
+        b = best[0]
+        path = write_best(tuning, result, b, out / "best.yaml", _score_text(tuning, b))
+        files.append(path)
+        lines += ["## Best design", "",
+                  f"Trial {b.number}: {_score_text(tuning, b)}; outcomes on the training cases: "
+                  + ", ".join(f"{n} {k}" for k, n in b.user_attrs.get("outcomes", {}).items())
+                  + f". Rule file: `best.yaml` (trial file `{b.user_attrs.get('rules')}`).", ""]
+        if base is not None:
+            lines += [f"Starting design (trial {base.number}): {_score_text(tuning, base)}.", ""]
+        if b.params:
+            lines += ["Its parameters (a factor on the starting increment, width or scale; or the chosen term):", "",
+                      "| parameter | value |", "|---|---|"]
+            lines += [f"| {n} | " + (f"x{math.exp(v):.4g}" if isinstance(v, float) else str(v)) + " |"
+                      for n, v in b.params.items()]
+            lines.append("")
+        if len(tuning.objectives) == 2:
+            pdir = out / "pareto"
+            rows = ["| trial | " + " | ".join(f"{o.aggregate} {o.metric}" for o in tuning.objectives)
+                    + " | outcomes | rule file |", "|---|---|---|---|---|"]
+            for t in best:
+                p = write_best(tuning, result, t, pdir / f"trial-{t.number:05d}.yaml", _score_text(tuning, t))
+                files.append(p)
+                rows.append(f"| {t.number} | " + " | ".join(f"{v:.4g}" for v in t.values) + " | "
+                            + ", ".join(f"{n} {k}" for k, n in t.user_attrs.get("outcomes", {}).items())
+                            + f" | `pareto/{p.name}` |")
+            lines += ["## Pareto set", "", *rows, ""]
+    else:
+        lines += ["## Best design", "", "No trial finished; see trials.csv for the reasons.", ""]
+    goals = check_goals(tuning, result, best[0]) if best and tuning.goals else []
+    if goals:
+        met = sum(g["met"] for g in goals)
+        lines += ["## Goals", "", f"The best design (trial {best[0].number}) meets {met} of {len(goals)} goals"
+                  + (" (all of them)." if met == len(goals) else "; the goal of this tuning is NOT reached."), "",
+                  "| goal | met | figures |", "|---|---|---|"]
+        lines += [f"| {g['text']} | {'yes' if g['met'] else '**no**'} | {g['detail']} |" for g in goals]
+        lines.append("")
+    files.append(write_text(out / "trials.csv", _trials_csv(tuning, study)))
+    conv = convergence_plot(tuning, study, out / "convergence.png")
+    files.append(conv)
+    lines += ["## Convergence", "", "![convergence](convergence.png)", ""]
+    if best:
+        curves = curves_plot(tuning, result, {"starting design": base, "best": best[0]}, out / "curves.png")
+        if curves:
+            files.append(curves)
+            lines += ["## Control curves before and after", "", "![control curves](curves.png)", ""]
+    design_cols = {}
+    if base is not None:
+        design_cols[f"starting (trial {base.number})"] = f"trial {base.number}"
+    for t in best[:1]:
+        design_cols[f"best (trial {t.number})"] = f"trial {t.number}"
+    for section, rows_by, axis_names in (
+            ("Training", {**result.training_rows, **result.baselines.get("training", {})},
+             tuning.training.axis_names),
+            ("Validation (held out)", result.validation,
+             tuning.validation.axis_names if tuning.validation else ())):
+        if not rows_by:
+            continue
+        cols = {name: rows_by.get(key, []) for name, key in design_cols.items()}
+        for m in tuning.baselines:
+            cols[m.replace("_", " ")] = rows_by.get(m, [])
+        lines += [f"## {section} cases", "", *side_by_side(cols, axis_names), ""]
+    try:
+        lines += ["## Linear stability of the step", "", *stability_lines(tuning, result, best[0] if best else None),
+                  ""]
+    except Exception as e:  # noqa: BLE001 - an explanation, not a result: say it could not be made
+        lines += ["## Linear stability of the step", "", f"(not computed: {type(e).__name__}: {e})", ""]
+    lines += ["## Parameter importances", "", *importances(tuning, study), ""]
+    failed = [t for t in study.trials if t.state.name == "FAIL" and not t.user_attrs.get("interrupted")]
+    if failed:
+        lines += ["## Failed trials", "", "Trials whose rule file did not pass validation (or could not be "
+                  "evaluated), with the first line of the reason:", ""]
+        for t in failed[:20]:
+            lines.append(f"- trial {t.number}: {str(t.user_attrs.get('failure', '?')).splitlines()[0][:300]}")
+        lines.append("")
+    files.append(write_text(out / "report.md", "\n".join(lines)))
+    files += [out / "tune.sqlite", out / "study.sqlite"]
+    if goals:
+        summary_goals = f"; goals met: {sum(g['met'] for g in goals)} of {len(goals)}"
+    else:
+        summary_goals = ""
+    summary = (f"{tuning.name}: {len(study.trials)} trials ("
+               + ", ".join(f"{n} {s}" for s, n in sorted(states.items())) + f"), {result.computed} computed now, "
+               f"{result.seconds:.0f} s; " + (f"best trial {best[0].number}: {_score_text(tuning, best[0])}"
+                                              if best else "no trial finished") + summary_goals)
+    return files, summary
