@@ -24,18 +24,10 @@ groups:
           - {label: symplectic_euler, set: {stepper.method: symplectic_euler, stepper.controller: null}}
           - {label: implicit_euler, set: {stepper.method: implicit_euler, stepper.controller: null}}
           - {label: linear, set: {stepper.method: linear, stepper.controller: null}}
-          - {label: "fuzzy {rules}", set: {stepper.method: fuzzy}, rules: "../../rules/[!p]*.yaml"}
-          - {label: "fuzzy {rules}", set: {stepper.method: fuzzy}, rules: ../../rules/paper.yaml}
+          - {label: "fuzzy {rules}", set: {stepper.method: fuzzy}, rules: "../../rules/*.yaml"}
       - {key: stepper.dt, values: [0.001, 0.002, 0.005, 0.01, 0.02, 0.025, 0.05]}
-  # The two designs with a non-centroid defuzzifier (bisector, mom) are evaluated by the exact
-  # Mamdani path (about 100 ms per step on the flag here, 500x the table path): from dt 0.005
-  # only, so that the study stays within its time budget.
-  - name: Mamdani from dt 0.005
-    axes:
-      - name: method
-        variants:
-          - {label: "fuzzy {rules}", set: {stepper.method: fuzzy}, rules: "../../rules/paper_*.yaml"}
-      - {key: stepper.dt, values: [0.005, 0.01, 0.02, 0.025, 0.05]}
+  # Every one-input rule base, whatever its defuzzifier (bisector and mom included), is a
+  # compiled table now, so every design runs over the full dt range.
 metrics: [outcome, outcome_reason, dt, steps, ms_per_step, cpu_s, cpu_s_per_sim_s, max_strain,
           frozen_components, saturated_share, error_rms, error_final, error_max, accuracy, error_relative,
           speed_factor, energy_gain_share]
