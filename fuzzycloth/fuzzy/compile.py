@@ -67,12 +67,16 @@ def compile_spec(spec: FuzzySystemSpec, only_outputs: list[str] | None = None) -
             a[t.label] = t.membership(a.universe)
         antecedents[v.name] = a
     consequents = {}
+    # an output term no rule names (parked: `check` warns) is left out: it would be cut at 0,
+    # adding nothing to the output set, and skfuzzy cannot defuzzify a term no rule reached
+    named = {(c.variable, c.term) for r in spec.rules for c in r.consequents}
     for v in spec.outputs:
         if only_outputs is not None and v.name not in only_outputs:
             continue
         c = ctrl.Consequent(v.grid, v.name, defuzzify_method=v.defuzzify)
         for t in v.terms:
-            c[t.label] = t.membership(c.universe)
+            if (v.name, t.label) in named:
+                c[t.label] = t.membership(c.universe)
         consequents[v.name] = c
     rules = []
     for i, r in enumerate(spec.rules):

@@ -25,6 +25,7 @@ from .membership import SHAPES, family_terms
 from .spec import FuzzySystemSpec, Is, Rule, Term, Variable, atoms
 
 DEFAULT_POINTS = 1001
+MEMBERSHIP_SLACK = 1e-6   # skfuzzy refuses a membership array past [0, 1] by more than this
 FORMAT = "fuzzycloth/rules"
 
 
@@ -79,7 +80,81 @@ def check_rules_document(doc: Document) -> RuleFileReport:
                            f"cover it, or declare 'no_fire: VALUE' under outputs/{output.name} to say what "
                            "the output is then")
     problems.raise_if_errors()
+    _build_stage(spec, problems)
+    problems.raise_if_errors()
     return RuleFileReport(spec, gaps, problems.warnings)
+
+
+# --- the later stages, run once on a few points -------------------------------------------
+def _skfuzzy_compiler():
+    """fuzzy.compile.compile_spec, imported (the first time) without matplotlib: skfuzzy.control
+    imports matplotlib.pyplot for its `.view()`, which fuzzycloth never calls, and a run that
+    asks for no plots must not import it (scene/build.py does the same for the evaluator)."""
+    import sys
+    if "skfuzzy.control" in sys.modules or "matplotlib" in sys.modules:
+        from .compile import compile_spec
+        return compile_spec
+    sys.modules["matplotlib"] = None  # type: ignore[assignment]
+    try:
+        from .compile import compile_spec
+    finally:
+        if "matplotlib" in sys.modules and sys.modules["matplotlib"] is None:
+            del sys.modules["matplotlib"]
+    return compile_spec
+
+
+def smoke_points(spec: FuzzySystemSpec) -> dict[str, np.ndarray]:
+    """A few input vectors where every later stage is tried: every corner and the centre of the
+    input box for up to three inputs (27 points), and for more the all-low, all-centre and
+    all-high vectors plus each input at its bounds with the others at their centres."""
+    levels = {v.name: (v.universe[0], 0.5 * (v.universe[0] + v.universe[1]), v.universe[1]) for v in spec.inputs}
+    names = list(levels)
+    if len(names) <= 3:
+        rows = list(itertools.product(*(levels[n] for n in names)))
+    else:
+        rows = [tuple(levels[n][k] for n in names) for k in range(3)]
+        for i in range(len(names)):
+            for k in (0, 2):
+                rows.append(tuple(levels[n][k] if j == i else levels[n][1] for j, n in enumerate(names)))
+    table = np.asarray(rows, dtype=float)
+    return {n: table[:, j] for j, n in enumerate(names)}
+
+
+def _build_stage(spec: FuzzySystemSpec, problems: ProblemList) -> None:
+    """Build the skfuzzy system each later command builds (`rules show`, `curve`, `run`) and
+    evaluate it where some rule fires at `smoke_points`: a file `check` accepts is one the later
+    commands can use. Anything skfuzzy raises here is refused, located at the output."""
+    import warnings
+
+    from .inference import Prepared
+    compile_spec = _skfuzzy_compiler()
+    x = smoke_points(spec)
+    with warnings.catch_warnings(), np.errstate(all="ignore"):
+        warnings.simplefilter("ignore")
+        prep = Prepared(spec)
+        act = prep.activations(x)
+        for o in spec.outputs:
+            fired = prep.fired(act, o.name)   # every output has a rule (an unused one is refused)
+            where = {n: v[fired] for n, v in x.items()}
+            try:
+                system = compile_spec(spec, only_outputs=[o.name])
+                if not fired.any():
+                    continue
+                y = system.compute(where, [o.name]).get(o.name)
+                if y is None:
+                    raise RuntimeError("skfuzzy returned no value")
+                y = np.broadcast_to(np.asarray(y, dtype=float), (int(fired.sum()),))
+                bad = np.flatnonzero(~np.isfinite(y))
+                if bad.size:
+                    at = ", ".join(f"{n} = {v[bad[0]]:g}" for n, v in where.items())
+                    problems.error(o.location, f"skfuzzy computes output '{o.name}' as {y[bad[0]]} at {at}; "
+                                   "the output's terms and the rule weights must give its set a positive area "
+                                   "wherever a rule fires")
+            except Exception as e:  # noqa: BLE001 - whatever skfuzzy raises: refused, not a traceback later
+                problems.error(o.location, f"skfuzzy cannot build or evaluate output '{o.name}' of this rule file "
+                               f"({type(e).__name__}: {limits.excerpt(e, 200)}); the file passes fuzzycloth's "
+                               "checks, so this is a gap in them: please report it, and change the terms of "
+                               f"'{o.name}' meanwhile")
 
 
 # --- budgets: refused before any work --------------------------------------------------------
@@ -213,7 +288,21 @@ def _variable(doc: Document, problems: ProblemList, name: str, kind: str) -> Var
     if not problems.errors:
         grid = var.grid
         for t in var.terms:
-            if np.max(t.membership(grid)) <= 0.0:
+            m = t.membership(grid)
+            bad = ~np.isfinite(m) | (m < -MEMBERSHIP_SLACK) | (m > 1.0 + MEMBERSHIP_SLACK)
+            if bad.any():
+                off = np.where(np.isfinite(m), np.maximum(m - 1.0, -m), np.inf)
+                k = int(np.argmax(off))   # the worst point (a non-number first)
+                value = "not a number" if not np.isfinite(m[k]) else f"{m[k]:.6g}"
+                hint = (" (skfuzzy's piecemf is b(x-a)/(c(b-a)) from a to b and x/c from b to c: it stays "
+                        "in [0, 1] only for 0 <= a <= b <= c, c > 0)" if t.shape == "piecemf" else "")
+                problems.error(t.location, f"term '{t.label}' of '{name}' = {t.shape} "
+                               f"[{', '.join(f'{p:g}' for p in t.params)}] has membership {value} at "
+                               f"{name} = {grid[k]:g} (and {int(bad.sum())} of the universe's {var.points} "
+                               f"points lie outside [0, 1]){hint}; a membership must lie in [0, 1] on the "
+                               "whole universe")
+                continue
+            if np.max(m) <= 0.0:
                 problems.error(t.location, f"term '{t.label}' of '{name}' is zero everywhere on the universe's "
                                f"{var.points} points; widen it or refine the universe")
     return var

@@ -18,7 +18,10 @@ class Term:
     location: Location = field(default=Location("<memory>"), compare=False)
 
     def membership(self, universe: np.ndarray) -> np.ndarray:
-        return np.asarray(SHAPES[self.shape].evaluate(universe, self.params), dtype=float)
+        # a steep sigmoid overflows np.exp to inf, whose membership (0 or 1) is right: no
+        # RuntimeWarning may reach the user's terminal among the messages
+        with np.errstate(all="ignore"):
+            return np.asarray(SHAPES[self.shape].evaluate(universe, self.params), dtype=float)
 
 
 @dataclass(frozen=True)
