@@ -17,9 +17,22 @@ class Location:
     col: int = 0
 
     def __str__(self) -> str:
+        path = escape(self.path)
         if self.line <= 0:
-            return self.path
-        return f"{self.path}:{self.line}:{self.col}"
+            return path
+        return f"{path}:{self.line}:{self.col}"
+
+
+_ESCAPES = {"\n": "\\n", "\r": "\\r", "\t": "\\t"}
+
+
+def escape(text: str) -> str:
+    """One line of printable text: line breaks, tabs and other control characters of a user's
+    file name (or value) written as escapes, so one message stays one line."""
+    if text.isprintable():
+        return text
+    return "".join(_ESCAPES.get(c, c if c.isprintable() or c == " " else f"\\x{ord(c):02x}"
+                                if ord(c) < 256 else f"\\u{ord(c):04x}") for c in text)
 
 
 @dataclass(frozen=True)

@@ -110,6 +110,12 @@ COVERAGE_POINTS = _limit("coverage_points", 400_000, "points",
 COVERAGE_WORK = _limit("coverage_work", 400_000_000, "point-arrays",
                        "Budget of the coverage check's work: grid points x (distinct atoms + rules + output "
                        "terms). With many rules the grid is thinned further to stay below it.")
+SKFUZZY_RULES = _limit("skfuzzy_rules", 150, "rules",
+                       "Most rules concluding on one output (the rules handed to one skfuzzy ControlSystem). "
+                       "skfuzzy's build re-walks every rule for each one added and orders them again on the "
+                       "first evaluation, so its time grows faster than the square of the count (measured: 49 "
+                       "rules 3.5 s, 100 rules 20 s, 196 rules 100 s); every command that evaluates a rule file "
+                       "pays it, and `check` builds it once to prove the file usable.")
 RULE_ATOMS = _limit("rule_atoms", 2_000, "atoms", "Most 'var is term' atoms in one rule's condition.")
 RULE_DEPTH = _limit("rule_depth", 100, "levels",
                     "Deepest nesting of parentheses and 'not' in one rule's condition.")
@@ -149,8 +155,8 @@ def describe() -> str:
 def excerpt(value, limit: int | None = None) -> str:
     """A short quotable piece of a user's value: at most EXCERPT_CHARS characters, one line."""
     n = int(limit or EXCERPT_CHARS.value)
-    s = str(value)
-    s = s.replace("\n", "\\n").replace("\r", "\\r")
+    from .errors import escape
+    s = escape(str(value))
     return s if len(s) <= n else s[: max(1, n - 3)] + "..."
 
 

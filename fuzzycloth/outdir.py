@@ -59,7 +59,24 @@ def check_output_dir(path: str | Path, where: Location | None = None) -> Path:
     if probe.exists() and not os.access(probe, os.W_OK | os.X_OK):
         what = "the output folder" if probe == p else f"'{limits.excerpt(str(probe), 200)}', where it would be created,"
         raise InputError(Problem(loc, f"cannot write into {what}: permission denied; choose another folder with -o"))
+    if p.is_dir():
+        _probe_write(p, loc)
     return p
+
+
+def _probe_write(p: Path, loc: Location) -> None:
+    """Create and remove one temporary file in the folder: a folder the permission bits allow
+    may still take no files (/proc/self/fd, /sys, a read-only mount): refused now, in one
+    message, not with a traceback when the run's first file is written."""
+    import tempfile
+    try:
+        fd, name = tempfile.mkstemp(prefix="." + TMP_MARK + "-probe-", dir=p)
+    except OSError as e:
+        raise InputError(Problem(loc, f"cannot write a file into '{limits.excerpt(str(p), 200)}' "
+                                      f"({e.strerror or type(e).__name__}); choose another folder with -o")) from None
+    os.close(fd)
+    with contextlib.suppress(OSError):
+        os.unlink(name)
 
 
 def read_marker(path: str | Path) -> dict | None:
@@ -128,8 +145,12 @@ def claim_output_dir(path: str | Path, where: Location | None = None, *, note=No
             msg = (f"note: '{p}' holds the outputs of a run that did not finish ({_describe(previous)}; killed or "
                    "crashed): its files may be partial or missing; this run replaces them")
             (note or (lambda m: print(m, file=sys.stderr)))(msg)
-        write_text(p / MARKER, json.dumps({"pid": os.getpid(), "host": socket.gethostname(),
-                                           "started": time.time(), "argv": sys.argv[:20]}) + "\n")
+        try:
+            write_text(p / MARKER, json.dumps({"pid": os.getpid(), "host": socket.gethostname(),
+                                               "started": time.time(), "argv": sys.argv[:20]}) + "\n")
+        except OSError as e:
+            raise InputError(Problem(loc, f"cannot write a file into '{limits.excerpt(str(p), 200)}' "
+                                          f"({e.strerror or type(e).__name__}); choose another folder with -o")) from None
         try:
             yield Claim(p, previous, removed)
         except InputError:

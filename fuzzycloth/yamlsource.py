@@ -126,7 +126,7 @@ def check_path(path_s: str, where: Location | None = None) -> None:
     """Refuse an over-long path with one message."""
     problem = path_problem(path_s)
     if problem:
-        raise InputError(Problem(where or Location(limits.excerpt(path_s)), problem))
+        raise InputError(Problem(where or Location(limits.excerpt(path_s, 200), 1, 1), problem))
 
 
 def read_text(path: str | Path, what: str = "a YAML file") -> str:
@@ -134,13 +134,13 @@ def read_text(path: str | Path, what: str = "a YAML file") -> str:
     without being opened, and a file past limits.FILE_BYTES without being read."""
     path_s = str(path)
     check_path(path_s)
-    loc = Location(path_s)
     try:
         st = os.stat(path_s)
     except FileNotFoundError:
-        raise InputError(Problem(loc, "file not found")) from None
+        raise InputError(Problem(Location(path_s), "file not found")) from None
     except OSError as e:
-        raise InputError(Problem(loc, f"cannot read file: {e.strerror}")) from None
+        raise InputError(Problem(Location(path_s), f"cannot read file: {e.strerror}")) from None
+    loc = Location(path_s, 1, 1)   # a refusal of an existing file as a whole is located at its start
     if stat.S_ISDIR(st.st_mode):
         raise InputError(Problem(loc, f"is a directory, expected {what}"))
     if not stat.S_ISREG(st.st_mode):
@@ -176,7 +176,7 @@ def load_document(path: str | Path, text: str | None = None) -> Document:
     else:
         check_path(path_s)
         if len(text) > limits.FILE_BYTES.value:
-            raise InputError(Problem(Location(path_s), limits.FILE_BYTES.exceeded("the text", len(text))))
+            raise InputError(Problem(Location(path_s, 1, 1), limits.FILE_BYTES.exceeded("the text", len(text))))
     doc = Document(path=path_s, data=None, text=text)
     try:
         loader = _Loader(text)

@@ -80,6 +80,7 @@ def check_rules_document(doc: Document) -> RuleFileReport:
                            f"cover it, or declare 'no_fire: VALUE' under outputs/{output.name} to say what "
                            "the output is then")
     problems.raise_if_errors()
+    _skfuzzy_budget(spec)
     _build_stage(spec, problems)
     problems.raise_if_errors()
     return RuleFileReport(spec, gaps, problems.warnings)
@@ -118,6 +119,15 @@ def smoke_points(spec: FuzzySystemSpec) -> dict[str, np.ndarray]:
                 rows.append(tuple(levels[n][k] if j == i else levels[n][1] for j, n in enumerate(names)))
     table = np.asarray(rows, dtype=float)
     return {n: table[:, j] for j, n in enumerate(names)}
+
+
+def _skfuzzy_budget(spec: FuzzySystemSpec) -> None:
+    """The rules of each output against limits.SKFUZZY_RULES, before skfuzzy is asked to build them."""
+    for o in spec.outputs:
+        mine = [r for r in spec.rules if any(c.variable == o.name for c in r.consequents)]
+        if len(mine) > limits.SKFUZZY_RULES.value:
+            raise InputError(Problem(mine[int(limits.SKFUZZY_RULES.value)].location, limits.SKFUZZY_RULES.exceeded(
+                f"the rules concluding on '{limits.excerpt(o.name)}'", len(mine))))
 
 
 def _build_stage(spec: FuzzySystemSpec, problems: ProblemList) -> None:

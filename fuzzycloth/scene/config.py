@@ -26,6 +26,7 @@ from typing import NamedTuple
 
 import yaml
 
+from .. import limits
 from ..errors import InputError, Location, Problem, ProblemList, one_of
 from ..schema import check_form, require_kind
 from ..yamlsource import Document, load_document, parse_value
@@ -36,6 +37,7 @@ DEFAULT_QUANTITIES = ("position", "displacement")
 DEFAULT_MAX_STRAIN = 10.0       # 1000 %: far past anything a cloth survives
 DEFAULT_RTOL, DEFAULT_ATOL = 1e-10, 1e-12
 MAX_STEPS = 10_000_000
+SET_ECHO_CHARS = 120                       # most characters of a --set option quoted in its messages
 CONTROLLED = ("fuzzy", "linear")           # the methods that take stepper.controller
 FUZZY_ONLY = ("rules", "input", "output")  # controller keys only the fuzzy controller reads
 LINEAR_ONLY = ("gain",)                    # ... only the linear one reads
@@ -295,14 +297,20 @@ def apply_overrides(doc: Document, overrides: list[str]) -> None:
     `--set a.b.c=null` removes the entry. Each value set is located at its option
     (`doc.origins`), so the meaning checks point there."""
     for item in overrides:
-        loc = Location(f"--set {item}")
+        # the option is quoted back in every message about it: short, on one line
+        loc = Location(f"--set {limits.excerpt(item, SET_ECHO_CHARS)}")
         key, sep, text = item.partition("=")
         if not sep or not key:
             raise InputError(Problem(loc, "an override must read KEY.PATH=VALUE, e.g. stepper.dt=0.03"))
+        if key.count(".") + 1 > limits.DEPTH.value:
+            raise InputError(Problem(loc, limits.DEPTH.exceeded(f"the key ({key.count('.') + 1} dotted parts)",
+                                                               key.count(".") + 1)
+                                     + "; a scene's keys are a few levels deep (e.g. stepper.controller.rules)"))
         try:
             value = parse_value(text) if text.strip() else None
         except yaml.YAMLError as e:
-            raise InputError(Problem(loc, f"cannot read the value '{text}': {getattr(e, 'problem', e)}")) from None
+            raise InputError(Problem(loc, f"cannot read the value '{limits.excerpt(text)}': "
+                                          f"{getattr(e, 'problem', e)}")) from None
         parts = tuple(int(k) if k.isdecimal() and len(k) < 10 else k for k in key.split("."))  # harden: bounded
         node = doc.data
         for n, k in enumerate(parts):

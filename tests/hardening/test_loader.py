@@ -52,16 +52,16 @@ def write(tmp_path, text, name="f.yaml"):
 
 
 def test_special_files_are_refused_without_reading(tmp_path):
-    one_message(check("/dev/zero"), "is a device, not a regular file", located=False)
+    one_message(check("/dev/zero"), "is a device, not a regular file")
     fifo = tmp_path / "fifo.yaml"
     os.mkfifo(fifo)
-    one_message(check(fifo, timeout=30), "is a FIFO", located=False)
-    one_message(check(tmp_path), "is a directory", located=False)
+    one_message(check(fifo, timeout=30), "is a FIFO")
+    one_message(check(tmp_path), "is a directory")
 
 
 def test_file_size(tmp_path):
     p = write(tmp_path, PAPER + "\n#" + "x" * (5 * 1024 * 1024))
-    one_message(check(p), "file_bytes", "FUZZYCLOTH_LIMIT_FILE_BYTES", located=False)
+    one_message(check(p), "file_bytes", "FUZZYCLOTH_LIMIT_FILE_BYTES")
 
 
 def test_deep_nesting_and_self_reference(tmp_path):
@@ -144,13 +144,18 @@ def test_deeply_nested_and_long_rules(tmp_path):
 
 
 def test_many_rules_are_checked(tmp_path):
-    """2,100 rules: locating is linear now (it was quadratic: 13 s)."""
-    rules = "\n".join(f"  - if effective_force is {t} then displacement is {t}"
-                      for _ in range(300) for t in ["NB", "NM", "NS", "ZE", "PS", "PM", "PB"])
-    text = PAPER[:PAPER.index("rules:                          # Fig. 6")] + "rules:\n" + rules + "\n"
-    r = check(write(tmp_path, text))
-    assert r.returncode == 0, r.stderr[-2000:]
-    assert "2100 rule(s)" in r.stdout
+    """2,100 rules: locating is linear now (it was quadratic: 13 s); every rule is read and a
+    mistake in the last one located. Without one, the file is refused by the skfuzzy_rules
+    budget (skfuzzy's build of 2,100 rules would take hours), located at the first rule past it."""
+    rules = [f"  - if effective_force is {t} then displacement is {t}"
+             for _ in range(300) for t in ["NB", "NM", "NS", "ZE", "PS", "PM", "PB"]]
+    head = PAPER[:PAPER.index("rules:                          # Fig. 6")] + "rules:\n"
+    line = one_message(check(write(tmp_path, head + "\n".join(rules[:-1] + [rules[-1].replace("PB", "PX", 1)])
+                                     + "\n")), "has no term 'PX'")
+    assert line.split(":")[1] == str(head.count("\n") + 2100), line
+    line = one_message(check(write(tmp_path, head + "\n".join(rules) + "\n")), "limit skfuzzy_rules",
+                       "FUZZYCLOTH_LIMIT_SKFUZZY_RULES", "2100 rules")
+    assert line.split(":")[1] == str(head.count("\n") + 151), line
 
 
 def _six_inputs() -> str:
