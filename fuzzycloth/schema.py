@@ -63,13 +63,34 @@ KINDS = {
 }
 
 
+FORMAT_PREFIX = "fuzzycloth/"
+KNOWN_FORMATS = ("fuzzycloth/rules", "fuzzycloth/scene", "fuzzycloth/study")
+
+
+def foreign_format(doc: Document) -> Problem | None:
+    """The one message for a YAML file whose `format:` names no fuzzycloth format and is not a
+    near miss of one (a typo gets the usual message with a suggestion): it is some other
+    program's file, so nothing of it is quoted back (its format value may be anything, a token
+    included), and none of its keys are listed as unknown."""
+    fmt = doc.data.get("format") if isinstance(doc.data, dict) else None
+    if not isinstance(fmt, str) or fmt.startswith(FORMAT_PREFIX) or suggest(fmt[:200], KNOWN_FORMATS):
+        return None
+    return Problem(doc.at(("format",)), "this is not a fuzzycloth file: its 'format' names no fuzzycloth format "
+                                        f"(not quoted here); a fuzzycloth file starts with 'format:' one of "
+                                        f"{', '.join(repr(k) for k in KNOWN_FORMATS)}")
+
+
 def document_format(doc: Document):
     """The document's `format:` string, or None when it has none; a list, mapping or number
-    there is refused with one message (it cannot name a format)."""
+    there is refused with one message (it cannot name a format), and so is another program's
+    format (`foreign_format`)."""
     fmt = doc.data.get("format") if isinstance(doc.data, dict) else None
     if fmt is not None and not isinstance(fmt, str):
         raise InputError(Problem(doc.at(("format",)), f"format must be a string such as '{FORMATS[0]}' or "
                                                       f"'{FORMATS[1]}', got {_describe(fmt)}"))
+    foreign = foreign_format(doc)
+    if foreign is not None:
+        raise InputError(foreign)
     return fmt
 
 
@@ -104,6 +125,9 @@ def check_form(doc: Document, schema_name: str) -> list[Problem]:
     line order: a misspelt key is one message (not also 'missing required key'), several
     unknown keys in one mapping are one message, and an entry that looks mis-indented (a
     known key where a free name is expected, with errors in all it holds) is one message."""
+    foreign = foreign_format(doc)
+    if foreign is not None:
+        return [foreign]
     problems = non_finite_problems(doc)
     schema = load_schema(schema_name)
     validator = jsonschema.Draft202012Validator(schema)
