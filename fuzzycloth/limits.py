@@ -133,6 +133,11 @@ FRAMES = _limit("frames", 100_000, "frames",
 RUN_MEMORY = _limit("run_memory", 4 * 1024 ** 3, "bytes",
                     "Estimated memory of one run (state, springs and the cloth frames kept for cloth.png) "
                     "before it starts.")
+REFERENCE_SECONDS = _limit("reference_seconds", 120, "seconds",
+                           "Time budget of a scene's reference solution, estimated before it starts: for "
+                           "DOP853/RK45 from the stiffness bound and the time per evaluation, for Radau from its "
+                           "first steps. Past it DOP853 is used instead (an implicit method), then a looser "
+                           "tolerance; the summary names the fallback and the estimate.")
 
 
 def get(name: str) -> Limit:

@@ -19,6 +19,11 @@ the other candidate, was measured 15-40x SLOWER than DOP853 on those scenes (at 
 1e-6: the cloth's fast modes are undamped oscillations, which an implicit method must resolve
 too, at the price of sparse LU factorisations), so it is not the fallback; it stays available
 as `reference.method: Radau`. The description and summary name the fallback and the estimates.
+
+Radau has the same budget: its cost is estimated before the work starts from its first
+IMPLICIT_PROBE_STEPS steps (seconds and evaluations per simulated second, extrapolated), and
+past the budget DOP853 is used instead (with DOP853's own estimate and tolerance fallback). The
+budget is REFERENCE_BUDGET_S, or the limit reference_seconds (FUZZYCLOTH_LIMIT_REFERENCE_SECONDS).
 """
 from __future__ import annotations
 
@@ -42,6 +47,8 @@ EXPLICIT = ("DOP853", "RK45", "RK23")
 ESTIMATE_STEPS = 8                   # solver steps timed to measure the cost of one evaluation
 EVALS_TO_START = 300                 # evaluations a short run needs whatever its omega (measured: 644 for 0.4 s at omega 90)
 FALLBACK_RTOL, FALLBACK_ATOL = 1e-7, 1e-9
+IMPLICIT_PROBE_STEPS = 20           # steps of an implicit solver timed to estimate its cost
+IMPLICIT_PROBE_S = 3.0               # ... for at most this many seconds
 FALLBACK_EVALS_RATIO = 0.4           # evaluations at the fallback tolerance / at 1e-10 (measured 0.34-0.37)
 
 
@@ -160,6 +167,47 @@ def estimate_explicit_seconds(model, state, duration: float, method: str = "DOP8
             "seconds": nfev * per_eval}
 
 
+def reference_budget() -> float:
+    """Seconds a reference may be estimated to take: REFERENCE_BUDGET_S, or the limit
+    reference_seconds when its environment variable is set."""
+    from .. import limits
+    if os.environ.get(limits.REFERENCE_SECONDS.env):
+        return float(limits.REFERENCE_SECONDS.value)
+    return REFERENCE_BUDGET_S
+
+
+def estimate_implicit_seconds(model, state, duration: float, method: str = "Radau", rtol: float = 1e-10,
+                              atol: float = 1e-12) -> dict:
+    """Estimated cost of an implicit reference (Radau, BDF, LSODA): its step count cannot be
+    told from omega (Newton iterations, Jacobians and LU factorisations vary with the scene), so
+    the solver is run for IMPLICIT_PROBE_STEPS steps (at most IMPLICIT_PROBE_S seconds) and the
+    seconds and evaluations per simulated second measured there are extrapolated to `duration`.
+    A solver that fails in the probe is estimated as infinitely dear (so the fallback is used)."""
+    import scipy.integrate as si
+    from ..plant.reference import _rhs_factory
+    pinned = model.pinned_mask(state.t)
+    rhs, jac = _rhs_factory(model, pinned)
+    y0 = np.concatenate([np.asarray(state.x, float).ravel(), np.asarray(state.v, float).ravel()])
+    t_start = float(state.t)
+    t_stop = t_start + max(duration, 1e-9)
+    kw = {"jac": jac} if method in ("Radau", "BDF", "LSODA") else {}
+    solver = getattr(si, method)(rhs, t_start, y0, t_stop, rtol=rtol, atol=atol, **kw)
+    t0 = time.perf_counter()
+    steps = 0
+    while solver.status == "running" and steps < IMPLICIT_PROBE_STEPS and time.perf_counter() - t0 < IMPLICIT_PROBE_S:
+        solver.step()
+        steps += 1
+    seconds = time.perf_counter() - t0
+    reached = float(solver.t) - t_start
+    nfev = int(getattr(solver, "nfev", 0))
+    if solver.status == "failed" or reached <= 0:
+        return {"probe_steps": steps, "probe_seconds": seconds, "probe_reached": reached, "evaluations": math.inf,
+                "seconds": math.inf}
+    scale = max(duration, 1e-9) / reached if solver.status == "running" else 1.0
+    return {"probe_steps": steps, "probe_seconds": seconds, "probe_reached": reached,
+            "evaluations": nfev * scale, "seconds": seconds * scale}
+
+
 def choose_method(scene, model, state, method=None, *, t_end=None) -> dict:
     """How a reference of `scene` is solved: {method, rtol, atol, note, estimate}."""
     ref = scene.data["reference"]
@@ -170,17 +218,33 @@ def choose_method(scene, model, state, method=None, *, t_end=None) -> dict:
     out = {"method": asked, "rtol": rtol, "atol": atol, "note": "", "estimate": None}
     duration = float(t_end if t_end is not None else scene.steps * scene.dt)
     if asked not in EXPLICIT:
-        return out
+        # the same budget as DOP853's: estimated before the work starts; past it, the explicit
+        # reference (with its own estimate and tolerance fallback) is used instead
+        est = estimate_implicit_seconds(model, state, duration, asked, rtol, atol)
+        out["estimate"] = est
+        if est["seconds"] <= reference_budget():
+            return out
+        explicit = choose_method(scene, model, state, "DOP853", t_end=t_end)
+        shown = "inf" if not math.isfinite(est["seconds"]) else f"{est['seconds']:.0f}"
+        why = (f"{asked} failed in its first {est['probe_steps']} step(s)" if not math.isfinite(est["seconds"]) else
+               f"{asked} at rtol={rtol:g} estimated {shown} s and {est['evaluations']:.3g} evaluations from its first "
+               f"{est['probe_steps']} steps ({est['probe_reached']:.3g} of {duration:.3g} sim s in "
+               f"{est['probe_seconds']:.2g} s)")
+        explicit["note"] = (f"; fallback: {why} (> budget {reference_budget():g} s), so DOP853"
+                            + (f" at rtol={rtol:g}" if explicit["method"] == "DOP853" and explicit["rtol"] == rtol else "")
+                            + explicit["note"].replace("; fallback: ", "; then: "))
+        explicit["implicit_estimate"] = est
+        return explicit
     est = estimate_explicit_seconds(model, state, duration, asked, rtol, atol)
     out["estimate"] = est
-    if est["seconds"] > REFERENCE_BUDGET_S and rtol < FALLBACK_RTOL:
+    if est["seconds"] > reference_budget() and rtol < FALLBACK_RTOL:
         loose = dict(est, evaluations=est["evaluations"] * FALLBACK_EVALS_RATIO,
                      seconds=est["seconds"] * FALLBACK_EVALS_RATIO)
         out.update(method="DOP853", rtol=FALLBACK_RTOL, atol=FALLBACK_ATOL, estimate=loose,
                    note=(f"; fallback: {asked} at rtol={rtol:g} estimated {est['seconds']:.0f} s (> budget "
-                         f"{REFERENCE_BUDGET_S:g} s; omega_bound {est['omega_bound']:.3g} rad/s), so DOP853 at "
+                         f"{reference_budget():g} s; omega_bound {est['omega_bound']:.3g} rad/s), so DOP853 at "
                          f"rtol={FALLBACK_RTOL:g} atol={FALLBACK_ATOL:g}, estimated {loose['seconds']:.0f} s"))
-        if loose["seconds"] > REFERENCE_BUDGET_S:
+        if loose["seconds"] > reference_budget():
             out["note"] += " (still over budget: no cheaper reference of this accuracy)"
     return out
 
