@@ -1,0 +1,195 @@
+"""Judging generated files (tests/fuzz/grammar.py): check, then the real later commands.
+
+`judge_rules(text, model, c)` and `judge_scene(text)` return a `Verdict`: what `check` did (the
+harness's Outcome kinds: ok, rejected, traceback, hang, unlocated, ...), and for a file `check`
+accepted, whether the later commands (`rules show`, `rules curve`; `run`) could use it, the
+largest evaluator deviation from a plain skfuzzy system over the claimed one, and (scenes)
+whether an `ok` run gained energy it was never given. All in-process (fast), each command under
+a time bound (SIGALRM), stderr inspected for tracebacks and Python warnings.
+"""
+from __future__ import annotations
+
+import contextlib
+import csv
+import io
+import json
+import os
+import shutil
+import tempfile
+import traceback
+import warnings
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from .harness import LOCATED, Hang, _bounded, check_text
+from .mutate import ROOT
+
+USE_BOUND = int(os.environ.get("FUZZ_USE_BOUND", "90"))   # seconds for one later command
+DEVIATION_SLACK = 1e-9                                     # of the range, on top of the claim
+
+
+@dataclass
+class Verdict:
+    check: str                      # the check Outcome's kind
+    problems: list = field(default_factory=list)   # (kind, detail): traceback, hang, unusable, deviation, ...
+    deviation_excess: float = 0.0   # worst (|ev - skfuzzy| / range) - claimed, when > 0
+    outcome: str = ""               # a scene's run outcome
+    energy_contradicted: bool = False
+    detail: str = ""
+
+    @property
+    def kinds(self) -> set:
+        return {k for k, _ in self.problems}
+
+
+def call(argv: list[str], cwd: Path, bound: int = USE_BOUND) -> tuple[int | None, str, str, str]:
+    """fuzzycloth.cli.main(argv) in-process: (exit code, stdout, stderr, failure kind or '')."""
+    from fuzzycloth import cli
+    out, err = io.StringIO(), io.StringIO()
+    old = os.getcwd()
+    code, kind = None, ""
+    try:
+        os.chdir(cwd)
+        with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err), _bounded(bound), \
+                warnings.catch_warnings():
+            warnings.simplefilter("always")      # a warning shown to the user is a finding
+            warnings.showwarning = lambda m, c, f, ln, file=None, line=None: err.write(
+                f"{c.__name__}: {m} ({f}:{ln})\n")
+            try:
+                code = cli.main(argv)
+            except SystemExit as e:
+                code = e.code if isinstance(e.code, int) else 1
+    except Hang:
+        kind = "hang"
+    except MemoryError:
+        kind = "memory"
+    except Exception:  # noqa: BLE001 - every crash is a finding
+        err.write(traceback.format_exc())
+        code = 1
+    finally:
+        os.chdir(old)
+    e = err.getvalue()
+    if not kind:
+        if "Traceback" in e:
+            kind = "traceback"
+        elif code not in (0, 2):
+            kind = "traceback"
+        elif "Warning:" in e:
+            kind = "warning"
+        elif code == 2:
+            lines = [ln for ln in e.replace("\r", "\n").splitlines() if ln.strip() and "%|" not in ln]
+            kind = "refused" if lines and all(LOCATED.match(ln) for ln in lines) else "unlocated"
+    return code, out.getvalue(), e, kind
+
+
+def judge_rules(text: str, model: dict | None, c=None, differential: bool = True, use: bool = True) -> Verdict:
+    o = check_text("rules", text)
+    v = Verdict(o.kind, detail=o.detail)
+    if not o.good:
+        v.problems.append((o.kind, f"check: {o.detail} {o.stderr[-500:]}"))
+        return v
+    if o.kind != "ok" or not use:
+        return v
+    with tempfile.TemporaryDirectory(prefix="fuzz-use-") as tmp:
+        tmp = Path(tmp)
+        path = tmp / "generated.yaml"
+        path.write_text(text, encoding="utf-8")
+        for argv in (["rules", "show", "--quiet", str(path)],
+                     ["rules", "curve", "--quiet", "--points", "11", str(path)]):
+            code, out, err, kind = call(argv, tmp)
+            if kind or code != 0:
+                v.problems.append((f"unusable-{kind or code}", f"{' '.join(argv[:2])}: {err[-800:]}"))
+                return v
+        if differential and model is not None:
+            try:
+                v.deviation_excess = differential_excess(path, model, c)
+            except Exception:  # noqa: BLE001
+                v.problems.append(("differential-error", traceback.format_exc()[-800:]))
+                return v
+            if v.deviation_excess > DEVIATION_SLACK:
+                v.problems.append(("deviation", f"{v.deviation_excess:.3g} of the range above the claim"))
+    return v
+
+
+def differential_excess(path: Path, model: dict, c) -> float:
+    """max over outputs and probe points of |evaluator - plain skfuzzy| / range - claimed max_rel."""
+    from skfuzzy import control as ctrl
+
+    from fuzzycloth.fuzzy.evaluator import Evaluator
+    from fuzzycloth.fuzzy.rulefile import load_rules
+
+    from .grammar import plain_skfuzzy, probe_points
+    spec = load_rules(path)
+    ev = Evaluator(spec)
+    points = probe_points(model, c)
+    worst = 0.0
+    for o in spec.outputs:
+        system = plain_skfuzzy(model, o.name)
+        lo, hi = o.universe
+        claim = ev.deviation.max_rel.get(o.name, 0.0)
+        for x in points:
+            sim = ctrl.ControlSystemSimulation(system, cache=False)
+            try:
+                with warnings.catch_warnings(), np.errstate(all="ignore"):
+                    warnings.simplefilter("ignore")
+                    for name, value in x.items():
+                        if any(a.label == name for a in system.antecedents):
+                            sim.input[name] = value
+                    sim.compute()
+                    ref = float(sim.output[o.name])
+            except (ValueError, KeyError, AssertionError):
+                continue   # no rule fires there: skfuzzy has no value (fuzzycloth gives no_fire)
+            got = float(np.asarray(ev(**{k: np.asarray([val]) for k, val in x.items()})[o.name]).ravel()[0])
+            worst = max(worst, abs(got - ref) / (hi - lo) - claim)
+    return worst
+
+
+def _energy_gain(folder: Path) -> tuple[float, float]:
+    """(final energy balance E - E0 - W, the run's energy scale) from energy.csv."""
+    rows = list(csv.DictReader(open(folder / "energy.csv", encoding="utf-8")))
+    if not rows:
+        return 0.0, 1.0
+    first, last = rows[0], rows[-1]
+
+    def f(r, k):
+        try:
+            return float(r.get(k) or 0.0)
+        except ValueError:
+            return 0.0
+    scale = abs(f(first, "kinetic") + f(first, "spring") + f(first, "gravity"))
+    scale = max([scale] + [abs(f(r, "gravity")) + abs(f(r, "work_wind")) + abs(f(r, "work_drag"))
+                           + abs(f(r, "work_spring_damping")) for r in rows]) + 1e-12
+    return f(last, "balance"), scale
+
+
+def judge_scene(text: str, use: bool = True) -> Verdict:
+    o = check_text("scene", text)
+    v = Verdict(o.kind, detail=o.detail)
+    if not o.good:
+        v.problems.append((o.kind, f"check: {o.detail} {o.stderr[-500:]}"))
+        return v
+    if o.kind != "ok" or not use:
+        return v
+    with tempfile.TemporaryDirectory(prefix="fuzz-run-") as tmp:
+        tmp = Path(tmp)
+        (tmp / "rules").mkdir()
+        shutil.copy(ROOT / "rules" / "paper.yaml", tmp / "rules" / "paper.yaml")
+        (tmp / "configs").mkdir()
+        path = tmp / "configs" / "generated.yaml"
+        path.write_text(text, encoding="utf-8")
+        code, out, err, kind = call(["run", str(path), "-o", str(tmp / "out"), "--quiet"], tmp)
+        if kind or code != 0:
+            v.problems.append((f"unusable-{kind or code}", f"run: {err[-800:]}"))
+            return v
+        try:
+            summary = json.loads((tmp / "out" / "summary.json").read_text(encoding="utf-8"))
+        except (OSError, ValueError) as e:
+            v.problems.append(("unusable-summary", str(e)))
+            return v
+        v.outcome = str(summary.get("outcome"))
+        if v.outcome == "ok" and (tmp / "out" / "energy.csv").exists():
+            gain, scale = _energy_gain(tmp / "out")
+            v.energy_contradicted = gain > scale   # gained more than all the energy it was ever given
+    return v
