@@ -121,15 +121,22 @@ def differential_excess(path: Path, model: dict, c) -> float:
     from fuzzycloth.fuzzy.rulefile import load_rules
 
     from .grammar import plain_skfuzzy, probe_points
+    from fuzzycloth.fuzzy.inference import Prepared
     spec = load_rules(path)
     ev = Evaluator(spec)
     points = probe_points(model, c)
+    prep = Prepared(spec)
     worst = 0.0
     for o in spec.outputs:
         system = plain_skfuzzy(model, o.name)
         lo, hi = o.universe
         claim = ev.deviation.max_rel.get(o.name, 0.0)
         for x in points:
+            # where no rule of o fires, fuzzycloth's output is no_fire by definition, while
+            # skfuzzy's mom/som/lom return a universe point of the all-zero set: not compared
+            clipped = {v.name: np.clip(np.asarray([x[v.name]]), *v.universe) for v in spec.inputs}
+            if not bool(prep.fired(prep.activations(clipped), o.name)[0]):
+                continue
             sim = ctrl.ControlSystemSimulation(system, cache=False)
             try:
                 with warnings.catch_warnings(), np.errstate(all="ignore"):

@@ -2,6 +2,20 @@
 
     PYTHONPATH=. python -m tests.fuzz.long_run --inputs 10000 [--seed 1] [--memory-gb 3]
 
+Generated inputs (issue 17: tests/fuzz/grammar.py writes rule files and scenes from scratch):
+
+    PYTHONPATH=. python -m tests.fuzz.long_run --generated --rules 5000 --scenes 1000 \
+        [--use-every 1] [--minutes 40]
+
+counts, per generated format: inputs, accepted, rejected, tracebacks, hangs, unlocated
+messages, accepted files a later command could not use (`rules show` / `rules curve`; `run`),
+deviations of the evaluator above its claim (against a plain skfuzzy system from the same
+numbers, at the universe bounds, breakpoints and random points), and `ok` run outcomes that
+an energy criterion contradicts (the run ended with more energy than all it was ever given:
+E - E0 - W > max(|E0|, |gravity|, |work|)). --use-every N uses only every Nth accepted rule
+file in the later commands (they cost seconds each); --minutes stops a format early (the
+counts say how many inputs were done). Breakers go to --save-to (default tests/fuzz/generated_breakers/<format>/).
+
 Runs in-process (fast), with a per-input time bound (SIGALRM, FUZZ_TIME_BOUND seconds,
 default 20) and this process's address space bounded by --memory-gb (resource.setrlimit),
 so an input that would exhaust memory ends as a counted MemoryError. Prints, per format:
@@ -27,8 +41,8 @@ from .mutate import Chooser, mutant, set_items
 CORPUS = Path(__file__).resolve().parent / "corpus"
 
 
-def save(kind: str, payload: str, outcome) -> Path:
-    d = CORPUS / kind
+def save(kind: str, payload: str, outcome, root: Path | None = None) -> Path:
+    d = (root or CORPUS) / kind
     d.mkdir(parents=True, exist_ok=True)
     h = hashlib.sha256(payload.encode("utf-8", "surrogatepass")).hexdigest()[:16]
     p = d / (f"{h}.yaml" if kind != "set" else f"{h}.json")
@@ -37,8 +51,69 @@ def save(kind: str, payload: str, outcome) -> Path:
     return p
 
 
+def generated(args) -> int:
+    import os
+    from .generated import judge_rules, judge_scene
+    from .grammar import rule_file, scene
+    os.environ.setdefault("FUZZYCLOTH_LIMIT_REFERENCE_SECONDS", "10")
+    total = {}
+    for kind, n in (("rules", args.rules), ("scenes", args.scenes)):
+        rng = random.Random(f"{args.seed}-generated-{kind}")
+        counts = collections.Counter()
+        worst = 0.0
+        t0 = time.time()
+        accepted = 0
+        for i in range(n):
+            if args.minutes and time.time() - t0 > args.minutes * 60:
+                counts["stopped_early"] = 1
+                break
+            c = Chooser(rng)
+            if kind == "rules":
+                text, model = rule_file(c)
+                v = judge_rules(text, model, c, use=False)
+                if v.check == "ok":
+                    accepted += 1
+                    if accepted % max(1, args.use_every) == 0:
+                        v = judge_rules(text, model, c, differential=True)
+                        counts["used"] += 1
+                        worst = max(worst, v.deviation_excess)
+            else:
+                text = scene(c)
+                v = judge_scene(text)
+                if v.outcome:
+                    counts[f"outcome_{v.outcome}"] += 1
+                    counts["ran"] += 1
+                if v.energy_contradicted:
+                    counts["ok_contradicted_by_energy"] += 1
+            counts["inputs"] += 1
+            counts[v.check] += 1
+            for k, detail in v.problems:
+                counts[k] += 1
+                print(f"[{kind} #{i}] {k}: {detail[-400:]}", file=sys.stderr, flush=True)
+            if v.problems and not args.no_save:
+                from .harness import Outcome
+                save(kind, text, root=Path(args.save_to), outcome=Outcome(",".join(sorted(v.kinds)), None, "",
+                                                         "\n".join(d for _, d in v.problems)))
+            if (i + 1) % 250 == 0:
+                print(f"{kind}: {i + 1} inputs, {dict(counts)}, {time.time() - t0:.0f} s", file=sys.stderr, flush=True)
+        counts["seconds"] = round(time.time() - t0)
+        if kind == "rules":
+            counts["worst_deviation_above_claim"] = float(f"{worst:.3g}")
+        total[kind] = dict(counts)
+        print(json.dumps({kind: total[kind]}), flush=True)
+    print(json.dumps(total, indent=1))
+    return 0
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser()
+    ap.add_argument("--generated", action="store_true", help="the grammar's rule files and scenes (issue 17)")
+    ap.add_argument("--rules", type=int, default=5000)
+    ap.add_argument("--scenes", type=int, default=1000)
+    ap.add_argument("--use-every", type=int, default=1)
+    ap.add_argument("--minutes", type=float, default=0.0)
+    ap.add_argument("--save-to", default=str(CORPUS.parent / "generated_breakers"),
+                    help="folder for the generated inputs that broke a property (not replayed by test_corpus)")
     ap.add_argument("--inputs", type=int, default=10_000)
     ap.add_argument("--seed", type=int, default=1)
     ap.add_argument("--kinds", default="rules,scene,set")
@@ -47,6 +122,8 @@ def main(argv=None) -> int:
     args = ap.parse_args(argv)
     limit = int(args.memory_gb * 1024 ** 3)
     resource.setrlimit(resource.RLIMIT_AS, (limit, limit))
+    if args.generated:
+        return generated(args)
     total = {}
     for kind in args.kinds.split(","):
         rng = random.Random(f"{args.seed}-{kind}")
