@@ -324,9 +324,9 @@ def test_store_without_checksums_is_adopted(tmp_path):
 
 # --- found by the generated fuzzer ---------------------------------------------------------
 def test_smf_with_equal_breakpoints_is_refused(tmp_path):
-    """skfuzzy's smf/zmf divide by b - a: with a == b the membership is NaN at a, which skfuzzy
+    """skfuzzy's smf divides by b - a: with a == b the membership is NaN at a, which skfuzzy
     accepts and the evaluator would carry into every output. check refuses it, located."""
     p = tmp_path / "smf.yaml"
     p.write_text(PARKED.replace("DEFUZZ", "centroid").replace("neg: {shape: trimf, params: [-2, -1, 1]}",
-                                                              "neg: {shape: zmf, params: [0, 0]}"))
-    refused(cli("check", p), "zmf [0, 0]", "not a number")
+                                                              "neg: {shape: smf, params: [0, 0]}"))
+    refused(cli("check", p), "smf [0, 0]", "not a number")
