@@ -27,6 +27,7 @@ from .harness import LOCATED, Hang, _bounded, check_text
 from .mutate import ROOT
 
 USE_BOUND = int(os.environ.get("FUZZ_USE_BOUND", "90"))   # seconds for one later command
+REFERENCE_SECONDS = 10                                     # reference budget of a generated scene's run
 DEVIATION_SLACK = 1e-9                                     # of the range, on top of the claim
 
 
@@ -186,7 +187,16 @@ def judge_scene(text: str, use: bool = True) -> Verdict:
         (tmp / "configs").mkdir()
         path = tmp / "configs" / "generated.yaml"
         path.write_text(text, encoding="utf-8")
-        code, out, err, kind = call(["run", str(path), "-o", str(tmp / "out"), "--quiet"], tmp)
+        # a generated stiff scene may ask for a long reference: the budget is cut to
+        # REFERENCE_SECONDS (the fallback then does the work), for this call only
+        env = "FUZZYCLOTH_LIMIT_REFERENCE_SECONDS"
+        old = os.environ.get(env)
+        os.environ.setdefault(env, str(REFERENCE_SECONDS))
+        try:
+            code, out, err, kind = call(["run", str(path), "-o", str(tmp / "out"), "--quiet"], tmp)
+        finally:
+            if old is None:
+                os.environ.pop(env, None)
         if kind or code != 0:
             v.problems.append((f"unusable-{kind or code}", f"run: {err[-800:]}"))
             return v

@@ -13,6 +13,7 @@ scenes, each run when accepted): a couple of minutes. The long run is
 from __future__ import annotations
 
 import os
+from pathlib import Path
 
 import pytest
 from hypothesis import HealthCheck, given, settings
@@ -76,3 +77,38 @@ def test_generated_scenes_check_and_run(data):
     text = scene(HypothesisChooser(data))
     v = judge_scene(text)
     assert not v.problems, _report(v, text)
+
+
+BREAKERS = sorted((Path(__file__).parent / "generated_breakers" / "rules").glob("*.yaml"))
+
+
+@pytest.mark.xfail(strict=False, reason="evaluator deviation above its claim (#17 item 3, branch evaluator)")
+@pytest.mark.parametrize("path", BREAKERS, ids=[p.stem for p in BREAKERS])
+def test_generated_breakers_deviation_within_claim(path):
+    """Rule files on which the long run found the evaluator further from skfuzzy than it claims
+    (here against fuzzycloth's own skfuzzy build, on a grid over the inputs' universes
+    including their bounds, where some rule of the output fires)."""
+    import itertools
+
+    import numpy as np
+
+    from fuzzycloth.fuzzy.compile import compile_spec
+    from fuzzycloth.fuzzy.evaluator import Evaluator
+    from fuzzycloth.fuzzy.inference import Prepared
+    from fuzzycloth.fuzzy.rulefile import load_rules
+    spec = load_rules(path)
+    ev, prep = Evaluator(spec), Prepared(spec)
+    axes = [np.linspace(*v.universe, 9) for v in spec.inputs]
+    worst = {}
+    for o in spec.outputs:
+        sub = compile_spec(spec, only_outputs=[o.name])
+        lo, hi = o.universe
+        for point in itertools.product(*axes):
+            x = {v.name: np.asarray([p]) for v, p in zip(spec.inputs, point)}
+            if not prep.fired(prep.activations(x), o.name)[0]:
+                continue
+            ref = float(np.ravel(sub.compute(x, [o.name])[o.name])[0])
+            got = float(np.ravel(ev(**x)[o.name])[0])
+            worst[o.name] = max(worst.get(o.name, 0.0), abs(got - ref) / (hi - lo))
+    over = {k: (v, ev.deviation.max_rel[k]) for k, v in worst.items() if v > ev.deviation.max_rel[k] + 1e-9}
+    assert not over, f"(measured, claimed) of the range: {over}"
