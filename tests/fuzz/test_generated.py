@@ -60,8 +60,6 @@ def test_generated_rule_files_accepted_are_usable(data):
     assert not v.problems, _report(v, text)
 
 
-@pytest.mark.xfail(strict=False, reason="the evaluator's claimed deviation is measured at random interior points, "
-                                        "not where clipped inputs land (#17 item 3, branch evaluator)")
 @_settings(EXAMPLES // 3)
 @given(st.data())
 def test_generated_rule_files_deviation_within_claim(data):
@@ -82,7 +80,6 @@ def test_generated_scenes_check_and_run(data):
 BREAKERS = sorted((Path(__file__).parent / "generated_breakers" / "rules").glob("*.yaml"))
 
 
-@pytest.mark.xfail(strict=False, reason="evaluator deviation above its claim (#17 item 3, branch evaluator)")
 @pytest.mark.parametrize("path", BREAKERS, ids=[p.stem for p in BREAKERS])
 def test_generated_breakers_deviation_within_claim(path):
     """Rule files on which the long run found the evaluator further from skfuzzy than it claims

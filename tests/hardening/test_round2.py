@@ -249,10 +249,9 @@ def test_blowup_reproducer_is_what_the_issue_says(tmp_path):
     assert s["max_strain"] > 5 and s["error_max"] > 5
 
 
-@pytest.mark.xfail(strict=True, reason="needs the energy criterion of branch verdicts")
 def test_blowup_is_not_ok(tmp_path):
     r, s = _blowup_outcome(tmp_path)
-    assert s["outcome"] != "ok", s["outcome_reason"]
+    assert s["outcome"] == "unstable", s["outcome_reason"]   # the energy criterion, with no NaN
     assert r.returncode != 0, "--strict must fail a run that is not ok"
 
 
