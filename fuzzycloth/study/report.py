@@ -134,7 +134,14 @@ def case_columns(study, rows) -> list:
     own metrics, at most 8 in all."""
     first = [m for m in FIRST_COLUMNS if m in study.metrics or any(r.get(m) is not None for r in rows)]
     rest = [m for m in study.metrics if m not in ("outcome", "outcome_reason") and m not in first]
+    # a cost timed while other cases ran is shown as its quiet-pass twin where the study timed one,
+    # so that equal work reads equal in the table too
+    quiet = {m: q for m, q in QUIET_TWIN.items() if any(r.get(q) is not None for r in rows)}
+    rest = list(dict.fromkeys(quiet.get(m, m) for m in rest))
     return (first + rest)[:8]
+
+
+QUIET_TWIN = {"cpu_s_per_sim_s": "cost_s_per_sim_s", "ms_per_step": "cost_s_per_step"}
 
 
 def _case_table(study, rows) -> str:
@@ -748,7 +755,8 @@ def _dt_sweep(study, rows, out):
     for name, rs in sorted(series.items()):
         rs = sorted([r for r in rs if _dt(r) is not None], key=_dt)
         style = look(rs[0]["labels"].get("method") or rs[0]["labels"].get("design") or name) if rs else {}
-        for ax, key in ((a1, "error_rms"), (a2, "cpu_s_per_sim_s")):
+        for ax, key in ((a1, "error_rms"), (a2, "cost_s_per_sim_s" if any(r.get("cost_s_per_sim_s") for r in rows)
+                                           else "cpu_s_per_sim_s")):
             pts = [(r, r.get(key)) for r in rs if isinstance(r.get(key), (int, float)) and r.get(key) > 0]
             if not pts:
                 continue
