@@ -345,7 +345,7 @@ def _sweep_table(rows, references) -> dict:
         if r["group"] != "sweep":
             continue
         sw[(r["labels"]["method"], r["labels"]["stepper.dt"])] = {
-            "stable": r.get("outcome") not in ("diverged", "failed"), "outcome": r.get("outcome"),
+            "stable": r.get("outcome") not in ("diverged", "unstable", "failed"), "outcome": r.get("outcome"),
             "failure": r.get("failure") or ({"time": float("nan"), "reason": r.get("outcome_reason")}
                                             if r.get("outcome") == "failed" else None),
             "frozen": r.get("no_fire_components"), "rms": r.get("error_rms") or float("nan"),
@@ -412,6 +412,15 @@ def _designs_report(rows, duration) -> list:
             "section). Designs whose outer terms still fire at ±36 saturate there but never freeze.", ""]
 
 
+def _cell(r) -> str:
+    """A step-size table cell's outcome: the run's own outcome, never "ok" for a run that only did
+    not diverge (a frozen, saturated or wrong-speed run says so)."""
+    o = r["outcome"]
+    if o == "diverged":
+        return f"**diverged** at {(r['failure'] or {}).get('time', float('nan')):.2f} s, "
+    return ("ok " if o == "ok" else f"**{o}**, ")
+
+
 def _sweep_report(sw, out, dts, duration, base, summary: list) -> list:
     plt = _pyplot()
     fig, ax = plt.subplots(figsize=(8, 4.5))
@@ -420,15 +429,19 @@ def _sweep_report(sw, out, dts, duration, base, summary: list) -> list:
         ys = [sw[(meth, d)]["rms"] for d in dts]
         from .figures import colour  # one colour per stepper in every figure
         ax.semilogy(xs, ys, "-", lw=1, color=colour(meth), label=meth.replace("_", " "))
-        st = [d for d in dts if sw[(meth, d)]["stable"]]
+        c = ax.lines[-1].get_color()
+        ok = [d for d in dts if sw[(meth, d)]["outcome"] == "ok"]
         un = [d for d in dts if not sw[(meth, d)]["stable"]]
-        ax.semilogy(st, [sw[(meth, d)]["rms"] for d in st], "o", color=ax.lines[-1].get_color())
-        ax.semilogy(un, [sw[(meth, d)]["rms"] for d in un], "x", ms=9, color=ax.lines[-1].get_color())
+        other = [d for d in dts if d not in ok and d not in un]     # ran, but frozen, saturated or wrong speed
+        ax.semilogy(ok, [sw[(meth, d)]["rms"] for d in ok], "o", color=c)
+        ax.semilogy(other, [sw[(meth, d)]["rms"] for d in other], "s", mfc="none", ms=7, color=c)
+        ax.semilogy(un, [sw[(meth, d)]["rms"] for d in un], "x", ms=9, color=c)
     ax.axvline(0.01, color="0.6", ls=":")
     ax.axvline(0.033, color="0.6", ls=":")
     ax.set_xlabel("Δt [s]")
     ax.set_ylabel("rms position error vs reference (until divergence)")
-    ax.set_title("o stable for the whole run, x diverged (error up to the failure)", fontsize=9)
+    ax.set_title("o ok, hollow square ran but not ok (frozen, saturated or wrong speed),\n"
+                 "x diverged or unstable (error up to the failure)", fontsize=9)
     ax.legend(fontsize=8)
     ax.grid(alpha=0.3, which="both")
     fig.tight_layout()
@@ -438,8 +451,7 @@ def _sweep_report(sw, out, dts, duration, base, summary: list) -> list:
     rows = []
     for meth in STEPPERS:
         rows.append([meth.replace("_", " ")] + [
-            ("ok " if sw[(meth, d)]["stable"] else f"**diverged** at {sw[(meth, d)]['failure']['time']:.2f} s, ")
-            + f"{sw[(meth, d)]['rms']:.2g}" for d in dts])
+            _cell(sw[(meth, d)]) + f"{sw[(meth, d)]['rms']:.2g}" for d in dts])
     lines = ["## Step-size claims", "",
              f"Each stepper run for {duration:g} s at each Δt; a run has diverged when its state is non-finite or "
              f"a spring's strain passes {base.data['stepper'].get('max_strain', 10)}. Cells: outcome and rms "
@@ -463,6 +475,7 @@ def _sweep_report(sw, out, dts, duration, base, summary: list) -> list:
     claim1 = all(not stable(PAPER_EXPLICIT, d) for d in above) and stable(PAPER_EXPLICIT, 0.01)
     fe_all_unstable = all(not stable("forward_euler", d) for d in dts)
     c2 = 0.03 in dts and stable("implicit_euler", 0.03) and stable("fuzzy", 0.03)
+    ok03 = {m: sw[(m, 0.03)]["outcome"] for m in ("implicit_euler", "fuzzy")} if 0.03 in dts else {}
     big = [d for d in dts if d > 0.033 + 1e-12]
     n_free = 3 * int((~model.pinned_mask(0.0)).sum())
     frac = {d: sw[("fuzzy", d)]["frozen"] / n_free for d in dts}
@@ -476,7 +489,9 @@ def _sweep_report(sw, out, dts, duration, base, summary: list) -> list:
               f"reading); it first diverges at Δt = {first_bad if first_bad is not None else 'none of those tried'}. "
               f"Forward Euler {'diverges at every Δt tried, 0.005 included' if fe_all_unstable else 'is stable at some Δt tried'}.",
               f"- *Implicit Euler and the fuzzy step run at Δt = 0.03*: {verdict(c2)} in the sense that neither "
-              f"diverges. But {100 * frac.get(0.03, 0):.0f} % of the fuzzy step's free node components are frozen "
+              f"diverges; their outcomes there are implicit Euler {ok03.get('implicit_euler')} and fuzzy "
+              f"{ok03.get('fuzzy')} (only ok means a run a user can take as it is). "
+              f"{100 * frac.get(0.03, 0):.0f} % of the fuzzy step's free node components are frozen "
               "at the end of its run (below), and the errors against the reference at 0.03 are "
               f"implicit {sw[('implicit_euler', 0.03)]['rms']:.2g} and fuzzy {sw[('fuzzy', 0.03)]['rms']:.2g}, "
               f"against {sw[('implicit_euler', 0.01)]['rms']:.2g} and {sw[('fuzzy', 0.01)]['rms']:.2g} at 0.01"
