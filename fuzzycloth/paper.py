@@ -332,7 +332,7 @@ def _paper_study(config, dts, duration, rules_dir: Path, progress: bool, quick: 
             "groups": groups,
             "metrics": ["outcome", "outcome_reason", "dt", "steps", "ms_per_step", "cpu_s", "cpu_s_per_sim_s",
                         "max_strain", "frozen_components", "no_fire_components", "saturated_share", "error_rms",
-                        "error_final", "error_max"],
+                        "error_final", "error_max", "accuracy", "error_relative"],
             "report": {"kind": "work_precision"}}
     study = study_from_data(data, config)
     return study, run_study(study, _store_dir(config, quick), progress=progress)
@@ -349,7 +349,7 @@ def _sweep_table(rows, references) -> dict:
             "failure": r.get("failure") or ({"time": float("nan"), "reason": r.get("outcome_reason")}
                                             if r.get("outcome") == "failed" else None),
             "frozen": r.get("no_fire_components"), "rms": r.get("error_rms") or float("nan"),
-            "max": r.get("error_max") or float("nan"), "ms": r.get("ms_per_step"), "total_s": r.get("cpu_s")}
+            "max": r.get("error_max") or float("nan"), "accuracy": r.get("accuracy"), "ms": r.get("ms_per_step"), "total_s": r.get("cpu_s")}
     sw["reference"] = "; ".join(references.values()) or "none"
     return sw
 
@@ -398,14 +398,15 @@ def _designs_report(rows, duration) -> list:
     for r in rows:
         state = r.get("outcome") if r.get("outcome") != "diverged" else \
             f"diverged at {(r.get('failure') or {}).get('time', float('nan')):.2f} s"
-        table.append([f"`{r['labels']['design']}`", state, f"{r.get('error_rms') or float('nan'):.3g}",
+        table.append([f"`{r['labels']['design']}`", state, str(r.get("accuracy") or "-"),
+                      f"{r.get('error_rms') or float('nan'):.3g}",
                       f"{r.get('error_max') or float('nan'):.3g}", str(r.get("no_fire_components")),
                       f"{r.get('ms_per_step') or float('nan'):.3f}"])
     return ["## Membership designs compared on the flag", "",
             f"The fuzzy step at Δt = 0.01 for {duration:g} s with every rule file in `rules/` (same spans; see "
             "each file), error against the same reference as above. (The shipped study "
             "`configs/studies/designs.yaml` compares them on two scenes and several Δt.)", "",
-            _md_table(["rule file", "outcome", "rms error", "max error", "no rule fires at end", "ms per step"],
+            _md_table(["rule file", "outcome", "accuracy", "rms error", "max error", "no rule fires at end", "ms per step"],
                       table), "",
             "*no rule fires at end*: free node components at which no rule fires when the run ends (their "
             "effective force, clipped to the universe, lies where the design has no coverage; see the step-size "
@@ -418,7 +419,8 @@ def _cell(r) -> str:
     o = r["outcome"]
     if o == "diverged":
         return f"**diverged** at {(r['failure'] or {}).get('time', float('nan')):.2f} s, "
-    return ("ok " if o == "ok" else f"**{o}**, ")
+    acc = f" ({r['accuracy']})" if r.get("accuracy") else ""
+    return (f"ok{acc} " if o == "ok" else f"**{o}**{acc}, ")
 
 
 def _sweep_report(sw, out, dts, duration, base, summary: list) -> list:
@@ -454,7 +456,9 @@ def _sweep_report(sw, out, dts, duration, base, summary: list) -> list:
             _cell(sw[(meth, d)]) + f"{sw[(meth, d)]['rms']:.2g}" for d in dts])
     lines = ["## Step-size claims", "",
              f"Each stepper run for {duration:g} s at each Δt; a run has diverged when its state is non-finite or "
-             f"a spring's strain passes {base.data['stepper'].get('max_strain', 10)}. Cells: outcome and rms "
+             f"a spring's strain passes {base.data['stepper'].get('max_strain', 10)}. Cells: outcome, accuracy class "
+             "(rms error relative to the reference's own motion: accurate <= 1 %, fair <= 10 %, poor <= 100 %, "
+             "wrong above) and rms "
              f"position error (length units, all nodes, all steps until divergence) against the reference: "
              f"{sw['reference']}.", "",
              _md_table(["stepper"] + [f"Δt={d:g}" for d in dts], rows), "", "![stability](stability.png)", "",
