@@ -111,7 +111,7 @@ def numbers(b: Builder, text: str, line: int, col: int, what: str) -> list[tuple
 def read_extras(b: Builder, lines: list[str], prefixes: tuple[str, ...]) -> dict:
     """The JSON object of a `<comment> fuzzycloth: {...}` header line written by fuzzycloth,
     or {}. Only settings the format has no place for are read from it (points per variable,
-    no_fire, out_of_range, descriptions, rule names); names it gives that the file does not
+    no_fire, out_of_range, unit, descriptions, rule names); names it gives that the file does not
     have are ignored."""
     for i, raw in enumerate(lines[:40], 1):
         s = raw.strip()
@@ -149,7 +149,7 @@ def apply_extras(b: Builder, extras: dict) -> None:
             if name not in d[section] or not isinstance(settings, dict):
                 continue
             v = d[section][name]
-            for key in ("points", "no_fire", "out_of_range", "description"):
+            for key in ("points", "no_fire", "out_of_range", "description", "unit"):
                 if key in settings:
                     if settings[key] is None:
                         v.pop(key, None)
@@ -181,6 +181,8 @@ def extras_of(spec, *, points_in_file: bool = False, no_fire_in_file: bool = Fal
                 s["no_fire"] = v.no_fire
             if v.kind == "input" and not out_of_range_in_file:
                 s["out_of_range"] = v.out_of_range
+            if getattr(v, "unit", None):      # a scale the host supplies (a scene-relative design)
+                s["unit"] = v.unit
             if s:
                 sec[v.name] = s
         if sec:

@@ -23,6 +23,8 @@ def write(spec) -> str:
         for v in vs:
             out += [f"  {v.name}:", f"    universe: [{num(v.universe[0])}, {num(v.universe[1])}]",
                     f"    points: {v.points}"]
+            if getattr(v, "unit", None):
+                out.append(f"    unit: {v.unit}")
             if v.kind == "input":
                 out.append(f"    out_of_range: {v.out_of_range}")
             else:
