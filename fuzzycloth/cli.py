@@ -29,8 +29,9 @@ EXIT_BAD_INPUT = 2
 
 
 def _document_kind(path: str):
-    from .fuzzy.formats import check_document, is_foreign, load_document as load_foreign  # interop (#15)
-    if is_foreign(path):
+    from .interop_cli import is_foreign
+    if is_foreign(path):   # interop (#15): the readers are imported only for such a file
+        from .fuzzy.formats import check_document, load_document as load_foreign
         return load_foreign(path), lambda doc: _check_rules_doc(doc, check_document)
     from .yamlsource import load_document
     doc = load_document(path)
@@ -396,7 +397,7 @@ def build_parser() -> argparse.ArgumentParser:
                     help="hold an input beyond the first two at VALUE (default: its universe's centre)")
     cv.add_argument("--quiet", action="store_true", help=quiet)
     cv.set_defaults(func=cmd_rules_curve)
-    from .fuzzy.formats import commands as interop; interop.register(rs, _command)  # noqa: E702 - convert, eval (#15)
+    from . import interop_cli; interop_cli.register(rs, _command)  # noqa: E702 - convert, eval (#15)
 
     e = _command(sub, "examples", "list the shipped scenes, studies and rule files, or copy them out",
                  "  fuzzycloth examples\n  fuzzycloth examples copy paper_flag --to myflag\n"

@@ -236,6 +236,32 @@ def generic_force(model, ext: ExternalForces, x, v, t):
 GATHER, FORWARD, SYMPLECTIC, CONTROLLED_OUTSIDE, CONTROLLED_LINEAR, CONTROLLED_CURVE = range(6)
 
 
+@njit(cache=True, inline="always")
+def _curve_value(z, nodes, values, slopes, bucket, dead, no_fire, x_first, inv_h, nb, last):
+    """A control curve at z (already clipped to its universe): np.interp(z, nodes, values) by
+    numpy's formula, no_fire inside a dead (no rule fires) interval. The one lookup both the
+    spring-list node pass and the stencil rows use."""
+    for q in range(dead.shape[1]):
+        if z >= dead[0, q] and z <= dead[1, q]:
+            return no_fire
+    if z <= nodes[0]:
+        return values[0]
+    if z >= nodes[last]:
+        return values[last]
+    # lo with nodes[lo] <= z < nodes[lo + 1]: start at the uniform bucket's first node
+    # (curve_index), then step (a binary search mispredicts)
+    b = int((z - x_first) * inv_h)
+    b = 0 if b < 0 else (nb - 1 if b >= nb else b)
+    lo = bucket[b]
+    while lo > 0 and nodes[lo] > z:
+        lo -= 1
+    while nodes[lo + 1] <= z:
+        lo += 1
+    if nodes[lo] == z:
+        return values[lo]
+    return slopes[lo] * (z - nodes[lo]) + values[lo]
+
+
 def _make_kernels(parallel: bool):
     loop = prange if parallel else range
     tag = 1 if parallel else 0   # referenced in the bodies: keeps the two versions apart in numba's cache
@@ -345,31 +371,7 @@ def _make_kernels(parallel: bool):
                         if clip_error:
                             bad += 1
                         z = u_hi
-                    # np.interp(z, nodes, values) by numpy's formula; no_fire in a dead interval
-                    is_dead = False
-                    for q in range(dead.shape[1]):
-                        if z >= dead[0, q] and z <= dead[1, q]:
-                            is_dead = True
-                    if is_dead:
-                        y = no_fire
-                    elif z <= nodes[0]:
-                        y = values[0]
-                    elif z >= nodes[last]:
-                        y = values[last]
-                    else:
-                        # lo with nodes[lo] <= z < nodes[lo + 1]: start at the uniform bucket's
-                        # first node (curve_index), then step (a binary search mispredicts)
-                        b = int((z - x_first) * inv_h)
-                        b = 0 if b < 0 else (nb - 1 if b >= nb else b)
-                        lo = bucket[b]
-                        while lo > 0 and nodes[lo] > z:
-                            lo -= 1
-                        while nodes[lo + 1] <= z:
-                            lo += 1
-                        if nodes[lo] == z:
-                            y = values[lo]
-                        else:
-                            y = slopes[lo] * (z - nodes[lo]) + values[lo]
+                    y = _curve_value(z, nodes, values, slopes, bucket, dead, no_fire, x_first, inv_h, nb, last)
                     d = out_scale * y
                 x_out[n, a] = x[n, a] + d
                 v_out[n, a] = d / dt
@@ -1085,28 +1087,7 @@ def _stencil_rows(r0, r1, mode, x, v, feff, x_out, v_out, feff_out, write_v, wri
                         z = u_lo
                     elif z > u_hi:
                         z = u_hi
-                    is_dead = False
-                    for q in range(dead.shape[1]):
-                        if z >= dead[0, q] and z <= dead[1, q]:
-                            is_dead = True
-                    if is_dead:
-                        y = no_fire
-                    elif z <= nodes[0]:
-                        y = values[0]
-                    elif z >= nodes[last]:
-                        y = values[last]
-                    else:
-                        bk = int((z - x_first) * inv_h)
-                        bk = 0 if bk < 0 else (nb - 1 if bk >= nb else bk)
-                        lo = bucket[bk]
-                        while lo > 0 and nodes[lo] > z:
-                            lo -= 1
-                        while nodes[lo + 1] <= z:
-                            lo += 1
-                        if nodes[lo] == z:
-                            y = values[lo]
-                        else:
-                            y = slopes[lo] * (z - nodes[lo]) + values[lo]
+                    y = _curve_value(z, nodes, values, slopes, bucket, dead, no_fire, x_first, inv_h, nb, last)
                     d = out_scale * y
                 xn = x[n, a] + d
                 x_out[n, a] = xn

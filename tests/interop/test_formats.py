@@ -251,3 +251,11 @@ def test_a_scene_runs_a_fis_controller_like_its_yaml(tmp_path):
     x = np.linspace(*a.spec.inputs[0].universe, 501)
     assert np.array_equal(a(x), b(x))
     assert canonical(a.spec) == canonical(b.spec)
+
+
+def test_the_cli_knows_the_foreign_suffixes_without_importing_the_readers():
+    """cli.py decides whether a file is .fis/.fll/.fcl from interop_cli (no fuzzy import); its list
+    must be the readers' own."""
+    from fuzzycloth import interop_cli
+    from fuzzycloth.fuzzy import formats
+    assert set(interop_cli.FOREIGN_SUFFIXES) == set(formats.FOREIGN)

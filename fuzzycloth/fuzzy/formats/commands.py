@@ -6,7 +6,6 @@ from pathlib import Path
 
 from ...errors import InputError, Location, Problem
 
-RULE_FILE = "the rule file: .yaml, .fis (MATLAB), .fll (fuzzylite) or .fcl (IEC 61131-7), or a shipped name"
 
 
 def cmd_convert(args) -> int:
@@ -55,34 +54,3 @@ def cmd_eval(args) -> int:
     print(cmp.describe(), file=stream)
     print(f"evaluator: {ev.deviation.describe()}", file=stream)
     return 0
-
-
-def register(rs, command) -> None:
-    cv = command(rs, "convert", "convert a rule file between .yaml, .fis, .fll and .fcl (by extension)",
-                 "  fuzzycloth rules convert tipper.fis -o tipper.yaml\n"
-                 "  fuzzycloth rules convert paper -o paper.fis",
-                 description="Read a rule file in any of the four formats (validated as `check` does) and write "
-                             "it in the format the output's extension names. What the target cannot hold is "
-                             "refused with its location in the source, exit 2, nothing written. The header "
-                             "comments say where the file came from.")
-    cv.add_argument("file", metavar="IN", help=RULE_FILE)
-    cv.add_argument("-o", "--output", required=True, metavar="OUT",
-                    help="the file to write: .yaml, .fis, .fll or .fcl (written atomically)")
-    cv.set_defaults(func=cmd_convert)
-
-    ev = command(rs, "eval", "evaluate a rule file on rows of a CSV / fuzzylite .fld file, or on a grid",
-                 "  fuzzycloth rules eval tipper.fis inputs.csv -o outputs.csv\n"
-                 "  fuzzycloth rules eval tipper.fll tipper.fld          # compare with fuzzylite's outputs\n"
-                 "  fuzzycloth rules eval paper --grid 101 -o grid.csv",
-                 description="Evaluate the rule base on each row of a data file (a header naming the input "
-                             "variables; CSV, or a fuzzylite .fld file) or on an N-point-per-input grid, streamed, "
-                             "and write inputs and outputs as CSV (standard output without -o). The header "
-                             "comment states the evaluator's deviation bound. Columns named like outputs (as "
-                             "in a .fld file) are compared with ours: the largest difference per output, "
-                             "relative to its range, is reported.")
-    ev.add_argument("file", metavar="RULES", help=RULE_FILE)
-    ev.add_argument("data", nargs="?", metavar="INPUTS", help="a CSV file or a fuzzylite .fld data file")
-    ev.add_argument("--grid", type=int, metavar="N", help="evaluate on N evenly spaced points per input instead")
-    ev.add_argument("-o", "--output", metavar="CSV", help="the CSV file to write (default: standard output)")
-    ev.add_argument("--quiet", action="store_true", help="no progress bar while the evaluator is built")
-    ev.set_defaults(func=cmd_eval)
