@@ -214,17 +214,18 @@ def test_engine_advances_blocks_when_the_monitors_allow():
     calls.clear()
     _, _, end2 = run_monitored(scene, bb)                 # default monitors, drag 3: work every step
     assert set(calls) == {1} and np.array_equal(end2.final.x, end.final.x)
-    # without a force that does work, the default monitors (divergence, strain, energy) need no
-    # step of their own: one block for the whole run, the same state, the same verdict
+    # without a force that does work, energy needs no step of its own, but strain watches every
+    # step on small models (its peak, and a stop past the limit, are exact): still single steps,
+    # the same state, the same verdict, the same peak
     plain = _scene(["stepper.method=symplectic_euler", "stepper.controller=null", "forces.damping=null"])
     pb = build(plain)
     cb = replace(pb, stepper=stepper)
     calls.clear()
     rec_b, _, end_b = run_monitored(plain, cb)
     rec_1, _, end_1 = run_monitored(plain, pb)
-    assert calls[-1] == 30 and np.array_equal(end_b.final.x, end_1.final.x)
+    assert set(calls) == {1} and np.array_equal(end_b.final.x, end_1.final.x)
     assert rec_b.outcome == rec_1.outcome and rec_b.energy_final["total"] == pytest.approx(rec_1.energy_final["total"])
-    assert rec_b.max_strain <= rec_1.max_strain          # sampled at the block ends only
+    assert rec_b.max_strain == rec_1.max_strain
 
 
 def test_a_new_monitor_is_one_registration():

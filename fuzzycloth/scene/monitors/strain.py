@@ -8,12 +8,12 @@ the energy monitor reads at the same step. On larger models that pass would cost
 step, so it runs every LARGE_MODEL_EVERY steps (and at the end): the peak is then the largest
 of the sampled steps (the record says so in `thresholds.strain_sampled_every`), and a strain past
 the limit stops the run at the first sampled step past it, at most LARGE_MODEL_EVERY - 1 steps
-late. It does not hold a block stepper back (WHEN_SEEN) on small models: advanced by blocks,
-the peak is that of the block ends.
+late. On small models it holds a block stepper to single steps (EVERY_STEP), so that the peak is
+exact and a strain past the limit stops the run at the step it happens, blocks or not.
 """
 from __future__ import annotations
 
-from .base import WHEN_SEEN, Monitor
+from .base import EVERY_STEP, WHEN_SEEN, Monitor
 from .divergence import node_label
 
 DEFAULT_MAX_STRAIN = 10.0
@@ -30,7 +30,7 @@ class StrainMonitor(Monitor):
         return min(nxt, self._steps) if nxt is not None and k < self._steps else None
 
     def start(self, ctx, state):
-        self.every = WHEN_SEEN if ctx.model.n_springs <= EVERY_STEP_MAX_SPRINGS else LARGE_MODEL_EVERY
+        self.every = EVERY_STEP if ctx.model.n_springs <= EVERY_STEP_MAX_SPRINGS else LARGE_MODEL_EVERY
         self._steps = ctx.steps
         self.limit = float(ctx.scene.data["stepper"].get("max_strain") or DEFAULT_MAX_STRAIN)
         ms, _, _ = ctx.springs_at(0, state.x)
