@@ -203,8 +203,13 @@ def test_workers_without_fuzzycloth_one_message_exit_2_nothing_written(tmp_path)
     home = tmp_path / "elsewhere"
     home.mkdir()
     cluster = Cluster(home, dict(os.environ, PYTHONPATH=str(REPO)))
-    try:   # a worker in an environment where fuzzycloth is not importable
-        cluster.add_worker(env={k: v for k, v in os.environ.items() if k != "PYTHONPATH"})
+    # a worker in an environment where fuzzycloth is not importable: first on its path, a package
+    # of that name that refuses to import (so an installed fuzzycloth is shadowed too, as in CI)
+    shadow = tmp_path / "shadow" / "fuzzycloth"
+    shadow.mkdir(parents=True)
+    (shadow / "__init__.py").write_text('raise ModuleNotFoundError("No module named \'fuzzycloth\'", name="fuzzycloth")\n')
+    try:
+        cluster.add_worker(env=dict(os.environ, PYTHONPATH=str(shadow.parent)))
         cluster.wait_for(1)
         out = tmp_path / "out"
         code, stdout, err = cli("sweep", DATA / "tiny.yaml", "--set", "stepper.dt=0.01,0.02", "-o", out,
