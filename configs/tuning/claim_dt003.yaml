@@ -1,5 +1,5 @@
 # The paper's claim: a seven-rule fuzzy step that moves the flag at dt = 0.03 over the full 5 s.
-# Goal (issue 13): ok (not frozen, saturated, slowed or diverged), rms error at most implicit
+# Goal (issue 13): ok (not frozen, saturated, wrong_speed, unstable or diverged), rms error at most implicit
 # Euler's at dt 0.03, step cost at most 1.2x symplectic Euler's, and ok on the held-out hanging
 # cloth and on a flag five times stiffer. The report says whether the best design found meets it.
 # Run: fuzzycloth tune configs/tuning/claim_dt003.yaml -o plots/tuning/claim_dt003
