@@ -238,7 +238,13 @@ class _Dask:
             raise StudyStopped(f"the dask scheduler at {self.address} has had no worker for {NO_WORKERS_S:g} s")
 
     def result(self, fut):
-        return fut.result()
+        # a future that `wait` saw finish can go back to pending (its worker died and the scheduler
+        # queued it again): never block on it for ever, keep watching the cluster meanwhile
+        while True:
+            try:
+                return fut.result(timeout=POLL_S)
+            except TimeoutError:
+                self._watch()
 
     def stop(self, hard: bool):
         if self.own:
