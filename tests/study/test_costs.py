@@ -2,6 +2,8 @@
 and a Pareto front that does not choose between runs whose costs are equal within that spread."""
 import sqlite3
 
+import pytest
+
 from fuzzycloth.study.executors import run_study
 from fuzzycloth.study.report import pareto
 from fuzzycloth.study.spec import load_study
@@ -35,7 +37,7 @@ axes:
     ran = [r for r in out.rows if r["outcome"] != "failed"]
     assert len(ran) == 4 and len(out.rows) == 6
     for r in ran:
-        assert r["cost_s_per_sim_s"] > 0 and r["cost_s_per_step"] * (1 / r["dt"]) == r["cost_s_per_sim_s"]
+        assert r["cost_s_per_sim_s"] > 0 and r["cost_s_per_sim_s"] == pytest.approx(r["cost_s_per_step"] / r["dt"], rel=1e-12)
         assert r["cost_spread"] >= 0 and 1 <= r["cost_steps"] <= r["steps"] and r["cost_repeats"] == 7
     assert all("cost_s_per_sim_s" not in r for r in out.rows if r["outcome"] == "failed")
     con = sqlite3.connect(tmp_path / "out" / "study.sqlite")
