@@ -124,6 +124,12 @@ CACHE_ENTRY_BYTES = _limit("cache_entry_bytes", 8 * 1024 ** 2, "bytes",
                            "Largest evaluator cache entry loaded (checked from the file's size and every "
                            "array's header before anything is allocated; a larger one is rebuilt).")
 
+TABLE_GRID_POINTS = _limit("table_grid_points", 40_000, "nodes",
+                           "Most nodes of a two-input rule base's lookup grid (the product of its two line "
+                           "counts; every output shares the lines). Each node costs one exact evaluation and "
+                           "its refinement about three more; a grid that would need more keeps the exact "
+                           "vectorised path, with a note.")
+
 # --- budgets: scenes ----------------------------------------------------------------------------
 GRID_NODES = _limit("grid_nodes", 1_000_000, "nodes", "Most cloth nodes (rows x cols).")
 STEPS = _limit("steps", 10_000_000, "steps", "Most time steps of one run.")

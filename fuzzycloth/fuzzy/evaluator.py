@@ -249,6 +249,9 @@ class Evaluator:
         self.build_info = dict(self.build_info, cached=cached is not None)
         if getattr(self, "_cache_rejected", None):
             self.build_info["cache_rejected"] = self._cache_rejected
+        if method == "auto" and len(spec.inputs) == 2:
+            from .grid import attach   # two inputs: a bilinear grid table, where its measured bound allows
+            attach(self, key, held_out, use_cache, progress)
 
     def __setstate__(self, state):
         # numpy unpickles arrays writeable: keep them read-only in the receiving process too
@@ -274,6 +277,8 @@ class Evaluator:
 
     def evaluate(self, inputs: dict) -> dict:
         x = self._checked_inputs(inputs)
+        if self.method == "grid":
+            return self._grid.evaluate(x)
         if self.method == "table":
             (name,) = x
             xv = x[name]
