@@ -116,7 +116,15 @@ def _describe_evaluator(ev) -> str:
         return (f"evaluator: skfuzzy's control curve sampled into a table and interpolated ({points}; "
                 f"{info.get('skfuzzy_evaluations', 0)} skfuzzy evaluations, {info.get('bisection_rounds', 0)} "
                 f"bisection rounds; {origin})")
-    return f"evaluator: vectorised Mamdani inference on the rule file's grids ({origin})"
+    if ev.method == "grid":
+        g = info.get("grid", {})
+        return (f"evaluator: a {' x '.join(map(str, g.get('lines', [])))} grid of the exact vectorised path, "
+                f"interpolated bilinearly ({g.get('exact_evaluations', 0)} exact evaluations, {g.get('rounds', 0)} "
+                f"refinement rounds; {origin}; the grid {'loaded from the cache' if g.get('cached') else 'built now'})")
+    text = f"evaluator: vectorised Mamdani inference on the rule file's grids ({origin})"
+    if info.get("grid_refused"):
+        text += f"\n  not tabulated: {info['grid_refused']}"
+    return text
 
 
 def _rules_json(report, ev) -> dict:

@@ -211,9 +211,10 @@ def refine(ev, ranges: dict, tolerances: dict, max_points: int):
     history = []
     unresolved = 0.0
     jump = False
+    if len(xs) * len(ys) > max_points:
+        info["initial_points"] = len(xs) * len(ys)     # the critical lines alone are too many
+        return xs, ys, None, exact, info
     while True:
-        if len(xs) * len(ys) > max_points:
-            break
         V = exact.on(xs, ys)
         if not np.all(np.isfinite(V)):
             info["no_fire_nodes"] = int(np.count_nonzero(~np.all(np.isfinite(V), axis=0)))
@@ -350,22 +351,18 @@ def build_grid(ev, held_out: int, progress: bool = False):
     xs, ys, V, exact, info = refine(ev, ranges, tolerances, max_points)
     info.update(lines=[len(xs), len(ys)], points=len(xs) * len(ys),
                 tolerance={o: tolerances[o] for o in tolerances})
+    if "initial_points" in info:
+        info["refused"] = (f"its inputs' critical points alone make a grid of {info['initial_points']} nodes, more "
+                           f"than the limit {limits.TABLE_GRID_POINTS.name} = {max_points} "
+                           f"({limits.TABLE_GRID_POINTS.env}); the exact vectorised path is used")
+        return None, None, info
     if "no_fire_nodes" in info:
         info["refused"] = (f"no rule fires at {info['no_fire_nodes']} of the grid's nodes: a grid cannot "
                            "interpolate to the edge of a no-fire region; the exact vectorised path is used")
         return None, None, info
     # what the refinement left above its tolerance (a jump, adjacent floats, a full grid), as a
-    # fraction of the output range, against the exact path (the exact path's own bound against
-    # skfuzzy is the evaluator's deviation)
+    # fraction of the output range, against the exact path: the least bound claimed
     left = info["unresolved_tolerances"] * max(tolerances.values())
-    if left > GRID_BOUND:
-        why = (f"a jump: the miss did not shrink as the cells did, down to {JUMP_WIDTH:g} of the span"
-               if info["jump"] else
-               f"the grid is full at {info['points']} nodes, limit {limits.TABLE_GRID_POINTS.name} = {max_points}")
-        info["refused"] = (f"the grid misses the exact vectorised path by up to {left:.3g} of the output range at "
-                           f"{_point(info['worst_at'])} ({why}), more than {GRID_BOUND:g}: the exact vectorised "
-                           "path is used")
-        return None, None, info
     values = {o: _frozen(V[k]) for k, o in enumerate(exact.outputs)}
     table = GridTable((a.name, b.name), _frozen(xs), _frozen(ys), values)
     probes = probe_points(spec, held_out)
@@ -387,9 +384,16 @@ def build_grid(ev, held_out: int, progress: bool = False):
     info["held_out_confirms"] = confirms
     if dev.bound_worst_rel > GRID_BOUND:
         o = max(dev.bound_rel, key=dev.bound_rel.get)
-        info["refused"] = (f"the grid's measured deviation bound {dev.bound_rel[o]:.3g} of the range ('{o}': "
-                           f"{dev.max_rel[o]:.3g} measured at {_point(dev.worst_input[o])}) exceeds {GRID_BOUND:g}: "
-                           "the exact vectorised path is used")
+        why = ""
+        if left > 0:
+            why = (f"; the refinement left misses of the exact path up to {left:.3g} of the range unresolved ("
+                   + (f"a jump: the miss did not shrink as the cells did, down to {JUMP_WIDTH:g} of the span"
+                      if info["jump"] else f"the grid is full at {info['points']} nodes, limit "
+                                           f"{limits.TABLE_GRID_POINTS.name} = {max_points}") + ")")
+        info["refused"] = (f"the {info['lines'][0]} x {info['lines'][1]} grid's deviation bound {dev.bound_rel[o]:.3g} "
+                           f"of the range ('{o}': {dev.max_rel[o]:.3g} measured against skfuzzy at "
+                           f"{_point(dev.worst_input[o])}{why}) exceeds {GRID_BOUND:g}: the exact vectorised path "
+                           "is used")
         info["refused_deviation"] = asdict(dev)
         return None, None, info
     return table, dev, info

@@ -1,0 +1,209 @@
+"""The two-input grid table (fuzzycloth.fuzzy.grid) against plain skfuzzy.
+
+tipper_small.yaml (product / probabilistic sum) is tabulated; tipper_small_mom.yaml (the same
+rules, mom) has jumps along curves of the input plane and must keep the exact vectorised path.
+Both are compared with the system written here by hand in plain skfuzzy, never through
+fuzzycloth code.
+"""
+from __future__ import annotations
+
+import dataclasses
+import os
+import re
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+import skfuzzy as fuzz
+from skfuzzy import control as ctrl
+
+from fuzzycloth import limits
+from fuzzycloth.fuzzy import grid as G
+from fuzzycloth.fuzzy.evaluator import HELD_OUT, Evaluator, _checksum, _secret, cache_dir
+from fuzzycloth.fuzzy.rulefile import load_rules
+
+HERE = Path(__file__).resolve().parent
+SMOOTH = HERE / "grid_rules" / "tipper_small.yaml"
+MOM = HERE / "grid_rules" / "tipper_small_mom.yaml"
+ROOT = HERE.parents[1]
+
+
+def tipper_skfuzzy(defuzzify: str) -> ctrl.ControlSystem:
+    """grid_rules/tipper_small*.yaml by hand in plain skfuzzy."""
+    service = ctrl.Antecedent(np.linspace(0, 10, 101), "service")
+    food = ctrl.Antecedent(np.linspace(0, 10, 101), "food")
+    tip = ctrl.Consequent(np.linspace(0, 30, 301), "tip", defuzzify_method=defuzzify)
+    for label, mean in (("poor", 0), ("good", 5), ("excellent", 10)):
+        service[label] = fuzz.gaussmf(service.universe, mean, 1.5)
+    food["rancid"] = fuzz.trapmf(food.universe, [0, 0, 1, 3])
+    food["delicious"] = fuzz.trapmf(food.universe, [7, 9, 10, 10])
+    tip["cheap"] = fuzz.trimf(tip.universe, [0, 5, 10])
+    tip["average"] = fuzz.trimf(tip.universe, [10, 15, 20])
+    tip["generous"] = fuzz.trimf(tip.universe, [20, 25, 30])
+    ops = dict(and_func=np.multiply, or_func=lambda a, b: a + b - a * b)
+    return ctrl.ControlSystem([
+        ctrl.Rule(service["poor"] | food["rancid"], tip["cheap"], **ops),
+        ctrl.Rule(service["good"], tip["average"], **ops),
+        ctrl.Rule(service["excellent"] | food["delicious"], tip["generous"], **ops),
+    ])
+
+
+@pytest.fixture(scope="module")
+def smooth():
+    return Evaluator(load_rules(SMOOTH))
+
+
+@pytest.fixture(scope="module")
+def mom():
+    return Evaluator(load_rules(MOM))
+
+
+def unseen_points(table, n: int, seed: int) -> dict:
+    """Points no probe and no node of the grid used: uniform ones, ones at random places inside
+    random cells, and the floats adjacent to random grid lines (the other input uniform)."""
+    rng = np.random.default_rng(seed)
+    xs, ys = table.xs, table.ys
+    i = rng.integers(0, len(xs) - 1, n)
+    j = rng.integers(0, len(ys) - 1, n)
+    fx, fy = rng.uniform(0.05, 0.95, n), rng.uniform(0.05, 0.95, n)
+    k = rng.integers(1, len(xs) - 1, n)
+    m = rng.integers(1, len(ys) - 1, n)
+    sx = np.r_[rng.uniform(0, 10, n), xs[i] + fx * (xs[i + 1] - xs[i]),
+               np.nextafter(xs[k], rng.choice([-np.inf, np.inf], n)), rng.uniform(0, 10, n)]
+    sy = np.r_[rng.uniform(0, 10, n), ys[j] + fy * (ys[j + 1] - ys[j]),
+               rng.uniform(0, 10, n), np.nextafter(ys[m], rng.choice([-np.inf, np.inf], n))]
+    return {"service": sx, "food": sy}
+
+
+# --- lookup ---------------------------------------------------------------------------------
+def test_numba_lookup_equals_numpy_lookup():
+    rng = np.random.default_rng(5)
+    xs = np.r_[-3.0, np.sort(rng.uniform(-3, 4, 60)), 4.0]
+    ys = np.r_[0.0, np.sort(rng.uniform(0, 1, 45)), 1.0]
+    values = rng.normal(size=(len(xs), len(ys)))
+    qx = np.r_[rng.uniform(-3, 4, 5000), xs, np.nextafter(xs[1:-1], np.inf), np.full(len(ys), 4.0)]
+    qy = np.r_[rng.uniform(0, 1, 5000), rng.uniform(0, 1, len(xs)), rng.uniform(0, 1, len(xs) - 2), ys]
+    fast = G.bilinear_numba(xs, ys, values, qx, qy)
+    plain = G.bilinear_numpy(xs, ys, values, qx, qy)
+    assert G.HAVE_NUMBA
+    np.testing.assert_array_equal(fast, plain)
+    # at the nodes both give the node values; a bilinear function is reproduced everywhere
+    gx, gy = np.meshgrid(xs, ys, indexing="ij")
+    np.testing.assert_array_equal(G.bilinear_numba(xs, ys, values, gx.ravel(), gy.ravel()), values.ravel())
+    f = lambda x, y: 1.5 - 2.0 * x + 0.25 * y + 3.0 * x * y        # noqa: E731
+    got = G.bilinear_numba(xs, ys, f(gx, gy), qx, qy)
+    np.testing.assert_allclose(got, f(qx, qy), rtol=0, atol=1e-12)
+
+
+# --- a tabulated rule base ------------------------------------------------------------------
+def test_grid_agrees_with_hand_built_skfuzzy_within_its_claim(smooth, sk):
+    ev = smooth
+    assert ev.method == "grid", ev.build_info.get("grid_refused")
+    bound = ev.deviation.bound["tip"]
+    assert ev.deviation.bound_rel["tip"] <= G.GRID_BOUND
+    assert ev.deviation.method == "grid" and ev.mamdani_deviation.method == "mamdani"
+    x = unseen_points(ev._grid, 300, seed=4242)
+    got = ev(**x)["tip"]
+    ref = sk(tipper_skfuzzy("centroid"), x)["tip"]
+    err = np.abs(got - ref)
+    assert err.max() <= bound, (err.max(), bound, {k: v[np.argmax(err)] for k, v in x.items()})
+    # a grid, not the exact path: the comparison above is of an approximation
+    assert err.max() > 1e-9 * 30
+    # the evaluator's batch goes through the compiled lookup, equal to the plain one
+    plain = ev._grid.evaluate({k: np.clip(v, 0, 10) for k, v in x.items()}, lookup=G.bilinear_numpy)["tip"]
+    np.testing.assert_array_equal(got, plain)
+
+
+def test_grid_lines_hold_every_breakpoint(smooth):
+    xs, ys = smooth._grid.xs, smooth._grid.ys
+    for p in (0.0, 1.0, 3.0, 7.0, 9.0, 10.0):        # the trapmf breakpoints of food
+        assert p in ys
+    for p in (0.0, 5.0, 10.0):                       # the gaussmf centres of service
+        assert p in xs
+
+
+# --- a refused rule base --------------------------------------------------------------------
+def test_mom_two_inputs_is_refused_and_keeps_the_exact_path(mom, sk):
+    ev = mom
+    assert ev.method == "mamdani"
+    note = ev.build_info["grid_refused"]
+    refused = ev.build_info["grid"]["refused_deviation"]
+    assert refused["bound_rel"]["tip"] > G.GRID_BOUND and "exact vectorised path is used" in note
+    assert f"{refused['max_rel']['tip']:.3g} measured against skfuzzy" in note
+    # the exact path answers: skfuzzy's mom to rounding, at points the build never saw
+    x = unseen_points(G.GridTable(("service", "food"), np.linspace(0, 10, 41), np.linspace(0, 10, 41), {}), 200, 7)
+    got = ev(**x)["tip"]
+    ref = sk(tipper_skfuzzy("mom"), x)["tip"]
+    np.testing.assert_allclose(got, ref, rtol=0, atol=1e-9 * 30)
+    # and the refusal is right: the refined grid, looked up where the build measured its worst,
+    # misses plain skfuzzy there by the recorded figure, more than GRID_BOUND of the range
+    where = refused["worst_input"]["tip"]
+    xs, ys, V, _, _ = G.refine(ev, ev._ranges, {"tip": G.grid_tolerance("mom")},
+                                 int(limits.TABLE_GRID_POINTS.value))
+    p = {k: np.array([v]) for k, v in where.items()}
+    miss = abs(G.bilinear_numpy(xs, ys, V[0], p["service"], p["food"])[0] - sk(tipper_skfuzzy("mom"), p)["tip"][0])
+    assert miss == pytest.approx(refused["max_abs"]["tip"], rel=1e-9)
+    assert miss > G.GRID_BOUND * 30
+
+
+def test_rules_show_says_which_path_and_why(smooth, mom):
+    env = dict(os.environ, PYTHONPATH=str(ROOT))
+
+    def show(path):
+        r = subprocess.run([sys.executable, "-m", "fuzzycloth", "rules", "show", str(path), "--quiet"],
+                           capture_output=True, text=True, env=env, timeout=600)
+        assert r.returncode == 0, r.stderr
+        return r.stdout
+    out = show(SMOOTH)
+    assert "grid of the exact vectorised path, interpolated bilinearly" in out and "(grid;" in out
+    out = show(MOM)
+    assert re.search(r"not tabulated: the \d+ x \d+ grid's deviation bound \S+ of the range \('tip': \S+ measured "
+                     r"against skfuzzy at service = ", out), out
+    assert "(mamdani;" in out
+
+
+# --- the cache ----------------------------------------------------------------------------
+def _entry(ev) -> Path:
+    return cache_dir() / f"{G.grid_key(ev._cache_key(HELD_OUT))}.npz"
+
+
+def test_grid_is_cached_signed_and_checked(smooth, tmp_path, monkeypatch):
+    src = _entry(smooth)
+    if not src.exists():
+        pytest.skip("the evaluator cache is off")
+    shutil.copytree(src.parent, tmp_path / "cache", dirs_exist_ok=True)
+    monkeypatch.setenv("FUZZYCLOTH_CACHE", str(tmp_path / "cache"))
+    again = Evaluator(load_rules(SMOOTH))
+    assert again.method == "grid" and again.build_info["grid"]["cached"]
+    x = unseen_points(smooth._grid, 50, seed=1)
+    np.testing.assert_array_equal(again(**x)["tip"], smooth(**x)["tip"])
+    entry = _entry(again)
+    with np.load(entry) as z:
+        arrays = {k: np.array(z[k]) for k in z.files}
+    meta = str(arrays.pop("meta"))
+    arrays.pop("checksum")
+    arrays["gv_tip"][0, 0] += 0.5                     # an edited corner node
+    secret = _secret(entry.parent, create=False)
+
+    def write(signed_with):
+        np.savez(entry, meta=np.array(meta), checksum=np.array(_checksum(entry.stem, meta, arrays, signed_with)),
+                 **arrays)
+    write(b"\0" * 32)                                 # not this install's key: the HMAC fails
+    assert G.load(again, entry.stem) is None and "checksum" in again.build_info["grid_cache_rejected"]
+    assert not entry.exists()
+    write(secret)                                     # signed with the install's own key: the spot check
+    assert G.load(again, entry.stem) is None
+    assert "not the exact path's value" in again.build_info["grid_cache_rejected"]
+    assert not entry.exists()
+
+
+def test_a_refusal_is_cached_too(mom):
+    entry = _entry(mom)
+    if not entry.exists():
+        pytest.skip("the evaluator cache is off")
+    again = Evaluator(dataclasses.replace(mom.spec))
+    assert again.method == "mamdani" and again.build_info["grid"]["cached"]
+    assert again.build_info["grid_refused"] == mom.build_info["grid_refused"]
