@@ -3,6 +3,7 @@
     python benchmarks/bench_evaluator.py                # every rules/*.yaml, paper.yaml first
     python benchmarks/bench_evaluator.py --no-cache     # also time each evaluator's build
     python benchmarks/bench_evaluator.py rules/paper.yaml --sk-runs 9 --ev-runs 1000
+    python benchmarks/bench_evaluator.py --two-inputs      # two-input rule bases: skfuzzy, vectorised, grid
 
 For each rule file: 864 seeded inputs (the values one cloth step of 288 mass points x 3
 components needs), drawn uniformly over the input universe where some rule fires (skfuzzy
@@ -15,6 +16,11 @@ fractions of the output range.
 Targets (issue 2, for rules/paper.yaml): speed-up >= 1000x, deviation <= 1e-6 of the range.
 The other designs are shown against the same figures for comparison; the exit status is 0
 when rules/paper.yaml meets both targets, 1 otherwise.
+
+--two-inputs [FILE ...] prints instead, for two-input rule bases (default: TWO_INPUT_FILES), the
+time per point of skfuzzy's compute(), of the exact vectorised path and of the grid lookup (when
+the evaluator tabulated the rule base; otherwise why not), side by side on the same seeded
+inputs, with their ratios and the grid's deviation from skfuzzy there.
 """
 from __future__ import annotations
 
@@ -105,11 +111,92 @@ def bench(path: Path, sk_runs: int, ev_runs: int) -> dict:
     }
 
 
+TWO_INPUT_FILES = ["tests/fuzzy/grid_rules/tipper_small.yaml", "tests/fuzzy/grid_rules/tipper_small_mom.yaml",
+                   "tests/fuzzy/good_rules/two_inputs.yaml", "tests/interop/data/fuzzylite/tipper.fis",
+                   "tests/interop/data/fuzzylite/mam21.fis", "tests/interop/data/fuzzylite/shower.fis"]
+
+
+def bench_two_inputs(path: Path, sk_runs: int, ev_runs: int) -> dict:
+    """Two-input evaluation per point, side by side on the same N_INPUTS seeded inputs:
+    skfuzzy's array compute(), the exact vectorised path (Evaluator(method='mamdani')) and the
+    grid lookup (Evaluator's auto choice, when it tabulated the rule base; else '-'), each a
+    median over its runs; and the grid's deviation from skfuzzy on those inputs."""
+    from fuzzycloth.fuzzy.compile import compile_spec
+    from fuzzycloth.fuzzy.evaluator import Evaluator
+    from fuzzycloth.fuzzy.grid import bilinear_numba
+    from fuzzycloth.fuzzy.inference import Prepared
+    from fuzzycloth.fuzzy.rulefile import check_rules
+
+    spec = check_rules(path).spec
+    t0 = time.perf_counter()
+    auto = Evaluator(spec)
+    build = time.perf_counter() - t0
+    exact = Evaluator(spec, method="mamdani")
+    x = seeded_inputs(spec, Prepared(spec), N_INPUTS, SEED)
+    sk_s, ref = time_skfuzzy(compile_spec(spec).control_system, x, sk_runs)
+    vec_s, vec = time_evaluator(exact, x, max(5, ev_runs // 20))
+    row = {"design": path.name, "defuzz": "/".join(sorted({o.defuzzify for o in spec.outputs})),
+           "sk_us": 1e6 * sk_s / N_INPUTS, "vec_us": 1e6 * vec_s / N_INPUTS, "method": auto.method,
+           "build_s": build, "cached": auto.build_info.get("grid", {}).get("cached", False),
+           "vec_dev": max(float(np.max(np.abs(vec[o.name] - ref[o.name]))) / (o.universe[1] - o.universe[0])
+                          for o in spec.outputs)}
+    if auto.method == "grid":
+        grid_s, got = time_evaluator(auto, x, ev_runs)
+        g = auto._grid
+        a, b = spec.input_names
+        kernel = []
+        for _ in range(ev_runs):
+            t1 = time.perf_counter()
+            for v in g.values.values():
+                bilinear_numba(g.xs, g.ys, v, x[a], x[b])
+            kernel.append(time.perf_counter() - t1)
+        row.update(grid_us=1e6 * grid_s / N_INPUTS, kernel_us=1e6 * statistics.median(kernel) / N_INPUTS,
+                   grid_dev=max(float(np.max(np.abs(got[o.name] - ref[o.name]))) / (o.universe[1] - o.universe[0])
+                                for o in spec.outputs),
+                   bound=auto.deviation.bound_worst_rel, lines="x".join(map(str, g.xs.shape + g.ys.shape)))
+    else:
+        row.update(note=auto.build_info.get("grid_refused", ""))
+    return row
+
+
+def print_two_inputs(files, sk_runs: int, ev_runs: int) -> None:
+    print(f"\ntwo-input rule bases, per point on {N_INPUTS} seeded inputs (medians: skfuzzy compute() of "
+          f"{sk_runs}, vectorised path of {max(5, ev_runs // 20)}, grid of {ev_runs}):")
+    head = (f"{'design':<22} {'defuzz':<9} {'skfuzzy us':>10} {'vectorised us':>13} {'grid us':>9} "
+            f"{'kernel us':>9} {'sk/vec':>7} {'vec/grid':>9} {'sk/grid':>8} {'grid dev':>9} {'bound':>9} "
+            f"{'lines':>8} {'build s':>9}")
+    print(head)
+    print("-" * len(head))
+    notes = []
+    for f in files:
+        r = bench_two_inputs(Path(f), sk_runs, ev_runs)
+        build = f"{r['build_s']:.1f}" + (" (c)" if r["cached"] else "")
+        if r["method"] == "grid":
+            print(f"{r['design']:<22} {r['defuzz']:<9} {r['sk_us']:>10.1f} {r['vec_us']:>13.2f} {r['grid_us']:>9.4f} "
+                  f"{r['kernel_us']:>9.4f} {r['sk_us'] / r['vec_us']:>6.1f}x {r['vec_us'] / r['grid_us']:>8.0f}x "
+                  f"{r['sk_us'] / r['grid_us']:>7.0f}x {r['grid_dev']:>9.2e} {r['bound']:>9.2e} {r['lines']:>8} "
+                  f"{build:>9}", flush=True)
+        else:
+            print(f"{r['design']:<22} {r['defuzz']:<9} {r['sk_us']:>10.1f} {r['vec_us']:>13.2f} {'-':>9} {'-':>9} "
+                  f"{r['sk_us'] / r['vec_us']:>6.1f}x {'-':>9} {'-':>8} {'-':>9} {'-':>9} {'-':>8} {build:>9}",
+                  flush=True)
+            notes.append(f"  {r['design']}: not tabulated: {r['note']}")
+    print("grid us: Evaluator.evaluate (input checks included) on the grid; kernel us: the compiled bilinear lookup "
+          "alone, every output;")
+    print("grid dev: max |grid - skfuzzy| on these inputs; bound: the bound the grid claims (both fractions of the "
+          "output range); build s: the auto evaluator's construction ((c): its grid loaded from the cache).")
+    for n in notes:
+        print(n)
+
+
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("files", nargs="*", help="rule files (default: rules/*.yaml)")
     p.add_argument("--sk-runs", type=int, default=5, help="skfuzzy compute() runs, median taken (>= 5)")
     p.add_argument("--ev-runs", type=int, default=200, help="evaluator runs, median taken (>= 200)")
+    p.add_argument("--two-inputs", nargs="*", metavar="FILE", default=None,
+                   help="only the two-input table: skfuzzy, the vectorised path and the grid lookup per point, "
+                        "side by side (default files: " + ", ".join(Path(f).name for f in TWO_INPUT_FILES) + ")")
     p.add_argument("--no-cache", action="store_true",
                    help="build every evaluator from scratch (FUZZYCLOTH_CACHE set to a temporary directory) "
                         "and report the build time")
@@ -129,6 +216,13 @@ def main(argv=None) -> int:
     print(f"python {platform.python_version()}, numpy {np.__version__}, scikit-fuzzy {skfuzzy.__version__}, "
           f"{platform.machine()} x{os.cpu_count()}; evaluator cache: "
           f"{'off (fresh builds in ' + tmp + ')' if tmp else os.environ.get('FUZZYCLOTH_CACHE', '~/.cache/fuzzycloth')}")
+    if args.two_inputs is not None:
+        try:
+            print_two_inputs([ROOT / f for f in (args.two_inputs or TWO_INPUT_FILES)], args.sk_runs, args.ev_runs)
+        finally:
+            if tmp:
+                shutil.rmtree(tmp, ignore_errors=True)
+        return 0
     print(f"targets (rules/{PAPER}): speed-up >= {SPEED_TARGET:g}x, deviation <= {DEVIATION_TARGET:g} of output range")
     print()
     head = (f"{'design':<20} {'method':<8} {'skfuzzy ms':>11} {'evaluator ms':>13} {'speed-up':>10} "

@@ -52,6 +52,7 @@ MAX_GRID_ROUNDS = 60           # refinement rounds
 JUMP_WIDTH = 1e-4              # of an input's span: a miss above GRID_BOUND in a narrower interval is a jump
 CELL_PROBES = 300              # random cells whose centre and edge midpoints are compared with skfuzzy
 BENT_PROBES = 100              # and the cells that bend most
+REFINE_SHARE = 4               # exact evaluations per grid node the progress bar allows the refinement
 SPOT_NODES = 16                # grid nodes recomputed (exact path) when a cache entry is loaded
 
 
@@ -169,8 +170,9 @@ def axis_lines(v) -> np.ndarray:
 class _Exact:
     """The evaluator's exact vectorised path at points of the plane, each point computed once."""
 
-    def __init__(self, ev):
+    def __init__(self, ev, bar=None):
         self.ev = ev
+        self.bar = bar
         self.names = ev.spec.input_names
         self.outputs = ev.spec.output_names
         self.known: dict = {}
@@ -188,6 +190,8 @@ class _Exact:
             cols = np.stack([got[o] for o in self.outputs], axis=1)
             self.known.update(zip(missing, cols))
             self.evaluations += len(missing)
+            if self.bar is not None:      # never past the refinement's share of the bar's total
+                self.bar.update(max(0, min(len(missing), self.bar.limit - self.bar.n)))
         return np.stack([self.known[k] for k in keys], axis=1) if keys else np.zeros((len(self.outputs), 0))
 
     def on(self, xs, ys) -> np.ndarray:
@@ -201,10 +205,10 @@ def _mids(lines):
     return m, (m > lines[:-1]) & (m < lines[1:])
 
 
-def refine(ev, ranges: dict, tolerances: dict, max_points: int):
+def refine(ev, ranges: dict, tolerances: dict, max_points: int, bar=None):
     """(xs, ys, values (outputs, nx, ny), info) of the refined grid (see the module's text)."""
     a, b = ev.spec.inputs
-    exact = _Exact(ev)
+    exact = _Exact(ev, bar)
     xs, ys = axis_lines(a), axis_lines(b)
     scale = np.array([1.0 / (ranges[o] * tolerances[o]) for o in exact.outputs])[:, None, None]
     info = {"rounds": 0}
@@ -342,13 +346,49 @@ def measure(ev, table: GridTable, probes: dict, floors: dict):
 def build_grid(ev, held_out: int, progress: bool = False):
     """(GridTable or None, Deviation or None, info): the grid of a two-input evaluator `ev` and
     its measured deviation, or None and info["refused"] saying why (with the figure)."""
-    from .evaluator import _build_bar, probe_points
+    from .evaluator import probe_points
+    from .rulefile import coverage
     spec = ev.spec
-    a, b = spec.inputs
     ranges = ev._ranges
     tolerances = {o.name: grid_tolerance(o.defuzzify) for o in spec.outputs}
     max_points = int(limits.TABLE_GRID_POINTS.value)
-    xs, ys, V, exact, info = refine(ev, ranges, tolerances, max_points)
+    gaps = coverage(spec)
+    if gaps:
+        return None, None, {"refused": f"no rule of '{gaps[0].output}' fires where {gaps[0].describe()}: a grid cannot "
+                                       "interpolate to the edge of a no-fire region; the exact vectorised path is used"}
+    # progress: one bar on stderr counting evaluations (exact ones while refining, then skfuzzy's),
+    # its total an upper bound (REFINE_SHARE x the node limit, then the probes), only ever lowered
+    n_cells = 5 * (CELL_PROBES + BENT_PROBES)
+    n_probe = sum(len(next(iter(p.values()))) for p in probe_points(spec, held_out).values()) + n_cells
+    bar = _grid_bar(spec, REFINE_SHARE * max_points + n_probe * len(spec.outputs), REFINE_SHARE * max_points) \
+        if progress else None
+    try:
+        return _build_grid(ev, spec, bar, held_out, ranges, tolerances, max_points)
+    finally:
+        if bar is not None:
+            if bar.total > bar.n:
+                bar.update(bar.total - bar.n)     # any budget left unspent
+            bar.close()
+
+
+def _grid_bar(spec, upper: int, limit: int):
+    from pathlib import Path
+    from tqdm import tqdm
+    name = Path(spec.source).name if spec.source else spec.name
+    bar = tqdm(total=upper, desc=f"tabulating {name} on a grid (once, then cached)", unit=" evals",
+               file=sys.stderr, dynamic_ncols=True)
+    bar.limit = limit
+    return bar
+
+
+def _build_grid(ev, spec, bar, held_out, ranges, tolerances, max_points):
+    from .evaluator import probe_points
+    a, b = spec.inputs
+    xs, ys, V, exact, info = refine(ev, ranges, tolerances, max_points, bar)
+    if bar is not None:                           # the refinement is done: its unspent share goes
+        bar.total = max(bar.n, bar.total - (bar.limit - bar.n))
+        bar.limit = bar.n
+        bar.refresh()
     info.update(lines=[len(xs), len(ys)], points=len(xs) * len(ys),
                 tolerance={o: tolerances[o] for o in tolerances})
     if "initial_points" in info:
@@ -372,14 +412,16 @@ def build_grid(ev, held_out: int, progress: bool = False):
     bx, by = _cell_points(table.xs, table.ys, bi, bj)
     probes = {"critical": probes["critical"], "cells": {a.name: np.r_[cx, bx], b.name: np.r_[cy, by]},
               "random": probes["random"], "held-out": probes["held-out"]}
+    dead = sum(int(np.count_nonzero(~f)) for x in probes.values() for f in ev._fired(x).values())
+    if dead:
+        info["refused"] = (f"no rule fires at {dead} of the probe points (output x point): a grid cannot interpolate "
+                           "to the edge of a no-fire region; the exact vectorised path is used")
+        return None, None, info
     floors = {o: ranges[o] * max(tolerances[o], left) for o in ranges}
-    n_probe = sum(len(next(iter(p.values()))) for p in probes.values())
-    ev._bar = _build_bar(spec, n_probe * len(spec.outputs)) if progress else None
+    ev._bar = bar                                 # ev._skfuzzy moves it
     try:
         dev, confirms = measure(ev, table, probes, floors)
     finally:
-        if ev._bar is not None:
-            ev._bar.close()
         del ev._bar
     info["held_out_confirms"] = confirms
     if dev.bound_worst_rel > GRID_BOUND:

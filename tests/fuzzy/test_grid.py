@@ -207,3 +207,68 @@ def test_a_refusal_is_cached_too(mom):
     again = Evaluator(dataclasses.replace(mom.spec))
     assert again.method == "mamdani" and again.build_info["grid"]["cached"]
     assert again.build_info["grid_refused"] == mom.build_info["grid_refused"]
+
+
+GAPPED = """\
+format: fuzzycloth/rules
+version: 1
+name: gapped
+inputs:
+  a:
+    universe: [0, 1]
+    points: 21
+    terms: {lo: {shape: trimf, params: [0, 0, 0.4]}, hi: {shape: trimf, params: [0.6, 1, 1]}}
+  b:
+    universe: [0, 1]
+    points: 21
+    terms: {mid: {shape: trimf, params: [-1, 0.5, 2]}}
+outputs:
+  y:
+    universe: [0, 1]
+    points: 21
+    no_fire: 0.5
+    terms: {small: {shape: trimf, params: [0, 0, 1]}, big: {shape: trimf, params: [0, 1, 1]}}
+rules:
+  - if a is lo and b is mid then y is small
+  - if a is hi then y is big
+"""
+
+
+def test_a_no_fire_region_keeps_the_exact_path():
+    spec = load_rules("gapped.yaml", text=GAPPED)
+    ev = Evaluator(spec, use_cache=False, held_out=100)
+    assert ev.method == "mamdani"
+    assert ev.build_info["grid_refused"].startswith("no rule of 'y' fires where a in [")
+    got = ev(a=np.array([0.5, 0.45, 0.2]), b=np.array([0.3, 0.9, 0.5]))["y"]
+    assert got[0] == 0.5 and got[1] == 0.5 and got[2] != 0.5        # no_fire inside the gap only
+
+
+def test_grid_progress_bar_only_moves_forward(monkeypatch):
+    """One bar for the grid (after the evaluator's own): its total never grows, its fraction
+    never falls, it ends full."""
+    from tqdm import tqdm
+    seen = []
+
+    class Recording(tqdm):
+        def update(self, n=1):
+            r = super().update(n)
+            seen.append((self.n, self.total))
+            return r
+
+        def refresh(self, *a, **k):
+            seen.append((self.n, self.total))
+            return super().refresh(*a, **k)
+
+    def bar(spec, upper, limit):
+        b = Recording(total=upper, file=open(os.devnull, "w"))
+        b.limit = limit
+        return b
+    monkeypatch.setattr(G, "_grid_bar", bar)
+    monkeypatch.setenv(limits.TABLE_GRID_POINTS.env, "3000")       # a small grid: a quick build
+    ev = Evaluator(load_rules(SMOOTH), use_cache=False, held_out=200, progress=True)
+    assert ev.build_info["grid"]["points"] <= 3000 and len(seen) >= 3
+    totals = [t for _, t in seen]
+    fractions = [n / t for n, t in seen]
+    assert all(b <= a for a, b in zip(totals, totals[1:])), totals
+    assert all(b >= a - 1e-12 for a, b in zip(fractions, fractions[1:])), fractions
+    assert seen[-1][0] == seen[-1][1]
