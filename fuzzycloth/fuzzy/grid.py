@@ -306,41 +306,21 @@ def bent_cells(xs, ys, values: dict, ranges: dict, n: int):
 
 
 def measure(ev, table: GridTable, probes: dict, floors: dict):
-    """The Deviation of the grid from skfuzzy at the probes (see the module's text)."""
-    from .compile import compile_spec
-    from .evaluator import BOUND_FLOOR, BOUND_MARGIN, Deviation
-    max_abs, max_rel, worst, where, bound, confirms = {}, {}, {}, {}, {}, {}
-    points = 0
-    mine = {kind: table.evaluate(x) for kind, x in probes.items()}
-    fired = {kind: ev._fired(x) for kind, x in probes.items()}
-    for o in ev.spec.outputs:
-        sub = compile_spec(ev.spec, only_outputs=[o.name])
-        best = {}
-        for kind, x in probes.items():
-            ok = fired[kind][o.name]
-            xs = {k: v[ok] for k, v in x.items()}
-            if not ok.any():
-                best[kind] = (0.0, {n: float(x[n][0]) for n in x})
-                continue
-            ref = ev._skfuzzy(sub, xs, o.name)
-            err = np.abs(mine[kind][o.name][ok] - ref)
-            points += int(ok.sum())
-            k = int(np.argmax(err))
-            best[kind] = (float(err[k]), {n: float(xs[n][k]) for n in xs})
-        rng_o = ev._ranges[o.name]
-        claim = max(BOUND_MARGIN * max(best[k][0] for k in best if k != "held-out"),
-                    BOUND_FLOOR * rng_o, floors[o.name])
-        confirms[o.name] = best["held-out"][0] <= claim
-        if not confirms[o.name]:
-            claim = BOUND_MARGIN * best["held-out"][0]
-        bound[o.name] = claim
-        kind = max(best, key=lambda k: best[k][0])
-        max_abs[o.name], worst[o.name], where[o.name] = best[kind][0], best[kind][1], kind
-        max_rel[o.name] = best[kind][0] / rng_o
-    counts = {kind: len(next(iter(x.values()))) for kind, x in probes.items()}
-    dev = Deviation(max_abs, max_rel, worst, points, "grid", where, counts, bound,
-                    {o: b / ev._ranges[o] for o, b in bound.items()})
-    return dev, confirms
+    """(Deviation, held-out confirms) of the grid from skfuzzy at the probes: the evaluator's own
+    measurement (`Evaluator._measure`) of its answers with the grid in place, each output's
+    claim raised to at least floors[output] (what the refinement left unresolved)."""
+    import dataclasses
+    saved = ev.method
+    ev._grid, ev.method = table, "grid"
+    info: dict = {}
+    try:
+        dev = ev._measure(probes, info)
+    finally:
+        ev.method = saved
+        del ev._grid
+    bound = {o: max(float(b), floors[o]) for o, b in dev.bound.items()}
+    return (dataclasses.replace(dev, bound=bound, bound_rel={o: b / ev._ranges[o] for o, b in bound.items()}),
+            info["held_out_confirms"])
 
 
 def build_grid(ev, held_out: int, progress: bool = False):

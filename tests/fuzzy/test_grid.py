@@ -272,3 +272,13 @@ def test_grid_progress_bar_only_moves_forward(monkeypatch):
     assert all(b <= a for a, b in zip(totals, totals[1:])), totals
     assert all(b >= a - 1e-12 for a, b in zip(fractions, fractions[1:])), fractions
     assert seen[-1][0] == seen[-1][1]
+
+
+def test_a_grid_evaluator_pickles_and_stays_read_only(smooth):
+    import pickle
+    again = pickle.loads(pickle.dumps(smooth))
+    x = unseen_points(smooth._grid, 40, seed=3)
+    np.testing.assert_array_equal(again(**x)["tip"], smooth(**x)["tip"])
+    assert again.method == "grid"
+    for a in (again._grid.xs, again._grid.ys, *again._grid.values.values()):
+        assert not a.flags.writeable
