@@ -206,7 +206,9 @@ def _mids(lines):
 
 
 def refine(ev, ranges: dict, tolerances: dict, max_points: int, bar=None):
-    """(xs, ys, values (outputs, nx, ny), info) of the refined grid (see the module's text)."""
+    """(xs, ys, values (outputs, nx, ny), the exact evaluations, info) of the refined grid (see
+    the module's text). Misses are counted in units of each output's tolerance; info's
+    unresolved_tolerances is the largest left above 1 (a jump, adjacent floats, a full grid)."""
     a, b = ev.spec.inputs
     exact = _Exact(ev, bar)
     xs, ys = axis_lines(a), axis_lines(b)
