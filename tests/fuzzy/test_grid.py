@@ -174,7 +174,9 @@ def test_grid_is_cached_signed_and_checked(smooth, tmp_path, monkeypatch):
     src = _entry(smooth)
     if not src.exists():
         pytest.skip("the evaluator cache is off")
-    shutil.copytree(src.parent, tmp_path / "cache", dirs_exist_ok=True)
+    (tmp_path / "cache").mkdir()
+    for name in ("secret.key", f"{smooth._cache_key(HELD_OUT)}.npz", src.name):   # the key and both entries
+        shutil.copy2(src.parent / name, tmp_path / "cache" / name)
     monkeypatch.setenv("FUZZYCLOTH_CACHE", str(tmp_path / "cache"))
     again = Evaluator(load_rules(SMOOTH))
     assert again.method == "grid" and again.build_info["grid"]["cached"]
