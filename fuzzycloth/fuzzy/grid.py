@@ -245,7 +245,8 @@ def refine(ev, ranges: dict, tolerances: dict, max_points: int, bar=None):
             break
         m, axis, k = max(cand)
         lines = xs if axis == 0 else ys
-        if m * max(tolerances.values()) > GRID_BOUND and \
+        # (in tolerances of the output that missed: times the least tolerance, never overstated)
+        if m * min(tolerances.values()) > GRID_BOUND and \
                 lines[k + 1] - lines[k] < JUMP_WIDTH * (lines[-1] - lines[0]):
             jump, unresolved = True, worst     # the largest miss, in a cell this narrow: a jump
             break
@@ -384,7 +385,7 @@ def _build_grid(ev, spec, bar, held_out, ranges, tolerances, max_points):
         return None, None, info
     # what the refinement left above its tolerance (a jump, adjacent floats, a full grid), as a
     # fraction of the output range, against the exact path: the least bound claimed
-    left = info["unresolved_tolerances"] * max(tolerances.values())
+    left = info["unresolved_tolerances"] * max(tolerances.values())   # never understated
     values = {o: _frozen(V[k]) for k, o in enumerate(exact.outputs)}
     table = GridTable((a.name, b.name), _frozen(xs), _frozen(ys), values)
     probes = probe_points(spec, held_out)

@@ -166,13 +166,14 @@ def test_rules_show_says_which_path_and_why(smooth, mom):
 
 
 # --- the cache ----------------------------------------------------------------------------
-def _entry(ev) -> Path:
-    return cache_dir() / f"{G.grid_key(ev._cache_key(HELD_OUT))}.npz"
+def _entry(ev) -> Path | None:
+    d = cache_dir()
+    return None if d is None else d / f"{G.grid_key(ev._cache_key(HELD_OUT))}.npz"
 
 
 def test_grid_is_cached_signed_and_checked(smooth, tmp_path, monkeypatch):
     src = _entry(smooth)
-    if not src.exists():
+    if src is None or not src.exists():
         pytest.skip("the evaluator cache is off")
     (tmp_path / "cache").mkdir()
     for name in ("secret.key", f"{smooth._cache_key(HELD_OUT)}.npz", src.name):   # the key and both entries
@@ -204,7 +205,7 @@ def test_grid_is_cached_signed_and_checked(smooth, tmp_path, monkeypatch):
 
 def test_a_refusal_is_cached_too(mom):
     entry = _entry(mom)
-    if not entry.exists():
+    if entry is None or not entry.exists():
         pytest.skip("the evaluator cache is off")
     again = Evaluator(dataclasses.replace(mom.spec))
     assert again.method == "mamdani" and again.build_info["grid"]["cached"]
