@@ -46,8 +46,8 @@ class _CompiledCurve:
         values = np.ascontiguousarray(c.values, dtype=float)
         if len(nodes) < 2 or np.any(np.diff(nodes) <= 0):
             raise ValueError("a control curve needs at least two strictly increasing nodes")
-        self.tab = np.stack([nodes, values, curve_slopes(nodes, values)])      # (3, L)
-        self.bucket = curve_index(nodes)
+        self.tab = np.ascontiguousarray(np.stack([nodes, values, curve_slopes(nodes, values)], axis=1))  # (L, 3)
+        self.bucket = curve_index(nodes, tuple(c.dead))
         self.dead_bounds = np.array([[d[0] for d in c.dead], [d[1] for d in c.dead]], dtype=float).reshape(2, -1)
         self.no_fire = float(c.no_fire)
         self.lo, self.hi = float(c.universe[0]), float(c.universe[1])

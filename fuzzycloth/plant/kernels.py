@@ -236,30 +236,40 @@ def generic_force(model, ext: ExternalForces, x, v, t):
 GATHER, FORWARD, SYMPLECTIC, CONTROLLED_OUTSIDE, CONTROLLED_LINEAR, CONTROLLED_CURVE = range(6)
 
 
-@njit(cache=True, inline="always")
-def _curve_value(z, nodes, values, slopes, bucket, dead, no_fire, x_first, inv_h, nb, last):
+@njit(cache=True, inline="always", _nrt=False)
+def _curve_value(z, tab, bucket, dead, no_fire, x_first, inv_h, nb, last):
     """A control curve at z (already clipped to its universe): np.interp(z, nodes, values) by
-    numpy's formula, no_fire inside a dead (no rule fires) interval. The one lookup both the
-    spring-list node pass and the stencil rows use."""
-    for q in range(dead.shape[1]):
-        if z >= dead[0, q] and z <= dead[1, q]:
-            return no_fire
-    if z <= nodes[0]:
-        return values[0]
-    if z >= nodes[last]:
-        return values[last]
-    # lo with nodes[lo] <= z < nodes[lo + 1]: start at the uniform bucket's first node
-    # (curve_index), then step (a binary search mispredicts)
+    numpy's formula, no_fire inside a dead (no rule fires) interval, bit for bit. The one lookup
+    both the spring-list node pass and the stencil rows use. ``tab`` is (L, 3): node, value,
+    slope of each segment (interleaved: one cache line per lookup; measured, three separate rows
+    made the lookup several times slower).
+
+    The segment comes from the exact bucket index of :func:`curve_index`: for an entry e >= 0
+    the bucket's z lie in segment e or e + 1, so one compare finds it; an entry -(lo + 1) marks a
+    bucket that spans more nodes (the clusters of adjacent floats that locate a defuzzifier's
+    jumps), touches a dead interval, or is an end bucket: it is scanned from lo, clamped to the
+    ends, and checked against the dead intervals."""
     b = int((z - x_first) * inv_h)
     b = 0 if b < 0 else (nb - 1 if b >= nb else b)
-    lo = bucket[b]
-    while lo > 0 and nodes[lo] > z:
-        lo -= 1
-    while nodes[lo + 1] <= z:
-        lo += 1
-    if nodes[lo] == z:
-        return values[lo]
-    return slopes[lo] * (z - nodes[lo]) + values[lo]
+    e = bucket[b]
+    if e >= 0:
+        lo = e + 1 if tab[e + 1, 0] <= z else e
+        xn = tab[lo, 0]
+        y = tab[lo, 1] if xn == z else tab[lo, 2] * (z - xn) + tab[lo, 1]
+    else:
+        lo = -e - 1
+        while lo < last - 1 and tab[lo + 1, 0] <= z:
+            lo += 1
+        xn = tab[lo, 0]
+        y = tab[lo, 1] if xn == z else tab[lo, 2] * (z - xn) + tab[lo, 1]
+        if z <= tab[0, 0]:
+            y = tab[0, 1]
+        if z >= tab[last, 0]:
+            y = tab[last, 1]
+        for q in range(dead.shape[1]):
+            if z >= dead[0, q] and z <= dead[1, q]:
+                y = no_fire
+    return y
 
 
 def _make_kernels(parallel: bool):
@@ -288,7 +298,7 @@ def _make_kernels(parallel: bool):
             fs[s, 1] = mag * uy
             fs[s, 2] = mag * uz
 
-    @njit(cache=True, parallel=parallel)
+    @njit(cache=True, parallel=parallel, _nrt=parallel)   # NRT off: no refcounts per lookup (prange needs it)
     def node_pass(mode, x, v, feff, fs, ptr, adj, sign, mass, inv_mass, extra, pinned, prm, tab, bucket, dead,
                   x_out, v_out, feff_out):
         """Gather each node's spring forces, add the external ones, then by ``mode``:
@@ -302,13 +312,10 @@ def _make_kernels(parallel: bool):
         gain, in_scale, out_scale, u_lo, u_hi = prm[8], prm[9], prm[10], prm[11], prm[12]
         clip_error = prm[13] != 0.0
         no_fire = prm[14]
-        nodes = tab[0]
-        values = tab[1]
-        slopes = tab[2]
-        last = nodes.shape[0] - 1
+        last = tab.shape[0] - 1
         nb = bucket.shape[0]
-        x_first = nodes[0]
-        inv_h = nb / (nodes[last] - nodes[0]) if last > 0 else 0.0
+        x_first = tab[0, 0]
+        inv_h = nb / (tab[last, 0] - tab[0, 0]) if last > 0 else 0.0
         bad = 0
         has_extra = extra.shape[0] > 0
         for n in loop(mass.shape[0]):
@@ -371,7 +378,7 @@ def _make_kernels(parallel: bool):
                         if clip_error:
                             bad += 1
                         z = u_hi
-                    y = _curve_value(z, nodes, values, slopes, bucket, dead, no_fire, x_first, inv_h, nb, last)
+                    y = _curve_value(z, tab, bucket, dead, no_fire, x_first, inv_h, nb, last)
                     d = out_scale * y
                 x_out[n, a] = x[n, a] + d
                 v_out[n, a] = d / dt
@@ -414,8 +421,8 @@ def _spring_pass(model, x, v):
 
 
 _EMPTY = np.zeros((0, 3))
-_NO_TAB = np.zeros((3, 2))
-_NO_TAB[0, 1] = 1.0
+_NO_TAB = np.zeros((2, 3))
+_NO_TAB[1, 0] = 1.0
 _NO_BUCKET = np.zeros(1, dtype=np.int64)
 _NO_DEAD = np.zeros((2, 0))
 
@@ -527,15 +534,81 @@ def controlled_step(model, x, v, feff, t, dt, pinned, kind: int, gain=0.0, curve
     return x_out, v_out, feff_out, bad
 
 
-def curve_index(nodes: np.ndarray, per_node: int = 4) -> np.ndarray:
-    """For ``per_node * len(nodes)`` uniform buckets over [nodes[0], nodes[-1]]: the index of
-    the last node at or before each bucket's start (where the curve lookup starts)."""
-    nb = max(1, per_node * len(nodes))
-    if len(nodes) < 2:
+def _bucket_of(z, x_first, inv_h, nb):
+    """The bucket the compiled lookup puts each z in: int((z - x_first) * inv_h), clamped to
+    [0, nb - 1] (the same float operations as _curve_value, so the same buckets bit for bit)."""
+    b = ((z - x_first) * inv_h).astype(np.int64)
+    return np.clip(b, 0, nb - 1)
+
+
+def _float_key(x):
+    """Floats as int64 in the same order (adjacent floats are adjacent integers; -0.0 is 0.0)."""
+    i = np.asarray(x, dtype=float).view(np.int64)
+    return np.where(i < 0, -(i & 0x7FFFFFFFFFFFFFFF), i)
+
+
+def _key_float(k):
+    k = np.asarray(k, dtype=np.int64)
+    return np.where(k < 0, (-k) | np.int64(-0x8000000000000000), k).view(float)
+
+
+def curve_index(nodes: np.ndarray, dead=(), per_node: int = 4) -> np.ndarray:
+    """The exact bucket index of the compiled curve lookup (_curve_value), for ``per_node *
+    len(nodes)`` uniform buckets over [nodes[0], nodes[-1]]: entry b is ``lo``, the segment
+    (nodes[lo] <= z < nodes[lo + 1], lo clipped to [0, len - 2]) of the smallest float z that the
+    lookup's own formula puts in bucket b, found by stepping from the bucket's nominal start to
+    adjacent floats; when the bucket's largest z lies beyond segment lo + 1 (the bucket spans
+    two or more nodes), touches one of the closed ``dead`` intervals ((a, b) pairs), or is the
+    first or last bucket (which hold the z beyond the nodes), the entry is ``-(lo + 1)``: the
+    lookup scans from lo, clamps and checks the dead intervals there. So the lookup finds numpy's
+    segment for every z, with one compare in all but those buckets."""
+    nodes = np.asarray(nodes, dtype=float)
+    n = len(nodes)
+    if n < 2:
         return np.zeros(1, dtype=np.int64)
-    starts = nodes[0] + (nodes[-1] - nodes[0]) * np.arange(nb) / nb
-    idx = np.searchsorted(nodes, starts, side="right") - 1
-    return np.clip(idx, 0, len(nodes) - 2).astype(np.int64)
+    nb = max(1, per_node * n)
+    last = n - 1
+    x_first = nodes[0]
+    inv_h = nb / (nodes[last] - nodes[0])
+    # g[b - 1]: the smallest float the lookup puts in bucket b >= 1, by bisection over the floats
+    # in their order (as integers) between two that bracket the bucket's nominal start
+    bs = np.arange(1, nb)
+    g0 = x_first + bs / inv_h
+    pad = 1e-6 * (nodes[last] - nodes[0]) / nb
+    lo_k, hi_k = _float_key(g0 - pad), _float_key(g0 + pad)
+    if (_bucket_of(_key_float(lo_k), x_first, inv_h, nb) >= bs).any() or \
+            (_bucket_of(_key_float(hi_k), x_first, inv_h, nb) < bs).any():
+        raise ValueError("curve_index: the bucket starts are not where they should be")
+    while True:        # invariant: bucket(lo_k) < b <= bucket(hi_k)
+        open_ = hi_k - lo_k > 1
+        if not open_.any():
+            break
+        mid = lo_k + (hi_k - lo_k) // 2
+        inb = _bucket_of(_key_float(mid), x_first, inv_h, nb) >= bs
+        hi_k = np.where(open_ & inb, mid, hi_k)
+        lo_k = np.where(open_ & ~inb, mid, lo_k)
+    g = _key_float(hi_k)
+
+    def seg(z):
+        return np.clip(np.searchsorted(nodes, z, side="right") - 1, 0, last - 1)
+
+    lo = np.empty(nb, dtype=np.int64)
+    lo[0] = 0
+    lo[1:] = seg(g)
+    hi = np.empty(nb, dtype=np.int64)
+    hi[:-1] = seg(np.nextafter(g, -np.inf))         # the largest float of each bucket but the last
+    hi[-1] = last - 1
+    slow = hi - lo > 1
+    slow[0] = slow[-1] = True
+    start = np.empty(nb)
+    start[0] = -np.inf
+    start[1:] = g
+    end = np.empty(nb)
+    end[:-1] = np.nextafter(g, -np.inf)
+    end[-1] = np.inf
+    for da, db in dead:
+        slow |= (start <= db) & (end >= da)
+    return np.where(slow, -(lo + 1), lo).astype(np.int64)
 
 
 def curve_slopes(nodes: np.ndarray, values: np.ndarray) -> np.ndarray:
@@ -947,7 +1020,7 @@ def known_terms_only(model) -> bool:
 STENCIL_GATHER, STENCIL_FORWARD, STENCIL_SYMPLECTIC, STENCIL_OUTSIDE, STENCIL_LINEAR, STENCIL_CURVE = range(6)
 
 
-@njit(cache=True, boundscheck=False)
+@njit(cache=True, boundscheck=False, _nrt=False)
 def _stencil_row_springs(x, v, pinned, a0, b0, L, k, L0, c, damped, zero_pin, tmp):
     """Forces on the i ends of L springs of one offset: i ends a0 .. a0+L-1, j ends b0 .. b0+L-1,
     into tmp[:, :L]. One loop over contiguous nodes (the compiler vectorises it when the state
@@ -978,7 +1051,7 @@ def _stencil_row_springs(x, v, pinned, a0, b0, L, k, L0, c, damped, zero_pin, tm
         tmp[2, j] = mag * uz
 
 
-@njit(cache=True, boundscheck=False)
+@njit(cache=True, boundscheck=False, _nrt=False)
 def _stencil_rows(r0, r1, mode, x, v, feff, x_out, v_out, feff_out, write_v, write_f,
                   cols, offs, kk, LL, cc, damped, mass, m_uniform, pinned, extra, prm, tab, bucket, dead, ring, tmp):
     """One step of rows [r0, r1) (see above). Returns (refused controller inputs, non-finite outputs).
@@ -988,13 +1061,10 @@ def _stencil_rows(r0, r1, mode, x, v, feff, x_out, v_out, feff_out, write_v, wri
     gain, in_scale, out_scale, u_lo, u_hi = prm[8], prm[9], prm[10], prm[11], prm[12]
     clip_error = prm[13] != 0.0
     no_fire = prm[14]
-    nodes = tab[0]
-    values = tab[1]
-    slopes = tab[2]
-    last = nodes.shape[0] - 1
+    last = tab.shape[0] - 1
     nb = bucket.shape[0]
-    x_first = nodes[0]
-    inv_h = nb / (nodes[last] - nodes[0]) if last > 0 else 0.0
+    x_first = tab[0, 0]
+    inv_h = nb / (tab[last, 0] - tab[0, 0]) if last > 0 else 0.0
     uniform = m_uniform == m_uniform
     has_extra = extra.shape[0] > 0
     nf = offs.shape[0]
@@ -1087,7 +1157,7 @@ def _stencil_rows(r0, r1, mode, x, v, feff, x_out, v_out, feff_out, write_v, wri
                         z = u_lo
                     elif z > u_hi:
                         z = u_hi
-                    y = _curve_value(z, nodes, values, slopes, bucket, dead, no_fire, x_first, inv_h, nb, last)
+                    y = _curve_value(z, tab, bucket, dead, no_fire, x_first, inv_h, nb, last)
                     d = out_scale * y
                 xn = x[n, a] + d
                 x_out[n, a] = xn

@@ -205,6 +205,78 @@ def test_curve_controller_acts_as_the_evaluator(curve_pair):
     np.testing.assert_array_equal(fused.act(obs, 0.01), plain.act(obs, 0.01))
 
 
+@pytest.fixture(scope="module")
+def curve_lookup():
+    """The compiled lookup (kernels._curve_value) over an array, as the kernels call it."""
+    from numba import njit
+    cv = K._curve_value
+
+    @njit(_nrt=False)
+    def look(zs, tab, bucket, dead, no_fire, out):
+        last = tab.shape[0] - 1
+        nb = bucket.shape[0]
+        x_first = tab[0, 0]
+        inv_h = nb / (tab[last, 0] - tab[0, 0])
+        for i in range(zs.shape[0]):
+            out[i] = cv(zs[i], tab, bucket, dead, no_fire, x_first, inv_h, nb, last)
+
+    def run(ctl, z):
+        c = ctl.compiled
+        out = np.empty_like(z)
+        look(z, c.tab, c.bucket, c.dead_bounds, c.no_fire, out)
+        return out
+    return run
+
+
+def _probe_points(ctl, rng):
+    """Every node, the floats beside it, the lookup's bucket edges and the floats beside them,
+    the universe's ends and random points (all inside the universe, as the kernels clip)."""
+    nodes = np.asarray(ctl.nodes, dtype=float)
+    c = ctl.compiled
+    nb = c.bucket.size
+    edges = nodes[0] + (nodes[-1] - nodes[0]) * np.arange(nb + 1) / nb
+    z = np.concatenate([nodes, np.nextafter(nodes, -np.inf), np.nextafter(nodes, np.inf), edges,
+                        np.nextafter(edges, -np.inf), np.nextafter(edges, np.inf),
+                        rng.uniform(*ctl.universe, 20_000), list(ctl.universe)])
+    return np.clip(z, *ctl.universe)
+
+
+def test_compiled_lookup_is_np_interp_bit_for_bit(curve_pair, curve_lookup):
+    """The bucket index is exact: the compiled lookup gives CurveController.act's values (np.interp,
+    no_fire in the dead intervals) bit for bit at every node, beside it and at every bucket edge."""
+    rules, ev, fused, plain = curve_pair
+    unit = replace(fused, input_scale=1.0, output_scale=1.0)       # the curve itself
+    z = _probe_points(unit, np.random.default_rng(5))
+    want = unit.act(z, 0.01)
+    got = curve_lookup(unit, z)
+    np.testing.assert_array_equal(got.view(np.int64), want.view(np.int64))
+
+
+def test_compiled_lookup_on_clusters_dead_gaps_and_a_wider_universe(curve_lookup):
+    """A curve built to stress the bucket index: clusters of adjacent floats (as the tabulated
+    mom / som / lom jumps are), a long sparse stretch, dead intervals inside a bucket and across
+    several, and a universe wider than the nodes (clamped to the end values)."""
+    from fuzzycloth.control import CurveController
+    rng = np.random.default_rng(7)
+    pieces = [np.sort(rng.uniform(-5.0, -1.0, 40)), [0.0], np.sort(rng.uniform(2.0, 2.001, 30)), [7.0]]
+    jump = 1.25
+    pieces.insert(2, [jump, np.nextafter(jump, 9), np.nextafter(np.nextafter(jump, 9), 9)])
+    cluster = [-0.5]
+    for _ in range(50):
+        cluster.append(np.nextafter(cluster[-1], 9))
+    pieces.insert(1, cluster)
+    nodes = np.unique(np.concatenate([np.asarray(p, dtype=float) for p in pieces]))
+    values = rng.uniform(-1, 1, nodes.size)
+    dead = ((0.3, 0.30001), (2.0005, 4.5))
+    ctl = CurveController(nodes, values, dead, 0.125, (-8.0, 9.0))
+    assert (ctl.compiled.bucket < 0).sum() >= 3          # the clusters and gaps are scanned buckets
+    z = _probe_points(ctl, rng)
+    z = np.concatenate([z, np.linspace(-8, 9, 50_001), cluster, np.nextafter(cluster, -9)])
+    want = ctl.act(z, 0.01)
+    got = curve_lookup(ctl, z)
+    np.testing.assert_array_equal(got.view(np.int64), want.view(np.int64))
+
+
 def _flag_for_curve():
     return build_cloth(9, 8, 1.0, 0.3, UNDAMPED, pins=[Pin(0), Pin(7, 0.03)],
                        forces=[Gravity(), Drag(3.0), Wind((2.0, 0.0, 0.1), 0.3, 1.0)])
