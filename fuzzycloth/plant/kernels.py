@@ -1170,7 +1170,7 @@ def _stencil_rows(r0, r1, mode, x, v, feff, x_out, v_out, feff_out, write_v, wri
 
 
 # (module-level functions, not made by a factory: numba's cache reloads these in a new process)
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def _stencil_sweep_serial(bands, mode, x, v, feff, x_out, v_out, feff_out, write_v, write_f, cols, offs, kk, LL,
               cc, damped, mass, m_uniform, pinned, extra, prm, tab, bucket, dead, rings, tmps, counts):
     nbands = bands.shape[0] - 1
@@ -1206,7 +1206,7 @@ def _stencil_sweep_parallel(bands, mode, x, v, feff, x_out, v_out, feff_out, wri
     return bad, nonfinite
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def _stencil_sweep(par, bands, mode, x, v, feff, x_out, v_out, feff_out, write_v, write_f, cols, offs, kk,
                    LL, cc, damped, mass, m_uniform, pinned, extra, prm, tab, bucket, dead, rings, tmps, counts):
     if par:
@@ -1218,7 +1218,7 @@ def _stencil_sweep(par, bands, mode, x, v, feff, x_out, v_out, feff_out, write_v
                                  bucket, dead, rings, tmps, counts)
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def _stencil_block(par, nsteps, bands, mode, x, v, feff, x_out, v_out, feff_out, x_s, v_s, f_s, cols, offs, kk, LL,
                    cc, damped, mass, m_uniform, pinned, extra, prm, winds, tab, bucket, dead, rings, tmps, counts):
     """nsteps steps from (x, v, feff) into (x_out, v_out, feff_out) (x_s, v_s, f_s: scratch of the
@@ -1226,7 +1226,7 @@ def _stencil_block(par, nsteps, bands, mode, x, v, feff, x_out, v_out, feff_out,
     non-finite outputs): it stops after the first step that refuses a controller input or makes a
     non-finite value."""
     controlled = mode == STENCIL_LINEAR or mode == STENCIL_CURVE
-    p = prm.copy()
+    p = prm                 # (a fresh array of each call: its wind entries are set per step)
     for s in range(nsteps):
         w = winds[s] if winds.shape[0] > 1 else winds[0]
         p[3] = w[0]
@@ -1283,10 +1283,37 @@ def _stencil_buffers(model, nbands):
             _scratch(model, f"stencil_tmp{nbands}", (nbands, 3, cols)))
 
 
+def _per_model(model, key, build):
+    """A small constant of the model's stencil calls (bands, a writable pin mask), built once
+    per model and thread (as _scratch): the per-call path of a single step then allocates
+    only the new state."""
+    bufs = getattr(_local, "bufs", None)
+    if bufs is None:
+        bufs = _local.bufs = weakref.WeakKeyDictionary()
+    per = bufs.get(model)
+    if per is None:
+        per = bufs[model] = {}
+    a = per.get(key)
+    if a is None:
+        a = per[key] = build()
+    return a
+
+
 def _bands(model, threads: int) -> np.ndarray:
     rows = model.stencil.rows
     nb = max(1, min(int(threads), rows))
-    return np.linspace(0, rows, nb + 1).round().astype(np.int64)
+    return _per_model(model, ("bands", nb), lambda: np.linspace(0, rows, nb + 1).round().astype(np.int64))
+
+
+def _pin_flags(model, pinned) -> np.ndarray:
+    """pinned as a writable bool array (one compiled version, not one for read-only masks too);
+    the model's constant mask (no pin ever released) is copied once, any other per call."""
+    N = model.n_nodes
+    if pinned.shape[0] != N:
+        return _per_model(model, "no_pins", lambda: np.zeros(N, dtype=bool))
+    if pinned is model._pins_forever:
+        return _per_model(model, "pins_forever", lambda: np.array(pinned, dtype=bool))
+    return np.array(pinned, dtype=bool)
 
 
 def _stencil_threads(model) -> int:
@@ -1331,9 +1358,8 @@ def stencil_steps(model, mode, x, v, feff, t, dt, pinned, n=1, gain=0.0, curve=N
     nthr = _stencil_threads(model)
     bands = _bands(model, nthr)
     rings, tmps = _stencil_buffers(model, len(bands) - 1)
-    counts = np.zeros((len(bands) - 1, 2), dtype=np.int64)
-    # a writable copy (N bytes): one compiled version, not one for read-only masks too
-    pinned = np.array(pinned, dtype=bool) if pinned.shape[0] == N else np.zeros(N, dtype=bool)
+    counts = _per_model(model, ("counts", len(bands)), lambda: np.zeros((len(bands) - 1, 2), dtype=np.int64))
+    pinned = _pin_flags(model, pinned)
     done, bad, nf = _stencil_block(nthr > 1, int(n), bands, int(mode), x, v, feff, x_out, v_out, feff_out, x_s, v_s, f_s, st.cols,
                         st.offsets, st.stiffness, st.rest_length, st.damping, st.damped, model.mass, st.mass,
                         pinned, extra, prm, np.ascontiguousarray(winds, dtype=float), tab, bucket, dead, rings,
@@ -1355,10 +1381,10 @@ def _stencil_gather(model, x, v, ext, extra):
     nthr = _stencil_threads(model)
     bands = _bands(model, nthr)
     rings, tmps = _stencil_buffers(model, len(bands) - 1)
-    counts = np.zeros((len(bands) - 1, 2), dtype=np.int64)
+    counts = _per_model(model, ("counts", len(bands)), lambda: np.zeros((len(bands) - 1, 2), dtype=np.int64))
     _stencil_block(nthr > 1, 1, bands, STENCIL_GATHER, x, v, _EMPTY_F, _EMPTY_F, _EMPTY_F, out, _EMPTY_F, _EMPTY_F,
                    _EMPTY_F, st.cols, st.offsets, st.stiffness, st.rest_length, st.damping, st.damped, model.mass,
-                   st.mass, np.zeros(N, dtype=bool), extra, prm, prm[3:6].reshape(1, 3).copy(), _NO_TAB, _NO_BUCKET,
+                   st.mass, _pin_flags(model, _NO_PINS), extra, prm, prm[3:6].reshape(1, 3).copy(), _NO_TAB, _NO_BUCKET,
                    _NO_DEAD, rings, tmps, counts)
     return out
 

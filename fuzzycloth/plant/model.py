@@ -98,7 +98,7 @@ class GridStencil:
     rest_length: np.ndarray      # (F,)
     mass: float
 
-    @property
+    @cached_property
     def damped(self) -> bool:
         return bool(np.any(self.damping != 0.0))
 
@@ -397,7 +397,8 @@ def check_state(model: "ClothModel", state: "ClothState") -> None:
             raise TypeError(f"state.{name} must hold floats, got dtype {a.dtype}")
         if a.shape != (n, 3):
             raise ValueError(f"state.{name} must have shape ({n}, 3) for this model, got {a.shape}")
-        if not np.isfinite(a).all():
+        # two reductions, no temporaries (min and max propagate NaN and cannot overflow)
+        if not (math.isfinite(np.minimum.reduce(a, axis=None)) and math.isfinite(np.maximum.reduce(a, axis=None))):
             bad = int(np.flatnonzero(~np.isfinite(a).all(axis=1))[0])
             raise ValueError(f"state.{name} is not finite at node {bad} ({a[bad].tolist()}); "
                              "a stepper steps finite states only")

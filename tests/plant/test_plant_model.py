@@ -144,3 +144,29 @@ def test_invalid_input_raises_value_error(kwargs, match):
     args.update(kwargs)
     with pytest.raises(ValueError, match=match):
         build_cloth(**args)
+
+
+def test_check_state_names_the_first_non_finite_node_and_accepts_huge_finite_values():
+    """check_state's fast test (a min and a max) must not refuse a finite state whose sum
+    overflows, and must still find a NaN or inf, naming the array and node."""
+    import math
+    from fuzzycloth.plant import ClothState, build_cloth
+    from fuzzycloth.plant.model import check_state
+    m = build_cloth(3, 3, 1.0, 0.3, {"structural": 10.0})
+    n = m.n_nodes
+    huge = np.full((n, 3), 1e308)                      # every entry finite, the sum is inf
+    with np.errstate(over="ignore"):
+        assert not math.isfinite(huge.sum())
+    import warnings
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")                 # and says nothing about it
+        check_state(m, ClothState(x=huge, v=-huge, f_eff=huge.copy()))
+    for name, bad in (("x", np.nan), ("v", np.inf), ("f_eff", -np.inf)):
+        arrays = {"x": np.zeros((n, 3)), "v": np.zeros((n, 3)), "f_eff": np.zeros((n, 3))}
+        arrays[name][5, 1] = bad
+        with pytest.raises(ValueError, match=rf"state\.{name} is not finite at node 5"):
+            check_state(m, ClothState(**arrays))
+    mixed = {"x": np.full((n, 3), 1e308), "v": np.zeros((n, 3)), "f_eff": np.zeros((n, 3))}
+    mixed["x"][7, 0] = np.nan                          # NaN among values whose sum overflows
+    with pytest.raises(ValueError, match=r"state\.x is not finite at node 7"):
+        check_state(m, ClothState(**mixed))
