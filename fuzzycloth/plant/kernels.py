@@ -1052,6 +1052,64 @@ def _stencil_row_springs(x, v, pinned, a0, b0, L, k, L0, c, damped, zero_pin, tm
 
 
 @njit(cache=True, boundscheck=False, _nrt=False)
+def _explicit_row(acc, xa, va, xo, vo, fo, base, cols, mga, wa, drag, m, inv_m, dt, symplectic, write_f):
+    """Forward / symplectic Euler of one component of one row (uniform masses, no extra force
+    term), with the same arithmetic as the general loop of _stencil_rows, branch-free (pinned
+    nodes are computed too and overwritten after): the compiler vectorises it. Clears acc and
+    returns how many of the row's (x', v') are not finite."""
+    nonfinite = 0
+    for j in range(cols):
+        n = base + j
+        v_ = va[n]
+        f = acc[j] + (mga - drag * v_ + wa)
+        acc[j] = 0.0
+        vn = v_ + (f * inv_m) * dt
+        xn = xa[n] + (vn if symplectic else v_) * dt
+        xo[n] = xn
+        vo[n] = vn
+        if write_f:
+            fo[n] = m * vn / dt
+        nonfinite += 0 if (xn - xn == 0.0 and vn - vn == 0.0) else 1
+    return nonfinite
+
+
+@njit(cache=True, boundscheck=False, _nrt=False)
+def _controlled_row(acc, xa, va, fa, xo, vo, fo, base, cols, mga, wa, drag, dt, curve, gain, in_scale, out_scale,
+                    u_lo, u_hi, clip_error, no_fire, tab, bucket, dead, x_first, inv_h, nb, last):
+    """The controlled step (linear, or the control curve when ``curve``) of one component of one
+    row (uniform masses, no extra force term), with the same arithmetic as the general loop of
+    _stencil_rows and no per-node pin test (pinned nodes are computed too and overwritten
+    after). Clears acc and returns (refused inputs, non-finite outputs) of the row."""
+    bad = 0
+    nonfinite = 0
+    for j in range(cols):
+        n = base + j
+        f = acc[j] + (mga - drag * va[n] + wa)
+        acc[j] = 0.0
+        fe = fa[n] + f
+        fo[n] = fe
+        if curve:
+            z = in_scale * fe
+            if z != z or (clip_error and (z < u_lo or z > u_hi)):
+                bad += 1
+            if z != z:
+                z = 0.0
+            if z < u_lo:
+                z = u_lo
+            elif z > u_hi:
+                z = u_hi
+            d = out_scale * _curve_value(z, tab, bucket, dead, no_fire, x_first, inv_h, nb, last)
+        else:
+            d = gain * fe
+        xn = xa[n] + d
+        xo[n] = xn
+        vn = d / dt
+        vo[n] = vn
+        nonfinite += 0 if (xn - xn == 0.0 and vn - vn == 0.0 and fe - fe == 0.0) else 1
+    return bad, nonfinite
+
+
+@njit(cache=True, boundscheck=False, _nrt=False)
 def _stencil_rows(r0, r1, mode, x, v, feff, x_out, v_out, feff_out, write_v, write_f,
                   cols, offs, kk, LL, cc, damped, mass, m_uniform, pinned, extra, prm, tab, bucket, dead, ring, tmp):
     """One step of rows [r0, r1) (see above). Returns (refused controller inputs, non-finite outputs).
@@ -1097,6 +1155,54 @@ def _stencil_rows(r0, r1, mode, x, v, feff, x_out, v_out, feff_out, write_v, wri
             continue
         # -- row r is complete: external forces and the step
         base = r * cols
+        if zero_pin and uniform and not has_extra and write_v:
+            # forward / symplectic Euler, the common case: one branch-free loop per component,
+            # then the row's pinned nodes are set (and their computed values not counted)
+            for a in range(3):
+                ga = g0 if a == 0 else (g1 if a == 1 else g2)
+                wa = w0 if a == 0 else (w1 if a == 1 else w2)
+                nonfinite += _explicit_row(acc[a], x[:, a], v[:, a], x_out[:, a], v_out[:, a], feff_out[:, a], base,
+                                           cols, m_uniform * ga, wa, drag, m_uniform, 1.0 / m_uniform, dt,
+                                           mode == STENCIL_SYMPLECTIC, write_f)
+            for j in range(cols):
+                n = base + j
+                if pinned[n]:
+                    for a in range(3):
+                        xn = x_out[n, a]
+                        vn = v_out[n, a]
+                        if not (xn - xn == 0.0 and vn - vn == 0.0):
+                            nonfinite -= 1
+                        x_out[n, a] = x[n, a]
+                        v_out[n, a] = 0.0
+                        if write_f:
+                            feff_out[n, a] = 0.0
+            continue
+        if (mode == STENCIL_LINEAR or mode == STENCIL_CURVE) and uniform and not has_extra and write_v:
+            for a in range(3):
+                ga = g0 if a == 0 else (g1 if a == 1 else g2)
+                wa = w0 if a == 0 else (w1 if a == 1 else w2)
+                b_, nf_ = _controlled_row(acc[a], x[:, a], v[:, a], feff[:, a], x_out[:, a], v_out[:, a],
+                                          feff_out[:, a], base, cols, m_uniform * ga, wa, drag, dt,
+                                          mode == STENCIL_CURVE, gain, in_scale, out_scale, u_lo, u_hi, clip_error,
+                                          no_fire, tab, bucket, dead, x_first, inv_h, nb, last)
+                bad += b_
+                nonfinite += nf_
+            for j in range(cols):
+                n = base + j
+                if pinned[n]:
+                    for a in range(3):
+                        fe = feff_out[n, a]
+                        xn = x_out[n, a]
+                        vn = v_out[n, a]
+                        z = in_scale * fe
+                        if mode == STENCIL_CURVE and (z != z or (clip_error and (z < u_lo or z > u_hi))):
+                            bad -= 1
+                        if not (xn - xn == 0.0 and vn - vn == 0.0 and fe - fe == 0.0):
+                            nonfinite -= 1
+                        feff_out[n, a] = 0.0
+                        x_out[n, a] = x[n, a]
+                        v_out[n, a] = 0.0
+            continue
         for a in range(3):
             ga = g0 if a == 0 else (g1 if a == 1 else g2)
             wa = w0 if a == 0 else (w1 if a == 1 else w2)
