@@ -247,8 +247,8 @@ def _curve_value(z, tab, bucket, dead, no_fire, x_first, inv_h, nb, last):
     The segment comes from the exact bucket index of :func:`curve_index`: for an entry e >= 0
     the bucket's z lie in segment e or e + 1, so one compare finds it; an entry -(lo + 1) marks a
     bucket that spans more nodes (the clusters of adjacent floats that locate a defuzzifier's
-    jumps), touches a dead interval, or is an end bucket: it is scanned from lo, clamped to the
-    ends, and checked against the dead intervals."""
+    jumps), touches a dead interval, or is an end bucket: it is clamped to the ends, searched from
+    lo, and checked against the dead intervals."""
     b = int((z - x_first) * inv_h)
     b = 0 if b < 0 else (nb - 1 if b >= nb else b)
     e = bucket[b]
@@ -257,15 +257,23 @@ def _curve_value(z, tab, bucket, dead, no_fire, x_first, inv_h, nb, last):
         xn = tab[lo, 0]
         y = tab[lo, 1] if xn == z else tab[lo, 2] * (z - xn) + tab[lo, 1]
     else:
-        lo = -e - 1
-        while lo < last - 1 and tab[lo + 1, 0] <= z:
-            lo += 1
-        xn = tab[lo, 0]
-        y = tab[lo, 1] if xn == z else tab[lo, 2] * (z - xn) + tab[lo, 1]
         if z <= tab[0, 0]:
             y = tab[0, 1]
-        if z >= tab[last, 0]:
+        elif z >= tab[last, 0]:
             y = tab[last, 1]
+        else:
+            # the last segment start <= z from lo on, by bisection (a bucket may hold a cluster of
+            # dozens of adjacent-float nodes, as at the paper design's universe ends)
+            lo = -e - 1
+            hi = last - 1
+            while lo < hi:
+                mid = (lo + hi + 1) >> 1
+                if tab[mid, 0] <= z:
+                    lo = mid
+                else:
+                    hi = mid - 1
+            xn = tab[lo, 0]
+            y = tab[lo, 1] if xn == z else tab[lo, 2] * (z - xn) + tab[lo, 1]
         for q in range(dead.shape[1]):
             if z >= dead[0, q] and z <= dead[1, q]:
                 y = no_fire
