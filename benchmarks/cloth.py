@@ -356,6 +356,10 @@ def bench_size(rows, cols, steppers, rounds, *, warp_ok, two_threads, quick):
                 w2 = WarpCloth(model)
             cands[("warp", "warp", 1, "run")] = Candidate(f"warp-lang {RUN_STEPS} launches", model, None, warp=w2,
                                                           block=RUN_STEPS)
+    from plain_loop import PlainCloth
+    pc = PlainCloth(model)
+    pc.step(DT)
+    cands[("plain", "plain", 1, "")] = Candidate("plain numba loop", model, None, warp=pc, block=blk)
     nbytes = step_bytes(model, "symplectic", True)
     if nbytes:
         copy1, copy2 = _copy_kernels()
@@ -395,12 +399,27 @@ def main(argv=None) -> int:
     ap.add_argument("--no-warp", action="store_true", help="leave out the warp-lang comparison")
     ap.add_argument("--cold-jit", action="store_true", help="also time numba's compilation from an empty cache")
     ap.add_argument("--json", help="also write the measurements to this JSON file")
+    ap.add_argument("--readme", help="also put the printed table into this file's ```text block after the line "
+                                     f"{README_MARKER!r} (the README's performance section)")
     ap.add_argument("--clock", choices=sorted(CLOCK), default="wall",
                     help="per-step times from the wall clock (default) or this process's CPU time (a machine "
                          "shared with other jobs; two-thread rows stay on the wall clock)")
     a = ap.parse_args(argv)
     global _clock
     _clock = CLOCK[a.clock]
+    if a.readme:
+        check_readme(Path(a.readme))          # before the run: a missing marker is found at once
+        tee = _Tee(sys.stdout)
+        with redirect_stdout(tee):
+            status = _main(a, ap)
+        if status == 0:
+            write_readme(Path(a.readme), tee.text())
+            print(f"{a.readme}: benchmark table replaced")
+        return status
+    return _main(a, ap)
+
+
+def _main(a, ap) -> int:
 
     from fuzzycloth.plant import kernels as K
     if not K.HAVE_NUMBA:
@@ -477,6 +496,7 @@ def main(argv=None) -> int:
             row = {"stepper": name + (" block" if var else ""), "median": m, "min": min(c.times), "max": max(c.times),
                    "updates_per_s": model.n_springs / m,
                    "vs_warp": ratios(("warp", "warp", 1, ""), me) if name != "implicit" else None,
+                   "vs_plain": ratios(("plain", "plain", 1, ""), me) if name != "implicit" else None,
                    "vs_numpy": ratios((name, "numpy", 1, ""), me),
                    "two_threads": ratios(me, (name, "numba", 2, var)),
                    "vs_symplectic": (ratios(me, ("symplectic", "numba", 1, var))
@@ -497,6 +517,10 @@ def main(argv=None) -> int:
             res["rows"].append(row)
             if not var:
                 fit.setdefault(name, []).append((model.n_springs, m, min(c.times), rows * cols >= 64 * 64))
+        plain = med.get(("plain", "plain", 1, ""))
+        if plain:
+            c = cands[("plain", "plain", 1, "")]
+            res["plain_median"], res["plain_min"], res["plain_max"] = plain, min(c.times), max(c.times)
         warp = med.get(("warp", "warp", 1, ""))
         if warp:
             res["warp_median"] = warp
@@ -552,6 +576,54 @@ def main(argv=None) -> int:
     return 0
 
 
+README_MARKER = "<!-- benchmark-table -->"
+
+
+class _Tee:
+    """stdout that also keeps what was written (for --readme)."""
+
+    def __init__(self, out):
+        self.out, self.parts = out, []
+
+    def write(self, s):
+        self.parts.append(s)
+        return self.out.write(s)
+
+    def flush(self):
+        self.out.flush()
+
+    def text(self) -> str:
+        return "".join(self.parts)
+
+
+def _readme_block(lines, path):
+    """(first, last) line indexes of the ```text block after README_MARKER: the fences."""
+    try:
+        at = next(i for i, line in enumerate(lines) if line.strip() == README_MARKER)
+        first = next(i for i in range(at + 1, len(lines)) if lines[i].strip() == "```text")
+        last = next(i for i in range(first + 1, len(lines)) if lines[i].strip() == "```")
+    except StopIteration:
+        raise SystemExit(f"{path}: no line {README_MARKER!r} followed by a ```text ... ``` block: nothing to "
+                         "replace (add the marker above the block)") from None
+    return first, last
+
+
+def check_readme(path: Path) -> None:
+    _readme_block(path.read_text(encoding="utf-8").splitlines(), path)
+
+
+def write_readme(path: Path, table: str) -> None:
+    """Replace the block after README_MARKER by `table` (written to a temporary file, then renamed:
+    the README is never left half-written)."""
+    lines = path.read_text(encoding="utf-8").splitlines()
+    first, last = _readme_block(lines, path)
+    body = [line.rstrip() for line in table.strip("\n").splitlines()]
+    new = "\n".join(lines[:first + 1] + body + lines[last:]) + "\n"
+    tmp = path.with_name(path.name + ".tmp")
+    tmp.write_text(new, encoding="utf-8")
+    os.replace(tmp, path)
+
+
 def check_targets(results, mem) -> list:
     """Issue 14's targets, each with the measured figure (ratio of medians) and met / not met
     (None when not measured in this run)."""
@@ -605,6 +677,10 @@ def _print_size(res) -> None:
     if "warp_median" in res:
         print(f"   warp-lang CPU symplectic step: {_fmt_t(res['warp_median'])} "
               f"({_fmt_t(res['warp_min'])}-{_fmt_t(res['warp_max'])}), {res['springs'] / res['warp_median'] / 1e6:.1f} M spring updates/s")
+    if "plain_median" in res:
+        print(f"   plain numba loop (spring list scattered into forces, then the nodes; benchmarks/plain_loop.py) "
+              f"symplectic step: {_fmt_t(res['plain_median'])} ({_fmt_t(res['plain_min'])}-{_fmt_t(res['plain_max'])}), "
+              f"{res['springs'] / res['plain_median'] / 1e6:.1f} M spring updates/s")
     if res.get("copy_gbs"):
         print("   STREAM-like copy of a symplectic block step's bytes (read + write): " +
               ", ".join(f"{t} thread{'s' if t > 1 else ''} {g:.1f} GB/s" for t, g in sorted(res["copy_gbs"].items())))
@@ -612,7 +688,7 @@ def _print_size(res) -> None:
         wr = f"warp-lang's {RUN_STEPS} launches {_fmt_t(r['warp_s'])}, warp/ours {_fmt_r(r['vs_warp'])}" if r["vs_warp"] else "warp-lang not run"
         print(f"   a {RUN_STEPS}-step {name} run in one advance() call: {_fmt_t(r['ours_s'])}; {wr}")
     hdr = (f"   {'stepper':<17}{'median':>10}{'min':>10}{'max':>10}{'M upd/s':>9}{'warp/ours':>14}{'numpy/ours':>15}"
-           f"{'1thr/2thr':>14}{'ours/sympl':>14}{'B/step':>9}{'GB/s':>7}{'ours/limit':>11}  numpy ref median; solver")
+           f"{'1thr/2thr':>14}{'ours/sympl':>14}{'B/step':>9}{'GB/s':>7}{'ours/limit':>11}{'plain/ours':>14}  numpy ref median; solver")
     print(hdr)
     for r in res["rows"]:
         extra = f"{_fmt_t(r['numpy_median'])}" if r.get("numpy_median") else "—"
@@ -625,4 +701,5 @@ def _print_size(res) -> None:
         lim = f"{r['vs_limit']:.2f}" if "vs_limit" in r else "—"
         print(f"   {r['stepper']:<17}{_fmt_t(r['median']):>10}{_fmt_t(r['min']):>10}{_fmt_t(r['max']):>10}"
               f"{r['updates_per_s'] / 1e6:>9.1f}{_fmt_r(r['vs_warp']):>14}{_fmt_r(r['vs_numpy']):>15}"
-              f"{_fmt_r(r['two_threads']):>14}{_fmt_r(r['vs_symplectic']):>14}{mb:>9}{gbs:>7}{lim:>11}  {extra}", flush=True)
+              f"{_fmt_r(r['two_threads']):>14}{_fmt_r(r['vs_symplectic']):>14}{mb:>9}{gbs:>7}{lim:>11}"
+              f"{_fmt_r(r.get('vs_plain')):>14}  {extra}", flush=True)

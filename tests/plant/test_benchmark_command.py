@@ -13,9 +13,12 @@ ROOT = os.path.abspath(os.path.join(os.path.dirname(__file__), os.pardir, os.par
 
 @pytest.mark.skipif(not K.HAVE_NUMBA, reason="numba is not installed")
 def test_benchmark_command_prints_the_table(tmp_path):
+    readme = tmp_path / "README.md"
+    readme.write_text("# x\n\n## Performance\n\ntext kept\n\n<!-- benchmark-table -->\n```text\nold table\n```\n\n"
+                      "## Next\n\nkept too\n")
     out = subprocess.run(
         [sys.executable, "-m", "benchmarks", "--sizes", "6x5,8x8", "--rounds", "2", "--memory-steps", "0",
-         "--no-warp", "--json", str(tmp_path / "b.json")],
+         "--no-warp", "--json", str(tmp_path / "b.json"), "--readme", str(readme)],
         cwd=ROOT, capture_output=True, text=True, env={**os.environ, "PYTHONPATH": ROOT}, timeout=600)
     assert out.returncode == 0, out.stderr
     text = out.stdout
@@ -25,3 +28,19 @@ def test_benchmark_command_prints_the_table(tmp_path):
         assert f"   {stepper} " in text
     assert "fitted exponent" in text and "JIT:" in text and "cg, median" in text
     assert (tmp_path / "b.json").exists()
+    assert "plain numba loop" in text and "plain/ours" in text
+    # --readme: the block after the marker is the printed table, everything else kept
+    doc = readme.read_text()
+    block = doc.split("<!-- benchmark-table -->\n```text\n", 1)[1].split("\n```\n", 1)[0]
+    assert "old table" not in doc and "## 6x5" in block and "## 8x8" in block and "targets of issue 14" in block
+    assert doc.startswith("# x\n\n## Performance\n\ntext kept\n") and doc.endswith("## Next\n\nkept too\n")
+
+
+@pytest.mark.skipif(not K.HAVE_NUMBA, reason="numba is not installed")
+def test_benchmark_readme_without_marker_is_refused_before_the_run(tmp_path):
+    readme = tmp_path / "README.md"
+    readme.write_text("# no marker here\n")
+    out = subprocess.run([sys.executable, "-m", "benchmarks", "--sizes", "6x5", "--readme", str(readme)],
+                         cwd=ROOT, capture_output=True, text=True, env={**os.environ, "PYTHONPATH": ROOT}, timeout=120)
+    assert out.returncode != 0 and "no line '<!-- benchmark-table -->'" in out.stderr
+    assert "## 6x5" not in out.stdout and readme.read_text() == "# no marker here\n"
