@@ -42,10 +42,13 @@ SIZES = ((18, 16), (64, 64), (128, 128), (512, 512))
 STEPPERS = ("forward", "symplectic", "fuzzy", "implicit")
 DT = 0.01
 #: the clock the per-step times are read from: "wall" (time.perf_counter) or "cpu"
-#: (time.process_time: this process's CPU time, so time spent waiting for a core on a shared
-#: machine is not counted; the two-thread rows always use the wall clock, since CPU time sums
-#: the threads)
-CLOCK = {"wall": time.perf_counter, "cpu": time.process_time}
+#: (time.thread_time: the CPU time of the thread that runs the step, so time spent waiting for a
+#: core on a shared machine is not counted, nor are numba's worker threads, which spin for a
+#: while after a two-thread candidate's parallel region (GOMP_SPINCOUNT) and which the process's
+#: CPU time would charge to the next one-thread candidate; every one-thread candidate, ours,
+#: warp-lang's CPU launches, the plain loop and the copy, runs in the calling thread; the
+#: two-thread rows always use the wall clock, since CPU time sums the threads)
+CLOCK = {"wall": time.perf_counter, "cpu": time.thread_time}
 _clock = time.perf_counter
 RULES = ROOT / "rules" / "paper.yaml"
 SCENE = ROOT / "configs" / "paper_flag.yaml"
@@ -448,7 +451,7 @@ def _main(a, ap) -> int:
           f"python {platform.python_version()}, numpy {np.__version__}, numba {K._nb.__version__}, "
           f"warp-lang {warp_cloth.wp.__version__ if warp_ok else warp_note}; load average "
           f"{', '.join(f'{x:.1f}' for x in os.getloadavg())}")
-    clock_note = ("CPU time of this process; the two-thread rows and copy on the wall clock" if a.clock == "cpu"
+    clock_note = ("CPU time of the stepping thread; the two-thread rows and the two-thread copy on the wall clock" if a.clock == "cpu"
                   else "wall clock")
     print(f"# paper flag topology, dt = {DT}; per-step times ({clock_note}): median (min-max) over {rounds} "
           "interleaved rounds; "
