@@ -244,14 +244,20 @@ def _curve_value(z, tab, bucket, dead, no_fire, x_first, inv_h, nb, last):
     slope of each segment (interleaved: one cache line per lookup; measured, three separate rows
     made the lookup several times slower).
 
-    The segment comes from the exact bucket index of :func:`curve_index`: for an entry e >= 0
-    the bucket's z lie in segment e or e + 1, so one compare finds it; an entry -(lo + 1) marks a
-    bucket that spans more nodes (the clusters of adjacent floats that locate a defuzzifier's
-    jumps), touches a dead interval, or is an end bucket: it is clamped to the ends, searched from
-    lo, and checked against the dead intervals."""
+    The segment comes from the exact two-level bucket index of :func:`curve_index` (``nb`` its
+    first level's buckets, ``inv_h`` = nb / span): an entry e >= 0 means the z lie in segment e
+    or e + 1, one compare; a scanned first-level bucket sends z to its slots on the finer grid;
+    a slot entry -(lo + 1) (a cluster of adjacent-float nodes, a dead interval, an end) is
+    clamped to the ends, bisected from lo, and checked against the dead intervals."""
     b = int((z - x_first) * inv_h)
     b = 0 if b < 0 else (nb - 1 if b >= nb else b)
-    e = bucket[b]
+    e = bucket[2 + b]
+    if e < 0:
+        sub = bucket[1]
+        first = b * sub
+        fb = int((z - x_first) * ((nb * sub) / (tab[last, 0] - tab[0, 0])))
+        fb = first if fb < first else (first + sub - 1 if fb > first + sub - 1 else fb)
+        e = bucket[2 + nb + (-e - 1) * sub + (fb - first)]
     if e >= 0:
         lo = e + 1 if tab[e + 1, 0] <= z else e
         xn = tab[lo, 0]
@@ -262,8 +268,8 @@ def _curve_value(z, tab, bucket, dead, no_fire, x_first, inv_h, nb, last):
         elif z >= tab[last, 0]:
             y = tab[last, 1]
         else:
-            # the last segment start <= z from lo on, by bisection (a bucket may hold a cluster of
-            # dozens of adjacent-float nodes, as at the paper design's universe ends)
+            # the last segment start <= z from lo on, by bisection (a slot may hold a cluster of
+            # dozens of adjacent-float nodes, as the paper design's jumps at 0 and its ends)
             lo = -e - 1
             hi = last - 1
             while lo < hi:
@@ -321,7 +327,7 @@ def _make_kernels(parallel: bool):
         clip_error = prm[13] != 0.0
         no_fire = prm[14]
         last = tab.shape[0] - 1
-        nb = bucket.shape[0]
+        nb = bucket[0]
         x_first = tab[0, 0]
         inv_h = nb / (tab[last, 0] - tab[0, 0]) if last > 0 else 0.0
         bad = 0
@@ -431,7 +437,7 @@ def _spring_pass(model, x, v):
 _EMPTY = np.zeros((0, 3))
 _NO_TAB = np.zeros((2, 3))
 _NO_TAB[1, 0] = 1.0
-_NO_BUCKET = np.zeros(1, dtype=np.int64)
+_NO_BUCKET = np.array([1, 1, 0], dtype=np.int64)   # curve_index's layout
 _NO_DEAD = np.zeros((2, 0))
 
 
@@ -560,63 +566,106 @@ def _key_float(k):
     return np.where(k < 0, (-k) | np.int64(-0x8000000000000000), k).view(float)
 
 
-def curve_index(nodes: np.ndarray, dead=(), per_node: int = 4) -> np.ndarray:
-    """The exact bucket index of the compiled curve lookup (_curve_value), for ``per_node *
-    len(nodes)`` uniform buckets over [nodes[0], nodes[-1]]: entry b is ``lo``, the segment
-    (nodes[lo] <= z < nodes[lo + 1], lo clipped to [0, len - 2]) of the smallest float z that the
-    lookup's own formula puts in bucket b, found by stepping from the bucket's nominal start to
-    adjacent floats; when the bucket's largest z lies beyond segment lo + 1 (the bucket spans
-    two or more nodes), touches one of the closed ``dead`` intervals ((a, b) pairs), or is the
-    first or last bucket (which hold the z beyond the nodes), the entry is ``-(lo + 1)``: the
-    lookup scans from lo, clamps and checks the dead intervals there. So the lookup finds numpy's
-    segment for every z, with one compare in all but those buckets."""
-    nodes = np.asarray(nodes, dtype=float)
-    n = len(nodes)
-    if n < 2:
-        return np.zeros(1, dtype=np.int64)
-    nb = max(1, per_node * n)
-    last = n - 1
-    x_first = nodes[0]
-    inv_h = nb / (nodes[last] - nodes[0])
-    # g[b - 1]: the smallest float the lookup puts in bucket b >= 1, by bisection over the floats
-    # in their order (as integers) between two that bracket the bucket's nominal start
-    bs = np.arange(1, nb)
-    g0 = x_first + bs / inv_h
-    pad = 1e-6 * (nodes[last] - nodes[0]) / nb
-    lo_k, hi_k = _float_key(g0 - pad), _float_key(g0 + pad)
-    if (_bucket_of(_key_float(lo_k), x_first, inv_h, nb) >= bs).any() or \
-            (_bucket_of(_key_float(hi_k), x_first, inv_h, nb) < bs).any():
-        raise ValueError("curve_index: the bucket starts are not where they should be")
-    while True:        # invariant: bucket(lo_k) < b <= bucket(hi_k)
-        open_ = hi_k - lo_k > 1
+def _first_key(pred, lo_k, hi_k):
+    """Per entry, the smallest float key in [lo_k, hi_k] where the monotone ``pred`` (of floats)
+    holds, by bisection over the floats in their order; hi_k where it holds nowhere below."""
+    lo_k, hi_k = np.array(lo_k, dtype=np.int64), np.array(hi_k, dtype=np.int64)
+    at_lo = pred(_key_float(lo_k))
+    while True:          # invariant (where not at_lo): not pred(lo_k), pred(hi_k) or hi_k the bound
+        open_ = (hi_k - lo_k > 1) & ~at_lo
         if not open_.any():
             break
         mid = lo_k + (hi_k - lo_k) // 2
-        inb = _bucket_of(_key_float(mid), x_first, inv_h, nb) >= bs
-        hi_k = np.where(open_ & inb, mid, hi_k)
-        lo_k = np.where(open_ & ~inb, mid, lo_k)
-    g = _key_float(hi_k)
+        ok = pred(_key_float(mid))
+        hi_k = np.where(open_ & ok, mid, hi_k)
+        lo_k = np.where(open_ & ~ok, mid, lo_k)
+    return np.where(at_lo, lo_k, hi_k)
+
+
+#: sub-buckets per scanned bucket in the curve index's second level
+CURVE_SUB_BUCKETS = 64
+
+
+def curve_index(nodes: np.ndarray, dead=(), per_node: int = 4, sub: int = CURVE_SUB_BUCKETS) -> np.ndarray:
+    """The exact two-level bucket index of the compiled curve lookup (_curve_value), one int64
+    array: ``[nb, sub, main (nb entries), second level (sub entries per scanned bucket)]``.
+
+    Level one: ``nb = per_node * len(nodes)`` uniform buckets over [nodes[0], nodes[-1]],
+    b = int((z - nodes[0]) * inv_h) clamped (inv_h = nb / span). Entry b >= 0 is ``lo``, the
+    segment (nodes[lo] <= z < nodes[lo + 1], lo clipped to [0, len - 2]) of the smallest float z
+    the lookup's own formula puts in bucket b (found by bisection over the floats), when the
+    bucket's largest z lies in segment lo or lo + 1 (one compare finds it). A bucket that spans
+    more nodes, touches one of the closed ``dead`` intervals ((a, b) pairs) or is the first or
+    last (which hold the z beyond the nodes) has the entry ``-(1 + i)``: the i-th scanned bucket,
+    whose z are put by the finer grid fb = int((z - nodes[0]) * inv_h2) (inv_h2 = nb sub / span),
+    clamped to the bucket's own ``sub`` slots, into the second level, built the same way; a slot
+    there that is still not one compare (a cluster of adjacent-float nodes, a dead interval, an
+    end) is ``-(lo + 1)``, which the lookup clamps, bisects from lo and checks against the dead
+    intervals. So the lookup finds numpy's segment for every z; measured on the paper design,
+    the first level alone left 90 % of a flag run's inputs (near a jump at 0) to the bisection."""
+    nodes = np.asarray(nodes, dtype=float)
+    n = len(nodes)
+    if n < 2:
+        return np.array([1, 1, 0], dtype=np.int64)
+    nb = max(1, per_node * n)
+    last = n - 1
+    x_first = nodes[0]
+    span = nodes[last] - nodes[0]
+    inv_h = nb / span
+    inv_h2 = (nb * sub) / span
+    big = _float_key(x_first - span)          # below every z a bucket can hold (z is clipped)
+    top = _float_key(nodes[last] + span)
 
     def seg(z):
         return np.clip(np.searchsorted(nodes, z, side="right") - 1, 0, last - 1)
 
-    lo = np.empty(nb, dtype=np.int64)
-    lo[0] = 0
-    lo[1:] = seg(g)
-    hi = np.empty(nb, dtype=np.int64)
-    hi[:-1] = seg(np.nextafter(g, -np.inf))         # the largest float of each bucket but the last
-    hi[-1] = last - 1
-    slow = hi - lo > 1
-    slow[0] = slow[-1] = True
-    start = np.empty(nb)
-    start[0] = -np.inf
-    start[1:] = g
-    end = np.empty(nb)
-    end[:-1] = np.nextafter(g, -np.inf)
-    end[-1] = np.inf
-    for da, db in dead:
-        slow |= (start <= db) & (end >= da)
-    return np.where(slow, -(lo + 1), lo).astype(np.int64)
+    def slots(starts_k, ends_k, ends_flags):
+        """lo and 'one compare' of each slot [start, end] (float keys)."""
+        z0, z1 = _key_float(starts_k), _key_float(ends_k)
+        lo, hi = seg(z0), seg(z1)
+        simple = (hi - lo <= 1) & (ends_k >= starts_k) & ~ends_flags
+        for da, db in dead:
+            simple &= ~((z0 <= db) & (z1 >= da))
+        return lo, simple
+
+    # level one: g[b] = the smallest float of bucket b (b >= 1)
+    bs = np.arange(1, nb)
+    g0 = x_first + bs / inv_h
+    pad = 1e-6 * span / nb
+    lo_k, hi_k = _float_key(g0 - pad), _float_key(g0 + pad)
+    if (_bucket_of(_key_float(lo_k), x_first, inv_h, nb) >= bs).any() or \
+            (_bucket_of(_key_float(hi_k), x_first, inv_h, nb) < bs).any():
+        raise ValueError("curve_index: the bucket starts are not where they should be")
+    gk = _first_key(lambda z: _bucket_of(z, x_first, inv_h, nb) >= bs, lo_k, hi_k)
+    start = np.concatenate([[big], gk])
+    end = np.concatenate([gk - 1, [top]])
+    ends = np.zeros(nb, dtype=bool)
+    ends[0] = ends[-1] = True
+    lo1, simple1 = slots(start, end, ends)
+    scanned = np.flatnonzero(~simple1)
+    main = np.where(simple1, lo1, 0)
+    main[scanned] = -(1 + np.arange(scanned.size))
+    # level two: the scanned buckets' slots on the finer grid, clamped to each bucket's own slots
+    second = np.empty((scanned.size, sub), dtype=np.int64)
+    if scanned.size:
+        b = np.repeat(scanned, sub - 1)
+        k = np.tile(np.arange(1, sub), scanned.size)
+        first_slot = b * sub
+
+        def slot_of(z):
+            fb = ((z - x_first) * inv_h2).astype(np.int64)
+            return np.clip(fb, first_slot, first_slot + sub - 1) - first_slot
+
+        sk = _first_key(lambda z: slot_of(z) >= k, start[b], end[b])
+        sk = sk.reshape(scanned.size, sub - 1)
+        s_start = np.concatenate([start[scanned, None], sk], axis=1)
+        s_end = np.concatenate([sk - 1, end[scanned, None]], axis=1)
+        s_ends = np.zeros_like(s_start, dtype=bool)
+        s_ends[scanned == 0, 0] = True
+        s_ends[scanned == nb - 1, -1] = True
+        lo2, simple2 = slots(s_start.ravel(), s_end.ravel(), s_ends.ravel())
+        second[:] = np.where(simple2, lo2, -(lo2 + 1)).reshape(scanned.size, sub)
+    return np.concatenate([[nb, sub], main, second.ravel()]).astype(np.int64)
 
 
 def curve_slopes(nodes: np.ndarray, values: np.ndarray) -> np.ndarray:
@@ -1128,7 +1177,7 @@ def _stencil_rows(r0, r1, mode, x, v, feff, x_out, v_out, feff_out, write_v, wri
     clip_error = prm[13] != 0.0
     no_fire = prm[14]
     last = tab.shape[0] - 1
-    nb = bucket.shape[0]
+    nb = bucket[0]
     x_first = tab[0, 0]
     inv_h = nb / (tab[last, 0] - tab[0, 0]) if last > 0 else 0.0
     uniform = m_uniform == m_uniform

@@ -214,7 +214,7 @@ def curve_lookup():
     @njit(_nrt=False)
     def look(zs, tab, bucket, dead, no_fire, out):
         last = tab.shape[0] - 1
-        nb = bucket.shape[0]
+        nb = bucket[0]
         x_first = tab[0, 0]
         inv_h = nb / (tab[last, 0] - tab[0, 0])
         for i in range(zs.shape[0]):
@@ -233,8 +233,8 @@ def _probe_points(ctl, rng):
     the universe's ends and random points (all inside the universe, as the kernels clip)."""
     nodes = np.asarray(ctl.nodes, dtype=float)
     c = ctl.compiled
-    nb = c.bucket.size
-    edges = nodes[0] + (nodes[-1] - nodes[0]) * np.arange(nb + 1) / nb
+    nb, sub = int(c.bucket[0]), int(c.bucket[1])
+    edges = nodes[0] + (nodes[-1] - nodes[0]) * np.arange(nb * sub + 1) / (nb * sub)   # both levels' edges
     z = np.concatenate([nodes, np.nextafter(nodes, -np.inf), np.nextafter(nodes, np.inf), edges,
                         np.nextafter(edges, -np.inf), np.nextafter(edges, np.inf),
                         rng.uniform(*ctl.universe, 20_000), list(ctl.universe)])
@@ -270,6 +270,7 @@ def test_compiled_lookup_on_clusters_dead_gaps_and_a_wider_universe(curve_lookup
     dead = ((0.3, 0.30001), (2.0005, 4.5))
     ctl = CurveController(nodes, values, dead, 0.125, (-8.0, 9.0))
     assert (ctl.compiled.bucket < 0).sum() >= 3          # the clusters and gaps are scanned buckets
+    assert ctl.compiled.bucket.size > 2 + ctl.compiled.bucket[0]    # and have second-level slots
     z = _probe_points(ctl, rng)
     z = np.concatenate([z, np.linspace(-8, 9, 50_001), cluster, np.nextafter(cluster, -9)])
     want = ctl.act(z, 0.01)
