@@ -143,13 +143,19 @@ def threads() -> int:
 _local = threading.local()
 
 
-def _scratch(model, key: str, shape) -> np.ndarray:
+def _model_store(model) -> dict:
+    """This thread's dict of buffers and constants for ``model`` (dropped with the model)."""
     bufs = getattr(_local, "bufs", None)
     if bufs is None:
         bufs = _local.bufs = weakref.WeakKeyDictionary()
     per = bufs.get(model)
     if per is None:
         per = bufs[model] = {}
+    return per
+
+
+def _scratch(model, key: str, shape) -> np.ndarray:
+    per = _model_store(model)
     a = per.get(key)
     if a is None or a.shape != tuple(shape):
         a = per[key] = np.empty(shape)
@@ -234,6 +240,19 @@ def generic_force(model, ext: ExternalForces, x, v, t):
 
 # node pass modes
 GATHER, FORWARD, SYMPLECTIC, CONTROLLED_OUTSIDE, CONTROLLED_LINEAR, CONTROLLED_CURVE = range(6)
+
+
+@njit(cache=True, inline="always", _nrt=False)
+def _clipped(z, u_lo, u_hi):
+    """A controller input as the curve reads it: NaN as 0 (the step refuses it anyway), then
+    clipped to the universe [u_lo, u_hi]."""
+    if z != z:
+        z = 0.0
+    if z < u_lo:
+        z = u_lo
+    elif z > u_hi:
+        z = u_hi
+    return z
 
 
 @njit(cache=True, inline="always", _nrt=False)
@@ -1149,13 +1168,8 @@ def _controlled_row(acc, xa, va, fa, xo, vo, fo, base, cols, mga, wa, drag, dt, 
             z = in_scale * fe
             if z != z or (clip_error and (z < u_lo or z > u_hi)):
                 bad += 1
-            if z != z:
-                z = 0.0
-            if z < u_lo:
-                z = u_lo
-            elif z > u_hi:
-                z = u_hi
-            d = out_scale * _curve_value(z, tab, bucket, dead, no_fire, x_first, inv_h, nb, last)
+            d = out_scale * _curve_value(_clipped(z, u_lo, u_hi), tab, bucket, dead, no_fire, x_first, inv_h, nb,
+                                         last)
         else:
             d = gain * fe
         xn = xa[n] + d
@@ -1308,19 +1322,12 @@ def _stencil_rows(r0, r1, mode, x, v, feff, x_out, v_out, feff_out, write_v, wri
                     z0 = in_scale * fe
                     if z0 != z0 or (clip_error and (z0 < u_lo or z0 > u_hi)):
                         bad += 1
-                # the controller's displacement for fe (written out: a helper taking the table's
-                # arrays would pay reference counting per call)
+                # the controller's displacement for fe
                 if mode == STENCIL_LINEAR:
                     d = gain * fe
                 else:
-                    z = in_scale * fe
-                    if z != z:
-                        z = 0.0
-                    if z < u_lo:
-                        z = u_lo
-                    elif z > u_hi:
-                        z = u_hi
-                    y = _curve_value(z, tab, bucket, dead, no_fire, x_first, inv_h, nb, last)
+                    y = _curve_value(_clipped(in_scale * fe, u_lo, u_hi), tab, bucket, dead, no_fire, x_first, inv_h,
+                                     nb, last)
                     d = out_scale * y
                 xn = x[n, a] + d
                 x_out[n, a] = xn
@@ -1450,12 +1457,7 @@ def _per_model(model, key, build):
     """A small constant of the model's stencil calls (bands, a writable pin mask), built once
     per model and thread (as _scratch): the per-call path of a single step then allocates
     only the new state."""
-    bufs = getattr(_local, "bufs", None)
-    if bufs is None:
-        bufs = _local.bufs = weakref.WeakKeyDictionary()
-    per = bufs.get(model)
-    if per is None:
-        per = bufs[model] = {}
+    per = _model_store(model)
     a = per.get(key)
     if a is None:
         a = per[key] = build()
