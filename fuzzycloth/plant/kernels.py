@@ -143,13 +143,19 @@ def threads() -> int:
 _local = threading.local()
 
 
-def _scratch(model, key: str, shape) -> np.ndarray:
+def _model_store(model) -> dict:
+    """This thread's dict of buffers and constants for ``model`` (dropped with the model)."""
     bufs = getattr(_local, "bufs", None)
     if bufs is None:
         bufs = _local.bufs = weakref.WeakKeyDictionary()
     per = bufs.get(model)
     if per is None:
         per = bufs[model] = {}
+    return per
+
+
+def _scratch(model, key: str, shape) -> np.ndarray:
+    per = _model_store(model)
     a = per.get(key)
     if a is None or a.shape != tuple(shape):
         a = per[key] = np.empty(shape)
@@ -236,30 +242,67 @@ def generic_force(model, ext: ExternalForces, x, v, t):
 GATHER, FORWARD, SYMPLECTIC, CONTROLLED_OUTSIDE, CONTROLLED_LINEAR, CONTROLLED_CURVE = range(6)
 
 
-@njit(cache=True, inline="always")
-def _curve_value(z, nodes, values, slopes, bucket, dead, no_fire, x_first, inv_h, nb, last):
+@njit(cache=True, inline="always", _nrt=False)
+def _clipped(z, u_lo, u_hi):
+    """A controller input as the curve reads it: NaN as 0 (the step refuses it anyway), then
+    clipped to the universe [u_lo, u_hi]."""
+    if z != z:
+        z = 0.0
+    if z < u_lo:
+        z = u_lo
+    elif z > u_hi:
+        z = u_hi
+    return z
+
+
+@njit(cache=True, inline="always", _nrt=False)
+def _curve_value(z, tab, bucket, dead, no_fire, x_first, inv_h, nb, last):
     """A control curve at z (already clipped to its universe): np.interp(z, nodes, values) by
-    numpy's formula, no_fire inside a dead (no rule fires) interval. The one lookup both the
-    spring-list node pass and the stencil rows use."""
-    for q in range(dead.shape[1]):
-        if z >= dead[0, q] and z <= dead[1, q]:
-            return no_fire
-    if z <= nodes[0]:
-        return values[0]
-    if z >= nodes[last]:
-        return values[last]
-    # lo with nodes[lo] <= z < nodes[lo + 1]: start at the uniform bucket's first node
-    # (curve_index), then step (a binary search mispredicts)
+    numpy's formula, no_fire inside a dead (no rule fires) interval, bit for bit. The one lookup
+    both the spring-list node pass and the stencil rows use. ``tab`` is (L, 3): node, value,
+    slope of each segment (interleaved: one cache line per lookup; measured, three separate rows
+    made the lookup several times slower).
+
+    The segment comes from the exact two-level bucket index of :func:`curve_index` (``nb`` its
+    first level's buckets, ``inv_h`` = nb / span): an entry e >= 0 means the z lie in segment e
+    or e + 1, one compare; a scanned first-level bucket sends z to its slots on the finer grid;
+    a slot entry -(lo + 1) (a cluster of adjacent-float nodes, a dead interval, an end) is
+    clamped to the ends, bisected from lo, and checked against the dead intervals."""
     b = int((z - x_first) * inv_h)
     b = 0 if b < 0 else (nb - 1 if b >= nb else b)
-    lo = bucket[b]
-    while lo > 0 and nodes[lo] > z:
-        lo -= 1
-    while nodes[lo + 1] <= z:
-        lo += 1
-    if nodes[lo] == z:
-        return values[lo]
-    return slopes[lo] * (z - nodes[lo]) + values[lo]
+    e = bucket[2 + b]
+    if e < 0:
+        sub = bucket[1]
+        first = b * sub
+        fb = int((z - x_first) * ((nb * sub) / (tab[last, 0] - tab[0, 0])))
+        fb = first if fb < first else (first + sub - 1 if fb > first + sub - 1 else fb)
+        e = bucket[2 + nb + (-e - 1) * sub + (fb - first)]
+    if e >= 0:
+        lo = e + 1 if tab[e + 1, 0] <= z else e
+        xn = tab[lo, 0]
+        y = tab[lo, 1] if xn == z else tab[lo, 2] * (z - xn) + tab[lo, 1]
+    else:
+        if z <= tab[0, 0]:
+            y = tab[0, 1]
+        elif z >= tab[last, 0]:
+            y = tab[last, 1]
+        else:
+            # the last segment start <= z from lo on, by bisection (a slot may hold a cluster of
+            # dozens of adjacent-float nodes, as the paper design's jumps at 0 and its ends)
+            lo = -e - 1
+            hi = last - 1
+            while lo < hi:
+                mid = (lo + hi + 1) >> 1
+                if tab[mid, 0] <= z:
+                    lo = mid
+                else:
+                    hi = mid - 1
+            xn = tab[lo, 0]
+            y = tab[lo, 1] if xn == z else tab[lo, 2] * (z - xn) + tab[lo, 1]
+        for q in range(dead.shape[1]):
+            if z >= dead[0, q] and z <= dead[1, q]:
+                y = no_fire
+    return y
 
 
 def _make_kernels(parallel: bool):
@@ -288,7 +331,7 @@ def _make_kernels(parallel: bool):
             fs[s, 1] = mag * uy
             fs[s, 2] = mag * uz
 
-    @njit(cache=True, parallel=parallel)
+    @njit(cache=True, parallel=parallel, _nrt=parallel)   # NRT off: no refcounts per lookup (prange needs it)
     def node_pass(mode, x, v, feff, fs, ptr, adj, sign, mass, inv_mass, extra, pinned, prm, tab, bucket, dead,
                   x_out, v_out, feff_out):
         """Gather each node's spring forces, add the external ones, then by ``mode``:
@@ -302,13 +345,10 @@ def _make_kernels(parallel: bool):
         gain, in_scale, out_scale, u_lo, u_hi = prm[8], prm[9], prm[10], prm[11], prm[12]
         clip_error = prm[13] != 0.0
         no_fire = prm[14]
-        nodes = tab[0]
-        values = tab[1]
-        slopes = tab[2]
-        last = nodes.shape[0] - 1
-        nb = bucket.shape[0]
-        x_first = nodes[0]
-        inv_h = nb / (nodes[last] - nodes[0]) if last > 0 else 0.0
+        last = tab.shape[0] - 1
+        nb = bucket[0]
+        x_first = tab[0, 0]
+        inv_h = nb / (tab[last, 0] - tab[0, 0]) if last > 0 else 0.0
         bad = 0
         has_extra = extra.shape[0] > 0
         for n in loop(mass.shape[0]):
@@ -371,7 +411,7 @@ def _make_kernels(parallel: bool):
                         if clip_error:
                             bad += 1
                         z = u_hi
-                    y = _curve_value(z, nodes, values, slopes, bucket, dead, no_fire, x_first, inv_h, nb, last)
+                    y = _curve_value(z, tab, bucket, dead, no_fire, x_first, inv_h, nb, last)
                     d = out_scale * y
                 x_out[n, a] = x[n, a] + d
                 v_out[n, a] = d / dt
@@ -414,9 +454,9 @@ def _spring_pass(model, x, v):
 
 
 _EMPTY = np.zeros((0, 3))
-_NO_TAB = np.zeros((3, 2))
-_NO_TAB[0, 1] = 1.0
-_NO_BUCKET = np.zeros(1, dtype=np.int64)
+_NO_TAB = np.zeros((2, 3))
+_NO_TAB[1, 0] = 1.0
+_NO_BUCKET = np.array([1, 1, 0], dtype=np.int64)   # curve_index's layout
 _NO_DEAD = np.zeros((2, 0))
 
 
@@ -527,15 +567,124 @@ def controlled_step(model, x, v, feff, t, dt, pinned, kind: int, gain=0.0, curve
     return x_out, v_out, feff_out, bad
 
 
-def curve_index(nodes: np.ndarray, per_node: int = 4) -> np.ndarray:
-    """For ``per_node * len(nodes)`` uniform buckets over [nodes[0], nodes[-1]]: the index of
-    the last node at or before each bucket's start (where the curve lookup starts)."""
-    nb = max(1, per_node * len(nodes))
-    if len(nodes) < 2:
-        return np.zeros(1, dtype=np.int64)
-    starts = nodes[0] + (nodes[-1] - nodes[0]) * np.arange(nb) / nb
-    idx = np.searchsorted(nodes, starts, side="right") - 1
-    return np.clip(idx, 0, len(nodes) - 2).astype(np.int64)
+def _bucket_of(z, x_first, inv_h, nb):
+    """The bucket the compiled lookup puts each z in: int((z - x_first) * inv_h), clamped to
+    [0, nb - 1] (the same float operations as _curve_value, so the same buckets bit for bit)."""
+    b = ((z - x_first) * inv_h).astype(np.int64)
+    return np.clip(b, 0, nb - 1)
+
+
+def _float_key(x):
+    """Floats as int64 in the same order (adjacent floats are adjacent integers; -0.0 is 0.0)."""
+    i = np.asarray(x, dtype=float).view(np.int64)
+    return np.where(i < 0, -(i & 0x7FFFFFFFFFFFFFFF), i)
+
+
+def _key_float(k):
+    k = np.asarray(k, dtype=np.int64)
+    return np.where(k < 0, (-k) | np.int64(-0x8000000000000000), k).view(float)
+
+
+def _first_key(pred, lo_k, hi_k):
+    """Per entry, the smallest float key in [lo_k, hi_k] where the monotone ``pred`` (of floats)
+    holds, by bisection over the floats in their order; hi_k where it holds nowhere below."""
+    lo_k, hi_k = np.array(lo_k, dtype=np.int64), np.array(hi_k, dtype=np.int64)
+    at_lo = pred(_key_float(lo_k))
+    while True:          # invariant (where not at_lo): not pred(lo_k), pred(hi_k) or hi_k the bound
+        open_ = (hi_k - lo_k > 1) & ~at_lo
+        if not open_.any():
+            break
+        mid = lo_k + (hi_k - lo_k) // 2
+        ok = pred(_key_float(mid))
+        hi_k = np.where(open_ & ok, mid, hi_k)
+        lo_k = np.where(open_ & ~ok, mid, lo_k)
+    return np.where(at_lo, lo_k, hi_k)
+
+
+#: sub-buckets per scanned bucket in the curve index's second level
+CURVE_SUB_BUCKETS = 64
+
+
+def curve_index(nodes: np.ndarray, dead=(), per_node: int = 4, sub: int = CURVE_SUB_BUCKETS) -> np.ndarray:
+    """The exact two-level bucket index of the compiled curve lookup (_curve_value), one int64
+    array: ``[nb, sub, main (nb entries), second level (sub entries per scanned bucket)]``.
+
+    Level one: ``nb = per_node * len(nodes)`` uniform buckets over [nodes[0], nodes[-1]],
+    b = int((z - nodes[0]) * inv_h) clamped (inv_h = nb / span). Entry b >= 0 is ``lo``, the
+    segment (nodes[lo] <= z < nodes[lo + 1], lo clipped to [0, len - 2]) of the smallest float z
+    the lookup's own formula puts in bucket b (found by bisection over the floats), when the
+    bucket's largest z lies in segment lo or lo + 1 (one compare finds it). A bucket that spans
+    more nodes, touches one of the closed ``dead`` intervals ((a, b) pairs) or is the first or
+    last (which hold the z beyond the nodes) has the entry ``-(1 + i)``: the i-th scanned bucket,
+    whose z are put by the finer grid fb = int((z - nodes[0]) * inv_h2) (inv_h2 = nb sub / span),
+    clamped to the bucket's own ``sub`` slots, into the second level, built the same way; a slot
+    there that is still not one compare (a cluster of adjacent-float nodes, a dead interval, an
+    end) is ``-(lo + 1)``, which the lookup clamps, bisects from lo and checks against the dead
+    intervals. So the lookup finds numpy's segment for every z; measured on the paper design,
+    the first level alone left 90 % of a flag run's inputs (near a jump at 0) to the bisection."""
+    nodes = np.asarray(nodes, dtype=float)
+    n = len(nodes)
+    if n < 2:
+        return np.array([1, 1, 0], dtype=np.int64)
+    nb = max(1, per_node * n)
+    last = n - 1
+    x_first = nodes[0]
+    span = nodes[last] - nodes[0]
+    inv_h = nb / span
+    inv_h2 = (nb * sub) / span
+    big = _float_key(x_first - span)          # below every z a bucket can hold (z is clipped)
+    top = _float_key(nodes[last] + span)
+
+    def seg(z):
+        return np.clip(np.searchsorted(nodes, z, side="right") - 1, 0, last - 1)
+
+    def slots(starts_k, ends_k, ends_flags):
+        """lo and 'one compare' of each slot [start, end] (float keys)."""
+        z0, z1 = _key_float(starts_k), _key_float(ends_k)
+        lo, hi = seg(z0), seg(z1)
+        simple = (hi - lo <= 1) & (ends_k >= starts_k) & ~ends_flags
+        for da, db in dead:
+            simple &= ~((z0 <= db) & (z1 >= da))
+        return lo, simple
+
+    # level one: g[b] = the smallest float of bucket b (b >= 1)
+    bs = np.arange(1, nb)
+    g0 = x_first + bs / inv_h
+    pad = 1e-6 * span / nb
+    lo_k, hi_k = _float_key(g0 - pad), _float_key(g0 + pad)
+    if (_bucket_of(_key_float(lo_k), x_first, inv_h, nb) >= bs).any() or \
+            (_bucket_of(_key_float(hi_k), x_first, inv_h, nb) < bs).any():
+        raise ValueError("curve_index: the bucket starts are not where they should be")
+    gk = _first_key(lambda z: _bucket_of(z, x_first, inv_h, nb) >= bs, lo_k, hi_k)
+    start = np.concatenate([[big], gk])
+    end = np.concatenate([gk - 1, [top]])
+    ends = np.zeros(nb, dtype=bool)
+    ends[0] = ends[-1] = True
+    lo1, simple1 = slots(start, end, ends)
+    scanned = np.flatnonzero(~simple1)
+    main = np.where(simple1, lo1, 0)
+    main[scanned] = -(1 + np.arange(scanned.size))
+    # level two: the scanned buckets' slots on the finer grid, clamped to each bucket's own slots
+    second = np.empty((scanned.size, sub), dtype=np.int64)
+    if scanned.size:
+        b = np.repeat(scanned, sub - 1)
+        k = np.tile(np.arange(1, sub), scanned.size)
+        first_slot = b * sub
+
+        def slot_of(z):
+            fb = ((z - x_first) * inv_h2).astype(np.int64)
+            return np.clip(fb, first_slot, first_slot + sub - 1) - first_slot
+
+        sk = _first_key(lambda z: slot_of(z) >= k, start[b], end[b])
+        sk = sk.reshape(scanned.size, sub - 1)
+        s_start = np.concatenate([start[scanned, None], sk], axis=1)
+        s_end = np.concatenate([sk - 1, end[scanned, None]], axis=1)
+        s_ends = np.zeros_like(s_start, dtype=bool)
+        s_ends[scanned == 0, 0] = True
+        s_ends[scanned == nb - 1, -1] = True
+        lo2, simple2 = slots(s_start.ravel(), s_end.ravel(), s_ends.ravel())
+        second[:] = np.where(simple2, lo2, -(lo2 + 1)).reshape(scanned.size, sub)
+    return np.concatenate([[nb, sub], main, second.ravel()]).astype(np.int64)
 
 
 def curve_slopes(nodes: np.ndarray, values: np.ndarray) -> np.ndarray:
@@ -947,7 +1096,7 @@ def known_terms_only(model) -> bool:
 STENCIL_GATHER, STENCIL_FORWARD, STENCIL_SYMPLECTIC, STENCIL_OUTSIDE, STENCIL_LINEAR, STENCIL_CURVE = range(6)
 
 
-@njit(cache=True, boundscheck=False)
+@njit(cache=True, boundscheck=False, _nrt=False)
 def _stencil_row_springs(x, v, pinned, a0, b0, L, k, L0, c, damped, zero_pin, tmp):
     """Forces on the i ends of L springs of one offset: i ends a0 .. a0+L-1, j ends b0 .. b0+L-1,
     into tmp[:, :L]. One loop over contiguous nodes (the compiler vectorises it when the state
@@ -978,7 +1127,60 @@ def _stencil_row_springs(x, v, pinned, a0, b0, L, k, L0, c, damped, zero_pin, tm
         tmp[2, j] = mag * uz
 
 
-@njit(cache=True, boundscheck=False)
+@njit(cache=True, boundscheck=False, _nrt=False)
+def _explicit_row(acc, xa, va, xo, vo, fo, base, cols, mga, wa, drag, m, inv_m, dt, symplectic, write_f):
+    """Forward / symplectic Euler of one component of one row (uniform masses, no extra force
+    term), with the same arithmetic as the general loop of _stencil_rows, branch-free (pinned
+    nodes are computed too and overwritten after): the compiler vectorises it. Clears acc and
+    returns how many of the row's (x', v') are not finite."""
+    nonfinite = 0
+    for j in range(cols):
+        n = base + j
+        v_ = va[n]
+        f = acc[j] + (mga - drag * v_ + wa)
+        acc[j] = 0.0
+        vn = v_ + (f * inv_m) * dt
+        xn = xa[n] + (vn if symplectic else v_) * dt
+        xo[n] = xn
+        vo[n] = vn
+        if write_f:
+            fo[n] = m * vn / dt
+        nonfinite += 0 if (xn - xn == 0.0 and vn - vn == 0.0) else 1
+    return nonfinite
+
+
+@njit(cache=True, boundscheck=False, _nrt=False)
+def _controlled_row(acc, xa, va, fa, xo, vo, fo, base, cols, mga, wa, drag, dt, curve, gain, in_scale, out_scale,
+                    u_lo, u_hi, clip_error, no_fire, tab, bucket, dead, x_first, inv_h, nb, last):
+    """The controlled step (linear, or the control curve when ``curve``) of one component of one
+    row (uniform masses, no extra force term), with the same arithmetic as the general loop of
+    _stencil_rows and no per-node pin test (pinned nodes are computed too and overwritten
+    after). Clears acc and returns (refused inputs, non-finite outputs) of the row."""
+    bad = 0
+    nonfinite = 0
+    for j in range(cols):
+        n = base + j
+        f = acc[j] + (mga - drag * va[n] + wa)
+        acc[j] = 0.0
+        fe = fa[n] + f
+        fo[n] = fe
+        if curve:
+            z = in_scale * fe
+            if z != z or (clip_error and (z < u_lo or z > u_hi)):
+                bad += 1
+            d = out_scale * _curve_value(_clipped(z, u_lo, u_hi), tab, bucket, dead, no_fire, x_first, inv_h, nb,
+                                         last)
+        else:
+            d = gain * fe
+        xn = xa[n] + d
+        xo[n] = xn
+        vn = d / dt
+        vo[n] = vn
+        nonfinite += 0 if (xn - xn == 0.0 and vn - vn == 0.0 and fe - fe == 0.0) else 1
+    return bad, nonfinite
+
+
+@njit(cache=True, boundscheck=False, _nrt=False)
 def _stencil_rows(r0, r1, mode, x, v, feff, x_out, v_out, feff_out, write_v, write_f,
                   cols, offs, kk, LL, cc, damped, mass, m_uniform, pinned, extra, prm, tab, bucket, dead, ring, tmp):
     """One step of rows [r0, r1) (see above). Returns (refused controller inputs, non-finite outputs).
@@ -988,13 +1190,10 @@ def _stencil_rows(r0, r1, mode, x, v, feff, x_out, v_out, feff_out, write_v, wri
     gain, in_scale, out_scale, u_lo, u_hi = prm[8], prm[9], prm[10], prm[11], prm[12]
     clip_error = prm[13] != 0.0
     no_fire = prm[14]
-    nodes = tab[0]
-    values = tab[1]
-    slopes = tab[2]
-    last = nodes.shape[0] - 1
-    nb = bucket.shape[0]
-    x_first = nodes[0]
-    inv_h = nb / (nodes[last] - nodes[0]) if last > 0 else 0.0
+    last = tab.shape[0] - 1
+    nb = bucket[0]
+    x_first = tab[0, 0]
+    inv_h = nb / (tab[last, 0] - tab[0, 0]) if last > 0 else 0.0
     uniform = m_uniform == m_uniform
     has_extra = extra.shape[0] > 0
     nf = offs.shape[0]
@@ -1027,6 +1226,54 @@ def _stencil_rows(r0, r1, mode, x, v, feff, x_out, v_out, feff_out, write_v, wri
             continue
         # -- row r is complete: external forces and the step
         base = r * cols
+        if zero_pin and uniform and not has_extra and write_v:
+            # forward / symplectic Euler, the common case: one branch-free loop per component,
+            # then the row's pinned nodes are set (and their computed values not counted)
+            for a in range(3):
+                ga = g0 if a == 0 else (g1 if a == 1 else g2)
+                wa = w0 if a == 0 else (w1 if a == 1 else w2)
+                nonfinite += _explicit_row(acc[a], x[:, a], v[:, a], x_out[:, a], v_out[:, a], feff_out[:, a], base,
+                                           cols, m_uniform * ga, wa, drag, m_uniform, 1.0 / m_uniform, dt,
+                                           mode == STENCIL_SYMPLECTIC, write_f)
+            for j in range(cols):
+                n = base + j
+                if pinned[n]:
+                    for a in range(3):
+                        xn = x_out[n, a]
+                        vn = v_out[n, a]
+                        if not (xn - xn == 0.0 and vn - vn == 0.0):
+                            nonfinite -= 1
+                        x_out[n, a] = x[n, a]
+                        v_out[n, a] = 0.0
+                        if write_f:
+                            feff_out[n, a] = 0.0
+            continue
+        if (mode == STENCIL_LINEAR or mode == STENCIL_CURVE) and uniform and not has_extra and write_v:
+            for a in range(3):
+                ga = g0 if a == 0 else (g1 if a == 1 else g2)
+                wa = w0 if a == 0 else (w1 if a == 1 else w2)
+                b_, nf_ = _controlled_row(acc[a], x[:, a], v[:, a], feff[:, a], x_out[:, a], v_out[:, a],
+                                          feff_out[:, a], base, cols, m_uniform * ga, wa, drag, dt,
+                                          mode == STENCIL_CURVE, gain, in_scale, out_scale, u_lo, u_hi, clip_error,
+                                          no_fire, tab, bucket, dead, x_first, inv_h, nb, last)
+                bad += b_
+                nonfinite += nf_
+            for j in range(cols):
+                n = base + j
+                if pinned[n]:
+                    for a in range(3):
+                        fe = feff_out[n, a]
+                        xn = x_out[n, a]
+                        vn = v_out[n, a]
+                        z = in_scale * fe
+                        if mode == STENCIL_CURVE and (z != z or (clip_error and (z < u_lo or z > u_hi))):
+                            bad -= 1
+                        if not (xn - xn == 0.0 and vn - vn == 0.0 and fe - fe == 0.0):
+                            nonfinite -= 1
+                        feff_out[n, a] = 0.0
+                        x_out[n, a] = x[n, a]
+                        v_out[n, a] = 0.0
+            continue
         for a in range(3):
             ga = g0 if a == 0 else (g1 if a == 1 else g2)
             wa = w0 if a == 0 else (w1 if a == 1 else w2)
@@ -1075,19 +1322,12 @@ def _stencil_rows(r0, r1, mode, x, v, feff, x_out, v_out, feff_out, write_v, wri
                     z0 = in_scale * fe
                     if z0 != z0 or (clip_error and (z0 < u_lo or z0 > u_hi)):
                         bad += 1
-                # the controller's displacement for fe (written out: a helper taking the table's
-                # arrays would pay reference counting per call)
+                # the controller's displacement for fe
                 if mode == STENCIL_LINEAR:
                     d = gain * fe
                 else:
-                    z = in_scale * fe
-                    if z != z:
-                        z = 0.0
-                    if z < u_lo:
-                        z = u_lo
-                    elif z > u_hi:
-                        z = u_hi
-                    y = _curve_value(z, nodes, values, slopes, bucket, dead, no_fire, x_first, inv_h, nb, last)
+                    y = _curve_value(_clipped(in_scale * fe, u_lo, u_hi), tab, bucket, dead, no_fire, x_first, inv_h,
+                                     nb, last)
                     d = out_scale * y
                 xn = x[n, a] + d
                 x_out[n, a] = xn
@@ -1100,7 +1340,7 @@ def _stencil_rows(r0, r1, mode, x, v, feff, x_out, v_out, feff_out, write_v, wri
 
 
 # (module-level functions, not made by a factory: numba's cache reloads these in a new process)
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def _stencil_sweep_serial(bands, mode, x, v, feff, x_out, v_out, feff_out, write_v, write_f, cols, offs, kk, LL,
               cc, damped, mass, m_uniform, pinned, extra, prm, tab, bucket, dead, rings, tmps, counts):
     nbands = bands.shape[0] - 1
@@ -1136,7 +1376,7 @@ def _stencil_sweep_parallel(bands, mode, x, v, feff, x_out, v_out, feff_out, wri
     return bad, nonfinite
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def _stencil_sweep(par, bands, mode, x, v, feff, x_out, v_out, feff_out, write_v, write_f, cols, offs, kk,
                    LL, cc, damped, mass, m_uniform, pinned, extra, prm, tab, bucket, dead, rings, tmps, counts):
     if par:
@@ -1148,7 +1388,7 @@ def _stencil_sweep(par, bands, mode, x, v, feff, x_out, v_out, feff_out, write_v
                                  bucket, dead, rings, tmps, counts)
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def _stencil_block(par, nsteps, bands, mode, x, v, feff, x_out, v_out, feff_out, x_s, v_s, f_s, cols, offs, kk, LL,
                    cc, damped, mass, m_uniform, pinned, extra, prm, winds, tab, bucket, dead, rings, tmps, counts):
     """nsteps steps from (x, v, feff) into (x_out, v_out, feff_out) (x_s, v_s, f_s: scratch of the
@@ -1156,7 +1396,7 @@ def _stencil_block(par, nsteps, bands, mode, x, v, feff, x_out, v_out, feff_out,
     non-finite outputs): it stops after the first step that refuses a controller input or makes a
     non-finite value."""
     controlled = mode == STENCIL_LINEAR or mode == STENCIL_CURVE
-    p = prm.copy()
+    p = prm                 # (a fresh array of each call: its wind entries are set per step)
     for s in range(nsteps):
         w = winds[s] if winds.shape[0] > 1 else winds[0]
         p[3] = w[0]
@@ -1213,10 +1453,32 @@ def _stencil_buffers(model, nbands):
             _scratch(model, f"stencil_tmp{nbands}", (nbands, 3, cols)))
 
 
+def _per_model(model, key, build):
+    """A small constant of the model's stencil calls (bands, a writable pin mask), built once
+    per model and thread (as _scratch): the per-call path of a single step then allocates
+    only the new state."""
+    per = _model_store(model)
+    a = per.get(key)
+    if a is None:
+        a = per[key] = build()
+    return a
+
+
 def _bands(model, threads: int) -> np.ndarray:
     rows = model.stencil.rows
     nb = max(1, min(int(threads), rows))
-    return np.linspace(0, rows, nb + 1).round().astype(np.int64)
+    return _per_model(model, ("bands", nb), lambda: np.linspace(0, rows, nb + 1).round().astype(np.int64))
+
+
+def _pin_flags(model, pinned) -> np.ndarray:
+    """pinned as a writable bool array (one compiled version, not one for read-only masks too);
+    the model's constant mask (no pin ever released) is copied once, any other per call."""
+    N = model.n_nodes
+    if pinned.shape[0] != N:
+        return _per_model(model, "no_pins", lambda: np.zeros(N, dtype=bool))
+    if pinned is model._pins_forever:
+        return _per_model(model, "pins_forever", lambda: np.array(pinned, dtype=bool))
+    return np.array(pinned, dtype=bool)
 
 
 def _stencil_threads(model) -> int:
@@ -1261,9 +1523,8 @@ def stencil_steps(model, mode, x, v, feff, t, dt, pinned, n=1, gain=0.0, curve=N
     nthr = _stencil_threads(model)
     bands = _bands(model, nthr)
     rings, tmps = _stencil_buffers(model, len(bands) - 1)
-    counts = np.zeros((len(bands) - 1, 2), dtype=np.int64)
-    # a writable copy (N bytes): one compiled version, not one for read-only masks too
-    pinned = np.array(pinned, dtype=bool) if pinned.shape[0] == N else np.zeros(N, dtype=bool)
+    counts = _per_model(model, ("counts", len(bands)), lambda: np.zeros((len(bands) - 1, 2), dtype=np.int64))
+    pinned = _pin_flags(model, pinned)
     done, bad, nf = _stencil_block(nthr > 1, int(n), bands, int(mode), x, v, feff, x_out, v_out, feff_out, x_s, v_s, f_s, st.cols,
                         st.offsets, st.stiffness, st.rest_length, st.damping, st.damped, model.mass, st.mass,
                         pinned, extra, prm, np.ascontiguousarray(winds, dtype=float), tab, bucket, dead, rings,
@@ -1285,10 +1546,10 @@ def _stencil_gather(model, x, v, ext, extra):
     nthr = _stencil_threads(model)
     bands = _bands(model, nthr)
     rings, tmps = _stencil_buffers(model, len(bands) - 1)
-    counts = np.zeros((len(bands) - 1, 2), dtype=np.int64)
+    counts = _per_model(model, ("counts", len(bands)), lambda: np.zeros((len(bands) - 1, 2), dtype=np.int64))
     _stencil_block(nthr > 1, 1, bands, STENCIL_GATHER, x, v, _EMPTY_F, _EMPTY_F, _EMPTY_F, out, _EMPTY_F, _EMPTY_F,
                    _EMPTY_F, st.cols, st.offsets, st.stiffness, st.rest_length, st.damping, st.damped, model.mass,
-                   st.mass, np.zeros(N, dtype=bool), extra, prm, prm[3:6].reshape(1, 3).copy(), _NO_TAB, _NO_BUCKET,
+                   st.mass, _pin_flags(model, _NO_PINS), extra, prm, prm[3:6].reshape(1, 3).copy(), _NO_TAB, _NO_BUCKET,
                    _NO_DEAD, rings, tmps, counts)
     return out
 
