@@ -906,6 +906,19 @@ def _finite_number(v) -> bool:
     return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
 
 
+def _table_value_range(o) -> tuple[float, float]:
+    """The values skfuzzy's defuzzifier can give for output o, so the values a table built from
+    it can hold. mom, som, lom and bisector give points of the universe. centroid gives
+    sum(moment * area) / max(sum(area), eps): where the cut set's area is below eps (a rule
+    fires at ~1e-16, as at the adjacent float beside a no-fire gap, which a table samples),
+    that is the centroid scaled towards 0 by area / eps, so anywhere between 0 and the
+    universe (issue 17: an entry the evaluator wrote was refused by its own loader)."""
+    lo, hi = (float(v) for v in o.universe)
+    if o.defuzzify == "centroid":
+        return min(lo, 0.0), max(hi, 0.0)
+    return lo, hi
+
+
 def _read_entry(data: bytes, key: str, spec: FuzzySystemSpec, requested: str, secret: bytes):
     """The entry's (table, Deviation, info), after every check that needs no skfuzzy."""
     import hmac
@@ -970,10 +983,12 @@ def _read_entry(data: bytes, key: str, spec: FuzzySystemSpec, requested: str, se
                 raise BadCacheEntry(f"the table of '{o.name}' holds non-finite numbers")
             if not (np.all(np.diff(nodes) > 0) and nodes[0] >= lo and nodes[-1] <= hi):
                 raise BadCacheEntry(f"the nodes of '{o.name}' are not increasing inside [{lo:g}, {hi:g}]")
-            olo, ohi = o.universe
-            pad = 1e-9 * (ohi - olo)
+            olo, ohi = _table_value_range(o)
+            pad = 1e-9 * (o.universe[1] - o.universe[0])
             if values.min() < olo - pad or values.max() > ohi + pad:
-                raise BadCacheEntry(f"the table of '{o.name}' leaves its universe [{olo:g}, {ohi:g}]")
+                raise BadCacheEntry(f"the table of '{o.name}' leaves its universe [{o.universe[0]:g}, "
+                                    f"{o.universe[1]:g}]" + (f" (or [{olo:g}, {ohi:g}], where skfuzzy's centroid "
+                                    "of a tiny cut set can land)" if o.defuzzify == "centroid" else ""))
             dead = meta.get("dead", {}).get(o.name) if isinstance(meta.get("dead"), dict) else None
             if not isinstance(dead, list) or not all(
                     isinstance(g, list) and len(g) == 2 and all(_finite_number(v) for v in g) and g[0] <= g[1]

@@ -320,3 +320,67 @@ def test_failed_write_leaves_no_stray_file(pristine, tmp_path, monkeypatch):
     ev = E.Evaluator(spec, **KW)
     assert ev.build_info["cached"] is False
     assert [p.name for p in tmp_path.iterdir()] == [E.SECRET_NAME]   # the key, made once; no entry, no stray
+
+
+EDGE = """format: fuzzycloth/rules
+version: 1
+name: edge
+inputs:
+  x:
+    universe: [0.0, 1.0]
+    terms:
+      a0: {shape: trimf, params: [0.5, 0.75, 1.0]}
+outputs:
+  y:
+    universe: [5.0, 6.0]
+    terms:
+      b0: {shape: trimf, params: [5.2, 5.5, 5.8]}
+    defuzzify: centroid
+    no_fire: 5.5
+rules:
+- {if: x is a0, then: y is b0, weight: 0.01}
+"""
+
+
+def test_own_entry_with_a_centroid_of_a_tiny_cut_set_is_used(tmp_path, monkeypatch, capsys):
+    """Issue 17: an entry the evaluator had just written was refused by its own loader ("the
+    table of 'y0' leaves its universe") and rebuilt on every call. The table samples the float
+    just beside a no-fire gap, where the rule fires at ~1e-16: the cut set's area is below eps
+    and skfuzzy's centroid, sum(moment * area) / max(area, eps), lands between 0 and the universe."""
+    monkeypatch.setenv("FUZZYCLOTH_CACHE", str(tmp_path / "cache"))
+    path = tmp_path / "edge.yaml"
+    path.write_text(EDGE, encoding="utf-8")
+    spec = load_rules(path)
+    ev = E.Evaluator(spec, **KW)
+    nodes, values, dead, _ = ev.curve()
+    i = int(np.argmin(values))
+    assert values[i] < 5.0 and nodes[i] == np.nextafter(0.5, 1.0), (nodes[i], values[i])
+    # skfuzzy's own value there, not an artefact of the table
+    assert values[i] == float(compile_spec(spec).compute({"x": nodes[i:i + 1]})["y"][0])
+    capsys.readouterr()
+    again = E.Evaluator(spec, **KW)
+    assert again.build_info["cached"] is True and "cache_rejected" not in again.build_info
+    assert capsys.readouterr().err == ""
+    x = np.linspace(0, 1, 101)
+    assert np.array_equal(again(x), ev(x))
+
+
+def test_table_below_zero_is_still_refused(tmp_path, monkeypatch, capsys):
+    """The loader's range is what skfuzzy can give (for a centroid: the universe and down to
+    0), not anything: the same entry with a value moved below 0, signed with the install's
+    key, is refused."""
+    monkeypatch.setenv("FUZZYCLOTH_CACHE", str(tmp_path / "cache"))
+    path = tmp_path / "edge.yaml"
+    path.write_text(EDGE, encoding="utf-8")
+    spec = load_rules(path)
+    E.Evaluator(spec, **KW)
+    (entry,) = (tmp_path / "cache").glob("*.npz")
+    a = _read(entry)
+    v = a["v_y"].copy()
+    v[int(np.argmin(v))] = -0.5
+    a["v_y"] = v
+    _write(entry, a, True)
+    capsys.readouterr()
+    again = E.Evaluator(spec, **KW)
+    note = capsys.readouterr().err
+    assert "leaves its universe" in note and again.build_info["cached"] is False
