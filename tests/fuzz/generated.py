@@ -3,9 +3,10 @@
 `judge_rules(text, model, c)` and `judge_scene(text)` return a `Verdict`: what `check` did (the
 harness's Outcome kinds: ok, rejected, traceback, hang, unlocated, ...), and for a file `check`
 accepted, whether the later commands (`rules show`, `rules curve`; `run`) could use it, the
-largest evaluator deviation from a plain skfuzzy system over the claimed one, and (scenes)
-whether an `ok` run gained energy it was never given. All in-process (fast), each command under
-a time bound (SIGALRM), stderr inspected for tracebacks and Python warnings.
+largest evaluator deviation from a plain skfuzzy system over the claimed bound
+(`deviation.bound_rel`), whether the evaluator refused a cache entry it wrote itself, and
+(scenes) whether an `ok` run gained energy it was never given. All in-process (fast), each
+command under a time bound (SIGALRM), stderr inspected for tracebacks and Python warnings.
 """
 from __future__ import annotations
 
@@ -29,13 +30,15 @@ from .mutate import ROOT
 USE_BOUND = int(os.environ.get("FUZZ_USE_BOUND", "90"))   # seconds for one later command
 REFERENCE_SECONDS = 10                                     # reference budget of a generated scene's run
 DEVIATION_SLACK = 1e-9                                     # of the range, on top of the claim
+CACHE_REJECTED = "evaluator cache entry"                   # the note of a refused entry ("... rejected (why)")
 
 
 @dataclass
 class Verdict:
     check: str                      # the check Outcome's kind
     problems: list = field(default_factory=list)   # (kind, detail): traceback, hang, unusable, deviation, ...
-    deviation_excess: float = 0.0   # worst (|ev - skfuzzy| / range) - claimed, when > 0
+    deviation_excess: float = 0.0   # worst (|ev - skfuzzy| / range) - claimed bound (of the range), when > 0
+    deviation_ratio: float = 0.0    # worst |ev - skfuzzy| / claimed bound (<= 1 when the claim holds)
     outcome: str = ""               # a scene's run outcome
     energy_contradicted: bool = False
     detail: str = ""
@@ -103,19 +106,33 @@ def judge_rules(text: str, model: dict | None, c=None, differential: bool = True
             if kind or code != 0:
                 v.problems.append((f"unusable-{kind or code}", f"{' '.join(argv[:2])}: {err[-800:]}"))
                 return v
+            if CACHE_REJECTED in err:   # the evaluator refused an entry it wrote itself (show builds it)
+                v.problems.append(("cache-rejected", f"{' '.join(argv[:2])}: {err[-800:]}"))
         if differential and model is not None:
+            err = io.StringIO()
             try:
-                v.deviation_excess = differential_excess(path, model, c)
+                with contextlib.redirect_stderr(err):
+                    v.deviation_excess, v.deviation_ratio = differential_excess(path, model, c)
             except Exception:  # noqa: BLE001
                 v.problems.append(("differential-error", traceback.format_exc()[-800:]))
                 return v
+            if CACHE_REJECTED in err.getvalue():
+                v.problems.append(("cache-rejected", f"differential: {err.getvalue()[-800:]}"))
             if v.deviation_excess > DEVIATION_SLACK:
                 v.problems.append(("deviation", f"{v.deviation_excess:.3g} of the range above the claim"))
     return v
 
 
-def differential_excess(path: Path, model: dict, c) -> float:
-    """max over outputs and probe points of |evaluator - plain skfuzzy| / range - claimed max_rel."""
+def differential_excess(path: Path, model: dict, c) -> tuple[float, float]:
+    """(max over outputs and probe points of |evaluator - plain skfuzzy| / range - the claimed
+    bound / range, max of |evaluator - plain skfuzzy| / the claimed bound).
+
+    The claim is `deviation.bound` (what `rules show` prints as the claimed bound), not
+    `deviation.max_rel`: that is the largest deviation the evaluator found at its own probe
+    points, a sample maximum, which any point between them may exceed (issue 17: a table's
+    interpolation error is continuous between nodes; x0 = -35.074 in generated_breakers/
+    rules/claim_excess_parked_narrow_bell.yaml exceeds it by 1.39e-8 of the range, and is 0.51
+    of the bound)."""
     from skfuzzy import control as ctrl
 
     from fuzzycloth.fuzzy.evaluator import Evaluator
@@ -127,11 +144,11 @@ def differential_excess(path: Path, model: dict, c) -> float:
     ev = Evaluator(spec)
     points = probe_points(model, c)
     prep = Prepared(spec)
-    worst = 0.0
+    worst, ratio = -np.inf, 0.0
     for o in spec.outputs:
         system = plain_skfuzzy(model, o.name)
         lo, hi = o.universe
-        claim = ev.deviation.max_rel.get(o.name, 0.0)
+        claim = ev.deviation.bound_rel[o.name]
         for x in points:
             # where no rule of o fires, fuzzycloth's output is no_fire by definition, while
             # skfuzzy's mom/som/lom return a universe point of the all-zero set: not compared
@@ -151,7 +168,8 @@ def differential_excess(path: Path, model: dict, c) -> float:
                 continue   # no rule fires there: skfuzzy has no value (fuzzycloth gives no_fire)
             got = float(np.asarray(ev(**{k: np.asarray([val]) for k, val in x.items()})[o.name]).ravel()[0])
             worst = max(worst, abs(got - ref) / (hi - lo) - claim)
-    return worst
+            ratio = max(ratio, abs(got - ref) / (hi - lo) / claim)
+    return max(worst, 0.0), ratio
 
 
 def _energy_gain(folder: Path) -> tuple[float, float]:

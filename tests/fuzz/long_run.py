@@ -10,7 +10,9 @@ Generated inputs (issue 17: tests/fuzz/grammar.py writes rule files and scenes f
 counts, per generated format: inputs, accepted, rejected, tracebacks, hangs, unlocated
 messages, accepted files a later command could not use (`rules show` / `rules curve`; `run`),
 deviations of the evaluator above its claim (against a plain skfuzzy system from the same
-numbers, at the universe bounds, breakpoints and random points), and `ok` run outcomes that
+numbers, at the universe bounds, breakpoints and random points; the claim is the evaluator's
+claimed bound, `deviation.bound_rel`, and the worst ratio deviation / bound is printed too),
+cache entries the evaluator wrote and then refused to load (`cache-rejected`), and `ok` run outcomes that
 an energy criterion contradicts (the run ended with more energy than all it was ever given:
 E - E0 - W > max(|E0|, |gravity|, |work|)). --use-every N uses only every Nth accepted rule
 file in the later commands (they cost seconds each); --minutes stops a format early (the
@@ -60,7 +62,7 @@ def generated(args) -> int:
     for kind, n in (("rules", args.rules), ("scenes", args.scenes)):
         rng = random.Random(f"{args.seed}-generated-{kind}")
         counts = collections.Counter()
-        worst = 0.0
+        worst, worst_ratio = 0.0, 0.0
         t0 = time.time()
         accepted = 0
         for i in range(n):
@@ -77,6 +79,7 @@ def generated(args) -> int:
                         v = judge_rules(text, model, c, differential=True)
                         counts["used"] += 1
                         worst = max(worst, v.deviation_excess)
+                        worst_ratio = max(worst_ratio, v.deviation_ratio)
             else:
                 text = scene(c)
                 v = judge_scene(text)
@@ -99,6 +102,7 @@ def generated(args) -> int:
         counts["seconds"] = round(time.time() - t0)
         if kind == "rules":
             counts["worst_deviation_above_claim"] = float(f"{worst:.3g}")
+            counts["worst_deviation_over_claim_ratio"] = float(f"{worst_ratio:.3g}")   # <= 1: within the claim
         total[kind] = dict(counts)
         print(json.dumps({kind: total[kind]}), flush=True)
     print(json.dumps(total, indent=1))

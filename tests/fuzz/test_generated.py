@@ -3,8 +3,10 @@ tests/fuzz/grammar.py go through `check` and, when accepted, through the real la
 (`rules show`, `rules curve`; `run`), in-process, each under a time bound.
 
 Properties: no traceback, no hang, every refusal located; every file `check` accepts is usable
-by the later commands (no traceback, no Python warning on stderr, exit 0); and the evaluator
-deviates from a plain skfuzzy system built from the same numbers by no more than it claims.
+by the later commands (no traceback, no Python warning on stderr, exit 0, no cache entry the
+evaluator wrote refused by its loader); and the evaluator deviates from a plain skfuzzy system
+built from the same numbers by no more than its claimed bound (`deviation.bound_rel`; not
+`max_rel`, the largest deviation it found at its own probes, which other points exceed).
 
 Budgets (FUZZ_GEN_EXAMPLES, default 150 rule files checked, a third of them also used; 40
 scenes, each run when accepted): a couple of minutes. The long run is
@@ -60,17 +62,13 @@ def test_generated_rule_files_accepted_are_usable(data):
     assert not v.problems, _report(v, text)
 
 
-@pytest.mark.xfail(strict=False, reason="open (#17 item 3): run after the other fuzz tests in one process, one "
-                                        "generated file (kept in generated_breakers/rules/claim_excess_parked_"
-                                        "narrow_bell.yaml) exceeds the claimed deviation by 1.4e-8 of the range at "
-                                        "the differential's probe points; alone, the test passes")
 @_settings(EXAMPLES // 3)
 @given(st.data())
 def test_generated_rule_files_deviation_within_claim(data):
     c = _seeded(data)
     text, model = rule_file(c)
     v = judge_rules(text, model, c, differential=True)
-    assert "deviation" not in v.kinds, _report(v, text)
+    assert not {"deviation", "differential-error", "cache-rejected"} & v.kinds, _report(v, text)
 
 
 @_settings(max(1, EXAMPLES * 4 // 15))
@@ -82,34 +80,96 @@ def test_generated_scenes_check_and_run(data):
 
 
 BREAKERS = sorted((Path(__file__).parent / "generated_breakers" / "rules").glob("*.yaml"))
+DENSE = {1: 4001, 2: 81, 3: 11}     # grid points per input, by number of inputs
 
 
-@pytest.mark.parametrize("path", BREAKERS, ids=[p.stem for p in BREAKERS])
-def test_generated_breakers_deviation_within_claim(path):
-    """Rule files on which the long run found the evaluator further from skfuzzy than it claims
-    (here against fuzzycloth's own skfuzzy build, on a grid over the inputs' universes
-    including their bounds, where some rule of the output fires)."""
+def _dense_deviation(spec, ev) -> dict:
+    """{output: max |evaluator - skfuzzy| / range} on a dense grid over the inputs' universes
+    (their bounds included) and the differential's grid (k/1000 of each universe, as
+    grammar.probe_points writes it), where some rule of the output fires. The reference is
+    fuzzycloth's own skfuzzy build (compile_spec), one array call per output."""
     import itertools
 
     import numpy as np
 
     from fuzzycloth.fuzzy.compile import compile_spec
-    from fuzzycloth.fuzzy.evaluator import Evaluator
     from fuzzycloth.fuzzy.inference import Prepared
-    from fuzzycloth.fuzzy.rulefile import load_rules
-    spec = load_rules(path)
-    ev, prep = Evaluator(spec), Prepared(spec)
-    axes = [np.linspace(*v.universe, 9) for v in spec.inputs]
+    n = DENSE.get(len(spec.inputs), 11)
+    axes = []
+    for v in spec.inputs:
+        lo, hi = v.universe
+        grid = [float(f"{lo + (hi - lo) * k / 1000:.12g}") for k in range(0, 1001, max(1, 1000 // (n - 1)))]
+        axes.append(np.unique(np.clip(np.r_[np.linspace(lo, hi, n), grid], lo, hi)))
+    pts = np.array(list(itertools.product(*axes)))
+    x = {v.name: pts[:, i].copy() for i, v in enumerate(spec.inputs)}
+    prep = Prepared(spec)
     worst = {}
     for o in spec.outputs:
-        sub = compile_spec(spec, only_outputs=[o.name])
+        fired = prep.fired(prep.activations(x), o.name)
+        if not fired.any():
+            continue
+        xs = {k: a[fired] for k, a in x.items()}
+        ref = np.ravel(compile_spec(spec, only_outputs=[o.name]).compute(xs, [o.name])[o.name])
+        got = np.ravel(ev(**xs)[o.name])
         lo, hi = o.universe
-        for point in itertools.product(*axes):
-            x = {v.name: np.asarray([p]) for v, p in zip(spec.inputs, point)}
-            if not prep.fired(prep.activations(x), o.name)[0]:
-                continue
-            ref = float(np.ravel(sub.compute(x, [o.name])[o.name])[0])
-            got = float(np.ravel(ev(**x)[o.name])[0])
-            worst[o.name] = max(worst.get(o.name, 0.0), abs(got - ref) / (hi - lo))
-    over = {k: (v, ev.deviation.max_rel[k]) for k, v in worst.items() if v > ev.deviation.max_rel[k] + 1e-9}
-    assert not over, f"(measured, claimed) of the range: {over}"
+        worst[o.name] = float(np.max(np.abs(got - ref)) / (hi - lo))
+    return worst
+
+
+@pytest.mark.parametrize("path", BREAKERS, ids=[p.stem for p in BREAKERS])
+def test_generated_breakers_deviation_within_claim(path):
+    """Rule files on which a run found the evaluator further from skfuzzy than a check allowed
+    (kept with a .why): on a dense grid over the inputs' universes, the deviation is within
+    the claimed bound (`deviation.bound_rel`)."""
+    from fuzzycloth.fuzzy.evaluator import Evaluator
+    from fuzzycloth.fuzzy.rulefile import load_rules
+    spec = load_rules(path)
+    ev = Evaluator(spec)
+    worst = _dense_deviation(spec, ev)
+    assert worst, "no rule fires anywhere on the grid: the file checks nothing"
+    over = {k: (v, ev.deviation.bound_rel[k]) for k, v in worst.items() if v > ev.deviation.bound_rel[k] + 1e-9}
+    assert not over, f"(measured, claimed bound) of the range: {over}"
+
+
+@pytest.mark.parametrize("name", ["claim_excess_parked_narrow_bell", "claim_excess_lom_wide_input"])
+def test_a_claim_of_only_the_measured_maximum_is_caught(name, monkeypatch):
+    """Issue 17 item 3's residual: the generated differential compared the deviation with
+    `max_rel`, the largest one the evaluator found at its own probe points, which other points
+    exceed (by 1.39e-8 and 2.58e-7 of the range on these two files). The claim is the bound,
+    BOUND_MARGIN x that maximum. With the margin set to 1 (a claim of only the measured
+    maximum) the dense check above must find these files over their claim: it has the
+    power to catch an unsound claim."""
+    from fuzzycloth.fuzzy import evaluator as E
+    from fuzzycloth.fuzzy.rulefile import load_rules
+    monkeypatch.setattr(E, "BOUND_MARGIN", 1.0)
+    spec = load_rules(Path(__file__).parent / "generated_breakers" / "rules" / f"{name}.yaml")
+    ev = E.Evaluator(spec, use_cache=False)
+    worst = _dense_deviation(spec, ev)
+    over = {k: v - ev.deviation.bound_rel[k] for k, v in worst.items() if v > ev.deviation.bound_rel[k] + 1e-9}
+    assert over, (worst, ev.deviation.bound_rel)
+
+
+def test_differential_compares_with_the_claimed_bound():
+    """The long run's rule file #907 (seed 4), replayed with the grammar's model and the very
+    probe points the differential drew then: one of them misses skfuzzy by more than the
+    largest deviation the evaluator found itself (max_rel; 2.58e-7 of the range more, which
+    the differential reported as a deviation above the claim), and by less than the claimed
+    bound, which is what the differential now compares with."""
+    import json
+    import random
+
+    from fuzzycloth.fuzzy.evaluator import Evaluator
+    from fuzzycloth.fuzzy.rulefile import load_rules
+
+    from .generated import differential_excess
+    from .mutate import Chooser
+    base = Path(__file__).parent / "generated_breakers" / "rules" / "claim_excess_lom_wide_input"
+    saved = json.loads(base.with_suffix(".model.json").read_text(encoding="utf-8"))
+    rng = random.Random()
+    state = saved["chooser_state"]
+    rng.setstate((state[0], tuple(state[1]), state[2]))
+    excess, ratio = differential_excess(base.with_suffix(".yaml"), saved["model"], Chooser(rng))
+    dev = Evaluator(load_rules(base.with_suffix(".yaml"))).deviation
+    assert excess == 0.0 and 0.0 < ratio <= 1.0, (excess, ratio)
+    # the point the old check flagged is still among the probes: above max_rel
+    assert ratio * dev.bound_rel["y0"] > dev.max_rel["y0"] + 1e-7, (ratio, dev.bound_rel, dev.max_rel)
