@@ -205,7 +205,31 @@ def cache_dir() -> Path | None:
 
 def _versions() -> dict:
     import skfuzzy
-    return {"skfuzzy": skfuzzy.__version__, "numpy": np.__version__, "cache": CACHE_VERSION}
+    return {"skfuzzy": skfuzzy.__version__, "numpy": np.__version__, "cache": CACHE_VERSION,
+            "code": _code_digest()}
+
+
+_CODE_DIGEST: list = []
+
+
+def _code_digest() -> str:
+    """SHA-256 of the source of fuzzycloth.fuzzy's modules (this one, inference, compile,
+    membership, spec, rulefile's coverage...: what builds a table and measures its bound), so
+    an entry built by other code is never found under this code's key. CACHE_VERSION alone
+    relied on being bumped by hand, and two changes to what an entry holds (tables' unresolved
+    misses, the Mamdani fallback) were made without it (issue 17). Falls back to the package
+    version where the sources cannot be read."""
+    if not _CODE_DIGEST:
+        h = hashlib.sha256()
+        try:
+            for p in sorted(Path(__file__).resolve().parent.glob("*.py")):
+                h.update(p.name.encode())
+                h.update(p.read_bytes())
+            _CODE_DIGEST.append(h.hexdigest()[:16])
+        except OSError:
+            from .. import __version__
+            _CODE_DIGEST.append(f"version {__version__}")
+    return _CODE_DIGEST[0]
 
 
 def _frozen(a) -> np.ndarray:

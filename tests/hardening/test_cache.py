@@ -384,3 +384,21 @@ def test_table_below_zero_is_still_refused(tmp_path, monkeypatch, capsys):
     again = E.Evaluator(spec, **KW)
     note = capsys.readouterr().err
     assert "leaves its universe" in note and again.build_info["cached"] is False
+
+
+def test_entry_built_by_other_code_is_not_used(pristine, tmp_path, monkeypatch):
+    """An entry's key holds a digest of fuzzycloth.fuzzy's sources: after a change to the code
+    that builds tables and measures bounds, an entry the old code wrote is not found (it would
+    be consistent, signed and pass the spot check, with the old code's claim)."""
+    spec, entry, _ = pristine
+    monkeypatch.setenv("FUZZYCLOTH_CACHE", str(tmp_path))
+    shutil.copy(entry, tmp_path / entry.name)
+    shutil.copy(entry.parent / E.SECRET_NAME, tmp_path / E.SECRET_NAME)
+    assert E.Evaluator(spec, **KW).build_info["cached"] is True
+    real = E._code_digest()
+    monkeypatch.setattr(E, "_code_digest", lambda: real + "-edited")
+    other = E.Evaluator(spec, **KW)
+    assert other.build_info["cached"] is False and "cache_rejected" not in other.build_info
+    assert len(list(tmp_path.glob("*.npz"))) == 2
+    monkeypatch.setattr(E, "_code_digest", lambda: real)
+    assert E.Evaluator(spec, **KW).build_info["cached"] is True
