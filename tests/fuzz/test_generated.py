@@ -173,3 +173,40 @@ def test_differential_compares_with_the_claimed_bound():
     assert excess == 0.0 and 0.0 < ratio <= 1.0, (excess, ratio)
     # the point the old check flagged is still among the probes: above max_rel
     assert ratio * dev.bound_rel["y0"] > dev.max_rel["y0"] + 1e-7, (ratio, dev.bound_rel, dev.max_rel)
+
+
+UNSOUND = sorted((Path(__file__).parent / "generated_breakers" / "unsound").glob("*.yaml"))
+
+
+@pytest.mark.xfail(strict=True, reason="open (#17 item 3): a dense check (tests/fuzz/generated_breakers/unsound/"
+                                       "*.json) finds one-input tables (centroid, bisector, lom) further from skfuzzy "
+                                       "than their claimed bound, 1.03x to 190x; the generated differential's 80 "
+                                       "probes do not reach these points")
+@pytest.mark.parametrize("path", UNSOUND, ids=[p.stem for p in UNSOUND])
+def test_known_points_where_a_table_exceeds_its_claim(path):
+    """Each file with the input point where a dense stress check found the evaluator further
+    from skfuzzy (compile_spec) than its claimed bound (`.json`: the point and what was found).
+    Strict: when the claim becomes sound there, this test XPASSes and fails, to be moved to the
+    breakers."""
+    import json
+
+    import numpy as np
+
+    from fuzzycloth.fuzzy.compile import compile_spec
+    from fuzzycloth.fuzzy.evaluator import Evaluator
+    from fuzzycloth.fuzzy.rulefile import load_rules
+    rec = json.loads(path.with_suffix(".json").read_text(encoding="utf-8"))
+    spec = load_rules(path)
+    ev = Evaluator(spec)
+    x = {rec["input"]: np.array([rec["x"]])}
+    fired = ev._fired(x)
+    over = {}
+    for o in spec.outputs:
+        if not fired[o.name][0]:
+            continue
+        ref = float(np.ravel(compile_spec(spec, only_outputs=[o.name]).compute(x, [o.name])[o.name])[0])
+        got = float(np.ravel(ev(**x)[o.name])[0])
+        lo, hi = o.universe
+        if abs(got - ref) / (hi - lo) > ev.deviation.bound_rel[o.name] + 1e-9:
+            over[o.name] = (abs(got - ref) / (hi - lo), ev.deviation.bound_rel[o.name])
+    assert not over, f"{rec['found']}; now (measured, claimed bound) of the range: {over}"
