@@ -180,7 +180,7 @@ UNSOUND = sorted((Path(__file__).parent / "generated_breakers" / "unsound").glob
 
 @pytest.mark.xfail(strict=True, reason="open (#17 item 3): a dense check (tests/fuzz/generated_breakers/unsound/"
                                        "*.json) finds one-input tables (centroid, bisector, lom) further from skfuzzy "
-                                       "than their claimed bound, 1.03x to 190x; the generated differential's 80 "
+                                       "than their claimed bound, 1.03x to 190x (11 files); the generated differential's 80 "
                                        "probes do not reach these points")
 @pytest.mark.parametrize("path", UNSOUND, ids=[p.stem for p in UNSOUND])
 def test_known_points_where_a_table_exceeds_its_claim(path):
