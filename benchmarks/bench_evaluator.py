@@ -119,7 +119,7 @@ TWO_INPUT_FILES = ["tests/fuzzy/grid_rules/tipper_small.yaml", "tests/fuzzy/grid
 def bench_two_inputs(path: Path, sk_runs: int, ev_runs: int) -> dict:
     """Two-input evaluation per point, side by side on the same N_INPUTS seeded inputs:
     skfuzzy's array compute(), the exact vectorised path (Evaluator(method='mamdani')) and the
-    grid lookup (Evaluator's auto choice, when it tabulated the rule base; else '-'), each a
+    grid lookup (Evaluator(method='grid'), when it tabulated the rule base; else '-'), each a
     median over its runs; and the grid's deviation from skfuzzy on those inputs."""
     from fuzzycloth.fuzzy.compile import compile_spec
     from fuzzycloth.fuzzy.evaluator import Evaluator
@@ -129,7 +129,7 @@ def bench_two_inputs(path: Path, sk_runs: int, ev_runs: int) -> dict:
 
     spec = check_rules(path).spec
     t0 = time.perf_counter()
-    auto = Evaluator(spec)
+    auto = Evaluator(spec, method="grid")
     build = time.perf_counter() - t0
     exact = Evaluator(spec, method="mamdani")
     x = seeded_inputs(spec, Prepared(spec), N_INPUTS, SEED)

@@ -98,14 +98,20 @@ def cmd_check(args) -> int:
     return status
 
 
-def _load_evaluator(path: str, progress: bool = True):
-    """The rule file's report and its evaluator. Building one (the first time for a rule
-    file, up to half a minute) shows a progress bar on stderr; a cache hit shows nothing."""
+GRID_TABLE = ("two inputs: evaluate on a bilinear grid table (built once from the exact path, 13-34 s, "
+              "then cached) where its bound measured against skfuzzy is within 2e-3 of the range")
+
+
+def _load_evaluator(path: str, progress: bool = True, grid: bool = False):
+    """The rule file's report and its evaluator (`grid`: a two-input rule base on a grid
+    table, where its measured bound allows). Building one (the first time for a rule file, up
+    to half a minute) shows a progress bar on stderr; a cache hit shows nothing."""
     from .examples import resolve
     from .fuzzy.evaluator import Evaluator
     from .fuzzy.rulefile import check_rules
     report = check_rules(resolve(path, "rules"))
-    return report, Evaluator(report.spec, progress=progress)
+    method = "grid" if grid and len(report.spec.inputs) == 2 else "auto"
+    return report, Evaluator(report.spec, method=method, progress=progress)
 
 
 def _describe_evaluator(ev) -> str:
@@ -150,7 +156,7 @@ def _rules_json(report, ev) -> dict:
 
 
 def cmd_rules_show(args) -> int:
-    report, ev = _load_evaluator(args.file, progress=not args.quiet)
+    report, ev = _load_evaluator(args.file, progress=not args.quiet, grid=getattr(args, "grid_table", False))
     s = report.spec
     if args.json:
         import json
@@ -193,7 +199,7 @@ def _check_figure_suffix(path: str) -> None:
 
 def cmd_rules_plot(args) -> int:
     _check_figure_suffix(args.output)
-    report, ev = _load_evaluator(args.file, progress=not args.quiet)
+    report, ev = _load_evaluator(args.file, progress=not args.quiet, grid=getattr(args, "grid_table", False))
     from .fuzzy.plot import plot_system
     out = plot_system(report.spec, ev, args.output)
     print(f"wrote {out}")
@@ -271,7 +277,7 @@ def cmd_rules_curve(args) -> int:
     import numpy as np
     if args.points < 2 or args.points > 100_000:
         raise InputError(Problem(Location("--points"), f"{args.points}: give between 2 and 100000 points per input"))
-    report, ev = _load_evaluator(args.file, progress=not args.quiet)
+    report, ev = _load_evaluator(args.file, progress=not args.quiet, grid=getattr(args, "grid_table", False))
     s = report.spec
     held = _parse_at(args.at or [], s)
     swept = s.inputs[:2]
@@ -370,6 +376,7 @@ def build_parser() -> argparse.ArgumentParser:
     show.add_argument("file", metavar="FILE", help=rule_file)
     show.add_argument("--json", action="store_true", help="print it all as one JSON document instead")
     show.add_argument("--quiet", action="store_true", help=quiet)
+    show.add_argument("--grid-table", action="store_true", help=GRID_TABLE)
     show.set_defaults(func=cmd_rules_show)
 
     plot = _command(rs, "plot", "membership functions and control curve or surface as a picture",
@@ -404,6 +411,7 @@ def build_parser() -> argparse.ArgumentParser:
     cv.add_argument("--at", action="append", metavar="NAME=VALUE",
                     help="hold an input beyond the first two at VALUE (default: its universe's centre)")
     cv.add_argument("--quiet", action="store_true", help=quiet)
+    cv.add_argument("--grid-table", action="store_true", help=GRID_TABLE)
     cv.set_defaults(func=cmd_rules_curve)
     from . import interop_cli; interop_cli.register(rs, _command)  # noqa: E702 - convert, eval (#15)
 

@@ -53,4 +53,7 @@ def register(rs, command) -> None:
     ev.add_argument("--grid", type=int, metavar="N", help="evaluate on N evenly spaced points per input instead")
     ev.add_argument("-o", "--output", metavar="CSV", help="the CSV file to write (default: standard output)")
     ev.add_argument("--quiet", action="store_true", help="no progress bar while the evaluator is built")
+    ev.add_argument("--grid-table", action="store_true",
+                    help="two inputs: evaluate on a bilinear grid table (built once from the exact path, 13-34 s, then "
+                         "cached) where its bound measured against skfuzzy is within 2e-3 of the range")
     ev.set_defaults(func=cmd_eval)

@@ -243,18 +243,22 @@ class Evaluator:
                  oversample: int = 1, out_of_range: str | None = None, use_cache: bool = True,
                  held_out: int = HELD_OUT, progress: bool = False):
         _check_arguments(spec, method, tolerance, oversample, held_out)
-        if method not in ("auto", "table", "mamdani"):
-            raise ValueError(f"method must be 'auto', 'table' or 'mamdani', got {method!r}")
+        if method not in ("auto", "table", "mamdani", "grid"):
+            raise ValueError(f"method must be 'auto', 'table', 'mamdani' or 'grid', got {method!r}")
         if out_of_range not in (None, "clip", "error"):
             raise ValueError(f"out_of_range must be 'clip' or 'error', got {out_of_range!r}")
         if method == "table" and len(spec.inputs) != 1:
             raise ValueError("the table method needs exactly one input")
+        if method == "grid" and len(spec.inputs) != 2:
+            raise ValueError("the grid method needs exactly two inputs")
         self.spec = spec
         self.requested = method
         # auto: one input is tabulated (any defuzzifier) and kept if its measured deviation is
         # within TABLE_BOUND of the range, else the exact Mamdani path is used, with a note
+        # grid (two inputs, asked for: its build costs 13-34 s of the exact path, worth it only
+        # for many points): the exact path until grid.attach has measured the table's bound
         self.method = "table" if method == "auto" and len(spec.inputs) == 1 else \
-            ("mamdani" if method == "auto" else method)
+            ("mamdani" if method in ("auto", "grid") else method)
         self.tolerance = tolerance
         self.oversample = int(oversample)
         self._policy = {v.name: out_of_range or v.out_of_range for v in spec.inputs}
@@ -273,7 +277,7 @@ class Evaluator:
         self.build_info = dict(self.build_info, cached=cached is not None)
         if getattr(self, "_cache_rejected", None):
             self.build_info["cache_rejected"] = self._cache_rejected
-        if method == "auto" and len(spec.inputs) == 2:
+        if method == "grid":
             from .grid import attach   # two inputs: a bilinear grid table, where its measured bound allows
             attach(self, key, held_out, use_cache, progress)
 

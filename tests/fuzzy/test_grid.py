@@ -53,12 +53,12 @@ def tipper_skfuzzy(defuzzify: str) -> ctrl.ControlSystem:
 
 @pytest.fixture(scope="module")
 def smooth():
-    return Evaluator(load_rules(SMOOTH))
+    return Evaluator(load_rules(SMOOTH), method="grid")
 
 
 @pytest.fixture(scope="module")
 def mom():
-    return Evaluator(load_rules(MOM))
+    return Evaluator(load_rules(MOM), method="grid")
 
 
 def unseen_points(table, n: int, seed: int) -> dict:
@@ -153,7 +153,7 @@ def test_rules_show_says_which_path_and_why(smooth, mom):
     env = dict(os.environ, PYTHONPATH=str(ROOT))
 
     def show(path):
-        r = subprocess.run([sys.executable, "-m", "fuzzycloth", "rules", "show", str(path), "--quiet"],
+        r = subprocess.run([sys.executable, "-m", "fuzzycloth", "rules", "show", str(path), "--quiet", "--grid-table"],
                            capture_output=True, text=True, env=env, timeout=600)
         assert r.returncode == 0, r.stderr
         return r.stdout
@@ -179,7 +179,7 @@ def test_grid_is_cached_signed_and_checked(smooth, tmp_path, monkeypatch):
     for name in ("secret.key", f"{smooth._cache_key(HELD_OUT)}.npz", src.name):   # the key and both entries
         shutil.copy2(src.parent / name, tmp_path / "cache" / name)
     monkeypatch.setenv("FUZZYCLOTH_CACHE", str(tmp_path / "cache"))
-    again = Evaluator(load_rules(SMOOTH))
+    again = Evaluator(load_rules(SMOOTH), method="grid")
     assert again.method == "grid" and again.build_info["grid"]["cached"]
     x = unseen_points(smooth._grid, 50, seed=1)
     np.testing.assert_array_equal(again(**x)["tip"], smooth(**x)["tip"])
@@ -207,7 +207,7 @@ def test_a_refusal_is_cached_too(mom):
     entry = _entry(mom)
     if entry is None or not entry.exists():
         pytest.skip("the evaluator cache is off")
-    again = Evaluator(dataclasses.replace(mom.spec))
+    again = Evaluator(dataclasses.replace(mom.spec), method="grid")
     assert again.method == "mamdani" and again.build_info["grid"]["cached"]
     assert again.build_info["grid_refused"] == mom.build_info["grid_refused"]
 
@@ -239,7 +239,7 @@ rules:
 
 def test_a_no_fire_region_keeps_the_exact_path():
     spec = load_rules("gapped.yaml", text=GAPPED)
-    ev = Evaluator(spec, use_cache=False, held_out=100)
+    ev = Evaluator(spec, method="grid", use_cache=False, held_out=100)
     assert ev.method == "mamdani"
     assert ev.build_info["grid_refused"].startswith("no rule of 'y' fires where a in [")
     got = ev(a=np.array([0.5, 0.45, 0.2]), b=np.array([0.3, 0.9, 0.5]))["y"]
@@ -268,7 +268,7 @@ def test_grid_progress_bar_only_moves_forward(monkeypatch):
         return b
     monkeypatch.setattr(G, "_grid_bar", bar)
     monkeypatch.setenv(limits.TABLE_GRID_POINTS.env, "3000")       # a small grid: a quick build
-    ev = Evaluator(load_rules(SMOOTH), use_cache=False, held_out=200, progress=True)
+    ev = Evaluator(load_rules(SMOOTH), method="grid", use_cache=False, held_out=200, progress=True)
     assert ev.build_info["grid"]["points"] <= 3000 and len(seen) >= 3
     totals = [t for _, t in seen]
     fractions = [n / t for n, t in seen]
@@ -285,3 +285,13 @@ def test_a_grid_evaluator_pickles_and_stays_read_only(smooth):
     assert again.method == "grid"
     for a in (again._grid.xs, again._grid.ys, *again._grid.values.values()):
         assert not a.flags.writeable
+
+
+def test_auto_keeps_two_inputs_on_the_exact_path_unless_a_grid_is_asked_for():
+    """A grid costs seconds of the exact path to build: `auto` does not build one for two
+    inputs (a small evaluation would wait for it); `method="grid"` and `--grid-table` do."""
+    ev = Evaluator(load_rules(SMOOTH), use_cache=False, held_out=50)
+    assert ev.method == "mamdani" and "grid" not in ev.build_info
+    with pytest.raises(ValueError, match="two inputs"):
+        Evaluator(load_rules(Path(__file__).parents[1] / "fuzz" / "generated_breakers" / "rules" /
+                             "claim_excess_lom_wide_input.yaml"), method="grid")

@@ -34,7 +34,7 @@ def cmd_eval(args) -> int:
     if (args.data is None) == (args.grid is None):
         raise InputError(Problem(Location("rules eval"), "give either a data file (INPUTS.csv or a fuzzylite .fld) "
                                                          "or --grid N, not both"))
-    report, ev = _load_evaluator(args.file, progress=not args.quiet)
+    report, ev = _load_evaluator(args.file, progress=not args.quiet, grid=getattr(args, "grid_table", False))
     for w in report.warnings:
         print(w, file=sys.stderr)
     out = args.output if args.output else "-"
