@@ -508,7 +508,9 @@ class Evaluator:
                                              f"the range exceeds {TABLE_BOUND:g}: the exact Mamdani path is used")
                     self.method, self._table = "mamdani", {}
                     self.deviation = self._measure(probes, info)
-                elif self._bar is not None and self.requested == "auto":
+                elif self.requested == "table":
+                    self._measured(probes, info)   # asked for a table: measured, never refused
+                elif self._bar is not None:
                     self._shrink(n_probe * n_out)
             else:
                 self.deviation = self._measure(probes, info)
@@ -624,6 +626,12 @@ class Evaluator:
         # what the table is known to guarantee: the bisection test everywhere it was passed;
         # where the budget ran out first, the misses of the intervals left untested
         floor = tol
+        tie = self._rounding_tie_step(o, nodes)
+        if tie:
+            # skfuzzy's own value flickers at isolated inputs (see _rounding_tie_step): no
+            # table can follow it, so the claim holds only with that step added
+            floor = tol + tie
+            info.setdefault("rounding_tie_step", {})[o.name] = tie / self._ranges[o.name]
         if unresolved:
             floor = max(floor, *misses)
             info.setdefault("table_unresolved_miss", {})[o.name] = max(misses) / self._ranges[o.name]
@@ -636,6 +644,32 @@ class Evaluator:
         if unresolved:
             info.setdefault("table_budget_spent", []).append(o.name)
         return _frozen(nodes), _frozen(values), tuple(tuple(map(float, d)) for d in dead)
+
+    def _rounding_tie_step(self, o, nodes: np.ndarray) -> float:
+        """The largest output grid step where skfuzzy's mom, som, lom or bisector value is
+        decided by a rounding tie at some table node, else 0.
+
+        Where the top of the aggregated set is a term's cut level c below that term's peak,
+        skfuzzy inserts the points where the sampled membership crosses c; their membership,
+        min(c, interp(crossing)), is c or falls an ulp short of it depending on the input's
+        rounding, while the grid point beside them holds exactly c. So whether a crossing
+        point is one of the maxima (mom, som, lom: picked by exact equality), or whether its
+        segment counts as a rectangle or as a nearly flat slope (bisector's case distinction,
+        whose formula then loses its digits), changes from one float input to the next: at
+        isolated inputs skfuzzy's value moves to within the grid interval holding the
+        crossing. A dense check found such isolated inputs (tests/fuzz/generated_breakers:
+        stress1_36_lom, 58 of 200,001 inputs, 0.099 of the range on an 11-point output)."""
+        if o.defuzzify == "centroid":
+            return 0.0
+        grid, mfs, _ = self._sets[o.name]
+        if not mfs.size:
+            return 0.0
+        cuts = self._cuts({self.spec.inputs[0].name: nodes})[0][o.name]      # (n, T)
+        peak = mfs.max(axis=1)                                                # (T,)
+        level = np.minimum(cuts, peak[None, :])
+        top = level.max(axis=1, keepdims=True)
+        tied = (cuts > 0.0) & (cuts < peak[None, :]) & (level >= top * (1.0 - 1e-12))
+        return float(np.max(np.diff(grid))) if tied.any() else 0.0
 
     def _measure(self, probes: dict, info: dict) -> Deviation:
         """The largest |evaluator - skfuzzy| per output over the probe points: where it can be

@@ -138,10 +138,13 @@ def test_a_claim_of_only_the_measured_maximum_is_caught(name, monkeypatch):
     exceed (by 1.39e-8 and 2.58e-7 of the range on these two files). The claim is the bound,
     BOUND_MARGIN x that maximum. With the margin set to 1 (a claim of only the measured
     maximum) the dense check above must find these files over their claim: it has the
-    power to catch an unsound claim."""
+    power to catch an unsound claim. (The output grid step a lom table's claim now adds where
+    skfuzzy's value is decided by a rounding tie, as on the lom file, is left out too: it is
+    not a measured maximum.)"""
     from fuzzycloth.fuzzy import evaluator as E
     from fuzzycloth.fuzzy.rulefile import load_rules
     monkeypatch.setattr(E, "BOUND_MARGIN", 1.0)
+    monkeypatch.setattr(E.Evaluator, "_rounding_tie_step", lambda self, o, nodes: 0.0)
     spec = load_rules(Path(__file__).parent / "generated_breakers" / "rules" / f"{name}.yaml")
     ev = E.Evaluator(spec, use_cache=False)
     worst = _dense_deviation(spec, ev)
@@ -176,18 +179,13 @@ def test_differential_compares_with_the_claimed_bound():
 
 
 UNSOUND = sorted((Path(__file__).parent / "generated_breakers" / "unsound").glob("*.yaml"))
+# the dense check's finds whose claim is now sound (their .json: the point and what was found)
+RECORDED = sorted(p.with_suffix(".yaml") for p in (Path(__file__).parent / "generated_breakers" / "rules").glob("stress*.json"))
 
 
-@pytest.mark.xfail(strict=True, reason="open (#17 item 3): a dense check (tests/fuzz/generated_breakers/unsound/"
-                                       "*.json) finds one-input tables (centroid, bisector, lom) further from skfuzzy "
-                                       "than their claimed bound, 1.03x to 190x (11 files); the generated differential's 80 "
-                                       "probes do not reach these points")
-@pytest.mark.parametrize("path", UNSOUND, ids=[p.stem for p in UNSOUND])
-def test_known_points_where_a_table_exceeds_its_claim(path):
-    """Each file with the input point where a dense stress check found the evaluator further
-    from skfuzzy (compile_spec) than its claimed bound (`.json`: the point and what was found).
-    Strict: when the claim becomes sound there, this test XPASSes and fails, to be moved to the
-    breakers."""
+def _over_at_recorded_point(path) -> tuple[dict, dict]:
+    """(record, {output: (|evaluator - skfuzzy| / range, claimed bound)} where the first exceeds
+    the second) at the input point recorded in path's .json."""
     import json
 
     import numpy as np
@@ -209,4 +207,30 @@ def test_known_points_where_a_table_exceeds_its_claim(path):
         lo, hi = o.universe
         if abs(got - ref) / (hi - lo) > ev.deviation.bound_rel[o.name] + 1e-9:
             over[o.name] = (abs(got - ref) / (hi - lo), ev.deviation.bound_rel[o.name])
+    return rec, over
+
+
+@pytest.mark.xfail(strict=True, reason="open (#17 item 3): a dense check (tests/fuzz/generated_breakers/unsound/"
+                                       "*.json) finds one-input centroid tables further from skfuzzy than their "
+                                       "claimed bound, 1.03x to 2.4x (5 files): the midpoint test of the table's "
+                                       "bisection misses features inside an interval")
+@pytest.mark.parametrize("path", UNSOUND, ids=[p.stem for p in UNSOUND])
+def test_known_points_where_a_table_exceeds_its_claim(path):
+    """Each file with the input point where a dense stress check found the evaluator further
+    from skfuzzy (compile_spec) than its claimed bound (`.json`: the point and what was found).
+    Strict: when the claim becomes sound there, this test XPASSes and fails, to be moved to the
+    breakers."""
+    rec, over = _over_at_recorded_point(path)
+    assert not over, f"{rec['found']}; now (measured, claimed bound) of the range: {over}"
+
+
+@pytest.mark.parametrize("path", RECORDED, ids=[p.stem for p in RECORDED])
+def test_recorded_points_where_a_table_exceeded_its_claim_are_within_it(path):
+    """The dense check's finds on mom/som/lom/bisector outputs (stress1_36_lom: 190x the claim
+    then): skfuzzy's value flickers at isolated inputs (a rounding tie decides whether an
+    inserted crossing point is a maximum, see Evaluator._rounding_tie_step), which no table
+    follows; the claim now adds the output grid step where such a tie occurs, and auto uses
+    the exact Mamdani path where that exceeds TABLE_BOUND. At the recorded point the
+    deviation is within the claim (the dense grid test above covers the rest of the universe)."""
+    rec, over = _over_at_recorded_point(path)
     assert not over, f"{rec['found']}; now (measured, claimed bound) of the range: {over}"
