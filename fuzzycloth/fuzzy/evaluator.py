@@ -809,29 +809,35 @@ class Evaluator:
                 self._table = saved_table
 
     def _save(self, key: str) -> None:
-        d = cache_dir()
-        if d is None:
+        arrays = {}
+        dead = {}
+        for name, (nodes, values, gaps) in self._table.items():
+            arrays[f"n_{name}"], arrays[f"v_{name}"] = nodes, values
+            dead[name] = [list(g) for g in gaps]
+        info = {k: v for k, v in self.build_info.items() if k != "cache_rejected"}
+        write_entry(key, json.dumps({"deviation": asdict(self.deviation), "info": info, "dead": dead}), arrays)
+
+
+def write_entry(key: str, meta: str, arrays: dict) -> None:
+    """Write a cache entry `key`.npz (its metadata JSON and arrays, signed with this install's
+    secret) atomically into the cache folder; no cache folder, or one that cannot be written,
+    is not an error."""
+    d = cache_dir()
+    if d is None:
+        return
+    try:
+        d.mkdir(parents=True, exist_ok=True)
+        secret = _secret(d, create=True)
+        if secret is None:
             return
-        try:
-            d.mkdir(parents=True, exist_ok=True)
-            secret = _secret(d, create=True)
-            if secret is None:
-                return
-            arrays = {}
-            dead = {}
-            for name, (nodes, values, gaps) in self._table.items():
-                arrays[f"n_{name}"], arrays[f"v_{name}"] = nodes, values
-                dead[name] = [list(g) for g in gaps]
-            info = {k: v for k, v in self.build_info.items() if k != "cache_rejected"}
-            meta = json.dumps({"deviation": asdict(self.deviation), "info": info, "dead": dead})
-            checksum = _checksum(key, meta, arrays, secret)
-            path = d / f"{key}.npz"
-            _remove_entry(path, only_if_not_file=True)   # os.replace cannot replace a directory
-            with atomic_path(path) as tmp:  # a failed write leaves no stray file
-                with open(tmp, "wb") as fh:
-                    np.savez(fh, meta=np.array(meta), checksum=np.array(checksum), **arrays)
-        except OSError:
-            pass  # no cache is not an error
+        checksum = _checksum(key, meta, arrays, secret)
+        path = d / f"{key}.npz"
+        _remove_entry(path, only_if_not_file=True)   # os.replace cannot replace a directory
+        with atomic_path(path) as tmp:  # a failed write leaves no stray file
+            with open(tmp, "wb") as fh:
+                np.savez(fh, meta=np.array(meta), checksum=np.array(checksum), **arrays)
+    except OSError:
+        pass  # no cache is not an error
 
 
 class BadCacheEntry(Exception):

@@ -462,29 +462,13 @@ def grid_key(key: str) -> str:
 
 # --- cache ----------------------------------------------------------------------------------
 def save(gkey: str, table, dev, info) -> None:
-    from .evaluator import _checksum, _remove_entry, _secret, cache_dir
-    from ..atomic import atomic_path
-    d = cache_dir()
-    if d is None:
-        return
-    try:
-        d.mkdir(parents=True, exist_ok=True)
-        secret = _secret(d, create=True)
-        if secret is None:
-            return
-        arrays = {}
-        if table is not None:
-            arrays = {"gx": table.xs, "gy": table.ys, **{f"gv_{o}": v for o, v in table.values.items()}}
-        meta = json.dumps({"deviation": asdict(dev) if dev is not None else None, "info": info,
-                           "inputs": list(table.inputs) if table is not None else None})
-        checksum = _checksum(gkey, meta, arrays, secret)
-        path = d / f"{gkey}.npz"
-        _remove_entry(path, only_if_not_file=True)
-        with atomic_path(path) as tmp:
-            with open(tmp, "wb") as fh:
-                np.savez(fh, meta=np.array(meta), checksum=np.array(checksum), **arrays)
-    except OSError:
-        pass  # no cache is not an error
+    from .evaluator import write_entry
+    arrays = {}
+    if table is not None:
+        arrays = {"gx": table.xs, "gy": table.ys, **{f"gv_{o}": v for o, v in table.values.items()}}
+    meta = json.dumps({"deviation": asdict(dev) if dev is not None else None, "info": info,
+                       "inputs": list(table.inputs) if table is not None else None})
+    write_entry(gkey, meta, arrays)
 
 
 def load(ev, gkey: str):
