@@ -93,9 +93,12 @@ def test_sigint_mid_run_then_resume(tmp_path):
     _check_resumed(study, out, before)
 
 
+# Each reference here takes 10 s on the shared 2-core machine (DOP853's step is bound by the fastest
+# mode, omega ~ 1,500 rad/s at this stiffness, over 30 s); at the 8x8 grid and stiffness 180 this
+# test first used they took 0.6 s, and a faster CI machine finished one within the 1 s wait.
 SLOW = """
-set: {stepper.method: symplectic_euler, stepper.dt: 0.0005, stepper.duration: 30, cloth.grid: [8, 8],
-      reference.method: DOP853}
+set: {stepper.method: symplectic_euler, stepper.dt: 0.0005, stepper.duration: 30, cloth.grid: [16, 16],
+      springs.structural.stiffness: 1.8e5, springs.shear.stiffness: 1.8e5, reference.method: DOP853}
 axes:
   - {key: forces.damping, values: [1, 2, 3, 4]}
 """
@@ -113,7 +116,7 @@ def test_ctrl_c_stops_the_study_within_2_s(tmp_path, phase):
                             start_new_session=True)
     if phase == "cases":
         _wait_for_some(proc, out / "study.sqlite")
-    else:   # the references of 30 s runs at dt 0.0005 take far longer than this to solve
+    else:   # the references (see SLOW) take far longer than this to solve
         t0 = time.time()
         while not (out / "study.sqlite").exists() and time.time() - t0 < 120:
             time.sleep(0.05)
