@@ -56,6 +56,7 @@ HELD_OUT = 2000
 GAP_NUDGE = 1e-9               # of the span: how close to a no-fire point the table samples
 MAX_EVALUATIONS = 30_000       # skfuzzy evaluations spent on one output's table at most
 MAX_ROUNDS = 64                # bisection rounds (enough to reach adjacent floats from 1/1024 of a span)
+MAX_KINKS = 4096               # input grid points where a sampled membership bends, as table nodes at most
 MAX_CRITICAL = 1400            # critical points of one input (bounds, breakpoints, crossings, beside each)
 STAIR_TOLERANCE = 5e-4         # of the output range: the bisection test of mom, som and lom tables
 BISECTOR_TOLERANCE = 2e-5      # of the output range: the bisection test of bisector tables
@@ -159,6 +160,22 @@ def critical_points(v) -> np.ndarray:
         base = base[np.linspace(0, len(base) - 1, MAX_CRITICAL // 7).round().astype(int)]
     out = _beside(base, span)
     return np.unique(out[(out >= lo) & (out <= hi)])
+
+
+def input_kinks(v) -> np.ndarray:
+    """The points of an input's universe grid where some term's sampled membership bends (its
+    second difference is not zero to rounding): skfuzzy fuzzifies by linear interpolation of the
+    sampled memberships, so a control curve is smooth between them and has a kink at each. At
+    most MAX_KINKS of them; where there are more (a fine grid under a curved term), each kink is
+    a small bend, and none is returned."""
+    g = v.grid
+    bent = np.zeros(len(g), dtype=bool)
+    for t in v.terms:
+        m = t.membership(g)
+        d2 = np.abs(m[:-2] - 2.0 * m[1:-1] + m[2:])
+        bent[1:-1] |= d2 > 1e-12 * max(1.0, float(np.max(np.abs(m))) if m.size else 1.0)
+    k = np.flatnonzero(bent)
+    return g[k] if len(k) <= MAX_KINKS else np.zeros(0)
 
 
 def probe_points(spec: FuzzySystemSpec, held_out: int) -> dict:
@@ -576,11 +593,14 @@ class Evaluator:
                 m |= (xs >= a) & (xs <= b)
             return m
 
-        nodes = np.union1d(np.linspace(lo, hi, 1025), critical_points(inp))
+        nodes = np.union1d(np.union1d(np.linspace(lo, hi, 1025), critical_points(inp)), input_kinks(inp))
         for a, b in dead:  # sample just outside each gap: the one-sided limits
             nodes = np.union1d(nodes, [a - GAP_NUDGE * span, b + GAP_NUDGE * span,
                                        np.nextafter(a, -np.inf), np.nextafter(b, np.inf)])
         nodes = nodes[(nodes >= lo) & (nodes <= hi) & ~is_dead(nodes)]
+        bends = self._cut_bends(o, nodes, info)
+        if bends.size:
+            nodes = np.union1d(nodes, bends[(bends >= lo) & (bends <= hi) & ~is_dead(bends)])
         fired = self._fired({inp.name: nodes})[o.name]
         nodes = nodes[fired]
         if len(nodes) < 2:
@@ -648,6 +668,70 @@ class Evaluator:
         if unresolved:
             info.setdefault("table_budget_spent", []).append(o.name)
         return _frozen(nodes), _frozen(values), tuple(tuple(map(float, d)) for d in dead)
+
+    def _cut_bends(self, o, nodes: np.ndarray, info: dict) -> np.ndarray:
+        """The inputs between the given nodes where skfuzzy's control curve bends because its
+        aggregated set changes form: where a term's cut level c_t(x) passes the sampled
+        membership value of some term at some point of the output's grid (a clipped set's
+        corner moves past a grid point, or two clipped sets trade places there), or where two
+        cut levels cross. Between such points (and the input kinks of `input_kinks`) the curve
+        is smooth, so the bisection's midpoint test means what it says; across one, a midpoint
+        can pass while the interval misses by ten times the tolerance (a dense check found
+        such intervals: tests/fuzz/generated_breakers). Each is located by bisection on the
+        exact cut levels (no skfuzzy evaluation), to adjacent floats. Crossings are found where
+        a cut level is monotone between two nodes (the other nodes are dense enough for that);
+        at most MAX_KINKS in all: where there are more (a fine output grid), each is a small
+        bend, and none is returned (build_info['cut_bends_skipped'] counts them)."""
+        name = self.spec.inputs[0].name
+        grid, mfs, _ = self._sets[o.name]
+        if len(nodes) < 2 or not mfs.size:
+            return np.zeros(0)
+        c = self._cuts({name: nodes})[0][o.name]                               # (n, T)
+        n_t = c.shape[1]
+        levels = np.unique(mfs[(mfs > 0.0) & (mfs < 1.0)])
+        lo_c, hi_c = np.minimum(c[:-1], c[1:]), np.maximum(c[:-1], c[1:])      # (n - 1, T)
+        first = np.searchsorted(levels, lo_c, side="right")
+        count = np.searchsorted(levels, hi_c, side="left") - first
+        pairs = [(t, u) for t in range(n_t) for u in range(t + 1, n_t)]
+        cross = {(t, u): np.flatnonzero((c[:-1, t] - c[:-1, u]) * (c[1:, t] - c[1:, u]) < 0.0) for t, u in pairs}
+        total = int(count.sum()) + sum(len(v) for v in cross.values())
+        if total == 0:
+            return np.zeros(0)
+        if total > MAX_KINKS:
+            info.setdefault("cut_bends_skipped", {})[o.name] = total
+            return np.zeros(0)
+        # one row per crossing: interval i, term t, other term u (-1: a level), level
+        i_k, t_k = np.nonzero(count)
+        reps = count[i_k, t_k]
+        iv = np.repeat(i_k, reps)
+        tv = np.repeat(t_k, reps)
+        offs = np.arange(reps.sum()) - np.repeat(np.cumsum(reps) - reps, reps)
+        lv = levels[np.repeat(first[i_k, t_k], reps) + offs]
+        uv = np.full(len(iv), -1)
+        for (t, u), idx in cross.items():
+            iv = np.r_[iv, idx]
+            tv = np.r_[tv, np.full(len(idx), t)]
+            uv = np.r_[uv, np.full(len(idx), u)]
+            lv = np.r_[lv, np.zeros(len(idx))]
+        rows = np.arange(len(iv))
+
+        def g(x):
+            cx = self._cuts({name: x})[0][o.name]
+            other = np.where(uv >= 0, cx[rows, np.maximum(uv, 0)], lv)
+            return cx[rows, tv] - other
+
+        left, right = nodes[iv].astype(float), nodes[iv + 1].astype(float)
+        g_left = g(left)
+        for _ in range(MAX_ROUNDS * 2):
+            mid = 0.5 * (left + right)
+            open_ = (mid > left) & (mid < right)
+            if not open_.any():
+                break
+            same = np.sign(g(mid)) == np.sign(g_left)
+            left = np.where(open_ & same, mid, left)
+            right = np.where(open_ & ~same, mid, right)
+        info.setdefault("cut_bends", {})[o.name] = len(iv)
+        return np.unique(np.r_[left, right])
 
     def _rounding_tie_step(self, o, nodes: np.ndarray) -> float:
         """The largest output grid step where skfuzzy's mom, som, lom or bisector value is

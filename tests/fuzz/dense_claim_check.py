@@ -7,7 +7,7 @@ or 2 inputs: the evaluator (built fresh) against skfuzzy (compile_spec) on a den
 (20,001 + 5,000 uniform points for one input, 126 x 126 for two), per output. Prints every
 output whose deviation exceeds 0.8 of its claimed bound (OVER: above it; the file is written to
 FOLDER, default /tmp, as claim-stress-over-N.yaml), then the counts. Far denser than the
-generated differential's 80 probes: it found the files in generated_breakers/unsound/.
+generated differential's 80 probes: it found the stress1_* files in generated_breakers/rules/.
 """
 import itertools
 import random

@@ -140,15 +140,27 @@ def test_a_claim_of_only_the_measured_maximum_is_caught(name, monkeypatch):
     maximum) the dense check above must find these files over their claim: it has the
     power to catch an unsound claim. (The output grid step a lom table's claim now adds where
     skfuzzy's value is decided by a rounding tie, as on the lom file, is left out too: it is
-    not a measured maximum.)"""
+    not a measured maximum; so is the floor of a table's claim, its bisection tolerance, since
+    the tables hold their curves' bends as nodes and are now within it on these files.)"""
     from fuzzycloth.fuzzy import evaluator as E
     from fuzzycloth.fuzzy.rulefile import load_rules
     monkeypatch.setattr(E, "BOUND_MARGIN", 1.0)
+    monkeypatch.setattr(E, "BOUND_FLOOR", 0.0)
     monkeypatch.setattr(E.Evaluator, "_rounding_tie_step", lambda self, o, nodes: 0.0)
+    sample = E.Evaluator._sample_table
+
+    def sample_without_floor(self, o, info):
+        table = sample(self, o, info)
+        self._table_floor[o.name] = 0.0
+        return table
+    monkeypatch.setattr(E.Evaluator, "_sample_table", sample_without_floor)
     spec = load_rules(Path(__file__).parent / "generated_breakers" / "rules" / f"{name}.yaml")
     ev = E.Evaluator(spec, use_cache=False)
     worst = _dense_deviation(spec, ev)
-    over = {k: v - ev.deviation.bound_rel[k] for k, v in worst.items() if v > ev.deviation.bound_rel[k] + 1e-9}
+    # any excess counts here (1e-12 of the range: far above rounding at these magnitudes); on
+    # the parked bell file, now that its table holds its bends, the dense grid exceeds the
+    # measured maximum by 5e-10 of the range, less than the 1e-9 slack the tests above allow
+    over = {k: v - ev.deviation.bound_rel[k] for k, v in worst.items() if v > ev.deviation.bound_rel[k] + 1e-12}
     assert over, (worst, ev.deviation.bound_rel)
 
 
@@ -157,7 +169,10 @@ def test_differential_compares_with_the_claimed_bound():
     probe points the differential drew then: one of them misses skfuzzy by more than the
     largest deviation the evaluator found itself (max_rel; 2.58e-7 of the range more, which
     the differential reported as a deviation above the claim), and by less than the claimed
-    bound, which is what the differential now compares with."""
+    bound, which is what the differential now compares with. (Since the tables hold their
+    curves' bends as nodes, the evaluator's own probes reach that point's deviation too: max_rel
+    is now 1.0e-3, the point 1.0e-3, so the test no longer shows the point above max_rel; that
+    a claim of only max_rel is caught on this file is test_a_claim_of_only_the_measured_maximum_is_caught.)"""
     import json
     import random
 
@@ -173,17 +188,16 @@ def test_differential_compares_with_the_claimed_bound():
     rng.setstate((state[0], tuple(state[1]), state[2]))
     excess, ratio = differential_excess(base.with_suffix(".yaml"), saved["model"], Chooser(rng))
     dev = Evaluator(load_rules(base.with_suffix(".yaml"))).deviation
-    assert excess == 0.0 and 0.0 < ratio <= 1.0, (excess, ratio)
-    # the point the old check flagged is still among the probes: above max_rel
-    assert ratio * dev.bound_rel["y0"] > dev.max_rel["y0"] + 1e-7, (ratio, dev.bound_rel, dev.max_rel)
+    assert excess == 0.0 and 0.0 < ratio <= 1.0, (excess, ratio, dev.bound_rel, dev.max_rel)
 
 
-UNSOUND = sorted((Path(__file__).parent / "generated_breakers" / "unsound").glob("*.yaml"))
 # the dense check's finds whose claim is now sound (their .json: the point and what was found)
 RECORDED = sorted(p.with_suffix(".yaml") for p in (Path(__file__).parent / "generated_breakers" / "rules").glob("stress*.json"))
+# of them, the centroid tables that exceeded their claim by 1.03-2.4x (#17 item 3, last round)
+CENTROID_FINDS = [p for p in RECORDED if p.stem.endswith("_centroid")]
 
 
-def _over_at_recorded_point(path) -> tuple[dict, dict]:
+def _over_at_recorded_point(path, use_cache=True) -> tuple[dict, dict]:
     """(record, {output: (|evaluator - skfuzzy| / range, claimed bound)} where the first exceeds
     the second) at the input point recorded in path's .json."""
     import json
@@ -195,7 +209,7 @@ def _over_at_recorded_point(path) -> tuple[dict, dict]:
     from fuzzycloth.fuzzy.rulefile import load_rules
     rec = json.loads(path.with_suffix(".json").read_text(encoding="utf-8"))
     spec = load_rules(path)
-    ev = Evaluator(spec)
+    ev = Evaluator(spec, use_cache=use_cache)
     x = {rec["input"]: np.array([rec["x"]])}
     fired = ev._fired(x)
     over = {}
@@ -210,18 +224,22 @@ def _over_at_recorded_point(path) -> tuple[dict, dict]:
     return rec, over
 
 
-@pytest.mark.xfail(strict=True, reason="open (#17 item 3): a dense check (tests/fuzz/generated_breakers/unsound/"
-                                       "*.json) finds one-input centroid tables further from skfuzzy than their "
-                                       "claimed bound, 1.03x to 2.4x (5 files): the midpoint test of the table's "
-                                       "bisection misses features inside an interval")
-@pytest.mark.parametrize("path", UNSOUND, ids=[p.stem for p in UNSOUND])
-def test_known_points_where_a_table_exceeds_its_claim(path):
-    """Each file with the input point where a dense stress check found the evaluator further
-    from skfuzzy (compile_spec) than its claimed bound (`.json`: the point and what was found).
-    Strict: when the claim becomes sound there, this test XPASSes and fails, to be moved to the
-    breakers."""
-    rec, over = _over_at_recorded_point(path)
-    assert not over, f"{rec['found']}; now (measured, claimed bound) of the range: {over}"
+def test_the_bends_of_a_centroid_curve_are_what_made_those_tables_sound(monkeypatch):
+    """The five centroid tables a dense check found above their claim: skfuzzy's curve bends
+    at the input grid points where a sampled membership bends (`input_kinks`) and where a cut
+    level passes a sampled output membership value or another cut level (`_cut_bends`); an
+    interval holding a bend could pass its midpoint test and miss by ten times the tolerance
+    elsewhere. With those points left out of the table's nodes (the evaluator before the
+    fix), each file is again over its claim at its recorded point; with them (the test above),
+    none is."""
+    import numpy as np
+
+    from fuzzycloth.fuzzy import evaluator as E
+    monkeypatch.setattr(E, "input_kinks", lambda v: np.zeros(0))
+    monkeypatch.setattr(E.Evaluator, "_cut_bends", lambda self, o, nodes, info: np.zeros(0))
+    for path in CENTROID_FINDS:
+        rec, over = _over_at_recorded_point(path, use_cache=False)   # never cache a crippled table
+        assert over, f"{path.stem}: within its claim even without the bends as nodes: the test has no power"
 
 
 @pytest.mark.parametrize("path", RECORDED, ids=[p.stem for p in RECORDED])
@@ -230,7 +248,9 @@ def test_recorded_points_where_a_table_exceeded_its_claim_are_within_it(path):
     then): skfuzzy's value flickers at isolated inputs (a rounding tie decides whether an
     inserted crossing point is a maximum, see Evaluator._rounding_tie_step), which no table
     follows; the claim now adds the output grid step where such a tie occurs, and auto uses
-    the exact Mamdani path where that exceeds TABLE_BOUND. At the recorded point the
-    deviation is within the claim (the dense grid test above covers the rest of the universe)."""
+    the exact Mamdani path where that exceeds TABLE_BOUND. And the centroid finds (1.03-2.4x):
+    their tables now hold the curve's bends as nodes (see the test above). At the recorded
+    point the deviation is within the claim (the dense grid test above covers the rest of the
+    universe)."""
     rec, over = _over_at_recorded_point(path)
     assert not over, f"{rec['found']}; now (measured, claimed bound) of the range: {over}"
