@@ -691,7 +691,9 @@ class Evaluator:
         levels = np.unique(mfs[(mfs > 0.0) & (mfs < 1.0)])
         lo_c, hi_c = np.minimum(c[:-1], c[1:]), np.maximum(c[:-1], c[1:])      # (n - 1, T)
         first = np.searchsorted(levels, lo_c, side="right")
-        count = np.searchsorted(levels, hi_c, side="left") - first
+        # levels strictly between the cut levels at two nodes (none where the cut is flat, as
+        # on a plateau that sits exactly at a level: there the count would come out -1)
+        count = np.maximum(np.searchsorted(levels, hi_c, side="left") - first, 0)
         pairs = [(t, u) for t in range(n_t) for u in range(t + 1, n_t)]
         cross = {(t, u): np.flatnonzero((c[:-1, t] - c[:-1, u]) * (c[1:, t] - c[1:, u]) < 0.0) for t, u in pairs}
         total = int(count.sum()) + sum(len(v) for v in cross.values())

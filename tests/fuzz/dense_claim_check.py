@@ -1,13 +1,14 @@
 """A dense check of the evaluator's claimed bound on grammar-generated rule files (issue 17).
 
-    PYTHONPATH=. FUZZYCLOTH_CACHE=off python -m tests.fuzz.dense_claim_check SEED MINUTES [FOLDER]
+    PYTHONPATH=. FUZZYCLOTH_CACHE=off python -m tests.fuzz.dense_claim_check SEED MINUTES [FOLDER [grid]]
 
 Files from tests/fuzz/grammar.py (random.Random(f"stress-{SEED}")) that `check` accepts, with 1
 or 2 inputs: the evaluator (built fresh) against skfuzzy (compile_spec) on a dense grid
 (20,001 + 5,000 uniform points for one input, 126 x 126 for two), per output. Prints every
 output whose deviation exceeds 0.8 of its claimed bound (OVER: above it; the file is written to
 FOLDER, default /tmp, as claim-stress-over-N.yaml), then the counts. Far denser than the
-generated differential's 80 probes: it found the stress1_* files in generated_breakers/rules/.
+generated differential's 80 probes. With `grid`, only two-input files, each evaluated with a grid
+table (method="grid"; the exact path where the grid is refused, which is then skipped): it found the stress1_* files in generated_breakers/rules/.
 """
 import itertools
 import random
@@ -24,6 +25,7 @@ from fuzzycloth.fuzzy.compile import compile_spec
 from fuzzycloth.fuzzy.inference import Prepared
 seed, minutes = sys.argv[1], float(sys.argv[2])
 folder = sys.argv[3] if len(sys.argv) > 3 else "/tmp"
+grid = len(sys.argv) > 4 and sys.argv[4] == "grid"
 rng = random.Random(f"stress-{seed}")
 t0 = time.time(); n = 0; rows = []
 while time.time() - t0 < minutes * 60:
@@ -32,12 +34,14 @@ while time.time() - t0 < minutes * 60:
     if check_text("rules", text).kind != "ok":
         continue
     spec = load_rules("g.yaml", text=text)
-    if len(spec.inputs) > 2:
+    if len(spec.inputs) > 2 or (grid and len(spec.inputs) != 2):
         continue
     try:
-        ev = Evaluator(spec, use_cache=False)
+        ev = Evaluator(spec, use_cache=False, method="grid" if grid else "auto")
     except Exception as e:
         print("build error", e); continue
+    if grid and ev.method != "grid":
+        continue
     n += 1
     axes = []
     per = 20001 if len(spec.inputs) == 1 else 101
