@@ -41,11 +41,21 @@ class _CompiledCurve:
     """The arrays the compiled controlled step reads (fuzzycloth.plant.kernels)."""
 
     def __init__(self, c: "CurveController"):
-        from ..plant.kernels import curve_index, curve_slopes
+        from ..plant.kernels import _NO_UTAB, curve_index, curve_slopes, curve_uniform
         nodes = np.ascontiguousarray(c.nodes, dtype=float)
         values = np.ascontiguousarray(c.values, dtype=float)
         if len(nodes) < 2 or np.any(np.diff(nodes) <= 0):
             raise ValueError("a control curve needs at least two strictly increasing nodes")
+        if c.lookup not in LOOKUPS:
+            raise ValueError(f"lookup {c.lookup!r}: expected one of {', '.join(LOOKUPS)}")
+        # the uniform resample (kernels.curve_uniform) or, when refused or not asked for, none: the
+        # exact lookup. uniform_info says which, and what the resample adds to the curve's deviation.
+        self.utab, self.uniform_info = _NO_UTAB, {"refused": "lookup 'exact' asked for"}
+        if c.lookup == "uniform":
+            utab, self.uniform_info = curve_uniform(nodes, values, tuple(c.dead), float(c.no_fire), c.universe,
+                                                     float(c.lookup_tolerance))
+            if utab is not None:
+                self.utab = utab
         self.tab = np.ascontiguousarray(np.stack([nodes, values, curve_slopes(nodes, values)], axis=1))  # (L, 3)
         self.bucket = curve_index(nodes, tuple(c.dead))
         self.dead_bounds = np.array([[d[0] for d in c.dead], [d[1] for d in c.dead]], dtype=float).reshape(2, -1)
@@ -67,6 +77,15 @@ class CurveController:
     (``Evaluator.curve``), ``no_fire`` inside the closed ``dead`` intervals (where no rule
     fires). ``out_of_range`` 'error' refuses inputs outside the universe (ValueError, as the
     evaluator); NaN inputs are always refused. Build one with `controller_from_evaluator`.
+
+    ``lookup``: 'exact' (the default) evaluates the curve as np.interp, bit for bit, in ``act`` and
+    in the compiled step. 'uniform' asks for the uniform resample of
+    `fuzzycloth.plant.kernels.curve_uniform` (one multiply, one truncation and one multiply-add
+    per lookup instead of a bucket search), whose cells stay within ``lookup_tolerance``
+    (absolute, in the curve's output units) of the curve and take the exact curve where they do
+    not (jumps, dead intervals); ``act`` then computes the same resample with numpy, so the
+    compiled and the plain step agree bit for bit, and ``uniform_added`` is the measured
+    deviation it adds to the curve's (0 when the resample was refused and the exact lookup kept).
     """
     nodes: np.ndarray
     values: np.ndarray
@@ -78,6 +97,8 @@ class CurveController:
     out_of_range: str = "clip"
     input_name: str = "input"
     name: str = "curve"
+    lookup: str = "exact"
+    lookup_tolerance: float = 0.0
 
     def act(self, observation: np.ndarray, dt: float) -> np.ndarray:
         obs = np.asarray(observation, dtype=float)
@@ -91,36 +112,88 @@ class CurveController:
             raise RefusedInput(f"input '{self.input_name}' = {bad:g} is outside its universe [{lo:g}, {hi:g}] "
                                "(out_of_range: error)")
         z = np.clip(z, lo, hi)
-        y = np.interp(z, self.nodes, self.values)
-        if len(self.dead):
-            gap = np.zeros(z.shape, dtype=bool)
-            for a, b in self.dead:
-                gap |= (z >= a) & (z <= b)
-            y = np.where(gap, self.no_fire, y)
+        from ..plant.kernels import exact_curve, uniform_curve
+        if self.lookup == "uniform" and self.compiled.utab.shape[0] > 0:
+            y = uniform_curve(z, self.nodes, self.values, self.dead, self.no_fire, self.compiled.utab)
+        else:
+            y = exact_curve(z, self.nodes, self.values, self.dead, self.no_fire)
         return self.output_scale * y
 
     @cached_property
     def compiled(self) -> _CompiledCurve:
         return _CompiledCurve(self)
 
+    @property
+    def uniform_added(self) -> float:
+        """The deviation the uniform resample adds to the curve's (absolute, before output_scale);
+        0.0 when the curve is looked up exactly."""
+        return float(self.compiled.uniform_info.get("added", 0.0)) if self.compiled.utab.shape[0] > 0 else 0.0
+
+
+#: how a CurveController looks its curve up (see CurveController)
+LOOKUPS = ("exact", "uniform")
+#: controller_from_evaluator's 'uniform' tolerance: this share of the table's claimed bound, and at
+#: most UNIFORM_MAX_REL of the output range; so the claim with the resample's deviation added is
+#: at most 1.1 times the table's
+UNIFORM_SHARE = 0.1
+UNIFORM_MAX_REL = 1e-5
+#: the environment variable that sets controller_from_evaluator's default lookup ('exact' or 'uniform')
+LOOKUP_ENV = "FUZZYCLOTH_CURVE_LOOKUP"
+
+
+def default_lookup() -> str:
+    """controller_from_evaluator's lookup when none is given: $FUZZYCLOTH_CURVE_LOOKUP, else 'uniform'."""
+    import os
+    value = os.environ.get(LOOKUP_ENV, "").strip() or "uniform"
+    if value not in LOOKUPS:
+        raise ValueError(f"{LOOKUP_ENV}={value!r}: expected one of {', '.join(LOOKUPS)}")
+    return value
+
 
 def controller_from_evaluator(ev, input: str | None = None, output: str | None = None,
-                              input_scale: float = 1.0, output_scale: float = 1.0, name: str | None = None):
+                              input_scale: float = 1.0, output_scale: float = 1.0, name: str | None = None,
+                              lookup: str | None = None):
     """The controller for a fuzzy evaluator ``ev`` (fuzzycloth.fuzzy.evaluator.Evaluator) mapping
     ``input`` to ``output``: a `CurveController` (fused into the compiled step) when ``ev`` is a
-    one-input table evaluator, otherwise a `FunctionController` around ``ev.evaluate``. Either
-    gives the same actions as ``FunctionController(lambda x: ev.evaluate({input: x})[output],
-    input_scale, output_scale)``."""
+    one-input table evaluator, otherwise a `FunctionController` around ``ev.evaluate``. With
+    ``lookup='exact'`` either gives the same actions as ``FunctionController(lambda x:
+    ev.evaluate({input: x})[output], input_scale, output_scale)``, bit for bit. With 'uniform'
+    (the default, unless $FUZZYCLOTH_CURVE_LOOKUP says 'exact') a curve is looked up in its
+    uniform resample where that stays within UNIFORM_SHARE of the table's claimed bound (and
+    UNIFORM_MAX_REL of the output range) of it, exactly elsewhere; its ``uniform_added`` is then
+    part of the deviation claimed for it (`claimed_deviation`)."""
     input = input or ev.input_names[0]
     output = output or ev.output_names[0]
     name = name or f"fuzzy:{ev.spec.name}"
+    lookup = default_lookup() if lookup is None else lookup
+    if lookup not in LOOKUPS:
+        raise ValueError(f"lookup {lookup!r}: expected one of {', '.join(LOOKUPS)}")
     if getattr(ev, "method", None) == "table" and len(ev.input_names) == 1:
         nodes, values, dead, no_fire = ev.curve(output)
         universe = tuple(float(u) for u in ev.spec.variable(input).universe)
+        tolerance = 0.0
+        if lookup == "uniform":
+            claim, claim_rel = ev.deviation.bound.get(output), ev.deviation.bound_rel.get(output)
+            if claim and claim_rel and np.isfinite(claim) and claim_rel > 0:
+                tolerance = min(UNIFORM_SHARE * claim, UNIFORM_MAX_REL * claim / claim_rel)
         return CurveController(nodes, values, tuple(tuple(map(float, d)) for d in dead), no_fire, universe,
-                               float(input_scale), float(output_scale), ev.out_of_range(input), input, name)
+                               float(input_scale), float(output_scale), ev.out_of_range(input), input, name,
+                               lookup, tolerance)
 
     def rule_base(x, _ev=ev, _inp=input, _out=output):
         return _ev.evaluate({_inp: x})[_out]
 
     return FunctionController(rule_base, float(input_scale), float(output_scale), name=name)
+
+
+def claimed_deviation(ev, controller, output: str | None = None) -> tuple[float, float]:
+    """(absolute, fraction of the output range) of the deviation from skfuzzy claimed for
+    ``controller`` (built from ``ev`` by controller_from_evaluator, before its output scale): the
+    evaluator's claimed bound, plus what a uniform curve lookup adds to it."""
+    output = output or ev.output_names[0]
+    claim, claim_rel = ev.deviation.bound.get(output), ev.deviation.bound_rel.get(output)
+    if claim is None or claim_rel is None:
+        claim, claim_rel = ev.deviation.max_abs[output], ev.deviation.max_rel[output]
+    added = controller.uniform_added if isinstance(controller, CurveController) else 0.0
+    span = claim / claim_rel if claim_rel else float("inf")
+    return claim + added, claim_rel + (added / span if added else 0.0)

@@ -242,6 +242,11 @@ def generic_force(model, ext: ExternalForces, x, v, t):
 GATHER, FORWARD, SYMPLECTIC, CONTROLLED_OUTSIDE, CONTROLLED_LINEAR, CONTROLLED_CURVE = range(6)
 
 
+#: rows of a uniform curve table (curve_uniform) before its cells: (inv_w, last node), (universe low,
+#: curve there), (universe high, curve there)
+UNIFORM_HEAD = 3
+
+
 @njit(cache=True, inline="always", _nrt=False)
 def _clipped(z, u_lo, u_hi):
     """A controller input as the curve reads it: NaN as 0 (the step refuses it anyway), then
@@ -256,7 +261,36 @@ def _clipped(z, u_lo, u_hi):
 
 
 @njit(cache=True, inline="always", _nrt=False)
-def _curve_value(z, tab, bucket, dead, no_fire, x_first, inv_h, nb, last):
+def _curve_value(z, tab, bucket, dead, utab, no_fire, x_first, inv_h, nb, last):
+    """A control curve at z (already clipped to its universe), as the kernels look it up: the exact
+    lookup (:func:`_curve_exact`) when ``utab`` is empty, else the uniform resample of
+    :func:`curve_uniform` (its layout there): for z strictly between the end nodes
+    t = (z - nodes[0]) inv_w, k = int(t) (at most cells - 1), value + rise (t - k); at the
+    universe's ends (where the clipped inputs land) the stored values; uncovered cells (NaN)
+    and the floats between an end node and the universe's end take the exact lookup, bit for
+    bit. (Measured: selects instead of these branches made the lookup slower, not faster.)"""
+    if utab.shape[0] <= UNIFORM_HEAD:
+        y = _curve_exact(z, tab, bucket, dead, no_fire, x_first, inv_h, nb, last)
+    elif z > x_first and z < utab[0, 1]:
+        t = (z - x_first) * utab[0, 0]
+        k = int(t)
+        ncell = utab.shape[0] - UNIFORM_HEAD
+        if k >= ncell:
+            k = ncell - 1
+        y = utab[k + UNIFORM_HEAD, 0] + utab[k + UNIFORM_HEAD, 1] * (t - k)
+        if y != y:
+            y = _curve_exact(z, tab, bucket, dead, no_fire, x_first, inv_h, nb, last)
+    elif z >= utab[2, 0]:
+        y = utab[2, 1]
+    elif z <= utab[1, 0]:
+        y = utab[1, 1]
+    else:
+        y = _curve_exact(z, tab, bucket, dead, no_fire, x_first, inv_h, nb, last)
+    return y
+
+
+@njit(cache=True, inline="always", _nrt=False)
+def _curve_exact(z, tab, bucket, dead, no_fire, x_first, inv_h, nb, last):
     """A control curve at z (already clipped to its universe): np.interp(z, nodes, values) by
     numpy's formula, no_fire inside a dead (no rule fires) interval, bit for bit. The one lookup
     both the spring-list node pass and the stencil rows use. ``tab`` is (L, 3): node, value,
@@ -332,7 +366,7 @@ def _make_kernels(parallel: bool):
             fs[s, 2] = mag * uz
 
     @njit(cache=True, parallel=parallel, _nrt=parallel)   # NRT off: no refcounts per lookup (prange needs it)
-    def node_pass(mode, x, v, feff, fs, ptr, adj, sign, mass, inv_mass, extra, pinned, prm, tab, bucket, dead,
+    def node_pass(mode, x, v, feff, fs, ptr, adj, sign, mass, inv_mass, extra, pinned, prm, tab, bucket, dead, utab,
                   x_out, v_out, feff_out):
         """Gather each node's spring forces, add the external ones, then by ``mode``:
         GATHER: feff_out = force; FORWARD / SYMPLECTIC: Euler step (x_out, v_out, feff_out =
@@ -411,7 +445,7 @@ def _make_kernels(parallel: bool):
                         if clip_error:
                             bad += 1
                         z = u_hi
-                    y = _curve_value(z, tab, bucket, dead, no_fire, x_first, inv_h, nb, last)
+                    y = _curve_value(z, tab, bucket, dead, utab, no_fire, x_first, inv_h, nb, last)
                     d = out_scale * y
                 x_out[n, a] = x[n, a] + d
                 v_out[n, a] = d / dt
@@ -458,6 +492,7 @@ _NO_TAB = np.zeros((2, 3))
 _NO_TAB[1, 0] = 1.0
 _NO_BUCKET = np.array([1, 1, 0], dtype=np.int64)   # curve_index's layout
 _NO_DEAD = np.zeros((2, 0))
+_NO_UTAB = np.zeros((0, 2))     # no uniform curve table: the exact lookup
 
 
 def _node_pass(mode, model, x, v, feff, fs, ext, extra, pinned, dt, gain=0.0, curve=None, outputs=True):
@@ -474,14 +509,14 @@ def _node_pass(mode, model, x, v, feff, fs, ext, extra, pinned, dt, gain=0.0, cu
     prm[8] = gain
     if curve is None:
         prm[9:15] = (1.0, 1.0, 0.0, 0.0, 0.0, 0.0)
-        tab, bucket, dead = _NO_TAB, _NO_BUCKET, _NO_DEAD
+        tab, bucket, dead, utab = _NO_TAB, _NO_BUCKET, _NO_DEAD, _NO_UTAB
     else:
         prm[9:15] = (curve.input_scale, curve.output_scale, curve.lo, curve.hi, float(curve.clip_error),
                      curve.no_fire)
-        tab, bucket, dead = curve.tab, curve.bucket, curve.dead_bounds
+        tab, bucket, dead, utab = curve.tab, curve.bucket, curve.dead_bounds, curve.utab
     run = _node_pass_parallel if _parallel(model) else _node_pass_serial
     bad = run(mode, x, v, feff, fs, ptr, adj, sign, model.mass, model.inv_mass, extra, pinned, prm, tab, bucket,
-              dead, x_out, v_out, feff_out)
+              dead, utab, x_out, v_out, feff_out)
     return x_out, v_out, feff_out, int(bad)
 
 
@@ -506,7 +541,7 @@ def spring_forces(model, x, v):
     prm = np.zeros(16)
     run = _node_pass_parallel if _parallel(model) else _node_pass_serial
     run(GATHER, x, v, _EMPTY, fs, ptr, adj, sign, zero, zero, _EMPTY, _NO_PINS, prm, _NO_TAB, _NO_BUCKET,
-        _NO_DEAD, _EMPTY, _EMPTY, out)
+        _NO_DEAD, _NO_UTAB, _EMPTY, _EMPTY, out)
     return out
 
 
@@ -569,7 +604,7 @@ def controlled_step(model, x, v, feff, t, dt, pinned, kind: int, gain=0.0, curve
 
 def _bucket_of(z, x_first, inv_h, nb):
     """The bucket the compiled lookup puts each z in: int((z - x_first) * inv_h), clamped to
-    [0, nb - 1] (the same float operations as _curve_value, so the same buckets bit for bit)."""
+    [0, nb - 1] (the same float operations as _curve_exact, so the same buckets bit for bit)."""
     b = ((z - x_first) * inv_h).astype(np.int64)
     return np.clip(b, 0, nb - 1)
 
@@ -606,7 +641,7 @@ CURVE_SUB_BUCKETS = 64
 
 
 def curve_index(nodes: np.ndarray, dead=(), per_node: int = 4, sub: int = CURVE_SUB_BUCKETS) -> np.ndarray:
-    """The exact two-level bucket index of the compiled curve lookup (_curve_value), one int64
+    """The exact two-level bucket index of the compiled exact curve lookup (_curve_exact), one int64
     array: ``[nb, sub, main (nb entries), second level (sub entries per scanned bucket)]``.
 
     Level one: ``nb = per_node * len(nodes)`` uniform buckets over [nodes[0], nodes[-1]],
@@ -693,6 +728,129 @@ def curve_slopes(nodes: np.ndarray, values: np.ndarray) -> np.ndarray:
     if len(nodes) > 1:
         out[:-1] = (values[1:] - values[:-1]) / (nodes[1:] - nodes[:-1])
     return out
+
+
+#: the cell counts the uniform curve resample tries, fewest first (16 bytes a cell: 64 KiB to 1 MiB,
+#: within a core's L2)
+UNIFORM_CELLS = (4096, 8192, 16384, 32768, 65536)
+#: the resample is refused (the exact lookup kept) when more than this share of its cells is not covered
+UNIFORM_MAX_UNCOVERED = 0.01
+_EPS = float(np.finfo(float).eps)
+
+
+def exact_curve(z, nodes, values, dead, no_fire):
+    """The plain curve: np.interp(z, nodes, values), no_fire in the closed ``dead`` intervals (z as
+    the lookup gets it: clipped to the universe)."""
+    y = np.interp(z, nodes, values)
+    for a, b in dead:
+        y = np.where((z >= a) & (z <= b), no_fire, y)
+    return y
+
+
+def _uniform_cells(z, x_first, utab):
+    """The resample's cell formula with numpy for z strictly between the end nodes: the float
+    operations of _curve_value's, in order. (value, cell)."""
+    ncell = utab.shape[0] - UNIFORM_HEAD
+    t = (z - x_first) * utab[0, 0]
+    k = np.minimum(t.astype(np.int64), ncell - 1)
+    return utab[k + UNIFORM_HEAD, 0] + utab[k + UNIFORM_HEAD, 1] * (t - k), k
+
+
+def uniform_curve(z, nodes, values, dead, no_fire, utab):
+    """The uniform resample ``utab`` (of :func:`curve_uniform`) at z (clipped to the universe), with
+    numpy: the float operations of the compiled lookup (_curve_value), so its values bit for bit;
+    the exact curve in the cells the resample does not cover and between an end node and the
+    universe's end."""
+    z = np.asarray(z, dtype=float)
+    x_first = nodes[0]
+    inside = (z > x_first) & (z < utab[0, 1])
+    y, _ = _uniform_cells(np.where(inside, z, x_first), x_first, utab)
+    y = np.where(inside, y, np.where(z >= utab[2, 0], utab[2, 1], np.where(z <= utab[1, 0], utab[1, 1], np.nan)))
+    exact = y != y
+    if exact.any():
+        y = np.where(exact, exact_curve(z, nodes, values, dead, no_fire), y)
+    return y
+
+
+def curve_uniform(nodes, values, dead, no_fire, universe, tolerance: float, cells=UNIFORM_CELLS):
+    """An optional uniform resample of the piecewise-linear curve np.interp(., nodes, values) (with
+    no_fire in the closed ``dead`` intervals, inputs clipped to ``universe``) for the compiled
+    lookup: ``(utab, info)``, or ``(None, info)`` when it is refused (info['refused'] says why)
+    and the exact lookup stays.
+
+    Layout: row 0 (inv_w = N / span, last node), row 1 (universe low, curve there), row 2
+    (universe high, curve there), then the N equal cells over [nodes[0], nodes[-1]], cell k its
+    exact value at its left edge and its rise to the right edge (NaN value: not covered). The
+    lookup is t = (z - nodes[0]) inv_w, k = int(t), value + rise (t - k); at the universe's ends
+    the stored values; in an uncovered cell and between an end node and the universe's end the
+    exact lookup.
+
+    Its added deviation is measured exactly: within a cell both the resample and the curve are
+    linear between the curve's nodes and the cell's edges, so their largest difference is at one
+    of those points; every node, every edge and the floats beside each edge are evaluated with
+    the lookup's own float operations (a cluster of adjacent-float nodes, as a mom / som / lom
+    jump is tabulated, is a run of such nodes, so both sides of a jump are evaluated). A rounding
+    allowance (8 eps of the values and of the largest slope times the span) covers the floats
+    in between.
+
+    Policy: a cell whose measured deviation exceeds ``tolerance`` (absolute, > 0), or that
+    touches a dead interval (within one cell), is not covered: the lookup takes the exact lookup
+    there, so jumps and dead intervals are exact. The first N of ``cells`` (fewest first) that
+    covers all but UNIFORM_MAX_UNCOVERED of its cells is kept; if none does, the resample is
+    refused. info: cells, uncovered (cells), added (the largest deviation over the covered
+    cells plus the rounding allowance: what the resample adds to the table's own bound),
+    rounding (that allowance), tolerance."""
+    nodes = np.asarray(nodes, dtype=float)
+    values = np.asarray(values, dtype=float)
+    info = {"tolerance": float(tolerance)}
+    if not (tolerance > 0.0) or len(nodes) < 2 or not np.isfinite(values).all():
+        info["refused"] = "no positive tolerance" if not (tolerance > 0.0) else "not a finite curve of two nodes"
+        return None, info
+    x_first, x_last = nodes[0], nodes[-1]
+    u_lo, u_hi = float(universe[0]), float(universe[1])
+    span = x_last - x_first
+    slopes = curve_slopes(nodes, values)[:-1]
+    ends = exact_curve(np.array([u_lo, u_hi]), nodes, values, dead, no_fire)
+    last_reason = ""
+    for ncell in cells:
+        inv_w = ncell / span
+        edges = x_first + np.arange(ncell + 1) / inv_w
+        edges[-1] = x_last
+        g = np.interp(edges, nodes, values)
+        utab = np.empty((ncell + UNIFORM_HEAD, 2))
+        utab[0] = (inv_w, x_last)
+        utab[1] = (u_lo, ends[0])
+        utab[2] = (u_hi, ends[1])
+        utab[UNIFORM_HEAD:, 0] = g[:-1]
+        utab[UNIFORM_HEAD:, 1] = g[1:] - g[:-1]
+        probes = np.concatenate([nodes, edges, np.nextafter(edges, -np.inf), np.nextafter(edges, np.inf)])
+        probes = probes[(probes > max(x_first, u_lo)) & (probes < min(x_last, u_hi))]
+        fast, k = _uniform_cells(probes, x_first, utab)
+        dev = np.abs(fast - np.interp(probes, nodes, values))
+        cell_dev = np.zeros(ncell)
+        np.maximum.at(cell_dev, k, dev)
+        uncovered = cell_dev > tolerance
+        for a, b in dead:
+            if b < x_first or a > x_last:
+                continue                      # beyond the nodes: the ends' values hold it
+            ka = int(np.clip(np.floor((max(a, x_first) - x_first) * inv_w) - 1, 0, ncell - 1))
+            kb = int(np.clip(np.floor((min(b, x_last) - x_first) * inv_w) + 1, 0, ncell - 1))
+            uncovered[ka:kb + 1] = True
+        share = uncovered.mean()
+        if share > UNIFORM_MAX_UNCOVERED:
+            last_reason = f"{ncell} cells leave {share:.1%} uncovered (at most {UNIFORM_MAX_UNCOVERED:.0%})"
+            continue
+        covered = ~uncovered[k]
+        seg = np.clip(np.searchsorted(nodes, probes[covered], side="right") - 1, 0, len(nodes) - 2)
+        steep = max(float(np.abs(utab[UNIFORM_HEAD:, 1][~uncovered]).max(initial=0.0)) * inv_w,
+                    float(np.abs(slopes[seg]).max(initial=0.0)))
+        rounding = 8 * _EPS * (2 * float(np.abs(values).max()) + steep * (max(abs(x_first), abs(x_last)) + span))
+        utab[UNIFORM_HEAD:, 0][uncovered] = np.nan
+        info.update(cells=ncell, uncovered=int(uncovered.sum()), rounding=rounding,
+                    added=float(cell_dev[~uncovered].max(initial=0.0)) + rounding)
+        return np.ascontiguousarray(utab), info
+    info["refused"] = last_reason
+    return None, info
 
 
 # ---------------------------------------------------------------------------
@@ -1151,7 +1309,7 @@ def _explicit_row(acc, xa, va, xo, vo, fo, base, cols, mga, wa, drag, m, inv_m, 
 
 @njit(cache=True, boundscheck=False, _nrt=False)
 def _controlled_row(acc, xa, va, fa, xo, vo, fo, base, cols, mga, wa, drag, dt, curve, gain, in_scale, out_scale,
-                    u_lo, u_hi, clip_error, no_fire, tab, bucket, dead, x_first, inv_h, nb, last):
+                    u_lo, u_hi, clip_error, no_fire, tab, bucket, dead, utab, x_first, inv_h, nb, last):
     """The controlled step (linear, or the control curve when ``curve``) of one component of one
     row (uniform masses, no extra force term), with the same arithmetic as the general loop of
     _stencil_rows and no per-node pin test (pinned nodes are computed too and overwritten
@@ -1168,7 +1326,7 @@ def _controlled_row(acc, xa, va, fa, xo, vo, fo, base, cols, mga, wa, drag, dt, 
             z = in_scale * fe
             if z != z or (clip_error and (z < u_lo or z > u_hi)):
                 bad += 1
-            d = out_scale * _curve_value(_clipped(z, u_lo, u_hi), tab, bucket, dead, no_fire, x_first, inv_h, nb,
+            d = out_scale * _curve_value(_clipped(z, u_lo, u_hi), tab, bucket, dead, utab, no_fire, x_first, inv_h, nb,
                                          last)
         else:
             d = gain * fe
@@ -1182,7 +1340,7 @@ def _controlled_row(acc, xa, va, fa, xo, vo, fo, base, cols, mga, wa, drag, dt, 
 
 @njit(cache=True, boundscheck=False, _nrt=False)
 def _stencil_rows(r0, r1, mode, x, v, feff, x_out, v_out, feff_out, write_v, write_f,
-                  cols, offs, kk, LL, cc, damped, mass, m_uniform, pinned, extra, prm, tab, bucket, dead, ring, tmp):
+                  cols, offs, kk, LL, cc, damped, mass, m_uniform, pinned, extra, prm, tab, bucket, dead, utab, ring, tmp):
     """One step of rows [r0, r1) (see above). Returns (refused controller inputs, non-finite outputs).
     write_v / write_f: whether v_out / feff_out are written (explicit modes)."""
     rows = x.shape[0] // cols
@@ -1255,7 +1413,7 @@ def _stencil_rows(r0, r1, mode, x, v, feff, x_out, v_out, feff_out, write_v, wri
                 b_, nf_ = _controlled_row(acc[a], x[:, a], v[:, a], feff[:, a], x_out[:, a], v_out[:, a],
                                           feff_out[:, a], base, cols, m_uniform * ga, wa, drag, dt,
                                           mode == STENCIL_CURVE, gain, in_scale, out_scale, u_lo, u_hi, clip_error,
-                                          no_fire, tab, bucket, dead, x_first, inv_h, nb, last)
+                                          no_fire, tab, bucket, dead, utab, x_first, inv_h, nb, last)
                 bad += b_
                 nonfinite += nf_
             for j in range(cols):
@@ -1326,7 +1484,7 @@ def _stencil_rows(r0, r1, mode, x, v, feff, x_out, v_out, feff_out, write_v, wri
                 if mode == STENCIL_LINEAR:
                     d = gain * fe
                 else:
-                    y = _curve_value(_clipped(in_scale * fe, u_lo, u_hi), tab, bucket, dead, no_fire, x_first, inv_h,
+                    y = _curve_value(_clipped(in_scale * fe, u_lo, u_hi), tab, bucket, dead, utab, no_fire, x_first, inv_h,
                                      nb, last)
                     d = out_scale * y
                 xn = x[n, a] + d
@@ -1342,12 +1500,12 @@ def _stencil_rows(r0, r1, mode, x, v, feff, x_out, v_out, feff_out, write_v, wri
 # (module-level functions, not made by a factory: numba's cache reloads these in a new process)
 @njit(cache=True, _nrt=False)
 def _stencil_sweep_serial(bands, mode, x, v, feff, x_out, v_out, feff_out, write_v, write_f, cols, offs, kk, LL,
-              cc, damped, mass, m_uniform, pinned, extra, prm, tab, bucket, dead, rings, tmps, counts):
+              cc, damped, mass, m_uniform, pinned, extra, prm, tab, bucket, dead, utab, rings, tmps, counts):
     nbands = bands.shape[0] - 1
     for t in range(nbands):
         b_, nf_ = _stencil_rows(bands[t], bands[t + 1], mode, x, v, feff, x_out, v_out, feff_out,
                                 write_v, write_f, cols, offs, kk, LL, cc, damped, mass, m_uniform, pinned,
-                                extra, prm, tab, bucket, dead, rings[t], tmps[t])
+                                extra, prm, tab, bucket, dead, utab, rings[t], tmps[t])
         counts[t, 0] = b_
         counts[t, 1] = nf_
     bad = 0
@@ -1360,12 +1518,12 @@ def _stencil_sweep_serial(bands, mode, x, v, feff, x_out, v_out, feff_out, write
 
 @njit(cache=True, parallel=True)
 def _stencil_sweep_parallel(bands, mode, x, v, feff, x_out, v_out, feff_out, write_v, write_f, cols, offs, kk, LL,
-              cc, damped, mass, m_uniform, pinned, extra, prm, tab, bucket, dead, rings, tmps, counts):
+              cc, damped, mass, m_uniform, pinned, extra, prm, tab, bucket, dead, utab, rings, tmps, counts):
     nbands = bands.shape[0] - 1
     for t in prange(nbands):
         b_, nf_ = _stencil_rows(bands[t], bands[t + 1], mode, x, v, feff, x_out, v_out, feff_out,
                                 write_v, write_f, cols, offs, kk, LL, cc, damped, mass, m_uniform, pinned,
-                                extra, prm, tab, bucket, dead, rings[t], tmps[t])
+                                extra, prm, tab, bucket, dead, utab, rings[t], tmps[t])
         counts[t, 0] = b_
         counts[t, 1] = nf_
     bad = 0
@@ -1378,19 +1536,19 @@ def _stencil_sweep_parallel(bands, mode, x, v, feff, x_out, v_out, feff_out, wri
 
 @njit(cache=True, _nrt=False)
 def _stencil_sweep(par, bands, mode, x, v, feff, x_out, v_out, feff_out, write_v, write_f, cols, offs, kk,
-                   LL, cc, damped, mass, m_uniform, pinned, extra, prm, tab, bucket, dead, rings, tmps, counts):
+                   LL, cc, damped, mass, m_uniform, pinned, extra, prm, tab, bucket, dead, utab, rings, tmps, counts):
     if par:
         return _stencil_sweep_parallel(bands, mode, x, v, feff, x_out, v_out, feff_out, write_v, write_f,
                                        cols, offs, kk, LL, cc, damped, mass, m_uniform, pinned, extra, prm, tab,
-                                       bucket, dead, rings, tmps, counts)
+                                       bucket, dead, utab, rings, tmps, counts)
     return _stencil_sweep_serial(bands, mode, x, v, feff, x_out, v_out, feff_out, write_v, write_f,
                                  cols, offs, kk, LL, cc, damped, mass, m_uniform, pinned, extra, prm, tab,
-                                 bucket, dead, rings, tmps, counts)
+                                 bucket, dead, utab, rings, tmps, counts)
 
 
 @njit(cache=True, _nrt=False)
 def _stencil_block(par, nsteps, bands, mode, x, v, feff, x_out, v_out, feff_out, x_s, v_s, f_s, cols, offs, kk, LL,
-                   cc, damped, mass, m_uniform, pinned, extra, prm, winds, tab, bucket, dead, rings, tmps, counts):
+                   cc, damped, mass, m_uniform, pinned, extra, prm, winds, tab, bucket, dead, utab, rings, tmps, counts):
     """nsteps steps from (x, v, feff) into (x_out, v_out, feff_out) (x_s, v_s, f_s: scratch of the
     same shapes), threads over row bands when ``par``. Returns (steps done, refused inputs,
     non-finite outputs): it stops after the first step that refuses a controller input or makes a
@@ -1410,19 +1568,19 @@ def _stencil_block(par, nsteps, bands, mode, x, v, feff, x_out, v_out, feff_out,
             if to_out:
                 bad, nf = _stencil_sweep(par, bands, mode, x, v, feff, x_out, v_out, feff_out, write_v,
                                          write_f, cols, offs, kk, LL, cc, damped, mass, m_uniform, pinned, extra, p,
-                                         tab, bucket, dead, rings, tmps, counts)
+                                         tab, bucket, dead, utab, rings, tmps, counts)
             else:
                 bad, nf = _stencil_sweep(par, bands, mode, x, v, feff, x_s, v_s, f_s, write_v, write_f,
                                          cols, offs, kk, LL, cc, damped, mass, m_uniform, pinned, extra, p, tab,
-                                         bucket, dead, rings, tmps, counts)
+                                         bucket, dead, utab, rings, tmps, counts)
         elif to_out:
             bad, nf = _stencil_sweep(par, bands, mode, x_s, v_s, f_s, x_out, v_out, feff_out, write_v,
                                      write_f, cols, offs, kk, LL, cc, damped, mass, m_uniform, pinned, extra, p, tab,
-                                     bucket, dead, rings, tmps, counts)
+                                     bucket, dead, utab, rings, tmps, counts)
         else:
             bad, nf = _stencil_sweep(par, bands, mode, x_out, v_out, feff_out, x_s, v_s, f_s, write_v,
                                      write_f, cols, offs, kk, LL, cc, damped, mass, m_uniform, pinned, extra, p, tab,
-                                     bucket, dead, rings, tmps, counts)
+                                     bucket, dead, utab, rings, tmps, counts)
         if bad or nf:
             return s + 1, bad, nf
     return nsteps, 0, 0
@@ -1515,11 +1673,11 @@ def stencil_steps(model, mode, x, v, feff, t, dt, pinned, n=1, gain=0.0, curve=N
     prm[8] = gain
     if curve is None:
         prm[9:15] = (1.0, 1.0, 0.0, 0.0, 0.0, 0.0)
-        tab, bucket, dead = _NO_TAB, _NO_BUCKET, _NO_DEAD
+        tab, bucket, dead, utab = _NO_TAB, _NO_BUCKET, _NO_DEAD, _NO_UTAB
     else:
         prm[9:15] = (curve.input_scale, curve.output_scale, curve.lo, curve.hi, float(curve.clip_error),
                      curve.no_fire)
-        tab, bucket, dead = curve.tab, curve.bucket, curve.dead_bounds
+        tab, bucket, dead, utab = curve.tab, curve.bucket, curve.dead_bounds, curve.utab
     nthr = _stencil_threads(model)
     bands = _bands(model, nthr)
     rings, tmps = _stencil_buffers(model, len(bands) - 1)
@@ -1527,7 +1685,7 @@ def stencil_steps(model, mode, x, v, feff, t, dt, pinned, n=1, gain=0.0, curve=N
     pinned = _pin_flags(model, pinned)
     done, bad, nf = _stencil_block(nthr > 1, int(n), bands, int(mode), x, v, feff, x_out, v_out, feff_out, x_s, v_s, f_s, st.cols,
                         st.offsets, st.stiffness, st.rest_length, st.damping, st.damped, model.mass, st.mass,
-                        pinned, extra, prm, np.ascontiguousarray(winds, dtype=float), tab, bucket, dead, rings,
+                        pinned, extra, prm, np.ascontiguousarray(winds, dtype=float), tab, bucket, dead, utab, rings,
                         tmps, counts)
     return x_out, v_out, feff_out, int(done), int(bad), int(nf)
 
@@ -1550,7 +1708,7 @@ def _stencil_gather(model, x, v, ext, extra):
     _stencil_block(nthr > 1, 1, bands, STENCIL_GATHER, x, v, _EMPTY_F, _EMPTY_F, _EMPTY_F, out, _EMPTY_F, _EMPTY_F,
                    _EMPTY_F, st.cols, st.offsets, st.stiffness, st.rest_length, st.damping, st.damped, model.mass,
                    st.mass, _pin_flags(model, _NO_PINS), extra, prm, prm[3:6].reshape(1, 3).copy(), _NO_TAB, _NO_BUCKET,
-                   _NO_DEAD, rings, tmps, counts)
+                   _NO_DEAD, _NO_UTAB, rings, tmps, counts)
     return out
 
 

@@ -225,8 +225,16 @@ def build_controller(scene: Scene, model: ClothModel):
         else:
             controller = controller_from_evaluator(ev, ctl.input, ctl.output, in_scale, out_scale,
                                                    name=f"fuzzy:{spec.name}")
+        from ..control.controllers import CurveController, claimed_deviation
+        lookup = ""
+        fused = curve if np.ndim(out_scale) else controller
+        if isinstance(fused, CurveController) and fused.uniform_added > 0:
+            info = fused.compiled.uniform_info
+            lookup = (f"; looked up in a uniform resample of {info['cells']} cells ({info['uncovered']} exact), "
+                      f"claimed bound {claimed_deviation(ev, fused, ctl.output)[1]:.2g} of range with its "
+                      f"deviation added")
         return controller, (f"fuzzy controller {ctl.rules} ({spec.name}; evaluator {ev.method}, "
-                            f"max deviation from skfuzzy {ev.deviation.worst_rel:.2g} of range"
+                            f"max deviation from skfuzzy {ev.deviation.worst_rel:.2g} of range" + lookup
                             + (f"; {note}" if note else "") + ")"), spec
     return None, "", None
 

@@ -186,7 +186,7 @@ def curve_pair(request):
     from fuzzycloth.control import CurveController, FunctionController, controller_from_evaluator
     ev = _evaluator(request.param)
     inp, out = ev.input_names[0], ev.output_names[0]
-    fused = controller_from_evaluator(ev, inp, out, 1.5, 0.8, name="fused")
+    fused = controller_from_evaluator(ev, inp, out, 1.5, 0.8, name="fused", lookup="exact")
     assert isinstance(fused, CurveController)
     plain = FunctionController(lambda x: ev.evaluate({inp: x})[out], 1.5, 0.8, name="plain")
     return request.param, ev, fused, plain
@@ -212,18 +212,18 @@ def curve_lookup():
     cv = K._curve_value
 
     @njit(_nrt=False)
-    def look(zs, tab, bucket, dead, no_fire, out):
+    def look(zs, tab, bucket, dead, utab, no_fire, out):
         last = tab.shape[0] - 1
         nb = bucket[0]
         x_first = tab[0, 0]
         inv_h = nb / (tab[last, 0] - tab[0, 0])
         for i in range(zs.shape[0]):
-            out[i] = cv(zs[i], tab, bucket, dead, no_fire, x_first, inv_h, nb, last)
+            out[i] = cv(zs[i], tab, bucket, dead, utab, no_fire, x_first, inv_h, nb, last)
 
     def run(ctl, z):
         c = ctl.compiled
         out = np.empty_like(z)
-        look(z, c.tab, c.bucket, c.dead_bounds, c.no_fire, out)
+        look(z, c.tab, c.bucket, c.dead_bounds, c.utab, c.no_fire, out)
         return out
     return run
 
@@ -245,11 +245,121 @@ def test_compiled_lookup_is_np_interp_bit_for_bit(curve_pair, curve_lookup):
     """The bucket index is exact: the compiled lookup gives CurveController.act's values (np.interp,
     no_fire in the dead intervals) bit for bit at every node, beside it and at every bucket edge."""
     rules, ev, fused, plain = curve_pair
-    unit = replace(fused, input_scale=1.0, output_scale=1.0)       # the curve itself
+    unit = replace(fused, input_scale=1.0, output_scale=1.0, lookup="exact")       # the curve itself
     z = _probe_points(unit, np.random.default_rng(5))
     want = unit.act(z, 0.01)
     got = curve_lookup(unit, z)
     np.testing.assert_array_equal(got.view(np.int64), want.view(np.int64))
+
+
+def _uniform_probe_points(ctl, rng):
+    """_probe_points, plus the uniform resample's cell edges and the floats beside them, and
+    random points crowded around the nodes."""
+    c = ctl.compiled
+    nodes = np.asarray(ctl.nodes, dtype=float)
+    ncell = c.utab.shape[0] - K.UNIFORM_HEAD
+    edges = nodes[0] + np.arange(ncell + 1) / c.utab[0, 0]
+    near = np.repeat(nodes, 4) + rng.normal(0.0, 1e-3 * (nodes[-1] - nodes[0]) / len(nodes), 4 * len(nodes))
+    z = np.concatenate([_probe_points(ctl, rng), edges, np.nextafter(edges, -np.inf), np.nextafter(edges, np.inf),
+                        near, rng.uniform(*ctl.universe, 100_000)])
+    return np.clip(z, *ctl.universe)
+
+
+@pytest.mark.parametrize("rules", ["paper.yaml", "tri5.yaml", "paper_mom.yaml", "paper_bisector.yaml", "trap7.yaml"])
+def test_uniform_lookup_against_the_exact_curve(rules, curve_lookup):
+    """The uniform resample (controller_from_evaluator's default): the compiled lookup gives its
+    numpy form (act) bit for bit; it never misses the exact curve (np.interp, no_fire in the dead
+    intervals) by more than the deviation it claims to add, and that claim is what it measured
+    (attained at a node or a cell edge, up to its rounding allowance), within its tolerance; jumps
+    (mom's staircase) and the universe's ends are exact."""
+    from fuzzycloth.control import controller_from_evaluator
+    ev = _evaluator(rules)
+    inp, out = ev.input_names[0], ev.output_names[0]
+    uni = controller_from_evaluator(ev, inp, out, lookup="uniform")
+    exact = replace(uni, lookup="exact")
+    info = uni.compiled.uniform_info
+    assert "refused" not in info, info
+    assert uni.compiled.utab.shape[0] > K.UNIFORM_HEAD and 0 < uni.uniform_added <= info["tolerance"] + info["rounding"]
+    z = _uniform_probe_points(uni, np.random.default_rng(13))
+    got = curve_lookup(uni, z)
+    np.testing.assert_array_equal(got.view(np.int64), uni.act(z, 0.01).view(np.int64))
+    diff = np.abs(got - exact.act(z, 0.01))
+    assert diff.max() <= uni.uniform_added
+    assert diff.max() >= uni.uniform_added - info["rounding"]
+    lo, hi = uni.universe
+    ends = np.array([lo, hi])
+    np.testing.assert_array_equal(curve_lookup(uni, ends), exact.act(ends, 0.01))
+    nodes = np.asarray(uni.nodes)
+    values = np.asarray(uni.values)
+    # jumps: steps between nodes a few floats apart larger than twice the tolerance, which no
+    # continuous cell can follow within it on both sides
+    jumps = np.flatnonzero((np.diff(nodes) < 1e-9 * (nodes[-1] - nodes[0]))
+                           & (np.abs(np.diff(values)) > 2 * info["tolerance"]))
+    assert jumps.size > 0 or rules == "tri5.yaml"           # tri5 is continuous
+    at = np.concatenate([nodes[jumps], nodes[jumps + 1]])
+    np.testing.assert_array_equal(curve_lookup(uni, at), exact.act(at, 0.01))
+
+
+def test_uniform_lookup_keeps_dead_gaps_and_jumps_exact(curve_lookup):
+    """A curve built to trip the resample: clusters of adjacent floats (jumps), dead intervals inside
+    the nodes' span (narrower than a cell, and over many cells), a universe wider than the nodes.
+    Wherever the resample is used it stays within its claim; in the dead intervals it gives
+    no_fire exactly; a tolerance no cell meets refuses it (the exact lookup stays)."""
+    from fuzzycloth.control import CurveController
+    rng = np.random.default_rng(17)
+    nodes = np.unique(np.concatenate([np.linspace(-5.0, 7.0, 400), [1.25, np.nextafter(1.25, 9)],
+                                      [-0.5, np.nextafter(-0.5, 9), np.nextafter(np.nextafter(-0.5, 9), 9)]]))
+    values = np.sin(nodes) + np.where(nodes > 1.25, 0.5, 0.0) + np.where(nodes > -0.5, -0.25, 0.0)
+    dead = ((0.3, 0.30001), (2.0005, 2.05))     # (the resample is refused when over 1 % of its cells are uncovered)
+    ctl = CurveController(nodes, values, dead, 0.125, (-8.0, 9.0), lookup="uniform", lookup_tolerance=1e-6)
+    info = ctl.compiled.uniform_info
+    assert "refused" not in info, info
+    assert 0 < info["uncovered"] and 0 < ctl.uniform_added <= 1e-6 + info["rounding"]
+    exact = replace(ctl, lookup="exact")
+    z = _uniform_probe_points(ctl, rng)
+    z = np.concatenate([z, np.linspace(-8, 9, 50_001), [0.3, 0.30001, 2.0005, 2.05, 1.25, -0.5]])
+    got = curve_lookup(ctl, z)
+    np.testing.assert_array_equal(got.view(np.int64), ctl.act(z, 0.01).view(np.int64))
+    assert np.abs(got - exact.act(z, 0.01)).max() <= ctl.uniform_added
+    in_gap = np.zeros(z.shape, dtype=bool)
+    for a, b in dead:
+        in_gap |= (z >= a) & (z <= b)
+    assert in_gap.sum() > 100 and (got[in_gap] == 0.125).all()
+    big = np.abs(np.diff(values)) > 0.1                                      # the two jumps
+    at = np.concatenate([nodes[:-1][big], nodes[1:][big]])
+    np.testing.assert_array_equal(curve_lookup(ctl, at), exact.act(at, 0.01))
+    refused = CurveController(nodes, values, dead, 0.125, (-8.0, 9.0), lookup="uniform", lookup_tolerance=1e-300)
+    assert "refused" in refused.compiled.uniform_info and refused.compiled.utab.shape[0] == 0
+    assert refused.uniform_added == 0.0
+    np.testing.assert_array_equal(curve_lookup(refused, z), exact.act(z, 0.01))
+
+
+@pytest.mark.parametrize("rules", ["paper.yaml", "paper_mom.yaml"])
+def test_uniform_lookup_within_the_claim_against_skfuzzy(rules):
+    """The deviation claimed for a uniform lookup (the table's bound plus the resample's) holds
+    against skfuzzy's own ControlSystemSimulation at random inputs and at the nodes."""
+    import warnings
+    from skfuzzy import control as ctrl
+    from fuzzycloth.control import controller_from_evaluator
+    from fuzzycloth.control.controllers import claimed_deviation
+    from fuzzycloth.fuzzy.compile import compile_spec
+    ev = _evaluator(rules)
+    inp, out = ev.input_names[0], ev.output_names[0]
+    uni = controller_from_evaluator(ev, inp, out, lookup="uniform")
+    claim, claim_rel = claimed_deviation(ev, uni, out)
+    assert claim == ev.deviation.bound[out] + uni.uniform_added > ev.deviation.bound[out]
+    assert claim_rel <= 1.1 * ev.deviation.bound_rel[out] * (1 + 1e-9)
+    rng = np.random.default_rng(19)
+    lo, hi = uni.universe
+    nodes = np.asarray(uni.nodes)
+    x = np.concatenate([rng.uniform(lo, hi, 1500), rng.choice(nodes[1:-1], 500)])
+    sim = ctrl.ControlSystemSimulation(compile_spec(ev.spec).control_system, cache=False)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        sim.input[inp] = x
+        sim.compute()
+    want = np.asarray(sim.output[out], dtype=float)
+    assert np.abs(uni.act(x, 0.01) - want).max() <= claim
 
 
 def test_compiled_lookup_on_clusters_dead_gaps_and_a_wider_universe(curve_lookup):
