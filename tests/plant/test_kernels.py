@@ -362,6 +362,29 @@ def test_uniform_lookup_within_the_claim_against_skfuzzy(rules):
     assert np.abs(uni.act(x, 0.01) - want).max() <= claim
 
 
+def test_curve_lookup_option(monkeypatch):
+    """controller_from_evaluator's lookup: 'uniform' by default, FUZZYCLOTH_CURVE_LOOKUP=exact or
+    lookup='exact' keeps np.interp (then act is the evaluator's, bit for bit); anything else is
+    refused with the allowed values."""
+    from fuzzycloth.control import controller_from_evaluator
+    ev = _evaluator("paper.yaml")
+    inp, out = ev.input_names[0], ev.output_names[0]
+    z = np.random.default_rng(23).uniform(-40, 40, 5000)
+    monkeypatch.delenv("FUZZYCLOTH_CURVE_LOOKUP", raising=False)
+    assert controller_from_evaluator(ev, inp, out).lookup == "uniform"
+    monkeypatch.setenv("FUZZYCLOTH_CURVE_LOOKUP", "exact")
+    exact = controller_from_evaluator(ev, inp, out)
+    assert exact.lookup == "exact" and exact.uniform_added == 0.0 and exact.compiled.utab.shape[0] == 0
+    np.testing.assert_array_equal(exact.act(z, 0.01), ev.evaluate({inp: z})[out])
+    assert controller_from_evaluator(ev, inp, out, lookup="uniform").uniform_added > 0
+    monkeypatch.setenv("FUZZYCLOTH_CURVE_LOOKUP", "fast")
+    with pytest.raises(ValueError, match="exact, uniform"):
+        controller_from_evaluator(ev, inp, out)
+    monkeypatch.delenv("FUZZYCLOTH_CURVE_LOOKUP")
+    with pytest.raises(ValueError, match="exact, uniform"):
+        controller_from_evaluator(ev, inp, out, lookup="fast")
+
+
 def test_compiled_lookup_on_clusters_dead_gaps_and_a_wider_universe(curve_lookup):
     """A curve built to stress the bucket index: clusters of adjacent floats (as the tabulated
     mom / som / lom jumps are), a long sparse stretch, dead intervals inside a bucket and across
