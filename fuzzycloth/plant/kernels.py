@@ -269,8 +269,10 @@ def _curve_value(z, tab, bucket, dead, utab, no_fire, x_first, inv_h, nb, last):
     universe's ends (where the clipped inputs land) the stored values; uncovered cells (NaN)
     and the floats between an end node and the universe's end take the exact lookup, bit for
     bit. (Measured: selects instead of these branches made the lookup slower, not faster.)"""
+    y = 0.0
+    exact = True
     if utab.shape[0] <= UNIFORM_HEAD:
-        y = _curve_exact(z, tab, bucket, dead, no_fire, x_first, inv_h, nb, last)
+        pass
     elif z > x_first and z < utab[0, 1]:
         t = (z - x_first) * utab[0, 0]
         k = int(t)
@@ -278,13 +280,14 @@ def _curve_value(z, tab, bucket, dead, utab, no_fire, x_first, inv_h, nb, last):
         if k >= ncell:
             k = ncell - 1
         y = utab[k + UNIFORM_HEAD, 0] + utab[k + UNIFORM_HEAD, 1] * (t - k)
-        if y != y:
-            y = _curve_exact(z, tab, bucket, dead, no_fire, x_first, inv_h, nb, last)
+        exact = y != y
     elif z >= utab[2, 0]:
         y = utab[2, 1]
+        exact = False
     elif z <= utab[1, 0]:
         y = utab[1, 1]
-    else:
+        exact = False
+    if exact:     # one inlined copy of the exact lookup
         y = _curve_exact(z, tab, bucket, dead, no_fire, x_first, inv_h, nb, last)
     return y
 
