@@ -34,10 +34,17 @@ def _stored(db):
         return {}
 
 
+def _sigint_as_at_a_terminal():
+    """In the child before exec: SIGINT's default action, whatever this process has. A process
+    that inherits SIGINT ignored (pytest-xdist's workers ignore it) would start Python with
+    Ctrl-C ignored, and the study would run to its end (exit 0), which no terminal does."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def _start(study, out):
     return subprocess.Popen([sys.executable, "-m", "fuzzycloth", "study", str(study), "-o", str(out),
                              "--workers", "1", "--quiet"], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                            text=True, start_new_session=True)
+                            text=True, start_new_session=True, preexec_fn=_sigint_as_at_a_terminal)
 
 
 def _wait_for_some(proc, db, timeout=300):
@@ -113,7 +120,7 @@ def test_ctrl_c_stops_the_study_within_2_s(tmp_path, phase):
     out = tmp_path / "out"
     proc = subprocess.Popen([sys.executable, "-m", "fuzzycloth", "study", str(study), "-o", str(out), "--workers", "2",
                              "--quiet"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                            start_new_session=True)
+                            start_new_session=True, preexec_fn=_sigint_as_at_a_terminal)
     if phase == "cases":
         _wait_for_some(proc, out / "study.sqlite")
     else:   # the references (see SLOW) take far longer than this to solve
