@@ -459,8 +459,8 @@ def _run_cases(ex, study, todo, handles, store, skipped, progress) -> int:
     futures = {ex.submit(C.execute, C.CaseJob(rc.scene, tuple(study.want)), handles.get(rc.ref)): rc for rc in todo}
     bar = tqdm(total=len(futures), desc=f"{study.name} ({ex.description})", unit="case", file=sys.stderr,
                disable=not progress, mininterval=0.5, dynamic_ncols=True)
-    state = {"done": 0, "failed": 0}
-    bar.set_postfix_str(f"done 0, failed 0, left {len(futures)}, skipped {skipped}")
+    state = {"done": 0, "failed": 0, "diverged": 0}
+    bar.set_postfix_str(f"done 0, failed 0, diverged 0, left {len(futures)}, skipped {skipped}")
 
     def done(rc, fut):
         try:
@@ -471,13 +471,15 @@ def _run_cases(ex, study, todo, handles, store, skipped, progress) -> int:
             rec = C.failed_record(f"{type(e).__name__}: {e}")
         store.put(rc.key, rec, rc.case.scene, rc.case.overrides)   # one transaction, as it arrives
         state["done"] += 1
-        state["failed"] += rec.get("outcome") in ("failed", "diverged")
-        bar.set_postfix_str(f"done {state['done']}, failed {state['failed']}, left {len(futures) - state['done']}, "
-                            f"skipped {skipped}", refresh=False)
+        # the bar tells a case that could not run (failed) from a run that diverged (a result)
+        state["failed"] += rec.get("outcome") == "failed"
+        state["diverged"] += rec.get("outcome") == "diverged"
+        bar.set_postfix_str(f"done {state['done']}, failed {state['failed']}, diverged {state['diverged']}, "
+                            f"left {len(futures) - state['done']}, skipped {skipped}", refresh=False)
 
     _drain(ex, futures, bar, done)
     bar.close()
-    return state["failed"]
+    return state["failed"] + state["diverged"]
 
 
 def _cost_pass(ex, prep: Prepared, store, progress: bool) -> None:
