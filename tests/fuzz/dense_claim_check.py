@@ -1,6 +1,7 @@
 """A dense check of the evaluator's claimed bound on grammar-generated rule files (issue 17).
 
     PYTHONPATH=. FUZZYCLOTH_CACHE=off python -m tests.fuzz.dense_claim_check SEED MINUTES [FOLDER [grid]]
+    PYTHONPATH=. FUZZYCLOTH_CACHE=off python -m tests.fuzz.dense_claim_check FILE.yaml ...   (every output printed)
 
 Files from tests/fuzz/grammar.py (random.Random(f"stress-{SEED}")) that `check` accepts, with 1
 or 2 inputs: the evaluator (built fresh) against skfuzzy (compile_spec) on a dense grid
@@ -23,17 +24,26 @@ from fuzzycloth.fuzzy.rulefile import load_rules
 from fuzzycloth.fuzzy.evaluator import Evaluator
 from fuzzycloth.fuzzy.compile import compile_spec
 from fuzzycloth.fuzzy.inference import Prepared
-seed, minutes = sys.argv[1], float(sys.argv[2])
-folder = sys.argv[3] if len(sys.argv) > 3 else "/tmp"
-grid = len(sys.argv) > 4 and sys.argv[4] == "grid"
+files = [a for a in sys.argv[1:] if a.endswith((".yaml", ".fis", ".fll", ".fcl"))]
+if files:          # the named rule files, each once (no time limit)
+    seed, minutes, folder, grid = "files", float("inf"), "/tmp", False
+else:
+    seed, minutes = sys.argv[1], float(sys.argv[2])
+    folder = sys.argv[3] if len(sys.argv) > 3 else "/tmp"
+    grid = len(sys.argv) > 4 and sys.argv[4] == "grid"
 rng = random.Random(f"stress-{seed}")
 t0 = time.time(); n = 0; rows = []
 while time.time() - t0 < minutes * 60:
-    c = Chooser(rng)
-    text, model = rule_file(c)
-    if check_text("rules", text).kind != "ok":
-        continue
-    spec = load_rules("g.yaml", text=text)
+    if files:
+        if n == len(files):
+            break
+        spec, text = load_rules(files[n]), open(files[n]).read()
+    else:
+        c = Chooser(rng)
+        text, model = rule_file(c)
+        if check_text("rules", text).kind != "ok":
+            continue
+        spec = load_rules("g.yaml", text=text)
     if len(spec.inputs) > 2 or (grid and len(spec.inputs) != 2):
         continue
     try:
@@ -65,8 +75,8 @@ while time.time() - t0 < minutes * 60:
         ratio = rel[k] / ev.deviation.bound_rel[o.name]
         rows.append(ratio)
         tag = "OVER" if rel[k] > ev.deviation.bound_rel[o.name] + 1e-9 else ""
-        if ratio > 0.8 or tag:
-            print(f"#{n} {ev.method} {len(spec.inputs)}in {o.defuzzify} dense {rel[k]:.3g} bound {ev.deviation.bound_rel[o.name]:.3g} max_rel {ev.deviation.max_rel[o.name]:.3g} ratio {ratio:.3f} at {[float(a[k]) for a in xs.values()]} {tag}", flush=True)
+        if ratio > 0.8 or tag or files:
+            print(f"#{n} {files[n - 1] if files else ''} {ev.method} {len(spec.inputs)}in {o.defuzzify} dense {rel[k]:.3g} bound {ev.deviation.bound_rel[o.name]:.3g} max_rel {ev.deviation.max_rel[o.name]:.3g} ratio {ratio:.3f} at {[float(a[k]) for a in xs.values()]} {tag}", flush=True)
             if tag:
                 open(f"{folder}/claim-stress-over-{n}.yaml", "w").write(text)
 r = np.array(rows)
