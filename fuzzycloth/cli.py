@@ -24,6 +24,7 @@ from pathlib import Path
 
 from . import __version__
 from .errors import InputError, Location, Problem
+from .interop_cli import GRID_TABLE   # the --grid-table help, shared with `rules eval` (imports nothing more)
 
 EXIT_BAD_INPUT = 2
 
@@ -96,10 +97,6 @@ def cmd_check(args) -> int:
         shown = path if found == path else f"{path} ({found})"
         print(f"{shown}: ok ({summary})")
     return status
-
-
-GRID_TABLE = ("two inputs: evaluate on a bilinear grid table (built once from the exact path, 13-34 s, "
-              "then cached) where its bound measured against skfuzzy is within 2e-3 of the range")
 
 
 def _load_evaluator(path: str, progress: bool = True, grid: bool = False):

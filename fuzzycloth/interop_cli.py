@@ -6,6 +6,8 @@ themselves are in fuzzycloth.fuzzy.formats.commands, imported when one runs."""
 from __future__ import annotations
 
 RULE_FILE = "the rule file: .yaml, .fis (MATLAB), .fll (fuzzylite) or .fcl (IEC 61131-7), or a shipped name"
+GRID_TABLE = ("two inputs: evaluate on a bilinear grid table (built once from the exact path, 13-34 s, "
+              "then cached) where its bound measured against skfuzzy is within 2e-3 of the range")
 FOREIGN_SUFFIXES = (".fis", ".fll", ".fcl")   # = fuzzycloth.fuzzy.formats.FOREIGN (a test checks)
 
 
@@ -53,7 +55,5 @@ def register(rs, command) -> None:
     ev.add_argument("--grid", type=int, metavar="N", help="evaluate on N evenly spaced points per input instead")
     ev.add_argument("-o", "--output", metavar="CSV", help="the CSV file to write (default: standard output)")
     ev.add_argument("--quiet", action="store_true", help="no progress bar while the evaluator is built")
-    ev.add_argument("--grid-table", action="store_true",
-                    help="two inputs: evaluate on a bilinear grid table (built once from the exact path, 13-34 s, then "
-                         "cached) where its bound measured against skfuzzy is within 2e-3 of the range")
+    ev.add_argument("--grid-table", action="store_true", help=GRID_TABLE)
     ev.set_defaults(func=cmd_eval)

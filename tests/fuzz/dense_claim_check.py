@@ -32,12 +32,14 @@ else:
     folder = sys.argv[3] if len(sys.argv) > 3 else "/tmp"
     grid = len(sys.argv) > 4 and sys.argv[4] == "grid"
 rng = random.Random(f"stress-{seed}")
-t0 = time.time(); n = 0; rows = []
+queue = iter(files)   # each named file is taken once, whether it is checked or skipped
+t0 = time.time(); n = 0; rows = []; name = ""
 while time.time() - t0 < minutes * 60:
     if files:
-        if n == len(files):
+        name = next(queue, None)
+        if name is None:
             break
-        spec, text = load_rules(files[n]), open(files[n]).read()
+        spec, text = load_rules(name), open(name).read()
     else:
         c = Chooser(rng)
         text, model = rule_file(c)
@@ -76,7 +78,7 @@ while time.time() - t0 < minutes * 60:
         rows.append(ratio)
         tag = "OVER" if rel[k] > ev.deviation.bound_rel[o.name] + 1e-9 else ""
         if ratio > 0.8 or tag or files:
-            print(f"#{n} {files[n - 1] if files else ''} {ev.method} {len(spec.inputs)}in {o.defuzzify} dense {rel[k]:.3g} bound {ev.deviation.bound_rel[o.name]:.3g} max_rel {ev.deviation.max_rel[o.name]:.3g} ratio {ratio:.3f} at {[float(a[k]) for a in xs.values()]} {tag}", flush=True)
+            print(f"#{n} {name} {ev.method} {len(spec.inputs)}in {o.defuzzify} dense {rel[k]:.3g} bound {ev.deviation.bound_rel[o.name]:.3g} max_rel {ev.deviation.max_rel[o.name]:.3g} ratio {ratio:.3f} at {[float(a[k]) for a in xs.values()]} {tag}", flush=True)
             if tag:
                 open(f"{folder}/claim-stress-over-{n}.yaml", "w").write(text)
 r = np.array(rows)

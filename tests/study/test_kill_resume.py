@@ -36,14 +36,15 @@ def _stored(db):
 
 def _sigint_as_at_a_terminal():
     """In the child before exec: SIGINT's default action, whatever this process has. A process
-    that inherits SIGINT ignored (pytest-xdist's workers ignore it) would start Python with
-    Ctrl-C ignored, and the study would run to its end (exit 0), which no terminal does."""
+    that inherits SIGINT ignored starts Python with Ctrl-C ignored, and the study runs to its end
+    (exit 0), which no terminal does; one full `pytest -n 2` run saw that in all three Ctrl-C
+    tests (which earlier test left SIGINT ignored was not found)."""
     signal.signal(signal.SIGINT, signal.SIG_DFL)
 
 
-def _start(study, out):
+def _start(study, out, workers=1):
     return subprocess.Popen([sys.executable, "-m", "fuzzycloth", "study", str(study), "-o", str(out),
-                             "--workers", "1", "--quiet"], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                             "--workers", str(workers), "--quiet"], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                             text=True, start_new_session=True, preexec_fn=_sigint_as_at_a_terminal)
 
 
@@ -118,9 +119,7 @@ def test_ctrl_c_stops_the_study_within_2_s(tmp_path, phase):
     7.8 s), with status 130, its message and no traceback, and leaves no worker behind."""
     study = write_study(tmp_path, SLOW if phase == "references" else BODY)
     out = tmp_path / "out"
-    proc = subprocess.Popen([sys.executable, "-m", "fuzzycloth", "study", str(study), "-o", str(out), "--workers", "2",
-                             "--quiet"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                            start_new_session=True, preexec_fn=_sigint_as_at_a_terminal)
+    proc = _start(study, out, workers=2)
     if phase == "cases":
         _wait_for_some(proc, out / "study.sqlite")
     else:   # the references (see SLOW) take far longer than this to solve
