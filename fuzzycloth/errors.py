@@ -56,6 +56,15 @@ class InputError(Exception):
         super().__init__("\n".join(str(p) for p in self.problems))
 
 
+class BadSetting(InputError, ValueError):
+    """A bad value in an environment variable the package reads (FUZZYCLOTH_THREADS,
+    FUZZYCLOTH_CURVE_LOOKUP): user input like a file's, so it is located at the variable and the
+    CLI prints it and exits 2; still a ValueError for code that calls the API."""
+
+    def __init__(self, variable: str, message: str):
+        super().__init__(Problem(Location(variable), message))
+
+
 class RefusedInput(ValueError):
     """A component deliberately refused a value outside what it accepts (for example an
     evaluator input outside its universe with `out_of_range: error`). Distinct from the

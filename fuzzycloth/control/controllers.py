@@ -7,7 +7,7 @@ from typing import Callable
 
 import numpy as np
 
-from ..errors import RefusedInput
+from ..errors import BadSetting, RefusedInput
 
 
 @dataclass(frozen=True)
@@ -46,7 +46,7 @@ class _CompiledCurve:
         values = np.ascontiguousarray(c.values, dtype=float)
         if len(nodes) < 2 or np.any(np.diff(nodes) <= 0):
             raise ValueError("a control curve needs at least two strictly increasing nodes")
-        _checked_lookup(c.lookup, "lookup ")
+        _checked_lookup(c.lookup)
         # the uniform resample (kernels.curve_uniform) or, when refused or not asked for, none: the
         # exact lookup. uniform_info says which, and what the resample adds to the curve's deviation.
         self.utab, self.uniform_info = _NO_UTAB, {"refused": "lookup 'exact' asked for"}
@@ -138,20 +138,24 @@ UNIFORM_SHARE = 0.1
 UNIFORM_MAX_REL = 1e-5
 #: the environment variable that sets controller_from_evaluator's default lookup ('exact' or 'uniform')
 LOOKUP_ENV = "FUZZYCLOTH_CURVE_LOOKUP"
+_LOOKUPS_ALLOWED = f"expected one of {', '.join(LOOKUPS)}"
 
 
-def _checked_lookup(value: str, what: str) -> str:
-    """value, if it is one of LOOKUPS; else ValueError: ``what`` (the message's prefix, as 'lookup '),
-    the value, and what is allowed."""
+def _checked_lookup(value: str) -> str:
+    """value, if it is one of LOOKUPS; else ValueError with the value and what is allowed."""
     if value not in LOOKUPS:
-        raise ValueError(f"{what}{value!r}: expected one of {', '.join(LOOKUPS)}")
+        raise ValueError(f"lookup {value!r}: {_LOOKUPS_ALLOWED}")
     return value
 
 
 def default_lookup() -> str:
-    """controller_from_evaluator's lookup when none is given: $FUZZYCLOTH_CURVE_LOOKUP, else 'uniform'."""
+    """controller_from_evaluator's lookup when none is given: $FUZZYCLOTH_CURVE_LOOKUP, else
+    'uniform'. A value that is neither is a bad setting (errors.BadSetting: exit 2 from the CLI)."""
     import os
-    return _checked_lookup(os.environ.get(LOOKUP_ENV, "").strip() or "uniform", f"{LOOKUP_ENV}=")
+    value = os.environ.get(LOOKUP_ENV, "").strip() or "uniform"
+    if value not in LOOKUPS:
+        raise BadSetting(LOOKUP_ENV, f"{value!r}: {_LOOKUPS_ALLOWED}")
+    return value
 
 
 def controller_from_evaluator(ev, input: str | None = None, output: str | None = None,
@@ -169,7 +173,7 @@ def controller_from_evaluator(ev, input: str | None = None, output: str | None =
     input = input or ev.input_names[0]
     output = output or ev.output_names[0]
     name = name or f"fuzzy:{ev.spec.name}"
-    lookup = default_lookup() if lookup is None else _checked_lookup(lookup, "lookup ")
+    lookup = default_lookup() if lookup is None else _checked_lookup(lookup)
     if getattr(ev, "method", None) == "table" and len(ev.input_names) == 1:
         nodes, values, dead, no_fire = ev.curve(output)
         universe = tuple(float(u) for u in ev.spec.variable(input).universe)

@@ -476,7 +476,8 @@ def _parallel(model) -> bool:
         try:
             n = int(env)
         except ValueError:
-            raise ValueError(f"{THREADS_ENV}={env!r}: expected a whole number of threads") from None
+            from ..errors import BadSetting
+            raise BadSetting(THREADS_ENV, f"{env!r}: expected a whole number of threads") from None
         set_threads(max(1, min(n, _nb.config.NUMBA_NUM_THREADS)))
     return model.n_springs >= PARALLEL_MIN_SPRINGS and _nb.get_num_threads() > 1
 

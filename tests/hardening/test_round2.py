@@ -329,3 +329,17 @@ def test_smf_with_equal_breakpoints_is_refused(tmp_path):
     p.write_text(PARKED.replace("DEFUZZ", "centroid").replace("neg: {shape: trimf, params: [-2, -1, 1]}",
                                                               "neg: {shape: smf, params: [0, 0]}"))
     refused(cli("check", p), "smf [0, 0]", "not a number")
+
+
+@pytest.mark.parametrize("variable, value, allowed", [("FUZZYCLOTH_CURVE_LOOKUP", "fast", "exact, uniform"),
+                                                       ("FUZZYCLOTH_THREADS", "abc", "whole number")])
+def test_a_bad_environment_setting_is_refused_like_a_bad_file(tmp_path, variable, value, allowed):
+    """A bad value in an environment variable the package reads was a ValueError traceback, exit 1
+    (found reading the change that added FUZZYCLOTH_CURVE_LOOKUP; FUZZYCLOTH_THREADS had the same):
+    now one message located at the variable, exit 2, and the run writes nothing."""
+    out = tmp_path / "run"
+    r = cli("run", "paper_flag", "--set", "stepper.duration=0.02", "--set", "outputs.cloth_times=[]", "--quiet",
+            "-o", out, env={variable: value})
+    msg = refused(r, value, allowed, located=False)
+    assert msg.startswith(f"{variable}: "), msg
+    assert not out.exists() or not any(out.iterdir())
