@@ -66,6 +66,34 @@ except ImportError as _e:       # pragma: no cover - exercised in a subprocess t
             return args[0]
         return lambda f: f
 
+
+def _noalias_option() -> dict:
+    """``{"noalias": True}`` for njit when this numba can take it, else ``{}``.
+
+    numba compiles a function's array arguments as pointers that may alias, so a loop that stores
+    to one array while it gathers from another (the control curve's cells, looked up by index) is
+    not vectorised: the compiler cannot bound the gathered addresses to check them against the
+    stores. numba's compiler has the flag that marks the arguments noalias (its parallel backend
+    sets it); its njit does not expose it, so it is mapped here. Only kernels whose array arguments
+    are never the same buffer take it (_controlled_row). Without the flag the kernel is the same
+    code, slower, not different."""
+    if not HAVE_NUMBA:
+        return {}
+    try:
+        from numba.core.compiler import Flags
+        from numba.core.cpu import CPUTargetOptions
+        from numba.core.options import TargetOptions
+        if not hasattr(Flags, "noalias"):
+            return {}
+        if not isinstance(getattr(CPUTargetOptions, "noalias", None), TargetOptions.Mapping):
+            CPUTargetOptions.noalias = TargetOptions.Mapping("noalias")
+        return {"noalias": True}
+    except Exception:          # pragma: no cover - a numba whose internals moved
+        return {}
+
+
+_NOALIAS = _noalias_option()
+
 _override: str | None = None
 _noted = False
 
@@ -1258,17 +1286,33 @@ def known_terms_only(model) -> bool:
 STENCIL_GATHER, STENCIL_FORWARD, STENCIL_SYMPLECTIC, STENCIL_OUTSIDE, STENCIL_LINEAR, STENCIL_CURVE = range(6)
 
 
+@njit(cache=True, inline="always", _nrt=False)
+def _columns(a, lo, L):
+    """Rows lo .. lo+L-1 of an (N, 3) array as three 1-D views, one per component."""
+    return a[lo:lo + L, 0], a[lo:lo + L, 1], a[lo:lo + L, 2]
+
+
 @njit(cache=True, boundscheck=False, _nrt=False)
 def _stencil_row_springs(x, v, pinned, a0, b0, L, k, L0, c, damped, zero_pin, tmp):
     """Forces on the i ends of L springs of one offset: i ends a0 .. a0+L-1, j ends b0 .. b0+L-1,
     into tmp[:, :L]. One loop over contiguous nodes (the compiler vectorises it when the state
-    arrays are column-major, (N, 3) order 'F')."""
+    arrays are column-major, (N, 3) order 'F'). Every array is read through a slice indexed by the
+    loop counter alone: numba wraps a negative index, and an index the compiler cannot prove
+    non-negative (a0 + j) made every load a gather (measured: the loop ran at half speed)."""
+    xa0, xa1, xa2 = _columns(x, a0, L)
+    xb0, xb1, xb2 = _columns(x, b0, L)
+    t0 = tmp[0, :L]
+    t1 = tmp[1, :L]
+    t2 = tmp[2, :L]
+    if damped:
+        va0, va1, va2 = _columns(v, a0, L)
+        vb0, vb1, vb2 = _columns(v, b0, L)
+        pa_ = pinned[a0:a0 + L]
+        pb_ = pinned[b0:b0 + L]
     for j in range(L):
-        a = a0 + j
-        b = b0 + j
-        dx = x[b, 0] - x[a, 0]
-        dy = x[b, 1] - x[a, 1]
-        dz = x[b, 2] - x[a, 2]
+        dx = xb0[j] - xa0[j]
+        dy = xb1[j] - xa1[j]
+        dz = xb2[j] - xa2[j]
         length = math.sqrt(dx * dx + dy * dy + dz * dz)
         inv = 1.0 / length if length > _TINY_LENGTH else 0.0
         ux = dx * inv
@@ -1278,15 +1322,15 @@ def _stencil_row_springs(x, v, pinned, a0, b0, L, k, L0, c, damped, zero_pin, tm
         if damped:
             # the explicit steppers move pinned nodes with v = 0; the force and the
             # controlled step read v as given
-            pa = zero_pin and pinned[a]
-            pb = zero_pin and pinned[b]
-            w0 = (0.0 if pb else v[b, 0]) - (0.0 if pa else v[a, 0])
-            w1 = (0.0 if pb else v[b, 1]) - (0.0 if pa else v[a, 1])
-            w2 = (0.0 if pb else v[b, 2]) - (0.0 if pa else v[a, 2])
+            pa = zero_pin and pa_[j]
+            pb = zero_pin and pb_[j]
+            w0 = (0.0 if pb else vb0[j]) - (0.0 if pa else va0[j])
+            w1 = (0.0 if pb else vb1[j]) - (0.0 if pa else va1[j])
+            w2 = (0.0 if pb else vb2[j]) - (0.0 if pa else va2[j])
             mag += c * (w0 * ux + w1 * uy + w2 * uz)
-        tmp[0, j] = mag * ux
-        tmp[1, j] = mag * uy
-        tmp[2, j] = mag * uz
+        t0[j] = mag * ux
+        t1[j] = mag * uy
+        t2[j] = mag * uz
 
 
 @njit(cache=True, boundscheck=False, _nrt=False)
@@ -1296,36 +1340,101 @@ def _explicit_row(acc, xa, va, xo, vo, fo, base, cols, mga, wa, drag, m, inv_m, 
     nodes are computed too and overwritten after): the compiler vectorises it. Clears acc and
     returns how many of the row's (x', v') are not finite."""
     nonfinite = 0
+    xa = xa[base:base + cols]     # slices indexed by the loop counter alone (see _stencil_row_springs)
+    va = va[base:base + cols]
+    xo = xo[base:base + cols]
+    vo = vo[base:base + cols]
+    fo = fo[base:base + cols] if write_f else fo
+    acc = acc[:cols]
     for j in range(cols):
-        n = base + j
-        v_ = va[n]
+        v_ = va[j]
         f = acc[j] + (mga - drag * v_ + wa)
         acc[j] = 0.0
         vn = v_ + (f * inv_m) * dt
-        xn = xa[n] + (vn if symplectic else v_) * dt
-        xo[n] = xn
-        vo[n] = vn
+        xn = xa[j] + (vn if symplectic else v_) * dt
+        xo[j] = xn
+        vo[j] = vn
         if write_f:
-            fo[n] = m * vn / dt
+            fo[j] = m * vn / dt
         nonfinite += 0 if (xn - xn == 0.0 and vn - vn == 0.0) else 1
     return nonfinite
 
 
-@njit(cache=True, boundscheck=False, _nrt=False)
+@njit(cache=True, inline="always", _nrt=False)
+def _moved(xa, xo, vo, j, d, dt, fe):
+    """The controlled step's move of component j by d: x' = x + d, v' = d / dt. 1 when x', v' or
+    the effective force fe is not finite, else 0."""
+    xn = xa[j] + d
+    xo[j] = xn
+    vn = d / dt
+    vo[j] = vn
+    return 0 if (xn - xn == 0.0 and vn - vn == 0.0 and fe - fe == 0.0) else 1
+
+
+@njit(cache=True, boundscheck=False, _nrt=False, **_NOALIAS)
 def _controlled_row(acc, xa, va, fa, xo, vo, fo, base, cols, mga, wa, drag, dt, curve, gain, in_scale, out_scale,
-                    u_lo, u_hi, clip_error, no_fire, tab, bucket, dead, utab, x_first, inv_h, nb, last):
+                    u_lo, u_hi, clip_error, no_fire, tab, bucket, dead, utab, x_first, inv_h, nb, last, ybuf):
     """The controlled step (linear, or the control curve when ``curve``) of one component of one
     row (uniform masses, no extra force term), with the same arithmetic as the general loop of
     _stencil_rows and no per-node pin test (pinned nodes are computed too and overwritten
     after). Clears acc and returns (refused inputs, non-finite outputs) of the row."""
     bad = 0
     nonfinite = 0
+    xa = xa[base:base + cols]     # slices indexed by the loop counter alone (see _stencil_row_springs)
+    va = va[base:base + cols]
+    fa = fa[base:base + cols]
+    xo = xo[base:base + cols]
+    vo = vo[base:base + cols]
+    fo = fo[base:base + cols]
+    acc = acc[:cols]
+    if curve and utab.shape[0] > UNIFORM_HEAD:
+        # the control curve's uniform resample, the lookup of _curve_value's with the same float
+        # operations (so the same values, bit for bit), in one branch-free loop (selects) that
+        # vectorises, which a loop calling the exact lookup does not: NaN where the exact lookup is
+        # needed (a cell the resample does not cover, the floats between an end node and the
+        # universe's end); then those few components again with the exact lookup; then the step
+        ncell = utab.shape[0] - UNIFORM_HEAD
+        inv_w = utab[0, 0]
+        x_hi = utab[0, 1]
+        lo_node = utab[1, 0]
+        lo_value = utab[1, 1]
+        hi_node = utab[2, 0]
+        hi_value = utab[2, 1]
+        cell_value = utab[UNIFORM_HEAD:, 0]
+        cell_rise = utab[UNIFORM_HEAD:, 1]
+        yb = ybuf[:cols]
+        nexact = 0
+        for j in range(cols):
+            f = acc[j] + (mga - drag * va[j] + wa)
+            acc[j] = 0.0
+            fe = fa[j] + f
+            fo[j] = fe
+            z = in_scale * fe
+            bad += 1 if (z != z or (clip_error and (z < u_lo or z > u_hi))) else 0
+            zc = _clipped(z, u_lo, u_hi)
+            inside = zc > x_first and zc < x_hi
+            t = (zc - x_first) * inv_w if inside else 0.0
+            k = int(t)
+            k = ncell - 1 if k >= ncell else (0 if k < 0 else k)
+            y = cell_value[k] + cell_rise[k] * (t - k)
+            if not inside:
+                y = hi_value if zc >= hi_node else (lo_value if zc <= lo_node else math.nan)
+            nexact += 1 if y != y else 0
+            yb[j] = y
+        if nexact:
+            for j in range(cols):
+                if yb[j] != yb[j]:
+                    yb[j] = _curve_exact(_clipped(in_scale * fo[j], u_lo, u_hi), tab, bucket, dead, no_fire, x_first,
+                                         inv_h, nb, last)
+        # (one loop with the step's stores too was measured: the compiler no longer vectorised it)
+        for j in range(cols):
+            nonfinite += _moved(xa, xo, vo, j, out_scale * yb[j], dt, fo[j])
+        return bad, nonfinite
     for j in range(cols):
-        n = base + j
-        f = acc[j] + (mga - drag * va[n] + wa)
+        f = acc[j] + (mga - drag * va[j] + wa)
         acc[j] = 0.0
-        fe = fa[n] + f
-        fo[n] = fe
+        fe = fa[j] + f
+        fo[j] = fe
         if curve:
             z = in_scale * fe
             if z != z or (clip_error and (z < u_lo or z > u_hi)):
@@ -1334,11 +1443,7 @@ def _controlled_row(acc, xa, va, fa, xo, vo, fo, base, cols, mga, wa, drag, dt, 
                                          last)
         else:
             d = gain * fe
-        xn = xa[n] + d
-        xo[n] = xn
-        vn = d / dt
-        vo[n] = vn
-        nonfinite += 0 if (xn - xn == 0.0 and vn - vn == 0.0 and fe - fe == 0.0) else 1
+        nonfinite += _moved(xa, xo, vo, j, d, dt, fe)
     return bad, nonfinite
 
 
@@ -1379,10 +1484,13 @@ def _stencil_rows(r0, r1, mode, x, v, feff, x_out, v_out, feff_out, write_v, wri
             _stencil_row_springs(x, v, pinned, r * cols + j0, (r + di) * cols + dj + j0, L, kk[q], LL[q], cc[q],
                                  damped, zero_pin, tmp)
             for a in range(3):
+                t_ = tmp[a, :L]
+                ai = acc[a, j0:j0 + L]
+                tj = tgt[a, j0 + dj:j0 + dj + L]
                 for j in range(L):
-                    acc[a, j0 + j] += tmp[a, j]
+                    ai[j] += t_[j]
                 for j in range(L):
-                    tgt[a, j0 + dj + j] -= tmp[a, j]
+                    tj[j] -= t_[j]
         if r < r0:            # a replayed row of the band above: its sums belong to another band
             acc[:] = 0.0
             continue
@@ -1417,7 +1525,7 @@ def _stencil_rows(r0, r1, mode, x, v, feff, x_out, v_out, feff_out, write_v, wri
                 b_, nf_ = _controlled_row(acc[a], x[:, a], v[:, a], feff[:, a], x_out[:, a], v_out[:, a],
                                           feff_out[:, a], base, cols, m_uniform * ga, wa, drag, dt,
                                           mode == STENCIL_CURVE, gain, in_scale, out_scale, u_lo, u_hi, clip_error,
-                                          no_fire, tab, bucket, dead, utab, x_first, inv_h, nb, last)
+                                          no_fire, tab, bucket, dead, utab, x_first, inv_h, nb, last, tmp[0])
                 bad += b_
                 nonfinite += nf_
             for j in range(cols):

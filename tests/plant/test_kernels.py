@@ -334,6 +334,81 @@ def test_uniform_lookup_keeps_dead_gaps_and_jumps_exact(curve_lookup):
     np.testing.assert_array_equal(curve_lookup(refused, z), exact.act(z, 0.01))
 
 
+def _trip_curve(**kw):
+    """test_uniform_lookup_keeps_dead_gaps_and_jumps_exact's curve: jumps, dead gaps, a universe wider
+    than the nodes, a resample with uncovered cells."""
+    from fuzzycloth.control import CurveController
+    nodes = np.unique(np.concatenate([np.linspace(-5.0, 7.0, 400), [1.25, np.nextafter(1.25, 9)],
+                                      [-0.5, np.nextafter(-0.5, 9), np.nextafter(np.nextafter(-0.5, 9), 9)]]))
+    values = np.sin(nodes) + np.where(nodes > 1.25, 0.5, 0.0) + np.where(nodes > -0.5, -0.25, 0.0)
+    return CurveController(nodes, values, ((0.3, 0.30001), (2.0005, 2.05)), 0.125, (-8.0, 9.0), lookup="uniform",
+                           lookup_tolerance=1e-6, **kw)
+
+
+@pytest.mark.parametrize("block", [1, 3])
+def test_stencil_curve_rows_look_up_as_the_curve_bit_for_bit(curve_lookup, block):
+    """The stencil's curve step (kernels._controlled_row: the resample in a vectorised loop, the exact
+    lookup afterwards for the components that need it) at every probe point of the resample: cell
+    edges and the floats beside them, nodes, jumps, dead gaps, the floats between an end node and
+    the universe's end, beyond the universe (clipped). A grid at its rest shape with no external
+    force feels no force at all (every spring's length is its rest length, bit for bit), so
+    f_eff' = f_eff and x' - x is the curve's displacement, which must be the compiled lookup's
+    (kernels._curve_value, tested against np.interp and the resample above) bit for bit; the
+    numpy reference step must give the same state bit for bit."""
+    from fuzzycloth.control import ControllerError, controlled_stepper
+    from fuzzycloth.plant.steppers import advance
+    ctl = _trip_curve(input_scale=1.0, output_scale=0.01)
+    assert ctl.compiled.uniform_info["uncovered"] > 0
+    z = _uniform_probe_points(ctl, np.random.default_rng(29))
+    z = np.concatenate([z, [0.3, 0.30001, 2.0005, 2.05, 1.25, -0.5, -5.0, 7.0, np.nextafter(7.0, 9), -7.9, 8.9,
+                            -8.0, 9.0, -20.0, 30.0]])
+    rows, cols = 60, 41                      # 2,460 nodes: the probe points in chunks of 7,380 components
+    slack = {name: FamilySpec(0.0) for name in UNDAMPED}
+    model = build_cloth(rows, cols, 1.0, 0.3, slack, pins=[Pin(0), Pin(cols - 1)], forces=[])
+    assert model.stencil is not None
+    free = ~model.pinned_mask(0.0)
+    step = controlled_stepper(ctl)
+    n_exact = 0
+    for chunk in np.array_split(z, -(-z.size // (3 * model.n_nodes))):
+        fe = np.zeros(3 * model.n_nodes)
+        fe[:chunk.size] = chunk
+        fe = fe.reshape(-1, 3)
+        s = replace(initial_state(model), f_eff=np.asfortranarray(fe))
+        with K.use("numba"):
+            fast = advance(step, model, s, 0.02, block) if block > 1 else step(model, s, 0.02)
+        np.testing.assert_array_equal(fast.f_eff[free], fe[free])
+        want = ctl.output_scale * curve_lookup(ctl, np.clip(fe[free], *ctl.universe).ravel()).reshape(-1, 3)
+        x_want = s.x[free]
+        for _ in range(block):
+            x_want = x_want + want
+        np.testing.assert_array_equal(x_want.view(np.int64), fast.x[free].view(np.int64))
+        np.testing.assert_array_equal((want / 0.02).view(np.int64), fast.v[free].view(np.int64))
+        if block == 1:
+            with K.use("numpy"):
+                ref = step(model, s, 0.02)
+            for q in ("x", "v", "f_eff"):
+                np.testing.assert_array_equal(getattr(fast, q).view(np.int64), getattr(ref, q).view(np.int64), q)
+        assert np.all(fast.v[~free] == 0) and np.all(fast.f_eff[~free] == 0)
+        fc = np.clip(fe[free], *ctl.universe)
+        inside = (fc > ctl.nodes[0]) & (fc < ctl.compiled.utab[0, 1])
+        y, _ = K._uniform_cells(np.where(inside, fc, ctl.nodes[0]), ctl.nodes[0], ctl.compiled.utab)
+        n_exact += int(np.count_nonzero(inside & np.isnan(y)) + np.count_nonzero(
+            ~inside & (fc < ctl.compiled.utab[2, 0]) & (fc > ctl.compiled.utab[1, 0])))
+    assert n_exact > 100              # the second (exact) loop was exercised, not only the resample
+    # refusals are counted in the same loop: a strict controller refuses exactly the inputs beyond
+    strict = controlled_stepper(_trip_curve(out_of_range="error"))
+    s = initial_state(model)
+    for inside_only, raises in ((True, False), (False, True)):
+        fe = np.full((model.n_nodes, 3), 8.5 if inside_only else 9.5)
+        fe[0] = 30.0                                         # a pinned node's input is not the controller's
+        with K.use("numba"):
+            if raises:
+                with pytest.raises(ControllerError, match="outside its universe"):
+                    strict(model, replace(s, f_eff=fe), 0.02)
+            else:
+                strict(model, replace(s, f_eff=fe), 0.02)
+
+
 @pytest.mark.parametrize("rules", ["paper.yaml", "paper_mom.yaml"])
 def test_uniform_lookup_within_the_claim_against_skfuzzy(rules):
     """The deviation claimed for a uniform lookup (the table's bound plus the resample's) holds
