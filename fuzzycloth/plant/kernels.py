@@ -1265,6 +1265,43 @@ def known_terms_only(model) -> bool:
 
 
 # ---------------------------------------------------------------------------
+# the state check's finiteness scan (plant.model.check_state)
+# ---------------------------------------------------------------------------
+
+#: arrays of fewer entries are scanned by numpy (a compiled call costs more than it saves)
+FINITE_SCAN_MIN = 4096
+
+
+@njit(cache=True, boundscheck=False, _nrt=False)
+def _count_nonfinite(a):
+    """How many entries of a 2-D float array are NaN or infinite, in one pass in memory order
+    (a column-major array by columns, any other by rows); the loop vectorises."""
+    n, m = a.shape
+    bad = 0
+    if a.strides[0] <= a.strides[1]:
+        for j in range(m):
+            col = a[:, j]
+            for i in range(n):
+                bad += 0 if col[i] - col[i] == 0.0 else 1
+    else:
+        for i in range(n):
+            row = a[i]
+            for j in range(m):
+                bad += 0 if row[j] - row[j] == 0.0 else 1
+    return bad
+
+
+def all_finite(a: np.ndarray) -> bool:
+    """Whether every entry of a 2-D float array is finite: numpy's two reductions (min and max
+    propagate NaN and cannot overflow), or on the compiled kernels, for arrays of at least
+    FINITE_SCAN_MIN entries, one compiled pass (half the memory traffic: at 512x512 the state
+    check was a third of a symplectic step). Equal answers (tests/plant/test_kernels.py)."""
+    if a.size >= FINITE_SCAN_MIN and a.ndim == 2 and a.dtype == np.float64 and fast():
+        return _count_nonfinite(a) == 0
+    return math.isfinite(np.minimum.reduce(a, axis=None)) and math.isfinite(np.maximum.reduce(a, axis=None))
+
+
+# ---------------------------------------------------------------------------
 # stencil kernels: a regular grid with uniform springs per offset (model.stencil)
 # ---------------------------------------------------------------------------
 #

@@ -17,6 +17,7 @@ from typing import Any, Iterable, Mapping, Optional, Sequence
 import networkx as nx
 import numpy as np
 
+from .kernels import all_finite as _all_finite
 from .topology import KNOWN_FAMILIES, FamilyLike, check_grid_size, family_specs, grid_edges
 
 __all__ = [
@@ -397,8 +398,7 @@ def check_state(model: "ClothModel", state: "ClothState") -> None:
             raise TypeError(f"state.{name} must hold floats, got dtype {a.dtype}")
         if a.shape != (n, 3):
             raise ValueError(f"state.{name} must have shape ({n}, 3) for this model, got {a.shape}")
-        # two reductions, no temporaries (min and max propagate NaN and cannot overflow)
-        if not (math.isfinite(np.minimum.reduce(a, axis=None)) and math.isfinite(np.maximum.reduce(a, axis=None))):
+        if not _all_finite(a):
             bad = int(np.flatnonzero(~np.isfinite(a).all(axis=1))[0])
             raise ValueError(f"state.{name} is not finite at node {bad} ({a[bad].tolist()}); "
                              "a stepper steps finite states only")

@@ -651,3 +651,27 @@ def test_runs_without_numba_on_the_numpy_path():
     assert out.returncode == 0, out.stderr
     assert out.stdout.split() == ["False", "numpy", "4", "True"]
     assert out.stderr.count("numba is not importable") == 1   # the note, once
+
+
+@pytest.mark.parametrize("order", ["C", "F"])
+def test_compiled_finiteness_scan_agrees_with_numpy(order):
+    """plant.model.check_state's scan (kernels.all_finite): the compiled pass and numpy's reductions
+    give the same answer for finite arrays (values whose sum overflows included), for one NaN, inf
+    or -inf anywhere (first, last, inside, in each column), for non-contiguous views, and at the
+    size where the compiled pass takes over."""
+    rng = np.random.default_rng(31)
+    for n in (K.FINITE_SCAN_MIN // 3 - 1, K.FINITE_SCAN_MIN // 3 + 1, 5000):
+        a = np.array(rng.uniform(-1e308, 1e308, (n, 3)), order=order)
+        cases = [a, a[::2], a[:, ::2], np.full((n, 3), 1e308, order=order)]
+        for bad in (np.nan, np.inf, -np.inf):
+            for at in ((0, 0), (n - 1, 2), (n // 2, 1), (int(rng.integers(n)), int(rng.integers(3)))):
+                b = a.copy(order=order)
+                b[at] = bad
+                cases += [b, b[::2] if at[0] % 2 == 0 else b[1::2]]
+        for c in cases:
+            with K.use("numba"):
+                got = K.all_finite(c)
+            with K.use("numpy"):
+                want = K.all_finite(c)
+            assert got == want == bool(np.isfinite(c).all())
+            assert K._count_nonfinite(c) == np.count_nonzero(~np.isfinite(c))
