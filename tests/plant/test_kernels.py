@@ -661,7 +661,7 @@ def test_compiled_finiteness_scan_agrees_with_numpy(order):
     size where the compiled pass takes over."""
     rng = np.random.default_rng(31)
     for n in (K.FINITE_SCAN_MIN // 3 - 1, K.FINITE_SCAN_MIN // 3 + 1, 5000):
-        a = np.array(rng.uniform(-1e308, 1e308, (n, 3)), order=order)
+        a = np.array(rng.uniform(-1.0, 1.0, (n, 3)) * 1.7e308, order=order)
         cases = [a, a[::2], a[:, ::2], np.full((n, 3), 1e308, order=order)]
         for bad in (np.nan, np.inf, -np.inf):
             for at in ((0, 0), (n - 1, 2), (n // 2, 1), (int(rng.integers(n)), int(rng.integers(3)))):
