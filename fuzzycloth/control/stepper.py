@@ -55,7 +55,7 @@ def _act(controller, f_eff, dt, pinned):
 
 def _fast_step(controller, model: ClothModel, state: ClothState, dt: float) -> ClothState:
     dt = check_dt(dt)
-    check_state(model, state)
+    check_state(model, state, scan=model.stencil is None)   # a stencil kernel scans for NaN / inf itself
     pinned = model._pinned(state.t)
     if type(controller) is LinearController and np.ndim(controller.gain) == 0:   # per-node gains: kind 0
         kind, gain, curve = 1, controller.gain, None

@@ -589,14 +589,16 @@ def total_force(model, x, v, t):
     return _node_pass(GATHER, model, x, v, _EMPTY, fs, ext, extra, _NO_PINS, 1.0, outputs=False)[2]
 
 
-def explicit_step(model, x, v, t, dt, pinned, symplectic: bool):
+def explicit_step(model, x, v, t, dt, pinned, symplectic: bool, feff=_EMPTY):
     """(x', v', f_eff') of forward (symplectic=False) or symplectic Euler; ``v`` has the pinned
-    nodes' velocity zeroed already."""
+    nodes' velocity zeroed already (on a stencil model it need not: the kernel zeroes it). On a
+    stencil model the kernel also checks that x, v and ``feff`` (the state's, when given: the
+    explicit steps do not read it) are finite, raising check_state's error if not."""
     if model.stencil is not None:
         mode = STENCIL_SYMPLECTIC if symplectic else STENCIL_FORWARD
         ext = external(model, t)
         extra = generic_force(model, ext, x, v, t)
-        x_out, v_out, feff, _, _, _ = stencil_steps(model, mode, x, v, _EMPTY, t, dt, pinned, 1, extra=extra, ext=ext)
+        x_out, v_out, feff, _, _, _ = stencil_steps(model, mode, x, v, feff, t, dt, pinned, 1, extra=extra, ext=ext)
         return x_out, v_out, feff
     x, v = _c(x), _c(v)
     ext = external(model, t)
@@ -1485,9 +1487,21 @@ def _controlled_row(acc, xa, va, fa, xo, vo, fo, base, cols, mga, wa, drag, dt, 
 
 
 @njit(cache=True, boundscheck=False, _nrt=False)
+def _row_nonfinite(a, base, cols):
+    """How many of a[base:base+cols] are NaN or infinite (one component of one row of the input
+    state, counted while the row is in cache: the steppers' check_state leaves the scan to this)."""
+    r = a[base:base + cols]
+    bad = 0
+    for j in range(cols):
+        bad += 0 if r[j] - r[j] == 0.0 else 1
+    return bad
+
+
+@njit(cache=True, boundscheck=False, _nrt=False)
 def _stencil_rows(r0, r1, mode, x, v, feff, x_out, v_out, feff_out, write_v, write_f,
                   cols, offs, kk, LL, cc, damped, mass, m_uniform, pinned, extra, prm, tab, bucket, dead, utab, ring, tmp):
-    """One step of rows [r0, r1) (see above). Returns (refused controller inputs, non-finite outputs).
+    """One step of rows [r0, r1) (see above). Returns (refused controller inputs, non-finite outputs,
+    non-finite inputs: entries of x, v and, when it has a row per node, feff).
     write_v / write_f: whether v_out / feff_out are written (explicit modes)."""
     rows = x.shape[0] // cols
     g0, g1, g2, w0, w1, w2, drag, dt = prm[0], prm[1], prm[2], prm[3], prm[4], prm[5], prm[6], prm[7]
@@ -1504,6 +1518,9 @@ def _stencil_rows(r0, r1, mode, x, v, feff, x_out, v_out, feff_out, write_v, wri
     zero_pin = mode == STENCIL_FORWARD or mode == STENCIL_SYMPLECTIC
     bad = 0
     nonfinite = 0
+    nonfinite_in = 0
+    scan = prm[15] != 0.0               # the block's first step: count the input state's non-finite entries
+    scan_f = scan and feff.shape[0] == x.shape[0]
     ring[:] = 0.0
     start = r0 - 2 if r0 >= 2 else 0
     for r in range(start, r1):
@@ -1533,6 +1550,11 @@ def _stencil_rows(r0, r1, mode, x, v, feff, x_out, v_out, feff_out, write_v, wri
             continue
         # -- row r is complete: external forces and the step
         base = r * cols
+        if scan:
+            for a in range(3):
+                nonfinite_in += _row_nonfinite(x[:, a], base, cols) + _row_nonfinite(v[:, a], base, cols)
+                if scan_f:
+                    nonfinite_in += _row_nonfinite(feff[:, a], base, cols)
         if zero_pin and uniform and not has_extra and write_v:
             # forward / symplectic Euler, the common case: one branch-free loop per component,
             # then the row's pinned nodes are set (and their computed values not counted)
@@ -1643,7 +1665,7 @@ def _stencil_rows(r0, r1, mode, x, v, feff, x_out, v_out, feff_out, write_v, wri
                     v_out[n, a] = vn
                 if not (xn - xn == 0.0 and vn - vn == 0.0 and fe - fe == 0.0):
                     nonfinite += 1
-    return bad, nonfinite
+    return bad, nonfinite, nonfinite_in
 
 
 # (module-level functions, not made by a factory: numba's cache reloads these in a new process)
@@ -1652,17 +1674,20 @@ def _stencil_sweep_serial(bands, mode, x, v, feff, x_out, v_out, feff_out, write
               cc, damped, mass, m_uniform, pinned, extra, prm, tab, bucket, dead, utab, rings, tmps, counts):
     nbands = bands.shape[0] - 1
     for t in range(nbands):
-        b_, nf_ = _stencil_rows(bands[t], bands[t + 1], mode, x, v, feff, x_out, v_out, feff_out,
+        b_, nf_, ni_ = _stencil_rows(bands[t], bands[t + 1], mode, x, v, feff, x_out, v_out, feff_out,
                                 write_v, write_f, cols, offs, kk, LL, cc, damped, mass, m_uniform, pinned,
                                 extra, prm, tab, bucket, dead, utab, rings[t], tmps[t])
         counts[t, 0] = b_
         counts[t, 1] = nf_
+        counts[t, 2] = ni_
     bad = 0
     nonfinite = 0
+    nonfinite_in = 0
     for t in range(nbands):
         bad += counts[t, 0]
         nonfinite += counts[t, 1]
-    return bad, nonfinite
+        nonfinite_in += counts[t, 2]
+    return bad, nonfinite, nonfinite_in
 
 
 @njit(cache=True, parallel=True)
@@ -1670,17 +1695,20 @@ def _stencil_sweep_parallel(bands, mode, x, v, feff, x_out, v_out, feff_out, wri
               cc, damped, mass, m_uniform, pinned, extra, prm, tab, bucket, dead, utab, rings, tmps, counts):
     nbands = bands.shape[0] - 1
     for t in prange(nbands):
-        b_, nf_ = _stencil_rows(bands[t], bands[t + 1], mode, x, v, feff, x_out, v_out, feff_out,
+        b_, nf_, ni_ = _stencil_rows(bands[t], bands[t + 1], mode, x, v, feff, x_out, v_out, feff_out,
                                 write_v, write_f, cols, offs, kk, LL, cc, damped, mass, m_uniform, pinned,
                                 extra, prm, tab, bucket, dead, utab, rings[t], tmps[t])
         counts[t, 0] = b_
         counts[t, 1] = nf_
+        counts[t, 2] = ni_
     bad = 0
     nonfinite = 0
+    nonfinite_in = 0
     for t in range(nbands):
         bad += counts[t, 0]
         nonfinite += counts[t, 1]
-    return bad, nonfinite
+        nonfinite_in += counts[t, 2]
+    return bad, nonfinite, nonfinite_in
 
 
 @njit(cache=True, _nrt=False)
@@ -1700,8 +1728,9 @@ def _stencil_block(par, nsteps, bands, mode, x, v, feff, x_out, v_out, feff_out,
                    cc, damped, mass, m_uniform, pinned, extra, prm, winds, tab, bucket, dead, utab, rings, tmps, counts):
     """nsteps steps from (x, v, feff) into (x_out, v_out, feff_out) (x_s, v_s, f_s: scratch of the
     same shapes), threads over row bands when ``par``. Returns (steps done, refused inputs,
-    non-finite outputs): it stops after the first step that refuses a controller input or makes a
-    non-finite value."""
+    non-finite outputs, non-finite entries of the input state): it stops after the first step that
+    refuses a controller input or makes a non-finite value, or after the first when its input
+    state has one (the caller raises check_state's error)."""
     controlled = mode == STENCIL_LINEAR or mode == STENCIL_CURVE
     p = prm                 # (a fresh array of each call: its wind entries are set per step)
     for s in range(nsteps):
@@ -1710,29 +1739,32 @@ def _stencil_block(par, nsteps, bands, mode, x, v, feff, x_out, v_out, feff_out,
         p[4] = w[1]
         p[5] = w[2]
         lastone = s == nsteps - 1
+        p[15] = 1.0 if s == 0 else 0.0
         to_out = (nsteps - 1 - s) % 2 == 0
         write_v = True
         write_f = lastone or controlled
         if s == 0:
             if to_out:
-                bad, nf = _stencil_sweep(par, bands, mode, x, v, feff, x_out, v_out, feff_out, write_v,
+                bad, nf, nin = _stencil_sweep(par, bands, mode, x, v, feff, x_out, v_out, feff_out, write_v,
                                          write_f, cols, offs, kk, LL, cc, damped, mass, m_uniform, pinned, extra, p,
                                          tab, bucket, dead, utab, rings, tmps, counts)
             else:
-                bad, nf = _stencil_sweep(par, bands, mode, x, v, feff, x_s, v_s, f_s, write_v, write_f,
+                bad, nf, nin = _stencil_sweep(par, bands, mode, x, v, feff, x_s, v_s, f_s, write_v, write_f,
                                          cols, offs, kk, LL, cc, damped, mass, m_uniform, pinned, extra, p, tab,
                                          bucket, dead, utab, rings, tmps, counts)
         elif to_out:
-            bad, nf = _stencil_sweep(par, bands, mode, x_s, v_s, f_s, x_out, v_out, feff_out, write_v,
+            bad, nf, nin = _stencil_sweep(par, bands, mode, x_s, v_s, f_s, x_out, v_out, feff_out, write_v,
                                      write_f, cols, offs, kk, LL, cc, damped, mass, m_uniform, pinned, extra, p, tab,
                                      bucket, dead, utab, rings, tmps, counts)
         else:
-            bad, nf = _stencil_sweep(par, bands, mode, x_out, v_out, feff_out, x_s, v_s, f_s, write_v,
+            bad, nf, nin = _stencil_sweep(par, bands, mode, x_out, v_out, feff_out, x_s, v_s, f_s, write_v,
                                      write_f, cols, offs, kk, LL, cc, damped, mass, m_uniform, pinned, extra, p, tab,
                                      bucket, dead, utab, rings, tmps, counts)
+        if s == 0 and nin:
+            return 1, bad, nf, nin
         if bad or nf:
-            return s + 1, bad, nf
-    return nsteps, 0, 0
+            return s + 1, bad, nf, 0
+    return nsteps, 0, 0, 0
 
 
 
@@ -1830,12 +1862,21 @@ def stencil_steps(model, mode, x, v, feff, t, dt, pinned, n=1, gain=0.0, curve=N
     nthr = _stencil_threads(model)
     bands = _bands(model, nthr)
     rings, tmps = _stencil_buffers(model, len(bands) - 1)
-    counts = _per_model(model, ("counts", len(bands)), lambda: np.zeros((len(bands) - 1, 2), dtype=np.int64))
+    counts = _per_model(model, ("counts", len(bands)), lambda: np.zeros((len(bands) - 1, 3), dtype=np.int64))
     pinned = _pin_flags(model, pinned)
-    done, bad, nf = _stencil_block(nthr > 1, int(n), bands, int(mode), x, v, feff, x_out, v_out, feff_out, x_s, v_s, f_s, st.cols,
+    done, bad, nf, nin = _stencil_block(nthr > 1, int(n), bands, int(mode), x, v, feff, x_out, v_out, feff_out, x_s, v_s, f_s, st.cols,
                         st.offsets, st.stiffness, st.rest_length, st.damping, st.damped, model.mass, st.mass,
                         pinned, extra, prm, np.ascontiguousarray(winds, dtype=float), tab, bucket, dead, utab, rings,
                         tmps, counts)
+    if nin:
+        # the input state has a NaN or inf: check_state's own error (the steppers leave this scan to
+        # the kernel, which counts while each row is in cache; feff when it is given, as the
+        # explicit steppers give it though they do not read it)
+        from .model import check_finite
+        for name, a in (("x", x), ("v", v), ("f_eff", feff)):
+            if a.shape[0] == N:
+                check_finite(name, a)
+        raise AssertionError(f"the stencil kernel counted {nin} non-finite input entries; numpy finds none")
     return x_out, v_out, feff_out, int(done), int(bad), int(nf)
 
 
@@ -1853,7 +1894,7 @@ def _stencil_gather(model, x, v, ext, extra):
     nthr = _stencil_threads(model)
     bands = _bands(model, nthr)
     rings, tmps = _stencil_buffers(model, len(bands) - 1)
-    counts = _per_model(model, ("counts", len(bands)), lambda: np.zeros((len(bands) - 1, 2), dtype=np.int64))
+    counts = _per_model(model, ("counts", len(bands)), lambda: np.zeros((len(bands) - 1, 3), dtype=np.int64))
     _stencil_block(nthr > 1, 1, bands, STENCIL_GATHER, x, v, _EMPTY_F, _EMPTY_F, _EMPTY_F, out, _EMPTY_F, _EMPTY_F,
                    _EMPTY_F, st.cols, st.offsets, st.stiffness, st.rest_length, st.damping, st.damped, model.mass,
                    st.mass, _pin_flags(model, _NO_PINS), extra, prm, prm[3:6].reshape(1, 3).copy(), _NO_TAB, _NO_BUCKET,

@@ -380,11 +380,21 @@ def check_dt(dt) -> float:
     return dt
 
 
-def check_state(model: "ClothModel", state: "ClothState") -> None:
+def check_finite(name: str, a: np.ndarray) -> None:
+    """ValueError naming ``state.<name>`` and its first node with a NaN or inf, if ``a`` has one."""
+    if not _all_finite(a):
+        bad = int(np.flatnonzero(~np.isfinite(a).all(axis=1))[0])
+        raise ValueError(f"state.{name} is not finite at node {bad} ({a[bad].tolist()}); "
+                         "a stepper steps finite states only")
+
+
+def check_state(model: "ClothModel", state: "ClothState", scan: bool = True) -> None:
     """Validate a state against its model before a stepper uses it: a ClothState whose x, v
     and f_eff are float arrays of shape (model.n_nodes, 3), all finite, and whose t is a finite
     number. TypeError for a wrong type, ValueError for a wrong shape or a NaN/inf, each naming
-    the argument (`state.x`, ...). Steppers call it at their start."""
+    the argument (`state.x`, ...). Steppers call it at their start. ``scan=False`` leaves the
+    NaN/inf scan to the caller: the stencil kernels count them in the step's own pass over the
+    state and raise the same error (kernels.stencil_steps)."""
     if not isinstance(model, ClothModel):
         raise TypeError(f"model must be a ClothModel, got {type(model).__name__}")
     if not isinstance(state, ClothState):
@@ -398,10 +408,8 @@ def check_state(model: "ClothModel", state: "ClothState") -> None:
             raise TypeError(f"state.{name} must hold floats, got dtype {a.dtype}")
         if a.shape != (n, 3):
             raise ValueError(f"state.{name} must have shape ({n}, 3) for this model, got {a.shape}")
-        if not _all_finite(a):
-            bad = int(np.flatnonzero(~np.isfinite(a).all(axis=1))[0])
-            raise ValueError(f"state.{name} is not finite at node {bad} ({a[bad].tolist()}); "
-                             "a stepper steps finite states only")
+        if scan:
+            check_finite(name, a)
     t = state.t
     if isinstance(t, bool) or not isinstance(t, numbers.Real):
         raise TypeError(f"state.t must be a number, got {type(t).__name__}")

@@ -88,9 +88,10 @@ def _explicit_fast(model, state, dt, symplectic: bool) -> ClothState:
     if model.stencil is not None and not model._kernel_terms[3]:
         # the stencil kernels treat pinned nodes' input velocity as 0 themselves (no copy of v)
         dt = check_dt(dt)
-        check_state(model, state)
+        check_state(model, state, scan=False)     # the kernel scans x, v and f_eff for NaN / inf
         pinned = model._pinned(state.t)
-        x_new, v_new, f_eff = _kernels.explicit_step(model, state.x, state.v, state.t, dt, pinned, symplectic)
+        x_new, v_new, f_eff = _kernels.explicit_step(model, state.x, state.v, state.t, dt, pinned, symplectic,
+                                                     state.f_eff)
         return ClothState(x=x_new, v=v_new, f_eff=f_eff, t=state.t + dt, step=state.step + 1)
     dt, pinned, anyp, v = _begin(model, state, dt)
     if model.stencil is not None:
@@ -253,7 +254,7 @@ def block_advance(model: ClothModel, state: ClothState, dt: float, n: int, mode:
             state = single(model, state, dt)
         return state
     dt = check_dt(dt)
-    check_state(model, state)
+    check_state(model, state, scan=False)     # the block's first step scans x, v and f_eff for NaN / inf
     ts = np.empty(n + 1)
     ts[0] = state.t
     ts[1:] = dt

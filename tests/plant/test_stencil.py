@@ -285,6 +285,49 @@ def test_advance_checks_its_arguments():
         advance(step, model, replace(s0, x=np.full(s0.x.shape, np.nan)), 0.01, 3)
 
 
+@pytest.mark.parametrize("threads", [1, 2])
+def test_the_kernels_scan_refuses_a_non_finite_state_as_check_state(monkeypatch, threads):
+    """On a stencil model the steppers leave the NaN / inf scan of check_state to the kernel, which
+    counts them in the step's own pass: every stepper that takes that path, one call or a block,
+    one thread or two (each band counts its own rows), refuses a NaN, inf or -inf in x, v or
+    f_eff, at a free node, a pinned node (whose v the explicit steps do not read) or the last
+    node, with check_state's message, as the numpy path does; nothing bad is refused."""
+    from fuzzycloth.control import CurveController, LinearController, controlled_stepper
+    _, ev = _curve_stepper()
+    nodes, values, dead, no_fire = ev.curve("displacement")
+    steppers = {"forward_euler": STEPPERS["forward_euler"], "symplectic_euler": STEPPERS["symplectic_euler"],
+                "linear": controlled_stepper(LinearController(1e-4)),
+                "curve": controlled_stepper(CurveController(nodes, values, dead, no_fire, (-36.0, 36.0)))}
+    monkeypatch.setattr(K, "PARALLEL_MIN_SPRINGS", 1)
+    K.set_threads(threads)
+    try:
+        model = _grid(rows=12, cols=9)
+        assert model.stencil is not None
+        s0 = _random_state(model, 8)
+        pin = int(np.flatnonzero(model.pinned_mask(s0.t))[0])
+        last = model.n_nodes - 1
+        for name, step in steppers.items():
+            with K.use("numba"):
+                step(model, s0, 0.001)                      # a finite state is stepped
+                advance(step, model, s0, 0.001, 3)
+            for q, node, a, bad in (("x", 17, 1, np.nan), ("v", pin, 0, np.inf), ("f_eff", last, 2, -np.inf),
+                                    ("x", pin, 2, np.inf), ("v", 40, 1, np.nan), ("f_eff", 0, 0, np.nan)):
+                arr = getattr(s0, q).copy()
+                arr[node, a] = bad
+                s = replace(s0, **{q: arr})
+                with K.use("numpy"):
+                    with pytest.raises(ValueError) as want:
+                        step(model, s, 0.001)
+                assert f"state.{q} is not finite at node {node} " in str(want.value)
+                for call in (lambda: step(model, s, 0.001), lambda: advance(step, model, s, 0.001, 4)):
+                    with K.use("numba"):
+                        with pytest.raises(ValueError) as got:
+                            call()
+                    assert str(got.value) == str(want.value), (name, q, node)
+    finally:
+        K.set_threads(1)
+
+
 # -- threads ---------------------------------------------------------------------------
 
 def test_threads_give_the_serial_result_bit_for_bit(monkeypatch):
