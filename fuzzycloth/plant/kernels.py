@@ -1469,6 +1469,15 @@ def _controlled_row(acc, xa, va, fa, xo, vo, fo, base, cols, mga, wa, drag, dt, 
         for j in range(cols):
             nonfinite += _moved(xa, xo, vo, j, out_scale * yb[j], dt, fo[j])
         return bad, nonfinite
+    if not curve:
+        # the linear controller: its own loop (a loop holding the exact lookup is not vectorised)
+        for j in range(cols):
+            f = acc[j] + (mga - drag * va[j] + wa)
+            acc[j] = 0.0
+            fe = fa[j] + f
+            fo[j] = fe
+            nonfinite += _moved(xa, xo, vo, j, gain * fe, dt, fe)
+        return bad, nonfinite
     for j in range(cols):
         f = acc[j] + (mga - drag * va[j] + wa)
         acc[j] = 0.0
