@@ -292,11 +292,12 @@ def test_the_kernels_scan_refuses_a_non_finite_state_as_check_state(monkeypatch,
     one thread or two (each band counts its own rows), refuses a NaN, inf or -inf in x, v or
     f_eff, at a free node, a pinned node (whose v the explicit steps do not read) or the last
     node, with check_state's message, as the numpy path does; nothing bad is refused."""
-    from fuzzycloth.control import CurveController, LinearController, controlled_stepper
+    from fuzzycloth.control import CurveController, FunctionController, LinearController, controlled_stepper
     _, ev = _curve_stepper()
     nodes, values, dead, no_fire = ev.curve("displacement")
     steppers = {"forward_euler": STEPPERS["forward_euler"], "symplectic_euler": STEPPERS["symplectic_euler"],
                 "linear": controlled_stepper(LinearController(1e-4)),
+                "function (acts in Python)": controlled_stepper(FunctionController(np.tanh, 0.2, 0.004, name="tanh")),
                 "curve": controlled_stepper(CurveController(nodes, values, dead, no_fire, (-36.0, 36.0)))}
     monkeypatch.setattr(K, "PARALLEL_MIN_SPRINGS", 1)
     K.set_threads(threads)
