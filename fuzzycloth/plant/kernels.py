@@ -1274,22 +1274,26 @@ def known_terms_only(model) -> bool:
 FINITE_SCAN_MIN = 4096
 
 
+@njit(cache=True, inline="always", boundscheck=False, _nrt=False)
+def _nonfinite_1d(r):
+    """How many entries of a 1-D float array are NaN or infinite (the loop vectorises)."""
+    bad = 0
+    for j in range(r.shape[0]):
+        bad += 0 if r[j] - r[j] == 0.0 else 1
+    return bad
+
+
 @njit(cache=True, boundscheck=False, _nrt=False)
 def _count_nonfinite(a):
     """How many entries of a 2-D float array are NaN or infinite, in one pass in memory order
-    (a column-major array by columns, any other by rows); the loop vectorises."""
-    n, m = a.shape
+    (a column-major array by columns, any other by rows)."""
     bad = 0
     if a.strides[0] <= a.strides[1]:
-        for j in range(m):
-            col = a[:, j]
-            for i in range(n):
-                bad += 0 if col[i] - col[i] == 0.0 else 1
+        for j in range(a.shape[1]):
+            bad += _nonfinite_1d(a[:, j])
     else:
-        for i in range(n):
-            row = a[i]
-            for j in range(m):
-                bad += 0 if row[j] - row[j] == 0.0 else 1
+        for i in range(a.shape[0]):
+            bad += _nonfinite_1d(a[i])
     return bad
 
 
@@ -1478,32 +1482,18 @@ def _controlled_row(acc, xa, va, fa, xo, vo, fo, base, cols, mga, wa, drag, dt, 
             fo[j] = fe
             nonfinite += _moved(xa, xo, vo, j, gain * fe, dt, fe)
         return bad, nonfinite
+    # the curve with no uniform resample: the exact lookup for every component
     for j in range(cols):
         f = acc[j] + (mga - drag * va[j] + wa)
         acc[j] = 0.0
         fe = fa[j] + f
         fo[j] = fe
-        if curve:
-            z = in_scale * fe
-            if z != z or (clip_error and (z < u_lo or z > u_hi)):
-                bad += 1
-            d = out_scale * _curve_value(_clipped(z, u_lo, u_hi), tab, bucket, dead, utab, no_fire, x_first, inv_h, nb,
-                                         last)
-        else:
-            d = gain * fe
+        z = in_scale * fe
+        if z != z or (clip_error and (z < u_lo or z > u_hi)):
+            bad += 1
+        d = out_scale * _curve_value(_clipped(z, u_lo, u_hi), tab, bucket, dead, utab, no_fire, x_first, inv_h, nb, last)
         nonfinite += _moved(xa, xo, vo, j, d, dt, fe)
     return bad, nonfinite
-
-
-@njit(cache=True, boundscheck=False, _nrt=False)
-def _row_nonfinite(a, base, cols):
-    """How many of a[base:base+cols] are NaN or infinite (one component of one row of the input
-    state, counted while the row is in cache: the steppers' check_state leaves the scan to this)."""
-    r = a[base:base + cols]
-    bad = 0
-    for j in range(cols):
-        bad += 0 if r[j] - r[j] == 0.0 else 1
-    return bad
 
 
 @njit(cache=True, boundscheck=False, _nrt=False)
@@ -1560,10 +1550,12 @@ def _stencil_rows(r0, r1, mode, x, v, feff, x_out, v_out, feff_out, write_v, wri
         # -- row r is complete: external forces and the step
         base = r * cols
         if scan:
+            # the input state's NaN / inf, counted while the row is in cache (the steppers' check_state
+            # leaves this scan to the kernel)
             for a in range(3):
-                nonfinite_in += _row_nonfinite(x[:, a], base, cols) + _row_nonfinite(v[:, a], base, cols)
+                nonfinite_in += _nonfinite_1d(x[base:base + cols, a]) + _nonfinite_1d(v[base:base + cols, a])
                 if scan_f:
-                    nonfinite_in += _row_nonfinite(feff[:, a], base, cols)
+                    nonfinite_in += _nonfinite_1d(feff[base:base + cols, a])
         if zero_pin and uniform and not has_extra and write_v:
             # forward / symplectic Euler, the common case: one branch-free loop per component,
             # then the row's pinned nodes are set (and their computed values not counted)
