@@ -61,6 +61,67 @@ def test_compiled_measurements_equal_their_numpy_twins():
     assert M._beyond_count(f1, free, 2.0, -1.0, 1.0) == M.beyond_count_numpy(f1, free, 2.0, -1.0, 1.0) > 0
 
 
+def test_node_pass_finds_the_first_non_finite_node_in_either_layout():
+    """The compiled node pass sums without a branch and looks for the bad node only when a sum is
+    not finite: a NaN or an inf of x1 or v1 anywhere, in C or column-major arrays, is found, and
+    the first one named, as the numpy twin names it; the sums stay within 1e-12 of numpy's."""
+    from fuzzycloth.plant import kernels as K
+    from fuzzycloth.scene.monitors import measure as M
+    if not K.HAVE_NUMBA:
+        pytest.skip("numba not installed")
+    rng = np.random.default_rng(5)
+    n = 3001
+    mass, g = rng.uniform(0.1, 1, n), np.array([0.0, -9.8, 0.0])
+    for order in ("C", "F"):
+        x0, x1, v0, v1 = (np.asarray(rng.normal(size=(n, 3)), order=order) for _ in range(4))
+        got, ref = M._node_pass(x0, x1, v0, v1, mass, g), M.node_pass_numpy(x0, x1, v0, v1, mass, g)
+        assert got[0] == ref[0] == -1
+        np.testing.assert_allclose(got[1], ref[1], rtol=1e-12)
+        assert got[2:] == pytest.approx(ref[2:], rel=1e-12)
+        for arr, node, a, bad in ((x1, 2999, 0, np.nan), (v1, 1234, 2, np.inf), (x1, 17, 1, -np.inf),
+                                  (v1, 0, 1, np.nan)):
+            keep = arr[node, a]
+            arr[node, a] = bad
+            with np.errstate(invalid="ignore"):
+                assert M._node_pass(x0, x1, v0, v1, mass, g)[0] == M.node_pass_numpy(x0, x1, v0, v1, mass, g)[0] == node
+            arr[node, a] = keep
+        x1[400, 1], x1[40, 2] = np.nan, np.inf                   # two: the first is named
+        with np.errstate(invalid="ignore"):
+            assert M._node_pass(x0, x1, v0, v1, mass, g)[0] == M.node_pass_numpy(x0, x1, v0, v1, mass, g)[0] == 40
+
+
+@pytest.mark.parametrize("shape", [(18, 16), (7, 40), (3, 3)])
+def test_grid_spring_pass_equals_the_spring_list_pass(shape):
+    """On a model the plant steps as a stencil, the monitors' spring pass runs over the grid (no
+    index arrays): the same largest strain and the same spring (its two nodes) as spring_pass_numpy
+    over the model's spring list, and the same energy within the rounding of the rest lengths
+    (the grid uses each offset's one length, as the stencil kernels do); a NaN position is passed
+    over by both."""
+    from fuzzycloth.plant import kernels as K
+    from fuzzycloth.plant import FamilySpec, build_cloth
+    from fuzzycloth.scene.monitors import measure as M
+    if not K.HAVE_NUMBA:
+        pytest.skip("numba not installed")
+    fam = {"structural": FamilySpec(180.0), "shear": FamilySpec(90.0), "bend": FamilySpec(20.0)}
+    m = build_cloth(shape[0], shape[1], 0.1, 0.01, fam, pins=[0])
+    assert m.stencil is not None
+    rng = np.random.default_rng(shape[0])
+    for trial in range(4):
+        x = np.asfortranarray(m.rest_positions + rng.normal(scale=0.004, size=m.rest_positions.shape))
+        if trial == 3:
+            x[rng.integers(m.n_nodes), 1] = np.nan
+        ref = M.spring_pass_numpy(x, m.spring_i, m.spring_j, m.rest_length, m.stiffness)
+        got = M.model_spring_pass(m, x)
+        if trial < 3:
+            assert got[1] == (m.spring_i[ref[1]], m.spring_j[ref[1]])
+            assert got[0] == pytest.approx(ref[0], rel=1e-12)
+            assert got[2] == pytest.approx(ref[2], rel=1e-9)
+        else:                         # numpy's argmax stops at the NaN; both maxima pass over it
+            lst = M._spring_pass(x, m.spring_i, m.spring_j, m.rest_length, m.stiffness)
+            assert got[1] == (m.spring_i[lst[1]], m.spring_j[lst[1]]) and got[0] == pytest.approx(lst[0], rel=1e-12)
+            assert np.isnan(got[2]) and np.isnan(ref[2])
+
+
 # -- each monitor alone -----------------------------------------------------------------------------
 
 def _alone(scene, *monitors):

@@ -120,11 +120,10 @@ class RunContext:
 
     # shared measurements of the state at step k, computed once per step whoever asks first
     def springs_at(self, k: int, x) -> tuple:
-        """(max |strain|, index of that spring, spring energy) of positions x at step k."""
+        """(max |strain|, (i, j) the nodes of that spring, spring energy) of positions x at step k."""
         key, val = self._springs
         if key != k:
-            m = self.model
-            val = measure.spring_pass(x, m.spring_i, m.spring_j, m.rest_length, m.stiffness)
+            val = measure.model_spring_pass(self.model, x)
             self._springs = (k, val)
         return val
 

@@ -8,6 +8,8 @@ the springs), not a chain of numpy temporaries.
 """
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from ...plant import kernels as _kernels
@@ -123,23 +125,108 @@ def _step_sums(x0, x1, v0):
     return s, vdx
 
 
-@njit(cache=True)
-def _node_pass(x0, x1, v0, v1, mass, g):
-    bad = -1
-    s = np.zeros(3)
-    vdx, ke, pe = 0.0, 0.0, 0.0
+@njit(cache=True, boundscheck=False, fastmath={"reassoc", "nsz"})
+def _row_extensions(x, a0, b0, L, L0, ext):
+    """ext[:L] = |x_j - x_i| - L0 of the L springs i = a0 .., j = b0 .. (contiguous slices of the
+    column-major positions: no index arrays, the loop vectorises); returns their sum of ext^2."""
+    xa0, xa1, xa2 = x[a0:a0 + L, 0], x[a0:a0 + L, 1], x[a0:a0 + L, 2]
+    xb0, xb1, xb2 = x[b0:b0 + L, 0], x[b0:b0 + L, 1], x[b0:b0 + L, 2]
+    e = ext[:L]
+    sq = 0.0
+    for j in range(L):
+        d0 = xb0[j] - xa0[j]
+        d1 = xb1[j] - xa1[j]
+        d2 = xb2[j] - xa2[j]
+        u = np.sqrt(d0 * d0 + d1 * d1 + d2 * d2) - L0
+        e[j] = u
+        sq += u * u
+    return sq
+
+
+@njit(cache=True, boundscheck=False, fastmath={"nnan", "nsz"})
+def _row_top(ext, L):
+    """max |ext[:L]|, branch-free (it vectorises; NaN entries: see _stencil_spring_pass)."""
+    top = -1.0
+    for j in range(L):
+        a = abs(ext[j])
+        top = a if a > top else top
+    return top
+
+
+@njit(cache=True, boundscheck=False)
+def _stencil_spring_pass(x, rows, cols, offs, L0, k, ext):
+    """spring_pass of a regular grid's springs (plant.model.GridStencil: per offset (d_row, d_col)
+    one rest length and stiffness): (max |strain|, its spring's i and j nodes, spring energy).
+    Rows in order, every offset of a row before the next row, so the positions are read from
+    memory once (an offset at a time read them six times: measured 2x slower at 512x512). An
+    offset's rest length is uniform, so its largest |strain| is its largest |ext| divided once by
+    that length (division by a positive number keeps the order). NaN extensions are passed over,
+    as spring_pass passes them over."""
+    nf = offs.shape[0]
+    top = np.full(nf, -1.0)
+    ti = np.zeros(nf, dtype=np.int64)
+    tj = np.zeros(nf, dtype=np.int64)
+    sq = np.zeros(nf)
+    for r in range(rows):
+        for q in range(nf):
+            di, dj = offs[q, 0], offs[q, 1]
+            if r + di >= rows:
+                continue
+            L = cols - abs(dj)
+            a0 = r * cols + (-dj if dj < 0 else 0)
+            b0 = a0 + di * cols + dj
+            sq[q] += _row_extensions(x, a0, b0, L, L0[q], ext)
+            t = top[q]
+            if _row_top(ext, L) > t:
+                for j in range(L):
+                    u = abs(ext[j])
+                    if u > t:
+                        t, ti[q], tj[q] = u, a0 + j, b0 + j
+                top[q] = t
+    best, wi, wj, e = -1.0, 0, 0, 0.0
+    for q in range(nf):
+        e += k[q] * sq[q]
+        if top[q] >= 0.0 and top[q] / L0[q] > best:
+            best, wi, wj = top[q] / L0[q], ti[q], tj[q]
+    return max(best, 0.0), wi, wj, 0.5 * e
+
+
+@njit(cache=True, boundscheck=False, fastmath={"reassoc", "nsz"})
+def _node_sums(x0, x1, v0, v1, mass):
+    """The sums of node_pass in one branch-free loop over the twelve component columns and the
+    masses (it vectorises; reassociated, so rounded differently from numpy's pairwise sums, within
+    1e-12 of them). A NaN or inf in x1 or v1 makes the kinetic sum or a position sum non-finite
+    (as it may overflow: the caller then looks, _node_pass)."""
+    X00, X01, X02 = x0[:, 0], x0[:, 1], x0[:, 2]
+    X10, X11, X12 = x1[:, 0], x1[:, 1], x1[:, 2]
+    V00, V01, V02 = v0[:, 0], v0[:, 1], v0[:, 2]
+    V10, V11, V12 = v1[:, 0], v1[:, 1], v1[:, 2]
+    s0 = s1 = s2 = vdx = ke = p0 = p1 = p2 = 0.0
     for n in range(x1.shape[0]):
-        vv = 0.0
-        for a in range(3):
-            if bad < 0 and not (np.isfinite(x1[n, a]) and np.isfinite(v1[n, a])):
-                bad = n
-            d = x1[n, a] - x0[n, a]
-            s[a] += d
-            vdx += v0[n, a] * d
-            vv += v1[n, a] * v1[n, a]
-        ke += mass[n] * vv
-        pe -= mass[n] * (x1[n, 0] * g[0] + x1[n, 1] * g[1] + x1[n, 2] * g[2])
-    return bad, s, vdx, 0.5 * ke, pe
+        d0 = X10[n] - X00[n]
+        d1 = X11[n] - X01[n]
+        d2 = X12[n] - X02[n]
+        s0 += d0
+        s1 += d1
+        s2 += d2
+        vdx += V00[n] * d0 + V01[n] * d1 + V02[n] * d2
+        mn = mass[n]
+        ke += mn * (V10[n] * V10[n] + V11[n] * V11[n] + V12[n] * V12[n])
+        p0 += mn * X10[n]
+        p1 += mn * X11[n]
+        p2 += mn * X12[n]
+    return s0, s1, s2, vdx, ke, p0, p1, p2
+
+
+def _node_pass(x0, x1, v0, v1, mass, g):
+    """node_pass compiled: the sums in one vectorised pass (_node_sums); the first non-finite node
+    is searched for only when a sum of that pass is not finite. (Not a sum of (a - a) in the same
+    pass: reassociated, the compiler may fold it to 0, and did.)"""
+    s0, s1, s2, vdx, ke, p0, p1, p2 = _node_sums(x0, x1, v0, v1, mass)
+    finite = math.isfinite(ke) and math.isfinite(p0) and math.isfinite(p1) and math.isfinite(p2)
+    bad = -1 if finite else int(_first_nonfinite(x1, v1))
+    pe = -(p0 * float(g[0]) + p1 * float(g[1]) + p2 * float(g[2]))      # Python floats: inf * 0 is NaN, no warning
+    return bad, np.array([s0, s1, s2]), vdx, 0.5 * ke, pe
 
 
 @njit(cache=True)
@@ -191,6 +278,23 @@ def spring_pass(x, si, sj, L0, k):
         return spring_pass_numpy(x, si, sj, L0, k)
     m, w, e = _spring_pass(x, si, sj, L0, k)
     return float(m), int(w), float(e)
+
+
+def model_spring_pass(model, x):
+    """(max |strain|, (i, j) the nodes of that spring, spring energy) of the model's springs at
+    positions x: spring_pass over its spring list, or over its grid when the plant steps it as a
+    stencil (model.stencil, the rest length and stiffness the stencil kernels use: each offset's
+    one value; no index arrays read)."""
+    st = model.stencil
+    if st is None or not _fast() or x.shape[0] != st.rows * st.cols:
+        m, w, e = spring_pass(x, model.spring_i, model.spring_j, model.rest_length, model.stiffness)
+        if model.n_springs == 0:
+            return m, (0, 0), e
+        return m, (int(model.spring_i[w]), int(model.spring_j[w])), e
+    ext = np.empty(st.cols)
+    m, i, j, e = _stencil_spring_pass(np.asfortranarray(x), st.rows, st.cols, st.offsets, st.rest_length,
+                                      st.stiffness, ext)
+    return float(m), (int(i), int(j)), float(e)
 
 
 def node_energies(x, v, mass, g):

@@ -47,8 +47,8 @@ class StrainMonitor(Monitor):
                 self.peak_x = new.x.copy()
         if ms > self.limit:
             m = ctx.model
-            return (f"strain {ms:.3g} of the spring {node_label(m, int(m.spring_i[worst]))}-"
-                    f"{node_label(m, int(m.spring_j[worst]))} is past the limit {self.limit:g}")
+            return (f"strain {ms:.3g} of the spring {node_label(m, worst[0])}-{node_label(m, worst[1])} is past "
+                    f"the limit {self.limit:g}")
         return None
 
     def finish(self, ctx, end):
