@@ -163,6 +163,38 @@ def _copy_kernels():
     return copy1, copy2
 
 
+#: the arithmetic floor's in-cache buffer (16 KB: it stays in L1, so no memory traffic is timed)
+FLOOR_CHUNK = 2048
+
+
+def _floor_kernel():
+    from numba import njit
+
+    @njit(cache=True)
+    def sqrt_div(src, dst, reps):
+        """One IEEE square root and one division per element, reps times over an L1-resident
+        buffer: the two operations every spring of a step needs (its length, then 1 / length),
+        vectorised, with nothing else: the kernel's own form (length = sqrt, then 1 / length
+        unless the length is ~0). (Shifting the input per pass kept the compiler from
+        vectorising it.)"""
+        for _ in range(reps):
+            for j in range(src.shape[0]):
+                length = math.sqrt(src[j])
+                dst[j] = 1.0 / length if length > 1e-300 else 0.0
+
+    return sqrt_div
+
+
+def floor_candidate(model, blk):
+    """The arithmetic floor of a step (as many sqrt + divide as the model has springs), timed as
+    a candidate beside the others; its median is seconds per step."""
+    fn = _floor_kernel()
+    reps = max(1, -(-model.n_springs // FLOOR_CHUNK))
+    src = np.random.default_rng(2).uniform(0.5, 2.0, FLOOR_CHUNK)
+    return Candidate("sqrt + divide per spring", model, None, block=max(4, blk),
+                     copy=(src, np.empty_like(src), lambda a, b: fn(a, b, reps)))
+
+
 def step_bytes(model, name: str, block: bool) -> int:
     """Bytes a stencil step must move at least (each array read or written once per step;
     write-allocate not counted, as STREAM does not): symplectic / forward Euler read x, v and
@@ -375,6 +407,7 @@ def bench_size(rows, cols, steppers, rounds, *, warp_ok, two_threads, quick):
         src = np.random.default_rng(1).standard_normal(half)
         cands[("copy", "numpy", 1, "copy")] = Candidate("numpy copyto", model, None, block=max(4, blk),
                                                         copy=(src, np.empty_like(src), np.copyto))
+        cands[("floor", "numba", 1, "floor")] = floor_candidate(model, blk)
     # warm-up (JIT / cache load, first-touch of arrays), then interleaved rounds
     for c in cands.values():
         c.run_block()
@@ -490,6 +523,12 @@ def _main(a, ap) -> int:
                 size = 2 * cands[keys[0]].copy[0].nbytes
                 bw[thr] = max(size / med[k] for k in keys) / 1e9
         res["copy_gbs"] = bw
+        fk = ("floor", "numba", 1, "floor")
+        if fk in med:
+            res["floor_s"] = med[fk]
+            if nb := step_bytes(model, "symplectic", True):
+                if 1 in bw:
+                    res["floor_vs_limit"] = med[fk] / (nb / (bw[1] * 1e9))
         for (name, kern, thr, var), c in cands.items():
             if kern != "numba" or thr != 1 or var not in ("", "block"):
                 continue
@@ -654,7 +693,9 @@ def check_targets(results, mem) -> list:
                 v = r.get("vs_limit")
                 add(f"{g}: {key} step within 2x of the copy bandwidth limit", v, v is not None and v <= 2,
                     f"{v:.2f}x the limit ({_fmt_t(r['limit_s'])} at {res['copy_gbs'].get(1, 0):.1f} GB/s), "
-                    f"{r['gbs']:.1f} GB/s achieved" if v else "")
+                    f"{r['gbs']:.1f} GB/s achieved" + (f"; a sqrt and a divide per spring alone take "
+                                                        f"{res['floor_s'] / r['limit_s']:.2f}x it"
+                                                        if res.get("floor_s") else "") if v else "")
         for key in ("fuzzy", "fuzzy block"):
             r = rows.get(key)
             if r and r["vs_symplectic"]:
@@ -687,6 +728,11 @@ def _print_size(res) -> None:
     if res.get("copy_gbs"):
         print("   STREAM-like copy of a symplectic block step's bytes (read + write): " +
               ", ".join(f"{t} thread{'s' if t > 1 else ''} {g:.1f} GB/s" for t, g in sorted(res["copy_gbs"].items())))
+    if res.get("floor_s"):
+        fl = res.get("floor_vs_limit")
+        print(f"   arithmetic floor, one IEEE sqrt and one divide per spring (vectorised, L1-resident, nothing "
+              f"else): {_fmt_t(res['floor_s'])} per step" +
+              (f" = {fl:.2f}x the copy limit of a symplectic block step's bytes" if fl else ""))
     for name, r in res.get("runs", {}).items():
         wr = f"warp-lang's {RUN_STEPS} launches {_fmt_t(r['warp_s'])}, warp/ours {_fmt_r(r['vs_warp'])}" if r["vs_warp"] else "warp-lang not run"
         print(f"   a {RUN_STEPS}-step {name} run in one advance() call: {_fmt_t(r['ours_s'])}; {wr}")

@@ -29,6 +29,7 @@ def test_benchmark_command_prints_the_table(tmp_path):
     assert "fitted exponent" in text and "JIT:" in text and "cg, median" in text
     assert (tmp_path / "b.json").exists()
     assert "plain numba loop" in text and "plain/ours" in text
+    assert "arithmetic floor, one IEEE sqrt and one divide per spring" in text
     # --readme: the block after the marker is the printed table, everything else kept
     doc = readme.read_text()
     block = doc.split("<!-- benchmark-table -->\n```text\n", 1)[1].split("\n```\n", 1)[0]
