@@ -1313,13 +1313,16 @@ def all_finite(a: np.ndarray) -> bool:
 #
 # No spring index arrays, no (S, 3) scratch, one pass per step. Rows are taken in order; each
 # spring is computed once, from its i end's row (the offsets point forward: to the same row's
-# later columns or to the next two rows), its force added to a ring of three row accumulators
-# (+f at the i end, -f at the j end). When row r's springs are done, every spring touching row r
-# has been counted (rows r-2, r-1 and r), so row r is integrated at once and its accumulator
-# cleared for row r + 3. A thread takes a contiguous band of rows [r0, r1) and first replays the
-# springs of rows r0-2 and r0-1 into its own ring (their sums are discarded): no atomics, and a
-# node's forces are summed in the same order whatever the number of threads, so any thread count
-# gives the serial result bit for bit.
+# later columns or to the next two rows), into a ring of spring-force rows: per offset, the last
+# three rows of springs, each padded with zero columns. When row r's springs are done, every
+# spring touching row r is in the ring (i ends in row r, j ends in rows r-2 .. r), so row r's
+# forces are gathered in one pass (_node_sum: per node, the sum over the offsets of its force as
+# an i end minus its force as a j end) and the row is integrated at once. (Adding each spring's
+# force into two accumulator rows instead, per offset, cost a third of a 128x128 step; the gather
+# is 5-10 % faster a step.) A thread takes a contiguous band of rows [r0, r1) and first replays
+# the springs of rows r0-2 and r0-1 into its own ring: no atomics, and a node's forces are summed
+# in the same order whatever the number of threads, so any thread count gives the serial result
+# bit for bit.
 #
 # A block call advances n steps in one compiled call, ping-ponging between the output arrays and
 # one scratch array per quantity. f_eff of the explicit steps (m v / dt) is written at the last
@@ -1336,17 +1339,15 @@ def _columns(a, lo, L):
 
 
 @njit(cache=True, boundscheck=False, _nrt=False)
-def _stencil_row_springs(x, v, pinned, a0, b0, L, k, L0, c, damped, zero_pin, tmp):
+def _stencil_row_springs(x, v, pinned, a0, b0, L, k, L0, c, damped, zero_pin, t0, t1, t2):
     """Forces on the i ends of L springs of one offset: i ends a0 .. a0+L-1, j ends b0 .. b0+L-1,
-    into tmp[:, :L]. One loop over contiguous nodes (the compiler vectorises it when the state
-    arrays are column-major, (N, 3) order 'F'). Every array is read through a slice indexed by the
-    loop counter alone: numba wraps a negative index, and an index the compiler cannot prove
-    non-negative (a0 + j) made every load a gather (measured: the loop ran at half speed)."""
+    into t0[:L], t1[:L], t2[:L] (one per component). One loop over contiguous nodes (the compiler
+    vectorises it when the state arrays are column-major, (N, 3) order 'F'). Every array is read
+    through a slice indexed by the loop counter alone: numba wraps a negative index, and an index
+    the compiler cannot prove non-negative (a0 + j) made every load a gather (measured: the loop
+    ran at half speed)."""
     xa0, xa1, xa2 = _columns(x, a0, L)
     xb0, xb1, xb2 = _columns(x, b0, L)
-    t0 = tmp[0, :L]
-    t1 = tmp[1, :L]
-    t2 = tmp[2, :L]
     if damped:
         va0, va1, va2 = _columns(v, a0, L)
         vb0, vb1, vb2 = _columns(v, b0, L)
@@ -1380,8 +1381,8 @@ def _stencil_row_springs(x, v, pinned, a0, b0, L, k, L0, c, damped, zero_pin, tm
 def _explicit_row(acc, xa, va, xo, vo, fo, base, cols, mga, wa, drag, m, inv_m, dt, symplectic, write_f):
     """Forward / symplectic Euler of one component of one row (uniform masses, no extra force
     term), with the same arithmetic as the general loop of _stencil_rows, branch-free (pinned
-    nodes are computed too and overwritten after): the compiler vectorises it. Clears acc and
-    returns how many of the row's (x', v') are not finite."""
+    nodes are computed too and overwritten after): the compiler vectorises it. Returns how many
+    of the row's (x', v') are not finite."""
     nonfinite = 0
     xa = xa[base:base + cols]     # slices indexed by the loop counter alone (see _stencil_row_springs)
     va = va[base:base + cols]
@@ -1392,7 +1393,6 @@ def _explicit_row(acc, xa, va, xo, vo, fo, base, cols, mga, wa, drag, m, inv_m, 
     for j in range(cols):
         v_ = va[j]
         f = acc[j] + (mga - drag * v_ + wa)
-        acc[j] = 0.0
         vn = v_ + (f * inv_m) * dt
         xn = xa[j] + (vn if symplectic else v_) * dt
         xo[j] = xn
@@ -1420,7 +1420,7 @@ def _controlled_row(acc, xa, va, fa, xo, vo, fo, base, cols, mga, wa, drag, dt, 
     """The controlled step (linear, or the control curve when ``curve``) of one component of one
     row (uniform masses, no extra force term), with the same arithmetic as the general loop of
     _stencil_rows and no per-node pin test (pinned nodes are computed too and overwritten
-    after). Clears acc and returns (refused inputs, non-finite outputs) of the row."""
+    after). Returns (refused inputs, non-finite outputs) of the row."""
     bad = 0
     nonfinite = 0
     xa = xa[base:base + cols]     # slices indexed by the loop counter alone (see _stencil_row_springs)
@@ -1449,7 +1449,6 @@ def _controlled_row(acc, xa, va, fa, xo, vo, fo, base, cols, mga, wa, drag, dt, 
         nexact = 0
         for j in range(cols):
             f = acc[j] + (mga - drag * va[j] + wa)
-            acc[j] = 0.0
             fe = fa[j] + f
             fo[j] = fe
             z = in_scale * fe
@@ -1477,7 +1476,6 @@ def _controlled_row(acc, xa, va, fa, xo, vo, fo, base, cols, mga, wa, drag, dt, 
         # the linear controller: its own loop (a loop holding the exact lookup is not vectorised)
         for j in range(cols):
             f = acc[j] + (mga - drag * va[j] + wa)
-            acc[j] = 0.0
             fe = fa[j] + f
             fo[j] = fe
             nonfinite += _moved(xa, xo, vo, j, gain * fe, dt, fe)
@@ -1485,7 +1483,6 @@ def _controlled_row(acc, xa, va, fa, xo, vo, fo, base, cols, mga, wa, drag, dt, 
     # the curve with no uniform resample: the exact lookup for every component
     for j in range(cols):
         f = acc[j] + (mga - drag * va[j] + wa)
-        acc[j] = 0.0
         fe = fa[j] + f
         fo[j] = fe
         z = in_scale * fe
@@ -1496,9 +1493,47 @@ def _controlled_row(acc, xa, va, fa, xo, vo, fo, base, cols, mga, wa, drag, dt, 
     return bad, nonfinite
 
 
+#: columns of zeros on each side of a row of spring forces (the largest column offset): a node's
+#: j-end force is read at its column minus the offset's, with no test for the row's ends
+STENCIL_PAD = 2
+#: slots of the spring-force ring, one per offset of model.STENCIL_OFFSETS (a model's own offsets
+#: take the first slots; the others stay zero)
+STENCIL_SLOTS = 6
+
+
+@njit(cache=True, boundscheck=False, _nrt=False, **_NOALIAS)
+def _node_sum(out, i0, i1, i2, i3, i4, i5, j0, j1, j2, j3, j4, j5, n):
+    """out[:n] = the sum over the six offsets of (force at the node as a spring's i end) - (force
+    at it as a j end): twelve row slices read in one loop and one store, branch-free (the force
+    rows are zero where no spring is). Written in place of adding each spring's force into two
+    accumulator rows, which read and wrote the accumulators once per offset (measured: a third
+    of a step at 128x128). The array arguments never overlap out (noalias: it vectorises)."""
+    o = out[:n]
+    for c in range(n):
+        o[c] = (((i0[c] - j0[c]) + (i1[c] - j1[c])) + ((i2[c] - j2[c]) + (i3[c] - j3[c]))) + \
+               ((i4[c] - j4[c]) + (i5[c] - j5[c]))
+
+
+@njit(cache=True, inline="always", _nrt=False)
+def _row_force(frows, slots, a, cols, r, acc):
+    """acc[a, :cols] = the spring forces on row r's nodes, component a, from the force ring
+    (frows[q, ring row, component, PAD + column]: ring row r % 3 of slot q holds the springs of
+    offset slots[q] whose i end is in row r; a slot of no offset is zero, at offset (0, 0))."""
+    P = STENCIL_PAD
+    o = r % 3
+    return _node_sum(acc[a], frows[0, o, a, P:P + cols], frows[1, o, a, P:P + cols], frows[2, o, a, P:P + cols],
+                     frows[3, o, a, P:P + cols], frows[4, o, a, P:P + cols], frows[5, o, a, P:P + cols],
+                     frows[0, (r - slots[0, 0]) % 3, a, P - slots[0, 1]:P - slots[0, 1] + cols],
+                     frows[1, (r - slots[1, 0]) % 3, a, P - slots[1, 1]:P - slots[1, 1] + cols],
+                     frows[2, (r - slots[2, 0]) % 3, a, P - slots[2, 1]:P - slots[2, 1] + cols],
+                     frows[3, (r - slots[3, 0]) % 3, a, P - slots[3, 1]:P - slots[3, 1] + cols],
+                     frows[4, (r - slots[4, 0]) % 3, a, P - slots[4, 1]:P - slots[4, 1] + cols],
+                     frows[5, (r - slots[5, 0]) % 3, a, P - slots[5, 1]:P - slots[5, 1] + cols], cols)
+
+
 @njit(cache=True, boundscheck=False, _nrt=False)
 def _stencil_rows(r0, r1, mode, x, v, feff, x_out, v_out, feff_out, write_v, write_f,
-                  cols, offs, kk, LL, cc, damped, mass, m_uniform, pinned, extra, prm, tab, bucket, dead, utab, ring, tmp):
+                  cols, offs, kk, LL, cc, damped, mass, m_uniform, pinned, extra, prm, tab, bucket, dead, utab, frows, tmp):
     """One step of rows [r0, r1) (see above). Returns (refused controller inputs, non-finite outputs,
     non-finite inputs: entries of x, v and, when it has a row per node, feff).
     write_v / write_f: whether v_out / feff_out are written (explicit modes)."""
@@ -1513,40 +1548,37 @@ def _stencil_rows(r0, r1, mode, x, v, feff, x_out, v_out, feff_out, write_v, wri
     inv_h = nb / (tab[last, 0] - tab[0, 0]) if last > 0 else 0.0
     uniform = m_uniform == m_uniform
     has_extra = extra.shape[0] > 0
-    nf = offs.shape[0]
+    nf = kk.shape[0]          # the model's offsets: offs[:nf] (offs has STENCIL_SLOTS rows, the rest (0, 0))
     zero_pin = mode == STENCIL_FORWARD or mode == STENCIL_SYMPLECTIC
     bad = 0
     nonfinite = 0
     nonfinite_in = 0
     scan = prm[15] != 0.0               # the block's first step: count the input state's non-finite entries
     scan_f = scan and feff.shape[0] == x.shape[0]
-    ring[:] = 0.0
+    frows[:] = 0.0        # the rows above the band's first (none, or replayed below) and the pads: zero
+    acc = tmp[:3]
+    ybuf = tmp[3]
     start = r0 - 2 if r0 >= 2 else 0
     for r in range(start, r1):
-        acc = ring[r % 3]
-        # -- the springs whose i end is in row r: +f on row r, -f on the j ends' row
+        # -- the springs whose i end is in row r, into ring row r % 3 of their offset's slot
         for q in range(nf):
             di = offs[q, 0]
             dj = offs[q, 1]
+            fq = frows[q, r % 3]
             if r + di >= rows:
+                fq[:] = 0.0           # no springs of this offset from row r (it held row r - 3's)
                 continue
-            tgt = ring[(r + di) % 3]
             j0 = -dj if dj < 0 else 0
             j1 = cols - dj if dj > 0 else cols
             L = j1 - j0
+            c0 = STENCIL_PAD + j0
             _stencil_row_springs(x, v, pinned, r * cols + j0, (r + di) * cols + dj + j0, L, kk[q], LL[q], cc[q],
-                                 damped, zero_pin, tmp)
-            for a in range(3):
-                t_ = tmp[a, :L]
-                ai = acc[a, j0:j0 + L]
-                tj = tgt[a, j0 + dj:j0 + dj + L]
-                for j in range(L):
-                    ai[j] += t_[j]
-                for j in range(L):
-                    tj[j] -= t_[j]
-        if r < r0:            # a replayed row of the band above: its sums belong to another band
-            acc[:] = 0.0
+                                 damped, zero_pin, fq[0, c0:c0 + L], fq[1, c0:c0 + L], fq[2, c0:c0 + L])
+        if r < r0:            # a replayed row of the band above: only its springs are needed here
             continue
+        # -- every spring touching row r is in the ring (i ends in row r, j ends in rows r - 2 .. r)
+        for a in range(3):
+            _row_force(frows, offs, a, cols, r, acc)
         # -- row r is complete: external forces and the step
         base = r * cols
         if scan:
@@ -1585,7 +1617,7 @@ def _stencil_rows(r0, r1, mode, x, v, feff, x_out, v_out, feff_out, write_v, wri
                 b_, nf_ = _controlled_row(acc[a], x[:, a], v[:, a], feff[:, a], x_out[:, a], v_out[:, a],
                                           feff_out[:, a], base, cols, m_uniform * ga, wa, drag, dt,
                                           mode == STENCIL_CURVE, gain, in_scale, out_scale, u_lo, u_hi, clip_error,
-                                          no_fire, tab, bucket, dead, utab, x_first, inv_h, nb, last, tmp[0])
+                                          no_fire, tab, bucket, dead, utab, x_first, inv_h, nb, last, ybuf)
                 bad += b_
                 nonfinite += nf_
             for j in range(cols):
@@ -1610,7 +1642,6 @@ def _stencil_rows(r0, r1, mode, x, v, feff, x_out, v_out, feff_out, write_v, wri
             for j in range(cols):
                 n = base + j
                 f = acc[a, j]
-                acc[a, j] = 0.0
                 pin = pinned[n]
                 if mode != STENCIL_GATHER and pin:
                     feff_out[n, a] = 0.0
@@ -1788,9 +1819,11 @@ def _scratch_f(model, key, n):
 
 
 def _stencil_buffers(model, nbands):
+    """Per band: the ring of spring-force rows (slot per offset, three rows, three components,
+    padded columns) and the row accumulators (three) with the curve's buffer (one)."""
     cols = model.stencil.cols
-    return (_scratch(model, f"stencil_ring{nbands}", (nbands, 3, 3, cols)),
-            _scratch(model, f"stencil_tmp{nbands}", (nbands, 3, cols)))
+    return (_scratch(model, f"stencil_frows{nbands}", (nbands, STENCIL_SLOTS, 3, 3, cols + 2 * STENCIL_PAD)),
+            _scratch(model, f"stencil_tmp{nbands}", (nbands, 4, cols)))
 
 
 def _per_model(model, key, build):
@@ -1819,6 +1852,17 @@ def _pin_flags(model, pinned) -> np.ndarray:
     if pinned is model._pins_forever:
         return _per_model(model, "pins_forever", lambda: np.array(pinned, dtype=bool))
     return np.array(pinned, dtype=bool)
+
+
+def _slots(model) -> np.ndarray:
+    """The model's stencil offsets padded to STENCIL_SLOTS rows with (0, 0) (the kernels step the
+    first len(stiffness) of them; the rest name force rows that stay zero)."""
+    def build():
+        offs = model.stencil.offsets
+        out = np.zeros((STENCIL_SLOTS, 2), dtype=np.int64)
+        out[:len(offs)] = offs
+        return out
+    return _per_model(model, "stencil_slots", build)
 
 
 def _stencil_threads(model) -> int:
@@ -1866,7 +1910,7 @@ def stencil_steps(model, mode, x, v, feff, t, dt, pinned, n=1, gain=0.0, curve=N
     counts = _per_model(model, ("counts", len(bands)), lambda: np.zeros((len(bands) - 1, 3), dtype=np.int64))
     pinned = _pin_flags(model, pinned)
     done, bad, nf, nin = _stencil_block(nthr > 1, int(n), bands, int(mode), x, v, feff, x_out, v_out, feff_out, x_s, v_s, f_s, st.cols,
-                        st.offsets, st.stiffness, st.rest_length, st.damping, st.damped, model.mass, st.mass,
+                        _slots(model), st.stiffness, st.rest_length, st.damping, st.damped, model.mass, st.mass,
                         pinned, extra, prm, np.ascontiguousarray(winds, dtype=float), tab, bucket, dead, utab, rings,
                         tmps, counts)
     if nin:
@@ -1897,7 +1941,7 @@ def _stencil_gather(model, x, v, ext, extra):
     rings, tmps = _stencil_buffers(model, len(bands) - 1)
     counts = _per_model(model, ("counts", len(bands)), lambda: np.zeros((len(bands) - 1, 3), dtype=np.int64))
     _stencil_block(nthr > 1, 1, bands, STENCIL_GATHER, x, v, _EMPTY_F, _EMPTY_F, _EMPTY_F, out, _EMPTY_F, _EMPTY_F,
-                   _EMPTY_F, st.cols, st.offsets, st.stiffness, st.rest_length, st.damping, st.damped, model.mass,
+                   _EMPTY_F, st.cols, _slots(model), st.stiffness, st.rest_length, st.damping, st.damped, model.mass,
                    st.mass, _pin_flags(model, _NO_PINS), extra, prm, prm[3:6].reshape(1, 3).copy(), _NO_TAB, _NO_BUCKET,
                    _NO_DEAD, _NO_UTAB, rings, tmps, counts)
     return out
