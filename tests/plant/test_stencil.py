@@ -358,6 +358,37 @@ def test_threads_give_the_serial_result_bit_for_bit(monkeypatch):
     assert len(K._bands(model, 2)) == 3
 
 
+@pytest.mark.parametrize("bands", [3, 7, 9])
+@pytest.mark.parametrize("families", ["damped", "structural+shear"])
+def test_any_banding_gives_the_one_band_result_bit_for_bit(monkeypatch, bands, families):
+    """Bands down to one row each (7 rows in 7 bands; 9 asks for more bands than rows): each band
+    replays the two rows above it into its own spring-force ring, so every node's forces are
+    summed in the same order as by one band, with or without the bend offsets (missing offsets
+    leave their ring slots zero)."""
+    fam = DAMPED if families == "damped" else {"structural": FamilySpec(50.0, 0.4), "shear": FamilySpec(20.0, 0.2)}
+    model = build_cloth(7, 6, 0.1, 0.3, fam, pins=[0, Pin(5, 0.003)], forces=_forces())
+    step, _ = _curve_stepper()
+    s = _random_state(model, 11)
+    s = replace(s, f_eff=0.1 * s.f_eff)
+    steps = {n: STEPPERS[n] for n in ("forward_euler", "symplectic_euler")}
+    steps["curve"] = step
+    out = {}
+    with K.use("numba"):
+        for nb in (1, bands):
+            monkeypatch.setattr(K, "_stencil_threads", lambda m, nb=nb: nb)
+            out[nb] = {n: advance(f, model, s, 0.001, 5) for n, f in steps.items()}
+            out[nb]["force"] = total_force(model, s.x, s.v, 0.0)
+    assert len(K._bands(model, bands)) - 1 == min(bands, 7)
+    for n in steps:
+        for q in ("x", "v", "f_eff"):
+            assert np.array_equal(getattr(out[1][n], q), getattr(out[bands][n], q)), (n, q)
+    assert np.array_equal(out[1]["force"], out[bands]["force"])
+    # and the one-band result is the numpy reference's
+    with K.use("numpy"):
+        ref = advance(STEPPERS["symplectic_euler"], model, s, 0.001, 5)
+    np.testing.assert_allclose(out[1]["symplectic_euler"].x, ref.x, rtol=0, atol=1e-12)
+
+
 def test_bands_cover_the_rows():
     model = _grid(rows=7)
     for t in (1, 2, 3, 7, 16):
