@@ -84,7 +84,12 @@ def main(argv=None) -> int:
     ap.add_argument("--sizes", help="comma-separated RxC grids (default 18x16,128x128,512x512)")
     ap.add_argument("--steppers", default="symplectic,fuzzy")
     ap.add_argument("--rounds", type=int, default=5)
+    ap.add_argument("--threads", type=int, default=1,
+                    help="threads of the stepper (the monitors run in the calling thread); default 1, one core")
     a = ap.parse_args(argv)
+    from fuzzycloth.plant import kernels as K
+    K.set_threads(max(1, min(a.threads, K._nb.config.NUMBA_NUM_THREADS if K.HAVE_NUMBA else 1)))
+    threads = K.threads()
     sizes = SIZES
     if a.sizes:
         sizes = tuple(tuple(int(p) for p in s.lower().split("x")) for s in a.sizes.split(","))
@@ -99,7 +104,8 @@ def main(argv=None) -> int:
             print(f"{m['grid']:>9} {m['stepper']:>10} {m['steps']:>6} {m['step_ms']:>11.4f} {m['run_ms']:>9.4f} "
                   f"{m['ratio']:>9.3f} {m['marginal']:>9.3f} {tgt:>7}  {m['outcome']} ({m['done']} steps)", flush=True)
     print("medians over rounds; run = run_monitored with the scene's default monitors (whole call of `steps` "
-          "steps), stepper = bare stepper calls; marginal = (run(steps) - run(steps/2)) / (steps/2) per stepper step")
+          "steps), stepper = bare stepper calls; marginal = (run(steps) - run(steps/2)) / (steps/2) per stepper step; "
+          f"stepper threads {threads} (the benchmark table before this one leaves no thread count behind: it is set here)")
     return 0
 
 
