@@ -60,12 +60,35 @@ def _scene_stem(path: str) -> str:
     return Path(path).stem
 
 
+def design_labels(typed: list, resolved: list) -> list:
+    """The names `compare` gives its rule files: each file's stem; files that share one (a copy of
+    `paper.yaml` beside the shipped `paper`) as the user typed them, a shipped example's name
+    marked "(shipped)"; full paths for all only when even those collide."""
+    from ..examples import CHECKOUT, SHIPPED
+    stems = [Path(r).stem for r in resolved]
+    if len(set(stems)) == len(stems):
+        return stems
+
+    def typed_label(t, r):
+        if Path(t).is_file():
+            return str(t)
+        where = Path(r).resolve()
+        shipped = any(root in where.parents for root in (SHIPPED, CHECKOUT / "rules"))
+        return f"{t} (shipped)" if shipped else str(r)
+
+    labels = [typed_label(str(t), r) if stems.count(st) > 1 else st for t, r, st in zip(typed, resolved, stems)]
+    if len(set(labels)) == len(labels):
+        return labels
+    return [str(Path(r)) for r in resolved]
+
+
 def cmd_compare(args) -> int:
     from ..examples import resolve
     from ..scene.config import load_scene
     from .spec import study_from_data
     args.scene = resolve(args.scene, "scene")
-    args.rules = [resolve(r, "rules") for r in args.rules]
+    typed = list(args.rules)
+    args.rules = [resolve(r, "rules") for r in typed]
     fixed = list(args.set or [])
     base = load_scene(args.scene, fixed)  # validate the scene first (located at the file or --set)
     missing = [r for r in args.rules if not Path(r).is_file()]
@@ -73,9 +96,8 @@ def cmd_compare(args) -> int:
         raise InputError(Problem(Location(missing[0]), "rule file not found"))
     if base.method != "fuzzy":
         fixed = ["stepper.method=fuzzy"] + fixed
-    variants = [{"label": Path(r).stem, "set": {"stepper.controller.rules": str(Path(r).resolve())}} for r in args.rules]
-    if len({v["label"] for v in variants}) != len(variants):
-        variants = [{"label": str(Path(r)), "set": v["set"]} for r, v in zip(args.rules, variants)]
+    variants = [{"label": label, "set": {"stepper.controller.rules": str(Path(r).resolve())}}
+                for label, r in zip(design_labels(typed, args.rules), args.rules)]
     # newuser (issue 16 item 4): symplectic Euler on the same cases, for scale (not ranked)
     variants.append({"label": "symplectic_euler", "set": {"stepper.method": "symplectic_euler", "stepper.controller": None}})
     data = {"format": "fuzzycloth/study", "version": 1, "name": f"compare-{_scene_stem(args.scene)}",

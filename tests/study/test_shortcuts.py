@@ -71,3 +71,22 @@ def test_a_second_study_into_a_folder_in_use_refuses_and_an_unusable_folder_is_r
     f.write_text("x")
     code, _, err = cli(*args, f)
     assert code == 2 and "existing file" in err and f.read_text() == "x"
+
+
+def test_compare_names_designs_by_stem_or_as_typed_when_stems_collide(tmp_path, monkeypatch):
+    """A copy of the paper's rule file beside the shipped one (the newcomer's first edit, then a
+    comparison with the original): both are `paper`, so each is named as typed, the shipped one
+    marked; distinct stems stay short; full paths only when the typed names collide too."""
+    from fuzzycloth.examples import resolve
+    from fuzzycloth.study.commands import design_labels
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "mine").mkdir()
+    mine = tmp_path / "mine" / "paper.yaml"
+    mine.write_text((DATA / "tri3.yaml").read_text())
+    typed = ["mine/paper.yaml", "paper", "tri5"]
+    resolved = [resolve(t, "rules", announce=False) for t in typed]
+    assert design_labels(typed, resolved) == ["mine/paper.yaml", "paper (shipped)", "tri5"]
+    assert design_labels(["paper", "tri5"], [resolve(t, "rules", announce=False) for t in ("paper", "tri5")]) == [
+        "paper", "tri5"]
+    twice = ["mine/paper.yaml", "mine/paper.yaml"]
+    assert design_labels(twice, [str(mine), str(mine)]) == [str(mine), str(mine)]
