@@ -1318,8 +1318,8 @@ def all_finite(a: np.ndarray) -> bool:
 # spring touching row r is in the ring (i ends in row r, j ends in rows r-2 .. r), so row r's
 # forces are gathered in one pass (_node_sum: per node, the sum over the offsets of its force as
 # an i end minus its force as a j end) and the row is integrated at once. (Adding each spring's
-# force into two accumulator rows instead, per offset, cost a third of a 128x128 step; the gather
-# is 5-10 % faster a step.) A thread takes a contiguous band of rows [r0, r1) and first replays
+# force into two accumulator rows instead, per offset, cost a third of a 128x128 step; with the
+# gather a block step is 1.03-1.15x faster, measured side by side.) A thread takes a contiguous band of rows [r0, r1) and first replays
 # the springs of rows r0-2 and r0-1 into its own ring: no atomics, and a node's forces are summed
 # in the same order whatever the number of threads, so any thread count gives the serial result
 # bit for bit.
