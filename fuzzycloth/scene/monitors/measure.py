@@ -143,16 +143,6 @@ def _row_extensions(x, a0, b0, L, L0, ext):
     return sq
 
 
-@njit(cache=True, boundscheck=False, fastmath={"nnan", "nsz"})
-def _row_top(ext, L):
-    """max |ext[:L]|, branch-free (it vectorises; NaN entries: see _stencil_spring_pass)."""
-    top = -1.0
-    for j in range(L):
-        a = abs(ext[j])
-        top = a if a > top else top
-    return top
-
-
 @njit(cache=True, boundscheck=False)
 def _stencil_spring_pass(x, rows, cols, offs, L0, k, ext):
     """spring_pass of a regular grid's springs (plant.model.GridStencil: per offset (d_row, d_col)
@@ -177,12 +167,11 @@ def _stencil_spring_pass(x, rows, cols, offs, L0, k, ext):
             b0 = a0 + di * cols + dj
             sq[q] += _row_extensions(x, a0, b0, L, L0[q], ext)
             t = top[q]
-            if _row_top(ext, L) > t:
-                for j in range(L):
-                    u = abs(ext[j])
-                    if u > t:
-                        t, ti[q], tj[q] = u, a0 + j, b0 + j
-                top[q] = t
+            for j in range(L):        # (a plain compare: a vectorised max would need no-NaN math, and NaN
+                u = abs(ext[j])       # entries must be passed over; measured no slower)
+                if u > t:
+                    t, ti[q], tj[q] = u, a0 + j, b0 + j
+            top[q] = t
     best, wi, wj, e = -1.0, 0, 0, 0.0
     for q in range(nf):
         e += k[q] * sq[q]
