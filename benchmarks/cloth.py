@@ -171,14 +171,15 @@ def _floor_kernel():
     from numba import njit
 
     @njit(cache=True)
-    def sqrt_div(src, dst, reps):
+    def sqrt_div(src, dst, reps, rest):
         """One IEEE square root and one division per element, reps times over an L1-resident
         buffer: the two operations every spring of a step needs (its length, then 1 / length),
         vectorised, with nothing else: the kernel's own form (length = sqrt, then 1 / length
         unless the length is ~0). (Shifting the input per pass kept the compiler from
         vectorising it.)"""
-        for _ in range(reps):
-            for j in range(src.shape[0]):
+        for r in range(reps + 1):
+            n = src.shape[0] if r < reps else rest       # reps full passes, then `rest` elements
+            for j in range(n):
                 length = math.sqrt(src[j])
                 dst[j] = 1.0 / length if length > 1e-300 else 0.0
 
@@ -189,10 +190,10 @@ def floor_candidate(model, blk):
     """The arithmetic floor of a step (as many sqrt + divide as the model has springs), timed as
     a candidate beside the others; its median is seconds per step."""
     fn = _floor_kernel()
-    reps = max(1, -(-model.n_springs // FLOOR_CHUNK))
+    reps, rest = divmod(model.n_springs, FLOOR_CHUNK)      # exactly one sqrt and one divide per spring
     src = np.random.default_rng(2).uniform(0.5, 2.0, FLOOR_CHUNK)
     return Candidate("sqrt + divide per spring", model, None, block=max(4, blk),
-                     copy=(src, np.empty_like(src), lambda a, b: fn(a, b, reps)))
+                     copy=(src, np.empty_like(src), lambda a, b: fn(a, b, reps, rest)))
 
 
 def step_bytes(model, name: str, block: bool) -> int:

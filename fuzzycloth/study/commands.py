@@ -60,13 +60,18 @@ def _scene_stem(path: str) -> str:
     return Path(path).stem
 
 
+#: the label of the symplectic Euler case `compare` adds for scale
+BASELINE_LABEL = "symplectic_euler"
+
+
 def design_labels(typed: list, resolved: list) -> list:
-    """The names `compare` gives its rule files: each file's stem; files that share one (a copy of
-    `paper.yaml` beside the shipped `paper`) as the user typed them, a shipped example's name
-    marked "(shipped)"; full paths for all only when even those collide."""
+    """The names `compare` gives its rule files (distinct files: cmd_compare refuses one given
+    twice): each file's stem; files that share one (a copy of `paper.yaml` beside the shipped
+    `paper`), or whose stem is the baseline's label, as the user typed them, a shipped example's
+    name marked "(shipped)"; full paths for all only when even those collide."""
     from ..examples import CHECKOUT, SHIPPED
     stems = [Path(r).stem for r in resolved]
-    if len(set(stems)) == len(stems):
+    if len(set(stems)) == len(stems) and BASELINE_LABEL not in stems:
         return stems
 
     def typed_label(t, r):
@@ -76,10 +81,11 @@ def design_labels(typed: list, resolved: list) -> list:
         shipped = any(root in where.parents for root in (SHIPPED, CHECKOUT / "rules"))
         return f"{t} (shipped)" if shipped else str(r)
 
-    labels = [typed_label(str(t), r) if stems.count(st) > 1 else st for t, r, st in zip(typed, resolved, stems)]
-    if len(set(labels)) == len(labels):
+    labels = [typed_label(str(t), r) if stems.count(st) > 1 or st == BASELINE_LABEL else st
+              for t, r, st in zip(typed, resolved, stems)]
+    if len(set(labels)) == len(labels) and BASELINE_LABEL not in labels:
         return labels
-    return [str(Path(r)) for r in resolved]
+    return [str(Path(r).resolve()) for r in resolved]
 
 
 def cmd_compare(args) -> int:
@@ -94,12 +100,19 @@ def cmd_compare(args) -> int:
     missing = [r for r in args.rules if not Path(r).is_file()]
     if missing:
         raise InputError(Problem(Location(missing[0]), "rule file not found"))
+    seen = {}
+    for t, r in zip(typed, args.rules):
+        key = Path(r).resolve()
+        if key in seen:
+            raise InputError(Problem(Location(str(t)), f"the same rule file as {seen[key]!r} ({key}): give each "
+                                                       "rule file once"))
+        seen[key] = str(t)
     if base.method != "fuzzy":
         fixed = ["stepper.method=fuzzy"] + fixed
     variants = [{"label": label, "set": {"stepper.controller.rules": str(Path(r).resolve())}}
                 for label, r in zip(design_labels(typed, args.rules), args.rules)]
     # newuser (issue 16 item 4): symplectic Euler on the same cases, for scale (not ranked)
-    variants.append({"label": "symplectic_euler", "set": {"stepper.method": "symplectic_euler", "stepper.controller": None}})
+    variants.append({"label": BASELINE_LABEL, "set": {"stepper.method": "symplectic_euler", "stepper.controller": None}})
     data = {"format": "fuzzycloth/study", "version": 1, "name": f"compare-{_scene_stem(args.scene)}",
             "scene": str(Path(args.scene).resolve()), "set": fixed,
             "axes": [{"name": "design", "variants": variants}],

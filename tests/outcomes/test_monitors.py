@@ -93,8 +93,9 @@ def test_node_pass_finds_the_first_non_finite_node_in_either_layout():
 @pytest.mark.parametrize("shape", [(18, 16), (7, 40), (3, 3)])
 def test_grid_spring_pass_equals_the_spring_list_pass(shape):
     """On a model the plant steps as a stencil, the monitors' spring pass runs over the grid (no
-    index arrays): the same largest strain and the same spring (its two nodes) as spring_pass_numpy
-    over the model's spring list, and the same energy within the rounding of the rest lengths
+    index arrays): the same largest strain and the same spring (its two nodes; random positions,
+    so no tie: see the next test) as spring_pass_numpy over the model's spring list, and the same
+    energy within the rounding of the rest lengths
     (the grid uses each offset's one length, as the stencil kernels do); a NaN position is passed
     over by both."""
     from fuzzycloth.plant import kernels as K
@@ -120,6 +121,27 @@ def test_grid_spring_pass_equals_the_spring_list_pass(shape):
             lst = M._spring_pass(x, m.spring_i, m.spring_j, m.rest_length, m.stiffness)
             assert got[1] == (m.spring_i[lst[1]], m.spring_j[lst[1]]) and got[0] == pytest.approx(lst[0], rel=1e-12)
             assert np.isnan(got[2]) and np.isnan(ref[2])
+
+
+def test_grid_spring_pass_names_a_spring_of_the_largest_strain_when_springs_tie():
+    """A node moved along a grid axis stretches its springs by exactly equal amounts: the list
+    pass and the grid pass may name different springs of the tie, each of the largest strain."""
+    from fuzzycloth.plant import kernels as K
+    from fuzzycloth.plant import FamilySpec, build_cloth
+    from fuzzycloth.scene.monitors import measure as M
+    if not K.HAVE_NUMBA:
+        pytest.skip("numba not installed")
+    fam = {"structural": FamilySpec(180.0), "shear": FamilySpec(90.0), "bend": FamilySpec(20.0)}
+    m = build_cloth(3, 3, 1.0, 0.01, fam)
+    x = np.asfortranarray(m.rest_positions.copy())
+    x[4, 2] += 0.5                              # the middle node, out of the plane
+    ref = M.spring_pass_numpy(x, m.spring_i, m.spring_j, m.rest_length, m.stiffness)
+    got = M.model_spring_pass(m, x)
+    assert got[0] == pytest.approx(ref[0], rel=1e-12)
+    i, j = got[1]
+    s = int(np.flatnonzero((m.spring_i == i) & (m.spring_j == j))[0])
+    strain = abs(np.linalg.norm(x[j] - x[i]) - m.rest_length[s]) / m.rest_length[s]
+    assert strain == pytest.approx(ref[0], rel=1e-12) and 4 in (i, j)
 
 
 # -- each monitor alone -----------------------------------------------------------------------------

@@ -88,5 +88,23 @@ def test_compare_names_designs_by_stem_or_as_typed_when_stems_collide(tmp_path, 
     assert design_labels(typed, resolved) == ["mine/paper.yaml", "paper (shipped)", "tri5"]
     assert design_labels(["paper", "tri5"], [resolve(t, "rules", announce=False) for t in ("paper", "tri5")]) == [
         "paper", "tri5"]
-    twice = ["mine/paper.yaml", "mine/paper.yaml"]
-    assert design_labels(twice, [str(mine), str(mine)]) == [str(mine), str(mine)]
+    # a rule file named like the baseline (symplectic Euler, added for scale) is named as typed
+    (tmp_path / "symplectic_euler.yaml").write_text((DATA / "tri3.yaml").read_text())
+    assert design_labels(["symplectic_euler.yaml", "tri5"], ["symplectic_euler.yaml", resolve("tri5", "rules")]) == [
+        "symplectic_euler.yaml", "tri5"]
+    # the same stem, typed alike in two folders: full paths
+    (tmp_path / "other").mkdir()
+    (tmp_path / "other" / "paper.yaml").write_text((DATA / "tri3.yaml").read_text())
+    assert design_labels(["paper", "paper"], [str(mine), str(tmp_path / "other" / "paper.yaml")]) == [
+        str(mine.resolve()), str((tmp_path / "other" / "paper.yaml").resolve())]
+
+
+def test_compare_refuses_a_rule_file_given_twice(tmp_path, monkeypatch):
+    """`paper` and `paper.yaml` in a folder holding paper.yaml are one file: one clear message
+    naming both spellings, exit 2, nothing run."""
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "paper.yaml").write_text((DATA / "tri3.yaml").read_text())
+    code, stdout, err = cli("compare", DATA / "tiny.yaml", "paper", "paper.yaml", "-o", tmp_path / "out", "--quiet")
+    assert code == 2 and "Traceback" not in err
+    assert "paper.yaml: the same rule file as 'paper'" in err and "give each rule file once" in err
+    assert not (tmp_path / "out").exists()

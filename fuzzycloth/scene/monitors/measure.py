@@ -273,7 +273,8 @@ def model_spring_pass(model, x):
     """(max |strain|, (i, j) the nodes of that spring, spring energy) of the model's springs at
     positions x: spring_pass over its spring list, or over its grid when the plant steps it as a
     stencil (model.stencil, the rest length and stiffness the stencil kernels use: each offset's
-    one value; no index arrays read)."""
+    one value; no index arrays read). Springs of equal largest strain (a node displaced along a
+    grid axis) are one answer: the two passes may name different ones of them."""
     st = model.stencil
     if st is None or not _fast() or x.shape[0] != st.rows * st.cols:
         m, w, e = spring_pass(x, model.spring_i, model.spring_j, model.rest_length, model.stiffness)
