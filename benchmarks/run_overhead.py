@@ -105,7 +105,7 @@ def main(argv=None) -> int:
                   f"{m['ratio']:>9.3f} {m['marginal']:>9.3f} {tgt:>7}  {m['outcome']} ({m['done']} steps)", flush=True)
     print("medians over rounds; run = run_monitored with the scene's default monitors (whole call of `steps` "
           "steps), stepper = bare stepper calls; marginal = (run(steps) - run(steps/2)) / (steps/2) per stepper step; "
-          f"stepper threads {threads} (the benchmark table before this one leaves no thread count behind: it is set here)")
+          f"stepper threads {threads} (--threads)")
     return 0
 
 

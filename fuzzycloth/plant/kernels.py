@@ -1319,10 +1319,10 @@ def all_finite(a: np.ndarray) -> bool:
 # forces are gathered in one pass (_node_sum: per node, the sum over the offsets of its force as
 # an i end minus its force as a j end) and the row is integrated at once. (Adding each spring's
 # force into two accumulator rows instead, per offset, cost a third of a 128x128 step; with the
-# gather a block step is 1.03-1.15x faster, measured side by side.) A thread takes a contiguous band of rows [r0, r1) and first replays
-# the springs of rows r0-2 and r0-1 into its own ring: no atomics, and a node's forces are summed
-# in the same order whatever the number of threads, so any thread count gives the serial result
-# bit for bit.
+# gather a block step is 1.03-1.15x faster, measured side by side.) A thread takes a contiguous
+# band of rows [r0, r1) and first replays the springs of rows r0-2 and r0-1 into its own ring: no
+# atomics, and a node's forces are summed in the same order whatever the number of threads, so any
+# thread count gives the serial result bit for bit.
 #
 # A block call advances n steps in one compiled call, ping-ponging between the output arrays and
 # one scratch array per quantity. f_eff of the explicit steps (m v / dt) is written at the last
@@ -1818,6 +1818,16 @@ def _scratch_f(model, key, n):
     return a.T            # (n, 3), column-major
 
 
+def _stencil_setup(model):
+    """What every stencil call needs besides its arrays: (threads, row bands, force rings, row
+    buffers, per-band counts), the buffers reused from call to call."""
+    nthr = _stencil_threads(model)
+    bands = _bands(model, nthr)
+    rings, tmps = _stencil_buffers(model, len(bands) - 1)
+    counts = _per_model(model, ("counts", len(bands)), lambda: np.zeros((len(bands) - 1, 3), dtype=np.int64))
+    return nthr, bands, rings, tmps, counts
+
+
 def _stencil_buffers(model, nbands):
     """Per band: the ring of spring-force rows (slot per offset, three rows, three components,
     padded columns) and the row accumulators (three) with the curve's buffer (one)."""
@@ -1904,10 +1914,7 @@ def stencil_steps(model, mode, x, v, feff, t, dt, pinned, n=1, gain=0.0, curve=N
         prm[9:15] = (curve.input_scale, curve.output_scale, curve.lo, curve.hi, float(curve.clip_error),
                      curve.no_fire)
         tab, bucket, dead, utab = curve.tab, curve.bucket, curve.dead_bounds, curve.utab
-    nthr = _stencil_threads(model)
-    bands = _bands(model, nthr)
-    rings, tmps = _stencil_buffers(model, len(bands) - 1)
-    counts = _per_model(model, ("counts", len(bands)), lambda: np.zeros((len(bands) - 1, 3), dtype=np.int64))
+    nthr, bands, rings, tmps, counts = _stencil_setup(model)
     pinned = _pin_flags(model, pinned)
     done, bad, nf, nin = _stencil_block(nthr > 1, int(n), bands, int(mode), x, v, feff, x_out, v_out, feff_out, x_s, v_s, f_s, st.cols,
                         _slots(model), st.stiffness, st.rest_length, st.damping, st.damped, model.mass, st.mass,
@@ -1936,10 +1943,7 @@ def _stencil_gather(model, x, v, ext, extra):
     prm[9:11] = 1.0
     x, v = _f(x), _f(v)
     out = np.empty((N, 3), order="F")
-    nthr = _stencil_threads(model)
-    bands = _bands(model, nthr)
-    rings, tmps = _stencil_buffers(model, len(bands) - 1)
-    counts = _per_model(model, ("counts", len(bands)), lambda: np.zeros((len(bands) - 1, 3), dtype=np.int64))
+    nthr, bands, rings, tmps, counts = _stencil_setup(model)
     _stencil_block(nthr > 1, 1, bands, STENCIL_GATHER, x, v, _EMPTY_F, _EMPTY_F, _EMPTY_F, out, _EMPTY_F, _EMPTY_F,
                    _EMPTY_F, st.cols, _slots(model), st.stiffness, st.rest_length, st.damping, st.damped, model.mass,
                    st.mass, _pin_flags(model, _NO_PINS), extra, prm, prm[3:6].reshape(1, 3).copy(), _NO_TAB, _NO_BUCKET,

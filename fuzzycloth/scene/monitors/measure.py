@@ -129,8 +129,8 @@ def _step_sums(x0, x1, v0):
 def _row_extensions(x, a0, b0, L, L0, ext):
     """ext[:L] = |x_j - x_i| - L0 of the L springs i = a0 .., j = b0 .. (contiguous slices of the
     column-major positions: no index arrays, the loop vectorises); returns their sum of ext^2."""
-    xa0, xa1, xa2 = x[a0:a0 + L, 0], x[a0:a0 + L, 1], x[a0:a0 + L, 2]
-    xb0, xb1, xb2 = x[b0:b0 + L, 0], x[b0:b0 + L, 1], x[b0:b0 + L, 2]
+    xa0, xa1, xa2 = _kernels._columns(x, a0, L)
+    xb0, xb1, xb2 = _kernels._columns(x, b0, L)
     e = ext[:L]
     sq = 0.0
     for j in range(L):
