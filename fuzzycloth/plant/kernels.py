@@ -1432,10 +1432,13 @@ def _controlled_row(acc, xa, va, fa, xo, vo, fo, base, cols, mga, wa, drag, dt, 
     acc = acc[:cols]
     if curve and utab.shape[0] > UNIFORM_HEAD:
         # the control curve's uniform resample, the lookup of _curve_value's with the same float
-        # operations (so the same values, bit for bit), in one branch-free loop (selects) that
-        # vectorises, which a loop calling the exact lookup does not: NaN where the exact lookup is
-        # needed (a cell the resample does not cover, the floats between an end node and the
-        # universe's end); then those few components again with the exact lookup; then the step
+        # operations (so the same values, bit for bit), in three branch-free loops (selects) that
+        # vectorise, which a loop calling the exact lookup does not: the clipped inputs; their
+        # lookups, NaN where the exact lookup is needed (a cell the resample does not cover, the
+        # floats between an end node and the universe's end); the step. Then those few components
+        # again with the exact lookup. (Measured on one 512-column row in L1: the inputs and the
+        # lookups in one loop took 1.3x as long as in two; the lookups and the step in one loop
+        # were not vectorised.)
         ncell = utab.shape[0] - UNIFORM_HEAD
         inv_w = utab[0, 0]
         x_hi = utab[0, 1]
@@ -1446,14 +1449,15 @@ def _controlled_row(acc, xa, va, fa, xo, vo, fo, base, cols, mga, wa, drag, dt, 
         cell_value = utab[UNIFORM_HEAD:, 0]
         cell_rise = utab[UNIFORM_HEAD:, 1]
         yb = ybuf[:cols]
-        nexact = 0
         for j in range(cols):
             f = acc[j] + (mga - drag * va[j] + wa)
             fe = fa[j] + f
             fo[j] = fe
             z = in_scale * fe
             bad += 1 if (z != z or (clip_error and (z < u_lo or z > u_hi))) else 0
-            zc = _clipped(z, u_lo, u_hi)
+            yb[j] = _clipped(z, u_lo, u_hi)
+        for j in range(cols):
+            zc = yb[j]
             inside = zc > x_first and zc < x_hi
             t = (zc - x_first) * inv_w if inside else 0.0
             k = int(t)
@@ -1461,16 +1465,19 @@ def _controlled_row(acc, xa, va, fa, xo, vo, fo, base, cols, mga, wa, drag, dt, 
             y = cell_value[k] + cell_rise[k] * (t - k)
             if not inside:
                 y = hi_value if zc >= hi_node else (lo_value if zc <= lo_node else math.nan)
-            nexact += 1 if y != y else 0
             yb[j] = y
+        nexact = 0
+        for j in range(cols):
+            y = yb[j]
+            nexact += 1 if y != y else 0
+            nonfinite += _moved(xa, xo, vo, j, out_scale * y, dt, fo[j])
         if nexact:
             for j in range(cols):
                 if yb[j] != yb[j]:
-                    yb[j] = _curve_exact(_clipped(in_scale * fo[j], u_lo, u_hi), tab, bucket, dead, no_fire, x_first,
-                                         inv_h, nb, last)
-        # (one loop with the step's stores too was measured: the compiler no longer vectorised it)
-        for j in range(cols):
-            nonfinite += _moved(xa, xo, vo, j, out_scale * yb[j], dt, fo[j])
+                    y = _curve_exact(_clipped(in_scale * fo[j], u_lo, u_hi), tab, bucket, dead, no_fire, x_first,
+                                     inv_h, nb, last)
+                    yb[j] = y
+                    nonfinite += _moved(xa, xo, vo, j, out_scale * y, dt, fo[j]) - 1
         return bad, nonfinite
     if not curve:
         # the linear controller: its own loop (a loop holding the exact lookup is not vectorised)
