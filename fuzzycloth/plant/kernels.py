@@ -1560,8 +1560,10 @@ def _stencil_rows(r0, r1, mode, x, v, feff, x_out, v_out, feff_out, write_v, wri
     bad = 0
     nonfinite = 0
     nonfinite_in = 0
-    scan = prm[15] != 0.0               # the block's first step: count the input state's non-finite entries
-    scan_f = scan and feff.shape[0] == x.shape[0]
+    # the block's first step: count the input state's non-finite entries of x and v (SCAN_ALL) and
+    # of feff (SCAN_ALL, SCAN_FEFF) while each row is in cache (see _stencil_block)
+    scan = prm[15] == SCAN_ALL
+    scan_f = prm[15] != SCAN_NONE and feff.shape[0] == x.shape[0]
     frows[:] = 0.0        # the rows above the band's first (none, or replayed below) and the pads: zero
     acc = tmp[:3]
     ybuf = tmp[3]
@@ -1588,11 +1590,12 @@ def _stencil_rows(r0, r1, mode, x, v, feff, x_out, v_out, feff_out, write_v, wri
             _row_force(frows, offs, a, cols, r, acc)
         # -- row r is complete: external forces and the step
         base = r * cols
-        if scan:
+        if scan_f or scan:
             # the input state's NaN / inf, counted while the row is in cache (the steppers' check_state
             # leaves this scan to the kernel)
             for a in range(3):
-                nonfinite_in += _nonfinite_1d(x[base:base + cols, a]) + _nonfinite_1d(v[base:base + cols, a])
+                if scan:
+                    nonfinite_in += _nonfinite_1d(x[base:base + cols, a]) + _nonfinite_1d(v[base:base + cols, a])
                 if scan_f:
                     nonfinite_in += _nonfinite_1d(feff[base:base + cols, a])
         if zero_pin and uniform and not has_extra and write_v:
@@ -1762,6 +1765,24 @@ def _stencil_sweep(par, bands, mode, x, v, feff, x_out, v_out, feff_out, write_v
                                  bucket, dead, utab, rings, tmps, counts)
 
 
+#: the first step's scan of the input state (prm[15] of _stencil_rows)
+SCAN_NONE, SCAN_ALL, SCAN_FEFF = 0.0, 1.0, 2.0
+
+
+@njit(cache=True, boundscheck=False, _nrt=False)
+def _pinned_nonfinite(x, v, feff, pinned):
+    """Whether a pinned node has a NaN or infinite entry of x, v or (when it has a row per node) feff."""
+    with_f = feff.shape[0] == x.shape[0]
+    for n in range(pinned.shape[0]):
+        if pinned[n]:
+            for a in range(3):
+                if not (x[n, a] - x[n, a] == 0.0 and v[n, a] - v[n, a] == 0.0):
+                    return True
+                if with_f and not feff[n, a] - feff[n, a] == 0.0:
+                    return True
+    return False
+
+
 @njit(cache=True, _nrt=False)
 def _stencil_block(par, nsteps, bands, mode, x, v, feff, x_out, v_out, feff_out, x_s, v_s, f_s, cols, offs, kk, LL,
                    cc, damped, mass, m_uniform, pinned, extra, prm, winds, tab, bucket, dead, utab, rings, tmps, counts):
@@ -1771,6 +1792,16 @@ def _stencil_block(par, nsteps, bands, mode, x, v, feff, x_out, v_out, feff_out,
     refuses a controller input or makes a non-finite value, or after the first when its input
     state has one (the caller raises check_state's error)."""
     controlled = mode == STENCIL_LINEAR or mode == STENCIL_CURVE
+    stepping = controlled or mode == STENCIL_FORWARD or mode == STENCIL_SYMPLECTIC
+    # the input state's scan (first step). A stepping mode counts every free node's non-finite x, v
+    # and (controlled) feff among its non-finite outputs: x' and v' are sums with them (0 * inf is
+    # NaN, so a drag of 0 passes v's on too), and the controlled step tests feff' = feff + f. Only
+    # the explicit modes' feff (given, not read) is scanned in the rows; a pinned node's entries
+    # are looked at here; and only when the first step makes a non-finite value, refuses an input
+    # or finds a pinned node's entry is the whole input counted, in a pass of its own (measured at
+    # 512x512, one step per call: the scan of x and v in the rows took 1.2x a symplectic step's
+    # time against none)
+    first_scan = SCAN_NONE if (controlled or mode == STENCIL_GATHER) else (SCAN_FEFF if stepping else SCAN_ALL)
     p = prm                 # (a fresh array of each call: its wind entries are set per step)
     for s in range(nsteps):
         w = winds[s] if winds.shape[0] > 1 else winds[0]
@@ -1778,7 +1809,7 @@ def _stencil_block(par, nsteps, bands, mode, x, v, feff, x_out, v_out, feff_out,
         p[4] = w[1]
         p[5] = w[2]
         lastone = s == nsteps - 1
-        p[15] = 1.0 if s == 0 else 0.0
+        p[15] = first_scan if s == 0 else SCAN_NONE
         to_out = (nsteps - 1 - s) % 2 == 0
         write_v = True
         write_f = lastone or controlled
@@ -1799,6 +1830,9 @@ def _stencil_block(par, nsteps, bands, mode, x, v, feff, x_out, v_out, feff_out,
             bad, nf, nin = _stencil_sweep(par, bands, mode, x_out, v_out, feff_out, x_s, v_s, f_s, write_v,
                                      write_f, cols, offs, kk, LL, cc, damped, mass, m_uniform, pinned, extra, p, tab,
                                      bucket, dead, utab, rings, tmps, counts)
+        if s == 0 and stepping and (nf or bad or nin or _pinned_nonfinite(x, v, feff, pinned)):
+            nin = _count_nonfinite(x) + _count_nonfinite(v) + (_count_nonfinite(feff) if feff.shape[0] == x.shape[0]
+                                                                else 0)
         if s == 0 and nin:
             return 1, bad, nf, nin
         if bad or nf:
@@ -1929,8 +1963,8 @@ def stencil_steps(model, mode, x, v, feff, t, dt, pinned, n=1, gain=0.0, curve=N
                         tmps, counts)
     if nin:
         # the input state has a NaN or inf: check_state's own error (the steppers leave this scan to
-        # the kernel, which counts while each row is in cache; feff when it is given, as the
-        # explicit steppers give it though they do not read it)
+        # the kernel: see _stencil_block; feff when it is given, as the explicit steppers give it
+        # though they do not read it)
         from .model import check_finite
         for name, a in (("x", x), ("v", v), ("f_eff", feff)):
             if a.shape[0] == N:

@@ -301,30 +301,34 @@ def test_the_kernels_scan_refuses_a_non_finite_state_as_check_state(monkeypatch,
                 "curve": controlled_stepper(CurveController(nodes, values, dead, no_fire, (-36.0, 36.0)))}
     monkeypatch.setattr(K, "PARALLEL_MIN_SPRINGS", 1)
     K.set_threads(threads)
+    # the damped grid with drag, and one with neither damping nor drag, where a free node's v
+    # reaches the step's outputs only as 0 * v (the kernels count x and v in the outputs, and look at
+    # the whole input only when a step makes a non-finite value: see kernels._stencil_block)
+    models = (_grid(rows=12, cols=9), _grid(UNDAMPED, rows=12, cols=9, forces=[Gravity((0.0, -9.81, 0.0))]))
     try:
-        model = _grid(rows=12, cols=9)
-        assert model.stencil is not None
-        s0 = _random_state(model, 8)
-        pin = int(np.flatnonzero(model.pinned_mask(s0.t))[0])
-        last = model.n_nodes - 1
-        for name, step in steppers.items():
-            with K.use("numba"):
-                step(model, s0, 0.001)                      # a finite state is stepped
-                advance(step, model, s0, 0.001, 3)
-            for q, node, a, bad in (("x", 17, 1, np.nan), ("v", pin, 0, np.inf), ("f_eff", last, 2, -np.inf),
-                                    ("x", pin, 2, np.inf), ("v", 40, 1, np.nan), ("f_eff", 0, 0, np.nan)):
-                arr = getattr(s0, q).copy()
-                arr[node, a] = bad
-                s = replace(s0, **{q: arr})
-                with K.use("numpy"):
-                    with pytest.raises(ValueError) as want:
-                        step(model, s, 0.001)
-                assert f"state.{q} is not finite at node {node} " in str(want.value)
-                for call in (lambda: step(model, s, 0.001), lambda: advance(step, model, s, 0.001, 4)):
-                    with K.use("numba"):
-                        with pytest.raises(ValueError) as got:
-                            call()
-                    assert str(got.value) == str(want.value), (name, q, node)
+        for model in models:
+            assert model.stencil is not None
+            s0 = _random_state(model, 8)
+            pin = int(np.flatnonzero(model.pinned_mask(s0.t))[0])
+            last = model.n_nodes - 1
+            for name, step in steppers.items():
+                with K.use("numba"):
+                    step(model, s0, 0.001)                      # a finite state is stepped
+                    advance(step, model, s0, 0.001, 3)
+                for q, node, a, bad in (("x", 17, 1, np.nan), ("v", pin, 0, np.inf), ("f_eff", last, 2, -np.inf),
+                                        ("x", pin, 2, np.inf), ("v", 40, 1, np.nan), ("f_eff", 0, 0, np.nan)):
+                    arr = getattr(s0, q).copy()
+                    arr[node, a] = bad
+                    s = replace(s0, **{q: arr})
+                    with K.use("numpy"):
+                        with pytest.raises(ValueError) as want:
+                            step(model, s, 0.001)
+                    assert f"state.{q} is not finite at node {node} " in str(want.value)
+                    for call in (lambda: step(model, s, 0.001), lambda: advance(step, model, s, 0.001, 4)):
+                        with K.use("numba"):
+                            with pytest.raises(ValueError) as got:
+                                call()
+                        assert str(got.value) == str(want.value), (name, q, node)
     finally:
         K.set_threads(1)
 
