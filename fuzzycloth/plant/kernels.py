@@ -1542,7 +1542,8 @@ def _row_force(frows, slots, a, cols, r, acc):
 def _stencil_rows(r0, r1, mode, x, v, feff, x_out, v_out, feff_out, write_v, write_f,
                   cols, offs, kk, LL, cc, damped, mass, m_uniform, pinned, extra, prm, tab, bucket, dead, utab, frows, tmp):
     """One step of rows [r0, r1) (see above). Returns (refused controller inputs, non-finite outputs,
-    non-finite inputs: entries of x, v and, when it has a row per node, feff).
+    non-finite inputs counted in the rows: prm[15] says which, see _stencil_block: entries of x and
+    v for SCAN_ALL, and of feff, when it has a row per node, for SCAN_ALL and SCAN_FEFF).
     write_v / write_f: whether v_out / feff_out are written (explicit modes)."""
     rows = x.shape[0] // cols
     g0, g1, g2, w0, w1, w2, drag, dt = prm[0], prm[1], prm[2], prm[3], prm[4], prm[5], prm[6], prm[7]

@@ -291,7 +291,7 @@ def test_the_kernels_scan_refuses_a_non_finite_state_as_check_state(monkeypatch,
     counts them in the step's own pass: every stepper that takes that path, one call or a block,
     one thread or two (each band counts its own rows), refuses a NaN, inf or -inf in x, v or
     f_eff, at a free node, a pinned node (whose v the explicit steps do not read) or the last
-    node, with check_state's message, as the numpy path does; nothing bad is refused."""
+    node, with check_state's message, as the numpy path does; nothing finite is refused."""
     from fuzzycloth.control import CurveController, FunctionController, LinearController, controlled_stepper
     _, ev = _curve_stepper()
     nodes, values, dead, no_fire = ev.curve("displacement")
@@ -315,8 +315,11 @@ def test_the_kernels_scan_refuses_a_non_finite_state_as_check_state(monkeypatch,
                 with K.use("numba"):
                     step(model, s0, 0.001)                      # a finite state is stepped
                     advance(step, model, s0, 0.001, 3)
+                free = 30
+                assert not model.pinned_mask(s0.t)[[free, 40, last]].any()
                 for q, node, a, bad in (("x", 17, 1, np.nan), ("v", pin, 0, np.inf), ("f_eff", last, 2, -np.inf),
-                                        ("x", pin, 2, np.inf), ("v", 40, 1, np.nan), ("f_eff", 0, 0, np.nan)):
+                                        ("x", pin, 2, np.inf), ("v", 40, 1, np.nan), ("f_eff", 0, 0, np.nan),
+                                        ("x", free, 0, np.nan), ("x", free, 1, -np.inf), ("v", free, 2, np.inf)):
                     arr = getattr(s0, q).copy()
                     arr[node, a] = bad
                     s = replace(s0, **{q: arr})
