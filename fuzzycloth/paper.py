@@ -540,11 +540,25 @@ def _sweep_report(sw, out, dts, duration, base, summary: list) -> list:
 
 
 # -- the command ------------------------------------------------------------------------------
+def report_files(report: Path) -> list:
+    """The report and every file it shows (each figure `fuzzycloth paper` draws is embedded in its
+    report as ``![...](name)``, relative to the report's folder), in the report's order, each once."""
+    import re
+    report = Path(report)
+    files = [report]
+    for name in re.findall(r"!\[[^\]]*\]\(([^)\s]+)\)", report.read_text(encoding="utf-8")):
+        f = report.parent / name
+        if f not in files and f.is_file():
+            files.append(f)
+    return files
+
+
 def cmd_paper(args) -> int:
     from .examples import resolve
     config = resolve(args.config, "scene") if args.config else None
     report = reproduce(Path(args.output), config=config, progress=not args.quiet, quick=args.quick)
-    print(f"wrote {report}")
+    for f in report_files(report):
+        print(f"wrote {f}")
     return 0
 
 
