@@ -359,3 +359,39 @@ def test_pin_monitor_reports_no_drift():
     rec, ctx, _ = run_monitored(sc, build(sc))
     assert ctx.monitor("pins") is not None and rec.extras["pin_drift"] == 0.0
     assert rec.as_dict()["extras"] == {"pin_drift": 0.0}
+
+
+@pytest.mark.parametrize("order", ["C", "F"])
+def test_compiled_stillness_and_saturation_counts_equal_numpys_in_either_layout(order):
+    """The compiled stillness pass and saturation count (on C-order arrays, and on a stencil model's
+    column-major states) count as their numpy twins do, step after step: components that move, stay still under force, or feel no force, NaN and inf entries
+    (a NaN move is not a move; a NaN force change is not "no force"), the longest still run kept
+    when a run ends, pinned nodes left out of the saturation count."""
+    from fuzzycloth.plant import kernels as K
+    from fuzzycloth.scene.monitors import measure as M
+    if not K.HAVE_NUMBA:
+        pytest.skip("numba not installed")
+    rng = np.random.default_rng(5)
+    n = 333
+    x0 = np.array(rng.normal(size=(n, 3)), order=order)
+    f0 = np.array(rng.normal(size=(n, 3)), order=order)
+    st, lg = np.zeros((n, 3), np.int32, order=order), np.zeros((n, 3), np.int32, order=order)
+    st2, lg2 = np.zeros((n, 3), np.int32), np.zeros((n, 3), np.int32)
+    free = rng.random(n) > 0.2
+    counts = []
+    for step in range(12):
+        x1 = np.array(x0 + np.where(rng.random((n, 3)) < 0.6, 0.0, rng.normal(size=(n, 3))), order=order)
+        f1 = np.array(f0 + np.where(rng.random((n, 3)) < 0.2, 0.0, rng.normal(size=(n, 3))), order=order)
+        x1[rng.integers(0, n, 3), rng.integers(0, 3, 3)] = [np.nan, np.inf, -np.inf]
+        f1[rng.integers(0, n, 2), rng.integers(0, 3, 2)] = [np.nan, np.inf]
+        M._stillness(x0, x1, f0, f1, 1e-12, 1e-3, st, lg)
+        with np.errstate(invalid="ignore"):                 # inf - inf
+            M.stillness_numpy(x0, x1, f0, f1, 1e-12, 1e-3, st2, lg2)
+        np.testing.assert_array_equal(st, st2)
+        np.testing.assert_array_equal(lg, lg2)
+        got, want = M._beyond_count(f1, free, 2.0, -1.0, 1.0), M.beyond_count_numpy(f1, free, 2.0, -1.0, 1.0)
+        assert got == want
+        counts.append(want)
+        x0, f0 = x1, f1
+    assert lg.max() >= 3 and (lg > st).any() and (st == 0).any()    # runs that grew, ended, never began
+    assert min(counts) > 0 and counts[0] < 3 * free.sum()
