@@ -364,9 +364,10 @@ def test_pin_monitor_reports_no_drift():
 @pytest.mark.parametrize("order", ["C", "F"])
 def test_compiled_stillness_and_saturation_counts_equal_numpys_in_either_layout(order):
     """The compiled stillness pass and saturation count (on C-order arrays, and on a stencil model's
-    column-major states) count as their numpy twins do, step after step: components that move, stay still under force, or feel no force, NaN and inf entries
-    (a NaN move is not a move; a NaN force change is not "no force"), the longest still run kept
-    when a run ends, pinned nodes left out of the saturation count."""
+    column-major states) count as their numpy twins do, step after step: components that move,
+    stay still under force, or feel no force, NaN and inf entries (a NaN move is not a move; a NaN
+    force change is not "no force"), the longest still run kept when a run ends, pinned nodes left
+    out of the saturation count."""
     from fuzzycloth.plant import kernels as K
     from fuzzycloth.scene.monitors import measure as M
     if not K.HAVE_NUMBA:
