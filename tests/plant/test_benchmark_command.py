@@ -45,3 +45,20 @@ def test_benchmark_readme_without_marker_is_refused_before_the_run(tmp_path):
                          cwd=ROOT, capture_output=True, text=True, env={**os.environ, "PYTHONPATH": ROOT}, timeout=120)
     assert out.returncode != 0 and "no line '<!-- benchmark-table -->'" in out.stderr
     assert "## 6x5" not in out.stdout and readme.read_text() == "# no marker here\n"
+
+
+@pytest.mark.skipif(not K.HAVE_NUMBA, reason="numba is not installed")
+def test_kernels_side_by_side_checks_the_states_and_prints_paired_ratios():
+    """benchmarks/kernels_side_by_side.py against this checkout itself (loaded a second time as a
+    sibling module): the same state from both, a row per mode; a path with no kernels is refused."""
+    script = os.path.join(ROOT, "benchmarks", "kernels_side_by_side.py")
+    out = subprocess.run([sys.executable, script, ROOT, "--size", "6", "--steps", "2", "--rounds", "1"], cwd=ROOT,
+                         capture_output=True, text=True, timeout=600)
+    assert out.returncode == 0, out.stderr
+    for mode in ("symplectic", "linear", "curve"):
+        assert f"{mode}: 2 steps, same state as the other checkout: yes" in out.stdout
+        assert any(line.startswith(mode) and line.split()[-1].replace(".", "").isdigit()
+                   for line in out.stdout.splitlines()[4:])
+    bad = subprocess.run([sys.executable, script, os.path.join(ROOT, "no-such-checkout")], capture_output=True,
+                         text=True, timeout=60)
+    assert bad.returncode == 2 and "no such file" in bad.stderr
