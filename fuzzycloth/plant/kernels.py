@@ -1793,16 +1793,24 @@ def _stencil_block(par, nsteps, bands, mode, x, v, feff, x_out, v_out, feff_out,
     refuses a controller input or makes a non-finite value, or after the first when its input
     state has one (the caller raises check_state's error)."""
     controlled = mode == STENCIL_LINEAR or mode == STENCIL_CURVE
-    stepping = controlled or mode == STENCIL_FORWARD or mode == STENCIL_SYMPLECTIC
+    explicit = mode == STENCIL_FORWARD or mode == STENCIL_SYMPLECTIC
+    stepping = controlled or explicit
     # the input state's scan (first step). A stepping mode counts every free node's non-finite x, v
     # and (controlled) feff among its non-finite outputs: x' and v' are sums with them (0 * inf is
     # NaN, so a drag of 0 passes v's on too), and the controlled step tests feff' = feff + f. Only
     # the explicit modes' feff (given, not read) is scanned in the rows; a pinned node's entries
     # are looked at here; and only when the first step makes a non-finite value, refuses an input
     # or finds a pinned node's entry is the whole input counted, in a pass of its own (measured at
-    # 512x512, one step per call: the scan of x and v in the rows took 1.2x a symplectic step's
-    # time against none)
-    first_scan = SCAN_NONE if (controlled or mode == STENCIL_GATHER) else (SCAN_FEFF if stepping else SCAN_ALL)
+    # 512x512, one step per call, paired medians: leaving x and v out of the rows' scan made a
+    # symplectic step 1.09x faster; leaving feff out too would have given another 1.09x). The
+    # controller-outside mode counts no outputs: it scans everything in the rows; the force
+    # gather's count is not read.
+    if explicit:
+        first_scan = SCAN_FEFF
+    elif mode == STENCIL_OUTSIDE:
+        first_scan = SCAN_ALL
+    else:
+        first_scan = SCAN_NONE
     p = prm                 # (a fresh array of each call: its wind entries are set per step)
     for s in range(nsteps):
         w = winds[s] if winds.shape[0] > 1 else winds[0]
