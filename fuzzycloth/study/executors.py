@@ -48,6 +48,7 @@ CONNECT_TIMEOUT_S = 4.0     # an unreachable scheduler is reported after this lo
 WORKER_WAIT_S = 4.0         # ... a scheduler with no worker
 PROBE_TIMEOUT_S = 20.0      # ... workers that do not answer a probe task
 NO_WORKERS_S = 30.0         # a running study whose cluster has had no worker this long stops
+STOP_JOIN_S = 1.0           # Ctrl-C: how long to wait for the local pool to wind down after killing its workers
 
 
 class StudyStopped(Exception):
@@ -126,10 +127,20 @@ class _Pool:
         return fut.result()
 
     def stop(self, hard: bool):
-        if hard:
-            for p in list(getattr(self.ex, "_processes", {}).values()):
-                p.kill()
-        self.ex.shutdown(wait=not hard, cancel_futures=True)
+        if not hard:
+            self.ex.shutdown(wait=True, cancel_futures=True)
+            return
+        # Ctrl-C: kill the workers, then wait (briefly) for the pool's manager thread to see them
+        # gone and close its wake-up pipe. Leaving it running lets the interpreter's exit hook
+        # (concurrent.futures.process._python_exit) write to that pipe while the thread closes it:
+        # "OSError: [Errno 9] Bad file descriptor" and a traceback after our message, about once in
+        # 60 interrupts here (one CI run failed on it).
+        manager = getattr(self.ex, "_executor_manager_thread", None)
+        for p in list((getattr(self.ex, "_processes", None) or {}).values()):
+            p.kill()
+        self.ex.shutdown(wait=False, cancel_futures=True)
+        if manager is not None:
+            manager.join(timeout=STOP_JOIN_S)
 
 
 def _scheduler_problem(address, text: str) -> InputError:

@@ -138,3 +138,33 @@ def test_ctrl_c_stops_the_study_within_2_s(tmp_path, phase):
     time.sleep(0.2)
     with pytest.raises(ProcessLookupError):   # nothing of the group is left running
         os.killpg(proc.pid, 0)
+
+
+def _sleep_then(x):
+    time.sleep(x)
+    return x
+
+
+@pytest.mark.parametrize("round_", range(3))
+def test_a_hard_stop_leaves_nothing_for_the_exit_hook_to_race(round_):
+    """Ctrl-C's hard stop kills the pool's workers. If it returned while the pool's manager thread
+    was still winding down, the interpreter's exit hook (concurrent.futures' `_python_exit`) would
+    write to the thread's wake-up pipe as the thread closed it: "OSError: [Errno 9] Bad file
+    descriptor" with a traceback after the study's message (one CI run, about 1 in 60 interrupts
+    here). After the stop, the manager thread is gone and every pool wake-up pipe is closed, so the
+    hook has nothing to write to; and the stop is quick."""
+    import concurrent.futures.process as cfp
+    from fuzzycloth.study.executors import _Pool
+    pool = _Pool(2)
+    futs = [pool.submit(_sleep_then, 30.0) for _ in range(4)]
+    time.sleep(0.3 + 0.2 * round_)   # the workers are started and busy
+    manager = pool.ex._executor_manager_thread
+    assert manager is not None and manager.is_alive()
+    t0 = time.monotonic()
+    pool.stop(hard=True)
+    took = time.monotonic() - t0
+    assert not manager.is_alive(), "the pool's manager thread outlived the hard stop"
+    open_pipes = [t.name for t, w in list(cfp._threads_wakeups.items()) if not w._closed]
+    assert not open_pipes, f"wake-up pipes left open for the exit hook: {open_pipes}"
+    assert took < 1.5, f"the hard stop took {took:.2f} s"
+    assert all(f.done() for f in futs)
