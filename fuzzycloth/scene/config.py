@@ -691,9 +691,14 @@ def _check_controller_rules(doc: Document, p: ProblemList, ctl: Controller) -> C
 
     rules_path = ctl.rules
     from ..yamlsource import read_text   # bounded, regular files only; utf-8 (so encode() gives the bytes)
-    text = read_text(rules_path, "a rule file")
-    sha = hashlib.sha256(text.encode("utf-8")).hexdigest()
-    spec = _parsed_rules(rules_path, sha, text)
+    try:
+        text = read_text(rules_path, "a rule file")
+        sha = hashlib.sha256(text.encode("utf-8")).hexdigest()
+        spec = _parsed_rules(rules_path, sha, text)
+    except InputError as e:   # located in the rule file; say which scene line (or --set) named it
+        named = _at(doc, ("stepper", "controller", "rules"))
+        raise InputError([replace(q, message=f"{q.message} (in the rule file named at {named})")
+                          for q in e.problems]) from None
     chosen = {}
     for key, names, kind in (("input", spec.input_names, "inputs"), ("output", spec.output_names, "outputs")):
         given = getattr(ctl, key)

@@ -200,4 +200,14 @@ def test_problems_in_a_referenced_rule_file_are_located_in_that_file(tmp_path):
         line = next(n for n, text in enumerate(rules.read_text().splitlines(), 1) if "ZE: {shape" in text
                     and "[-9, 0]" in text)
         assert f"{rules}:{line}:" in proc.stderr, proc.stderr
+        # ... and the message says which line of the scene named that file
+        cfg_line = next(n for n, text in enumerate(cfg.read_text().splitlines(), 1) if "broken_rules.yaml" in text)
+        cfg_col = cfg.read_text().splitlines()[cfg_line - 1].index("broken_rules.yaml") + 1
+        assert proc.stderr.strip().endswith(f"(in the rule file named at {cfg}:{cfg_line}:{cfg_col})"), proc.stderr
+    assert not (tmp_path / "out").exists()
+    # named with --set instead: the option is the place
+    proc = _cli("run", cfg, "-o", tmp_path / "out", "--quiet", "--set", f"stepper.controller.rules={rules}")
+    assert proc.returncode == 2 and f"{rules}:{line}:" in proc.stderr
+    assert proc.stderr.strip().endswith(f"(in the rule file named at --set stepper.controller.rules={rules})"), \
+        proc.stderr
     assert not (tmp_path / "out").exists()
