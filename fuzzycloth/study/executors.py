@@ -135,9 +135,20 @@ class _Pool:
         # (concurrent.futures.process._python_exit) write to that pipe while the thread closes it:
         # "OSError: [Errno 9] Bad file descriptor" and a traceback after our message, about once in
         # 60 interrupts here (one CI run failed on it).
+        # A worker killed while it wrote a result leaves the manager thread waiting for the rest of
+        # that message for ever (this process holds the pipe's write end too, so no end of file
+        # comes, and the exit hook then waits for the thread): closing our write end once the
+        # workers are gone gives it the end of file, and it winds down as for any lost worker.
         manager = getattr(self.ex, "_executor_manager_thread", None)
-        for p in list((getattr(self.ex, "_processes", None) or {}).values()):
+        results = getattr(self.ex, "_result_queue", None)
+        workers = list((getattr(self.ex, "_processes", None) or {}).values())
+        for p in workers:
             p.kill()
+        for p in workers:
+            p.join(timeout=STOP_JOIN_S)
+        writer = getattr(results, "_writer", None)
+        if writer is not None and not any(p.is_alive() for p in workers):
+            writer.close()
         self.ex.shutdown(wait=False, cancel_futures=True)
         if manager is not None:
             manager.join(timeout=STOP_JOIN_S)

@@ -151,7 +151,7 @@ def test_a_hard_stop_leaves_nothing_for_the_exit_hook_to_race(round_):
     was still winding down, the interpreter's exit hook (concurrent.futures' `_python_exit`) would
     write to the thread's wake-up pipe as the thread closed it: "OSError: [Errno 9] Bad file
     descriptor" with a traceback after the study's message (one CI run, about 1 in 60 interrupts
-    here). After the stop, the manager thread is gone and every pool wake-up pipe is closed, so the
+    here). After the stop, the manager thread is gone and the pool's wake-up pipe is closed, so the
     hook has nothing to write to; and the stop is quick."""
     import concurrent.futures.process as cfp
     from fuzzycloth.study.executors import _Pool
@@ -164,7 +164,42 @@ def test_a_hard_stop_leaves_nothing_for_the_exit_hook_to_race(round_):
     pool.stop(hard=True)
     took = time.monotonic() - t0
     assert not manager.is_alive(), "the pool's manager thread outlived the hard stop"
-    open_pipes = [t.name for t, w in list(cfp._threads_wakeups.items()) if not w._closed]
-    assert not open_pipes, f"wake-up pipes left open for the exit hook: {open_pipes}"
+    wakeup = cfp._threads_wakeups.get(manager)
+    assert wakeup is None or wakeup._closed, "the pool's wake-up pipe is left open for the exit hook"
     assert took < 1.5, f"the hard stop took {took:.2f} s"
     assert all(f.done() for f in futs)
+
+
+_POOL = None   # the pool of the test below, inherited by its forked worker
+
+
+def _half_a_result_then_hang():
+    """In the worker: start writing a 1 MB result message, write 1 kB of it, then wait to be killed."""
+    import struct
+    _POOL.ex._result_queue._writer._send(struct.pack("!i", 1_000_000) + b"x" * 1000)
+    time.sleep(60)
+
+
+@pytest.mark.skipif(__import__("multiprocessing").get_start_method() != "fork",
+                    reason="the worker reaches the result pipe through the forked pool")
+def test_a_hard_stop_while_a_worker_writes_its_result_does_not_hang():
+    """A worker killed half-way through writing its result (a reference track is megabytes) left
+    the pool's manager thread waiting for the rest of the message for ever, and the interpreter's
+    exit then waited for that thread (found by review: `python` never exited after Ctrl-C). The hard
+    stop closes this process's end of the result pipe once the workers are dead."""
+    global _POOL
+    from fuzzycloth.study.executors import _Pool
+    _POOL = pool = _Pool(1)
+    try:
+        fut = pool.submit(_half_a_result_then_hang)
+        time.sleep(1.0)              # the worker has written its half message and sleeps
+        manager = pool.ex._executor_manager_thread
+        assert manager.is_alive() and not fut.done()
+        t0 = time.monotonic()
+        pool.stop(hard=True)
+        took = time.monotonic() - t0
+        assert not manager.is_alive(), "the manager thread still waits for the half-written result"
+        assert took < 1.5, f"the hard stop took {took:.2f} s"
+        assert fut.done()
+    finally:
+        _POOL = None
