@@ -695,8 +695,11 @@ def _check_controller_rules(doc: Document, p: ProblemList, ctl: Controller) -> C
         text = read_text(rules_path, "a rule file")
         sha = hashlib.sha256(text.encode("utf-8")).hexdigest()
         spec = _parsed_rules(rules_path, sha, text)
-    except InputError as e:   # located in the rule file; say which scene line (or --set) named it
-        named = _at(doc, ("stepper", "controller", "rules"))
+    except InputError as e:   # located in the rule file; say which line of the scene file named it
+        kp = ("stepper", "controller", "rules")
+        if _override(doc, kp) is not None:   # given on a command line (or by a study's axis): as it is
+            raise
+        named = doc.at(kp)
         raise InputError([replace(q, message=f"{q.message} (in the rule file named at {named})")
                           for q in e.problems]) from None
     chosen = {}

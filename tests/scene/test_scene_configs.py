@@ -205,9 +205,9 @@ def test_problems_in_a_referenced_rule_file_are_located_in_that_file(tmp_path):
         cfg_col = cfg.read_text().splitlines()[cfg_line - 1].index("broken_rules.yaml") + 1
         assert proc.stderr.strip().endswith(f"(in the rule file named at {cfg}:{cfg_line}:{cfg_col})"), proc.stderr
     assert not (tmp_path / "out").exists()
-    # named with --set instead: the option is the place
+    # named with --set instead (or by a study's axis, which is an override too): the user typed the
+    # path, so the rule file's own place is the whole message
     proc = _cli("run", cfg, "-o", tmp_path / "out", "--quiet", "--set", f"stepper.controller.rules={rules}")
     assert proc.returncode == 2 and f"{rules}:{line}:" in proc.stderr
-    assert proc.stderr.strip().endswith(f"(in the rule file named at --set stepper.controller.rules={rules})"), \
-        proc.stderr
+    assert "named at" not in proc.stderr and proc.stderr.count("\n") == 1, proc.stderr
     assert not (tmp_path / "out").exists()
