@@ -188,10 +188,13 @@ def cmd_rules_show(args) -> int:
 
 
 def _check_figure_suffix(path: str) -> None:
+    """A picture's -o: a name ending in a figure format, in a folder it may be written into."""
     from .figures import FORMATS
+    from .outdir import check_output_file
     if Path(path).suffix.lower().lstrip(".") not in FORMATS:
         raise InputError(Problem(Location("-o"), f"'{path}': the picture's name must end in "
                                  + ", ".join(f".{f}" for f in FORMATS)))
+    check_output_file(path)
 
 
 def cmd_rules_plot(args) -> int:
@@ -274,6 +277,9 @@ def cmd_rules_curve(args) -> int:
     import numpy as np
     if args.points < 2 or args.points > 100_000:
         raise InputError(Problem(Location("--points"), f"{args.points}: give between 2 and 100000 points per input"))
+    if args.output not in (None, "-"):
+        from .outdir import check_output_file
+        check_output_file(args.output)
     report, ev = _load_evaluator(args.file, progress=not args.quiet, grid=getattr(args, "grid_table", False))
     s = report.spec
     held = _parse_at(args.at or [], s)

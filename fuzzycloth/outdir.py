@@ -64,6 +64,26 @@ def check_output_dir(path: str | Path, where: Location | None = None) -> Path:
     return p
 
 
+def check_output_file(path: str | Path, where: Location | None = None) -> Path:
+    """The file a command writes with -o FILE, if it may be written there; InputError (one message,
+    at `where`, default `-o FILE`) otherwise. Its folder is created if missing, as an output folder
+    is; checked before any work, so a bad name costs nothing and leaves nothing behind."""
+    p = Path(path)
+    s = str(path)
+    shown = limits.excerpt(s, 200)
+    loc = where or Location(f"-o {limits.excerpt(s)}")
+    if p.is_dir():
+        raise InputError(Problem(loc, f"'{shown}' is a folder; give the name of the file to write"))
+    probe = p.parent
+    while not probe.exists() and not probe.is_symlink() and probe.parent != probe:
+        probe = probe.parent
+    if probe.exists() and not probe.is_dir():
+        raise InputError(Problem(loc, f"'{shown}' lies under '{limits.excerpt(str(probe), 200)}', which is a file, "
+                                      "not a folder; choose a path in a folder"))
+    check_output_dir(p.parent, loc)
+    return p
+
+
 def _probe_write(p: Path, loc: Location) -> None:
     """Create and remove one temporary file in the folder: a folder the permission bits allow
     may still take no files (/proc/self/fd, /sys, a read-only mount): refused now, in one

@@ -51,6 +51,41 @@ def test_output_that_is_a_file(tmp_path):
     assert sorted(p.name for p in tmp_path.iterdir()) == ["afile"]
 
 
+# the commands that write one file with -o FILE (a new user found the first four ending in a
+# FileExistsError traceback, exit 1, when FILE's folder was a file)
+ONE_FILE = {
+    "convert": ("rules", "convert", "paper", "-o", "{}.fis"),
+    "eval": ("rules", "eval", "paper", "--grid", "5", "-o", "{}.csv"),
+    "plot": ("rules", "plot", "paper", "-o", "{}.png"),
+    "curve": ("rules", "curve", "paper", "--points", "5", "-o", "{}.csv"),
+    "explain": ("rules", "explain", "paper", "--input", "effective_force=1", "-o", "{}.png"),
+}
+
+
+@pytest.mark.parametrize("command", sorted(ONE_FILE))
+def test_a_one_file_output_in_a_bad_place_is_one_message(tmp_path, command):
+    """-o FILE under a file, or naming a folder: one message at -o, exit 2, before any work, nothing
+    created; a FILE whose folder is missing is written, the folder created (as a run's -o is)."""
+    args = ONE_FILE[command]
+    f = tmp_path / "afile"
+    f.write_text("x")
+    under = [a.format(f / "sub" / "out") if "{}" in a else a for a in args]
+    r = cli(*under)
+    assert r.returncode == 2 and "Traceback" not in r.stderr, r.stderr
+    assert r.stderr.startswith("-o ") and f"lies under '{f}', which is a file, not a folder" in r.stderr, r.stderr
+    assert r.stderr.count("\n") == 1, r.stderr
+    folder = [a.format(tmp_path / "dir") if "{}" in a else a for a in args]
+    Path(folder[-1]).mkdir()
+    r = cli(*folder)
+    assert r.returncode == 2 and "is a folder; give the name of the file to write" in r.stderr, r.stderr
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["afile", Path(folder[-1]).name]
+    assert f.read_text() == "x" and list(Path(folder[-1]).iterdir()) == []
+    fresh = [a.format(tmp_path / "new" / "deeper" / "out") if "{}" in a else a for a in args]
+    r = cli(*fresh)
+    assert r.returncode == 0, r.stderr
+    assert Path(fresh[-1]).is_file() and Path(fresh[-1]).stat().st_size > 0
+
+
 @pytest.mark.skipif(os.geteuid() == 0, reason="root may write anywhere")
 def test_output_folder_not_writable(tmp_path):
     ro = tmp_path / "ro"

@@ -17,6 +17,8 @@ def cmd_convert(args) -> int:
     if out.suffix.lower() not in ALL:
         raise InputError(Problem(Location("-o"), f"'{args.output}': the converted file's name must end in "
                                                  f"{', '.join(ALL)} (the format is chosen by it)"))
+    from ...outdir import check_output_file
+    check_output_file(out)
     report = check_rules(resolve(args.file, "rules"))
     for w in report.warnings:
         print(w, file=sys.stderr)
@@ -34,13 +36,16 @@ def cmd_eval(args) -> int:
     if (args.data is None) == (args.grid is None):
         raise InputError(Problem(Location("rules eval"), "give either a data file (INPUTS.csv or a fuzzylite .fld) "
                                                          "or --grid N, not both"))
+    if args.output:
+        from ...outdir import check_output_file
+        from ...yamlsource import check_path
+        check_path(args.output)
+        if args.output != "-":
+            check_output_file(args.output)
     report, ev = _load_evaluator(args.file, progress=not args.quiet, grid=getattr(args, "grid_table", False))
     for w in report.warnings:
         print(w, file=sys.stderr)
     out = args.output if args.output else "-"
-    if args.output:
-        from ...yamlsource import check_path
-        check_path(args.output)
     if args.grid is not None:
         rows = evaluate_grid(report.spec, args.grid, out, evaluator=ev)
         if args.output:
