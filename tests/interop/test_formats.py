@@ -90,6 +90,14 @@ REFUSED = [
     (".fis", TIPPER_FIS, "2.000 0.000 , 2.000", "2.000 0.000 , -2.000", 38, ["NOT on a conclusion"]),
     (".fis", TIPPER_FIS, "2.000 0.000 , 2.000", "2.200 0.000 , 2.000", 38, []),   # very on a Gaussian: accepted
     (".fis", TIPPER_FIS, "1.000 1.000 , 1.000", "1.000 1.200 , 1.000", 37, ["'very' on a trapmf"]),
+    # a misspelled key was ignored (centroid used for a DefuzMethod='mom'); a misspelled section
+    # said only "expected Key=Value" (both found by a new user)
+    (".fis", TIPPER_FIS, "DefuzzMethod='centroid'", "DefuzMethod='mom'", 11,
+     ["unknown key 'DefuzMethod' in [System]", "did you mean 'DefuzzMethod'", "AggMethod, DefuzzMethod"]),
+    (".fis", TIPPER_FIS, "AndMethod='min'", "AndMethd='min'", 7, ["'AndMethd'", "did you mean 'AndMethod'"]),
+    (".fis", TIPPER_FIS, "NumMFs=3", "Foo=3", 16, ["unknown key 'Foo' in [Input1]", "Range, NumMFs", "MF1"]),
+    (".fis", TIPPER_FIS, "[Rules]", "[Rulez]", 36, ["unknown section '[Rulez]'", "[Rules]"]),
+    (".fis", TIPPER_FIS, "[Input1]", "[Inputs1]", 13, ["unknown section '[Inputs1]'", "[Input1]"]),
     (".fll", TIPPER_FLL, "implication: Minimum", "implication: AlgebraicProduct", 24, ["product implication"]),
     (".fll", TIPPER_FLL, "aggregation: Maximum", "aggregation: AlgebraicSum", 13, ["aggregation", "Maximum"]),
     (".fll", TIPPER_FLL, "defuzzifier: Centroid 200", "defuzzifier: WeightedAverage", 14, ["Takagi-Sugeno"]),

@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import re
 
+from ...errors import suggest
 from ...yamlsource import Document
 from ._common import (DEFAULT_POINTS, MATLAB_MFS, MATLAB_OTHER, TO_MATLAB, Builder, Unsupported, apply_extras,
                       extras_of, hedged_term, header_lines, num, number, numbers, read_extras)
@@ -27,6 +28,13 @@ AND = {"min": "min", "prod": "product"}
 OR = {"max": "max", "probor": "probsum"}
 DEFUZZ = {"centroid": "centroid", "bisector": "bisector", "mom": "mom", "som": "som", "lom": "lom"}
 _SECTION = re.compile(r"^\[(System|Input(\d+)|Output(\d+)|Rules)\]\s*$")
+# the keys MATLAB's writefis and fuzzylite's FisExporter write; any other key (a typo such as
+# DefuzMethod) is refused rather than silently ignored
+SYSTEM_KEYS = ("Name", "Type", "Version", "NumInputs", "NumOutputs", "NumRules", "AndMethod", "OrMethod",
+               "ImpMethod", "AggMethod", "DefuzzMethod")
+VARIABLE_KEYS = ("Name", "Range", "NumMFs", "Enabled", "LockRange")      # and MF1, MF2, ...
+OUTPUT_KEYS = VARIABLE_KEYS + ("Default", "LockValid")
+SECTIONS = "[System], [Input1], [Input2], ..., [Output1], ..., [Rules]"
 _MF = re.compile(r"^'?([^':]*)'?\s*:\s*'?([A-Za-z0-9_]+)'?\s*,\s*\[(.*)\]\s*$")
 FRACTION_HEDGES = {0.05: "somewhat", 0.2: "very", 0.3: "extremely", 0.4: "very very"}
 
@@ -61,6 +69,8 @@ def read(path: str, text: str) -> Document:
                     b.refuse(n, 1, "more than 1000 variables")
                 variables.append((kind, int(m.group(2) or m.group(3)), current))
             continue
+        if s.startswith("[") and current is not rules:
+            b.refuse(n, 1, f"unknown section {s[:60]!r}; a .fis file has the sections {SECTIONS}")
         if current is None:
             b.refuse(n, 1, "a line before the first section; a .fis file starts with [System]")
         if current is rules:
@@ -71,6 +81,7 @@ def read(path: str, text: str) -> Document:
             b.refuse(n, 1, "expected Key=Value in this section")
         key = key.strip()
         vcol = len(key) + 1 + (len(raw) - len(raw.lstrip())) + 1 + (len(value) - len(value.lstrip()))
+        _check_key(b, key, n, raw, system if current is system else next(v for v in variables if v[2] is current))
         if key in current:
             b.refuse(n, 1, f"'{key}' is given twice in this section")
         current[key] = (value.strip(), n, vcol)
@@ -94,6 +105,23 @@ def read(path: str, text: str) -> Document:
             b.refuse(n, col, f"NumRules={value} but [Rules] has {len(b.data['rules'])} row(s)")
     apply_extras(b, extras)
     return finish(b.document())
+
+
+def _check_key(b: Builder, key: str, n: int, raw: str, where) -> None:
+    """Refuse a key this section does not have, naming the section's keys."""
+    if isinstance(where, dict):
+        allowed, section = SYSTEM_KEYS, "[System]"
+    else:
+        kind, k, _ = where
+        allowed = OUTPUT_KEYS if kind == "outputs" else VARIABLE_KEYS
+        section = f"[{'Output' if kind == 'outputs' else 'Input'}{k}]"
+        if re.fullmatch(r"MF\d+", key):
+            return
+    if key not in allowed:
+        col = len(raw) - len(raw.lstrip()) + 1
+        extra = ", MF1, MF2, ..." if section != "[System]" else ""
+        b.refuse(n, col, f"unknown key {key[:60]!r} in {section}{suggest(key, allowed)}; its keys: "
+                         f"{', '.join(allowed)}{extra}")
 
 
 def _system(b: Builder, system: dict) -> None:
