@@ -55,7 +55,16 @@ def _document_kind(path: str):
 def _checkers():
     from .scene.config import check_scene_document
     return {"fuzzycloth/rules": _check_rules_doc, "fuzzycloth/scene": check_scene_document,
-            "fuzzycloth/study": _check_study_doc}
+            "fuzzycloth/study": _check_study_doc, "fuzzycloth/tune": _check_tuning_doc}
+
+
+def _check_tuning_doc(doc):
+    from .tune.spec import load_tuning
+    t = load_tuning(doc.path, doc.text)
+    free = len(t.free_terms) + len(t.free_scales)
+    val = f", {len(t.validation.cases)} validation case(s)" if t.validation is not None else ""
+    return (f"tuning: {free} free group(s) on {Path(t.rules).name}, {len(t.training.cases)} training case(s){val}, "
+            f"{t.trials} trial(s)"), []
 
 
 def _check_study_doc(doc):
@@ -319,7 +328,9 @@ def cmd_examples(args) -> int:
         return 1
     print(f"shipped examples (in {root()}); give the name to any command, or copy them out for editing:")
     width = max(len(e.name) for e in found)
+    pathw = max(28, max(len(e.relpath) for e in found))
     for kind, title in (("scene", "scenes (fuzzycloth run NAME)"), ("study", "studies (fuzzycloth study NAME)"),
+                        ("tuning", "tuning files (fuzzycloth tune NAME)"),
                         ("rules", "rule files (fuzzycloth rules show NAME)")):
         group = [e for e in found if e.kind == kind]
         if group:
@@ -327,7 +338,7 @@ def cmd_examples(args) -> int:
             for e in group:
                 desc = re.split(r"\.\s+(?=[A-Z])", e.description)[0].rstrip(".")   # its first sentence
                 desc = desc if len(desc) <= 80 else desc[:77] + "..."
-                print(f"  {e.name:<{width}}  {e.relpath:<28} {desc}")
+                print(f"  {e.name:<{width}}  {e.relpath:<{pathw}} {desc}")
     print("\nfuzzycloth examples copy [NAME...] --to DIR   copies them (all without a NAME), keeping configs/ and rules/")
     return 0
 
@@ -338,7 +349,10 @@ def cmd_examples_copy(args) -> int:
     for w in written:
         print(f"wrote {w}")
     scenes = [w for w in written if w.parent.name == "configs"]
-    if scenes:
+    tunings = [w for w in written if w.parent.name == "tuning" and w.parent.parent.name == "configs"]
+    if tunings:
+        print(f"\ntry: fuzzycloth tune {tunings[0]} --trials 2")
+    elif scenes:
         print(f"\ntry: fuzzycloth run {scenes[0]}")
     return 0
 

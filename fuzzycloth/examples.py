@@ -1,5 +1,6 @@
-"""The shipped examples: the scenes (`configs/*.yaml`), studies (`configs/studies/*.yaml`) and
-rule files (`rules/*.yaml`) that come with fuzzycloth, found by name from any folder.
+"""The shipped examples: the scenes (`configs/*.yaml`), studies (`configs/studies/*.yaml`),
+tuning files (`configs/tuning/*.yaml`) and rule files (`rules/*.yaml`) that come with
+fuzzycloth, found by name from any folder.
 
 They live at the repository's top level (`rules/`, `configs/`). An installed package carries a
 copy of both folders in `fuzzycloth/shipped/`, with the same layout (made by setup.py's build
@@ -14,7 +15,7 @@ A name is looked up in this order:
     `myflag/`, `paper_flag` is your edited copy, and a stderr note says so;
  3. the shipped example named by its path inside the examples (`configs/paper_flag.yaml`,
     `rules/paper.yaml`) or by its name, the file's name without `.yaml` (`paper_flag`,
-    `paper`), of the kind the command reads (scene, study or rules) when it says.
+    `paper`), of the kind the command reads (scene, study, tuning or rules) when it says.
 """
 from __future__ import annotations
 
@@ -23,9 +24,9 @@ from pathlib import Path
 
 from .errors import InputError, Location, Problem
 
-KINDS = ("scene", "study", "rules")
+KINDS = ("scene", "study", "tuning", "rules")
 # kind -> folder inside the examples root, in the order they are listed
-FOLDERS = {"scene": "configs", "study": "configs/studies", "rules": "rules"}
+FOLDERS = {"scene": "configs", "study": "configs/studies", "tuning": "configs/tuning", "rules": "rules"}
 _PACKAGE = Path(__file__).resolve().parent
 SHIPPED = _PACKAGE / "shipped"            # in an installed package (see setup.py)
 CHECKOUT = _PACKAGE.parent                # the repository's top level, running from a checkout
@@ -72,7 +73,7 @@ def _describe(path: Path) -> str:
 
 
 def examples(base: Path | None = None) -> list[Example]:
-    """Every shipped example, scenes first, then studies, then rule files, each sorted by name."""
+    """Every shipped example, scenes first, then studies, tuning files and rule files, each sorted by name."""
     r = root(base)
     if r is None:
         return []
@@ -133,7 +134,7 @@ def resolve(name: str, kind: str | None = None, *, where: str = "", base: Path |
                              f"file not found, and no shipped {what} of that name{shipped}"))
 
 
-_WHAT = {"scene": "scene", "study": "study", "rules": "rule file", None: "example"}
+_WHAT = {"scene": "scene", "study": "study", "tuning": "tuning file", "rules": "rule file", None: "example"}
 
 
 def local_copy(name: str, example: Example | None) -> str | None:

@@ -78,7 +78,7 @@ KINDS = {
 
 
 FORMAT_PREFIX = "fuzzycloth/"
-KNOWN_FORMATS = ("fuzzycloth/rules", "fuzzycloth/scene", "fuzzycloth/study")
+KNOWN_FORMATS = ("fuzzycloth/rules", "fuzzycloth/scene", "fuzzycloth/study", "fuzzycloth/tune")
 
 
 def foreign_format(doc: Document) -> Problem | None:

@@ -36,9 +36,10 @@ def test_every_shipped_file_is_listed_by_kind():
     rel = {e.relpath for e in found}
     assert rel == {p.relative_to(ROOT).as_posix() for p in
                    list((ROOT / "rules").glob("*.yaml")) + list((ROOT / "configs").glob("*.yaml"))
-                   + list((ROOT / "configs").glob("studies/*.yaml"))}
+                   + list((ROOT / "configs").glob("studies/*.yaml")) + list((ROOT / "configs").glob("tuning/*.yaml"))}
     kinds = {e.relpath: e.kind for e in found}
     assert kinds["rules/paper.yaml"] == "rules" and kinds["configs/paper_flag.yaml"] == "scene"
+    assert kinds["configs/tuning/sanity.yaml"] == "tuning" and kinds["configs/studies/designs.yaml"] == "study"
 
 
 @pytest.mark.parametrize("layout", ["checkout", "installed"])
@@ -163,6 +164,29 @@ def test_the_wheel_contains_the_shipped_files(tmp_path):
     names = zipfile.ZipFile(next(tmp_path.glob("*.whl"))).namelist()
     assert "fuzzycloth/shipped/configs/paper_flag.yaml" in names
     assert "fuzzycloth/shipped/rules/paper.yaml" in names
+
+
+def test_tuning_files_are_examples_too(tmp_path):
+    """A new user found the README's `fuzzycloth tune configs/tuning/sanity.yaml` failing outside the
+    checkout ("file not found"): tuning files are shipped examples like scenes and studies, found by
+    name or path from any folder, listed, copied with what they name, and checked by `check`."""
+    r = cli("check", "sanity", "configs/tuning/across_dt.yaml", cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    assert "sanity (" in r.stdout and "tuning: 3 free group(s) on paper.yaml" in r.stdout
+    assert r.stdout.count(": ok (tuning: ") == 2
+    r = cli("examples", cwd=tmp_path)
+    assert "tuning files (fuzzycloth tune NAME):" in r.stdout and "configs/tuning/claim_dt003.yaml" in r.stdout
+    r = cli("examples", "copy", "sanity", "--to", "tw", cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    assert sorted(p.relative_to(tmp_path / "tw").as_posix() for p in (tmp_path / "tw").rglob("*.yaml")) == \
+        ["configs/hanging_cloth.yaml", "configs/paper_flag.yaml", "configs/tuning/sanity.yaml", "rules/paper.yaml"]
+    assert "try: fuzzycloth tune tw/configs/tuning/sanity.yaml" in r.stdout
+    r = cli("check", "configs/tuning/sanity.yaml", cwd=tmp_path / "tw")     # the copy, and it says so
+    assert r.returncode == 0 and "configs/tuning/sanity.yaml: ok (tuning:" in r.stdout, r.stderr
+    r = cli("tune", "nosuch", cwd=tmp_path)
+    assert r.returncode == 2 and r.stderr.count("\n") == 1 and "Traceback" not in r.stderr
+    assert "no shipped tuning file of that name; shipped tuning files: across_dt, claim_dt003, sanity" in r.stderr
+    assert not (tmp_path / "runs").exists()
 
 
 def test_copy_follows_references_through_a_study(tmp_path):

@@ -12,7 +12,8 @@ def cmd_tune(args) -> int:
     from .report import write_report
     from .run import run_tuning
     from .spec import load_tuning
-    tuning = load_tuning(args.file)
+    from ..examples import resolve
+    tuning = load_tuning(resolve(args.file, "tuning"))
     out = Path(args.output) if args.output else Path("runs") / f"tune-{tuning.name}"
     where = Location(f"-o {out}" if args.output else f"tuning folder {out}")
     check_output_dir(out, where)
