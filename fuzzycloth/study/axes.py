@@ -81,7 +81,8 @@ def axis_points(ax: dict, base: Path) -> list[Point]:
         return [at(_number(v)) for v in np.linspace(r["from"], r["to"], r["num"])]
     if "log" in ax:
         r = ax["log"]
-        return [at(_number(v)) for v in np.geomspace(r["from"], r["to"], r["num"])]
+        with np.errstate(invalid="ignore", divide="ignore"):   # from / to <= 0 is the spec's message, not numpy's
+            return [at(_number(v)) for v in np.geomspace(r["from"], r["to"], r["num"])]
     if "rules" in ax:
         key = keys[0] if keys else RULES_KEY
         return [Point(f.stem, (override(key, str(f)),)) for f in rule_files(ax["rules"], base)]

@@ -15,6 +15,8 @@ BAD = {
     "two kinds in one axis": ("axes:\n  - {key: stepper.dt, values: [0.01], log: {from: 0.01, to: 0.1, num: 2}}\n",
                               5, "exactly one of"),
     "log range through zero": ("axes:\n  - {key: stepper.dt, log: {from: 0, to: 0.1, num: 3}}\n", 5, "from > 0"),
+    # numpy's RuntimeWarning from log10 was printed before the message (found by a new user)
+    "log range below zero": ("axes:\n  - {key: stepper.dt, log: {from: -0.001, to: 0.05, num: 4}}\n", 5, "from > 0"),
     "glob matching nothing": ("axes:\n  - {rules: no_such_dir/*.yaml}\n", 5, "no rule file matches"),
     "typo in an axis key": ("axes:\n  - {key: stepper.dtt, values: [0.01]}\n", 5, "did you mean 'dt'"),
     "zip of unequal lengths": ("axes:\n  - zip:\n      - {key: stepper.dt, values: [0.01, 0.02]}\n"
