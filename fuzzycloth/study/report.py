@@ -600,6 +600,10 @@ def _why_first(ranking, facts, names, rank_dt, baseline_rows) -> str:
             if math.isfinite(w_gm) and math.isfinite(r_gm) and r_gm < w_gm:
                 text.append(f"The ranking puts the outcome before the error: `{r}`'s rms error is smaller "
                             f"({r_gm:.3g} against {w_gm:.3g}).")
+        elif math.isfinite(w_gm) and abs(r_gm - w_gm) <= ERROR_SAME_REL * w_gm:
+            text.append(f"It is tied with the next, `{r}`: the same worst outcome at Δt = {rank_dt:g} "
+                        f"({names[w_worst]}) and rms errors the same to 6 digits ({w_gm:.6g}); tied designs are "
+                        "listed in the order given.")
         else:
             ratio = r_gm / w_gm if w_gm > 0 and math.isfinite(r_gm) else math.inf
             text.append(f"Its worst outcome at Δt = {rank_dt:g} ({names[w_worst]}) is that of the next, `{r}`, and its "

@@ -207,3 +207,19 @@ def test_the_colour_map_gives_each_name_one_colour():
     assert colour("fuzzy") == colour("paper") == colour("fuzzy paper") == colour("rules/paper.yaml")
     assert colour("fuzzy tri5") == colour("tri5") != colour("symplectic_euler")
     assert colour("my_design") == colour("my_design") and look("my_design") == look("fuzzy my_design")
+
+
+def test_why_first_says_tied_when_the_errors_are_the_same_to_6_digits():
+    """Two designs with the same worst outcome and errors equal to 6 digits are tied: the paragraph
+    said "its rms error is smaller: 0.164 against 0.164 (1x)" (found by a new user comparing a
+    rule file with its own .fis export). A real difference is still stated with its ratio."""
+    from fuzzycloth.study.report import _why_first
+    facts = {d: {"half_range": 36.0, "saturated": 0.0, "frozen": 0, "no_fire": 0, "no_fire_share": 0.0,
+                 "time_scale": 1.0, "departure": 0.1} for d in ("a", "b")}
+    names = {0: "ok"}
+    tied = [(0, 0.1639579301, "a", [], None), (0, 0.1639579301 * (1 + 1e-9), "b", [], None)]
+    text = _why_first(tied, facts, names, 0.01, [])
+    assert "It is tied with the next, `b`" in text and "0.163958" in text and "smaller" not in text, text
+    apart = [(0, 0.10, "a", [], None), (0, 0.12, "b", [], None)]
+    text = _why_first(apart, facts, names, 0.01, [])
+    assert "rms error is smaller: 0.1 against 0.12 (1.2x)" in text and "tied" not in text, text
