@@ -100,6 +100,11 @@ def cmd_compare(args) -> int:
     missing = [r for r in args.rules if not Path(r).is_file()]
     if missing:
         raise InputError(Problem(Location(missing[0]), "rule file not found"))
+    from .spec import check_rule_files
+    from ..errors import ProblemList
+    problems = ProblemList()
+    check_rule_files(args.rules, problems)    # a malformed rule file is refused here, not run as a failed case
+    problems.raise_if_errors()
     seen = {}
     for t, r in zip(typed, args.rules):
         key = Path(r).resolve()

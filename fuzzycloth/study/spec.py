@@ -152,6 +152,7 @@ def study_from_document(doc: Document, cli_overrides: tuple) -> Study:
         if kind == "rules":
             if not rule_files(ax["rules"], base):
                 p.error(doc.at(kp + ("rules",)), f"no rule file matches '{ax['rules']}' (relative to this study file)")
+            check_rule_files(rule_files(ax["rules"], base), p)
         if kind == "variants":
             seen = {}
             for i, v in enumerate(ax["variants"]):
@@ -159,6 +160,8 @@ def study_from_document(doc: Document, cli_overrides: tuple) -> Study:
                 if "rules" in v and not rule_files(v["rules"], base):
                     p.error(doc.at(kp + ("variants", i, "rules")),
                             f"no rule file matches '{v['rules']}' (relative to this study file)")
+                if "rules" in v:
+                    check_rule_files(rule_files(v["rules"], base), p)
                 if "rules" not in v and v["label"] in seen:
                     p.error(doc.at(kp + ("variants", i, "label")),
                             f"variant label '{v['label']}' is used twice (also variants[{seen[v['label']]}])")
@@ -230,6 +233,18 @@ def study_from_document(doc: Document, cli_overrides: tuple) -> Study:
     return Study(path=str(doc.path), name=d.get("name", Path(doc.path).stem), description=d.get("description", ""),
                  cases=tuple(cases), axis_names=tuple(all_names), metrics=metrics, want=want,
                  report=dict(d.get("report", {})), scheduler=d.get("scheduler"), workers=d.get("workers"), data=d)
+
+
+def check_rule_files(files, p) -> None:
+    """Every rule file an axis names is validated before anything runs: its problems (located in
+    that file) join the study's, so a malformed one refuses the study instead of becoming a failed
+    case (as the README promises for every command that takes a rule file)."""
+    from ..fuzzy.rulefile import load_rules
+    for f in files:
+        try:
+            load_rules(str(f))
+        except InputError as e:
+            p.problems.extend(e.problems)
 
 
 def check_cases(study: Study):

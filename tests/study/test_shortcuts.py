@@ -2,7 +2,9 @@
 as a study."""
 import csv
 
-from study_helpers import DATA, cli
+import pytest
+
+from study_helpers import DATA, cli, write_study
 
 
 def _rows(path):
@@ -108,3 +110,29 @@ def test_compare_refuses_a_rule_file_given_twice(tmp_path, monkeypatch):
     assert code == 2 and "Traceback" not in err
     assert "paper.yaml: the same rule file as 'paper'" in err and "give each rule file once" in err
     assert not (tmp_path / "out").exists()
+
+
+@pytest.mark.parametrize("where", ["compare", "rules axis", "variant"])
+def test_a_malformed_rule_file_refuses_the_comparison_before_anything_runs(tmp_path, where):
+    """A rule file that does not load is bad input, located in that file, exit 2, nothing written,
+    as the README promises for every command that takes a rule file; it was run as a failed case
+    (exit 0) in compare and in a study whose axis named it after a good one (found by a new user)."""
+    good = tmp_path / "rules" / "a_good.yaml"
+    good.parent.mkdir()
+    good.write_text((DATA / "tri3.yaml").read_text())
+    bad = tmp_path / "rules" / "b_bad.yaml"
+    text = (DATA / "tri3.yaml").read_text()
+    bad.write_text(text.replace("trimf", "trimff", 1))
+    line = next(n for n, t in enumerate(bad.read_text().splitlines(), 1) if "trimff" in t)
+    out = tmp_path / "out"
+    if where == "compare":
+        code, _, err = cli("compare", DATA / "tiny.yaml", good, bad, "-o", out, "--quiet")
+    else:
+        axis = ("  - {rules: rules/*.yaml}\n" if where == "rules axis" else
+                "  - variants:\n      - {label: x, rules: rules/a_good.yaml}\n      - {label: y, rules: rules/b_bad.yaml}\n")
+        study = write_study(tmp_path, "set: {stepper.method: fuzzy}\naxes:\n" + axis)
+        code, _, err = cli("study", study, "-o", out, "--quiet")
+    assert code == 2, err
+    assert err.startswith(f"{bad}:{line}:") and "trimff" in err and "Traceback" not in err, err
+    assert len(err.strip().splitlines()) == 1, err
+    assert not out.exists()
