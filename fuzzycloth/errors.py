@@ -52,7 +52,8 @@ class InputError(Exception):
     def __init__(self, problems: Problem | Sequence[Problem]):
         if isinstance(problems, Problem):
             problems = [problems]
-        self.problems = list(problems)
+        # the same problem found twice (by two checks of one value) is said once, in order
+        self.problems = list(dict.fromkeys(problems))
         super().__init__("\n".join(str(p) for p in self.problems))
 
 

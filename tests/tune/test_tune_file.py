@@ -74,3 +74,19 @@ def test_cli_exit_2_without_traceback(tmp_path):
                        capture_output=True, text=True)
     assert r.returncode == 2 and "Traceback" not in r.stderr and "t.yaml:13:" in r.stderr
     assert not (tmp_path / "out").exists()          # nothing written for a refused file
+
+
+def test_a_nan_in_both_sets_is_said_once_each():
+    """NaN in training.set and in validation.set: two mistakes, two located lines (each was printed
+    twice, found by a new user)."""
+    text = GOOD.replace("stepper.dt: 0.01,", "stepper.dt: .nan,") + (
+        f"validation:\n  scene: {ROOT}/configs/paper_flag.yaml\n  set: {{stepper.dt: .nan}}\n")
+    import tempfile
+    with tempfile.TemporaryDirectory() as d:
+        p = Path(d) / "t.yaml"
+        p.write_text(text)
+        with pytest.raises(InputError) as e:
+            load_tuning(p)
+    lines = str(e.value).splitlines()
+    assert len(lines) == 2 and all("nan is not allowed here" in ln for ln in lines), lines
+    assert lines[0].split(":")[1] != lines[1].split(":")[1], lines     # two different lines of the file
