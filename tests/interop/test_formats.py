@@ -111,6 +111,10 @@ REFUSED = [
      ["several rule blocks"]),
     (".fll", TIPPER_FLL, "lock-previous: false", "lock-previous: true", 16, ["previous output"]),
     (".fll", TIPPER_FLL, "conjunction: Minimum", "conjunction: EinsteinProduct", 22, ["EinsteinProduct", "Minimum"]),
+    # a misspelled section header reads as a property of the section above; enabled: maybe was
+    # called "a disabled variable" (both found by a new user)
+    (".fll", TIPPER_FLL, "RuleBlock:\n", "RuleBlok:\n", 20, ["'RuleBlok'", "did you mean 'RuleBlock'"]),
+    (".fll", TIPPER_FLL, "enabled: true", "enabled: maybe", 3, ["enabled takes true or false, got 'maybe'"]),
     (".fcl", TIPPER_FCL, "ACT : MIN;", "ACT : PROD;", 40, ["product activation"]),
     (".fcl", TIPPER_FCL, "METHOD : COG;", "METHOD : COGS;", 32, ["Takagi-Sugeno"]),
     (".fcl", TIPPER_FCL, "ACCU : MAX;", "ACCU : BSUM;", 33, ["ACCU"]),

@@ -24,7 +24,7 @@ from __future__ import annotations
 
 import re
 
-from ...errors import InputError
+from ...errors import InputError, suggest
 from ...yamlsource import Document
 from ._common import (FL_REFUSED, DEFAULT_POINTS, Builder, Unsupported, apply_extras, extras_of, fuzzylite_rule,
                       fuzzylite_term, header_lines, num, number, numbers, read_extras, TO_FUZZYLITE)
@@ -36,6 +36,13 @@ DEFUZZIFIERS = {"Centroid": "centroid", "Bisector": "bisector", "MeanOfMaximum":
 SUGENO_DEFUZZIFIERS = {"WeightedAverage", "WeightedSum", "WeightedAverageCustom", "WeightedSumCustom"}
 NONE = {"", "none"}
 _KEY = re.compile(r"^(\s*)([A-Za-z][A-Za-z-]*)\s*:(.*)$")
+SECTION_NAMES = ("Engine", "InputVariable", "OutputVariable", "RuleBlock")
+
+
+def _near(key: str, allowed: str) -> str:
+    """' (did you mean ...?)' for a misspelled property or section name (a section header such as
+    `RuleBlok:` reads as a property of the section above it)."""
+    return suggest(key, [a.strip() for a in allowed.split(",")] + list(SECTION_NAMES))
 
 
 def _norm(b, value, col, line, allowed: dict, what: str, nearest: str):
@@ -109,6 +116,8 @@ def read(path: str, text: str) -> Document:
                 b.mark((where, section[1], "description"), n, vcol)
             continue
         if key == "enabled":
+            if value.lower() not in ("true", "false"):
+                b.refuse(n, vcol, f"enabled takes true or false, got '{value[:60]}'")
             if value.lower() != "true":
                 b.refuse(n, vcol, f"enabled: {value}: a disabled {'rule block' if where == 'rules' else 'variable'} "
                                   "has no scikit-fuzzy equivalent; remove it, or enable it")
@@ -142,10 +151,12 @@ def read(path: str, text: str) -> Document:
                     b.refuse(n, vcol, f"activation {act} has no scikit-fuzzy equivalent (every rule fires with its "
                                       "strength); use activation: General")
             else:
-                b.refuse(n, m.start(2) + 1, f"unknown RuleBlock property '{key}'; FLL rule blocks have enabled, "
-                                            "conjunction, disjunction, implication, activation, rule")
+                allowed = "enabled, conjunction, disjunction, implication, activation, rule"
+                b.refuse(n, m.start(2) + 1, f"unknown RuleBlock property '{key}'{_near(key, allowed)}; FLL rule "
+                                            f"blocks have {allowed}")
             continue
-        b.refuse(n, m.start(2) + 1, f"unknown Engine property '{key}'; an Engine has a name and a description")
+        b.refuse(n, m.start(2) + 1, f"unknown Engine property '{key}'{_near(key, 'name, description')}; an Engine "
+                                    "has a name and a description")
     if ops:
         b.data["operators"] = ops
     apply_extras(b, extras)
@@ -192,7 +203,8 @@ def _variable_property(b: Builder, kind: str, name: str, key: str, value: str, n
         b.mark(base + ("terms", label), n, vcol, key=True)
         b.mark(base + ("terms", label, "params"), n, pcol)
     elif kind == "inputs":
-        b.refuse(n, vcol, f"unknown InputVariable property '{key}'; inputs have enabled, range, lock-range, term")
+        allowed = "enabled, range, lock-range, term"
+        b.refuse(n, vcol, f"unknown InputVariable property '{key}'{_near(key, allowed)}; inputs have {allowed}")
     elif key in ("aggregation", "accumulation"):
         if value not in NONE and value != "Maximum":
             b.refuse(n, vcol, f"{key} {value} has no scikit-fuzzy equivalent: skfuzzy aggregates the rules of an "
@@ -229,8 +241,8 @@ def _variable_property(b: Builder, kind: str, name: str, key: str, value: str, n
     elif key == "lock-range":
         pass
     else:
-        b.refuse(n, vcol, f"unknown OutputVariable property '{key}'; outputs have enabled, range, lock-range, "
-                          "aggregation, defuzzifier, default, lock-previous, term")
+        allowed = "enabled, range, lock-range, aggregation, defuzzifier, default, lock-previous, term"
+        b.refuse(n, vcol, f"unknown OutputVariable property '{key}'{_near(key, allowed)}; outputs have {allowed}")
 
 
 # --- writing ---------------------------------------------------------------------------------
