@@ -240,7 +240,11 @@ def _variable_line(b, block, pending, word, body, s, n, col, rest, rcol) -> None
             b.refuse(n, col, "LOCK : PREVIOUS keeps the previous output where no rule fires, a state scikit-fuzzy "
                              "does not keep; remove it and give DEFAULT := value")
     else:
-        b.refuse(n, col, f"unknown statement '{word}' in {'FUZZIFY' if kind == 'inputs' else 'DEFUZZIFY'} {name}")
+        allowed = ["RANGE", "TERM", "END_FUZZIFY"] if kind == "inputs" else \
+            ["RANGE", "TERM", "METHOD", "ACCU", "DEFAULT", "LOCK", "END_DEFUZZIFY"]
+        from ...errors import suggest
+        b.refuse(n, col, f"unknown statement '{word[:60]}'{suggest(word, allowed)} in "
+                         f"{'FUZZIFY' if kind == 'inputs' else 'DEFUZZIFY'} {name}; it has {', '.join(allowed)}")
 
 
 def _finish_variable(b: Builder, block, pending) -> None:
