@@ -350,7 +350,7 @@ def cmd_examples_copy(args) -> int:
         print(f"wrote {w}")
     scenes = [w for w in written if w.parent.name == "configs"]
     tunings = [w for w in written if w.parent.name == "tuning" and w.parent.parent.name == "configs"]
-    if tunings:
+    if tunings and args.names:   # a tuning file asked for by name (all of them: a scene to start with)
         print(f"\ntry: fuzzycloth tune {tunings[0]} --trials 2")
     elif scenes:
         print(f"\ntry: fuzzycloth run {scenes[0]}")
