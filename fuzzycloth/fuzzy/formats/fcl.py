@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import re
 
+from ...errors import suggest
 from ...yamlsource import Document
 from ._common import (DEFAULT_POINTS, Builder, Unsupported, apply_extras, discrete_term, extras_of,
                       fuzzylite_rule, fuzzylite_term, header_lines, num, number, numbers, read_extras)
@@ -242,7 +243,6 @@ def _variable_line(b, block, pending, word, body, s, n, col, rest, rcol) -> None
     else:
         allowed = ["RANGE", "TERM", "END_FUZZIFY"] if kind == "inputs" else \
             ["RANGE", "TERM", "METHOD", "ACCU", "DEFAULT", "LOCK", "END_DEFUZZIFY"]
-        from ...errors import suggest
         b.refuse(n, col, f"unknown statement '{word[:60]}'{suggest(word, allowed)} in "
                          f"{'FUZZIFY' if kind == 'inputs' else 'DEFUZZIFY'} {name}; it has {', '.join(allowed)}")
 

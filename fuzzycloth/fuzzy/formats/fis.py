@@ -52,6 +52,7 @@ def read(path: str, text: str) -> Document:
     variables: list = []          # [kind, number, dict of key -> (value, line, col)]
     rules: list = []              # (line, text)
     current = None
+    where = None                  # what _check_key needs of the section being read
     for n, raw in enumerate(lines, 1):
         s = raw.strip()
         if not s or s[0] in "%#":
@@ -59,7 +60,7 @@ def read(path: str, text: str) -> Document:
         m = _SECTION.match(s)
         if m:
             if m.group(1) == "System":
-                current = system
+                current = where = system
             elif m.group(1) == "Rules":
                 current = rules
             else:
@@ -67,7 +68,8 @@ def read(path: str, text: str) -> Document:
                 current = {"_line": n}
                 if len(variables) > 1000:
                     b.refuse(n, 1, "more than 1000 variables")
-                variables.append((kind, int(m.group(2) or m.group(3)), current))
+                where = (kind, int(m.group(2) or m.group(3)), current)
+                variables.append(where)
             continue
         if s.startswith("[") and current is not rules:
             b.refuse(n, 1, f"unknown section {s[:60]!r}; a .fis file has the sections {SECTIONS}")
@@ -81,7 +83,7 @@ def read(path: str, text: str) -> Document:
             b.refuse(n, 1, "expected Key=Value in this section")
         key = key.strip()
         vcol = len(key) + 1 + (len(raw) - len(raw.lstrip())) + 1 + (len(value) - len(value.lstrip()))
-        _check_key(b, key, n, raw, system if current is system else next(v for v in variables if v[2] is current))
+        _check_key(b, key, n, raw, where)
         if key in current:
             b.refuse(n, 1, f"'{key}' is given twice in this section")
         current[key] = (value.strip(), n, vcol)
