@@ -69,18 +69,11 @@ def check_output_file(path: str | Path, where: Location | None = None) -> Path:
     at `where`, default `-o FILE`) otherwise. Its folder is created if missing, as an output folder
     is; checked before any work, so a bad name costs nothing and leaves nothing behind."""
     p = Path(path)
-    s = str(path)
-    shown = limits.excerpt(s, 200)
-    loc = where or Location(f"-o {limits.excerpt(s)}")
+    loc = where or Location(f"-o {limits.excerpt(str(path))}")
     if p.is_dir():
-        raise InputError(Problem(loc, f"'{shown}' is a folder; give the name of the file to write"))
-    probe = p.parent
-    while not probe.exists() and not probe.is_symlink() and probe.parent != probe:
-        probe = probe.parent
-    if probe.exists() and not probe.is_dir():
-        raise InputError(Problem(loc, f"'{shown}' lies under '{limits.excerpt(str(probe), 200)}', which is a file, "
-                                      "not a folder; choose a path in a folder"))
-    check_output_dir(p.parent, loc)
+        raise InputError(Problem(loc, f"'{limits.excerpt(str(path), 200)}' is a folder; give the name of the file "
+                                      "to write"))
+    check_output_dir(p.parent, loc)   # its folder: under a file, unwritable, a broken link, ... one message
     return p
 
 
