@@ -690,11 +690,8 @@ def _check_controller_rules(doc: Document, p: ProblemList, ctl: Controller) -> C
     from dataclasses import replace
 
     rules_path = ctl.rules
-    from ..yamlsource import read_text   # bounded, regular files only; utf-8 (so encode() gives the bytes)
     try:
-        text = read_text(rules_path, "a rule file")
-        sha = hashlib.sha256(text.encode("utf-8")).hexdigest()
-        spec = _parsed_rules(rules_path, sha, text)
+        spec, sha = parsed_rules(rules_path)
     except InputError as e:   # located in the rule file; say which line of the scene file named it
         kp = ("stepper", "controller", "rules")
         if _override(doc, kp) is not None:   # given on a command line (or by a study's axis): as it is
@@ -725,6 +722,15 @@ def _check_controller_rules(doc: Document, p: ProblemList, ctl: Controller) -> C
 
 
 _PARSED: dict = {}
+
+
+def parsed_rules(path: str):
+    """(spec, sha256 of the text) of the rule file at `path`: read bounded (regular files only,
+    utf-8), parsed and validated once per content; InputError located in the file otherwise."""
+    from ..yamlsource import read_text
+    text = read_text(path, "a rule file")
+    sha = hashlib.sha256(text.encode("utf-8")).hexdigest()
+    return _parsed_rules(path, sha, text), sha
 
 
 def _parsed_rules(path: str, sha: str, text: str):

@@ -103,7 +103,7 @@ def cmd_compare(args) -> int:
     from .spec import check_rule_files
     from ..errors import ProblemList
     problems = ProblemList()
-    check_rule_files(args.rules, problems)    # a malformed rule file is refused here, not run as a failed case
+    check_rule_files([str(Path(r).resolve()) for r in args.rules], problems)  # refused here, not run as a failed case
     problems.raise_if_errors()
     seen = {}
     for t, r in zip(typed, args.rules):

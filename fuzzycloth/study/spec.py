@@ -150,18 +150,20 @@ def study_from_document(doc: Document, cli_overrides: tuple) -> Study:
             if r["from"] <= 0 or r["to"] <= 0:
                 p.error(doc.at(kp + ("log",)), f"a log range needs from > 0 and to > 0, got {r['from']:g}..{r['to']:g}")
         if kind == "rules":
-            if not rule_files(ax["rules"], base):
+            files = rule_files(ax["rules"], base)
+            if not files:
                 p.error(doc.at(kp + ("rules",)), f"no rule file matches '{ax['rules']}' (relative to this study file)")
-            check_rule_files(rule_files(ax["rules"], base), p)
+            check_rule_files(files, p)
         if kind == "variants":
             seen = {}
             for i, v in enumerate(ax["variants"]):
                 check_set(v.get("set"), kp + ("variants", i, "set"))
-                if "rules" in v and not rule_files(v["rules"], base):
-                    p.error(doc.at(kp + ("variants", i, "rules")),
-                            f"no rule file matches '{v['rules']}' (relative to this study file)")
                 if "rules" in v:
-                    check_rule_files(rule_files(v["rules"], base), p)
+                    files = rule_files(v["rules"], base)
+                    if not files:
+                        p.error(doc.at(kp + ("variants", i, "rules")),
+                                f"no rule file matches '{v['rules']}' (relative to this study file)")
+                    check_rule_files(files, p)
                 if "rules" not in v and v["label"] in seen:
                     p.error(doc.at(kp + ("variants", i, "label")),
                             f"variant label '{v['label']}' is used twice (also variants[{seen[v['label']]}])")
@@ -239,10 +241,10 @@ def check_rule_files(files, p) -> None:
     """Every rule file an axis names is validated before anything runs: its problems (located in
     that file) join the study's, so a malformed one refuses the study instead of becoming a failed
     case (as the README promises for every command that takes a rule file)."""
-    from ..fuzzy.rulefile import load_rules
+    from ..scene.config import parsed_rules   # the scenes' own cache: the cases' scenes parse none again
     for f in files:
         try:
-            load_rules(str(f))
+            parsed_rules(str(f))
         except InputError as e:
             p.problems.extend(e.problems)
 
