@@ -122,6 +122,11 @@ class RunRecord:
     reference_motion_rms: Optional[float] = None  # rms distance of the reference from its start
     error_relative: Optional[float] = None        # error_rms / reference_motion_rms
     accuracy: Optional[Accuracy] = None
+    # what a degraded share cost: the rms error of its nodes against the other free nodes'
+    error_rms_saturated: Optional[float] = None       # free nodes with an input beyond the operating range
+    error_rms_not_saturated: Optional[float] = None
+    error_rms_frozen: Optional[float] = None          # free nodes with a frozen component
+    error_rms_not_frozen: Optional[float] = None
     # stated thresholds, pictures, stability extras
     thresholds: dict = field(default_factory=dict)
     cloth_panels: Optional[list] = None

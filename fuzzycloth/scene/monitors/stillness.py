@@ -52,6 +52,7 @@ class StillnessMonitor(Monitor):
             clipped = int((np.asarray(cls["clipped"]) & free).sum())
             frozen_run, frozen_end = over_run | nf, at_end | nf
         frozen = int(frozen_run.sum())
+        self.frozen_nodes, self.free_nodes = frozen_run.any(axis=1), free[:, 0]   # read by the reference monitor
         if n_free and frozen / n_free >= O.FROZEN_SHARE:
             ctx.find(Outcome.FROZEN,
                      f"{frozen} of {n_free} free node components ({100 * frozen / n_free:.1f} %) were frozen "
