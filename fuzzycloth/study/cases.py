@@ -34,7 +34,7 @@ def load_case_scene(path: str, overrides):
 
 
 # -- code version ------------------------------------------------------------------------
-_NOT_RESULTS = {"study/report.py", "study/commands.py", "study/executors.py", "study/store.py", "study/spec.py",
+_NOT_RESULTS = {"study/report.py", "study/ranking.py", "study/commands.py", "study/executors.py", "study/store.py", "study/spec.py",
                 "study/axes.py", "paper.py", "cli.py", "figures.py", "scene/plots.py", "fuzzy/plot.py"}
 
 
@@ -227,7 +227,12 @@ def time_case(job: CaseJob, steps: int, repeats: int = COST_REPEATS, budget_s: f
     counted). Interference only ever adds time, and a short block often escapes it: the cost is the
     sum over the blocks of each block's fastest repetition, per step; the spread the relative gap
     from that to the sum of the blocks' median repetitions. No monitor, no reference: the same work
-    for every stepper, timed the same way."""
+    for every stepper, timed the same way.
+
+    Each block is followed at once by as many steps of a fixed reference step, symplectic Euler on
+    the same model (from the same initial state, restarted there should it diverge), timed the same
+    way: `cost_ratio` is the case's cost over the reference step's (`cost_ref_s_per_step`). A busy
+    machine slows both alike, so the ratio moves less than the seconds do."""
     from ..scene.build import build
     scene = job.scene
     clock = time.process_time
@@ -236,24 +241,39 @@ def time_case(job: CaseJob, steps: int, repeats: int = COST_REPEATS, budget_s: f
         model, stepper, dt = built.model, built.stepper, float(scene.dt)
         steps = max(1, int(steps))
 
+        from ..plant.steppers import symplectic_euler as reference_step
+
         def run(n, block):
-            s, out = built.state, []
+            s = r = built.state
+            out, ref = [], []
             for a in range(0, n, block):
+                m = min(block, n - a)
                 t0 = clock()
-                for _ in range(min(block, n - a)):
+                for _ in range(m):
                     s = stepper(model, s, dt)
-                out.append(clock() - t0)
-            return out
+                t1 = clock()
+                for _ in range(m):
+                    try:
+                        r = reference_step(model, r, dt)
+                    except ValueError:       # the reference step diverged at this dt: start it again
+                        r = built.state
+                out.append(t1 - t0)
+                ref.append(clock() - t1)
+            return out, ref
 
         run(min(steps, 2), 2)                               # warm-up: compiles the kernels once per process
         m = min(steps, 4 * COST_MIN_STEPS)
-        per = max(sum(run(m, m)) / m, 1e-9)
+        per = max(sum(run(m, m)[0]) / m, 1e-9)
         n = int(min(steps, max(COST_MIN_STEPS, budget_s / per)))
         block = int(max(1, min(n, COST_BLOCK_S / per)))
-        times = np.array([run(n, block) for _ in range(max(1, int(repeats)))])   # (repeats, blocks)
+        both = [run(n, block) for _ in range(max(1, int(repeats)))]
+        times = np.array([t for t, _ in both])              # (repeats, blocks)
+        ref_times = np.array([r for _, r in both])
     best = max(float(times.min(axis=0).sum()) / n, 1e-12)
     median = float(np.median(times, axis=0).sum()) / n
+    ref_best = max(float(ref_times.min(axis=0).sum()) / n, 1e-12)
     return {"cost_s_per_step": best, "cost_s_per_sim_s": best / dt, "cost_spread": (median - best) / best,
+            "cost_ref_s_per_step": ref_best, "cost_ratio": best / ref_best,
             "cost_steps": n, "cost_repeats": int(times.shape[0])}
 
 
