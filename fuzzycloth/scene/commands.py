@@ -26,9 +26,12 @@ def cmd_run(args) -> int:
         s = run_scene(scene, out, progress=not args.quiet, animate=args.animate)
     # --- end harden
     print(format_summary(s))
-    if args.strict and s["outcome"] != "ok":
-        print(f"--strict: the outcome is {s['outcome']}, not ok", file=sys.stderr)
-        return EXIT_NOT_OK
+    if args.strict:
+        from .outcome import passes
+        ok, why = passes(s, args.min_accuracy)
+        if not ok:
+            print(f"--strict: {why}", file=sys.stderr)
+            return EXIT_NOT_OK
     return 0
 
 
@@ -40,6 +43,16 @@ def not_ok_outcomes() -> list:
     if names is None and hasattr(O, "Outcome"):   # an enum of outcomes
         names = [getattr(o, "value", o) for o in O.Outcome]
     return [str(n) for n in names if str(n) != "ok"]
+
+
+def add_min_accuracy(parser) -> None:
+    """The --min-accuracy option of run, study, compare and sweep (one text, one default)."""
+    from .outcome import ACCURACY_BOUNDS, ACCURACY_NAMES, DEFAULT_MIN_ACCURACY
+    bounds = ", ".join(f"{c.value} <= {100 * b:g} %%" for b, c in ACCURACY_BOUNDS)   # %% : argparse formats help
+    parser.add_argument("--min-accuracy", choices=ACCURACY_NAMES, default=DEFAULT_MIN_ACCURACY, metavar="CLASS",
+                        help=f"the least accuracy class a run with a solved reference passes with (rms error "
+                             f"relative to the reference's own motion: {bounds}, else wrong; one of "
+                             f"{', '.join(ACCURACY_NAMES)}; default {DEFAULT_MIN_ACCURACY})")
 
 
 def _or_list(names) -> str:
@@ -62,5 +75,7 @@ def register(sub) -> None:
     r.add_argument("--animate", action="store_true", help="also write a GIF of the cloth")
     r.add_argument("--quiet", action="store_true", help="no progress bar")
     r.add_argument("--strict", action="store_true",
-                   help=f"exit 1 unless the outcome is ok (not {_or_list(not_ok_outcomes())})")
+                   help=f"exit 1 unless the outcome is ok (not {_or_list(not_ok_outcomes())}) and, where a "
+                        "reference is solved, the accuracy is at least --min-accuracy")
+    add_min_accuracy(r)
     r.set_defaults(func=cmd_run)

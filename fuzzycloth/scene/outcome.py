@@ -119,6 +119,45 @@ def verdict(failure, findings, notes) -> tuple[str, str]:
     return Outcome.OK.value, "; ".join(notes) + " (below the thresholds)" if notes else "ok"
 
 
+# -- strictness: what `run --strict` and the --min-accuracy of study, compare and sweep pass ----------
+from .record import ACCURACY_BOUNDS, Accuracy  # noqa: E402
+ACCURACY_NAMES = tuple(a.value for a in Accuracy)     # best first
+DEFAULT_MIN_ACCURACY = Accuracy.FAIR.value
+
+
+def accuracy_at_least(accuracy, minimum: str) -> bool:
+    if accuracy is None:
+        return False
+    a = getattr(accuracy, "value", accuracy)
+    return a in ACCURACY_NAMES and ACCURACY_NAMES.index(a) <= ACCURACY_NAMES.index(minimum)
+
+
+def passes(r, min_accuracy: str = DEFAULT_MIN_ACCURACY) -> tuple[bool, str]:
+    """(passes, why not): the outcome is ok and, where a reference is solved, the accuracy class is
+    at least `min_accuracy`."""
+    o = (r or {}).get("outcome") or "failed"
+    o = getattr(o, "value", o)
+    if o != "ok":
+        return False, f"the outcome is {o}, not ok"
+    acc = (r or {}).get("accuracy")
+    acc = getattr(acc, "value", acc)
+    if acc is None:
+        return True, ""
+    if not accuracy_at_least(acc, min_accuracy):
+        rel = (r or {}).get("error_relative")
+        how = f" (rms error {rel:.2g} of the reference's motion)" if isinstance(rel, (int, float)) else ""
+        return False, f"the accuracy is {acc}{how}, below {min_accuracy}"
+    return True, ""
+
+
+def accuracy_bound(name: str) -> str:
+    """'fair' -> 'rms error at most 10 % of the reference's motion'."""
+    for bound, cls in ACCURACY_BOUNDS:
+        if cls.value == name:
+            return f"rms error at most {100 * bound:g} % of the reference's motion"
+    return "any error"
+
+
 def watch_for(scene, built):
     """The scene's `Built.watch` (None for scenes without a fuzzy controller)."""
     return getattr(built, "watch", None)

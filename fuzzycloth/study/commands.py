@@ -26,7 +26,7 @@ def _run(study, out, args, command: str) -> int:
         with claim_output_dir(out, where, note=resumed):
             outcome = run_study(study, out, workers=args.workers, scheduler=args.scheduler,
                                 progress=not args.quiet, fresh=getattr(args, "fresh", False))
-            files = write_report(study, outcome, command=command)
+            files = write_report(study, outcome, command=command, min_accuracy=getattr(args, "min_accuracy", None))
     except KeyboardInterrupt:
         print(f"interrupted: the finished cases are stored in {Path(out) / 'study.sqlite'}; run the same command "
               "again to resume", file=sys.stderr)
@@ -38,10 +38,20 @@ def _run(study, out, args, command: str) -> int:
           + f"); {outcome.ran} computed, {outcome.skipped} from the store, {outcome.seconds:.1f} s"
           + (f" (of which {outcome.cost_seconds:.1f} s timing each case's steps alone)" if outcome.cost_seconds >= 0.05
              else ""))
+    print(_pass_line(outcome.rows, args))
     print("  files:")
     for f in files + [Path(out) / "study.sqlite"]:
         print(f"    {f}")
     return 0
+
+
+def _pass_line(rows, args) -> str:
+    """How many cases pass: outcome ok and, where a reference is solved, accuracy at least --min-accuracy."""
+    from ..scene.outcome import DEFAULT_MIN_ACCURACY, accuracy_bound, passes
+    least = getattr(args, "min_accuracy", None) or DEFAULT_MIN_ACCURACY
+    n = sum(passes(r, least)[0] for r in rows)
+    return (f"  pass: {n} of {len(rows)} cases (outcome ok and, where a reference is solved, accuracy at least "
+            f"{least}: {accuracy_bound(least)})")
 
 
 def _command_line(argv_name: str, args) -> str:
@@ -190,6 +200,8 @@ def _common(p, set_help):
     p.add_argument("--scheduler", metavar="ADDRESS", help="run on a dask.distributed scheduler, e.g. tcp://host:8786 "
                                                            "(its workers need fuzzycloth, not the study folder)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
+    from ..scene.commands import add_min_accuracy
+    add_min_accuracy(p)
 
 
 def register(sub) -> None:
