@@ -16,6 +16,8 @@ import numpy as np
 
 from ..atomic import write_text
 
+from . import ranking as R
+from .ranking import ERROR_SAME_REL, cost_of, pareto, same_cost  # noqa: F401 - public here too
 from ..figures import MIN_FONT_PT, OUTCOME_COLOURS as COLORS, colour, look
 from ..scene.record import OUTCOME_VALUES as OUTCOMES   # ok, diverged, unstable, frozen, saturated, wrong_speed, failed
 
@@ -42,7 +44,7 @@ def write_csv(study, rows, path: Path) -> Path:
     buf = io.StringIO()
     w = csv.writer(buf)
     metrics = [m for m in study.metrics if m not in ("outcome", "outcome_reason")]
-    metrics += [m for m in FIRST_COLUMNS if m not in metrics and any(r.get(m) is not None for r in rows)]
+    metrics += [m for m in FIRST_COLUMNS + COST_COLUMNS if m not in metrics and any(r.get(m) is not None for r in rows)]
     scene_col = [] if "scene" in study.axis_names else ["scene"]
     header = list(study.axis_names) + scene_col + ["outcome"] + metrics + ["outcome_reason", "case_key"]
     w.writerow(header)
@@ -61,11 +63,13 @@ def _csv(v):
     return v
 
 
-def short_reason(r) -> str:
+def short_reason(r, with_accuracy: bool = True) -> str:
     o = r.get("outcome")
     why = r.get("outcome_reason") or ""
-    if o == "ok":
-        return "ok"
+    if o == "ok":   # never a bare "ok" for a run whose error says otherwise, unless the caller shows the accuracy
+        acc = r.get("accuracy")
+        acc = getattr(acc, "value", acc)
+        return f"ok ({acc})" if acc and with_accuracy else "ok"
     if o == "diverged":
         t = (r.get("failure") or {}).get("time")
         kind = "NaN" if "non-finite" in why else "strain" if "strain" in why else "refused" if "refused" in why else "div"
@@ -83,7 +87,7 @@ def short_reason(r) -> str:
     return "failed"
 
 
-def write_report(study, outcome, *, command: str = "") -> list[Path]:
+def write_report(study, outcome, *, command: str = "", min_accuracy: str | None = None) -> list[Path]:
     from .cases import outcome_rules
     out = outcome.out_dir
     rows = outcome.rows
@@ -101,7 +105,7 @@ def write_report(study, outcome, *, command: str = "") -> list[Path]:
               + f". This run: {outcome.seconds:.0f} s wall ({outcome.ran} cases computed, {outcome.skipped} taken "
               "from the store). " + _runs_line(outcome.runs) + "Every number below is read from `results.csv` "
               "(one row per case) in this folder.", "",
-              f"Outcomes: {outcome_rules()}", ""]
+              f"Outcomes: {outcome_rules()}", "", _pass_line(rows, min_accuracy), ""]
     if outcome.references:
         lines += ["References (one per physical scene, solved once and shared by its cases):", ""]
         lines += [f"- `{k[:12]}`: {d}" for k, d in outcome.references.items()] + [""]
@@ -112,9 +116,16 @@ def write_report(study, outcome, *, command: str = "") -> list[Path]:
         section, figs = extra(study, rows, out)
         lines += section
         files += figs
-    lines += ["## Every case", "", _case_table(study, rows), ""]
+    lines += ["## Every case", "", _case_table(study, rows), "", COST_WORDS, ""]
     files.append(write_text(out / "report.md", "\n".join(lines)))
     return files
+
+
+def _pass_line(rows, min_accuracy) -> str:
+    least = min_accuracy or R.DEFAULT_MIN_ACCURACY
+    n = sum(R.passes(r, least)[0] for r in rows)
+    return (f"**Pass**: {n} of {len(rows)} cases (outcome ok and, where a reference is solved, accuracy at least "
+            f"{least}: {R.accuracy_bound(least)}; `--min-accuracy` sets the class).")
 
 
 def _runs_line(runs) -> str:
@@ -126,6 +137,14 @@ def _runs_line(runs) -> str:
 
 
 FIRST_COLUMNS = ("error_rms", "accuracy")   # every case table shows these first (when a row has them)
+#: the timing pass's cost beside a fixed reference step, in results.csv whenever it was measured
+COST_COLUMNS = ("cost_ratio", "cost_ref_s_per_step")
+COST_WORDS = ("Cost columns: `cpu_s_per_sim_s` and `ms_per_step` are the whole run's CPU time (the stepper and "
+              "every monitor: the reference comparison, the stillness and saturation counts) measured while the "
+              "other cases ran; `cost_s_per_sim_s` and `cost_s_per_step` time the stepper's steps alone after the "
+              "study ran (the fastest of 7 repetitions), so they are smaller, often by an order of magnitude; "
+              "`cost_ratio` is that cost over a fixed reference step (symplectic Euler on the same model) timed "
+              "interleaved with it, which a busy machine moves less than the seconds.")
 
 
 def case_columns(study, rows) -> list:
@@ -138,6 +157,8 @@ def case_columns(study, rows) -> list:
     # so that equal work reads equal in the table too
     quiet = {m: q for m, q in QUIET_TWIN.items() if any(r.get(q) is not None for r in rows)}
     rest = list(dict.fromkeys(quiet.get(m, m) for m in rest))
+    if "cost_s_per_sim_s" in rest and any(r.get("cost_ratio") is not None for r in rows):
+        rest.insert(rest.index("cost_s_per_sim_s") + 1, "cost_ratio")
     return (first + rest)[:8]
 
 
@@ -149,7 +170,7 @@ def _case_table(study, rows) -> str:
     scene_col = [] if "scene" in study.axis_names else ["scene"]
     header = list(study.axis_names) + scene_col + ["outcome"] + shown
     body = [[fmt(r["labels"].get(a, "")) for a in study.axis_names] + ([r["scene"]] if scene_col else [])
-            + [short_reason(r)]
+            + [short_reason(r, with_accuracy="accuracy" not in shown)]
             + [fmt(r.get(m)) for m in shown] for r in rows]
     return md_table(header, body)
 
@@ -188,44 +209,6 @@ def largest_stable(rows):
 
 
 # -- work-precision --------------------------------------------------------------------------
-ERROR_SAME_REL = 1e-6   # errors equal to 6 digits: the same arithmetic (linear vs symplectic Euler: 3e-9)
-
-
-def cost_of(r):
-    """A case's cost per simulated second: timed alone in the quiet pass when it was (the fastest of
-    repeated timings), else as measured during the run."""
-    return r.get("cost_s_per_sim_s") or r.get("cpu_s_per_sim_s")
-
-
-def same_cost(a: float, b: float, noise: float) -> bool:
-    """Costs within the measured relative noise of each other count as equal."""
-    return abs(a - b) <= noise * min(a, b)
-
-
-def pareto(points, noise=None):
-    """Indices of the points (cost, error) no other point dominates. `noise`: per point, the relative
-    spread of its measured cost; two costs within the larger of their spreads are equal, as are
-    errors within ERROR_SAME_REL. A point dominates another when it is no costlier and no less
-    accurate, and better in one of the two beyond that noise: points equal within the noise all
-    stay on the front, so the front never chooses between them on timing noise."""
-    noise = list(noise) if noise is not None else [0.0] * len(points)
-    front = []
-    for i, (ci, ei) in enumerate(points):
-        dominated = False
-        for j, (cj, ej) in enumerate(points):
-            if j == i:
-                continue
-            tol = max(noise[i], noise[j])
-            cost_eq, err_eq = same_cost(ci, cj, tol), abs(ei - ej) <= ERROR_SAME_REL * min(ei, ej)
-            no_worse = (cost_eq or cj < ci) and (err_eq or ej < ei)
-            if no_worse and not (cost_eq and err_eq):
-                dominated = True
-                break
-        if not dominated:
-            front.append(i)
-    return sorted(front, key=lambda i: (points[i][0], points[i][1]))
-
-
 def _work_precision(study, rows, out):
     plt = _plt()
     err_key = study.report.get("error", "error_rms")
@@ -254,11 +237,11 @@ def _work_precision(study, rows, out):
                     ax.scatter([cost(r) for r in pts], [r[err_key] for r in pts], marker=MARKERS[o],
                                s=[14 + 700 * _dt(r) for r in pts], color=color[m],
                                facecolors="none" if o in ("frozen", "saturated", "wrong_speed", "unstable") else color[m], lw=1.2, zorder=3)
-        ok = [r for r in srows if r.get("outcome") == "ok" and r.get(err_key) and cost(r)]
+        ok = [r for r in srows if R.usable(r) and r.get(err_key) and cost(r)]   # the ranking rule: degraded runs flagged, not out
         fr = [ok[i] for i in pareto([(cost(r), r[err_key]) for r in ok], [r.get("cost_spread") or 0.0 for r in ok])]
         if fr:
             ax.step([cost(r) for r in fr], [r[err_key] for r in fr], "--", color="0.5", where="post", lw=1.6,
-                    label="Pareto front (ok runs)", zorder=4)
+                    label="Pareto front (usable runs)", zorder=4)
         for o in OUTCOMES:
             ax.scatter([], [], marker=MARKERS[o], color="k", facecolors="none" if o in HOLLOW else "k",
                        label=f"marker: {o}")
@@ -277,8 +260,10 @@ def _work_precision(study, rows, out):
         files.append(_save(fig, out / name))
         lines += [f"### {sc}", "", f"![work-precision {sc}]({name})", "",
                   "Markers: filled circle ok, x diverged (error up to the failure), hollow square frozen, hollow "
-                  "triangle saturated, hollow down-triangle wrong speed, hollow plus unstable; larger markers are larger Δt. The dashed line is the Pareto front of the ok "
-                  "runs (no other ok run is both cheaper and more accurate).", "",
+                  "triangle saturated, hollow down-triangle wrong speed, hollow plus unstable; larger markers are larger Δt. The dashed line is the Pareto front of the "
+                  "usable runs (no other usable run is both cheaper and more accurate): diverged, unstable and failed "
+                  "runs are out, a frozen, saturated or wrong-speed run is on it by its error and cost and flagged "
+                  "in the table. " + R.rule_text(), "",
                   "Cost: each case's steps timed alone after the study ran (`cost_s_per_sim_s`: 7 repetitions of the "
                   "same steps in CPU seconds, in ~2 ms blocks, each block's fastest kept, no other case running; "
                   "`± spread`: the blocks' medians against that). "
@@ -299,12 +284,14 @@ def _work_precision(study, rows, out):
                     r = tied[0]
                     same = [c for c in tied if abs(c[err_key] - r[err_key]) <= ERROR_SAME_REL * r[err_key]]
                     table.append([f"≤ {lev:g}", " = ".join(str(c["labels"].get("method")) for c in same),
-                                  fmt(_dt(r), "g"), fmt(r[err_key]),
+                                  fmt(_dt(r), "g"), fmt(r[err_key]), "; ".join(R.flags(r)) or "-",
                                   fmt(cost(r)) + (f" ± {100 * r['cost_spread']:.0f} %" if r.get("cost_spread") is not None
                                                   else "")])
                     front_rows.append((sc, lev, r))
-            lines += ["Cheapest ok run reaching each error level (it lies on the Pareto front):", "",
-                      md_table(["error", "method", "Δt", err_key, "CPU s per sim s"], table), ""]
+            lines += ["Cheapest usable run reaching each error level (it lies on the Pareto front):", "",
+                      md_table(["error", "method", "Δt", err_key, "flags (measured share)",
+                                "CPU s per sim s (timed alone ± spread)" if any(c.get("cost_s_per_sim_s") for c in fr)
+                                else "CPU s per sim s (during the run)"], table), ""]
         st = []
         for m in methods:
             mr = [r for r in srows if r["labels"].get("method") == m]
@@ -529,7 +516,6 @@ def operating_half_range(var) -> float:
     return 0.5 * (hi - lo)
 
 
-SEVERITY = {"ok": 0, "wrong_speed": 1, "unstable": 2, "saturated": 3, "frozen": 4, "diverged": 5, "failed": 6}
 
 
 def _control_curves(designs, curves, dep, line_f, line, dt_line, mass, path):
@@ -570,77 +556,14 @@ def _control_curves(designs, curves, dep, line_f, line, dt_line, mass, path):
     return _save(fig, path)
 
 
-def _why_first(ranking, facts, names, rank_dt, baseline_rows) -> str:
-    """One paragraph: why the top design ranks first, from the measured numbers."""
-    if not ranking:
-        return ""
-    w_worst, w_gm, w, _, _ = ranking[0]
-    fw = facts[w]
-    text = [f"**Why `{w}` ranks first.**"]
-    if len(ranking) == 1:
-        text.append(f"It is the only design compared; its worst outcome at Δt = {rank_dt:g} is {names[w_worst]}.")
-    else:
-        r_worst, r_gm, r = ranking[1][0], ranking[1][1], ranking[1][2]
-        fr = facts[r]
-        if w_worst < r_worst:
-            same = (fr["half_range"] and fw["half_range"]
-                    and abs(fr["half_range"] - fw["half_range"]) <= 0.01 * fw["half_range"])
-            ranges = (f"the same operating range as `{w}`, ±{fw['half_range']:.3g}" if same else
-                      f"its operating range ±{fr['half_range']:.3g}, against ±{fw['half_range']:.3g} for `{w}`")
-            cause = {"saturated": f"{100 * fr['saturated']:.0f} % of its inputs lie beyond its operating range "
-                                  f"({ranges}; {100 * fw['saturated']:.0f} % of `{w}`'s inputs lie beyond it)",
-                     "frozen": f"{fr['frozen']} free components are frozen at the end ({fr['no_fire']} where no rule "
-                               f"fires; no rule fires on {100 * fr['no_fire_share']:.1f} % of its input universe, "
-                               f"{100 * fw['no_fire_share']:.1f} % for `{w}`)",
-                     "wrong_speed": f"it moves the cloth at {fr['time_scale'] or 0:.2g}x its real speed",
-                     "unstable": "it gains energy it was never given",
-                     "diverged": "it diverges", "failed": "its run failed"}.get(names[r_worst], names[r_worst])
-            text.append(f"Its worst outcome at Δt = {rank_dt:g} is {names[w_worst]}, better than that of the next, "
-                        f"`{r}`, which is {names[r_worst]}: {cause}.")
-            if math.isfinite(w_gm) and math.isfinite(r_gm) and r_gm < w_gm:
-                text.append(f"The ranking puts the outcome before the error: `{r}`'s rms error is smaller "
-                            f"({r_gm:.3g} against {w_gm:.3g}).")
-        elif math.isfinite(w_gm) and abs(r_gm - w_gm) <= ERROR_SAME_REL * w_gm:
-            text.append(f"It is tied with the next, `{r}`: the same worst outcome at Δt = {rank_dt:g} "
-                        f"({names[w_worst]}) and rms errors the same to 6 digits ({w_gm:.6g}); tied designs are "
-                        "listed in the order given.")
-        else:
-            ratio = r_gm / w_gm if w_gm > 0 and math.isfinite(r_gm) else math.inf
-            text.append(f"Its worst outcome at Δt = {rank_dt:g} ({names[w_worst]}) is that of the next, `{r}`, and its "
-                        f"rms error is smaller: {w_gm:.3g} against {r_gm:.3g} ({ratio:.2g}x).")
-            measures = [("departure from Δt²/m", fw["departure"], fr["departure"], "{:.3g}"),
-                        ("share of the universe where no rule fires", fw["no_fire_share"], fr["no_fire_share"], "{:.3f}"),
-                        ("share of inputs beyond the operating range", fw["saturated"], fr["saturated"], "{:.3f}")]
-            favour = [(b / a if a > 0 else (math.inf if b > 0 else 1.0), name, a, b, f) for name, a, b, f in measures
-                      if a is not None and b is not None]
-            tw, tr = fw.get("time_scale"), fr.get("time_scale")
-            if tw and tr and tw > 0 and tr > 0:   # speed against real time: the nearer 1, the better
-                lw, lr = abs(math.log(tw)), abs(math.log(tr))
-                measures.append(("speed against real time (1 = real speed)", tw, tr, "{:.2g}x"))
-                favour.append((lr / lw if lw > 0 else (math.inf if lr > 0 else 1.0), measures[-1][0], tw, tr, "{:.2g}x"))
-            favour = [m for m in favour if m[0] > 1.05]
-            if favour:
-                best = max(favour, key=lambda m: m[0])
-                text.append(f"The measured difference that most favours it: {best[1]} "
-                            f"{best[4].format(best[2])} against {best[4].format(best[3])} for `{r}`.")
-            else:
-                text.append("None of departure from Δt²/m, no-fire share and saturated share favours it over "
-                            f"`{r}` (" + "; ".join(f"{n} {f.format(a)} against {f.format(b)}" for n, a, b, f in measures
-                                                   if a is not None and b is not None) + ").")
-    for label, r in baseline_rows:
-        if r is not None:
-            text.append(f"For scale, {label.replace('_', ' ')} on the same cases at Δt = {rank_dt:g}: rms error "
-                        f"{fmt(r.get('error_rms'))} ({short_reason(r)}).")
-    return " ".join(text)
-
-
 def _designs(study, rows, out):
     lines, files = ["## Designs", ""], []
     labels = sorted({r["labels"].get("design") for r in rows if r["labels"].get("design")}, key=str)
     scenes = sorted({r["scene"] for r in rows})
     dts_all = sorted({_dt(r) for r in rows if _dt(r) is not None})
     shown = [d for d in (0.01, 0.03) if d in dts_all] or dts_all[:3]
-    rank_dt = shown[0]
+    rank_dt = shown[0] if shown else None        # None: no case has a Δt (every one failed before it ran)
+    at_dt = f"Δt={rank_dt:g}" if rank_dt is not None else "every Δt"
     several_dt = len(dts_all) > 1     # with one Δt, "largest ok Δt" could only ever be that Δt
     rules_of = {r["labels"]["design"]: r["rules"] for r in rows if r.get("rules") and r["labels"].get("design")}
     designs = [d for d in labels if d in rules_of]
@@ -659,73 +582,74 @@ def _designs(study, rows, out):
         curves[d] = (f, dx)
         dep[d] = departure(f, dx, line, var)
         half[d] = operating_half_range(var)
-    ranking, facts = [], {}
+    cands, cols_of, timed_alone = {}, {}, any(r.get("cost_s_per_step") for r in rows)
     for d in designs + baseline:
         drs = [r for r in rows if r["labels"].get("design") == d]
-        errs, worst = [], 0
-        cols = []
-        fact = {"saturated": 0.0, "frozen": 0, "no_fire": 0, "time_scale": None}
+        cols, at_rank = [], []
         for sc in scenes:
             srs = [r for r in drs if r["scene"] == sc]
             best, bad, why = largest_stable(srs)
-            for dt in shown:
+            for dt in shown or [None]:
                 r = next((r for r in srs if _dt(r) == dt), None)
-                cols.append(f"{fmt(r.get('error_rms'))} ({short_reason(r)})" if r else "-")
-                if r and dt == rank_dt:
-                    if r.get("error_rms"):
-                        errs.append(r["error_rms"])
-                    worst = max(worst, SEVERITY.get(r.get("outcome"), 4))
-                    fact["saturated"] = max(fact["saturated"], r.get("saturated_share") or 0.0)
-                    fact["frozen"] = max(fact["frozen"], r.get("frozen_components") or 0)
-                    fact["no_fire"] = max(fact["no_fire"], r.get("no_fire_components") or 0)
-                    if r.get("time_scale") is not None:
-                        fact["time_scale"] = r["time_scale"]
+                cols.append(f"{fmt(r.get('error_rms'))}: {short_reason(r)}" if r else "-")
+                if dt == rank_dt:
+                    at_rank.append(r if r is not None else {"outcome": "failed", "outcome_reason": "not run"})
             if several_dt:
                 cols.append(fmt(best, "g") if best is not None else f"none ({why})")
-        ms = [1e3 * r["cost_s_per_step"] if r.get("cost_s_per_step") else r.get("ms_per_step") for r in drs
-              if r.get("cost_s_per_step") or r.get("ms_per_step")]   # timed alone when it was
-        gm = float(np.exp(np.mean(np.log(errs)))) if errs else math.inf
-        fact.update(departure=dep.get(d, (None, None))[0], no_fire_share=dep.get(d, (None, None))[1],
-                    half_range=half.get(d))
-        facts[d] = fact
-        entry = (worst, gm, d, cols, float(np.median(ms)) if ms else None)
-        if d in rules_of:
-            ranking.append(entry)
-        else:
-            facts[d]["entry"] = entry
-    ranking.sort(key=lambda t: (t[0], t[1]))
+        cands[d] = R.candidate(d, at_rank)
+        cols_of[d] = cols
+    ranking = R.rank([cands[d] for d in designs])
+    order = ranking.order + [c.name for c in ranking.out]
     if designs:   # panels in the order of the ranking
-        files.append(_control_curves([t[2] for t in ranking], curves, dep, line_f, line, dt_line, mass,
-                                     out / "control_curves.png"))
-    header = ["rank", "design", f"worst outcome at Δt={rank_dt:g}"]
+        files.append(_control_curves(order, curves, dep, line_f, line, dt_line, mass, out / "control_curves.png"))
+    cost_col = (f"ms per step at {at_dt}, timed alone (quiet pass)" if timed_alone else
+                f"ms per step at {at_dt}, median during the run")
+    header = ["rank", "design", f"rms error at {at_dt} (geo-mean over the scenes; accuracy)",
+              "flags (measured share)", "Pareto front (error, cost)", f"worst outcome at {at_dt}"]
     for sc in scenes:
-        header += [f"{sc}: rms error (outcome) Δt={dt:g}" for dt in shown]
+        header += [f"{sc}: rms error: outcome" + (f" Δt={dt:g}" if dt is not None else "") for dt in shown or [None]]
         if several_dt:
             header += [f"{sc}: largest ok Δt"]
-    header += ["ms per step (median)", "departure from Δt²/m", "no-fire share of the universe",
-               f"geo-mean rms error at Δt={rank_dt:g}"]
-    names = {v: k for k, v in SEVERITY.items()}
-    table = [[i + 1, f"`{d}`", names[w]] + cols + [fmt(ms), fmt(dep.get(d, (None,))[0]),
-                                                   fmt(dep.get(d, (None, None))[1], ".3f"), fmt(gm)]
-             for i, (w, gm, d, cols, ms) in enumerate(ranking)]
+    header += [cost_col, "departure from Δt²/m", "no-fire share of the universe"]
+
+    def ms_of(c):
+        ms = [1e3 * r["cost_s_per_step"] if r.get("cost_s_per_step") else r.get("ms_per_step") for r in c.rows]
+        ms = [m for m in ms if isinstance(m, (int, float)) and math.isfinite(m)]
+        return float(np.median(ms)) if ms else None
+
+    def row(place, c, label=None, departure_text=None, no_fire_text=None):
+        acc = c.accuracy
+        err = fmt(c.error) + (f" ({acc})" if acc else "") if c.error is not None else "-"
+        front = ("yes" if c.front else "no") if ranking.by_error and c in [x for t in ranking.tiers for x in t] else "-"
+        return ([place, label or f"`{c.name}`", err, "; ".join(c.flags) or "-", front,
+                 c.outcome] + cols_of[c.name]
+                + [fmt(ms_of(c)), departure_text if departure_text is not None else fmt(dep.get(c.name, (None,))[0]),
+                   no_fire_text if no_fire_text is not None else fmt(dep.get(c.name, (None, None))[1], ".3f")])
+    places = ranking.place()
+    table = []
+    for t in ranking.tiers:
+        for c in t:
+            table.append(row(f"{places[c.name]}" + ("=" if len(t) > 1 else ""), c))
+    table += [row("not ranked", c) for c in ranking.out]
     for d in baseline:
-        w, gm, _, cols, ms = facts[d]["entry"]
-        table.append(["for scale", f"{d.replace('_', ' ')} (not ranked)", names[w]] + cols
-                     + [fmt(ms), "0 (its step is the line)", "-", fmt(gm)])
+        c = cands[d]
+        table.append(row("for scale", c, f"{d.replace('_', ' ')} (not ranked)", "0 (its step is the line)", "-"))
     base_rows = [(d, next((r for r in rows if r["labels"].get("design") == d and _dt(r) == rank_dt), None))
                  for d in baseline]
+    scale = " ".join(f"For scale, {label.replace('_', ' ')} on the same cases at {at_dt}: rms error "
+                     f"{fmt(r.get('error_rms'))} ({short_reason(r)})." for label, r in base_rows if r is not None)
     lines += (["![control curves](control_curves.png)", ""] if designs else []) + [
               "*Departure*: the largest |Δx(F) − F Δt²/m| over the rule base's operating range (between the peaks "
               "of its outermost input terms), relative to the line's largest value there "
               f"(Δt = {dt_line:g}, m = {mass:g}); 0 would be symplectic Euler's step. *No-fire share*: the share of "
-              "the input universe where no rule fires (the step is the file's no_fire value there).", "",
-              f"**Ranking rule**: a design is ranked by its worst outcome over the scenes at Δt = {rank_dt:g} "
-              "(ok, then wrong_speed, unstable, saturated, frozen, diverged, failed: a design is as good as the scene it handles worst); "
-              f"among equals, the smaller geometric mean over the scenes of the rms position error at Δt = "
-              f"{rank_dt:g} ranks first." + ("" if several_dt else " With one Δt in the study, there is no "
-                                            "largest ok Δt to show."), "",
+              "the input universe where no rule fires (the step is the file's no_fire value there). *Cost*: "
+              + ("each case's steps timed alone after the study ran (`cost_s_per_step` of `results.csv`), the "
+                 "median over the scenes" if timed_alone else "the median over the scenes of each run's median "
+                 "step time while the other cases ran (`ms_per_step`)") + ".", "",
+              f"**Ranking rule** (at {at_dt}): {R.rule_text()}" + ("" if ranking.by_error else " " + ranking.basis())
+              + ("" if several_dt else " With one Δt in the study, there is no largest ok Δt to show."), "",
               md_table(header, table), "",
-              _why_first(ranking, facts, names, rank_dt, base_rows), ""]
+              " ".join(t for t in (R.why_first(ranking), scale) if t), ""]
     return lines, files
 
 
@@ -743,6 +667,11 @@ def _legend_outside(ax, **kw):
     return ax.legend(fontsize=FONT, loc="upper left", bbox_to_anchor=(1.02, 1.0), frameon=False, borderaxespad=0, **kw)
 
 
+def _positive(v) -> bool:
+    """A value a log axis can show."""
+    return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) and v > 0
+
+
 def _dt_sweep(study, rows, out):
     """A sweep with stepper.dt as an axis: rms error and cost against dt, one curve per value of
     the other axes (and scene), a marker per outcome."""
@@ -755,18 +684,19 @@ def _dt_sweep(study, rows, out):
         lab = dict(r["labels"], scene=r["scene"])
         series[_series_name({"labels": lab, "scene": r["scene"]}, others)].append(r)
     fig, (a1, a2) = plt.subplots(1, 2, figsize=(11, 4.4))
-    drawn = False
+    drawn = set()       # the axes that got data
+    legend_ax = a1 if any(_positive(r.get("error_rms")) for r in rows) else a2   # the curves are named once
     for name, rs in sorted(series.items()):
         rs = sorted([r for r in rs if _dt(r) is not None], key=_dt)
         style = look(rs[0]["labels"].get("method") or rs[0]["labels"].get("design") or name) if rs else {}
         for ax, key in ((a1, "error_rms"), (a2, "cost_s_per_sim_s" if any(r.get("cost_s_per_sim_s") for r in rows)
                                            else "cpu_s_per_sim_s")):
-            pts = [(r, r.get(key)) for r in rs if isinstance(r.get(key), (int, float)) and r.get(key) > 0]
+            pts = [(r, r.get(key)) for r in rs if _positive(r.get(key))]
             if not pts:
                 continue
-            drawn = True
+            drawn.add(ax)
             ax.plot([_dt(r) for r, _ in pts], [v for _, v in pts], color=style["color"],
-                    linestyle=style["linestyle"], lw=1.4, label=name if ax is a1 else "_" + name)
+                    linestyle=style["linestyle"], lw=1.4, label=name if ax is legend_ax else "_" + name)
             for o in OUTCOMES:
                 sel = [(r, v) for r, v in pts if r.get("outcome") == o]
                 if sel:
@@ -774,20 +704,32 @@ def _dt_sweep(study, rows, out):
                                color=style["color"], facecolors="none" if o in HOLLOW else style["color"], zorder=3)
     if not drawn:
         plt.close(fig)
-        return [], []
+        return ["## Error and cost against Δt", "", "Nothing to draw: no case has a positive error or a finite "
+                "cost (every case failed, or no reference was solved and no cost was measured).", ""], []
     for o in OUTCOMES:
         if any(r.get("outcome") == o for r in rows):
             a1.scatter([], [], marker=MARKERS[o], color="k", facecolors="none" if o in HOLLOW else "k", label=f"marker: {o}")
+    empty = {a1: "no error to draw: no reference was solved, or no run has a positive error",
+             a2: "no cost to draw: no run has a finite positive cost"}
     for ax, ylabel, title in ((a1, "rms position error vs reference [length]", "error against Δt"),
                               (a2, "CPU time per simulated second [s/s]", "cost against Δt")):
-        ax.set_xscale("log")
-        ax.set_yscale("log")
+        if ax in drawn:      # a log axis needs positive data; an empty panel says why it is empty
+            ax.set_xscale("log")
+            ax.set_yscale("log")
+        else:
+            ax.text(0.5, 0.5, empty[ax], ha="center", va="center", wrap=True, fontsize=FONT, transform=ax.transAxes)
+            ax.set_xticks([])
+            ax.set_yticks([])
         ax.set_xlabel("Δt [s]", fontsize=10)
         ax.set_ylabel(ylabel, fontsize=10)
         ax.set_title(title, fontsize=10)
         ax.tick_params(which="both", labelsize=FONT)
         ax.grid(alpha=0.3, which="both")
-    handles, labels = a1.get_legend_handles_labels()
+    handles, labels = legend_ax.get_legend_handles_labels()
+    if legend_ax is not a1:
+        for h, lab in zip(*a1.get_legend_handles_labels()):
+            handles.append(h)
+            labels.append(lab)
     fig.legend(handles, labels, fontsize=FONT, loc="center left", bbox_to_anchor=(0.86, 0.5), frameon=False)
     fig.tight_layout(rect=(0, 0, 0.85, 1))
     files = [_save(fig, out / "dt_sweep.png")]

@@ -6,8 +6,6 @@ keys, and only this module changes if they do.
 """
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
 OK = "ok"
@@ -34,20 +32,28 @@ def is_ok(rec) -> bool:
 
 def value(rec, metric: str) -> float | None:
     """The metric of a case as a finite float, or None (missing, null, NaN or infinite)."""
-    v = as_dict(rec).get(metric)
-    if isinstance(v, bool) or v is None:
-        return None
-    try:
-        v = float(v)
-    except (TypeError, ValueError):
-        return None
-    return v if math.isfinite(v) else None
+    from ..study.ranking import finite_value
+    return finite_value(as_dict(rec), metric)
+
+
+def by_value(rec) -> bool:
+    """Whether an objective counts the case by its value, by the ranking rule
+    (fuzzycloth.study.ranking): a usable case (not diverged, unstable or failed) that is ok or has
+    an error against a solved reference; a frozen, saturated or wrong-speed case with a reference
+    counts by its value, as the rankings order it."""
+    from ..study.ranking import counts_by_value
+    return counts_by_value(as_dict(rec))
+
+
+def penalised(recs) -> int:
+    """The cases an objective counts as the penalty (and a constraint counts against a trial)."""
+    return sum(not by_value(r) for r in recs)
 
 
 def aggregate(recs, objective, penalty: float) -> float:
-    """One number for a trial's cases. For gmean/mean/median/max/min a case that is not ok, or
-    has no finite value, counts as `penalty`; max_ok is the largest value among ok cases (0 if
-    none is ok); share_ok the share of ok cases."""
+    """One number for a trial's cases. For gmean/mean/median/max/min a case the ranking rule does
+    not count by its value (`by_value`), or with no finite value, counts as `penalty`; max_ok is
+    the largest value among ok cases (0 if none is ok); share_ok the share of ok cases."""
     agg, metric = objective.aggregate, objective.metric
     if agg == "share_ok":
         return float(np.mean([is_ok(r) for r in recs])) if recs else 0.0
@@ -57,7 +63,7 @@ def aggregate(recs, objective, penalty: float) -> float:
     vals = []
     for r in recs:
         v = value(r, metric)
-        vals.append(v if is_ok(r) and v is not None else penalty)
+        vals.append(v if by_value(r) and v is not None else penalty)
     if not vals:
         return penalty
     a = np.asarray(vals, dtype=float)

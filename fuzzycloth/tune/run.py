@@ -223,8 +223,8 @@ def run_tuning(tuning, out_dir, *, trials=None, workers=None, scheduler=None, pr
                     recs = rows.get(f"trial {trial.number}", [])
                     values = [R.aggregate(recs, o, tuning.penalty) for o in tuning.objectives]
                     trial.set_user_attr("outcomes", R.counts(recs))
-                    trial.set_user_attr("non_ok", sum(not R.is_ok(r) for r in recs))
-                    trial.set_user_attr("constraint", [float(sum(not R.is_ok(r) for r in recs))])
+                    trial.set_user_attr("non_ok", R.penalised(recs))
+                    trial.set_user_attr("constraint", [float(R.penalised(recs))])
                     reasons = sorted({str(r.get("outcome_reason", ""))[:300] for r in recs
                                       if R.outcome(r) == "failed"})
                     if reasons:

@@ -35,7 +35,7 @@ report: {kind: work_precision}
     assert code == 0, err
     report = (tmp_path / "wp" / "report.md").read_text()
     assert "![work-precision tiny](work_precision_tiny.png)" in report
-    assert "Cheapest ok run reaching each error level" in report and "Largest Δt of the sweep" in report
+    assert "Cheapest usable run reaching each error level" in report and "Largest Δt of the sweep" in report
     assert (tmp_path / "wp" / "work_precision_tiny.png").stat().st_size > 1000
     with open(tmp_path / "wp" / "results.csv") as fh:
         rows = list(csv.DictReader(fh))
