@@ -22,6 +22,8 @@ from .figures import save_png as _save
 from .plant.diagnostics import stable_step_estimate
 from .scene.build import build
 from .scene.config import load_scene
+from .scene.outcome import DEFAULT_MIN_ACCURACY, passes
+from .study.ranking import usable
 from .scene.run import simulate
 
 DEFAULT_CONFIG = Path("configs") / "paper_flag.yaml"   # where it is run, else the shipped example
@@ -261,15 +263,25 @@ def reproduce(out_dir: Path, *, config=None, progress: bool = True, quick: bool 
 
 
 def _table1_under_defuzzifiers(config, f_eff, slope):
-    """(file, method, min, max) of displacement / (f_eff dt^2/m) for each paper*.yaml rule file."""
+    """(file, method, min, max) of displacement / (f_eff dt^2/m) for each paper*.yaml rule file, in
+    one unit system: a file stated in the scene's units (input in force scales, output in
+    dt^2/m force scales) is fed f_eff in force scales and its output turned into a displacement
+    first, as the run does (fuzzycloth.study.report.control_curve)."""
     from .fuzzy.evaluator import Evaluator
     from .fuzzy.rulefile import load_rules
+    from .scene.outcome import force_scale
     rules_dir = Path(config).resolve().parent.parent / "rules"
+    fscale = force_scale(build(load_scene(config, ["probes.nodes=[]"])).model)
     out = []
     for f in sorted(rules_dir.glob("paper*.yaml")):
         spec = load_rules(f)
         ev = Evaluator(spec)
-        r = ev.evaluate({spec.input_names[0]: f_eff})[spec.output_names[0]] / f_eff / slope
+        inp, outp = spec.variable(spec.input_names[0]), spec.variable(spec.output_names[0])
+        in_scale = fscale if inp.unit == "force_scale" else 1.0
+        dx = np.asarray(ev.evaluate({inp.name: f_eff / in_scale})[outp.name], dtype=float)
+        if outp.unit == "dt2_over_m":
+            dx = dx * slope * fscale
+        r = dx / f_eff / slope
         out.append((f.name, spec.outputs[0].defuzzify, float(r.min()), float(r.max())))
     return out
 
@@ -345,7 +357,7 @@ def _sweep_table(rows, references) -> dict:
         if r["group"] != "sweep":
             continue
         sw[(r["labels"]["method"], r["labels"]["stepper.dt"])] = {
-            "stable": r.get("outcome") not in ("diverged", "unstable", "failed"), "outcome": r.get("outcome"),
+            "stable": usable(r), "outcome": r.get("outcome"),
             "failure": r.get("failure") or ({"time": float("nan"), "reason": r.get("outcome_reason")}
                                             if r.get("outcome") == "failed" else None),
             "frozen": r.get("no_fire_components"), "rms": r.get("error_rms") or float("nan"),
@@ -393,12 +405,29 @@ def _work_precision(study, rows, out) -> list:
     return ["## Error against run time", ""] + lines[2:]
 
 
+def _outcome_words(r) -> str:
+    """'ok (poor; fails --strict)': the outcome with its accuracy, and whether it passes --strict."""
+    acc = r.get("accuracy")
+    ok, _ = passes(r)
+    return f"{r.get('outcome')}" + (f" ({acc}" if acc else " (") + ("; " if acc else "") + \
+        ("passes --strict)" if ok else "fails --strict)")
+
+
 def _designs_report(rows, duration) -> list:
+    from .study import ranking as R
+    ranking = R.rank([R.candidate(r["labels"]["design"], [r]) for r in rows])
+    place = ranking.place()
+    by_name = {r["labels"]["design"]: r for r in rows}
+    ordered = [by_name[n] for n in ranking.order] + [by_name[c.name] for c in ranking.out]
+    tiers = {c.name: len(t) > 1 for t in ranking.tiers for c in t}
     table = []
-    for r in rows:
+    for r in ordered:
+        d = r["labels"]["design"]
         state = r.get("outcome") if r.get("outcome") != "diverged" else \
             f"diverged at {(r.get('failure') or {}).get('time', float('nan')):.2f} s"
-        table.append([f"`{r['labels']['design']}`", state, str(r.get("accuracy") or "-"),
+        flags = "; ".join(R.flags(r)) or "-"
+        table.append([f"{place[d]}{'=' if tiers[d] else ''}" if d in place else "not ranked",
+                      f"`{d}`", state, flags, str(r.get("accuracy") or "-"),
                       f"{r.get('error_rms') or float('nan'):.3g}",
                       f"{r.get('error_max') or float('nan'):.3g}", str(r.get("no_fire_components")),
                       f"{r.get('ms_per_step') or float('nan'):.3f}"])
@@ -406,8 +435,9 @@ def _designs_report(rows, duration) -> list:
             f"The fuzzy step at Δt = 0.01 for {duration:g} s with every rule file in `rules/` (same spans; see "
             "each file), error against the same reference as above. (The shipped study "
             "`configs/studies/designs.yaml` compares them on two scenes and several Δt.)", "",
-            _md_table(["rule file", "outcome", "accuracy", "rms error", "max error", "no rule fires at end", "ms per step"],
-                      table), "",
+            f"Ranked by the one ranking rule: {R.rule_text()}", "",
+            _md_table(["rank", "rule file", "outcome", "flags (measured share)", "accuracy", "rms error", "max error",
+                       "no rule fires at end", "ms per step (median during the run)"], table), "",
             "*no rule fires at end*: free node components at which no rule fires when the run ends (their "
             "effective force, clipped to the universe, lies where the design has no coverage; see the step-size "
             "section). Designs whose outer terms still fire at ±36 saturate there but never freeze.", ""]
@@ -479,7 +509,7 @@ def _sweep_report(sw, out, dts, duration, base, summary: list) -> list:
     claim1 = all(not stable(PAPER_EXPLICIT, d) for d in above) and stable(PAPER_EXPLICIT, 0.01)
     fe_all_unstable = all(not stable("forward_euler", d) for d in dts)
     c2 = 0.03 in dts and stable("implicit_euler", 0.03) and stable("fuzzy", 0.03)
-    ok03 = {m: sw[(m, 0.03)]["outcome"] for m in ("implicit_euler", "fuzzy")} if 0.03 in dts else {}
+    ok03 = {m: _outcome_words(sw[(m, 0.03)]) for m in ("implicit_euler", "fuzzy")} if 0.03 in dts else {}
     big = [d for d in dts if d > 0.033 + 1e-12]
     n_free = 3 * int((~model.pinned_mask(0.0)).sum())
     frac = {d: sw[("fuzzy", d)]["frozen"] / n_free for d in dts}
@@ -494,7 +524,8 @@ def _sweep_report(sw, out, dts, duration, base, summary: list) -> list:
               f"Forward Euler {'diverges at every Δt tried, 0.005 included' if fe_all_unstable else 'is stable at some Δt tried'}.",
               f"- *Implicit Euler and the fuzzy step run at Δt = 0.03*: {verdict(c2)} in the sense that neither "
               f"diverges; their outcomes there are implicit Euler {ok03.get('implicit_euler')} and fuzzy "
-              f"{ok03.get('fuzzy')} (only ok means a run a user can take as it is). "
+              f"{ok03.get('fuzzy')} (a run a user can take as it is passes `run --strict`: outcome ok and accuracy at "
+              f"least {DEFAULT_MIN_ACCURACY}). "
               f"{100 * frac.get(0.03, 0):.0f} % of the fuzzy step's free node components are frozen "
               "at the end of its run (below), and the errors against the reference at 0.03 are "
               f"implicit {sw[('implicit_euler', 0.03)]['rms']:.2g} and fuzzy {sw[('fuzzy', 0.03)]['rms']:.2g}, "
