@@ -709,15 +709,17 @@ def _dt_sweep(study, rows, out):
     for o in OUTCOMES:
         if any(r.get("outcome") == o for r in rows):
             a1.scatter([], [], marker=MARKERS[o], color="k", facecolors="none" if o in HOLLOW else "k", label=f"marker: {o}")
-    empty = {a1: "no error to draw: no reference was solved, or no run has a positive error",
-             a2: "no cost to draw: no run has a finite positive cost"}
+    empty = {a1: "no error to draw:\nno reference was solved,\nor no run has a positive error",
+             a2: "no cost to draw:\nno run has a finite positive cost"}
+    timed_alone = any(r.get("cost_s_per_sim_s") for r in rows)
     for ax, ylabel, title in ((a1, "rms position error vs reference [length]", "error against Δt"),
-                              (a2, "CPU time per simulated second [s/s]", "cost against Δt")):
+                              (a2, "CPU s per simulated s" + (", stepper timed alone" if timed_alone else
+                                                                ", whole run") + " [s/s]", "cost against Δt")):
         if ax in drawn:      # a log axis needs positive data; an empty panel says why it is empty
             ax.set_xscale("log")
             ax.set_yscale("log")
         else:
-            ax.text(0.5, 0.5, empty[ax], ha="center", va="center", wrap=True, fontsize=FONT, transform=ax.transAxes)
+            ax.text(0.5, 0.5, empty[ax], ha="center", va="center", fontsize=FONT, transform=ax.transAxes)
             ax.set_xticks([])
             ax.set_yticks([])
         ax.set_xlabel("Δt [s]", fontsize=10)
@@ -735,7 +737,9 @@ def _dt_sweep(study, rows, out):
     files = [_save(fig, out / "dt_sweep.png")]
     lines = ["## Error and cost against Δt", "", "![error and cost against dt](dt_sweep.png)", "",
              "Left: rms position error against the reference (up to the failure for a diverged run); right: CPU "
-             "time per simulated second. " + (f"One curve per value of {', '.join(others)}" if others else
+             "time per simulated second (" + ("`cost_s_per_sim_s`: the stepper's steps timed alone after the study ran"
+                                              if timed_alone else "`cpu_s_per_sim_s`: the whole run, monitors "
+                                              "included, while the other cases ran") + "). " + (f"One curve per value of {', '.join(others)}" if others else
                                               "One curve per scene") + "; markers: filled circle ok, x diverged, hollow square frozen, hollow triangle saturated, hollow "
              "down-triangle wrong speed, hollow plus unstable, diamond failed.", ""]
     return lines, files

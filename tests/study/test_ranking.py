@@ -108,13 +108,19 @@ def test_ranking_rule_agrees_with_the_labelled_set_without_a_report():
 
 
 @pytest.mark.parametrize("kind", S.KINDS)
-def test_every_report_kind_survives_every_cut_of_its_cases(tmp_path, kind):
+def test_every_report_kind_survives_every_cut_of_its_cases(tmp_path, kind, monkeypatch):
+    import json
+    log = tmp_path / "audit.jsonl"
+    monkeypatch.setenv("FUZZYCLOTH_FIGURE_AUDIT", str(log))
     for subset in S.SUBSETS:
         out = tmp_path / subset
         report, files = S.render(kind, subset, out)
         assert report.startswith("# "), (kind, subset)
         for image in S.images(report):          # every figure the report names was drawn
             assert os.path.getsize(out / image) > 1000, (kind, subset, image)
+    for line in (log.read_text().splitlines() if log.exists() else []):   # readable, and no legend over the data, in every cut
+        a = json.loads(line)
+        assert a["min_font_pt"] >= 8 and a["legend_covers"] == [], a
         assert "## Every case" in report
         if kind == "dt_sweep" and subset in ("no_reference", "full", "nan_costs"):
             assert "dt_sweep.png" in S.images(report), subset       # drawn, with whatever it has
