@@ -8,7 +8,7 @@ from fuzzycloth.study.executors import run_study
 from fuzzycloth.study.report import pareto
 from fuzzycloth.study.spec import load_study
 
-from study_helpers import write_study
+from study_helpers import DATA, write_study
 
 
 def test_costs_within_the_noise_are_equal_on_the_front():
@@ -49,3 +49,15 @@ axes:
     con = sqlite3.connect(tmp_path / "out" / "study.sqlite")
     assert dict(con.execute("SELECT key, cost FROM costs")) == before   # stored costs are kept, not retimed
     con.close()
+
+
+def test_the_quiet_pass_times_a_reference_step_beside_the_case_and_gives_their_ratio():
+    """Each case's cost comes with a symplectic Euler step on the same model timed interleaved
+    with it; the reference restarts when it diverges, so a stepper stable past its limit is timed too."""
+    from fuzzycloth.scene.config import load_scene
+    from fuzzycloth.study.cases import CaseJob, time_case
+    for method, dt in (("symplectic_euler", 0.01), ("implicit_euler", 0.2)):   # 0.2: symplectic Euler diverges
+        scene = load_scene(DATA / "tiny.yaml", [f"stepper.method={method}", f"stepper.dt={dt}", "stepper.duration=2"])
+        c = time_case(CaseJob(scene), 10, repeats=2, budget_s=0.002)
+        assert c["cost_ref_s_per_step"] > 0 and c["cost_s_per_step"] > 0
+        assert c["cost_ratio"] == pytest.approx(c["cost_s_per_step"] / c["cost_ref_s_per_step"], rel=1e-12)
