@@ -159,8 +159,8 @@ def test_compare_says_why_the_first_ranks_first_and_shows_symplectic_euler_for_s
         rows = {r["design"]: r for r in csv.DictReader(fh)}
     assert set(rows) == {"tri3", "tri3_mom", "symplectic_euler"}
     # symplectic Euler is a row of the table for scale, not a ranked design
-    se = f"| for scale | symplectic euler (not ranked) | {rows['symplectic_euler']['outcome']} |"
-    assert se in report, report
+    se = next(line for line in report.splitlines() if line.startswith("| for scale | symplectic euler (not ranked) |"))
+    assert f"| {rows['symplectic_euler']['outcome']} |" in se, se
     first = next(line for line in report.splitlines() if line.startswith("| 1 | "))
     winner = first.split("|")[2].strip().strip("`")
     assert winner in ("tri3", "tri3_mom")
@@ -169,8 +169,9 @@ def test_compare_says_why_the_first_ranks_first_and_shows_symplectic_euler_for_s
     assert f"`{other}`" in why and "For scale, symplectic euler on the same cases" in why
     # the sentence quotes the measured numbers of the table
     assert format(float(rows["symplectic_euler"]["error_rms"]), ".3g") in why
-    if rows[winner]["outcome"] == rows[other]["outcome"]:
-        assert format(float(rows[winner]["error_rms"]), ".3g") in why and "rms error is smaller" in why
+    # the ranking rule: the smaller error ranks first, whatever the outcomes (both usable here)
+    assert float(rows[winner]["error_rms"]) <= float(rows[other]["error_rms"])
+    assert format(float(rows[winner]["error_rms"]), ".3g") in why and "is the smallest" in why
     # one dt: no "largest ok dt" column, which could only repeat that dt
     assert ": largest ok Δt |" not in report and "With one Δt in the study" in report
     # control curves: one panel per design, readable, each design in its own colour
@@ -210,16 +211,14 @@ def test_the_colour_map_gives_each_name_one_colour():
 
 
 def test_why_first_says_tied_when_the_errors_are_the_same_to_6_digits():
-    """Two designs with the same worst outcome and errors equal to 6 digits are tied: the paragraph
+    """Two designs with errors equal to 6 digits and costs within their spread are tied: the paragraph
     said "its rms error is smaller: 0.164 against 0.164 (1x)" (found by a new user comparing a
     rule file with its own .fis export). A real difference is still stated with its ratio."""
-    from fuzzycloth.study.report import _why_first
-    facts = {d: {"half_range": 36.0, "saturated": 0.0, "frozen": 0, "no_fire": 0, "no_fire_share": 0.0,
-                 "time_scale": 1.0, "departure": 0.1} for d in ("a", "b")}
-    names = {0: "ok"}
-    tied = [(0, 0.1639579301, "a", [], None), (0, 0.1639579301 * (1 + 1e-9), "b", [], None)]
-    text = _why_first(tied, facts, names, 0.01, [])
-    assert "It is tied with the next, `b`" in text and "0.163958" in text and "smaller" not in text, text
-    apart = [(0, 0.10, "a", [], None), (0, 0.12, "b", [], None)]
-    text = _why_first(apart, facts, names, 0.01, [])
-    assert "rms error is smaller: 0.1 against 0.12 (1.2x)" in text and "tied" not in text, text
+    from fuzzycloth.study import ranking as R
+
+    def cand(name, err):
+        return R.candidate(name, [{"outcome": "ok", "error_rms": err, "cost_s_per_sim_s": 1.0, "cost_spread": 0.1}])
+    text = R.why_first(R.rank([cand("a", 0.1639579301), cand("b", 0.1639579301 * (1 + 1e-9))]))
+    assert "`a` = `b` tie for first" in text and "0.163958" in text and "smallest" not in text, text
+    text = R.why_first(R.rank([cand("a", 0.10), cand("b", 0.12)]))
+    assert "is the smallest: 0.1, against 0.12 for the next, `b` (1.2x)" in text and "tie" not in text, text
