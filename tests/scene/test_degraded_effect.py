@@ -8,7 +8,6 @@ DATA = Path(__file__).resolve().parents[1] / "study" / "data"
 def test_a_saturated_run_measures_the_error_of_its_saturated_nodes_against_the_rest():
     from fuzzycloth.scene.config import load_scene
     from fuzzycloth.scene.run import run_record
-    from fuzzycloth.study.ranking import flags
     scene = load_scene(DATA / "tiny.yaml", ["stepper.method=fuzzy", f"stepper.controller.rules={DATA / 'tri3.yaml'}",
                                             "stepper.duration=0.3", "outputs.plots=[]"])
     r = run_record(scene).as_dict()
@@ -17,6 +16,7 @@ def test_a_saturated_run_measures_the_error_of_its_saturated_nodes_against_the_r
     assert sat > 0 and rest > 0
     # the rms over all nodes (the pinned ones at error 0 included) is no larger than the larger part's
     assert total <= max(sat, rest) * (1 + 1e-9)
+    from fuzzycloth.study.ranking import flags
     text = " ".join(flags(r))
     assert f"{sat:.2g} against {rest:.2g}" in text
     assert ("cost accuracy" in text) == (sat > 2 * rest)
