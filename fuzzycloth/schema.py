@@ -297,8 +297,11 @@ def _translate(doc: Document, err: jsonschema.ValidationError) -> list[Problem]:
         extra = [k for k in err.instance if k not in allowed]
         out = []
         plain = []
+        refused = schema.get("x-command-line-only", {})   # a key a file may not hold: why, and what instead
         for k in extra:
-            if suggest(k, allowed):
+            if k in refused:
+                out.append(Problem(doc.at(path + (k,), key=True), refused[k]))
+            elif suggest(k, allowed):
                 out.append(Problem(doc.at(path + (k,), key=True),
                                    f"unknown key '{excerpt(k)}'{suggest(k, allowed)}; allowed here: {one_of(allowed)}"))
             else:

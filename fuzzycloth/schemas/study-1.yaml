@@ -1,6 +1,11 @@
 # JSON Schema (draft 2020-12) of a fuzzycloth study file, format version 1.
 # Stage one of validation (form); stage two (meaning) is fuzzycloth.study.spec.
 $schema: https://json-schema.org/draft/2020-12/schema
+# keys a file may not hold, each with why and what to do instead (schema.check_form says it)
+x-command-line-only:
+  scheduler: "a file cannot choose the Dask scheduler a study runs on: a scheduler can run code in this
+    process (Dask unpickles what it sends) and a file may come from anyone; remove this line and pass
+    --scheduler tcp://HOST:PORT on the command line, for a cluster you control"
 type: object
 additionalProperties: false
 required: [format, version, scene]
@@ -44,7 +49,6 @@ properties:
       kind: {enum: [table, work_precision, stability, designs]}
       title: {type: string}
       error: {enum: [error_rms, error_final, error_max]}
-  scheduler: {type: string, description: "tcp://HOST:PORT of a dask.distributed scheduler"}
   workers: {type: integer, minimum: 1}
 $defs:
   overrides:

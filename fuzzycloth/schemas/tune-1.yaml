@@ -3,6 +3,11 @@
 # against study-1.yaml (without format/version/metrics/report). Meaning (names in the rule file,
 # shapes that can be tuned, sampler and objectives that fit together) is fuzzycloth.tune.spec.
 $schema: https://json-schema.org/draft/2020-12/schema
+# keys a file may not hold, each with why and what to do instead (schema.check_form says it)
+x-command-line-only:
+  scheduler: "a file cannot choose the Dask scheduler a tuning runs on: a scheduler can run code in this
+    process (Dask unpickles what it sends) and a file may come from anyone; remove this line and pass
+    --scheduler tcp://HOST:PORT on the command line, for a cluster you control"
 type: object
 additionalProperties: false
 required: [format, version, rules, free, training, objective]

@@ -349,7 +349,7 @@ def run_study(study, out_dir, *, workers=None, scheduler=None, progress=True, fr
     t_start = time.perf_counter()
     out = Path(out_dir)
     prep = prepare(study, out, progress)
-    ex = executor or make_executor(workers, scheduler or study.scheduler)  # refused before anything is written
+    ex = executor or make_executor(workers, scheduler)  # refused before anything is written
     out.mkdir(parents=True, exist_ok=True)
     if fresh:  # forget the stored cases and the references
         import shutil

@@ -12,7 +12,9 @@ meaning, and expand to cases.
     groups: [...]                      # optional parts, each crossed with the top-level axes
     metrics: [outcome, error_rms, cpu_s_per_sim_s]
     report: {kind: work_precision}
-    scheduler: tcp://host:8786         # optional: run on a dask.distributed cluster
+
+A scheduler is never read from a file (`--scheduler` on the command line only): a Dask scheduler
+can run code in the client, and a study file may come from anyone.
 """
 from __future__ import annotations
 
@@ -51,7 +53,6 @@ class Study:
     metrics: tuple
     want: tuple
     report: dict
-    scheduler: str | None = None
     workers: int | None = None
     data: dict = field(default_factory=dict, compare=False)
 
@@ -234,7 +235,7 @@ def study_from_document(doc: Document, cli_overrides: tuple) -> Study:
     want = ("stability",) if STABILITY_METRICS & set(metrics) else ()
     return Study(path=str(doc.path), name=d.get("name", Path(doc.path).stem), description=d.get("description", ""),
                  cases=tuple(cases), axis_names=tuple(all_names), metrics=metrics, want=want,
-                 report=dict(d.get("report", {})), scheduler=d.get("scheduler"), workers=d.get("workers"), data=d)
+                 report=dict(d.get("report", {})), workers=d.get("workers"), data=d)
 
 
 def check_rule_files(files, p) -> None:

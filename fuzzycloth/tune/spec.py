@@ -127,8 +127,12 @@ def _sub_document(doc: Document, section: str) -> Document:
 def _study_form(doc: Document, section: str) -> list:
     sub = _sub_document(doc, section)
     problems = []
+    from ..schema import load_schema
+    refused = load_schema("study-1").get("x-command-line-only", {})
     for k in sub.data:
-        if k not in STUDY_KEYS + ("format", "version"):
+        if k in refused:
+            problems.append(Problem(doc.at((section, k), key=True), refused[k]))
+        elif k not in STUDY_KEYS + ("format", "version"):
             problems.append(Problem(doc.at((section, k), key=True),
                                     f"'{k}' is not a key of {section}{suggest(k, STUDY_KEYS)}; a {section} section is a "
                                     f"study without format, metrics or report: {one_of(STUDY_KEYS)}"))
@@ -257,7 +261,7 @@ def _meaning(doc: Document) -> Tuning:
         sub = _sub_document(doc, section)
         s = study_from_document(sub, ())
         return Study(path=s.path, name=s.name, description=s.description, cases=s.cases, axis_names=s.axis_names,
-                     metrics=metrics, want=s.want, report={"kind": "table"}, scheduler=None, workers=None, data=s.data)
+                     metrics=metrics, want=s.want, report={"kind": "table"}, workers=None, data=s.data)
 
     training = study_of("training")
     validation = study_of("validation") if "validation" in d else None
