@@ -108,14 +108,17 @@ def cmd_check(args) -> int:
     return status
 
 
-def _load_evaluator(path: str, progress: bool = True, grid: bool = False):
+def _load_evaluator(path: str, progress: bool = True, grid: bool = False, check=None):
     """The rule file's report and its evaluator (`grid`: a two-input rule base on a grid
     table, where its measured bound allows). Building one (the first time for a rule file, up
-    to half a minute) shows a progress bar on stderr; a cache hit shows nothing."""
+    to half a minute) shows a progress bar on stderr; a cache hit shows nothing. `check(spec)`,
+    if given, runs on the checked rule file before the evaluator is built (it raises to refuse)."""
     from .examples import resolve
     from .fuzzy.evaluator import Evaluator
     from .fuzzy.rulefile import check_rules
     report = check_rules(resolve(path, "rules"))
+    if check is not None:
+        check(report.spec)
     method = "grid" if grid and len(report.spec.inputs) == 2 else "auto"
     return report, Evaluator(report.spec, method=method, progress=progress)
 

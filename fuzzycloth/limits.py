@@ -145,6 +145,12 @@ REFERENCE_SECONDS = _limit("reference_seconds", 120, "seconds",
                            "first steps. Past it DOP853 is used instead (an implicit method), then a looser "
                            "tolerance; the summary names the fallback and the estimate.")
 
+# --- budgets: studies ---------------------------------------------------------------------------
+STUDY_CASES = _limit("study_cases", 100_000, "cases",
+                     "Most cases of one study or tuning section (the product of its axes, summed over its "
+                     "groups), counted from the axes' lengths before any point or case is made; an axis "
+                     "of more points alone is refused the same way.")
+
 
 def get(name: str) -> Limit:
     return _ALL[name]

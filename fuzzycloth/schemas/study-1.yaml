@@ -12,7 +12,8 @@ required: [format, version, scene]
 properties:
   format: {const: fuzzycloth/study}
   version: {const: 1}
-  name: {type: string, pattern: "^[A-Za-z0-9_.-]+$", description: "letters, digits, '_', '-', '.'"}
+  name: {type: string, pattern: "^(?!\\.+$)[A-Za-z0-9_.-]+$", maxLength: 200,
+         description: "letters, digits, '_', '-', '.' (not only dots: the name is the default output folder)"}
   description: {type: string}
   scene:
     description: "the base scene (path relative to this file), or a list of them (an axis named 'scene')"

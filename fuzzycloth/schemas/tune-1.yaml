@@ -14,7 +14,8 @@ required: [format, version, rules, free, training, objective]
 properties:
   format: {const: fuzzycloth/tune, description: "always 'fuzzycloth/tune'"}
   version: {const: 1, description: "the format version, 1"}
-  name: {type: string, pattern: "^[A-Za-z0-9_.-]+$", description: "letters, digits, '_', '-', '.'"}
+  name: {type: string, pattern: "^(?!\\.+$)[A-Za-z0-9_.-]+$", maxLength: 200,
+         description: "letters, digits, '_', '-', '.' (not only dots: the name is the default output folder)"}
   description: {type: string}
   rules: {type: string, description: "the starting rule file (path relative to this file)"}
   free:

@@ -182,11 +182,27 @@ def cmd_sweep(args) -> int:
     return _run(study, out, args, _command_line("fuzzycloth sweep", args))
 
 
+def positive_int(text: str) -> int:
+    """An option's whole number >= 1 (argparse type): anything else is one message at the option,
+    exit 2 (0 is not 'all cores': leave the option out for that)."""
+    import argparse
+    try:
+        n = int(text)
+    except ValueError:
+        n = 0
+    if n < 1:
+        raise argparse.ArgumentTypeError(f"must be a whole number >= 1, got '{text}'")
+    return n
+
+
+WORKERS_HELP = "worker processes, a whole number >= 1 (default: leave it out for all cores)"
+
+
 def _common(p, set_help):
     p.add_argument("-o", "--output", metavar="DIR", help="study folder: report.md, results.csv, the store "
                                                           "(default runs/NAME)")
     p.add_argument("--set", action="append", metavar="KEY.PATH=VALUE", help=set_help)
-    p.add_argument("--workers", type=int, metavar="N", help="worker processes (default: all cores)")
+    p.add_argument("--workers", type=positive_int, metavar="N", help=WORKERS_HELP)
     p.add_argument("--scheduler", metavar="ADDRESS", help="run on a dask.distributed scheduler, e.g. tcp://host:8786 "
                                                            "(its workers need fuzzycloth, not the study folder)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")

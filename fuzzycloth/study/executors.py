@@ -304,6 +304,8 @@ def _connect(Client, address):
 def make_executor(workers=None, scheduler=None):
     if scheduler is not None:
         return _Dask(scheduler)
+    if workers is not None and int(workers) < 1:   # None is all cores; 0 is not a second way to say it
+        raise ValueError(f"workers must be a whole number >= 1 (or None for all cores), got {workers!r}")
     return _Pool(int(workers or os.cpu_count() or 1))
 
 

@@ -18,12 +18,14 @@ can run code in the client, and a study file may come from anyone.
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from pathlib import Path
 
 from ..errors import InputError, Location, Problem, ProblemList, one_of, suggest
+from ..limits import STUDY_CASES, excerpt
 from ..schema import KINDS, check_form, load_schema
-from ..yamlsource import Document, load_document
+from ..yamlsource import Document, load_document, path_problem
 from .axes import Axis, axis_name, axis_points, overrides_of, product, rule_files
 
 FORMAT = "fuzzycloth/study"
@@ -32,7 +34,6 @@ DEFAULT_METRICS = ("outcome", "outcome_reason", "dt", "steps", "ms_per_step", "c
 STABILITY_METRICS = {"omega_max_rest", "omega_max_deformed"}
 COST_METRICS = ("cost_s_per_sim_s", "cost_spread")   # the quiet pass (executors._cost_pass)
 AXIS_KINDS = ("values", "linear", "log", "rules", "variants", "zip")
-MAX_CASES = 100_000
 
 
 @dataclass(frozen=True)
@@ -105,17 +106,25 @@ def _key_problem(key: str) -> str | None:
     return None
 
 
-def study_from_document(doc: Document, cli_overrides: tuple) -> Study:
+def study_from_document(doc: Document, cli_overrides: tuple, file_kind: str = "study file") -> Study:
+    """The study `doc` describes (its form already checked); `file_kind` names the file its paths are
+    relative to in messages (a tuning file's sections are studies too)."""
     d = doc.data
     base = Path(doc.path).resolve().parent
     p = ProblemList()
     scenes = d["scene"] if isinstance(d["scene"], list) else [d["scene"]]
     scene_paths = []
     for k, s in enumerate(scenes):
-        full = (base / s).resolve()
         kp = ("scene", k) if isinstance(d["scene"], list) else ("scene",)
+        why = path_problem(str(base / s))   # a NUL, a part past 255 bytes, a path past path_chars: said, not raised
+        if why:
+            p.error(doc.at(kp), f"scene '{excerpt(s)}': {why}")
+            scene_paths.append(str(base / "-"))
+            continue
+        full = (base / s).resolve()
         if not full.is_file():
-            p.error(doc.at(kp), f"scene '{s}' not found (looked for {full}; the path is relative to this study file)")
+            p.error(doc.at(kp), f"scene '{excerpt(s)}' not found (looked for {excerpt(full, 200)}; the path is "
+                                f"relative to this {file_kind})")
         scene_paths.append(str(full))
 
     def check_set(spec, kp):
@@ -150,44 +159,59 @@ def study_from_document(doc: Document, cli_overrides: tuple) -> Study:
             r = ax["log"]
             if r["from"] <= 0 or r["to"] <= 0:
                 p.error(doc.at(kp + ("log",)), f"a log range needs from > 0 and to > 0, got {r['from']:g}..{r['to']:g}")
+        if kind in ("linear", "log"):
+            num = ax[kind]["num"]
+            if num > STUDY_CASES.value:   # before numpy is asked for the points
+                p.error(doc.at(kp + (kind, "num")),
+                        STUDY_CASES.exceeded("the axis's point count (each point is a case)", num))
+                return 0
+            return num
+        if kind == "values":
+            return len(ax["values"])
         if kind == "rules":
             files = rule_files(ax["rules"], base)
             if not files:
-                p.error(doc.at(kp + ("rules",)), f"no rule file matches '{ax['rules']}' (relative to this study file)")
+                p.error(doc.at(kp + ("rules",)),
+                        f"no rule file matches '{excerpt(ax['rules'])}' (relative to this {file_kind})")
             check_rule_files(files, p)
+            return len(files)
         if kind == "variants":
-            seen = {}
+            seen, points = {}, 0
             for i, v in enumerate(ax["variants"]):
                 check_set(v.get("set"), kp + ("variants", i, "set"))
+                points += 1
                 if "rules" in v:
                     files = rule_files(v["rules"], base)
                     if not files:
                         p.error(doc.at(kp + ("variants", i, "rules")),
-                                f"no rule file matches '{v['rules']}' (relative to this study file)")
+                                f"no rule file matches '{excerpt(v['rules'])}' (relative to this {file_kind})")
                     check_rule_files(files, p)
+                    points += len(files) - 1
                 if "rules" not in v and v["label"] in seen:
                     p.error(doc.at(kp + ("variants", i, "label")),
                             f"variant label '{v['label']}' is used twice (also variants[{seen[v['label']]}])")
                 seen.setdefault(v["label"], i)
-        if kind == "zip":
-            lengths = [check_axis(m, kp + ("zip", i)) for i, m in enumerate(ax["zip"])]
-            if len(set(lengths)) > 1:
-                p.error(doc.at(kp + ("zip",)), "zipped axes must have the same number of points, got "
-                        + ", ".join(map(str, lengths)))
-            return lengths[0] if lengths else 0
-        try:
-            return len(axis_points(ax, base))
-        except Exception:  # noqa: BLE001 - reported above
-            return 0
+            return points
+        lengths = [check_axis(m, kp + ("zip", i)) for i, m in enumerate(ax["zip"])]
+        if len(set(lengths)) > 1:
+            p.error(doc.at(kp + ("zip",)), "zipped axes must have the same number of points, got "
+                    + ", ".join(map(str, lengths)))
+        return min(lengths) if lengths else 0
 
     check_set(d.get("set"), ("set",))
     top = d.get("axes", [])
-    for k, ax in enumerate(top):
-        check_axis(ax, ("axes", k))
+    top_points = math.prod(check_axis(ax, ("axes", k)) for k, ax in enumerate(top)) * len(scene_paths)
+    total = 0
     for g, grp in enumerate(d.get("groups", [])):
         check_set(grp.get("set"), ("groups", g, "set"))
-        for k, ax in enumerate(grp.get("axes", [])):
-            check_axis(ax, ("groups", g, "axes", k))
+        total += top_points * math.prod(check_axis(ax, ("groups", g, "axes", k))
+                                        for k, ax in enumerate(grp.get("axes", [])))
+    total = total if d.get("groups") else top_points
+    if total > STUDY_CASES.value:   # counted from the axes' lengths: no point or case is made
+        p.error(doc.at(("axes",) if top else ("scene",), key=True),
+                STUDY_CASES.exceeded("the study's case count (the product of its axes"
+                                     + (", summed over its groups" if d.get("groups") else "")
+                                     + (f", {len(scene_paths)} scenes" if len(scene_paths) > 1 else "") + ")", total))
     names = [axis_name(ax, k) for k, ax in enumerate(top)]
     for g, grp in enumerate(d.get("groups", [])):
         gn = [axis_name(ax, k) for k, ax in enumerate(grp.get("axes", []))]
@@ -212,24 +236,23 @@ def study_from_document(doc: Document, cli_overrides: tuple) -> Study:
 
     fixed = overrides_of(d.get("set"))
     top_axes = [Axis(n, tuple(axis_points(ax, base))) for n, ax in zip(names, top)]
-    if len(scene_paths) > 1:
-        from .axes import Point
-        top_axes.insert(0, Axis("scene", tuple(Point(Path(s).stem, ()) for s in scene_paths)))
+    # a list of scenes is the slowest axis, 'scene', labelled by each file's stem
+    scene_axis = [(Path(s).stem, s) for s in scene_paths] if len(scene_paths) > 1 else [(None, scene_paths[0])]
     groups = d.get("groups") or [{"name": ""}]
     cases = []
-    all_names = [a.name for a in top_axes]
+    all_names = (["scene"] if len(scene_paths) > 1 else []) + [a.name for a in top_axes]
     for grp in groups:
         g_axes = [Axis(axis_name(ax, k), tuple(axis_points(ax, base))) for k, ax in enumerate(grp.get("axes", []))]
         all_names += [a.name for a in g_axes if a.name not in all_names]
         g_fixed = overrides_of(grp.get("set"))
-        for labels, ovr in product(top_axes + g_axes):
-            scene = scene_paths[[Path(s).stem for s in scene_paths].index(labels["scene"])] \
-                if len(scene_paths) > 1 else scene_paths[0]
-            if grp["name"]:
-                labels = {"group": grp["name"], **labels}
-            cases.append(Case(scene, tuple(fixed) + tuple(g_fixed) + ovr + tuple(cli_overrides), labels, grp["name"]))
-            if len(cases) > MAX_CASES:
-                raise InputError(Problem(doc.at(("axes",)), f"the study has more than {MAX_CASES} cases"))
+        for stem, scene in scene_axis:
+            for labels, ovr in product(top_axes + g_axes):
+                if stem is not None:
+                    labels = {"scene": stem, **labels}
+                if grp["name"]:
+                    labels = {"group": grp["name"], **labels}
+                cases.append(Case(scene, tuple(fixed) + tuple(g_fixed) + ovr + tuple(cli_overrides), labels,
+                                  grp["name"]))
     if d.get("groups"):
         all_names.insert(0, "group")
     want = ("stability",) if STABILITY_METRICS & set(metrics) else ()

@@ -38,18 +38,8 @@ def cmd_tune(args) -> int:
     return 0
 
 
-def _positive(text: str) -> int:
-    import argparse
-    try:
-        n = int(text)
-    except ValueError:
-        n = 0
-    if n < 1:
-        raise argparse.ArgumentTypeError(f"must be a whole number >= 1, got '{text}'")
-    return n
-
-
 def register(sub) -> None:
+    from ..study.commands import WORKERS_HELP, positive_int
     t = sub.add_parser("tune", help="tune a rule file's terms, scales or consequents on a study's cases (Optuna)",
                        description="Search membership designs: each trial's rule file is validated like a user's, "
                                    "its cases run on the study engine and are stored; the search lives in "
@@ -59,8 +49,8 @@ def register(sub) -> None:
     t.add_argument("file", metavar="FILE", help="a tuning file (format: fuzzycloth/tune)")
     t.add_argument("-o", "--output", metavar="DIR", help="tuning folder: tune.sqlite, study.sqlite, trials/, best.yaml, "
                                                          "report.md (default runs/tune-NAME)")
-    t.add_argument("--trials", type=_positive, metavar="N", help="finished trials to reach (default: the file's budget)")
-    t.add_argument("--workers", type=_positive, metavar="N", help="worker processes (default: all cores)")
+    t.add_argument("--trials", type=positive_int, metavar="N", help="finished trials to reach (default: the file's budget)")
+    t.add_argument("--workers", type=positive_int, metavar="N", help=WORKERS_HELP)
     t.add_argument("--scheduler", metavar="ADDRESS", help="run the cases on a dask.distributed scheduler, e.g. "
                                                            "tcp://host:8786")
     t.add_argument("--quiet", action="store_true", help="no progress bar")

@@ -28,7 +28,8 @@ from pathlib import Path
 
 from ..errors import InputError, Location, Problem, ProblemList, one_of, suggest
 from ..schema import check_form
-from ..yamlsource import Document, load_document
+from ..limits import excerpt
+from ..yamlsource import Document, load_document, path_problem
 
 FORMAT = "fuzzycloth/tune"
 DEFAULT_RANGE = (0.5, 2.0)
@@ -148,10 +149,14 @@ def _meaning(doc: Document) -> Tuning:
     d = doc.data
     p = ProblemList()
     base_dir = Path(doc.path).resolve().parent
+    why = path_problem(str(base_dir / d["rules"]))   # a NUL, a part past 255 bytes, a path past path_chars
+    if why:
+        raise InputError(Problem(doc.at(("rules",)), f"rule file '{excerpt(d['rules'])}': {why}"))
     rules_path = (base_dir / d["rules"]).resolve()
     if not rules_path.is_file():
-        raise InputError(Problem(doc.at(("rules",)), f"rule file '{d['rules']}' not found (looked for {rules_path}; "
-                                                     "the path is relative to this tuning file)"))
+        raise InputError(Problem(doc.at(("rules",)), f"rule file '{excerpt(d['rules'])}' not found (looked for "
+                                                     f"{excerpt(rules_path, 200)}; the path is relative to this "
+                                                     "tuning file)"))
     base = load_rules(rules_path)        # its own problems are located in the rule file
     names = base.input_names + base.output_names
     free = d["free"]
@@ -259,7 +264,7 @@ def _meaning(doc: Document) -> Tuning:
 
     def study_of(section):
         sub = _sub_document(doc, section)
-        s = study_from_document(sub, ())
+        s = study_from_document(sub, (), file_kind="tuning file")
         return Study(path=s.path, name=s.name, description=s.description, cases=s.cases, axis_names=s.axis_names,
                      metrics=metrics, want=s.want, report={"kind": "table"}, workers=None, data=s.data)
 

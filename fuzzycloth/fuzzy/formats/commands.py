@@ -31,7 +31,7 @@ def cmd_convert(args) -> int:
 
 
 def cmd_eval(args) -> int:
-    from .evaldata import evaluate_file, evaluate_grid
+    from .evaldata import check_grid, evaluate_file, evaluate_grid
     from ...cli import _load_evaluator
     if (args.data is None) == (args.grid is None):
         raise InputError(Problem(Location("rules eval"), "give either a data file (INPUTS.csv or a fuzzylite .fld) "
@@ -42,7 +42,9 @@ def cmd_eval(args) -> int:
         check_path(args.output)
         if args.output != "-":
             check_output_file(args.output)
-    report, ev = _load_evaluator(args.file, progress=not args.quiet, grid=getattr(args, "grid_table", False))
+    check = None if args.grid is None else (lambda spec: check_grid(spec, args.grid))
+    report, ev = _load_evaluator(args.file, progress=not args.quiet, grid=getattr(args, "grid_table", False),
+                                 check=check)
     for w in report.warnings:
         print(w, file=sys.stderr)
     out = args.output if args.output else "-"

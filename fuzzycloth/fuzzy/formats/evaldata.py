@@ -236,15 +236,23 @@ def grid_rows(spec, n: int) -> int:
     return int(n) ** len(spec.inputs)
 
 
-def evaluate_grid(rules, n: int, output: str | None = None, *, evaluator=None) -> int:
-    """Evaluate on an n-point-per-input grid over the universes (first input slowest) and write
-    it as CSV; returns the number of rows. Streamed in blocks."""
-    spec, ev = _spec_and_evaluator(rules, evaluator)
+def check_grid(spec, n: int) -> int:
+    """The row count of an n-point-per-input grid of `spec`, or one message at --grid when it is
+    too small or too large (checked from the rule file alone, before any evaluator is built)."""
     total = grid_rows(spec, n)
     if n < 2 or total > MAX_GRID_ROWS:
         raise InputError(Problem(Location("--grid"), f"--grid {n}: give at least 2 points per input and at most "
                                                      f"{MAX_GRID_ROWS} rows in all ({len(spec.inputs)} input(s): "
                                                      f"{n}^{len(spec.inputs)} = {total:.3g})"))
+    return total
+
+
+def evaluate_grid(rules, n: int, output: str | None = None, *, evaluator=None) -> int:
+    """Evaluate on an n-point-per-input grid over the universes (first input slowest) and write
+    it as CSV; returns the number of rows. Streamed in blocks."""
+    spec, _ = _spec_and_evaluator(rules, evaluator=False)
+    total = check_grid(spec, n)          # before the evaluator is built
+    _, ev = _spec_and_evaluator(spec, evaluator)
     axes = [np.linspace(*v.universe, n) for v in spec.inputs]
     ctx, fh = _writer(output)
     ok = False
@@ -270,4 +278,6 @@ def _spec_and_evaluator(rules, evaluator):
     from ..rulefile import load_rules
     from ..spec import FuzzySystemSpec
     spec = rules if isinstance(rules, FuzzySystemSpec) else load_rules(rules)
+    if evaluator is False:   # the spec alone
+        return spec, None
     return spec, evaluator or Evaluator(spec)
