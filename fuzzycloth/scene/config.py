@@ -298,13 +298,14 @@ class Scene:
 # loading
 # ---------------------------------------------------------------------------
 
-def apply_overrides(doc: Document, overrides: list[str]) -> None:
+def apply_overrides(doc: Document, overrides: list[str], origins: dict | None = None) -> None:
     """`--set a.b.c=value`: value is read as a YAML scalar or flow list ([1, 0, 0]);
     `--set a.b.c=null` removes the entry. Each value set is located at its option
-    (`doc.origins`), so the meaning checks point there."""
+    (`doc.origins`), so the meaning checks point there; `origins` maps an override that came
+    from elsewhere (a study file's axis value, a sweep's comma list) to where it was written."""
     for item in overrides:
         # the option is quoted back in every message about it: short, on one line
-        loc = Location(f"--set {limits.excerpt(item, SET_ECHO_CHARS)}")
+        loc = (origins or {}).get(item) or Location(f"--set {limits.excerpt(item, SET_ECHO_CHARS)}")
         key, sep, text = item.partition("=")
         if not sep or not key:
             raise InputError(Problem(loc, "an override must read KEY.PATH=VALUE, e.g. stepper.dt=0.03"))
@@ -346,11 +347,12 @@ def apply_overrides(doc: Document, overrides: list[str]) -> None:
                     del doc.origins[old]   # a value set whole replaces what earlier options set inside it
 
 
-def load_scene(path: str | Path, overrides: list[str] = (), text: str | None = None) -> Scene:
+def load_scene(path: str | Path, overrides: list[str] = (), text: str | None = None,
+               origins: dict | None = None) -> Scene:
     doc = load_document(path, text)
     if not isinstance(doc.data, dict):
         raise InputError(Problem(doc.at(()), "a scene config must be a YAML mapping"))
-    apply_overrides(doc, list(overrides))
+    apply_overrides(doc, list(overrides), origins)
     return _check(doc, tuple(overrides))
 
 
@@ -506,6 +508,10 @@ def _check(doc: Document, overrides) -> Scene:
     length_key = ("stepper", "steps" if "steps" in st else "duration")
     # duration / dt can overflow (1e300 / 1e-15): bounded before it becomes an int
     steps = int(st["steps"]) if "steps" in st else max(1, int(round(min(st.get("duration", dt) / dt, 1e18))))
+    if length_ok and "steps" not in st and dt > float(st["duration"]):
+        p.error(_override(doc, ("stepper", "dt")) or _at(doc, ("stepper", "duration")), f"stepper.dt {dt:g} s is longer than stepper.duration "
+                f"{float(st['duration']):g} s (the run would be one step of {dt:g} s); give a dt no longer than the "
+                "duration")
     if length_ok:
         # budgets estimated before any work (fuzzycloth/limits.py): grid, steps, frames, memory
         from .. import limits

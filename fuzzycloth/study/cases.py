@@ -28,9 +28,10 @@ def outcome_rules() -> str:
     return O.rules_text()
 
 
-def load_case_scene(path: str, overrides):
+def load_case_scene(path: str, overrides, origins: dict | None = None):
+    """A case's scene; `origins` locates each override where the study wrote it (see Study.origins)."""
     from ..scene.config import load_scene
-    return load_scene(path, list(overrides))
+    return load_scene(path, list(overrides), origins=origins)
 
 
 # -- code version ------------------------------------------------------------------------

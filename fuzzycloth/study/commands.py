@@ -13,7 +13,10 @@ def _run(study, out, args, command: str) -> int:
     from .report import write_report
     from .spec import check_cases
     from ..outdir import check_output_dir, claim_output_dir
-    check_cases(study)  # a bad key or value in the study: one located message before anything runs
+    notes = []
+    check_cases(study, notes)  # a bad key or value in the study: one located message before anything runs
+    for note in notes:         # what the cases' scenes ignore, and why: each said once, as `run` says it
+        print(note, file=sys.stderr)
     where = Location(f"-o {out}" if args.output else f"study folder {out}")
     check_output_dir(out, where)  # an unusable folder is refused before any work
 
@@ -24,8 +27,10 @@ def _run(study, out, args, command: str) -> int:
     try:
         # one study at a time per folder (a second one refuses); marked in progress while it runs
         with claim_output_dir(out, where, note=resumed):
+            # a refused case refuses the study, before anything runs (the same for --set and a file)
             outcome = run_study(study, out, workers=args.workers, scheduler=args.scheduler,
-                                progress=not args.quiet, fresh=getattr(args, "fresh", False))
+                                progress=not args.quiet, fresh=getattr(args, "fresh", False),
+                                refuse_bad_cases=True)
             files = write_report(study, outcome, command=command)
     except KeyboardInterrupt:
         print(f"interrupted: the finished cases are stored in {Path(out) / 'study.sqlite'}; run the same command "
@@ -154,7 +159,10 @@ def cmd_sweep(args) -> int:
     from ..scene.config import load_scene
     from ..yamlsource import parse_value
     from .spec import study_from_data
-    fixed, axes = [], []
+    from ..limits import excerpt
+    from ..scene.config import SET_ECHO_CHARS
+    from .axes import override
+    fixed, axes, origins = [], [], {}
     for item in args.set or []:
         ax = _split_axis(item)
         if ax is None:
@@ -162,12 +170,14 @@ def cmd_sweep(args) -> int:
             continue
         key, texts = ax
         values = []
+        where = Location(f"--set {excerpt(item, SET_ECHO_CHARS)}")
         for t in texts:
             try:
                 values.append(parse_value(t.strip()))
             except yaml.YAMLError as e:
-                raise InputError(Problem(Location(f"--set {item}"), f"cannot read the value '{t}': "
-                                                                   f"{getattr(e, 'problem', e)}")) from None
+                raise InputError(Problem(where, f"cannot read the value '{excerpt(t)}': "
+                                                f"{getattr(e, 'problem', e)}")) from None
+            origins[override(key, values[-1])] = where   # a refused value is located at this option
         axes.append({"key": key, "values": values})
     if not axes:
         raise InputError(Problem(Location("--set"), "a sweep needs at least one axis: a --set whose value is a "
@@ -177,7 +187,7 @@ def cmd_sweep(args) -> int:
             "scene": str(Path(args.scene).resolve()), "set": fixed, "axes": axes,
             "report": {"kind": "table", "title": f"Sweep of {Path(args.scene).name} over "
                                                  + " × ".join(a["key"] for a in axes)}}
-    study = study_from_data(data, args.scene)
+    study = study_from_data(data, args.scene, origins=origins)
     out = Path(args.output) if args.output else Path("runs") / study.name
     return _run(study, out, args, _command_line("fuzzycloth sweep", args))
 

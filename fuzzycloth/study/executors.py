@@ -323,18 +323,20 @@ def _failed_key(case) -> str:
     return hashlib.sha256(json.dumps([case.scene, list(case.overrides), C.code_version()]).encode()).hexdigest()
 
 
-def prepare(study, out_dir: Path, progress: bool = True) -> Prepared:
-    """Resolve every case once into its typed scene (a refusal becomes a failed case), and group the
-    cases that need a reference by physical scene: one reference each, at the union of their
-    comparison times. Writes nothing."""
+def prepare(study, out_dir: Path, progress: bool = True, refuse: bool = False) -> Prepared:
+    """Resolve every case once into its typed scene, and group the cases that need a reference by
+    physical scene: one reference each, at the union of their comparison times. Writes nothing.
+    A case whose scene is refused becomes a failed case, or, with `refuse` (the command line's
+    policy), every such problem is raised together, located where the study wrote the value."""
     from tqdm import tqdm
-    resolved, refs = [], {}
+    resolved, refs, problems = [], {}, []
     bar = tqdm(study.cases, desc=f"{study.name}: preparing cases", unit="case", file=sys.stderr,
                disable=not progress, leave=False, mininterval=0.5)
     for case in bar:
         try:
-            scene = C.load_case_scene(case.scene, case.overrides)
+            scene = C.load_case_scene(case.scene, case.overrides, study.origins)
         except InputError as e:
+            problems.extend(e.problems)
             resolved.append(ResolvedCase(case, _failed_key(case), error=f"refused: {e}"))
             continue
         rk = None
@@ -343,14 +345,19 @@ def prepare(study, out_dir: Path, progress: bool = True) -> Prepared:
             r = refs.setdefault(rk, Reference(rk, scene, set(), str(Path(out_dir) / REFS_DIR / rk)))
             r.times.update(np.round(C.comparison_times(scene), 9).tolist())
         resolved.append(ResolvedCase(case, C.case_key(scene, study.want), scene, ref=rk))
+    bar.close()
+    if refuse and problems:
+        raise InputError(problems)
     return Prepared(resolved, refs)
 
 
 def run_study(study, out_dir, *, workers=None, scheduler=None, progress=True, fresh=False,
-              executor=None, cost_pass=True) -> Outcome:
+              executor=None, cost_pass=True, refuse_bad_cases=False) -> Outcome:
+    """Run (or resume) `study` into `out_dir`. A case whose scene is refused is a failed case, or,
+    with `refuse_bad_cases`, refuses the study (InputError) before anything runs or is written."""
     t_start = time.perf_counter()
     out = Path(out_dir)
-    prep = prepare(study, out, progress)
+    prep = prepare(study, out, progress, refuse=refuse_bad_cases)
     ex = executor or make_executor(workers, scheduler)  # refused before anything is written
     out.mkdir(parents=True, exist_ok=True)
     if fresh:  # forget the stored cases and the references

@@ -56,6 +56,9 @@ class Study:
     report: dict
     workers: int | None = None
     data: dict = field(default_factory=dict, compare=False)
+    # override string -> where it was written (a study file's line:col, a sweep's --set option), so
+    # that a refused value is located there and not at a --set the user never typed
+    origins: dict = field(default_factory=dict, compare=False)
 
 
 def load_study(path, overrides=(), text=None) -> Study:
@@ -72,14 +75,55 @@ def load_study(path, overrides=(), text=None) -> Study:
     return study_from_document(doc, tuple(overrides))
 
 
-def study_from_data(data: dict, where: str, overrides=()) -> Study:
+def study_from_data(data: dict, where: str, overrides=(), origins=None) -> Study:
     """A study built in code (the `compare`/`sweep` shortcuts, `fuzzycloth paper`): the same checks,
-    located at `where` (a file path relative to which the data's paths are read)."""
+    located at `where` (a file path relative to which the data's paths are read); `origins` says
+    where each of its overrides was typed (e.g. {override: Location('--set KEY=a,b')})."""
     doc = Document(path=str(where), data=data, text="")
     form = check_form(doc, "study-1")
     if form:
         raise InputError(form)
-    return study_from_document(doc, tuple(overrides))
+    study = study_from_document(doc, tuple(overrides))
+    study.origins.update(origins or {})
+    return study
+
+
+def _origins(doc: Document, base: Path) -> dict:
+    """Where each override of the study file's `set`, axes and groups was written: override string
+    -> Location (its value's line:col)."""
+    from .axes import RULES_KEY, override
+    d, out = doc.data, {}
+
+    def of_set(spec, kp):
+        items = spec.items() if isinstance(spec, dict) else enumerate(spec or [])
+        for k, v in items:
+            out[override(k, v) if isinstance(spec, dict) else str(v)] = doc.at(kp + (k,))
+
+    def of_axis(ax, kp):
+        if "zip" in ax:
+            for i, m in enumerate(ax["zip"]):
+                of_axis(m, kp + ("zip", i))
+        elif "variants" in ax:
+            for i, v in enumerate(ax["variants"]):
+                of_set(v.get("set"), kp + ("variants", i, "set"))
+                for f in (rule_files(v["rules"], base) if "rules" in v else ()):
+                    out[override(RULES_KEY, str(f))] = doc.at(kp + ("variants", i, "rules"))
+        elif "values" in ax:
+            for i, pt in enumerate(axis_points(ax, base)):
+                out.update((o, doc.at(kp + ("values", i))) for o in pt.overrides)
+        else:
+            kind = next(k for k in ("linear", "log", "rules") if k in ax)
+            for pt in axis_points(ax, base):
+                out.update((o, doc.at(kp + (kind,))) for o in pt.overrides)
+
+    of_set(d.get("set"), ("set",))
+    for k, ax in enumerate(d.get("axes", [])):
+        of_axis(ax, ("axes", k))
+    for g, grp in enumerate(d.get("groups", [])):
+        of_set(grp.get("set"), ("groups", g, "set"))
+        for k, ax in enumerate(grp.get("axes", [])):
+            of_axis(ax, ("groups", g, "axes", k))
+    return out
 
 
 def _key_problem(key: str) -> str | None:
@@ -258,7 +302,8 @@ def study_from_document(doc: Document, cli_overrides: tuple, file_kind: str = "s
     want = ("stability",) if STABILITY_METRICS & set(metrics) else ()
     return Study(path=str(doc.path), name=d.get("name", Path(doc.path).stem), description=d.get("description", ""),
                  cases=tuple(cases), axis_names=tuple(all_names), metrics=metrics, want=want,
-                 report=dict(d.get("report", {})), workers=d.get("workers"), data=d)
+                 report=dict(d.get("report", {})), workers=d.get("workers"), data=d,
+                 origins=_origins(doc, base) if doc.text else {})
 
 
 def check_rule_files(files, p) -> None:
@@ -273,10 +318,29 @@ def check_rule_files(files, p) -> None:
             p.problems.extend(e.problems)
 
 
-def check_cases(study: Study):
-    """Load the base scene of the study with each distinct override of its first case, so that a
-    bad key or value in the study is reported before anything runs (located at the override)."""
+def check_cases(study: Study, notes: list | None = None):
+    """Load the cases' scenes until every base scene and every override of the study has been in
+    one, so that a bad key or value anywhere in the study (any axis point, not only the first
+    case's) is refused before anything runs, located where it was written; at most one load per
+    scene and axis point, not one per case. Returns the first case's scene; `notes` (a list)
+    receives each distinct warning of those scenes (what a case's scene ignores, and why) once."""
     from .cases import load_case_scene
     if not study.cases:
         raise InputError(Problem(Location(study.path), "the study has no cases (an axis is empty)"))
-    return load_case_scene(study.cases[0].scene, study.cases[0].overrides)
+    seen, problems, first = set(), [], None
+    for n, case in enumerate(study.cases):
+        parts = (("scene", case.scene),) + tuple(case.overrides)
+        if n and all(x in seen for x in parts):
+            continue
+        seen.update(parts)
+        try:
+            scene = load_case_scene(case.scene, case.overrides, study.origins)
+        except InputError as e:
+            problems.extend(e.problems)
+            continue
+        first = scene if first is None else first
+        if notes is not None:
+            notes.extend(w for w in scene.notes if w not in notes)
+    if problems:
+        raise InputError(sorted(problems, key=lambda q: (q.location.path, q.location.line, q.location.col)))
+    return first

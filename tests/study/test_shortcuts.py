@@ -51,9 +51,10 @@ def test_sweep_without_an_axis_and_with_a_bad_value(tmp_path):
     code, _, err = cli("sweep", DATA / "tiny.yaml", "--set", "stepper.dt=0.01", "-o", tmp_path / "x", "--quiet")
     assert code == 2 and "needs at least one axis" in err and len(err.strip().splitlines()) == 1
     code, _, err = cli("sweep", DATA / "tiny.yaml", "--set", "stepper.dt=0.01,-2", "-o", tmp_path / "x", "--quiet")
-    assert code == 0  # a refused case is a recorded failure, not a crash
-    rows = _rows(tmp_path / "x" / "results.csv")
-    assert [r["outcome"] for r in rows] == ["ok", "failed"] and "refused" in rows[1]["outcome_reason"]
+    # a bad axis value refuses the sweep before anything runs, located at its option
+    assert code == 2 and "Traceback" not in err and len(err.strip().splitlines()) == 1, err
+    assert err.startswith("--set stepper.dt=0.01,-2: ") and "stepper/dt" in err, err
+    assert not (tmp_path / "x").exists()
 
 
 def test_a_second_study_into_a_folder_in_use_refuses_and_an_unusable_folder_is_refused_first(tmp_path):
