@@ -14,9 +14,12 @@ each record in its own transaction as it arrives, so resume and kill-safety are 
 
 A failing case is a record with its reason; it never stops the study. A worker lost mid-case is
 replaced by Dask (the case reruns elsewhere) or, past Dask's allowed failures, recorded as failed
-with the reason; a cluster left with no worker, or a lost scheduler, stops the study with a
-message and keeps every stored case. Ctrl-C (SIGINT) stops the workers and keeps every stored
-case; rerunning the study resumes.
+with the reason; a worker without a nanny that dies takes the references scattered to it along,
+and the cases Dask then cancels are sent again (their reference scattered anew from the study
+folder, at most CASE_RESUBMITS times each), so the study finishes on the workers left; a cluster
+left with no worker, or a lost scheduler, stops the study with a message and keeps every stored
+case. Ctrl-C (SIGINT) stops the workers and keeps every stored case; rerunning the study
+resumes.
 
 Cost: a case's `cpu_s_per_sim_s` is measured while the other cases run, so equal work can read
 differently. After the cases, each one's stepper is timed alone, one case at a time
@@ -48,6 +51,7 @@ CONNECT_TIMEOUT_S = 4.0     # an unreachable scheduler is reported after this lo
 WORKER_WAIT_S = 4.0         # ... a scheduler with no worker
 PROBE_TIMEOUT_S = 20.0      # ... workers that do not answer a probe task
 NO_WORKERS_S = 30.0         # a running study whose cluster has had no worker this long stops
+CASE_RESUBMITS = 3          # a case the cluster cancelled (its reference lost with a worker) is sent again this often
 STOP_JOIN_S = 1.0           # Ctrl-C: how long to wait for the local pool to wind down after killing its workers
 
 
@@ -118,6 +122,9 @@ class _Pool:
 
     def share_track(self, path: str, data=None):
         return C.StoredTrack(path)
+
+    def reshare_track(self, handle, path: str):
+        return handle   # on the shared disk: never lost
 
     def wait(self, futures, timeout):
         done, _ = cf.wait(futures, timeout=timeout, return_when=cf.FIRST_COMPLETED)
@@ -232,13 +239,27 @@ class _Dask:
             data = C.TrackData.of(ReferenceTrack.load(path))
         return self.client.scatter(data, hash=False)
 
+    def reshare_track(self, handle, path: str):
+        """The handle again, or, when the cluster lost it (scattered data lives on the worker it was
+        sent to: a worker without a nanny that dies takes it along), the stored track scattered anew."""
+        if getattr(handle, "status", "finished") == "finished":
+            return handle
+        return self.share_track(path)
+
     def wait(self, futures, timeout):
+        from concurrent.futures import CancelledError
         from distributed import wait
+        futures = list(futures)
+        gone = {f for f in futures if f.cancelled()}
+        if gone:   # each is lost to its caller (result raises CancelledError), who may send it again
+            return gone
         try:
-            done, _ = wait(list(futures), timeout=timeout, return_when="FIRST_COMPLETED")
+            done, _ = wait(futures, timeout=timeout, return_when="FIRST_COMPLETED")
         except TimeoutError:  # nothing finished
             self._watch()
             return set()
+        except CancelledError:   # cancelled while waited for (FuturesCancelledError: its data was lost)
+            done = {f for f in futures if f.status != "pending"}
         self._no_workers_since = None
         return set(done)
 
@@ -386,7 +407,7 @@ def run_study(study, out_dir, *, workers=None, scheduler=None, progress=True, fr
     previous = _stop_on_sigterm()
     try:
         handles = _references(ex, prep, todo, fresh, progress)
-        failed = _run_cases(ex, study, todo, handles, store, skipped, progress)
+        failed = _run_cases(ex, study, todo, handles, store, skipped, progress, prep.refs)
         if cost_pass:
             t_cost = time.perf_counter()
             _cost_pass(ex, prep, store, progress)
@@ -434,13 +455,17 @@ def run_study(study, out_dir, *, workers=None, scheduler=None, progress=True, fr
 
 
 def _drain(ex, futs: dict, bar, on_done):
-    """Wait for every future in `futs`, calling on_done(value of futs[f], f) as each finishes."""
+    """Wait for every future in `futs`, calling on_done(value of futs[f], f) as each finishes; a
+    future on_done returns (the same work sent again) is waited for in its place."""
     pending = set(futs)
     while pending:
         for fut in ex.wait(pending, POLL_S):
             pending.discard(fut)
-            on_done(futs[fut], fut)
-            if bar is not None:
+            again = on_done(futs[fut], fut)
+            if again is not None:
+                futs[again] = futs[fut]
+                pending.add(again)
+            elif bar is not None:
                 bar.update(1)
         if bar is not None:
             bar.refresh()
@@ -485,19 +510,32 @@ def _references(ex, prep: Prepared, todo, fresh: bool, progress: bool) -> dict:
     return {k: ex.share_track(prep.refs[k].path, solved.get(k)) for k in needed if prep.refs[k].error is None}
 
 
-def _run_cases(ex, study, todo, handles, store, skipped, progress) -> int:
+def _run_cases(ex, study, todo, handles, store, skipped, progress, refs=None) -> int:
+    """Run the cases, storing each record as it arrives. A case whose task the cluster lost (a
+    worker without a nanny died holding its reference) is sent again, its reference shared anew,
+    up to CASE_RESUBMITS times: a worker lost for good does not end the study while others remain."""
     from tqdm import tqdm
-    futures = {ex.submit(C.execute, C.CaseJob(rc.scene, tuple(study.want)), handles.get(rc.ref)): rc for rc in todo}
+
+    def submit(rc):
+        if rc.ref in handles:
+            handles[rc.ref] = ex.reshare_track(handles[rc.ref], refs[rc.ref].path)
+        return ex.submit(C.execute, C.CaseJob(rc.scene, tuple(study.want)), handles.get(rc.ref))
+
+    futures = {submit(rc): rc for rc in todo}
+    sent = {rc.key: 1 for rc in todo}
     bar = tqdm(total=len(futures), desc=f"{study.name} ({ex.description})", unit="case", file=sys.stderr,
                disable=not progress, mininterval=0.5, dynamic_ncols=True)
     state = {"done": 0, "failed": 0, "diverged": 0}
-    bar.set_postfix_str(f"done 0, failed 0, diverged 0, left {len(futures)}, skipped {skipped}")
+    bar.set_postfix_str(f"done 0, failed 0, diverged 0, left {len(todo)}, skipped {skipped}")
 
     def done(rc, fut):
         try:
             rec = ex.result(fut)
         except ex.lost:
-            raise StudyStopped("the cluster cancelled the cases in flight") from None
+            if sent[rc.key] > CASE_RESUBMITS:
+                raise StudyStopped(f"the cluster lost case {rc.case.labels} {sent[rc.key]} times") from None
+            sent[rc.key] += 1
+            return submit(rc)
         except Exception as e:  # noqa: BLE001 - a worker that died (past Dask's retries) is a failed case
             rec = C.failed_record(f"{type(e).__name__}: {e}")
         store.put(rc.key, rec, rc.case.scene, rc.case.overrides)   # one transaction, as it arrives
@@ -506,7 +544,7 @@ def _run_cases(ex, study, todo, handles, store, skipped, progress) -> int:
         state["failed"] += rec.get("outcome") == "failed"
         state["diverged"] += rec.get("outcome") == "diverged"
         bar.set_postfix_str(f"done {state['done']}, failed {state['failed']}, diverged {state['diverged']}, "
-                            f"left {len(futures) - state['done']}, skipped {skipped}", refresh=False)
+                            f"left {len(todo) - state['done']}, skipped {skipped}", refresh=False)
 
     _drain(ex, futures, bar, done)
     bar.close()
