@@ -34,7 +34,8 @@ axes:
     by = {r["labels"]["case"]: r for r in out.rows}
     assert by["fine"]["outcome"] == "ok"
     assert by["refused"]["outcome"] == "failed" and "refused" in by["refused"]["outcome_reason"]
-    assert "stepper.dt" in by["refused"]["outcome_reason"]
+    assert "stepper/dt must be > 0" in by["refused"]["outcome_reason"]
+    assert f"{s.path}:7:" in by["refused"]["outcome_reason"]   # located at the value in the study file
     assert by["diverges"]["outcome"] == "diverged" and by["diverges"]["failure"]["step"] < 400
     assert by["controller refuses"]["outcome"] == "diverged"
     assert "refused the observation" in by["controller refuses"]["outcome_reason"]
