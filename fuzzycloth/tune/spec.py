@@ -266,15 +266,25 @@ def _meaning(doc: Document) -> Tuning:
         sub = _sub_document(doc, section)
         s = study_from_document(sub, (), file_kind="tuning file")
         return Study(path=s.path, name=s.name, description=s.description, cases=s.cases, axis_names=s.axis_names,
-                     metrics=metrics, want=s.want, report={"kind": "table"}, workers=None, data=s.data)
+                     metrics=metrics, want=s.want, report={"kind": "table"}, workers=None, data=s.data,
+                     origins=s.origins)
 
     training = study_of("training")
     validation = study_of("validation") if "validation" in d else None
+    # every case as a trial runs it (fuzzy, the starting rule file): a bad value anywhere in the
+    # training or validation axes is refused here, located at it, not run as a failed case
+    from dataclasses import replace
+    from ..study.spec import check_cases
+
+    def as_trial(study):
+        return replace(study, cases=tuple(replace(c, overrides=("stepper.method=fuzzy",) + tuple(c.overrides)
+                                                  + (f"stepper.controller.rules={rules_path}",))
+                                          for c in study.cases))
+
+    scene = check_cases(as_trial(training))    # the first training case's scene
+    if validation is not None:
+        check_cases(as_trial(validation))
     # the controller's input and output, as the training scene names them
-    from ..study.cases import load_case_scene
-    first = training.cases[0]
-    scene = load_case_scene(first.scene, ("stepper.method=fuzzy",) + tuple(first.overrides)
-                            + (f"stepper.controller.rules={rules_path}",))
     ctl = scene.controller
     for what, name, pool in (("input", ctl.input, base.input_names), ("output", ctl.output, base.output_names)):
         if name not in pool:
