@@ -244,6 +244,10 @@ class _Dask:
         sent to: a worker without a nanny that dies takes it along), the stored track scattered anew."""
         if getattr(handle, "status", "finished") == "finished":
             return handle
+        try:   # scattering needs a worker: wait for one as long as a running study waits for any
+            self.client.wait_for_workers(1, timeout=NO_WORKERS_S)
+        except Exception:  # noqa: BLE001 - distributed raises TimeoutError (of asyncio or builtins)
+            raise StudyStopped(f"the dask scheduler at {self.address} has had no worker for {NO_WORKERS_S:g} s") from None
         return self.share_track(path)
 
     def wait(self, futures, timeout):

@@ -1,12 +1,14 @@
 """A study on Dask workers without a nanny (`dask worker --no-nanny`), through the real CLI: the
-worker that holds the scattered reference is killed mid-study, for good. The cases Dask cancels
-with it are sent again (the reference scattered anew) and the study finishes on the worker left,
-every case stored once. The scheduler and workers listen on 127.0.0.1 only and are killed at the
+worker that holds the only copy of the scattered reference is killed mid-study, for good, and
+another joins. The cases Dask cancels with the lost reference are sent again (the reference
+scattered anew) and the study finishes on the new worker, every case stored once. The scheduler and workers listen on 127.0.0.1 only and are killed at the
 end."""
 import csv
 import os
 import signal
 import sqlite3
+import subprocess
+import sys
 import threading
 import time
 from pathlib import Path
@@ -22,8 +24,10 @@ from test_dask_cluster import Cluster, _stored_count  # noqa: E402
 def test_killing_the_worker_that_holds_the_reference_does_not_end_the_study(tmp_path):
     home = tmp_path / "elsewhere"
     home.mkdir()
-    import fuzzycloth
-    code_root = Path(fuzzycloth.__file__).resolve().parents[1]   # the workers run the client's fuzzycloth
+    # the workers run the fuzzycloth the CLI below imports (the same code version)
+    where = subprocess.run([sys.executable, "-c", "import fuzzycloth; print(fuzzycloth.__file__)"], cwd=tmp_path,
+                           capture_output=True, text=True, check=True).stdout.strip()
+    code_root = Path(where).resolve().parents[1]
     cluster = Cluster(home, dict(os.environ, PYTHONPATH=str(code_root), FUZZYCLOTH_CACHE=str(home / "cache")))
     n = 10
     # one physical scene (one reference, scattered to one worker), n cases over the damping
@@ -35,29 +39,27 @@ axes:
     out = tmp_path / "out"
     killed = {}
     try:
-        for _ in range(2):
-            cluster.add_worker()
-        pids = cluster.wait_for(2)
+        first = cluster.add_worker()          # the only worker: the reference is scattered to it
+        cluster.wait_for(1)
 
-        def kill_the_holder():
-            with distributed.Client(cluster.address, timeout="60s", set_as_default=False) as c:
-                t0 = time.time()
-                while time.time() - t0 < 400:
-                    holders = [w for w, keys in c.has_what().items() if any("TrackData" in str(k) for k in keys)]
-                    if holders and _stored_count(out / "study.sqlite") >= 1 and c.processing(workers=holders)[holders[0]]:
-                        os.kill(pids[holders[0]], signal.SIGKILL)   # for good: no nanny restarts it
-                        killed["at"] = _stored_count(out / "study.sqlite")
-                        return
-                    time.sleep(0.05)
+        def kill_then_replace():
+            t0 = time.time()
+            while time.time() - t0 < 400:
+                if _stored_count(out / "study.sqlite") >= 1:
+                    os.kill(first.pid, signal.SIGKILL)   # for good (no nanny), with the only copy of the reference
+                    killed["at"] = _stored_count(out / "study.sqlite")
+                    cluster.add_worker()                  # another worker, which never saw the reference
+                    return
+                time.sleep(0.05)
 
-        t = threading.Thread(target=kill_the_holder)
+        t = threading.Thread(target=kill_then_replace)
         t.start()
         code, stdout, err = cli("study", study, "--scheduler", cluster.address, "-o", out, "--quiet", cwd=tmp_path,
                                 timeout=600)
         t.join()
     finally:
         cluster.close()
-    assert "at" in killed and killed["at"] < n, ("the holder of the reference was not killed mid-study", killed, err)
+    assert "at" in killed and killed["at"] < n, ("the worker was not killed mid-study", killed, err)
     assert code == 0 and "Traceback" not in err, err
     with open(out / "results.csv", newline="") as fh:
         rows = list(csv.DictReader(fh))
