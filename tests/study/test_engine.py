@@ -35,7 +35,8 @@ axes:
     assert by["fine"]["outcome"] == "ok"
     assert by["refused"]["outcome"] == "failed" and "refused" in by["refused"]["outcome_reason"]
     assert "stepper/dt must be > 0" in by["refused"]["outcome_reason"]
-    assert f"{s.path}:7:" in by["refused"]["outcome_reason"]   # located at the value in the study file
+    line = next(n for n, t in enumerate(open(s.path).read().splitlines(), 1) if "label: refused" in t)
+    assert f"{s.path}:{line}:" in by["refused"]["outcome_reason"]   # located at the value in the study file
     assert by["diverges"]["outcome"] == "diverged" and by["diverges"]["failure"]["step"] < 400
     assert by["controller refuses"]["outcome"] == "diverged"
     assert "refused the observation" in by["controller refuses"]["outcome_reason"]
