@@ -28,7 +28,8 @@ from pathlib import Path
 
 from ..errors import InputError, Location, Problem, ProblemList, one_of, suggest
 from ..schema import check_form
-from ..yamlsource import Document, load_document
+from ..limits import excerpt
+from ..yamlsource import Document, load_document, path_problem
 
 FORMAT = "fuzzycloth/tune"
 DEFAULT_RANGE = (0.5, 2.0)
@@ -127,8 +128,12 @@ def _sub_document(doc: Document, section: str) -> Document:
 def _study_form(doc: Document, section: str) -> list:
     sub = _sub_document(doc, section)
     problems = []
+    from ..schema import load_schema
+    refused = load_schema("study-1").get("x-command-line-only", {})
     for k in sub.data:
-        if k not in STUDY_KEYS + ("format", "version"):
+        if k in refused:
+            problems.append(Problem(doc.at((section, k), key=True), refused[k]))
+        elif k not in STUDY_KEYS + ("format", "version"):
             problems.append(Problem(doc.at((section, k), key=True),
                                     f"'{k}' is not a key of {section}{suggest(k, STUDY_KEYS)}; a {section} section is a "
                                     f"study without format, metrics or report: {one_of(STUDY_KEYS)}"))
@@ -144,10 +149,14 @@ def _meaning(doc: Document) -> Tuning:
     d = doc.data
     p = ProblemList()
     base_dir = Path(doc.path).resolve().parent
+    why = path_problem(str(base_dir / d["rules"]))   # a NUL, a part past 255 bytes, a path past path_chars
+    if why:
+        raise InputError(Problem(doc.at(("rules",)), f"rule file '{excerpt(d['rules'])}': {why}"))
     rules_path = (base_dir / d["rules"]).resolve()
     if not rules_path.is_file():
-        raise InputError(Problem(doc.at(("rules",)), f"rule file '{d['rules']}' not found (looked for {rules_path}; "
-                                                     "the path is relative to this tuning file)"))
+        raise InputError(Problem(doc.at(("rules",)), f"rule file '{excerpt(d['rules'])}' not found (looked for "
+                                                     f"{excerpt(rules_path, 200)}; the path is relative to this "
+                                                     "tuning file)"))
     base = load_rules(rules_path)        # its own problems are located in the rule file
     names = base.input_names + base.output_names
     free = d["free"]
@@ -255,17 +264,27 @@ def _meaning(doc: Document) -> Tuning:
 
     def study_of(section):
         sub = _sub_document(doc, section)
-        s = study_from_document(sub, ())
+        s = study_from_document(sub, (), file_kind="tuning file")
         return Study(path=s.path, name=s.name, description=s.description, cases=s.cases, axis_names=s.axis_names,
-                     metrics=metrics, want=s.want, report={"kind": "table"}, scheduler=None, workers=None, data=s.data)
+                     metrics=metrics, want=s.want, report={"kind": "table"}, workers=None, data=s.data,
+                     origins=s.origins)
 
     training = study_of("training")
     validation = study_of("validation") if "validation" in d else None
+    # every case as a trial runs it (fuzzy, the starting rule file): a bad value anywhere in the
+    # training or validation axes is refused here, located at it, not run as a failed case
+    from dataclasses import replace
+    from ..study.spec import check_cases
+
+    def as_trial(study):
+        return replace(study, cases=tuple(replace(c, overrides=("stepper.method=fuzzy",) + tuple(c.overrides)
+                                                  + (f"stepper.controller.rules={rules_path}",))
+                                          for c in study.cases))
+
+    scene = check_cases(as_trial(training))    # the first training case's scene
+    if validation is not None:
+        check_cases(as_trial(validation))
     # the controller's input and output, as the training scene names them
-    from ..study.cases import load_case_scene
-    first = training.cases[0]
-    scene = load_case_scene(first.scene, ("stepper.method=fuzzy",) + tuple(first.overrides)
-                            + (f"stepper.controller.rules={rules_path}",))
     ctl = scene.controller
     for what, name, pool in (("input", ctl.input, base.input_names), ("output", ctl.output, base.output_names)):
         if name not in pool:
