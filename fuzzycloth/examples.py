@@ -158,7 +158,8 @@ def copy(names: list[str], dest: Path, *, base: Path | None = None, overwrite: b
     """Copy examples into `dest`, keeping their paths inside the examples (`configs/...`,
     `rules/...`) so a scene's `../rules/x.yaml` still finds its rule file. No names: all.
     A study brings the scenes it names along, a scene the rule files it names. Nothing is overwritten unless
-    asked; every name is checked before anything is written."""
+    asked; every name is checked before anything is written, and nothing is written through a
+    symbolic link inside `dest` (`outdir.check_entry`)."""
     every = examples(base)
     if not names:
         chosen = list(every)
@@ -179,7 +180,9 @@ def copy(names: list[str], dest: Path, *, base: Path | None = None, overwrite: b
                 if extra is not None and extra not in chosen:
                     chosen.append(extra)
         i += 1
-    targets = [(e, Path(dest) / e.relpath) for e in chosen]
+    from .outdir import check_entry
+    # nothing is written through a link inside DEST (a planted `DEST/rules` link would send the copies elsewhere)
+    targets = [(e, check_entry(dest, e.relpath, Location(f"--to {dest}"))) for e in chosen]
     clash = [str(t) for _, t in targets if t.exists() and not overwrite]
     if clash:
         raise InputError(Problem(Location(str(dest)), f"{', '.join(clash)} already exist(s); nothing copied "

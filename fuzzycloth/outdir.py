@@ -19,6 +19,7 @@ import fcntl
 import json
 import os
 import socket
+import stat
 import sys
 import time
 from pathlib import Path
@@ -30,8 +31,58 @@ from .errors import InputError, Location, Problem
 MARKER = ".fuzzycloth-run.json"
 
 
-def check_output_dir(path: str | Path, where: Location | None = None) -> Path:
-    """The output folder if a run may write there; InputError (one message) otherwise."""
+def kind_of(mode: int) -> str:
+    """What a file of this st_mode is, in a message's words."""
+    return ("a symbolic link" if stat.S_ISLNK(mode) else "a folder" if stat.S_ISDIR(mode)
+            else "a FIFO (named pipe)" if stat.S_ISFIFO(mode) else "a character device" if stat.S_ISCHR(mode)
+            else "a block device" if stat.S_ISBLK(mode) else "a socket" if stat.S_ISSOCK(mode)
+            else "a regular file" if stat.S_ISREG(mode) else "not a regular file")
+
+
+def check_entry(root: str | Path, rel: str | Path, where: Location | None = None, *, folder: bool = False) -> Path:
+    """root/rel, if writing it cannot leave `root` or write into something that is not a file:
+    each part below `root` is looked at with lstat (never followed); a symbolic link is refused, the
+    parts on the way must be folders, and the entry itself, if it exists, a regular file (a folder
+    with folder=True). A missing part ends the check (what is created there is created by the run).
+    InputError (one message, at `where`, default the entry's path) otherwise."""
+    root = Path(root)
+    parts = Path(rel).parts
+    q = root
+    for i, part in enumerate(parts):
+        q = q / part
+        loc = where or Location(limits.excerpt(str(q)))
+        try:
+            st = os.lstat(q)
+        except FileNotFoundError:
+            break
+        except OSError as e:
+            raise InputError(Problem(loc, f"cannot look at '{limits.excerpt(str(q), 200)}' "
+                                          f"({e.strerror or type(e).__name__})")) from None
+        shown = limits.excerpt(str(q), 200)
+        if stat.S_ISLNK(st.st_mode):
+            raise InputError(Problem(loc, f"'{shown}' is a symbolic link; fuzzycloth does not follow links inside "
+                                          "its output folder (its writes would land elsewhere): remove the link, "
+                                          "or choose another folder"))
+        want_folder = folder or i < len(parts) - 1
+        if want_folder and not stat.S_ISDIR(st.st_mode):
+            raise InputError(Problem(loc, f"'{shown}' is {kind_of(st.st_mode)}, not a folder; remove it, or choose "
+                                          "another folder"))
+        if not want_folder and not stat.S_ISREG(st.st_mode):
+            raise InputError(Problem(loc, f"'{shown}' is {kind_of(st.st_mode)}, not a regular file; fuzzycloth "
+                                          "writes only regular files: remove it, or choose another folder"))
+    return root / rel
+
+
+def check_entries(root: Path, entries: dict, where: Location | None) -> None:
+    """check_entry for each name of `entries` ({name: "file" | "folder"}) that the folder holds."""
+    for name, what in entries.items():
+        check_entry(root, name, where, folder=what == "folder")
+
+
+def check_output_dir(path: str | Path, where: Location | None = None, *, entries: dict | None = None) -> Path:
+    """The output folder if a run may write there; InputError (one message) otherwise.
+    `entries` ({name: "file" | "folder"}): the command's own entries in the folder, checked with
+    `check_entry` (a planted link or a FIFO there is refused now, before any work)."""
     p = Path(path)
     loc = where or Location(limits.excerpt(str(path)))
     s = str(path)
@@ -61,6 +112,7 @@ def check_output_dir(path: str | Path, where: Location | None = None) -> Path:
         raise InputError(Problem(loc, f"cannot write into {what}: permission denied; choose another folder with -o"))
     if p.is_dir():
         _probe_write(p, loc)
+        check_entries(p, entries or {}, loc)
     return p
 
 
@@ -70,10 +122,29 @@ def check_output_file(path: str | Path, where: Location | None = None) -> Path:
     is; checked before any work, so a bad name costs nothing and leaves nothing behind."""
     p = Path(path)
     loc = where or Location(f"-o {limits.excerpt(str(path))}")
+    s = str(path)
+    if len(s) > limits.PATH_CHARS.value:
+        raise InputError(Problem(loc, limits.PATH_CHARS.exceeded("the file's name", len(s))))
+    if len(p.name.encode("utf-8", "surrogatepass")) > 255:
+        raise InputError(Problem(loc, "the file's name is longer than 255 bytes, the most a file system allows; "
+                                      "choose a shorter name"))
     if p.is_dir():
         raise InputError(Problem(loc, f"'{limits.excerpt(str(path), 200)}' is a folder; give the name of the file "
                                       "to write"))
     check_output_dir(p.parent, loc)   # its folder: under a file, unwritable, a broken link, ... one message
+    try:
+        st = os.lstat(p)
+    except FileNotFoundError:
+        return p
+    except OSError as e:
+        raise InputError(Problem(loc, f"cannot look at '{limits.excerpt(s, 200)}' ({e.strerror or type(e).__name__})"
+                                      )) from None
+    if not stat.S_ISREG(st.st_mode):   # a device, FIFO or socket is never replaced by a regular file
+        hint = (f" (it points to '{limits.excerpt(os.readlink(p), 200)}'); give that file's own path, or a new name"
+                if stat.S_ISLNK(st.st_mode) else "; give the name of a regular file, or a new name")
+        raise InputError(Problem(loc, f"'{limits.excerpt(s, 200)}' is {kind_of(st.st_mode)}, not a regular file: "
+                                      f"fuzzycloth writes a new file and renames it into place, which would replace "
+                                      f"it{hint}"))
     return p
 
 
@@ -93,10 +164,12 @@ def _probe_write(p: Path, loc: Location) -> None:
 
 
 def read_marker(path: str | Path) -> dict | None:
-    """The in-progress marker of the folder (a run still going, or one that was killed), or None."""
+    """The in-progress marker of the folder (a run still going, or one that was killed), or None.
+    Only a regular file is read (a link is not followed, a FIFO not waited on)."""
     m = Path(path) / MARKER
     try:
-        if m.stat().st_size > 65536:
+        st = os.lstat(m)
+        if not stat.S_ISREG(st.st_mode) or st.st_size > 65536:
             return {"unreadable": True}
         return json.loads(m.read_text(encoding="utf-8"))
     except FileNotFoundError:
@@ -114,11 +187,14 @@ def _describe(marker: dict) -> str:
 
 
 def clean_temporaries(path: str | Path) -> list[str]:
-    """Remove the temporary files an interrupted atomic write left in the folder."""
+    """Remove the temporary files an interrupted atomic write left in the folder, and anything
+    else planted under a temporary's name that is not a folder (a link is removed, never followed)."""
     removed = []
     for p in Path(path).iterdir():
-        if p.name.startswith(".") and TMP_MARK in p.name and p.is_file():
-            with contextlib.suppress(OSError):
+        if not (p.name.startswith(".") and TMP_MARK in p.name):
+            continue
+        with contextlib.suppress(OSError):
+            if not stat.S_ISDIR(p.lstat().st_mode):
                 p.unlink()
                 removed.append(p.name)
     return removed
@@ -133,7 +209,7 @@ class Claim:
 
 
 @contextlib.contextmanager
-def claim_output_dir(path: str | Path, where: Location | None = None, *, note=None):
+def claim_output_dir(path: str | Path, where: Location | None = None, *, note=None, entries: dict | None = None):
     p = check_output_dir(path, where)
     loc = where or Location(limits.excerpt(str(path)))
     created = [q for q in [p, *p.parents] if not q.exists()]
@@ -152,6 +228,7 @@ def claim_output_dir(path: str | Path, where: Location | None = None, *, note=No
             who = f" ({_describe(other)})" if other else ""
             raise InputError(Problem(loc, f"another run{who} is writing into '{limits.excerpt(str(p), 200)}'; "
                                           "wait for it to finish or choose another folder with -o")) from None
+        check_entries(p, entries or {}, loc)   # again, now that the folder is ours
         previous = read_marker(p)
         removed = clean_temporaries(p)
         if previous is not None:

@@ -919,9 +919,11 @@ def write_entry(key: str, meta: str, arrays: dict) -> None:
         checksum = _checksum(key, meta, arrays, secret)
         path = d / f"{key}.npz"
         _remove_entry(path, only_if_not_file=True)   # os.replace cannot replace a directory
+        import io
+        buf = io.BytesIO()   # built in memory (an entry is small): a failed write cannot leave numpy's zip half-closed
+        np.savez(buf, meta=np.array(meta), checksum=np.array(checksum), **arrays)
         with atomic_path(path) as tmp:  # a failed write leaves no stray file
-            with open(tmp, "wb") as fh:
-                np.savez(fh, meta=np.array(meta), checksum=np.array(checksum), **arrays)
+            tmp.write_bytes(buf.getvalue())
     except OSError:
         pass  # no cache is not an error
 

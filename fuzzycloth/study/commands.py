@@ -9,13 +9,13 @@ from ..errors import InputError, Location, Problem
 
 
 def _run(study, out, args, command: str) -> int:
-    from .executors import run_study
+    from .executors import OUTPUT_ENTRIES, run_study
     from .report import write_report
     from .spec import check_cases
     from ..outdir import check_output_dir, claim_output_dir
     check_cases(study)  # a bad key or value in the study: one located message before anything runs
     where = Location(f"-o {out}" if args.output else f"study folder {out}")
-    check_output_dir(out, where)  # an unusable folder is refused before any work
+    check_output_dir(out, where, entries=OUTPUT_ENTRIES)  # an unusable folder is refused before any work
 
     def resumed(_msg):
         print(f"note: the last study into '{out}' did not finish (killed or interrupted); its finished cases are "
@@ -23,7 +23,7 @@ def _run(study, out, args, command: str) -> int:
 
     try:
         # one study at a time per folder (a second one refuses); marked in progress while it runs
-        with claim_output_dir(out, where, note=resumed):
+        with claim_output_dir(out, where, note=resumed, entries=OUTPUT_ENTRIES):
             outcome = run_study(study, out, workers=args.workers, scheduler=args.scheduler,
                                 progress=not args.quiet, fresh=getattr(args, "fresh", False))
             files = write_report(study, outcome, command=command)

@@ -39,10 +39,12 @@ import numpy as np
 
 from ..errors import InputError, Location, Problem
 from . import cases as C
-from .store import Store
+from .store import Store, store_entries
 
 STORE_NAME = "study.sqlite"
 REFS_DIR = "references"
+#: what a study writes in its folder besides report files (checked before any work: `outdir.check_entries`)
+OUTPUT_ENTRIES = {**store_entries(STORE_NAME), REFS_DIR: "folder"}
 POLL_S = 0.2
 CONNECT_TIMEOUT_S = 4.0     # an unreachable scheduler is reported after this long
 WORKER_WAIT_S = 4.0         # ... a scheduler with no worker

@@ -4,24 +4,28 @@ Each finished case is written in its own transaction, keyed by its case key (a h
 case's resolved scene, the content of its rule file and the code version), so a study killed
 at any moment loses at most the cases in flight, and a rerun skips every case already stored.
 
-The store is checked when it is opened. A file that is not an SQLite database, or fails
-SQLite's `PRAGMA integrity_check`, is refused with one message that gives the remedy (run
-the study with `--fresh`); nothing in it is used or changed. Each stored case carries a
-checksum (SHA-256 of its key and record); a case whose record no longer matches it (edited, or
-damaged in a way SQLite cannot see) is removed, so the study computes it again, with a note on
-stderr. The checksum catches changes, not forgery: it is computed from the record alone. Cases
-stored before checksums existed get theirs when the store is first opened.
+The store is checked when it is opened. It (and SQLite's side files beside it) must be a
+regular file or missing: a symbolic link is refused (it would send the writes out of the study
+folder), and so is a FIFO or device (opening it would hang), before anything is opened. A file
+that is not an SQLite database, or fails SQLite's `PRAGMA integrity_check`, is refused with one
+message that gives the remedy (run the study with `--fresh`); nothing in it is used or changed.
+Each stored case carries a signature of its key and record (`fuzzycloth.signing`: an HMAC with
+this install's secret key), so a record edited since it was written, even with its checksum
+recomputed, is detected: such a case, and one with no signature (a store written before
+signatures, or by another install), is removed, so the study computes it again, with a note on
+stderr of how many.
 """
 from __future__ import annotations
 
-import hashlib
 import json
+import os
 import sqlite3
 import sys
 import time
 from pathlib import Path
 
 from ..errors import InputError, Location, Problem
+from .. import signing
 
 SCHEMA = """
 CREATE TABLE IF NOT EXISTS cases (
@@ -38,14 +42,43 @@ CREATE TABLE IF NOT EXISTS meta (name TEXT PRIMARY KEY, value TEXT NOT NULL);
 SQLITE_HEADER = b"SQLite format 3\x00"
 
 
+#: SQLite's files beside a database NAME: each is written through like the database itself
+SIDE_FILES = ("-wal", "-shm", "-journal")
+
+
+def store_entries(name: str) -> dict:
+    """The entries of an output folder an SQLite store NAME writes (for `outdir.check_entries`)."""
+    return {name + suffix: "file" for suffix in ("",) + SIDE_FILES}
+
+
 def record_checksum(key: str, outcome: str, result: str, scene: str, overrides: str) -> str:
-    """SHA-256 of a stored case's key and record, as stored (text)."""
-    h = hashlib.sha256()
-    for part in (key, outcome, result, scene, overrides):
-        b = str(part).encode("utf-8", "surrogatepass")
-        h.update(len(b).to_bytes(8, "little"))
-        h.update(b)
-    return h.hexdigest()
+    """The signature of a stored case's key and record, as stored (text), with this install's key."""
+    return signing.sign(signing.install_key(), key, outcome, result, scene, overrides)
+
+
+def check_sqlite_file(path: Path, damaged) -> None:
+    """Refuse, before SQLite opens it, a store that is not a regular file (or missing): a link or
+    a side file that is one, a FIFO, a device, a folder (`outdir.check_entry`, located at the
+    file); then one whose first bytes are not SQLite's (read without following a link or
+    waiting on a FIFO): `damaged(why)` gives the exception to raise."""
+    from ..outdir import check_entry
+    path = Path(path)
+    for suffix in ("",) + SIDE_FILES:
+        check_entry(path.parent, path.name + suffix, Location(str(path) + suffix))
+    try:
+        fd = os.open(path, os.O_RDONLY | os.O_NOFOLLOW | os.O_NONBLOCK)
+    except FileNotFoundError:
+        return
+    except OSError as e:
+        raise damaged(f"cannot read it: {e.strerror}") from None
+    try:
+        head = os.read(fd, len(SQLITE_HEADER))
+    except OSError as e:
+        raise damaged(f"cannot read it: {e.strerror}") from None
+    finally:
+        os.close(fd)
+    if head and head != SQLITE_HEADER:
+        raise damaged("it is not an SQLite database")
 
 
 class DamagedStore(InputError):
@@ -87,15 +120,7 @@ class Store:
                                     "(the stored cases and references are deleted and computed again)"))
 
     def _check_header(self) -> None:
-        try:
-            with open(self.path, "rb") as fh:
-                head = fh.read(len(SQLITE_HEADER))
-        except FileNotFoundError:
-            return
-        except OSError as e:
-            raise self._damaged(f"cannot read it: {e.strerror}") from None
-        if head and head != SQLITE_HEADER:
-            raise self._damaged("it is not an SQLite database")
+        check_sqlite_file(self.path, self._damaged)
 
     def _close_quietly(self) -> None:
         if self.db is not None:
@@ -105,15 +130,12 @@ class Store:
                 pass
 
     def _verify(self) -> None:
-        """Give legacy cases their checksum; remove (to recompute) those that fail theirs."""
-        bad, legacy = [], []
+        """Remove (to recompute) the cases whose signature is missing or does not verify."""
+        bad = []
+        key_ = signing.install_key()
         for key, outcome, result, scene, overrides, checksum in self.db.execute(
                 "SELECT key, outcome, result, scene, overrides, checksum FROM cases"):
-            good = record_checksum(key, outcome, result, scene, overrides)
-            if checksum is None:
-                legacy.append((good, key))
-                continue
-            ok = checksum == good
+            ok = signing.verify(key_, checksum, key, outcome, result, scene, overrides)
             if ok:
                 try:
                     json.loads(result)
@@ -123,14 +145,14 @@ class Store:
             if not ok:
                 bad.append(key)
         with self.db:
-            self.db.executemany("UPDATE cases SET checksum = ? WHERE key = ?", legacy)
             self.db.executemany("DELETE FROM cases WHERE key = ?", [(k,) for k in bad])
         self.recomputed = bad
         if bad:
             from ..limits import excerpt
             shown = ", ".join(excerpt(k, 16) for k in bad[:5]) + (" ..." if len(bad) > 5 else "")
             self.note(f"note: {self.path}: the stored record of {len(bad)} case(s) does not match its checksum "
-                      f"(changed since it was written: {shown}); computing them again")
+                      f"(an HMAC with this install's key: changed since it was written, unsigned, or written by "
+                      f"another install: {shown}); computing them again")
 
     def close(self) -> None:
         self._close_quietly()

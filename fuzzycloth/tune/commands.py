@@ -10,20 +10,20 @@ from ..errors import Location
 def cmd_tune(args) -> int:
     from ..outdir import check_output_dir, claim_output_dir
     from .report import write_report
-    from .run import run_tuning
+    from .run import OUTPUT_ENTRIES, run_tuning
     from .spec import load_tuning
     from ..examples import resolve
     tuning = load_tuning(resolve(args.file, "tuning"))
     out = Path(args.output) if args.output else Path("runs") / f"tune-{tuning.name}"
     where = Location(f"-o {out}" if args.output else f"tuning folder {out}")
-    check_output_dir(out, where)
+    check_output_dir(out, where, entries=OUTPUT_ENTRIES)
 
     def resumed(_msg):
         print(f"note: the last tuning into '{out}' did not finish (killed or interrupted); its finished trials are "
               "kept in tune.sqlite and this run continues from them", file=sys.stderr)
 
     try:
-        with claim_output_dir(out, where, note=resumed):
+        with claim_output_dir(out, where, note=resumed, entries=OUTPUT_ENTRIES):
             result = run_tuning(tuning, out, trials=args.trials, workers=args.workers, scheduler=args.scheduler,
                                 progress=not args.quiet)
             files, summary = write_report(tuning, result)

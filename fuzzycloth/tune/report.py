@@ -338,7 +338,9 @@ def write_report(tuning, result):
               f"- command: `{_command()}`",
               f"- sampler {tuning.sampler} (seed {tuning.seed}); trials: "
               + ", ".join(f"{n} {s}" for s, n in sorted(states.items()))
-              + f"; {result.computed} computed by this call in {result.seconds:.0f} s",
+              + f"; {result.computed} computed by this call in {result.seconds:.0f} s"
+              + (f"; {result.refused} refused as best: their stored value does not match its signature"
+                 if getattr(result, "refused", 0) else ""),
               f"- objective: {'; '.join(o.describe() for o in tuning.objectives)}; a case that is not ok counts "
               f"as {tuning.penalty:g}" + (" and makes the trial infeasible" if tuning.constraint else ""),
               f"- training cases: {len(tuning.training.cases)}; validation cases: "

@@ -13,6 +13,13 @@ The Optuna study is created with load_if_exists=True, so a tuning stopped at any
 SIGKILL) resumes: the finished trials are kept, trials left running by a killed process are
 marked failed ("interrupted") and their parameters queued again, and the budget counts only
 the trials that finished. optuna-dashboard opens DIR/tune.sqlite.
+
+A resumed or extended tuning seeds its sampler from the file's seed and the number of trials
+already stored, so it draws new parameters instead of repeating the first trials'. Each finished
+trial's value(s) and parameters are signed (user attribute `signature`, `fuzzycloth.signing`:
+an HMAC with this install's key); a trial whose signature is missing or does not verify (its
+value edited in tune.sqlite, say) can never be the best trial: it is refused, and the number
+refused is said on stderr and in the report.
 """
 from __future__ import annotations
 
@@ -31,6 +38,16 @@ from .space import Space
 
 DB = "tune.sqlite"
 TRIALS_DIR = "trials"
+
+
+def _output_entries() -> dict:
+    from ..study.executors import OUTPUT_ENTRIES as STUDY_ENTRIES
+    from ..study.store import store_entries
+    return {**STUDY_ENTRIES, **store_entries(DB), TRIALS_DIR: "folder"}
+
+
+#: what a tuning writes in its folder besides report files (checked before any work: `outdir.check_entries`)
+OUTPUT_ENTRIES = _output_entries()
 INTERRUPTED = ("interrupted: the process running this trial stopped before it finished; its parameters (if all "
                "were drawn) were queued again")
 
@@ -46,6 +63,7 @@ class TuneResult:
     validation: dict = field(default_factory=dict)  # design -> rows
     training_rows: dict = field(default_factory=dict)  # design -> rows (base, best)
     resumed_from: int = 0               # trials found finished in the store
+    refused: int = 0                    # finished trials whose signature did not verify (never best)
 
 
 def storage_url(out: Path) -> str:
@@ -61,30 +79,72 @@ def space_fingerprint(tuning, space: Space) -> str:
     return hashlib.sha256(json.dumps(desc, sort_keys=True).encode()).hexdigest()[:16]
 
 
-def make_sampler(tuning, space: Space):
+def make_sampler(tuning, space: Space, drawn: int = 0):
+    """The tuning's sampler. `drawn`: the trials the store already holds; a resumed or extended
+    tuning seeds its sampler from the file's seed and that count, so it continues with new draws
+    instead of restarting the seeded sequence (which repeated the first trials' parameters)."""
+    import numpy as np
     import optuna
+    seed = tuning.seed if not drawn else int(np.random.SeedSequence([tuning.seed, drawn]).generate_state(1)[0])
     cons = (lambda t: t.user_attrs.get("constraint", [1.0])) if tuning.constraint else None
     startup = tuning.startup_trials if tuning.startup_trials is not None else max(5, min(20, tuning.trials // 5))
     if tuning.sampler == "tpe":
-        return optuna.samplers.TPESampler(seed=tuning.seed, n_startup_trials=startup, multivariate=True,
+        return optuna.samplers.TPESampler(seed=seed, n_startup_trials=startup, multivariate=True,
                                           constant_liar=True, constraints_func=cons)
     if tuning.sampler == "cmaes":
         x0 = {p.name: 0.0 for p in space.params if p.kind == "log"}
         sigma = max(0.1, min((p.high - p.low) / 4 for p in space.params if p.kind == "log")) if x0 else None
-        return optuna.samplers.CmaEsSampler(x0=x0 or None, sigma0=sigma, seed=tuning.seed,
+        return optuna.samplers.CmaEsSampler(x0=x0 or None, sigma0=sigma, seed=seed,
                                             n_startup_trials=0, warn_independent_sampling=False)
     if tuning.sampler == "nsga2":
-        return optuna.samplers.NSGAIISampler(seed=tuning.seed, constraints_func=cons,
+        return optuna.samplers.NSGAIISampler(seed=seed, constraints_func=cons,
                                              population_size=max(4, min(20, tuning.trials // 4)))
-    return optuna.samplers.RandomSampler(seed=tuning.seed)
+    return optuna.samplers.RandomSampler(seed=seed)
+
+
+def _damaged(out: Path, why: str) -> InputError:
+    from ..limits import excerpt
+    return InputError(Problem(Location(str(Path(out) / DB)), f"the tuning store is damaged ({excerpt(why, 160)}); its "
+                              f"trials cannot be used: move it aside (mv {DB} {DB}.damaged in the folder) and run the "
+                              "same command again to start the search over (the cases already run, in study.sqlite, "
+                              "are reused)"))
+
+
+def _check_store(out: Path) -> None:
+    """Refuse a tune.sqlite that is not a regular file, not SQLite, or fails SQLite's integrity check,
+    before Optuna opens it (Optuna's own errors on such a file are tracebacks)."""
+    import sqlite3
+    from ..study.store import check_sqlite_file
+    path = Path(out) / DB
+    check_sqlite_file(path, lambda why: _damaged(out, why))
+    if not path.exists():
+        return
+    try:
+        con = sqlite3.connect(f"file:{path.resolve().as_posix()}?mode=ro", uri=True, timeout=60)
+        try:
+            rows = [r[0] for r in con.execute("PRAGMA integrity_check").fetchall()]
+        finally:
+            con.close()
+    except sqlite3.DatabaseError as e:
+        raise _damaged(out, f"SQLite: {e}") from None
+    if rows != ["ok"]:
+        raise _damaged(out, "SQLite's integrity check reports " + "; ".join(map(str, rows[:3])))
 
 
 def open_study(tuning, out: Path, space: Space):
     import optuna
+    import sqlalchemy.exc
     optuna.logging.set_verbosity(optuna.logging.WARNING)
-    storage = optuna.storages.RDBStorage(storage_url(out), engine_kwargs={"connect_args": {"timeout": 60}})
-    study = optuna.create_study(storage=storage, study_name=tuning.name, sampler=make_sampler(tuning, space),
-                                directions=[o.direction for o in tuning.objectives], load_if_exists=True)
+    _check_store(out)
+    try:
+        storage = optuna.storages.RDBStorage(storage_url(out), engine_kwargs={"connect_args": {"timeout": 60}})
+        study = optuna.create_study(storage=storage, study_name=tuning.name, sampler=make_sampler(tuning, space),
+                                    directions=[o.direction for o in tuning.objectives], load_if_exists=True)
+        drawn = len(study.get_trials(deepcopy=False))
+    except (sqlalchemy.exc.SQLAlchemyError, ValueError, KeyError, RuntimeError) as e:
+        raise _damaged(out, f"{type(e).__name__}: {str(e).splitlines()[0] if str(e) else ''}") from None
+    if drawn:
+        study.sampler = make_sampler(tuning, space, drawn)
     fp = space_fingerprint(tuning, space)
     have = study.user_attrs.get("fingerprint")
     if have is None:
@@ -113,6 +173,28 @@ def recover(study, space: Space) -> int:
                                                       if k == "role"}, skip_if_exists=False)
         n += 1
     return n
+
+
+def trial_signature(number: int, values, params: dict) -> str:
+    """The signature of a finished trial's value(s) and parameters, with this install's key."""
+    from .. import signing
+    return signing.sign(signing.install_key(), number, json.dumps([float(v) for v in values]),
+                        json.dumps(params, sort_keys=True))
+
+
+def signed(t) -> bool:
+    """Whether a finished trial's stored value(s) and parameters are the ones it was told."""
+    from .. import signing
+    if t.values is None:
+        return False
+    return signing.verify(signing.install_key(), t.user_attrs.get("signature"), t.number,
+                          json.dumps([float(v) for v in t.values]), json.dumps(t.params, sort_keys=True))
+
+
+def refused_trials(study) -> list:
+    """The finished trials whose value cannot be trusted (their signature is missing or wrong)."""
+    from optuna.trial import TrialState
+    return [t for t in study.get_trials(deepcopy=False, states=(TrialState.COMPLETE,)) if not signed(t)]
 
 
 def finished(study) -> int:
@@ -233,11 +315,17 @@ def run_tuning(tuning, out_dir, *, trials=None, workers=None, scheduler=None, pr
                         trial.set_user_attr("failure", f"objective not finite: {values}")
                         study.tell(trial, state=TrialState.FAIL)
                     else:
+                        trial.set_user_attr("signature", trial_signature(trial.number, values, trial.params))
                         study.tell(trial, values if len(values) > 1 else values[0])
                     result.computed += 1
                     bar.update(1)
             bar.set_postfix_str(_best_text(study, tuning), refresh=True)
         bar.close()
+        result.refused = len(refused_trials(study))
+        if result.refused:
+            print(f"note: {out / DB}: the stored value of {result.refused} trial(s) does not match its signature "
+                  "(changed since it was told, or written by another install); they cannot be the best trial",
+                  file=sys.stderr)
         # the starting design and the best one(s) on the validation cases, with the baselines
         best = best_trials(study, tuning)
         designs = {t.number: t for t in [_base_trial(study)] + best if t is not None}
@@ -276,9 +364,10 @@ def feasible(t, tuning) -> bool:
 
 
 def best_trials(study, tuning) -> list:
-    """The best trial (one objective) or the Pareto set (two), feasible trials first."""
+    """The best trial (one objective) or the Pareto set (two), feasible trials first; only trials
+    whose signature verifies (`signed`)."""
     from optuna.trial import TrialState
-    done = [t for t in study.get_trials(deepcopy=False, states=(TrialState.COMPLETE,))]
+    done = [t for t in study.get_trials(deepcopy=False, states=(TrialState.COMPLETE,)) if signed(t)]
     pool = [t for t in done if feasible(t, tuning)] or done
     if not pool:
         return []

@@ -303,8 +303,10 @@ def test_edited_case_is_recomputed_with_a_note(tmp_path):
     assert json.loads(result)["max_strain"] == true_strain
 
 
-def test_store_without_checksums_is_adopted(tmp_path):
-    """A store written before checksums: its cases are kept (given a checksum), not recomputed."""
+def test_store_without_signatures_is_recomputed(tmp_path):
+    """A store written before signatures: its cases cannot be told from forged ones (a forger
+    could blank a signature), so they are removed and computed again, with a note of how many;
+    the store's signed cases are kept."""
     from fuzzycloth.study.store import Store
     db = tmp_path / "study.sqlite"
     con = sqlite3.connect(db)
@@ -316,9 +318,11 @@ def test_store_without_checksums_is_adopted(tmp_path):
     con.close()
     notes = []
     with Store(db, note=notes.append) as s:
-        assert s.keys() == {"k1"} and not notes and not s.recomputed
+        assert s.keys() == set() and s.recomputed == ["k1"]
+        assert len(notes) == 1 and "1 case(s)" in notes[0]
+        s.put("k2", {"outcome": "ok"}, "s", [])
     with Store(db, note=notes.append) as s:
-        assert s.keys() == {"k1"} and not notes
+        assert s.keys() == {"k2"} and len(notes) == 1
 
 
 # --- found by the generated fuzzer ---------------------------------------------------------
