@@ -113,8 +113,8 @@ def _study_file(tmp_path) -> Path:
 
 
 def plant_link(tmp_path, entry: str, folder: bool):
-    """tmp_path/out/ENTRY, a link to a victim file (or an empty folder) outside out; returns
-    (out, a check that the victim is unchanged)."""
+    """tmp_path/out/ENTRY, a link to an empty folder, or to a file name, outside out (a missing
+    one: SQLite would create it); returns (out, a check that nothing was written there)."""
     out = tmp_path / "out"
     out.mkdir()
     if folder:
@@ -122,9 +122,9 @@ def plant_link(tmp_path, entry: str, folder: bool):
         elsewhere.mkdir()
         (out / entry).symlink_to(elsewhere, target_is_directory=True)
         return out, lambda: list(elsewhere.iterdir()) == []
-    v = victim(tmp_path)
+    v = tmp_path / "victim.sqlite"
     (out / entry).symlink_to(v)
-    return out, lambda: v.read_text() == VICTIM_TEXT
+    return out, lambda: not os.path.lexists(v)
 
 
 @pytest.mark.parametrize("entry", ["study.sqlite", "study.sqlite-wal", "references"])
