@@ -189,7 +189,7 @@ def _small_file_limit():
 @pytest.mark.parametrize("command", ["curve", "convert"])
 def test_a_file_size_limit_is_one_message_and_nothing_half_written(tmp_path, command):
     out = tmp_path / ("big.csv" if command == "curve" else "big.fcl")
-    args = (["rules", "curve", SMALL, "--points", "20000", "--quiet"] if command == "curve"
+    args = (["rules", "curve", SMALL, "--points", "200", "--quiet"] if command == "curve"
             else ["rules", "convert", ROOT / "rules" / "paper.yaml"]) + ["-o", out]
     refused(cli(*args, preexec_fn=_small_file_limit), "File too large", str(out))
     assert list(tmp_path.iterdir()) == []      # neither the file nor a temporary
