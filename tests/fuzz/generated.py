@@ -24,7 +24,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .harness import LOCATED, Hang, _bounded, check_text
+from .harness import LOCATED, _cli, check_text
 from .mutate import ROOT
 
 USE_BOUND = int(os.environ.get("FUZZ_USE_BOUND", "90"))   # seconds for one later command
@@ -50,31 +50,7 @@ class Verdict:
 
 def call(argv: list[str], cwd: Path, bound: int = USE_BOUND) -> tuple[int | None, str, str, str]:
     """fuzzycloth.cli.main(argv) in-process: (exit code, stdout, stderr, failure kind or '')."""
-    from fuzzycloth import cli
-    out, err = io.StringIO(), io.StringIO()
-    old = os.getcwd()
-    code, kind = None, ""
-    try:
-        os.chdir(cwd)
-        with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err), _bounded(bound), \
-                warnings.catch_warnings():
-            warnings.simplefilter("always")      # a warning shown to the user is a finding
-            warnings.showwarning = lambda m, c, f, ln, file=None, line=None: err.write(
-                f"{c.__name__}: {m} ({f}:{ln})\n")
-            try:
-                code = cli.main(argv)
-            except SystemExit as e:
-                code = e.code if isinstance(e.code, int) else 1
-    except Hang:
-        kind = "hang"
-    except MemoryError:
-        kind = "memory"
-    except Exception:  # noqa: BLE001 - every crash is a finding
-        err.write(traceback.format_exc())
-        code = 1
-    finally:
-        os.chdir(old)
-    e = err.getvalue()
+    code, out, e, kind = _cli(argv, cwd, bound, show_warnings=True)   # a warning shown to the user is a finding
     if not kind:
         if "Traceback" in e:
             kind = "traceback"
@@ -85,7 +61,7 @@ def call(argv: list[str], cwd: Path, bound: int = USE_BOUND) -> tuple[int | None
         elif code == 2:
             lines = [ln for ln in e.replace("\r", "\n").splitlines() if ln.strip() and "%|" not in ln]
             kind = "refused" if lines and all(LOCATED.match(ln) for ln in lines) else "unlocated"
-    return code, out.getvalue(), e, kind
+    return code, out, e, kind
 
 
 def judge_rules(text: str, model: dict | None, c=None, differential: bool = True, use: bool = True) -> Verdict:

@@ -2,8 +2,11 @@
 
 The property (issue 9): exit 0, or exit 2 where every stderr line is a located message
 (`path:line:col: ...`, or `--set ITEM: ...` for an override), within a time bound, with no
-traceback and nothing written. A `--set` input is judged through `load_scene`, which is
-what `run` calls before any work (so no simulation runs).
+traceback and nothing written (beside the input, in the working folder or in the source
+tree). A `--set` input is judged through `load_scene`, which is what `run` calls before any
+work (so no simulation runs). Rule files, scenes, study and tuning files and `.fis`/`.fll`/
+`.fcl` files are judged through the CLI (`check_text`); an interrupted tuning through
+subprocesses (tests/fuzz/interrupt.py).
 """
 from __future__ import annotations
 
@@ -15,6 +18,7 @@ import shutil
 import signal
 import tempfile
 import traceback
+import warnings
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -76,43 +80,122 @@ def _judge(code, out, err, before, after, extra="") -> Outcome:
     return Outcome("rejected", code, out, err)
 
 
-def check_text(kind: str, text: str, time_bound: int = TIME_BOUND) -> Outcome:
-    """`fuzzycloth check` on `text` written as a rule file or a scene (a scene beside a copy of
-    rules/paper.yaml at ../rules/, as in the repository)."""
+SKIP_DIRS = {".git", "__pycache__", ".hypothesis", ".pytest_cache"}
+
+
+def _tree(root: Path) -> set:
+    """(path, size, mtime) of every file under root but its tests/ (the source tree: a write into
+    it is a finding; tests/ is left out, since the fuzzer keeps its breakers there and a
+    developer edits tests while a campaign runs)."""
+    out = set()
+    for d, dirs, files in os.walk(root):
+        dirs[:] = [x for x in dirs if x not in SKIP_DIRS and not (d == str(root) and x == "tests")]
+        for f in files:
+            p = os.path.join(d, f)
+            with contextlib.suppress(OSError):
+                st = os.lstat(p)
+                out.add((os.path.relpath(p, root), st.st_size, st.st_mtime_ns))
+    return out
+
+
+FOREIGN = (".fis", ".fll", ".fcl")
+LAYOUT = {   # where a fuzzed file of each kind is written, beside copies of the files it names
+    "rules": "fuzzed.yaml", "scene": "configs/fuzzed.yaml", "study": "configs/studies/fuzzed.yaml",
+    "tune": "configs/tuning/fuzzed.yaml", ".fis": "fuzzed.fis", ".fll": "fuzzed.fll", ".fcl": "fuzzed.fcl"}
+COPIED = ["rules/paper.yaml", "rules/paper_scaled.yaml", "rules/tri5.yaml", "configs/paper_flag.yaml",
+          "configs/hanging_cloth.yaml"]
+
+
+def _lay_out(tmp: Path, kind: str) -> Path:
+    """The fuzzed file's path in `tmp`, with the shipped files a scene, study or tuning file names
+    (../rules/paper.yaml, ../paper_flag.yaml, ../../rules/*.yaml) copied where they are in the
+    repository."""
+    if kind in ("scene", "study", "tune"):
+        for rel in COPIED if kind != "scene" else ["rules/paper.yaml"]:
+            (tmp / rel).parent.mkdir(parents=True, exist_ok=True)
+            shutil.copy(ROOT / rel, tmp / rel)
+    path = tmp / LAYOUT[kind]
+    path.parent.mkdir(parents=True, exist_ok=True)
+    return path
+
+
+def _cli(argv: list[str], cwd: Path, time_bound: int, show_warnings: bool = False):
+    """fuzzycloth.cli.main(argv) in-process, in `cwd`: (exit code, stdout, stderr, 'hang' |
+    'memory' | ''). `show_warnings`: every Python warning is written to stderr as
+    `Category: message (file:line)`."""
     from fuzzycloth import cli
+    out, err = io.StringIO(), io.StringIO()
+    old = os.getcwd()
+    code, stop = None, ""
+    try:
+        os.chdir(cwd)
+        with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err), _bounded(time_bound), \
+                warnings.catch_warnings():
+            if show_warnings:
+                warnings.simplefilter("always")
+                warnings.showwarning = lambda m, c, f, ln, file=None, line=None: err.write(
+                    f"{c.__name__}: {m} ({f}:{ln})\n")
+            try:
+                code = cli.main(argv)
+            except SystemExit as e:
+                code = e.code if isinstance(e.code, int) else 1
+    except Hang:
+        stop = "hang"
+    except MemoryError:
+        stop = "memory"
+    except Exception:  # noqa: BLE001 - the fuzzer records every crash
+        err.write(traceback.format_exc())
+        code = 1
+    finally:
+        os.chdir(old)
+    return code, out.getvalue(), err.getvalue(), stop
+
+
+def commands(kind: str, path: Path, out: Path, text: str) -> list[list[str]]:
+    """The commands a fuzzed file goes through: `check`; a foreign rule file that passes it is
+    also converted (`rules convert`, to .yaml or another foreign format) into `out`. (`rules
+    show`/`study`/`tune` build evaluators or run cases: seconds each, left to other tests.)"""
+    argv = [["check", str(path)]]
+    if kind in FOREIGN:
+        targets = [".yaml"] + [s for s in FOREIGN if s != kind]
+        target = targets[sum(text.encode("utf-8", "surrogatepass")) % len(targets)]
+        argv.append(["rules", "convert", str(path), "-o", str(out / f"converted{target}")])
+    return argv
+
+
+def check_text(kind: str, text: str, time_bound: int = TIME_BOUND) -> Outcome:
+    """`text` written as a file of `kind` (rules, scene, study, tune, .fis, .fll, .fcl) beside
+    the files it names, through `fuzzycloth check` (and `rules convert` for a foreign rule file
+    check accepts) in-process. Nothing may be written outside the output folder of convert
+    (and nothing there unless convert succeeded): not beside the file, not in the working
+    folder, not in the source tree."""
     with tempfile.TemporaryDirectory(prefix="fuzz-") as tmp:
         tmp = Path(tmp)
-        if kind == "scene":
-            (tmp / "rules").mkdir()
-            shutil.copy(ROOT / "rules" / "paper.yaml", tmp / "rules" / "paper.yaml")
-            (tmp / "configs").mkdir()
-            path = tmp / "configs" / "fuzzed.yaml"
-        else:
-            path = tmp / "fuzzed.yaml"
+        path = _lay_out(tmp, kind)
         path.write_bytes(text.encode("utf-8", "surrogatepass"))
-        work = tmp / "cwd"
+        work, out_dir = tmp / "cwd", tmp / "out"
         work.mkdir()
-        before = _listing(tmp)
-        out, err = io.StringIO(), io.StringIO()
-        cwd = os.getcwd()
-        code, extra = None, ""
-        try:
-            os.chdir(work)
-            with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err), _bounded(time_bound):
-                try:
-                    code = cli.main(["check", str(path)])
-                except SystemExit as e:
-                    code = e.code if isinstance(e.code, int) else 1
-        except Hang:
-            return Outcome("hang", None, out.getvalue(), err.getvalue(), f"> {time_bound} s")
-        except MemoryError:
-            return Outcome("memory", None, out.getvalue(), err.getvalue())
-        except Exception:  # noqa: BLE001 - the fuzzer records every crash
-            err.write(traceback.format_exc())
-            code = 1
-        finally:
-            os.chdir(cwd)
-        return _judge(code, out.getvalue(), err.getvalue().replace(str(tmp), "TMP"), before, _listing(tmp), extra)
+        source_before = _tree(ROOT)
+        outcome = None
+        for argv in commands(kind, path, out_dir, text):
+            before = _listing(tmp)
+            code, out, err, stop = _cli(argv, work, time_bound)
+            err = err.replace(str(tmp), "TMP")
+            if stop == "hang":
+                return Outcome("hang", None, out, err, f"{argv[0]}: > {time_bound} s")
+            if stop == "memory":
+                return Outcome("memory", None, out, err, argv[0])
+            after = _listing(tmp)
+            if code == 0:
+                after = {p for p in after if p != "out" and not p.startswith("out/")}
+                before = {p for p in before if p != "out" and not p.startswith("out/")}
+            outcome = _judge(code, out, err, before, after, " ".join(argv[:2]))
+            if outcome.kind != "ok":
+                break
+        if outcome.good and _tree(ROOT) != source_before:
+            changed = sorted(p for p, *_ in _tree(ROOT) ^ source_before)[:5]
+            return Outcome("wrote", outcome.code, outcome.stdout, outcome.stderr, f"source tree changed: {changed}")
+        return outcome
 
 
 def check_overrides(items: list[str], time_bound: int = TIME_BOUND) -> Outcome:

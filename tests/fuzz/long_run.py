@@ -2,6 +2,19 @@
 
     PYTHONPATH=. python -m tests.fuzz.long_run --inputs 10000 [--seed 1] [--memory-gb 3]
 
+The kinds (--kinds, a comma list; default rules,scene,set): rules, scene (YAML trees and
+texts, tests/fuzz/mutate.py), set (`--set` items), study and tune (the shipped study and
+tuning files, with hostile values at their keys), fis, fll and fcl (tests/fuzz/foreign.py:
+sections, statements and bytes of real files; `check`, then `rules convert` when accepted),
+interrupted_tune (tests/fuzz/interrupt.py: a tiny `tune` stopped by SIGINT or SIGKILL at a
+random moment, then resumed; about 45 s an input). --count is --inputs; --minutes stops each
+kind after that long (the table says how many inputs were done). The last lines are a table
+of counts per kind and class (ok, located = refused with located messages only, traceback,
+hang, unlocated, wrote = a file written outside the output folder, memory, broken = an
+interrupted tuning that did not resume into a complete, unrepeated, openable store):
+
+    PYTHONPATH=. python -m tests.fuzz.long_run --kinds study,tune,fis,fll,fcl --minutes 5 --count 100000
+
 Generated inputs (issue 17: tests/fuzz/grammar.py writes rule files and scenes from scratch):
 
     PYTHONPATH=. python -m tests.fuzz.long_run --generated --rules 5000 --scenes 1000 \
@@ -37,17 +50,46 @@ import sys
 import time
 from pathlib import Path
 
+from . import foreign
 from .harness import check_overrides, check_text
 from .mutate import Chooser, mutant, set_items
 
 CORPUS = Path(__file__).resolve().parent / "corpus"
+SUFFIX = {"set": ".json", "interrupted_tune": ".json", "fis": ".fis", "fll": ".fll", "fcl": ".fcl"}
+CLASSES = ["ok", "located", "traceback", "hang", "unlocated", "wrote", "memory", "broken"]
+
+
+def one_input(kind: str, c: Chooser):
+    """(payload as saved, Outcome) of one input of `kind`."""
+    if kind == "set":
+        items = set_items(c)
+        return json.dumps(items), check_overrides(items)
+    if kind == "interrupted_tune":
+        from .interrupt import draw, run_interrupted
+        params = draw(c)
+        return json.dumps(params), run_interrupted(params)
+    if kind in ("fis", "fll", "fcl"):
+        text = foreign.mutant("." + kind, c)
+        return text, check_text("." + kind, text)
+    text = mutant(kind, c)
+    return text, check_text(kind, text)
+
+
+def table(total: dict) -> str:
+    """Counts per kind and class, as a Markdown table (`located`: the harness's `rejected`)."""
+    rows = ["| kind | inputs | " + " | ".join(CLASSES) + " | seconds |", "|---" * (len(CLASSES) + 3) + "|"]
+    for kind, t in total.items():
+        t = dict(t, located=t.get("rejected", 0))
+        rows.append(f"| {kind} | {t.get('inputs', 0)} | " + " | ".join(str(t.get(k, 0)) for k in CLASSES)
+                    + f" | {t.get('seconds', 0)} |")
+    return "\n".join(rows)
 
 
 def save(kind: str, payload: str, outcome, root: Path | None = None) -> Path:
     d = (root or CORPUS) / kind
     d.mkdir(parents=True, exist_ok=True)
     h = hashlib.sha256(payload.encode("utf-8", "surrogatepass")).hexdigest()[:16]
-    p = d / (f"{h}.yaml" if kind != "set" else f"{h}.json")
+    p = d / f"{h}{SUFFIX.get(kind, '.yaml')}"
     p.write_bytes(payload.encode("utf-8", "surrogatepass"))
     (d / f"{h}.why").write_text(f"{outcome.kind}: {outcome.detail}\n{outcome.stderr[-2000:]}", encoding="utf-8")
     return p
@@ -115,12 +157,13 @@ def main(argv=None) -> int:
     ap.add_argument("--rules", type=int, default=5000)
     ap.add_argument("--scenes", type=int, default=1000)
     ap.add_argument("--use-every", type=int, default=1)
-    ap.add_argument("--minutes", type=float, default=0.0)
+    ap.add_argument("--minutes", type=float, default=0.0, help="stop each kind after this long")
     ap.add_argument("--save-to", default=str(CORPUS.parent / "generated_breakers"),
                     help="folder for the generated inputs that broke a property (not replayed by test_corpus)")
-    ap.add_argument("--inputs", type=int, default=10_000)
+    ap.add_argument("--inputs", "--count", type=int, default=10_000, help="inputs per kind")
     ap.add_argument("--seed", type=int, default=1)
-    ap.add_argument("--kinds", default="rules,scene,set")
+    ap.add_argument("--kinds", default="rules,scene,set",
+                    help="comma list of rules, scene, set, study, tune, fis, fll, fcl, interrupted_tune")
     ap.add_argument("--memory-gb", type=float, default=3.0)
     ap.add_argument("--no-save", action="store_true")
     args = ap.parse_args(argv)
@@ -134,14 +177,10 @@ def main(argv=None) -> int:
         counts = collections.Counter()
         t0 = time.time()
         for n in range(args.inputs):
-            c = Chooser(rng)
-            if kind == "set":
-                items = set_items(c)
-                outcome = check_overrides(items)
-                payload = json.dumps(items)
-            else:
-                payload = mutant(kind, c)
-                outcome = check_text(kind, payload)
+            if args.minutes and time.time() - t0 > args.minutes * 60:
+                counts["stopped_early"] = 1
+                break
+            payload, outcome = one_input(kind, Chooser(rng))
             counts["inputs"] += 1
             counts[outcome.kind] += 1
             if not outcome.good:
@@ -155,7 +194,9 @@ def main(argv=None) -> int:
         total[kind] = dict(counts)
         print(json.dumps({kind: total[kind]}), flush=True)
     print(json.dumps(total, indent=1))
-    bad = sum(v for t in total.values() for k, v in t.items() if k not in ("inputs", "ok", "rejected", "seconds"))
+    print(table(total))
+    bad = sum(v for t in total.values() for k, v in t.items()
+              if k not in ("inputs", "ok", "rejected", "seconds", "stopped_early"))
     return 1 if bad else 0
 
 

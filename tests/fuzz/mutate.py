@@ -1,9 +1,11 @@
 """Structure-aware mutations of fuzzycloth files, for the fuzzer (tests/fuzz).
 
-A mutation starts from a shipped file (rules/paper.yaml, configs/paper_flag.yaml) read as a
-YAML tree, changes the tree (delete, duplicate or retype a key, swap two values, a huge,
+A mutation starts from a shipped file (rules/paper.yaml, configs/paper_flag.yaml, a study file
+of configs/studies/, a tuning file of configs/tuning/) read as a YAML tree, changes the tree (delete, duplicate or retype a key, swap two values, a huge,
 tiny or tagged number, unicode, deep nesting, a long string), writes it back as YAML, then
-may change the text (aliases, tags, indentation, duplicated lines, bytes). Every choice is
+may change the text (aliases, tags, indentation, duplicated lines, bytes). Study and tuning
+files also get hostile values at the keys they mean something at (`HOSTILE`: scene names and
+paths, axis sizes, rule globs, a scheduler, budgets). Every choice is
 drawn from a `Chooser`, so the same code runs under hypothesis (which can shrink a failing
 input) and under a seeded `random.Random` (the long run, tests/fuzz/long_run.py).
 """
@@ -16,7 +18,9 @@ from pathlib import Path
 import yaml
 
 ROOT = Path(__file__).resolve().parents[2]
-SOURCES = {"rules": ROOT / "rules" / "paper.yaml", "scene": ROOT / "configs" / "paper_flag.yaml"}
+SOURCES = {"rules": ROOT / "rules" / "paper.yaml", "scene": ROOT / "configs" / "paper_flag.yaml",
+           "study": sorted((ROOT / "configs" / "studies").glob("*.yaml")),
+           "tune": sorted((ROOT / "configs" / "tuning").glob("*.yaml"))}
 
 
 class Chooser:
@@ -198,14 +202,97 @@ def mutate_text(text: str, c: Chooser) -> str:
     return "\n".join(lines)
 
 
+_SCENES = ["\n", "\x00", "", " ", "a" * 300, "/".join(["d"] * 1500) + ".yaml", "../paper_flag.yaml\n", "/etc/passwd",
+           "/dev/zero", "/proc/self/environ", "../../../../../../etc/hostname", ".", "..", "paper_flag", "paper",
+           "~/x.yaml", "../*.yaml", "../paper_flag.yaml" + "\u202e", "nosuch.yaml", "../paper_flag.fis"]
+_GLOBS = ["../../rules/*.yaml", "/**/*.yaml", "../../**", "*" * 300, "", "../../rules/[", "/etc/*", "../../rules/paper.yaml",
+          "../../rules/*.fis", "\x00"]
+HOSTILE = {   # (key path, values): a key path starting with '*' is applied under a random axis, group or goal
+    "study": [
+        (("scene",), _SCENES + [["../paper_flag.yaml"] * 10_001, ["../paper_flag.yaml"] * 1000, []]),
+        (("scheduler",), ["tcp://127.0.0.1:1", "tcp://[::1]:8786", "inproc://x", "", "x" * 300]),
+        (("workers",), [-1, 0, 10 ** 9, 1.5, "all"]),
+        (("name",), ["x" * 100_001, "../x", "a/b", "", "x" * 300, "CON"]),
+        (("description",), ["x" * 100_001, "\x00", "é" * 1000]),
+        (("axes",), [[{"key": "stepper.dt", "log": {"from": 1e-3, "to": 1e-1, "num": 10 ** 12}}],
+                     [{"key": "stepper.dt", "linear": {"from": 0.01, "to": 0.02, "num": 10 ** 9}}],
+                     [{"key": "stepper.dt", "values": [0.01] * 100_000}],
+                     [{"key": "stepper.dt", "log": {"from": -1, "to": 0, "num": 3}}],
+                     [{"key": "stepper.dt", "values": [0.01, 0.02]}] * 40,
+                     [{"name": "design", "rules": g} for g in _GLOBS[:3]],
+                     [{"zip": [{"key": "stepper.dt", "values": [0.01]}, {"key": "stepper.dt", "values": [0.01, 0.02]}]}],
+                     [{"key": "x" * 300, "values": [1]}], [{"key": "", "values": [1]}], [{}]]),
+        (("*", "rules"), _GLOBS),
+        (("*", "values"), [[], [0.0], [1e308], ["\n"], [None], list(range(5000))]),
+        (("set",), [{"stepper.dt": 0}, {"": 1}, {"a" * 300: 1}, ["stepper.dt"], ["stepper.dt=\x00"], {"stepper": None},
+                    {"cloth.grid": [1000, 1000]}, {"stepper.duration": 1e9}, {"rules": "/etc/passwd"}]),
+        (("metrics",), [[], ["nosuch"], ["outcome"] * 1000, "outcome"]),
+        (("report",), [{"kind": "nosuch"}, {"kind": "designs", "title": "x" * 100_001}, None]),
+    ],
+    "tune": [
+        (("rules",), _SCENES + ["../../rules/paper.yaml", "../../rules/nosuch.fis"]),
+        (("training", "scene"), _SCENES + [["../paper_flag.yaml"] * 10_001]),
+        (("validation", "scene"), _SCENES + [["../paper_flag.yaml"] * 10_001]),
+        (("training", "axes"), [[{"key": "stepper.dt", "log": {"from": 1e-3, "to": 1e-1, "num": 10 ** 12}}],
+                                [{"key": "stepper.dt", "values": [0.01] * 100_000}]]),
+        (("free",), [{}, {"terms": [{"variable": "nosuch"}]}, {"scales": [{"variable": "effective_force",
+                                                                           "range": [0, 1e308]}]},
+                     {"terms": [{"variable": "effective_force", "terms": ["NB"] * 1000}]},
+                     {"scales": [{"variable": "effective_force", "with": "effective_force", "range": [1, 2]}]}]),
+        (("*", "range"), [[0, 0], [2, 1], [1e-300, 1e300], [1, "x"], [1]]),
+        (("*", "points"), [0, 1, 10 ** 12, -1]),
+        (("budget",), [{"trials": 0}, {"trials": 10 ** 12}, {"trials": 3, "batch": 10 ** 9}, {"trials": 3, "batch": 0}]),
+        (("sampler",), [{"name": "cmaes", "seed": -1}, {"name": "tpe", "startup_trials": 10 ** 12}, {"name": "nosuch"}]),
+        (("objective",), [{"metric": "nosuch"}, {"metric": "error_rms", "aggregate": "share_ok", "direction": "maximize"},
+                          {"metric": "dt", "aggregate": "max_ok"}]),
+        (("goals",), [[{"cases": "validation", "metric": "error_rms", "at_most": "nosuch"}],
+                      [{"cases": "training", "where": {"scene": "\n"}, "outcome": "ok"}],
+                      [{"cases": "training", "outcome": "ok"}] * 5000]),
+        (("non_ok",), [{"penalty": float("nan")}, {"penalty": -1}, {"penalty": 1e308}]),
+        (("scheduler",), ["tcp://127.0.0.1:1"]),
+        (("name",), ["x" * 100_001, "../x", "a/b", ""]),
+    ],
+}
+
+
+def _hostile(kind: str, tree, c: Chooser):
+    """One of HOSTILE[kind]'s values put at its key (created if missing)."""
+    if not isinstance(tree, dict):
+        return tree
+    path, values = c.choice(HOSTILE[kind])
+    value = copy.deepcopy(c.choice(values))
+    if path[0] == "*":   # under a random mapping that holds the key, or any mapping
+        holders = [p for p in _paths(tree) if isinstance(_get(tree, p), dict)]
+        holding = [p for p in holders if path[1] in _get(tree, p)]
+        node = _get(tree, c.choice(holding or holders))
+        node[path[1]] = value
+        return tree
+    node = tree
+    for k in path[:-1]:
+        if not isinstance(node.get(k), dict):
+            node[k] = {}
+        node = node[k]
+    node[path[-1]] = value
+    return tree
+
+
 def mutant(kind: str, c: Chooser) -> str:
-    """One mutated document of `kind` ('rules' or 'scene')."""
-    text = SOURCES[kind].read_text(encoding="utf-8")
-    if c.int(0, 3):
+    """One mutated document of `kind` ('rules', 'scene', 'study' or 'tune')."""
+    source = SOURCES[kind]
+    text = (c.choice(source) if isinstance(source, list) else source).read_text(encoding="utf-8")
+    hostile = kind in HOSTILE and c.int(0, 1)
+    if hostile:
+        tree = yaml.safe_load(text)
+        for _ in range(c.int(1, 2)):
+            tree = _hostile(kind, tree, c)
+        if c.int(0, 1):
+            tree = mutate_tree(tree, c)
+        text = yaml.safe_dump(tree, sort_keys=False, allow_unicode=bool(c.int(0, 1)), width=10 ** 6)
+    elif c.int(0, 3):
         tree = mutate_tree(yaml.safe_load(text), c)
         text = yaml.safe_dump(tree, sort_keys=False, allow_unicode=bool(c.int(0, 1)),
                               default_flow_style=c.choice([False, None]), width=c.choice([80, 10 ** 6]))
-    if c.int(0, 2):
+    if (c.int(0, 2) == 0) if hostile else c.int(0, 2):   # a hostile value is mostly left to reach the checks
         text = mutate_text(text, c)
     return text
 
