@@ -1,8 +1,14 @@
 """Every input the fuzzer ever broke (tests/fuzz/corpus/<format>/), replayed.
 
 The `.why` file beside each input records what it broke (a traceback, a hang, a message
-without a location) in the version it was found against. The property is the fuzzer's:
-accepted, or rejected with located messages only; no traceback, no hang, nothing written.
+without a location, a file written outside the output folder) in the version it was found
+against. The property is the fuzzer's: accepted, or refused with located messages only; no
+traceback, no hang, nothing written. Formats: rules, scene, set, study, tune (YAML), fis, fll,
+fcl (through `check`, and `rules convert` when accepted), interrupted_tune (the signal and
+delay of a `tune` that was stopped, then resumed: tests/fuzz/interrupt.py).
+
+KNOWN_BROKEN lists the breakers that still break the property, each with what breaks: they
+are expected to fail (not strictly) until their fix is merged; then remove the entry.
 """
 from __future__ import annotations
 
@@ -14,17 +20,46 @@ import pytest
 from .harness import check_overrides, check_text
 
 CORPUS = Path(__file__).resolve().parent / "corpus"
-CASES = sorted(p for p in CORPUS.glob("*/*") if p.suffix in (".yaml", ".json"))
+SUFFIXES = (".yaml", ".json", ".fis", ".fll", ".fcl")
+CASES = sorted(p for p in CORPUS.glob("*/*") if p.suffix in SUFFIXES)
+KNOWN_BROKEN: dict[str, str] = {
+    "study/46232040f6c2a87a": "hang: check of a design axis 'rules: /**/*.yaml' runs past the time bound (a glob over the whole file system)",
+    "study/e221059fdd001bd9": "hang: check of an axis 'linear: {num: 100000}' (600,000 cases with the 3 rule files) runs past the time bound",
+    "study/4126bbdbef667d0a": "unlocated: a scene named '\\n' splits its message's location over two lines",
+    "tune/93ca826be70a7eca": "hang: check of a validation scene list of 10,001 entries (aliases of one scene) runs past the time bound",
+    "tune/46475f6d0dac1e09": "memory: a training log axis with num 1e12 is a MemoryError (the point count is not bounded first)",
+    "tune/eb56ed62914ea310": "unlocated: a scene named '\\n' splits its message's location over two lines",
+    "fis/9c36206c1814c165": "unlocated: a NUL in a .fis gets a path-only message (no line:col)",
+    "fll/139416c80c86d2ff": "unlocated: a NUL in a .fll gets a path-only message (no line:col)",
+    "fcl/f3f6a02dd1182097": "unlocated: a NUL in a .fcl gets a path-only message (no line:col)",
+    "fcl/d38405b2c8b0ec00": "traceback: an empty FCL term definition (`TERM close_fast := `) is an IndexError in fcl._finish_variable",
+}
 
 
 def test_corpus_is_kept():
     assert len(CASES) >= 20
 
 
-@pytest.mark.parametrize("path", CASES, ids=[f"{p.parent.name}/{p.stem}" for p in CASES])
+def _param(p: Path):
+    key = f"{p.parent.name}/{p.stem}"
+    marks = [pytest.mark.xfail(strict=False, reason=KNOWN_BROKEN[key])] if key in KNOWN_BROKEN else []
+    return pytest.param(p, id=key, marks=marks)
+
+
+def test_known_broken_are_kept():
+    kept = {f"{p.parent.name}/{p.stem}" for p in CASES}
+    assert set(KNOWN_BROKEN) <= kept, set(KNOWN_BROKEN) - kept
+
+
+@pytest.mark.parametrize("path", [_param(p) for p in CASES])
 def test_replay(path):
-    if path.parent.name == "set":
+    kind = path.parent.name
+    if kind == "set":
         outcome = check_overrides(json.loads(path.read_text(encoding="utf-8")))
+    elif kind == "interrupted_tune":
+        from .interrupt import run_interrupted
+        outcome = run_interrupted(json.loads(path.read_text(encoding="utf-8")))
     else:
-        outcome = check_text(path.parent.name, path.read_bytes().decode("utf-8", "surrogatepass"))
+        text = path.read_bytes().decode("utf-8", "surrogatepass")
+        outcome = check_text("." + kind if kind in ("fis", "fll", "fcl") else kind, text)
     assert outcome.good, f"{outcome.kind}: {outcome.detail}\n{outcome.stderr[-3000:]}"

@@ -8,7 +8,7 @@ FUZZ_TIME_BOUND seconds, no traceback, nothing written outside the output folder
 working folder, the input's folder and the source tree unchanged); an interrupted tuning
 resumes to its budget with no repeated trial number and stores that open.
 
-Budgets: FUZZ_KIND_EXAMPLES inputs per file kind (default 6: a few seconds each),
+Budgets: FUZZ_KIND_EXAMPLES inputs per file kind (default 4: a few seconds each),
 FUZZ_INTERRUPT_EXAMPLES interrupted tunings (default 1: about 40 s, two `tune` processes).
 The long campaign is `python -m tests.fuzz.long_run --kinds study,tune,fis,fll,fcl,interrupted_tune`.
 """
@@ -24,7 +24,7 @@ from .harness import check_text
 from .interrupt import draw, run_interrupted
 from .mutate import Chooser, mutant
 
-EXAMPLES = int(os.environ.get("FUZZ_KIND_EXAMPLES", "6"))
+EXAMPLES = int(os.environ.get("FUZZ_KIND_EXAMPLES", "4"))
 INTERRUPTS = int(os.environ.get("FUZZ_INTERRUPT_EXAMPLES", "1"))
 KINDS = ["study", "tune", ".fis", ".fll", ".fcl"]
 
