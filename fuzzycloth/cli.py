@@ -456,7 +456,7 @@ def _register_plant_commands(sub) -> None:
     from .scene import commands
     commands.register(sub)
     from .study import commands as study_commands; study_commands.register(sub)  # noqa: E702 - study, compare, sweep
-    from . import paper; paper.register(sub)  # noqa: E702 - paper (runs scenes and a study: above both)
+    from .commands import paper; paper.register(sub)  # noqa: E702 - paper (runs scenes and a study: above both)
     from .tune import commands as tune_commands; tune_commands.register(sub)  # noqa: E702 - tune (branch tune)
 
 

@@ -33,13 +33,10 @@ def cmd_run(args) -> int:
 
 
 def not_ok_outcomes() -> list:
-    """The outcomes `--strict` rejects, read from the code's own list (scene/outcome.py), so the
-    help cannot leave one out."""
-    from . import outcome as O
-    names = getattr(O, "OUTCOMES", None)
-    if names is None and hasattr(O, "Outcome"):   # an enum of outcomes
-        names = [getattr(o, "value", o) for o in O.Outcome]
-    return [str(n) for n in names if str(n) != "ok"]
+    """The outcomes `--strict` rejects, read from the code's own list (scene/record.py, which
+    imports no numpy: the parser is built from it), so the help cannot leave one out."""
+    from .record import RUN_OUTCOMES
+    return [n for n in RUN_OUTCOMES if n != "ok"]
 
 
 def _or_list(names) -> str:

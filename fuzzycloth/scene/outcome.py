@@ -50,8 +50,7 @@ SATURATED_SHARE = 0.10
 SPEED_LOW, SPEED_HIGH = 0.5, 2.0          # read by monitors/speed.py
 ENERGY_GAIN_SHARE = 0.5                   # read by monitors/energy.py
 # Every outcome a run can end with, "ok" first; `run --help` reads its --strict text from here.
-from .record import OUTCOME_VALUES as _ALL  # noqa: E402
-OUTCOMES = tuple(o for o in _ALL if o != "failed")
+from .record import RUN_OUTCOMES as OUTCOMES  # noqa: E402
 
 
 def still_steps_needed(dt: float) -> int:

@@ -39,6 +39,8 @@ PRECEDENCE = (Outcome.DIVERGED, Outcome.FROZEN, Outcome.SATURATED, Outcome.WRONG
 #: every outcome value, as tables list them
 OUTCOME_VALUES = tuple(o.value for o in (Outcome.OK, Outcome.DIVERGED, Outcome.UNSTABLE, Outcome.FROZEN,
                                          Outcome.SATURATED, Outcome.WRONG_SPEED, Outcome.FAILED))
+#: the outcomes a run can end with: every value but `failed` (a case that did not run)
+RUN_OUTCOMES = tuple(o for o in OUTCOME_VALUES if o != Outcome.FAILED.value)
 
 
 class Accuracy(str, enum.Enum):
