@@ -101,7 +101,7 @@ def reproduce(out_dir: Path, *, config=None, progress: bool = True, quick: bool 
                             -0.0015748, -0.0020640, -0.0026478, -0.0033359, -0.0041378])
     _phase("Table 1 under each defuzzifier (builds each paper*.yaml evaluator; cached after the first time)",
            progress)
-    per_method = _table1_under_defuzzifiers(config, paper_f_eff, slope)
+    per_method = _table1_under_defuzzifiers(config, paper_f_eff, slope, progress)
     def fmt(v):
         return "0" if abs(v) < 5e-5 else f"{v:.4f}"
     shown = "; ".join(f"{name} ({method}): {fmt(lo)}" + ("" if fmt(lo) == fmt(hi) else f"–{fmt(hi)}")
@@ -157,7 +157,7 @@ def reproduce(out_dir: Path, *, config=None, progress: bool = True, quick: bool 
     # Table 5: time per step in one run, interleaved blocks so that load drifts hit both
     _phase("Table 5: time per step, interleaved blocks", progress)
     t5 = _time_per_step(config, ("symplectic_euler", "fuzzy", "forward_euler", "implicit_euler"),
-                        steps=200 if quick else 500)
+                        steps=200 if quick else 500, progress=progress)
     ratio = t5["fuzzy"] / t5["symplectic_euler"]
     model = fz.built.model
     lines += ["## Table 5: time per frame (step)", "",
@@ -260,7 +260,7 @@ def reproduce(out_dir: Path, *, config=None, progress: bool = True, quick: bool 
     return report
 
 
-def _table1_under_defuzzifiers(config, f_eff, slope):
+def _table1_under_defuzzifiers(config, f_eff, slope, progress: bool = False):
     """(file, method, min, max) of displacement / (f_eff dt^2/m) for each paper*.yaml rule file."""
     from .fuzzy.evaluator import Evaluator
     from .fuzzy.rulefile import load_rules
@@ -268,7 +268,7 @@ def _table1_under_defuzzifiers(config, f_eff, slope):
     out = []
     for f in sorted(rules_dir.glob("paper*.yaml")):
         spec = load_rules(f)
-        ev = Evaluator(spec)
+        ev = Evaluator(spec, progress=progress)
         r = ev.evaluate({spec.input_names[0]: f_eff})[spec.output_names[0]] / f_eff / slope
         out.append((f.name, spec.outputs[0].defuzzify, float(r.min()), float(r.max())))
     return out
@@ -278,7 +278,8 @@ def _no_controller(method):
     return () if method in ("fuzzy", "linear") else ("stepper.controller=null",)
 
 
-def _time_per_step(config, methods, steps: int, blocks: int = 5) -> dict:
+def _time_per_step(config, methods, steps: int, blocks: int = 5, progress: bool = False) -> dict:
+    from .progress import bar
     built = {}
     for meth in methods:
         sc = _scene(config, f"stepper.method={meth}", "stepper.dt=0.01", *_no_controller(meth))
@@ -289,6 +290,7 @@ def _time_per_step(config, methods, steps: int, blocks: int = 5) -> dict:
         built[meth] = (b, state)
     times = {meth: [] for meth in methods}
     per_block = max(1, steps // blocks)
+    shown = bar(total=blocks * len(methods), desc="time per step", unit="block", enabled=progress)
     for _ in range(blocks):
         for meth in methods:
             b, state = built[meth]
@@ -297,6 +299,8 @@ def _time_per_step(config, methods, steps: int, blocks: int = 5) -> dict:
                 state = b.stepper(b.model, state, 0.01)
                 times[meth].append(time.perf_counter() - t0)
             built[meth] = (b, state)
+            shown.update(1)
+    shown.close()
     return {meth: float(np.median(v) * 1e3) for meth, v in times.items()}
 
 
@@ -374,12 +378,11 @@ class _NoFire:
 
 def _frozen_history(config, dt, duration, progress: bool = False):
     """Free node components where no rule fires, after every step of a fuzzy run of the paper scene."""
-    from tqdm import tqdm
+    from .progress import bar
     scene = _scene(config, f"stepper.duration={duration}", f"stepper.dt={dt}", "probes.nodes=[]")
-    b = build(scene)
+    b = build(scene, progress=progress)
     state, counts = b.state, [0]
-    for _ in tqdm(range(scene.steps), desc=f"frozen components, Δt = {dt:g}", unit="step", file=sys.stderr,
-                  disable=not progress, leave=False, mininterval=0.5):
+    for _ in bar(range(scene.steps), desc=f"frozen components, Δt = {dt:g}", unit="step", enabled=progress):
         state = b.stepper(b.model, state, dt)
         free = ~b.model.pinned_mask(state.t)
         counts.append(int(b.watch.classify(state.f_eff)["no_fire"][free].sum()))

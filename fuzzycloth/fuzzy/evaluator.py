@@ -110,11 +110,11 @@ PROGRESS_CHUNK = 128   # skfuzzy evaluations between two updates of the build's 
 
 
 def _build_bar(spec: FuzzySystemSpec, upper: int):
-    from tqdm import tqdm
+    from ..progress import bar
     name = Path(spec.source).name if spec.source else spec.name
     # total: an upper bound of the skfuzzy evaluations, lowered as the work turns out smaller
-    return tqdm(total=upper, desc=f"building evaluator for {name} (once, then cached)",
-                unit=" skfuzzy evals", file=sys.stderr, dynamic_ncols=True)
+    return bar(total=upper, desc=f"building evaluator for {name} (once, then cached)", unit=" skfuzzy evals",
+               upper_bound=True, measured_after=PROGRESS_CHUNK, leave=True, dynamic_ncols=True)
 
 
 def table_tolerance(defuzzify: str, tolerance: float) -> float:

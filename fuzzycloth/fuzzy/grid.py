@@ -356,10 +356,10 @@ def build_grid(ev, held_out: int, progress: bool = False):
 
 def _grid_bar(spec, upper: int, limit: int):
     from pathlib import Path
-    from tqdm import tqdm
+    from ..progress import bar as progress_bar
     name = Path(spec.source).name if spec.source else spec.name
-    bar = tqdm(total=upper, desc=f"tabulating {name} on a grid (once, then cached)", unit=" evals",
-               file=sys.stderr, dynamic_ncols=True)
+    bar = progress_bar(total=upper, desc=f"tabulating {name} on a grid (once, then cached)", unit=" evals",
+                       upper_bound=True, leave=True, dynamic_ncols=True)
     bar.limit = limit
     return bar
 

@@ -195,7 +195,7 @@ def _evaluator_class():
     return Evaluator
 
 
-def build_controller(scene: Scene, model: ClothModel):
+def build_controller(scene: Scene, model: ClothModel, progress: bool = False):
     """(controller, description, rule spec) of a fuzzy or linear scene; (None, "", None) otherwise."""
     from ..control import FunctionController, LinearController
     ctl = scene.controller
@@ -215,7 +215,7 @@ def build_controller(scene: Scene, model: ClothModel):
         if spec is None:
             from ..fuzzy.rulefile import load_rules
             spec = load_rules(ctl.rules)
-        ev = Evaluator(spec)
+        ev = Evaluator(spec, progress=progress)
         from ..control import controller_from_evaluator   # the control curve fused into the compiled step
         in_scale, out_scale, note = relative_scales(spec, ctl, scene, model)
         if np.ndim(out_scale):   # per-node output scale (unequal masses): the plain controller path
@@ -239,10 +239,12 @@ def build_controller(scene: Scene, model: ClothModel):
     return None, "", None
 
 
-def build(scene: Scene) -> Built:
+def build(scene: Scene, progress: bool = False) -> Built:
+    """The scene's model, state, stepper and controller (`progress`: a bar on stderr while a rule
+    file's evaluator is built, the first time for that file; a cache hit shows nothing)."""
     model = build_model(scene)
     state = build_state(scene, model)
-    controller, desc, spec = build_controller(scene, model)
+    controller, desc, spec = build_controller(scene, model, progress)
     if controller is None:
         from ..methods import get, plant_stepper
         return Built(model, state, plant_stepper(scene.method), None, get(scene.method).label)

@@ -219,8 +219,8 @@ def animate_cloth(view, sink, path: Path, *, progress: bool = False) -> Path:
     index = sink.anim_index
     bar = None
     if progress:
-        from tqdm import tqdm
-        bar = tqdm(total=len(index), desc="cloth.gif", unit="frame", file=sys.stderr, leave=False, mininterval=0.5)
+        from ..progress import bar as progress_bar
+        bar = progress_bar(total=len(index), desc="cloth.gif", unit="frame")
 
     def frame(n):
         ax.cla()

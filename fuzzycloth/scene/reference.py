@@ -255,9 +255,9 @@ class ReferenceBar:
     def __init__(self, total: float, desc: str, enabled: bool):
         self.bar = None
         if enabled and total > 0:
-            from tqdm import tqdm
-            self.bar = tqdm(total=float(total), desc=desc, unit="sim s", file=sys.stderr, leave=False,
-                            mininterval=0.5, bar_format="{l_bar}{bar}| {n:.3g}/{total:.3g} sim s [{elapsed}<{remaining}]")
+            from ..progress import bar
+            self.bar = bar(total=float(total), desc=desc, unit="sim s", amount="{n:.3g}/{total:.3g} sim s",
+                           measured_after=0)
         self.total = float(total)
 
     def __call__(self, t: float) -> None:

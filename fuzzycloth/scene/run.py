@@ -258,11 +258,10 @@ def run_monitored(scene: Scene, built: Built, options: RunOptions | None = None,
     advance = getattr(stepper, "advance", None)
     bar = None
     if options.progress:
-        from tqdm import tqdm
+        from ..progress import bar as progress_bar
         ref = ctx.monitor("reference")
         extra = " + reference" if ref is not None and ref.integ is not None else ""
-        bar = tqdm(total=steps, desc=f"{scene.name} [{scene.method}, dt={scene.dt:g}{extra}]", unit="step",
-                   file=sys.stderr, leave=False, mininterval=0.5)
+        bar = progress_bar(total=steps, desc=f"{scene.name} [{scene.method}, dt={scene.dt:g}{extra}]", unit="step")
     # compile (numba JIT) and warm the stepper outside the timed loop, once per (stepper, model):
     # steppers are pure, so this step's result is dropped; an error it raises is raised again, and
     # recorded, by the loop below
@@ -365,7 +364,7 @@ def run_case(scene: Scene, *, reference=None, progress: bool = False, want=(), b
     (the scene's own reference.method, integrated alongside the run; none if 'none').
     want: ("stability",) adds omega_max_rest and omega_max_deformed."""
     with np.errstate(over="ignore", invalid="ignore"):
-        built = built or build(scene)
+        built = built or build(scene, progress=progress)
         record, *_ = run_monitored(scene, built, RunOptions(track=reference, progress=progress, want=tuple(want)))
     return _json_safe(record.as_dict())
 
@@ -373,7 +372,7 @@ def run_case(scene: Scene, *, reference=None, progress: bool = False, want=(), b
 def run_record(scene: Scene, *, reference=None, progress: bool = False, want=(), built: Built | None = None) -> RunRecord:
     """As run_case, the typed RunRecord (fuzzycloth.scene.record) instead of its dict."""
     with np.errstate(over="ignore", invalid="ignore"):
-        built = built or build(scene)
+        built = built or build(scene, progress=progress)
         record, *_ = run_monitored(scene, built, RunOptions(track=reference, progress=progress, want=tuple(want)))
     return record
 
@@ -383,7 +382,7 @@ def simulate(scene: Scene, *, progress: bool = True, built: Built | None = None,
     """Run in memory: every recorded frame is kept (RunResult.positions), for Python use on small
     scenes. run_case and run_scene do not keep frames. No reference unless a track is passed."""
     with np.errstate(over="ignore", invalid="ignore"):
-        built = built or build(scene)
+        built = built or build(scene, progress=progress)
         cols = built.model.shape[1]
         nodes = [i * cols + j for i, j in scene.data["probes"]["nodes"]]
         quantities = list(scene.data["probes"]["quantities"]) if nodes else []
@@ -440,7 +439,7 @@ def run_scene(scene: Scene, out_dir: str | Path, *, progress: bool = True, anima
     animate = animate or bool(scene.data["outputs"].get("animate"))
     plots = list(scene.data["outputs"]["plots"])
     with np.errstate(over="ignore", invalid="ignore"):
-        built = build(scene)
+        built = build(scene, progress=progress)
         cols = built.model.shape[1]
         labels = [tuple(p) for p in scene.data["probes"]["nodes"]]
         nodes = [i * cols + j for i, j in labels]

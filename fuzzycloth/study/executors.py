@@ -325,10 +325,9 @@ def prepare(study, out_dir: Path, progress: bool = True) -> Prepared:
     """Resolve every case once into its typed scene (a refusal becomes a failed case), and group the
     cases that need a reference by physical scene: one reference each, at the union of their
     comparison times. Writes nothing."""
-    from tqdm import tqdm
+    from ..progress import bar as progress_bar
     resolved, refs = [], {}
-    bar = tqdm(study.cases, desc=f"{study.name}: preparing cases", unit="case", file=sys.stderr,
-               disable=not progress, leave=False, mininterval=0.5)
+    bar = progress_bar(study.cases, desc=f"{study.name}: preparing cases", unit="case", enabled=progress)
     for case in bar:
         try:
             scene = C.load_case_scene(case.scene, case.overrides)
@@ -441,7 +440,7 @@ def _references(ex, prep: Prepared, todo, fresh: bool, progress: bool) -> dict:
     """Solve the missing references in the workers (each returns its track; the client stores it in
     the study folder), build each rule base's evaluator once, and share every reference the cases
     need with the workers: {reference key: handle for `cases.execute`}."""
-    from tqdm import tqdm
+    from ..progress import bar as progress_bar
     needed = sorted({rc.ref for rc in todo if rc.ref})
     missing = [k for k in needed if fresh or not C.reference_exists(prep.refs[k].path)]
     specs = {}
@@ -468,19 +467,19 @@ def _references(ex, prep: Prepared, todo, fresh: bool, progress: bool) -> dict:
             value.save(prep.refs[k].path)
             solved[k] = value
 
-    bar = tqdm(total=len(futs), desc=f"{len(missing)} reference solution(s) (one per physical scene), "
-                                     f"{len(specs)} rule base(s)", unit="task", file=sys.stderr,
-               disable=not progress or not futs, mininterval=0.5)
+    bar = progress_bar(total=len(futs), desc=f"{len(missing)} reference solution(s) (one per physical scene), "
+                                             f"{len(specs)} rule base(s)", unit="task",
+                       enabled=progress and bool(futs), leave=True)
     _drain(ex, futs, bar, done)
     bar.close()
     return {k: ex.share_track(prep.refs[k].path, solved.get(k)) for k in needed if prep.refs[k].error is None}
 
 
 def _run_cases(ex, study, todo, handles, store, skipped, progress) -> int:
-    from tqdm import tqdm
+    from ..progress import bar as progress_bar
     futures = {ex.submit(C.execute, C.CaseJob(rc.scene, tuple(study.want)), handles.get(rc.ref)): rc for rc in todo}
-    bar = tqdm(total=len(futures), desc=f"{study.name} ({ex.description})", unit="case", file=sys.stderr,
-               disable=not progress, mininterval=0.5, dynamic_ncols=True)
+    bar = progress_bar(total=len(futures), desc=f"{study.name} ({ex.description})", unit="case", enabled=progress,
+                       leave=True, dynamic_ncols=True)
     state = {"done": 0, "failed": 0, "diverged": 0}
     bar.set_postfix_str(f"done 0, failed 0, diverged 0, left {len(futures)}, skipped {skipped}")
 
@@ -508,7 +507,7 @@ def _cost_pass(ex, prep: Prepared, store, progress: bool) -> None:
     """Time each stored case's stepper alone, one case at a time (nothing else of the study runs),
     for every case that has no cost yet: the cost is comparable between cases, its spread says how
     far to trust a difference."""
-    from tqdm import tqdm
+    from ..progress import bar as progress_bar
     results, costs = store.results(), store.costs()
     todo, seen = [], set()
     for rc in prep.cases:
@@ -518,8 +517,8 @@ def _cost_pass(ex, prep: Prepared, store, progress: bool) -> None:
         n = C.timed_steps(results[rc.key])
         if n > 0:
             todo.append((rc, n))
-    bar = tqdm(todo, desc="timing each case's steps alone (quiet pass)", unit="case", file=sys.stderr,
-               disable=not progress or not todo, mininterval=0.5)
+    bar = progress_bar(todo, desc="timing each case's steps alone (quiet pass)", unit="case",
+                       enabled=progress and bool(todo), leave=True)
     for rc, n in bar:
         fut = ex.submit(C.time_case, C.CaseJob(rc.scene), n)
         while not ex.wait({fut}, POLL_S):

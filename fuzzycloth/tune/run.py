@@ -169,8 +169,8 @@ def fuzzy_front(tuning):
 
 def run_tuning(tuning, out_dir, *, trials=None, workers=None, scheduler=None, progress=True) -> TuneResult:
     from optuna.trial import TrialState
-    from tqdm import tqdm
     from ..fuzzy.rulefile import load_rules
+    from ..progress import bar as progress_bar
     from ..study.executors import make_executor
     t0 = time.perf_counter()
     out = Path(out_dir)
@@ -198,8 +198,8 @@ def run_tuning(tuning, out_dir, *, trials=None, workers=None, scheduler=None, pr
         if base_cases:
             result.baselines["training"] = evaluate(base_cases, tuning, out, ex, f"{tuning.name}-baselines",
                                                     axis_names)
-        bar = tqdm(total=target, initial=min(resumed_from, target), desc=f"tune {tuning.name} ({ex.description})",
-                   unit="trial", file=sys.stderr, disable=not progress, dynamic_ncols=True, mininterval=0.5)
+        bar = progress_bar(total=target, initial=min(resumed_from, target), desc=f"tune {tuning.name} ({ex.description})",
+                           unit="trial", enabled=progress, leave=True, dynamic_ncols=True)
         while (done := finished(study)) < target:
             asked = [study.ask(space.distributions()) for _ in range(min(batch, target - done))]
             ready, cases = [], []
