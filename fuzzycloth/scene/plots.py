@@ -3,7 +3,6 @@ file). matplotlib is imported only here, only when a scene asks for plots. Files
 PLOT_ROWS rows are subsampled (every k-th row, the last one always kept)."""
 from __future__ import annotations
 
-import sys
 from dataclasses import dataclass, field
 from pathlib import Path
 
