@@ -92,3 +92,26 @@ def test_a_finished_bar_shows_its_time_and_no_remaining_time(clock):
         b.update(10)
     assert str(b).endswith("100/100 it [00:10]"), str(b)
     b.close()
+
+
+def test_a_tuning_shows_its_baseline_phase(monkeypatch, tmp_path):
+    """The baselines' cases (a reference solution and a run each) are a phase of their own before
+    the first trial: the tuning passes its progress flag to them (they used to run silent)."""
+    from fuzzycloth.tune import run as T
+    from fuzzycloth.tune.spec import load_tuning
+
+    class Stop(Exception):
+        pass
+
+    asked = []
+
+    def evaluate(cases, tuning, out, ex, name, axis_names, progress=False):
+        asked.append((name, progress))
+        raise Stop
+
+    monkeypatch.setattr(T, "evaluate", evaluate)
+    tuning = load_tuning(Path(__file__).resolve().parents[1] / "configs" / "tuning" / "sanity.yaml")
+    assert tuning.baselines
+    with pytest.raises(Stop):
+        T.run_tuning(tuning, tmp_path, trials=1, workers=1, progress=True)
+    assert asked == [("sanity-baselines", True)]

@@ -197,7 +197,7 @@ def run_tuning(tuning, out_dir, *, trials=None, workers=None, scheduler=None, pr
             base_cases += cases_for(tuning.training, m, (f"stepper.method={m}",))
         if base_cases:
             result.baselines["training"] = evaluate(base_cases, tuning, out, ex, f"{tuning.name}-baselines",
-                                                    axis_names)
+                                                    axis_names, progress=progress)
         bar = progress_bar(total=target, initial=min(resumed_from, target), desc=f"tune {tuning.name} ({ex.description})",
                            unit="trial", enabled=progress, leave=True, dynamic_ncols=True)
         while (done := finished(study)) < target:
@@ -249,12 +249,13 @@ def run_tuning(tuning, out_dir, *, trials=None, workers=None, scheduler=None, pr
             if tuning.validation is not None:
                 val_cases += cases_for(tuning.validation, f"trial {t.number}", fuzzy_front(tuning), back)
         if train_cases:
-            result.training_rows = evaluate(train_cases, tuning, out, ex, f"{tuning.name}-trials", axis_names)
+            result.training_rows = evaluate(train_cases, tuning, out, ex, f"{tuning.name}-trials", axis_names,
+                                            progress=progress)
         if tuning.validation is not None:
             for m in tuning.baselines:
                 val_cases += cases_for(tuning.validation, m, (f"stepper.method={m}",))
             result.validation = evaluate(val_cases, tuning, out, ex, f"{tuning.name}-validation",
-                                         tuning.validation.axis_names)
+                                         tuning.validation.axis_names, progress=progress)
     except KeyboardInterrupt:
         ex.stop(hard=True)
         raise
