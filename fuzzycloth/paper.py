@@ -103,7 +103,7 @@ def reproduce(out_dir: Path, *, config=None, progress: bool = True, quick: bool 
                             -0.0015748, -0.0020640, -0.0026478, -0.0033359, -0.0041378])
     _phase("Table 1 under each defuzzifier (builds each paper*.yaml evaluator; cached after the first time)",
            progress)
-    per_method = _table1_under_defuzzifiers(config, paper_f_eff, slope)
+    per_method = _table1_under_defuzzifiers(config, paper_f_eff, slope, progress)
     def fmt(v):
         return "0" if abs(v) < 5e-5 else f"{v:.4f}"
     shown = "; ".join(f"{name} ({method}): {fmt(lo)}" + ("" if fmt(lo) == fmt(hi) else f"–{fmt(hi)}")
@@ -159,7 +159,7 @@ def reproduce(out_dir: Path, *, config=None, progress: bool = True, quick: bool 
     # Table 5: time per step in one run, interleaved blocks so that load drifts hit both
     _phase("Table 5: time per step, interleaved blocks", progress)
     t5 = _time_per_step(config, ("symplectic_euler", "fuzzy", "forward_euler", "implicit_euler"),
-                        steps=200 if quick else 500)
+                        steps=200 if quick else 500, progress=progress)
     ratio = t5["fuzzy"] / t5["symplectic_euler"]
     model = fz.built.model
     lines += ["## Table 5: time per frame (step)", "",
@@ -262,7 +262,7 @@ def reproduce(out_dir: Path, *, config=None, progress: bool = True, quick: bool 
     return report
 
 
-def _table1_under_defuzzifiers(config, f_eff, slope):
+def _table1_under_defuzzifiers(config, f_eff, slope, progress: bool = False):
     """(file, method, min, max) of displacement / (f_eff dt^2/m) for each paper*.yaml rule file, in
     one unit system: a file stated in the scene's units (input in force scales, output in
     dt^2/m force scales) is fed f_eff in force scales and its output turned into a displacement
@@ -275,7 +275,7 @@ def _table1_under_defuzzifiers(config, f_eff, slope):
     out = []
     for f in sorted(rules_dir.glob("paper*.yaml")):
         spec = load_rules(f)
-        ev = Evaluator(spec)
+        ev = Evaluator(spec, progress=progress)
         inp, outp = spec.variable(spec.input_names[0]), spec.variable(spec.output_names[0])
         in_scale = fscale if inp.unit == "force_scale" else 1.0
         dx = np.asarray(ev.evaluate({inp.name: f_eff / in_scale})[outp.name], dtype=float)
@@ -290,7 +290,8 @@ def _no_controller(method):
     return () if method in ("fuzzy", "linear") else ("stepper.controller=null",)
 
 
-def _time_per_step(config, methods, steps: int, blocks: int = 5) -> dict:
+def _time_per_step(config, methods, steps: int, blocks: int = 5, progress: bool = False) -> dict:
+    from .progress import bar
     built = {}
     for meth in methods:
         sc = _scene(config, f"stepper.method={meth}", "stepper.dt=0.01", *_no_controller(meth))
@@ -301,6 +302,7 @@ def _time_per_step(config, methods, steps: int, blocks: int = 5) -> dict:
         built[meth] = (b, state)
     times = {meth: [] for meth in methods}
     per_block = max(1, steps // blocks)
+    shown = bar(total=blocks * len(methods), desc="time per step", unit="block", enabled=progress)
     for _ in range(blocks):
         for meth in methods:
             b, state = built[meth]
@@ -309,6 +311,8 @@ def _time_per_step(config, methods, steps: int, blocks: int = 5) -> dict:
                 state = b.stepper(b.model, state, 0.01)
                 times[meth].append(time.perf_counter() - t0)
             built[meth] = (b, state)
+            shown.update(1)
+    shown.close()
     return {meth: float(np.median(v) * 1e3) for meth, v in times.items()}
 
 
@@ -386,12 +390,11 @@ class _NoFire:
 
 def _frozen_history(config, dt, duration, progress: bool = False):
     """Free node components where no rule fires, after every step of a fuzzy run of the paper scene."""
-    from tqdm import tqdm
+    from .progress import bar
     scene = _scene(config, f"stepper.duration={duration}", f"stepper.dt={dt}", "probes.nodes=[]")
-    b = build(scene)
+    b = build(scene, progress=progress)
     state, counts = b.state, [0]
-    for _ in tqdm(range(scene.steps), desc=f"frozen components, Δt = {dt:g}", unit="step", file=sys.stderr,
-                  disable=not progress, leave=False, mininterval=0.5):
+    for _ in bar(range(scene.steps), desc=f"frozen components, Δt = {dt:g}", unit="step", enabled=progress):
         state = b.stepper(b.model, state, dt)
         free = ~b.model.pinned_mask(state.t)
         counts.append(int(b.watch.classify(state.f_eff)["no_fire"][free].sum()))
@@ -582,28 +585,3 @@ def report_files(report: Path) -> list:
         if f not in files and f.is_file():
             files.append(f)
     return files
-
-
-def cmd_paper(args) -> int:
-    from .examples import resolve
-    config = resolve(args.config, "scene") if args.config else None
-    report = reproduce(Path(args.output), config=config, progress=not args.quiet, quick=args.quick)
-    for f in report_files(report):
-        print(f"wrote {f}")
-    return 0
-
-
-def register(sub) -> None:
-    import argparse
-    fmt = argparse.RawDescriptionHelpFormatter
-    p = sub.add_parser("paper", help="reproduce the seed paper's tables and figures into plots/", formatter_class=fmt,
-                       description="Reproduce the seed paper's tables and figures on our model, with a report "
-                                   "(DIR/paper.md) saying where its claims hold.",
-                       epilog="example:\n  fuzzycloth paper -o plots\n  fuzzycloth paper --quick -o /tmp/paper")
-    p.add_argument("-o", "--output", metavar="DIR", default="plots", help="output folder (default plots)")
-    p.add_argument("--config", default=None, metavar="SCENE",
-                   help="the paper's scene: a path or a shipped scene's name (default paper_flag: "
-                        "configs/paper_flag.yaml in the working folder if there is one, else the shipped one)")
-    p.add_argument("--quick", action="store_true", help="shorter runs (for tests); figures are not the committed ones")
-    p.add_argument("--quiet", action="store_true", help="no progress bars")
-    p.set_defaults(func=cmd_paper)

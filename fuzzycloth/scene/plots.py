@@ -3,7 +3,6 @@ file). matplotlib is imported only here, only when a scene asks for plots. Files
 PLOT_ROWS rows are subsampled (every k-th row, the last one always kept)."""
 from __future__ import annotations
 
-import sys
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -219,8 +218,8 @@ def animate_cloth(view, sink, path: Path, *, progress: bool = False) -> Path:
     index = sink.anim_index
     bar = None
     if progress:
-        from tqdm import tqdm
-        bar = tqdm(total=len(index), desc="cloth.gif", unit="frame", file=sys.stderr, leave=False, mininterval=0.5)
+        from ..progress import bar as progress_bar
+        bar = progress_bar(total=len(index), desc="cloth.gif", unit="frame")
 
     def frame(n):
         ax.cla()

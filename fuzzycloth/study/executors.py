@@ -355,10 +355,9 @@ def prepare(study, out_dir: Path, progress: bool = True, refuse: bool = False) -
     physical scene: one reference each, at the union of their comparison times. Writes nothing.
     A case whose scene is refused becomes a failed case, or, with `refuse` (the command line's
     policy), every such problem is raised together, located where the study wrote the value."""
-    from tqdm import tqdm
+    from ..progress import bar as progress_bar
     resolved, refs, problems = [], {}, []
-    bar = tqdm(study.cases, desc=f"{study.name}: preparing cases", unit="case", file=sys.stderr,
-               disable=not progress, leave=False, mininterval=0.5)
+    bar = progress_bar(study.cases, desc=f"{study.name}: preparing cases", unit="case", enabled=progress)
     for case in bar:
         try:
             scene = C.load_case_scene(case.scene, case.overrides, study.origins)
@@ -481,7 +480,7 @@ def _references(ex, prep: Prepared, todo, fresh: bool, progress: bool) -> dict:
     """Solve the missing references in the workers (each returns its track; the client stores it in
     the study folder), build each rule base's evaluator once, and share every reference the cases
     need with the workers: {reference key: handle for `cases.execute`}."""
-    from tqdm import tqdm
+    from ..progress import bar as progress_bar
     needed = sorted({rc.ref for rc in todo if rc.ref})
     missing = [k for k in needed if fresh or not C.reference_exists(prep.refs[k].path)]
     specs = {}
@@ -508,9 +507,9 @@ def _references(ex, prep: Prepared, todo, fresh: bool, progress: bool) -> dict:
             value.save(prep.refs[k].path)
             solved[k] = value
 
-    bar = tqdm(total=len(futs), desc=f"{len(missing)} reference solution(s) (one per physical scene), "
-                                     f"{len(specs)} rule base(s)", unit="task", file=sys.stderr,
-               disable=not progress or not futs, mininterval=0.5)
+    bar = progress_bar(total=len(futs), desc=f"{len(missing)} reference solution(s) (one per physical scene), "
+                                             f"{len(specs)} rule base(s)", unit="task",
+                       enabled=progress and bool(futs), leave=True)
     _drain(ex, futs, bar, done)
     bar.close()
     return {k: ex.share_track(prep.refs[k].path, solved.get(k)) for k in needed if prep.refs[k].error is None}
@@ -520,7 +519,7 @@ def _run_cases(ex, study, todo, handles, store, skipped, progress, refs=None) ->
     """Run the cases, storing each record as it arrives. A case whose task the cluster lost (a
     worker without a nanny died holding its reference) is sent again, its reference shared anew,
     up to CASE_RESUBMITS times: a worker lost for good does not end the study while others remain."""
-    from tqdm import tqdm
+    from ..progress import bar as progress_bar
 
     def submit(rc):
         if rc.ref in handles:
@@ -529,8 +528,8 @@ def _run_cases(ex, study, todo, handles, store, skipped, progress, refs=None) ->
 
     futures = {submit(rc): rc for rc in todo}
     sent = {rc.key: 1 for rc in todo}
-    bar = tqdm(total=len(futures), desc=f"{study.name} ({ex.description})", unit="case", file=sys.stderr,
-               disable=not progress, mininterval=0.5, dynamic_ncols=True)
+    bar = progress_bar(total=len(futures), desc=f"{study.name} ({ex.description})", unit="case", enabled=progress,
+                       leave=True, dynamic_ncols=True)
     state = {"done": 0, "failed": 0, "diverged": 0}
     bar.set_postfix_str(f"done 0, failed 0, diverged 0, left {len(todo)}, skipped {skipped}")
 
@@ -561,7 +560,7 @@ def _cost_pass(ex, prep: Prepared, store, progress: bool) -> None:
     """Time each stored case's stepper alone, one case at a time (nothing else of the study runs),
     for every case that has no cost yet: the cost is comparable between cases, its spread says how
     far to trust a difference."""
-    from tqdm import tqdm
+    from ..progress import bar as progress_bar
     results, costs = store.results(), store.costs()
     todo, seen = [], set()
     for rc in prep.cases:
@@ -571,8 +570,8 @@ def _cost_pass(ex, prep: Prepared, store, progress: bool) -> None:
         n = C.timed_steps(results[rc.key])
         if n > 0:
             todo.append((rc, n))
-    bar = tqdm(todo, desc="timing each case's steps alone (quiet pass)", unit="case", file=sys.stderr,
-               disable=not progress or not todo, mininterval=0.5)
+    bar = progress_bar(todo, desc="timing each case's steps alone (quiet pass)", unit="case",
+                       enabled=progress and bool(todo), leave=True)
     for rc, n in bar:
         fut = ex.submit(C.time_case, C.CaseJob(rc.scene), n)
         while not ex.wait({fut}, POLL_S):
