@@ -17,6 +17,13 @@ Targets (issue 2, for rules/paper.yaml): speed-up >= 1000x, deviation <= 1e-6 of
 The other designs are shown against the same figures for comparison; the exit status is 0
 when rules/paper.yaml meets both targets, 1 otherwise.
 
+--builds [FILE ...] prints instead the build times (issue 24's targets: rules/paper.yaml's table
+<= 2 s CPU, every shipped one-input design <= 3 s, a two-input grid <= 5 s; a warm read): for
+each file, the CPU and wall time of a cold Evaluator build in an empty temporary FUZZYCLOTH_CACHE
+(a fresh folder per repeat; medians of --repeats; numba's compiled code is loaded first, outside
+the timing) and of a warm read of the entry it wrote, with the load average before and after.
+Default files: every rules/*.yaml and the two-input grid files (built with method="grid").
+
 --two-inputs [FILE ...] prints instead, for two-input rule bases (default: TWO_INPUT_FILES), the
 time per point of skfuzzy's compute(), of the exact vectorised path and of the grid lookup (when
 the evaluator tabulated the rule base; otherwise why not), side by side on the same seeded
@@ -189,6 +196,60 @@ def print_two_inputs(files, sk_runs: int, ev_runs: int) -> None:
         print(n)
 
 
+GRID_FILES = ["tests/fuzzy/grid_rules/tipper_small.yaml", "tests/fuzzy/grid_rules/tipper_small_mom.yaml"]
+BUILD_TARGETS = {"paper.yaml": 2.0, "one-input": 3.0, "grid": 5.0}
+
+
+def time_builds(path: Path, repeats: int) -> dict:
+    """Medians of a cold build (CPU and wall seconds) and of a warm read of its cache entry."""
+    from fuzzycloth.fuzzy.evaluator import Evaluator
+    from fuzzycloth.fuzzy.rulefile import load_rules
+    spec = load_rules(path)
+    method = "grid" if len(spec.inputs) == 2 else "auto"
+    cold, warm, ev = [], [], None
+    for _ in range(repeats):
+        d = tempfile.mkdtemp(prefix="fuzzycloth-bench-")
+        os.environ["FUZZYCLOTH_CACHE"] = d
+        try:
+            for kind, out in (("cold", cold), ("warm", warm)):
+                c0, w0 = time.process_time(), time.perf_counter()
+                ev = Evaluator(spec, method=method)
+                out.append((time.process_time() - c0, time.perf_counter() - w0))
+                assert ev.build_info.get("cached", False) == (kind == "warm"), (kind, ev.build_info)
+        finally:
+            shutil.rmtree(d, ignore_errors=True)
+    med = lambda rows, i: statistics.median(r[i] for r in rows)  # noqa: E731
+    return {"design": path.name, "method": ev.method, "inputs": len(spec.inputs), "cold_cpu": med(cold, 0),
+            "cold_wall": med(cold, 1), "warm_cpu": med(warm, 0), "warm_wall": med(warm, 1),
+            "bound": ev.deviation.bound_worst_rel}
+
+
+def print_builds(files, repeats: int) -> int:
+    try:      # the compiled exact path's machine code, from numba's cache (or compiled now), not timed
+        from fuzzycloth.fuzzy import defuzz_numba  # noqa: F401
+        import numba  # noqa: F401
+    except ImportError:
+        pass
+    print(f"evaluator builds, medians of {repeats} (cold: an empty FUZZYCLOTH_CACHE; warm: reading the entry "
+          f"it wrote); load average {' '.join(f'{v:.2f}' for v in os.getloadavg())}")
+    head = (f"{'design':<24} {'method':<8} {'cold CPU s':>10} {'cold wall s':>11} {'warm CPU s':>10} "
+            f"{'warm wall s':>11} {'bound':>9}  target")
+    print(head)
+    print("-" * len(head))
+    ok = True
+    for f in files:
+        r = time_builds(Path(f), repeats)
+        target = BUILD_TARGETS["paper.yaml"] if r["design"] == PAPER else \
+            BUILD_TARGETS["grid" if r["inputs"] == 2 else "one-input"]
+        met = r["cold_cpu"] <= target
+        ok &= met
+        print(f"{r['design']:<24} {r['method']:<8} {r['cold_cpu']:>10.2f} {r['cold_wall']:>11.2f} "
+              f"{r['warm_cpu']:>10.3f} {r['warm_wall']:>11.3f} {r['bound']:>9.2e}  <= {target:g} s CPU "
+              f"{'meets' if met else 'misses'}", flush=True)
+    print(f"load average after: {' '.join(f'{v:.2f}' for v in os.getloadavg())}")
+    return 0 if ok else 1
+
+
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("files", nargs="*", help="rule files (default: rules/*.yaml)")
@@ -197,6 +258,10 @@ def main(argv=None) -> int:
     p.add_argument("--two-inputs", nargs="*", metavar="FILE", default=None,
                    help="only the two-input table: skfuzzy, the vectorised path and the grid lookup per point, "
                         "side by side (default files: " + ", ".join(Path(f).name for f in TWO_INPUT_FILES) + ")")
+    p.add_argument("--builds", nargs="*", metavar="FILE", default=None,
+                   help="only the build times: cold (empty cache) and warm, CPU and wall, medians of --repeats "
+                        "(default files: rules/*.yaml and " + ", ".join(Path(f).name for f in GRID_FILES) + ")")
+    p.add_argument("--repeats", type=int, default=3, help="repeats of each build for --builds (median taken)")
     p.add_argument("--no-cache", action="store_true",
                    help="build every evaluator from scratch (FUZZYCLOTH_CACHE set to a temporary directory) "
                         "and report the build time")
@@ -205,6 +270,9 @@ def main(argv=None) -> int:
         p.error("--sk-runs must be >= 5 and --ev-runs >= 200")
     files = [Path(f) for f in args.files] or sorted((ROOT / "rules").glob("*.yaml"),
                                                     key=lambda f: (f.name != PAPER, f.name))
+    if args.builds is not None:
+        return print_builds([Path(f) for f in args.builds] or files + [ROOT / f for f in GRID_FILES],
+                            max(1, args.repeats))
     tmp = None
     if args.no_cache:
         tmp = tempfile.mkdtemp(prefix="fuzzycloth-bench-")

@@ -126,7 +126,8 @@ def _describe_evaluator(ev) -> str:
     if ev.method == "table":
         points = ", ".join(f"{o}: {n} points" for o, n in info.get("table_points", {}).items())
         return (f"evaluator: skfuzzy's control curve sampled into a table and interpolated ({points}; "
-                f"{info.get('skfuzzy_evaluations', 0)} skfuzzy evaluations, {info.get('bisection_rounds', 0)} "
+                + (f"{info['exact_evaluations']} exact evaluations, " if "exact_evaluations" in info else
+                   f"{info.get('skfuzzy_evaluations', 0)} skfuzzy evaluations, ") + f"{info.get('bisection_rounds', 0)} "
                 f"bisection rounds; {origin})")
     if ev.method == "grid":
         g = info.get("grid", {})

@@ -40,7 +40,7 @@ def test_building_shows_a_bar_and_a_cache_hit_shows_nothing(tmp_path):
     cache = tmp_path / "cache"
     first = cli("rules", "show", TWO, FUZZYCLOTH_CACHE=str(cache))
     assert first.returncode == 0, first.stderr
-    assert "building evaluator for two_inputs.yaml" in first.stderr and "skfuzzy evals" in first.stderr
+    assert "building evaluator for two_inputs.yaml" in first.stderr and " evals" in first.stderr
     assert "built now" in first.stdout
     again = cli("rules", "show", TWO, FUZZYCLOTH_CACHE=str(cache))
     assert again.returncode == 0 and again.stderr == ""

@@ -46,8 +46,7 @@ import numpy as np
 from .. import limits
 from ..atomic import atomic_path
 from ..errors import RefusedInput
-from .compile import compile_spec
-from .inference import Prepared, consequent_values, consequent_values_plain
+from .inference import Prepared, consequent_values, consequent_values_numpy, consequent_values_plain
 from .spec import FuzzySystemSpec
 
 CACHE_VERSION = 5
@@ -66,6 +65,16 @@ BOUND_FLOOR = 1e-12            # of the output range: the least bound claimed (f
 MAX_TABLE_POINTS = 200_000     # nodes a cached table may hold (a real one has < MAX_EVALUATIONS + 2000)
 SPOT_CHECKS = 8                # random inputs recomputed with skfuzzy when a cache entry is loaded
 SPOT_BENDS = 24                # and a table's nodes where it bends most
+# What a build evaluates a table's nodes and the probes' reference values with: "exact", the
+# compiled exact path (inference.consequent_values, skfuzzy's arithmetic repeated), checked
+# against skfuzzy's own ControlSystemSimulation at SKFUZZY_SAMPLE points per output at every
+# build; or "skfuzzy", one ControlSystemSimulation evaluation per node and probe (the plain
+# per-node path: slow, obviously skfuzzy's; tests compare the two, and a build whose sample
+# finds the exact path off by more than EXACT_TOLERANCE falls back to it).
+BUILD_SOURCES = ("exact", "skfuzzy")
+SKFUZZY_SAMPLE = 48            # probe points per output evaluated by skfuzzy itself at every exact build
+EXACT_TOLERANCE = 1e-12        # of the output range: how far the exact path may be from skfuzzy there
+SAMPLE_KIND = "skfuzzy sample"  # the kind of probe those points are, in Deviation.probes
 
 
 @dataclass(frozen=True)
@@ -102,8 +111,10 @@ class Deviation:
         parts = [f"{o}: {self.max_abs[o]:.3g} ({self.max_rel[o]:.3g} of range; claimed bound "
                  f"{self.bound_rel.get(o, self.max_rel[o]):.3g} of range)" for o in self.max_abs]
         kinds = " + ".join(f"{n} {k}" for k, n in self.probes.items()) or f"{self.points}"
+        how = ("; skfuzzy's own values at the sample, elsewhere the exact path's, which matched them there"
+               if SAMPLE_KIND in self.probes else "")
         return (f"max |evaluator - skfuzzy| over {kinds} inputs ({self.method}; bounds, breakpoints and "
-                "crossings included): " + ", ".join(parts))
+                f"crossings included{how}): " + ", ".join(parts))
 
 
 PROGRESS_CHUNK = 128   # skfuzzy evaluations between two updates of the build's progress bar
@@ -114,7 +125,7 @@ def _build_bar(spec: FuzzySystemSpec, upper: int):
     name = Path(spec.source).name if spec.source else spec.name
     # total: an upper bound of the skfuzzy evaluations, lowered as the work turns out smaller
     return tqdm(total=upper, desc=f"building evaluator for {name} (once, then cached)",
-                unit=" skfuzzy evals", file=sys.stderr, dynamic_ncols=True)
+                unit=" evals", file=sys.stderr, dynamic_ncols=True)
 
 
 def table_tolerance(defuzzify: str, tolerance: float) -> float:
@@ -258,8 +269,11 @@ def _frozen(a) -> np.ndarray:
 class Evaluator:
     def __init__(self, spec: FuzzySystemSpec, *, method: str = "auto", tolerance: float = DEFAULT_TOLERANCE,
                  oversample: int = 1, out_of_range: str | None = None, use_cache: bool = True,
-                 held_out: int = HELD_OUT, progress: bool = False):
+                 held_out: int = HELD_OUT, progress: bool = False, build_with: str = "exact"):
         _check_arguments(spec, method, tolerance, oversample, held_out)
+        if build_with not in BUILD_SOURCES:
+            raise ValueError(f"build_with must be one of {', '.join(BUILD_SOURCES)}, got {build_with!r}")
+        self.build_with = build_with
         if method not in ("auto", "table", "mamdani", "grid"):
             raise ValueError(f"method must be 'auto', 'table', 'mamdani' or 'grid', got {method!r}")
         if out_of_range not in (None, "clip", "error"):
@@ -429,20 +443,29 @@ class Evaluator:
                             if labels else np.zeros((n, 0)))  # (n, T)
         return cuts, n
 
-    def _mamdani(self, x: dict) -> dict:
-        """skfuzzy's aggregation and defuzzification (`inference.consequent_values`), grouping
+    def _mamdani(self, x: dict, outputs=None, twin: bool = False) -> dict:
+        """skfuzzy's aggregation and defuzzification at every point where some rule fires
+        (`inference.consequent_values`, compiled), the outputs named (default: all). `twin`:
+        the numpy twin instead (`inference.consequent_values_numpy`, no numba loaded), grouping
         the inputs by which terms they activate and working only on the part of the universe
-        where those terms are non-zero (the rest adds nothing to any defuzzifier). Equal to
-        `_mamdani_plain`, which a test checks."""
+        where those terms are non-zero (the rest adds nothing to any defuzzifier). Both equal
+        `_mamdani_plain`, which tests check."""
         shape = next(iter(x.values())).shape
         all_cuts, n = self._cuts(x)
         out = {}
         for o in self.spec.outputs:
+            if outputs is not None and o.name not in outputs:
+                continue
             grid, mfs, _ = self._output_sets(o)
             cuts = all_cuts[o.name]
-            active = cuts > 0
             y = np.full(n, o.no_fire if o.no_fire is not None else np.nan)
-            if cuts.shape[1]:
+            if cuts.shape[1] and not twin:
+                alive = mfs.max(axis=1) > 0
+                rows = np.flatnonzero(((cuts > 0) & alive[None, :]).any(axis=1))
+                if rows.size:
+                    y[rows] = consequent_values(grid, mfs, cuts[rows], o.defuzzify)
+            elif cuts.shape[1]:
+                active = cuts > 0
                 groups, inverse = np.unique(active, axis=0, return_inverse=True)
                 inverse = inverse.ravel()
                 for g, terms in enumerate(groups):
@@ -457,7 +480,7 @@ class Evaluator:
                     step = max(1, int(2e6 // (sub_mfs.size or 1)))
                     for s in range(0, len(rows), step):
                         r = rows[s:s + step]
-                        y[r] = consequent_values(grid[lo:hi], sub_mfs, cuts[r], o.defuzzify)
+                        y[r] = consequent_values_numpy(grid[lo:hi], sub_mfs, cuts[r], o.defuzzify)
             out[o.name] = y.reshape(shape)
         return out
 
@@ -482,7 +505,8 @@ class Evaluator:
     # -- building -------------------------------------------------------------------------
     def _cache_key(self, held_out: int) -> str:
         blob = json.dumps({"spec": _meaning(self.spec), "method": self.requested, "tol": self.tolerance,
-                           "over": self.oversample, "held": held_out, **_versions()}, sort_keys=True)
+                           "over": self.oversample, "held": held_out, "build_with": self.build_with,
+                           **_versions()}, sort_keys=True)
         return hashlib.sha256(blob.encode()).hexdigest()[:32]
 
     def _fired(self, x: dict) -> dict:
@@ -498,19 +522,32 @@ class Evaluator:
         return out
 
     def _build(self, held_out: int, progress: bool) -> None:
-        info: dict = {}
+        """Build from the exact path; should its skfuzzy sample disagree, once more from skfuzzy
+        itself (the plain per-node path), with a note on stderr and in build_info."""
+        method = self.method
+        try:
+            self._build_from(held_out, progress)
+        except ExactPathDisagrees as e:
+            print(f"note: {e}; building the evaluator with skfuzzy at every node instead (slow)", file=sys.stderr)
+            self.method, self.build_with = method, "skfuzzy"
+            self._build_from(held_out, progress)
+            self.build_info["exact_path_refused"] = str(e)
+
+    def _build_from(self, held_out: int, progress: bool) -> None:
+        info: dict = {"build_with": self.build_with}
+        self._sub = {}                 # skfuzzy systems of one output each, while building with skfuzzy
         self._table = {}
         self._table_floor = {}
         probes = probe_points(self.spec, held_out)
         n_probe = sum(len(next(iter(p.values()))) for p in probes.values())
         n_out = len(self.spec.outputs)
-        # progress: a tqdm bar on stderr counting skfuzzy evaluations, shown only when the
+        # progress: a tqdm bar on stderr counting evaluations (exact or skfuzzy), shown only when the
         # evaluator is built, not loaded. Its total starts as an upper bound (every table's
         # evaluation budget, the measurement, and a second measurement should the table be
         # refused) and only ever shrinks as the work turns out smaller: the bar only moves forward.
         self._bar = None
         if progress:
-            upper = n_probe * n_out
+            upper = n_probe * n_out + (SKFUZZY_SAMPLE * n_out if self.build_with == "exact" else 0)
             if self.method == "table":
                 upper += n_out * MAX_EVALUATIONS + (n_probe * n_out if self.requested == "auto" else 0)
             self._bar = _build_bar(self.spec, upper)
@@ -541,6 +578,7 @@ class Evaluator:
                     self._bar.update(self._bar.total - self._bar.n)   # any budget left unspent
                 self._bar.close()
             del self._bar
+            del self._sub
         info["method"] = self.method
         self.build_info = info
 
@@ -553,6 +591,22 @@ class Evaluator:
         if bar is not None and by > 0:
             bar.total = max(bar.n, bar.total - by)
             bar.refresh()
+
+    def _values(self, o, xs: dict) -> np.ndarray:
+        """Output o's reference values at the points xs (where some rule fires): the exact path,
+        or skfuzzy's own ControlSystemSimulation when building with skfuzzy."""
+        if self.build_with == "skfuzzy":
+            subs = getattr(self, "_sub", {})
+            if o.name not in subs:
+                from .compile import compile_spec
+                subs[o.name] = compile_spec(self.spec, only_outputs=[o.name])
+            return self._skfuzzy(subs[o.name], xs, o.name)
+        n = len(next(iter(xs.values()))) if xs else 0
+        y = self._mamdani(xs, outputs=[o.name])[o.name].reshape(n) if n else np.zeros(0)
+        bar = getattr(self, "_bar", None)
+        if bar is not None:
+            bar.update(n)
+        return y
 
     def _skfuzzy(self, sub, xs: dict, output: str) -> np.ndarray:
         """skfuzzy's output for the inputs xs, in chunks when a progress bar is shown (skfuzzy
@@ -584,7 +638,6 @@ class Evaluator:
         inp = self.spec.inputs[0]
         lo, hi = inp.universe
         span = hi - lo
-        sub = compile_spec(self.spec, only_outputs=[o.name])
         dead = self._dead_intervals(o)
 
         def is_dead(xs):
@@ -607,7 +660,7 @@ class Evaluator:
             return None          # a rule fires at fewer than two nodes: nothing to tabulate
 
         def f(xs):
-            return self._skfuzzy(sub, {inp.name: xs}, o.name)
+            return self._values(o, {inp.name: xs})
 
         values = f(nodes)
         tol = table_tolerance(o.defuzzify, self.tolerance) * self._ranges[o.name]
@@ -662,8 +715,8 @@ class Evaluator:
         self._table_floor[o.name] = floor
         self._shrink(MAX_EVALUATIONS - evaluated)
         info.setdefault("table_points", {})[o.name] = int(len(nodes))
-        info.setdefault("skfuzzy_evaluations", 0)
-        info["skfuzzy_evaluations"] += evaluated
+        key = "skfuzzy_evaluations" if self.build_with == "skfuzzy" else "exact_evaluations"
+        info[key] = info.get(key, 0) + evaluated
         info["bisection_rounds"] = max(rounds, info.get("bisection_rounds", 0))
         if unresolved:
             info.setdefault("table_budget_spent", []).append(o.name)
@@ -765,45 +818,94 @@ class Evaluator:
         """The largest |evaluator - skfuzzy| per output over the probe points: where it can be
         worst (bounds, breakpoints, crossings and points beside them, every combination for
         several inputs), seeded random points, and a held-out random set that confirms the
-        claim (`info['held_out_confirms']`: it does when the held-out set finds no larger one)."""
+        claim (`info['held_out_confirms']`: it does when the held-out set finds no larger one).
+
+        The reference at every probe is `_values`: skfuzzy itself when building with skfuzzy;
+        else the exact path, and then SKFUZZY_SAMPLE of the probes per output (`_skfuzzy_sample`:
+        each kind's worst, the rest evenly spread) are also evaluated by skfuzzy's own
+        ControlSystemSimulation: the evaluator's miss there joins the measurement as the kind
+        SAMPLE_KIND (in the measured deviation, not in the claim: its points are probes already),
+        the exact path's miss there (`info['exact_vs_skfuzzy']`, as a fraction of the range) is
+        added to the claimed bound, and above EXACT_TOLERANCE the build is refused
+        (ExactPathDisagrees)."""
         max_abs, max_rel, worst, where, bound = {}, {}, {}, {}, {}
         confirms = {}
         points = 0
         mine = {kind: self.evaluate(x) for kind, x in probes.items()}
         fired = {kind: self._fired(x) for kind, x in probes.items()}
+        counts = {kind: len(next(iter(x.values()))) for kind, x in probes.items()}
         for o in self.spec.outputs:
-            sub = compile_spec(self.spec, only_outputs=[o.name])
-            best = {}
+            best, errs = {}, {}
             for kind, x in probes.items():
                 ok = fired[kind][o.name]
-                n_kind = len(next(iter(x.values())))
-                self._shrink(n_kind - int(np.count_nonzero(ok)))  # only where a rule fires
+                self._shrink(counts[kind] - int(np.count_nonzero(ok)))  # only where a rule fires
                 xs = {k: v[ok] for k, v in x.items()}
                 if not ok.any():
                     best[kind] = (0.0, {n: float(x[n][0]) for n in x})
                     continue
-                ref = self._skfuzzy(sub, xs, o.name)
+                ref = self._values(o, xs)
                 err = np.abs(mine[kind][o.name][ok] - ref)
+                errs[kind] = (xs, err)
                 points += int(ok.sum())
                 k = int(np.argmax(err))
                 best[kind] = (float(err[k]), {n: float(xs[n][k]) for n in xs})
+            off = 0.0
+            if self.build_with == "exact":
+                xs, err, off = self._skfuzzy_sample(o, errs)
+                counts[SAMPLE_KIND] = max(counts.get(SAMPLE_KIND, 0), len(err))
+                if len(err):
+                    points += len(err)
+                    k = int(np.argmax(err))
+                    best[SAMPLE_KIND] = (float(err[k]), {n: float(xs[n][k]) for n in xs})
             floor = BOUND_FLOOR * self._ranges[o.name]
             if self.method == "table":
                 floor = max(floor, self._table_floor.get(o.name, 0.0))
-            claim = max(BOUND_MARGIN * max(best[k][0] for k in best if k != "held-out"), floor)
+            # the claim as from skfuzzy at every probe: the exact path's miss at the sample added
+            # (the sample's points are probes already: they are not counted twice)
+            claim = max(BOUND_MARGIN * max(best[k][0] for k in best if k not in ("held-out", SAMPLE_KIND)),
+                        floor) + off
             confirms[o.name] = best["held-out"][0] <= claim
             if not confirms[o.name]:
-                claim = BOUND_MARGIN * best["held-out"][0]
+                claim = BOUND_MARGIN * best["held-out"][0] + off
             bound[o.name] = claim
             kind = max(best, key=lambda k: best[k][0])
             max_abs[o.name] = best[kind][0]
             max_rel[o.name] = best[kind][0] / self._ranges[o.name]
             worst[o.name] = best[kind][1]
             where[o.name] = kind
+            if self.build_with == "exact":
+                info.setdefault("exact_vs_skfuzzy", {})[o.name] = off / self._ranges[o.name]
         info["held_out_confirms"] = confirms
-        counts = {kind: len(next(iter(x.values()))) for kind, x in probes.items()}
         return Deviation(max_abs, max_rel, worst, points, self.method, where, counts, bound,
                          {o: b / self._ranges[o] for o, b in bound.items()})
+
+    def _skfuzzy_sample(self, o, errs: dict):
+        """(points, |evaluator - skfuzzy| there, max |exact path - skfuzzy| there) at up to
+        SKFUZZY_SAMPLE of the probes where output o fires: each kind's worst against the exact
+        path, and the rest spread evenly over the kinds and within each. Raises
+        ExactPathDisagrees where the exact path misses skfuzzy by more than EXACT_TOLERANCE."""
+        from .compile import compile_spec
+        names = self.spec.input_names
+        if not errs:
+            return {n: np.zeros(0) for n in names}, np.zeros(0), 0.0
+        per = max(1, SKFUZZY_SAMPLE // len(errs))
+        picks = {n: [] for n in names}
+        for xs, err in errs.values():
+            idx = np.unique(np.r_[int(np.argmax(err)), np.linspace(0, len(err) - 1, min(len(err), per - 1)).round()
+                                  .astype(int)])
+            for n in names:
+                picks[n].append(xs[n][idx])
+        xs = {n: np.concatenate(picks[n]) for n in names}
+        ref = self._skfuzzy(compile_spec(self.spec, only_outputs=[o.name]), xs, o.name)
+        exact = self._mamdani(xs, outputs=[o.name])[o.name]
+        off = float(np.max(np.abs(exact - ref)))
+        if not off <= EXACT_TOLERANCE * self._ranges[o.name]:
+            k = int(np.argmax(np.abs(exact - ref)))
+            at = ", ".join(f"{n} = {xs[n][k]!r}" for n in names)
+            raise ExactPathDisagrees(f"the exact path gives {o.name} = {exact[k]!r} where skfuzzy gives {ref[k]!r} "
+                                     f"({at}), {off / self._ranges[o.name]:.3g} of the range, more than "
+                                     f"{EXACT_TOLERANCE:g}")
+        return xs, np.abs(self.evaluate(xs)[o.name] - ref), off
 
     # -- cache ----------------------------------------------------------------------------
     # An entry is never trusted blindly (issues 9 and 17): it is read only from a regular file
@@ -814,7 +916,7 @@ class Evaluator:
     # random bytes, mode 0600) covers the arrays and the metadata, so an edit cannot be made
     # consistent from public data alone; the arrays' shapes, finiteness, order and range are
     # checked, and a few inputs (the recorded worst one and the universe's corners among them)
-    # are recomputed with skfuzzy. An entry that fails any of these is removed (whatever it
+    # are recomputed with the exact path's numpy twin (skfuzzy's arithmetic; nothing is built). An entry that fails any of these is removed (whatever it
     # is: a directory too) and rebuilt once, with a note on stderr and in
     # build_info["cache_rejected"].
     def _load(self, key: str):
@@ -843,8 +945,10 @@ class Evaluator:
 
     def _spot_check(self, table: dict, deviation: Deviation) -> None:
         """Recompute the recorded worst input, the universe's corners and a few random inputs
-        with skfuzzy: the entry's evaluator must miss skfuzzy by the recorded deviation at the
-        worst input, and by no more than the recorded bound elsewhere."""
+        with the exact path's numpy twin (skfuzzy's arithmetic, `inference.consequent_values_numpy`:
+        no skfuzzy system is built and numba is not loaded for a table): the entry's evaluator
+        must miss it by the recorded deviation at the worst input, and by no more than the
+        recorded bound elsewhere."""
         saved_table, saved_method = getattr(self, "_table", None), self.method
         self._table, self.method = table, deviation.method
         try:
@@ -873,7 +977,7 @@ class Evaluator:
                 if not self._fired(xs)[o.name][0]:
                     raise BadCacheEntry(f"output '{o.name}': no rule fires at its recorded worst input")
                 mine = self.evaluate(xs)[o.name]
-                ref = compile_spec(self.spec, only_outputs=[o.name]).compute(xs)[o.name]
+                ref = self._mamdani(xs, outputs=[o.name], twin=True)[o.name]   # no numba, no skfuzzy system
                 err = np.abs(mine - ref)
                 slack = 1e-9 * self._ranges[o.name]
                 claimed = float(deviation.max_abs[o.name])
@@ -924,6 +1028,10 @@ def write_entry(key: str, meta: str, arrays: dict) -> None:
                 np.savez(fh, meta=np.array(meta), checksum=np.array(checksum), **arrays)
     except OSError:
         pass  # no cache is not an error
+
+
+class ExactPathDisagrees(Exception):
+    """The exact path missed skfuzzy's own ControlSystemSimulation by more than EXACT_TOLERANCE."""
 
 
 class BadCacheEntry(Exception):

@@ -329,7 +329,7 @@ def measure(ev, table: GridTable, probes: dict, floors: dict):
 def build_grid(ev, held_out: int, progress: bool = False):
     """(GridTable or None, Deviation or None, info): the grid of a two-input evaluator `ev` and
     its measured deviation, or None and info["refused"] saying why (with the figure)."""
-    from .evaluator import probe_points
+    from .evaluator import SKFUZZY_SAMPLE, probe_points
     from .rulefile import coverage
     spec = ev.spec
     ranges = ev._ranges
@@ -343,6 +343,7 @@ def build_grid(ev, held_out: int, progress: bool = False):
     # its total an upper bound (REFINE_SHARE x the node limit, then the probes), only ever lowered
     n_cells = 5 * (CELL_PROBES + BENT_PROBES)
     n_probe = sum(len(next(iter(p.values()))) for p in probe_points(spec, held_out).values()) + n_cells
+    n_probe += SKFUZZY_SAMPLE if ev.build_with == "exact" else 0
     bar = _grid_bar(spec, REFINE_SHARE * max_points + n_probe * len(spec.outputs), REFINE_SHARE * max_points) \
         if progress else None
     try:
@@ -577,8 +578,8 @@ def _read_grid_entry(data: bytes, gkey: str, ev, secret: bytes):
 
 def _spot_check(ev, table: GridTable, dev, info) -> None:
     """The grid's corners, its most bent nodes and a few at random must be the exact path's
-    values; at the recorded worst input the grid must miss skfuzzy by the recorded deviation."""
-    from .compile import compile_spec
+    values; at the recorded worst input the grid must miss skfuzzy by the recorded deviation
+    (skfuzzy's arithmetic by the exact path's numpy twin: no skfuzzy system is built)."""
     from .evaluator import BadCacheEntry
     a, b = table.inputs
     rng = np.random.default_rng(20261218)
@@ -586,7 +587,7 @@ def _spot_check(ev, table: GridTable, dev, info) -> None:
     bi, bj = bent_cells(table.xs, table.ys, table.values, ev._ranges, SPOT_NODES)
     i = np.r_[0, 0, nx - 1, nx - 1, bi, bi + 1, rng.integers(0, nx, SPOT_NODES)]
     j = np.r_[0, ny - 1, 0, ny - 1, bj, bj + 1, rng.integers(0, ny, SPOT_NODES)]
-    got = ev._mamdani({a: table.xs[i], b: table.ys[j]})
+    got = ev._mamdani({a: table.xs[i], b: table.ys[j]}, twin=True)
     for o, v in table.values.items():
         slack = 1e-9 * ev._ranges[o]
         if np.any(np.abs(v[i, j] - got[o]) > slack):
@@ -595,7 +596,7 @@ def _spot_check(ev, table: GridTable, dev, info) -> None:
         x = {a: np.array([float(w[a])]), b: np.array([float(w[b])])}
         if not ev._fired(x)[o][0]:
             raise BadCacheEntry(f"output '{o}': no rule fires at its recorded worst input")
-        err = abs(float(table.evaluate(x)[o][0]) - float(compile_spec(ev.spec, only_outputs=[o]).compute(x)[o][0]))
+        err = abs(float(table.evaluate(x)[o][0]) - float(ev._mamdani(x, outputs=[o], twin=True)[o][0]))
         claimed = float(dev.max_abs[o])
         if abs(err - claimed) > slack + 1e-3 * claimed:
             raise BadCacheEntry(f"output '{o}': the recorded deviation {claimed:.3g} is not what the grid gives at "

@@ -97,9 +97,19 @@ class Prepared:
 # (`_interp_universe_fast`: the intervals where `mf >= c` changes, or `mf > 0` when c == 0,
 # linearly interpolated); the aggregated set is max(0, max_t min(c_t, interp(mf_t))) on the
 # union of the universe and those points (np.union1d: sorted, no duplicates); the crisp value
-# is skfuzzy.defuzz on that set. `consequent_values` does exactly the same for many points
-# at once (the universe's grid part is shared, the inserted points are scattered into it),
-# and `consequent_values_plain` is the literal per-point version it is tested against.
+# is skfuzzy.defuzz on that set. Three versions do exactly that for many points at once:
+# `consequent_values` (compiled, `defuzz_numba`: what the evaluator and its builds use),
+# `consequent_values_numpy` (its numpy twin: the universe's grid part is shared, the inserted
+# points are scattered into it; used where numba should not be loaded, as a cache entry's
+# check) and `consequent_values_plain`, the literal per-point version with skfuzzy's own
+# functions, which the tests compare both with.
+
+def consequent_values(grid, mfs, cuts, method: str) -> np.ndarray:
+    """skfuzzy's crisp output for each row of cuts (n, T) >= 0, T the named terms with sampled
+    memberships mfs (T, L) on skfuzzy's universe grid (L,): the compiled version."""
+    from .defuzz_numba import consequent_values as compiled
+    return compiled(grid, mfs, cuts, method)
+
 
 def _crossings(grid, mfs, cuts):
     """(row, x) of every point skfuzzy inserts: cuts (n, T) on terms mfs (T, L) over grid (L,)."""
@@ -121,7 +131,7 @@ def _crossings(grid, mfs, cuts):
     return np.concatenate(rows_all), np.concatenate(xs_all)
 
 
-def consequent_values(grid, mfs, cuts, method: str) -> np.ndarray:
+def consequent_values_numpy(grid, mfs, cuts, method: str) -> np.ndarray:
     """skfuzzy's crisp output for each row of cuts (n, T) >= 0, T the named terms with sampled
     memberships mfs (T, L) on grid (L,), every row with some cut > 0. grid may be a slice of
     the universe outside which every term with a cut > 0 is zero."""
@@ -211,7 +221,8 @@ def defuzzify_skfuzzy(X, Y, method: str) -> np.ndarray:
 
 
 def consequent_values_plain(grid, mfs, cuts, method: str) -> np.ndarray:
-    """The literal version of `consequent_values`: skfuzzy's own functions, one point at a time."""
+    """The literal version of `consequent_values` and `consequent_values_numpy`: skfuzzy's own
+    functions, one point at a time."""
     import skfuzzy as fuzz
     from skfuzzy.fuzzymath.fuzzy_ops import _interp_universe_fast
     out = np.empty(cuts.shape[0])
