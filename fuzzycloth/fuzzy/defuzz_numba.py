@@ -180,6 +180,21 @@ def _interp(grid, m, j, v):
 
 
 @njit(cache=True, error_model="numpy")
+def _crossings(grid, m, c, lo, hi, new, k):
+    """skfuzzy's `_interp_universe_fast(grid, m, c)` appended to new[k:]: where `m >= c` (for
+    c == 0, `m > 0`) changes between grid[i] and grid[i + 1], for i in lo..hi - 1 (outside,
+    it does not change). Returns the new count."""
+    prev = m[lo] > 0.0 if c == 0.0 else m[lo] >= c
+    for i in range(lo, hi):
+        cur = m[i + 1] > 0.0 if c == 0.0 else m[i + 1] >= c
+        if cur != prev:
+            new[k] = grid[i] + (c - m[i]) * (grid[i + 1] - grid[i]) / (m[i + 1] - m[i])
+            k += 1
+        prev = cur
+    return k
+
+
+@njit(cache=True, error_model="numpy")
 def consequent_kernel(grid, mfs, cuts, method, out):
     """out[r] = skfuzzy's crisp value for the cut levels cuts[r] (T,) of the terms mfs (T, L)
     sampled on grid (L,), for every row r (see the module's text)."""
@@ -190,18 +205,36 @@ def consequent_kernel(grid, mfs, cuts, method, out):
     uy = np.empty(L + new.shape[0])
     uj = np.empty(L + new.shape[0], dtype=np.int64)    # grid index; -2 - j: inserted after grid[j]
     scratch = np.empty(L + new.shape[0])
+    # each term's support (grid indices where m > 0, widened by one) bounds where its cut can
+    # be crossed; a cut of 0 is crossed at the support's ends: the same for every row
+    lo = np.zeros(n_terms, dtype=np.int64)
+    hi = np.zeros(n_terms, dtype=np.int64)
+    zero = np.empty(max(1, n_terms * (L - 1)))
+    zero_at = np.zeros(n_terms + 1, dtype=np.int64)
+    for t in range(n_terms):
+        first, last = L, -1
+        for i in range(L):
+            if mfs[t, i] > 0.0:
+                if first == L:
+                    first = i
+                last = i
+        lo[t] = max(first - 1, 0) if last >= 0 else 0
+        hi[t] = min(last + 1, L - 1) if last >= 0 else 0
+        zero_at[t + 1] = _crossings(grid, mfs[t], 0.0, 0, L - 1, zero, zero_at[t])
+    active = np.empty(n_terms, dtype=np.int64)
     for r in range(n):
         k = 0
+        n_active = 0
         for t in range(n_terms):
             c = cuts[r, t]
-            m = mfs[t]
-            prev = m[0] > 0.0 if c == 0.0 else m[0] >= c
-            for i in range(L - 1):
-                cur = m[i + 1] > 0.0 if c == 0.0 else m[i + 1] >= c
-                if cur != prev:
-                    new[k] = grid[i] + (c - m[i]) * (grid[i + 1] - grid[i]) / (m[i + 1] - m[i])
+            if c == 0.0:
+                for q in range(zero_at[t], zero_at[t + 1]):
+                    new[k] = zero[q]
                     k += 1
-                prev = cur
+            else:
+                active[n_active] = t
+                n_active += 1
+                k = _crossings(grid, mfs[t], c, lo[t], hi[t], new, k)
         s = np.sort(new[:k])
         # np.union1d(grid, s): merged, equal values kept once
         nu, gi, si = 0, 0, 0
@@ -220,12 +253,10 @@ def consequent_kernel(grid, mfs, cuts, method, out):
         for p in range(nu):
             j = uj[p]
             level = 0.0
-            for t in range(n_terms):
-                c = cuts[r, t]
-                if c == 0.0:
-                    continue                 # min(0, membership) adds nothing to max(0, ...)
+            for a in range(n_active):    # a cut of 0: min(0, membership) adds nothing to max(0, ...)
+                t = active[a]
                 mu = mfs[t, j] if j >= 0 else _interp(grid, mfs[t], -2 - j, ux[p])
-                v = min(c, mu)
+                v = min(cuts[r, t], mu)
                 if v > level:
                     level = v
             uy[p] = level

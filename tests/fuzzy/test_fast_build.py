@@ -181,8 +181,9 @@ def counted(monkeypatch):
     return seen
 
 
-def test_a_table_build_asks_skfuzzy_for_a_sample_only(counted):
-    spec = load_rules(ROOT / "rules" / "paper.yaml")
+@pytest.mark.parametrize("path", [SMALL, ROOT / "rules" / "paper.yaml"], ids=lambda p: p.name)
+def test_a_table_build_asks_skfuzzy_for_a_sample_only(counted, path):
+    spec = load_rules(path)
     counted.clear()                                      # the rule file's own check evaluates a few points
     ev = E.Evaluator(spec, use_cache=False)
     assert ev.method == "table" and ev.build_info["exact_evaluations"] > 1000
@@ -215,7 +216,7 @@ def test_an_exact_path_that_misses_skfuzzy_is_refused_for_the_per_node_build(mon
 # --- a warm read builds nothing -------------------------------------------------------------
 def test_a_cached_table_is_read_without_skfuzzy_or_the_compiled_path(tmp_path, monkeypatch):
     monkeypatch.setenv("FUZZYCLOTH_CACHE", str(tmp_path))
-    spec = load_rules(ROOT / "rules" / "paper.yaml")
+    spec = load_rules(SMALL)
     built = E.Evaluator(spec)
 
     def refuse(*args, **kwargs):
@@ -227,7 +228,7 @@ def test_a_cached_table_is_read_without_skfuzzy_or_the_compiled_path(tmp_path, m
     assert loaded.build_info["cached"] and "cache_rejected" not in loaded.build_info
     assert loaded.deviation == built.deviation
     code = ("import sys; from fuzzycloth.fuzzy.rulefile import load_rules; from fuzzycloth.fuzzy.evaluator "
-            f"import Evaluator; ev = Evaluator(load_rules({str(ROOT / 'rules' / 'paper.yaml')!r})); "
+            f"import Evaluator; ev = Evaluator(load_rules({str(SMALL)!r})); "
             "print(ev.build_info['cached'], 'numba' in sys.modules)")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True,
                          env=dict(os.environ, PYTHONPATH=str(ROOT)))
