@@ -3,7 +3,8 @@
 Two paths, both built from the skfuzzy system itself:
 
 * ``table`` (one input, any defuzzifier; auto's choice when its bound is within TABLE_BOUND
-  of the output range): skfuzzy's control curve sampled on nodes that start uniform, hold
+  of the output range): skfuzzy's control curve (computed by the exact path below, or by
+  skfuzzy itself with ``build_with="skfuzzy"``) sampled on nodes that start uniform, hold
   every critical point of the input (bounds, breakpoints, crossings of two terms and the
   points beside each), and are bisected wherever linear interpolation misses skfuzzy at an
   interval's midpoint by more than the tolerance (`table_tolerance`), down to adjacent
@@ -13,11 +14,13 @@ Two paths, both built from the skfuzzy system itself:
   defuzzification (`inference.consequent_values`: its inserted cut points on its own
   universe, its defuzz case distinctions), so it equals skfuzzy to rounding on any universe.
 
-Either way, when the evaluator is built it measures its largest deviation from skfuzzy's
-own `ControlSystemSimulation` where it can be worst (`probe_points`: bounds, breakpoints,
-crossings and the points beside them, in combination for several inputs), at seeded random
-points, and on a held-out set that confirms the claim, and exposes it as `.deviation`
-(with `.bound`, the claimed bound). Built tables and their measured deviations are cached on
+Either way, when the evaluator is built it measures its largest deviation from skfuzzy
+where it can be worst (`probe_points`: bounds, breakpoints, crossings and the points beside
+them, in combination for several inputs), at seeded random points, and on a held-out set that
+confirms the claim, and exposes it as `.deviation` (with `.bound`, the claimed bound): the
+exact path stands for skfuzzy at the probes, and skfuzzy's own `ControlSystemSimulation`
+computes SKFUZZY_SAMPLE of them per output, where the exact path must match it to
+EXACT_TOLERANCE (else the build is redone with skfuzzy at every node and probe). Built tables and their measured deviations are cached on
 disk (``$FUZZYCLOTH_CACHE`` or ``~/.cache/fuzzycloth``), keyed by the rule file's content and
 the versions of everything that could change them.
 

@@ -14,8 +14,9 @@ rules switch abruptly) cannot be followed by grid lines: its miss does not shrin
 cells do, and the refinement stops early when the largest miss, above GRID_BOUND, lies in an
 interval narrower than JUMP_WIDTH of the span.
 
-The deviation bound is measured against skfuzzy's own `ControlSystemSimulation`, as the
-evaluator's is (`evaluator.probe_points`): at the bounds, breakpoints, crossings, the floats
+The deviation bound is measured against skfuzzy as the evaluator's is (`Evaluator._measure`:
+the exact path at every probe, skfuzzy's own `ControlSystemSimulation` at a sample of them;
+`evaluator.probe_points`): at the bounds, breakpoints, crossings, the floats
 adjacent to each and the corners; at grid-cell centres and edge midpoints (the cells that
 bend most, and random ones); at seeded random points; the claim is BOUND_MARGIN times the
 largest found (at least the refinement's tolerance), confirmed on a held-out random set.
