@@ -1198,7 +1198,8 @@ def _read_entry(data: bytes, key: str, spec: FuzzySystemSpec, requested: str, se
     with zipfile.ZipFile(io.BytesIO(data)) as zf:
         names = set(zf.namelist())
         base = {"meta.npy", "checksum.npy"}
-        allowed = {"table": [base | tables], "mamdani": [base], "auto": [base | tables, base]}[requested]
+        # a grid is asked for: this entry is the exact path's (the grid's is beside it, grid.load)
+        allowed = {"table": [base | tables], "mamdani": [base], "grid": [base], "auto": [base | tables, base]}[requested]
         if names not in allowed:
             raise BadCacheEntry(f"it holds {sorted(names)[:6]}, expected {sorted(allowed[0])[:6]}")
         method = "table" if names == base | tables and len(spec.inputs) == 1 else "mamdani"

@@ -235,6 +235,22 @@ def test_a_cached_table_is_read_without_skfuzzy_or_the_compiled_path(tmp_path, m
     assert out.stdout.split() == ["True", "False"], out.stdout + out.stderr
 
 
+def test_a_cached_grid_evaluator_is_read_without_skfuzzy(tmp_path, monkeypatch):
+    """Both entries of a grid evaluator (the exact path's measurement, then the grid) are read,
+    not rebuilt (the exact path's entry was refused as unreadable and measured again)."""
+    monkeypatch.setenv("FUZZYCLOTH_CACHE", str(tmp_path))
+    spec = load_rules(GRID)
+    built = E.Evaluator(spec, method="grid", held_out=200)
+
+    def refuse(*args, **kwargs):
+        raise AssertionError("a cache read computed with skfuzzy")
+    monkeypatch.setattr(C.SkfuzzySystem, "compute", refuse)
+    loaded = E.Evaluator(spec, method="grid", held_out=200)
+    assert loaded.method == "grid" and loaded.build_info["cached"] and loaded.build_info["grid"]["cached"]
+    assert "cache_rejected" not in loaded.build_info and "grid_cache_rejected" not in loaded.build_info
+    assert loaded.deviation == built.deviation and loaded.mamdani_deviation == built.mamdani_deviation
+
+
 def test_rules_show_reports_the_same_bound_built_and_loaded(tmp_path):
     env = dict(os.environ, FUZZYCLOTH_CACHE=str(tmp_path), PYTHONPATH=str(ROOT))
     runs = [subprocess.run([sys.executable, "-m", "fuzzycloth", "rules", "show", str(SMALL), "--quiet"],
