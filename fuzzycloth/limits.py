@@ -146,6 +146,10 @@ REFERENCE_SECONDS = _limit("reference_seconds", 120, "seconds",
                            "tolerance; the summary names the fallback and the estimate.")
 
 # --- budgets: studies ---------------------------------------------------------------------------
+GLOB_ENTRIES = _limit("glob_entries", 20_000, "entries",
+                      "Most file-system entries the folders a study or tuning file's rule glob can reach may "
+                      "hold (counted without following links, before the glob is taken): a `**` over a large "
+                      "tree is refused at the glob instead of walked.")
 STUDY_CASES = _limit("study_cases", 100_000, "cases",
                      "Most cases of one study or tuning section (the product of its axes, summed over its "
                      "groups), counted from the axes' lengths before any point or case is made; an axis "

@@ -17,6 +17,7 @@ import glob as _glob
 import itertools
 import json
 import math
+import os
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -51,9 +52,48 @@ def overrides_of(spec) -> list[str]:
     return [str(s) for s in spec]
 
 
+class GlobTooWide(ValueError):
+    """A rule glob whose folders hold more entries than the glob_entries limit (message: the tail)."""
+
+
+def _glob_reach(full: Path) -> tuple[Path, int | None]:
+    """The folder a glob starts from (its parts before the first wildcard) and how many folder levels
+    below it the glob can reach (None: any number, for `**`)."""
+    parts = full.parts
+    first = next((i for i, part in enumerate(parts) if _glob.has_magic(part)), len(parts))
+    rest = parts[first:]
+    return Path(*parts[:first]) if first else Path(full.anchor or "."), (None if "**" in rest else len(rest))
+
+
+def _count_entries(top: Path, depth: int | None, limit: int) -> int:
+    """Entries below `top` down to `depth` levels, not following links; stops counting past `limit`."""
+    count, todo = 0, [(top, 0)]
+    while todo:
+        folder, level = todo.pop()
+        try:
+            with os.scandir(folder) as it:
+                for entry in it:
+                    count += 1
+                    if count > limit:
+                        return count
+                    if (depth is None or level + 1 < depth) and entry.is_dir(follow_symlinks=False):
+                        todo.append((entry.path, level + 1))
+        except OSError:
+            continue
+    return count
+
+
 def rule_files(pattern: str, base: Path) -> list[Path]:
+    """The rule files matching `pattern` (relative to `base`), sorted. The folders the glob can reach are
+    counted first, so a `**` over a large tree is refused (GlobTooWide) instead of walked."""
+    from ..limits import GLOB_ENTRIES
     p = Path(pattern)
     full = p if p.is_absolute() else base / p
+    top, depth = _glob_reach(full)
+    if depth != 0 and _count_entries(top, depth, GLOB_ENTRIES.value) > GLOB_ENTRIES.value:
+        raise GlobTooWide(f"the folders this glob can reach under '{top}' hold more than "
+                          f"{GLOB_ENTRIES.value} entries (limit {GLOB_ENTRIES.name}; to go past it on purpose set "
+                          f"{GLOB_ENTRIES.env}=N); narrow the glob to the folder of your rule files")
     return [Path(f).resolve() for f in sorted(_glob.glob(str(full), recursive=True)) if Path(f).is_file()]
 
 

@@ -26,7 +26,7 @@ from ..errors import InputError, Location, Problem, ProblemList, one_of, suggest
 from ..limits import STUDY_CASES, excerpt
 from ..schema import KINDS, check_form, load_schema
 from ..yamlsource import Document, load_document, path_problem
-from .axes import Axis, axis_name, axis_points, overrides_of, product, rule_files
+from .axes import Axis, GlobTooWide, axis_name, axis_points, overrides_of, product, rule_files
 
 FORMAT = "fuzzycloth/study"
 DEFAULT_METRICS = ("outcome", "outcome_reason", "dt", "steps", "ms_per_step", "cpu_s_per_sim_s", "max_strain",
@@ -213,7 +213,11 @@ def study_from_document(doc: Document, cli_overrides: tuple, file_kind: str = "s
         if kind == "values":
             return len(ax["values"])
         if kind == "rules":
-            files = rule_files(ax["rules"], base)
+            try:
+                files = rule_files(ax["rules"], base)
+            except GlobTooWide as e:
+                p.error(doc.at(kp + ("rules",)), str(e))
+                return 0
             if not files:
                 p.error(doc.at(kp + ("rules",)),
                         f"no rule file matches '{excerpt(ax['rules'])}' (relative to this {file_kind})")
@@ -225,7 +229,11 @@ def study_from_document(doc: Document, cli_overrides: tuple, file_kind: str = "s
                 check_set(v.get("set"), kp + ("variants", i, "set"))
                 points += 1
                 if "rules" in v:
-                    files = rule_files(v["rules"], base)
+                    try:
+                        files = rule_files(v["rules"], base)
+                    except GlobTooWide as e:
+                        p.error(doc.at(kp + ("variants", i, "rules")), str(e))
+                        continue
                     if not files:
                         p.error(doc.at(kp + ("variants", i, "rules")),
                                 f"no rule file matches '{excerpt(v['rules'])}' (relative to this {file_kind})")

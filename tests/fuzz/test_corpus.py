@@ -23,12 +23,6 @@ CORPUS = Path(__file__).resolve().parent / "corpus"
 SUFFIXES = (".yaml", ".json", ".fis", ".fll", ".fcl")
 CASES = sorted(p for p in CORPUS.glob("*/*") if p.suffix in SUFFIXES)
 KNOWN_BROKEN: dict[str, str] = {
-    "study/46232040f6c2a87a": "hang: check of a design axis 'rules: /**/*.yaml' runs past the time bound (a glob over the whole file system)",
-    "study/e221059fdd001bd9": "hang: check of an axis 'linear: {num: 100000}' (600,000 cases with the 3 rule files) runs past the time bound",
-    "study/4126bbdbef667d0a": "unlocated: a scene named '\\n' splits its message's location over two lines",
-    "tune/93ca826be70a7eca": "hang: check of a validation scene list of 10,001 entries (aliases of one scene) runs past the time bound",
-    "tune/46475f6d0dac1e09": "memory: a training log axis with num 1e12 is a MemoryError (the point count is not bounded first)",
-    "tune/eb56ed62914ea310": "unlocated: a scene named '\\n' splits its message's location over two lines",
     "fis/9c36206c1814c165": "unlocated: a NUL in a .fis gets a path-only message (no line:col)",
     "fll/139416c80c86d2ff": "unlocated: a NUL in a .fll gets a path-only message (no line:col)",
     "fcl/f3f6a02dd1182097": "unlocated: a NUL in a .fcl gets a path-only message (no line:col)",
