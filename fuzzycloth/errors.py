@@ -113,3 +113,8 @@ def suggest(word: str, allowed: Iterable[str]) -> str:
 
 def one_of(allowed: Iterable[str]) -> str:
     return ", ".join(f"'{a}'" for a in sorted(allowed))
+
+
+def counted(n: int, word: str, plural: str | None = None) -> str:
+    """'1 case', '3 cases' ('1 study', '2 studies' with `plural` given)."""
+    return f"{n} {word if n == 1 else plural or word + 's'}"

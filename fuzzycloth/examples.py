@@ -22,7 +22,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from pathlib import Path
 
-from .errors import InputError, Location, Problem
+from .errors import InputError, Location, Problem, suggest
 
 KINDS = ("scene", "study", "tuning", "rules")
 # kind -> folder inside the examples root, in the order they are listed
@@ -126,15 +126,30 @@ def resolve(name: str, kind: str | None = None, *, where: str = "", base: Path |
         return str(name)
     if e is not None:
         return str(e.path)
+    raise InputError(Problem(Location(where or str(name)), not_found(name, kind, base)))
+
+
+def not_found(name: str, kind: str | None = None, base: Path | None = None) -> str:
+    """Why `name` names no file of `kind`: a shipped example of another kind (what it is and the
+    command that takes it), else the nearest shipped name of this kind and the list of them."""
+    other = find(name, None, base)
+    if other is not None and kind is not None and other.kind != kind:
+        return (f"no file of that name; '{other.name}' is a shipped {_WHAT[other.kind]} ({other.relpath}), not "
+                f"a{'n' if _WHAT[kind][0] in 'aeiou' else ''} {_WHAT[kind]}; `{_COMMAND[other.kind]} {other.name}` "
+                "takes it")
     names = [x.name for x in examples(base) if kind is None or x.kind == kind]
-    what = _WHAT[kind]
-    shipped = (f"; shipped {what}s: {', '.join(names)} (`fuzzycloth examples` lists them)" if names
+    text = str(name).replace("\\", "/")
+    stem = Path(text[:-5] if text.endswith(".yaml") else text).name
+    near = suggest(stem, names)
+    shipped = (f"; shipped {_PLURAL[kind]}: {', '.join(names)} (`fuzzycloth examples` lists them)" if names
                else "")
-    raise InputError(Problem(Location(where or str(name)),
-                             f"file not found, and no shipped {what} of that name{shipped}"))
+    return f"file not found, and no shipped {_WHAT[kind]} of that name{near}{shipped}"
 
 
 _WHAT = {"scene": "scene", "study": "study", "tuning": "tuning file", "rules": "rule file", None: "example"}
+_PLURAL = {"scene": "scenes", "study": "studies", "tuning": "tuning files", "rules": "rule files", None: "examples"}
+_COMMAND = {"scene": "fuzzycloth run", "study": "fuzzycloth study", "tuning": "fuzzycloth tune",
+            "rules": "fuzzycloth rules show"}
 
 
 def local_copy(name: str, example: Example | None) -> str | None:

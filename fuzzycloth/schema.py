@@ -74,6 +74,8 @@ KINDS = {
                         "inspect it with 'fuzzycloth rules show'",
     "fuzzycloth/scene": "a scene config, not a rule file; run it with 'fuzzycloth run', or check it with "
                         "'fuzzycloth check'",
+    "fuzzycloth/study": "a study file; run it with 'fuzzycloth study', or check it with 'fuzzycloth check'",
+    "fuzzycloth/tune": "a tuning file; run it with 'fuzzycloth tune', or check it with 'fuzzycloth check'",
 }
 
 
@@ -123,7 +125,8 @@ def require_kind(doc: Document, expected: str) -> None:
 
 
 FORMATS = tuple(KINDS)
-KIND_NAMES = {"fuzzycloth/rules": "rule file", "fuzzycloth/scene": "scene config"}
+KIND_NAMES = {"fuzzycloth/rules": "rule file", "fuzzycloth/scene": "scene config", "fuzzycloth/study": "study file",
+              "fuzzycloth/tune": "tuning file"}
 
 
 def _json_type(value) -> str:
@@ -146,7 +149,7 @@ def check_form(doc: Document, schema_name: str) -> list[Problem]:
     schema = load_schema(schema_name)
     validator = jsonschema.Draft202012Validator(schema)
     errors = list(validator.iter_errors(doc.data))
-    known = _property_names(schema)
+    known = property_names(schema)
     moved: set = set()   # (mapping path, key) of a key found mis-indented elsewhere: not also 'missing'
     collapsed = _misindented(doc, errors, known, schema, moved)
     typos: dict = {}
@@ -177,7 +180,7 @@ def check_form(doc: Document, schema_name: str) -> list[Problem]:
     return sorted(problems, key=lambda p: (p.location.line, p.location.col, p.message))
 
 
-def _property_names(schema) -> set:
+def property_names(schema) -> set:
     out = set()
     stack = [schema]
     while stack:

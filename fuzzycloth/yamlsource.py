@@ -178,6 +178,8 @@ def load_document(path: str | Path, text: str | None = None) -> Document:
         if len(text) > limits.FILE_BYTES.value:
             raise InputError(Problem(Location(path_s, 1, 1), limits.FILE_BYTES.exceeded("the text", len(text))))
     doc = Document(path=path_s, data=None, text=text)
+    if Path(path_s).suffix.lower() in _FOREIGN_MARKS:
+        raise InputError(_foreign_rules(path_s, Path(path_s).suffix.lower(), by_name=True))
     try:
         loader = _Loader(text)
     except yaml.reader.ReaderError as e:
@@ -191,6 +193,9 @@ def load_document(path: str | Path, text: str | None = None) -> Document:
     except _LimitReached as e:
         raise InputError(e.problem) from None
     except yaml.MarkedYAMLError as e:
+        sniffed = foreign_rule_format(text)
+        if sniffed is not None:   # another tool's rule file under a YAML name: say so, quote none of it
+            raise InputError(_foreign_rules(path_s, sniffed, by_name=False)) from None
         line, col, what = _syntax_message_or_raw(text, e)   # newuser (issue 16 item 5): plain words, a direction
         raise InputError(Problem(Location(path_s, line, col), what)) from None
     except yaml.reader.ReaderError as e:
@@ -200,6 +205,38 @@ def load_document(path: str | Path, text: str | None = None) -> Document:
     finally:
         loader.dispose()
     return doc
+
+
+# the first statement of a rule file in another tool's format (after comments), by extension
+_FOREIGN_MARKS = {".fis": re.compile(r"\[system\]", re.I), ".fcl": re.compile(r"function_block\b", re.I),
+                  ".fll": re.compile(r"engine\s*:", re.I)}
+_COMMENTS = re.compile(r"[ \t]*(?:(?:[#%][^\n]*|//[^\n]*)?\n|/\*.*?\*/)", re.S)
+
+
+def foreign_rule_format(text: str) -> str | None:
+    """The extension (.fis, .fll, .fcl) of the rule format `text` is written in, judged by its
+    first statement after blank and comment lines (`[System]`, `Engine:`, `FUNCTION_BLOCK`); None
+    when it starts otherwise."""
+    pos = 0
+    for _ in range(10_000):   # bounded: each step consumes a comment or a blank line
+        m = _COMMENTS.match(text, pos)
+        if not m or m.end() == pos:
+            break
+        pos = m.end()
+    head = text[pos:pos + 100].lstrip()
+    return next((ext for ext, mark in _FOREIGN_MARKS.items() if mark.match(head)), None)
+
+
+def _foreign_rules(path: str, ext: str, by_name: bool) -> Problem:
+    from .fuzzy.formats import FOREIGN
+    what = f"{'an' if FOREIGN[ext][0] in 'AEIOU' else 'a'} {FOREIGN[ext]} rule file"
+    if by_name:
+        said = f"this is {what} (by its extension), not a YAML file such as a scene config"
+        use = "read it with `fuzzycloth rules show`, `check` or `convert`"
+    else:
+        said = f"this reads as {what} (by its first statement), not a YAML file such as a scene config"
+        use = f"give it the {ext} extension to read it as one (`fuzzycloth rules show NAME{ext}`)"
+    return Problem(Location(path, 1, 1), f"{said}; {use}, and a scene names it under stepper.controller.rules")
 
 
 def _reader_problem(path: str, text: str, e) -> Problem:
@@ -341,7 +378,13 @@ def parse_value(text: str):
 
 def non_finite_problems(doc: Document) -> list[Problem]:
     """NaN and infinity are never valid in a fuzzycloth file."""
-    found: list[Problem] = []
+    return [Problem(doc.at(keypath), f"{value} is not allowed here; numbers must be finite")
+            for keypath, value in non_finite_values(doc.data)]
+
+
+def non_finite_values(data) -> list[tuple]:
+    """(keypath, value) of every NaN or infinity in `data`, in document order."""
+    found: list[tuple] = []
 
     def walk(value, keypath):
         if isinstance(value, dict):
@@ -351,9 +394,9 @@ def non_finite_problems(doc: Document) -> list[Problem]:
             for i, v in enumerate(value):
                 walk(v, keypath + (i,))
         elif isinstance(value, float) and not math.isfinite(value):
-            found.append(Problem(doc.at(keypath), f"{value} is not allowed here; numbers must be finite"))
+            found.append((keypath, value))
 
-    walk(doc.data, ())
+    walk(data, ())
     return found
 
 

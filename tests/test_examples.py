@@ -54,7 +54,11 @@ def test_lookup_by_name_and_by_path_on_both_layouts(layout, tmp_path, monkeypatc
     with pytest.raises(InputError) as e:
         examples.resolve("paper", "scene", base=base)
     message = str(e.value.problems[0])
-    assert "no shipped scene of that name; shipped scenes: " in message and "paper_flag" in message
+    assert "'paper' is a shipped rule file (rules/paper.yaml), not a scene" in message
+    with pytest.raises(InputError) as e:
+        examples.resolve("papr_flag", "scene", base=base)
+    message = str(e.value.problems[0])
+    assert "no shipped scene of that name (did you mean 'paper_flag'?); shipped scenes: " in message
     # a scene's relative rule path still points at the shipped rule file
     from fuzzycloth.scene.config import load_scene
     scene = load_scene(examples.resolve("paper_flag", "scene", base=base))

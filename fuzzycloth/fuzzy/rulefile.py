@@ -67,8 +67,8 @@ def check_rules(path: str | Path, text: str | None = None) -> RuleFileReport:
 def check_rules_document(doc: Document) -> RuleFileReport:
     require_kind(doc, FORMAT)
     form = check_form(doc, "rules-1")
-    if form:
-        raise InputError(form)
+    if form:   # with the meaning errors of the parts the form errors leave whole: one message per mistake
+        raise InputError(sorted(form + _meaning_beside(doc), key=lambda p: (p.location.line, p.location.col)))
     _budgets(doc)
     problems = ProblemList()
     spec = _build(doc, problems)
@@ -87,6 +87,75 @@ def check_rules_document(doc: Document) -> RuleFileReport:
     _build_stage(spec, problems)
     problems.raise_if_errors()
     return RuleFileReport(spec, gaps, problems.warnings)
+
+
+@dataclass(frozen=True)
+class _Skip:
+    """The parts of a rule file with form errors, left out of a meaning check of the rest:
+    variables, terms (section, variable, label) and rules (index), and the rules naming any of
+    them (what they would say depends on the broken part)."""
+    variables: frozenset = frozenset()
+    terms: frozenset = frozenset()
+    rules: frozenset = frozenset()
+
+
+_INDEPENDENT_KEYS = ("name", "description", "version")   # a form error there changes no meaning check
+
+
+def _form_parts(doc: Document) -> _Skip | None:
+    """What to leave out of the meaning check when the form has errors; None when a form error
+    is not inside one variable, term or rule (a missing section, a bad 'operators')."""
+    import jsonschema
+
+    from ..schema import load_schema, property_names
+    from ..yamlsource import non_finite_values
+    schema = load_schema("rules-1")
+    paths = [tuple(e.absolute_path) for e in jsonschema.Draft202012Validator(schema).iter_errors(doc.data)]
+    paths += [path for path, _ in non_finite_values(doc.data)]
+    variables, terms, rules = set(), set(), set()
+    for path in paths:
+        if len(path) >= 4 and path[0] in ("inputs", "outputs") and path[2] == "terms":
+            terms.add(path[:2] + (str(path[3]),))
+        elif len(path) >= 2 and path[0] in ("inputs", "outputs"):
+            if path[1] in property_names(schema):   # a key read as a variable's name: mis-indented, the one above is short
+                return None
+            variables.add(path[:2])
+        elif len(path) >= 2 and path[0] == "rules" and isinstance(path[1], int):
+            rules.add(path[1])
+        elif not (path and path[0] in _INDEPENDENT_KEYS):
+            return None
+    names = {v[1] for v in variables} | {t[2] for t in terms}
+    for i, r in enumerate(doc.data["rules"]):
+        if i not in rules and names & set(_words(r)):
+            rules.add(i)
+    return _Skip(frozenset(variables), frozenset(terms), frozenset(rules))
+
+
+def _words(value) -> list[str]:
+    """Every name-like word in a rule (its text, or the strings of its mapping form)."""
+    if isinstance(value, str):
+        import re
+        return re.findall(r"[A-Za-z_][A-Za-z0-9_]*", value)
+    if isinstance(value, dict):
+        return [w for v in value.values() for w in _words(v)]
+    if isinstance(value, list):
+        return [w for v in value for w in _words(v)]
+    return []
+
+
+def _meaning_beside(doc: Document) -> list[Problem]:
+    """The meaning errors of a rule file whose form has errors, found in the parts the form
+    errors do not touch (`_form_parts`); none when that cannot be told apart."""
+    try:
+        skip = _form_parts(doc)
+        if skip is None:
+            return []
+        _budgets(doc, skip)
+        problems = ProblemList()
+        _build(doc, problems, skip)
+    except Exception:  # noqa: BLE001 - what the broken form keeps from being checked is said by the form errors
+        return []
+    return problems.errors
 
 
 # --- the later stages, run once on a few points -------------------------------------------
@@ -171,7 +240,7 @@ def _build_stage(spec: FuzzySystemSpec, problems: ProblemList) -> None:
 
 
 # --- budgets: refused before any work --------------------------------------------------------
-def _budgets(doc: Document) -> None:
+def _budgets(doc: Document, skip: _Skip = _Skip()) -> None:
     """Terms, rules and universe points against limits.TERMS / RULES / UNIVERSE_POINTS /
     TERM_SAMPLES, estimated from the form alone (before any membership is sampled)."""
     d = doc.data
@@ -179,6 +248,8 @@ def _budgets(doc: Document) -> None:
     for section in ("inputs", "outputs"):
         for name, v in d[section].items():
             base = (section, name)
+            if base in skip.variables:
+                continue
             terms = len(v.get("terms", {})) + len(v.get("family", {}).get("labels", []))
             n_terms += terms
             if n_terms > limits.TERMS.value:
@@ -203,29 +274,35 @@ def _budgets(doc: Document) -> None:
 
 
 # --- stage two: meaning --------------------------------------------------------------------
-def _build(doc: Document, problems: ProblemList) -> FuzzySystemSpec:
+def _build(doc: Document, problems: ProblemList, skip: _Skip | None = None) -> FuzzySystemSpec:
+    """The spec, its meaning errors in `problems`; with `skip`, the parts with form errors and
+    what depends on them are left out (and so is the check that every term is used)."""
     d = doc.data
-    inputs = tuple(_variable(doc, problems, name, "input") for name in d["inputs"])
-    outputs = tuple(_variable(doc, problems, name, "output") for name in d["outputs"])
+    left_out = skip or _Skip()
+    inputs = tuple(_variable(doc, problems, name, "input", left_out) for name in d["inputs"]
+                   if ("inputs", name) not in left_out.variables)
+    outputs = tuple(_variable(doc, problems, name, "output", left_out) for name in d["outputs"]
+                    if ("outputs", name) not in left_out.variables)
     for name in d["outputs"]:
         if name in d["inputs"]:
             problems.error(doc.at(("outputs", name), key=True),
                            f"'{name}' is already an input (line {doc.at(('inputs', name), key=True).line}); "
                            "every variable needs its own name")
     variables = {v.name: v for v in inputs + outputs}
-    rules = tuple(r for i in range(len(d["rules"])) if (r := _rule(doc, problems, i, variables)) is not None)
+    rules = tuple(r for i in range(len(d["rules"]))
+                  if i not in left_out.rules and (r := _rule(doc, problems, i, variables)) is not None)
     _emit_name_errors(problems)
     ops = d.get("operators", {})
     spec = FuzzySystemSpec(
         name=d.get("name", Path(doc.path).stem), inputs=inputs, outputs=outputs, rules=rules,
         and_op=ops.get("and", "min"), or_op=ops.get("or", "max"), description=d.get("description", ""),
         source=doc.path, sha256=hashlib.sha256(doc.text.encode()).hexdigest())
-    if not problems.errors:
+    if not problems.errors and skip is None:
         _usage(doc, problems, spec)
     return spec
 
 
-def _variable(doc: Document, problems: ProblemList, name: str, kind: str) -> Variable:
+def _variable(doc: Document, problems: ProblemList, name: str, kind: str, skip: _Skip = _Skip()) -> Variable:
     section = "inputs" if kind == "input" else "outputs"
     base = (section, name)
     v = doc.data[section][name]
@@ -280,6 +357,8 @@ def _variable(doc: Document, problems: ProblemList, name: str, kind: str) -> Var
                                             f"[{', '.join(f'{p:g}' for p in params)}]: {msg}; narrow the family's span")
                 terms.append(Term(label, f["shape"], tuple(params), loc))
     for label, t in v.get("terms", {}).items():
+        if base + (label,) in skip.terms:
+            continue
         key_loc = doc.at(base + ("terms", label), key=True)
         if label in seen:
             problems.error(key_loc, f"duplicate term '{label}' in '{name}' (also at line {seen[label].line}); "

@@ -27,7 +27,7 @@ from typing import NamedTuple
 import yaml
 
 from .. import limits
-from ..errors import InputError, Location, Problem, ProblemList, one_of
+from ..errors import InputError, Location, Problem, ProblemList, one_of, suggest
 from ..schema import check_form, require_kind
 from ..yamlsource import Document, load_document, parse_value
 
@@ -312,8 +312,11 @@ def apply_overrides(doc: Document, overrides: list[str]) -> None:
             raise InputError(Problem(loc, limits.DEPTH.exceeded(f"the key ({key.count('.') + 1} dotted parts)",
                                                                key.count(".") + 1)
                                      + "; a scene's keys are a few levels deep (e.g. stepper.controller.rules)"))
+        if not text.strip():   # not a removal: a value left out, blamed on the option, not on the file
+            raise InputError(Problem(loc, f"no value after '='; give one (e.g. {key}=VALUE, read as YAML), or "
+                                          f"{key}=null to remove the entry"))
         try:
-            value = parse_value(text) if text.strip() else None
+            value = parse_value(text)
         except yaml.YAMLError as e:
             raise InputError(Problem(loc, f"cannot read the value '{limits.excerpt(text)}': "
                                           f"{getattr(e, 'problem', e)}")) from None
@@ -568,14 +571,25 @@ def _check(doc: Document, overrides) -> Scene:
             base = Path.cwd() if rules_set is not None else Path(doc.path).parent
             rules_path = os.path.abspath(base / ctl["rules"])
             from ..yamlsource import path_problem  # an over-long name is an error, not an OSError
-            if path_problem(rules_path):
-                p.error(_at(doc, ctl_kp + ("rules",)), f"rule file: {path_problem(rules_path)}")
+            problem = path_problem(rules_path)
+            shipped = None
+            name = str(ctl["rules"])
+            if not problem and not Path(rules_path).is_file() and "/" not in name and not Path(name).suffix:
+                from ..examples import find   # no such file, and a bare name: a shipped rule file's, as on the CLI
+                shipped = find(name, "rules")
+            if problem:
+                p.error(_at(doc, ctl_kp + ("rules",)), f"rule file: {problem}")
+            elif shipped is not None:
+                rules_path = str(shipped.path)
             elif not Path(rules_path).is_file():
+                from ..examples import examples
                 rel = "the current folder (a path given with --set)" if rules_set is not None else "this config"
+                names = [e.name for e in examples() if e.kind == "rules"]
                 p.error(_at(doc, ctl_kp + ("rules",)),
                         f"rule file '{ctl['rules']}' not found (looked for {rules_path}; the path is relative to "
-                        f"{rel})")
-            else:
+                        f"{rel}); or name a shipped rule file by its name alone{suggest(Path(name).stem, names)}: "
+                        f"{', '.join(names)}")
+            if not problem and Path(rules_path).is_file():
                 controller = Controller(rules=rules_path, input=ctl.get("input"), output=ctl.get("output"),
                                         **scales)
 

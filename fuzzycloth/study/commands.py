@@ -34,7 +34,8 @@ def _run(study, out, args, command: str) -> int:
     counts = {}
     for r in outcome.rows:
         counts[r.get("outcome", "failed")] = counts.get(r.get("outcome", "failed"), 0) + 1
-    print(f"{study.name}: {len(outcome.rows)} cases (" + ", ".join(f"{n} {o}" for o, n in sorted(counts.items()))
+    from ..errors import counted
+    print(f"{study.name}: {counted(len(outcome.rows), 'case')} (" + ", ".join(f"{n} {o}" for o, n in sorted(counts.items()))
           + f"); {outcome.ran} computed, {outcome.skipped} from the store, {outcome.seconds:.1f} s"
           + (f" (of which {outcome.cost_seconds:.1f} s timing each case's steps alone)" if outcome.cost_seconds >= 0.05
              else ""))

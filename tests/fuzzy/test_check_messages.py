@@ -53,3 +53,23 @@ def test_problems_come_in_line_order(tmp_path):
     where = [tuple(map(int, re.match(rf"{re.escape(str(p))}:(\d+):(\d+): ", m).groups())) for m in msgs]
     assert where == sorted(where), r.stderr
     assert "colour" in msgs[0] and "parms" in msgs[1] and "centriod" in msgs[2]
+
+
+def test_a_form_error_does_not_hide_the_meaning_errors_beside_it(tmp_path):
+    """One form error (a misspelt shape) and two meaning errors elsewhere (parameters out of
+    order, a rule naming no term): three messages in line order; the rules naming the broken
+    term are not checked (what they would say depends on it)."""
+    text = (ROOT / "rules" / "paper.yaml").read_text(encoding="utf-8")
+    text = text.replace("NM: {shape: trimf, params: [-27, -18, -9]}", "NM: {shape: trimff, params: [-27, -18, -9]}")
+    text = text.replace("PB: {shape: trimf, params: [0.005999, 0.009, 0.01201]}",
+                        "PB: {shape: trimf, params: [0.009, 0.005999, 0.01201]}")
+    text = text.replace("if effective_force is ZE then displacement is ZE", "if effective_force is ZE then displacement is ZEE")
+    p = tmp_path / "three.yaml"
+    p.write_text(text, encoding="utf-8")
+    r = _check(p)
+    assert r.returncode == 2 and "Traceback" not in r.stderr
+    msgs = [m for m in r.stderr.splitlines() if m.strip()]
+    assert len(msgs) == 3, r.stderr
+    where = [tuple(map(int, re.match(rf"{re.escape(str(p))}:(\d+):(\d+): ", m).groups())) for m in msgs]
+    assert where == sorted(where), r.stderr
+    assert "'trimff'" in msgs[0] and "term 'PB'" in msgs[1] and "no term 'ZEE'" in msgs[2], r.stderr

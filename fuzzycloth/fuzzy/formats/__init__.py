@@ -31,7 +31,10 @@ def load_document(path, text: str | None = None) -> Document:
     if text is None:
         text = read_text(path_s, f"a {FOREIGN[Path(path_s).suffix.lower()]} file")
     if "\0" in text:
-        raise InputError(Problem(Location(path_s), "the file contains NUL characters; it is not a text file"))
+        at = text.index("\0")
+        line = text.count("\n", 0, at) + 1
+        raise InputError(Problem(Location(path_s, line, at - (text.rfind("\n", 0, at) + 1) + 1),
+                                 "a NUL character; a rule file is text, without NUL characters"))
     text = text.replace("\r\n", "\n").replace("\r", "\n")
     if text.startswith("\ufeff"):
         text = text[1:]
@@ -89,9 +92,16 @@ def check_foreign(path, text: str | None = None):
 _NO_FIRE = re.compile(r"declare 'no_fire: VALUE' under outputs/(\w+) to say what the output is then")
 
 
+_RULE_PATH = re.compile(r"\brules/(\d+)(?:/(\w+))?")
+
+
 def _in_own_terms(p: Problem, doc: Document) -> Problem:
-    """A loader message that names a YAML key, said in the words of the user's format."""
+    """A loader message that names a YAML key, said in the words of the user's format (a rule by
+    its number, as the other messages count them: `rules/1/weight` is the weight of rule 2)."""
     kind = Path(doc.path).suffix.lower()
+    if _RULE_PATH.search(p.message):
+        p = Problem(p.location, _RULE_PATH.sub(lambda m: (f"the {m.group(2)} of " if m.group(2) else "")
+                                               + f"rule {int(m.group(1)) + 1}", p.message), p.severity)
     m = _NO_FIRE.search(p.message)
     if m and kind in (".fll", ".fcl"):
         say = (f"give 'default: VALUE' under OutputVariable: {m.group(1)}" if kind == ".fll"

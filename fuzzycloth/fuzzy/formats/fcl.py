@@ -276,6 +276,9 @@ def _finish_variable(b: Builder, block, pending) -> None:
                 shape, params = discrete_term(flat, universe)
             else:
                 parts = definition.split(None, 1)
+                if not parts:
+                    b.refuse(n, dcol, f"term '{label}' of '{name}' has no definition; a term reads 'TERM name := "
+                                      "Class p1 p2 ...;' (e.g. Triangle 0 5 10) or 'TERM name := (x, y) (x, y) ...;'")
                 cls = parts[0]
                 params = [p for p, _ in numbers(b, parts[1] if len(parts) > 1 else "", n, dcol, f"term '{label}'")]
                 if cls.upper() in JFUZZY:

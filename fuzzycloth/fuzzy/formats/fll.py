@@ -123,7 +123,7 @@ def read(path: str, text: str) -> Document:
                                   "has no scikit-fuzzy equivalent; remove it, or enable it")
             continue
         if where in ("inputs", "outputs"):
-            _variable_property(b, where, section[1], key, value, n, vcol)
+            _variable_property(b, where, section[1], key, value, n, vcol, m.start(2) + 1)
             continue
         if where == "rules":
             if key == "rule":
@@ -163,7 +163,8 @@ def read(path: str, text: str) -> Document:
     return b.document()
 
 
-def _variable_property(b: Builder, kind: str, name: str, key: str, value: str, n: int, vcol: int) -> None:
+def _variable_property(b: Builder, kind: str, name: str, key: str, value: str, n: int, vcol: int,
+                       kcol: int) -> None:
     v = b.data[kind][name]
     base = (kind, name)
     if key == "range":
@@ -204,7 +205,7 @@ def _variable_property(b: Builder, kind: str, name: str, key: str, value: str, n
         b.mark(base + ("terms", label, "params"), n, pcol)
     elif kind == "inputs":
         allowed = "enabled, range, lock-range, term"
-        b.refuse(n, vcol, f"unknown InputVariable property '{key}'{_near(key, allowed)}; inputs have {allowed}")
+        b.refuse(n, kcol, f"unknown InputVariable property '{key}'{_near(key, allowed)}; inputs have {allowed}")
     elif key in ("aggregation", "accumulation"):
         if value not in NONE and value != "Maximum":
             b.refuse(n, vcol, f"{key} {value} has no scikit-fuzzy equivalent: skfuzzy aggregates the rules of an "
@@ -242,7 +243,7 @@ def _variable_property(b: Builder, kind: str, name: str, key: str, value: str, n
         pass
     else:
         allowed = "enabled, range, lock-range, aggregation, defuzzifier, default, lock-previous, term"
-        b.refuse(n, vcol, f"unknown OutputVariable property '{key}'{_near(key, allowed)}; outputs have {allowed}")
+        b.refuse(n, kcol, f"unknown OutputVariable property '{key}'{_near(key, allowed)}; outputs have {allowed}")
 
 
 # --- writing ---------------------------------------------------------------------------------
