@@ -46,13 +46,19 @@ def register(rs, command) -> None:
                  "  fuzzycloth rules eval paper --grid 101 -o grid.csv",
                  description="Evaluate the rule base on each row of a data file (a header naming the input "
                              "variables; CSV, or a fuzzylite .fld file) or on an N-point-per-input grid, streamed, "
-                             "and write inputs and outputs as CSV (standard output without -o). The header "
+                             "and write inputs and outputs as CSV (standard output without -o), each number "
+                             "written exactly (the shortest text that reads back to the same double). The header "
                              "comment states the evaluator's deviation bound. Columns named like outputs (as "
                              "in a .fld file) are compared with ours: the largest difference per output, "
                              "relative to its range, is reported.")
     ev.add_argument("file", metavar="RULES", help=RULE_FILE)
     ev.add_argument("data", nargs="?", metavar="INPUTS", help="a CSV file or a fuzzylite .fld data file")
     ev.add_argument("--grid", type=int, metavar="N", help="evaluate on N evenly spaced points per input instead")
+    ev.add_argument("--clip", action="store_true",
+                    help="evaluate rows with an input outside its range at the range's end (a note counts "
+                         "them); without --clip or --nan-outside such rows are refused, counted, first one named")
+    ev.add_argument("--nan-outside", action="store_true",
+                    help="write NaN outputs for rows with an input outside its range (a note counts them)")
     ev.add_argument("-o", "--output", metavar="CSV", help="the CSV file to write (default: standard output)")
     ev.add_argument("--quiet", action="store_true", help="no progress bar while the evaluator is built")
     ev.add_argument("--grid-table", action="store_true", help=GRID_TABLE)

@@ -33,6 +33,8 @@ def cmd_convert(args) -> int:
 def cmd_eval(args) -> int:
     from .evaldata import evaluate_file, evaluate_grid
     from ...cli import _load_evaluator
+    if args.clip and args.nan_outside:
+        raise InputError(Problem(Location("--clip"), "give --clip or --nan-outside, not both"))
     if (args.data is None) == (args.grid is None):
         raise InputError(Problem(Location("rules eval"), "give either a data file (INPUTS.csv or a fuzzylite .fld) "
                                                          "or --grid N, not both"))
@@ -52,8 +54,13 @@ def cmd_eval(args) -> int:
             print(f"wrote {args.output}: {rows} row(s) on a grid of {args.grid} per input; "
                   f"{ev.deviation.describe()}")
         return 0
-    cmp = evaluate_file(report.spec, args.data, out, evaluator=ev)
+    outside = "clip" if args.clip else "nan" if args.nan_outside else "refuse"
+    cmp = evaluate_file(report.spec, args.data, out, evaluator=ev, outside=outside)
     stream = sys.stdout if args.output else sys.stderr
+    if cmp.outside:
+        done = ("evaluated at the range's end (--clip)" if outside == "clip"
+                else "written with NaN outputs (--nan-outside)")
+        print(f"note: {args.data}: {cmp.outside_text()}; {done}", file=sys.stderr)
     if args.output:
         print(f"wrote {args.output}: {cmp.rows} row(s)", file=stream)
     print(cmp.describe(), file=stream)

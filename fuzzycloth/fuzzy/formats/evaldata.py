@@ -40,6 +40,8 @@ class Comparison:
     worst_row: dict = field(default_factory=dict)       # output -> (line of the data file, {input: value})
     both_nan: dict = field(default_factory=dict)        # rows where neither engine gives a value
     nan_mismatch: dict = field(default_factory=dict)    # rows where exactly one of them gives NaN
+    outside: int = 0                                    # rows with an input outside its range
+    first_outside: tuple = ()                           # (line, input, value, (low, high)) of the first
 
     def describe(self) -> str:
         if not self.max_abs:
@@ -57,8 +59,14 @@ class Comparison:
                          + (f" at line {line} ({at})" if at else "") + extra)
         return f"{self.rows} row(s) compared; " + "; ".join(parts)
 
+    def outside_text(self) -> str:
+        """'3 row(s) have an input outside its range, the first at line 5 (x = 12 outside [0, 10])'."""
+        line, name, value, (lo, hi) = self.first_outside
+        return (f"{self.outside} row(s) have an input outside its range, the first at line {line} "
+                f"({name} = {value!r} outside [{lo:g}, {hi:g}])")
+
     def as_dict(self) -> dict:
-        return {"rows": self.rows, "max_abs": self.max_abs, "max_rel": self.max_rel,
+        return {"rows": self.rows, "max_abs": self.max_abs, "max_rel": self.max_rel, "outside": self.outside,
                 "both_nan": self.both_nan, "nan_mismatch": self.nan_mismatch,
                 "worst": {o: {"line": w[0], "inputs": w[1]} for o, w in self.worst_row.items()}}
 
@@ -92,6 +100,12 @@ def _reader(path: str) -> tuple[Iterator, str]:
 def _columns(path: str, header: list[str], line: int, spec) -> tuple[list[int], dict]:
     names = spec.input_names
     outs = spec.output_names
+    if not any(h in names or h in outs for h in header):   # not recognised: nothing of it is quoted
+        raise InputError(Problem(Location(path, line, 1),
+                                 f"the first line is not a header of input names (none of its {len(header)} "
+                                 f"field(s) names an input or output of the rule file; not quoted here); the "
+                                 f"header names the inputs {one_of(names)} and, as reference values, any of the "
+                                 f"outputs {one_of(outs)}"))
     seen = {}
     for i, h in enumerate(header):
         if h in seen:
@@ -138,13 +152,17 @@ def _is_float(s):
         return False
 
 
-def _evaluate(ev, path, lines, x: dict) -> dict:
+def _finite(path, lines, x: dict) -> None:
     for name, a in x.items():
         bad = ~np.isfinite(a)
         if bad.any():
             i = int(np.flatnonzero(bad)[0])
             raise InputError(Problem(Location(path, lines[i], 1), f"input '{name}' is {a[i]}; inputs must be "
                                                                   "finite numbers"))
+
+
+def _evaluate(ev, path, lines, x: dict) -> dict:
+    _finite(path, lines, x)
     try:
         return ev.evaluate(x)
     except RefusedInput as e:
@@ -183,13 +201,23 @@ def _finish(ctx, fh, ok: bool):
 
 
 def _format(a: np.ndarray) -> list[str]:
-    return ["nan" if v != v else f"{v:.10g}" for v in a]
+    """Each number as the shortest text that reads back to the same double (Python's repr)."""
+    return [repr(v) for v in a.astype(float).tolist()]
 
 
-def evaluate_file(rules, data: str, output: str | None = None, *, evaluator=None) -> Comparison:
+OUTSIDE = ("refuse", "clip", "nan")
+
+
+def evaluate_file(rules, data: str, output: str | None = None, *, evaluator=None,
+                  outside: str = "refuse") -> Comparison:
     """Evaluate the rule file (path or spec) on every row of `data` (CSV with a header, or a
     fuzzylite .fld file) and write inputs and outputs as CSV to `output` (None: no file,
-    "-": standard output). Reference output columns in the data are compared with ours."""
+    "-": standard output). Reference output columns in the data are compared with ours.
+    Rows with an input outside its range (as MATLAB's evalfis, counted and the first one
+    named): `outside="refuse"` raises InputError once they are counted (nothing is written to a
+    file), "clip" evaluates them at the range's end, "nan" writes NaN outputs for them."""
+    if outside not in OUTSIDE:
+        raise ValueError(f"outside must be one of {OUTSIDE}, got {outside!r}")
     spec, ev = _spec_and_evaluator(rules, evaluator)
     rows, kind = _reader(str(data))
     first = next(rows, None)
@@ -208,7 +236,16 @@ def evaluate_file(rules, data: str, output: str | None = None, *, evaluator=None
             fh.write(",".join(spec.input_names + spec.output_names) + "\n")
         for lines, block in _blocks(str(data), rows, len(header), kind):
             x = {n: block[:, c] for n, c in zip(spec.input_names, in_cols)}
-            out = _evaluate(ev, str(data), lines, x)
+            _finite(str(data), lines, x)
+            away = _outside(spec, lines, x, cmp)
+            if outside == "refuse" and cmp.outside:
+                continue   # count them all, evaluate and write nothing more
+            if outside == "nan" and away.any():   # evaluated inside the range, then blanked
+                inside = {v.name: np.clip(x[v.name], *v.universe) for v in spec.inputs}
+                out = {o: np.where(away, np.nan, np.asarray(y, dtype=float))
+                       for o, y in _evaluate(ev, str(data), lines, inside).items()}
+            else:
+                out = _evaluate(ev, str(data), lines, x)
             cmp.rows += len(lines)
             for o, c in ref_cols.items():
                 ours, ref = np.asarray(out[o], dtype=float), block[:, c]
@@ -225,11 +262,35 @@ def evaluate_file(rules, data: str, output: str | None = None, *, evaluator=None
                 cols = [_format(x[n]) for n in spec.input_names] + [_format(np.asarray(out[o], dtype=float))
                                                                      for o in spec.output_names]
                 fh.write("\n".join(",".join(r) for r in zip(*cols)) + "\n")
+        if outside == "refuse" and cmp.outside:
+            raise InputError(Problem(Location(str(data), cmp.first_outside[0], 1),
+                                     f"{cmp.outside_text()}; give --clip to evaluate them at the range's end "
+                                     "(as a scene's controller does), or --nan-outside to write NaN outputs for them"))
         ok = True
     finally:
         if fh is not None:
             _finish(ctx, fh, ok)
     return cmp
+
+
+def _outside(spec, lines, x: dict, cmp: Comparison) -> np.ndarray:
+    """Which rows of a block have an input outside its range; counted into `cmp` (the first
+    one kept)."""
+    away = np.zeros(len(lines), dtype=bool)
+    first = None
+    for v in spec.inputs:
+        lo, hi = v.universe
+        out = (x[v.name] < lo) | (x[v.name] > hi)
+        if out.any():
+            i = int(np.flatnonzero(out)[0])
+            if first is None or i < first[0]:
+                first = (i, v)
+        away |= out
+    if first is not None and not cmp.outside:
+        i, v = first
+        cmp.first_outside = (lines[i], v.name, float(x[v.name][i]), v.universe)
+    cmp.outside += int(away.sum())
+    return away
 
 
 def grid_rows(spec, n: int) -> int:
