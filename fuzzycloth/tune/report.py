@@ -60,12 +60,22 @@ def _trials_csv(tuning, study) -> str:
     w.writerow(["trial", "state"] + [o.metric + "_" + o.aggregate for o in tuning.objectives]
                + ["outcomes", "failure"] + names)
     for t in study.trials:
-        vals = list(t.values) if t.values else [""] * len(tuning.objectives)
+        vals = [f"{v:.{SCORE_DIGITS}g}" for v in t.values] if t.values else [""] * len(tuning.objectives)
+        failure = str(t.user_attrs.get("failure", "")).splitlines()[0][:200] if t.user_attrs.get("failure") else ""
+        if interrupted(t) and not failure:
+            failure = "interrupted: stopped before it finished (no reason was recorded)"
         w.writerow([t.number, t.state.name] + vals + [
-            " ".join(f"{k}:{n}" for k, n in t.user_attrs.get("outcomes", {}).items()),
-            str(t.user_attrs.get("failure", "")).splitlines()[0][:200] if t.user_attrs.get("failure") else ""]
+            " ".join(f"{k}:{n}" for k, n in t.user_attrs.get("outcomes", {}).items()), failure]
             + [t.params.get(n, "") for n in names])
     return buf.getvalue()
+
+
+SCORE_DIGITS = 12   # significant digits of a score in trials.csv: 10, not 10.000000000000002
+
+
+def interrupted(t) -> bool:
+    """A trial cut short (a killed process, Ctrl-C): marked so, or failed with no reason given."""
+    return bool(t.user_attrs.get("interrupted")) or (t.state.name == "FAIL" and not t.user_attrs.get("failure"))
 
 
 def convergence_plot(tuning, study, path: Path):
@@ -281,7 +291,7 @@ def check_goals(tuning, result, best) -> list[dict]:
         if agg == "each":
             ratios = [a / b if a is not None and b else None for a, b in zip(mv, bv)]
             met = all(q is not None and q <= factor for q in ratios)
-            detail = "; ".join(f"{_fmt(a)} against {_fmt(b)} (x{_fmt(q)})" for a, b, q in zip(mv, bv, ratios))
+            detail = "; ".join(f"{_fmt(a)} against {_fmt(b)} ({_ratio_text(a, b, q)})" for a, b, q in zip(mv, bv, ratios))
         else:
             fn = np.median if agg == "median" else (lambda a: float(np.exp(np.mean(np.log(a)))))
             ok = [(a, b) for a, b in zip(mv, bv) if a is not None and b]
@@ -294,11 +304,24 @@ def check_goals(tuning, result, best) -> list[dict]:
     return out
 
 
+def _ratio_text(a, b, q) -> str:
+    """'x0.8', or why there is no ratio."""
+    if q is not None:
+        return f"x{_fmt(q)}"
+    if a is None:
+        return "no ratio: the design's case is not ok, so it has no value"
+    return "no ratio: the baseline's case has no value" if b is None else "no ratio: the baseline's value is 0"
+
+
+IMPORTANCE_TRIALS = 20   # finished trials below which importances are not estimated (they would be noise)
+
+
 def importances(tuning, study) -> list[str]:
     import optuna
     done = [t for t in study.trials if t.state.name == "COMPLETE"]
-    if len(done) < 3 or not done[0].params:
-        return ["(too few finished trials to estimate importances)"]
+    if len(done) < IMPORTANCE_TRIALS or not done[0].params:
+        return [f"(too few trials for importances: {len(done)} finished, and they are estimated from "
+                f"{IMPORTANCE_TRIALS} or more)"]
     out = []
     for k, o in enumerate(tuning.objectives):
         sign = 1.0 if o.direction == "minimize" else -1.0
@@ -332,7 +355,7 @@ def write_report(tuning, result):
         lines += [tuning.description.strip(), ""]
     states = {}
     for t in study.trials:
-        key = "interrupted" if t.user_attrs.get("interrupted") else t.state.name.lower()
+        key = "interrupted" if interrupted(t) else t.state.name.lower()
         states[key] = states.get(key, 0) + 1
     lines += [f"- tuning file: `{_rel(tuning.path)}`; base design `{_rel(tuning.rules)}`",
               f"- command: `{_command()}`",
@@ -413,7 +436,7 @@ def write_report(tuning, result):
     except Exception as e:  # noqa: BLE001 - an explanation, not a result: say it could not be made
         lines += ["## Linear stability of the step", "", f"(not computed: {type(e).__name__}: {e})", ""]
     lines += ["## Parameter importances", "", *importances(tuning, study), ""]
-    failed = [t for t in study.trials if t.state.name == "FAIL" and not t.user_attrs.get("interrupted")]
+    failed = [t for t in study.trials if t.state.name == "FAIL" and not interrupted(t)]
     if failed:
         lines += ["## Failed trials", "", "Trials whose rule file did not pass validation (or could not be "
                   "evaluated), with the first line of the reason:", ""]

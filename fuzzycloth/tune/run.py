@@ -190,6 +190,7 @@ def run_tuning(tuning, out_dir, *, trials=None, workers=None, scheduler=None, pr
     batch = int(tuning.batch or n_workers)
     result = TuneResult(out, study, space, 0, 0.0, resumed_from=resumed_from)
     axis_names = tuning.training.axis_names
+    bar = None
     try:
         # the baselines on the training cases (stored: computed once per folder)
         base_cases = []
@@ -256,6 +257,8 @@ def run_tuning(tuning, out_dir, *, trials=None, workers=None, scheduler=None, pr
             result.validation = evaluate(val_cases, tuning, out, ex, f"{tuning.name}-validation",
                                          tuning.validation.axis_names)
     except KeyboardInterrupt:
+        if bar is not None:
+            bar.close()   # before the caller says 'interrupted', so no redrawn bar runs through the message
         ex.stop(hard=True)
         raise
     else:
