@@ -551,11 +551,11 @@ def _control_curves(designs, curves, dep, line_f, line, dt_line, mass, path):
         st = look(d)
         ax.plot(curves[d][0], curves[d][1], color=st["color"], lw=2.2, label=d)
         ax.set_title(f"{i + 1}. {d}: departure {dep[d][0]:.2f}, no-fire {dep[d][1]:.3f}", fontsize=9)
-        ax.tick_params(labelsize=FONT)
+        ax.tick_params(labelsize=FONT, labelbottom=True)   # every panel its own x ticks (sharex hides them)
         ax.grid(alpha=0.3)
         if i % ncols == 0:
             ax.set_ylabel("displacement per step", fontsize=9)
-        if i // ncols == nrows - 1:
+        if i + ncols >= n:   # no panel below this one
             ax.set_xlabel("effective force (rule input)", fontsize=9)
     for j in range(n, nrows * ncols):
         axes[j // ncols][j % ncols].set_visible(False)
