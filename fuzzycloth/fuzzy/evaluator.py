@@ -112,7 +112,7 @@ PROGRESS_CHUNK = 128   # skfuzzy evaluations between two updates of the build's 
 def _build_bar(spec: FuzzySystemSpec, upper: int):
     from tqdm import tqdm
     name = Path(spec.source).name if spec.source else spec.name
-    # total: an upper bound of the skfuzzy evaluations, lowered as the work turns out smaller
+    # total: an upper bound of the skfuzzy evaluations, set once (what is not needed is counted done)
     return tqdm(total=upper, desc=f"building evaluator for {name} (once, then cached)",
                 unit=" skfuzzy evals", file=sys.stderr, dynamic_ncols=True)
 
@@ -505,9 +505,9 @@ class Evaluator:
         n_probe = sum(len(next(iter(p.values()))) for p in probes.values())
         n_out = len(self.spec.outputs)
         # progress: a tqdm bar on stderr counting skfuzzy evaluations, shown only when the
-        # evaluator is built, not loaded. Its total starts as an upper bound (every table's
+        # evaluator is built, not loaded. Its total, set once, is an upper bound (every table's
         # evaluation budget, the measurement, and a second measurement should the table be
-        # refused) and only ever shrinks as the work turns out smaller: the bar only moves forward.
+        # refused); budget the work turns out not to need is counted done: the bar only moves forward.
         self._bar = None
         if progress:
             upper = n_probe * n_out
@@ -532,7 +532,7 @@ class Evaluator:
                 elif self.requested == "table":
                     self._measured(probes, info)   # asked for a table: measured, never refused
                 elif self._bar is not None:
-                    self._shrink(n_probe * n_out)
+                    self._skip(n_probe * n_out)
             else:
                 self.deviation = self._measure(probes, info)
         finally:
@@ -548,11 +548,12 @@ class Evaluator:
         self.deviation = self._measure(probes, info)
         return self.deviation
 
-    def _shrink(self, by: int) -> None:
+    def _skip(self, by: int) -> None:
+        """Budgeted evaluations the build turned out not to need: counted done, so the bar's total
+        is set once and it only moves forward."""
         bar = getattr(self, "_bar", None)
         if bar is not None and by > 0:
-            bar.total = max(bar.n, bar.total - by)
-            bar.refresh()
+            bar.update(min(by, bar.total - bar.n))
 
     def _skfuzzy(self, sub, xs: dict, output: str) -> np.ndarray:
         """skfuzzy's output for the inputs xs, in chunks when a progress bar is shown (skfuzzy
@@ -660,7 +661,7 @@ class Evaluator:
             floor = max(floor, *misses)
             info.setdefault("table_unresolved_miss", {})[o.name] = max(misses) / self._ranges[o.name]
         self._table_floor[o.name] = floor
-        self._shrink(MAX_EVALUATIONS - evaluated)
+        self._skip(MAX_EVALUATIONS - evaluated)
         info.setdefault("table_points", {})[o.name] = int(len(nodes))
         info.setdefault("skfuzzy_evaluations", 0)
         info["skfuzzy_evaluations"] += evaluated
@@ -777,7 +778,7 @@ class Evaluator:
             for kind, x in probes.items():
                 ok = fired[kind][o.name]
                 n_kind = len(next(iter(x.values())))
-                self._shrink(n_kind - int(np.count_nonzero(ok)))  # only where a rule fires
+                self._skip(n_kind - int(np.count_nonzero(ok)))  # only where a rule fires
                 xs = {k: v[ok] for k, v in x.items()}
                 if not ok.any():
                     best[kind] = (0.0, {n: float(x[n][0]) for n in x})

@@ -510,6 +510,7 @@ def test_build_progress_bar_only_moves_forward(rules, method, monkeypatch):
     totals = [t for _, t in seen]
     fractions = [n / t for n, t in seen]
     assert all(b <= a for a, b in zip(totals, totals[1:])), totals
+    assert len(set(totals)) == 1, totals     # the total is set once (it went 38114 -> 13653 -> 13651 -> 9594)
     assert all(b >= a - 1e-12 for a, b in zip(fractions, fractions[1:])), fractions
     assert seen[-1][0] == seen[-1][1]
     assert ev.build_info["cached"] is False
