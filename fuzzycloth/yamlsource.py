@@ -197,7 +197,9 @@ def load_document(path: str | Path, text: str | None = None) -> Document:
         if sniffed is not None:   # another tool's rule file under a YAML name: say so, quote none of it
             raise InputError(_foreign_rules(path_s, sniffed, by_name=False)) from None
         line, col, what = _syntax_message_or_raw(text, e)   # newuser (issue 16 item 5): plain words, a direction
-        raise InputError(Problem(Location(path_s, line, col), what)) from None
+        raise InputError(_unquoted(Problem(Location(path_s, line, col), what), text, path_s)) from None
+    except InputError as e:   # a duplicate key, a tag, ...: quoted only from a file that says it is fuzzycloth's
+        raise InputError([_unquoted(p, text, path_s) for p in e.problems]) from None
     except yaml.reader.ReaderError as e:
         raise InputError(_reader_problem(path_s, text, e)) from None
     except yaml.YAMLError as e:
@@ -211,6 +213,20 @@ def load_document(path: str | Path, text: str | None = None) -> Document:
 _FOREIGN_MARKS = {".fis": re.compile(r"\[system\]", re.I), ".fcl": re.compile(r"function_block\b", re.I),
                   ".fll": re.compile(r"engine\s*:", re.I)}
 _COMMENTS = re.compile(r"[ \t]*(?:(?:[#%][^\n]*|//[^\n]*)?\n|/\*.*?\*/)", re.S)
+
+
+OPTION_PATH = "<--set>"   # the "file" of a --set value: the user's own words, quoted back
+_FUZZYCLOTH_FORMAT = re.compile(r"^[ \t]*['\"]?format['\"]?[ \t]*:[ \t]*['\"]?fuzzycloth/", re.M)
+
+
+def _unquoted(p: Problem, text: str, path: str) -> Problem:
+    """`p`, or where no line of `text` says `format: fuzzycloth/...` (some other file, such as
+    /etc/profile), the same place in neutral words: nothing of the file is quoted."""
+    if path == OPTION_PATH or _FUZZYCLOTH_FORMAT.search(text):
+        return p
+    return Problem(p.location, "this is not a YAML file fuzzycloth can read (it stops being YAML here, or holds "
+                               "what no fuzzycloth file does), and no 'format: fuzzycloth/...' line says it is a "
+                               "fuzzycloth file; nothing of it is quoted", p.severity)
 
 
 def foreign_rule_format(text: str) -> str | None:
@@ -366,7 +382,7 @@ def parse_value(text: str):
     """A YAML value from a command line (`--set k=1e-3`), read exactly as in a file, with the
     same bounds (limits, tags, number range)."""
     try:
-        doc = load_document("<--set>", text)
+        doc = load_document(OPTION_PATH, text)
     except InputError as e:
         msg = e.problems[0].message
         raise OverrideValueError(msg.replace("the file is empty; expected a YAML mapping", "empty value")) from None

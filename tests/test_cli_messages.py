@@ -3,6 +3,7 @@ kind says what it is and which command takes it, a misspelt one gets the nearest
 file in another tool's format given as a scene says it is a rule file; an empty `--set` value
 is blamed on the option; a scene may name a shipped rule file by its name."""
 import os
+import re
 import shutil
 import subprocess
 import sys
@@ -87,3 +88,22 @@ def test_a_scene_names_a_shipped_rule_file_by_its_name(tmp_path):
     scene.write_text(text.replace("rules: ../rules/paper.yaml", "rules: paper.yaml"), encoding="utf-8")
     msg = one_message(cli("check", scene, cwd=tmp_path))
     assert "rule file 'paper.yaml' not found" in msg, msg
+
+
+def test_a_file_that_is_not_a_fuzzycloth_file_is_not_quoted(tmp_path):
+    """A shell profile given as a scene: its YAML syntax error is located, but none of its lines
+    is quoted (no 'format: fuzzycloth/...' line says it is a fuzzycloth file)."""
+    profile = tmp_path / "profile"
+    profile.write_text('# ~/.profile\nexport TOKEN="s3cr3t-value"\nif [ "$BASH" ]; then\n'
+                       '  PS1=\'$ \'\n    . ~/.bashrc: secret-path\nfi\n')
+    duplicated = tmp_path / "dup.yaml"
+    duplicated.write_text("password: hunter2-a\npassword: hunter2-b\n")
+    for f in (profile, duplicated):
+        msg = one_message(cli("run", f, cwd=tmp_path))
+        assert "s3cr3t" not in msg and "bashrc" not in msg and "TOKEN" not in msg and "password" not in msg, msg
+        assert re.match(rf"{re.escape(str(f))}:\d+:\d+: this is not a YAML file fuzzycloth can read", msg), msg
+    # a fuzzycloth file keeps its precise hints
+    own = tmp_path / "own.yaml"
+    own.write_text("format: fuzzycloth/rules\nname: a: b\n")
+    msg = one_message(cli("check", own, cwd=tmp_path))
+    assert "a second ': ' on this line" in msg, msg
