@@ -104,7 +104,12 @@ def convergence_plot(tuning, study, path: Path):
     ax.step(bx, best, where="post", color="C0", label="best so far")
     if fails:
         ax.plot(fails, [min(ys) if ys else 0] * len(fails), "x", color="C3", label="failed (could not be built)")
-    if ys and min(ys) > 0 and o.aggregate not in ("share_ok",):
+    if ys and max(ys) - min(ys) <= 1e-9 * max(abs(min(ys)), abs(max(ys))):
+        # every score the same up to float noise (10 and 10.000000000000002): a linear axis with a
+        # range of its own, not one matplotlib finds singular (and warns about)
+        pad = 0.1 * abs(max(ys)) or 1.0
+        ax.set_ylim(min(ys) - pad, max(ys) + pad)
+    elif ys and min(ys) > 0 and o.aggregate not in ("share_ok",):
         ax.set_yscale("log")
     ax.set_xlabel("trial")
     ax.set_ylabel(f"{o.aggregate} of {o.metric}")

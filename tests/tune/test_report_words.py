@@ -54,3 +54,22 @@ def test_a_goal_without_a_ratio_says_why():
     assert "not ok" in report._ratio_text(None, 2.0, None)
     assert "baseline's case has no value" in report._ratio_text(1.0, None, None)
     assert "baseline's value is 0" in report._ratio_text(1.0, 0.0, None)
+
+
+def test_the_convergence_plot_of_equal_scores_warns_of_nothing(tmp_path):
+    """Scores equal up to float noise (10 and 10.000000000000002) made matplotlib warn of
+    'identical low and high ylims' on the log axis."""
+    import warnings
+
+    import matplotlib
+    matplotlib.use("Agg")
+    tuning = _tuning()
+    tuning.name, tuning.constraint = "t", False
+    study = _study(0)
+    dist = {"a": FloatDistribution(0.0, 1.0)}
+    for v in (10.0, 10.000000000000002):
+        study.add_trial(create_trial(value=v, params={"a": 0.3}, distributions=dist))
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        path = report.convergence_plot(tuning, study, tmp_path / "convergence.png")
+    assert path.stat().st_size > 0
