@@ -63,3 +63,11 @@ def test_a_fis_rule_weight_past_one_names_the_rule_by_its_number():
     assert "the weight of rule 2 must be <= 1, got 1.5" in p.message and "rules/" not in p.message, str(p)
     line = text.split("\n")[p.location.line - 1]
     assert line[p.location.col - 1:].startswith("1.5"), str(p)
+
+
+@pytest.mark.parametrize("suffix", [".fis", ".fll", ".fcl"])
+def test_a_file_that_is_not_of_its_format_is_not_quoted(suffix):
+    text = "root:x:0:0:s3cr3t:/root:/bin/bash\ndaemon:x:1:1:daemon:/usr/sbin:/usr/sbin/nologin\n"
+    p = _only_problem(f"passwd{suffix}", text)
+    assert (p.location.line, p.location.col) == (1, 1), str(p)
+    assert "root" not in p.message and "s3cr3t" not in p.message and "daemon" not in p.message, str(p)

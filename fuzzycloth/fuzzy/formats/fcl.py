@@ -117,8 +117,9 @@ def read(path: str, text: str) -> Document:
                 b.refuse(n, col, f"ENABLED : {value}: a disabled block has no scikit-fuzzy equivalent; remove it, "
                                  "or enable it")
             continue
-        if block is None:
-            b.refuse(n, col, f"'{head[0]}' outside any block; FCL has FUNCTION_BLOCK, VAR_INPUT, VAR_OUTPUT, "
+        if block is None:   # before any FUNCTION_BLOCK the file is not known to be FCL: nothing of it is quoted
+            what = f"'{head[0]}'" if blocks_seen["FUNCTION_BLOCK"] else "a statement (not quoted: no FUNCTION_BLOCK yet)"
+            b.refuse(n, col, f"{what} outside any block; FCL has FUNCTION_BLOCK, VAR_INPUT, VAR_OUTPUT, "
                              "FUZZIFY, DEFUZZIFY and RULEBLOCK")
         kind = block[0]
         if block[1] is None and kind in ("inputs", "outputs"):      # VAR_INPUT / VAR_OUTPUT declarations

@@ -105,7 +105,8 @@ def read(path: str, text: str) -> Document:
             section = ("rules", value)
             continue
         if section is None:
-            b.refuse(n, 1, f"'{key}' outside any Engine, InputVariable, OutputVariable or RuleBlock")
+            b.refuse(n, 1, "a line before the first section (not quoted: the file is not known to be FLL yet); an "
+                           ".fll file starts with Engine:, then InputVariable:, OutputVariable: and RuleBlock:")
         where = section[0]
         if key == "description":
             if where == "engine":
