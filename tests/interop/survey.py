@@ -96,7 +96,7 @@ def survey() -> list[Outcome]:
         if fld is None:
             results.append(Outcome(fmt, name, "imported", "no published outputs"))
             continue
-        cmp = evaluate_file(report.spec, fld)
+        cmp = evaluate_file(report.spec, fld, outside="clip")
         results.append(Outcome(fmt, name, "imported", cmp.describe(), max(cmp.max_rel.values()),
                                sum(cmp.nan_mismatch.values())))
     return results
@@ -121,7 +121,7 @@ def _with_default(path: Path, fld: Path):
         report = check_foreign(path, "\n".join(out))
     except InputError as e:
         return f"still refused: {e.problems[0].message[:80]}", None
-    cmp = evaluate_file(report.spec, fld)
+    cmp = evaluate_file(report.spec, fld, outside="clip")
     return cmp.describe(), max(cmp.max_rel.values())
 
 
