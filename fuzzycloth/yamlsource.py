@@ -187,9 +187,8 @@ def load_document(path: str | Path, text: str | None = None) -> Document:
     loader.doc_path = path_s
     try:
         node = loader.get_single_node()
-        if node is None:
-            raise InputError(Problem(Location(path_s, 1, 1), "the file is empty; expected a YAML mapping"))
-        doc.data = _convert(node, loader, (), doc, [0], 0)
+        if node is not None:
+            doc.data = _convert(node, loader, (), doc, [0], 0)
     except _LimitReached as e:
         raise InputError(e.problem) from None
     except yaml.MarkedYAMLError as e:
@@ -206,6 +205,8 @@ def load_document(path: str | Path, text: str | None = None) -> Document:
         raise InputError(Problem(Location(path_s, 1, 1), f"YAML error: {limits.excerpt(e, 200)}")) from None
     finally:
         loader.dispose()
+    if node is None:
+        raise InputError(Problem(Location(path_s, 1, 1), "the file is empty; expected a YAML mapping"))
     return doc
 
 
