@@ -178,6 +178,8 @@ def load_document(path: str | Path, text: str | None = None) -> Document:
         if len(text) > limits.FILE_BYTES.value:
             raise InputError(Problem(Location(path_s, 1, 1), limits.FILE_BYTES.exceeded("the text", len(text))))
     doc = Document(path=path_s, data=None, text=text)
+    if Path(path_s).suffix.lower() in _FOREIGN_MARKS:
+        raise InputError(_foreign_rules(path_s, Path(path_s).suffix.lower(), by_name=True))
     try:
         loader = _Loader(text)
     except yaml.reader.ReaderError as e:
@@ -185,21 +187,73 @@ def load_document(path: str | Path, text: str | None = None) -> Document:
     loader.doc_path = path_s
     try:
         node = loader.get_single_node()
-        if node is None:
-            raise InputError(Problem(Location(path_s, 1, 1), "the file is empty; expected a YAML mapping"))
-        doc.data = _convert(node, loader, (), doc, [0], 0)
+        if node is not None:
+            doc.data = _convert(node, loader, (), doc, [0], 0)
     except _LimitReached as e:
         raise InputError(e.problem) from None
     except yaml.MarkedYAMLError as e:
+        sniffed = foreign_rule_format(text)
+        if sniffed is not None:   # another tool's rule file under a YAML name: say so, quote none of it
+            raise InputError(_foreign_rules(path_s, sniffed, by_name=False)) from None
         line, col, what = _syntax_message_or_raw(text, e)   # newuser (issue 16 item 5): plain words, a direction
-        raise InputError(Problem(Location(path_s, line, col), what)) from None
+        raise InputError(_unquoted(Problem(Location(path_s, line, col), what), text, path_s)) from None
+    except InputError as e:   # a duplicate key, a tag, ...: quoted only from a file that says it is fuzzycloth's
+        raise InputError([_unquoted(p, text, path_s) for p in e.problems]) from None
     except yaml.reader.ReaderError as e:
         raise InputError(_reader_problem(path_s, text, e)) from None
     except yaml.YAMLError as e:
         raise InputError(Problem(Location(path_s, 1, 1), f"YAML error: {limits.excerpt(e, 200)}")) from None
     finally:
         loader.dispose()
+    if node is None:
+        raise InputError(Problem(Location(path_s, 1, 1), "the file is empty; expected a YAML mapping"))
     return doc
+
+
+# the first statement of a rule file in another tool's format (after comments), by extension
+_FOREIGN_MARKS = {".fis": re.compile(r"\[system\]", re.I), ".fcl": re.compile(r"function_block\b", re.I),
+                  ".fll": re.compile(r"engine\s*:", re.I)}
+_COMMENTS = re.compile(r"[ \t]*(?:(?:[#%][^\n]*|//[^\n]*)?\n|/\*.*?\*/)", re.S)
+
+
+OPTION_PATH = "<--set>"   # the "file" of a --set value: the user's own words, quoted back
+_FUZZYCLOTH_FORMAT = re.compile(r"^[ \t]*['\"]?format['\"]?[ \t]*:[ \t]*['\"]?fuzzycloth/", re.M)
+
+
+def _unquoted(p: Problem, text: str, path: str) -> Problem:
+    """`p`, or where no line of `text` says `format: fuzzycloth/...` (some other file, such as
+    /etc/profile), the same place in neutral words: nothing of the file is quoted."""
+    if path == OPTION_PATH or _FUZZYCLOTH_FORMAT.search(text):
+        return p
+    return Problem(p.location, "this is not a YAML file fuzzycloth can read (it stops being YAML here, or holds "
+                               "what no fuzzycloth file does), and no 'format: fuzzycloth/...' line says it is a "
+                               "fuzzycloth file; nothing of it is quoted", p.severity)
+
+
+def foreign_rule_format(text: str) -> str | None:
+    """The extension (.fis, .fll, .fcl) of the rule format `text` is written in, judged by its
+    first statement after blank and comment lines (`[System]`, `Engine:`, `FUNCTION_BLOCK`); None
+    when it starts otherwise."""
+    pos = 0
+    for _ in range(10_000):   # bounded: each step consumes a comment or a blank line
+        m = _COMMENTS.match(text, pos)
+        if not m or m.end() == pos:
+            break
+        pos = m.end()
+    head = text[pos:pos + 100].lstrip()
+    return next((ext for ext, mark in _FOREIGN_MARKS.items() if mark.match(head)), None)
+
+
+def _foreign_rules(path: str, ext: str, by_name: bool) -> Problem:
+    from .fuzzy.formats import FOREIGN
+    what = f"{'an' if FOREIGN[ext][0] in 'AEIOU' else 'a'} {FOREIGN[ext]} rule file"
+    if by_name:
+        said = f"this is {what} (by its extension), not a YAML file such as a scene config"
+        use = "read it with `fuzzycloth rules show`, `check` or `convert`"
+    else:
+        said = f"this reads as {what} (by its first statement), not a YAML file such as a scene config"
+        use = f"give it the {ext} extension to read it as one (`fuzzycloth rules show NAME{ext}`)"
+    return Problem(Location(path, 1, 1), f"{said}; {use}, and a scene names it under stepper.controller.rules")
 
 
 def _reader_problem(path: str, text: str, e) -> Problem:
@@ -329,7 +383,7 @@ def parse_value(text: str):
     """A YAML value from a command line (`--set k=1e-3`), read exactly as in a file, with the
     same bounds (limits, tags, number range)."""
     try:
-        doc = load_document("<--set>", text)
+        doc = load_document(OPTION_PATH, text)
     except InputError as e:
         msg = e.problems[0].message
         raise OverrideValueError(msg.replace("the file is empty; expected a YAML mapping", "empty value")) from None
@@ -341,7 +395,13 @@ def parse_value(text: str):
 
 def non_finite_problems(doc: Document) -> list[Problem]:
     """NaN and infinity are never valid in a fuzzycloth file."""
-    found: list[Problem] = []
+    return [Problem(doc.at(keypath), f"{value} is not allowed here; numbers must be finite")
+            for keypath, value in non_finite_values(doc.data)]
+
+
+def non_finite_values(data) -> list[tuple]:
+    """(keypath, value) of every NaN or infinity in `data`, in document order."""
+    found: list[tuple] = []
 
     def walk(value, keypath):
         if isinstance(value, dict):
@@ -351,9 +411,9 @@ def non_finite_problems(doc: Document) -> list[Problem]:
             for i, v in enumerate(value):
                 walk(v, keypath + (i,))
         elif isinstance(value, float) and not math.isfinite(value):
-            found.append(Problem(doc.at(keypath), f"{value} is not allowed here; numbers must be finite"))
+            found.append((keypath, value))
 
-    walk(doc.data, ())
+    walk(data, ())
     return found
 
 

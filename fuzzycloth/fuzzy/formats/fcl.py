@@ -117,8 +117,9 @@ def read(path: str, text: str) -> Document:
                 b.refuse(n, col, f"ENABLED : {value}: a disabled block has no scikit-fuzzy equivalent; remove it, "
                                  "or enable it")
             continue
-        if block is None:
-            b.refuse(n, col, f"'{head[0]}' outside any block; FCL has FUNCTION_BLOCK, VAR_INPUT, VAR_OUTPUT, "
+        if block is None:   # before any FUNCTION_BLOCK the file is not known to be FCL: nothing of it is quoted
+            what = f"'{head[0]}'" if blocks_seen["FUNCTION_BLOCK"] else "a statement (not quoted: no FUNCTION_BLOCK yet)"
+            b.refuse(n, col, f"{what} outside any block; FCL has FUNCTION_BLOCK, VAR_INPUT, VAR_OUTPUT, "
                              "FUZZIFY, DEFUZZIFY and RULEBLOCK")
         kind = block[0]
         if block[1] is None and kind in ("inputs", "outputs"):      # VAR_INPUT / VAR_OUTPUT declarations
@@ -276,6 +277,9 @@ def _finish_variable(b: Builder, block, pending) -> None:
                 shape, params = discrete_term(flat, universe)
             else:
                 parts = definition.split(None, 1)
+                if not parts:
+                    b.refuse(n, dcol, f"term '{label}' of '{name}' has no definition; a term reads 'TERM name := "
+                                      "Class p1 p2 ...;' (e.g. Triangle 0 5 10) or 'TERM name := (x, y) (x, y) ...;'")
                 cls = parts[0]
                 params = [p for p, _ in numbers(b, parts[1] if len(parts) > 1 else "", n, dcol, f"term '{label}'")]
                 if cls.upper() in JFUZZY:
