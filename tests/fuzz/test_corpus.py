@@ -22,12 +22,7 @@ from .harness import check_overrides, check_text
 CORPUS = Path(__file__).resolve().parent / "corpus"
 SUFFIXES = (".yaml", ".json", ".fis", ".fll", ".fcl")
 CASES = sorted(p for p in CORPUS.glob("*/*") if p.suffix in SUFFIXES)
-KNOWN_BROKEN: dict[str, str] = {
-    "fis/9c36206c1814c165": "unlocated: a NUL in a .fis gets a path-only message (no line:col)",
-    "fll/139416c80c86d2ff": "unlocated: a NUL in a .fll gets a path-only message (no line:col)",
-    "fcl/f3f6a02dd1182097": "unlocated: a NUL in a .fcl gets a path-only message (no line:col)",
-    "fcl/d38405b2c8b0ec00": "traceback: an empty FCL term definition (`TERM close_fast := `) is an IndexError in fcl._finish_variable",
-}
+KNOWN_BROKEN: dict[str, str] = {}
 
 
 def test_corpus_is_kept():
