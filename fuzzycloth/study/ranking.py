@@ -96,7 +96,8 @@ def _effect(r, part: str) -> str:
         ratio = math.inf if e_in > 0 else 1.0
     else:
         ratio = e_in / e_out
-    verdict = "cost accuracy" if ratio > EFFECT_RATIO else "no accuracy lost"
+    verdict = (f"cost accuracy (over {EFFECT_RATIO:g}x the rest's)" if ratio > EFFECT_RATIO
+               else f"no clear accuracy cost (within {EFFECT_RATIO:g}x of the rest's)")
     return f"; its nodes' rms error {e_in:.2g} against {e_out:.2g} for the rest: {verdict}"
 
 
