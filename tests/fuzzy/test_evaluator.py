@@ -517,20 +517,26 @@ def test_build_progress_bar_only_moves_forward(rules, method, monkeypatch):
 
 
 def test_a_rounding_tie_in_skfuzzy_is_in_a_table_claim():
-    """Issue 17 item 3: on this lom output (11 grid points) skfuzzy's value at x0 = 847.0 is
-    the grid point 9005 while at 846.9 and 847.1 it is the crossing point near 9953: whether
-    the inserted crossing point is a maximum is decided by an ulp. The table cannot follow
-    such isolated inputs, so its claim includes the output grid step (here 1000), which puts
-    it above the jump; auto then takes the exact Mamdani path, equal to skfuzzy at the point."""
+    """On this lom output (11 grid points) skfuzzy's value near x0 = 847 is either the grid point
+    9005 or the crossing point near 9953: whether the inserted crossing point is a maximum is
+    decided by an ulp, and which inputs fall on the tie depends on the CPU's float paths (846.9,
+    847.0, 847.1 on one machine; none of those three on another). So the inputs are scanned for
+    the tie. The table cannot follow such isolated inputs, so its claim includes the output grid
+    step (here 1000), which puts it above the jump; auto then takes the exact Mamdani path,
+    equal to skfuzzy at every scanned point."""
     path = Path(__file__).parents[1] / "fuzz" / "generated_breakers" / "rules" / "stress1_36_lom.yaml"
     spec = load_rules(path)
-    x = np.array([846.9, 847.0, 847.1])
+    x = np.union1d(np.linspace(846.9, 847.1, 401), np.nextafter(847.0, [0.0, 2000.0]))
+    x = np.union1d(x, [847.0])
     ref = np.ravel(compile_spec(spec).compute({"x0": x}, ["y0"])["y0"])
-    jump = abs(ref[1] - 0.5 * (ref[0] + ref[2]))
-    assert ref[1] == 9005.0 and jump > 900.0, ref
     table = Evaluator(spec, method="table", use_cache=False)
     assert table.build_info["rounding_tie_step"]["y0"] == pytest.approx(0.1)
-    assert table.deviation.bound["y0"] >= abs(table(x)[1] - ref[1]), (table.deviation.bound, table(x), ref)
+    # the claim covers the table's miss at every scanned input, ties included
+    assert table.deviation.bound["y0"] >= np.max(np.abs(table(x) - ref)), (table.deviation.bound, table(x), ref)
     auto = Evaluator(spec, use_cache=False)
     assert auto.method == "mamdani" and "table_refused" in auto.build_info
     assert np.array_equal(auto(x), ref)
+    ties = np.flatnonzero(np.abs(ref - np.median(ref)) > 900.0)
+    if len(ties) == 0:
+        pytest.skip("this CPU's rounding puts no scanned input near 847 on the tie; the claim was checked anyway")
+    assert set(np.round(ref[ties])) == {9005.0}, ref[ties]
