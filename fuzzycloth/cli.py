@@ -60,7 +60,7 @@ def _checkers():
 
 def _check_tuning_doc(doc):
     from .tune.spec import load_tuning
-    t = load_tuning(doc.path, doc.text)
+    t = load_tuning(doc.path, doc=doc)
     free = len(t.free_terms) + len(t.free_scales)
     val = f", {len(t.validation.cases)} validation case(s)" if t.validation is not None else ""
     return (f"tuning: {free} free group(s) on {Path(t.rules).name}, {len(t.training.cases)} training case(s){val}, "

@@ -31,11 +31,14 @@ class _Loader(yaml.SafeLoader):
 
     doc_path = "<text>"
     _depth = 0
+    _max_depth = None   # limits.DEPTH, read once per document (a limit read is an environment look-up)
 
     def compose_node(self, parent, index):
         self._depth += 1
         try:
-            if self._depth > limits.DEPTH.value:
+            if self._max_depth is None:
+                self._max_depth = limits.DEPTH.value
+            if self._depth > self._max_depth:
                 m = self.peek_event().start_mark
                 raise _LimitReached(Location(self.doc_path, m.line + 1, m.column + 1),
                                     limits.DEPTH.exceeded("the nesting here", self._depth))
@@ -164,6 +167,15 @@ def read_text(path: str | Path, what: str = "a YAML file") -> str:
                                  f"not UTF-8 text ({e.reason})")) from None
 
 
+@dataclass(frozen=True)
+class _Bounds:
+    nodes: int
+    depth: int
+    scalar_chars: int
+    magnitude: float
+    tiny: float
+
+
 class _LimitReached(Exception):
     def __init__(self, location: Location, message: str):
         self.problem = Problem(location, message)
@@ -185,6 +197,9 @@ def load_document(path: str | Path, text: str | None = None) -> Document:
     except yaml.reader.ReaderError as e:
         raise InputError(_reader_problem(path_s, text, e)) from None
     loader.doc_path = path_s
+    # the limits a node is checked against, read once per document, not once per node
+    loader.bounds = _Bounds(limits.NODES.value, limits.DEPTH.value, limits.SCALAR_CHARS.value,
+                            limits.NUMBER_MAGNITUDE.value, limits.NUMBER_TINY.value)
     try:
         node = loader.get_single_node()
         if node is not None:
@@ -281,13 +296,14 @@ def _convert(node, loader, keypath: KeyPath, doc: Document, count: list, depth: 
     walk counts every node it visits (count[0]) and stops at limits.NODES: an alias bomb is
     refused after at most that many steps, never expanded. A self-referencing alias is
     stopped by the depth bound."""
+    bounds = loader.bounds
     count[0] += 1
-    if count[0] > limits.NODES.value:
+    if count[0] > bounds.nodes:
         raise _LimitReached(Location(doc.path, *_mark(node)),
                             f"the document, with its aliases expanded, has more nodes than the limit nodes = "
                             f"{limits.NODES.value} (counted up to here); to go past it on purpose set "
                             f"{limits.NODES.env}=N")
-    if depth > limits.DEPTH.value:
+    if depth > bounds.depth:
         raise _LimitReached(Location(doc.path, *_mark(node)),
                             limits.DEPTH.exceeded("the nesting here (with aliases expanded)", depth)
                             + "; an alias may not refer to the node that contains it")
@@ -331,7 +347,7 @@ def _convert(node, loader, keypath: KeyPath, doc: Document, count: list, depth: 
 def _scalar(node, loader, doc: Document):
     """One scalar, bounded: its length, the tag it names, and the range of a number."""
     where = Location(doc.path, *_mark(node))
-    if len(node.value) > limits.SCALAR_CHARS.value:
+    if len(node.value) > loader.bounds.scalar_chars:
         raise InputError(Problem(where, limits.SCALAR_CHARS.exceeded("this value", len(node.value))))
     try:
         value = loader.construct_object(node, deep=True)
@@ -344,20 +360,21 @@ def _scalar(node, loader, doc: Document):
     if not isinstance(value, (str, int, float, bool, type(None))):
         # dates, binary, sets... : keep the source text, the schema will judge it
         return node.value
-    problem = number_problem(value)
+    problem = number_problem(value, loader.bounds.magnitude, loader.bounds.tiny)
     if problem:
         raise InputError(Problem(where, problem))
     return value
 
 
-def number_problem(value) -> str | None:
+def number_problem(value, big=None, tiny=None) -> str | None:
     """Why a number is out of the range fuzzycloth reads (limits.NUMBER_MAGNITUDE / NUMBER_TINY), or None.
     Non-finite floats are left to `non_finite_problems` (their own message)."""
     if isinstance(value, bool) or not isinstance(value, (int, float)):
         return None
     if isinstance(value, float) and not math.isfinite(value):
         return None
-    big, tiny = limits.NUMBER_MAGNITUDE.value, limits.NUMBER_TINY.value
+    big = limits.NUMBER_MAGNITUDE.value if big is None else big
+    tiny = limits.NUMBER_TINY.value if tiny is None else tiny
     if abs(value) > big:
         if isinstance(value, int) and value.bit_length() > 64:
             shown = f"an integer of about {int(value.bit_length() * 0.30103) + 1} digits"

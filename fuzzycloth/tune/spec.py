@@ -95,8 +95,9 @@ class Tuning:
     data: dict = field(default_factory=dict, compare=False)
 
 
-def load_tuning(path, text=None) -> Tuning:
-    doc = load_document(path, text)
+def load_tuning(path, text=None, doc=None) -> Tuning:
+    """The tuning file at `path` (or its `text`, or its already loaded `doc`), checked."""
+    doc = doc if doc is not None else load_document(path, text)
     if not isinstance(doc.data, dict):
         raise InputError(Problem(doc.at(()), "a tuning file must be a YAML mapping (format: fuzzycloth/tune)"))
     fmt = doc.data.get("format")

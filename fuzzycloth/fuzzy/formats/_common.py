@@ -338,6 +338,8 @@ def discrete_term(p: list[float], universe) -> tuple[str, list[float]]:
     lo, hi = universe
     if len(p) % 2:
         raise Unsupported("Discrete takes pairs x y; got an odd number of values")
+    if not p:
+        raise Unsupported("Discrete takes pairs x y, at least two of them; got none")
     xs, ys = p[0::2], p[1::2]
     if any(b < a for a, b in zip(xs, xs[1:])):
         raise Unsupported("Discrete points must have increasing x")
