@@ -137,9 +137,12 @@ def test_a_missing_rule_file_given_with_set(workdir):
     r = cli("run", FLAG, *QUICK, "--set", "stepper.controller.rules=rules/nope.yaml", cwd=workdir)
     assert r.returncode == 2 and "Traceback" not in r.stderr
     lines = _notes(r.stderr)
-    assert lines == [f"--set stepper.controller.rules=rules/nope.yaml: rule file 'rules/nope.yaml' not found (looked "
-                     f"for {workdir / 'rules' / 'nope.yaml'}; the path is relative to the current folder (a path "
-                     "given with --set))"], lines
+    assert len(lines) == 1, lines
+    said, _, shipped = lines[0].partition("; or name a shipped rule file by its name alone: ")
+    assert said == (f"--set stepper.controller.rules=rules/nope.yaml: rule file 'rules/nope.yaml' not found (looked "
+                    f"for {workdir / 'rules' / 'nope.yaml'}; the path is relative to the current folder (a path "
+                    "given with --set))"), lines
+    assert "paper" in shipped.split(", "), lines   # a shipped name is accepted where a rule path is
 
 
 @pytest.mark.parametrize("option, expect", [
