@@ -44,7 +44,7 @@ def not_ok_outcomes() -> list:
 
 def add_min_accuracy(parser) -> None:
     """The --min-accuracy option of run, study, compare and sweep (one text, one default)."""
-    from .outcome import ACCURACY_BOUNDS, ACCURACY_NAMES, DEFAULT_MIN_ACCURACY
+    from .record import ACCURACY_BOUNDS, ACCURACY_NAMES, DEFAULT_MIN_ACCURACY   # no numpy: the parser is built from it
     bounds = ", ".join(f"{c.value} <= {100 * b:g} %%" for b, c in ACCURACY_BOUNDS)   # %% : argparse formats help
     parser.add_argument("--min-accuracy", choices=ACCURACY_NAMES, default=DEFAULT_MIN_ACCURACY, metavar="CLASS",
                         help=f"the least accuracy class a run with a solved reference passes with (rms error "

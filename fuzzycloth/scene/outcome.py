@@ -119,9 +119,7 @@ def verdict(failure, findings, notes) -> tuple[str, str]:
 
 
 # -- strictness: what `run --strict` and the --min-accuracy of study, compare and sweep pass ----------
-from .record import ACCURACY_BOUNDS, Accuracy  # noqa: E402
-ACCURACY_NAMES = tuple(a.value for a in Accuracy)     # best first
-DEFAULT_MIN_ACCURACY = Accuracy.FAIR.value
+from .record import ACCURACY_BOUNDS, ACCURACY_NAMES, DEFAULT_MIN_ACCURACY, Accuracy  # noqa: E402,F401
 
 
 def accuracy_at_least(accuracy, minimum: str) -> bool:

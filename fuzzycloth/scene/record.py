@@ -58,6 +58,8 @@ class Accuracy(str, enum.Enum):
 ACCURACY_BOUNDS = ((0.01, Accuracy.ACCURATE), (0.1, Accuracy.FAIR), (1.0, Accuracy.POOR))
 
 
+ACCURACY_NAMES = tuple(a.value for a in Accuracy)     # best first
+DEFAULT_MIN_ACCURACY = Accuracy.FAIR.value
 def accuracy_class(relative_error: Optional[float]) -> Optional[Accuracy]:
     if relative_error is None or relative_error != relative_error:   # None or NaN
         return None
