@@ -9,7 +9,7 @@ from fuzzycloth.study.spec import load_study  # noqa: E402
 from study_helpers import DATA, write_study  # noqa: E402
 
 TIMING = {"ms_per_step", "cpu_s", "cpu_s_per_sim_s", "wall_s", "reference", "cost_s_per_step", "cost_s_per_sim_s",
-          "cost_spread", "cost_steps", "cost_repeats"}
+          "cost_spread", "cost_steps", "cost_repeats", "cost_ratio", "cost_ref_s_per_step"}
 
 
 def test_local_cluster_equals_process_pool(tmp_path):

@@ -29,7 +29,7 @@ from study_helpers import DATA, REPO, cli  # noqa: E402
 HERE = Path(__file__).parent
 DASK = [sys.executable, "-m", "distributed.cli.dask_scheduler"]
 TIMING = {"ms_per_step", "cpu_s", "cpu_s_per_sim_s", "wall_s", "reference", "cost_s_per_step", "cost_s_per_sim_s",
-          "cost_spread", "cost_steps", "cost_repeats"}
+          "cost_spread", "cost_steps", "cost_repeats", "cost_ratio", "cost_ref_s_per_step"}
 
 
 def _free_port() -> int:
