@@ -53,9 +53,8 @@ def _run(study, out, args, command: str) -> int:
 
 def _pass_line(rows, args) -> str:
     """How many cases pass: outcome ok and, where a reference is solved, accuracy at least --min-accuracy."""
-    from ..scene.outcome import DEFAULT_MIN_ACCURACY, accuracy_bound, passes
-    least = getattr(args, "min_accuracy", None) or DEFAULT_MIN_ACCURACY
-    n = sum(passes(r, least)[0] for r in rows)
+    from .ranking import accuracy_bound, pass_count
+    n, least = pass_count(rows, getattr(args, "min_accuracy", None))
     return (f"  pass: {n} of {len(rows)} cases (outcome ok and, where a reference is solved, accuracy at least "
             f"{least}: {accuracy_bound(least)})")
 

@@ -33,6 +33,13 @@ ERROR_SAME_REL = 1e-6    # errors equal to 6 digits: the same arithmetic (linear
 EFFECT_RATIO = 2.0
 
 
+def pass_count(rows, min_accuracy=None) -> tuple[int, str]:
+    """How many rows pass (outcome ok and, where a reference is solved, accuracy at least
+    `min_accuracy`, default fair), and the class that was asked for."""
+    least = min_accuracy or DEFAULT_MIN_ACCURACY
+    return sum(passes(r, least)[0] for r in rows), least
+
+
 def rule_text() -> str:
     """The rule in one paragraph, for reports and the README."""
     return ("Diverged, unstable and failed runs are not ranked. With a solved reference, the rest are ordered by "

@@ -122,8 +122,7 @@ def write_report(study, outcome, *, command: str = "", min_accuracy: str | None 
 
 
 def _pass_line(rows, min_accuracy) -> str:
-    least = min_accuracy or R.DEFAULT_MIN_ACCURACY
-    n = sum(R.passes(r, least)[0] for r in rows)
+    n, least = R.pass_count(rows, min_accuracy)
     return (f"**Pass**: {n} of {len(rows)} cases (outcome ok and, where a reference is solved, accuracy at least "
             f"{least}: {R.accuracy_bound(least)}; `--min-accuracy` sets the class).")
 
