@@ -3,8 +3,8 @@
 Everything that needs the list reads it here: the scene schema's enum (fuzzycloth.schema fills
 it from `NAMES`), the scene checks (which methods take `stepper.controller`), the builder (which
 plant stepper an uncontrolled method runs), `fuzzycloth paper` (the steppers it compares) and
-the study reports (which linear step limit applies). A new method is one entry here (and its
-stepper in fuzzycloth.plant or fuzzycloth.control).
+the study reports (which linear step limit applies) and tuning (which it may run as baselines).
+A new method is one entry here (and its stepper in fuzzycloth.plant or fuzzycloth.control).
 """
 from __future__ import annotations
 
@@ -18,6 +18,7 @@ class Method:
     controller: str | None = None    # 'fuzzy' or 'linear': takes stepper.controller; None: a plant stepper
     step_limit: str | None = None    # the linear stability limit that applies: 'forward', 'symplectic' or None
     implicit: bool = False
+    baseline: bool = True            # tuning may run it on the same cases, for comparison (tune `baselines`)
 
     @property
     def controlled(self) -> bool:
@@ -28,23 +29,23 @@ METHODS: dict[str, Method] = {m.name: m for m in (
     Method("forward_euler", "forward Euler", step_limit="forward"),
     Method("symplectic_euler", "symplectic Euler", step_limit="symplectic"),
     Method("implicit_euler", "implicit Euler", implicit=True),
-    Method("fuzzy", "fuzzy step", controller="fuzzy"),
+    Method("fuzzy", "fuzzy step", controller="fuzzy", baseline=False),
     Method("linear", "linear controller", controller="linear"),
 )}
 NAMES = tuple(METHODS)
 CONTROLLED = tuple(n for n, m in METHODS.items() if m.controlled)
 PLANT = tuple(n for n, m in METHODS.items() if not m.controlled)   # run by fuzzycloth.plant.STEPPERS
+BASELINES = tuple(n for n, m in METHODS.items() if m.baseline)
 #: the steppers `fuzzycloth paper` compares (the paper's three integrators and its fuzzy step)
 PAPER = ("forward_euler", "symplectic_euler", "implicit_euler", "fuzzy")
+#: the label of the symplectic Euler case `compare` adds for scale
+BASELINE_LABEL = "symplectic_euler"
+#: ... and of symplectic Euler with two substeps per step, the baseline a user at a coarse dt would pick
+SUBSTEPS_BASELINE = 2
+SUBSTEPS_BASELINE_LABEL = f"symplectic_euler_x{SUBSTEPS_BASELINE}"
+BASELINE_LABELS = (BASELINE_LABEL, SUBSTEPS_BASELINE_LABEL)
 
 
 def get(name: str) -> Method:
     return METHODS[name]
 
-
-def plant_stepper(name: str):
-    """The plant stepper (model, state, dt) -> state of an uncontrolled method."""
-    from .plant import STEPPERS
-    if name not in PLANT:
-        raise KeyError(f"'{name}' is a controlled method; build its controller (fuzzycloth.scene.build)")
-    return STEPPERS[name]

@@ -1,6 +1,6 @@
 """Signatures of the records fuzzycloth stores and trusts later (a study's cases, a tuning's
 trial values): HMAC-SHA256 with this install's secret key, the key the evaluator cache signs its
-entries with (``secret.key`` in the cache folder, mode 0600; `fuzzy.evaluator._secret`).
+entries with (``secret.key`` in the cache folder, mode 0600; `signed_cache.install_secret`).
 
 A checksum computed from a record alone detects damage, but not an edit whose checksum was
 recomputed; a signature needs the key, which is not in the store, so it detects both. A record
@@ -18,14 +18,14 @@ _KEYS: dict = {}
 
 def install_key() -> bytes | None:
     """This install's secret key (created if missing), or None when there is no cache folder to hold it."""
-    from .fuzzy.evaluator import _secret, cache_dir
+    from .signed_cache import cache_dir, install_secret
     d = cache_dir()
     if d is None:
         return None
     if d not in _KEYS:
         try:
             d.mkdir(parents=True, exist_ok=True)
-            _KEYS[d] = _secret(d, create=True)
+            _KEYS[d] = install_secret(d, create=True)
         except OSError:
             _KEYS[d] = None
     return _KEYS[d]

@@ -2,31 +2,29 @@
 
 `load_document(path)` reads any of them into the same located document a YAML rule file
 gives, so `fuzzycloth.fuzzy.rulefile` validates it in the same two stages and reports
-problems at path:line:col in the user's file. `write(spec, path)` writes a spec in the
-format its extension names (atomically). `convert(src, dst)` does both.
+problems at path:line:col in the user's file (`in_own_terms` says a loader message in the
+words of the user's format). `write(spec, path)` writes a spec in the format its extension
+names (atomically). The readers import nothing of the loader (the loader imports them).
 """
 from __future__ import annotations
 
 import re
+from importlib import import_module
 from pathlib import Path
 
 from ...errors import InputError, Location, Problem
+from ...rule_formats import ALL, FOREIGN, FORMATS, YAML, is_foreign  # noqa: F401 - the formats' registry
 from ...yamlsource import Document, read_text
 
-FOREIGN = {".fis": "MATLAB FIS", ".fll": "fuzzylite FLL", ".fcl": "IEC 61131-7 FCL"}
-YAML = (".yaml", ".yml")
-ALL = tuple(FOREIGN) + YAML
 
-
-def is_foreign(path) -> bool:
-    """Whether a rule file path names a .fis, .fll or .fcl file (by extension, any case)."""
-    return Path(str(path)).suffix.lower() in FOREIGN
+def _module(suffix: str):
+    """The module of this package that reads and writes the format of `suffix` (rule_formats.FORMATS)."""
+    return import_module(f"{__name__}.{FORMATS[suffix].module}")
 
 
 def load_document(path, text: str | None = None) -> Document:
     """The rule-file document of a .fis, .fll or .fcl file (bounded like the YAML loader:
     a regular file under limits.FILE_BYTES; terms and rules counted while reading)."""
-    from . import fcl, fis, fll
     path_s = str(path)
     if text is None:
         text = read_text(path_s, f"a {FOREIGN[Path(path_s).suffix.lower()]} file")
@@ -38,20 +36,17 @@ def load_document(path, text: str | None = None) -> Document:
     text = text.replace("\r\n", "\n").replace("\r", "\n")
     if text.startswith("\ufeff"):
         text = text[1:]
-    reader = {".fis": fis.read, ".fll": fll.read, ".fcl": fcl.read}[Path(path_s).suffix.lower()]
-    return reader(path_s, text)
+    return _module(Path(path_s).suffix.lower()).read(path_s, text)
 
 
 def render(spec, suffix: str) -> str:
     """The text of `spec` in the format of `suffix` (.fis, .fll, .fcl, .yaml); InputError,
     located in the source, for what the target cannot hold."""
-    from . import fcl, fis, fll, yamlout
     suffix = suffix.lower()
-    writers = {".fis": fis.write, ".fll": fll.write, ".fcl": fcl.write, ".yaml": yamlout.write, ".yml": yamlout.write}
-    if suffix not in writers:
+    if suffix not in FORMATS:
         raise InputError(Problem(Location("-o"), f"cannot write '{suffix or 'no extension'}' files; the output's "
                                                  f"name must end in {', '.join(ALL)}"))
-    return writers[suffix](spec)
+    return _module(suffix).write(spec)
 
 
 def write(spec, path) -> Path:
@@ -61,41 +56,13 @@ def write(spec, path) -> Path:
     return write_text(Path(path), text)
 
 
-def convert(src, dst):
-    """Load `src` (any of the four formats, fully validated) and write it to `dst`. Returns the
-    rule file's report (its warnings included)."""
-    from ..rulefile import check_rules
-    report = check_rules(src)
-    write(report.spec, dst)
-    return report
-
-
-def check_document(doc: Document):
-    """The rule loader's two stages on a foreign document, with the reader's own warnings."""
-    from ..rulefile import check_rules_document
-    try:
-        report = check_rules_document(doc)
-    except InputError as e:
-        raise InputError([_in_own_terms(p, doc) for p in e.problems]) from None
-    hedged = getattr(doc, "foreign_hedged", set())     # 'very good' uses 'good' in the user's file
-    report.warnings[:] = [w for w in report.warnings
-                          if not any(w.message.startswith(f"term '{t}' of '{v}' is not used") for v, t in hedged)]
-    report.warnings[:0] = getattr(doc, "foreign_warnings", [])
-    return report
-
-
-def check_foreign(path, text: str | None = None):
-    """`rulefile.check_rules` for a .fis, .fll or .fcl file."""
-    return check_document(load_document(path, text))
-
-
 _NO_FIRE = re.compile(r"declare 'no_fire: VALUE' under outputs/(\w+) to say what the output is then")
 
 
 _RULE_PATH = re.compile(r"\brules/(\d+)(?:/(\w+))?")
 
 
-def _in_own_terms(p: Problem, doc: Document) -> Problem:
+def in_own_terms(p: Problem, doc: Document) -> Problem:
     """A loader message that names a YAML key, said in the words of the user's format (a rule by
     its number, as the other messages count them: `rules/1/weight` is the weight of rule 2)."""
     kind = Path(doc.path).suffix.lower()

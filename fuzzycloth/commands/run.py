@@ -1,5 +1,4 @@
-"""`fuzzycloth run` (`fuzzycloth paper` is in fuzzycloth/paper.py: it runs a study, and scene/ does not
-import study/)."""
+"""`fuzzycloth run SCENE`: run one scene config and write its outputs."""
 from __future__ import annotations
 
 import sys
@@ -10,13 +9,13 @@ EXIT_NOT_OK = 1     # --strict: the run finished but its outcome is not ok (2 is
 
 def cmd_run(args) -> int:
     from ..examples import resolve
-    from .config import load_scene
+    from ..scene.config import load_scene
     scene = load_scene(resolve(args.config, "scene"), args.set or [])  # validate before importing the numerics
     for note in scene.notes:  # what the scene ignores, and why
         print(note, file=sys.stderr)
-    from .run import format_summary, run_scene
+    from ..scene.run import format_summary, run_scene
     out = Path(args.output) if args.output else Path("runs") / scene.name
-    # --- harden (issue 9): the output folder is checked before any work, created only now,
+    # the output folder is checked before any work, created only now,
     # locked against a second run and marked while this one writes
     from ..errors import Location
     from ..outdir import check_output_dir, claim_output_dir
@@ -24,10 +23,9 @@ def cmd_run(args) -> int:
     check_output_dir(out, where)
     with claim_output_dir(out, where):
         s = run_scene(scene, out, progress=not args.quiet, animate=args.animate)
-    # --- end harden
     print(format_summary(s))
     if args.strict:
-        from .outcome import passes
+        from ..scene.outcome import passes
         ok, why = passes(s, args.min_accuracy)
         if not ok:
             print(f"--strict: {why}", file=sys.stderr)
@@ -38,13 +36,13 @@ def cmd_run(args) -> int:
 def not_ok_outcomes() -> list:
     """The outcomes `--strict` rejects, read from the code's own list (scene/record.py, which
     imports no numpy: the parser is built from it), so the help cannot leave one out."""
-    from .record import RUN_OUTCOMES
+    from ..scene.record import RUN_OUTCOMES
     return [n for n in RUN_OUTCOMES if n != "ok"]
 
 
 def add_min_accuracy(parser) -> None:
     """The --min-accuracy option of run, study, compare and sweep (one text, one default)."""
-    from .record import ACCURACY_BOUNDS, ACCURACY_NAMES, DEFAULT_MIN_ACCURACY   # no numpy: the parser is built from it
+    from ..scene.record import ACCURACY_BOUNDS, ACCURACY_NAMES, DEFAULT_MIN_ACCURACY   # no numpy: the parser is built from it
     bounds = ", ".join(f"{c.value} <= {100 * b:g} %%" for b, c in ACCURACY_BOUNDS)   # %% : argparse formats help
     parser.add_argument("--min-accuracy", choices=ACCURACY_NAMES, default=DEFAULT_MIN_ACCURACY, metavar="CLASS",
                         help=f"the least accuracy class a run with a solved reference passes with (rms error "

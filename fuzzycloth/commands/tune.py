@@ -9,9 +9,9 @@ from ..errors import Location
 
 def cmd_tune(args) -> int:
     from ..outdir import check_output_dir, claim_output_dir
-    from .report import write_report
-    from .run import OUTPUT_ENTRIES, run_tuning
-    from .spec import load_tuning
+    from ..tune.report import write_report
+    from ..tune.run import OUTPUT_ENTRIES, run_tuning
+    from ..tune.spec import load_tuning
     from ..examples import resolve
     tuning = load_tuning(resolve(args.file, "tuning"))
     out = Path(args.output) if args.output else Path("runs") / f"tune-{tuning.name}"
@@ -39,7 +39,7 @@ def cmd_tune(args) -> int:
 
 
 def register(sub) -> None:
-    from ..study.commands import WORKERS_HELP, positive_int
+    from .study import WORKERS_HELP, positive_int
     t = sub.add_parser("tune", help="tune a rule file's terms, scales or consequents on a study's cases (Optuna)",
                        description="Search membership designs: each trial's rule file is validated like a user's, "
                                    "its cases run on the study engine and are stored; the search lives in "

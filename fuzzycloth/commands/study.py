@@ -9,9 +9,9 @@ from ..errors import InputError, Location, Problem
 
 
 def _run(study, out, args, command: str) -> int:
-    from .executors import OUTPUT_ENTRIES, run_study
-    from .report import write_report
-    from .spec import check_cases
+    from ..study.executors import OUTPUT_ENTRIES, run_study
+    from ..study.report import write_report
+    from ..study.spec import check_cases
     from ..outdir import check_output_dir, claim_output_dir
     notes = []
     check_cases(study, notes)  # a bad key or value in the study: one located message before anything runs
@@ -53,7 +53,7 @@ def _run(study, out, args, command: str) -> int:
 
 def _pass_line(rows, args) -> str:
     """How many cases pass: outcome ok and, where a reference is solved, accuracy at least --min-accuracy."""
-    from .ranking import accuracy_bound, pass_count
+    from ..study.ranking import accuracy_bound, pass_count
     n, least = pass_count(rows, getattr(args, "min_accuracy", None))
     return (f"  pass: {n} of {len(rows)} cases (outcome ok and, where a reference is solved, accuracy at least "
             f"{least}: {accuracy_bound(least)})")
@@ -65,7 +65,7 @@ def _command_line(argv_name: str, args) -> str:
 
 def cmd_study(args) -> int:
     from ..examples import resolve
-    from .spec import load_study
+    from ..study.spec import load_study
     study = load_study(resolve(args.file, "study"), args.set or [])
     out = Path(args.output) if args.output else Path("runs") / study.name
     return _run(study, out, args, _command_line("fuzzycloth study", args))
@@ -75,8 +75,7 @@ def _scene_stem(path: str) -> str:
     return Path(path).stem
 
 
-#: the label of the symplectic Euler case `compare` adds for scale
-BASELINE_LABEL = "symplectic_euler"
+from ..methods import BASELINE_LABEL, BASELINE_LABELS, SUBSTEPS_BASELINE, SUBSTEPS_BASELINE_LABEL  # noqa: E402
 
 
 def design_labels(typed: list, resolved: list) -> list:
@@ -86,7 +85,7 @@ def design_labels(typed: list, resolved: list) -> list:
     name marked "(shipped)"; full paths for all only when even those collide."""
     from ..examples import CHECKOUT, SHIPPED
     stems = [Path(r).stem for r in resolved]
-    if len(set(stems)) == len(stems) and BASELINE_LABEL not in stems:
+    if len(set(stems)) == len(stems) and not set(BASELINE_LABELS) & set(stems):
         return stems
 
     def typed_label(t, r):
@@ -96,9 +95,9 @@ def design_labels(typed: list, resolved: list) -> list:
         shipped = any(root in where.parents for root in (SHIPPED, CHECKOUT / "rules"))
         return f"{t} (shipped)" if shipped else str(r)
 
-    labels = [typed_label(str(t), r) if stems.count(st) > 1 or st == BASELINE_LABEL else st
+    labels = [typed_label(str(t), r) if stems.count(st) > 1 or st in BASELINE_LABELS else st
               for t, r, st in zip(typed, resolved, stems)]
-    if len(set(labels)) == len(labels) and BASELINE_LABEL not in labels:
+    if len(set(labels)) == len(labels) and not set(BASELINE_LABELS) & set(labels):
         return labels
     return [str(Path(r).resolve()) for r in resolved]
 
@@ -106,7 +105,7 @@ def design_labels(typed: list, resolved: list) -> list:
 def cmd_compare(args) -> int:
     from ..examples import resolve
     from ..scene.config import load_scene
-    from .spec import study_from_data
+    from ..study.spec import study_from_data
     args.scene = resolve(args.scene, "scene")
     typed = list(args.rules)
     args.rules = [resolve(r, "rules") for r in typed]
@@ -115,7 +114,7 @@ def cmd_compare(args) -> int:
     missing = [r for r in args.rules if not Path(r).is_file()]
     if missing:
         raise InputError(Problem(Location(missing[0]), "rule file not found"))
-    from .spec import check_rule_files
+    from ..study.spec import check_rule_files
     from ..errors import ProblemList
     problems = ProblemList()
     check_rule_files([str(Path(r).resolve()) for r in args.rules], problems)  # refused here, not run as a failed case
@@ -131,8 +130,10 @@ def cmd_compare(args) -> int:
         fixed = ["stepper.method=fuzzy"] + fixed
     variants = [{"label": label, "set": {"stepper.controller.rules": str(Path(r).resolve())}}
                 for label, r in zip(design_labels(typed, args.rules), args.rules)]
-    # newuser (issue 16 item 4): symplectic Euler on the same cases, for scale (not ranked)
+    # symplectic Euler on the same cases, for scale (not ranked)
     variants.append({"label": BASELINE_LABEL, "set": {"stepper.method": "symplectic_euler", "stepper.controller": None}})
+    variants.append({"label": SUBSTEPS_BASELINE_LABEL, "set": {"stepper.method": "symplectic_euler", "stepper.controller": None,
+                                                               "stepper.substeps": SUBSTEPS_BASELINE}})
     data = {"format": "fuzzycloth/study", "version": 1, "name": f"compare-{_scene_stem(args.scene)}",
             "scene": str(Path(args.scene).resolve()), "set": fixed,
             "axes": [{"name": "design", "variants": variants}],
@@ -168,10 +169,10 @@ def cmd_sweep(args) -> int:
     args.scene = resolve(args.scene, "scene")
     from ..scene.config import load_scene
     from ..yamlsource import parse_value
-    from .spec import study_from_data
+    from ..study.spec import study_from_data
     from ..limits import excerpt
     from ..scene.config import SET_ECHO_CHARS
-    from .axes import override
+    from ..study.axes import override
     fixed, axes, origins = [], [], {}
     for item in args.set or []:
         ax = _split_axis(item)
@@ -226,7 +227,7 @@ def _common(p, set_help):
     p.add_argument("--scheduler", metavar="ADDRESS", help="run on a dask.distributed scheduler, e.g. tcp://host:8786 "
                                                            "(its workers need fuzzycloth, not the study folder)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
-    from ..scene.commands import add_min_accuracy
+    from .run import add_min_accuracy
     add_min_accuracy(p)
 
 
@@ -236,7 +237,7 @@ def register(sub) -> None:
                                    "as it finishes; a rerun resumes. Example: fuzzycloth study "
                                    "configs/studies/designs.yaml -o plots/studies/designs")
     s.add_argument("file", metavar="FILE", help="a study file (format: fuzzycloth/study): a path, or a shipped "
-                                                "study's name (designs, stability, work_precision)")
+                                                "study's name (see `fuzzycloth examples`)")
     _common(s, "override an entry of every case's scene (applied last)")
     s.add_argument("--fresh", action="store_true", help="forget the stored cases and references and run all again")
     s.set_defaults(func=cmd_study)
