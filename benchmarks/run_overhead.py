@@ -15,12 +15,23 @@ shared machine falls on all alike; the table gives medians over the rounds:
   without the once-per-run work (the monitors' start and finish: at the end a fuzzy run
   classifies every component against the rule base, a few steps' worth at 512x512).
 
-The targets (issue 12): at 512x512 a run step at most 1.25x the stepper step (`marginal`); at
-18x16 a 1,000-step run at most 2x its steps (`run/step` with 2n = 1000).
+The run advances in compiled blocks that also measure what the monitors read
+(fuzzycloth.scene.blocks); `--blocks 0` times the engine stepping one call per step instead.
+Targets: at 512x512 a run step at most 1.15x the stepper step (`marginal`).
+
+    python -m benchmarks run --warp               # and: simulate() against warp-lang at 18x16
+
+`--warp` adds the documented API's run against warp-lang's CPU step, side by side: 1,000 steps
+at 18x16 through `scene.run.simulate` (configs/paper_flag.yaml, no reference, its one probe,
+the default monitors and rows) for symplectic Euler and the fuzzy design, the same with the
+engine stepping one call per step (`blocks 0`), and 1,000 warp-lang launches of the same cloth
+(symplectic Euler), alternated in each round. Targets: warp/simulate >= 3 (symplectic), >= 2.5
+(fuzzy).
 """
 from __future__ import annotations
 
 import argparse
+import os
 import statistics
 import sys
 import time
@@ -35,7 +46,9 @@ if str(ROOT) not in sys.path:
 SCENE = ROOT / "configs" / "paper_flag.yaml"
 SIZES = ((18, 16), (128, 128), (512, 512))
 STEPS = {18 * 16: 500, 128 * 128: 50, 512 * 512: 15}    # n; the runs take n and 2n steps
-TARGETS = {18 * 16: 2.0, 512 * 512: 1.25}
+TARGETS = {512 * 512: 1.15}
+WARP_STEPS = 1000
+WARP_TARGETS = {"symplectic": 3.0, "fuzzy": 2.5}
 
 
 def scene_for(rows, cols, stepper, steps):
@@ -48,15 +61,75 @@ def scene_for(rows, cols, stepper, steps):
     return load_scene(SCENE, ov)
 
 
-def measure(rows, cols, stepper, rounds):
+def versus_warp(rounds):
+    """Medians over rounds of 1,000 steps at 18x16: simulate() (blocks, and one call per step) for
+    symplectic Euler and the fuzzy design, and warp-lang's 1,000 launches, alternated."""
     from fuzzycloth.scene.build import build
+    from fuzzycloth.scene.config import load_scene
+    from fuzzycloth.scene.monitors import RunOptions
+    from fuzzycloth.scene.run import _MemorySink, run_monitored, simulate as api_simulate
+    from warp_cloth import WarpCloth
+    ov = ["reference.method=none", "stepper.duration=null", f"stepper.steps={WARP_STEPS}", "outputs.plots=[]"]
+    scenes = {"symplectic": load_scene(SCENE, ov + ["stepper.method=symplectic_euler", "stepper.controller=null"]),
+              "fuzzy": load_scene(SCENE, ov)}
+    built = {k: build(sc) for k, sc in scenes.items()}
+
+    def simulate(kind, blocks):
+        sc, b = scenes[kind], built[kind]
+        if blocks is None:         # the documented API
+            res = api_simulate(sc, built=b, progress=False)
+            assert res.record.steps == WARP_STEPS and len(res.steps) == WARP_STEPS + 1
+            return res
+        # simulate's own path (a memory sink of every row), the engine stepping one call per step
+        nodes = [i * b.model.shape[1] + j for i, j in sc.data["probes"]["nodes"]]
+        sink = _MemorySink(list(sc.data["probes"]["quantities"]), nodes)
+        with np.errstate(over="ignore", invalid="ignore"):
+            rec, _, _ = run_monitored(sc, b, RunOptions(sink=sink, blocks=blocks))
+        assert rec.steps == WARP_STEPS and len(sink.steps) == WARP_STEPS + 1
+        return rec
+
+    w = WarpCloth(built["symplectic"].model)
+    times = {}
+    jobs = [(f"simulate {k}{'' if blocks is None else ', blocks 0'}", lambda k=k, blocks=blocks: simulate(k, blocks))
+            for k in scenes for blocks in (None, 0)]
+    jobs.append((f"warp-lang {WARP_STEPS} launches", lambda: [w.step(0.01) for _ in range(WARP_STEPS)]))
+    for _, job in jobs:
+        job()                       # warm: compile or load every kernel
+    for _ in range(rounds):
+        for name, job in jobs:
+            t0 = time.perf_counter()
+            job()
+            times.setdefault(name, []).append(time.perf_counter() - t0)
+    med = {k: statistics.median(v) for k, v in times.items()}
+    warp = med[f"warp-lang {WARP_STEPS} launches"]
+    print(f"{WARP_STEPS} steps at 18x16 ({SCENE.name}, no reference, one probe, default monitors), medians of "
+          f"{rounds} rounds, load average {_load()}")
+    print(f"{'':>30} {'wall s':>8} {'warp/this':>10} {'target':>7}")
+    for name, t in med.items():
+        kind = name.split()[1]
+        tgt = f"{WARP_TARGETS[kind]:.2f}" if name.startswith("simulate") and "blocks 0" not in name else "-"
+        print(f"{name:>30} {t:>8.4f} {warp / t:>10.2f} {tgt:>7}", flush=True)
+    return med
+
+
+def _load():
+    try:
+        return " ".join(f"{x:.1f}" for x in os.getloadavg())
+    except OSError:
+        return "n/a"
+
+
+def measure(rows, cols, stepper, rounds, blocks=None):
+    from fuzzycloth.scene.build import build
+    from fuzzycloth.scene.monitors import RunOptions
     from fuzzycloth.scene.run import run_monitored
     n = rows * cols
     steps = STEPS.get(n, max(5, min(500, 1_000_000 // n)))
     short, long_ = scene_for(rows, cols, stepper, steps), scene_for(rows, cols, stepper, 2 * steps)
     built = build(long_)
     model, dt = built.model, float(long_.dt)
-    run_monitored(short, built)                     # warm: numba compiles or loads every kernel
+    opts = RunOptions(blocks=blocks)
+    run_monitored(short, built, opts)               # warm: numba compiles or loads every kernel
     step_t, run1, run2 = [], [], []
     with np.errstate(over="ignore", invalid="ignore"):
         for _ in range(rounds):
@@ -66,10 +139,10 @@ def measure(rows, cols, stepper, rounds):
                 s = built.stepper(model, s, dt)
             step_t.append((time.perf_counter() - t0) / (2 * steps))
             t0 = time.perf_counter()
-            run_monitored(short, built)
+            run_monitored(short, built, opts)
             run1.append(time.perf_counter() - t0)
             t0 = time.perf_counter()
-            rec, _, _ = run_monitored(long_, built)
+            rec, _, _ = run_monitored(long_, built, opts)
             run2.append(time.perf_counter() - t0)
     st = statistics.median(step_t)
     whole = statistics.median(run2) / (2 * steps)
@@ -86,6 +159,10 @@ def main(argv=None) -> int:
     ap.add_argument("--rounds", type=int, default=5)
     ap.add_argument("--threads", type=int, default=1,
                     help="threads of the stepper (the monitors run in the calling thread); default 1, one core")
+    ap.add_argument("--blocks", type=int, default=None,
+                    help="largest compiled block of the run (default: the engine's; 0: one stepper call per step)")
+    ap.add_argument("--warp", action="store_true", help="also simulate() at 18x16 against warp-lang, side by side")
+    ap.add_argument("--only-warp", action="store_true", help="only the warp-lang comparison")
     a = ap.parse_args(argv)
     from fuzzycloth.plant import kernels as K
     K.set_threads(max(1, min(a.threads, K._nb.config.NUMBA_NUM_THREADS if K.HAVE_NUMBA else 1)))
@@ -93,12 +170,18 @@ def main(argv=None) -> int:
     sizes = SIZES
     if a.sizes:
         sizes = tuple(tuple(int(p) for p in s.lower().split("x")) for s in a.sizes.split(","))
+    if a.warp or a.only_warp:
+        sys.path.insert(0, str(Path(__file__).resolve().parent))
+        versus_warp(a.rounds)
+        if a.only_warp:
+            return 0
     rows = []
+    print(f"load average {_load()}")
     print(f"{'grid':>9} {'stepper':>10} {'steps':>6} {'stepper ms':>11} {'run ms':>9} {'run/step':>9} "
           f"{'marginal':>9} {'target':>7}  outcome")
     for r, c in sizes:
         for st in a.steppers.split(","):
-            m = measure(r, c, st.strip(), a.rounds)
+            m = measure(r, c, st.strip(), a.rounds, a.blocks)
             rows.append(m)
             tgt = f"{m['target']:.2f}" if m["target"] else "-"
             print(f"{m['grid']:>9} {m['stepper']:>10} {m['steps']:>6} {m['step_ms']:>11.4f} {m['run_ms']:>9.4f} "

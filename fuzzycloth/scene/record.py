@@ -101,6 +101,7 @@ class RunRecord:
     energy_exchanged: Optional[float] = None      # the energy exchanged over the run
     energy_gain_peak: Optional[float] = None      # the largest (E - E0 - W) / exchanged seen in the run
     energy_gain_peak_time: Optional[float] = None
+    energy_dissipative_gain_share: Optional[float] = None   # positive work of drag and damping / exchanged
     # stillness, rule base
     free_components: int = 0
     frozen_components: int = 0                    # stuck for a sustained window at any time, or no rule at the end
@@ -126,6 +127,11 @@ class RunRecord:
     reference_motion_rms: Optional[float] = None  # rms distance of the reference from its start
     error_relative: Optional[float] = None        # error_rms / reference_motion_rms
     accuracy: Optional[Accuracy] = None
+    # motion the reference says should not be there (monitors/reference_error.py)
+    jitter_rms: Optional[float] = None                # frame-to-frame acceleration, rms over nodes and frames
+    jitter_reference_rms: Optional[float] = None      # the same of the reference
+    jitter_ratio: Optional[float] = None              # the run's over the reference's
+    final_kinetic_energy_reference: Optional[float] = None   # the reference's at the last compared time
     # what a degraded share cost: the rms error of its nodes against the other free nodes'
     error_rms_saturated: Optional[float] = None       # free nodes with an input beyond the operating range
     error_rms_not_saturated: Optional[float] = None
@@ -161,3 +167,36 @@ class RunRecord:
             if d[k] is None:
                 del d[k]
         return d
+
+
+# -- the record metrics ---------------------------------------------------------------------------
+@dataclass(frozen=True)
+class Metric:
+    """A record field a study may list under `metrics` (a column of results.csv and the report),
+    with the roles the study report and tuning give it."""
+    name: str                  # a RunRecord field, or one of STUDY_FIELDS
+    error: bool = False        # an error against the reference: a study report's `error:` may name it
+    goal: bool = False         # tuning: a goal may hold it `at_most` a baseline's
+    objective: bool = False    # tuning: an objective may minimise or maximise it
+
+
+#: what the study measures around a case's run and stores with its record (fuzzycloth.study.cases)
+STUDY_FIELDS = ("wall_s",)
+#: the one registry of record metrics, read by the study and tuning schemas' enums; a new metric
+#: is its RunRecord field (filled by a monitor) and one row here
+METRICS: dict[str, Metric] = {m.name: m for m in (
+    Metric("outcome"), Metric("outcome_reason"), Metric("steps"), Metric("steps_requested"),
+    Metric("dt", objective=True), Metric("sim_time"), Metric("ms_per_step", goal=True, objective=True),
+    Metric("cpu_s"), Metric("cpu_s_per_sim_s", goal=True, objective=True), Metric("max_strain", goal=True, objective=True),
+    Metric("final_kinetic_energy", objective=True), Metric("free_components"), Metric("no_fire_components"),
+    Metric("clipped_components"), Metric("frozen_components", objective=True), Metric("saturated_share", objective=True),
+    Metric("error_rms", error=True, goal=True, objective=True), Metric("error_final", error=True, goal=True, objective=True),
+    Metric("error_max", error=True, goal=True, objective=True), Metric("omega_max_rest"), Metric("omega_max_deformed"),
+    Metric("time_scale", objective=True), Metric("wall_s"), Metric("accuracy"), Metric("error_relative"),
+    Metric("speed_factor"), Metric("wrong_speed_nodes"), Metric("energy_gain_share"), Metric("frozen_at_end"),
+    Metric("energy_dissipative_gain_share"), Metric("final_kinetic_energy_reference"), Metric("jitter_rms"),
+    Metric("jitter_ratio"),
+)}
+ERROR_METRICS = tuple(n for n, m in METRICS.items() if m.error)
+GOAL_METRICS = tuple(n for n, m in METRICS.items() if m.goal)
+OBJECTIVE_METRICS = tuple(n for n, m in METRICS.items() if m.objective)

@@ -14,7 +14,8 @@ One engine (`run_monitored`) serves three callers:
   scenes, and paper.py).
 
 Memory of run_case and run_scene does not grow with the number of steps: nothing of size
-steps x nodes is kept (the reference is integrated alongside the run, or read from a track).
+steps x nodes is kept (the reference is integrated alongside the run, or read from a track; a
+compiled block's per-step arrays, fuzzycloth.scene.blocks, are of one block).
 
 A diverging run is a result: it stops at the first non-finite state or strain past the scene's
 limit, records where and why in `failure`, and still writes every output. The failing step's
@@ -101,16 +102,36 @@ class _MemorySink:
         self.energy = {k: [] for k in ENERGY_COLUMNS}
         self.ref = []
 
+    keeps_positions = True
+
     def row(self, step, s, prev, force, strain, energy, failed=False):
-        self.times.append(s.t)
+        self.values(step, s.t, s.x, _probe_values(self.quantities, self.nodes, prev, s, force), strain, energy,
+                    failed)
+
+    def values(self, step, t, x, probes, strain, energy, failed=False):
+        """A row: step, time, every position x, the probe values (one (P, 3) per quantity), ..."""
+        self.times.append(t)
         self.steps.append(step)
-        self.positions.append(s.x.copy())
+        self.positions.append(x.copy())
         self.strain.append(strain)
         self.failed.append(failed)
-        for q, v in zip(self.quantities, _probe_values(self.quantities, self.nodes, prev, s, force)):
+        for q, v in zip(self.quantities, probes):
             self.probes[q].append(v)
         for k in ENERGY_COLUMNS:
             self.energy[k].append(energy[k])
+
+    def values_block(self, steps, times, positions, probes, strain, energy):
+        """Rows at once (as values, row by row): positions (R, N, 3) (an array this sink keeps),
+        probes one (R, P, 3) per quantity, strain (R,), energy ENERGY_COLUMNS -> (R,)."""
+        self.times.extend(times.tolist())
+        self.steps.extend(steps.tolist())
+        self.positions.extend(positions)
+        self.strain.extend(strain.tolist())
+        self.failed.extend([False] * len(steps))
+        for q, v in zip(self.quantities, probes):
+            self.probes[q].extend(list(v.copy()))
+        for k in ENERGY_COLUMNS:
+            self.energy[k].extend(energy[k].tolist())
 
     def reference(self, t, x):
         self.ref.append((t, x[self.nodes].copy()))
@@ -160,13 +181,23 @@ class _StreamSink:
         return os.fdopen(fd, "w", newline="", encoding="utf-8")
 
     def row(self, step, s, prev, force, strain, energy, failed=False):
-        row = [int(step), f"{s.t:.10g}"]
-        for v in _probe_values(self.quantities, self.nodes, prev, s, force):
+        self.values(step, s.t, None, _probe_values(self.quantities, self.nodes, prev, s, force), strain, energy,
+                    failed)
+
+    def values(self, step, t, x, probes, strain, energy, failed=False):
+        """A row: step, time, the probe values (one (P, 3) per quantity), ... (x: not kept)."""
+        row = [int(step), f"{t:.10g}"]
+        for v in probes:
             row += [f"{a:.10g}" for a in v.ravel()]
         row += [f"{strain:.10g}", int(failed)]
         self._pw.writerow(row)
-        self._ew.writerow([int(step), f"{s.t:.10g}", *(f"{energy[k]:.10g}" for k in ENERGY_COLUMNS), int(failed)])
+        self._ew.writerow([int(step), f"{t:.10g}", *(f"{energy[k]:.10g}" for k in ENERGY_COLUMNS), int(failed)])
         self.rows += 1
+
+    def values_block(self, steps, times, positions, probes, strain, energy):
+        for r in range(len(steps)):
+            self.values(int(steps[r]), float(times[r]), None, [v[r] for v in probes], float(strain[r]),
+                        {k: float(energy[k][r]) for k in ENERGY_COLUMNS})
 
     def reference(self, t, x):
         self.ref.append((t, x[self.nodes].copy()))
@@ -209,7 +240,8 @@ class _StreamSink:
 def _method_label(scene) -> str:
     if scene.method == "fuzzy" and scene.rules_path:
         return f"fuzzy ({Path(scene.rules_path).name})"
-    return scene.method.replace("_", " ")
+    k = scene.stepper.substeps
+    return scene.method.replace("_", " ") + (f" x{k} substeps" if k > 1 else "")
 
 
 _WARMED: set = set()     # (id(stepper), id(model)) already stepped once in this process
@@ -228,18 +260,43 @@ def _block_size(k: int, steps: int, monitors) -> int:
     return max(1, nxt - k)
 
 
+def _block_end(k: int, steps: int, monitors, cap: int) -> int:
+    """Steps from k to the nearest step whose state some monitor must see itself (compiled blocks)."""
+    nxt = min(steps, k + cap)
+    for m in monitors:
+        b = m.block_next(k) if m._in_blocks else (None if m._always else m._next)
+        if b is not None and b < nxt:
+            nxt = b
+    return max(1, nxt - k)
+
+
+def _block_runner(ctx, stepper, options):
+    """The run's compiled blocks (fuzzycloth.scene.blocks), or None: when the stepper and model
+    have a block kernel and every monitor can watch in blocks (Monitor.in_blocks)."""
+    if options.blocks == 0:
+        return None
+    from . import blocks as B
+    kind = B.block_mode(stepper, ctx.model)
+    watch = [m._in_blocks for m in ctx.monitors]
+    if kind is None or None in watch or True not in watch:     # (none that watches every step: stepper.advance)
+        return None
+    return B.BlockRunner(ctx, *kind, cap=options.blocks or B.MAX_BLOCK)
+
+
 def run_monitored(scene: Scene, built: Built, options: RunOptions | None = None, monitors: list | None = None):
     """The run loop: step the scene and show each state to the monitors that asked for it
     (fuzzycloth.scene.monitors); it knows nothing of what they watch. Returns
     (RunRecord, RunContext, RunEnd). `monitors`: these instead of the scene's selection (tests).
 
-    Block stepping: when the stepper offers `advance(model, state, dt, n)` (n steps in one call,
-    returning the state after them) and no monitor asks for every step, the loop advances
-    straight to the nearest step some monitor asked for; otherwise it steps one by one.
-    Monitors that only need the states they are shown (WHEN_SEEN: divergence, strain on small
-    models, energy when no force does work) never hold a block back; those that do (EVERY_STEP:
-    energy with wind, drag or spring damping, whose work is a sum over every step; stillness and
-    saturation of a controlled step) keep the run step by step."""
+    Compiled blocks (fuzzycloth.scene.blocks): when the stepper has a block kernel on this model
+    and every monitor can watch in blocks (Monitor.in_blocks), the run advances up to
+    blocks.MAX_BLOCK steps per compiled call that also measures what the monitors read at each
+    step (observe_block); a block ends where a monitor asks to see a state itself (a reference
+    comparison, a cloth frame) and before a step that fails, which is taken on its own. The
+    record is the same, bit for bit, whatever the blocks' lengths (options.blocks: their
+    largest; 0, none). Otherwise, when the stepper offers `advance(model, state, dt, n)` and no
+    monitor asks for every step, the loop advances straight to the nearest step some monitor
+    asked for; else it steps one by one."""
     options = options or RunOptions()
     measure.refresh()
     model, stepper = built.model, built.stepper
@@ -254,7 +311,12 @@ def run_monitored(scene: Scene, built: Built, options: RunOptions | None = None,
     for m in ctx.monitors:
         m._always = m.every == WHEN_SEEN or (m.every == EVERY_STEP and type(m).next_step is Monitor.next_step)
         m._next = None if m._always else m.next_step(0)
+        m._in_blocks = m.in_blocks(ctx)
     advance = getattr(stepper, "advance", None)
+    runner = _block_runner(ctx, stepper, options)
+    if runner is None:
+        for m in ctx.monitors:
+            m._in_blocks = False
     bar = None
     if options.progress:
         from ..progress import bar as progress_bar
@@ -273,20 +335,36 @@ def run_monitored(scene: Scene, built: Built, options: RunOptions | None = None,
     step_seconds = np.empty(steps)
     failure, final, k = None, state, 0
     monitors = ctx.monitors
+    single = False              # the next step on its own (a block stopped before it)
     while k < steps:
-        n = _block_size(k, steps, monitors) if advance is not None else 1
-        t0 = time.perf_counter()
-        try:
-            new = stepper(model, state, dt) if n == 1 else advance(model, state, dt, n)
-        except ControllerError as e:
-            failure = {"step": k + 1, "time": round(state.t + dt, 12), "reason": str(e)}
-            break
+        blk = None
+        if runner is not None and not single:
+            n = _block_end(k, steps, monitors, runner.cap)
+            t0 = time.perf_counter()
+            blk = runner.advance(state, n)
+            if blk.done == 0:
+                single = True
+                continue
+            n = blk.done
+            single = blk.stopped != measure.BLOCK_DONE
+            new = blk.state
+        else:
+            n = _block_size(k, steps, monitors) if advance is not None and runner is None else 1
+            single = False
+            t0 = time.perf_counter()
+            try:
+                new = stepper(model, state, dt) if n == 1 else advance(model, state, dt, n)
+            except ControllerError as e:
+                failure = {"step": k + 1, "time": round(state.t + dt, 12), "reason": str(e)}
+                break
         step_seconds[k:k + n] = (time.perf_counter() - t0) / n
         k += n
         ctx.prev = state
         reason = None
         for m in monitors:
-            if not m._always:
+            if m._in_blocks:
+                r = m.observe_block(ctx, blk) if blk is not None else m.observe(ctx, k, state, new)
+            elif not m._always:
                 if m._next is None or m._next > k:
                     continue
                 r = m.observe(ctx, k, state, new)
@@ -530,13 +608,21 @@ def format_summary(s: dict) -> str:
                            f"work by wind {_num(e['work_wind'])}, drag {_num(e['work_drag'])}, spring damping "
                            f"{_num(e['work_spring_damping'])}; balance (E - E0 - W) {_num(e['balance'])}"
                            + (f" = {100 * s['energy_gain_share']:.3g} % of the {_num(s['energy_exchanged'])} exchanged"
-                              if s.get("energy_gain_share") is not None else "")))
+                              if s.get("energy_gain_share") is not None else "")
+                           + (f"; drag and damping put in {_num(e['gain_drag'] + e['gain_spring_damping'])} (the step's "
+                              f"own gain, {100 * s['energy_dissipative_gain_share']:.3g} % of the exchanged)"
+                              if e.get("gain_drag") or e.get("gain_spring_damping") else "")))
     if s["error"]:
         rows.append(("error vs reference", f"rms {s['error_rms']:.3g}, max {s['error_max']:.3g}, at the end "
                                           f"{s['error_final']:.3g} (position, the config's length unit)"))
         if s.get("accuracy"):
             rows.append(("accuracy", f"{s['accuracy']} (rms error {_num(s['error_relative'], '.3g')} of the reference's "
                                      f"own motion, rms {_num(s['reference_motion_rms'], '.3g')})"))
+        if s.get("jitter_ratio") is not None:
+            rows.append(("jitter", f"frame-to-frame acceleration rms {_num(s['jitter_rms'], '.3g')}, "
+                                   f"{_num(s['jitter_ratio'], '.3g')}x the reference's; kinetic energy at the end "
+                                   f"{_num(s['final_kinetic_energy'])} against the reference's "
+                                   f"{_num(s['final_kinetic_energy_reference'])}"))
         rows.append(("reference", s["reference"]))
     elif s["reference"]:
         rows.append(("error vs reference", f"not measured: {s['reference']}"))

@@ -20,6 +20,11 @@ reference, ...). The engine (fuzzycloth.scene.run.run_monitored) calls, for each
 
 The engine asks every monitor for its next step and advances the stepper to the nearest one in
 one call when the stepper offers ``advance(model, state, dt, n)``; otherwise it steps one by one.
+
+Compiled blocks (fuzzycloth.scene.blocks): a monitor that watches every step can instead read
+each block's per-step measures (``in_blocks``, ``block_flags``, ``observe_block``), with the same
+arithmetic as its ``observe`` step by step, so that a run advances many steps per compiled call and
+gives the same record, bit for bit.
 """
 from __future__ import annotations
 
@@ -55,6 +60,31 @@ class Monitor:
     def stopped(self, ctx: "RunContext", k: int, state, finite: bool) -> None:
         pass
 
+    # runs advanced in compiled blocks (fuzzycloth.scene.blocks)
+    def in_blocks(self, ctx: "RunContext") -> Optional[bool]:
+        """How this monitor watches a run advanced in compiled blocks: True, it reads each
+        block's per-step measures (``observe_block``; which ones, ``block_flags``) instead of
+        ``observe``; False, it needs only the states it asks for (``next_step``), at which the
+        engine ends a block; None, it needs every state and has no block form (the run then
+        steps one by one)."""
+        if self.every == EVERY_STEP and type(self).next_step is Monitor.next_step:
+            return None
+        return False
+
+    def block_flags(self, ctx: "RunContext", ks: np.ndarray):
+        """The measures (monitors.measure.STEP_* bits) this monitor needs at each of the steps ks."""
+        return 0
+
+    def block_next(self, k: int) -> Optional[int]:
+        """For a monitor in blocks: the next step after k whose state it reads itself in
+        observe_block (a block ends there), or None."""
+        return None
+
+    def observe_block(self, ctx: "RunContext", blk) -> Optional[str]:
+        """Steps blk.k0 + 1 .. blk.k0 + blk.done, measured (fuzzycloth.scene.blocks.StepBlock). A
+        block never holds a step that fails: the engine takes that one on its own (``observe``)."""
+        return None
+
     def finish(self, ctx: "RunContext", end: "RunEnd") -> dict:
         return {}
 
@@ -68,6 +98,7 @@ class RunOptions:
     want: tuple = ()
     cloth_steps: tuple = ()
     progress: bool = False
+    blocks: Optional[int] = None        # compiled blocks of at most this many steps (None: the default; 0: none)
 
 
 @dataclass

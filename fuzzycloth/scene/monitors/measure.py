@@ -318,3 +318,138 @@ def beyond_count(f, free, scale, lo, hi) -> int:
     if not _fast():
         return beyond_count_numpy(f, free, scale, lo, hi)
     return int(_beyond_count(f, free, scale, lo, hi))
+
+
+# ---------------------------------------------------------------------------------------------
+# a block of steps with the monitors' per-step measures, in one compiled call
+# ---------------------------------------------------------------------------------------------
+
+#: what a step of a block measures besides the node sums (bits of the per-step flags)
+STEP_SPRINGS = 1     # the spring pass (largest |strain|, its spring, spring energy)
+STEP_LIMIT = 2       # ... and the block stops before a step whose strain is past the limit
+STEP_ROW = 4         # a recorded row: the probe nodes' values (and every position, for a memory sink)
+
+#: why a block stopped before the steps it was asked for
+BLOCK_DONE, BLOCK_STEP_FAILS, BLOCK_STRAIN = 0, 1, 2
+
+#: the probe quantities of a block's rows, in the order of StepBlock.probes' second axis
+ROW_QUANTITIES = ("position", "velocity", "displacement", "effective_force", "force")
+
+
+def probe_force_numpy(model, x, v, t, nodes):
+    """The total force at the probe nodes (P, 3) of the state (x, v, t): plant.forces.total_force."""
+    from ...plant.forces import total_force
+    return total_force(model, x, v, t)[np.asarray(nodes, dtype=np.int64)]
+
+
+@njit(cache=True, boundscheck=False)
+def _probe_force(x, v, n, cols, offs, kk, LL, m, g, w, drag, out):
+    """The total force on node n of a stencil grid (no spring damping, no force term the kernels
+    do not know) into out (3,), with the stencil kernels' own arithmetic and order (kernels:
+    _stencil_row_springs, _row_force, the gather's external sum), so it equals
+    kernels.total_force at that node bit for bit: the force the step used, at one node."""
+    rows = x.shape[0] // cols
+    r, c = n // cols, n % cols
+    nf = kk.shape[0]
+    fi = np.zeros((6, 3))       # per slot: the spring with its i end at n, and with its j end at n
+    fj = np.zeros((6, 3))
+    for q in range(nf):
+        di, dj = offs[q, 0], offs[q, 1]
+        for end in range(2):
+            ri, ci = (r, c) if end == 0 else (r - di, c - dj)
+            rj, cj = ri + di, ci + dj
+            if ri < 0 or rj >= rows or ci < 0 or ci >= cols or cj < 0 or cj >= cols:
+                continue
+            a, b = ri * cols + ci, rj * cols + cj
+            dx = x[b, 0] - x[a, 0]
+            dy = x[b, 1] - x[a, 1]
+            dz = x[b, 2] - x[a, 2]
+            length = math.sqrt(dx * dx + dy * dy + dz * dz)
+            inv = 1.0 / length if length > _kernels._TINY_LENGTH else 0.0
+            mag = kk[q] * (length - LL[q])
+            t = fi if end == 0 else fj
+            t[q, 0] = mag * (dx * inv)
+            t[q, 1] = mag * (dy * inv)
+            t[q, 2] = mag * (dz * inv)
+    for a in range(3):
+        f = (((fi[0, a] - fj[0, a]) + (fi[1, a] - fj[1, a])) + ((fi[2, a] - fj[2, a]) + (fi[3, a] - fj[3, a]))) + \
+            ((fi[4, a] - fj[4, a]) + (fi[5, a] - fj[5, a]))
+        f += m * g[a] - drag * v[n, a] + w[a]
+        out[a] = f
+
+
+@njit(cache=True)
+def _watched_steps(par, n, bands, mode, x, v, f, xa, va, fa, xb, vb, fb, empty, extra, cols, offs, slots, kk, LL,
+                   cc, damped, mass, m_uniform, pinned, prm, winds, tab, bucket, dead, utab, rings, tmps, counts,
+                   flags, limit, ext, still_on, move_tol, force_tol, still, longest, sat_on, free, sat_scale, sat_lo,
+                   sat_hi, nodes, g, wrow, sums, springs, beyond, probes, full):
+    """n steps of a stencil grid (kernels._stencil_block's arithmetic, one step at a time between
+    two buffer sets: A after odd steps, B after even) with the monitors' per-step measures:
+    sums[s] = _node_sums of the step; springs[s] = the spring pass (max |strain|, its nodes, spring
+    energy) where flags[s] has STEP_SPRINGS; the stillness counts advanced in place (still_on);
+    beyond[s] the saturation count (sat_on); and at each STEP_ROW step a row of the probe nodes
+    (ROW_QUANTITIES) and, when full has rows, every position. Returns (steps done, why it
+    stopped: BLOCK_*): it stops before a step that refuses a controller input, makes a non-finite
+    value or (STEP_LIMIT) a strain past the limit, leaving that step to the caller's single step."""
+    rows_n = x.shape[0] // cols
+    x0, v0, f0 = x, v, f
+    r = 0
+    w = wrow                  # (1, 3): this step's wind, as the kernels are given it one step per call
+    write = True
+    for s in range(n):
+        if s % 2 == 0:
+            x1, v1, f1 = xa, va, fa
+        else:
+            x1, v1, f1 = xb, vb, fb
+        ws = s if winds.shape[0] > 1 else 0
+        w[0, 0] = winds[ws, 0]
+        w[0, 1] = winds[ws, 1]
+        w[0, 2] = winds[ws, 2]
+        if s == 0:
+            done, bad, nf, nin = _kernels._stencil_block(par, 1, bands, mode, x0, v0, f0, x1, v1, f1, empty, empty,
+                                                         empty, cols, slots, kk, LL, cc, damped, mass, m_uniform,
+                                                         pinned, extra, prm, w, tab, bucket, dead, utab, rings, tmps,
+                                                         counts)
+            if bad or nf or nin:
+                return 0, BLOCK_STEP_FAILS
+        else:
+            prm[3] = w[0, 0]
+            prm[4] = w[0, 1]
+            prm[5] = w[0, 2]
+            prm[15] = _kernels.SCAN_NONE
+            bad, nf, nin = _kernels._stencil_sweep(par, bands, mode, x0, v0, f0, x1, v1, f1, write, write, cols, slots,
+                                                   kk, LL, cc, damped, mass, m_uniform, pinned, extra, prm, tab,
+                                                   bucket, dead, utab, rings, tmps, counts)
+            if bad or nf:
+                return s, BLOCK_STEP_FAILS
+        fl = flags[s]
+        if fl & STEP_SPRINGS:
+            ms, wi, wj, e = _stencil_spring_pass(x1, rows_n, cols, offs, LL, kk, ext)
+            if fl & STEP_LIMIT and ms > limit:
+                return s, BLOCK_STRAIN
+            springs[s, 0] = ms
+            springs[s, 1] = wi
+            springs[s, 2] = wj
+            springs[s, 3] = e
+        node = _node_sums(x0, x1, v0, v1, mass)      # (sum dx (3), sum v . dx, 2 KE, sum m x (3))
+        for i in range(8):
+            sums[s, i] = node[i]
+        if still_on:
+            _stillness(x0, x1, f0, f1, move_tol, force_tol, still, longest)
+        if sat_on:
+            beyond[s] = _beyond_count(f1, free, sat_scale, sat_lo, sat_hi)
+        if fl & STEP_ROW:
+            for p in range(nodes.shape[0]):
+                nd = nodes[p]
+                m = m_uniform if m_uniform == m_uniform else mass[nd]
+                for a in range(3):
+                    probes[r, 0, p, a] = x1[nd, a]
+                    probes[r, 1, p, a] = v1[nd, a]
+                    probes[r, 2, p, a] = x1[nd, a] - x0[nd, a]
+                    probes[r, 3, p, a] = f1[nd, a]
+                _probe_force(x0, v0, nd, cols, offs, kk, LL, m, g, w[0], prm[6], probes[r, 4, p])
+            if full.shape[0] > 0:
+                full[r] = x1
+            r += 1
+        x0, v0, f0 = x1, v1, f1
+    return n, BLOCK_DONE

@@ -1,13 +1,17 @@
 """Recording: the rows of probes and energy (every `outputs.record_every` steps and the last),
 animation frames and the cloth frames of `outputs.cloth_times`, written to the run's sink
 (streamed to files by `fuzzycloth run`, kept in memory by `simulate`). A failing step's state is
-recorded too, marked failed, when it is finite."""
+recorded too, marked failed, when it is finite. In compiled blocks (fuzzycloth.scene.blocks) the
+rows come from the block: its probe values, and the force at the probe nodes as the step
+computed it (no total_force of every node per row)."""
 from __future__ import annotations
 
 import bisect
 
+import numpy as np
 
 from ...plant.forces import total_force
+from . import measure
 from .base import Monitor
 
 
@@ -40,6 +44,38 @@ class RecordingMonitor(Monitor):
             if i < len(seq):
                 cand.append(seq[i])
         return min(cand)
+
+    def in_blocks(self, ctx):
+        return True
+
+    def row_steps(self, ks):
+        return (ks % self.every_row == 0) | (ks == self._steps)
+
+    def block_flags(self, ctx, ks):
+        return np.where(self.row_steps(ks), measure.STEP_ROW | measure.STEP_SPRINGS, 0)
+
+    def block_next(self, k):
+        cand = []
+        for seq in (self.anim, self.cloth):
+            i = bisect.bisect_right(seq, k)
+            if i < len(seq):
+                cand.append(seq[i])
+        return min(cand) if cand else None
+
+    def observe_block(self, ctx, blk):
+        """The block's rows, from its probe values and the forces of its steps (measure._probe_force:
+        the total force at the probe nodes as the step computed it; no total_force per row)."""
+        idx = np.flatnonzero(self.row_steps(blk.ks))
+        if idx.size:
+            qi = [measure.ROW_QUANTITIES.index(q) for q in self.quantities]
+            self.sink.values_block(blk.ks[idx], blk.t_new[idx], blk.positions, [blk.probes[:, q] for q in qi],
+                                   blk.strain[idx], self.energy.block_rows(blk, idx))
+        k, new = blk.k0 + blk.done, blk.state
+        if k in self.anim_set:
+            self.sink.animation_frame(k, new)
+        if k in self.cloth_set:
+            ctx.frames[k] = (new.t, new.x.copy())
+        return None
 
     def _row(self, ctx, k, prev, new, failed=False):
         force = total_force(ctx.model, prev.x, prev.v, prev.t) if self.want_force else None

@@ -20,13 +20,25 @@ class SaturationMonitor(Monitor):
         self.count = self.total = 0
 
     def observe(self, ctx, k, prev, new):
-        pinned = ctx.model._pinned(prev.t)
-        if pinned is not getattr(self, "_pinned", None):     # the same array while no pin is released
-            self._pinned, self._free = pinned, ~pinned
-            self._n_free = 3 * int(self._free.sum())
+        self._free_at(ctx, prev.t)
         self.count += measure.beyond_count(new.f_eff, self._free, self.scale, self.lo, self.hi)
         self.total += self._n_free
         return None
+
+    def in_blocks(self, ctx):
+        return True
+
+    def observe_block(self, ctx, blk):
+        self._free_at(ctx, float(blk.t_prev[0]))       # a block never spans a pin release
+        self.count += int(blk.beyond.sum())           # counted in the block (measure.beyond_count)
+        self.total += self._n_free * blk.done
+        return None
+
+    def _free_at(self, ctx, t):
+        pinned = ctx.model._pinned(t)
+        if pinned is not getattr(self, "_pinned", None):     # the same array while no pin is released
+            self._pinned, self._free = pinned, ~pinned
+            self._n_free = 3 * int(self._free.sum())
 
     def finish(self, ctx, end):
         share = self.count / self.total if self.total else 0.0

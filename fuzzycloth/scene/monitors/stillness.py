@@ -37,6 +37,9 @@ class StillnessMonitor(Monitor):
                           self.longest)
         return None
 
+    def in_blocks(self, ctx):
+        return True          # the block advances the counts itself (measure.stillness, in place)
+
     def finish(self, ctx, end):
         free = ~ctx.model.pinned_mask(end.final.t)[:, None]
         n_free = 3 * int(free.sum())

@@ -8,11 +8,15 @@ the energy monitor reads at the same step. On larger models that pass would cost
 step, so it runs every LARGE_MODEL_EVERY steps (and at the end): the peak is then the largest
 of the sampled steps (the record says so in `thresholds.strain_sampled_every`), and a strain past
 the limit stops the run at the first sampled step past it, at most LARGE_MODEL_EVERY - 1 steps
-late. On small models it holds a block stepper to single steps (EVERY_STEP), so that the peak is
-exact and a strain past the limit stops the run at the step it happens, blocks or not.
+late. On small models it watches every step (EVERY_STEP), so that the peak is exact and a strain
+past the limit stops the run at the step it happens; in compiled blocks (fuzzycloth.scene.blocks)
+the block measures the strain of each of its steps and stops before one past the limit.
 """
 from __future__ import annotations
 
+import numpy as np
+
+from . import measure
 from .base import EVERY_STEP, WHEN_SEEN, Monitor
 from .divergence import node_label
 
@@ -49,6 +53,25 @@ class StrainMonitor(Monitor):
             m = ctx.model
             return (f"strain {ms:.3g} of the spring {node_label(m, worst[0])}-{node_label(m, worst[1])} is past "
                     f"the limit {self.limit:g}")
+        return None
+
+    def in_blocks(self, ctx):
+        return None if self.keep_peak_state else True
+
+    def sampled(self, ks):
+        return (ks % max(self.every, 1) == 0) | (ks == self._steps)
+
+    def block_flags(self, ctx, ks):
+        return np.where(self.sampled(ks), measure.STEP_SPRINGS | measure.STEP_LIMIT, 0)
+
+    def observe_block(self, ctx, blk):
+        # a strain past the limit ends the block before its step (the engine's single step stops the run)
+        seen = blk.strain[self.sampled(blk.ks)]
+        if seen.size:
+            self.last = float(seen[-1])
+            i = int(np.argmax(seen))               # the first of the largest: as ms > peak step by step
+            if seen[i] > self.peak:
+                self.peak, self.peak_t = float(seen[i]), float(blk.t_new[self.sampled(blk.ks)][i])
         return None
 
     def finish(self, ctx, end):
