@@ -203,3 +203,110 @@ def claimed_deviation(ev, controller, output: str | None = None) -> tuple[float,
     added = controller.uniform_added if isinstance(controller, CurveController) else 0.0
     span = claim / claim_rel if claim_rel else float("inf")
     return claim + added, claim_rel + (added / span if added else 0.0)
+
+
+@dataclass(frozen=True, eq=False)
+class ObservingController:
+    """A controller of several observations (`observations.OBSERVATIONS`) acting in Python:
+    action = output_scale * function([input_scales[k] * observation[observes[k]] for k]), for
+    example a fuzzy evaluator of two inputs whose grid table was refused."""
+    function: Callable
+    observes: tuple
+    input_scales: tuple
+    output_scale: float = 1.0
+    name: str = "observing"
+
+    def act(self, observation, dt: float) -> np.ndarray:
+        first = np.asarray(observation[self.observes[0]], dtype=float)
+        z = [s * np.asarray(observation[k], dtype=float) for k, s in zip(self.observes, self.input_scales)]
+        out = np.asarray(self.function(z), dtype=float)
+        return self.output_scale * out.reshape(first.shape)
+
+
+class _CompiledGrid:
+    """The arrays the compiled two-input step reads (fuzzycloth.control.grid_step)."""
+
+    def __init__(self, c: "GridController"):
+        from .observations import OBSERVATIONS
+        self.xs = np.ascontiguousarray(c.xs, dtype=float)
+        self.ys = np.ascontiguousarray(c.ys, dtype=float)
+        self.values = np.ascontiguousarray(c.values, dtype=float)
+        if len(self.xs) < 2 or len(self.ys) < 2 or self.values.shape != (len(self.xs), len(self.ys)) or \
+                np.any(np.diff(self.xs) <= 0) or np.any(np.diff(self.ys) <= 0):
+            raise ValueError("a grid table needs at least two strictly increasing lines per input and "
+                             "values of shape (lines of the first input, lines of the second)")
+        self.codes = np.array([OBSERVATIONS[k].code for k in c.observes], dtype=np.int64)
+        # per input: scale, universe low, universe high, refuse outside (1.0) or clip (0.0)
+        self.prm = np.array([[float(s), float(u[0]), float(u[1]), float(r == "error")]
+                             for s, u, r in zip(c.input_scales, c.universes, c.out_of_range)], dtype=float)
+        self.output_scale = float(c.output_scale)
+        self.strain = bool(np.any(self.codes == OBSERVATIONS["strain"].code))
+
+
+@dataclass(frozen=True, eq=False)
+class GridController:
+    """A two-input rule base as its grid table (`fuzzy.grid.GridTable`: bilinear lookup, with the
+    deviation bound measured against skfuzzy), each input bound to an observation:
+
+        action = output_scale * bilinear(xs, ys, values, clip(input_scales[0] * obs[observes[0]]),
+                                                         clip(input_scales[1] * obs[observes[1]]))
+
+    each input clipped to its universe (``out_of_range`` 'error' refuses inputs outside it; NaN
+    inputs are always refused). The controlled stepper evaluates it in one compiled pass over
+    the nodes after the force pass (fuzzycloth.control.grid_step); ``act`` is the plain numpy
+    version (`fuzzy.grid.bilinear_numpy`), which the compiled step is tested against."""
+    xs: np.ndarray
+    ys: np.ndarray
+    values: np.ndarray
+    observes: tuple
+    universes: tuple
+    input_scales: tuple = (1.0, 1.0)
+    output_scale: float = 1.0
+    out_of_range: tuple = ("clip", "clip")
+    input_names: tuple = ("x", "y")
+    name: str = "grid"
+
+    def act(self, observation, dt: float) -> np.ndarray:
+        from ..fuzzy.grid import bilinear_numpy
+        first = np.asarray(observation[self.observes[0]], dtype=float)
+        z = []
+        for k, s, (lo, hi), policy, inp in zip(self.observes, self.input_scales, self.universes,
+                                               self.out_of_range, self.input_names):
+            zk = s * np.asarray(observation[k], dtype=float)
+            if np.isnan(zk).any():
+                raise ValueError(f"input '{inp}' contains NaN ({int(np.isnan(zk).sum())} of {zk.size} values); "
+                                 "a fuzzy system cannot evaluate NaN")
+            if policy == "error" and ((zk < lo) | (zk > hi)).any():
+                bad = zk[(zk < lo) | (zk > hi)].ravel()[0]
+                raise RefusedInput(f"input '{inp}' = {bad:g} is outside its universe [{lo:g}, {hi:g}] "
+                                   "(out_of_range: error)")
+            z.append(np.clip(zk, lo, hi).ravel())
+        y = bilinear_numpy(self.compiled.xs, self.compiled.ys, self.compiled.values, z[0], z[1])
+        return self.output_scale * y.reshape(first.shape)
+
+    @cached_property
+    def compiled(self) -> _CompiledGrid:
+        return _CompiledGrid(self)
+
+
+def observing_controller(ev, observes: dict, output: str | None = None, input_scales: dict | None = None,
+                         output_scale: float = 1.0, name: str | None = None):
+    """The controller for a fuzzy evaluator ``ev`` of two or more inputs, input ``k`` fed the
+    observation ``observes[k]`` times ``input_scales[k]``: a `GridController` (fused into the
+    compiled step) when ``ev`` has its grid table (method 'grid'), else an `ObservingController`
+    around ``ev.evaluate``. Either gives ``ev.evaluate``'s values at the scaled observations."""
+    output = output or ev.output_names[0]
+    name = name or f"fuzzy:{ev.spec.name}"
+    inputs = list(ev.input_names)
+    scales = tuple(float((input_scales or {}).get(k, 1.0)) for k in inputs)
+    bound = tuple(observes[k] for k in inputs)
+    if getattr(ev, "method", None) == "grid" and len(inputs) == 2:
+        table = ev._grid
+        universes = tuple(tuple(float(u) for u in ev.spec.variable(k).universe) for k in inputs)
+        return GridController(table.xs, table.ys, table.values[output], bound, universes, scales,
+                              float(output_scale), tuple(ev.out_of_range(k) for k in inputs), tuple(inputs), name)
+
+    def rule_base(z, _ev=ev, _inputs=tuple(inputs), _out=output):
+        return _ev.evaluate(dict(zip(_inputs, z)))[_out]
+
+    return ObservingController(rule_base, bound, scales, float(output_scale), name=name)

@@ -8,11 +8,16 @@
 Pinned nodes do not move and their effective force is kept at zero, so a released pin
 starts from rest. The stepper is a pure function of (model, state, dt), like the plant's.
 
+A controller that observes more than the effective force (its ``observes``; see
+control.observations) is given {name: array} of each, computed from the state and f_eff'.
+
 With the compiled kernels (fuzzycloth.plant.kernels) the whole step is one compiled pass
 for a `LinearController` and for a `CurveController` (a one-input rule base's control curve,
-looked up inside the step); any other controller gets the compiled force and effective
-force, then its own `act`. `controlled_step_reference` is the plain numpy step the fused
-ones are tested against.
+looked up inside the step); a `GridController` (a two-input rule base's grid table) gets the
+compiled force pass, then one compiled pass over the nodes that observes, looks up and moves
+(control.grid_step); any other controller gets the compiled force and effective force, then
+its own `act`. `controlled_step_reference` is the plain numpy step the fused ones are tested
+against.
 """
 from __future__ import annotations
 
@@ -24,7 +29,8 @@ from ..plant.forces import total_force
 from ..errors import RefusedInput
 from ..plant.model import check_dt, check_state
 from .contract import Controller, ControllerError
-from .controllers import CurveController, LinearController
+from .controllers import CurveController, GridController, LinearController
+from .observations import observe, observes, single
 
 
 def controlled_step_reference(controller: Controller, model: ClothModel, state: ClothState,
@@ -36,16 +42,18 @@ def controlled_step_reference(controller: Controller, model: ClothModel, state: 
     f_eff = state.f_eff + force
     if pinned.any():
         f_eff[pinned] = 0.0
-    dx = _act(controller, f_eff, dt, pinned)
+    dx = _act(controller, f_eff, dt, pinned, model, state)
     return ClothState(x=state.x + dx, v=dx / dt, f_eff=f_eff, t=state.t + dt, step=state.step + 1)
 
 
-def _act(controller, f_eff, dt, pinned):
-    """The controller's displacement for `f_eff`; pinned nodes do not move. A deliberate refusal
-    (RefusedInput) becomes a ControllerError, which a run records as its failure; any other
-    error of a controller propagates as itself."""
+def _act(controller, f_eff, dt, pinned, model, state):
+    """The controller's displacement for `f_eff` (and the other observations it names, of
+    `state`); pinned nodes do not move. A deliberate refusal (RefusedInput) becomes a
+    ControllerError, which a run records as its failure; any other error of a controller
+    propagates as itself."""
+    names = observes(controller)
     try:
-        dx = controller.act(f_eff, dt)
+        dx = controller.act(f_eff if single(names) else observe(names, model, state.x, state.v, f_eff), dt)
     except RefusedInput as e:
         raise ControllerError(f"controller {controller.name} refused the observation: {e}") from None
     if pinned.any():
@@ -65,12 +73,15 @@ def _fast_step(controller, model: ClothModel, state: ClothState, dt: float) -> C
         kind, gain, curve = 0, 0.0, None
     x_new, v_new, f_eff, refused = _kernels.controlled_step(model, state.x, state.v, state.f_eff, state.t,
                                                             dt, pinned, kind, gain, curve)
+    if type(controller) is GridController:   # one more compiled pass: observe, look up, move
+        from .grid_step import grid_move
+        x_new, v_new, refused = grid_move(controller.compiled, model, state.x, state.v, f_eff, pinned, dt)
+    elif kind == 0:
+        dx = _act(controller, f_eff, dt, pinned, model, state)
+        x_new, v_new = state.x + dx, dx / dt
     if refused:   # the plain path raises the controller's own message
         with _kernels.use("numpy"):
             return controlled_step_reference(controller, model, state, dt)
-    if kind == 0:
-        dx = _act(controller, f_eff, dt, pinned)
-        x_new, v_new = state.x + dx, dx / dt
     return ClothState(x=x_new, v=v_new, f_eff=f_eff, t=state.t + dt, step=state.step + 1)
 
 

@@ -41,6 +41,7 @@ __all__ = [
     "Stepper",
     "advance",
     "block_advance",
+    "substepped",
 ]
 
 Stepper = Callable[[ClothModel, ClothState, float], ClothState]
@@ -289,6 +290,38 @@ def block_advance(model: ClothModel, state: ClothState, dt: float, n: int, mode:
             return single(model, s, dt)
         x, v, f = xo, vo, fo
     return ClothState(x=x, v=v, f_eff=f, t=float(ts[n]), step=state.step + n)
+
+
+def substepped(stepper: Stepper, k: int) -> Stepper:
+    """``stepper`` taking ``k`` steps of ``dt / k`` for each step of ``dt`` (k = 1: ``stepper``
+    itself). The state after one such step is, bit for bit, the state after ``k`` steps of
+    ``stepper`` at ``dt / k`` (the same float), except ``step`` (one more, not k) and ``f_eff``
+    (``mass * v / dt``, the contract's, for the step of dt). Its ``advance`` runs n steps as
+    n * k substeps in one call of ``advance(stepper, ...)`` (compiled blocks where the stepper
+    has them); stopped early at a non-finite substep, the state says how many steps of dt
+    were begun."""
+    k = _check_n(k)
+    if k < 1:
+        raise ValueError("substeps must be at least 1")
+    if k == 1:
+        return stepper
+
+    def frames(state: ClothState, new: ClothState, dt: float) -> ClothState:
+        done = -(-(new.step - state.step) // k)          # steps of dt begun
+        return replace(new, step=state.step + done, f_eff=new.f_eff / k)
+
+    def step(model: ClothModel, state: ClothState, dt: float) -> ClothState:
+        dt = check_dt(dt)
+        return frames(state, advance(stepper, model, state, dt / k, k), dt)
+
+    def many(model: ClothModel, state: ClothState, dt: float, n: int) -> ClothState:
+        dt = check_dt(dt)
+        return frames(state, advance(stepper, model, state, dt / k, _check_n(n) * k), dt)
+
+    step.advance = many
+    step.substeps = k
+    step.__name__ = f"{getattr(stepper, '__name__', 'stepper')}_x{k}"
+    return step
 
 
 forward_euler.advance = lambda model, state, dt, n: block_advance(model, state, dt, n, _kernels.STENCIL_FORWARD,

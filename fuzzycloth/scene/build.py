@@ -36,7 +36,8 @@ class Watch:
 
     * `clipped`: the rule input (obs * input_scale) lies outside the input universe; the
       evaluator clips it to the universe's end;
-    * `no_fire`: no rule fires at the (clipped) rule input, so the output is the rule file's
+    * `no_fire`: no rule fires at the (clipped) rule input (the file's other inputs, if any, in a
+      uniform field: `uniform_field_inputs`), so the output is the rule file's
       `no_fire` value (the component does not move with `no_fire: 0`);
     * `beyond_operating`: the rule input lies outside the operating range, between the
       peaks (centres) of the outermost input terms, where the output saturates (+-27 for
@@ -54,6 +55,7 @@ class Watch:
         centres = [float(SHAPES[t.shape].centre(t.params)) for t in var.terms]
         self.operating_range = (min(centres), max(centres))
         self._prep = Prepared(spec)
+        self._spec = spec
 
     def rule_input(self, obs: np.ndarray) -> np.ndarray:
         return np.asarray(obs, dtype=float) * self.input_scale
@@ -66,13 +68,27 @@ class Watch:
             clipped = (x < lo) | (x > hi)
             beyond = (x < olo) | (x > ohi)
         xc = np.clip(x, lo, hi)
-        fired = self._prep.fired(self._prep.activations({self.input: xc}), self.output)
+        fired = self._prep.fired(self._prep.activations(uniform_field_inputs(self._spec, self.input, xc)),
+                                 self.output)
         no_fire = ~np.asarray(fired, dtype=bool).reshape(x.shape)
         return {"no_fire": no_fire, "clipped": clipped, "beyond_operating": beyond}
 
     def __repr__(self) -> str:
         return (f"Watch({self.input} -> {self.output}, universe {self.universe}, operating range "
                 f"{self.operating_range}, input_scale {self.input_scale:g})")
+
+
+def uniform_field_inputs(spec, name: str, x) -> dict:
+    """{input: values} of a rule file whose input `name` is x, in a uniform field: the other inputs
+    that observe a force (own, neighbours' mean) are x too, the rest 0, each clipped to its universe.
+    A one-input file: {name: x}."""
+    x = np.asarray(x, dtype=float)
+    out = {name: x}
+    for v in spec.inputs:
+        if v.name != name:
+            same = v.observe in ("effective_force", "neighbour_force")
+            out[v.name] = np.clip(x if same else np.zeros_like(x), v.universe[0], v.universe[1])
+    return out
 
 
 def relative_scales(spec, ctl, scene: Scene, model: ClothModel):
@@ -97,12 +113,77 @@ def relative_scales(spec, ctl, scene: Scene, model: ClothModel):
     if unit_in == "force_scale":
         notes.append(f"input in units of the force scale {fs:.4g} N")
     if unit_out == "dt2_over_m":
-        mass = np.asarray(model.mass, dtype=float)
-        per = scene.dt ** 2 / mass * fs
-        output_scale = ctl.output_scale * (float(per[0]) if np.all(mass == mass[0]) else per.reshape(-1, 1))
-        notes.append(f"output in units of dt^2/m{' x force scale' if unit_in else ''} "
-                     f"({float(np.mean(per)):.4g} per unit)")
+        output_scale, note = _dt2_over_m_scale(ctl, scene, model, fs, bool(unit_in))
+        notes.append(note)
     return input_scale, output_scale, "; ".join(notes)
+
+
+def _dt2_over_m_scale(ctl, scene: Scene, model: ClothModel, fs: float, in_force_scales: bool):
+    """(output_scale, note) of an output `unit: dt2_over_m`: dt^2/m of each node times fs (a float
+    for equal masses, else (N, 1)), times the scene's output_scale."""
+    mass = np.asarray(model.mass, dtype=float)
+    per = scene.dt ** 2 / mass * fs
+    output_scale = ctl.output_scale * (float(per[0]) if np.all(mass == mass[0]) else per.reshape(-1, 1))
+    return output_scale, (f"output in units of dt^2/m{' x force scale' if in_force_scales else ''} "
+                          f"({float(np.mean(per)):.4g} per unit)")
+
+
+def observing_scales(spec, ctl, scene: Scene, model: ClothModel):
+    """({input: input_scale}, output_scale, note) of a fuzzy controller whose inputs observe more
+    than the effective force (`Controller.observes`): as `relative_scales`, each input with
+    `unit: force_scale` in units of the force scale (the scene's input_scale multiplies every
+    input), and an output `unit: dt2_over_m` in dt^2/m per node times the force scale when any
+    input is in force scales."""
+    from .outcome import force_scale
+    scaled = [v.name for v in spec.inputs if v.unit == "force_scale"]
+    fs = force_scale(model) if scaled else 1.0
+    scales = {v.name: ctl.input_scale / (fs if v.name in scaled else 1.0) for v in spec.inputs}
+    output_scale = ctl.output_scale
+    notes = [f"{', '.join(scaled)} in units of the force scale {fs:.4g} N"] if scaled else []
+    if spec.variable(ctl.output).unit == "dt2_over_m":
+        output_scale, note = _dt2_over_m_scale(ctl, scene, model, fs, bool(scaled))
+        notes.append(note)
+    return scales, output_scale, "; ".join(notes)
+
+
+class UniformField:
+    """A controller of several observations seen through one array: the effective force f of a
+    uniform field (own and neighbours' force f, Laplacian, velocity and strain 0), so that its
+    gain can be calibrated as a one-input controller's is."""
+
+    def __init__(self, controller):
+        from ..control.observations import observes
+        self.controller = controller
+        self.observes_names = observes(controller)
+        self.name = controller.name
+
+    def act(self, observation, dt):
+        f = np.asarray(observation, dtype=float)
+        seen = {"effective_force": f, "neighbour_force": f}
+        return self.controller.act({k: seen.get(k, np.zeros_like(f)) for k in self.observes_names}, dt)
+
+
+def _observing_controller(scene: Scene, model: ClothModel, spec, ev):
+    """(controller, description) of a fuzzy controller whose rule inputs observe what
+    `scene.controller.observes` binds them to (fuzzycloth.control.observations)."""
+    from ..control import ObservingController, observing_controller
+    ctl = scene.controller
+    scales, out_scale, note = observing_scales(spec, ctl, scene, model)
+    bound = dict(ctl.observes)
+    name = f"fuzzy:{spec.name}"
+    if np.ndim(out_scale):   # per-node output scale (unequal masses): the plain controller path
+        inner = observing_controller(ev, bound, ctl.output, scales, 1.0, name=name)
+        controller = ObservingController(lambda z, _c=inner: _c.act(dict(zip(_c.observes, z)), scene.dt),
+                                         inner.observes, (1.0,) * len(inner.observes), out_scale, name=name)
+    else:
+        controller = observing_controller(ev, bound, ctl.output, scales, out_scale, name=name)
+    seen = ", ".join(f"{k} <- {o}" for k, o in ctl.observes)
+    grid = ev.build_info.get("grid", {}).get("lines")
+    how = (f"grid {grid[0]} x {grid[1]}, bilinear" if ev.method == "grid" else
+           f"evaluator {ev.method}" + (f"; grid refused: {ev.build_info['grid_refused']}"
+                                       if "grid_refused" in ev.build_info else ""))
+    return controller, (f"fuzzy controller {ctl.rules} ({spec.name}; inputs {seen}; {how}, max deviation from "
+                        f"skfuzzy {ev.deviation.worst_rel:.2g} of range" + (f"; {note}" if note else "") + ")")
 
 
 def calibration(controller, scene: Scene, model: ClothModel, universe: tuple[float, float] | None,
@@ -215,6 +296,10 @@ def build_controller(scene: Scene, model: ClothModel, progress: bool = False):
         if spec is None:
             from ..fuzzy.rulefile import load_rules
             spec = load_rules(ctl.rules)
+        if ctl.observes:     # inputs bound to observations: a two-input file's grid table where it holds
+            ev = Evaluator(spec, method="grid" if len(spec.inputs) == 2 else "auto", progress=progress)
+            controller, desc = _observing_controller(scene, model, spec, ev)
+            return controller, desc, spec
         ev = Evaluator(spec, progress=progress)
         from ..control import controller_from_evaluator   # the control curve fused into the compiled step
         in_scale, out_scale, note = relative_scales(spec, ctl, scene, model)
@@ -246,12 +331,25 @@ def build(scene: Scene, progress: bool = False) -> Built:
     state = build_state(scene, model)
     controller, desc, spec = build_controller(scene, model, progress)
     if controller is None:
-        from ..methods import get, plant_stepper
-        return Built(model, state, plant_stepper(scene.method), None, get(scene.method).label)
+        from ..methods import get
+        from ..plant import STEPPERS     # an uncontrolled method's plant stepper (methods.PLANT)
+        from ..plant.steppers import substepped
+        k = scene.stepper.substeps
+        label = get(scene.method).label + (f", {k} substeps of dt/{k}" if k > 1 else "")
+        return Built(model, state, substepped(STEPPERS[scene.method], k), None, label)
     from ..control import controlled_stepper
     universe, watch = None, None
     in_scale, calibrated = None, controller
-    if spec is not None:
+    if spec is not None and scene.controller.observes:   # calibrated in a uniform field; no one-input watch
+        ctl = scene.controller
+        universe = spec.variable(ctl.input).universe
+        in_scale = observing_scales(spec, ctl, scene, model)[0][ctl.input]
+        calibrated = UniformField(controller)
+        if np.ndim(controller.output_scale):   # at the mean mass, as the target dt^2/m is
+            from dataclasses import replace
+            at_mean = float(controller.output_scale[0, 0] * model.mass[0] / np.mean(model.mass))
+            calibrated = UniformField(replace(controller, output_scale=at_mean))
+    elif spec is not None:
         ctl = scene.controller
         universe = spec.variable(ctl.input).universe
         in_scale, out_scale, _ = relative_scales(spec, ctl, scene, model)

@@ -58,7 +58,7 @@ class Cloth:
     origin: Vec3 = (0.0, 0.0, 0.0)       # rest position of node (0, 0)
     axis_i: Vec3 = (0.0, -1.0, 0.0)
     axis_j: Vec3 = (1.0, 0.0, 0.0)
-    heavy_nodes: tuple = ()              # ((i, j), mass) of nodes whose mass is not `mass` (study branch)
+    heavy_nodes: tuple = ()              # ((i, j), mass) of nodes whose mass is not `mass`
 
     @property
     def rows(self) -> int:
@@ -140,7 +140,7 @@ class Initial:
 
 
 @dataclass(frozen=True)
-class Controller:
+class ControllerConfig:
     """stepper.controller of a fuzzy or linear scene, resolved."""
     rules: str | None = None             # fuzzy: absolute path of the rule file
     rules_sha256: str | None = None      # fuzzy: sha256 of the rule file's bytes
@@ -149,19 +149,23 @@ class Controller:
     input_scale: float = 1.0             # observation x this -> rule input
     output_scale: float = 1.0            # rule output x this -> displacement
     gain: float | None = None            # linear: None = dt^2/m
+    # fuzzy: {rule input: observation} when the rule file binds its inputs to anything but the one
+    # effective force (the inputs' `observe`; control.observations); None: the one-input contract
+    observes: tuple | None = None        # of (input, observation) pairs, in the rule file's order
     # fuzzy: the rule file as parsed and validated when the scene was loaded (the rule file is
     # parsed once per scene: build uses this, and a study ships it to its workers with the scene)
     spec: object = field(default=None, compare=False, repr=False)
 
 
 @dataclass(frozen=True)
-class Stepper:
+class StepperConfig:
     method: str
     dt: float
     steps: int
     max_strain: float = DEFAULT_MAX_STRAIN
-    controller: Controller | None = None  # set for methods 'fuzzy' and 'linear' only
+    controller: ControllerConfig | None = None  # set for methods 'fuzzy' and 'linear' only
     duration: float | None = None        # as declared (steps is what is run)
+    substeps: int = 1                    # plant steps of dt / substeps in each step of dt (plant methods only)
 
     @property
     def end_time(self) -> float:
@@ -189,7 +193,7 @@ class Outputs:
     record_every: int = 1
 
 
-_NOT_DATA = ("spec",)   # fields that are a parsed form of other data (Controller.spec: of the rule file)
+_NOT_DATA = ("spec",)   # fields that are a parsed form of other data (ControllerConfig.spec: of the rule file)
 
 
 def _plain(value):
@@ -217,7 +221,7 @@ class Scene:
     forces: Forces
     pins: tuple                          # of PinSpec ((i, j), release_at)
     initial: Initial
-    stepper: Stepper
+    stepper: StepperConfig
     probes: Probes
     reference: Reference
     outputs: Outputs
@@ -240,7 +244,7 @@ class Scene:
         return self.stepper.method
 
     @property
-    def controller(self) -> Controller | None:
+    def controller(self) -> ControllerConfig | None:
         return self.stepper.controller
 
     @property
@@ -276,6 +280,8 @@ class Scene:
                         "outputs"):
             d[section] = _plain(getattr(self, section))
         d["stepper"].pop("duration", None)   # steps is what is run
+        if d["stepper"].get("substeps") == 1:
+            del d["stepper"]["substeps"]     # one step per dt: the scene as it always read
         if d["stepper"].get("controller"):
             d["stepper"]["controller"].pop("rules_sha256", None)   # given once, at the top
         d["rules_sha256"] = self.controller.rules_sha256 if self.controller is not None else None
@@ -321,7 +327,7 @@ def apply_overrides(doc: Document, overrides: list[str], origins: dict | None = 
         except yaml.YAMLError as e:
             raise InputError(Problem(loc, f"cannot read the value '{limits.excerpt(text)}': "
                                           f"{getattr(e, 'problem', e)}")) from None
-        parts = tuple(int(k) if k.isdecimal() and len(k) < 10 else k for k in key.split("."))  # harden: bounded
+        parts = tuple(int(k) if k.isdecimal() and len(k) < 10 else k for k in key.split("."))  # bounded
         node = doc.data
         for n, k in enumerate(parts):
             where = ".".join(map(str, parts[:n])) or "the config"
@@ -398,31 +404,77 @@ def _vec(v) -> tuple:
     return tuple(float(x) for x in v)
 
 
+class _Checks:
+    """What the section checks of a scene document share: the document, the problems and notes
+    found so far, the grid and which nodes a grid set on the command line left out."""
+
+    def __init__(self, doc: Document):
+        self.doc, self.d = doc, doc.data
+        self.p, self.notes = ProblemList(), ProblemList()
+        self.rows, self.cols = doc.data["cloth"]["grid"]
+        self.grid_set = _override(doc, ("cloth", "grid"))
+        self.left_out = []   # nodes named in the file that a grid set with --set does not have
+
+    def in_grid(self, idx, keypath, what) -> bool:
+        doc, rows, cols = self.doc, self.rows, self.cols
+        i, j = idx
+        if 0 <= i < rows and 0 <= j < cols:
+            return True
+        if self.grid_set is not None and _override(doc, keypath) is None:
+            self.left_out.append(f"{what} [{i}, {j}] (at {doc.at(keypath)})")
+            return False
+        self.p.error(_at(doc, keypath), f"{what} [{i}, {j}] is outside the {rows} x {cols} grid "
+                     f"(i in 0..{rows - 1}, j in 0..{cols - 1})")
+        return False
+
+
 def _check(doc: Document, overrides) -> Scene:
     require_kind(doc, FORMAT)
     form = check_form(doc, "scene-1")
     if form:
         raise InputError(form)
-    p = ProblemList()
-    notes = ProblemList()
-    d = doc.data
-    c = d["cloth"]
+    ck = _Checks(doc)
+    d, p, rows, cols = doc.data, ck.p, ck.rows, ck.cols
+    cloth = _check_cloth(ck)
+    springs, forces = _springs_and_forces(d)
+    pins = _check_pins(ck)
+    probe_nodes = _check_probe_nodes(ck)
+    initial = _initial(doc, p, d.get("initial", {}), ck.in_grid, cloth, pins)
+    if ck.left_out:
+        p.error(ck.grid_set, f"the {rows} x {cols} grid (i in 0..{rows - 1}, j in 0..{cols - 1}) has no "
+                + ", no ".join(ck.left_out) + "; set those too (e.g. --set probes.nodes=[[0, 0]]) or choose a larger grid")
+    st, dt, steps, length_ok, length_key = _check_length(ck)
+    max_strain = _check_max_strain(ck, st, initial)
+    method, controller = _check_controller(ck, st)
+    substeps = _check_substeps(ck, st, method, steps, length_ok)
+    out = d.get("outputs", {})
+    cloth_times = _check_cloth_times(ck, out, steps, dt, length_ok, length_key)
+    notes = ck.notes
+    p.raise_if_errors()
+
+    if controller is not None and controller.rules is not None:
+        controller = _check_controller_rules(doc, p, controller)
+    ref = d.get("reference", {"method": "none"})
+    probes = d.get("probes", {})
+    sha = hashlib.sha256(doc.text.encode() + repr(overrides).encode()).hexdigest()
+    return Scene(
+        path=doc.path, name=d.get("name", Path(doc.path).stem), description=d.get("description", ""),
+        cloth=cloth, springs=springs, forces=forces, pins=tuple(pins), initial=initial,
+        stepper=StepperConfig(method=method, dt=dt, steps=steps,
+                        max_strain=max_strain, controller=controller,
+                        duration=float(st["duration"]) if "duration" in st else None, substeps=substeps),
+        probes=Probes(nodes=tuple(probe_nodes), quantities=tuple(probes.get("quantities", DEFAULT_QUANTITIES))),
+        reference=Reference(ref["method"], float(ref.get("rtol", DEFAULT_RTOL)), float(ref.get("atol", DEFAULT_ATOL))),
+        outputs=Outputs(plots=tuple(out.get("plots", ())), cloth_times=tuple(cloth_times),
+                        animate=bool(out.get("animate", False)), record_every=int(out.get("record_every", 1))),
+        sha256=sha, overrides=tuple(overrides), notes=tuple(notes.problems))
+
+
+
+
+def _check_cloth(ck: _Checks) -> Cloth:
+    doc, p, c = ck.doc, ck.p, ck.d["cloth"]
     rows, cols = c["grid"]
-    grid_set = _override(doc, ("cloth", "grid"))
-    left_out = []   # nodes named in the file that a grid set with --set does not have
-
-    def in_grid(idx, keypath, what) -> bool:
-        i, j = idx
-        if 0 <= i < rows and 0 <= j < cols:
-            return True
-        if grid_set is not None and _override(doc, keypath) is None:
-            left_out.append(f"{what} [{i}, {j}] (at {doc.at(keypath)})")
-            return False
-        p.error(_at(doc, keypath), f"{what} [{i}, {j}] is outside the {rows} x {cols} grid "
-                f"(i in 0..{rows - 1}, j in 0..{cols - 1})")
-        return False
-
-    # -- cloth ----------------------------------------------------------------
     zero_axis = False
     for name in ("axis_i", "axis_j"):
         a = c.get(name)
@@ -433,11 +485,11 @@ def _check(doc: Document, overrides) -> Scene:
     cross = (ai[1] * aj[2] - ai[2] * aj[1], ai[2] * aj[0] - ai[0] * aj[2], ai[0] * aj[1] - ai[1] * aj[0])
     if not zero_axis and math.hypot(*cross) < 1e-12 * max(1e-300, math.hypot(*ai) * math.hypot(*aj)):
         p.error(_at(doc, ("cloth", "axis_j")), "cloth.axis_i and cloth.axis_j must not be parallel")
-    # -- per-node masses (cloth.heavy_nodes; added by the study branch for the heavy-node case) --
+    # -- per-node masses (cloth.heavy_nodes: the heavy-node case) --
     heavy, seen_heavy = [], {}
     for k, h in enumerate(c.get("heavy_nodes", [])):
         node = (int(h["node"][0]), int(h["node"][1]))
-        if not in_grid(node, ("cloth", "heavy_nodes", k, "node"), "heavy node"):
+        if not ck.in_grid(node, ("cloth", "heavy_nodes", k, "node"), "heavy node"):
             continue
         if node in seen_heavy:
             p.error(_at(doc, ("cloth", "heavy_nodes", k, "node")), f"node {list(node)} is given twice in "
@@ -445,10 +497,12 @@ def _check(doc: Document, overrides) -> Scene:
             continue
         seen_heavy[node] = k
         heavy.append((node, float(h["mass"])))
-    cloth = Cloth(grid=(int(rows), int(cols)), spacing=float(c["spacing"]), mass=float(c["mass"]),
-                  origin=_vec(c.get("origin", (0, 0, 0))), axis_i=_vec(ai), axis_j=_vec(aj),
-                  heavy_nodes=tuple(heavy))
+    return Cloth(grid=(int(rows), int(cols)), spacing=float(c["spacing"]), mass=float(c["mass"]),
+                 origin=_vec(c.get("origin", (0, 0, 0))), axis_i=_vec(ai), axis_j=_vec(aj),
+                 heavy_nodes=tuple(heavy))
 
+
+def _springs_and_forces(d: dict):
     springs = Springs(**{name: SpringFamily(float(f["stiffness"]), float(f.get("damping", 0.0)))
                          for name, f in d["springs"].items()})
     f = d.get("forces", {})
@@ -457,10 +511,12 @@ def _check(doc: Document, overrides) -> Scene:
         g = f["wind"].get("gust")
         wind = WindForce(_vec(f["wind"]["force"]),
                          Gust(float(g["amplitude"]), float(g["frequency"])) if g is not None else None)
-    forces = Forces(gravity=_vec(f["gravity"]) if "gravity" in f else None,
-                    damping=float(f.get("damping", 0.0)), wind=wind)
+    return springs, Forces(gravity=_vec(f["gravity"]) if "gravity" in f else None,
+                           damping=float(f.get("damping", 0.0)), wind=wind)
 
-    # -- pins -----------------------------------------------------------------
+
+def _check_pins(ck: _Checks) -> list:
+    doc, p, d, rows, cols = ck.doc, ck.p, ck.d, ck.rows, ck.cols
     pins = []
     seen = {}
     corner_index = {"top_left": (0, 0), "top_right": (0, cols - 1),
@@ -472,24 +528,29 @@ def _check(doc: Document, overrides) -> Scene:
                     f"({one_of(CORNERS)}), exactly one of them")
             continue
         idx = tuple(pin["node"]) if "node" in pin else corner_index[pin["corner"]]
-        if "node" in pin and not in_grid(idx, kp + ("node",), "pinned node"):
+        if "node" in pin and not ck.in_grid(idx, kp + ("node",), "pinned node"):
             continue
         if idx in seen:
             p.error(_at(doc, kp), f"node {list(idx)} is pinned twice (also pins[{seen[idx]}])")
             continue
         seen[idx] = k
         pins.append(PinSpec((int(idx[0]), int(idx[1])), float(pin.get("release_at", math.inf))))
+    return pins
+
+
+def _check_probe_nodes(ck: _Checks) -> list:
     probe_nodes = []
-    for k, node in enumerate(d.get("probes", {}).get("nodes", [])):
-        if in_grid(tuple(node), ("probes", "nodes", k), "probe node"):
+    for k, node in enumerate(ck.d.get("probes", {}).get("nodes", [])):
+        if ck.in_grid(tuple(node), ("probes", "nodes", k), "probe node"):
             probe_nodes.append((int(node[0]), int(node[1])))
 
-    initial = _initial(doc, p, d.get("initial", {}), in_grid, cloth, pins)
-    if left_out:
-        p.error(grid_set, f"the {rows} x {cols} grid (i in 0..{rows - 1}, j in 0..{cols - 1}) has no "
-                + ", no ".join(left_out) + "; set those too (e.g. --set probes.nodes=[[0, 0]]) or choose a larger grid")
+    return probe_nodes
 
-    # -- stepper: length ------------------------------------------------------
+
+def _check_length(ck: _Checks):
+    """(the stepper section as it counts, dt, steps, whether the run's length is well given, the
+    key that gives it), with the scene's budgets checked against it."""
+    doc, p, notes, d, rows, cols = ck.doc, ck.p, ck.notes, ck.d, ck.rows, ck.cols
     st = d["stepper"]
     dt = float(st["dt"])
     length_ok = True
@@ -533,6 +594,11 @@ def _check(doc: Document, overrides) -> Scene:
                 where = _at(doc, ("cloth", "grid"))
             p.error(where, msg)
 
+    return st, dt, steps, length_ok, length_key
+
+
+def _check_max_strain(ck: _Checks, st: dict, initial) -> float:
+    doc, p = ck.doc, ck.p
     max_strain = float(st.get("max_strain", DEFAULT_MAX_STRAIN))
     start = max(abs(v - 1.0) for v in initial.stretch)
     if start >= max_strain:
@@ -540,11 +606,20 @@ def _check(doc: Document, overrides) -> Scene:
                 f"initial.stretch {_num(initial.stretch)} starts the springs at strain {start:g}, at or past "
                 f"stepper.max_strain {max_strain:g} (where a run counts as diverged); raise stepper.max_strain "
                 "or stretch less")
+    return max_strain
 
-    # -- stepper: controller ----------------------------------------------------
-    method = st["method"]
+
+def _method_set_by(doc: Document) -> str:
+    """' (set by --set stepper.method=...)' where a command line chose the method, else ''."""
     method_set = _override(doc, ("stepper", "method"))
-    by = f" (set by {method_set})" if method_set is not None else ""
+    return f" (set by {method_set})" if method_set is not None else ""
+
+
+def _check_controller(ck: _Checks, st: dict):
+    """(stepper.method, its ControllerConfig or None)."""
+    doc, p, notes = ck.doc, ck.p, ck.notes
+    method = st["method"]
+    by = _method_set_by(doc)
     ctl = st.get("controller")
     ctl_kp = ("stepper", "controller")
     controller = None
@@ -566,7 +641,7 @@ def _check(doc: Document, overrides) -> Scene:
         scales = dict(input_scale=float(ctl.get("input_scale", 1.0)),
                       output_scale=float(ctl.get("output_scale", 1.0)))
         if method == "linear":
-            controller = Controller(gain=float(ctl["gain"]) if "gain" in ctl else None, **scales)
+            controller = ControllerConfig(gain=float(ctl["gain"]) if "gain" in ctl else None, **scales)
         elif "rules" not in ctl:
             p.error(_at(doc, ("stepper", "method")),
                     f"method 'fuzzy' needs stepper.controller.rules: the rule file that maps effective force "
@@ -596,11 +671,31 @@ def _check(doc: Document, overrides) -> Scene:
                         f"{rel}); or name a shipped rule file by its name alone{suggest(Path(name).stem, names)}: "
                         f"{', '.join(names)}")
             if not problem and Path(rules_path).is_file():
-                controller = Controller(rules=rules_path, input=ctl.get("input"), output=ctl.get("output"),
+                controller = ControllerConfig(rules=rules_path, input=ctl.get("input"), output=ctl.get("output"),
                                         **scales)
+    return method, controller
 
-    # -- outputs --------------------------------------------------------------
-    out = d.get("outputs", {})
+
+def _check_substeps(ck: _Checks, st: dict, method: str, steps: int, length_ok: bool) -> int:
+    """stepper.substeps: plant steps of dt / substeps per step of dt (plant methods only)."""
+    doc, p = ck.doc, ck.p
+    substeps = int(st.get("substeps", 1))
+    if substeps > 1:
+        from ..methods import PLANT
+        by = _method_set_by(doc)
+        if method in CONTROLLED:
+            p.error(_at(doc, ("stepper", "substeps")),
+                    f"stepper.substeps {substeps}: method '{method}'{by} takes one step per dt (its controller "
+                    f"is designed for that dt); substeps apply to the plant methods {', '.join(PLANT)}")
+        elif length_ok and steps * substeps > limits.STEPS.value:
+            p.error(_at(doc, ("stepper", "substeps")),
+                    f"{steps} steps x {substeps} substeps is {steps * substeps} plant steps, more than the "
+                    f"{limits.STEPS.value} allowed (limit steps; to go past it on purpose set {limits.STEPS.env}=N)")
+    return substeps
+
+
+def _check_cloth_times(ck: _Checks, out: dict, steps: int, dt: float, length_ok: bool, length_key) -> list:
+    doc, p, notes = ck.doc, ck.p, ck.notes
     length_set = _override(doc, length_key) or _override(doc, ("stepper", "dt"))
     cloth_times, dropped = [], []
     for k, t in enumerate(out.get("cloth_times", []) if length_ok else []):
@@ -615,24 +710,7 @@ def _check(doc: Document, overrides) -> Scene:
         notes.warning(doc.at(("outputs", "cloth_times")),
                       f"cloth time(s) {', '.join(dropped)} s ignored: after the end of the run ({steps * dt:g} s, "
                       f"set by {length_set})")
-    p.raise_if_errors()
-
-    if controller is not None and controller.rules is not None:
-        controller = _check_controller_rules(doc, p, controller)
-    ref = d.get("reference", {"method": "none"})
-    probes = d.get("probes", {})
-    sha = hashlib.sha256(doc.text.encode() + repr(overrides).encode()).hexdigest()
-    return Scene(
-        path=doc.path, name=d.get("name", Path(doc.path).stem), description=d.get("description", ""),
-        cloth=cloth, springs=springs, forces=forces, pins=tuple(pins), initial=initial,
-        stepper=Stepper(method=method, dt=dt, steps=steps,
-                        max_strain=max_strain, controller=controller,
-                        duration=float(st["duration"]) if "duration" in st else None),
-        probes=Probes(nodes=tuple(probe_nodes), quantities=tuple(probes.get("quantities", DEFAULT_QUANTITIES))),
-        reference=Reference(ref["method"], float(ref.get("rtol", DEFAULT_RTOL)), float(ref.get("atol", DEFAULT_ATOL))),
-        outputs=Outputs(plots=tuple(out.get("plots", ())), cloth_times=tuple(cloth_times),
-                        animate=bool(out.get("animate", False)), record_every=int(out.get("record_every", 1))),
-        sha256=sha, overrides=tuple(overrides), notes=tuple(notes.problems))
+    return cloth_times
 
 
 def _initial(doc: Document, p: ProblemList, ini: dict, in_grid, cloth: Cloth, pins) -> Initial:
@@ -704,7 +782,7 @@ def _check_no_coincident_neighbours(doc, p, initial, cloth, pins) -> None:
                         return
 
 
-def _check_controller_rules(doc: Document, p: ProblemList, ctl: Controller) -> Controller:
+def _check_controller_rules(doc: Document, p: ProblemList, ctl: ControllerConfig) -> ControllerConfig:
     """Load the rule file (its own problems carry its path:line:col), check the input and output
     named, and return the controller with both names and the file's sha256 filled in."""
     from dataclasses import replace
@@ -719,9 +797,15 @@ def _check_controller_rules(doc: Document, p: ProblemList, ctl: Controller) -> C
         named = doc.at(kp)
         raise InputError([replace(q, message=f"{q.message} (in the rule file named at {named})")
                           for q in e.problems]) from None
+    from ..observations import DEFAULT_OBSERVATION
     chosen = {}
+    bound = _observation_binding(doc, p, ctl, spec)
     for key, names, kind in (("input", spec.input_names, "inputs"), ("output", spec.output_names, "outputs")):
         given = getattr(ctl, key)
+        if key == "input" and len(names) > 1 and given is None:   # every input is fed its observation;
+            # the one named (else the effective force's, else the first) is the one calibrated over
+            chosen[key] = next((k for k, o in bound if o == DEFAULT_OBSERVATION), names[0])
+            continue
         if given is not None:
             if given not in names:
                 p.error(_at(doc, ("stepper", "controller", key)),
@@ -733,12 +817,42 @@ def _check_controller_rules(doc: Document, p: ProblemList, ctl: Controller) -> C
                     f"with controller.{key} ({one_of(names)})")
         else:
             chosen[key] = names[0]
-    if len(spec.input_names) > 1:
-        p.error(_at(doc, ("stepper", "controller", "rules")),
-                f"the cloth controller feeds one observation (the effective force); rule file {rules_path} "
-                f"has {len(spec.input_names)} inputs")
     p.raise_if_errors()
-    return replace(ctl, rules_sha256=sha, spec=spec, **chosen)
+    observes = tuple(bound) if [o for _, o in bound] != [DEFAULT_OBSERVATION] else None   # None: as before
+    return replace(ctl, rules_sha256=sha, spec=spec, observes=observes, **chosen)
+
+
+def _observation_binding(doc: Document, p: ProblemList, ctl: ControllerConfig, spec) -> list:
+    """[(input, observation)] of the rule file's inputs (its `observe`; a one-input file's input
+    observes the effective force unless it says otherwise). Bad bindings are errors where the
+    scene names the rule file, each saying where in the rule file the input is: an input of a
+    many-input file that names none, two inputs that name the same, a force-scale unit on an
+    observation that is not a force."""
+    from ..observations import DEFAULT_OBSERVATION, OBSERVATIONS
+    where = _at(doc, ("stepper", "controller", "rules"))
+    bound, seen = [], {}
+    many = len(spec.inputs) > 1
+    missing = [v for v in spec.inputs if many and not v.observe]
+    if missing:
+        p.error(where, "rule file input" + ("s " if len(missing) > 1 else " ")
+                + ", ".join(f"'{v.name}' (at {v.location})" for v in missing)
+                + f" need{'' if len(missing) > 1 else 's'} 'observe': a rule file with {len(spec.inputs)} inputs "
+                  f"says what of each node the cloth controller feeds each one ({one_of(list(OBSERVATIONS))})")
+    for v in spec.inputs:
+        name = v.observe or (None if many else DEFAULT_OBSERVATION)
+        at = f"rule file input '{v.name}' (at {v.location})"
+        if name is None:
+            continue
+        if name in seen:
+            p.error(where, f"{at} observes '{name}', as input '{seen[name]}' does; each input observes "
+                           f"something else ({one_of(list(OBSERVATIONS))})")
+        seen[name] = v.name
+        if v.unit == "force_scale" and not OBSERVATIONS[name].force:
+            p.error(where, f"{at} observes '{name}' (in {OBSERVATIONS[name].unit}), which is not a force: "
+                           "'unit: force_scale' applies to the force observations only ("
+                           + ", ".join(k for k, o in OBSERVATIONS.items() if o.force) + ")")
+        bound.append((v.name, name))
+    return bound
 
 
 _PARSED: dict = {}

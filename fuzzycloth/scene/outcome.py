@@ -22,6 +22,12 @@ first that applies wins; the others found are named in the reason):
   drag and spring damping) at the end of the run exceeds ENERGY_GAIN_SHARE of the energy exchanged (the initial
   kinetic and elastic energy, the gravity energy released, and all work in or out): the
   stepper gave the cloth energy it was never given, NaN or not. Independent of any strain limit.
+  Drag and spring damping can only take energy out: the positive work they do in a step (the
+  step pushed the cloth along its own velocity) is the step's own gain, counted in the balance,
+  not in W; also **unstable** when that gain exceeds DISSIPATIVE_GAIN_SHARE of the energy
+  exchanged, or, where a reference is solved, when the kinetic energy at the end exceeds
+  KINETIC_EXCESS_FACTOR times the reference's (the reference's taken as at least
+  KINETIC_FLOOR_SHARE of its own peak, so that a reference at rest at the end is no cause).
 * **ok**: none of these.
 
 Why these numbers. 5 % frozen is one component in twenty: a visible patch of a cloth that has
@@ -32,7 +38,11 @@ stepper that moves with its force. 10 % of all inputs on the speed limit means t
 answer, not the physics, sets the motion of a tenth of the cloth-time. [0.5, 2] is a factor of
 two either way: a motion twice too fast or slow is visibly wrong in an animation. Half the
 energy exchanged: symplectic Euler's balance stays within a few % of it at every stable step,
-forward Euler past its limit passes it by orders of magnitude. The counts are always reported,
+forward Euler past its limit passes it by orders of magnitude. 5 % of the energy exchanged by
+drag and damping working the wrong way: no run of the labelled set that is stable shows any (0 in
+every ok case, summed per step over the nodes), a fuzzy step that shakes the flag from frame to
+frame shows 900 % (the across-dt tuning at dt 0.03). Four times the reference's kinetic energy at
+the end is a cloth visibly moving where the exact solution has settled. The counts are always reported,
 whatever the outcome.
 """
 from __future__ import annotations
@@ -49,6 +59,9 @@ STILL_REL = 1e-12
 SATURATED_SHARE = 0.10
 SPEED_LOW, SPEED_HIGH = 0.5, 2.0          # read by monitors/speed.py
 ENERGY_GAIN_SHARE = 0.5                   # read by monitors/energy.py
+DISSIPATIVE_GAIN_SHARE = 0.05             # read by monitors/energy.py
+KINETIC_EXCESS_FACTOR = 4.0               # read by monitors/reference_error.py
+KINETIC_FLOOR_SHARE = 0.01
 # Every outcome a run can end with, "ok" first; `run --help` reads its --strict text from here.
 from .record import RUN_OUTCOMES as OUTCOMES  # noqa: E402
 
@@ -68,7 +81,14 @@ def thresholds(dt: float, force_scale: float) -> dict:
         "speed_range": [SPEED_LOW, SPEED_HIGH],
         "speed_measured": "per free node: time scale sqrt(controller gain / (dt^2/m_i)) of a controlled step",
         "energy_gain_share": ENERGY_GAIN_SHARE,
-        "energy_measured": "at the end: (E - E0 - W) / (K0 + V_spring0 + gravity energy released + sum |dW|)",
+        "energy_measured": "at the end: (E - E0 - W) / (K0 + V_spring0 + gravity energy released + sum |dW|), "
+                           "W and sum |dW| without the positive work of drag and damping (the step's own gain)",
+        "dissipative_gain_share": DISSIPATIVE_GAIN_SHARE,
+        "dissipative_gain_measured": "over the run: the positive work of drag and spring damping (per step, summed "
+                                     "over the nodes) / the energy exchanged",
+        "kinetic_excess_factor": KINETIC_EXCESS_FACTOR, "kinetic_floor_share": KINETIC_FLOOR_SHARE,
+        "kinetic_measured": "where a reference is solved: the kinetic energy at the end / max(the reference's, "
+                            "kinetic_floor_share x the reference's peak)",
         "saturated_measured": "over the run: (free component, step) inputs beyond the operating range",
         "frozen_measured": "over the run: free components still for frozen_still_steps consecutive steps while "
                            "|F| > frozen_force_rel x force_scale, or where no rule fires at the end",
@@ -96,7 +116,10 @@ def rules_text() -> str:
             f"[{SPEED_LOW:g}, {SPEED_HIGH:g}]x its real speed (time scale sqrt(controller gain / (dt^2/m)) with each "
             f"node's own mass), slow or fast. unstable: energy gained beyond what was given: at the end, E - E0 - W "
             f"above {100 * ENERGY_GAIN_SHARE:g} % of the energy exchanged (initial kinetic and elastic energy, gravity "
-            "energy released, all work in or out), NaN or not. Precedence in that order (diverged first); the "
+            "energy released, all work in or out), NaN or not; or drag and damping putting energy in (positive work, the "
+            f"step's own gain) beyond {100 * DISSIPATIVE_GAIN_SHARE:g} % of the energy exchanged; or, against a "
+            f"reference, a kinetic energy at the end above {KINETIC_EXCESS_FACTOR:g}x the reference's (at least "
+            f"{100 * KINETIC_FLOOR_SHARE:g} % of its peak). Precedence in that order (diverged first); the "
             "accuracy class (accurate <= 1 %, fair <= 10 %, poor <= 100 %, wrong: the rms error against the "
             "reference relative to the reference's own motion) is given beside the outcome. "
             "failed: the case could not run (refused input or an exception); its reason is stored.")

@@ -51,7 +51,7 @@ $defs:
       additionalProperties: false
       required: [shape, params]
       properties:
-        shape: {enum: [trimf, trapmf, gaussmf, gauss2mf, gbellmf, sigmf, dsigmf, psigmf, pimf, smf, zmf, piecemf]}
+        shape: {x-enum-from: "fuzzycloth.fuzzy.membership:SHAPES"}
         params:
           type: array
           items: {type: number}
@@ -65,7 +65,7 @@ $defs:
         type: array
         minItems: 2
         items: {$ref: "#/$defs/name"}
-      shape: {enum: [trimf, trapmf, gaussmf, gbellmf]}
+      shape: {x-enum-from: "fuzzycloth.fuzzy.membership:FAMILY_SHAPES"}
       span: {$ref: "#/$defs/pair"}
       plateau: {type: number, minimum: 0, maximum: 1}
       width: {type: number, exclusiveMinimum: 0}
@@ -85,6 +85,9 @@ $defs:
       unit:
         enum: [force_scale]
         description: "force_scale: the input is in units of the scene's force scale (m|g| + |wind| per node), not in newtons"
+      observe:
+        enum: [effective_force, neighbour_force, force_laplacian, velocity, strain]
+        description: "what of each node a cloth controller feeds this input: its effective force (the default of a one-input file), its structural neighbours' mean effective force, the Laplacian of the effective force over them, its velocity, its strain"
   output:
     type: object
     additionalProperties: false
@@ -96,7 +99,7 @@ $defs:
       resolution: {type: number, exclusiveMinimum: 0}
       terms: {$ref: "#/$defs/terms"}
       family: {$ref: "#/$defs/family"}
-      defuzzify: {enum: [centroid, bisector, mom, som, lom]}
+      defuzzify: {x-enum-from: "fuzzycloth.fuzzy.defuzzifiers:DEFUZZIFIERS"}
       no_fire: {type: number, description: "the crisp output when no rule fires"}
       unit:
         enum: [dt2_over_m]

@@ -107,10 +107,11 @@ properties:
     additionalProperties: false
     required: [method, dt]
     properties:
-      method: {x-enum-from: methods}   # the names of fuzzycloth/methods.py's registry
+      method: {x-enum-from: "fuzzycloth.methods:NAMES"}   # the registry of stepping methods
       dt: {type: number, exclusiveMinimum: 0}
       duration: {type: number, exclusiveMinimum: 0}
       steps: {type: integer, minimum: 1}
+      substeps: {type: integer, minimum: 1, description: "plant steps of dt / substeps per step of dt (plant methods)"}
       max_strain: {type: number, exclusiveMinimum: 0, description: "a run whose strain passes this has diverged"}
       controller:
         type: object

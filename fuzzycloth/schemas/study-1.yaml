@@ -37,19 +37,14 @@ properties:
   metrics:
     type: array
     minItems: 1
-    items:
-      enum: [outcome, outcome_reason, steps, steps_requested, dt, sim_time, ms_per_step, cpu_s, cpu_s_per_sim_s,
-             max_strain, final_kinetic_energy, free_components, no_fire_components, clipped_components,
-             frozen_components, saturated_share, error_rms, error_final, error_max, omega_max_rest,
-             omega_max_deformed, time_scale, wall_s, accuracy, error_relative, speed_factor, wrong_speed_nodes,
-             energy_gain_share, frozen_at_end]
+    items: {x-enum-from: "fuzzycloth.scene.record:METRICS"}   # the registry of record metrics
   report:
     type: object
     additionalProperties: false
     properties:
-      kind: {enum: [table, work_precision, stability, designs]}
+      kind: {x-enum-from: "fuzzycloth.study.spec:REPORT_KINDS"}
       title: {type: string}
-      error: {enum: [error_rms, error_final, error_max]}
+      error: {x-enum-from: "fuzzycloth.scene.record:ERROR_METRICS"}
   workers: {type: integer, minimum: 1}
 $defs:
   overrides:

@@ -47,7 +47,7 @@ properties:
     type: object
     additionalProperties: false
     properties:
-      name: {enum: [tpe, cmaes, nsga2, random]}
+      name: {x-enum-from: "fuzzycloth.tune.spec:SAMPLERS"}
       seed: {type: integer, minimum: 0}
       startup_trials: {type: integer, minimum: 0}
   budget:
@@ -58,7 +58,7 @@ properties:
       batch: {type: integer, minimum: 1, maximum: 1000, description: "trials evaluated together (default: the worker count)"}
   baselines:
     type: array
-    items: {enum: [symplectic_euler, implicit_euler, forward_euler, linear]}
+    items: {x-enum-from: "fuzzycloth.methods:BASELINES"}
     description: "steppers run on the same cases for the report (default symplectic_euler, implicit_euler)"
   goals:
     type: array
@@ -74,9 +74,8 @@ $defs:
       cases: {enum: [training, validation]}
       where: {type: object, description: "only the cases with these labels, e.g. {scene: hanging_cloth}"}
       outcome: {const: ok, description: "every case is ok"}
-      metric:
-        enum: [error_rms, error_final, error_max, ms_per_step, cpu_s_per_sim_s, max_strain]
-      at_most: {enum: [symplectic_euler, implicit_euler, forward_euler, linear], description: "a baseline on the same cases"}
+      metric: {x-enum-from: "fuzzycloth.scene.record:GOAL_METRICS"}
+      at_most: {x-enum-from: "fuzzycloth.methods:BASELINES", description: "a baseline on the same cases"}
       factor: {type: number, exclusiveMinimum: 0, description: "metric <= factor x the baseline's (default 1)"}
       aggregate: {enum: [each, median, gmean], description: "each: case by case (default); median/gmean: over the cases"}
   name:
@@ -115,8 +114,6 @@ $defs:
     additionalProperties: false
     required: [metric]
     properties:
-      metric:
-        enum: [error_rms, error_final, error_max, ms_per_step, cpu_s_per_sim_s, max_strain, frozen_components,
-               saturated_share, time_scale, dt, final_kinetic_energy]
+      metric: {x-enum-from: "fuzzycloth.scene.record:OBJECTIVE_METRICS"}
       aggregate: {enum: [gmean, mean, median, max, min, max_ok, share_ok]}
       direction: {enum: [minimize, maximize]}

@@ -1,8 +1,7 @@
 """The one place where tuning reads a case's record (what the study store holds for a case).
 
-Today a record is a dict with an outcome string and metric keys (error_rms, ms_per_step, ...);
-when the run record becomes a typed dataclass (branch verdicts) its `.as_dict()` keeps these
-keys, and only this module changes if they do.
+A stored record is the flat dict of `fuzzycloth.scene.record.RunRecord.as_dict()`: an outcome
+string and metric keys (error_rms, ms_per_step, ...); only this module changes if they do.
 """
 from __future__ import annotations
 

@@ -121,6 +121,13 @@ def convergence_plot(tuning, study, path: Path):
     return path
 
 
+def _input_scale(built, name: str) -> float:
+    """The scale from the observation to the rule input `name` of a built fuzzy scene."""
+    if built.watch is not None:
+        return built.watch.input_scale
+    return float(built.controller.input_scales[built.rules.input_names.index(name)])   # several observations
+
+
 def curves_plot(tuning, result, trials: dict, path: Path):
     """The control curves (displacement against effective force, in the units the first training
     case's scene gives them) of the starting and the best design, with the line dt^2/m (symplectic Euler)."""
@@ -142,7 +149,7 @@ def curves_plot(tuning, result, trials: dict, path: Path):
                                 + (f"stepper.controller.rules={rules}",))
         b = build(scene)
         lo, hi = b.rules.variable(tuning.input).universe
-        f_hi = 1.15 * max(abs(lo), abs(hi)) / b.watch.input_scale
+        f_hi = 1.15 * max(abs(lo), abs(hi)) / _input_scale(b, tuning.input)
         span = max(span, f_hi)
     if scene is None:
         plt.close(fig)
@@ -158,7 +165,12 @@ def curves_plot(tuning, result, trials: dict, path: Path):
         b = build(sc)
         ctl = b.controller
         m0 = float(b.model.mass[0])
-        if np.ndim(getattr(ctl, "output_scale", 1.0)):
+        if getattr(ctl, "observes", None):   # several observations: drawn in a uniform field (first node's scale)
+            from dataclasses import replace
+            from ..scene.build import UniformField
+            first = replace(ctl, output_scale=float(np.ravel(ctl.output_scale)[0]))
+            dx = UniformField(first).act(obs, sc.dt)[:, 0]
+        elif np.ndim(getattr(ctl, "output_scale", 1.0)):
             dx = ctl.function(ctl.input_scale * obs)[:, 0] * float(np.ravel(ctl.output_scale)[0])
         else:
             dx = ctl.act(obs, sc.dt)[:, 0]
@@ -208,57 +220,58 @@ def side_by_side(columns: dict, axis_names) -> list[str]:
     return lines
 
 
-def max_stable_ratio(omega: float, zeta: float, dt: float) -> float:
-    """Largest slope ratio r (controller gain / (dt^2/m)) for which the linearised fuzzy step is
-    stable on the mode omega: with gain r dt^2/m the step is symplectic Euler with mass m/r, i.e.
-    omega' = omega sqrt(r), zeta' = zeta sqrt(r), stable while omega' dt <= 2 (sqrt(1 + zeta'^2) - zeta')."""
-    from scipy.optimize import brentq
-
-    def margin(q):   # q = sqrt(r)
-        return 2.0 * (math.sqrt(1.0 + (zeta * q) ** 2) - zeta * q) - omega * q * dt
-    if margin(4.0) >= 0:
-        return 16.0
-    return brentq(margin, 1e-9, 4.0) ** 2
-
-
 def stability_lines(tuning, result, best) -> list[str]:
-    """Per case: omega_max of the cloth at rest, omega dt, the largest stable slope ratio of a
-    linear step, and the best design's measured slope ratio (time_scale^2)."""
-    from ..plant import diagnostics as diag
-    from ..plant.forces import Drag
-    from ..scene.build import build_model
+    """Per case: the small-signal stability check of the best design (fuzzycloth.tune.stability):
+    its slope at the operating point against the scene's bound at rest and at the loaded
+    equilibrium, beside its stated (least-squares) slope and its measured time scale squared."""
     from ..scene import outcome as O
-    low = float(getattr(O, "SPEED_LOW", getattr(O, "SLOWED_TIME_SCALE", 0.5)))
-    high = float(getattr(O, "SPEED_HIGH", math.inf))
     from ..study.cases import load_case_scene
+    from . import stability
+    from .run import fuzzy_front
+    low, high = float(O.SPEED_LOW), float(O.SPEED_HIGH)
     key = f"trial {best.number}" if best is not None else None
     out = ["The fuzzy step with a curve of slope r dt²/m is symplectic Euler with mass m/r: on the stiffest "
-           "mode ω_max it is stable while √r ω dt ≤ 2(√(1+ζ'²) − ζ'), ζ' = √r c/(2mω) (c the drag per node). "
-           f"It moves at its real speed (not wrong_speed) while {low:g} ≤ √r ≤ {high:g}, i.e. {low * low:g} ≤ r ≤ "
-           f"{high * high:g}: a stable step at the real speed needs the largest stable r ≥ {low * low:g}. ω_max is "
-           "computed at rest (springs stiffen as they stretch, so this limit is optimistic); r of the best design "
-           "is its measured time scale squared (its gain over the middle half of its input range).", "",
-           "| case | ω_max at rest (rad/s) | ω_max dt | largest stable r | best design's r | best design's outcome |",
-           "|---|---|---|---|---|---|"]
+           "mode ω_max (the largest eigenvalue of M⁻¹K, scipy) it is stable while √r ω dt ≤ 2(√(1+ζ'²) − ζ'), "
+           "ζ' = √r c/(2mω) (c the drag per node); near rest or the loaded equilibrium (v = 0, an effective force "
+           "of 0) the slope that counts is the curve's there, the small-signal slope, not its least-squares gain "
+           f"over the middle half of its input range (the stated slope). It moves at its real speed while "
+           f"{low:g} ≤ √r ≤ {high:g}. The bound is computed at rest and at the loaded static equilibrium (stretched "
+           "springs are stiffer: a lower bound); a small-signal slope above it amplifies small motions: jitter.", "",
+           "| case | ω_max at rest / loaded (rad/s) | bound r at rest / loaded | small-signal r | stated r | "
+           "time scale² | small-signal check | outcome |",
+           "|---|---|---|---|---|---|---|---|"]
+    checks = {}
     for section, spec, rows_by in (("training", tuning.training, result.training_rows),
                                    ("validation", tuning.validation, result.validation)):
         if spec is None:
             continue
         rows = rows_by.get(key, []) if key else []
         for i, c in enumerate(spec.cases):
-            sc = load_case_scene(c.scene, tuple(c.overrides) + ("reference.method=none",))
-            model = build_model(sc)
-            omega = diag.omega_max(model, None, 0.0)
-            m = float(np.mean(model.mass))
-            cdrag = float(sum(d.c for d in model.force_terms(Drag)))
-            zeta = cdrag / (2 * m * omega) if omega > 0 else 0.0
-            rmax = max_stable_ratio(omega, zeta, sc.dt)
             row = rows[i] if i < len(rows) else None
+            rules = (row or {}).get("rules")
+            label = f"{section}: {c.labels.get('scene') or Path(c.scene).stem}" + "".join(
+                f", {k}={v}" for k, v in c.labels.items() if k not in ("design", "scene"))
+            if not rules:
+                out.append(f"| {label} | — | — | — | — | — | no design to check | {R.outcome(row) if row else '—'} |")
+                continue
+            sc = load_case_scene(c.scene, fuzzy_front(tuning) + tuple(c.overrides)
+                                 + (f"stepper.controller.rules={rules}", "reference.method=none"))
+            ck = (sc.physics_key(), sc.dt, rules)
+            if ck not in checks:
+                try:
+                    checks[ck] = stability.check(sc)
+                except ValueError as e:     # a design the check cannot read (two inputs)
+                    checks[ck] = str(e)
+            k = checks[ck]
+            if isinstance(k, str):
+                out.append(f"| {label} | — | — | — | — | — | {k} | {R.outcome(row) if row else '—'} |")
+                continue
             ts = R.value(row, "time_scale") if row else None
-            label = f"{section}: {sc.name}" + "".join(f", {k}={v}" for k, v in c.labels.items()
-                                                    if k not in ("design", "scene"))
-            out.append(f"| {label} | {omega:.1f} | {omega * sc.dt:.2f} | {rmax:.3g} | "
-                       f"{_fmt(ts * ts if ts is not None else None)} | {R.outcome(row) if row else '—'} |")
+            ok = k["stable_at_rest"] and k["stable_loaded"] is not False
+            out.append(f"| {label} | {k['omega_rest']:.4g} / {_fmt(k['omega_loaded'], '.4g')} | "
+                       f"{k['r_max_rest']:.3g} / {_fmt(k['r_max_loaded'])} | {k['r_small_signal']:.3g} | "
+                       f"{_fmt(k['r_stated'])} | {_fmt(ts * ts if ts is not None else None)} | "
+                       f"{'stable' if ok else '**above the bound**'} | {R.outcome(row) if row else '—'} |")
     return out
 
 
@@ -267,46 +280,104 @@ def json_key(v) -> str:
     return json.dumps(v, sort_keys=True, default=str)
 
 
+#: the cost metrics: a goal on one is judged by the costs timed side by side (cost_ratio)
+COST_METRICS = ("ms_per_step", "cpu_s_per_sim_s")
+#: the step every case's cost is timed beside (fuzzycloth.study.cases: cost_ratio)
+COST_REFERENCE = "symplectic_euler"
+
+
+def _matches(labels, where) -> bool:
+    """A case's labels against a goal's `where` (a value, or a list of the values it may take)."""
+    for k, v in where.items():
+        allowed = v if isinstance(v, list) else [v]
+        if str(labels.get(k, "")) not in {str(a) for a in allowed}:
+            return False
+    return True
+
+
+def _side_by_side(row, base_row, baseline):
+    """(the design's cost over the baseline's, as timed beside the same reference steps on the same
+    scene) or None: the cost pass times each case's steps in blocks, each block followed by as many
+    steps of symplectic Euler on the same model (restarted should it diverge)."""
+    a = R.value(row, "cost_ratio") if row else None
+    if a is None:
+        return None
+    if baseline == COST_REFERENCE:
+        return a
+    b = R.value(base_row, "cost_ratio") if base_row else None
+    return a / b if b else None
+
+
 def check_goals(tuning, result, best) -> list[dict]:
-    """Each goal of the tuning file on the best design: {text, met, detail}."""
+    """Each goal of the tuning file on the best design: {text, met, detail}; a goal on the
+    training cases is checked again on the held-out (validation) cases, its `where` kept where
+    their labels have it."""
     out = []
-    key = f"trial {best.number}"
+
+    def same(a, b):   # the file already asks for this goal on the held-out cases
+        return all(a.get(k) == b.get(k) for k in ("outcome", "metric", "at_most", "factor", "aggregate"))
     for g in tuning.goals:
-        spec = tuning.training if g["cases"] == "training" else tuning.validation
-        rows_by = result.training_rows if g["cases"] == "training" else result.validation
-        base_by = result.baselines.get("training", {}) if g["cases"] == "training" else result.validation
-        where = {k: v for k, v in (g.get("where") or {}).items()}
-        idx = [i for i, c in enumerate(spec.cases)
-               if all(str(c.labels.get(k, "")) == str(v) for k, v in where.items())]
-        mine = [rows_by.get(key, [])[i] for i in idx if i < len(rows_by.get(key, []))]
-        scope = f"{g['cases']} cases" + (" with " + ", ".join(f"{k}={v}" for k, v in where.items()) if where else "")
-        if not mine:
-            out.append({"text": g.get("name", scope), "met": False, "detail": "no such case was run"})
-            continue
-        if "outcome" in g:
-            bad = [R.outcome(r) for r in mine if not R.is_ok(r)]
-            out.append({"text": g.get("name") or f"ok on every {scope}", "met": not bad,
-                        "detail": f"{len(mine) - len(bad)} of {len(mine)} ok" + (f" (not ok: {', '.join(bad)})" if bad else "")})
-            continue
-        metric, factor, agg = g["metric"], float(g.get("factor", 1.0)), g.get("aggregate", "each")
-        base = [base_by.get(g["at_most"], [])[i] if i < len(base_by.get(g["at_most"], [])) else {} for i in idx]
-        mv = [R.value(r, metric) if R.is_ok(r) else None for r in mine]
-        bv = [R.value(r, metric) for r in base]
-        text = g.get("name") or f"{metric} at most {factor:g} x {g['at_most'].replace('_', ' ')}'s on the {scope}"
-        if agg == "each":
-            ratios = [a / b if a is not None and b else None for a, b in zip(mv, bv)]
-            met = all(q is not None and q <= factor for q in ratios)
-            detail = "; ".join(f"{_fmt(a)} against {_fmt(b)} ({_ratio_text(a, b, q)})" for a, b, q in zip(mv, bv, ratios))
-        else:
-            fn = np.median if agg == "median" else (lambda a: float(np.exp(np.mean(np.log(a)))))
-            ok = [(a, b) for a, b in zip(mv, bv) if a is not None and b]
-            if len(ok) < len(mv):
-                met, detail = False, f"{len(mv) - len(ok)} case(s) without a value (not ok)"
-            else:
-                a, b = float(fn([x for x, _ in ok])), float(fn([y for _, y in ok]))
-                met, detail = a / b <= factor, f"{agg} {_fmt(a)} against {_fmt(b)} (x{a / b:.3g})"
-        out.append({"text": text, "met": met, "detail": detail})
+        out.append(_check_goal(tuning, result, best, g, g["cases"]))
+        asked = any(v["cases"] == "validation" and not v.get("where") and same(g, v) for v in tuning.goals)
+        if g["cases"] == "training" and tuning.validation is not None and not asked:
+            labels = set().union(*(c.labels for c in tuning.validation.cases)) if tuning.validation.cases else set()
+            where = {k: v for k, v in (g.get("where") or {}).items() if k in labels}
+            twin = _check_goal(tuning, result, best, {**g, "where": where}, "validation")
+            twin["text"] = f"{twin['text']} — on the held-out cases"
+            out.append(twin)
     return out
+
+
+def _check_goal(tuning, result, best, g, cases) -> dict:
+    key = f"trial {best.number}"
+    spec = tuning.training if cases == "training" else tuning.validation
+    rows_by = result.training_rows if cases == "training" else result.validation
+    base_by = result.baselines.get("training", {}) if cases == "training" else result.validation
+    where = dict(g.get("where") or {})
+    idx = [i for i, c in enumerate(spec.cases) if _matches(c.labels, where)]
+    mine = [rows_by.get(key, [])[i] for i in idx if i < len(rows_by.get(key, []))]
+    scope = f"{cases} cases" + (" with " + ", ".join(f"{k}={v}" for k, v in where.items()) if where else "")
+    if not mine:
+        return {"text": g.get("name", scope), "met": False, "detail": "no such case was run"}
+    if "outcome" in g:
+        bad = [R.outcome(r) for r in mine if not R.is_ok(r)]
+        return {"text": g.get("name") or f"ok on every {scope}", "met": not bad,
+                "detail": f"{len(mine) - len(bad)} of {len(mine)} ok" + (f" (not ok: {', '.join(bad)})" if bad else "")}
+    metric, factor, agg = g["metric"], float(g.get("factor", 1.0)), g.get("aggregate", "each")
+    base = [base_by.get(g["at_most"], [])[i] if i < len(base_by.get(g["at_most"], [])) else {} for i in idx]
+    text = g.get("name") or f"{metric} at most {factor:g} x {g['at_most'].replace('_', ' ')}'s on the {scope}"
+    if metric in COST_METRICS:
+        ratios = [_side_by_side(r, b, g["at_most"]) if R.is_ok(r) else None for r, b in zip(mine, base)]
+        if any(q is not None for q in ratios):
+            return _cost_goal(text, ratios, factor, agg, g["at_most"])
+    mv = [R.value(r, metric) if R.is_ok(r) else None for r in mine]
+    bv = [R.value(r, metric) for r in base]
+    if agg == "each":
+        ratios = [a / b if a is not None and b else None for a, b in zip(mv, bv)]
+        met = all(q is not None and q <= factor for q in ratios)
+        detail = "; ".join(f"{_fmt(a)} against {_fmt(b)} ({_ratio_text(a, b, q)})" for a, b, q in zip(mv, bv, ratios))
+    else:
+        fn = np.median if agg == "median" else (lambda a: float(np.exp(np.mean(np.log(a)))))
+        ok = [(a, b) for a, b in zip(mv, bv) if a is not None and b]
+        if len(ok) < len(mv):
+            met, detail = False, f"{len(mv) - len(ok)} case(s) without a value (not ok)"
+        else:
+            a, b = float(fn([x for x, _ in ok])), float(fn([y for _, y in ok]))
+            met, detail = a / b <= factor, f"{agg} {_fmt(a)} against {_fmt(b)} (x{a / b:.3g})"
+    return {"text": text, "met": met, "detail": detail}
+
+
+def _cost_goal(text, ratios, factor, agg, baseline) -> dict:
+    how = (f"cost per step over {baseline.replace('_', ' ')}'s, timed side by side on the same scene (blocks of "
+           f"steps, each followed by as many of {COST_REFERENCE.replace('_', ' ')}'s)")
+    if agg == "each" or any(q is None for q in ratios):
+        met = all(q is not None and q <= factor for q in ratios)
+        detail = "; ".join(f"x{_fmt(q)}" if q is not None else "no ratio (not ok, or not timed)" for q in ratios)
+    else:
+        fn = np.median if agg == "median" else (lambda a: float(np.exp(np.mean(np.log(a)))))
+        q = float(fn(ratios))
+        met, detail = q <= factor, f"{agg} x{_fmt(q)}"
+    return {"text": text, "met": met, "detail": f"{how}: {detail}"}
 
 
 def _ratio_text(a, b, q) -> str:
@@ -349,6 +420,20 @@ def importances(tuning, study) -> list[str]:
     return out
 
 
+def _lengths(tuning) -> str:
+    """'; judged over: training 5 s at dt 0.03; held out 5, 10, 20 s at dt 0.025, 0.03, 0.035'."""
+    from .spec import physics_scenes
+    parts = []
+    for name, spec in (("training", tuning.training), ("held out", tuning.validation)):
+        if spec is None:
+            continue
+        scenes = physics_scenes(spec.cases)
+        ends = sorted({round(sc.steps * sc.dt, 9) for sc in scenes})
+        dts = sorted({sc.dt for sc in scenes})
+        parts.append(f"{name} {', '.join(f'{e:g}' for e in ends)} s at dt {', '.join(f'{d:g}' for d in dts)}")
+    return "; judged over: " + "; ".join(parts)
+
+
 def write_report(tuning, result):
     out = result.out_dir
     study = result.study
@@ -372,7 +457,10 @@ def write_report(tuning, result):
               f"- objective: {'; '.join(o.describe() for o in tuning.objectives)}; a case that is not ok counts "
               f"as {tuning.penalty:g}" + (" and makes the trial infeasible" if tuning.constraint else ""),
               f"- training cases: {len(tuning.training.cases)}; validation cases: "
-              f"{len(tuning.validation.cases) if tuning.validation else 0} (never seen by the search)",
+              f"{len(tuning.validation.cases) if tuning.validation else 0} (never seen by the search"
+              + ("; held out: none runs a training case, the same scene, dt and length, which is refused when "
+                 "the tuning file is read; every goal on the training cases is checked on them too"
+                 if tuning.validation else "") + ")" + _lengths(tuning),
               f"- every case is stored in `study.sqlite` (the study store), the search in `tune.sqlite` "
               f"(`optuna-dashboard sqlite:///{_rel(out / 'tune.sqlite')}`)", ""]
     if best:

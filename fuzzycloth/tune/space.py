@@ -24,11 +24,8 @@ import yaml
 from ..fuzzy.membership import SHAPES
 
 # shape -> (location parameter indices, width parameter indices); other parameters stay as they are
-ROLES = {
-    "trimf": ((0, 1, 2), ()), "trapmf": ((0, 1, 2, 3), ()), "pimf": ((0, 1, 2, 3), ()),
-    "piecemf": ((0, 1, 2), ()), "smf": ((0, 1), ()), "zmf": ((0, 1), ()),
-    "gaussmf": ((0,), (1,)), "gauss2mf": ((0, 2), (1, 3)), "gbellmf": ((2,), (0,)),
-}
+# (the shapes registry's tuning roles)
+ROLES = {n: (s.locations, s.widths) for n, s in SHAPES.items() if s.locations is not None}
 
 
 MERGE = 1e-9   # of the universe's width: breakpoints closer than this are one (float noise of a family)
@@ -178,6 +175,8 @@ class Space:
                 entry = {}
                 if v.unit:
                     entry["unit"] = v.unit
+                if getattr(v, "observe", None):
+                    entry["observe"] = v.observe
                 entry["universe"] = [_num(universe[0]), _num(universe[1])]
                 entry["points"] = int(points)
                 if v.kind == "input" and v.out_of_range != "clip":

@@ -35,8 +35,22 @@ FORMAT = "fuzzycloth/tune"
 DEFAULT_RANGE = (0.5, 2.0)
 DEFAULT_SCALE_RANGE = (0.25, 4.0)
 DEFAULT_TRIALS = 50
-BASELINES = ("symplectic_euler", "implicit_euler")
-TUNABLE_SHAPES = ("trimf", "trapmf", "pimf", "piecemf", "smf", "zmf", "gaussmf", "gauss2mf", "gbellmf")
+BASELINES = ("symplectic_euler", "implicit_euler")   # run by default (any of methods.BASELINES may be asked for)
+
+
+@dataclass(frozen=True)
+class Sampler:
+    """An Optuna sampler a tuning file may name (built in fuzzycloth.tune.run)."""
+    name: str
+    objectives: tuple          # how many objectives it searches
+    constraints: bool          # whether it takes non_ok.constraint
+
+
+#: the one registry of samplers, read by the tuning schema's enum
+SAMPLERS: dict = {s.name: s for s in (
+    Sampler("tpe", (1, 2), True), Sampler("cmaes", (1,), False), Sampler("nsga2", (2,), True),
+    Sampler("random", (1, 2), False),
+)}
 STUDY_KEYS = ("scene", "set", "axes", "groups", "description", "name")
 
 
@@ -143,6 +157,38 @@ def _study_form(doc: Document, section: str) -> list:
     return check_form(sub, "study-1")
 
 
+def _labels(case) -> str:
+    return "(" + ", ".join(f"{k}={v}" for k, v in case.labels.items()) + ")" if case.labels else "(the only one)"
+
+
+#: what a case's physics, dt and length are read with: its scene as a plant run, so a rule file the
+#: scene names (which the tuned design replaces) is never loaded
+PHYSICS_ONLY = ("stepper.method=symplectic_euler", "stepper.controller=null", "reference.method=none")
+
+
+def physics_scenes(cases) -> list:
+    """The cases' scenes read for their physics, dt and length only (PHYSICS_ONLY); a scene and
+    its overrides are read once per call, however often the case lists repeat them."""
+    from ..study.cases import load_case_scene
+    read = {}
+    for c in cases:
+        key = (c.scene, tuple(c.overrides))
+        if key not in read:
+            read[key] = load_case_scene(c.scene, key[1] + PHYSICS_ONLY)
+    return [read[(c.scene, tuple(c.overrides))] for c in cases]
+
+
+def shared_cases(training, validation) -> list:
+    """[(validation case, training case)] that run the same case: the same physics (cloth,
+    springs, forces, pins, initial state, end time), dt and number of steps."""
+    cases = list(training.cases) + list(validation.cases)
+    keys = [(sc.physics_key(), repr(float(sc.dt)), int(sc.steps)) for sc in physics_scenes(cases)]
+    seen = {}
+    for c, k in zip(training.cases, keys):
+        seen.setdefault(k, c)
+    return [(c, seen[k]) for c, k in zip(validation.cases, keys[len(training.cases):]) if k in seen]
+
+
 def _meaning(doc: Document) -> Tuning:
     from ..fuzzy.rulefile import load_rules
     from ..fuzzy.membership import SHAPES
@@ -179,6 +225,7 @@ def _meaning(doc: Document) -> Tuning:
             if lab not in v.labels:
                 p.error(doc.at(kp + ("terms", i)), f"'{var}' has no term '{lab}'{suggest(lab, v.labels)}; its terms: "
                                                    f"{', '.join(v.labels)}")
+        from ..fuzzy.membership import TUNABLE_SHAPES   # the shapes with tuning roles
         for t in v.terms:
             if t.label in labels and t.shape not in TUNABLE_SHAPES:
                 p.error(doc.at(kp + ("variable",)), f"term '{t.label}' of '{var}' is a {t.shape}, whose parameters "
@@ -285,6 +332,14 @@ def _meaning(doc: Document) -> Tuning:
     scene = check_cases(as_trial(training))    # the first training case's scene
     if validation is not None:
         check_cases(as_trial(validation))
+        shared = shared_cases(as_trial(training), as_trial(validation))
+        if shared:
+            v, t = shared[0]
+            raise InputError(Problem(doc.at(("validation",), key=True),
+                                     f"validation case {_labels(v)} is training case {_labels(t)} (the same scene, "
+                                     f"dt and length): held-out cases must share no case with training"
+                                     + (f" ({len(shared)} such cases)" if len(shared) > 1 else "")
+                                     + "; change its scene, grid, mass, wind, dt or duration, or leave it out"))
     # the controller's input and output, as the training scene names them
     ctl = scene.controller
     for what, name, pool in (("input", ctl.input, base.input_names), ("output", ctl.output, base.output_names)):

@@ -29,7 +29,7 @@ def test_compare_accepts_tuned_and_scaled_files(tmp_path):
     with open(out / "results.csv") as fh:
         rows = list(csv.DictReader(fh))
     by = {row["design"]: row for row in rows}
-    assert set(by) == {"paper", "paper_scaled", "tuned", "symplectic_euler"}   # compare adds it for scale
+    assert set(by) == {"paper", "paper_scaled", "tuned", "symplectic_euler", "symplectic_euler_x2"}   # compare adds them for scale
     assert all(row["outcome"] != "failed" for row in rows), rows
     assert all(int(row["steps"]) == 20 for row in rows)
     assert "tuned" in (out / "report.md").read_text()

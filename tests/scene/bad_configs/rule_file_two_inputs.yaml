@@ -1,4 +1,4 @@
-# expect: the cloth controller feeds one observation (the effective force)
+# expect: need 'observe': a rule file with 2 inputs says what of each node the cloth controller feeds each one
 # at: 16:12
 format: fuzzycloth/scene
 version: 1

@@ -1,4 +1,4 @@
-# A valid rule file with two inputs: the cloth controller can feed only one.
+# A valid rule file with two inputs: neither says what of each node it observes.
 # Referenced by ../rule_file_two_inputs.yaml.
 format: fuzzycloth/rules
 version: 1
