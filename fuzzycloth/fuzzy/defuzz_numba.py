@@ -15,7 +15,9 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-METHODS = {"centroid": 0, "bisector": 1, "mom": 2, "som": 3, "lom": 4}
+from .defuzzifiers import DEFUZZIFIERS
+
+METHODS = {n: d.code for n, d in DEFUZZIFIERS.items()}   # the registry's numbers of the defuzzifiers
 EPS = float(np.finfo(float).eps)
 
 

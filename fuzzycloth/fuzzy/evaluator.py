@@ -41,27 +41,23 @@ import os
 import sys
 import zipfile
 from collections.abc import Mapping
-from dataclasses import asdict, dataclass
+from dataclasses import asdict
 from pathlib import Path
 
 import numpy as np
 
-from .. import limits
-from ..atomic import atomic_path
 from ..errors import RefusedInput
+from ..signed_cache import BadCacheEntry, checksum, member_header, read_entry, write_entry
 from .inference import Prepared, consequent_values, consequent_values_numpy, consequent_values_plain
+from .probes import DEFAULT_TOLERANCE, SAMPLE_KIND, SKFUZZY_SAMPLE, Deviation, critical_points, probe_points, table_tolerance
 from .spec import FuzzySystemSpec
 
 CACHE_VERSION = 5
-DEFAULT_TOLERANCE = 2.5e-7      # of the output range, per bisection test
 HELD_OUT = 2000
 GAP_NUDGE = 1e-9               # of the span: how close to a no-fire point the table samples
 MAX_EVALUATIONS = 30_000       # skfuzzy evaluations spent on one output's table at most
 MAX_ROUNDS = 64                # bisection rounds (enough to reach adjacent floats from 1/1024 of a span)
 MAX_KINKS = 4096               # bend points a table takes as nodes, per kind (input_kinks, _cut_bends), at most
-MAX_CRITICAL = 1400            # critical points of one input (bounds, breakpoints, crossings, beside each)
-STAIR_TOLERANCE = 5e-4         # of the output range: the bisection test of mom, som and lom tables
-BISECTOR_TOLERANCE = 2e-5      # of the output range: the bisection test of bisector tables
 TABLE_BOUND = 2e-3             # of the output range: auto keeps a table only if its bound is within this
 BOUND_MARGIN = 2.0             # the claimed bound is this times the largest deviation measured
 BOUND_FLOOR = 1e-12            # of the output range: the least bound claimed (float rounding)
@@ -75,49 +71,7 @@ SPOT_BENDS = 24                # and a table's nodes where it bends most
 # per-node path: slow, obviously skfuzzy's; tests compare the two, and a build whose sample
 # finds the exact path off by more than EXACT_TOLERANCE falls back to it).
 BUILD_SOURCES = ("exact", "skfuzzy")
-SKFUZZY_SAMPLE = 48            # probe points per output evaluated by skfuzzy itself at every exact build
 EXACT_TOLERANCE = 1e-12        # of the output range: how far the exact path may be from skfuzzy there
-SAMPLE_KIND = "skfuzzy sample"  # the kind of probe those points are, in Deviation.probes
-
-
-@dataclass(frozen=True)
-class Deviation:
-    """Largest |evaluator - skfuzzy| over a held-out set, per output."""
-    max_abs: dict              # output -> float
-    max_rel: dict              # output -> max_abs / output range
-    worst_input: dict          # output -> {input: value} where it happened
-    points: int                # probe points compared (where some rule fires), all kinds
-    method: str
-    worst_kind: dict = dataclasses.field(default_factory=dict)   # output -> where the worst was found
-    probes: dict = dataclasses.field(default_factory=dict)       # kind of probe -> how many points
-    bound: dict = dataclasses.field(default_factory=dict)        # output -> the claimed bound (abs)
-    bound_rel: dict = dataclasses.field(default_factory=dict)    # output -> bound / output range
-
-    # kinds of probe: "critical" (universe bounds, term breakpoints, crossings of two terms and
-    # points just beside each, in every combination for several inputs), "random" (seeded,
-    # uniform) and "held-out" (another seed; it confirms the claim made from the others)
-
-    # The claim: BOUND_MARGIN x the largest deviation found at the critical and random probes,
-    # at least BOUND_FLOOR of the range (float rounding); the held-out probes confirm it when
-    # none of them exceeds it, else the bound is raised to BOUND_MARGIN x theirs (and
-    # build_info["held_out_confirms"] says it was not confirmed).
-
-    @property
-    def worst_rel(self) -> float:
-        return max(self.max_rel.values())
-
-    @property
-    def bound_worst_rel(self) -> float:
-        return max(self.bound_rel.values()) if self.bound_rel else self.worst_rel
-
-    def describe(self) -> str:
-        parts = [f"{o}: {self.max_abs[o]:.3g} ({self.max_rel[o]:.3g} of range; claimed bound "
-                 f"{self.bound_rel.get(o, self.max_rel[o]):.3g} of range)" for o in self.max_abs]
-        kinds = " + ".join(f"{n} {k}" for k, n in self.probes.items()) or f"{self.points}"
-        how = ("; skfuzzy's own values at the sample, elsewhere the exact path's, which matched them there"
-               if SAMPLE_KIND in self.probes else "")
-        return (f"max |evaluator - skfuzzy| over {kinds} inputs ({self.method}; bounds, breakpoints and "
-                f"crossings included{how}): " + ", ".join(parts))
 
 
 PROGRESS_CHUNK = 128   # skfuzzy evaluations between two updates of the build's progress bar
@@ -129,51 +83,6 @@ def _build_bar(spec: FuzzySystemSpec, upper: int):
     # total: an upper bound of the evaluations, set once (what is not needed is counted done)
     return bar(total=upper, desc=f"building evaluator for {name} (once, then cached)", unit=" evals",
                upper_bound=True, measured_after=PROGRESS_CHUNK, leave=True, dynamic_ncols=True)
-
-
-def table_tolerance(defuzzify: str, tolerance: float) -> float:
-    """The bisection test of a table, as a fraction of the output range. mom, som and lom are
-    staircases (skfuzzy's maxima are grid points, picked by exact equality): steps below
-    STAIR_TOLERANCE are not chased, larger jumps are located to adjacent floats."""
-    if defuzzify == "centroid":
-        return tolerance
-    return max(tolerance, BISECTOR_TOLERANCE if defuzzify == "bisector" else STAIR_TOLERANCE)
-
-
-def _beside(p: np.ndarray, span: float) -> np.ndarray:
-    """p and points just either side of each: the adjacent floats, and 1e-9 and 1e-6 of the span."""
-    out = [p, np.nextafter(p, -np.inf), np.nextafter(p, np.inf)]
-    for d in (1e-9, 1e-6):
-        out += [p - d * span, p + d * span]
-    return np.concatenate(out)
-
-
-def critical_points(v) -> np.ndarray:
-    """Where an input's evaluation can be worst: its universe bounds (every clipped input lands
-    there), every term's breakpoints and centre, every crossing of two terms (on the sampled
-    memberships, as skfuzzy interpolates them), each with the points just either side; inside
-    the universe, at most MAX_CRITICAL (evenly thinned beyond)."""
-    from .membership import SHAPES
-    lo, hi = v.universe
-    span = hi - lo
-    pts = [lo, hi]
-    for t in v.terms:
-        shape = SHAPES[t.shape]
-        pts += list((shape.breakpoints or (lambda _: []))(t.params))
-        if shape.centre is not None:
-            pts.append(shape.centre(t.params))
-    g = v.grid
-    mfs = [t.membership(g) for t in v.terms]
-    for a in range(len(mfs)):
-        for b in range(a + 1, len(mfs)):
-            d = mfs[a] - mfs[b]
-            i = np.flatnonzero(np.sign(d[:-1]) * np.sign(d[1:]) < 0)[:64]
-            pts += list(g[i] + d[i] * (g[i + 1] - g[i]) / (d[i] - d[i + 1]))
-    base = np.unique(np.clip(np.asarray(pts, dtype=float), lo, hi))
-    if len(base) > MAX_CRITICAL // 7:
-        base = base[np.linspace(0, len(base) - 1, MAX_CRITICAL // 7).round().astype(int)]
-    out = _beside(base, span)
-    return np.unique(out[(out >= lo) & (out <= hi)])
 
 
 def input_kinks(v) -> np.ndarray:
@@ -192,48 +101,6 @@ def input_kinks(v) -> np.ndarray:
     return g[k] if len(k) <= MAX_KINKS else np.zeros(0)
 
 
-def probe_points(spec: FuzzySystemSpec, held_out: int) -> dict:
-    """{kind: {input: array}} of the points the deviation is measured at (see Deviation)."""
-    names = spec.input_names
-    crit = {v.name: critical_points(v) for v in spec.inputs}
-    rng = np.random.default_rng(20261214)
-    cap = max(2 * held_out, 64)
-    total = float(np.prod([float(len(c)) for c in crit.values()]))
-    if total <= cap:
-        mesh = np.meshgrid(*(crit[n] for n in names), indexing="ij")
-        critical = {n: m.ravel() for n, m in zip(names, mesh)}
-    else:
-        # each input's critical points, the others at random or at their bounds; and the corners
-        parts = {n: [] for n in names}
-        per = max(1, cap // len(names))
-        for v in spec.inputs:
-            c = crit[v.name]
-            c = c[np.linspace(0, len(c) - 1, min(len(c), per)).round().astype(int)]
-            for w in spec.inputs:
-                if w.name == v.name:
-                    parts[w.name].append(c)
-                else:
-                    r = rng.uniform(*w.universe, len(c))
-                    r[::3] = w.universe[0]
-                    r[1::3] = w.universe[1]
-                    parts[w.name].append(r)
-        corners = np.meshgrid(*(np.asarray(w.universe, dtype=float) for w in spec.inputs), indexing="ij")
-        for n, m in zip(names, corners):
-            parts[n].append(m.ravel())
-        critical = {n: np.concatenate(parts[n]) for n in names}
-    random = {v.name: rng.uniform(*v.universe, held_out) for v in spec.inputs}
-    rng2 = np.random.default_rng(20261215)
-    held = {v.name: rng2.uniform(*v.universe, held_out) for v in spec.inputs}
-    return {"critical": critical, "random": random, "held-out": held}
-
-
-def cache_dir() -> Path | None:
-    env = os.environ.get("FUZZYCLOTH_CACHE")
-    if env == "off":
-        return None
-    return Path(env) if env else Path.home() / ".cache" / "fuzzycloth"
-
-
 def _versions() -> dict:
     import skfuzzy
     return {"skfuzzy": skfuzzy.__version__, "numpy": np.__version__, "cache": CACHE_VERSION,
@@ -248,7 +115,7 @@ def _code_digest() -> str:
     membership, spec, rulefile's coverage...: what builds a table and measures its bound), so
     an entry built by other code is never found under this code's key. CACHE_VERSION alone
     relied on being bumped by hand, and two changes to what an entry holds (tables' unresolved
-    misses, the Mamdani fallback) were made without it (issue 17). Falls back to the package
+    misses, the Mamdani fallback) were made without it. Falls back to the package
     version where the sources cannot be read."""
     if not _CODE_DIGEST:
         h = hashlib.sha256()
@@ -312,8 +179,15 @@ class Evaluator:
         if getattr(self, "_cache_rejected", None):
             self.build_info["cache_rejected"] = self._cache_rejected
         if method == "grid":
-            from .grid import attach   # two inputs: a bilinear grid table, where its measured bound allows
-            attach(self, key, held_out, use_cache, progress)
+            from .grid import choose   # two inputs: a bilinear grid table, where its measured bound allows
+            grid, deviation, info, rejected = choose(self, key, held_out, use_cache, progress)
+            if rejected:
+                self.build_info["grid_cache_rejected"] = rejected
+            if grid is None:
+                self.build_info["grid_refused"] = info.get("refused", "no grid")
+            else:    # answer from the grid; the exact path's deviation stays in mamdani_deviation
+                self.mamdani_deviation, self._grid, self.method, self.deviation = self.deviation, grid, "grid", deviation
+            self.build_info["grid"] = info
 
     def __setstate__(self, state):
         # numpy unpickles arrays writeable: keep them read-only in the receiving process too
@@ -818,6 +692,20 @@ class Evaluator:
         tied = (cuts > 0.0) & (cuts < peak[None, :]) & (level >= top * (1.0 - 1e-12))
         return float(np.max(np.diff(grid))) if tied.any() else 0.0
 
+    def measure(self, probes: dict) -> tuple[Deviation, dict]:
+        """(the deviation from skfuzzy measured at `probes`, what the measurement found:
+        `held_out_confirms`, `exact_vs_skfuzzy`); see `_measure`."""
+        info: dict = {}
+        return self._measure(probes, info), info
+
+    def answering_from(self, grid, bar=None) -> "Evaluator":
+        """A copy of this evaluator that answers from the grid table `grid` (fuzzy.grid), its
+        skfuzzy evaluations counted on the progress bar `bar`: what a grid measures itself by."""
+        import copy
+        trial = copy.copy(self)
+        trial._grid, trial.method, trial._bar = grid, "grid", bar
+        return trial
+
     def _measure(self, probes: dict, info: dict) -> Deviation:
         """The largest |evaluator - skfuzzy| per output over the probe points: where it can be
         worst (bounds, breakpoints, crossings and points beside them, every combination for
@@ -912,40 +800,20 @@ class Evaluator:
         return xs, np.abs(self.evaluate(xs)[o.name] - ref), off
 
     # -- cache ----------------------------------------------------------------------------
-    # An entry is never trusted blindly (issues 9 and 17): it is read only from a regular file
-    # (opened without following a symbolic link and without blocking, checked with fstat:
-    # a FIFO, device, directory or link is refused unread) of bounded size, read once into
-    # memory; every array's header is checked before anything is allocated, no pickle is ever
-    # loaded, an HMAC with this install's secret key (SECRET_NAME in the cache folder, 32
-    # random bytes, mode 0600) covers the arrays and the metadata, so an edit cannot be made
-    # consistent from public data alone; the arrays' shapes, finiteness, order and range are
-    # checked, and a few inputs (the recorded worst one and the universe's corners among them)
-    # are recomputed with the exact path's numpy twin (skfuzzy's arithmetic; nothing is built). An entry that fails any of these is removed (whatever it
-    # is: a directory too) and rebuilt once, with a note on stderr and in
+    # Entries live in fuzzycloth.signed_cache (a regular file of bounded size, HMAC-signed with
+    # this install's key); `_read_entry` checks what one holds (its arrays' headers before
+    # anything is allocated, no pickle, their shapes, finiteness, order and range), and
+    # `_spot_check` recomputes a few inputs (the recorded worst one and the universe's corners
+    # among them) with the exact path's numpy twin (skfuzzy's arithmetic; nothing is built). An
+    # entry that fails is removed and rebuilt once, with a note on stderr and in
     # build_info["cache_rejected"].
     def _load(self, key: str):
-        d = cache_dir()
-        if d is None:
-            return None
-        path = d / f"{key}.npz"
-        try:
-            os.lstat(path)
-        except OSError:
-            return None       # no entry (a dangling link is an entry: lstat sees it)
-        try:
-            secret = _secret(d, create=False)
-            if secret is None:
-                raise BadCacheEntry("this install's cache key is missing or unusable, so the entry cannot be verified")
-            data = _read_regular(path, limits.CACHE_ENTRY_BYTES.value)
+        def parse(data: bytes, secret: bytes):
             table, deviation, info = _read_entry(data, key, self.spec, self.requested, secret)
             self._spot_check(table, deviation)
-        except Exception as e:  # noqa: BLE001 - whatever is wrong with it, the entry is not used
-            reason = e.reason if isinstance(e, BadCacheEntry) else f"unreadable ({type(e).__name__})"
-            self._cache_rejected = reason
-            print(f"note: evaluator cache entry {path} rejected ({reason}); rebuilding it", file=sys.stderr)
-            _remove_entry(path)
-            return None
-        return table, deviation, info
+            return table, deviation, info
+        entry, self._cache_rejected = read_entry(key, parse, "evaluator cache entry")
+        return entry
 
     def _spot_check(self, table: dict, deviation: Deviation) -> None:
         """Recompute the recorded worst input, the universe's corners and a few random inputs
@@ -1012,167 +880,8 @@ class Evaluator:
         write_entry(key, json.dumps({"deviation": asdict(self.deviation), "info": info, "dead": dead}), arrays)
 
 
-def write_entry(key: str, meta: str, arrays: dict) -> None:
-    """Write a cache entry `key`.npz (its metadata JSON and arrays, signed with this install's
-    secret) atomically into the cache folder; no cache folder, or one that cannot be written,
-    is not an error."""
-    d = cache_dir()
-    if d is None:
-        return
-    try:
-        d.mkdir(parents=True, exist_ok=True)
-        secret = _secret(d, create=True)
-        if secret is None:
-            return
-        checksum = _checksum(key, meta, arrays, secret)
-        path = d / f"{key}.npz"
-        _remove_entry(path, only_if_not_file=True)   # os.replace cannot replace a directory
-        import io
-        buf = io.BytesIO()   # built in memory (an entry is small): a failed write cannot leave numpy's zip half-closed
-        np.savez(buf, meta=np.array(meta), checksum=np.array(checksum), **arrays)
-        with atomic_path(path) as tmp:  # a failed write leaves no stray file
-            tmp.write_bytes(buf.getvalue())
-    except OSError:
-        pass  # no cache is not an error
-
-
 class ExactPathDisagrees(Exception):
     """The exact path missed skfuzzy's own ControlSystemSimulation by more than EXACT_TOLERANCE."""
-
-
-class BadCacheEntry(Exception):
-    def __init__(self, reason: str):
-        super().__init__(reason)
-        self.reason = reason
-
-
-SECRET_NAME = "secret.key"
-SECRET_BYTES = 32
-
-
-def _secret(d: Path, create: bool) -> bytes | None:
-    """This install's cache key: SECRET_NAME in the cache folder, SECRET_BYTES from
-    secrets.token_bytes, mode 0600, owned by this user. Created once (atomically: written
-    beside, then hard-linked into place, so two processes agree on one key); a key file that
-    is not exactly that (a link, wrong size, readable by others) is replaced when `create`,
-    which invalidates every entry (they are rebuilt). None when there is none to use."""
-    import secrets
-    path = d / SECRET_NAME
-    try:
-        return _read_secret(path)
-    except FileNotFoundError:
-        pass
-    except (OSError, BadCacheEntry):
-        if not create:
-            return None
-        _remove_entry(path)
-    if not create:
-        return None
-    tmp = d / f".{SECRET_NAME}.{os.getpid()}.{secrets.token_hex(4)}"
-    fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL | getattr(os, "O_NOFOLLOW", 0), 0o600)
-    try:
-        with os.fdopen(fd, "wb") as fh:
-            fh.write(secrets.token_bytes(SECRET_BYTES))
-        try:
-            os.link(tmp, path)
-        except FileExistsError:
-            pass            # another process made it first: use theirs
-    finally:
-        with contextlib.suppress(OSError):
-            os.unlink(tmp)
-    try:
-        return _read_secret(path)
-    except (OSError, BadCacheEntry):
-        return None
-
-
-def _read_secret(path: Path) -> bytes:
-    data = _read_regular(path, SECRET_BYTES, check=lambda st: (
-        "it is readable or writable by others" if st.st_mode & 0o077 else
-        "it belongs to another user" if hasattr(os, "getuid") and st.st_uid != os.getuid() else None))
-    if len(data) != SECRET_BYTES:
-        raise BadCacheEntry(f"the cache key {path} is not {SECRET_BYTES} bytes")
-    return data
-
-
-def _read_regular(path: Path, max_bytes: int, check=None) -> bytes:
-    """The bytes of a regular file of at most max_bytes, read once; BadCacheEntry for anything
-    else (a symbolic link is not followed, a FIFO or device is not waited on or read)."""
-    import stat
-    flags = os.O_RDONLY | getattr(os, "O_NOFOLLOW", 0) | getattr(os, "O_NONBLOCK", 0) | getattr(os, "O_CLOEXEC", 0)
-    try:
-        fd = os.open(path, flags)
-    except OSError as e:
-        if os.path.islink(path):
-            raise BadCacheEntry("it is a symbolic link, not a regular file") from None
-        raise e
-    try:
-        st = os.fstat(fd)
-        if not stat.S_ISREG(st.st_mode):
-            kind = ("a directory" if stat.S_ISDIR(st.st_mode) else "a FIFO" if stat.S_ISFIFO(st.st_mode)
-                    else "a device" if stat.S_ISCHR(st.st_mode) or stat.S_ISBLK(st.st_mode)
-                    else "a socket" if stat.S_ISSOCK(st.st_mode) else "not a file")
-            raise BadCacheEntry(f"it is {kind}, not a regular file")
-        if st.st_size > max_bytes:
-            raise BadCacheEntry(limits.CACHE_ENTRY_BYTES.exceeded("the entry", st.st_size))
-        if check is not None and (why := check(st)):
-            raise BadCacheEntry(why)
-        chunks, got = [], 0
-        while got <= max_bytes:
-            b = os.read(fd, min(1 << 20, max_bytes + 1 - got))
-            if not b:
-                break
-            chunks.append(b)
-            got += len(b)
-        if got > max_bytes:
-            raise BadCacheEntry(limits.CACHE_ENTRY_BYTES.exceeded("the entry", got))
-        return b"".join(chunks)
-    finally:
-        os.close(fd)
-
-
-def _remove_entry(path: Path, only_if_not_file: bool = False) -> None:
-    """Remove whatever is at path (a file, link, FIFO, device node or directory tree; a link
-    is removed, never what it points to). With only_if_not_file, a regular file is left."""
-    import shutil
-    import stat
-    try:
-        st = os.lstat(path)
-    except OSError:
-        return
-    if only_if_not_file and stat.S_ISREG(st.st_mode):
-        return
-    with contextlib.suppress(OSError):
-        if stat.S_ISDIR(st.st_mode):
-            shutil.rmtree(path)
-        else:
-            os.unlink(path)
-
-
-def _checksum(key: str, meta: str, arrays: dict, secret: bytes) -> str:
-    """HMAC-SHA256 of the key, the metadata and every array, keyed by this install's secret."""
-    import hmac
-    h = hmac.new(secret, key.encode(), hashlib.sha256)
-    h.update(meta.encode())
-    for name in sorted(arrays):
-        a = np.ascontiguousarray(arrays[name], dtype="<f8")
-        h.update(name.encode())
-        h.update(str(a.shape).encode())
-        h.update(a.tobytes())
-    return h.hexdigest()
-
-
-def _member_header(zf: zipfile.ZipFile, member: str):
-    """(shape, dtype) of an .npy member, read from its header alone (nothing allocated)."""
-    with zf.open(member) as fh:
-        version = np.lib.format.read_magic(fh)
-        if version == (1, 0):
-            shape, _, dtype = np.lib.format.read_array_header_1_0(fh)
-        elif version == (2, 0):
-            shape, _, dtype = np.lib.format.read_array_header_2_0(fh)
-        else:
-            raise BadCacheEntry(f"member {member} has an unknown .npy version {version}")
-    return shape, dtype
 
 
 def _finite_number(v) -> bool:
@@ -1185,9 +894,10 @@ def _table_value_range(o) -> tuple[float, float]:
     sum(moment * area) / max(sum(area), eps): where the cut set's area is below eps (a rule
     fires at ~1e-16, as at the adjacent float beside a no-fire gap, which a table samples),
     that is the centroid scaled towards 0 by area / eps, so anywhere between 0 and the
-    universe (issue 17: an entry the evaluator wrote was refused by its own loader)."""
+    universe (an entry the evaluator wrote must not be refused by its own loader)."""
     lo, hi = (float(v) for v in o.universe)
-    if o.defuzzify == "centroid":
+    from .defuzzifiers import DEFUZZIFIERS
+    if not DEFUZZIFIERS[o.defuzzify].universe_points:
         return min(lo, 0.0), max(hi, 0.0)
     return lo, hi
 
@@ -1207,7 +917,7 @@ def _read_entry(data: bytes, key: str, spec: FuzzySystemSpec, requested: str, se
             raise BadCacheEntry(f"it holds {sorted(names)[:6]}, expected {sorted(allowed[0])[:6]}")
         method = "table" if names == base | tables and len(spec.inputs) == 1 else "mamdani"
         for member in sorted(names):
-            shape, dtype = _member_header(zf, member)
+            shape, dtype = member_header(zf, member)
             if member in ("meta.npy", "checksum.npy"):
                 if dtype.kind != "U" or shape != () or dtype.itemsize > 4 * 1024 ** 2:
                     raise BadCacheEntry(f"{member} is not a short text ({dtype}, shape {shape})")
@@ -1217,9 +927,9 @@ def _read_entry(data: bytes, key: str, spec: FuzzySystemSpec, requested: str, se
                                         f"({dtype}, shape {shape})")
     with np.load(io.BytesIO(data), allow_pickle=False) as z:  # no code is ever loaded from an entry
         meta_text = str(z["meta"])
-        checksum = str(z["checksum"])
+        signature = str(z["checksum"])
         arrays = {m[:-4]: np.array(z[m[:-4]], dtype=float) for m in names if m[:2] in ("n_", "v_")}
-    if not hmac.compare_digest(_checksum(key, meta_text, arrays, secret), checksum):
+    if not hmac.compare_digest(checksum(key, meta_text, arrays, secret), signature):
         raise BadCacheEntry("its checksum (an HMAC with this install's key) does not match its contents")
     meta = json.loads(meta_text)
     dev = meta.get("deviation") if isinstance(meta, dict) else None

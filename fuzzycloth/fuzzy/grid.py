@@ -3,7 +3,7 @@
 The table is built from the evaluator's exact vectorised Mamdani path (which repeats
 skfuzzy's arithmetic, `inference.consequent_values`), on a rectilinear grid of the two input
 universes whose lines start as every critical point of each input (the universe bounds, every
-term's breakpoints and centre, every crossing of two terms: `evaluator.critical_points`, less
+term's breakpoints and centre, every crossing of two terms: `probes.critical_points`, less
 the points beside each) and a uniform set, and are refined where the surface bends: each
 round, every cell's centre and edge midpoints are computed exactly, and an interval of either
 input whose midpoints miss bilinear interpolation by more than the tolerance (a fraction of
@@ -16,7 +16,7 @@ interval narrower than JUMP_WIDTH of the span.
 
 The deviation bound is measured against skfuzzy as the evaluator's is (`Evaluator._measure`:
 the exact path at every probe, skfuzzy's own `ControlSystemSimulation` at a sample of them;
-`evaluator.probe_points`): at the bounds, breakpoints, crossings, the floats
+`probes.probe_points`): at the bounds, breakpoints, crossings, the floats
 adjacent to each and the corners; at grid-cell centres and edge midpoints (the cells that
 bend most, and random ones); at seeded random points; the claim is BOUND_MARGIN times the
 largest found (at least the refinement's tolerance), confirmed on a held-out random set.
@@ -28,7 +28,7 @@ obviously-correct twin a test compares it with). Both clip nothing: the evaluato
 inputs to the universes first.
 
 Grids and refusals are cached beside the evaluator's entries, signed with the same per-install
-HMAC key and checked on load like them (`evaluator._read_regular`, `_checksum`, `_secret`).
+HMAC key and checked on load like them (fuzzycloth.signed_cache).
 """
 from __future__ import annotations
 
@@ -36,7 +36,6 @@ import hashlib
 import io
 import json
 import math
-import sys
 import zipfile
 from dataclasses import asdict, dataclass
 
@@ -60,7 +59,7 @@ SPOT_NODES = 16                # grid nodes recomputed (exact path) when a cache
 def grid_tolerance(defuzzify: str) -> float:
     """The refinement test of a grid, as a fraction of the output range (the 1-D table's test
     for the staircases of bisector, mom, som and lom; GRID_TOLERANCE for centroid)."""
-    from .evaluator import DEFAULT_TOLERANCE, table_tolerance
+    from .probes import DEFAULT_TOLERANCE, table_tolerance
     return max(GRID_TOLERANCE, table_tolerance(defuzzify, DEFAULT_TOLERANCE))
 
 
@@ -153,10 +152,10 @@ class GridTable:
 # --- building ----------------------------------------------------------------------------
 def axis_lines(v) -> np.ndarray:
     """The grid lines an input starts with: INITIAL_LINES uniform, its universe bounds, and its
-    critical points (`evaluator.critical_points`: breakpoints, centres, crossings) without the
+    critical points (`probes.critical_points`: breakpoints, centres, crossings) without the
     points beside each (a run of critical points closer than 3e-6 of the span is one line, its
     middle one; none closer than that to a bound)."""
-    from .evaluator import critical_points
+    from .probes import critical_points
     lo, hi = (float(u) for u in v.universe)
     c = critical_points(v)
     span = hi - lo
@@ -309,19 +308,13 @@ def bent_cells(xs, ys, values: dict, ranges: dict, n: int):
     return np.unravel_index(flat, bend.shape)
 
 
-def measure(ev, table: GridTable, probes: dict, floors: dict):
+def measure(ev, table: GridTable, probes: dict, floors: dict, bar=None):
     """(Deviation, held-out confirms) of the grid from skfuzzy at the probes: the evaluator's own
-    measurement (`Evaluator._measure`) of its answers with the grid in place, each output's
-    claim raised to at least floors[output] (what the refinement left unresolved)."""
+    measurement (`Evaluator.measure`) of the answers of its copy with the grid in place
+    (`Evaluator.answering_from`), each output's claim raised to at least floors[output] (what the
+    refinement left unresolved)."""
     import dataclasses
-    saved = ev.method
-    ev._grid, ev.method = table, "grid"
-    info: dict = {}
-    try:
-        dev = ev._measure(probes, info)
-    finally:
-        ev.method = saved
-        del ev._grid
+    dev, info = ev.answering_from(table, bar).measure(probes)
     bound = {o: max(float(b), floors[o]) for o, b in dev.bound.items()}
     return (dataclasses.replace(dev, bound=bound, bound_rel={o: b / ev._ranges[o] for o, b in bound.items()}),
             info["held_out_confirms"])
@@ -330,7 +323,7 @@ def measure(ev, table: GridTable, probes: dict, floors: dict):
 def build_grid(ev, held_out: int, progress: bool = False):
     """(GridTable or None, Deviation or None, info): the grid of a two-input evaluator `ev` and
     its measured deviation, or None and info["refused"] saying why (with the figure)."""
-    from .evaluator import SKFUZZY_SAMPLE, probe_points
+    from .probes import SKFUZZY_SAMPLE, probe_points
     from .rulefile import coverage
     spec = ev.spec
     ranges = ev._ranges
@@ -367,7 +360,7 @@ def _grid_bar(spec, upper: int, limit: int):
 
 
 def _build_grid(ev, spec, bar, held_out, ranges, tolerances, max_points):
-    from .evaluator import probe_points
+    from .probes import probe_points
     a, b = spec.inputs
     xs, ys, V, exact, info = refine(ev, ranges, tolerances, max_points, bar)
     if bar is not None:                           # the refinement is done: its unspent share goes
@@ -403,11 +396,7 @@ def _build_grid(ev, spec, bar, held_out, ranges, tolerances, max_points):
                            "to the edge of a no-fire region; the exact vectorised path is used")
         return None, None, info
     floors = {o: ranges[o] * max(tolerances[o], left) for o in ranges}
-    ev._bar = bar                                 # ev._skfuzzy moves it
-    try:
-        dev, confirms = measure(ev, table, probes, floors)
-    finally:
-        del ev._bar
+    dev, confirms = measure(ev, table, probes, floors, bar)
     info["held_out_confirms"] = confirms
     if dev.bound_worst_rel > GRID_BOUND:
         o = max(dev.bound_rel, key=dev.bound_rel.get)
@@ -431,29 +420,20 @@ def _point(p: dict) -> str:
 
 
 # --- the evaluator's hook -------------------------------------------------------------------
-def attach(ev, key: str, held_out: int, use_cache: bool, progress: bool) -> None:
-    """Give a two-input 'auto' evaluator its grid when the grid's measured bound allows:
-    ev.method becomes 'grid', ev.deviation the grid's (the exact path's stays in
-    ev.mamdani_deviation); otherwise ev keeps the exact path and ev.build_info['grid_refused']
-    says why. Either outcome is cached (signed) beside the evaluator's own entry."""
+def choose(ev, key: str, held_out: int, use_cache: bool, progress: bool):
+    """(grid table or None, its Deviation or None, info, why a cached entry was refused or None)
+    for a two-input evaluator that asks for a grid: the table when the grid's measured bound
+    allows (the evaluator then answers from it), else None and info['refused'] says why. Either
+    outcome is cached (signed) beside the evaluator's own entry."""
     gkey = grid_key(key)
-    entry = load(ev, gkey) if use_cache else None
+    entry, rejected = load(ev, gkey) if use_cache else (None, None)
     cached = entry is not None
     if entry is None:
         entry = build_grid(ev, held_out, progress)
         if use_cache:
             save(gkey, *entry)
     table, dev, info = entry
-    info = dict(info, cached=cached)
-    if table is None:
-        ev.build_info["grid_refused"] = info.get("refused", "no grid")
-        ev.build_info["grid"] = info
-        return
-    ev.mamdani_deviation = ev.deviation
-    ev._grid = table
-    ev.method = "grid"
-    ev.deviation = dev
-    ev.build_info["grid"] = info
+    return table, dev, dict(info, cached=cached), rejected
 
 
 def grid_key(key: str) -> str:
@@ -464,7 +444,7 @@ def grid_key(key: str) -> str:
 
 # --- cache ----------------------------------------------------------------------------------
 def save(gkey: str, table, dev, info) -> None:
-    from .evaluator import write_entry
+    from ..signed_cache import write_entry
     arrays = {}
     if table is not None:
         arrays = {"gx": table.xs, "gy": table.ys, **{f"gv_{o}": v for o, v in table.values.items()}}
@@ -474,37 +454,22 @@ def save(gkey: str, table, dev, info) -> None:
 
 
 def load(ev, gkey: str):
-    """(table, deviation, info) of a verified cache entry, or None (no entry, or one refused:
-    removed, with a note on stderr and in ev.build_info['grid_cache_rejected'])."""
-    import os
-    from .evaluator import BadCacheEntry, _read_regular, _remove_entry, _secret, cache_dir
-    d = cache_dir()
-    if d is None:
-        return None
-    path = d / f"{gkey}.npz"
-    try:
-        os.lstat(path)
-    except OSError:
-        return None
-    try:
-        secret = _secret(d, create=False)
-        if secret is None:
-            raise BadCacheEntry("this install's cache key is missing or unusable, so the entry cannot be verified")
-        entry = _read_grid_entry(_read_regular(path, limits.CACHE_ENTRY_BYTES.value), gkey, ev, secret)
+    """((table, deviation, info) of a verified cache entry or None, why an entry was refused or
+    None): a refused entry is removed, with a note on stderr."""
+    from ..signed_cache import read_entry
+
+    def parse(data: bytes, secret: bytes):
+        entry = _read_grid_entry(data, gkey, ev, secret)
         if entry[0] is not None:
             _spot_check(ev, *entry)
-    except Exception as e:  # noqa: BLE001 - whatever is wrong with it, the entry is not used
-        reason = e.reason if isinstance(e, BadCacheEntry) else f"unreadable ({type(e).__name__})"
-        ev.build_info["grid_cache_rejected"] = reason
-        print(f"note: evaluator grid cache entry {path} rejected ({reason}); rebuilding it", file=sys.stderr)
-        _remove_entry(path)
-        return None
-    return entry
+        return entry
+    return read_entry(gkey, parse, "evaluator grid cache entry")
 
 
 def _read_grid_entry(data: bytes, gkey: str, ev, secret: bytes):
     import hmac
-    from .evaluator import BadCacheEntry, Deviation, _checksum, _member_header
+    from ..signed_cache import BadCacheEntry, checksum, member_header
+    from .probes import Deviation
     spec = ev.spec
     outputs = spec.output_names
     limit = int(limits.TABLE_GRID_POINTS.value)
@@ -516,7 +481,7 @@ def _read_grid_entry(data: bytes, gkey: str, ev, secret: bytes):
             raise BadCacheEntry(f"it holds {sorted(names)[:6]}, expected {sorted(full)[:6]}")
         shapes = {}
         for member in sorted(names):
-            shape, dtype = _member_header(zf, member)
+            shape, dtype = member_header(zf, member)
             if member in base:
                 if dtype.kind != "U" or shape != () or dtype.itemsize > 4 * 1024 ** 2:
                     raise BadCacheEntry(f"{member} is not a short text ({dtype}, shape {shape})")
@@ -529,9 +494,9 @@ def _read_grid_entry(data: bytes, gkey: str, ev, secret: bytes):
                 any(shapes[f"gv_{o}"] != (nx[0], ny[0]) for o in outputs):
             raise BadCacheEntry("its grid lines and values do not have matching shapes")
     with np.load(io.BytesIO(data), allow_pickle=False) as z:  # no code is ever loaded from an entry
-        meta_text, checksum = str(z["meta"]), str(z["checksum"])
+        meta_text, signature = str(z["meta"]), str(z["checksum"])
         arrays = {m[:-4]: np.array(z[m[:-4]], dtype=float) for m in names if m not in base}
-    if not hmac.compare_digest(_checksum(gkey, meta_text, arrays, secret), checksum):
+    if not hmac.compare_digest(checksum(gkey, meta_text, arrays, secret), signature):
         raise BadCacheEntry("its checksum (an HMAC with this install's key) does not match its contents")
     meta = json.loads(meta_text)
     if not isinstance(meta, dict) or not isinstance(meta.get("info"), dict):
@@ -581,7 +546,7 @@ def _spot_check(ev, table: GridTable, dev, info) -> None:
     """The grid's corners, its most bent nodes and a few at random must be the exact path's
     values; at the recorded worst input the grid must miss skfuzzy by the recorded deviation
     (skfuzzy's arithmetic by the exact path's numpy twin: no skfuzzy system is built)."""
-    from .evaluator import BadCacheEntry
+    from ..signed_cache import BadCacheEntry
     a, b = table.inputs
     rng = np.random.default_rng(20261218)
     nx, ny = len(table.xs), len(table.ys)

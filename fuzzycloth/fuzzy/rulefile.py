@@ -57,11 +57,32 @@ def load_rules(path: str | Path, text: str | None = None) -> FuzzySystemSpec:
 
 
 def check_rules(path: str | Path, text: str | None = None) -> RuleFileReport:
-    from .formats import check_foreign, is_foreign  # interop (#15): .fis / .fll / .fcl rule files
+    from .formats import is_foreign  # .fis / .fll / .fcl rule files
     if is_foreign(path):
         return check_foreign(path, text)
     doc = load_document(path, text)
     return check_rules_document(doc)
+
+
+def check_foreign(path, text: str | None = None) -> RuleFileReport:
+    """`check_rules` for a .fis, .fll or .fcl file."""
+    from .formats import load_document as load_foreign
+    return check_foreign_document(load_foreign(path, text))
+
+
+def check_foreign_document(doc: Document) -> RuleFileReport:
+    """The two stages on a .fis, .fll or .fcl file's document, its problems said in the words of
+    its format, with the reader's own warnings."""
+    from .formats import in_own_terms
+    try:
+        report = check_rules_document(doc)
+    except InputError as e:
+        raise InputError([in_own_terms(p, doc) for p in e.problems]) from None
+    hedged = getattr(doc, "foreign_hedged", set())     # 'very good' uses 'good' in the user's file
+    report.warnings[:] = [w for w in report.warnings
+                          if not any(w.message.startswith(f"term '{t}' of '{v}' is not used") for v, t in hedged)]
+    report.warnings[:0] = getattr(doc, "foreign_warnings", [])
+    return report
 
 
 def check_rules_document(doc: Document) -> RuleFileReport:
@@ -373,7 +394,8 @@ def _variable(doc: Document, problems: ProblemList, name: str, kind: str, skip: 
     var = Variable(name=name, kind=kind, universe=(float(lo), float(hi)), points=int(points), terms=tuple(terms),
                    defuzzify=v.get("defuzzify", "centroid"),
                    no_fire=float(v["no_fire"]) if "no_fire" in v else None,
-                   out_of_range=v.get("out_of_range", "clip"), unit=v.get("unit"), location=doc.at(base, key=True))
+                   out_of_range=v.get("out_of_range", "clip"), unit=v.get("unit"), observe=v.get("observe"),
+                   location=doc.at(base, key=True))
     if "no_fire" in v and not lo <= v["no_fire"] <= hi:
         problems.error(doc.at(base + ("no_fire",)),
                        f"no_fire {v['no_fire']:g} lies outside the universe [{lo:g}, {hi:g}] of '{name}'")

@@ -35,6 +35,7 @@ class Variable:
     no_fire: float | None = None     # outputs only: crisp value when no rule fires
     out_of_range: str = "clip"       # inputs only: "clip" or "error"
     unit: str | None = None          # None: absolute values; else a scale the host supplies (e.g. "force_scale")
+    observe: str | None = None       # inputs only: what of each node a cloth controller feeds it (None: its default)
     location: Location = field(default=Location("<memory>"), compare=False)
 
     @property

@@ -22,7 +22,8 @@ from skfuzzy import control as ctrl
 
 from fuzzycloth import limits
 from fuzzycloth.fuzzy import grid as G
-from fuzzycloth.fuzzy.evaluator import HELD_OUT, Evaluator, _checksum, _secret, cache_dir
+from fuzzycloth.fuzzy.evaluator import HELD_OUT, Evaluator
+from fuzzycloth.signed_cache import cache_dir, checksum, install_secret
 from fuzzycloth.fuzzy.rulefile import load_rules
 
 HERE = Path(__file__).resolve().parent
@@ -189,17 +190,18 @@ def test_grid_is_cached_signed_and_checked(smooth, tmp_path, monkeypatch):
     meta = str(arrays.pop("meta"))
     arrays.pop("checksum")
     arrays["gv_tip"][0, 0] += 0.5                     # an edited corner node
-    secret = _secret(entry.parent, create=False)
+    secret = install_secret(entry.parent, create=False)
 
     def write(signed_with):
-        np.savez(entry, meta=np.array(meta), checksum=np.array(_checksum(entry.stem, meta, arrays, signed_with)),
+        np.savez(entry, meta=np.array(meta), checksum=np.array(checksum(entry.stem, meta, arrays, signed_with)),
                  **arrays)
     write(b"\0" * 32)                                 # not this install's key: the HMAC fails
-    assert G.load(again, entry.stem) is None and "checksum" in again.build_info["grid_cache_rejected"]
+    found, rejected = G.load(again, entry.stem)
+    assert found is None and "checksum" in rejected
     assert not entry.exists()
     write(secret)                                     # signed with the install's own key: the spot check
-    assert G.load(again, entry.stem) is None
-    assert "not the exact path's value" in again.build_info["grid_cache_rejected"]
+    found, rejected = G.load(again, entry.stem)
+    assert found is None and "not the exact path's value" in rejected
     assert not entry.exists()
 
 

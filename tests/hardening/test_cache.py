@@ -23,6 +23,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from fuzzycloth import signed_cache as C
 from fuzzycloth.fuzzy import evaluator as E
 from fuzzycloth.fuzzy.compile import compile_spec
 from fuzzycloth.fuzzy.rulefile import load_rules
@@ -41,7 +42,7 @@ def pristine(tmp_path_factory):
     ev = E.Evaluator(spec, **KW)
     mp.undo()
     (entry,) = d.glob("*.npz")
-    assert (d / E.SECRET_NAME).exists()
+    assert (d / C.SECRET_NAME).exists()
     return spec, entry, ev
 
 
@@ -50,7 +51,7 @@ def cache(pristine, tmp_path, monkeypatch):
     spec, entry, ev = pristine
     monkeypatch.setenv("FUZZYCLOTH_CACHE", str(tmp_path))
     shutil.copy(entry, tmp_path / entry.name)
-    shutil.copy(entry.parent / E.SECRET_NAME, tmp_path / E.SECRET_NAME)   # the install's key, mode 0600
+    shutil.copy(entry.parent / C.SECRET_NAME, tmp_path / C.SECRET_NAME)   # the install's key, mode 0600
     return spec, tmp_path / entry.name, ev
 
 
@@ -60,7 +61,7 @@ def _read(path: Path):
 
 
 def _secret(path: Path) -> bytes:
-    return (path.parent / E.SECRET_NAME).read_bytes()
+    return (path.parent / C.SECRET_NAME).read_bytes()
 
 
 def _public_checksum(key: str, meta: str, arrays: dict) -> str:
@@ -83,7 +84,7 @@ def _write(path: Path, arrays: dict, forge):
         key = path.stem
         nums = {k: v for k, v in arrays.items() if k not in ("meta", "checksum")}
         arrays["checksum"] = np.array(_public_checksum(key, str(arrays["meta"]), nums) if forge == "public"
-                                      else E._checksum(key, str(arrays["meta"]), nums, _secret(path)))
+                                      else C.checksum(key, str(arrays["meta"]), nums, _secret(path)))
     with open(path, "wb") as fh:
         np.savez(fh, **arrays)
 
@@ -144,24 +145,24 @@ def test_two_adjacent_table_values_swapped(cache, capsys, forge):
 
 def test_secret_key_is_private_and_made_once(pristine):
     _, entry, _ = pristine
-    key = entry.parent / E.SECRET_NAME
+    key = entry.parent / C.SECRET_NAME
     st = os.lstat(key)
     assert stat.S_ISREG(st.st_mode) and stat.S_IMODE(st.st_mode) == 0o600
-    assert st.st_size == E.SECRET_BYTES
+    assert st.st_size == C.SECRET_BYTES
     first = key.read_bytes()
-    assert E._secret(entry.parent, create=True) == first   # not made again
+    assert C.install_secret(entry.parent, create=True) == first   # not made again
 
 
 def test_entry_with_a_replaced_key_is_rebuilt(cache, capsys):
     spec, path, _ = cache
-    key = path.parent / E.SECRET_NAME
-    key.write_bytes(os.urandom(E.SECRET_BYTES))
+    key = path.parent / C.SECRET_NAME
+    key.write_bytes(os.urandom(C.SECRET_BYTES))
     _reload_and_check(spec, path, capsys, "checksum")
 
 
 def test_world_readable_key_is_not_used(cache, capsys):
     spec, path, _ = cache
-    key = path.parent / E.SECRET_NAME
+    key = path.parent / C.SECRET_NAME
     os.chmod(key, 0o644)
     ev = E.Evaluator(spec, **KW)
     note = capsys.readouterr().err
@@ -319,7 +320,7 @@ def test_failed_write_leaves_no_stray_file(pristine, tmp_path, monkeypatch):
     monkeypatch.setattr(np, "savez", broken)
     ev = E.Evaluator(spec, **KW)
     assert ev.build_info["cached"] is False
-    assert [p.name for p in tmp_path.iterdir()] == [E.SECRET_NAME]   # the key, made once; no entry, no stray
+    assert [p.name for p in tmp_path.iterdir()] == [C.SECRET_NAME]   # the key, made once; no entry, no stray
 
 
 EDGE = """format: fuzzycloth/rules
@@ -393,7 +394,7 @@ def test_entry_built_by_other_code_is_not_used(pristine, tmp_path, monkeypatch):
     spec, entry, _ = pristine
     monkeypatch.setenv("FUZZYCLOTH_CACHE", str(tmp_path))
     shutil.copy(entry, tmp_path / entry.name)
-    shutil.copy(entry.parent / E.SECRET_NAME, tmp_path / E.SECRET_NAME)
+    shutil.copy(entry.parent / C.SECRET_NAME, tmp_path / C.SECRET_NAME)
     assert E.Evaluator(spec, **KW).build_info["cached"] is True
     real = E._code_digest()
     monkeypatch.setattr(E, "_code_digest", lambda: real + "-edited")

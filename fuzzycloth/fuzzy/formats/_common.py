@@ -20,6 +20,7 @@ import numpy as np
 from ... import limits
 from ...errors import InputError, Location, Problem
 from ...yamlsource import Document
+from ..membership import SHAPES
 
 FORMAT = "fuzzycloth/rules"
 EXTRAS_MARK = "fuzzycloth:"          # header comment carrying what the format itself cannot say
@@ -149,7 +150,7 @@ def apply_extras(b: Builder, extras: dict) -> None:
             if name not in d[section] or not isinstance(settings, dict):
                 continue
             v = d[section][name]
-            for key in ("points", "no_fire", "out_of_range", "description", "unit"):
+            for key in ("points", "no_fire", "out_of_range", "description", "unit", "observe"):
                 if key in settings:
                     if settings[key] is None:
                         v.pop(key, None)
@@ -183,6 +184,8 @@ def extras_of(spec, *, points_in_file: bool = False, no_fire_in_file: bool = Fal
                 s["out_of_range"] = v.out_of_range
             if getattr(v, "unit", None):      # a scale the host supplies (a scene-relative design)
                 s["unit"] = v.unit
+            if getattr(v, "observe", None):   # what a cloth controller feeds the input
+                s["observe"] = v.observe
             if s:
                 sec[v.name] = s
         if sec:
@@ -219,28 +222,22 @@ class Unsupported(Exception):
     """A construct with no faithful scikit-fuzzy equivalent (message names the alternative)."""
 
 
+def _take(order: tuple):
+    return lambda p: [p[i] for i in order]
+
+
+def _inverse(order: tuple) -> tuple:
+    inv = [0] * len(order)
+    for k, i in enumerate(order):
+        inv[i] = k
+    return tuple(inv)
+
+
+# the maps of the shapes registry (fuzzy.membership.SHAPES: each shape's .fis name and fuzzylite class)
 # MATLAB name -> (parameter count, our shape, reorder: our params from MATLAB's)
-MATLAB_MFS = {
-    "trimf": (3, "trimf", lambda p: p),
-    "trapmf": (4, "trapmf", lambda p: p),
-    "gaussmf": (2, "gaussmf", lambda p: [p[1], p[0]]),                  # [sigma c] -> [mean sigma]
-    "gauss2mf": (4, "gauss2mf", lambda p: [p[1], p[0], p[3], p[2]]),    # [s1 c1 s2 c2]
-    "gbellmf": (3, "gbellmf", lambda p: p),                              # [a b c]
-    "sigmf": (2, "sigmf", lambda p: [p[1], p[0]]),                      # [a c] -> [b=c, c=a]
-    "dsigmf": (4, "dsigmf", lambda p: [p[1], p[0], p[3], p[2]]),        # [a1 c1 a2 c2]
-    "psigmf": (4, "psigmf", lambda p: [p[1], p[0], p[3], p[2]]),
-    "smf": (2, "smf", lambda p: p),
-    "zmf": (2, "zmf", lambda p: p),
-    "pimf": (4, "pimf", lambda p: p),
-}
+MATLAB_MFS = {s.matlab[0]: (len(s.params), s.name, _take(_inverse(s.matlab[1]))) for s in SHAPES.values() if s.matlab}
 # our shape -> MATLAB (name, params from ours)
-TO_MATLAB = {
-    "trimf": ("trimf", lambda p: p), "trapmf": ("trapmf", lambda p: p),
-    "gaussmf": ("gaussmf", lambda p: [p[1], p[0]]), "gauss2mf": ("gauss2mf", lambda p: [p[1], p[0], p[3], p[2]]),
-    "gbellmf": ("gbellmf", lambda p: p), "sigmf": ("sigmf", lambda p: [p[1], p[0]]),
-    "dsigmf": ("dsigmf", lambda p: [p[1], p[0], p[3], p[2]]), "psigmf": ("psigmf", lambda p: [p[1], p[0], p[3], p[2]]),
-    "smf": ("smf", lambda p: p), "zmf": ("zmf", lambda p: p), "pimf": ("pimf", lambda p: p),
-}
+TO_MATLAB = {s.name: (s.matlab[0], _take(s.matlab[1])) for s in SHAPES.values() if s.matlab}
 MATLAB_OTHER = {
     "constant": "a Takagi-Sugeno constant output; use a Mamdani output with membership functions",
     "linear": "a Takagi-Sugeno linear output; use a Mamdani output with membership functions",
@@ -257,14 +254,7 @@ FL_COUNTS = {"Triangle": 3, "Trapezoid": 4, "Gaussian": 2, "GaussianProduct": 4,
              "SigmoidDifference": 4, "SigmoidProduct": 4, "SShape": 2, "ZShape": 2, "PiShape": 4,
              "Rectangle": 2, "Ramp": 2}
 # our shape -> fuzzylite (class, params from ours)
-TO_FUZZYLITE = {
-    "trimf": ("Triangle", lambda p: p), "trapmf": ("Trapezoid", lambda p: p),
-    "gaussmf": ("Gaussian", lambda p: p), "gauss2mf": ("GaussianProduct", lambda p: p),
-    "gbellmf": ("Bell", lambda p: [p[2], p[0], p[1]]), "sigmf": ("Sigmoid", lambda p: p),
-    "dsigmf": ("SigmoidDifference", lambda p: [p[0], p[1], p[3], p[2]]),
-    "psigmf": ("SigmoidProduct", lambda p: [p[0], p[1], p[3], p[2]]),
-    "smf": ("SShape", lambda p: p), "zmf": ("ZShape", lambda p: p), "pimf": ("PiShape", lambda p: p),
-}
+TO_FUZZYLITE = {s.name: (s.fuzzylite[0], _take(s.fuzzylite[1])) for s in SHAPES.values() if s.fuzzylite}
 
 
 def _sig(x, centre, slope):

@@ -25,6 +25,8 @@ def write(spec) -> str:
                     f"    points: {v.points}"]
             if getattr(v, "unit", None):
                 out.append(f"    unit: {v.unit}")
+            if getattr(v, "observe", None):
+                out.append(f"    observe: {v.observe}")
             if v.kind == "input":
                 out.append(f"    out_of_range: {v.out_of_range}")
             else:
