@@ -37,13 +37,20 @@ def _failed(path: Path, e: OSError) -> WriteFailed:
                              "(a file already there is as it was)", e.errno)
 
 
+def kind_of(mode: int) -> str:
+    """What a file of this st_mode is, in a message's words."""
+    return ("a symbolic link" if stat.S_ISLNK(mode) else "a folder" if stat.S_ISDIR(mode)
+            else "a FIFO (named pipe)" if stat.S_ISFIFO(mode) else "a character device" if stat.S_ISCHR(mode)
+            else "a block device" if stat.S_ISBLK(mode) else "a socket" if stat.S_ISSOCK(mode)
+            else "a regular file" if stat.S_ISREG(mode) else "not a regular file")
+
+
 def _refuse_special(path: Path) -> None:
     try:
         mode = os.lstat(path).st_mode
     except FileNotFoundError:
         return
     if not (stat.S_ISREG(mode) or stat.S_ISLNK(mode)):
-        from .outdir import kind_of
         raise WriteFailed(path, f"it is {kind_of(mode)}, not a regular file; fuzzycloth writes only regular files "
                                 "and does not replace it")
 

@@ -25,18 +25,10 @@ import time
 from pathlib import Path
 
 from . import limits
-from .atomic import TMP_MARK, write_text
+from .atomic import TMP_MARK, kind_of, write_text
 from .errors import InputError, Location, Problem
 
 MARKER = ".fuzzycloth-run.json"
-
-
-def kind_of(mode: int) -> str:
-    """What a file of this st_mode is, in a message's words."""
-    return ("a symbolic link" if stat.S_ISLNK(mode) else "a folder" if stat.S_ISDIR(mode)
-            else "a FIFO (named pipe)" if stat.S_ISFIFO(mode) else "a character device" if stat.S_ISCHR(mode)
-            else "a block device" if stat.S_ISBLK(mode) else "a socket" if stat.S_ISSOCK(mode)
-            else "a regular file" if stat.S_ISREG(mode) else "not a regular file")
 
 
 def check_entry(root: str | Path, rel: str | Path, where: Location | None = None, *, folder: bool = False) -> Path:

@@ -12,6 +12,7 @@ import hashlib
 import sys
 import tempfile
 import time
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -29,7 +30,15 @@ from .scene.run import simulate
 DEFAULT_CONFIG = Path("configs") / "paper_flag.yaml"   # where it is run, else the shipped example
 PAPER_EXPLICIT = "symplectic_euler"
 from .methods import METHODS, PAPER as STEPPERS   # the steppers the paper compares (the one registry)
+from .methods import SUBSTEPS_BASELINE, SUBSTEPS_BASELINE_LABEL as PAPER_SUBSTEPS
+#: the sweep's rows: the paper's steppers, and symplectic Euler with two substeps per step (the
+#: baseline a user at a coarse Δt would pick, which the paper leaves out)
+SWEPT = STEPPERS + (PAPER_SUBSTEPS,)
 SWEEP_DT = (0.005, 0.01, 0.015, 0.02, 0.025, 0.03, 0.033, 0.036, 0.04, 0.05)
+#: the designs tuned for Δt = 0.03 (rule files of rules/), judged over the long run there
+LONG_RUN_DESIGNS = ("tuned_dt003", "tuned_across_dt")
+LONG_RUN_DT = 0.03
+LONG_RUN_S = (5.0, 10.0, 20.0)
 
 
 def _scene(config, *overrides):
@@ -43,18 +52,88 @@ def _md_table(header, rows):
     return "\n".join(out)
 
 
+#: the effective forces at which the rule base's gain is measured (Table 1's discussion)
+PROBE_F_EFF = (0.004, 0.5, 3.0, 5.0, 9.0, 13.5, 18.0, 27.0, 31.5, 35.99)
+#: the paper's own Table 1: tiny effective forces, displacement = F_eff dt^2/m to 7 decimals
+PAPER_F_EFF = (-0.0002413, -0.0003859, -0.0005839, -0.0008430, -0.0011707,
+               -0.0015748, -0.0020640, -0.0026478, -0.0033359, -0.0041378)
+
+
+@dataclass
+class PaperRuns:
+    """Everything the report reads, measured by `measure`."""
+    config: str
+    quick: bool
+    duration: float                 # simulated seconds per run
+    sweep: tuple                    # the stability sweep's dt
+    base: object                    # the paper's scene
+    probe: tuple                    # the probe node
+    m: float                        # the node mass
+    fz: object                      # the fuzzy step on the flag (Table 1, Fig. 9)
+    gain: object                    # the rule base's gain / (dt^2/m) at PROBE_F_EFF
+    per_method: list                # Table 1 under each defuzzifier
+    ex: object                      # explicit (symplectic) Euler on the flag (Fig. 9)
+    t5: dict                        # ms per step of each stepper (Table 5)
+    study: object                   # the stability / work-precision / designs study and its outcome
+    outcome: object
+    runs: dict                      # dt -> the fuzzy step's run (Figs. 10-11)
+    hist: dict                      # dt -> frozen components after every step
+
+
 def reproduce(out_dir: Path, *, config=None, progress: bool = True, quick: bool = False) -> Path:
+    """Measure the paper's tables and figures on our model, then write them (DIR/paper.md)."""
+    return render(measure(config, progress=progress, quick=quick), out_dir)
+
+
+def measure(config=None, *, progress: bool = True, quick: bool = False) -> PaperRuns:
+    """Run every scene, timing and study the report reads (the slow part; nothing is written
+    but the study's own store)."""
     if config is None:  # configs/paper_flag.yaml where it is run, else the shipped copy (fuzzycloth.examples)
         from .examples import resolve
         config = resolve(str(DEFAULT_CONFIG), "scene")
     config = str(config)
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
     duration = 1.0 if quick else 5.0
     sweep = (0.01, 0.03, 0.04) if quick else SWEEP_DT
     base = load_scene(config, ["outputs.cloth_times=[]"])
     probe = tuple(base.data["probes"]["nodes"][0]) if base.data["probes"]["nodes"] else (8, 7)
     m = float(base.data["cloth"]["mass"])
+    _phase(f"Table 1: the fuzzy step on the flag, {duration:g} s", progress)
+    fz = simulate(load_scene(config, [f"stepper.duration={duration}", "outputs.plots=[]", "reference.method=none",
+                                      "outputs.cloth_times=[]", "probes.quantities=[position, displacement, force, effective_force]"]),
+                  progress=progress)
+    slope = fz.scene.dt * fz.scene.dt / m
+    probe_f = np.array(PROBE_F_EFF)
+    gain = fz.built.controller.act(np.c_[probe_f, np.zeros((len(probe_f), 2))], fz.scene.dt)[:, 0] / probe_f / slope
+    _phase("Table 1 under each defuzzifier (builds each paper*.yaml evaluator; cached after the first time)",
+           progress)
+    per_method = _table1_under_defuzzifiers(config, np.array(PAPER_F_EFF), slope, progress)
+    _phase(f"Fig. 9: explicit (symplectic) Euler on the flag, {duration:g} s", progress)
+    ex = simulate(_scene(config, f"stepper.duration={duration}", f"stepper.method={PAPER_EXPLICIT}", "stepper.controller=null",
+                         "probes.quantities=[displacement]"), progress=progress)
+    _phase("Table 5: time per step, interleaved blocks", progress)
+    t5 = _time_per_step(config, ("symplectic_euler", "fuzzy", "forward_euler", "implicit_euler"),
+                        steps=200 if quick else 500, progress=progress)
+    rules_dir = Path(config).resolve().parent.parent / "rules"
+    _phase("stability sweep, work-precision and design comparison (one study, run by the study engine)", progress)
+    study, outcome = _paper_study(config, sweep, duration, rules_dir, progress, quick)
+    runs = {}
+    _phase("Figs. 10-11: the fuzzy step at Δt = 0.01 and 0.03", progress)
+    for d in (0.01, 0.03):
+        runs[d] = simulate(_scene(config, f"stepper.duration={duration}", f"stepper.dt={d}",
+                                  "probes.quantities=[position]"), progress=progress)
+    _phase("frozen components after every step (fuzzy runs)", progress)
+    hist = {d: _frozen_history(config, d, duration, progress) for d in ((0.01, 0.03) if quick else (0.01, 0.02, 0.03, 0.05))}
+    return PaperRuns(config, quick, duration, sweep, base, probe, m, fz, gain, per_method, ex, t5, study, outcome,
+                     runs, hist)
+
+
+def render(measured: PaperRuns, out_dir: Path) -> Path:
+    """Write the report (DIR/paper.md) and its figures from the measured runs; returns the report."""
+    config, quick, duration, sweep = measured.config, measured.quick, measured.duration, measured.sweep
+    base, probe, m = measured.base, measured.probe, measured.m
+    fz = measured.fz
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
     lines = ["# The seed paper, reproduced on fuzzycloth's model", "",
              f"Regenerated by `fuzzycloth paper{' --quick' if quick else ''}` from `{Path(config).name}` "
              f"(Table 2 of the paper; what it leaves out is chosen and stated in the config's comments). "
@@ -68,10 +147,6 @@ def reproduce(out_dir: Path, *, config=None, progress: bool = True, quick: bool 
               "size tried (see below), so it cannot be what the paper ran at Δt = 0.01 for Fig. 9.", ""]
 
     # ---- Table 1 ------------------------------------------------------------------------
-    _phase(f"Table 1: the fuzzy step on the flag, {duration:g} s", progress)
-    fz = simulate(load_scene(config, [f"stepper.duration={duration}", "outputs.plots=[]", "reference.method=none",
-                                      "outputs.cloth_times=[]", "probes.quantities=[position, displacement, force, effective_force]"]),
-                  progress=progress)
     dt = fz.scene.dt
     k0 = min(50, len(fz.times) - 12)
     rows = []
@@ -91,19 +166,13 @@ def reproduce(out_dir: Path, *, config=None, progress: bool = True, quick: bool 
                          "moved / eff. force"], rows), "",
               f"Measured ratio displacement / effective force in these rows: {np.nanmin(ratios):.5e} … "
               f"{np.nanmax(ratios):.5e}; Δt²/m = {slope:.5e}.", ""]
-    probe_f = np.array([0.004, 0.5, 3.0, 5.0, 9.0, 13.5, 18.0, 27.0, 31.5, 35.99])
-    gain = fz.built.controller.act(np.c_[probe_f, np.zeros((len(probe_f), 2))], dt)[:, 0] / probe_f / slope
+    probe_f, gain = PROBE_F_EFF, measured.gain
     lines += ["The rule base's peaks lie on the line Δx = F_eff · 0.009/27 (= Δt²/m at Δt = 0.01, m = 0.3), but "
               "between and beyond them its gain is not that slope. Measured displacement / (F_eff Δt²/m):", "",
               _md_table(["F_eff"] + [f"{v:g}" for v in probe_f], [["gain / (Δt²/m)"] + [f"{g:.3f}" for g in gain]]),
               "", "Near 0 it is 1.5× too steep, it saturates past 27, and at ±36 (where inputs are clipped) no "
               "rule fires at all.", ""]
-    # the paper's own Table 1: tiny effective forces, displacement = F_eff dt^2/m to 7 decimals
-    paper_f_eff = np.array([-0.0002413, -0.0003859, -0.0005839, -0.0008430, -0.0011707,
-                            -0.0015748, -0.0020640, -0.0026478, -0.0033359, -0.0041378])
-    _phase("Table 1 under each defuzzifier (builds each paper*.yaml evaluator; cached after the first time)",
-           progress)
-    per_method = _table1_under_defuzzifiers(config, paper_f_eff, slope, progress)
+    paper_f_eff, per_method = PAPER_F_EFF, measured.per_method
     def fmt(v):
         return "0" if abs(v) < 5e-5 else f"{v:.4f}"
     shown = "; ".join(f"{name} ({method}): {fmt(lo)}" + ("" if fmt(lo) == fmt(hi) else f"–{fmt(hi)}")
@@ -125,9 +194,7 @@ def reproduce(out_dir: Path, *, config=None, progress: bool = True, quick: bool 
               f"(a speed limit of {0.009 / dt:.3g} length units per second at this Δt).", ""]
 
     # ---- Fig. 9 and Table 5 ------------------------------------------------------------------
-    _phase(f"Fig. 9: explicit (symplectic) Euler on the flag, {duration:g} s", progress)
-    ex = simulate(_scene(config, f"stepper.duration={duration}", f"stepper.method={PAPER_EXPLICIT}", "stepper.controller=null",
-                         "probes.quantities=[displacement]"), progress=progress)
+    ex = measured.ex
     n = min(len(ex.times), len(fz.times))
     d_ex, d_fz = ex.probes["displacement"][:n, 0, 0], fz.probes["displacement"][:n, 0, 0]
     diff = np.abs(d_ex - d_fz)
@@ -157,9 +224,7 @@ def reproduce(out_dir: Path, *, config=None, progress: bool = True, quick: bool 
               f"{np.median(diff):.3g}.", ""]
 
     # Table 5: time per step in one run, interleaved blocks so that load drifts hit both
-    _phase("Table 5: time per step, interleaved blocks", progress)
-    t5 = _time_per_step(config, ("symplectic_euler", "fuzzy", "forward_euler", "implicit_euler"),
-                        steps=200 if quick else 500, progress=progress)
+    t5 = measured.t5
     ratio = t5["fuzzy"] / t5["symplectic_euler"]
     model = fz.built.model
     lines += ["## Table 5: time per frame (step)", "",
@@ -176,22 +241,17 @@ def reproduce(out_dir: Path, *, config=None, progress: bool = True, quick: bool 
                    f"implicit Euler / fuzzy = {t5['implicit_euler'] / t5['fuzzy']:.0f}.")
 
     # ---- stability sweep, error against run time, designs: one study on the sweep engine --------
-    rules_dir = Path(config).resolve().parent.parent / "rules"
-    _phase("stability sweep, work-precision and design comparison (one study, run by the study engine)", progress)
-    study, outcome = _paper_study(config, sweep, duration, rules_dir, progress, quick)
+    study, outcome = measured.study, measured.outcome
     sw = _sweep_table(outcome.rows, outcome.references)
     lines += _sweep_report(sw, out, sweep, duration, base, summary)
     lines += _work_precision(study, [r for r in outcome.rows if r["group"] == "sweep"], out)
     designs = [r for r in outcome.rows if r["group"] == "designs"]
     if designs:
         lines += _designs_report(designs, duration)
+    lines += _long_report(outcome.rows)
 
     # ---- Figs. 10-11 and the slow-motion effect -------------------------------------------------
-    runs = {}
-    _phase("Figs. 10-11: the fuzzy step at Δt = 0.01 and 0.03", progress)
-    for d in (0.01, 0.03):
-        runs[d] = simulate(_scene(config, f"stepper.duration={duration}", f"stepper.dt={d}",
-                                  "probes.quantities=[position]"), progress=progress)
+    runs = measured.runs
     times = [duration * f for f in (0.2, 0.5, 1.0)]
     from .scene.plots import _limits, _set_limits, draw_cloth
     fig = plt.figure(figsize=(12, 8))
@@ -207,8 +267,7 @@ def reproduce(out_dir: Path, *, config=None, progress: bool = True, quick: bool 
     fig.tight_layout()
     _save(fig, out / "fig10_11_flag.png")
     a, b = runs[0.01], runs[0.03]
-    _phase("frozen components after every step (fuzzy runs)", progress)
-    hist = {d: _frozen_history(config, d, duration, progress) for d in ((0.01, 0.03) if quick else (0.01, 0.02, 0.03, 0.05))}
+    hist = measured.hist
     t03, n03 = hist[0.03]
     first = int(np.argmax(n03 > 0)) if (n03 > 0).any() else len(n03) - 1   # steps before any component freezes
     early = np.linalg.norm(a.positions[:first + 1] - b.positions[:first + 1], axis=2).max()
@@ -324,7 +383,7 @@ def _phase(text: str, progress: bool) -> None:
 
 def _store_dir(config, quick: bool) -> Path:
     """Where the paper's study keeps its store and references (resumable, outside the checkout)."""
-    from .fuzzy.evaluator import cache_dir
+    from .signed_cache import cache_dir
     base = cache_dir() or Path(tempfile.gettempdir()) / "fuzzycloth"
     tag = hashlib.sha256(str(Path(config).resolve()).encode()).hexdigest()[:12]
     return base / "studies" / f"paper-{tag}{'-quick' if quick else ''}"
@@ -338,20 +397,71 @@ def _paper_study(config, dts, duration, rules_dir: Path, progress: bool, quick: 
     variants = [{"label": m, "set": {"stepper.method": m, **({} if METHODS[m].controlled
                                                                else {"stepper.controller": None})}}
                 for m in STEPPERS]
+    variants.append({"label": PAPER_SUBSTEPS, "set": {"stepper.method": PAPER_EXPLICIT, "stepper.controller": None,
+                                                      "stepper.substeps": SUBSTEPS_BASELINE}})
     groups = [{"name": "sweep", "axes": [{"name": "method", "variants": variants},
                                          {"key": "stepper.dt", "values": list(dts)}]}]
     if rules_dir.is_dir() and any(rules_dir.glob("*.yaml")):
         groups.append({"name": "designs", "set": {"stepper.method": "fuzzy", "stepper.dt": 0.01},
                        "axes": [{"name": "design", "rules": str(rules_dir / "*.yaml")}]})
+    long_designs = [rules_dir / f"{n}.yaml" for n in LONG_RUN_DESIGNS if (rules_dir / f"{n}.yaml").is_file()]
+    groups.append({"name": "long", "set": {"stepper.dt": LONG_RUN_DT},
+                   "axes": [{"name": "method", "variants": [
+                       *({"label": p.stem, "set": {"stepper.method": "fuzzy", "stepper.controller.rules": str(p)}}
+                         for p in long_designs),
+                       {"label": "implicit_euler", "set": {"stepper.method": "implicit_euler", "stepper.controller": None}},
+                       next(v for v in variants if v["label"] == PAPER_SUBSTEPS)]},
+                       {"key": "stepper.duration", "values": list(_long_durations(duration))}]})
     data = {"format": "fuzzycloth/study", "version": 1, "name": "paper", "scene": str(Path(config).resolve()),
             "set": {"stepper.duration": duration, "outputs.plots": [], "outputs.cloth_times": [], "probes.nodes": []},
             "groups": groups,
             "metrics": ["outcome", "outcome_reason", "dt", "steps", "ms_per_step", "cpu_s", "cpu_s_per_sim_s",
                         "max_strain", "frozen_components", "no_fire_components", "saturated_share", "error_rms",
-                        "error_final", "error_max", "accuracy", "error_relative"],
+                        "error_final", "error_max", "accuracy", "error_relative", "final_kinetic_energy",
+                        "final_kinetic_energy_reference", "jitter_ratio"],
             "report": {"kind": "work_precision"}}
     study = study_from_data(data, config)
     return study, run_study(study, _store_dir(config, quick), progress=progress)
+
+
+def _long_durations(duration: float) -> tuple:
+    """The lengths of the long-run group: 5, 10 and 20 s (scaled by duration / 5 s in --quick)."""
+    return tuple(round(d * duration / LONG_RUN_S[0], 9) for d in LONG_RUN_S)
+
+
+def _long_report(rows) -> list:
+    """The Δt = 0.03 designs, implicit Euler and symplectic Euler with substeps over 5, 10 and 20 s:
+    outcome, accuracy, rms error, kinetic energy at the end against the reference's, jitter."""
+    rows = [r for r in rows if r["group"] == "long"]
+    if not rows:
+        return []
+    names = list(dict.fromkeys(r["labels"]["method"] for r in rows))
+    lengths = sorted({float(r["labels"]["stepper.duration"]) for r in rows})
+
+    def cell(r):
+        if r is None:
+            return "-"
+        ke, ref = r.get("final_kinetic_energy"), r.get("final_kinetic_energy_reference")
+        jit = r.get("jitter_ratio")
+        return (_cell(r) + f"{r.get('error_rms') or float('nan'):.3g}"
+                + (f"; KE {ke:.3g} (ref {ref:.3g})" if ke is not None and ref is not None else "")
+                + (f"; jitter ×{jit:.3g}" if jit is not None else ""))
+    table = [[n.replace("_", " ")] + [cell(next((r for r in rows if r["labels"]["method"] == n
+                                                  and float(r["labels"]["stepper.duration"]) == d), None))
+                                      for d in lengths] for n in names]
+    imp = {float(r["labels"]["stepper.duration"]): r for r in rows if r["labels"]["method"] == "implicit_euler"}
+    holds = [n for n in names if n != "implicit_euler" and all(
+        passes(r)[0] and (r.get("error_rms") or float("inf")) < (imp.get(float(r["labels"]["stepper.duration"]), {})
+                                                                 .get("error_rms") or float("inf"))
+        for r in rows if r["labels"]["method"] == n)]
+    return ["## The long run at Δt = 0.03", "",
+            f"The designs tuned for Δt = {LONG_RUN_DT:g}, implicit Euler and symplectic Euler with "
+            f"{SUBSTEPS_BASELINE} substeps per step over {', '.join(f'{d:g}' for d in lengths)} s. Cells: outcome "
+            "(accuracy), rms error against the reference, the kinetic energy at the end against the reference's, "
+            "and the jitter (rms frame-to-frame acceleration over the reference's).", "",
+            _md_table(["method"] + [f"{d:g} s" for d in lengths], table), "",
+            "Ok and more accurate than implicit Euler at every length: "
+            + (", ".join(f"`{n}`" for n in holds) if holds else "none") + ".", ""]
 
 
 def _sweep_table(rows, references) -> dict:
@@ -456,10 +566,29 @@ def _cell(r) -> str:
     return (f"ok{acc} " if o == "ok" else f"**{o}**{acc}, ")
 
 
+def _substeps_verdict(sw, dts) -> str:
+    """The verdict on the baseline the paper leaves out: symplectic Euler with substeps at Δt = 0.03,
+    against implicit Euler and the fuzzy step there (outcome, error, cost per step of Δt)."""
+    if 0.03 not in dts or (PAPER_SUBSTEPS, 0.03) not in sw:
+        return "- (symplectic Euler with substeps: Δt = 0.03 not in the sweep)"
+    x2, imp, fz = (sw[(m, 0.03)] for m in (PAPER_SUBSTEPS, "implicit_euler", "fuzzy"))
+
+    def ms(r):
+        return f"{r['ms']:.3g} ms" if r.get("ms") is not None else "-"
+    better = [name for name, r in (("implicit Euler", imp), ("the fuzzy step", fz))
+              if passes(x2)[0] and np.isfinite(r["rms"]) and x2["rms"] < r["rms"]]
+    return (f"- *The baseline the paper leaves out, symplectic Euler with {SUBSTEPS_BASELINE} substeps per step of "
+            f"Δt = 0.03*: {_outcome_words(x2)}, rms error {x2['rms']:.3g} at {ms(x2)} per step, against implicit "
+            f"Euler {_outcome_words(imp)} {imp['rms']:.3g} at {ms(imp)} and the fuzzy step {_outcome_words(fz)} "
+            f"{fz['rms']:.3g} at {ms(fz)} (median per step during the run); "
+            + (f"it is more accurate than {' and '.join(better)}." if better else
+               "it is not more accurate than both."))
+
+
 def _sweep_report(sw, out, dts, duration, base, summary: list) -> list:
     plt = _pyplot()
     fig, ax = plt.subplots(figsize=(8, 4.5))
-    for meth in STEPPERS:
+    for meth in SWEPT:
         xs = [d for d in dts]
         ys = [sw[(meth, d)]["rms"] for d in dts]
         from .figures import colour  # one colour per stepper in every figure
@@ -484,7 +613,7 @@ def _sweep_report(sw, out, dts, duration, base, summary: list) -> list:
     model = build(base).model
     est = stable_step_estimate(model)
     rows = []
-    for meth in STEPPERS:
+    for meth in SWEPT:
         rows.append([meth.replace("_", " ")] + [
             _cell(sw[(meth, d)]) + f"{sw[(meth, d)]['rms']:.2g}" for d in dts])
     lines = ["## Step-size claims", "",
@@ -534,6 +663,7 @@ def _sweep_report(sw, out, dts, duration, base, summary: list) -> list:
               f"implicit {sw[('implicit_euler', 0.03)]['rms']:.2g} and fuzzy {sw[('fuzzy', 0.03)]['rms']:.2g}, "
               f"against {sw[('implicit_euler', 0.01)]['rms']:.2g} and {sw[('fuzzy', 0.01)]['rms']:.2g} at 0.01"
               if 0.03 in dts else "- (Δt = 0.03 not in the sweep)",
+              _substeps_verdict(sw, dts),
               "- *The fuzzy step breaks above Δt ≈ 0.033 (the animation becomes unnatural or stops)*: not as a "
               f"threshold. {never_phrase} ("
               + ", ".join(f"Δt = {d:g} {'ran' if stable('fuzzy', d) else 'diverged'}" for d in big)
@@ -545,7 +675,7 @@ def _sweep_report(sw, out, dts, duration, base, summary: list) -> list:
               _md_table(["stepper", "Δt = 0.01", "Δt = 0.03"],
                         [[m.replace("_", " ")] + [f"{sw[(m, d)]['rms']:.3g} / {sw[(m, d)]['max']:.3g}"
                                                   + ("" if sw[(m, d)]["stable"] else " (diverged)")
-                                                  for d in (0.01, 0.03) if (m, d) in sw] for m in STEPPERS]), ""]
+                                                  for d in (0.01, 0.03) if (m, d) in sw] for m in SWEPT]), ""]
     summary.append(f"At the paper's own Δt = 0.01 the fuzzy step's rms position error is "
                    f"{sw[('fuzzy', 0.01)]['rms']:.3g} against {sw[(PAPER_EXPLICIT, 0.01)]['rms']:.3g} for symplectic "
                    f"Euler ({sw[('fuzzy', 0.01)]['rms'] / sw[(PAPER_EXPLICIT, 0.01)]['rms']:.0f}× larger): its output "
@@ -559,6 +689,8 @@ def _sweep_report(sw, out, dts, duration, base, summary: list) -> list:
                        f"diverges, but the fuzzy step's rms error is {sw[('fuzzy', 0.03)]['rms']:.2g} against implicit "
                        f"Euler's {sw[('implicit_euler', 0.03)]['rms']:.2g}, and {100 * frac[0.03]:.0f} % of its free "
                        "node components are frozen (no rule fires) at the end.")
+    if 0.03 in dts:
+        summary.append(_substeps_verdict(sw, dts).lstrip("- "))
     summary.append(f"The fuzzy step breaks above Δt ≈ 0.033: not as a threshold. {never_phrase}, but the share "
                    f"of frozen components grows steadily with Δt ({100 * frac[dts[0]]:.0f} % at {dts[0]:g}, "
                    f"{100 * frac[dts[-1]]:.0f} % at {dts[-1]:g}): the flag stops progressively.")

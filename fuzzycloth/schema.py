@@ -9,6 +9,7 @@ module that owns the document type.
 from __future__ import annotations
 
 import functools
+from dataclasses import dataclass
 from importlib import resources
 
 import jsonschema
@@ -33,12 +34,20 @@ def load_schema(name: str) -> dict:
     return schema
 
 
+def registry_names(source: str) -> tuple:
+    """The names of the registry `source` ('MODULE:NAME', e.g. 'fuzzycloth.methods:NAMES': a
+    tuple of names or a dict keyed by them). A schema names its registries itself, so each
+    registry lives with what it describes and this module imports none of them."""
+    from importlib import import_module
+    module, _, name = source.partition(":")
+    return tuple(getattr(import_module(module), name))
+
+
 def _fill_registries(node) -> None:
-    """`{x-enum-from: methods}` in a schema: the enum is the registry's names (fuzzycloth.methods)."""
+    """`{x-enum-from: MODULE:NAME}` in a schema: the enum is that registry's names (`registry_names`)."""
     if isinstance(node, dict):
-        if node.get("x-enum-from") == "methods":
-            from .methods import NAMES
-            node["enum"] = list(NAMES)
+        if "x-enum-from" in node:
+            node["enum"] = list(registry_names(node["x-enum-from"]))
         for v in node.values():
             _fill_registries(v)
     elif isinstance(node, list):
@@ -68,19 +77,35 @@ def _type_phrase(t) -> str:
     return _TYPE_NAMES.get(t, t)
 
 
+@dataclass(frozen=True)
+class DocumentKind:
+    """A kind of fuzzycloth file: its `format:` value, its schema, what it is called in messages,
+    and what it is when one is given where another belongs. `fuzzycloth check` has a checker for
+    each (fuzzycloth.commands.check.CHECKERS)."""
+    format: str
+    schema: str
+    name: str                  # "a {name} starts with 'format: ...'"
+    is_text: str               # "this is {is_text}"
+
+
+#: the one registry of document kinds
+DOCUMENT_KINDS: dict = {k.format: k for k in (
+    DocumentKind("fuzzycloth/rules", "rules-1", "rule file",
+                 "a rule file, not a scene config; a scene names it under stepper.controller.rules; "
+                 "inspect it with 'fuzzycloth rules show'"),
+    DocumentKind("fuzzycloth/scene", "scene-1", "scene config",
+                 "a scene config, not a rule file; run it with 'fuzzycloth run', or check it with 'fuzzycloth check'"),
+    DocumentKind("fuzzycloth/study", "study-1", "study file",
+                 "a study file; run it with 'fuzzycloth study', or check it with 'fuzzycloth check'"),
+    DocumentKind("fuzzycloth/tune", "tune-1", "tuning file",
+                 "a tuning file; run it with 'fuzzycloth tune', or check it with 'fuzzycloth check'"),
+)}
 # What each kind of file is, for the message when one is given where the other belongs.
-KINDS = {
-    "fuzzycloth/rules": "a rule file, not a scene config; a scene names it under stepper.controller.rules; "
-                        "inspect it with 'fuzzycloth rules show'",
-    "fuzzycloth/scene": "a scene config, not a rule file; run it with 'fuzzycloth run', or check it with "
-                        "'fuzzycloth check'",
-    "fuzzycloth/study": "a study file; run it with 'fuzzycloth study', or check it with 'fuzzycloth check'",
-    "fuzzycloth/tune": "a tuning file; run it with 'fuzzycloth tune', or check it with 'fuzzycloth check'",
-}
+KINDS = {f: k.is_text for f, k in DOCUMENT_KINDS.items()}
 
 
 FORMAT_PREFIX = "fuzzycloth/"
-KNOWN_FORMATS = ("fuzzycloth/rules", "fuzzycloth/scene", "fuzzycloth/study", "fuzzycloth/tune")
+KNOWN_FORMATS = tuple(DOCUMENT_KINDS)
 
 
 def foreign_format(doc: Document) -> Problem | None:
@@ -124,9 +149,8 @@ def require_kind(doc: Document, expected: str) -> None:
         raise InputError(Problem(doc.at(("format",)), f"this is {KINDS[fmt]}"))
 
 
-FORMATS = tuple(KINDS)
-KIND_NAMES = {"fuzzycloth/rules": "rule file", "fuzzycloth/scene": "scene config", "fuzzycloth/study": "study file",
-              "fuzzycloth/tune": "tuning file"}
+FORMATS = tuple(DOCUMENT_KINDS)
+KIND_NAMES = {f: k.name for f, k in DOCUMENT_KINDS.items()}
 
 
 def _json_type(value) -> str:
@@ -256,7 +280,7 @@ def _misindented(doc: Document, errors, known: set, schema: dict, moved: set | N
             continue
         where = "/".join(map(str, path[:-1])) or "the document"
         here = doc.at(path, key=True)
-        # newuser (issue 16 item 5): the direction of the fix. A key that an enclosing mapping
+        # The direction of the fix. A key that an enclosing mapping
         # takes (e.g. 'outputs' under 'inputs') is indented too far: less, to line up with the
         # entry of that mapping it sits under; a key the entry above takes, one level more.
         home = next((path[:n] for n in range(len(path) - 2, -1, -1)

@@ -210,7 +210,7 @@ def load_document(path: str | Path, text: str | None = None) -> Document:
         sniffed = foreign_rule_format(text)
         if sniffed is not None:   # another tool's rule file under a YAML name: say so, quote none of it
             raise InputError(_foreign_rules(path_s, sniffed, by_name=False)) from None
-        line, col, what = _syntax_message_or_raw(text, e)   # newuser (issue 16 item 5): plain words, a direction
+        line, col, what = _syntax_message_or_raw(text, e)   # plain words, a direction
         raise InputError(_unquoted(Problem(Location(path_s, line, col), what), text, path_s)) from None
     except InputError as e:   # a duplicate key, a tag, ...: quoted only from a file that says it is fuzzycloth's
         raise InputError([_unquoted(p, text, path_s) for p in e.problems]) from None
@@ -260,7 +260,7 @@ def foreign_rule_format(text: str) -> str | None:
 
 
 def _foreign_rules(path: str, ext: str, by_name: bool) -> Problem:
-    from .fuzzy.formats import FOREIGN
+    from .rule_formats import FOREIGN
     what = f"{'an' if FOREIGN[ext][0] in 'AEIOU' else 'a'} {FOREIGN[ext]} rule file"
     if by_name:
         said = f"this is {what} (by its extension), not a YAML file such as a scene config"
@@ -336,7 +336,7 @@ def _convert(node, loader, keypath: KeyPath, doc: Document, count: list, depth: 
             out[key] = _convert(value_node, loader, keypath + (key,), doc, count, depth + 1)
         return out
     if isinstance(node, yaml.SequenceNode):
-        for item in node.value:   # newuser (issue 16 item 5): an over-indented item read as text
+        for item in node.value:   # an over-indented item read as text
             problem = continued_list_item(item, doc)
             if problem is not None:
                 raise InputError(problem)
@@ -434,7 +434,7 @@ def non_finite_values(data) -> list[tuple]:
     return found
 
 
-# --- newuser (issue 16 item 5): YAML syntax errors, indentation above all, as one plain message
+# --- YAML syntax errors, indentation above all, as one plain message
 # with the direction of the fix. PyYAML's own words ("while parsing a block mapping, expected
 # <block end>, but found '<block mapping start>'", "mapping values are not allowed here") say
 # what the parser met, not what the writer did; the lines around the mark say that.
@@ -694,4 +694,3 @@ def continued_list_item(node, doc: "Document"):
                            f"(line {first + 1}), so YAML reads it as the rest of that item's text; indent it less, "
                            f"to {_col(max(dash_col, 0))}, as the '-' on line {first + 1}")
     return None
-# --- end newuser

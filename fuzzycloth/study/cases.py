@@ -35,8 +35,9 @@ def load_case_scene(path: str, overrides, origins: dict | None = None):
 
 
 # -- code version ------------------------------------------------------------------------
-_NOT_RESULTS = {"study/report.py", "study/ranking.py", "study/commands.py", "study/executors.py", "study/store.py", "study/spec.py",
+_NOT_RESULTS = {"study/report.py", "study/ranking.py", "study/executors.py", "study/store.py", "study/spec.py",
                 "study/axes.py", "paper.py", "cli.py", "figures.py", "scene/plots.py", "fuzzy/plot.py"}
+_NOT_RESULTS_FOLDERS = ("commands/",)   # the CLI's command families
 
 
 @functools.lru_cache(maxsize=1)
@@ -49,7 +50,7 @@ def code_version() -> str:
     h = hashlib.sha256(fuzzycloth.__version__.encode())
     for f in sorted(list(root.rglob("*.py")) + list(root.rglob("schemas/*.yaml"))):
         rel = f.relative_to(root).as_posix()
-        if rel in _NOT_RESULTS:
+        if rel in _NOT_RESULTS or rel.startswith(_NOT_RESULTS_FOLDERS):
             continue
         h.update(rel.encode())
         h.update(f.read_bytes())

@@ -2,7 +2,7 @@
 in worker processes (default) or on a dask.distributed cluster, store each as it arrives, then
 time each case's stepper alone (the quiet cost pass).
 
-    run_study(study, out_dir, workers=None, scheduler=None, progress=True, fresh=False) -> Outcome
+    run_study(study, out_dir, workers=None, scheduler=None, progress=True, fresh=False) -> StudyResult
 
 The parent resolves every case once into its typed scene (the rule file parsed into it); a
 worker receives that scene and its reference, runs the case and returns the record. Workers
@@ -76,7 +76,7 @@ class ResolvedCase:
 
 
 @dataclass
-class Reference:
+class SharedReference:
     """One physical scene's reference, shared by its cases."""
     key: str
     scene: object                    # the first case's scene (its physics is the reference's)
@@ -86,13 +86,13 @@ class Reference:
 
 
 @dataclass
-class Prepared:
+class PreparedStudy:
     cases: list                      # of ResolvedCase, one per study case
-    refs: dict = field(default_factory=dict)  # reference key -> Reference
+    refs: dict = field(default_factory=dict)  # reference key -> SharedReference
 
 
 @dataclass
-class Outcome:
+class StudyResult:
     out_dir: Path
     rows: list                 # per study case: labels + record
     ran: int                   # cases computed in this call
@@ -350,7 +350,7 @@ def _failed_key(case) -> str:
     return hashlib.sha256(json.dumps([case.scene, list(case.overrides), C.code_version()]).encode()).hexdigest()
 
 
-def prepare(study, out_dir: Path, progress: bool = True, refuse: bool = False) -> Prepared:
+def prepare(study, out_dir: Path, progress: bool = True, refuse: bool = False) -> PreparedStudy:
     """Resolve every case once into its typed scene, and group the cases that need a reference by
     physical scene: one reference each, at the union of their comparison times. Writes nothing.
     A case whose scene is refused becomes a failed case, or, with `refuse` (the command line's
@@ -368,17 +368,17 @@ def prepare(study, out_dir: Path, progress: bool = True, refuse: bool = False) -
         rk = None
         if C.wants_reference(scene):
             rk = C.reference_key(scene)
-            r = refs.setdefault(rk, Reference(rk, scene, set(), str(Path(out_dir) / REFS_DIR / rk)))
+            r = refs.setdefault(rk, SharedReference(rk, scene, set(), str(Path(out_dir) / REFS_DIR / rk)))
             r.times.update(np.round(C.comparison_times(scene), 9).tolist())
         resolved.append(ResolvedCase(case, C.case_key(scene, study.want), scene, ref=rk))
     bar.close()
     if refuse and problems:
         raise InputError(problems)
-    return Prepared(resolved, refs)
+    return PreparedStudy(resolved, refs)
 
 
 def run_study(study, out_dir, *, workers=None, scheduler=None, progress=True, fresh=False,
-              executor=None, cost_pass=True, refuse_bad_cases=False) -> Outcome:
+              executor=None, cost_pass=True, refuse_bad_cases=False) -> StudyResult:
     """Run (or resume) `study` into `out_dir`. A case whose scene is refused is a failed case, or,
     with `refuse_bad_cases`, refuses the study (InputError) before anything runs or is written."""
     t_start = time.perf_counter()
@@ -456,7 +456,7 @@ def run_study(study, out_dir, *, workers=None, scheduler=None, progress=True, fr
                      "group": rc.case.group, "overrides": list(rc.case.overrides),
                      "method": rc.scene.method if rc.scene else None, "rules": rc.rules,
                      **rec, **costs.get(rc.key, {})})
-    return Outcome(out, rows, len(todo), skipped, failed, seconds, refs_desc, runs=runs, cost_seconds=cost_seconds)
+    return StudyResult(out, rows, len(todo), skipped, failed, seconds, refs_desc, runs=runs, cost_seconds=cost_seconds)
 
 
 def _drain(ex, futs: dict, bar, on_done):
@@ -476,7 +476,7 @@ def _drain(ex, futs: dict, bar, on_done):
             bar.refresh()
 
 
-def _references(ex, prep: Prepared, todo, fresh: bool, progress: bool) -> dict:
+def _references(ex, prep: PreparedStudy, todo, fresh: bool, progress: bool) -> dict:
     """Solve the missing references in the workers (each returns its track; the client stores it in
     the study folder), build each rule base's evaluator once, and share every reference the cases
     need with the workers: {reference key: handle for `cases.execute`}."""
@@ -556,7 +556,7 @@ def _run_cases(ex, study, todo, handles, store, skipped, progress, refs=None) ->
     return state["failed"] + state["diverged"]
 
 
-def _cost_pass(ex, prep: Prepared, store, progress: bool) -> None:
+def _cost_pass(ex, prep: PreparedStudy, store, progress: bool) -> None:
     """Time each stored case's stepper alone, one case at a time (nothing else of the study runs),
     for every case that has no cost yet: the cost is comparable between cases, its spread says how
     far to trust a difference."""

@@ -21,7 +21,7 @@ from .ranking import ERROR_SAME_REL, cost_of, pareto, same_cost  # noqa: F401 - 
 from ..figures import MIN_FONT_PT, OUTCOME_COLOURS as COLORS, colour, look
 from ..scene.record import OUTCOME_VALUES as OUTCOMES   # ok, diverged, unstable, frozen, saturated, wrong_speed, failed
 
-FONT = MIN_FONT_PT          # the smallest text in a report's figures (issue 16 item 6)
+FONT = MIN_FONT_PT          # the smallest text in a report's figures
 MARKERS = {"ok": "o", "diverged": "x", "unstable": "P", "frozen": "s", "saturated": "^", "wrong_speed": "v", "failed": "D"}
 HOLLOW = ("frozen", "saturated", "wrong_speed", "unstable")
 
@@ -306,6 +306,18 @@ work_precision_section = _work_precision   # public: `fuzzycloth paper` draws it
 
 
 # -- stability ---------------------------------------------------------------------------------
+def _substeps(row) -> int:
+    """The stepper.substeps of a case (1 unless one of its overrides sets it)."""
+    for o in row.get("overrides") or ():
+        key, _, value = str(o).partition("=")
+        if key == "stepper.substeps":
+            try:
+                return int(value)
+            except ValueError:
+                return 1
+    return 1
+
+
 def predicted_dt(method: str, omega: float | None, drag: float, mass: float) -> float | None:
     """Linear step limit for a mode omega with the drag's damping ratio zeta = c / (2 m omega)."""
     from ..plant.diagnostics import forward_euler_dt_limit, symplectic_euler_dt_limit
@@ -478,7 +490,8 @@ def _outcome_legend(fig, ax, lines: bool):
 def control_curve(rules_path: str, dt: float, mass: float, force_scale: float = 1.0):
     """(F, dx, line) of a rule file over its input universe; line = F dt^2/m. A file whose scales
     follow the scene (`unit` in the rule file) is drawn in newtons and lengths: force_scale is the
-    scene's m|g| + |wind| per node (fuzzycloth.scene.build.relative_scales)."""
+    scene's m|g| + |wind| per node (fuzzycloth.scene.build.relative_scales). A file of several inputs
+    is drawn over its first input in a uniform field (scene.build.uniform_field_inputs)."""
     from ..fuzzy.evaluator import Evaluator
     from ..fuzzy.rulefile import load_rules
     spec = load_rules(rules_path)
@@ -486,7 +499,8 @@ def control_curve(rules_path: str, dt: float, mass: float, force_scale: float = 
     ev = Evaluator(spec)
     var = spec.variable(spec.input_names[0])
     x = np.linspace(var.universe[0], var.universe[1], 721)
-    dx = np.asarray(ev.evaluate({var.name: x})[spec.output_names[0]], dtype=float)
+    from ..scene.build import uniform_field_inputs     # a many-input file: its section in a uniform field
+    dx = np.asarray(ev.evaluate(uniform_field_inputs(spec, var.name, x))[spec.output_names[0]], dtype=float)
     fs = force_scale if var.unit == "force_scale" else 1.0
     if spec.variable(spec.output_names[0]).unit == "dt2_over_m":
         dx = dx * dt * dt / mass * fs
@@ -632,7 +646,9 @@ def _designs(study, rows, out):
     table += [row("not ranked", c) for c in ranking.out]
     for d in baseline:
         c = cands[d]
-        table.append(row("for scale", c, f"{d.replace('_', ' ')} (not ranked)", "0 (its step is the line)", "-"))
+        k = _substeps(next((r for r in rows if r["labels"].get("design") == d), {}))
+        table.append(row("for scale", c, f"{d.replace('_', ' ')} (not ranked)",
+                         "0 (its step is the line)" if k == 1 else f"- ({k} steps of Δt/{k})", "-"))
     base_rows = [(d, next((r for r in rows if r["labels"].get("design") == d and _dt(r) == rank_dt), None))
                  for d in baseline]
     scale = " ".join(f"For scale, {label.replace('_', ' ')} on the same cases at {at_dt}: rms error "

@@ -37,6 +37,23 @@ AXIS_KINDS = ("values", "linear", "log", "rules", "variants", "zip")
 
 
 @dataclass(frozen=True)
+class ReportKind:
+    """A study report's `kind:` (its section, written by fuzzycloth.study.report) and the metrics it needs."""
+    name: str
+    needs: tuple = ()
+    about: str = ""
+
+
+#: the one registry of report kinds, read by the study schema's enum and the report
+REPORT_KINDS: dict = {k.name: k for k in (
+    ReportKind("table", about="the cases' metrics, one row per case"),
+    ReportKind("work_precision", ("error_rms", "cpu_s_per_sim_s"), "error against CPU time per simulated second"),
+    ReportKind("stability", about="the outcome per dt x stiffness"),
+    ReportKind("designs", ("error_rms", "ms_per_step"), "the rule files ranked by the ranking rule"),
+)}
+
+
+@dataclass(frozen=True)
 class Case:
     scene: str              # absolute path of the base scene
     overrides: tuple        # KEY=VALUE strings, applied in order
@@ -279,7 +296,7 @@ def study_from_document(doc: Document, cli_overrides: tuple, file_kind: str = "s
     if {"cpu_s_per_sim_s", "ms_per_step"} & set(metrics):   # a cost measured in the crowd: its quiet-pass twin too
         metrics += tuple(m for m in COST_METRICS if m not in metrics)
     kind = d.get("report", {}).get("kind", "table")
-    need = {"work_precision": ("error_rms", "cpu_s_per_sim_s"), "designs": ("error_rms", "ms_per_step")}.get(kind, ())
+    need = REPORT_KINDS[kind].needs if kind in REPORT_KINDS else ()
     lacking = [m for m in need if m not in metrics]
     if lacking:
         p.error(doc.at(("metrics",)), f"report kind '{kind}' needs the metric{'s' if len(lacking) > 1 else ''} "

@@ -62,7 +62,8 @@ def seeds(suffix: str) -> tuple[str, ...]:
     from tests.interop.test_formats import TIPPER_FLL
 
     from fuzzycloth.errors import InputError
-    from fuzzycloth.fuzzy.formats import check_foreign, render
+    from fuzzycloth.fuzzy.formats import render
+    from fuzzycloth.fuzzy.rulefile import check_foreign
     out = [TIPPER_FLL]
     for name in ("tipper.fis", "shower.fis", "tank.fis", "mam21.fis"):
         path = DATA / "fuzzylite" / name

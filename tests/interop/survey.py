@@ -106,7 +106,7 @@ def _with_default(path: Path, fld: Path):
     """The file with each output's `default: nan` replaced by the middle of its range, compared
     with the published outputs where fuzzylite gives a number (it gives NaN where no rule fires):
     this checks the term mapping of files refused only for that NaN."""
-    from fuzzycloth.fuzzy.formats import check_foreign
+    from fuzzycloth.fuzzy.rulefile import check_foreign
     from fuzzycloth.fuzzy.formats.evaldata import evaluate_file
     text = path.read_text()
     out, lo_hi = [], None

@@ -7,7 +7,8 @@ import numpy as np
 import pytest
 
 from fuzzycloth.errors import InputError
-from fuzzycloth.fuzzy.formats import check_foreign, render
+from fuzzycloth.fuzzy.formats import render
+from fuzzycloth.fuzzy.rulefile import check_foreign
 from fuzzycloth.fuzzy.rulefile import load_rules
 
 from .conftest import DATA, ROOT, canonical, run_cli
@@ -269,8 +270,11 @@ def test_a_scene_runs_a_fis_controller_like_its_yaml(tmp_path):
 
 
 def test_the_cli_knows_the_foreign_suffixes_without_importing_the_readers():
-    """cli.py decides whether a file is .fis/.fll/.fcl from interop_cli (no fuzzy import); its list
-    must be the readers' own."""
-    from fuzzycloth import interop_cli
+    """cli.py decides whether a file is .fis/.fll/.fcl from the one format registry (no fuzzy
+    import), which the readers take their list from; every format it names has its reader and writer."""
+    from fuzzycloth import rule_formats
     from fuzzycloth.fuzzy import formats
-    assert set(interop_cli.FOREIGN_SUFFIXES) == set(formats.FOREIGN)
+    assert formats.is_foreign is rule_formats.is_foreign and formats.FOREIGN is rule_formats.FOREIGN
+    for suffix, f in rule_formats.FORMATS.items():
+        module = formats._module(suffix)
+        assert callable(module.write) and (not f.foreign or callable(module.read)), suffix

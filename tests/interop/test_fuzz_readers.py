@@ -7,7 +7,7 @@ import string
 from hypothesis import HealthCheck, given, settings, strategies as st
 
 from fuzzycloth.errors import InputError
-from fuzzycloth.fuzzy.formats import check_foreign
+from fuzzycloth.fuzzy.rulefile import check_foreign
 
 from .conftest import DATA
 from .test_formats import TIPPER_FLL

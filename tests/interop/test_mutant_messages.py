@@ -7,7 +7,7 @@ import re
 import pytest
 
 from fuzzycloth.errors import InputError
-from fuzzycloth.fuzzy.formats import check_foreign
+from fuzzycloth.fuzzy.rulefile import check_foreign
 
 from .conftest import run_cli
 from .test_formats import TIPPER_FCL, TIPPER_FIS, TIPPER_FLL

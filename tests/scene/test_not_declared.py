@@ -314,5 +314,11 @@ def test_force_evaluations_per_step(tmp_path, monkeypatch, method, quantities, p
     calls = _count_total_force(monkeypatch, kernels)
     result = simulate(scene, progress=False, built=built)
     assert result.failure is None
+    if kernels == "numba":
+        # in compiled blocks (fuzzycloth.scene.blocks) the steps evaluate their forces inside the
+        # block, which reads the external forces once (and once when the run sets it up), and the
+        # force probe is the force the step computed: no evaluation of its own
+        assert 1 < len(calls) <= 3
+        return
     # per_step in each of the 17 steps, plus the stepper's own one in the untimed warm-up step
     assert len(calls) == per_step * 17 + 1

@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from fuzzycloth.scene.config import (Cloth, Controller, Initial, PinSpec, Scene, SpringFamily, Stepper,
+from fuzzycloth.scene.config import (Cloth, ControllerConfig, Initial, PinSpec, Scene, SpringFamily, StepperConfig,
                                      load_scene)
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -50,7 +50,7 @@ def _frozen_all_the_way(value, path="scene"):
 
 def test_scene_is_typed_and_immutable(small):
     s = load_scene(small)
-    assert isinstance(s, Scene) and isinstance(s.cloth, Cloth) and isinstance(s.stepper, Stepper)
+    assert isinstance(s, Scene) and isinstance(s.cloth, Cloth) and isinstance(s.stepper, StepperConfig)
     assert isinstance(s.initial, Initial) and s.initial.at_rest
     _frozen_all_the_way(s)
     with pytest.raises(dataclasses.FrozenInstanceError):
@@ -87,7 +87,7 @@ def test_old_accessors_keep_working(small):
 
 def test_as_dict_is_canonical_and_fresh(tmp_path):
     s = load_scene(FLAG)
-    assert isinstance(s.controller, Controller) and s.controller is s.stepper.controller
+    assert isinstance(s.controller, ControllerConfig) and s.controller is s.stepper.controller
     assert s.rules_path == s.controller.rules == str(RULES / "paper.yaml")
     d = s.as_dict()
     c = d["stepper"]["controller"]

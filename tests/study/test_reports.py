@@ -157,10 +157,15 @@ def test_compare_says_why_the_first_ranks_first_and_shows_symplectic_euler_for_s
     report = (out / "report.md").read_text()
     with open(out / "results.csv") as fh:
         rows = {r["design"]: r for r in csv.DictReader(fh)}
-    assert set(rows) == {"tri3", "tri3_mom", "symplectic_euler"}
+    assert set(rows) == {"tri3", "tri3_mom", "symplectic_euler", "symplectic_euler_x2"}
     # symplectic Euler is a row of the table for scale, not a ranked design
     se = next(line for line in report.splitlines() if line.startswith("| for scale | symplectic euler (not ranked) |"))
     assert f"| {rows['symplectic_euler']['outcome']} |" in se, se
+    x2 = next(line for line in report.splitlines()
+              if line.startswith("| for scale | symplectic euler x2 (not ranked) |"))
+    assert "(2 steps of Δt/2)" in x2 and "its step is the line" not in x2, x2
+    # two substeps are twice as accurate (first order), measured on the same cases
+    assert float(rows["symplectic_euler_x2"]["error_rms"]) < 0.7 * float(rows["symplectic_euler"]["error_rms"])
     first = next(line for line in report.splitlines() if line.startswith("| 1 | "))
     winner = first.split("|")[2].strip().strip("`")
     assert winner in ("tri3", "tri3_mom")

@@ -18,7 +18,7 @@ def test_compare_two_rule_files(tmp_path):
                             "-o", out, "--set", "stepper.duration=0.1", "--workers", "2", "--quiet")
     assert code == 0, err
     rows = _rows(out / "results.csv")
-    assert [r["design"] for r in rows] == ["tri3", "tri3_mom", "symplectic_euler"]   # symplectic Euler for scale
+    assert [r["design"] for r in rows] == ["tri3", "tri3_mom", "symplectic_euler", "symplectic_euler_x2"]   # one-step and two-substep symplectic Euler for scale
     assert all(r["outcome"] in ("ok", "frozen", "saturated", "wrong_speed") and float(r["error_rms"]) > 0 for r in rows)
     assert all(r["steps"] == "10" for r in rows)
     report = (out / "report.md").read_text()
@@ -81,7 +81,7 @@ def test_compare_names_designs_by_stem_or_as_typed_when_stems_collide(tmp_path, 
     comparison with the original): both are `paper`, so each is named as typed, the shipped one
     marked; distinct stems stay short; full paths only when the typed names collide too."""
     from fuzzycloth.examples import resolve
-    from fuzzycloth.study.commands import design_labels
+    from fuzzycloth.commands.study import design_labels
     monkeypatch.chdir(tmp_path)
     (tmp_path / "mine").mkdir()
     mine = tmp_path / "mine" / "paper.yaml"
