@@ -4,6 +4,17 @@ first that applies wins; the others found are named in the reason):
 
 * **diverged**: the run stopped at a non-finite state or a strain past the scene's limit (or a
   controller refused its observation).
+* **unstable**: (before the others: a run that gained energy it was never given is unstable
+  whatever else it did) the energy balance E - E0 - W (energy minus its start minus the work of wind,
+  drag and spring damping) at the end of the run exceeds ENERGY_GAIN_SHARE of the energy exchanged (the initial
+  kinetic and elastic energy, the gravity energy released, and all work in or out): the
+  stepper gave the cloth energy it was never given, NaN or not. Independent of any strain limit.
+  Drag and spring damping can only take energy out: the positive work they do in a step (the
+  step pushed the cloth along its own velocity) is the step's own gain, counted in the balance,
+  not in W; also **unstable** when that gain exceeds DISSIPATIVE_GAIN_SHARE of the energy
+  exchanged, or, where a reference is solved, when the kinetic energy at the end exceeds
+  KINETIC_EXCESS_FACTOR times the reference's (the reference's taken as at least
+  KINETIC_FLOOR_SHARE of its own peak, so that a reference at rest at the end is no cause).
 * **frozen**: at least FROZEN_SHARE of the free node components were frozen over the run: no
   rule of the controller's rule file fires at the component's (clipped) input at the end, or it
   did not move (|dx| <= STILL_REL x spacing) for a sustained window of
@@ -18,16 +29,6 @@ first that applies wins; the others found are named in the reason):
   controller's gain g against dt^2/m_i makes the step symplectic Euler at an effective step
   sqrt(g m_i), time scale sqrt(g / (dt^2/m_i)). Too slow (the paper's rule base at dt = 0.1:
   0.1x) and too fast (the same rule base at dt = 0.001: about 10x) alike.
-* **unstable**: the energy balance E - E0 - W (energy minus its start minus the work of wind,
-  drag and spring damping) at the end of the run exceeds ENERGY_GAIN_SHARE of the energy exchanged (the initial
-  kinetic and elastic energy, the gravity energy released, and all work in or out): the
-  stepper gave the cloth energy it was never given, NaN or not. Independent of any strain limit.
-  Drag and spring damping can only take energy out: the positive work they do in a step (the
-  step pushed the cloth along its own velocity) is the step's own gain, counted in the balance,
-  not in W; also **unstable** when that gain exceeds DISSIPATIVE_GAIN_SHARE of the energy
-  exchanged, or, where a reference is solved, when the kinetic energy at the end exceeds
-  KINETIC_EXCESS_FACTOR times the reference's (the reference's taken as at least
-  KINETIC_FLOOR_SHARE of its own peak, so that a reference at rest at the end is no cause).
 * **ok**: none of these.
 
 Why these numbers. 5 % frozen is one component in twenty: a visible patch of a cloth that has
@@ -135,8 +136,10 @@ def verdict(failure, findings, notes) -> tuple[str, str]:
     rank = {o: i for i, o in enumerate(PRECEDENCE)}
     found = sorted(findings, key=lambda f: rank[f[0]])
     if found:
-        (first, why), rest = found[0], found[1:]
-        also = "; also " + ", ".join(o.value for o, _ in rest) if rest else ""
+        first = found[0][0]
+        why = "; and ".join(w for o, w in found if o == first)          # every reason for the outcome given
+        rest = list(dict.fromkeys(o.value for o, _ in found if o != first))   # the others, once each
+        also = "; also " + ", ".join(rest) if rest else ""
         return first.value, f"{why}{also}"
     return Outcome.OK.value, "; ".join(notes) + " (below the thresholds)" if notes else "ok"
 

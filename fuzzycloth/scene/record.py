@@ -35,7 +35,7 @@ class Outcome(str, enum.Enum):
 
 
 #: the order in which outcomes are decided (and in which tables sort them, worst last)
-PRECEDENCE = (Outcome.DIVERGED, Outcome.FROZEN, Outcome.SATURATED, Outcome.WRONG_SPEED, Outcome.UNSTABLE)
+PRECEDENCE = (Outcome.DIVERGED, Outcome.UNSTABLE, Outcome.FROZEN, Outcome.SATURATED, Outcome.WRONG_SPEED)
 #: every outcome value, as tables list them
 OUTCOME_VALUES = tuple(o.value for o in (Outcome.OK, Outcome.DIVERGED, Outcome.UNSTABLE, Outcome.FROZEN,
                                          Outcome.SATURATED, Outcome.WRONG_SPEED, Outcome.FAILED))

@@ -105,15 +105,20 @@ def test_energy_csv_and_summary_agree(tmp_path):
 # ---------------------------------------------------------------------------------------------
 
 def test_verdict_precedence():
+    """diverged, then unstable (energy the cloth was never given outranks what else a run did:
+    a run that saturated its rule base while gaining energy is unstable), frozen, saturated,
+    wrong_speed; every reason for the winning outcome is kept, the others are named once."""
     from fuzzycloth.scene import outcome as O
     from fuzzycloth.scene.record import Outcome as E
     fail = {"step": 3, "time": 0.03, "reason": "non-finite"}
     assert O.verdict(fail, [(E.FROZEN, "x")], [])[0] == "diverged"
-    assert O.verdict(None, [(E.UNSTABLE, "u"), (E.FROZEN, "f")], [])[0] == "frozen"
-    assert O.verdict(None, [(E.WRONG_SPEED, "w"), (E.SATURATED, "s")], [])[0] == "saturated"   # saturated wins
-    assert O.verdict(None, [(E.UNSTABLE, "u"), (E.WRONG_SPEED, "w")], [])[0] == "wrong_speed"
-    out, why = O.verdict(None, [(E.UNSTABLE, "u"), (E.WRONG_SPEED, "w")], [])
-    assert "also unstable" in why
+    assert O.verdict(None, [(E.FROZEN, "f"), (E.UNSTABLE, "u")], [])[0] == "unstable"
+    assert O.verdict(None, [(E.SATURATED, "s"), (E.UNSTABLE, "u")], [])[0] == "unstable"
+    assert O.verdict(None, [(E.WRONG_SPEED, "w"), (E.SATURATED, "s")], [])[0] == "saturated"
+    assert O.verdict(None, [(E.WRONG_SPEED, "w"), (E.FROZEN, "f")], [])[0] == "frozen"
+    out, why = O.verdict(None, [(E.SATURATED, "s"), (E.UNSTABLE, "energy"), (E.UNSTABLE, "kinetic"),
+                                (E.WRONG_SPEED, "w"), (E.SATURATED, "s2")], [])
+    assert out == "unstable" and why == "energy; and kinetic; also saturated, wrong_speed"
     assert O.verdict(None, [], ["a", "b"]) == ("ok", "a; b (below the thresholds)")
     assert O.still_steps_needed(0.01) == 50 and O.still_steps_needed(0.05) == O.FROZEN_STILL_STEPS
 
