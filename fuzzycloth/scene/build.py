@@ -78,6 +78,71 @@ class Watch:
                 f"{self.operating_range}, input_scale {self.input_scale:g})")
 
 
+class ObservingWatch:
+    """`Watch` of a rule base of several inputs, each observing its own quantity of the node
+    (`observe:` in the rule file; fuzzycloth.control.observations): per rule input its
+    observation, scale, universe and operating range (between the peaks of its outermost terms;
+    the universe for an input whose terms share one peak).
+
+    `beyond_counts(model, state, free)` counts, per rule input, the free (node, component) inputs
+    beyond its operating range at that state (what the saturation monitor sums over the run);
+    `classify_state(model, state)` gives `classify`'s three arrays at a state: `clipped` and
+    `beyond_operating` where any input is, `no_fire` where no rule fires at the (clipped) inputs.
+    """
+
+    def __init__(self, spec, output_name: str, input_scales: dict):
+        from ..fuzzy.inference import Prepared
+        from ..fuzzy.membership import SHAPES
+        from ..observations import DEFAULT_OBSERVATION
+        self.output = output_name
+        self.inputs = []
+        for var in spec.inputs:
+            centres = [float(SHAPES[t.shape].centre(t.params)) for t in var.terms]
+            universe = (float(var.universe[0]), float(var.universe[1]))
+            # an input whose terms share one peak (one term: the output does not grow with it
+            # anywhere) has no range to saturate: only its clipping at the universe's ends counts
+            operating = (min(centres), max(centres)) if min(centres) < max(centres) else universe
+            self.inputs.append((var.name, var.observe or DEFAULT_OBSERVATION, float(input_scales[var.name]),
+                                universe, operating))
+        self.observes = tuple(dict.fromkeys(obs for _, obs, _, _, _ in self.inputs))
+        self._prep = Prepared(spec)
+
+    def rule_inputs(self, model, state) -> dict:
+        """{rule input: (N, 3) values} at `state`, before clipping."""
+        from ..control.observations import observe
+        seen = observe(self.observes, model, state.x, state.v, state.f_eff)
+        return {name: np.asarray(seen[obs], dtype=float) * scale for name, obs, scale, _, _ in self.inputs}
+
+    def beyond_counts(self, model, state, free) -> dict:
+        """free: the free nodes (N,) or free components (N, 3)."""
+        x = self.rule_inputs(model, state)
+        free = np.asarray(free, dtype=bool)
+        free = free[:, None] if free.ndim == 1 else free
+        out = {}
+        with np.errstate(invalid="ignore"):
+            for name, _, _, _, (olo, ohi) in self.inputs:
+                out[name] = int((((x[name] < olo) | (x[name] > ohi)) & free).sum())
+        return out
+
+    def classify_state(self, model, state) -> dict:
+        x = self.rule_inputs(model, state)
+        shape = next(iter(x.values())).shape
+        clipped, beyond = np.zeros(shape, dtype=bool), np.zeros(shape, dtype=bool)
+        xc = {}
+        with np.errstate(invalid="ignore"):
+            for name, _, _, (lo, hi), (olo, ohi) in self.inputs:
+                clipped |= (x[name] < lo) | (x[name] > hi)
+                beyond |= (x[name] < olo) | (x[name] > ohi)
+                xc[name] = np.clip(x[name], lo, hi).ravel()
+        fired = self._prep.fired(self._prep.activations(xc), self.output)
+        no_fire = ~np.asarray(fired, dtype=bool).reshape(shape)
+        return {"no_fire": no_fire, "clipped": clipped, "beyond_operating": beyond}
+
+    def __repr__(self) -> str:
+        parts = ", ".join(f"{n} ({obs}, operating range {r})" for n, obs, _, _, r in self.inputs)
+        return f"ObservingWatch({parts} -> {self.output})"
+
+
 def uniform_field_inputs(spec, name: str, x) -> dict:
     """{input: values} of a rule file whose input `name` is x, in a uniform field: the other inputs
     that observe a force (own, neighbours' mean) are x too, the rest 0, each clipped to its universe.
@@ -340,11 +405,13 @@ def build(scene: Scene, progress: bool = False) -> Built:
     from ..control import controlled_stepper
     universe, watch = None, None
     in_scale, calibrated = None, controller
-    if spec is not None and scene.controller.observes:   # calibrated in a uniform field; no one-input watch
+    if spec is not None and scene.controller.observes:   # calibrated in a uniform field; a watch of every input
         ctl = scene.controller
         universe = spec.variable(ctl.input).universe
-        in_scale = observing_scales(spec, ctl, scene, model)[0][ctl.input]
+        scales = observing_scales(spec, ctl, scene, model)[0]
+        in_scale = scales[ctl.input]
         calibrated = UniformField(controller)
+        watch = ObservingWatch(spec, ctl.output, scales)
         if np.ndim(controller.output_scale):   # at the mean mass, as the target dt^2/m is
             from dataclasses import replace
             at_mean = float(controller.output_scale[0, 0] * model.mass[0] / np.mean(model.mass))

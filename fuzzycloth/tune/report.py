@@ -123,7 +123,7 @@ def convergence_plot(tuning, study, path: Path):
 
 def _input_scale(built, name: str) -> float:
     """The scale from the observation to the rule input `name` of a built fuzzy scene."""
-    if built.watch is not None:
+    if getattr(built.watch, "input_scale", None) is not None:      # one input
         return built.watch.input_scale
     return float(built.controller.input_scales[built.rules.input_names.index(name)])   # several observations
 

@@ -318,3 +318,53 @@ def test_compare_reports_a_two_input_design_beside_a_one_input_one(tmp_path):
     report = (tmp_path / "cmp" / "report.md").read_text()
     rows = [r for r in report.splitlines() if r.startswith("| one | paper_flag") or r.startswith("| two | paper_flag")]
     assert len(rows) == 2 and all("| ok |" in r for r in rows), rows
+
+
+# -- the outcome monitors see every input of a several-observation rule base -----------------------
+
+def _neighbour_scene(extra=(), steps=40):
+    from fuzzycloth.scene.config import load_scene
+    return load_scene(ROOT / "configs" / "paper_flag.yaml",
+                      ["outputs.cloth_times=null", "stepper.dt=0.03", f"stepper.steps={steps}",
+                       "stepper.duration=null", "reference.method=none",
+                       "stepper.controller.rules=neighbour_force", *extra])
+
+
+def test_watch_of_two_inputs_counts_each_input_beyond_its_operating_range():
+    """A known field: one interior node with a rule input of 20 in x (both inputs' operating ranges
+    are +-12 force scales) and 0 elsewhere. Its own-force input is beyond (1 component); the
+    neighbour-mean input of each of its 4 neighbours is 20/4 = 5, inside; at 80 the neighbours'
+    mean (20) is beyond too (4 components), and nothing else is."""
+    from dataclasses import replace
+
+    from fuzzycloth.scene.build import ObservingWatch, build
+    built = build(_neighbour_scene(), progress=False)
+    w, model = built.watch, built.model
+    assert isinstance(w, ObservingWatch) and [n for n, *_ in w.inputs] == ["effective_force", "neighbour_force"]
+    scale = {n: sc for n, _, sc, _, _ in w.inputs}
+    assert scale["effective_force"] == scale["neighbour_force"] > 0
+    rows, cols = model.shape
+    node = 5 * cols + 7
+    free = ~model.pinned_mask(0.0)[:, None] & np.ones((1, 3), dtype=bool)
+    for rule_input, own, neigh in ((20.0, 1, 0), (80.0, 1, 4)):
+        f = np.zeros((rows * cols, 3))
+        f[node, 0] = rule_input / scale["effective_force"]
+        state = replace(built.state, f_eff=f)
+        assert w.beyond_counts(model, state, free) == {"effective_force": own, "neighbour_force": neigh}
+        cls = w.classify_state(model, state)
+        assert int(cls["beyond_operating"].sum()) == own + neigh == int(cls["clipped"].sum())
+        assert not cls["no_fire"].any()       # trimf terms that cover the universe: a rule fires everywhere
+
+
+def test_a_two_input_design_driven_past_its_inputs_is_counted_saturated():
+    """input_scale 14 puts the flag's inputs (about 1 force scale at rest under gravity) past +-12
+    most of the time: the share counted must be far above the 10 % threshold and the run flagged
+    saturated (here it also gains energy, which outranks it: the scale raises the gain too); at
+    the shipped scale the inputs stay inside, and the note gives each input's share."""
+    from fuzzycloth.scene.run import simulate
+    hot = simulate(_neighbour_scene(["stepper.controller.input_scale=14"], steps=30), progress=False).info
+    assert hot["saturated_share"] >= 0.5, hot["outcome_reason"]
+    assert hot["outcome"] == "saturated" or "also saturated" in hot["outcome_reason"], hot["outcome_reason"]
+    cold = simulate(_neighbour_scene(steps=30), progress=False).info
+    assert cold["saturated_share"] < 0.10 and cold["outcome"] == "ok", cold["outcome_reason"]
+    assert "inputs beyond the operating range: effective_force 0.0 %, neighbour_force 0.0 %" in cold["outcome_reason"]

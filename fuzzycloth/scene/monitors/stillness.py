@@ -49,7 +49,8 @@ class StillnessMonitor(Monitor):
         watch = getattr(ctx.built, "watch", None)
         frozen_run, frozen_end = over_run, at_end
         if watch is not None and np.isfinite(end.final.f_eff).all():
-            cls = watch.classify(end.final.f_eff)
+            cls = (watch.classify_state(ctx.model, end.final) if hasattr(watch, "classify_state")
+                   else watch.classify(end.final.f_eff))
             nf = np.asarray(cls["no_fire"]) & free
             no_fire = int(nf.sum())
             clipped = int((np.asarray(cls["clipped"]) & free).sum())
