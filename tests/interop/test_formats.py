@@ -235,13 +235,13 @@ def test_eval_on_a_grid_and_on_rows_matches_the_evaluator(tmp_path):
     assert np.allclose(got[:, 2], ev(service=np.array([2, 7.0]), food=np.array([1, 9.5]))["tip"], atol=1e-8)
 
 
-def test_eval_reports_the_deviation_from_a_published_fld():
+def test_eval_reports_the_deviation_from_a_published_fld(tmp_path):
     from .conftest import fuzzylite_examples
     root = fuzzylite_examples()
     if root is None:
         pytest.skip("pyfuzzylite (test extra) is not installed")
     r = run_cli("rules", "eval", DATA / "fuzzylite" / "tipper.fcl", root / "mamdani" / "matlab" / "tipper.fld",
-                "-o", "/dev/null", "--quiet")
+                "-o", tmp_path / "out.csv", "--quiet")      # (-o /dev/null is refused: a device is never replaced)
     assert r.returncode == 0, r.stderr
     m = re.search(r"tip: max \|ours - reference\| = (\S+) \((\S+) of its range\)", r.stdout)
     assert m and float(m.group(2)) < 1e-3, r.stdout
