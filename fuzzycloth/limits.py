@@ -110,12 +110,13 @@ COVERAGE_POINTS = _limit("coverage_points", 400_000, "points",
 COVERAGE_WORK = _limit("coverage_work", 400_000_000, "point-arrays",
                        "Budget of the coverage check's work: grid points x (distinct atoms + rules + output "
                        "terms). With many rules the grid is thinned further to stay below it.")
-SKFUZZY_RULES = _limit("skfuzzy_rules", 150, "rules",
+SKFUZZY_RULES = _limit("skfuzzy_rules", 1000, "rules",
                        "Most rules concluding on one output (the rules handed to one skfuzzy ControlSystem). "
-                       "skfuzzy's build re-walks every rule for each one added and orders them again on the "
-                       "first evaluation, so its time grows faster than the square of the count (measured: 49 "
-                       "rules 3.5 s, 100 rules 20 s, 196 rules 100 s); every command that evaluates a rule file "
-                       "pays it, and `check` builds it once to prove the file usable.")
+                       "skfuzzy's own `ControlSystem(rules)` re-derives the rule order for each rule added "
+                       "(about n^3: 100 rules 20 s, 196 rules 100 s); fuzzycloth composes the system's graph "
+                       "once instead (fuzzy/compile.py), and skfuzzy orders the rules once, on the first "
+                       "evaluation, which still grows about as the square of the count (measured with "
+                       "`check`: a 6-input file of 200 rules 7.8 s, of 700 rules 36 s).")
 RULE_ATOMS = _limit("rule_atoms", 2_000, "atoms", "Most 'var is term' atoms in one rule's condition.")
 RULE_DEPTH = _limit("rule_depth", 100, "levels",
                     "Deepest nesting of parentheses and 'not' in one rule's condition.")

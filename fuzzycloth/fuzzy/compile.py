@@ -9,6 +9,7 @@ from __future__ import annotations
 import warnings
 from dataclasses import dataclass
 
+import networkx as nx
 import numpy as np
 from skfuzzy import control as ctrl
 
@@ -87,4 +88,17 @@ def compile_spec(spec: FuzzySystemSpec, only_outputs: list[str] | None = None) -
             cons = [c % r.weight for c in cons]
         rules.append(ctrl.Rule(_expression(r.antecedent, antecedents), cons, label=r.name or f"rule{i + 1}",
                                and_func=AND_FUNCS[spec.and_op], or_func=OR_FUNCS[spec.or_op]))
-    return SkfuzzySystem(spec, ctrl.ControlSystem(rules), antecedents, consequents, tuple(rules))
+    return SkfuzzySystem(spec, control_system(rules), antecedents, consequents, tuple(rules))
+
+
+def control_system(rules: list) -> ctrl.ControlSystem:
+    """skfuzzy's `ControlSystem(rules)`, its graph composed once. `ControlSystem.addrule` checks a new
+    rule's label against `self.rules`, which re-derives the calculation order of every rule added
+    so far, and re-copies a second graph kept only for `view_n`: n rules cost about n^3 (measured:
+    100 rules 20 s, 196 rules 100 s). The rules' labels are unique here (rule1, rule2, ... or the
+    spec's distinct names), so the one composition gives the graph the n additions give; the
+    order is derived once, on the first evaluation. tests/interop/test_real_limits.py compares the two."""
+    cs = ctrl.ControlSystem()
+    if rules:
+        cs.graph = nx.compose_all([cs.graph] + [r.graph for r in rules])
+    return cs
