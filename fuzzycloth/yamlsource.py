@@ -135,6 +135,20 @@ def check_path(path_s: str, where: Location | None = None) -> None:
 def read_text(path: str | Path, what: str = "a YAML file") -> str:
     """The text of a regular file, bounded: special files (FIFO, device, folder) are refused
     without being opened, and a file past limits.FILE_BYTES without being read."""
+    return decode_utf8(str(path), read_bytes(path, what))
+
+
+def decode_utf8(path_s: str, data: bytes) -> str:
+    """`data` as UTF-8, or a refusal located at the first byte that is not."""
+    try:
+        return data.decode("utf-8")
+    except UnicodeDecodeError as e:
+        raise InputError(Problem(_position(path_s, data[:e.start].decode("utf-8", "replace"), e.start),
+                                 f"not UTF-8 text ({e.reason})")) from None
+
+
+def read_bytes(path: str | Path, what: str = "a YAML file") -> bytes:
+    """The bytes of a regular file, bounded as `read_text` says."""
     path_s = str(path)
     check_path(path_s)
     try:
@@ -160,11 +174,7 @@ def read_text(path: str | Path, what: str = "a YAML file") -> str:
         raise InputError(Problem(loc, f"cannot read file: {e.strerror}")) from None
     if len(data) > limit:
         raise InputError(Problem(loc, limits.FILE_BYTES.exceeded("the file", len(data))))
-    try:
-        return data.decode("utf-8")
-    except UnicodeDecodeError as e:
-        raise InputError(Problem(_position(path_s, data[:e.start].decode("utf-8", "replace"), e.start),
-                                 f"not UTF-8 text ({e.reason})")) from None
+    return data
 
 
 @dataclass(frozen=True)

@@ -57,8 +57,9 @@ def _rules_json(report, ev) -> dict:
     s = report.spec
 
     def var(v):
-        d = {"kind": v.kind, "name": v.name, "universe": list(v.universe), "points": v.points,
-             "terms": [{"label": t.label, "shape": t.shape, "params": list(t.params)} for t in v.terms]}
+        d = {"kind": v.kind, "name": v.name, "title": v.shown, "universe": list(v.universe), "points": v.points,
+             "terms": [{"label": t.label, "title": t.shown, "shape": t.shape, "params": list(t.params)}
+                       for t in v.terms]}
         if v.kind == "output":
             d.update(defuzzify=v.defuzzify, no_fire=v.no_fire)
         else:
@@ -100,9 +101,11 @@ def cmd_rules_show(args) -> int:
             extra = f", defuzzify {v.defuzzify}, no_fire {v.no_fire if v.no_fire is not None else 'not set'}"
         else:
             extra = f", out of range: {v.out_of_range}"
-        print(f"\n{v.kind} {v.name}: universe [{v.universe[0]:g}, {v.universe[1]:g}], {v.points} points{extra}")
+        named = f" (in the file: '{v.title}')" if v.title else ""
+        print(f"\n{v.kind} {v.name}{named}: universe [{v.universe[0]:g}, {v.universe[1]:g}], {v.points} points{extra}")
         for t in v.terms:
-            print(f"  {t.label:<8} {t.shape:<8} [{', '.join(f'{p:g}' for p in t.params)}]")
+            print(f"  {t.label:<8} {t.shape:<8} [{', '.join(f'{p:g}' for p in t.params)}]"
+                  + (f"  (in the file: '{t.title}')" if t.title else ""))
     print("\nrules:")
     for i, r in enumerate(s.rules, 1):
         print(f"  {i:>3}. {r}")

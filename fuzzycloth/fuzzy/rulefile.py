@@ -351,6 +351,7 @@ def _variable(doc: Document, problems: ProblemList, name: str, kind: str, skip: 
         problems.error(doc.at(base, key=True), f"variable '{name}' has no terms; give 'terms' or 'family'")
     terms: list[Term] = []
     seen: dict[str, Location] = {}
+    foreign = getattr(doc, "foreign_warnings", None) is not None     # a .fis / .fll / .fcl file
     if "family" in v:
         f = v["family"]
         s0, s1 = f["span"]
@@ -389,13 +390,18 @@ def _variable(doc: Document, problems: ProblemList, name: str, kind: str, skip: 
         seen[label] = key_loc
         shape = SHAPES[t["shape"]]
         for msg in (shape.check(t["params"], (lo, hi)) if universe_ok else []):
+            if foreign and "lies outside the universe" in msg:    # MATLAB and fuzzylite evaluate such a term
+                problems.warning(doc.at(base + ("terms", label, "params")),
+                                 f"term '{label}': {msg.split(';')[0]}; kept as written, as MATLAB and fuzzylite "
+                                 "keep it (its membership counts only on the universe)")
+                continue
             problems.error(doc.at(base + ("terms", label, "params")), f"term '{label}': {msg}")
-        terms.append(Term(label, t["shape"], tuple(float(p) for p in t["params"]), key_loc))
+        terms.append(Term(label, t["shape"], tuple(float(p) for p in t["params"]), key_loc, t.get("title", "")))
     var = Variable(name=name, kind=kind, universe=(float(lo), float(hi)), points=int(points), terms=tuple(terms),
                    defuzzify=v.get("defuzzify", "centroid"),
                    no_fire=float(v["no_fire"]) if "no_fire" in v else None,
                    out_of_range=v.get("out_of_range", "clip"), unit=v.get("unit"), observe=v.get("observe"),
-                   location=doc.at(base, key=True))
+                   location=doc.at(base, key=True), title=v.get("title", ""))
     if "no_fire" in v and not lo <= v["no_fire"] <= hi:
         problems.error(doc.at(base + ("no_fire",)),
                        f"no_fire {v['no_fire']:g} lies outside the universe [{lo:g}, {hi:g}] of '{name}'")

@@ -16,6 +16,11 @@ class Term:
     shape: str
     params: tuple[float, ...]
     location: Location = field(default=Location("<memory>"), compare=False)
+    title: str = ""                  # the name as a foreign file spells it, where that is no identifier
+
+    @property
+    def shown(self) -> str:
+        return self.title or self.label
 
     def membership(self, universe: np.ndarray) -> np.ndarray:
         # a steep sigmoid overflows np.exp to inf, whose membership (0 or 1) is right: no
@@ -37,6 +42,11 @@ class Variable:
     unit: str | None = None          # None: absolute values; else a scale the host supplies (e.g. "force_scale")
     observe: str | None = None       # inputs only: what of each node a cloth controller feeds it (None: its default)
     location: Location = field(default=Location("<memory>"), compare=False)
+    title: str = ""                  # the name as a foreign file spells it, where that is no identifier
+
+    @property
+    def shown(self) -> str:
+        return self.title or self.name
 
     @property
     def grid(self) -> np.ndarray:

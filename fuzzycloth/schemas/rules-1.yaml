@@ -51,6 +51,7 @@ $defs:
       additionalProperties: false
       required: [shape, params]
       properties:
+        title: {type: string, description: "the term's name as another tool's file spells it (any text); the key is the identifier rules use"}
         shape: {x-enum-from: "fuzzycloth.fuzzy.membership:SHAPES"}
         params:
           type: array
@@ -76,6 +77,7 @@ $defs:
     required: [universe]
     properties:
       description: {type: string}
+      title: {type: string, description: "the variable's name as another tool's file spells it (any text); the key is the identifier rules and --input use"}
       universe: {$ref: "#/$defs/pair"}
       points: {type: integer, minimum: 2, maximum: 1000001}
       resolution: {type: number, exclusiveMinimum: 0}
@@ -94,6 +96,7 @@ $defs:
     required: [universe]
     properties:
       description: {type: string}
+      title: {type: string, description: "the variable's name as another tool's file spells it (any text); the key is the identifier rules and --input use"}
       universe: {$ref: "#/$defs/pair"}
       points: {type: integer, minimum: 2, maximum: 1000001}
       resolution: {type: number, exclusiveMinimum: 0}

@@ -54,7 +54,7 @@ def files():
     root = examples_root()
     out = []
     for p in sorted((HERE / "data").rglob("*")):
-        if p.suffix in (".fis", ".fcl"):
+        if p.suffix in (".fis", ".fcl") and p.parent.name != "real":   # data/real: test_real_corpus.py
             fld = root / PUBLISHED[p.stem] if root and p.stem in PUBLISHED and p.parent.name == "fuzzylite" else None
             out.append((p.suffix[1:], p, fld))
     if root:

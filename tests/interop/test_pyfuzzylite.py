@@ -23,7 +23,8 @@ from .conftest import DATA, ROOT
 fl = pytest.importorskip("fuzzylite", reason="pyfuzzylite (test extra) is not installed")
 
 SYSTEMS = sorted((ROOT / "rules").glob("*.yaml")) + [ROOT / "tests/fuzzy/good_rules/two_inputs.yaml"] + \
-    [p for p in sorted(DATA.rglob("*")) if p.suffix in (".fis", ".fcl") and p.stem != "tank"]
+    [p for p in sorted(DATA.rglob("*")) if p.suffix in (".fis", ".fcl") and p.stem != "tank"
+     and p.parent.name != "real"]   # data/real: test_real_corpus.py
 
 
 def pyfuzzylite_outputs(spec, x: dict) -> dict:

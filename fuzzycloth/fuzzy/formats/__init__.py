@@ -14,7 +14,36 @@ from pathlib import Path
 
 from ...errors import InputError, Location, Problem
 from ...rule_formats import ALL, FOREIGN, FORMATS, YAML, is_foreign  # noqa: F401 - the formats' registry
-from ...yamlsource import Document, read_text
+from ...yamlsource import Document, decode_utf8, read_bytes
+
+# the legacy code pages MATLAB and Java on Windows write, each with the letters only it gives
+# (the bytes of one are other letters, or no letters, in the others)
+CODE_PAGES = {"cp1252": "àâãåæèêëìîïðòõùûýþÀÂÃÅÆÈÊËÌÎÏÐÒÕÙÛÝÞ",
+              "cp1250": "ąćęłńśźżĄĆĘŁŃŚŹŻťľĺŕřůďňŤĽĹŔŘŮĎŇ",
+              "cp1254": "ğışĞİŞ"}
+
+
+def decode_foreign(path_s: str, data: bytes) -> tuple[str, str | None]:
+    """(text, code page or None): UTF-8 where the bytes are UTF-8; otherwise the code page of
+    CODE_PAGES whose reading gives most of its own letters and fewest non-letters (cp1252 first
+    on a tie); a file that is none of them is refused at its first non-UTF-8 byte."""
+    try:
+        return data.decode("utf-8"), None
+    except UnicodeDecodeError:
+        pass
+    best, best_score = None, None
+    for enc, own in CODE_PAGES.items():
+        try:
+            text = data.decode(enc)
+        except UnicodeDecodeError:
+            continue
+        wide = [c for c in text if ord(c) > 127]
+        score = sum(c in own for c in wide) - sum(not c.isalpha() for c in wide)
+        if best_score is None or score > best_score:
+            best, best_score = (text, enc), score
+    if best is None or best_score < 0:
+        decode_utf8(path_s, data)      # raises, located at the first byte that is not UTF-8
+    return best
 
 
 def _module(suffix: str):
@@ -26,8 +55,10 @@ def load_document(path, text: str | None = None) -> Document:
     """The rule-file document of a .fis, .fll or .fcl file (bounded like the YAML loader:
     a regular file under limits.FILE_BYTES; terms and rules counted while reading)."""
     path_s = str(path)
+    encoding = None
     if text is None:
-        text = read_text(path_s, f"a {FOREIGN[Path(path_s).suffix.lower()]} file")
+        data = read_bytes(path_s, f"a {FOREIGN[Path(path_s).suffix.lower()]} file")
+        text, encoding = decode_foreign(path_s, data)
     if "\0" in text:
         at = text.index("\0")
         line = text.count("\n", 0, at) + 1
@@ -36,7 +67,15 @@ def load_document(path, text: str | None = None) -> Document:
     text = text.replace("\r\n", "\n").replace("\r", "\n")
     if text.startswith("\ufeff"):
         text = text[1:]
-    return _module(Path(path_s).suffix.lower()).read(path_s, text)
+    doc = _module(Path(path_s).suffix.lower()).read(path_s, text)
+    if encoding:
+        at = data.decode("utf-8", "replace").find("\ufffd")
+        before = text[:max(at, 0)]
+        line, col = before.count("\n") + 1, len(before) - (before.rfind("\n") + 1) + 1
+        doc.foreign_warnings.insert(0, Problem(Location(path_s, line, col), f"not UTF-8: read as the Windows code "
+                                               f"page {encoding} (its letters fit this file best); save it as UTF-8 "
+                                               "to say so", "warning"))
+    return doc
 
 
 def render(spec, suffix: str) -> str:

@@ -14,6 +14,7 @@ from __future__ import annotations
 import json
 import math
 import re
+import unicodedata
 
 import numpy as np
 
@@ -25,6 +26,8 @@ from ..membership import SHAPES
 FORMAT = "fuzzycloth/rules"
 EXTRAS_MARK = "fuzzycloth:"          # header comment carrying what the format itself cannot say
 DEFAULT_POINTS = 1001
+NOISE_FLOOR = 1e-30     # below limits.NUMBER_TINY down to this: rounding noise, read as 0 with a note ...
+NOISE_SPAN = 1e-6       # ... where every universe spans at least this (the change is < 1e-9 of the range)
 EXTRAS_CHARS = 200_000               # longest extras comment read
 
 
@@ -39,6 +42,8 @@ class Builder:
         self.warnings: list[Problem] = []
         self.terms = 0
         self.derived: list = []      # (section, variable, new label, hedge, label) of hedged terms
+        self.titles: set = set()     # variable names as the file writes them
+        self.noise: list = []        # (line, col, text) of numbers read as 0
 
     # -- locations -------------------------------------------------------------------------
     def loc(self, line: int, col: int = 1) -> Location:
@@ -66,6 +71,12 @@ class Builder:
             self.refuse(line, col, limits.RULES.exceeded("the rule list", len(self.data["rules"]) + 1))
 
     def document(self) -> Document:
+        spans = [v["universe"][1] - v["universe"][0] for sec in ("inputs", "outputs") for v in self.data[sec].values()]
+        if self.noise and spans and min(spans) < NOISE_SPAN:
+            line, col, t = self.noise[0]
+            self.refuse(line, col, f"{t} would be read as 0 (rounding noise), but a universe here spans only "
+                                   f"{min(spans):g}, where it may mean something; write 0 or a number of "
+                                   f"magnitude at least {limits.NUMBER_TINY.value:g}")
         clamp_shoulders(self)
         doc = Document(self.path, self.data, self.value_marks, self.key_marks, self.text)
         doc.foreign_warnings = list(self.warnings)
@@ -89,8 +100,13 @@ def number(b: Builder, text: str, line: int, col: int, what: str, *, allow_nan: 
     if abs(v) > limits.NUMBER_MAGNITUDE.value:
         b.refuse(line, col, f"{what}: {limits.NUMBER_MAGNITUDE.exceeded('the magnitude of ' + t, abs(v))}")
     if v != 0 and abs(v) < limits.NUMBER_TINY.value:
-        b.refuse(line, col, f"{what}: {t} is smaller in magnitude than the limit number_tiny = "
-                            f"{limits.NUMBER_TINY.value:g}; write 0 or a larger number")
+        if abs(v) >= NOISE_FLOOR:       # what MATLAB's arithmetic leaves for 0 (6.939e-18, -1.388e-16)
+            b.noise.append((line, col, t))
+            b.warn(line, col, f"{what}: {t} is read as 0 (below number_tiny = {limits.NUMBER_TINY.value:g}, "
+                              "the rounding noise MATLAB writes for 0)")
+            return 0.0
+        b.refuse(line, col, f"{what}: {t} is smaller in magnitude than {NOISE_FLOOR:g}, which no file means "
+                            f"(floating-point rounding leaves at least that); write 0 or a larger number")
     return v
 
 
@@ -106,6 +122,45 @@ def numbers(b: Builder, text: str, line: int, col: int, what: str) -> list[tuple
                                             "membership function takes so many")
         out.append((number(b, m.group(0), line, col + m.start(), what), col + m.start()))
     return out
+
+
+# --- names: any text a foreign file gives, and the identifier rules use ---------------------------
+IDENTIFIER = re.compile(r"[A-Za-z_][A-Za-z0-9_]*")
+RESERVED = {"is", "not", "and", "or", "if", "then", "with"}      # words of the rule languages
+_TRANSLIT = str.maketrans({"ł": "l", "Ł": "L", "ı": "i", "İ": "I", "ß": "ss", "ø": "o", "Ø": "O", "đ": "d",
+                           "Đ": "D", "æ": "ae", "Æ": "AE", "œ": "oe", "Œ": "OE", "*": " star ", "+": " plus ",
+                           "%": " pct ", "&": " and "})
+
+
+def identifier(text: str, taken) -> str:
+    """A rule-file identifier for `text` (a name as MATLAB allows it: spaces, hyphens, '*', non-ASCII
+    letters): letters transliterated to ASCII, anything else '_', a digit first prefixed, a word of
+    the rule language suffixed, and made unique against `taken` with _2, _3, ..."""
+    s = unicodedata.normalize("NFKD", text.translate(_TRANSLIT))
+    s = "".join(c for c in s if not unicodedata.combining(c))
+    s = re.sub(r"[^A-Za-z0-9_]+", "_", s).strip("_") or "name"
+    if s[0].isdigit():
+        s = "_" + s
+    if s.lower() in RESERVED:
+        s += "_"
+    out, k = s, 2
+    while out in taken:
+        out, k = f"{s}_{k}", k + 1
+    return out
+
+
+def named(b: "Builder", text: str, taken, line: int, col: int, what: str) -> tuple[str, str]:
+    """(identifier, title) of a name as a foreign file gives it: the title is "" where the name is
+    already a free identifier; otherwise it is kept as the title (shown and written back out) and a
+    note says which identifier rules and the command line use."""
+    if IDENTIFIER.fullmatch(text) and text.lower() not in RESERVED and text not in taken:
+        return text, ""
+    ident = identifier(text, taken)
+    why = ("is given twice (rules refer to terms by index)" if text in taken else
+           "is a word of the rule language" if text.lower() in RESERVED else "is no identifier")
+    b.warn(line, col, f"{what} '{limits.excerpt(text)}' {why}: rules and --input call it '{ident}'; its name "
+                      "as written is kept and written back out")
+    return ident, ("" if text == ident else text)
 
 
 # --- extras: a header comment with what the format cannot say ----------------------------------
@@ -333,6 +388,7 @@ def discrete_term(p: list[float], universe) -> tuple[str, list[float]]:
     xs, ys = p[0::2], p[1::2]
     if any(b < a for a, b in zip(xs, xs[1:])):
         raise Unsupported("Discrete points must have increasing x")
+    xs, ys = simplify_points(list(xs), list(ys))
     ys_t = tuple(float(y) for y in ys)
     first, last = min(lo, xs[0]), max(hi, xs[-1])
     shapes = {
@@ -345,9 +401,37 @@ def discrete_term(p: list[float], universe) -> tuple[str, list[float]]:
     }
     if ys_t in shapes:
         return shapes[ys_t]()
-    raise Unsupported(f"these {len(xs)} points are not a triangle, trapezoid or shoulder; scikit-fuzzy has no "
-                      "general piecewise-linear term; the nearest supported are Triangle and Trapezoid "
-                      "(points (a,0) (b,1) (c,0) or (a,0) (b,1) (c,1) (d,0))")
+    return piecewise_term(xs, ys)
+
+
+def simplify_points(xs: list, ys: list) -> tuple[list, list]:
+    """The same piecewise-linear function (ends held, as fuzzylite and jFuzzyLogic hold them) through
+    fewest points: repeated points, the flat runs at either end and points on a straight line
+    between their neighbours dropped."""
+    pts = [(float(x), float(y)) for x, y in zip(xs, ys)]
+    pts = [q for k, q in enumerate(pts) if k == 0 or q != pts[k - 1]]
+    while len(pts) > 2 and pts[0][1] == pts[1][1]:
+        pts.pop(0)
+    while len(pts) > 2 and pts[-1][1] == pts[-2][1]:
+        pts.pop()
+    k = 1
+    while k < len(pts) - 1:
+        (x0, y0), (x1, y1), (x2, y2) = pts[k - 1], pts[k], pts[k + 1]
+        if x0 < x1 < x2 and abs((y1 - y0) * (x2 - x0) - (y2 - y0) * (x1 - x0)) <= 1e-12 * (x2 - x0):
+            pts.pop(k)
+        else:
+            k += 1
+    return [x for x, _ in pts], [y for _, y in pts]
+
+
+def piecewise_term(xs: list, ys: list) -> tuple[str, list[float]]:
+    """A general piecewise-linear term (points that are no triangle, trapezoid or shoulder): the
+    registry's `discrete` shape (x1 y1 x2 y2 ..., np.interp between the points) where it has one."""
+    if "discrete" in SHAPES:
+        return "discrete", [v for x, y in zip(xs, ys) for v in (x, y)]
+    raise Unsupported(f"these {len(xs)} points are not a triangle, trapezoid or shoulder, and this version has no "
+                      "general piecewise-linear (discrete) term; the nearest supported are Triangle and "
+                      "Trapezoid (points (a,0) (b,1) (c,0) or (a,0) (b,1) (c,1) (d,0))")
 
 
 HEDGES_REFUSED = {

@@ -22,6 +22,7 @@ METHODS = {"COG": "centroid", "COA": "bisector", "MM": "mom", "MOM": "mom", "LM"
            "RM": "lom", "LOM": "lom"}
 AND = {"MIN": "min", "PROD": "product"}
 OR = {"MAX": "max", "ASUM": "probsum"}
+_COLON_WORDS = {"ACCU", "METHOD", "AND", "OR", "ACT", "LOCK", "ENABLED"}
 JFUZZY = {"TRIAN": ("Triangle", 3), "TRAPE": ("Trapezoid", 4), "GAUSS": ("Gaussian", 2)}
 
 
@@ -50,6 +51,9 @@ def read(path: str, text: str) -> Document:
         if not body:            # an empty statement ';'
             continue
         head = body.split(None, 1)
+        m = re.match(r"([A-Za-z_][A-Za-z0-9_]*)\s*(:(?!=).*)$", body)
+        if m and m.group(1).upper() in _COLON_WORDS:     # 'ACCU:MAX' as jFuzzyLogic files write it
+            head = [m.group(1), m.group(2)]
         word = head[0].upper()
         rest = head[1] if len(head) > 1 else ""
         rcol = col + (s.find(rest) if rest else len(s))
@@ -157,6 +161,9 @@ def _ruleblock_line(b, word, body, s, n, col, ops) -> None:
             b.refuse(n, col, "a rule reads 'RULE n : IF ... THEN ...;'")
         text = s[m.end():]
         text = text[:-1].rstrip() if text.endswith(";") else text
+        then = re.search(r"\bTHEN\b", text, re.I)
+        if then and "," in text[then.end():]:     # jFuzzyLogic: 'THEN a IS x, b IS y' concludes on both
+            text = text[:then.end()] + re.sub(r"\s*,\s*", " and ", text[then.end():])
         fuzzylite_rule(b, text, n, col + m.end())
         return
     value = _value_after(body, ":")
@@ -248,6 +255,23 @@ def _variable_line(b, block, pending, word, body, s, n, col, rest, rcol) -> None
                          f"{'FUZZIFY' if kind == 'inputs' else 'DEFUZZIFY'} {name}; it has {', '.join(allowed)}")
 
 
+def _extent(definition: str) -> list[float]:
+    """The x values a term spans, as jFuzzyLogic estimates a universe without RANGE: the points'
+    x, a triangle's or trapezoid's feet, mean -/+ 4 sigma of a Gaussian; [] for other terms."""
+    try:
+        if definition.startswith("("):
+            return [float(x) for x in re.findall(r"\(\s*([-+0-9.eE]+)\s*,", definition)]
+        parts = definition.split()
+        cls, nums = parts[0].upper(), [float(x) for x in parts[1:]]
+    except (ValueError, IndexError):
+        return []
+    if cls in ("TRIAN", "TRAPE", "TRIANGLE", "TRAPEZOID") and nums:
+        return [min(nums), max(nums)]
+    if cls in ("GAUSS", "GAUSSIAN") and len(nums) == 2:
+        return [nums[0] - 4 * abs(nums[1]), nums[0] + 4 * abs(nums[1])]
+    return []
+
+
 def _finish_variable(b: Builder, block, pending) -> None:
     kind, name, line0, _ = block
     v = b.data[kind][name]
@@ -255,12 +279,11 @@ def _finish_variable(b: Builder, block, pending) -> None:
     if pending["range"] is None:
         xs = []
         for label, definition, n, lcol, dcol in pending["terms"]:
-            if definition.startswith("("):
-                xs += [float(x) for x in re.findall(r"\(\s*([-+0-9.eE]+)\s*,", definition)]
+            xs += _extent(definition)
         if not xs or len(xs) < 2 or min(xs) == max(xs):
             b.refuse(line0, 1, f"'{name}' has no RANGE; give 'RANGE := (low .. high);'")
         v["universe"] = [min(xs), max(xs)]
-        b.warn(line0, 1, f"'{name}' has no RANGE; its universe is taken from its terms' points "
+        b.warn(line0, 1, f"'{name}' has no RANGE; its universe is taken from its terms, as jFuzzyLogic does: "
                          f"[{min(xs):g}, {max(xs):g}]")
     universe = tuple(v["universe"])
     for label, definition, n, lcol, dcol in pending["terms"]:
@@ -274,6 +297,10 @@ def _finish_variable(b: Builder, block, pending) -> None:
                 flat = []
                 for x, y in pts:
                     flat += [number(b, x, n, dcol, f"term '{label}'"), number(b, y, n, dcol, f"term '{label}'")]
+                if not any(flat[1::2]):         # jFuzzyLogic reads a term that is 0 everywhere; it never fires
+                    b.warn(n, dcol, f"term '{label}' of '{name}' is 0 at every point, so no rule can use it; it is "
+                                    "left out (a rule that names it is refused)")
+                    continue
                 shape, params = discrete_term(flat, universe)
             else:
                 parts = definition.split(None, 1)

@@ -17,17 +17,18 @@ from __future__ import annotations
 
 import re
 
+from ... import limits
 from ...errors import suggest
 from ...yamlsource import Document
 from ._common import (DEFAULT_POINTS, MATLAB_MFS, MATLAB_OTHER, TO_MATLAB, Builder, Unsupported, apply_extras,
-                      extras_of, hedged_term, header_lines, num, number, numbers, read_extras)
+                      extras_of, hedged_term, header_lines, named, num, number, numbers, read_extras)
 from ._write import push_not, refuse_at, refuse_term
 from ..spec import And, Is, Or, atoms
 
 AND = {"min": "min", "prod": "product"}
 OR = {"max": "max", "probor": "probsum"}
 DEFUZZ = {"centroid": "centroid", "bisector": "bisector", "mom": "mom", "som": "som", "lom": "lom"}
-_SECTION = re.compile(r"^\[(System|Input(\d+)|Output(\d+)|Rules)\]\s*$")
+_SECTION = re.compile(r"^\[(System|Input(\d+)|Output(\d+)|Rules)\]\s*$", re.I)   # MATLAB reads any case
 # the keys MATLAB's writefis and fuzzylite's FisExporter write; any other key (a typo such as
 # DefuzMethod) is refused rather than silently ignored
 SYSTEM_KEYS = ("Name", "Type", "Version", "NumInputs", "NumOutputs", "NumRules", "AndMethod", "OrMethod",
@@ -35,7 +36,10 @@ SYSTEM_KEYS = ("Name", "Type", "Version", "NumInputs", "NumOutputs", "NumRules",
 VARIABLE_KEYS = ("Name", "Range", "NumMFs", "Enabled", "LockRange")      # and MF1, MF2, ...
 OUTPUT_KEYS = VARIABLE_KEYS + ("Default", "LockValid")
 SECTIONS = "[System], [Input1], [Input2], ..., [Output1], ..., [Rules]"
-_MF = re.compile(r"^'?([^':]*)'?\s*:\s*'?([A-Za-z0-9_]+)'?\s*,\s*\[(.*)\]\s*$")
+_MF = re.compile(r"^'([^']*)'\s*:\s*'?([A-Za-z0-9_]+)'?\s*,\s*\[(.*)\]\s*$|^([^':]*)\s*:\s*'?([A-Za-z0-9_]+)'?\s*,"
+                 r"\s*\[(.*)\]\s*$")
+# MATLAB's readfis ignores the parameters past those a function takes (smf [a b c] is smf [a b])
+_CANONICAL = {k.lower(): k for k in SYSTEM_KEYS + OUTPUT_KEYS}
 FRACTION_HEDGES = {0.05: "somewhat", 0.2: "very", 0.3: "extremely", 0.4: "very very"}
 
 
@@ -52,6 +56,7 @@ def read(path: str, text: str) -> Document:
     variables: list = []          # [kind, number, dict of key -> (value, line, col)]
     rules: list = []              # (line, text)
     current = None
+    saw_rules = False
     where = None                  # what _check_key needs of the section being read
     for n, raw in enumerate(lines, 1):
         s = raw.strip()
@@ -59,10 +64,11 @@ def read(path: str, text: str) -> Document:
             continue
         m = _SECTION.match(s)
         if m:
-            if m.group(1) == "System":
+            if m.group(1).lower() == "system":
                 current = where = system
-            elif m.group(1) == "Rules":
+            elif m.group(1).lower() == "rules":
                 current = rules
+                saw_rules = True
             else:
                 kind = "inputs" if m.group(2) else "outputs"
                 current = {"_line": n}
@@ -82,6 +88,7 @@ def read(path: str, text: str) -> Document:
         if not sep:
             b.refuse(n, 1, "expected Key=Value in this section")
         key = key.strip()
+        key = _CANONICAL.get(key.lower(), "MF" + key[2:] if re.fullmatch(r"mf\d+", key, re.I) else key)
         vcol = len(key) + 1 + (len(raw) - len(raw.lstrip())) + 1 + (len(value) - len(value.lstrip()))
         _check_key(b, key, n, raw, where)
         if key in current:
@@ -97,14 +104,17 @@ def read(path: str, text: str) -> Document:
         if count_key in system:
             value, n, col = system[count_key]
             if number(b, value, n, col, count_key) != len(names[kind]):
-                b.refuse(n, col, f"{count_key}={value} but the file has {len(names[kind])} [{kind[:-1].title()}N] "
-                                 "section(s)")
+                b.warn(n, col, f"{count_key}={value} but the file has {len(names[kind])} [{kind[:-1].title()}N] "
+                               "section(s); the sections are read (as MATLAB's readfis counts them)")
+    if not saw_rules:
+        b.refuse(len(lines), 1, "no [Rules] section; a .fis file ends with [Rules] and one row per rule")
     for n, raw in rules:
         _rule(b, raw, n, names)
     if "NumRules" in system:
         value, n, col = system["NumRules"]
         if number(b, value, n, col, "NumRules") != len(b.data["rules"]):
-            b.refuse(n, col, f"NumRules={value} but [Rules] has {len(b.data['rules'])} row(s)")
+            b.warn(n, col, f"NumRules={value} but [Rules] has {len(b.data['rules'])} row(s); the rows are read "
+                           "(as MATLAB's readfis counts them)")
     apply_extras(b, extras)
     return finish(b.document())
 
@@ -176,10 +186,16 @@ def _variable(b: Builder, kind: str, k: int, props: dict) -> str:
     if "Name" not in props:
         b.refuse(line0, 1, f"[{'Input' if kind == 'inputs' else 'Output'}{k}] has no Name=")
     value, n, col = props["Name"]
-    name = _unquote(value)
-    if name in b.data["inputs"] or name in b.data["outputs"]:
-        b.refuse(n, col, f"a second variable named '{name}'; every variable needs its own name")
+    written = _unquote(value)
+    if written in b.titles:
+        b.refuse(n, col, f"a second variable named '{limits.excerpt(written)}'; every variable needs its own name")
+    ncol = col + (1 if value.startswith("'") else 0)
+    name, title = named(b, written, set(b.data["inputs"]) | set(b.data["outputs"]), n, ncol,
+                        "the input" if kind == "inputs" else "the output")
+    b.titles.add(written)
     v: dict = {"universe": [0.0, 1.0], "terms": {}, "points": DEFAULT_POINTS}
+    if title:
+        v["title"] = title
     b.data[kind][name] = v
     b.mark((kind, name), n, col + (1 if value.startswith("'") else 0), key=True)
     if "Range" in props:
@@ -219,16 +235,20 @@ def _variable(b: Builder, kind: str, k: int, props: dict) -> str:
     mfs = sorted(((int(key[2:]), val) for key, val in props.items() if re.fullmatch(r"MF\d+", key)),
                  key=lambda x: x[0])
     labels = []
+    written_terms: set = set()
     for i, (value, n, col) in mfs:
         m = _MF.match(value)
         if not m:
             b.refuse(n, col, "a membership function reads MFk='label':'type',[parameters]")
-        label, typ = m.group(1), m.group(2)
+        written, typ, ptext = (m.group(1), m.group(2), m.group(3)) if m.group(2) else \
+            (m.group(4).strip(), m.group(5), m.group(6))
         b.count_term(n, col)
-        if label in v["terms"]:
-            b.refuse(n, col, f"duplicate term '{label}' in '{name}'; term labels must be unique within a variable")
+        lcol = col + (1 if value.startswith("'") else 0)
+        taken = set(v["terms"]) | (written_terms & {written})
+        label, title = named(b, written, taken, n, lcol, f"the term of '{v.get('title', name)}'")
+        written_terms.add(written)
         pcol = col + value.find("[") + 1
-        params = [p for p, _ in numbers(b, m.group(3), n, pcol, f"MF{i} '{label}'")]
+        params = [p for p, _ in numbers(b, ptext, n, pcol, f"MF{i} '{label}'")]
         tcol = col + value.find(typ)
         if typ in MATLAB_OTHER:
             b.refuse(n, tcol, f"'{typ}' is {MATLAB_OTHER[typ]}")
@@ -236,16 +256,23 @@ def _variable(b: Builder, kind: str, k: int, props: dict) -> str:
             b.refuse(n, tcol, f"membership function '{typ}' has no scikit-fuzzy equivalent; supported: "
                               f"{', '.join(MATLAB_MFS)} (nearest for a custom one: trimf or trapmf)")
         count, shape, reorder = MATLAB_MFS[typ]
-        if len(params) != count:
+        if len(params) < count:
             b.refuse(n, pcol, f"{typ} takes {count} parameters, got {len(params)}")
+        if len(params) > count:
+            b.warn(n, pcol, f"{typ} takes {count} parameters; the {len(params) - count} after them "
+                            f"({' '.join(f'{p:g}' for p in params[count:])}) are ignored, as MATLAB ignores them")
+            params = params[:count]
         v["terms"][label] = {"shape": shape, "params": [float(p) for p in reorder(params)]}
+        if title:
+            v["terms"][label]["title"] = title
         b.mark((kind, name, "terms", label), n, col + (1 if value.startswith("'") else 0), key=True)
         b.mark((kind, name, "terms", label, "params"), n, pcol)
         labels.append(label)
     if "NumMFs" in props:
         value, n, col = props["NumMFs"]
         if number(b, value, n, col, "NumMFs") != len(labels):
-            b.refuse(n, col, f"NumMFs={value} but '{name}' has {len(labels)} MF line(s)")
+            b.warn(n, col, f"NumMFs={value} but '{v.get('title', name)}' has {len(labels)} MF line(s); the lines "
+                           "are read (as MATLAB's readfis counts them)")
     v["_labels"] = labels
     return name
 
@@ -385,13 +412,13 @@ def write(spec) -> str:
             f"DefuzzMethod='{defuzz.pop()}'"]
     for kind, vs in (("Input", spec.inputs), ("Output", spec.outputs)):
         for k, v in enumerate(vs, 1):
-            out += ["", f"[{kind}{k}]", f"Name='{v.name}'", f"Range=[{num(v.universe[0])} {num(v.universe[1])}]",
+            out += ["", f"[{kind}{k}]", f"Name='{v.shown}'", f"Range=[{num(v.universe[0])} {num(v.universe[1])}]",
                     f"NumMFs={len(v.terms)}"]
             for j, t in enumerate(v.terms, 1):
                 if t.shape not in TO_MATLAB:
                     refuse_term(spec, v, t, "MATLAB")
                 mf, f = TO_MATLAB[t.shape]
-                out.append(f"MF{j}='{t.label}':'{mf}',[{' '.join(num(p) for p in f(list(t.params)))}]")
+                out.append(f"MF{j}='{t.shown}':'{mf}',[{' '.join(num(p) for p in f(list(t.params)))}]")
     out += ["", "[Rules]"]
     index = {v.name: {t.label: j for j, t in enumerate(v.terms, 1)} for v in spec.inputs + spec.outputs}
     for r in spec.rules:

@@ -21,7 +21,10 @@ def write(spec) -> str:
     for section, vs in (("inputs", spec.inputs), ("outputs", spec.outputs)):
         out.append(f"{section}:")
         for v in vs:
-            out += [f"  {v.name}:", f"    universe: [{num(v.universe[0])}, {num(v.universe[1])}]",
+            out.append(f"  {v.name}:")
+            if v.title:
+                out.append(f"    title: {_q(v.title)}")
+            out += [f"    universe: [{num(v.universe[0])}, {num(v.universe[1])}]",
                     f"    points: {v.points}"]
             if getattr(v, "unit", None):
                 out.append(f"    unit: {v.unit}")
@@ -35,7 +38,8 @@ def write(spec) -> str:
                     out.append(f"    no_fire: {num(v.no_fire)}")
             out.append("    terms:")
             for t in v.terms:
-                out.append(f"      {t.label}: {{shape: {t.shape}, params: [{', '.join(num(p) for p in t.params)}]}}")
+                title = f"title: {_q(t.title)}, " if t.title else ""
+                out.append(f"      {t.label}: {{{title}shape: {t.shape}, params: [{', '.join(num(p) for p in t.params)}]}}")
     out.append("rules:")
     for r in spec.rules:
         then = " and ".join(f"{c.variable} is {c.term}" for c in r.consequents)
