@@ -18,7 +18,7 @@ from ...yamlsource import Document, decode_utf8, read_bytes
 
 # the legacy code pages MATLAB and Java on Windows write, each with the letters only it gives
 # (the bytes of one are other letters, or no letters, in the others)
-CODE_PAGES = {"cp1252": "àâãåæèêëìîïðòõùûýþÀÂÃÅÆÈÊËÌÎÏÐÒÕÙÛÝÞ",
+CODE_PAGES = {"cp1252": "àâãåèêëìîïòõùûÀÂÃÅÈÊËÌÎÏÒÕÙÛ",
               "cp1250": "ąćęłńśźżĄĆĘŁŃŚŹŻťľĺŕřůďňŤĽĹŔŘŮĎŇ",
               "cp1254": "ğışĞİŞ"}
 
