@@ -71,6 +71,16 @@ def test_any_name_is_kept_as_a_title_beside_an_identifier_and_written_back():
     assert canonical(load_rules("x.yaml", yaml_text)) == canonical(s)
 
 
+@pytest.mark.parametrize("suffix", [".fll", ".fcl"])
+def test_titles_survive_formats_whose_names_are_identifiers(suffix):
+    s = check_foreign("n.fis", FIS).spec
+    text = render(s, suffix)
+    back = check_foreign("n" + suffix, text).spec
+    assert [(v.name, v.title) for v in back.inputs + back.outputs] == [("Light_Level", "Light Level"), ("dV_star", "dV*")]
+    assert [t.title for t in back.inputs[0].terms] == ["half-open", "Jasność"]
+    assert canonical(back) == canonical(s)
+
+
 def test_rules_show_names_both_and_input_takes_the_identifier(tmp_path):
     f = tmp_path / "lights.fis"
     f.write_text(FIS, encoding="utf-8")

@@ -205,7 +205,10 @@ def apply_extras(b: Builder, extras: dict) -> None:
             if name not in d[section] or not isinstance(settings, dict):
                 continue
             v = d[section][name]
-            for key in ("points", "no_fire", "out_of_range", "description", "unit", "observe"):
+            for label, title in (settings.get("term_titles") or {}).items():
+                if label in v.get("terms", {}) and isinstance(title, str) and title:
+                    v["terms"][label]["title"] = title
+            for key in ("points", "no_fire", "out_of_range", "description", "unit", "observe", "title"):
                 if key in settings:
                     if settings[key] is None:
                         v.pop(key, None)
@@ -241,6 +244,10 @@ def extras_of(spec, *, points_in_file: bool = False, no_fire_in_file: bool = Fal
                 s["unit"] = v.unit
             if getattr(v, "observe", None):   # what a cloth controller feeds the input
                 s["observe"] = v.observe
+            if v.title:                       # a name as another tool's file spelt it
+                s["title"] = v.title
+            if any(t.title for t in v.terms):
+                s["term_titles"] = {t.label: t.title for t in v.terms if t.title}
             if s:
                 sec[v.name] = s
         if sec:
