@@ -149,7 +149,7 @@ def identifier(text: str, taken) -> str:
     return out
 
 
-def named(b: "Builder", text: str, taken, line: int, col: int, what: str) -> tuple[str, str]:
+def named(b: "Builder", text: str, taken, line: int, col: int, what: str, of: str = "") -> tuple[str, str]:
     """(identifier, title) of a name as a foreign file gives it: the title is "" where the name is
     already a free identifier; otherwise it is kept as the title (shown and written back out) and a
     note says which identifier rules and the command line use."""
@@ -158,7 +158,8 @@ def named(b: "Builder", text: str, taken, line: int, col: int, what: str) -> tup
     ident = identifier(text, taken)
     why = ("is given twice (rules refer to terms by index)" if text in taken else
            "is a word of the rule language" if text.lower() in RESERVED else "is no identifier")
-    b.warn(line, col, f"{what} '{limits.excerpt(text)}' {why}: rules and --input call it '{ident}'; its name "
+    who = "rules call" if what == "the term" else "rules and --input call"
+    b.warn(line, col, f"{what} '{limits.excerpt(text)}'{of} {why}: {who} it '{ident}'; its name "
                       "as written is kept and written back out")
     return ident, ("" if text == ident else text)
 

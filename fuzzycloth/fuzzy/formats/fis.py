@@ -245,7 +245,7 @@ def _variable(b: Builder, kind: str, k: int, props: dict) -> str:
         b.count_term(n, col)
         lcol = col + (1 if value.startswith("'") else 0)
         taken = set(v["terms"]) | (written_terms & {written})
-        label, title = named(b, written, taken, n, lcol, f"the term of '{v.get('title', name)}'")
+        label, title = named(b, written, taken, n, lcol, "the term", f" of '{limits.excerpt(v.get('title', name))}'")
         written_terms.add(written)
         pcol = col + value.find("[") + 1
         params = [p for p, _ in numbers(b, ptext, n, pcol, f"MF{i} '{label}'")]
