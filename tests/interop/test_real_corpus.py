@@ -1,4 +1,4 @@
-"""The real-file corpus (data/real/, 37 files of 37 authors): every file imports or is refused with
+"""The real-file corpus (data/real/, 40 files of 40 authors): every file imports or is refused with
 one located message naming a construct; every imported one matches the plain MATLAB-semantics
 evaluator of reference_fis.py within one output-grid step on a grid, and (where memberships are
 not interpolated across a breakpoint) just beside every input term's breakpoint.
@@ -22,7 +22,8 @@ REFUSED = {"Maja1211__fuzzy.fis": "Takagi-Sugeno", "yahyanik__Untitled.fis": "Ta
            "MakarenkoElena91__fuzzy.fcl": "COGS defuzzifies singletons",
            "jcollinaszy__fuzzy.fcl": "COGS defuzzifies singletons",
            "roszerne__fuzzy.fcl": "no general piecewise-linear (discrete) term",
-           "hjc2000__Untitled.fis": "rules must have at least 1 items"}
+           "hjc2000__Untitled.fis": "rules must have at least 1 items",
+           "valeriot90__mamdani.fis": "product implication"}
 # measured (deviation / output range) just beside a breakpoint, over one grid step (1e-3)
 BESIDE = {"AUVSL__controller.fis": 2.2e-3, "Dyrdak__fuzzy.fis": 0.041, "IamIlker0__fuzzy_controller.fis": 1.2e-3,
           "OzturkVedat__book_sales.fcl": 0.55, "Sudin101__fuzzy.fis": 0.45, "aleexiisscv__fuzzy.fis": 0.020,
