@@ -1,6 +1,7 @@
 """Two versions of the plant's kernels side by side in one process: this checkout's
-`fuzzycloth/plant/kernels.py` against another checkout's (a git worktree of an older commit, say),
-the other loaded as a sibling module, each stencil mode timed alternately on the same state, so the
+`fuzzycloth/plant/kernels` against another checkout's (a git worktree of an older commit, say: its
+`kernels/` package or, before the split, its `kernels.py`), the other loaded as a sibling module,
+each stencil mode timed alternately on the same state, so the
 load of a shared machine falls on both alike. Prints medians and the median of the paired ratios
 (> 1: this checkout is faster), after checking that both give the same state.
 
@@ -10,9 +11,11 @@ load of a shared machine falls on both alike. Prints medians and the median of t
 
 The grid is the paper flag's topology on a size x size grid (benchmarks/cloth.py), stepped 20
 steps of the fuzzy step from rest first; modes: symplectic Euler, the linear controller (gain
-1e-4) and the paper design's control curve. Time is the CPU time of this thread, one kernel
-thread. numba's cache goes to a temporary folder, removed at the end (the other checkout's kernels
-would otherwise be cached under the sibling module's name in that checkout's own __pycache__)."""
+1e-4) and the paper design's control curve, each given the external forces this checkout's kernels
+reduce the model's terms to (so the other checkout's reads nothing else of the model). Time is the
+CPU time of this thread, one kernel thread. numba's cache goes to a temporary folder, removed at the
+end (the other checkout's kernels would otherwise be cached under the sibling module's name in that
+checkout's own __pycache__)."""
 from __future__ import annotations
 
 import argparse
@@ -30,14 +33,18 @@ ROOT = Path(__file__).resolve().parents[1]
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("other", help="the other checkout (its fuzzycloth/plant/kernels.py is loaded)")
+    ap.add_argument("other", help="the other checkout (its fuzzycloth/plant/kernels package or kernels.py is loaded)")
     ap.add_argument("--size", type=int, default=128, help="grid rows = columns (default 128)")
     ap.add_argument("--steps", type=int, default=10, help="steps per timed call (default 10)")
     ap.add_argument("--rounds", type=int, default=15, help="alternating rounds (default 15)")
     args = ap.parse_args(argv)
-    other = Path(args.other) / "fuzzycloth" / "plant" / "kernels.py"
-    if not other.is_file():
-        print(f"{other}: no such file (give the root of another fuzzycloth checkout)", file=sys.stderr)
+    other = Path(args.other) / "fuzzycloth" / "plant" / "kernels"
+    if (other / "__init__.py").is_file():
+        where = {"location": other / "__init__.py", "submodule_search_locations": [str(other)]}
+    elif other.with_suffix(".py").is_file():
+        where = {"location": other.with_suffix(".py")}
+    else:
+        print(f"{other}: no such file or package (give the root of another fuzzycloth checkout)", file=sys.stderr)
         return 2
     cache = tempfile.mkdtemp(prefix="fuzzycloth-sbs-")
     atexit.register(shutil.rmtree, cache, ignore_errors=True)
@@ -49,7 +56,7 @@ def main(argv=None) -> int:
     from fuzzycloth.plant import initial_state
     from fuzzycloth.plant import kernels as ours
     from fuzzycloth.plant.steppers import advance
-    spec = importlib.util.spec_from_file_location("fuzzycloth.plant.kernels_other", other)
+    spec = importlib.util.spec_from_file_location("fuzzycloth.plant.kernels_other", **where)
     theirs = importlib.util.module_from_spec(spec)
     sys.modules[spec.name] = theirs
     spec.loader.exec_module(theirs)
@@ -59,13 +66,15 @@ def main(argv=None) -> int:
     curve = B.fuzzy_controller().compiled
     s = advance(B.stepper_fn("fuzzy"), model, initial_state(model), 0.01, 20)
     pinned = model._pinned(s.t)
+    ext = ours.external(model, s.t)
+    exts = {id(ours): ext, id(theirs): theirs.ExternalForces(ext.g, ext.wind, ext.drag, ext.generic)}
     modes = {"symplectic": ("STENCIL_SYMPLECTIC", None), "linear": ("STENCIL_LINEAR", None),
              "curve": ("STENCIL_CURVE", curve)}
 
     def call(K, name):
         mode, c = modes[name]
         return K.stencil_steps(model, getattr(K, mode), s.x, s.v, s.f_eff, s.t, 0.01, pinned, args.steps,
-                               gain=1e-4, curve=c)
+                               gain=1e-4, curve=c, ext=exts[id(K)])
 
     for name in modes:
         a, b = call(ours, name), call(theirs, name)

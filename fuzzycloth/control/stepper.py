@@ -27,7 +27,8 @@ from ..plant import ClothModel, ClothState
 from ..plant import kernels as _kernels
 from ..plant.forces import total_force
 from ..errors import RefusedInput
-from ..plant.model import check_dt, check_state
+from ..plant.checks import check_state
+from ..plant.model import check_dt
 from .contract import Controller, ControllerError
 from .controllers import CurveController, GridController, LinearController
 from .observations import observe, observes, single

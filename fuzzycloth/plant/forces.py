@@ -248,6 +248,12 @@ class Wind:
         return None, None
 
 
+# the terms the compiled kernels reduce to numbers (kernels.terms.KNOWN_TERMS)
+_kernels.know(Gravity, "gravity")
+_kernels.know(Drag, "drag")
+_kernels.know(Wind, "wind")
+
+
 # ---------------------------------------------------------------------------
 # totals
 # ---------------------------------------------------------------------------

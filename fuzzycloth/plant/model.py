@@ -17,7 +17,6 @@ from typing import Any, Iterable, Mapping, Optional, Sequence
 import networkx as nx
 import numpy as np
 
-from .kernels import all_finite as _all_finite
 from .topology import KNOWN_FAMILIES, FamilyLike, check_grid_size, family_specs, grid_edges
 
 __all__ = [
@@ -29,7 +28,6 @@ __all__ = [
     "from_graph",
     "initial_state",
     "check_dt",
-    "check_state",
     "GridStencil",
     "detect_stencil",
 ]
@@ -229,11 +227,6 @@ class ClothModel:
             return None
         return _readonly(self.pinned_mask(0.0))
 
-    @cached_property
-    def _kernel_terms(self):
-        from .kernels import static_terms
-        return static_terms(self)
-
     @property
     def release_times(self) -> tuple[float, ...]:
         """Sorted finite pin release times."""
@@ -271,13 +264,6 @@ class ClothModel:
             for a, b, f, k, c, L in zip(self.spring_i, self.spring_j, self.spring_family,
                                         self.stiffness, self.spring_damping, self.rest_length))
         return g
-
-    @cached_property
-    def _adjacency(self):
-        """Node-centred CSR over the springs, for the compiled kernels' gather
-        (``kernels.adjacency``): (ptr, spring, sign)."""
-        from .kernels import adjacency
-        return tuple(_readonly(a) for a in adjacency(self.spring_i, self.spring_j, self.n_nodes))
 
     @cached_property
     def has_spring_damping(self) -> bool:
@@ -378,43 +364,6 @@ def check_dt(dt) -> float:
     if dt > MAX_DT:
         raise ValueError(f"dt = {dt:g} s is larger than the largest step accepted ({MAX_DT:g} s)")
     return dt
-
-
-def check_finite(name: str, a: np.ndarray) -> None:
-    """ValueError naming ``state.<name>`` and its first node with a NaN or inf, if ``a`` has one."""
-    if not _all_finite(a):
-        bad = int(np.flatnonzero(~np.isfinite(a).all(axis=1))[0])
-        raise ValueError(f"state.{name} is not finite at node {bad} ({a[bad].tolist()}); "
-                         "a stepper steps finite states only")
-
-
-def check_state(model: "ClothModel", state: "ClothState", scan: bool = True) -> None:
-    """Validate a state against its model before a stepper uses it: a ClothState whose x, v
-    and f_eff are float arrays of shape (model.n_nodes, 3), all finite, and whose t is a finite
-    number. TypeError for a wrong type, ValueError for a wrong shape or a NaN/inf, each naming
-    the argument (`state.x`, ...). Steppers call it at their start. ``scan=False`` leaves the
-    NaN/inf scan to the caller: the stencil kernels count them in the step's own pass over the
-    state and raise the same error (kernels.stencil_steps)."""
-    if not isinstance(model, ClothModel):
-        raise TypeError(f"model must be a ClothModel, got {type(model).__name__}")
-    if not isinstance(state, ClothState):
-        raise TypeError(f"state must be a ClothState, got {type(state).__name__}")
-    n = model.n_nodes
-    for name in ("x", "v", "f_eff"):
-        a = getattr(state, name)
-        if not isinstance(a, np.ndarray):
-            raise TypeError(f"state.{name} must be a numpy array of shape ({n}, 3), got {type(a).__name__}")
-        if a.dtype.kind != "f":
-            raise TypeError(f"state.{name} must hold floats, got dtype {a.dtype}")
-        if a.shape != (n, 3):
-            raise ValueError(f"state.{name} must have shape ({n}, 3) for this model, got {a.shape}")
-        if scan:
-            check_finite(name, a)
-    t = state.t
-    if isinstance(t, bool) or not isinstance(t, numbers.Real):
-        raise TypeError(f"state.t must be a number, got {type(t).__name__}")
-    if not math.isfinite(t):
-        raise ValueError(f"state.t must be finite, got {t!r}")
 
 
 def _check_vec3(v, what: str) -> np.ndarray:

@@ -29,7 +29,8 @@ import scipy.sparse.linalg as spla
 
 from . import forces as _forces
 from . import kernels as _kernels
-from .model import ClothModel, ClothState, SolveStats, check_dt, check_state
+from .checks import check_state
+from .model import ClothModel, ClothState, SolveStats, check_dt
 
 __all__ = [
     "StepperTraits",
@@ -86,7 +87,7 @@ def _finish(model, state, dt, pinned, any_pinned, x_new, v_new) -> ClothState:
 
 
 def _explicit_fast(model, state, dt, symplectic: bool) -> ClothState:
-    if model.stencil is not None and not model._kernel_terms[3]:
+    if model.stencil is not None and not _kernels.static_terms(model)[3]:
         # the stencil kernels treat pinned nodes' input velocity as 0 themselves (no copy of v)
         dt = check_dt(dt)
         check_state(model, state, scan=False)     # the kernel scans x, v and f_eff for NaN / inf
@@ -250,7 +251,7 @@ def block_advance(model: ClothModel, state: ClothState, dt: float, n: int, mode:
     if n == 0:
         return state
     if not (_kernels.fast() and isinstance(model, ClothModel) and model.stencil is not None
-            and not model._kernel_terms[3]):
+            and not _kernels.static_terms(model)[3]):
         for _ in range(n):
             state = single(model, state, dt)
         return state
@@ -264,7 +265,7 @@ def block_advance(model: ClothModel, state: ClothState, dt: float, n: int, mode:
     seg = np.searchsorted(release, ts[:n], side="right") if release.size else np.zeros(n, dtype=np.int64)
     cuts = np.flatnonzero(np.diff(seg)) + 1
     bounds = [0, *cuts.tolist(), n]
-    winds = model._kernel_terms[2]
+    winds = _kernels.static_terms(model)[2]
     gusty = any(w.gust_amplitude != 0.0 for w in winds)
     x, v, f = state.x, state.v, state.f_eff
     for a, b in zip(bounds[:-1], bounds[1:]):

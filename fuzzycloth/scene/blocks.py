@@ -34,7 +34,7 @@ def block_mode(stepper, model):
     this model, or None (then the run steps one by one)."""
     from ..plant import steppers as S
     if not (K.fast() and isinstance(model, ClothModel) and model.n_springs and model.stencil is not None
-            and not model._kernel_terms[3] and not model.stencil.damped):
+            and not K.static_terms(model)[3] and not model.stencil.damped):
         return None
     if stepper is S.symplectic_euler:
         return K.STENCIL_SYMPLECTIC, 0.0, None
@@ -104,7 +104,7 @@ class BlockRunner:
         ext = K.external(model, 0.0)
         self.g = np.asarray(ext.g, dtype=float).copy()
         self.drag = float(ext.drag)
-        self.winds = model._kernel_terms[2]
+        self.winds = K.static_terms(model)[2]
         self.gusty = any(w.gust_amplitude != 0.0 for w in self.winds)
         self.release = np.unique(model._pin_release[np.isfinite(model._pin_release)])
         if curve is None:

@@ -15,7 +15,8 @@ from fuzzycloth.fuzzy.compile import compile_spec
 from fuzzycloth.fuzzy.evaluator import Evaluator
 from fuzzycloth.fuzzy.rulefile import load_rules
 from fuzzycloth.plant import STEPPERS, FamilySpec, build_cloth, initial_state
-from fuzzycloth.plant.model import check_dt, check_state
+from fuzzycloth.plant.checks import check_state
+from fuzzycloth.plant.model import check_dt
 
 SMALL = Path(__file__).resolve().parent / "small_rules.yaml"
 

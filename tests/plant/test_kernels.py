@@ -594,7 +594,7 @@ def test_parallel_kernels_equal_serial_bit_for_bit(monkeypatch, topology):
     out = {}
     try:
         for label, par, nthreads in (("serial", 10**9, 1), ("parallel", 1, max(2, threads))):
-            monkeypatch.setattr(K, "PARALLEL_MIN_SPRINGS", par)
+            monkeypatch.setattr(K.switch, "PARALLEL_MIN_SPRINGS", par)
             K.set_threads(min(nthreads, K._nb.config.NUMBA_NUM_THREADS))
             with K.use("numba"):
                 out[label] = {n: f(model, s, 0.001) for n, f in steps.items()}

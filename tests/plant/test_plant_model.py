@@ -151,7 +151,7 @@ def test_check_state_names_the_first_non_finite_node_and_accepts_huge_finite_val
     overflows, and must still find a NaN or inf, naming the array and node."""
     import math
     from fuzzycloth.plant import ClothState, build_cloth
-    from fuzzycloth.plant.model import check_state
+    from fuzzycloth.plant.checks import check_state
     m = build_cloth(3, 3, 1.0, 0.3, {"structural": 10.0})
     n = m.n_nodes
     huge = np.full((n, 3), 1e308)                      # every entry finite, the sum is inf

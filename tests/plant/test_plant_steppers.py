@@ -318,7 +318,7 @@ def test_no_springs_means_no_spring_code(stepper, monkeypatch):
     monkeypatch.setattr(forces, "spring_forces", _boom)
     monkeypatch.setattr(forces, "spring_jacobian", _boom)
     from fuzzycloth.plant import kernels
-    monkeypatch.setattr(kernels, "_spring_pass", _boom)
+    monkeypatch.setattr(kernels.springlist, "_spring_pass", _boom)
     monkeypatch.setattr(kernels, "implicit_system", _boom)
     model = build_cloth(2, 2, 0.1, 0.3, {}, forces=[Gravity(), Drag(0.5)])
     assert model.n_springs == 0

@@ -299,7 +299,7 @@ def test_the_kernels_scan_refuses_a_non_finite_state_as_check_state(monkeypatch,
                 "linear": controlled_stepper(LinearController(1e-4)),
                 "function (acts in Python)": controlled_stepper(FunctionController(np.tanh, 0.2, 0.004, name="tanh")),
                 "curve": controlled_stepper(CurveController(nodes, values, dead, no_fire, (-36.0, 36.0)))}
-    monkeypatch.setattr(K, "PARALLEL_MIN_SPRINGS", 1)
+    monkeypatch.setattr(K.switch, "PARALLEL_MIN_SPRINGS", 1)
     K.set_threads(threads)
     # the damped grid with drag, and one with neither damping nor drag, where a free node's v
     # reaches the step's outputs only as 0 * v (the kernels count x and v in the outputs, and look at
@@ -349,7 +349,7 @@ def test_threads_give_the_serial_result_bit_for_bit(monkeypatch):
     out = {}
     try:
         for label, par, nthreads in (("serial", 10**9, 1), ("parallel", 1, K._nb.config.NUMBA_NUM_THREADS)):
-            monkeypatch.setattr(K, "PARALLEL_MIN_SPRINGS", par)
+            monkeypatch.setattr(K.switch, "PARALLEL_MIN_SPRINGS", par)
             K.set_threads(nthreads)
             with K.use("numba"):
                 out[label] = {n: advance(f, model, s, 0.001, 7) for n, f in steps.items()}
@@ -382,7 +382,7 @@ def test_any_banding_gives_the_one_band_result_bit_for_bit(monkeypatch, bands, f
     out = {}
     with K.use("numba"):
         for nb in (1, bands):
-            monkeypatch.setattr(K, "_stencil_threads", lambda m, nb=nb: nb)
+            monkeypatch.setattr(K.stencil, "_stencil_threads", lambda m, nb=nb: nb)
             out[nb] = {n: advance(f, model, s, 0.001, 5) for n, f in steps.items()}
             out[nb]["force"] = total_force(model, s.x, s.v, 0.0)
     assert len(K._bands(model, bands)) - 1 == min(bands, 7)

@@ -284,7 +284,8 @@ def _count_total_force(monkeypatch, kernels="numpy"):
             calls.append(1)
             return real_external(*args, **kwargs)
 
-        monkeypatch.setattr(K, "external", counting_external)
+        monkeypatch.setattr(K, "external", counting_external)            # the callers outside the kernels
+        monkeypatch.setattr(K.terms, "external", counting_external)      # and the kernels' own
         return calls
     real = forces.total_force
 

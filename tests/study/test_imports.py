@@ -31,11 +31,6 @@ LAYERS = (
 SIBLINGS = {"plant": "fuzzy", "fuzzy": "plant"}   # the same height: neither imports the other
 #: third-party packages a layer must not import
 FORBIDDEN = {"plant": {"skfuzzy"}}
-#: circles left for the split of plant/kernels.py (what only the kernels need of a model moves to
-#: the kernels' side, and the forces' kernels stop importing the force classes back)
-KERNEL_CIRCLES = {frozenset({"fuzzycloth.plant.kernels", "fuzzycloth.plant.model"}),
-                  frozenset({"fuzzycloth.plant.kernels", "fuzzycloth.plant.forces"}),
-                  frozenset({"fuzzycloth.plant.kernels", "fuzzycloth.plant.model", "fuzzycloth.plant.forces"})}
 
 
 def _modules() -> dict:
@@ -123,9 +118,8 @@ def test_every_imported_package_module_exists():
 
 
 def test_no_import_circles():
-    circles = [c for c in nx.strongly_connected_components(graph()) if len(c) > 1]
-    left = [sorted(c) for c in circles if frozenset(c) not in KERNEL_CIRCLES]
-    assert not left, left
+    circles = [sorted(c) for c in nx.strongly_connected_components(graph()) if len(c) > 1]
+    assert not circles, circles
 
 
 def test_no_arrow_runs_back_up_the_layers():

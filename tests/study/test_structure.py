@@ -83,7 +83,7 @@ def test_the_backend_is_not_read_from_the_environment_on_every_step(monkeypatch)
             reads.append(a)
             return dict.get(self, *a)
 
-    monkeypatch.setattr(K.os, "environ", Env(K.os.environ))
+    monkeypatch.setattr(K.switch.os, "environ", Env(K.switch.os.environ))
     for _ in range(100):
         K.fast()
     assert reads == []

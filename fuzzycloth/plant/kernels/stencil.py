@@ -1,0 +1,272 @@
+"""The stencil kernels' sweeps and blocks, and their Python set-up.
+
+A sweep is one step of the whole grid, its row bands taken in turn (serial) or by the threads
+(parallel), each band by :func:`.stencil_rows._stencil_rows`; a block (:func:`_stencil_block`) is
+n steps in one compiled call. :func:`stencil_steps` is the entry point.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from . import terms
+from .curve import _NO_BUCKET, _NO_DEAD, _NO_TAB, _NO_UTAB
+from .finite import _count_nonfinite
+from .scratch import _EMPTY, _EMPTY_F, _NO_PINS, _f, _per_model, _scratch, _scratch_f
+from .stencil_rows import (SCAN_ALL, SCAN_FEFF, SCAN_NONE, STENCIL_CURVE, STENCIL_FORWARD, STENCIL_GATHER,
+                           STENCIL_LINEAR, STENCIL_OUTSIDE, STENCIL_PAD, STENCIL_SLOTS, STENCIL_SYMPLECTIC,
+                           _stencil_rows)
+from .switch import _nb, _parallel, njit, prange
+
+def _make_sweep(parallel: bool):
+    """One step of every row band (serial: in turn; parallel: a band per thread), made twice by
+    this factory as the spring-list kernels are. (numba's cache loads a factory's functions in a
+    new process too: its index key holds the closure's variables, which ``tag`` keeps apart.)"""
+    loop = prange if parallel else range
+    tag = 1 if parallel else 0   # referenced in the body: keeps the two versions apart in numba's cache
+
+    @njit(cache=True, parallel=parallel, _nrt=parallel)   # NRT off in the serial one (prange needs it)
+    def sweep(bands, mode, x, v, feff, x_out, v_out, feff_out, write_v, write_f, cols, offs, kk, LL,
+              cc, damped, mass, m_uniform, pinned, extra, prm, tab, bucket, dead, utab, rings, tmps, counts):
+        assert tag >= 0
+        nbands = bands.shape[0] - 1
+        for t in loop(nbands):
+            b_, nf_, ni_ = _stencil_rows(bands[t], bands[t + 1], mode, x, v, feff, x_out, v_out, feff_out,
+                                         write_v, write_f, cols, offs, kk, LL, cc, damped, mass, m_uniform, pinned,
+                                         extra, prm, tab, bucket, dead, utab, rings[t], tmps[t])
+            counts[t, 0] = b_
+            counts[t, 1] = nf_
+            counts[t, 2] = ni_
+        bad = 0
+        nonfinite = 0
+        nonfinite_in = 0
+        for t in range(nbands):
+            bad += counts[t, 0]
+            nonfinite += counts[t, 1]
+            nonfinite_in += counts[t, 2]
+        return bad, nonfinite, nonfinite_in
+
+    return sweep
+
+
+_stencil_sweep_serial = _make_sweep(False)
+_stencil_sweep_parallel = _make_sweep(True)
+
+
+@njit(cache=True, _nrt=False)
+def _stencil_sweep(par, bands, mode, x, v, feff, x_out, v_out, feff_out, write_v, write_f, cols, offs, kk,
+                   LL, cc, damped, mass, m_uniform, pinned, extra, prm, tab, bucket, dead, utab, rings, tmps, counts):
+    if par:
+        return _stencil_sweep_parallel(bands, mode, x, v, feff, x_out, v_out, feff_out, write_v, write_f,
+                                       cols, offs, kk, LL, cc, damped, mass, m_uniform, pinned, extra, prm, tab,
+                                       bucket, dead, utab, rings, tmps, counts)
+    return _stencil_sweep_serial(bands, mode, x, v, feff, x_out, v_out, feff_out, write_v, write_f,
+                                 cols, offs, kk, LL, cc, damped, mass, m_uniform, pinned, extra, prm, tab,
+                                 bucket, dead, utab, rings, tmps, counts)
+
+
+@njit(cache=True, boundscheck=False, _nrt=False)
+def _pinned_nonfinite(x, v, feff, pinned):
+    """Whether a pinned node has a NaN or infinite entry of x, v or (when it has a row per node) feff."""
+    with_f = feff.shape[0] == x.shape[0]
+    for n in range(pinned.shape[0]):
+        if pinned[n]:
+            for a in range(3):
+                if not (x[n, a] - x[n, a] == 0.0 and v[n, a] - v[n, a] == 0.0):
+                    return True
+                if with_f and not feff[n, a] - feff[n, a] == 0.0:
+                    return True
+    return False
+
+
+@njit(cache=True, _nrt=False)
+def _stencil_block(par, nsteps, bands, mode, x, v, feff, x_out, v_out, feff_out, x_s, v_s, f_s, cols, offs, kk, LL,
+                   cc, damped, mass, m_uniform, pinned, extra, prm, winds, tab, bucket, dead, utab, rings, tmps, counts):
+    """nsteps steps from (x, v, feff) into (x_out, v_out, feff_out) (x_s, v_s, f_s: scratch of the
+    same shapes), threads over row bands when ``par``. Returns (steps done, refused inputs,
+    non-finite outputs, non-finite entries of the input state): it stops after the first step that
+    refuses a controller input or makes a non-finite value, or after the first when its input
+    state has one (the caller raises check_state's error)."""
+    controlled = mode == STENCIL_LINEAR or mode == STENCIL_CURVE
+    explicit = mode == STENCIL_FORWARD or mode == STENCIL_SYMPLECTIC
+    stepping = controlled or explicit
+    # the input state's scan (first step). A stepping mode counts every free node's non-finite x, v
+    # and (controlled) feff among its non-finite outputs: x' and v' are sums with them (0 * inf is
+    # NaN, so a drag of 0 passes v's on too), and the controlled step tests feff' = feff + f. Only
+    # the explicit modes' feff (given, not read) is scanned in the rows; a pinned node's entries
+    # are looked at here; and only when the first step makes a non-finite value, refuses an input
+    # or finds a pinned node's entry is the whole input counted, in a pass of its own (measured at
+    # 512x512, one step per call, paired medians: leaving x and v out of the rows' scan made a
+    # symplectic step 1.09x faster; leaving feff out too would have given another 1.09x). The
+    # controller-outside mode counts no outputs: it scans everything in the rows; the force
+    # gather's count is not read.
+    if explicit:
+        first_scan = SCAN_FEFF
+    elif mode == STENCIL_OUTSIDE:
+        first_scan = SCAN_ALL
+    else:
+        first_scan = SCAN_NONE
+    p = prm                 # (a fresh array of each call: its wind entries are set per step)
+    for s in range(nsteps):
+        w = winds[s] if winds.shape[0] > 1 else winds[0]
+        p[3] = w[0]
+        p[4] = w[1]
+        p[5] = w[2]
+        lastone = s == nsteps - 1
+        p[15] = first_scan if s == 0 else SCAN_NONE
+        to_out = (nsteps - 1 - s) % 2 == 0
+        write_v = True
+        write_f = lastone or controlled
+        if s == 0:
+            if to_out:
+                bad, nf, nin = _stencil_sweep(par, bands, mode, x, v, feff, x_out, v_out, feff_out, write_v,
+                                         write_f, cols, offs, kk, LL, cc, damped, mass, m_uniform, pinned, extra, p,
+                                         tab, bucket, dead, utab, rings, tmps, counts)
+            else:
+                bad, nf, nin = _stencil_sweep(par, bands, mode, x, v, feff, x_s, v_s, f_s, write_v, write_f,
+                                         cols, offs, kk, LL, cc, damped, mass, m_uniform, pinned, extra, p, tab,
+                                         bucket, dead, utab, rings, tmps, counts)
+        elif to_out:
+            bad, nf, nin = _stencil_sweep(par, bands, mode, x_s, v_s, f_s, x_out, v_out, feff_out, write_v,
+                                     write_f, cols, offs, kk, LL, cc, damped, mass, m_uniform, pinned, extra, p, tab,
+                                     bucket, dead, utab, rings, tmps, counts)
+        else:
+            bad, nf, nin = _stencil_sweep(par, bands, mode, x_out, v_out, feff_out, x_s, v_s, f_s, write_v,
+                                     write_f, cols, offs, kk, LL, cc, damped, mass, m_uniform, pinned, extra, p, tab,
+                                     bucket, dead, utab, rings, tmps, counts)
+        if s == 0 and stepping and (nf or bad or nin or _pinned_nonfinite(x, v, feff, pinned)):
+            nin = _count_nonfinite(x) + _count_nonfinite(v) + (_count_nonfinite(feff) if feff.shape[0] == x.shape[0]
+                                                                else 0)
+        if s == 0 and nin:
+            return 1, bad, nf, nin
+        if bad or nf:
+            return s + 1, bad, nf, 0
+    return nsteps, 0, 0, 0
+
+
+
+
+
+def _stencil_setup(model):
+    """What every stencil call needs besides its arrays: (threads, row bands, force rings, row
+    buffers, per-band counts), the buffers reused from call to call."""
+    nthr = _stencil_threads(model)
+    bands = _bands(model, nthr)
+    rings, tmps = _stencil_buffers(model, len(bands) - 1)
+    counts = _per_model(model, ("counts", len(bands)), lambda: np.zeros((len(bands) - 1, 3), dtype=np.int64))
+    return nthr, bands, rings, tmps, counts
+
+
+def _stencil_buffers(model, nbands):
+    """Per band: the ring of spring-force rows (slot per offset, three rows, three components,
+    padded columns) and the row accumulators (three) with the curve's buffer (one)."""
+    cols = model.stencil.cols
+    return (_scratch(model, f"stencil_frows{nbands}", (nbands, STENCIL_SLOTS, 3, 3, cols + 2 * STENCIL_PAD)),
+            _scratch(model, f"stencil_tmp{nbands}", (nbands, 4, cols)))
+
+
+
+def _bands(model, threads: int) -> np.ndarray:
+    rows = model.stencil.rows
+    nb = max(1, min(int(threads), rows))
+    return _per_model(model, ("bands", nb), lambda: np.linspace(0, rows, nb + 1).round().astype(np.int64))
+
+
+def _pin_flags(model, pinned) -> np.ndarray:
+    """pinned as a writable bool array (one compiled version, not one for read-only masks too);
+    the model's constant mask (no pin ever released) is copied once, any other per call."""
+    N = model.n_nodes
+    if pinned.shape[0] != N:
+        return _per_model(model, "no_pins", lambda: np.zeros(N, dtype=bool))
+    if pinned is model._pins_forever:
+        return _per_model(model, "pins_forever", lambda: np.array(pinned, dtype=bool))
+    return np.array(pinned, dtype=bool)
+
+
+def _slots(model) -> np.ndarray:
+    """The model's stencil offsets padded to STENCIL_SLOTS rows with (0, 0) (the kernels step the
+    first len(stiffness) of them; the rest name force rows that stay zero)."""
+    def build():
+        offs = model.stencil.offsets
+        out = np.zeros((STENCIL_SLOTS, 2), dtype=np.int64)
+        out[:len(offs)] = offs
+        return out
+    return _per_model(model, "stencil_slots", build)
+
+
+def _stencil_threads(model) -> int:
+    return _nb.get_num_threads() if _parallel(model) else 1
+
+
+def stencil_steps(model, mode, x, v, feff, t, dt, pinned, n=1, gain=0.0, curve=None, winds=None, extra=_EMPTY,
+                  outputs=True, ext=None):
+    """n steps (mode STENCIL_*) of a model with ``model.stencil`` in one compiled call:
+    (x', v', f_eff', steps done, refused, non-finite). ``winds``: (n, 3) wind force per step or
+    None (the wind at ``t`` for every step); ``extra``: (N, 3) forces of terms the kernels do not
+    know (single steps only). Stops after the first step that refuses a controller input or
+    makes a non-finite value."""
+    st = model.stencil
+    N = model.n_nodes
+    if ext is None:
+        ext = terms.external(model, t)
+    if winds is None:
+        winds = ext.wind.reshape(1, 3)
+    x, v, feff = _f(x), _f(v), _f(feff)
+    feff_out = np.empty((N, 3), order="F")
+    x_out = np.empty((N, 3), order="F") if outputs else _EMPTY_F
+    v_out = np.empty((N, 3), order="F") if outputs else _EMPTY_F
+    if n > 1:
+        x_s = _scratch_f(model, "stencil_x", N)
+        v_s = _scratch_f(model, "stencil_v", N)
+        f_s = _scratch_f(model, "stencil_f", N)
+    else:
+        x_s = v_s = f_s = _EMPTY_F
+    prm = np.zeros(16)
+    prm[0:3] = ext.g
+    prm[6] = ext.drag
+    prm[7] = dt
+    prm[8] = gain
+    if curve is None:
+        prm[9:15] = (1.0, 1.0, 0.0, 0.0, 0.0, 0.0)
+        tab, bucket, dead, utab = _NO_TAB, _NO_BUCKET, _NO_DEAD, _NO_UTAB
+    else:
+        prm[9:15] = (curve.input_scale, curve.output_scale, curve.lo, curve.hi, float(curve.clip_error),
+                     curve.no_fire)
+        tab, bucket, dead, utab = curve.tab, curve.bucket, curve.dead_bounds, curve.utab
+    nthr, bands, rings, tmps, counts = _stencil_setup(model)
+    pinned = _pin_flags(model, pinned)
+    done, bad, nf, nin = _stencil_block(nthr > 1, int(n), bands, int(mode), x, v, feff, x_out, v_out, feff_out, x_s, v_s, f_s, st.cols,
+                        _slots(model), st.stiffness, st.rest_length, st.damping, st.damped, model.mass, st.mass,
+                        pinned, extra, prm, np.ascontiguousarray(winds, dtype=float), tab, bucket, dead, utab, rings,
+                        tmps, counts)
+    if nin:
+        # the input state has a NaN or inf: check_state's own error (the steppers leave this scan to
+        # the kernel: see _stencil_block; feff when it is given, as the explicit steppers give it
+        # though they do not read it)
+        from ..checks import check_finite
+        for name, a in (("x", x), ("v", v), ("f_eff", feff)):
+            if a.shape[0] == N:
+                check_finite(name, a)
+        raise AssertionError(f"the stencil kernel counted {nin} non-finite input entries; numpy finds none")
+    return x_out, v_out, feff_out, int(done), int(bad), int(nf)
+
+
+def _stencil_gather(model, x, v, ext, extra):
+    st = model.stencil
+    N = model.n_nodes
+    prm = np.zeros(16)
+    prm[0:3] = ext.g
+    prm[3:6] = ext.wind
+    prm[6] = ext.drag
+    prm[7] = 1.0
+    prm[9:11] = 1.0
+    x, v = _f(x), _f(v)
+    out = np.empty((N, 3), order="F")
+    nthr, bands, rings, tmps, counts = _stencil_setup(model)
+    _stencil_block(nthr > 1, 1, bands, STENCIL_GATHER, x, v, _EMPTY_F, _EMPTY_F, _EMPTY_F, out, _EMPTY_F, _EMPTY_F,
+                   _EMPTY_F, st.cols, _slots(model), st.stiffness, st.rest_length, st.damping, st.damped, model.mass,
+                   st.mass, _pin_flags(model, _NO_PINS), extra, prm, prm[3:6].reshape(1, 3).copy(), _NO_TAB, _NO_BUCKET,
+                   _NO_DEAD, _NO_UTAB, rings, tmps, counts)
+    return out
+
+
+
