@@ -96,8 +96,8 @@ class BlockRunner:
             self.cap = max(1, min(self.cap, MAX_FULL_BYTES // (24 * N)))
         cap = self.cap
         # the kernels' set-up, once per run
-        self.nthr, self.bands, self.rings, self.tmps, self.counts = K._stencil_setup(model)
-        self.slots = K._slots(model)
+        self.nthr, self.work = K._stencil_setup(model)
+        self.grid = K._grid(model)
         self.bufs = [np.empty((N, 3), order="F") for _ in range(6)]
         self.ext = np.empty(st.cols)
         self.wrow = np.zeros((1, 3))
@@ -107,13 +107,7 @@ class BlockRunner:
         self.winds = K.static_terms(model)[2]
         self.gusty = any(w.gust_amplitude != 0.0 for w in self.winds)
         self.release = np.unique(model._pin_release[np.isfinite(model._pin_release)])
-        if curve is None:
-            self.curve_prm = (1.0, 1.0, 0.0, 0.0, 0.0, 0.0)
-            self.tab, self.bucket, self.dead, self.utab = K._NO_TAB, K._NO_BUCKET, K._NO_DEAD, K._NO_UTAB
-        else:
-            self.curve_prm = (curve.input_scale, curve.output_scale, curve.lo, curve.hi, float(curve.clip_error),
-                              curve.no_fire)
-            self.tab, self.bucket, self.dead, self.utab = curve.tab, curve.bucket, curve.dead_bounds, curve.utab
+        self.tables = K.curve_tables(curve)
         strain = ctx.monitor("strain")
         self.limit = float(strain.limit) if strain is not None else np.inf
         still = ctx.monitor("stillness")
@@ -169,12 +163,7 @@ class BlockRunner:
         flags = self.flags_for(ks)
         winds = np.ascontiguousarray(self._wind(ts, n), dtype=float)
         pinned = K._pin_flags(model, model._pinned(float(ts[0])))
-        prm = np.zeros(16)
-        prm[0:3] = self.g
-        prm[6] = self.drag
-        prm[7] = self.dt
-        prm[8] = self.gain
-        prm[9:15] = self.curve_prm
+        prm = K.step_params(self.g, self.drag, self.dt, None, self.gain, self.curve)
         x, v, f = K._f(state.x), K._f(state.v), K._f(state.f_eff)
         xa, va, fa, xb, vb, fb = self.bufs
         free = ~pinned
@@ -183,9 +172,8 @@ class BlockRunner:
         if self.keep_positions:
             self.full = np.empty((int(np.count_nonzero(flags & M.STEP_ROW)), model.n_nodes, 3))
         done, why = M._watched_steps(
-            self.nthr > 1, n, self.bands, self.mode, x, v, f, xa, va, fa, xb, vb, fb, K._EMPTY_F, K._EMPTY, st.cols,
-            st.offsets, self.slots, st.stiffness, st.rest_length, st.damping, st.damped, model.mass, st.mass, pinned,
-            prm, winds, self.tab, self.bucket, self.dead, self.utab, self.rings, self.tmps, self.counts, flags,
+            self.nthr > 1, n, self.mode, x, v, f, xa, va, fa, xb, vb, fb, K._EMPTY_F, K._EMPTY, self.grid, st.offsets,
+            pinned, prm, winds, self.tables, self.work, flags,
             self.limit, self.ext, self.still is not None, float(getattr(self.still, "move_tol", 0.0)),
             float(getattr(self.still, "force_tol", 0.0)), still, longest, self.sat is not None, free,
             float(self.sat_prm[0]), float(self.sat_prm[1]), float(self.sat_prm[2]), self.nodes, self.g, self.wrow,

@@ -675,3 +675,59 @@ def test_compiled_finiteness_scan_agrees_with_numpy(order):
                 want = K.all_finite(c)
             assert got == want == bool(np.isfinite(c).all())
             assert K._count_nonfinite(c) == np.count_nonzero(~np.isfinite(c))
+
+
+# -- the kernels' own view of a model: force terms by exact class, named step parameters ----------
+
+@dataclass(frozen=True)
+class _HeavierGravity(Gravity):
+    """A subclass of a term the kernels know, with a force of its own: evaluated through .force."""
+
+    def force(self, model, x, v, t):
+        return 2.0 * Gravity.force(self, model, x, v, t)
+
+
+def test_a_subclass_of_a_known_force_term_is_evaluated_by_its_own_force():
+    """The kernels reduce Gravity, Drag and Wind (registered by plant.forces) by their exact class:
+    a subclass goes with the terms they do not know, and the compiled force equals the reference."""
+    m = _model(UNDAMPED)
+    heavy = replace(m, forces=(_HeavierGravity((0.0, -9.81, 0.0)), Drag(1.5)))
+    g, drag, winds, generic = K.static_terms(heavy)
+    assert g.tolist() == [0.0, 0.0, 0.0] and drag == 1.5 and winds == () and generic == heavy.forces[:1]
+    assert not K.known_terms_only(heavy) and K.known_terms_only(m)
+    s = initial_state(heavy)
+    x = s.x + 0.01 * np.sin(np.arange(s.x.size)).reshape(s.x.shape)
+    with K.use("numba"):
+        fast = total_force(heavy, x, s.v, 0.0)
+    with K.use("numpy"):
+        plain = total_force(heavy, x, s.v, 0.0)
+    np.testing.assert_allclose(fast, plain, rtol=1e-12, atol=1e-9)
+    with pytest.raises(ValueError, match="must be one of gravity, drag, wind"):
+        K.know(_HeavierGravity, "magnetism")
+
+
+def test_step_parameters_are_read_back_by_their_names():
+    """bundles.step_params writes each parameter at its own named index (none shared, all inside
+    the array) and the kernels' reader (_step_scalars, compiled or not) returns them by name."""
+    names = ("P_G", "P_WIND", "P_DRAG", "P_DT", "P_GAIN", "P_IN_SCALE", "P_OUT_SCALE", "P_U_LO", "P_U_HI",
+             "P_CLIP_ERROR", "P_NO_FIRE", "P_SCAN")
+    width = {"P_G": 3, "P_WIND": 3}
+    slots = [getattr(K, n) + i for n in names for i in range(width.get(n, 1))]
+    assert sorted(slots) == list(range(K.N_PARAMS))
+
+    @dataclass
+    class Curve:
+        input_scale: float = 0.5
+        output_scale: float = 2.0
+        lo: float = -3.0
+        hi: float = 4.0
+        clip_error: bool = True
+        no_fire: float = 7.0
+
+    prm = K.step_params((1.0, 2.0, 3.0), 0.25, 0.01, (4.0, 5.0, 6.0), 1e-4, Curve())
+    assert K.bundles._step_scalars(prm) == (1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 0.25, 0.01, 1e-4, 0.5, 2.0, -3.0, 4.0,
+                                            True, 7.0)
+    assert prm[K.P_SCAN] == 0.0
+    none = K.step_params(np.zeros(3), 0.0, 1.0)
+    assert none[K.P_WIND:K.P_WIND + 3].tolist() == [0.0, 0.0, 0.0]
+    assert tuple(none[K.P_IN_SCALE:K.P_NO_FIRE + 1]) == K.NO_CURVE_PARAMS

@@ -11,6 +11,9 @@
 * any number of threads gives the serial result bit for bit.
 """
 import math
+import os
+import subprocess
+import sys
 from dataclasses import dataclass, replace
 
 import networkx as nx
@@ -410,3 +413,30 @@ def test_spring_lengths_equal_reference():
         fast, ref = _both(lambda: spring_lengths(model, s.x))
         assert fast.shape == (model.n_springs,)
         _close(fast, ref, "spring_lengths", 1e-15)
+
+
+# -- the sweep's serial / parallel twins, made by a factory -------------------------------------
+
+def test_the_factory_made_sweeps_load_from_numbas_cache_in_a_new_process():
+    """stencil._make_sweep's two functions (closures) are loaded from numba's on-disk cache by a
+    new process, as module-level functions are: the second of two runs compiles neither."""
+    root = os.path.abspath(os.path.join(os.path.dirname(__file__), os.pardir, os.pardir))
+    code = (
+        "import numpy as np\n"
+        "from fuzzycloth.plant import FamilySpec, Gravity, build_cloth, initial_state, kernels as K\n"
+        "from fuzzycloth.plant.kernels import stencil as S\n"
+        "m = build_cloth(5, 4, 0.1, 0.3, {'structural': FamilySpec(180.0)}, pins=[0], forces=[Gravity()])\n"
+        "x = K._f(initial_state(m).x); v = np.zeros((m.n_nodes, 3), order='F'); out = np.empty_like(v)\n"
+        "prm = K.step_params(np.array([0.0, -9.81, 0.0]), 0.0, 1.0, np.zeros(3))\n"
+        "_, work = S._stencil_setup(m)\n"
+        "for fn in (S._stencil_sweep_serial, S._stencil_sweep_parallel):\n"
+        "    fn(K.STENCIL_GATHER, (x, v, K._EMPTY_F), (K._EMPTY_F, K._EMPTY_F, out), True, True, S._grid(m),\n"
+        "       K._pin_flags(m, K._NO_PINS), K._EMPTY, prm, K.NO_CURVE, work)\n"
+        "    print(sum(fn.stats.cache_hits.values()), sum(fn.stats.cache_misses.values()))\n"
+    )
+    env = {**os.environ, "PYTHONPATH": root}
+    runs = [subprocess.run([sys.executable, "-c", code], cwd=root, capture_output=True, text=True, env=env)
+            for _ in range(2)]
+    for r in runs:
+        assert r.returncode == 0, r.stderr
+    assert runs[1].stdout.split() == ["1", "0", "1", "0"], runs[1].stdout

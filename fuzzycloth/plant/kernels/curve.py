@@ -63,6 +63,17 @@ def _curve_value(z, tab, bucket, dead, utab, no_fire, x_first, inv_h, nb, last):
 
 
 @njit(cache=True, inline="always", _nrt=False)
+def _lookup_constants(tab, bucket):
+    """(last, nb, x_first, inv_h) of a curve's tables, as :func:`_curve_exact` takes them: the last
+    node's row, the first level's buckets, the first node and nb / span (0 for a single node)."""
+    last = tab.shape[0] - 1
+    nb = bucket[0]
+    x_first = tab[0, 0]
+    inv_h = nb / (tab[last, 0] - tab[0, 0]) if last > 0 else 0.0
+    return last, nb, x_first, inv_h
+
+
+@njit(cache=True, inline="always", _nrt=False)
 def _curve_exact(z, tab, bucket, dead, no_fire, x_first, inv_h, nb, last):
     """A control curve at z (already clipped to its universe): np.interp(z, nodes, values) by
     numpy's formula, no_fire inside a dead (no rule fires) interval, bit for bit. The one lookup

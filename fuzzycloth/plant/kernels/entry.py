@@ -13,7 +13,7 @@ from .scratch import _EMPTY, _NO_PINS, _c, _f
 from .springlist import CONTROLLED_CURVE, CONTROLLED_LINEAR, CONTROLLED_OUTSIDE, FORWARD, GATHER, SYMPLECTIC
 from .stencil import (STENCIL_CURVE, STENCIL_FORWARD, STENCIL_LINEAR, STENCIL_OUTSIDE, STENCIL_SYMPLECTIC,
                       stencil_steps)
-from .curve import _NO_BUCKET, _NO_DEAD, _NO_TAB, _NO_UTAB
+from .bundles import N_PARAMS, NO_CURVE
 from .switch import _parallel, njit
 
 # ---------------------------------------------------------------------------
@@ -31,10 +31,9 @@ def spring_forces(model, x, v):
     zero = np.zeros(model.n_nodes)
     ptr, adj, sign = springlist.adjacency_of(model)
     out = np.empty((model.n_nodes, 3))
-    prm = np.zeros(16)
+    prm = np.zeros(N_PARAMS)
     run = springlist._node_pass_parallel if _parallel(model) else springlist._node_pass_serial
-    run(GATHER, x, v, _EMPTY, fs, ptr, adj, sign, zero, zero, _EMPTY, _NO_PINS, prm, _NO_TAB, _NO_BUCKET,
-        _NO_DEAD, _NO_UTAB, _EMPTY, _EMPTY, out)
+    run(GATHER, x, v, _EMPTY, fs, ptr, adj, sign, zero, zero, _EMPTY, _NO_PINS, prm, NO_CURVE, _EMPTY, _EMPTY, out)
     return out
 
 

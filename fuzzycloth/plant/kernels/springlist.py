@@ -16,7 +16,8 @@ import math
 
 import numpy as np
 
-from .curve import _NO_BUCKET, _NO_DEAD, _NO_TAB, _NO_UTAB, _curve_value
+from .bundles import _step_scalars, curve_tables, step_params
+from .curve import _curve_value, _lookup_constants
 from .scratch import _EMPTY, _model_constant, _scratch
 from .switch import HAVE_NUMBA, _parallel, njit, prange
 
@@ -82,23 +83,20 @@ def _make_kernels(parallel: bool):
             fs[s, 2] = mag * uz
 
     @njit(cache=True, parallel=parallel, _nrt=parallel)   # NRT off: no refcounts per lookup (prange needs it)
-    def node_pass(mode, x, v, feff, fs, ptr, adj, sign, mass, inv_mass, extra, pinned, prm, tab, bucket, dead, utab,
-                  x_out, v_out, feff_out):
+    def node_pass(mode, x, v, feff, fs, ptr, adj, sign, mass, inv_mass, extra, pinned, prm, curve, x_out, v_out,
+                  feff_out):
         """Gather each node's spring forces, add the external ones, then by ``mode``:
         GATHER: feff_out = force; FORWARD / SYMPLECTIC: Euler step (x_out, v_out, feff_out =
         m v'/dt); CONTROLLED_*: feff_out = f_eff + force (0 on pins) and, for LINEAR / CURVE,
         dx = gain f_eff' / out_scale curve(clip(in_scale f_eff')), x_out = x + dx, v_out = dx/dt.
-        Returns how many controller inputs the curve refused (NaN, or outside the universe
-        with clip_error)."""
+        ``prm``: the step's parameters (bundles.step_params), ``curve`` the curve's tables
+        (bundles.CurveTables). Returns how many controller inputs the curve refused (NaN, or
+        outside the universe with clip_error)."""
         assert tag >= 0
-        g0, g1, g2, w0, w1, w2, drag, dt = prm[0], prm[1], prm[2], prm[3], prm[4], prm[5], prm[6], prm[7]
-        gain, in_scale, out_scale, u_lo, u_hi = prm[8], prm[9], prm[10], prm[11], prm[12]
-        clip_error = prm[13] != 0.0
-        no_fire = prm[14]
-        last = tab.shape[0] - 1
-        nb = bucket[0]
-        x_first = tab[0, 0]
-        inv_h = nb / (tab[last, 0] - tab[0, 0]) if last > 0 else 0.0
+        tab, bucket, dead, utab = curve
+        (g0, g1, g2, w0, w1, w2, drag, dt, gain, in_scale, out_scale, u_lo, u_hi, clip_error,
+         no_fire) = _step_scalars(prm)
+        last, nb, x_first, inv_h = _lookup_constants(tab, bucket)
         bad = 0
         has_extra = extra.shape[0] > 0
         for n in loop(mass.shape[0]):
@@ -191,21 +189,9 @@ def _node_pass(mode, model, x, v, feff, fs, ext, extra, pinned, dt, gain=0.0, cu
     feff_out = np.empty((n, 3))
     x_out = np.empty((n, 3)) if outputs else _EMPTY
     v_out = np.empty((n, 3)) if outputs else _EMPTY
-    prm = np.empty(16)
-    prm[0:3] = ext.g
-    prm[3:6] = ext.wind
-    prm[6] = ext.drag
-    prm[7] = dt
-    prm[8] = gain
-    if curve is None:
-        prm[9:15] = (1.0, 1.0, 0.0, 0.0, 0.0, 0.0)
-        tab, bucket, dead, utab = _NO_TAB, _NO_BUCKET, _NO_DEAD, _NO_UTAB
-    else:
-        prm[9:15] = (curve.input_scale, curve.output_scale, curve.lo, curve.hi, float(curve.clip_error),
-                     curve.no_fire)
-        tab, bucket, dead, utab = curve.tab, curve.bucket, curve.dead_bounds, curve.utab
+    prm = step_params(ext.g, ext.drag, dt, ext.wind, gain, curve)
     run = _node_pass_parallel if _parallel(model) else _node_pass_serial
-    bad = run(mode, x, v, feff, fs, ptr, adj, sign, model.mass, model.inv_mass, extra, pinned, prm, tab, bucket,
-              dead, utab, x_out, v_out, feff_out)
+    bad = run(mode, x, v, feff, fs, ptr, adj, sign, model.mass, model.inv_mass, extra, pinned, prm,
+              curve_tables(curve), x_out, v_out, feff_out)
     return x_out, v_out, feff_out, int(bad)
 

@@ -9,7 +9,7 @@ from __future__ import annotations
 import numpy as np
 
 from . import terms
-from .curve import _NO_BUCKET, _NO_DEAD, _NO_TAB, _NO_UTAB
+from .bundles import NO_CURVE, P_SCAN, P_WIND, Grid, Work, curve_tables, step_params
 from .finite import _count_nonfinite
 from .scratch import _EMPTY, _EMPTY_F, _NO_PINS, _f, _per_model, _scratch, _scratch_f
 from .stencil_rows import (SCAN_ALL, SCAN_FEFF, SCAN_NONE, STENCIL_CURVE, STENCIL_FORWARD, STENCIL_GATHER,
@@ -25,14 +25,13 @@ def _make_sweep(parallel: bool):
     tag = 1 if parallel else 0   # referenced in the body: keeps the two versions apart in numba's cache
 
     @njit(cache=True, parallel=parallel, _nrt=parallel)   # NRT off in the serial one (prange needs it)
-    def sweep(bands, mode, x, v, feff, x_out, v_out, feff_out, write_v, write_f, cols, offs, kk, LL,
-              cc, damped, mass, m_uniform, pinned, extra, prm, tab, bucket, dead, utab, rings, tmps, counts):
+    def sweep(mode, src, dst, write_v, write_f, grid, pinned, extra, prm, curve, work):
         assert tag >= 0
+        bands, rings, tmps, counts = work
         nbands = bands.shape[0] - 1
         for t in loop(nbands):
-            b_, nf_, ni_ = _stencil_rows(bands[t], bands[t + 1], mode, x, v, feff, x_out, v_out, feff_out,
-                                         write_v, write_f, cols, offs, kk, LL, cc, damped, mass, m_uniform, pinned,
-                                         extra, prm, tab, bucket, dead, utab, rings[t], tmps[t])
+            b_, nf_, ni_ = _stencil_rows(bands[t], bands[t + 1], mode, src, dst, write_v, write_f, grid, pinned,
+                                         extra, prm, curve, rings[t], tmps[t])
             counts[t, 0] = b_
             counts[t, 1] = nf_
             counts[t, 2] = ni_
@@ -53,15 +52,12 @@ _stencil_sweep_parallel = _make_sweep(True)
 
 
 @njit(cache=True, _nrt=False)
-def _stencil_sweep(par, bands, mode, x, v, feff, x_out, v_out, feff_out, write_v, write_f, cols, offs, kk,
-                   LL, cc, damped, mass, m_uniform, pinned, extra, prm, tab, bucket, dead, utab, rings, tmps, counts):
+def _stencil_sweep(par, mode, src, dst, write_v, write_f, grid, pinned, extra, prm, curve, work):
+    """One step of the grid from the state ``src`` (x, v, feff) into ``dst`` (x', v', feff'), by
+    the parallel sweep when ``par``: (refused inputs, non-finite outputs, non-finite inputs)."""
     if par:
-        return _stencil_sweep_parallel(bands, mode, x, v, feff, x_out, v_out, feff_out, write_v, write_f,
-                                       cols, offs, kk, LL, cc, damped, mass, m_uniform, pinned, extra, prm, tab,
-                                       bucket, dead, utab, rings, tmps, counts)
-    return _stencil_sweep_serial(bands, mode, x, v, feff, x_out, v_out, feff_out, write_v, write_f,
-                                 cols, offs, kk, LL, cc, damped, mass, m_uniform, pinned, extra, prm, tab,
-                                 bucket, dead, utab, rings, tmps, counts)
+        return _stencil_sweep_parallel(mode, src, dst, write_v, write_f, grid, pinned, extra, prm, curve, work)
+    return _stencil_sweep_serial(mode, src, dst, write_v, write_f, grid, pinned, extra, prm, curve, work)
 
 
 @njit(cache=True, boundscheck=False, _nrt=False)
@@ -79,13 +75,15 @@ def _pinned_nonfinite(x, v, feff, pinned):
 
 
 @njit(cache=True, _nrt=False)
-def _stencil_block(par, nsteps, bands, mode, x, v, feff, x_out, v_out, feff_out, x_s, v_s, f_s, cols, offs, kk, LL,
-                   cc, damped, mass, m_uniform, pinned, extra, prm, winds, tab, bucket, dead, utab, rings, tmps, counts):
-    """nsteps steps from (x, v, feff) into (x_out, v_out, feff_out) (x_s, v_s, f_s: scratch of the
-    same shapes), threads over row bands when ``par``. Returns (steps done, refused inputs,
+def _stencil_block(par, nsteps, mode, src, dst, tmp, grid, pinned, extra, prm, winds, curve, work):
+    """nsteps steps from ``src`` (x, v, feff) into ``dst`` (x_out, v_out, feff_out) (``tmp``: scratch
+    of the same shapes), threads over row bands when ``par``; ``grid``, ``curve``, ``work``: the
+    bundles of .bundles, ``prm`` the step's parameters (its wind and scan entries are set here
+    step by step), ``winds`` (n or 1, 3) the wind per step. Returns (steps done, refused inputs,
     non-finite outputs, non-finite entries of the input state): it stops after the first step that
     refuses a controller input or makes a non-finite value, or after the first when its input
     state has one (the caller raises check_state's error)."""
+    x, v, feff = src
     controlled = mode == STENCIL_LINEAR or mode == STENCIL_CURVE
     explicit = mode == STENCIL_FORWARD or mode == STENCIL_SYMPLECTIC
     stepping = controlled or explicit
@@ -108,31 +106,26 @@ def _stencil_block(par, nsteps, bands, mode, x, v, feff, x_out, v_out, feff_out,
     p = prm                 # (a fresh array of each call: its wind entries are set per step)
     for s in range(nsteps):
         w = winds[s] if winds.shape[0] > 1 else winds[0]
-        p[3] = w[0]
-        p[4] = w[1]
-        p[5] = w[2]
+        p[P_WIND] = w[0]
+        p[P_WIND + 1] = w[1]
+        p[P_WIND + 2] = w[2]
         lastone = s == nsteps - 1
-        p[15] = first_scan if s == 0 else SCAN_NONE
+        p[P_SCAN] = first_scan if s == 0 else SCAN_NONE
         to_out = (nsteps - 1 - s) % 2 == 0
         write_v = True
         write_f = lastone or controlled
+        # (the four calls written out: src, dst and tmp may be typed apart, so no variable holds them all)
         if s == 0:
             if to_out:
-                bad, nf, nin = _stencil_sweep(par, bands, mode, x, v, feff, x_out, v_out, feff_out, write_v,
-                                         write_f, cols, offs, kk, LL, cc, damped, mass, m_uniform, pinned, extra, p,
-                                         tab, bucket, dead, utab, rings, tmps, counts)
+                bad, nf, nin = _stencil_sweep(par, mode, src, dst, write_v, write_f, grid, pinned, extra, p, curve,
+                                              work)
             else:
-                bad, nf, nin = _stencil_sweep(par, bands, mode, x, v, feff, x_s, v_s, f_s, write_v, write_f,
-                                         cols, offs, kk, LL, cc, damped, mass, m_uniform, pinned, extra, p, tab,
-                                         bucket, dead, utab, rings, tmps, counts)
+                bad, nf, nin = _stencil_sweep(par, mode, src, tmp, write_v, write_f, grid, pinned, extra, p, curve,
+                                              work)
         elif to_out:
-            bad, nf, nin = _stencil_sweep(par, bands, mode, x_s, v_s, f_s, x_out, v_out, feff_out, write_v,
-                                     write_f, cols, offs, kk, LL, cc, damped, mass, m_uniform, pinned, extra, p, tab,
-                                     bucket, dead, utab, rings, tmps, counts)
+            bad, nf, nin = _stencil_sweep(par, mode, tmp, dst, write_v, write_f, grid, pinned, extra, p, curve, work)
         else:
-            bad, nf, nin = _stencil_sweep(par, bands, mode, x_out, v_out, feff_out, x_s, v_s, f_s, write_v,
-                                     write_f, cols, offs, kk, LL, cc, damped, mass, m_uniform, pinned, extra, p, tab,
-                                     bucket, dead, utab, rings, tmps, counts)
+            bad, nf, nin = _stencil_sweep(par, mode, dst, tmp, write_v, write_f, grid, pinned, extra, p, curve, work)
         if s == 0 and stepping and (nf or bad or nin or _pinned_nonfinite(x, v, feff, pinned)):
             nin = _count_nonfinite(x) + _count_nonfinite(v) + (_count_nonfinite(feff) if feff.shape[0] == x.shape[0]
                                                                 else 0)
@@ -147,13 +140,26 @@ def _stencil_block(par, nsteps, bands, mode, x, v, feff, x_out, v_out, feff_out,
 
 
 def _stencil_setup(model):
-    """What every stencil call needs besides its arrays: (threads, row bands, force rings, row
-    buffers, per-band counts), the buffers reused from call to call."""
+    """What every stencil call needs besides its arrays: (threads, a :class:`.bundles.Work` as a
+    plain tuple: row bands, force rings, row buffers, per-band counts), the buffers reused from
+    call to call (the tuple too, per model, thread and thread count)."""
     nthr = _stencil_threads(model)
-    bands = _bands(model, nthr)
-    rings, tmps = _stencil_buffers(model, len(bands) - 1)
-    counts = _per_model(model, ("counts", len(bands)), lambda: np.zeros((len(bands) - 1, 3), dtype=np.int64))
-    return nthr, bands, rings, tmps, counts
+
+    def build():
+        bands = _bands(model, nthr)
+        rings, tmps = _stencil_buffers(model, len(bands) - 1)
+        counts = np.zeros((len(bands) - 1, 3), dtype=np.int64)
+        return tuple(Work(bands, rings, tmps, counts))
+    return nthr, _per_model(model, ("stencil_work", nthr), build)
+
+
+def _grid(model) -> tuple:
+    """The model's :class:`.bundles.Grid`, as a plain tuple (built once per model and thread)."""
+    def build():
+        st = model.stencil
+        return tuple(Grid(st.cols, _slots(model), st.stiffness, st.rest_length, st.damping, st.damped, model.mass,
+                          st.mass))
+    return _per_model(model, "stencil_grid", build)
 
 
 def _stencil_buffers(model, nbands):
@@ -204,7 +210,6 @@ def stencil_steps(model, mode, x, v, feff, t, dt, pinned, n=1, gain=0.0, curve=N
     None (the wind at ``t`` for every step); ``extra``: (N, 3) forces of terms the kernels do not
     know (single steps only). Stops after the first step that refuses a controller input or
     makes a non-finite value."""
-    st = model.stencil
     N = model.n_nodes
     if ext is None:
         ext = terms.external(model, t)
@@ -220,24 +225,12 @@ def stencil_steps(model, mode, x, v, feff, t, dt, pinned, n=1, gain=0.0, curve=N
         f_s = _scratch_f(model, "stencil_f", N)
     else:
         x_s = v_s = f_s = _EMPTY_F
-    prm = np.zeros(16)
-    prm[0:3] = ext.g
-    prm[6] = ext.drag
-    prm[7] = dt
-    prm[8] = gain
-    if curve is None:
-        prm[9:15] = (1.0, 1.0, 0.0, 0.0, 0.0, 0.0)
-        tab, bucket, dead, utab = _NO_TAB, _NO_BUCKET, _NO_DEAD, _NO_UTAB
-    else:
-        prm[9:15] = (curve.input_scale, curve.output_scale, curve.lo, curve.hi, float(curve.clip_error),
-                     curve.no_fire)
-        tab, bucket, dead, utab = curve.tab, curve.bucket, curve.dead_bounds, curve.utab
-    nthr, bands, rings, tmps, counts = _stencil_setup(model)
+    prm = step_params(ext.g, ext.drag, dt, None, gain, curve)
+    nthr, work = _stencil_setup(model)
     pinned = _pin_flags(model, pinned)
-    done, bad, nf, nin = _stencil_block(nthr > 1, int(n), bands, int(mode), x, v, feff, x_out, v_out, feff_out, x_s, v_s, f_s, st.cols,
-                        _slots(model), st.stiffness, st.rest_length, st.damping, st.damped, model.mass, st.mass,
-                        pinned, extra, prm, np.ascontiguousarray(winds, dtype=float), tab, bucket, dead, utab, rings,
-                        tmps, counts)
+    done, bad, nf, nin = _stencil_block(nthr > 1, int(n), int(mode), (x, v, feff), (x_out, v_out, feff_out),
+                                        (x_s, v_s, f_s), _grid(model), pinned, extra, prm,
+                                        np.ascontiguousarray(winds, dtype=float), curve_tables(curve), work)
     if nin:
         # the input state has a NaN or inf: check_state's own error (the steppers leave this scan to
         # the kernel: see _stencil_block; feff when it is given, as the explicit steppers give it
@@ -251,22 +244,13 @@ def stencil_steps(model, mode, x, v, feff, t, dt, pinned, n=1, gain=0.0, curve=N
 
 
 def _stencil_gather(model, x, v, ext, extra):
-    st = model.stencil
     N = model.n_nodes
-    prm = np.zeros(16)
-    prm[0:3] = ext.g
-    prm[3:6] = ext.wind
-    prm[6] = ext.drag
-    prm[7] = 1.0
-    prm[9:11] = 1.0
+    prm = step_params(ext.g, ext.drag, 1.0, ext.wind)
     x, v = _f(x), _f(v)
     out = np.empty((N, 3), order="F")
-    nthr, bands, rings, tmps, counts = _stencil_setup(model)
-    _stencil_block(nthr > 1, 1, bands, STENCIL_GATHER, x, v, _EMPTY_F, _EMPTY_F, _EMPTY_F, out, _EMPTY_F, _EMPTY_F,
-                   _EMPTY_F, st.cols, _slots(model), st.stiffness, st.rest_length, st.damping, st.damped, model.mass,
-                   st.mass, _pin_flags(model, _NO_PINS), extra, prm, prm[3:6].reshape(1, 3).copy(), _NO_TAB, _NO_BUCKET,
-                   _NO_DEAD, _NO_UTAB, rings, tmps, counts)
+    nthr, work = _stencil_setup(model)
+    none = (_EMPTY_F, _EMPTY_F, _EMPTY_F)
+    _stencil_block(nthr > 1, 1, STENCIL_GATHER, (x, v, _EMPTY_F), (_EMPTY_F, _EMPTY_F, out), none, _grid(model),
+                   _pin_flags(model, _NO_PINS), extra, prm, prm[P_WIND:P_WIND + 3].reshape(1, 3).copy(), NO_CURVE,
+                   work)
     return out
-
-
-

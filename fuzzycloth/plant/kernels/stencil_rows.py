@@ -7,7 +7,8 @@ from __future__ import annotations
 
 import math
 
-from .curve import UNIFORM_HEAD, _clipped, _curve_exact, _curve_value
+from .curve import UNIFORM_HEAD, _clipped, _curve_exact, _curve_value, _lookup_constants
+from .bundles import P_SCAN, _step_scalars
 from .finite import _nonfinite_1d
 from .springlist import _TINY_LENGTH
 from .switch import _NOALIAS, njit
@@ -205,7 +206,7 @@ def _controlled_row(acc, xa, va, fa, xo, vo, fo, base, cols, mga, wa, drag, dt, 
     return bad, nonfinite
 
 
-#: the first step's scan of the input state (prm[15] of _stencil_rows)
+#: the first step's scan of the input state (prm[P_SCAN] of _stencil_rows)
 SCAN_NONE, SCAN_ALL, SCAN_FEFF = 0.0, 1.0, 2.0
 
 #: columns of zeros on each side of a row of spring forces (the largest column offset): a node's
@@ -247,21 +248,20 @@ def _row_force(frows, slots, a, cols, r, acc):
 
 
 @njit(cache=True, boundscheck=False, _nrt=False)
-def _stencil_rows(r0, r1, mode, x, v, feff, x_out, v_out, feff_out, write_v, write_f,
-                  cols, offs, kk, LL, cc, damped, mass, m_uniform, pinned, extra, prm, tab, bucket, dead, utab, frows, tmp):
-    """One step of rows [r0, r1) (see above). Returns (refused controller inputs, non-finite outputs,
-    non-finite inputs counted in the rows: prm[15] says which, see _stencil_block: entries of x and
-    v for SCAN_ALL, and of feff, when it has a row per node, for SCAN_ALL and SCAN_FEFF).
-    write_v / write_f: whether v_out / feff_out are written (explicit modes)."""
+def _stencil_rows(r0, r1, mode, src, dst, write_v, write_f, grid, pinned, extra, prm, curve, frows, tmp):
+    """One step of rows [r0, r1) (see above) from ``src`` (x, v, feff) into ``dst`` (x_out, v_out,
+    feff_out); ``grid``, ``curve``: the bundles of .bundles, ``prm`` the step's parameters. Returns
+    (refused controller inputs, non-finite outputs, non-finite inputs counted in the rows:
+    prm[P_SCAN] says which, see _stencil_block: entries of x and v for SCAN_ALL, and of feff, when
+    it has a row per node, for SCAN_ALL and SCAN_FEFF). write_v / write_f: whether v_out / feff_out
+    are written (explicit modes)."""
+    x, v, feff = src
+    x_out, v_out, feff_out = dst
+    cols, offs, kk, LL, cc, damped, mass, m_uniform = grid
+    tab, bucket, dead, utab = curve
     rows = x.shape[0] // cols
-    g0, g1, g2, w0, w1, w2, drag, dt = prm[0], prm[1], prm[2], prm[3], prm[4], prm[5], prm[6], prm[7]
-    gain, in_scale, out_scale, u_lo, u_hi = prm[8], prm[9], prm[10], prm[11], prm[12]
-    clip_error = prm[13] != 0.0
-    no_fire = prm[14]
-    last = tab.shape[0] - 1
-    nb = bucket[0]
-    x_first = tab[0, 0]
-    inv_h = nb / (tab[last, 0] - tab[0, 0]) if last > 0 else 0.0
+    g0, g1, g2, w0, w1, w2, drag, dt, gain, in_scale, out_scale, u_lo, u_hi, clip_error, no_fire = _step_scalars(prm)
+    last, nb, x_first, inv_h = _lookup_constants(tab, bucket)
     uniform = m_uniform == m_uniform
     has_extra = extra.shape[0] > 0
     nf = kk.shape[0]          # the model's offsets: offs[:nf] (offs has STENCIL_SLOTS rows, the rest (0, 0))
@@ -271,8 +271,8 @@ def _stencil_rows(r0, r1, mode, x, v, feff, x_out, v_out, feff_out, write_v, wri
     nonfinite_in = 0
     # the block's first step: count the input state's non-finite entries of x and v (SCAN_ALL) and
     # of feff (SCAN_ALL, SCAN_FEFF) while each row is in cache (see _stencil_block)
-    scan = prm[15] == SCAN_ALL
-    scan_f = prm[15] != SCAN_NONE and feff.shape[0] == x.shape[0]
+    scan = prm[P_SCAN] == SCAN_ALL
+    scan_f = prm[P_SCAN] != SCAN_NONE and feff.shape[0] == x.shape[0]
     frows[:] = 0.0        # the rows above the band's first (none, or replayed below) and the pads: zero
     acc = tmp[:3]
     ybuf = tmp[3]

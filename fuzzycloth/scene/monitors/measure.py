@@ -13,7 +13,7 @@ import math
 import numpy as np
 
 from ...plant import kernels as _kernels
-from ...plant.kernels import njit
+from ...plant.kernels import P_DRAG, P_SCAN, P_WIND, njit
 
 
 # ---------------------------------------------------------------------------------------------
@@ -379,8 +379,8 @@ def _probe_force(x, v, n, cols, offs, kk, LL, m, g, w, drag, out):
 
 
 @njit(cache=True)
-def _watched_steps(par, n, bands, mode, x, v, f, xa, va, fa, xb, vb, fb, empty, extra, cols, offs, slots, kk, LL,
-                   cc, damped, mass, m_uniform, pinned, prm, winds, tab, bucket, dead, utab, rings, tmps, counts,
+def _watched_steps(par, n, mode, x, v, f, xa, va, fa, xb, vb, fb, empty, extra, grid, offs, pinned, prm, winds, curve,
+                   work,
                    flags, limit, ext, still_on, move_tol, force_tol, still, longest, sat_on, free, sat_scale, sat_lo,
                    sat_hi, nodes, g, wrow, sums, springs, beyond, probes, full):
     """n steps of a stencil grid (kernels._stencil_block's arithmetic, one step at a time between
@@ -391,6 +391,7 @@ def _watched_steps(par, n, bands, mode, x, v, f, xa, va, fa, xb, vb, fb, empty, 
     (ROW_QUANTITIES) and, when full has rows, every position. Returns (steps done, why it
     stopped: BLOCK_*): it stops before a step that refuses a controller input, makes a non-finite
     value or (STEP_LIMIT) a strain past the limit, leaving that step to the caller's single step."""
+    cols, _, kk, LL, _, _, mass, m_uniform = grid      # (kernels.bundles.Grid's fields)
     rows_n = x.shape[0] // cols
     x0, v0, f0 = x, v, f
     r = 0
@@ -406,20 +407,18 @@ def _watched_steps(par, n, bands, mode, x, v, f, xa, va, fa, xb, vb, fb, empty, 
         w[0, 1] = winds[ws, 1]
         w[0, 2] = winds[ws, 2]
         if s == 0:
-            done, bad, nf, nin = _kernels._stencil_block(par, 1, bands, mode, x0, v0, f0, x1, v1, f1, empty, empty,
-                                                         empty, cols, slots, kk, LL, cc, damped, mass, m_uniform,
-                                                         pinned, extra, prm, w, tab, bucket, dead, utab, rings, tmps,
-                                                         counts)
+            done, bad, nf, nin = _kernels._stencil_block(par, 1, mode, (x0, v0, f0), (x1, v1, f1),
+                                                         (empty, empty, empty), grid, pinned, extra, prm, w, curve,
+                                                         work)
             if bad or nf or nin:
                 return 0, BLOCK_STEP_FAILS
         else:
-            prm[3] = w[0, 0]
-            prm[4] = w[0, 1]
-            prm[5] = w[0, 2]
-            prm[15] = _kernels.SCAN_NONE
-            bad, nf, nin = _kernels._stencil_sweep(par, bands, mode, x0, v0, f0, x1, v1, f1, write, write, cols, slots,
-                                                   kk, LL, cc, damped, mass, m_uniform, pinned, extra, prm, tab,
-                                                   bucket, dead, utab, rings, tmps, counts)
+            prm[P_WIND] = w[0, 0]
+            prm[P_WIND + 1] = w[0, 1]
+            prm[P_WIND + 2] = w[0, 2]
+            prm[P_SCAN] = _kernels.SCAN_NONE
+            bad, nf, nin = _kernels._stencil_sweep(par, mode, (x0, v0, f0), (x1, v1, f1), write, write, grid, pinned,
+                                                   extra, prm, curve, work)
             if bad or nf:
                 return s, BLOCK_STEP_FAILS
         fl = flags[s]
@@ -447,7 +446,7 @@ def _watched_steps(par, n, bands, mode, x, v, f, xa, va, fa, xb, vb, fb, empty, 
                     probes[r, 1, p, a] = v1[nd, a]
                     probes[r, 2, p, a] = x1[nd, a] - x0[nd, a]
                     probes[r, 3, p, a] = f1[nd, a]
-                _probe_force(x0, v0, nd, cols, offs, kk, LL, m, g, w[0], prm[6], probes[r, 4, p])
+                _probe_force(x0, v0, nd, cols, offs, kk, LL, m, g, w[0], prm[P_DRAG], probes[r, 4, p])
             if full.shape[0] > 0:
                 full[r] = x1
             r += 1
