@@ -21,8 +21,10 @@ def _run(study, out, args, command: str) -> int:
     check_output_dir(out, where, entries=OUTPUT_ENTRIES)  # an unusable folder is refused before any work
 
     def resumed(_msg):
-        print(f"note: the last study into '{out}' did not finish (killed or interrupted); its finished cases are "
-              "kept in the store and this run resumes from them", file=sys.stderr)
+        then = ("--fresh: they are forgotten and every case runs again" if getattr(args, "fresh", False)
+                else "they are kept in the store and this run resumes from them")
+        print(f"note: the last study into '{out}' did not finish (killed or interrupted); its finished cases: "
+              f"{then}", file=sys.stderr)
 
     try:
         # one study at a time per folder (a second one refuses); marked in progress while it runs
