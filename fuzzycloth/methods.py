@@ -44,6 +44,15 @@ BASELINE_LABEL = "symplectic_euler"
 SUBSTEPS_BASELINE = 2
 SUBSTEPS_BASELINE_LABEL = f"symplectic_euler_x{SUBSTEPS_BASELINE}"
 BASELINE_LABELS = (BASELINE_LABEL, SUBSTEPS_BASELINE_LABEL)
+#: what a tuning file's `baselines` may name: every baseline method, and symplectic Euler with substeps
+TUNE_BASELINES = BASELINES + (SUBSTEPS_BASELINE_LABEL,)
+
+
+def baseline_overrides(name: str) -> tuple[str, ...]:
+    """The `--set` overrides that run baseline `name` (one of TUNE_BASELINES) on a case."""
+    if name == SUBSTEPS_BASELINE_LABEL:
+        return ("stepper.method=symplectic_euler", f"stepper.substeps={SUBSTEPS_BASELINE}")
+    return (f"stepper.method={name}",)
 
 
 def get(name: str) -> Method:

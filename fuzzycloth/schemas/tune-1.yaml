@@ -58,8 +58,8 @@ properties:
       batch: {type: integer, minimum: 1, maximum: 1000, description: "trials evaluated together (default: the worker count)"}
   baselines:
     type: array
-    items: {x-enum-from: "fuzzycloth.methods:BASELINES"}
-    description: "steppers run on the same cases for the report (default symplectic_euler, implicit_euler)"
+    items: {x-enum-from: "fuzzycloth.methods:TUNE_BASELINES"}
+    description: "steppers run on the same cases for the report (default symplectic_euler, implicit_euler; symplectic_euler_x2 is symplectic Euler with two substeps per step)"
   goals:
     type: array
     description: "statements checked on the best design, reported met or not (they do not steer the search)"
@@ -75,7 +75,7 @@ $defs:
       where: {type: object, description: "only the cases with these labels, e.g. {scene: hanging_cloth}"}
       outcome: {const: ok, description: "every case is ok"}
       metric: {x-enum-from: "fuzzycloth.scene.record:GOAL_METRICS"}
-      at_most: {x-enum-from: "fuzzycloth.methods:BASELINES", description: "a baseline on the same cases"}
+      at_most: {x-enum-from: "fuzzycloth.methods:TUNE_BASELINES", description: "a baseline on the same cases"}
       factor: {type: number, exclusiveMinimum: 0, description: "metric <= factor x the baseline's (default 1)"}
       aggregate: {enum: [each, median, gmean], description: "each: case by case (default); median/gmean: over the cases"}
   name:

@@ -33,6 +33,7 @@ from pathlib import Path
 
 from ..atomic import write_text
 from ..errors import InputError, Location, Problem
+from ..methods import baseline_overrides
 from . import records as R
 from .space import Space
 
@@ -277,7 +278,7 @@ def run_tuning(tuning, out_dir, *, trials=None, workers=None, scheduler=None, pr
         # the baselines on the training cases (stored: computed once per folder)
         base_cases = []
         for m in tuning.baselines:
-            base_cases += cases_for(tuning.training, m, (f"stepper.method={m}",))
+            base_cases += cases_for(tuning.training, m, baseline_overrides(m))
         if base_cases:
             result.baselines["training"] = evaluate(base_cases, tuning, out, ex, f"{tuning.name}-baselines",
                                                     axis_names, progress=progress)
@@ -342,7 +343,7 @@ def run_tuning(tuning, out_dir, *, trials=None, workers=None, scheduler=None, pr
                                             progress=progress)
         if tuning.validation is not None:
             for m in tuning.baselines:
-                val_cases += cases_for(tuning.validation, m, (f"stepper.method={m}",))
+                val_cases += cases_for(tuning.validation, m, baseline_overrides(m))
             result.validation = evaluate(val_cases, tuning, out, ex, f"{tuning.name}-validation",
                                          tuning.validation.axis_names, progress=progress)
     except KeyboardInterrupt:

@@ -35,7 +35,7 @@ FORMAT = "fuzzycloth/tune"
 DEFAULT_RANGE = (0.5, 2.0)
 DEFAULT_SCALE_RANGE = (0.25, 4.0)
 DEFAULT_TRIALS = 50
-BASELINES = ("symplectic_euler", "implicit_euler")   # run by default (any of methods.BASELINES may be asked for)
+BASELINES = ("symplectic_euler", "implicit_euler")   # run by default (any of methods.TUNE_BASELINES may be asked for)
 
 
 @dataclass(frozen=True)
