@@ -98,6 +98,8 @@ EXCERPT_CHARS = _limit("excerpt_chars", 60, "characters",
 # --- budgets: rule files ------------------------------------------------------------------------
 TERMS = _limit("terms", 500, "terms", "Most terms in one rule file (all variables together).")
 RULES = _limit("rules", 10_000, "rules", "Most rules in one rule file.")
+TERM_POINTS = _limit("term_points", 2_000, "points",
+                     "Most (x, y) points of one discrete (piecewise-linear) term.")
 UNIVERSE_POINTS = _limit("universe_points", 1_000_001, "points",
                          "Most sample points of one variable's universe ('points', or span / resolution + 1).")
 TERM_SAMPLES = _limit("term_samples", 20_000_000, "samples",

@@ -4,7 +4,11 @@ Grammar (``and`` binds tighter than ``or``; both associate to the left)::
 
     expr   := term ('or' term)*
     term   := factor ('and' factor)*
-    factor := 'not' factor | '(' expr ')' | NAME 'is' ['not'] NAME
+    factor := 'not' factor | '(' expr ')' | NAME 'is' ['not'] HEDGE* NAME | NAME 'is' ['not'] HEDGE* 'any'
+
+HEDGE is one of fuzzylite's hedges (membership.HEDGES: not, very, somewhat, extremely, seldom,
+any) followed by a name; `x is very cold` names the derived term 'very_cold' (Is.hedges,
+Is.base), which the rule loader adds to the variable.
 
 The parser never evaluates user text; it builds `spec.Is/Not/And/Or` trees.
 Errors carry the 0-based offset of the offending token in the string.
@@ -14,7 +18,8 @@ from __future__ import annotations
 import re
 
 from .. import limits
-from .spec import And, Expr, Is, Not, Or
+from .membership import HEDGES
+from .spec import And, Expr, Is, Not, Or, hedged_label
 
 _PRECEDENCE = {"not": 3, "and": 2, "or": 1}
 _LEFT_FOLD = 16   # chains up to this long keep the left-to-right order of a plain parser exactly
@@ -176,8 +181,25 @@ class _Parser:
         if self.peek() == "not":
             self.take()
             negated = True
-        term, term_off = self.expect_name(f"a term name after '{var} is'")
-        return Is(var, term, negated, self.located(off), self.located(term_off))
+        hedges = []
+        term_off = self.offset()
+        while self.peek() in HEDGES:
+            # a hedge word is a hedge when a term (or another hedge) follows; `any` needs no term
+            if self.peek() == "any":
+                hedges.append(self.take()[0])
+                break
+            nxt = self.tokens[self.i + 1][0] if self.i + 1 < len(self.tokens) else None
+            if nxt is None or nxt in KEYWORDS - {"not"} or nxt in "()":
+                break
+            hedges.append(self.take()[0])
+        if hedges and hedges[-1] == "any":
+            return Is(var, hedged_label(hedges, None), negated, self.located(off), self.located(term_off),
+                      tuple(hedges), None)
+        term, t_off = self.expect_name(f"a term name after '{var} is'")
+        if hedges:
+            return Is(var, hedged_label(hedges, term), negated, self.located(off), self.located(t_off),
+                      tuple(hedges), term)
+        return Is(var, term, negated, self.located(off), self.located(t_off))
 
 
 def parse_condition(text: str, located=lambda off: None) -> Expr:
@@ -198,4 +220,7 @@ def parse_consequents(text: str, located=lambda off: None) -> list[Is]:
     for atom in out:
         if atom.negated:
             raise ParseError("a conclusion cannot be negated ('is not')", 0)
+        if atom.hedges:
+            raise ParseError(f"a conclusion cannot be hedged ('is {' '.join(atom.hedges)}'); hedges modify terms of "
+                             "a condition only", 0)
     return out

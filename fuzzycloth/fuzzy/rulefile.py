@@ -11,6 +11,7 @@ from __future__ import annotations
 import bisect
 import hashlib
 import itertools
+import dataclasses
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -312,6 +313,7 @@ def _build(doc: Document, problems: ProblemList, skip: _Skip | None = None) -> F
     variables = {v.name: v for v in inputs + outputs}
     rules = tuple(r for i in range(len(d["rules"]))
                   if i not in left_out.rules and (r := _rule(doc, problems, i, variables)) is not None)
+    inputs = _with_hedged_terms(inputs, rules, problems)
     _emit_name_errors(problems)
     ops = d.get("operators", {})
     spec = FuzzySystemSpec(
@@ -533,6 +535,31 @@ def _rule(doc: Document, problems: ProblemList, i: int, variables: dict) -> Rule
     return Rule(antecedent, tuple(consequents), weight, name, doc.at(("rules", i)))
 
 
+def _with_hedged_terms(inputs: tuple, rules: tuple, problems: ProblemList) -> tuple:
+    """The inputs with a derived term for every hedged atom of the rules (`x is very cold`:
+    term 'very_cold', cold's shape with the hedges applied), after the terms of the file; all
+    of them within limits.TERMS."""
+    derived: dict = {}
+    count = sum(len(v.terms) for v in inputs)
+    for r in rules:
+        for a in atoms(r.antecedent):
+            if a.hedges and (a.variable, a.term) not in derived:
+                derived[(a.variable, a.term)] = a
+                if count + len(derived) > limits.TERMS.value:
+                    problems.error(a.term_location or a.location, limits.TERMS.exceeded(
+                        "the terms with the hedged ones the rules derive", count + len(derived)))
+                    return inputs
+    out = []
+    for v in inputs:
+        extra = []
+        for (name, label), a in derived.items():
+            if name == v.name:
+                base = v.term(a.base) if a.base else v.terms[0]     # `any` ignores the shape
+                extra.append(Term(label, base.shape, base.params, a.term_location or a.location, a.hedges, a.base))
+        out.append(dataclasses.replace(v, terms=v.terms + tuple(extra)) if extra else v)
+    return tuple(out)
+
+
 def _check_atom(problems, i, atom: Is, variables, kind, names) -> bool:
     """Whether the atom names an existing variable of the right kind and one of its terms. A
     name error is reported once, at its first use (pointing at the name itself), with the other
@@ -550,6 +577,15 @@ def _check_atom(problems, i, atom: Is, variables, kind, names) -> bool:
         return False
     if not v.labels:
         return False  # already reported: the variable has no (valid) terms
+    if atom.hedges:
+        if atom.term in v.labels and not v.term(atom.term).hedges:
+            _name_error(problems, ("hedged", atom.variable, atom.term), i, atom.term_location or atom.location,
+                        f"rule {i + 1}: '{atom.words}' is the hedged term '{atom.term}', a label '{atom.variable}' "
+                        "already has for a term of its own; rename that term")
+            return False
+        if atom.base is None:
+            return True                                   # `any`: no term
+        atom = Is(atom.variable, atom.base, location=atom.location, term_location=atom.term_location)
     if atom.term not in v.labels:
         _name_error(problems, ("term", atom.variable, atom.term), i, atom.term_location or atom.location,
                     f"rule {i + 1}: '{atom.variable}' has no term '{atom.term}'"
@@ -578,6 +614,7 @@ def _usage(doc: Document, problems: ProblemList, spec: FuzzySystemSpec) -> None:
     used = set()
     for r in spec.rules:
         used.update((a.variable, a.term) for a in atoms(r.antecedent))
+        used.update((a.variable, a.base) for a in atoms(r.antecedent) if a.base)
         used.update((c.variable, c.term) for c in r.consequents)
     for v in spec.inputs + spec.outputs:
         names_used = [t for t in v.terms if (v.name, t.label) in used]

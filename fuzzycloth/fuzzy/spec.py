@@ -7,7 +7,16 @@ from typing import Union
 import numpy as np
 
 from ..errors import Location
-from .membership import SHAPES
+from .membership import SHAPES, hedged
+
+
+def _words(hedges: tuple, base: str | None, label: str) -> str:
+    return " ".join(hedges + ((base,) if base else ())) if hedges else label
+
+
+def hedged_label(hedges, base: str | None) -> str:
+    """The label of the derived term `hedges... base` ('very_cold', 'any')."""
+    return "_".join(tuple(hedges) + ((base,) if base else ()))
 
 
 @dataclass(frozen=True)
@@ -16,12 +25,20 @@ class Term:
     shape: str
     params: tuple[float, ...]
     location: Location = field(default=Location("<memory>"), compare=False)
+    hedges: tuple[str, ...] = ()      # a derived term `very cold`: its hedges (membership.HEDGES) ...
+    base: str | None = None           # ... and the term they modify (None for `any`), whose shape it has
 
     def membership(self, universe: np.ndarray) -> np.ndarray:
         # a steep sigmoid overflows np.exp to inf, whose membership (0 or 1) is right: no
         # RuntimeWarning may reach the user's terminal among the messages
         with np.errstate(all="ignore"):
-            return np.asarray(SHAPES[self.shape].evaluate(universe, self.params), dtype=float)
+            m = np.asarray(SHAPES[self.shape].evaluate(universe, self.params), dtype=float)
+            return hedged(m, self.hedges) if self.hedges else m
+
+    @property
+    def words(self) -> str:
+        """How a rule names this term: its label, or `very cold` for a hedged one."""
+        return _words(self.hedges, self.base, self.label)
 
 
 @dataclass(frozen=True)
@@ -52,6 +69,11 @@ class Variable:
     def labels(self) -> list[str]:
         return [t.label for t in self.terms]
 
+    @property
+    def own_terms(self) -> tuple[Term, ...]:
+        """The terms the file declares (without the hedged ones its rules derive)."""
+        return tuple(t for t in self.terms if not t.hedges)
+
 
 # --- rule expressions -------------------------------------------------------
 @dataclass(frozen=True)
@@ -61,9 +83,15 @@ class Is:
     negated: bool = False
     location: Location = field(default=Location("<memory>"), compare=False)       # of the variable name
     term_location: Location | None = field(default=None, compare=False)         # of the term name
+    hedges: tuple[str, ...] = field(default=(), compare=False)   # `x is very cold`: term 'very_cold' ...
+    base: str | None = field(default=None, compare=False)        # ... hedges ('very',), base 'cold'
 
     def __str__(self):
-        return f"{self.variable} is {'not ' if self.negated else ''}{self.term}"
+        return f"{self.variable} is {'not ' if self.negated else ''}{self.words}"
+
+    @property
+    def words(self) -> str:
+        return _words(self.hedges, self.base, self.term)
 
 
 @dataclass(frozen=True)

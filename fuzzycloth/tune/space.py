@@ -157,7 +157,7 @@ class Space:
         for section, variables in (("inputs", spec.inputs), ("outputs", spec.outputs)):
             data[section] = {}
             for v in variables:
-                terms = {t.label: list(t.params) for t in v.terms}
+                terms = {t.label: list(t.params) for t in v.own_terms}
                 universe = v.universe
                 points = v.points
                 if v.name in self.terms:
@@ -167,7 +167,7 @@ class Space:
                 no_fire = v.no_fire
                 if s != 1.0:
                     universe = (universe[0] * s, universe[1] * s)
-                    for t in v.terms:
+                    for t in v.own_terms:
                         p = terms[t.label]
                         locs, widths = ROLES.get(t.shape, ((), ()))
                         terms[t.label] = [q * s if (i in locs or i in widths) else q for i, q in enumerate(p)]
@@ -186,7 +186,7 @@ class Space:
                     if no_fire is not None:
                         entry["no_fire"] = _num(no_fire)
                 entry["terms"] = {t.label: _Flow(shape=t.shape, params=[_num(q) for q in terms[t.label]])
-                                  for t in v.terms}
+                                  for t in v.own_terms}
                 data[section][v.name] = entry
         rules = []
         for i, r in enumerate(spec.rules):

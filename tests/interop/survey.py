@@ -71,11 +71,13 @@ def construct(message: str) -> str:
                           (r"aggregation|AggMethod|ACCU", "aggregation other than max"),
                           (r"no rule for output", "default NaN where no rule fires"),
                           (r"the term (\w+) has no", None), (r"points are not a triangle", "general Discrete term"),
-                          (r"OrMethod|disjunction|AndMethod|conjunction", "norm without skfuzzy equivalent")]:
+                          (r"OrMethod|disjunction|AndMethod|conjunction", "norm without skfuzzy equivalent"),
+                          (r"is an output; a condition can only name inputs", "an output in a condition (chained)"),
+                          (r"GaussianProduct with meanA > meanB", "GaussianProduct with meanA > meanB")]:
         m = re.search(pattern, message)
         if m:
             return name or f"{m.group(1)} term"
-    return message[:60]
+    return message.split(": ", 1)[-1][:60]
 
 
 def survey() -> list[Outcome]:

@@ -89,8 +89,7 @@ REFUSED = [
     (".fis", TIPPER_FIS, "AggMethod='max'", "AggMethod='sum'", 10, ["AggMethod", "'max'"]),
     (".fis", TIPPER_FIS, "'gaussmf',[1.500 5.000]", "'mycustommf',[1.500 5.000]", 18, ["mycustommf", "trimf"]),
     (".fis", TIPPER_FIS, "2.000 0.000 , 2.000", "2.000 0.000 , -2.000", 38, ["NOT on a conclusion"]),
-    (".fis", TIPPER_FIS, "2.000 0.000 , 2.000", "2.200 0.000 , 2.000", 38, []),   # very on a Gaussian: accepted
-    (".fis", TIPPER_FIS, "1.000 1.000 , 1.000", "1.000 1.200 , 1.000", 37, ["'very' on a trapmf"]),
+    (".fis", TIPPER_FIS, "1.000 1.000 , 1.000", "1.000 1.500 , 1.000", 37, ["fraction .5 is no FIS hedge"]),
     # a misspelled key was ignored (centroid used for a DefuzMethod='mom'); a misspelled section
     # said only "expected Key=Value" (both found by a new user)
     (".fis", TIPPER_FIS, "DefuzzMethod='centroid'", "DefuzMethod='mom'", 11,
@@ -102,12 +101,22 @@ REFUSED = [
     (".fll", TIPPER_FLL, "implication: Minimum", "implication: AlgebraicProduct", 24, ["product implication"]),
     (".fll", TIPPER_FLL, "aggregation: Maximum", "aggregation: AlgebraicSum", 13, ["aggregation", "Maximum"]),
     (".fll", TIPPER_FLL, "defuzzifier: Centroid 200", "defuzzifier: WeightedAverage", 14, ["Takagi-Sugeno"]),
-    (".fll", TIPPER_FLL, "term: cheap Triangle 0.000 5.000 10.000", "term: cheap Cosine 5.000 10.000", 17,
-     ["Cosine", "Gaussian or Bell"]),
+    (".fll", TIPPER_FLL, "term: cheap Triangle 0.000 5.000 10.000", "term: cheap Cosine 5.000 -10.000", 17,
+     ["cosine parameter width must be > 0"]),
+    (".fll", TIPPER_FLL, "term: cheap Triangle 0.000 5.000 10.000", "term: cheap Ramp 5.000 5.000", 17,
+     ["ramp needs start != end"]),
+    (".fll", TIPPER_FLL, "term: cheap Triangle 0.000 5.000 10.000", "term: cheap Binary 5.000 5.000", 17,
+     ["Binary needs a finite start and a direction other than it"]),
+    (".fll", TIPPER_FLL, "term: cheap Triangle 0.000 5.000 10.000", "term: cheap Discrete 0 0 5 1 4 0", 17,
+     ["non-decreasing x", "point 3"]),
+    (".fll", TIPPER_FLL, "term: cheap Triangle 0.000 5.000 10.000", "term: cheap Triangle 0 5 10 0.5", 17,
+     ["height 0.5"]),
+    (".fll", TIPPER_FLL, "term: cheap Triangle 0.000 5.000 10.000", "term: cheap Triangle 0 inf 10", 17,
+     ["infinite foot only on the outside"]),
     (".fll", TIPPER_FLL, "term: cheap Triangle 0.000 5.000 10.000", "term: cheap Constant 5.000", 17,
      ["Takagi-Sugeno"]),
-    (".fll", TIPPER_FLL, "if service is good then", "if service is extremely good then", 26, ["extremely"]),
-    (".fll", TIPPER_FLL, "if service is good then", "if service is any good then", 26, ["'any'"]),
+    (".fll", TIPPER_FLL, "if service is good then tip is average", "if service is good then tip is very average",
+     26, ["a conclusion cannot be hedged"]),
     (".fll", TIPPER_FLL, "RuleBlock:\n", "RuleBlock: a\n  rule: if service is poor then tip is cheap\nRuleBlock:\n", 22,
      ["several rule blocks"]),
     (".fll", TIPPER_FLL, "lock-previous: false", "lock-previous: true", 16, ["previous output"]),
@@ -124,9 +133,35 @@ REFUSED = [
     (".fcl", TIPPER_FCL, "METHOD : COG;", "METOD : COG;", 32, ["did you mean 'METHOD'", "ACCU, DEFAULT"]),
     (".fcl", TIPPER_FCL, "END_FUNCTION_BLOCK", "RULEBLOCK second\nEND_RULEBLOCK\nEND_FUNCTION_BLOCK", 46,
      ["several rule blocks"]),
-    (".fcl", TIPPER_FCL, "TERM cheap := Triangle 0.000 5.000 10.000;", "TERM cheap := (0, 0) (5, 1) (7, 0.5) (10, 0);",
-     29, ["points are not a triangle"]),
 ]
+
+
+# constructs once refused that now convert, and what the rule file says for them
+ACCEPTED = [
+    (".fis", TIPPER_FIS, "2.000 0.000 , 2.000", "2.200 0.000 , 2.000", "service is very good"),
+    (".fis", TIPPER_FIS, "1.000 1.000 , 1.000", "1.000 1.300 , 1.000", "food is extremely rancid"),
+    (".fis", TIPPER_FIS, "1.000 1.000 , 1.000", "-1.400 1.000 , 1.000", "service is not very very poor"),
+    (".fll", TIPPER_FLL, "term: cheap Triangle 0.000 5.000 10.000", "term: cheap Cosine 5.000 10.000",
+     "cheap: {shape: cosine, params: [5, 10]}"),
+    (".fll", TIPPER_FLL, "term: cheap Triangle 0.000 5.000 10.000", "term: cheap Triangle -inf 5.000 10.000",
+     "cheap: {shape: trapmf, params: [0, 0, 5, 10]}"),
+    (".fll", TIPPER_FLL, "if service is good then", "if service is Extremely good then", "service is extremely good"),
+    (".fll", TIPPER_FLL, "if service is good then", "if service is seldom not good then", "service is seldom not good"),
+    (".fll", TIPPER_FLL, "if service is good then", "if service is any then", "service is any then"),
+    (".fcl", TIPPER_FCL, "TERM cheap := Triangle 0.000 5.000 10.000;", "TERM cheap := (0, 0) (5, 1) (7, 0.5) (10, 0);",
+     "cheap: {shape: discrete, params: [0, 0, 5, 1, 7, 0.5, 10, 0]}"),
+]
+
+
+@pytest.mark.parametrize("suffix, text, old, new, said", ACCEPTED, ids=[f"{r[0]}:{r[3][:30]}" for r in ACCEPTED])
+def test_constructs_fuzzylite_has_convert(suffix, text, old, new, said, tmp_path):
+    assert old in text
+    src = tmp_path / f"in{suffix}"
+    src.write_text(text.replace(old, new, 1))
+    out = tmp_path / "out.yaml"
+    r = run_cli("rules", "convert", src, "-o", out)
+    assert r.returncode == 0, r.stderr
+    assert said in out.read_text()
 
 
 @pytest.mark.parametrize("suffix, text, old, new, line, words", REFUSED,
@@ -137,10 +172,6 @@ def test_unrepresentable_constructs_are_refused_where_they_are(suffix, text, old
     src.write_text(text.replace(old, new, 1))
     out = tmp_path / "out.yaml"
     r = run_cli("rules", "convert", src, "-o", out)
-    if not words:
-        assert r.returncode == 0, r.stderr
-        assert "very_good" in out.read_text()   # very on a Gaussian: its own exact term
-        return
     assert r.returncode == 2, r.stdout + r.stderr
     assert not out.exists() and not list(tmp_path.glob(".out*"))
     errors = [ln for ln in r.stderr.splitlines() if ln.strip()]

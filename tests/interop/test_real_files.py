@@ -22,7 +22,8 @@ def test_every_real_file_imports_or_is_refused_with_one_located_message(results)
             path, line, col = where.rsplit(":", 2)
             assert path.endswith(r.name.split("/")[-1]) and int(line) > 0 and int(col) > 0, r.detail
             assert "no scikit-fuzzy equivalent" in message or "cannot evaluate" in message \
-                or "no rule for output" in message or "not a triangle" in message, r.detail
+                or "no rule for output" in message or "not a triangle" in message \
+                or "a condition can only name inputs" in message, r.detail   # fuzzylite chains outputs
 
 
 def test_imported_files_agree_with_their_published_outputs(results):

@@ -159,7 +159,8 @@ def test_shape_facts_agree_with_the_format_maps():
             count, back, frm = MATLAB_MFS[mf]
             assert (count, back, frm(to(p))) == (len(p), name, p), name     # a .fis round trip keeps the parameters
         if s.fuzzylite:
-            assert sorted(s.fuzzylite[1]) == list(range(len(p))) and TO_FUZZYLITE[name][0] == s.fuzzylite[0]
+            assert sorted(s.fuzzylite[1]) == ([] if s.pairs else list(range(len(p))))
+            assert TO_FUZZYLITE[name][0] == s.fuzzylite[0]
         if s.locations is not None:
             assert set(s.locations) | set(s.widths) <= set(range(len(p))), name
 

@@ -20,7 +20,7 @@ import numpy as np
 from ... import limits
 from ...errors import InputError, Location, Problem
 from ...yamlsource import Document
-from ..membership import SHAPES
+from ..membership import HEDGES, SHAPES
 
 FORMAT = "fuzzycloth/rules"
 EXTRAS_MARK = "fuzzycloth:"          # header comment carrying what the format itself cannot say
@@ -38,7 +38,6 @@ class Builder:
         self.key_marks: dict = {}
         self.warnings: list[Problem] = []
         self.terms = 0
-        self.derived: list = []      # (section, variable, new label, hedge, label) of hedged terms
 
     # -- locations -------------------------------------------------------------------------
     def loc(self, line: int, col: int = 1) -> Location:
@@ -69,12 +68,13 @@ class Builder:
         clamp_shoulders(self)
         doc = Document(self.path, self.data, self.value_marks, self.key_marks, self.text)
         doc.foreign_warnings = list(self.warnings)
-        doc.foreign_hedged = {(var, label) for _, var, _, _, label in self.derived}
         return doc
 
 
-def number(b: Builder, text: str, line: int, col: int, what: str, *, allow_nan: bool = False) -> float:
-    """A finite number within the loader's magnitude limits, or a located refusal."""
+def number(b: Builder, text: str, line: int, col: int, what: str, *, allow_nan: bool = False,
+           allow_inf: bool = False) -> float:
+    """A finite number within the loader's magnitude limits (or, where allowed, NaN or an
+    infinity: fuzzylite's `inf` feet), or a located refusal."""
     t = text.strip()
     if len(t) > 64:
         b.refuse(line, col, f"{what}: '{limits.excerpt(t)}' is not a number")
@@ -82,7 +82,7 @@ def number(b: Builder, text: str, line: int, col: int, what: str, *, allow_nan: 
         v = float(t)
     except ValueError:
         b.refuse(line, col, f"{what}: '{limits.excerpt(t)}' is not a number")
-    if v != v and allow_nan:
+    if (v != v and allow_nan) or (allow_inf and math.isinf(v)):
         return v
     if not math.isfinite(v):
         b.refuse(line, col, f"{what}: {t} is not allowed; numbers must be finite")
@@ -97,14 +97,15 @@ def number(b: Builder, text: str, line: int, col: int, what: str, *, allow_nan: 
 NUMBER = re.compile(r"[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?|[-+]?(?:nan|inf)", re.I)
 
 
-def numbers(b: Builder, text: str, line: int, col: int, what: str) -> list[tuple[float, int]]:
+def numbers(b: Builder, text: str, line: int, col: int, what: str, *,
+            allow_inf: bool = False) -> list[tuple[float, int]]:
     """Every whitespace/comma separated number of `text` with its column."""
     out = []
     for m in re.finditer(r"[^\s,;]+", text):
         if len(out) > 2 * limits.RULE_ATOMS.value:
             b.refuse(line, col + m.start(), f"{what}: more than {2 * limits.RULE_ATOMS.value} numbers; no "
                                             "membership function takes so many")
-        out.append((number(b, m.group(0), line, col + m.start(), what), col + m.start()))
+        out.append((number(b, m.group(0), line, col + m.start(), what, allow_inf=allow_inf), col + m.start()))
     return out
 
 
@@ -244,17 +245,25 @@ MATLAB_OTHER = {
 }
 
 FL_REFUSED = {
-    "Concave": "SShape or ZShape", "Cosine": "Gaussian or Bell", "Spike": "Triangle",
-    "Binary": "Rectangle", "Arc": "Gaussian or PiShape", "SemiEllipse": "Gaussian or PiShape",
     "Constant": "a Mamdani term (Takagi-Sugeno outputs are not supported)",
     "Linear": "a Mamdani term (Takagi-Sugeno outputs are not supported)",
     "Function": "a Triangle, Trapezoid, Gaussian, Bell, Sigmoid, SShape, ZShape or PiShape term",
 }
-FL_COUNTS = {"Triangle": 3, "Trapezoid": 4, "Gaussian": 2, "GaussianProduct": 4, "Bell": 3, "Sigmoid": 2,
-             "SigmoidDifference": 4, "SigmoidProduct": 4, "SShape": 2, "ZShape": 2, "PiShape": 4,
-             "Rectangle": 2, "Ramp": 2}
+# fuzzylite class -> (our shape, parameter count, reorder: our params from fuzzylite's)
+FROM_FUZZYLITE = {s.fuzzylite[0]: (s.name, len(s.params), _take(_inverse(s.fuzzylite[1])))
+                  for s in SHAPES.values() if s.fuzzylite and not s.pairs}
+PAIRS_FUZZYLITE = {s.fuzzylite[0]: s.name for s in SHAPES.values() if s.fuzzylite and s.pairs}
+FL_COUNTS = {cls: count for cls, (_, count, _) in FROM_FUZZYLITE.items()}
 # our shape -> fuzzylite (class, params from ours)
-TO_FUZZYLITE = {s.name: (s.fuzzylite[0], _take(s.fuzzylite[1])) for s in SHAPES.values() if s.fuzzylite}
+TO_FUZZYLITE = {s.name: (s.fuzzylite[0], list if s.pairs else _take(s.fuzzylite[1]))
+                for s in SHAPES.values() if s.fuzzylite}
+
+
+def fuzzylite_params(shape: str, params) -> list[str]:
+    """The parameters of our term as fuzzylite writes them (a binary's side as its inf direction)."""
+    if shape == "binary":
+        return [num(params[0]), "inf" if params[1] > 0 else "-inf"]
+    return [num(p) for p in TO_FUZZYLITE[shape][1](list(params))]
 
 
 def _sig(x, centre, slope):
@@ -262,69 +271,77 @@ def _sig(x, centre, slope):
         return 1.0 / (1.0 + np.exp(-slope * (x - centre)))
 
 
+def _height(kind: str, p: list[float], count: int) -> list[float]:
+    """fuzzylite's optional trailing height: 1 is dropped, any other is refused."""
+    if len(p) == count + 1:
+        if p[-1] != 1.0:
+            raise Unsupported(f"{kind} with height {p[-1]:g} (the last of {count + 1} parameters) scales the "
+                              "membership, which no fuzzycloth shape does; give height 1 or leave it out")
+        return p[:-1]
+    return p
+
+
 def fuzzylite_term(kind: str, p: list[float], universe: tuple[float, float]) -> tuple[str, list[float]]:
-    """Our (shape, params) for a fuzzylite term class, or Unsupported."""
+    """Our (shape, params) for a fuzzylite term class, or Unsupported. Infinite feet of a
+    Triangle or Trapezoid (1 on that side) become the trapezoid that is 1 from the universe's end,
+    the same membership on the universe; a Binary's direction (inf, -inf or any number beyond
+    its start) becomes its side (1 or -1)."""
     lo, hi = universe
     if kind in FL_REFUSED:
         raise Unsupported(f"the term {kind} has no scikit-fuzzy equivalent; the nearest supported is "
                           f"{FL_REFUSED[kind]}")
-    if kind == "Discrete":
-        return discrete_term(p, universe)
-    if kind not in FL_COUNTS:
-        raise Unsupported(f"unknown term class '{limits.excerpt(kind)}'; supported: {', '.join(sorted(FL_COUNTS))} "
-                          "and Discrete points forming a triangle, trapezoid or shoulder")
-    if len(p) != FL_COUNTS[kind]:
-        raise Unsupported(f"{kind} takes {FL_COUNTS[kind]} parameters, got {len(p)}")
-    if kind == "Triangle":
-        return "trimf", p
-    if kind == "Trapezoid":
-        return "trapmf", p
-    if kind == "Gaussian":
-        return "gaussmf", p
-    if kind == "GaussianProduct":
-        if p[0] > p[2]:
-            raise Unsupported("GaussianProduct with meanA > meanB (overlapping halves, a peak below 1) has no "
-                              "scikit-fuzzy equivalent: gauss2mf needs meanA <= meanB; swap to meanA <= meanB "
-                              "or use a Gaussian")
-        return "gauss2mf", p
-    if kind == "Bell":
-        return "gbellmf", [p[1], p[2], p[0]]
-    if kind == "Sigmoid":
-        return "sigmf", p
-    if kind in ("SigmoidDifference", "SigmoidProduct"):
+    if kind in PAIRS_FUZZYLITE:
+        p = p[:-1] if len(p) % 2 and p[-1] == 1.0 else p
+        if len(p) % 2:
+            raise Unsupported(f"{kind} takes pairs x y (and fuzzylite's optional height 1); got {len(p)} values")
+        if any(math.isinf(v) for v in p):
+            raise Unsupported(f"{kind} points must be finite")
+        return PAIRS_FUZZYLITE[kind], list(p)
+    if kind not in FROM_FUZZYLITE:
+        raise Unsupported(f"unknown term class '{limits.excerpt(kind)}'; supported: "
+                          f"{', '.join(sorted(list(FROM_FUZZYLITE) + list(PAIRS_FUZZYLITE)))}")
+    shape, count, order = FROM_FUZZYLITE[kind]
+    p = _height(kind, list(p), count)
+    if len(p) != count:
+        raise Unsupported(f"{kind} takes {count} parameters, got {len(p)}")
+    if kind == "Binary":
+        start, direction = p
+        if math.isinf(start) or direction == start:
+            raise Unsupported("a Binary needs a finite start and a direction other than it (inf: 1 from start up, "
+                              "-inf: 1 from start down)")
+        return "binary", [start, 1.0 if direction > start else -1.0]
+    if kind in ("Triangle", "Trapezoid") and any(math.isinf(v) for v in p):
+        inner = p[1:-1]
+        if any(math.isinf(v) for v in inner) or p[0] == math.inf or p[-1] == -math.inf:
+            raise Unsupported(f"{kind} may have an infinite foot only on the outside (-inf first, inf last); "
+                              f"got {' '.join(num(v) if math.isfinite(v) else str(v) for v in p)}")
+        a = min(lo, inner[0]) if p[0] == -math.inf else p[0]
+        d = max(hi, inner[-1]) if p[-1] == math.inf else p[-1]
+        left = a if p[0] == -math.inf else inner[0]
+        right = d if p[-1] == math.inf else inner[-1]
+        return "trapmf", [a, left, right, d]
+    if any(math.isinf(v) for v in p):
+        raise Unsupported(f"{kind} parameters must be finite (infinite feet: Triangle, Trapezoid; directions: "
+                          "Binary)")
+    if kind == "GaussianProduct" and p[0] > p[2]:
+        raise Unsupported("GaussianProduct with meanA > meanB (overlapping halves, a peak below 1) has no "
+                          "scikit-fuzzy equivalent: gauss2mf needs meanA <= meanB; swap to meanA <= meanB "
+                          "or use a Gaussian")
+    if kind == "SigmoidDifference":
         left, rising, falling, right = p
-        if kind == "SigmoidProduct":
-            return "psigmf", [left, rising, right, falling]
         x = np.linspace(lo, hi, 20001)
         diff = _sig(x, left, rising) - _sig(x, right, falling)
         if diff.min() < -1e-12:
             raise Unsupported(f"SigmoidDifference is |s1 - s2| in fuzzylite but scikit-fuzzy's dsigmf is s1 - s2; "
                               f"here s2 exceeds s1 by up to {-diff.min():.3g} on the universe, where the two would "
                               "differ; use a SigmoidProduct or a PiShape")
-        return "dsigmf", [left, rising, right, falling]
-    if kind == "SShape":
-        return "smf", p
-    if kind == "ZShape":
-        return "zmf", p
-    if kind == "PiShape":
-        return "pimf", p
-    if kind == "Rectangle":
-        return "trapmf", [p[0], p[0], p[1], p[1]]
-    if kind == "Ramp":
-        start, end = p
-        if start == end:
-            raise Unsupported("a Ramp with start = end is zero everywhere; remove the term")
-        if start < end:
-            top = max(hi, end)
-            return "trapmf", [start, end, top, top]
-        bottom = min(lo, end)
-        return "trapmf", [bottom, bottom, end, start]
-    raise Unsupported(kind)  # pragma: no cover
+    return shape, order(p)
 
 
 def discrete_term(p: list[float], universe) -> tuple[str, list[float]]:
-    """Points (x, y) that are a triangle, a trapezoid or a shoulder: the same shape as trimf or
-    trapmf on the universe (fuzzylite holds the end values beyond the first and last point)."""
+    """Points (x, y): the same shape as trimf or trapmf on the universe when they are a triangle,
+    a trapezoid or a shoulder (fuzzylite holds the end values beyond the first and last point),
+    else the general `discrete` shape."""
     lo, hi = universe
     if len(p) % 2:
         raise Unsupported("Discrete takes pairs x y; got an odd number of values")
@@ -345,47 +362,19 @@ def discrete_term(p: list[float], universe) -> tuple[str, list[float]]:
     }
     if ys_t in shapes:
         return shapes[ys_t]()
-    raise Unsupported(f"these {len(xs)} points are not a triangle, trapezoid or shoulder; scikit-fuzzy has no "
-                      "general piecewise-linear term; the nearest supported are Triangle and Trapezoid "
-                      "(points (a,0) (b,1) (c,0) or (a,0) (b,1) (c,1) (d,0))")
-
-
-HEDGES_REFUSED = {
-    "any": "remove the condition (any is always true)",
-    "extremely": "a narrower Gaussian term",
-    "seldom": "a wider Gaussian term",
-}
-
-
-def hedged_term(hedge: str, shape: str, params: list[float]) -> list[float]:
-    """Parameters of the term `hedge label` when it is exactly a term of the same shape:
-    very = membership squared, somewhat = its square root, which for a Gaussian (and each
-    half of a two-sided Gaussian) is the same Gaussian with sigma / sqrt(2) or * sqrt(2)."""
-    if hedge in HEDGES_REFUSED:
-        raise Unsupported(f"the hedge '{hedge}' has no scikit-fuzzy equivalent; use {HEDGES_REFUSED[hedge]}")
-    if hedge not in ("very", "somewhat"):
-        raise Unsupported(f"unknown hedge '{limits.excerpt(hedge)}'; supported: not, and very / somewhat on "
-                          "Gaussian terms")
-    factor = 1 / math.sqrt(2) if hedge == "very" else math.sqrt(2)
-    if shape == "gaussmf":
-        return [params[0], params[1] * factor]
-    if shape == "gauss2mf":
-        return [params[0], params[1] * factor, params[2], params[3] * factor]
-    raise Unsupported(f"'{hedge}' on a {shape} term is no term scikit-fuzzy can hold (it is exact only on Gaussian "
-                      f"terms); write the hedged shape as its own term instead")
+    return "discrete", list(p)
 
 
 # --- fuzzylite rule text (FLL and FCL) ----------------------------------------------------------
 _RULE_TOKEN = re.compile(r"\s*(?:(?P<name>[A-Za-z_][A-Za-z0-9_]*)|(?P<num>[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?)"
                          r"|(?P<punct>[()])|(?P<bad>\S))")
 RULE_KEYWORDS = {"if", "then", "and", "or", "is", "with"}
-HEDGES = {"not", "very", "somewhat", "extremely", "seldom", "any"}
 
 
 def fuzzylite_rule(b: Builder, text: str, line: int, col: int, what: str = "rule") -> None:
     """Add the rule `if ... then ... [with W]` (fuzzylite's grammar; keywords in any case) to the
-    data, with hedges mapped (`not`; `very` / `somewhat` on Gaussian terms become their own
-    exact terms) and everything else refused with its location."""
+    data, its hedges kept (`x is very cold`: the rule loader derives the term `very_cold`) and
+    everything else refused with its location."""
     index = len(b.data["rules"])
     b.count_rule(line, col)
     if len(text) > limits.SCALAR_CHARS.value:
@@ -430,41 +419,22 @@ def fuzzylite_rule(b: Builder, text: str, line: int, col: int, what: str = "rule
         while k < len(toks):
             tok, off, kind = toks[k]
             if kind == "name" and tok.lower() == "is":
-                hedges = []
-                j = k + 1
-                while j < len(toks) and toks[j][2] == "name" and toks[j][0].lower() in HEDGES and \
-                        not (j + 1 < len(toks) and toks[j + 1][0].lower() in ("and", "or", ")")) and j + 1 < len(toks):
-                    hedges.append((toks[j][0].lower(), toks[j][1]))
-                    j += 1
-                if any(h == "any" for h, _ in hedges):
-                    off_any = next(o for h, o in hedges if h == "any")
-                    b.refuse(line, col + off_any, f"{what} {index + 1}: the hedge 'any' has no scikit-fuzzy "
-                             f"equivalent; {HEDGES_REFUSED['any']}")
-                nots = [o for h, o in hedges if h == "not"]
-                others = [(h, o) for h, o in hedges if h != "not"]
-                if len(nots) > 1 or (nots and hedges[0][0] != "not"):
-                    b.refuse(line, col + (nots[1] if len(nots) > 1 else nots[0]),
-                             f"{what} {index + 1}: 'not' may appear once, first ('x is not T'); other orders "
-                             "of hedges have no scikit-fuzzy equivalent")
-                if len(others) > 1:
-                    b.refuse(line, col + others[1][1], f"{what} {index + 1}: more than one hedge on a term has no "
-                             "scikit-fuzzy equivalent; write the shape you mean as its own term")
-                # text so far, keyword 'is' in lower case
+                # keyword 'is' and the hedges after it in lower case; a hedge word is a hedge when a
+                # term follows (fuzzylite's `any` needs none)
                 pieces.append(text[cursor:off]), pieces.append("is")
                 cursor = off + 2
-                if others and j < len(toks):
-                    hedge, h_off = others[0]
-                    term_tok, term_off = toks[j][0], toks[j][1]
-                    var = toks[k - 1][0] if k > 0 else ""
-                    new_label = _hedged(b, section, var, term_tok, hedge, line, col + h_off, f"{what} {index + 1}")
-                    pieces.append(text[cursor:h_off] if not nots else text[cursor:nots[0]] + "not ")
-                    pieces.append(new_label)
-                    cursor = term_off + len(term_tok)
-                    k = j + 1
-                    continue
-                if nots:
-                    pieces.append(text[cursor:nots[0]] + "not")
-                    cursor = nots[0] + 3
+                j = k + 1
+                while j < len(toks) and toks[j][2] == "name" and toks[j][0].lower() in HEDGES:
+                    low = toks[j][0].lower()
+                    follows = j + 1 < len(toks) and toks[j + 1][2] == "name" and \
+                        toks[j + 1][0].lower() not in ("and", "or")
+                    if low != "any" and not follows:
+                        break
+                    pieces.append(text[cursor:toks[j][1]]), pieces.append(low)
+                    cursor = toks[j][1] + len(toks[j][0])
+                    j += 1
+                    if low == "any":
+                        break
                 k = j
                 continue
             if kind == "name" and tok.lower() in ("and", "or") and tok != tok.lower():
@@ -481,30 +451,6 @@ def fuzzylite_rule(b: Builder, text: str, line: int, col: int, what: str = "rule
     b.mark(("rules", index), line, col)
     b.mark(("rules", index, "if"), line, col + parts[0][1])
     b.mark(("rules", index, "then"), line, col + parts[1][1])
-
-
-def _hedged(b: Builder, section: str, var: str, label: str, hedge: str, line: int, col: int, what: str) -> str:
-    """The label of the exact term `hedge label` of variable `var`, added when first used."""
-    variables = b.data[section]
-    if var not in variables or label not in variables[var].get("terms", {}):
-        return label  # unknown names: the loader's second stage says so, with suggestions
-    t = variables[var]["terms"][label]
-    new = f"{hedge}_{label}"
-    try:
-        params = hedged_term(hedge, t["shape"], list(t["params"]))
-    except Unsupported as e:
-        b.refuse(line, col, f"{what}: {e}")
-    terms = variables[var]["terms"]
-    if new in terms and (section, var, new, hedge, label) not in b.derived:
-        b.refuse(line, col, f"{what}: '{hedge} {label}' would become the term '{new}', which '{var}' already has; "
-                            "rename that term")
-    if new not in terms:
-        b.count_term(line, col)
-        terms[new] = {"shape": t["shape"], "params": params}
-        b.mark((section, var, "terms", new), line, col, key=True)
-        b.mark((section, var, "terms", new, "params"), line, col)
-        b.derived.append((section, var, new, hedge, label))
-    return new
 
 
 def clamp_shoulders(b: Builder) -> None:

@@ -2,6 +2,8 @@
 located refusals of what a target format cannot hold."""
 from __future__ import annotations
 
+import dataclasses
+
 from ...errors import InputError, Location, Problem
 from ..spec import And, Is, Not, Or
 
@@ -13,15 +15,18 @@ def refuse_at(location: Location, message: str):
 
 
 def refuse_term(spec, v, t, target: str):
+    from ._common import TO_FUZZYLITE, TO_MATLAB
+    holders = (["MATLAB .fis"] if t.shape in TO_MATLAB else []) + \
+        ([".fll", ".fcl"] if t.shape in TO_FUZZYLITE else []) + ["fuzzycloth YAML"]
     refuse_at(t.location, f"term '{t.label}' of '{v.name}' is a {t.shape}, which {target} has no term for; "
-                          "use trimf or trapmf (the same points) instead")
+                          f"write {' or '.join(holders)}, which hold it, or use trimf or trapmf (the same points)")
 
 
 def push_not(e, negate: bool, rule, spec):
     """The expression with every `not (...)` moved onto the terms (De Morgan), exact when the
     system's and/or are duals (min/max or product/probsum)."""
     if isinstance(e, Is):
-        return Is(e.variable, e.term, e.negated != negate) if negate else e
+        return dataclasses.replace(e, negated=e.negated != negate) if negate else e
     if isinstance(e, Not):
         return push_not(e.operand, not negate, rule, spec)
     if negate and (spec.and_op, spec.or_op) not in DUALS:
@@ -35,7 +40,7 @@ def push_not(e, negate: bool, rule, spec):
 
 def expression_text(e) -> str:
     if isinstance(e, Is):
-        return f"{e.variable} is {'not ' if e.negated else ''}{e.term}"
+        return f"{e.variable} is {'not ' if e.negated else ''}{e.words}"
     if isinstance(e, And):
         return f"{_wrap(e.left, And)} and {_wrap(e.right, And)}"
     return f"{_wrap(e.left, Or)} or {_wrap(e.right, Or)}"

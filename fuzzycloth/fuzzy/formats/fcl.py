@@ -281,7 +281,8 @@ def _finish_variable(b: Builder, block, pending) -> None:
                     b.refuse(n, dcol, f"term '{label}' of '{name}' has no definition; a term reads 'TERM name := "
                                       "Class p1 p2 ...;' (e.g. Triangle 0 5 10) or 'TERM name := (x, y) (x, y) ...;'")
                 cls = parts[0]
-                params = [p for p, _ in numbers(b, parts[1] if len(parts) > 1 else "", n, dcol, f"term '{label}'")]
+                params = [p for p, _ in numbers(b, parts[1] if len(parts) > 1 else "", n, dcol, f"term '{label}'",
+                                                allow_inf=True)]
                 if cls.upper() in JFUZZY:
                     cls = JFUZZY[cls.upper()][0]
                 elif cls.upper() == "GBELL":       # jFuzzyLogic: gbell a b mean
@@ -318,11 +319,11 @@ def write(spec) -> str:
     out += ["END_VAR", ""]
     for v in spec.inputs:
         out += [f"FUZZIFY {v.name}", f"  RANGE := ({num(v.universe[0])} .. {num(v.universe[1])});"]
-        out += [f"  TERM {t.label} := {term_text(spec, v, t)};" for t in v.terms]
+        out += [f"  TERM {t.label} := {term_text(spec, v, t)};" for t in v.own_terms]
         out += ["END_FUZZIFY", ""]
     for v in spec.outputs:
         out += [f"DEFUZZIFY {v.name}", f"  RANGE := ({num(v.universe[0])} .. {num(v.universe[1])});"]
-        out += [f"  TERM {t.label} := {term_text(spec, v, t)};" for t in v.terms]
+        out += [f"  TERM {t.label} := {term_text(spec, v, t)};" for t in v.own_terms]
         out += [f"  METHOD : {METHOD_OUT[v.defuzzify]};", "  ACCU : MAX;",
                 f"  DEFAULT := {num(v.no_fire) if v.no_fire is not None else 'nan'};", "END_DEFUZZIFY", ""]
     out += ["RULEBLOCK rules", f"  AND : {AND_OUT[spec.and_op]};", f"  OR : {OR_OUT[spec.or_op]};", "  ACT : MIN;"]

@@ -4,7 +4,7 @@ Read: `[System]` (Name, Type, And/Or/Imp/Agg/DefuzzMethod; counts are checked), 
 `[OutputN]` (Name, Range, `MFk='label':'type',[params]` in MATLAB's parameter order), `[Rules]`
 rows `i1 i2 ..., o1 ... (weight) : connection` (also without the comma): a negative index is
 NOT, 0 is "don't care" (an output 0: the rule does not conclude on it), connection 1 is AND,
-2 is OR; fractional codes are fuzzylite's hedges (.05 somewhat, .2 very, exact on Gaussians).
+2 is OR; fractional codes are fuzzylite's hedges (.05 somewhat, .2 very, .3 extremely, .4 very very).
 
 Mapped onto scikit-fuzzy exactly: AndMethod min / prod, OrMethod max / probor,
 ImpMethod min, AggMethod max, DefuzzMethod centroid / bisector / mom / som / lom. An output
@@ -20,7 +20,7 @@ import re
 from ...errors import suggest
 from ...yamlsource import Document
 from ._common import (DEFAULT_POINTS, MATLAB_MFS, MATLAB_OTHER, TO_MATLAB, Builder, Unsupported, apply_extras,
-                      extras_of, hedged_term, header_lines, num, number, numbers, read_extras)
+                      extras_of, header_lines, num, number, numbers, read_extras)
 from ._write import push_not, refuse_at, refuse_term
 from ..spec import And, Is, Or, atoms
 
@@ -251,7 +251,8 @@ def _variable(b: Builder, kind: str, k: int, props: dict) -> str:
 
 
 def _code(b: Builder, text: str, n: int, col: int, kind: str, name: str, what: str):
-    """(label or None, negated) of one rule code; hedged Gaussian terms become their own."""
+    """(the term as a rule names it, or None; negated) of one rule code: fuzzylite's fractional
+    codes are hedges (`very cold`: the rule loader derives that term)."""
     code = number(b, text, n, col, what)
     v = b.data[kind][name]
     whole = int(abs(code))
@@ -267,22 +268,10 @@ def _code(b: Builder, text: str, n: int, col: int, kind: str, name: str, what: s
     label = labels[whole - 1]
     if frac:
         hedge = FRACTION_HEDGES.get(frac)
-        if hedge is None or " " in hedge:
-            b.refuse(n, col, f"{what} {text}: the fraction .{str(frac)[2:]} is "
-                             + ("'very very', which has no scikit-fuzzy term" if hedge else "no FIS hedge")
-                             + "; use a whole index")
-        t = v["terms"][label]
-        try:
-            params = hedged_term(hedge, t["shape"], t["params"])
-        except Unsupported as e:
-            b.refuse(n, col, f"{what} {text}: {e}")
-        new = f"{hedge}_{label}"
-        if new not in v["terms"]:
-            b.count_term(n, col)
-            v["terms"][new] = {"shape": t["shape"], "params": params}
-            b.mark((kind, name, "terms", new), n, col, key=True)
-            b.mark((kind, name, "terms", new, "params"), n, col)
-        label = new
+        if hedge is None:
+            b.refuse(n, col, f"{what} {text}: the fraction .{str(frac)[2:]} is no FIS hedge (fuzzylite's: "
+                             + ", ".join(f"{k:g} {h}" for k, h in FRACTION_HEDGES.items()) + "); use a whole index")
+        label = f"{hedge} {label}"
     return label, code < 0
 
 
@@ -386,14 +375,15 @@ def write(spec) -> str:
     for kind, vs in (("Input", spec.inputs), ("Output", spec.outputs)):
         for k, v in enumerate(vs, 1):
             out += ["", f"[{kind}{k}]", f"Name='{v.name}'", f"Range=[{num(v.universe[0])} {num(v.universe[1])}]",
-                    f"NumMFs={len(v.terms)}"]
-            for j, t in enumerate(v.terms, 1):
+                    f"NumMFs={len(v.own_terms)}"]
+            for j, t in enumerate(v.own_terms, 1):
                 if t.shape not in TO_MATLAB:
                     refuse_term(spec, v, t, "MATLAB")
                 mf, f = TO_MATLAB[t.shape]
                 out.append(f"MF{j}='{t.label}':'{mf}',[{' '.join(num(p) for p in f(list(t.params)))}]")
     out += ["", "[Rules]"]
-    index = {v.name: {t.label: j for j, t in enumerate(v.terms, 1)} for v in spec.inputs + spec.outputs}
+    index = {v.name: {t.label: j for j, t in enumerate(v.own_terms, 1)} for v in spec.inputs + spec.outputs}
+    fraction = {h: k for k, h in FRACTION_HEDGES.items()}
     for r in spec.rules:
         found, conn = _flat(r.antecedent, r, spec)
         codes = {}
@@ -401,9 +391,16 @@ def write(spec) -> str:
             if a.variable in codes:
                 refuse_at(r.location, f"this rule names '{a.variable}' twice; a .fis row has one code per input: "
                                       "split it into several rules, or write .fll or .fcl")
-            codes[a.variable] = -index[a.variable][a.term] if a.negated else index[a.variable][a.term]
+            code = index[a.variable][a.base if a.hedges else a.term] if a.base or not a.hedges else None
+            if a.hedges and (code is None or " ".join(a.hedges) not in fraction):
+                refuse_at(r.location, f"this rule says '{a}'; a .fis rule code holds the hedges "
+                                      f"{', '.join(fraction)} of a term only (fuzzylite's fractional codes): "
+                                      "write .fll, .fcl or fuzzycloth YAML, which hold it")
+            if a.hedges:
+                code = round(code + fraction[" ".join(a.hedges)], 6)
+            codes[a.variable] = -code if a.negated else code
         outs = {c.variable: index[c.variable][c.term] for c in r.consequents}
-        row = " ".join(str(codes.get(v.name, 0)) for v in spec.inputs) + ", " + \
+        row = " ".join(num(codes.get(v.name, 0)) for v in spec.inputs) + ", " + \
             " ".join(str(outs.get(v.name, 0)) for v in spec.outputs)
         out.append(f"{row} ({num(r.weight)}) : {conn}")
     return "\n".join(out) + "\n"

@@ -14,8 +14,10 @@ activation, rule). Mapped onto scikit-fuzzy exactly:
 * input lock-range true -> out_of_range clip (fuzzylite clamps the input, as skfuzzy does);
   false -> out_of_range error (fuzzylite would evaluate the terms beyond the range, which a
   sampled universe cannot);
-* hedges: `not`; `very` / `somewhat` on Gaussian terms (exactly a Gaussian of sigma / sqrt 2,
-  sigma * sqrt 2), other hedges refused.
+* terms: every class of fuzzylite's but Constant, Linear and Function (membership.SHAPES holds
+  the map; infinite Triangle / Trapezoid feet and Binary directions read; a height of 1 only);
+* hedges: `not`, `very`, `somewhat`, `extremely`, `seldom`, `any`, in any number and order, on
+  the terms of conditions (the rule loader derives the hedged term, exactly fuzzylite's formula).
 
 Takagi-Sugeno (Constant, Linear, Function terms; WeightedAverage / WeightedSum), product
 implication, other norms, several rule blocks, disabled parts and lock-previous are refused.
@@ -27,7 +29,8 @@ import re
 from ...errors import InputError, suggest
 from ...yamlsource import Document
 from ._common import (FL_REFUSED, DEFAULT_POINTS, Builder, Unsupported, apply_extras, extras_of, fuzzylite_rule,
-                      fuzzylite_term, header_lines, num, number, numbers, read_extras, TO_FUZZYLITE)
+                      fuzzylite_params, fuzzylite_term, header_lines, num, number, numbers, read_extras,
+                      TO_FUZZYLITE)
 
 CONJUNCTIONS = {"Minimum": "min", "AlgebraicProduct": "product"}
 DISJUNCTIONS = {"Maximum": "max", "AlgebraicSum": "probsum"}
@@ -196,7 +199,7 @@ def _variable_property(b: Builder, kind: str, name: str, key: str, value: str, n
         if cls in FL_REFUSED:
             b.refuse(n, vcol + value.find(cls), f"term '{label}' of '{name}': the term {cls} has no scikit-fuzzy "
                                                 f"equivalent; the nearest supported is {FL_REFUSED[cls]}")
-        params = [p for p, _ in numbers(b, rest, n, pcol, f"term '{label}'")]
+        params = [p for p, _ in numbers(b, rest, n, pcol, f"term '{label}'", allow_inf=True)]
         try:
             shape, ours = fuzzylite_term(cls, params, tuple(v["universe"]))
         except Unsupported as e:
@@ -266,7 +269,7 @@ def term_text(spec, v, t) -> str:
             from ._write import refuse_at
             refuse_at(t.location, f"term '{t.label}' of '{v.name}': dsigmf goes below 0 on the universe, where "
                                   "fuzzylite's SigmoidDifference (|s1 - s2|) would differ; use psigmf or pimf")
-    return f"{cls} " + " ".join(num(p) for p in f(list(t.params)))
+    return f"{cls} " + " ".join(fuzzylite_params(t.shape, t.params))
 
 
 def write(spec, *, what: str = "FLL") -> str:
@@ -278,13 +281,13 @@ def write(spec, *, what: str = "FLL") -> str:
     for v in spec.inputs:
         out += [f"InputVariable: {v.name}", "  enabled: true", f"  range: {num(v.universe[0])} {num(v.universe[1])}",
                 f"  lock-range: {'true' if v.out_of_range == 'clip' else 'false'}"]
-        out += [f"  term: {t.label} {term_text(spec, v, t)}" for t in v.terms]
+        out += [f"  term: {t.label} {term_text(spec, v, t)}" for t in v.own_terms]
     for v in spec.outputs:
         out += [f"OutputVariable: {v.name}", "  enabled: true", f"  range: {num(v.universe[0])} {num(v.universe[1])}",
                 "  lock-range: false", "  aggregation: Maximum",
                 f"  defuzzifier: {DEFUZZ_NAMES[v.defuzzify]} {v.points - 1}",
                 f"  default: {num(v.no_fire) if v.no_fire is not None else 'nan'}", "  lock-previous: false"]
-        out += [f"  term: {t.label} {term_text(spec, v, t)}" for t in v.terms]
+        out += [f"  term: {t.label} {term_text(spec, v, t)}" for t in v.own_terms]
     out += ["RuleBlock: rules", "  enabled: true", f"  conjunction: {AND_NAMES[spec.and_op]}",
             f"  disjunction: {OR_NAMES[spec.or_op]}", "  implication: Minimum", "  activation: General"]
     out += [f"  rule: {r}" for r in rules]

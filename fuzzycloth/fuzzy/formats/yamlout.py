@@ -34,7 +34,7 @@ def write(spec) -> str:
                 if v.no_fire is not None:
                     out.append(f"    no_fire: {num(v.no_fire)}")
             out.append("    terms:")
-            for t in v.terms:
+            for t in v.own_terms:
                 out.append(f"      {t.label}: {{shape: {t.shape}, params: [{', '.join(num(p) for p in t.params)}]}}")
     out.append("rules:")
     for r in spec.rules:
