@@ -49,7 +49,8 @@ import numpy as np
 from ..errors import RefusedInput
 from ..signed_cache import BadCacheEntry, checksum, member_header, read_entry, write_entry
 from .inference import Prepared, consequent_values, consequent_values_numpy, consequent_values_plain
-from .probes import DEFAULT_TOLERANCE, SAMPLE_KIND, SKFUZZY_SAMPLE, Deviation, critical_points, probe_points, table_tolerance
+from .probes import (DEFAULT_TOLERANCE, SAMPLE_KIND, SKFUZZY_SAMPLE, Deviation, critical_points, input_sampling,
+                     probe_points, table_tolerance)
 from .spec import FuzzySystemSpec
 
 CACHE_VERSION = 5
@@ -768,8 +769,10 @@ class Evaluator:
             if self.build_with == "exact":
                 info.setdefault("exact_vs_skfuzzy", {})[o.name] = off / self._ranges[o.name]
         info["held_out_confirms"] = confirms
+        sampling = input_sampling(self.spec, probes)
         return Deviation(max_abs, max_rel, worst, points, self.method, where, counts, bound,
-                         {o: b / self._ranges[o] for o, b in bound.items()})
+                         {o: b / self._ranges[o] for o, b in bound.items()},
+                         {o: d / self._ranges[o] for o, d in sampling.items()})
 
     def _skfuzzy_sample(self, o, errs: dict):
         """(points, |evaluator - skfuzzy| there, max |exact path - skfuzzy| there) at up to
@@ -947,7 +950,7 @@ def _read_entry(data: bytes, key: str, spec: FuzzySystemSpec, requested: str, se
             raise BadCacheEntry(f"the worst input of '{o}' is not a point of the inputs")
     if not (isinstance(dev.get("points"), int) and 0 <= dev["points"] <= 10 ** 7) or dev.get("method") != method:
         raise BadCacheEntry("its probe count or method is wrong")
-    extra = {k: dev.get(k) for k in ("worst_kind", "probes", "bound", "bound_rel")}
+    extra = {k: dev.get(k) for k in ("worst_kind", "probes", "bound", "bound_rel", "sampling_rel")}
     if not all(isinstance(v, dict) for v in extra.values()):
         raise BadCacheEntry("its metadata is not in the expected form")
     for o in outputs:

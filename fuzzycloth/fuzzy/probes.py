@@ -10,6 +10,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .inference import Prepared, consequent_values_numpy
 from .spec import FuzzySystemSpec
 
 DEFAULT_TOLERANCE = 2.5e-7      # of the output range, per bisection test
@@ -32,6 +33,7 @@ class Deviation:
     probes: dict = dataclasses.field(default_factory=dict)       # kind of probe -> how many points
     bound: dict = dataclasses.field(default_factory=dict)        # output -> the claimed bound (abs)
     bound_rel: dict = dataclasses.field(default_factory=dict)    # output -> bound / output range
+    sampling_rel: dict = dataclasses.field(default_factory=dict)  # output -> `input_sampling` / output range
 
     # kinds of probe: "critical" (universe bounds, term breakpoints, crossings of two terms and
     # points just beside each, in every combination for several inputs), "random" (seeded,
@@ -56,8 +58,13 @@ class Deviation:
         kinds = " + ".join(f"{n} {k}" for k, n in self.probes.items()) or f"{self.points}"
         how = ("; skfuzzy's own values at the sample, elsewhere the exact path's, which matched them there"
                if SAMPLE_KIND in self.probes else "")
-        return (f"max |evaluator - skfuzzy| over {kinds} inputs ({self.method}; bounds, breakpoints and "
+        text = (f"max |evaluator - skfuzzy| over {kinds} inputs ({self.method}; bounds, breakpoints and "
                 f"crossings included{how}): " + ", ".join(parts))
+        if self.sampling_rel:
+            text += ("; input terms are sampled on their universe's points for skfuzzy, which moves the output "
+                     "from the exact terms' by up to " + ", ".join(f"{o}: {r:.3g}" for o, r in self.sampling_rel.items())
+                     + " of range at the critical and random probes (add it to the bound for the exact semantics)")
+        return text
 
 
 def table_tolerance(defuzzify: str, tolerance: float) -> float:
@@ -140,3 +147,49 @@ def probe_points(spec: FuzzySystemSpec, held_out: int) -> dict:
     rng2 = np.random.default_rng(20261215)
     held = {v.name: rng2.uniform(*v.universe, held_out) for v in spec.inputs}
     return {"critical": critical, "random": random, "held-out": held}
+
+
+class ExactInputs(Prepared):
+    """`inference.Prepared` with each input term's exact membership at the crisp input in place
+    of skfuzzy's interpolation of its sampled one (0 outside the universe, as skfuzzy's)."""
+
+    def fuzzify(self, variable, x, term):
+        v = self.spec.variable(variable)
+        with np.errstate(all="ignore"):
+            m = v.term(term).membership(x)
+        return np.where((x >= v.universe[0]) & (x <= v.universe[1]), m, 0.0)
+
+
+def input_sampling(spec: FuzzySystemSpec, probes: dict, kinds=("critical", "random")) -> dict:
+    """output -> the largest |output from the exact input memberships - output from skfuzzy's
+    sampled ones| over the probe points (the output side as skfuzzy computes it in both; where
+    one fires a rule and the other does not, the difference from no_fire, or the whole range
+    without one): what sampling the input terms on the universe costs against the terms' exact
+    semantics."""
+    names = spec.input_names
+    x = {n: np.concatenate([np.clip(probes[k][n], *spec.variable(n).universe) for k in kinds if k in probes])
+         for n in names}
+    preps = (Prepared(spec), ExactInputs(spec))
+    acts = [p.activations(x) for p in preps]
+    n = len(x[names[0]])
+    out = {}
+    for o in spec.outputs:
+        labels = [t.label for t in o.terms if (o.name, t.label) in acts[0]]
+        span = o.universe[1] - o.universe[0]
+        if not labels:
+            out[o.name] = 0.0
+            continue
+        grid, mfs = preps[0].grids[o.name], np.stack([preps[0].mfs[(o.name, t)] for t in labels])
+        ys = []
+        for a in acts:
+            cuts = np.stack([np.broadcast_to(a[(o.name, t)], (n,)) for t in labels], axis=1)
+            y = np.full(n, np.nan if o.no_fire is None else o.no_fire)
+            rows = np.flatnonzero((cuts > 0).any(axis=1) & (mfs.max(axis=1) > 0)[None, :].any(axis=1))
+            for s in range(0, len(rows), 512):
+                r = rows[s:s + 512]
+                y[r] = consequent_values_numpy(grid, mfs, cuts[r], o.defuzzify)
+            ys.append(y)
+        d = np.abs(ys[0] - ys[1])
+        d = np.where(np.isnan(ys[0]) != np.isnan(ys[1]), span, d)
+        out[o.name] = float(np.nanmax(d)) if np.isfinite(d).any() else 0.0
+    return out

@@ -11,13 +11,16 @@ from fuzzycloth.fuzzy.rulefile import check_foreign
 
 from .conftest import DATA
 from .test_formats import TIPPER_FLL
+from .test_terms import ALL_TERMS_FLL
 
-SEEDS = {".fis": (DATA / "fuzzylite" / "shower.fis").read_text(), ".fll": TIPPER_FLL,
+SEEDS = {".fis": (DATA / "fuzzylite" / "shower.fis").read_text(), ".fll": TIPPER_FLL, ".fll2": ALL_TERMS_FLL,
          ".fcl": (DATA / "fuzzylite" / "shower.fcl").read_text(),
          ".fcl2": (DATA / "jfuzzylogic" / "tipper.fcl").read_text()}
 TOKENS = ["nan", "inf", "-inf", "1e400", "1e-320", "0", "-1", "(", ")", ",", ":", ";", "=", "[", "]", "'", "\0",
           "not", "very", "any", "with", "and", "or", "is", "if", "then", "RULE", "TERM", "END_FUZZIFY",
-          "RuleBlock:", "[Rules]", "[Input1]", "MF1=", "Triangle", "Discrete", "\n", " " * 3, "x" * 300]
+          "RuleBlock:", "[Rules]", "[Input1]", "MF1=", "Triangle", "Discrete", "\n", " " * 3, "x" * 300,
+          "somewhat", "extremely", "seldom", "Cosine", "Concave", "Spike", "SemiEllipse", "Arc", "Binary",
+          "Rectangle", "Ramp", "Trapezoid", "1.2", "-2.4", "0.3", "0.333 inf", "-inf 0"]
 
 
 @st.composite
