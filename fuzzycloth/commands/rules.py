@@ -58,7 +58,8 @@ def _rules_json(report, ev) -> dict:
 
     def var(v):
         d = {"kind": v.kind, "name": v.name, "universe": list(v.universe), "points": v.points,
-             "terms": [{"label": t.label, "shape": t.shape, "params": list(t.params)} for t in v.terms]}
+             "terms": [{"label": t.label, "shape": t.shape, "params": list(t.params)}
+                       | ({"hedges": list(t.hedges), "base": t.base} if t.hedges else {}) for t in v.terms]}
         if v.kind == "output":
             d.update(defuzzify=v.defuzzify, no_fire=v.no_fire)
         else:
@@ -101,8 +102,11 @@ def cmd_rules_show(args) -> int:
         else:
             extra = f", out of range: {v.out_of_range}"
         print(f"\n{v.kind} {v.name}: universe [{v.universe[0]:g}, {v.universe[1]:g}], {v.points} points{extra}")
-        for t in v.terms:
+        for t in v.own_terms:
             print(f"  {t.label:<8} {t.shape:<8} [{', '.join(f'{p:g}' for p in t.params)}]")
+        for t in v.terms:
+            if t.hedges:
+                print(f"  {t.label:<8} = {t.words} (hedged)")
     print("\nrules:")
     for i, r in enumerate(s.rules, 1):
         print(f"  {i:>3}. {r}")

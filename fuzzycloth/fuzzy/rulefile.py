@@ -79,9 +79,6 @@ def check_foreign_document(doc: Document) -> RuleFileReport:
         report = check_rules_document(doc)
     except InputError as e:
         raise InputError([in_own_terms(p, doc) for p in e.problems]) from None
-    hedged = getattr(doc, "foreign_hedged", set())     # 'very good' uses 'good' in the user's file
-    report.warnings[:] = [w for w in report.warnings
-                          if not any(w.message.startswith(f"term '{t}' of '{v}' is not used") for v, t in hedged)]
     report.warnings[:0] = getattr(doc, "foreign_warnings", [])
     return report
 

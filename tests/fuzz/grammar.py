@@ -24,7 +24,10 @@ import yaml
 from .mutate import Chooser
 
 SHAPES = ("trimf", "trapmf", "gaussmf", "gauss2mf", "gbellmf", "sigmf", "dsigmf", "psigmf", "pimf", "smf", "zmf",
-          "piecemf")
+          "piecemf", "cosine", "concave", "spike", "semiellipse", "arc", "binary", "rectangle", "ramp", "discrete")
+# the shapes skfuzzy has no function for: the plain reference evaluates them with pyfuzzylite's terms
+FUZZYLITE = {"cosine": "Cosine", "concave": "Concave", "spike": "Spike", "semiellipse": "SemiEllipse", "arc": "Arc",
+             "binary": "Binary", "rectangle": "Rectangle", "ramp": "Ramp", "discrete": "Discrete"}
 DEFUZZIFIERS = ("centroid", "bisector", "mom", "som", "lom")
 STEPPERS = ("forward_euler", "symplectic_euler", "implicit_euler", "fuzzy", "linear")
 REFERENCES = ("none", "DOP853", "RK45", "Radau")
@@ -97,6 +100,19 @@ def term_params(c: Chooser, shape: str, lo: float, hi: float) -> list[float]:
         return [_point(c, lo, hi), slope()]
     if shape == "psigmf":
         return [_point(c, lo, hi), slope(), _point(c, lo, hi), slope()]
+    if shape in ("cosine", "spike"):
+        return [_point(c, lo, hi), _width(c, w) * (c.choice([0, -1]) if c.int(0, 30) == 0 else 1)]
+    if shape in ("concave", "semiellipse", "arc", "ramp", "rectangle"):
+        a_, b_ = _point(c, lo, hi), _point(c, lo, hi)
+        return [a_, b_]                     # either order; equal ones refused (rectangle: a point)
+    if shape == "binary":
+        return [_point(c, lo, hi), c.choice([1.0, -1.0, 1.0, -1.0, 0.5])]
+    if shape == "discrete":
+        xs = sorted(_point(c, lo, hi) for _ in range(c.int(2, 6)))
+        ys = [c.choice([0.0, 1.0, 0.5, 0.25, 1.0]) for _ in xs]
+        if c.int(0, 20) == 0:
+            xs = xs[::-1]                   # out of order (refused unless all equal)
+        return [v for xy in zip(xs, ys) for v in xy]
     if shape == "dsigmf":   # a bump: rising at b1, falling at b2 (else memberships below 0: refused)
         b = sorted([_point(c, lo, hi), _point(c, lo, hi)])
         s1 = abs(slope())
@@ -218,6 +234,19 @@ def _points(v) -> int:
 
 def _mf(x, shape, p):
     import skfuzzy as fuzz
+    if shape in FUZZYLITE:
+        import fuzzylite as fl
+        if shape == "discrete":
+            t = fl.Discrete.create("t", list(p))
+        elif shape == "binary":
+            t = fl.Binary("t", p[0], math.inf if p[1] > 0 else -math.inf)
+        else:
+            t = getattr(fl, FUZZYLITE[shape])("t", *p)
+        with np.errstate(all="ignore"):
+            m = np.asarray(t.membership(x), dtype=float)
+        # fuzzylite's rounding gives NaN beside an end of a semiellipse or arc (square root of a
+        # number just below 0): the value there is 0
+        return np.where(np.isnan(m) & np.isfinite(x), 0.0, m) if shape in ("semiellipse", "arc") else m
     with np.errstate(all="ignore"):
         if shape in ("trimf", "trapmf", "piecemf"):
             return getattr(fuzz, shape)(x, list(p))
@@ -282,6 +311,12 @@ def probe_points(model: dict, c: Chooser, n_random: int = 12) -> list[dict]:
                 bps.update((p[0], p[2]))
             elif shape == "gbellmf":
                 bps.add(p[2])
+            elif shape in ("cosine", "spike"):
+                bps.update((p[0], p[0] - 0.5 * p[1], p[0] + 0.5 * p[1]))
+            elif shape == "discrete":
+                bps.update(p[0::2])
+            elif shape in FUZZYLITE:
+                bps.update((p[0],) if shape == "binary" else p)
         levels[v["name"]] = sorted(min(max(b, lo), hi) for b in bps if math.isfinite(b))
     out = []
     import itertools

@@ -318,3 +318,14 @@ def test_hedged_conclusions_and_terms_called_like_hedges():
     spec = check_foreign("v.fll", ALL_TERMS_FLL.replace("term: cos ", "term: very ").replace(
         "if x is cos then", "if x is very then")).spec
     assert str(spec.rules[0].antecedent) == "x is very"
+
+
+def test_rules_show_lists_the_hedged_terms_as_the_rules_say_them(tmp_path):
+    from .conftest import run_cli
+    p = tmp_path / "all.fll"
+    p.write_text(ALL_TERMS_FLL)
+    r = run_cli("rules", "show", p, "--quiet")
+    assert r.returncode == 0, r.stderr
+    assert "very_up  = very up (hedged)" in r.stdout and "  any      = any (hedged)" in r.stdout
+    assert "up       ramp     [0.1, 0.9]" in r.stdout and "very_up  ramp" not in r.stdout
+    assert "input terms are sampled on their universe's points" in r.stdout
