@@ -329,3 +329,29 @@ def test_rules_show_lists_the_hedged_terms_as_the_rules_say_them(tmp_path):
     assert "very_up  = very up (hedged)" in r.stdout and "  any      = any (hedged)" in r.stdout
     assert "up       ramp     [0.1, 0.9]" in r.stdout and "very_up  ramp" not in r.stdout
     assert "input terms are sampled on their universe's points" in r.stdout
+
+
+def test_what_we_write_loads_in_pyfuzzylite_with_the_same_terms_and_rules():
+    # (pyfuzzylite 8 has no FCL importer; the .fcl writer writes the same term and rule text)
+    spec = check_foreign("all.fll", ALL_TERMS_FLL).spec
+    text = render(spec, ".fll")
+    engine = fl.FllImporter().from_string(text)
+    xv = spec.variable("x")
+    x = np.unique(np.concatenate([probes(t.shape, t.params, (0.0, 1.0)) for t in xv.own_terms]))
+    theirs = {t.name: t for t in engine.input_variable("x").terms}
+    assert sorted(theirs) == sorted(t.label for t in xv.own_terms)
+    for t in xv.own_terms:
+        m = theirs[t.label].membership(x)
+        if t.shape in ("semiellipse", "arc"):
+            m = np.where(np.isnan(m), 0.0, m)
+        assert np.allclose(t.membership(x), m, rtol=0, atol=1e-7), t.label
+    block = engine.rule_blocks[0]
+    written = [ln.split("rule: ")[1] for ln in text.splitlines() if "rule: " in ln]
+    assert [r.text.split(" with ")[0] for r in block.rules] == [w.split(" with ")[0] for w in written]
+    assert [r.weight for r in block.rules] == [r.weight for r in spec.rules] and len(written) == len(spec.rules)
+    assert all(r.is_loaded() for r in block.rules)
+    for r, ours in zip(block.rules, spec.rules):      # the hedges fuzzylite parsed are ours
+        for v in x[::97]:
+            engine.input_variable("x").value = v
+            got = float(r.antecedent.activation_degree(block.conjunction, block.disjunction))
+            assert abs(got - float(_exact_strength(spec, ours.antecedent, np.array([v]))[0])) < 1e-15
