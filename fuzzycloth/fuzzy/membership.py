@@ -7,7 +7,8 @@ schema's shape enums are filled from it. A new shape is one row of SHAPES.
 
 Each shape skfuzzy has a function for is evaluated by it (skfuzzy.membership), so a rule
 file means exactly what the same skfuzzy code would mean. The shapes of fuzzylite that skfuzzy
-lacks (cosine, concave, spike, semiellipse, arc, binary, rectangle, ramp, discrete) have their
+lacks (cosine, concave, spike, semiellipse, arc, binary, rectangle, ramp, gaussproduct with
+mean1 > mean2, discrete) have their
 own numpy formula, fuzzylite's (term.py) with its edge cases; skfuzzy's memberships are arrays,
 so compiled to skfuzzy such a term is sampled on the universe like any other.
 """
@@ -37,7 +38,7 @@ class Shape:
     locations: tuple[int, ...] | None = None   # tuning: the parameters that are breakpoints (None: not tunable)
     widths: tuple[int, ...] = ()       # tuning: the parameters that scale as widths
     pairs: bool = False                # params are (x, y) pairs, as many as limits.TERM_POINTS allows
-    more: Callable[[Sequence[float]], list[str]] | None = None   # further checks: sentences of what is wrong
+    more: Callable[[Sequence[float], tuple], list[str]] | None = None   # further checks (params, universe)
     inverse: Callable[[np.ndarray, Sequence[float]], np.ndarray] | None = None   # monotonic: x of membership y
 
     def check(self, p: Sequence[float], universe: tuple[float, float]) -> list[str]:
@@ -50,7 +51,7 @@ class Shape:
                 return [limits.TERM_POINTS.exceeded(f"the {self.name} term", len(p) // 2)]
         elif len(p) != len(self.params):
             return [f"{self.name} takes {len(self.params)} parameters [{', '.join(self.params)}], got {len(p)}"]
-        out = list(self.more(p)) if self.more is not None else []
+        out = list(self.more(p, universe)) if self.more is not None else []
         ordered = [p[i] for i in self.ordered]
         if any(b < a for a, b in zip(ordered, ordered[1:])):
             names = " <= ".join(self.params[i] for i in self.ordered)
@@ -144,6 +145,31 @@ def ramp(x, p):
     return np.where(np.isnan(x) | (up == down), np.nan, y)
 
 
+def gaussproduct(x, p):
+    x = np.asarray(x, dtype=float)
+    m1, s1, m2, s2 = p
+    a = np.where(x < m1, np.exp(-np.square(x - m1) / (2.0 * s1 ** 2)), 1.0)
+    b = np.where(x > m2, np.exp(-np.square(x - m2) / (2.0 * s2 ** 2)), 1.0)
+    return _nan_where_nan(x, a * b)
+
+
+def _sigmoid(x, centre, slope):
+    with np.errstate(over="ignore"):
+        return 1.0 / (1.0 + np.exp(-slope * (x - centre)))
+
+
+def absdsigmf(x, p):
+    x = np.asarray(x, dtype=float)
+    return _nan_where_nan(x, np.abs(_sigmoid(x, p[0], p[1]) - _sigmoid(x, p[2], p[3])))
+
+
+def dsigmf_dips(p, universe) -> float:
+    """How far below 0 skfuzzy's dsigmf s1 - s2 goes on the universe (20001 points; 0: never)."""
+    x = np.linspace(universe[0], universe[1], 20001)
+    with np.errstate(over="ignore"):
+        return max(0.0, -float(np.min(_sigmoid(x, p[0], p[1]) - _sigmoid(x, p[2], p[3]))))
+
+
 def discrete(x, p):
     return np.interp(np.asarray(x, dtype=float), np.asarray(p[0::2], dtype=float), np.asarray(p[1::2], dtype=float))
 
@@ -181,10 +207,10 @@ def _z_inverse(y, p):
 
 
 def _distinct(name: str, what: str):
-    return lambda p: [] if p[0] != p[1] else [f"{name} needs {what}, got {list(p)}"]
+    return lambda p, universe: [] if p[0] != p[1] else [f"{name} needs {what}, got {list(p)}"]
 
 
-def _discrete_checks(p) -> list[str]:
+def _discrete_checks(p, universe) -> list[str]:
     xs, ys = p[0::2], p[1::2]
     out = []
     if any(b < a for a, b in zip(xs, xs[1:])):
@@ -261,7 +287,7 @@ SHAPES: dict[str, Shape] = {s.name: s for s in [
           doc="quarter circle from 0 at start to 1 at end, 1 beyond end", fuzzylite=("Arc", (0, 1)),
           locations=(0, 1), inverse=_arc_inverse),
     Shape("binary", ("start", "side"), binary,
-          more=lambda p: [] if p[1] in (-1.0, 1.0) else [f"binary side must be 1 (membership 1 from start up) "
+          more=lambda p, u: [] if p[1] in (-1.0, 1.0) else [f"binary side must be 1 (membership 1 from start up) "
                                                           f"or -1 (from start down), got {p[1]:g}"],
           centre=lambda p: p[0], breakpoints=lambda p: [p[0]], doc="1 at x >= start (side 1) or x <= start (side -1)",
           fuzzylite=("Binary", (0, 1)), locations=(0,)),
@@ -271,6 +297,20 @@ SHAPES: dict[str, Shape] = {s.name: s for s in [
           centre=lambda p: 0.5 * (p[0] + p[1]), breakpoints=_pl((0, 1)),
           doc="0 at start, rising linearly to 1 at end and 1 beyond (either direction)",
           fuzzylite=("Ramp", (0, 1)), locations=(0, 1), inverse=_ramp_inverse),
+    Shape("gaussproduct", ("mean1", "sigma1", "mean2", "sigma2"), gaussproduct, positive=(1, 3),
+          more=lambda p, u: [] if p[0] > p[2] else [f"gaussproduct with mean1 <= mean2 is gauss2mf {list(p)}; use "
+                                                 "gauss2mf (the same membership, in every format)"],
+          centre=lambda p: 0.5 * (p[0] + p[2]), breakpoints=lambda p: [p[0], p[2]],
+          doc="product of a rising half-Gaussian below mean1 and a falling one above mean2 < mean1: "
+              "overlapping halves, a peak below 1 (for mean1 <= mean2 it is gauss2mf)",
+          fuzzylite=("GaussianProduct", (0, 1, 2, 3)), locations=(0, 2), widths=(1, 3)),
+    Shape("absdsigmf", ("b1", "c1", "b2", "c2"), absdsigmf, nonzero=(1, 3),
+          more=lambda p, u: [] if dsigmf_dips(p, u) > 1e-12 else [
+              f"absdsigmf {list(p)} never differs from dsigmf on the universe; use dsigmf (the same membership)"],
+          centre=lambda p: 0.5 * (p[0] + p[2]), breakpoints=lambda p: [p[0], p[2]] + (
+              [(p[1] * p[0] - p[3] * p[2]) / (p[1] - p[3])] if p[1] != p[3] else []),   # and the kink s1 = s2
+          doc="|s1 - s2| of two sigmoids (fuzzylite's SigmoidDifference where s2 exceeds s1 on the universe)",
+          fuzzylite=("SigmoidDifference", (0, 1, 3, 2))),
     Shape("discrete", ("x", "y"), discrete, pairs=True, more=_discrete_checks, centre=_discrete_centre,
           breakpoints=lambda p: list(p[0::2]), doc="piecewise linear through points (x, y), holding the end values",
           fuzzylite=("Discrete", ())),

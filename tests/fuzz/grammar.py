@@ -24,10 +24,12 @@ import yaml
 from .mutate import Chooser
 
 SHAPES = ("trimf", "trapmf", "gaussmf", "gauss2mf", "gbellmf", "sigmf", "dsigmf", "psigmf", "pimf", "smf", "zmf",
-          "piecemf", "cosine", "concave", "spike", "semiellipse", "arc", "binary", "rectangle", "ramp", "discrete")
+          "piecemf", "cosine", "concave", "spike", "semiellipse", "arc", "binary", "rectangle", "ramp", "discrete",
+          "gaussproduct", "absdsigmf")
 # the shapes skfuzzy has no function for: the plain reference evaluates them with pyfuzzylite's terms
 FUZZYLITE = {"cosine": "Cosine", "concave": "Concave", "spike": "Spike", "semiellipse": "SemiEllipse", "arc": "Arc",
-             "binary": "Binary", "rectangle": "Rectangle", "ramp": "Ramp", "discrete": "Discrete"}
+             "binary": "Binary", "rectangle": "Rectangle", "ramp": "Ramp", "discrete": "Discrete",
+             "gaussproduct": "GaussianProduct", "absdsigmf": "SigmoidDifference"}
 DEFUZZIFIERS = ("centroid", "bisector", "mom", "som", "lom")
 STEPPERS = ("forward_euler", "symplectic_euler", "implicit_euler", "fuzzy", "linear")
 REFERENCES = ("none", "DOP853", "RK45", "Radau")
@@ -92,6 +94,9 @@ def term_params(c: Chooser, shape: str, lo: float, hi: float) -> list[float]:
     if shape == "gauss2mf":
         m = sorted([_point(c, lo, hi), _point(c, lo, hi)])
         return [m[0], _width(c, w), m[1], _width(c, w)]
+    if shape == "gaussproduct":      # mean1 > mean2 (else it is gauss2mf: refused)
+        m = sorted([_point(c, lo, hi), _point(c, lo, hi)], reverse=c.int(0, 8) > 0)
+        return [m[0], _width(c, w), m[1], _width(c, w)]
     if shape == "gbellmf":
         return [_width(c, w), c.choice([0.5, 1.0, 2.0, 4.0, 50.0, 0.01]), _point(c, lo, hi)]
     slope = lambda: _g(c.choice([1, -1]) * c.choice([10.0, 2.0, 100.0, 1e4, 0.1]) / w  # noqa: E731
@@ -113,6 +118,8 @@ def term_params(c: Chooser, shape: str, lo: float, hi: float) -> list[float]:
         if c.int(0, 20) == 0:
             xs = xs[::-1]                   # out of order (refused unless all equal)
         return [v for xy in zip(xs, ys) for v in xy]
+    if shape == "absdsigmf":         # where dsigmf would go below 0 (else refused)
+        return [_point(c, lo, hi), slope(), _point(c, lo, hi), slope()]
     if shape == "dsigmf":   # a bump: rising at b1, falling at b2 (else memberships below 0: refused)
         b = sorted([_point(c, lo, hi), _point(c, lo, hi)])
         s1 = abs(slope())
@@ -240,6 +247,8 @@ def _mf(x, shape, p):
             t = fl.Discrete.create("t", list(p))
         elif shape == "binary":
             t = fl.Binary("t", p[0], math.inf if p[1] > 0 else -math.inf)
+        elif shape == "absdsigmf":
+            t = fl.SigmoidDifference("t", p[0], p[1], p[3], p[2])
         else:
             t = getattr(fl, FUZZYLITE[shape])("t", *p)
         with np.errstate(all="ignore"):
@@ -307,7 +316,7 @@ def probe_points(model: dict, c: Chooser, n_random: int = 12) -> list[dict]:
                 bps.update(p)
             elif shape in ("gaussmf", "sigmf"):
                 bps.add(p[0])
-            elif shape in ("gauss2mf", "dsigmf", "psigmf"):
+            elif shape in ("gauss2mf", "dsigmf", "psigmf", "gaussproduct", "absdsigmf"):
                 bps.update((p[0], p[2]))
             elif shape == "gbellmf":
                 bps.add(p[2])

@@ -72,8 +72,7 @@ def construct(message: str) -> str:
                           (r"no rule for output", "default NaN where no rule fires"),
                           (r"the term (\w+) has no", None), (r"points are not a triangle", "general Discrete term"),
                           (r"OrMethod|disjunction|AndMethod|conjunction", "norm without skfuzzy equivalent"),
-                          (r"is an output; a condition can only name inputs", "an output in a condition (chained)"),
-                          (r"GaussianProduct with meanA > meanB", "GaussianProduct with meanA > meanB")]:
+                          (r"is an output; a condition can only name inputs", "an output in a condition (chained)")]:
         m = re.search(pattern, message)
         if m:
             return name or f"{m.group(1)} term"

@@ -34,6 +34,8 @@ CASES = [
     ("Triangle", [-math.inf, 0.5, 1.0]), ("Triangle", [0.0, 0.5, math.inf]),
     ("Trapezoid", [0.0, 0.0, 0.5, 1.0]), ("Trapezoid", [0.0, 0.5, 1.0, 1.0]),
     ("Trapezoid", [-math.inf, 0.2, 0.5, 1.0]), ("Trapezoid", [0.0, 0.2, 0.5, math.inf]),
+    ("GaussianProduct", [0.5, 0.1, 0.3, 0.3]), ("GaussianProduct", [1.5, 0.05, -0.5, 0.2]),
+    ("SigmoidDifference", [0.5, 10.0, 10.0, 0.2]), ("SigmoidDifference", [0.2, 30.0, 5.0, 0.8]),
 ]
 
 
@@ -44,7 +46,8 @@ def fl_term(cls, p):
 def probes(shape, params, universe=UNIVERSE):
     """The breakpoints of our term, the adjacent floats and points 1e-9 beside them, the
     universe's ends, and a dense grid."""
-    bp = np.array([b for b in SHAPES[shape].breakpoints(params) if math.isfinite(b)] + list(universe), dtype=float)
+    bp = np.array([b for b in (SHAPES[shape].breakpoints or (lambda _: []))(params) if math.isfinite(b)]
+                  + list(universe), dtype=float)
     near = [bp, np.nextafter(bp, -np.inf), np.nextafter(bp, np.inf), bp - 1e-9, bp + 1e-9]
     x = np.concatenate(near + [np.linspace(*universe, 3001)])
     return np.unique(x[(x >= universe[0]) & (x <= universe[1])])
@@ -129,6 +132,8 @@ InputVariable: x
   term: up Ramp 0.100 0.900
   term: down Ramp 0.900 0.100
   term: pts Discrete 0.000 0.000 0.200 1.000 0.400 0.300 0.700 0.900 1.000 0.000
+  term: gp GaussianProduct 0.600 0.100 0.400 0.200
+  term: sd SigmoidDifference 0.500 10.000 10.000 0.200
 OutputVariable: z
   enabled: true
   range: 0.000 1.000
@@ -153,6 +158,8 @@ RuleBlock: rules
   rule: if x is seldom not rect then z is lo
   rule: if x is very up and x is somewhat down then z is hi
   rule: if x is not very pts then z is lo
+  rule: if x is very gp then z is hi
+  rule: if x is somewhat sd then z is lo
   rule: if x is any then z is lo with 0.5
 """
 
@@ -282,6 +289,10 @@ rules:
     ("discrete", "[0, 0, 0.6, 1, 0.5, 0]", "non-decreasing x; point 3 has x = 0.5 after 0.6"),
     ("discrete", "[0, 0, 0.5, 1.5, 1, 0]", "memberships y must lie in [0, 1], got 1.5"),
     ("cosine", "[3, 0.5]", "centre 3 lies outside the universe"),
+    ("gaussproduct", "[0.5, 0.1, 0.3, 0]", "gaussproduct parameter sigma2 must be > 0"),
+    ("gaussproduct", "[0.3, 0.1, 0.5, 0.1]", "gaussproduct with mean1 <= mean2 is gauss2mf"),
+    ("absdsigmf", "[0.2, 30, 0.8, 30]", "never differs from dsigmf on the universe; use dsigmf"),
+    ("absdsigmf", "[0.2, 0, 0.8, 5]", "absdsigmf parameter c1 must not be 0"),
 ])
 def test_bad_parameters_of_each_shape_get_one_located_message(shape, params, words, tmp_path):
     p = tmp_path / "bad.yaml"

@@ -20,7 +20,7 @@ import numpy as np
 from ... import limits
 from ...errors import InputError, Location, Problem
 from ...yamlsource import Document
-from ..membership import HEDGES, SHAPES
+from ..membership import HEDGES, SHAPES, dsigmf_dips
 
 FORMAT = "fuzzycloth/rules"
 EXTRAS_MARK = "fuzzycloth:"          # header comment carrying what the format itself cannot say
@@ -250,8 +250,12 @@ FL_REFUSED = {
     "Function": "a Triangle, Trapezoid, Gaussian, Bell, Sigmoid, SShape, ZShape or PiShape term",
 }
 # fuzzylite class -> (our shape, parameter count, reorder: our params from fuzzylite's)
-FROM_FUZZYLITE = {s.fuzzylite[0]: (s.name, len(s.params), _take(_inverse(s.fuzzylite[1])))
-                  for s in SHAPES.values() if s.fuzzylite and not s.pairs}
+# (the first shape of a class: GaussianProduct is gauss2mf, gaussproduct only where meanA > meanB;
+# SigmoidDifference is dsigmf, absdsigmf only where dsigmf would go below 0)
+FROM_FUZZYLITE: dict = {}
+for _s in SHAPES.values():
+    if _s.fuzzylite and not _s.pairs:
+        FROM_FUZZYLITE.setdefault(_s.fuzzylite[0], (_s.name, len(_s.params), _take(_inverse(_s.fuzzylite[1]))))
 PAIRS_FUZZYLITE = {s.fuzzylite[0]: s.name for s in SHAPES.values() if s.fuzzylite and s.pairs}
 FL_COUNTS = {cls: count for cls, (_, count, _) in FROM_FUZZYLITE.items()}
 # our shape -> fuzzylite (class, params from ours)
@@ -264,11 +268,6 @@ def fuzzylite_params(shape: str, params) -> list[str]:
     if shape == "binary":
         return [num(params[0]), "inf" if params[1] > 0 else "-inf"]
     return [num(p) for p in TO_FUZZYLITE[shape][1](list(params))]
-
-
-def _sig(x, centre, slope):
-    with np.errstate(over="ignore"):
-        return 1.0 / (1.0 + np.exp(-slope * (x - centre)))
 
 
 def _height(kind: str, p: list[float], count: int) -> list[float]:
@@ -324,17 +323,9 @@ def fuzzylite_term(kind: str, p: list[float], universe: tuple[float, float]) -> 
         raise Unsupported(f"{kind} parameters must be finite (infinite feet: Triangle, Trapezoid; directions: "
                           "Binary)")
     if kind == "GaussianProduct" and p[0] > p[2]:
-        raise Unsupported("GaussianProduct with meanA > meanB (overlapping halves, a peak below 1) has no "
-                          "scikit-fuzzy equivalent: gauss2mf needs meanA <= meanB; swap to meanA <= meanB "
-                          "or use a Gaussian")
-    if kind == "SigmoidDifference":
-        left, rising, falling, right = p
-        x = np.linspace(lo, hi, 20001)
-        diff = _sig(x, left, rising) - _sig(x, right, falling)
-        if diff.min() < -1e-12:
-            raise Unsupported(f"SigmoidDifference is |s1 - s2| in fuzzylite but scikit-fuzzy's dsigmf is s1 - s2; "
-                              f"here s2 exceeds s1 by up to {-diff.min():.3g} on the universe, where the two would "
-                              "differ; use a SigmoidProduct or a PiShape")
+        return "gaussproduct", p          # overlapping halves, a peak below 1: not skfuzzy's gauss2mf
+    if kind == "SigmoidDifference" and dsigmf_dips(order(p), universe) > 1e-12:
+        return "absdsigmf", order(p)      # |s1 - s2| where skfuzzy's dsigmf s1 - s2 would go below 0
     return shape, order(p)
 
 

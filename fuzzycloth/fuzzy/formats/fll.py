@@ -262,10 +262,8 @@ def term_text(spec, v, t) -> str:
         refuse_term(spec, v, t, "fuzzylite")
     cls, f = TO_FUZZYLITE[t.shape]
     if t.shape == "dsigmf":
-        import numpy as np
-        from ._common import _sig
-        x = v.grid
-        if (_sig(x, t.params[0], t.params[1]) - _sig(x, t.params[2], t.params[3])).min() < -1e-12:
+        from ..membership import dsigmf_dips
+        if dsigmf_dips(t.params, v.universe) > 1e-12:
             from ._write import refuse_at
             refuse_at(t.location, f"term '{t.label}' of '{v.name}': dsigmf goes below 0 on the universe, where "
                                   "fuzzylite's SigmoidDifference (|s1 - s2|) would differ; use psigmf or pimf")
