@@ -160,36 +160,39 @@ class ExactInputs(Prepared):
         return np.where((x >= v.universe[0]) & (x <= v.universe[1]), m, 0.0)
 
 
-def input_sampling(spec: FuzzySystemSpec, probes: dict, kinds=("critical", "random")) -> dict:
-    """output -> the largest |output from the exact input memberships - output from skfuzzy's
-    sampled ones| over the probe points (the output side as skfuzzy computes it in both; where
-    one fires a rule and the other does not, the difference from no_fire, or the whole range
-    without one): what sampling the input terms on the universe costs against the terms' exact
-    semantics."""
-    names = spec.input_names
-    x = {n: np.concatenate([np.clip(probes[k][n], *spec.variable(n).universe) for k in kinds if k in probes])
-         for n in names}
-    preps = (Prepared(spec), ExactInputs(spec))
-    acts = [p.activations(x) for p in preps]
-    n = len(x[names[0]])
+def outputs_of(prep: Prepared, x: dict) -> dict:
+    """{output: crisp values} at the (clipped) inputs x from the input memberships of `prep`
+    (`Prepared`: skfuzzy's sampled ones; `ExactInputs`: the exact ones), the output side as
+    skfuzzy computes it; no_fire (NaN without one) where no rule fires."""
+    spec = prep.spec
+    acts = prep.activations(x)
+    n = len(next(iter(x.values())))
     out = {}
     for o in spec.outputs:
-        labels = [t.label for t in o.terms if (o.name, t.label) in acts[0]]
-        span = o.universe[1] - o.universe[0]
-        if not labels:
-            out[o.name] = 0.0
-            continue
-        grid, mfs = preps[0].grids[o.name], np.stack([preps[0].mfs[(o.name, t)] for t in labels])
-        ys = []
-        for a in acts:
-            cuts = np.stack([np.broadcast_to(a[(o.name, t)], (n,)) for t in labels], axis=1)
-            y = np.full(n, np.nan if o.no_fire is None else o.no_fire)
-            rows = np.flatnonzero((cuts > 0).any(axis=1) & (mfs.max(axis=1) > 0)[None, :].any(axis=1))
+        labels = [t.label for t in o.terms if (o.name, t.label) in acts]
+        y = np.full(n, np.nan if o.no_fire is None else o.no_fire)
+        if labels:
+            grid, mfs = prep.grids[o.name], np.stack([prep.mfs[(o.name, t)] for t in labels])
+            cuts = np.stack([np.broadcast_to(acts[(o.name, t)], (n,)) for t in labels], axis=1)
+            rows = np.flatnonzero((cuts > 0).any(axis=1) & (mfs.max(axis=1) > 0).any())
             for s in range(0, len(rows), 512):
                 r = rows[s:s + 512]
                 y[r] = consequent_values_numpy(grid, mfs, cuts[r], o.defuzzify)
-            ys.append(y)
-        d = np.abs(ys[0] - ys[1])
-        d = np.where(np.isnan(ys[0]) != np.isnan(ys[1]), span, d)
+        out[o.name] = y
+    return out
+
+
+def input_sampling(spec: FuzzySystemSpec, probes: dict, kinds=("critical", "random")) -> dict:
+    """output -> the largest |output from the exact input memberships - output from skfuzzy's
+    sampled ones| over the probe points (`outputs_of`; where one fires a rule and the other does
+    not, the difference from no_fire, or the whole range without one): what sampling the input
+    terms on the universe costs against the terms' exact semantics."""
+    x = {n: np.concatenate([np.clip(probes[k][n], *spec.variable(n).universe) for k in kinds if k in probes])
+         for n in spec.input_names}
+    sampled, exact = outputs_of(Prepared(spec), x), outputs_of(ExactInputs(spec), x)
+    out = {}
+    for o in spec.outputs:
+        d = np.abs(sampled[o.name] - exact[o.name])
+        d = np.where(np.isnan(sampled[o.name]) != np.isnan(exact[o.name]), o.universe[1] - o.universe[0], d)
         out[o.name] = float(np.nanmax(d)) if np.isfinite(d).any() else 0.0
     return out

@@ -38,6 +38,8 @@ class Outcome:
     nan_mismatch: int = 0
     with_default: str = ""      # for a file refused for NaN where no rule fires: the same with a default
     with_default_rel: float | None = None
+    exact_rel: float | None = None   # max_rel with the input terms' exact memberships (not skfuzzy's sampled)
+    sampling_rel: float | None = None   # what the evaluator states sampling the input terms costs (of range)
 
 
 def examples_root():
@@ -97,10 +99,33 @@ def survey() -> list[Outcome]:
         if fld is None:
             results.append(Outcome(fmt, name, "imported", "no published outputs"))
             continue
-        cmp = evaluate_file(report.spec, fld, outside="clip")
+        from fuzzycloth.fuzzy.evaluator import Evaluator
+        ev = Evaluator(report.spec)
+        cmp = evaluate_file(report.spec, fld, outside="clip", evaluator=ev)
+        exact = evaluate_file(report.spec, fld, outside="clip", evaluator=ExactInputsEvaluator(report.spec))
         results.append(Outcome(fmt, name, "imported", cmp.describe(), max(cmp.max_rel.values()),
-                               sum(cmp.nan_mismatch.values())))
+                               sum(cmp.nan_mismatch.values()), exact_rel=max(exact.max_rel.values()),
+                               sampling_rel=max(ev.deviation.sampling_rel.values())))
     return results
+
+
+class ExactInputsEvaluator:
+    """The rule file evaluated with its input terms' exact memberships at the input (the output
+    side as skfuzzy's): what fuzzycloth's evaluator gives less the cost of sampling the input
+    terms on the universe, which its deviation states (Deviation.sampling_rel)."""
+
+    def __init__(self, spec):
+        from fuzzycloth.fuzzy.probes import ExactInputs
+        self.spec, self.prep = spec, ExactInputs(spec)
+
+    def out_of_range(self, name):
+        return "clip"
+
+    def evaluate(self, x):
+        import numpy as np
+        from fuzzycloth.fuzzy.probes import outputs_of
+        flat = {v.name: np.clip(np.asarray(x[v.name], dtype=float).ravel(), *v.universe) for v in self.spec.inputs}
+        return outputs_of(self.prep, flat)
 
 
 def _with_default(path: Path, fld: Path):
@@ -133,6 +158,7 @@ def summary(results) -> str:
         imported = [r for r in mine if r.status == "imported"]
         refused = [r for r in mine if r.status == "refused"]
         devs = [r.max_rel for r in imported if r.max_rel is not None]
+        exact = [r.exact_rel for r in imported if r.exact_rel is not None]
         why: dict = {}
         for r in refused:
             c = construct(r.detail)
@@ -140,6 +166,9 @@ def summary(results) -> str:
         lines.append(f"{fmt}: {len(mine)} tried, {len(imported)} imported ({len(devs)} with published outputs, "
                      f"largest deviation {max(devs):.3g} of the output range)" if devs else
                      f"{fmt}: {len(mine)} tried, {len(imported)} imported")
+        if exact:
+            lines.append(f"     with the input terms' exact memberships (not skfuzzy's sampled ones): largest deviation "
+                         f"{max(exact):.3g}")
         lines.append(f"     {len(refused)} refused: " + ", ".join(f"{k} ({v})" for k, v in sorted(why.items())))
         retried = [r for r in refused if r.with_default_rel is not None]
         if retried:

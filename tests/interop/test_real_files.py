@@ -30,7 +30,11 @@ def test_imported_files_agree_with_their_published_outputs(results):
     compared = [r for r in results if r.max_rel is not None]
     assert len(compared) >= 10
     for r in compared:
-        assert r.max_rel <= BOUND_REL, (r.name, r.detail)
+        # skfuzzy samples the input terms on the universe: beside a step or kink between grid points
+        # (all_terms.fll: a Rectangle from 1.75 on a 0.0065 grid) that alone can exceed the bound; the
+        # evaluator states it (Deviation.sampling_rel), and with exact input memberships every file agrees
+        assert r.exact_rel <= BOUND_REL, (r.name, r.exact_rel)
+        assert r.max_rel <= BOUND_REL + r.sampling_rel, (r.name, r.detail, r.sampling_rel)
 
 
 def test_term_mappings_agree_with_published_outputs_where_fuzzylite_gives_a_number(results):

@@ -1,6 +1,6 @@
 """What the three foreign readers share: a located document under construction, bounded
-number parsing, and the mapping of MATLAB and fuzzylite membership functions (and hedges)
-onto the scikit-fuzzy shapes of `fuzzycloth.fuzzy.membership`.
+number parsing, and the mapping of MATLAB and fuzzylite membership functions onto the shapes
+of `fuzzycloth.fuzzy.membership` (hedges stay in the rule text; the rule loader derives them).
 
 A reader never builds a FuzzySystemSpec itself: it fills the same data a YAML rule file
 gives (`format: fuzzycloth/rules`, inputs, outputs, rules) and remembers the line and column

@@ -3,8 +3,9 @@ a rule-file document, write from a spec (in the dialect fuzzylite writes and rea
 
 Read: one FUNCTION_BLOCK with VAR_INPUT / VAR_OUTPUT, FUZZIFY (RANGE, TERM), DEFUZZIFY
 (RANGE, TERM, METHOD, ACCU, DEFAULT, LOCK) and one RULEBLOCK (AND, OR, ACT, ACCU,
-`RULE n : IF ... THEN ... [WITH w]`). Terms: point lists `(x, y) ...` that form a triangle,
-trapezoid or shoulder; fuzzylite's term classes (`Triangle 0 5 10`, ...); jFuzzyLogic's
+`RULE n : IF ... THEN ... [WITH w]`, with fuzzylite's hedges). Terms: point lists `(x, y) ...`
+(a triangle, trapezoid or shoulder as trimf / trapmf, any other as a discrete term); fuzzylite's
+term classes (`Triangle 0 5 10`, `Cosine 0.5 0.2`, ...); jFuzzyLogic's
 `trian`, `trape`, `gauss`, `gbell`, `sigm`. METHOD COG / COA / MM (MOM) / LM (SOM) /
 RM (LOM); AND MIN / PROD; OR MAX / ASUM; ACT MIN; ACCU MAX; DEFAULT v -> no_fire v (NaN: none).
 Singletons (COGS), product activation, other norms, several rule blocks are refused.
