@@ -24,7 +24,12 @@ import yaml
 from .mutate import Chooser
 
 SHAPES = ("trimf", "trapmf", "gaussmf", "gauss2mf", "gbellmf", "sigmf", "dsigmf", "psigmf", "pimf", "smf", "zmf",
-          "piecemf")
+          "piecemf", "cosine", "concave", "spike", "semiellipse", "arc", "binary", "rectangle", "ramp", "discrete",
+          "gaussproduct", "absdsigmf")
+# the shapes skfuzzy has no function for: the plain reference evaluates them with pyfuzzylite's terms
+FUZZYLITE = {"cosine": "Cosine", "concave": "Concave", "spike": "Spike", "semiellipse": "SemiEllipse", "arc": "Arc",
+             "binary": "Binary", "rectangle": "Rectangle", "ramp": "Ramp", "discrete": "Discrete",
+             "gaussproduct": "GaussianProduct", "absdsigmf": "SigmoidDifference"}
 DEFUZZIFIERS = ("centroid", "bisector", "mom", "som", "lom")
 STEPPERS = ("forward_euler", "symplectic_euler", "implicit_euler", "fuzzy", "linear")
 REFERENCES = ("none", "DOP853", "RK45", "Radau")
@@ -89,6 +94,9 @@ def term_params(c: Chooser, shape: str, lo: float, hi: float) -> list[float]:
     if shape == "gauss2mf":
         m = sorted([_point(c, lo, hi), _point(c, lo, hi)])
         return [m[0], _width(c, w), m[1], _width(c, w)]
+    if shape == "gaussproduct":      # mean1 > mean2 (else it is gauss2mf: refused)
+        m = sorted([_point(c, lo, hi), _point(c, lo, hi)], reverse=c.int(0, 8) > 0)
+        return [m[0], _width(c, w), m[1], _width(c, w)]
     if shape == "gbellmf":
         return [_width(c, w), c.choice([0.5, 1.0, 2.0, 4.0, 50.0, 0.01]), _point(c, lo, hi)]
     slope = lambda: _g(c.choice([1, -1]) * c.choice([10.0, 2.0, 100.0, 1e4, 0.1]) / w  # noqa: E731
@@ -96,6 +104,21 @@ def term_params(c: Chooser, shape: str, lo: float, hi: float) -> list[float]:
     if shape == "sigmf":
         return [_point(c, lo, hi), slope()]
     if shape == "psigmf":
+        return [_point(c, lo, hi), slope(), _point(c, lo, hi), slope()]
+    if shape in ("cosine", "spike"):
+        return [_point(c, lo, hi), _width(c, w) * (c.choice([0, -1]) if c.int(0, 30) == 0 else 1)]
+    if shape in ("concave", "semiellipse", "arc", "ramp", "rectangle"):
+        a_, b_ = _point(c, lo, hi), _point(c, lo, hi)
+        return [a_, b_]                     # either order; equal ones refused (rectangle: a point)
+    if shape == "binary":
+        return [_point(c, lo, hi), c.choice([1.0, -1.0, 1.0, -1.0, 0.5])]
+    if shape == "discrete":
+        xs = sorted(_point(c, lo, hi) for _ in range(c.int(2, 6)))
+        ys = [c.choice([0.0, 1.0, 0.5, 0.25, 1.0]) for _ in xs]
+        if c.int(0, 20) == 0:
+            xs = xs[::-1]                   # out of order (refused unless all equal)
+        return [v for xy in zip(xs, ys) for v in xy]
+    if shape == "absdsigmf":         # where dsigmf would go below 0 (else refused)
         return [_point(c, lo, hi), slope(), _point(c, lo, hi), slope()]
     if shape == "dsigmf":   # a bump: rising at b1, falling at b2 (else memberships below 0: refused)
         b = sorted([_point(c, lo, hi), _point(c, lo, hi)])
@@ -218,6 +241,21 @@ def _points(v) -> int:
 
 def _mf(x, shape, p):
     import skfuzzy as fuzz
+    if shape in FUZZYLITE:
+        import fuzzylite as fl
+        if shape == "discrete":
+            t = fl.Discrete.create("t", list(p))
+        elif shape == "binary":
+            t = fl.Binary("t", p[0], math.inf if p[1] > 0 else -math.inf)
+        elif shape == "absdsigmf":
+            t = fl.SigmoidDifference("t", p[0], p[1], p[3], p[2])
+        else:
+            t = getattr(fl, FUZZYLITE[shape])("t", *p)
+        with np.errstate(all="ignore"):
+            m = np.asarray(t.membership(x), dtype=float)
+        # fuzzylite's rounding gives NaN beside an end of a semiellipse or arc (square root of a
+        # number just below 0): the value there is 0
+        return np.where(np.isnan(m) & np.isfinite(x), 0.0, m) if shape in ("semiellipse", "arc") else m
     with np.errstate(all="ignore"):
         if shape in ("trimf", "trapmf", "piecemf"):
             return getattr(fuzz, shape)(x, list(p))
@@ -278,10 +316,16 @@ def probe_points(model: dict, c: Chooser, n_random: int = 12) -> list[dict]:
                 bps.update(p)
             elif shape in ("gaussmf", "sigmf"):
                 bps.add(p[0])
-            elif shape in ("gauss2mf", "dsigmf", "psigmf"):
+            elif shape in ("gauss2mf", "dsigmf", "psigmf", "gaussproduct", "absdsigmf"):
                 bps.update((p[0], p[2]))
             elif shape == "gbellmf":
                 bps.add(p[2])
+            elif shape in ("cosine", "spike"):
+                bps.update((p[0], p[0] - 0.5 * p[1], p[0] + 0.5 * p[1]))
+            elif shape == "discrete":
+                bps.update(p[0::2])
+            elif shape in FUZZYLITE:
+                bps.update((p[0],) if shape == "binary" else p)
         levels[v["name"]] = sorted(min(max(b, lo), hi) for b in bps if math.isfinite(b))
     out = []
     import itertools

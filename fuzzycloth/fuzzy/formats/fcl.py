@@ -3,8 +3,9 @@ a rule-file document, write from a spec (in the dialect fuzzylite writes and rea
 
 Read: one FUNCTION_BLOCK with VAR_INPUT / VAR_OUTPUT, FUZZIFY (RANGE, TERM), DEFUZZIFY
 (RANGE, TERM, METHOD, ACCU, DEFAULT, LOCK) and one RULEBLOCK (AND, OR, ACT, ACCU,
-`RULE n : IF ... THEN ... [WITH w]`). Terms: point lists `(x, y) ...` that form a triangle,
-trapezoid or shoulder; fuzzylite's term classes (`Triangle 0 5 10`, ...); jFuzzyLogic's
+`RULE n : IF ... THEN ... [WITH w]`, with fuzzylite's hedges). Terms: point lists `(x, y) ...`
+(a triangle, trapezoid or shoulder as trimf / trapmf, any other as a discrete term); fuzzylite's
+term classes (`Triangle 0 5 10`, `Cosine 0.5 0.2`, ...); jFuzzyLogic's
 `trian`, `trape`, `gauss`, `gbell`, `sigm`. METHOD COG / COA / MM (MOM) / LM (SOM) /
 RM (LOM); AND MIN / PROD; OR MAX / ASUM; ACT MIN; ACCU MAX; DEFAULT v -> no_fire v (NaN: none).
 Singletons (COGS), product activation, other norms, several rule blocks are refused.
@@ -308,7 +309,8 @@ def _finish_variable(b: Builder, block, pending) -> None:
                     b.refuse(n, dcol, f"term '{label}' of '{name}' has no definition; a term reads 'TERM name := "
                                       "Class p1 p2 ...;' (e.g. Triangle 0 5 10) or 'TERM name := (x, y) (x, y) ...;'")
                 cls = parts[0]
-                params = [p for p, _ in numbers(b, parts[1] if len(parts) > 1 else "", n, dcol, f"term '{label}'")]
+                params = [p for p, _ in numbers(b, parts[1] if len(parts) > 1 else "", n, dcol, f"term '{label}'",
+                                                allow_inf=True)]
                 if cls.upper() in JFUZZY:
                     cls = JFUZZY[cls.upper()][0]
                 elif cls.upper() == "GBELL":       # jFuzzyLogic: gbell a b mean
@@ -345,11 +347,11 @@ def write(spec) -> str:
     out += ["END_VAR", ""]
     for v in spec.inputs:
         out += [f"FUZZIFY {v.name}", f"  RANGE := ({num(v.universe[0])} .. {num(v.universe[1])});"]
-        out += [f"  TERM {t.label} := {term_text(spec, v, t)};" for t in v.terms]
+        out += [f"  TERM {t.label} := {term_text(spec, v, t)};" for t in v.own_terms]
         out += ["END_FUZZIFY", ""]
     for v in spec.outputs:
         out += [f"DEFUZZIFY {v.name}", f"  RANGE := ({num(v.universe[0])} .. {num(v.universe[1])});"]
-        out += [f"  TERM {t.label} := {term_text(spec, v, t)};" for t in v.terms]
+        out += [f"  TERM {t.label} := {term_text(spec, v, t)};" for t in v.own_terms]
         out += [f"  METHOD : {METHOD_OUT[v.defuzzify]};", "  ACCU : MAX;",
                 f"  DEFAULT := {num(v.no_fire) if v.no_fire is not None else 'nan'};", "END_DEFUZZIFY", ""]
     out += ["RULEBLOCK rules", f"  AND : {AND_OUT[spec.and_op]};", f"  OR : {OR_OUT[spec.or_op]};", "  ACT : MIN;"]

@@ -37,7 +37,7 @@ def write(spec) -> str:
                 if v.no_fire is not None:
                     out.append(f"    no_fire: {num(v.no_fire)}")
             out.append("    terms:")
-            for t in v.terms:
+            for t in v.own_terms:
                 title = f"title: {_q(t.title)}, " if t.title else ""
                 out.append(f"      {t.label}: {{{title}shape: {t.shape}, params: [{', '.join(num(p) for p in t.params)}]}}")
     out.append("rules:")
