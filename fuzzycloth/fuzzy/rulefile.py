@@ -558,7 +558,7 @@ def _with_hedged_terms(inputs: tuple, rules: tuple, problems: ProblemList) -> tu
         for (name, label), a in derived.items():
             if name == v.name:
                 base = v.term(a.base) if a.base else v.terms[0]     # `any` ignores the shape
-                extra.append(Term(label, base.shape, base.params, a.term_location or a.location, a.hedges, a.base))
+                extra.append(Term(label, base.shape, base.params, a.term_location or a.location, hedges=a.hedges, base=a.base))
         out.append(dataclasses.replace(v, terms=v.terms + tuple(extra)) if extra else v)
     return tuple(out)
 
