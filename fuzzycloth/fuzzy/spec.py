@@ -138,6 +138,9 @@ class FuzzySystemSpec:
     and_op: str = "min"
     or_op: str = "max"
     description: str = ""
+    kind: str = "mamdani"             # fuzzy.operators.KINDS: mamdani, sugeno, tsukamoto
+    implication: str = "min"          # Mamdani: the t-norm that cuts each rule's term (fuzzy.operators.T_NORMS)
+    aggregation: str = "max"          # the s-norm joining the rules' sets or terms' weights (fuzzy.operators.S_NORMS)
     source: str = "<memory>"
     sha256: str = ""
 

@@ -1,0 +1,137 @@
+"""The one registry of inference operators and system kinds: what a rule file's `kind:` and
+`operators:` may name (the schema's enums are filled from here), the Sugeno output functions
+and weighted defuzzifiers, and the inverse of each monotonic shape a Tsukamoto output may use.
+The formulas are fuzzylite's (pyfuzzylite `fuzzylite/norm.py`); each row names its spelling in
+MATLAB .fis, fuzzylite .fll and FCL files, which the readers and writers take from here.
+
+skfuzzy holds only Mamdani systems with min implication and max aggregation
+(`skfuzzy_can_hold`); every other system is evaluated by `fuzzy.pointwise`.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Callable
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class Operator:
+    name: str
+    compute: Callable[[np.ndarray, np.ndarray], np.ndarray]
+    fis: str | None = None            # its name in a MATLAB .fis file
+    fll: str | None = None            # its class name in fuzzylite (.fll)
+    fcl: str | None = None            # its name in FCL
+    doc: str = ""
+
+
+def _a(x):
+    return np.asarray(x, dtype=float)
+
+
+# t-norms: 'and' and implication
+T_NORMS: dict[str, Operator] = {o.name: o for o in (
+    Operator("min", lambda a, b: np.fmin(_a(a), _a(b)), "min", "Minimum", "MIN", "minimum (clip)"),
+    Operator("product", lambda a, b: _a(a) * _a(b), "prod", "AlgebraicProduct", "PROD", "product (scale)"),
+)}
+
+# s-norms: 'or' and aggregation
+S_NORMS: dict[str, Operator] = {o.name: o for o in (
+    Operator("max", lambda a, b: np.fmax(_a(a), _a(b)), "max", "Maximum", "MAX", "maximum"),
+    Operator("probsum", lambda a, b: _a(a) + _a(b) - _a(a) * _a(b), "probor", "AlgebraicSum", "ASUM",
+             "probabilistic sum a + b - ab"),
+    Operator("sum", lambda a, b: _a(a) + _a(b), "sum", "UnboundedSum", "SUM", "unbounded sum a + b"),
+    Operator("bounded_sum", lambda a, b: np.minimum(1.0, _a(a) + _a(b)), None, "BoundedSum", "BSUM",
+             "bounded sum min(1, a + b)"),
+    Operator("normalized_sum", lambda a, b: (_a(a) + _a(b)) / np.maximum(1.0, _a(a) + _a(b)), None,
+             "NormalizedSum", "NSUM", "normalised sum (a + b) / max(1, a + b)"),
+    Operator("drastic_sum", lambda a, b: np.where(np.minimum(a, b) == 0.0, np.maximum(a, b), 1.0), None,
+             "DrasticSum", None, "drastic sum"),
+    Operator("einstein_sum", lambda a, b: (_a(a) + _a(b)) / (1.0 + _a(a) * _a(b)), None, "EinsteinSum", None,
+             "Einstein sum (a + b) / (1 + ab)"),
+    Operator("hamacher_sum", lambda a, b: np.where(_a(a) * _a(b) != 1.0, (_a(a) + _a(b) - 2.0 * _a(a) * _a(b))
+                                                   / np.where(_a(a) * _a(b) != 1.0, 1.0 - _a(a) * _a(b), 1.0), 1.0),
+             None, "HamacherSum", None, "Hamacher sum (a + b - 2ab) / (1 - ab)"),
+    Operator("nilpotent_max", lambda a, b: np.where(_a(a) + _a(b) < 1.0, np.maximum(a, b), 1.0), None,
+             "NilpotentMaximum", None, "nilpotent maximum"),
+)}
+
+AND_OPERATORS = ("min", "product")
+OR_OPERATORS = ("max", "probsum")
+IMPLICATIONS = tuple(T_NORMS)
+AGGREGATIONS = tuple(S_NORMS)
+
+KINDS = ("mamdani", "sugeno", "tsukamoto")
+
+# the defuzzifiers of Sugeno and Tsukamoto outputs (Mamdani's are fuzzy.defuzzifiers.DEFUZZIFIERS)
+WEIGHTED: dict[str, tuple[str, str]] = {       # name: (MATLAB's DefuzzMethod, fuzzylite's class)
+    "wtaver": ("wtaver", "WeightedAverage"),
+    "wtsum": ("wtsum", "WeightedSum"),
+}
+
+
+@dataclass(frozen=True)
+class OutputFunction:
+    """A Takagi-Sugeno output term: its value at the crisp inputs."""
+    name: str
+    doc: str
+    fis: str
+    fll: str
+
+
+SUGENO_TERMS: dict[str, OutputFunction] = {f.name: f for f in (
+    OutputFunction("constant", "[c]: the value c", "constant", "Constant"),
+    OutputFunction("linear", "[c1, ..., cn, c0]: c1 x1 + ... + cn xn + c0, the inputs in file order",
+                   "linear", "Linear"),
+)}
+
+
+def sugeno_value(shape: str, params, xs: list) -> np.ndarray:
+    """A Sugeno output term's value at the inputs xs (one array per input, in input order)."""
+    if shape == "constant":
+        return np.broadcast_to(np.float64(params[0]), np.broadcast_shapes(*(np.shape(x) for x in xs)) if xs else ())
+    if shape == "linear":
+        out = np.float64(params[-1])
+        for c, x in zip(params[:-1], xs):
+            out = out + c * np.asarray(x, dtype=float)
+        return np.asarray(out, dtype=float)
+    raise KeyError(shape)
+
+
+def _sigmoid_inverse(y, p):
+    b, c = p
+    with np.errstate(all="ignore"):
+        return b + np.log(1.0 / y - 1.0) / -c
+
+
+def _s_inverse(y, p):
+    a, b = p
+    return np.where(y <= 0.5, a + (b - a) * np.sqrt(y / 2.0), b - (b - a) * np.sqrt((1.0 - y) / 2.0))
+
+
+def _z_inverse(y, p):
+    a, b = p
+    return np.where(y <= 0.5, b - (b - a) * np.sqrt(y / 2.0), a + (b - a) * np.sqrt((1.0 - y) / 2.0))
+
+
+# Tsukamoto: the x where a monotonic term's membership equals y (pyfuzzylite's `tsukamoto()`)
+TSUKAMOTO_INVERSES: dict[str, Callable] = {
+    "sigmf": _sigmoid_inverse,
+    "smf": _s_inverse,
+    "zmf": _z_inverse,
+}
+
+
+def skfuzzy_can_hold(spec) -> bool:
+    """Whether skfuzzy's ControlSystem means what the spec means: Mamdani, min implication, max
+    aggregation (skfuzzy clips each term at its largest cut and takes the maximum)."""
+    return spec.kind == "mamdani" and spec.implication == "min" and spec.aggregation == "max"
+
+
+def reduce(op: str, values: list) -> np.ndarray:
+    """values[0] op values[1] op ... (left to right), with the s-norm or t-norm `op`."""
+    f = (S_NORMS.get(op) or T_NORMS[op]).compute
+    out = values[0]
+    for v in values[1:]:
+        out = f(out, v)
+    return np.asarray(out, dtype=float)

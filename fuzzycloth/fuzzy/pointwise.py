@@ -1,0 +1,343 @@
+"""A fuzzy system evaluated at crisp inputs with memberships computed exactly there.
+
+Each input term's shape function is applied to the input values themselves (not interpolated
+from a sampled universe); rule strengths combine them with the system's and/or/not operators,
+times the rule weights. Then, per output:
+
+- Mamdani: each rule's term is cut by its strength with the implication (`min` clips,
+  `product` scales) and the rules' sets are joined with the aggregation s-norm. The output
+  terms are sampled on the output's `points` and linearly interpolated between them (as skfuzzy
+  holds them); the set is evaluated on those points and, for clipping, on every point where a
+  term crosses its cut (where the clipped set bends). The defuzzifier integrates that
+  piecewise-linear set exactly, with no floor on its area: a rule firing at 1e-80 alone still
+  gives its term's centroid (skfuzzy divides by max(area, 2.2e-16)).
+- Sugeno: each output term's value (`constant` [c], `linear` [c1..cn, c0]) at the inputs,
+  weighted by its activation (the activations of rules naming the same term joined with the
+  aggregation, as fuzzylite does); `wtaver` is the weighted average, `wtsum` the weighted sum.
+- Tsukamoto: as Sugeno, each term's value being the x where its monotonic membership equals
+  its activation (`operators.TSUKAMOTO_INVERSES`).
+
+Where no rule of an output fires, the output's `no_fire` value (NaN when it is NaN or not
+given). `evaluate` is the fast, vectorised version; `evaluate_plain` the obvious one, one
+point and one rule at a time; the tests hold one against the other.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .defuzzifiers import DEFUZZIFIERS
+from .operators import S_NORMS, T_NORMS, TSUKAMOTO_INVERSES, sugeno_value
+from .spec import And, Expr, FuzzySystemSpec, Is, Not, Or, Variable
+
+MAMDANI_DEFUZZIFIERS = tuple(DEFUZZIFIERS)
+
+
+def _no_fire(o: Variable) -> float:
+    return float(o.no_fire) if o.no_fire is not None else math.nan
+
+
+# --- antecedents -----------------------------------------------------------------------------
+def _membership(spec: FuzzySystemSpec, variable: str, term: str, x) -> np.ndarray:
+    t = spec.variable(variable).term(term)
+    with np.errstate(all="ignore"):
+        return np.asarray(t.membership(np.asarray(x, dtype=float)), dtype=float)
+
+
+def strength(spec: FuzzySystemSpec, e: Expr, x: dict, cache: dict | None = None) -> np.ndarray:
+    """The truth of an antecedent at the crisp inputs x (arrays), memberships exact at x."""
+    cache = {} if cache is None else cache
+    and_f, or_f = T_NORMS[spec.and_op].compute, S_NORMS[spec.or_op].compute
+    if isinstance(e, Is):
+        key = (e.variable, e.term)
+        if key not in cache:
+            cache[key] = _membership(spec, e.variable, e.term, x[e.variable])
+        return 1.0 - cache[key] if e.negated else cache[key]
+    if isinstance(e, Not):
+        return 1.0 - strength(spec, e.operand, x, cache)
+    if isinstance(e, And):
+        return and_f(strength(spec, e.left, x, cache), strength(spec, e.right, x, cache))
+    if isinstance(e, Or):
+        return or_f(strength(spec, e.left, x, cache), strength(spec, e.right, x, cache))
+    raise TypeError(e)  # pragma: no cover
+
+
+def activations(spec: FuzzySystemSpec, x: dict) -> list[np.ndarray]:
+    """Every rule's strength times its weight, broadcast to the inputs' shape."""
+    shape = np.broadcast_shapes(*(np.shape(v) for v in x.values()))
+    cache: dict = {}
+    return [np.broadcast_to(strength(spec, r.antecedent, x, cache) * r.weight, shape).astype(float)
+            for r in spec.rules]
+
+
+def _term_weights(spec: FuzzySystemSpec, o: Variable, acts: list[np.ndarray]) -> dict:
+    """{term label: activation}: the activations of the rules naming each term of o, joined with
+    the aggregation (fuzzylite's grouped terms)."""
+    agg = S_NORMS[spec.aggregation].compute
+    out: dict = {}
+    for rule, a in zip(spec.rules, acts):
+        for c in rule.consequents:
+            if c.variable == o.name:
+                out[c.term] = a if c.term not in out else np.asarray(agg(out[c.term], a), dtype=float)
+    return out
+
+
+# --- the fast version ------------------------------------------------------------------------
+def evaluate(spec: FuzzySystemSpec, inputs: dict, outputs: list[str] | None = None) -> dict:
+    """{output: array} at the crisp inputs (arrays broadcast together), taken as given (the
+    caller clips them to the universe when its policy says so)."""
+    x = {v.name: np.asarray(inputs[v.name], dtype=float) for v in spec.inputs}
+    shape = np.broadcast_shapes(*(np.shape(v) for v in x.values()))
+    acts = activations(spec, x)
+    xs = [np.broadcast_to(x[v.name], shape) for v in spec.inputs]
+    out = {}
+    for o in spec.outputs:
+        if outputs is not None and o.name not in outputs:
+            continue
+        if spec.kind == "mamdani":
+            out[o.name] = _mamdani(spec, o, acts, shape)
+        else:
+            out[o.name] = _weighted(spec, o, _term_weights(spec, o, acts), xs, shape)
+    return out
+
+
+def _term_values(spec: FuzzySystemSpec, o: Variable, label: str, w: np.ndarray, xs: list) -> np.ndarray:
+    t = o.term(label)
+    if spec.kind == "sugeno":
+        return np.broadcast_to(sugeno_value(t.shape, t.params, xs), w.shape)
+    with np.errstate(all="ignore"):
+        return np.asarray(TSUKAMOTO_INVERSES[t.shape](w, t.params), dtype=float)
+
+
+def _weighted(spec, o: Variable, weights: dict, xs: list, shape) -> np.ndarray:
+    num = np.zeros(shape)
+    den = np.zeros(shape)
+    for label, w in weights.items():
+        z = _term_values(spec, o, label, w, xs)
+        num = num + np.where(w > 0.0, w * z, 0.0)
+        den = den + w
+    fired = den > 0.0
+    with np.errstate(all="ignore"):
+        y = num / den if o.defuzzify == "wtaver" else num
+    return np.where(fired, y, _no_fire(o))
+
+
+def _consequent_rules(spec, o: Variable, acts):
+    """(term index, activation) of every rule concluding on o, with the sampled term arrays."""
+    labels = [t.label for t in o.terms]
+    pairs = [(labels.index(c.term), a) for rule, a in zip(spec.rules, acts)
+             for c in rule.consequents if c.variable == o.name]
+    return pairs
+
+
+def _mamdani(spec, o: Variable, acts, shape) -> np.ndarray:
+    grid = o.grid
+    mfs = np.stack([t.membership(grid) for t in o.terms])               # (T, L)
+    pairs = _consequent_rules(spec, o, acts)
+    n = int(np.prod(shape)) if shape else 1
+    if not pairs:
+        return np.full(shape, _no_fire(o))
+    cuts = np.stack([np.reshape(a, n) for _, a in pairs], axis=1)       # (n, R)
+    terms = np.array([t for t, _ in pairs])
+    X = np.broadcast_to(grid, (n, grid.size))
+    if spec.implication == "min":
+        rows, xs = _cut_crossings(grid, mfs[terms], cuts)
+        X = _merge(grid, rows, xs, n)
+    Y = _aggregated(spec, grid, mfs[terms], cuts, X)
+    y = defuzzify_sets(X, Y, o.defuzzify)
+    return np.where(np.isfinite(y), y, _no_fire(o)).reshape(shape)
+
+
+def _cut_crossings(grid, mfs, cuts):
+    """(row, x) of every point inside a grid interval where a sampled term (mfs (R, L), linear
+    between the grid points) crosses its cut (cuts (n, R))."""
+    rows_all, xs_all = [], []
+    g0, g1 = grid[:-1], grid[1:]
+    for r in range(mfs.shape[0]):
+        m0, m1 = mfs[r, :-1], mfs[r, 1:]
+        c = cuts[:, r:r + 1]
+        hit = ((m0 - c) * (m1 - c) < 0.0) & (c > 0.0)
+        rows, idx = np.nonzero(hit)
+        if rows.size:
+            cr = cuts[rows, r]
+            xs = g0[idx] + (cr - m0[idx]) * (g1[idx] - g0[idx]) / (m1[idx] - m0[idx])
+            rows_all.append(rows)
+            xs_all.append(xs)
+    if not rows_all:
+        return np.zeros(0, dtype=np.int64), np.zeros(0)
+    return np.concatenate(rows_all), np.concatenate(xs_all)
+
+
+def _merge(grid, rows, xs, n) -> np.ndarray:
+    """Each row: the grid and that row's crossing points, sorted, repeats and padding NaN at the end."""
+    L = grid.size
+    counts = np.bincount(rows, minlength=n) if rows.size else np.zeros(n, dtype=np.int64)
+    width = L + int(counts.max(initial=0))
+    X = np.full((n, width), np.nan)
+    X[:, :L] = grid
+    if rows.size:
+        order = np.argsort(rows, kind="stable")
+        rows, xs = rows[order], xs[order]
+        start = np.r_[0, np.cumsum(counts)[:-1]]
+        X[rows, L + np.arange(rows.size) - start[rows]] = xs
+    X.sort(axis=1)
+    dup = np.zeros_like(X, dtype=bool)
+    dup[:, 1:] = X[:, 1:] == X[:, :-1]
+    X[dup] = np.nan
+    X.sort(axis=1)
+    return X
+
+
+def _aggregated(spec, grid, mfs, cuts, X) -> np.ndarray:
+    """The aggregated set at the points X (n, W): each rule's sampled term, interpolated at X,
+    cut by its activation, the rules joined with the aggregation."""
+    imp = T_NORMS[spec.implication].compute
+    agg = S_NORMS[spec.aggregation].compute
+    Y = None
+    flat = X.reshape(-1)
+    for r in range(mfs.shape[0]):
+        m = np.interp(flat, grid, mfs[r]).reshape(X.shape)
+        v = np.asarray(imp(cuts[:, r:r + 1], m), dtype=float)
+        Y = v if Y is None else np.asarray(agg(Y, v), dtype=float)
+    return np.where(np.isnan(X), np.nan, Y)
+
+
+def defuzzify_sets(X, Y, method: str) -> np.ndarray:
+    """Defuzzify each row of the piecewise-linear sets (X, Y) (NaN padding at the row ends),
+    exactly, with no floor on the area: NaN where the set is zero everywhere."""
+    valid = ~np.isnan(X)
+    x1, x2 = X[:, :-1], X[:, 1:]
+    y1, y2 = Y[:, :-1], Y[:, 1:]
+    seg = valid[:, :-1] & valid[:, 1:]
+    dx = np.where(seg, x2 - x1, 0.0)
+    y1z, y2z = np.where(seg, y1, 0.0), np.where(seg, y2, 0.0)
+    area = 0.5 * dx * (y1z + y2z)
+    total = area.sum(axis=1)
+    with np.errstate(all="ignore"):
+        if method == "centroid":
+            moment = dx * (np.where(seg, x1, 0.0) * (2 * y1z + y2z) + np.where(seg, x2, 0.0) * (y1z + 2 * y2z)) / 6.0
+            out = moment.sum(axis=1) / total
+        elif method == "bisector":
+            run = np.cumsum(area, axis=1)
+            half = 0.5 * total
+            i = np.argmax(run >= half[:, None], axis=1)
+            rows = np.arange(X.shape[0])
+            before = np.where(i > 0, run[rows, np.maximum(i - 1, 0)], 0.0)
+            out = _segment_at(x1[rows, i], dx[rows, i], y1z[rows, i], y2z[rows, i], half - before)
+        else:
+            Yv = np.where(valid, Y, -np.inf)
+            top = Yv.max(axis=1, keepdims=True)
+            at = valid & (Y == top)
+            if method == "mom":
+                out = np.where(at, X, 0.0).sum(axis=1) / at.sum(axis=1)
+            elif method == "som":
+                out = np.where(at, X, np.inf).min(axis=1)
+            elif method == "lom":
+                out = np.where(at, X, -np.inf).max(axis=1)
+            else:
+                raise ValueError(f"unknown defuzzification method {method!r}")
+    return np.where(total > 0.0, out, np.nan)
+
+
+def _segment_at(x1, w, y1, y2, a):
+    """The u in [x1, x1 + w] where the area under the line from (x1, y1) to (x1 + w, y2) reaches a."""
+    k = (y2 - y1) / np.where(w > 0, w, 1.0)
+    with np.errstate(all="ignore"):
+        disc = np.sqrt(np.maximum(y1 * y1 + 2.0 * k * a, 0.0))
+        # t solves y1 t + k t^2 / 2 = a, written to stay accurate when k is small
+        t = np.where(k == 0.0, a / np.where(y1 > 0, y1, 1.0), 2.0 * a / (y1 + disc))
+    return x1 + np.clip(t, 0.0, w)
+
+
+# --- the plain version -----------------------------------------------------------------------
+def evaluate_plain(spec: FuzzySystemSpec, inputs: dict) -> dict:
+    """The obvious version of `evaluate`: one point at a time, rule by rule, in Python floats
+    where it can."""
+    x = {v.name: np.asarray(inputs[v.name], dtype=float) for v in spec.inputs}
+    shape = np.broadcast_shapes(*(np.shape(v) for v in x.values()))
+    flat = {k: np.broadcast_to(v, shape).reshape(-1) for k, v in x.items()}
+    n = int(np.prod(shape)) if shape else 1
+    out = {o.name: np.empty(n) for o in spec.outputs}
+    for i in range(n):
+        point = {k: float(v[i]) for k, v in flat.items()}
+        for o in spec.outputs:
+            out[o.name][i] = _plain_point(spec, o, point)
+    return {k: v.reshape(shape) for k, v in out.items()}
+
+
+def _plain_truth(spec, e: Expr, point: dict) -> float:
+    if isinstance(e, Is):
+        m = float(spec.variable(e.variable).term(e.term).membership(np.array([point[e.variable]]))[0])
+        return 1.0 - m if e.negated else m
+    if isinstance(e, Not):
+        return 1.0 - _plain_truth(spec, e.operand, point)
+    f = T_NORMS[spec.and_op].compute if isinstance(e, And) else S_NORMS[spec.or_op].compute
+    return float(f(_plain_truth(spec, e.left, point), _plain_truth(spec, e.right, point)))
+
+
+def _plain_point(spec, o: Variable, point: dict) -> float:
+    agg = S_NORMS[spec.aggregation].compute
+    fired = []                                      # (term, activation) of the rules concluding on o
+    for rule in spec.rules:
+        for c in rule.consequents:
+            if c.variable == o.name:
+                fired.append((o.term(c.term), _plain_truth(spec, rule.antecedent, point) * rule.weight))
+    if spec.kind != "mamdani":
+        grouped: dict = {}
+        for term, a in fired:
+            grouped[term.label] = (term, a if term.label not in grouped else float(agg(grouped[term.label][1], a)))
+        num = den = 0.0
+        xs = [point[v.name] for v in spec.inputs]
+        for term, w in grouped.values():
+            if w > 0.0:
+                z = (float(sugeno_value(term.shape, term.params, xs)) if spec.kind == "sugeno"
+                     else float(TSUKAMOTO_INVERSES[term.shape](np.float64(w), term.params)))
+                num += w * z
+            den += w
+        if den <= 0.0:
+            return _no_fire(o)
+        return num / den if o.defuzzify == "wtaver" else num
+    grid = o.grid
+    points = set(grid.tolist())
+    sampled = [(term.membership(grid), a) for term, a in fired]
+    if spec.implication == "min":
+        for m, a in sampled:                        # where a clipped term bends: it crosses its cut
+            for j in range(len(grid) - 1):
+                if a > 0.0 and (m[j] - a) * (m[j + 1] - a) < 0.0:
+                    points.add(grid[j] + (a - m[j]) * (grid[j + 1] - grid[j]) / (m[j + 1] - m[j]))
+    xs = sorted(points)
+    imp = T_NORMS[spec.implication].compute
+    ys = []
+    for xv in xs:
+        y = None
+        for m, a in sampled:
+            v = float(imp(a, float(np.interp(xv, grid, m))))
+            y = v if y is None else float(agg(y, v))
+        ys.append(0.0 if y is None else y)
+    value = _plain_defuzz(xs, ys, o.defuzzify)
+    return _no_fire(o) if value is None else value
+
+
+def _plain_defuzz(xs, ys, method):
+    areas = [0.5 * (xs[i + 1] - xs[i]) * (ys[i] + ys[i + 1]) for i in range(len(xs) - 1)]
+    total = sum(areas)
+    if not total > 0.0:
+        return None
+    if method == "centroid":
+        moment = 0.0
+        for i in range(len(xs) - 1):   # a trapezoid's moment: the integral of x * y(x) over it
+            a, b, ya, yb = xs[i], xs[i + 1], ys[i], ys[i + 1]
+            moment += (b - a) * (a * (2 * ya + yb) + b * (ya + 2 * yb)) / 6.0
+        return moment / total
+    if method == "bisector":
+        half, run = 0.5 * total, 0.0
+        for i, area in enumerate(areas):
+            if run + area >= half:
+                return float(_segment_at(np.float64(xs[i]), np.float64(xs[i + 1] - xs[i]),
+                                         np.float64(ys[i]), np.float64(ys[i + 1]), np.float64(half - run)))
+            run += area
+        return xs[-1]
+    top = max(ys)
+    at = [xv for xv, yv in zip(xs, ys) if yv == top]
+    return {"mom": sum(at) / len(at), "som": min(at), "lom": max(at)}[method]
