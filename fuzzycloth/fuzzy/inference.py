@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from .membership import SHAPES
 from .spec import And, Expr, FuzzySystemSpec, Is, Not, Or
 
 
@@ -35,7 +36,7 @@ class Prepared:
         self.spec = spec
         self.grids = {v.name: _frozen(v.grid) for v in spec.inputs + spec.outputs}
         self.mfs = {(v.name, t.label): _frozen(t.membership(self.grids[v.name]))
-                    for v in spec.inputs + spec.outputs for t in v.terms}
+                    for v in spec.inputs + spec.outputs for t in v.terms if t.shape in SHAPES}
         self.and_func = AND_FUNCS[spec.and_op]
         self.or_func = OR_FUNCS[spec.or_op]
 

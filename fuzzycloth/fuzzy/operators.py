@@ -14,6 +14,9 @@ from typing import Callable
 
 import numpy as np
 
+from .defuzzifiers import DEFUZZIFIERS
+from .membership import SHAPES
+
 
 @dataclass(frozen=True)
 class Operator:
@@ -120,6 +123,27 @@ TSUKAMOTO_INVERSES: dict[str, Callable] = {
     "smf": _s_inverse,
     "zmf": _z_inverse,
 }
+
+
+# what a term's `shape:` and an output's `defuzzify:` may name, over all kinds (the schema's
+# enums); which of them a kind allows is checked with the meaning (fuzzy.rulefile)
+TERM_SHAPES = tuple(SHAPES) + tuple(SUGENO_TERMS)
+OUTPUT_DEFUZZIFIERS = tuple(DEFUZZIFIERS) + tuple(WEIGHTED)
+
+
+def kind_allows(kind: str) -> tuple[tuple, tuple, str]:
+    """(output term shapes, defuzzifiers, default defuzzifier) of a system kind."""
+    if kind == "sugeno":
+        return tuple(SUGENO_TERMS), tuple(WEIGHTED), "wtaver"
+    if kind == "tsukamoto":
+        return tuple(TSUKAMOTO_INVERSES), tuple(WEIGHTED), "wtaver"
+    return tuple(SHAPES), tuple(DEFUZZIFIERS), "centroid"
+
+
+def default_aggregation(kind: str) -> str:
+    """Mamdani: max (skfuzzy's); Sugeno and Tsukamoto: sum, so each rule weighs in once (MATLAB's
+    weighted average over the rules; fuzzylite's grouped terms with no aggregation)."""
+    return "max" if kind == "mamdani" else "sum"
 
 
 def skfuzzy_can_hold(spec) -> bool:

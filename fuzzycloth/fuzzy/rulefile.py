@@ -22,6 +22,7 @@ from ..schema import check_form, require_kind
 from ..yamlsource import Document, load_document
 from .expressions import KEYWORDS, ParseError, parse_condition, parse_consequents
 from .membership import SHAPES, family_terms
+from .operators import SUGENO_TERMS, default_aggregation, kind_allows, skfuzzy_can_hold
 from .spec import FuzzySystemSpec, Is, Rule, Term, Variable, atoms
 
 DEFAULT_POINTS = 1001
@@ -230,6 +231,9 @@ def _build_stage(spec: FuzzySystemSpec, problems: ProblemList) -> None:
     import warnings
 
     from .inference import Prepared
+    if not skfuzzy_can_hold(spec):
+        _pointwise_stage(spec, problems)
+        return
     compile_spec = _skfuzzy_compiler()
     x = smoke_points(spec)
     with warnings.catch_warnings(), np.errstate(all="ignore"):
@@ -258,6 +262,26 @@ def _build_stage(spec: FuzzySystemSpec, problems: ProblemList) -> None:
                                f"({type(e).__name__}: {limits.excerpt(e, 200)}); the file passes fuzzycloth's "
                                "checks, so this is a gap in them: please report it, and change the terms of "
                                f"'{o.name}' meanwhile")
+
+
+def _pointwise_stage(spec: FuzzySystemSpec, problems: ProblemList) -> None:
+    """`_build_stage` for a system skfuzzy cannot hold: fuzzy.pointwise evaluates it at
+    `smoke_points`; a non-finite value where some rule fires is refused, located at the output."""
+    from .pointwise import activations, evaluate
+    x = smoke_points(spec)
+    with np.errstate(all="ignore"):
+        acts = activations(spec, x)
+        y = evaluate(spec, x)
+    for o in spec.outputs:
+        fired = np.any([a > 0 for a, r in zip(acts, spec.rules)
+                        if any(c.variable == o.name for c in r.consequents)], axis=0)
+        bad = np.flatnonzero(fired & ~np.isfinite(y[o.name]))
+        if bad.size:
+            at = ", ".join(f"{n} = {v[bad[0]]:g}" for n, v in x.items())
+            problems.error(o.location, f"output '{o.name}' evaluates to {y[o.name][bad[0]]} at {at} where a rule "
+                           "fires; its terms and the rule weights must give a finite value wherever a rule fires"
+                           + (" (a Tsukamoto sigmoid reaches its activation 1 only at infinity)"
+                              if spec.kind == "tsukamoto" else ""))
 
 
 # --- budgets: refused before any work --------------------------------------------------------
@@ -314,9 +338,12 @@ def _build(doc: Document, problems: ProblemList, skip: _Skip | None = None) -> F
                   if i not in left_out.rules and (r := _rule(doc, problems, i, variables)) is not None)
     _emit_name_errors(problems)
     ops = d.get("operators", {})
+    kind = _system_kind(doc)
     spec = FuzzySystemSpec(
         name=d.get("name", Path(doc.path).stem), inputs=inputs, outputs=outputs, rules=rules,
         and_op=ops.get("and", "min"), or_op=ops.get("or", "max"), description=d.get("description", ""),
+        kind=kind, implication=ops.get("implication", "min"),
+        aggregation=ops.get("aggregation", default_aggregation(kind)),
         source=doc.path, sha256=hashlib.sha256(doc.text.encode()).hexdigest())
     if not problems.errors and skip is None:
         _usage(doc, problems, spec)
@@ -351,7 +378,10 @@ def _variable(doc: Document, problems: ProblemList, name: str, kind: str, skip: 
         problems.error(doc.at(base, key=True), f"variable '{name}' has no terms; give 'terms' or 'family'")
     terms: list[Term] = []
     seen: dict[str, Location] = {}
-    if "family" in v:
+    if "family" in v and kind == "output" and _system_kind(doc) != "mamdani":
+        problems.error(doc.at(base + ("family",), key=True), f"a {_system_kind(doc)} output cannot have a family "
+                       f"of fuzzy sets; give its terms as {one_of(list(kind_allows(_system_kind(doc))[0]))}")
+    elif "family" in v:
         f = v["family"]
         s0, s1 = f["span"]
         if not s0 < s1:
@@ -387,21 +417,29 @@ def _variable(doc: Document, problems: ProblemList, name: str, kind: str, skip: 
         if label in KEYWORDS:
             problems.error(key_loc, f"'{label}' is a keyword of the rule language; choose another term name")
         seen[label] = key_loc
-        shape = SHAPES[t["shape"]]
-        for msg in (shape.check(t["params"], (lo, hi)) if universe_ok else []):
-            problems.error(doc.at(base + ("terms", label, "params")), f"term '{label}': {msg}")
+        if not _kind_allows_shape(doc, problems, base + ("terms", label), kind, t):
+            continue
+        if t["shape"] in SUGENO_TERMS:
+            for msg in _sugeno_params(t, len(doc.data["inputs"])):
+                problems.error(doc.at(base + ("terms", label, "params")), f"term '{label}': {msg}")
+        else:
+            for msg in (SHAPES[t["shape"]].check(t["params"], (lo, hi)) if universe_ok else []):
+                problems.error(doc.at(base + ("terms", label, "params")), f"term '{label}': {msg}")
         terms.append(Term(label, t["shape"], tuple(float(p) for p in t["params"]), key_loc))
+    defuzzify = _defuzzifier(doc, problems, base, kind)
     var = Variable(name=name, kind=kind, universe=(float(lo), float(hi)), points=int(points), terms=tuple(terms),
-                   defuzzify=v.get("defuzzify", "centroid"),
+                   defuzzify=defuzzify,
                    no_fire=float(v["no_fire"]) if "no_fire" in v else None,
                    out_of_range=v.get("out_of_range", "clip"), unit=v.get("unit"), observe=v.get("observe"),
                    location=doc.at(base, key=True))
-    if "no_fire" in v and not lo <= v["no_fire"] <= hi:
+    if "no_fire" in v and v["no_fire"] != "nan" and not lo <= v["no_fire"] <= hi:   # nan: NaN where no rule fires
         problems.error(doc.at(base + ("no_fire",)),
                        f"no_fire {v['no_fire']:g} lies outside the universe [{lo:g}, {hi:g}] of '{name}'")
     if not problems.errors:
         grid = var.grid
         for t in var.terms:
+            if t.shape not in SHAPES:
+                continue          # a Sugeno output function: no membership
             m = t.membership(grid)
             bad = ~np.isfinite(m) | (m < -MEMBERSHIP_SLACK) | (m > 1.0 + MEMBERSHIP_SLACK)
             if bad.any():
@@ -420,6 +458,50 @@ def _variable(doc: Document, problems: ProblemList, name: str, kind: str, skip: 
                 problems.error(t.location, f"term '{t.label}' of '{name}' is zero everywhere on the universe's "
                                f"{var.points} points; widen it or refine the universe")
     return var
+
+
+def _system_kind(doc: Document) -> str:
+    return doc.data.get("kind", "mamdani")
+
+
+def _kind_allows_shape(doc: Document, problems: ProblemList, path, role: str, t: dict) -> bool:
+    """Whether a term's shape fits its variable: inputs and Mamdani outputs take membership
+    shapes, Sugeno outputs constant or linear functions, Tsukamoto outputs monotonic shapes."""
+    kind = _system_kind(doc)
+    allowed = tuple(SHAPES) if role == "input" else kind_allows(kind)[0]
+    if t["shape"] in allowed:
+        return True
+    what = "an input" if role == "input" else f"an output of a {kind} system"
+    hint = {"sugeno": "; a Sugeno system ('kind: sugeno') has constant or linear output terms",
+            "tsukamoto": "; a Tsukamoto system's output terms are monotonic"}.get(kind, "")
+    if t["shape"] in SUGENO_TERMS and kind != "sugeno":
+        hint = "; constant and linear output terms belong to a Sugeno system: declare 'kind: sugeno'"
+    problems.error(doc.at(path + ("shape",)), f"{what} cannot have a {t['shape']} term; "
+                   f"its terms' shapes: {one_of(list(allowed))}{hint}")
+    return False
+
+
+def _sugeno_params(t: dict, n_inputs: int) -> list[str]:
+    want = 1 if t["shape"] == "constant" else n_inputs + 1
+    if len(t["params"]) == want:
+        return []
+    coefficients = "c1" if n_inputs == 1 else f"c1, ..., c{n_inputs}"
+    form = "[c]" if want == 1 else f"[{coefficients}, c0] (one coefficient per input in input order, then the constant)"
+    return [f"{t['shape']} takes {want} parameter{'s' if want > 1 else ''} {form}, got {len(t['params'])}"]
+
+
+def _defuzzifier(doc: Document, problems: ProblemList, base, role: str) -> str:
+    v = doc.data[base[0]][base[1]]
+    if role != "output":
+        return "centroid"
+    kind = _system_kind(doc)
+    _, allowed, default = kind_allows(kind)
+    name = v.get("defuzzify", default)
+    if name not in allowed:
+        problems.error(doc.at(base + ("defuzzify",)), f"a {kind} output cannot be defuzzified by '{name}'; "
+                       f"allowed: {one_of(list(allowed))}")
+        return default
+    return name
 
 
 def _offset_locator(doc: Document, keypath):

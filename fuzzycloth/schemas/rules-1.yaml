@@ -10,12 +10,17 @@ properties:
   version: {const: 1, description: "the format version, 1"}
   name: {type: string}
   description: {type: string}
+  kind:
+    x-enum-from: "fuzzycloth.fuzzy.operators:KINDS"
+    description: "mamdani (the default: output terms are fuzzy sets), sugeno (constant or linear output terms), tsukamoto (monotonic output terms)"
   operators:
     type: object
     additionalProperties: false
     properties:
-      and: {enum: [min, product]}
-      or: {enum: [max, probsum]}
+      and: {x-enum-from: "fuzzycloth.fuzzy.operators:AND_OPERATORS"}
+      or: {x-enum-from: "fuzzycloth.fuzzy.operators:OR_OPERATORS"}
+      implication: {x-enum-from: "fuzzycloth.fuzzy.operators:IMPLICATIONS", description: "how a rule's strength cuts its term (Mamdani)"}
+      aggregation: {x-enum-from: "fuzzycloth.fuzzy.operators:AGGREGATIONS", description: "how the rules on one output are joined"}
   inputs:
     type: object
     minProperties: 1
@@ -51,7 +56,7 @@ $defs:
       additionalProperties: false
       required: [shape, params]
       properties:
-        shape: {x-enum-from: "fuzzycloth.fuzzy.membership:SHAPES"}
+        shape: {x-enum-from: "fuzzycloth.fuzzy.operators:TERM_SHAPES"}
         params:
           type: array
           items: {type: number}
@@ -99,8 +104,10 @@ $defs:
       resolution: {type: number, exclusiveMinimum: 0}
       terms: {$ref: "#/$defs/terms"}
       family: {$ref: "#/$defs/family"}
-      defuzzify: {x-enum-from: "fuzzycloth.fuzzy.defuzzifiers:DEFUZZIFIERS"}
-      no_fire: {type: number, description: "the crisp output when no rule fires"}
+      defuzzify: {x-enum-from: "fuzzycloth.fuzzy.operators:OUTPUT_DEFUZZIFIERS"}
+      no_fire:
+        anyOf: [{type: number}, {const: nan}]
+        description: "the crisp output when no rule fires (nan: not a number there, as fuzzylite's 'default: nan')"
       unit:
         enum: [dt2_over_m]
         description: "dt2_over_m: the output is in units of dt^2/m per node times the input's unit, so output = input is symplectic Euler at every dt and mass"
