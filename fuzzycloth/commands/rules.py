@@ -37,7 +37,8 @@ def _describe_evaluator(ev) -> str:
     origin = "loaded from the cache" if info.get("cached") else "built now"
     if ev.method == "table":
         points = ", ".join(f"{o}: {n} points" for o, n in info.get("table_points", {}).items())
-        return (f"evaluator: skfuzzy's control curve sampled into a table and interpolated ({points}; "
+        curve = "the pointwise evaluator's" if ev.pointwise else "skfuzzy's"
+        return (f"evaluator: {curve} control curve sampled into a table and interpolated ({points}; "
                 + (f"{info['exact_evaluations']} exact evaluations, " if "exact_evaluations" in info else
                    f"{info.get('skfuzzy_evaluations', 0)} skfuzzy evaluations, ") + f"{info.get('bisection_rounds', 0)} "
                 f"bisection rounds; {origin})")
@@ -46,10 +47,21 @@ def _describe_evaluator(ev) -> str:
         return (f"evaluator: a {' x '.join(map(str, g.get('lines', [])))} grid of the exact vectorised path, "
                 f"interpolated bilinearly ({g.get('exact_evaluations', 0)} exact evaluations, {g.get('rounds', 0)} "
                 f"refinement rounds; {origin}; the grid {'loaded from the cache' if g.get('cached') else 'built now'})")
+    if ev.pointwise:
+        return f"evaluator: fuzzycloth's pointwise evaluator, memberships exact at the input ({origin})"
     text = f"evaluator: vectorised Mamdani inference on the rule file's grids ({origin})"
     if info.get("grid_refused"):
         text += f"\n  not tabulated: {info['grid_refused']}"
     return text
+
+
+def system_kind_line(s) -> str:
+    """What kind of system a rule file holds and what evaluates it."""
+    from ..fuzzy.operators import skfuzzy_can_hold
+    if skfuzzy_can_hold(s):
+        return f"{s.kind}, compiled to skfuzzy"
+    return (f"{s.kind}, not compiled to skfuzzy (which is Mamdani only, with min implication and max "
+            "aggregation): evaluated by fuzzycloth's pointwise evaluator")
 
 
 def _rules_json(report, ev) -> dict:
@@ -60,12 +72,13 @@ def _rules_json(report, ev) -> dict:
         d = {"kind": v.kind, "name": v.name, "universe": list(v.universe), "points": v.points,
              "terms": [{"label": t.label, "shape": t.shape, "params": list(t.params)} for t in v.terms]}
         if v.kind == "output":
-            d.update(defuzzify=v.defuzzify, no_fire=v.no_fire)
+            d.update(defuzzify=v.defuzzify, no_fire=None if v.no_fire is None or v.no_fire != v.no_fire else v.no_fire)
         else:
             d.update(out_of_range=v.out_of_range)
         return d
     return {"name": s.name, "source": s.source, "sha256": s.sha256, "description": s.description,
-            "operators": {"and": s.and_op, "or": s.or_op},
+            "operators": {"and": s.and_op, "or": s.or_op, "implication": s.implication, "aggregation": s.aggregation},
+            "kind": s.kind, "system": system_kind_line(s),
             "inputs": [var(v) for v in s.inputs], "outputs": [var(v) for v in s.outputs],
             "rules": [{"text": str(r), "weight": r.weight} for r in s.rules],
             "coverage_gaps": [{"output": g.output, "where": g.describe(), "points": g.points,
@@ -93,14 +106,18 @@ def cmd_rules_show(args) -> int:
     print(f"{s.name} ({s.source}, sha256 {s.sha256[:12]})")
     if s.description:
         print(f"  {s.description.strip()}")
-    print(f"operators: and = {s.and_op}, or = {s.or_op}")
+    print(f"operators: and = {s.and_op}, or = {s.or_op}, implication = {s.implication}, aggregation = {s.aggregation}")
+    print(f"system: {system_kind_line(s)}")
     for v in s.inputs + s.outputs:
         extra = ""
         if v.kind == "output":
             extra = f", defuzzify {v.defuzzify}, no_fire {v.no_fire if v.no_fire is not None else 'not set'}"
         else:
             extra = f", out of range: {v.out_of_range}"
-        print(f"\n{v.kind} {v.name}: universe [{v.universe[0]:g}, {v.universe[1]:g}], {v.points} points{extra}")
+        points = f"{v.points} points" + (" (MATLAB samples 101)" if v.kind == "output" and s.kind == "mamdani" else "")
+        if v.kind == "output" and s.kind != "mamdani":
+            points = "its terms are functions of the inputs, not sampled"
+        print(f"\n{v.kind} {v.name}: universe [{v.universe[0]:g}, {v.universe[1]:g}], {points}{extra}")
         for t in v.terms:
             print(f"  {t.label:<8} {t.shape:<8} [{', '.join(f'{p:g}' for p in t.params)}]")
     print("\nrules:")
@@ -114,7 +131,7 @@ def cmd_rules_show(args) -> int:
         print(f"  no rule for '{g.output}' fires where {g.describe()} ({g.points} grid point(s)); "
               f"output there = no_fire = {o.no_fire}")
     print(f"\n{_describe_evaluator(ev)}")
-    print(f"  {ev.deviation.describe()}")
+    print(f"  {ev.deviation.describe('the pointwise reference' if ev.pointwise else 'skfuzzy')}")
     if stability is not None:
         print(f"\nsmall-signal stability on {stability[1]}:\n  {stability[2]}")
     return 0
@@ -297,7 +314,7 @@ def cmd_eval(args) -> int:
     if args.output:
         print(f"wrote {args.output}: {cmp.rows} row(s)", file=stream)
     print(cmp.describe(), file=stream)
-    print(f"evaluator: {ev.deviation.describe()}", file=stream)
+    print(f"evaluator: {ev.deviation.describe('the pointwise reference' if ev.pointwise else 'skfuzzy')}", file=stream)
     return 0
 
 

@@ -12,8 +12,22 @@ from dataclasses import dataclass
 import numpy as np
 from skfuzzy import control as ctrl
 
+from ..errors import InputError, Location, Problem
 from .inference import AND_FUNCS, OR_FUNCS
+from .operators import skfuzzy_can_hold
 from .spec import And, Expr, FuzzySystemSpec, Is, Not, Or
+
+
+class NotSkfuzzy(InputError):
+    """A system skfuzzy's ControlSystem cannot hold."""
+
+    def __init__(self, spec: FuzzySystemSpec):
+        why = ("skfuzzy is Mamdani only" if spec.kind != "mamdani" else
+               f"skfuzzy clips each term and takes the maximum; this file asks for {spec.implication} implication "
+               f"and {spec.aggregation} aggregation")
+        super().__init__(Problem(Location(spec.source), f"this {spec.kind} system is not compiled to skfuzzy ({why}): "
+                                 "it is evaluated by fuzzycloth's pointwise evaluator (rules show, rules eval, "
+                                 "rules curve, run)"))
 
 
 @dataclass(frozen=True)
@@ -59,7 +73,11 @@ def _expression(e: Expr, antecedents: dict):
 def compile_spec(spec: FuzzySystemSpec, only_outputs: list[str] | None = None) -> SkfuzzySystem:
     """Build the skfuzzy ControlSystem. With `only_outputs`, only the rules that conclude on
     those outputs are kept (skfuzzy evaluates each output independently, so their values are
-    unchanged); this lets an output be sampled where another one has no rule firing."""
+    unchanged); this lets an output be sampled where another one has no rule firing.
+    A system skfuzzy cannot hold (Sugeno, Tsukamoto, another implication or aggregation) is
+    refused (NotSkfuzzy, an InputError located at the rule file), never approximated."""
+    if not skfuzzy_can_hold(spec):
+        raise NotSkfuzzy(spec)
     antecedents = {}
     for v in spec.inputs:
         a = ctrl.Antecedent(v.grid, v.name)

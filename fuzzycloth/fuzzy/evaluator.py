@@ -50,6 +50,8 @@ from ..errors import RefusedInput
 from ..signed_cache import BadCacheEntry, checksum, member_header, read_entry, write_entry
 from .inference import Prepared, consequent_values, consequent_values_numpy, consequent_values_plain
 from .probes import DEFAULT_TOLERANCE, SAMPLE_KIND, SKFUZZY_SAMPLE, Deviation, critical_points, probe_points, table_tolerance
+from . import pointwise
+from .operators import skfuzzy_can_hold
 from .spec import FuzzySystemSpec
 
 CACHE_VERSION = 5
@@ -144,6 +146,13 @@ class Evaluator:
         if build_with not in BUILD_SOURCES:
             raise ValueError(f"build_with must be one of {', '.join(BUILD_SOURCES)}, got {build_with!r}")
         self.build_with = build_with
+        # a system skfuzzy cannot hold (Sugeno, Tsukamoto, another implication or aggregation):
+        # its exact path, and the reference its table and bound are measured against, is
+        # fuzzy.pointwise (memberships exact at the input); none of skfuzzy is built
+        self.pointwise = not skfuzzy_can_hold(spec)
+        if self.pointwise and build_with == "skfuzzy":
+            raise ValueError(f"skfuzzy cannot hold this {spec.kind} system ({_not_skfuzzy(spec)}): "
+                             "it is evaluated by fuzzycloth's pointwise evaluator, not built with skfuzzy")
         if method not in ("auto", "table", "mamdani", "grid"):
             raise ValueError(f"method must be 'auto', 'table', 'mamdani' or 'grid', got {method!r}")
         if out_of_range not in (None, "clip", "error"):
@@ -297,7 +306,7 @@ class Evaluator:
         sets = {}
         named = {(c.variable, c.term) for r in self.spec.rules for c in r.consequents}
         for o in self.spec.outputs:
-            labels = tuple(t.label for t in o.terms if (o.name, t.label) in named)
+            labels = tuple(t.label for t in o.terms if (o.name, t.label) in named and (o.name, t.label) in self._prep.mfs)
             base = self._prep.grids[o.name]
             if self.oversample == 1:
                 grid = base
@@ -328,6 +337,8 @@ class Evaluator:
         where those terms are non-zero (the rest adds nothing to any defuzzifier). Both equal
         `_mamdani_plain`, which tests check."""
         shape = next(iter(x.values())).shape
+        if self.pointwise:
+            return {k: v.reshape(shape) for k, v in pointwise.evaluate(self.spec, x, outputs).items()}
         all_cuts, n = self._cuts(x)
         out = {}
         for o in self.spec.outputs:
@@ -388,7 +399,10 @@ class Evaluator:
 
     def _fired(self, x: dict) -> dict:
         """Per output: where some rule fires on a term that is not zero on the whole universe
-        (elsewhere the evaluator gives no_fire and skfuzzy gives no value)."""
+        (elsewhere the evaluator gives no_fire and skfuzzy gives no value); for a pointwise
+        system, where its value is not no_fire because some rule fires."""
+        if self.pointwise:
+            return pointwise.fired(self.spec, {k: np.ravel(v) for k, v in x.items()})
         cuts, n = self._cuts(x)
         out = {}
         for o in self.spec.outputs:
@@ -680,8 +694,8 @@ class Evaluator:
         isolated inputs skfuzzy's value moves to within the grid interval holding the
         crossing. A dense check found such isolated inputs (tests/fuzz/generated_breakers:
         stress1_36_lom, 58 of 200,001 inputs, 0.099 of the range on an 11-point output)."""
-        if o.defuzzify == "centroid":
-            return 0.0
+        if o.defuzzify == "centroid" or self.pointwise:
+            return 0.0          # the pointwise path computes its maxima exactly: no rounding tie
         grid, mfs, _ = self._sets[o.name]
         if not mfs.size:
             return 0.0
@@ -742,7 +756,7 @@ class Evaluator:
                 k = int(np.argmax(err))
                 best[kind] = (float(err[k]), {n: float(xs[n][k]) for n in xs})
             off = 0.0
-            if self.build_with == "exact":
+            if self.build_with == "exact" and not self.pointwise:
                 xs, err, off = self._skfuzzy_sample(o, errs)
                 counts[SAMPLE_KIND] = max(counts.get(SAMPLE_KIND, 0), len(err))
                 if len(err):
@@ -765,7 +779,7 @@ class Evaluator:
             max_rel[o.name] = best[kind][0] / self._ranges[o.name]
             worst[o.name] = best[kind][1]
             where[o.name] = kind
-            if self.build_with == "exact":
+            if self.build_with == "exact" and not self.pointwise:
                 info.setdefault("exact_vs_skfuzzy", {})[o.name] = off / self._ranges[o.name]
         info["held_out_confirms"] = confirms
         return Deviation(max_abs, max_rel, worst, points, self.method, where, counts, bound,
@@ -884,6 +898,13 @@ class ExactPathDisagrees(Exception):
     """The exact path missed skfuzzy's own ControlSystemSimulation by more than EXACT_TOLERANCE."""
 
 
+def _not_skfuzzy(spec: FuzzySystemSpec) -> str:
+    """Why skfuzzy cannot hold a system, in a few words."""
+    if spec.kind != "mamdani":
+        return "skfuzzy is Mamdani only"
+    return f"{spec.implication} implication, {spec.aggregation} aggregation: skfuzzy clips and takes the maximum"
+
+
 def _finite_number(v) -> bool:
     return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
 
@@ -897,6 +918,8 @@ def _table_value_range(o) -> tuple[float, float]:
     universe (an entry the evaluator wrote must not be refused by its own loader)."""
     lo, hi = (float(v) for v in o.universe)
     from .defuzzifiers import DEFUZZIFIERS
+    if o.defuzzify not in DEFUZZIFIERS:          # Sugeno and Tsukamoto: a linear term may leave the universe
+        return -math.inf, math.inf
     if not DEFUZZIFIERS[o.defuzzify].universe_points:
         return min(lo, 0.0), max(hi, 0.0)
     return lo, hi

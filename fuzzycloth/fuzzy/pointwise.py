@@ -83,6 +83,17 @@ def _term_weights(spec: FuzzySystemSpec, o: Variable, acts: list[np.ndarray]) ->
     return out
 
 
+def fired(spec: FuzzySystemSpec, x: dict) -> dict:
+    """{output: bool array}: where some rule concluding on it has an activation above 0."""
+    acts = activations(spec, x)
+    shape = np.broadcast_shapes(*(np.shape(v) for v in x.values()))
+    out = {}
+    for o in spec.outputs:
+        mine = [a > 0.0 for r, a in zip(spec.rules, acts) if any(c.variable == o.name for c in r.consequents)]
+        out[o.name] = np.any(mine, axis=0) if mine else np.zeros(shape, dtype=bool)
+    return out
+
+
 # --- the fast version ------------------------------------------------------------------------
 def evaluate(spec: FuzzySystemSpec, inputs: dict, outputs: list[str] | None = None) -> dict:
     """{output: array} at the crisp inputs (arrays broadcast together), taken as given (the

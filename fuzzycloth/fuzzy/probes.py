@@ -50,13 +50,14 @@ class Deviation:
     def bound_worst_rel(self) -> float:
         return max(self.bound_rel.values()) if self.bound_rel else self.worst_rel
 
-    def describe(self) -> str:
+    def describe(self, reference: str = "skfuzzy") -> str:
+        """The measurement in words; `reference`: what the evaluator was measured against."""
         parts = [f"{o}: {self.max_abs[o]:.3g} ({self.max_rel[o]:.3g} of range; claimed bound "
                  f"{self.bound_rel.get(o, self.max_rel[o]):.3g} of range)" for o in self.max_abs]
         kinds = " + ".join(f"{n} {k}" for k, n in self.probes.items()) or f"{self.points}"
         how = ("; skfuzzy's own values at the sample, elsewhere the exact path's, which matched them there"
                if SAMPLE_KIND in self.probes else "")
-        return (f"max |evaluator - skfuzzy| over {kinds} inputs ({self.method}; bounds, breakpoints and "
+        return (f"max |evaluator - {reference}| over {kinds} inputs ({self.method}; bounds, breakpoints and "
                 f"crossings included{how}): " + ", ".join(parts))
 
 
@@ -65,7 +66,8 @@ def table_tolerance(defuzzify: str, tolerance: float) -> float:
     staircases (skfuzzy's maxima are grid points, picked by exact equality): steps below
     STAIR_TOLERANCE are not chased, larger jumps are located to adjacent floats."""
     from .defuzzifiers import DEFUZZIFIERS
-    test = DEFUZZIFIERS[defuzzify].table_test
+    # a weighted average or sum (Sugeno, Tsukamoto) is as smooth as its rules' strengths
+    test = DEFUZZIFIERS[defuzzify].table_test if defuzzify in DEFUZZIFIERS else "smooth"
     if test == "smooth":
         return tolerance
     return max(tolerance, BISECTOR_TOLERANCE if test == "bisector" else STAIR_TOLERANCE)

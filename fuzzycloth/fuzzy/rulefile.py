@@ -267,15 +267,13 @@ def _build_stage(spec: FuzzySystemSpec, problems: ProblemList) -> None:
 def _pointwise_stage(spec: FuzzySystemSpec, problems: ProblemList) -> None:
     """`_build_stage` for a system skfuzzy cannot hold: fuzzy.pointwise evaluates it at
     `smoke_points`; a non-finite value where some rule fires is refused, located at the output."""
-    from .pointwise import activations, evaluate
+    from .pointwise import evaluate, fired
     x = smoke_points(spec)
     with np.errstate(all="ignore"):
-        acts = activations(spec, x)
+        alive = fired(spec, x)
         y = evaluate(spec, x)
     for o in spec.outputs:
-        fired = np.any([a > 0 for a, r in zip(acts, spec.rules)
-                        if any(c.variable == o.name for c in r.consequents)], axis=0)
-        bad = np.flatnonzero(fired & ~np.isfinite(y[o.name]))
+        bad = np.flatnonzero(alive[o.name] & ~np.isfinite(y[o.name]))
         if bad.size:
             at = ", ".join(f"{n} = {v[bad[0]]:g}" for n, v in x.items())
             problems.error(o.location, f"output '{o.name}' evaluates to {y[o.name][bad[0]]} at {at} where a rule "
@@ -407,6 +405,7 @@ def _variable(doc: Document, problems: ProblemList, name: str, kind: str, skip: 
                         problems.error(loc, f"family term '{label}' = {f['shape']} "
                                             f"[{', '.join(f'{p:g}' for p in params)}]: {msg}; narrow the family's span")
                 terms.append(Term(label, f["shape"], tuple(params), loc))
+    misfit = False
     for label, t in v.get("terms", {}).items():
         if base + (label,) in skip.terms:
             continue
@@ -417,7 +416,8 @@ def _variable(doc: Document, problems: ProblemList, name: str, kind: str, skip: 
         if label in KEYWORDS:
             problems.error(key_loc, f"'{label}' is a keyword of the rule language; choose another term name")
         seen[label] = key_loc
-        if not _kind_allows_shape(doc, problems, base + ("terms", label), kind, t):
+        if misfit or not _kind_allows_shape(doc, problems, base + ("terms", label), kind, t):
+            misfit = True      # said once per variable: the kind, not each term, is what is wrong
             continue
         if t["shape"] in SUGENO_TERMS:
             for msg in _sugeno_params(t, len(doc.data["inputs"])):

@@ -817,6 +817,11 @@ def _check_controller_rules(doc: Document, p: ProblemList, ctl: ControllerConfig
                     f"with controller.{key} ({one_of(names)})")
         else:
             chosen[key] = names[0]
+    for o in spec.outputs:     # the cloth needs a number at every node and step
+        if o.no_fire is not None and o.no_fire != o.no_fire and o.name == chosen.get("output"):
+            p.error(o.location, f"output '{o.name}' says 'no_fire: nan', but a cloth controller needs a number "
+                    f"where no rule fires (the rule file is named at {_at(doc, ('stepper', 'controller', 'rules'))}); "
+                    "give no_fire a value (0: the node does not move there)")
     p.raise_if_errors()
     observes = tuple(bound) if [o for _, o in bound] != [DEFAULT_OBSERVATION] else None   # None: as before
     return replace(ctl, rules_sha256=sha, spec=spec, observes=observes, **chosen)

@@ -375,8 +375,9 @@ rules:
 
 def test_every_shape_has_a_test_and_is_in_the_schema():
     assert set(VALID) == set(SHAPES)
+    from fuzzycloth.fuzzy.operators import SUGENO_TERMS   # and the Sugeno output functions
     assert set(load_schema("rules-1")["$defs"]["terms"]["additionalProperties"]["properties"]["shape"]["enum"]) \
-        == set(SHAPES)
+        == set(SHAPES) | set(SUGENO_TERMS)
 
 
 @pytest.mark.parametrize("shape", sorted(SHAPES))
@@ -400,8 +401,9 @@ METHODS = ["centroid", "bisector", "mom", "som", "lom"]
 
 
 def test_schema_offers_every_skfuzzy_defuzzifier():
+    from fuzzycloth.fuzzy.operators import WEIGHTED      # and the Sugeno / Tsukamoto weighted ones
     enum = load_schema("rules-1")["$defs"]["output"]["properties"]["defuzzify"]["enum"]
-    assert sorted(enum) == sorted(METHODS)
+    assert sorted(enum) == sorted(list(METHODS) + list(WEIGHTED))
 
 
 def test_every_defuzzify_method_compiles_and_skfuzzy_accepts_it(paper_skfuzzy_with, sk):

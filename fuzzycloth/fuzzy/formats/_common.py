@@ -179,7 +179,9 @@ def extras_of(spec, *, points_in_file: bool = False, no_fire_in_file: bool = Fal
             if not (points_in_file and v.kind == "output"):
                 s["points"] = v.points
             if v.kind == "output" and not no_fire_in_file:
-                s["no_fire"] = v.no_fire
+                s["no_fire"] = "nan" if v.no_fire is not None and v.no_fire != v.no_fire else v.no_fire
+            elif v.kind == "output" and v.no_fire is None:   # the file says nan: not given, rather than NaN
+                s["no_fire"] = None
             if v.kind == "input" and not out_of_range_in_file:
                 s["out_of_range"] = v.out_of_range
             if getattr(v, "unit", None):      # a scale the host supplies (a scene-relative design)

@@ -42,10 +42,11 @@ class Comparison:
     nan_mismatch: dict = field(default_factory=dict)    # rows where exactly one of them gives NaN
     outside: int = 0                                    # rows with an input outside its range
     first_outside: tuple = ()                           # (line, input, value, (low, high)) of the first
+    exact_rel: dict = field(default_factory=dict)       # output -> max |ours - pointwise exact| / range over the rows
 
     def describe(self) -> str:
         if not self.max_abs:
-            return f"{self.rows} row(s) evaluated; no reference output columns to compare with"
+            return f"{self.rows} row(s) evaluated; no reference output columns to compare with" + self.exact_text()
         parts = []
         for o in self.max_abs:
             line, where = self.worst_row.get(o, (0, {}))
@@ -57,7 +58,15 @@ class Comparison:
                 extra += f"; {self.nan_mismatch[o]} row(s) where only one engine gives NaN"
             parts.append(f"{o}: max |ours - reference| = {self.max_abs[o]:.3g} ({self.max_rel[o]:.3g} of its range)"
                          + (f" at line {line} ({at})" if at else "") + extra)
-        return f"{self.rows} row(s) compared; " + "; ".join(parts)
+        return f"{self.rows} row(s) compared; " + "; ".join(parts) + self.exact_text()
+
+    def exact_text(self) -> str:
+        """How far the evaluator is from the exact semantics (memberships at the input, no area
+        floor: fuzzy.pointwise) on the rows evaluated."""
+        if not self.exact_rel:
+            return ""
+        return ("; from the exact semantics (memberships at the input, fuzzy.pointwise): " + ", ".join(
+            f"{o} {v:.3g} of its range" for o, v in self.exact_rel.items()))
 
     def outside_text(self) -> str:
         """'3 row(s) have an input outside its range, the first at line 5 (x = 12 outside [0, 10])'."""
@@ -67,6 +76,7 @@ class Comparison:
 
     def as_dict(self) -> dict:
         return {"rows": self.rows, "max_abs": self.max_abs, "max_rel": self.max_rel, "outside": self.outside,
+                "exact_rel": self.exact_rel,
                 "both_nan": self.both_nan, "nan_mismatch": self.nan_mismatch,
                 "worst": {o: {"line": w[0], "inputs": w[1]} for o, w in self.worst_row.items()}}
 
@@ -246,6 +256,7 @@ def evaluate_file(rules, data: str, output: str | None = None, *, evaluator=None
                        for o, y in _evaluate(ev, str(data), lines, inside).items()}
             else:
                 out = _evaluate(ev, str(data), lines, x)
+            _exact_difference(spec, x, out, away if outside == "nan" else None, cmp)
             cmp.rows += len(lines)
             for o, c in ref_cols.items():
                 ours, ref = np.asarray(out[o], dtype=float), block[:, c]
@@ -271,6 +282,23 @@ def evaluate_file(rules, data: str, output: str | None = None, *, evaluator=None
         if fh is not None:
             _finish(ctx, fh, ok)
     return cmp
+
+
+def _exact_difference(spec, x: dict, out: dict, away, cmp: Comparison) -> None:
+    """The largest |evaluator - pointwise exact| per output on these rows, into cmp.exact_rel
+    (the inputs clipped to their universes as the evaluator takes them; NaN on both: equal)."""
+    from ..pointwise import evaluate
+    inside = {v.name: np.clip(x[v.name], *v.universe) for v in spec.inputs}
+    with np.errstate(all="ignore"):
+        exact = evaluate(spec, inside)
+    for o in spec.outputs:
+        ours, ref = np.asarray(out[o.name], dtype=float), np.asarray(exact[o.name], dtype=float)
+        keep = np.ones(ours.shape, dtype=bool) if away is None else ~away
+        both = np.isnan(ours) & np.isnan(ref)
+        d = np.where(both | ~keep, 0.0, np.abs(ours - ref))
+        d = np.where(np.isnan(d), np.inf, d)       # a value on one side only: as far as can be
+        r = float(d.max(initial=0.0)) / (o.universe[1] - o.universe[0])
+        cmp.exact_rel[o.name] = max(cmp.exact_rel.get(o.name, 0.0), r)
 
 
 def _outside(spec, lines, x: dict, cmp: Comparison) -> np.ndarray:

@@ -15,6 +15,7 @@ import re
 
 from ...errors import suggest
 from ...yamlsource import Document
+from ..operators import S_NORMS, T_NORMS, default_aggregation
 from ._common import (DEFAULT_POINTS, Builder, Unsupported, apply_extras, discrete_term, extras_of,
                       fuzzylite_rule, fuzzylite_term, header_lines, num, number, numbers, read_extras)
 
@@ -22,6 +23,9 @@ METHODS = {"COG": "centroid", "COA": "bisector", "MM": "mom", "MOM": "mom", "LM"
            "RM": "lom", "LOM": "lom"}
 AND = {"MIN": "min", "PROD": "product"}
 OR = {"MAX": "max", "ASUM": "probsum"}
+ACT = {T_NORMS[k].fcl: k for k in T_NORMS if T_NORMS[k].fcl}
+ACCU = {S_NORMS[k].fcl: k for k in S_NORMS if S_NORMS[k].fcl}
+SINGLETONS = "COGS"        # centre of gravity of singletons: the weighted average of constant terms
 JFUZZY = {"TRIAN": ("Triangle", 3), "TRAPE": ("Trapezoid", 4), "GAUSS": ("Gaussian", 2)}
 
 
@@ -134,6 +138,10 @@ def read(path: str, text: str) -> Document:
         _variable_line(b, block, pending, word, body, s, n, col, rest, rcol)
     if block is not None:
         b.refuse(block[2], 1, f"this block is never closed; end it with {block[3]}")
+    accu = getattr(b, "fcl_accu", None)
+    if accu is not None and accu[0] != default_aggregation(b.data.get("kind", "mamdani")):
+        ops["aggregation"] = accu[0]
+        b.mark(("operators", "aggregation"), accu[1], accu[2])
     if ops:
         b.data["operators"] = ops
     for kind in ("inputs", "outputs"):
@@ -173,10 +181,11 @@ def _ruleblock_line(b, word, body, s, n, col, ops) -> None:
         ops["or"] = OR[v]
         b.mark(("operators", "or"), n, vcol)
     elif word == "ACT":
-        if v != "MIN":
-            what = "product activation (implication)" if v == "PROD" else f"ACT : {value}"
-            b.refuse(n, vcol, f"{what} has no scikit-fuzzy equivalent: skfuzzy clips the output term at the rule's "
-                              "strength; use ACT : MIN")
+        if v not in ACT:
+            b.refuse(n, vcol, f"ACT : {value} is not one fuzzycloth evaluates; supported: {', '.join(ACT)}")
+        if ACT[v] != "min":
+            ops["implication"] = ACT[v]
+            b.mark(("operators", "implication"), n, vcol)
     elif word == "ACCU":
         _accu(b, v, value, n, vcol)
     else:
@@ -184,9 +193,13 @@ def _ruleblock_line(b, word, body, s, n, col, ops) -> None:
 
 
 def _accu(b, v, value, n, vcol):
-    if v != "MAX":
-        b.refuse(n, vcol, f"ACCU : {value} has no scikit-fuzzy equivalent (skfuzzy aggregates with the maximum); "
-                          "use ACCU : MAX")
+    """An ACCU (of the rule block or of an output): one aggregation for the whole system."""
+    if v not in ACCU:
+        b.refuse(n, vcol, f"ACCU : {value} is not one fuzzycloth evaluates; supported: {', '.join(ACCU)}")
+    seen = getattr(b, "fcl_accu", None)
+    if seen is not None and seen[0] != ACCU[v]:
+        b.refuse(n, vcol, f"ACCU : {value} where line {seen[1]} has another; fuzzycloth has one aggregation per system")
+    b.fcl_accu = (ACCU[v], n, vcol)
 
 
 def _variable_line(b, block, pending, word, body, s, n, col, rest, rcol) -> None:
@@ -216,9 +229,12 @@ def _variable_line(b, block, pending, word, body, s, n, col, rest, rcol) -> None
     elif kind == "outputs" and word == "METHOD":
         value = (_value_after(body, ":") or "").upper()
         vcol = col + s.find(":") + 1
-        if value in ("COGS", "COGSS"):
-            b.refuse(n, vcol, f"METHOD : {value} defuzzifies singletons (a Takagi-Sugeno output), which scikit-fuzzy "
-                              "cannot evaluate; use METHOD : COG with membership functions")
+        if value == SINGLETONS:
+            b.data["kind"] = "sugeno"
+            b.mark(("kind",), n, vcol)
+            v["defuzzify"] = "wtaver"
+            b.mark(base + ("defuzzify",), n, vcol)
+            return
         if value not in METHODS:
             b.refuse(n, vcol, f"METHOD : {value} is not one scikit-fuzzy has; supported: COG, COA, MM, LM, RM")
         v["defuzzify"] = METHODS[value]
@@ -233,9 +249,8 @@ def _variable_line(b, block, pending, word, body, s, n, col, rest, rcol) -> None
         vcol = col + s.find(":=") + 2
         first = value.split("|")[0].strip()
         d = number(b, first, n, vcol, "DEFAULT", allow_nan=True)
-        if d == d:
-            v["no_fire"] = d
-            b.mark(base + ("no_fire",), n, vcol)
+        v["no_fire"] = d if d == d else "nan"        # nan: NaN where no rule fires
+        b.mark(base + ("no_fire",), n, vcol)
     elif kind == "outputs" and word == "LOCK":
         value = (_value_after(body, ":") or "").upper()
         if "PREVIOUS" in value or "VALID" in value:
@@ -289,8 +304,15 @@ def _finish_variable(b: Builder, block, pending) -> None:
                 elif cls.upper() == "SIGM":        # jFuzzyLogic: sigm gain center
                     cls, params = "Sigmoid", ([params[1], params[0]] if len(params) == 2 else params)
                 elif cls.upper() == "SINGLETON" or re.fullmatch(r"[-+0-9.eE]+", cls):
-                    b.refuse(n, dcol, f"term '{label}' is a singleton, a Takagi-Sugeno output scikit-fuzzy cannot "
-                                      "evaluate; use a narrow Triangle instead")
+                    value = params[0] if cls.upper() == "SINGLETON" and len(params) == 1 else \
+                        (number(b, cls, n, dcol, f"term '{label}'") if len(parts) == 1 else None)
+                    if kind != "outputs" or value is None:
+                        b.refuse(n, dcol, f"term '{label}' is a singleton, which only a Takagi-Sugeno output "
+                                          "(METHOD : COGS) has: 'TERM name := value;'")
+                    v["terms"][label] = {"shape": "constant", "params": [float(value)]}
+                    b.mark(base + ("terms", label), n, lcol, key=True)
+                    b.mark(base + ("terms", label, "params"), n, dcol)
+                    continue
                 shape, params = fuzzylite_term(cls, params, universe)
         except Unsupported as e:
             b.refuse(n, dcol, f"term '{label}' of '{name}': {e}")
@@ -320,12 +342,28 @@ def write(spec) -> str:
         out += [f"FUZZIFY {v.name}", f"  RANGE := ({num(v.universe[0])} .. {num(v.universe[1])});"]
         out += [f"  TERM {t.label} := {term_text(spec, v, t)};" for t in v.terms]
         out += ["END_FUZZIFY", ""]
+    from ._write import refuse_at
+    from ...errors import Location
+    if spec.kind == "tsukamoto" or (spec.kind == "sugeno" and any(o.defuzzify != "wtaver" for o in spec.outputs)):
+        refuse_at(Location(spec.source), f"FCL holds Mamdani systems and Sugeno ones with constant terms and a "
+                                         f"weighted average (METHOD : COGS), not this {spec.kind} one: write .fll")
+    accu = S_NORMS[spec.aggregation].fcl
+    if accu is None:
+        refuse_at(Location(spec.source), f"aggregation {spec.aggregation} has no FCL ACCU ({', '.join(ACCU)}): "
+                                         "write .fll")
     for v in spec.outputs:
         out += [f"DEFUZZIFY {v.name}", f"  RANGE := ({num(v.universe[0])} .. {num(v.universe[1])});"]
-        out += [f"  TERM {t.label} := {term_text(spec, v, t)};" for t in v.terms]
-        out += [f"  METHOD : {METHOD_OUT[v.defuzzify]};", "  ACCU : MAX;",
-                f"  DEFAULT := {num(v.no_fire) if v.no_fire is not None else 'nan'};", "END_DEFUZZIFY", ""]
-    out += ["RULEBLOCK rules", f"  AND : {AND_OUT[spec.and_op]};", f"  OR : {OR_OUT[spec.or_op]};", "  ACT : MIN;"]
+        for t in v.terms:
+            if t.shape == "linear":
+                refuse_at(t.location, f"term '{t.label}' of '{v.name}' is linear, which FCL has no term for: "
+                                      "write .fll or .fis")
+            text = num(t.params[0]) if t.shape == "constant" else term_text(spec, v, t)
+            out.append(f"  TERM {t.label} := {text};")
+        method = SINGLETONS if spec.kind == "sugeno" else METHOD_OUT[v.defuzzify]
+        no_fire = "nan" if v.no_fire is None or v.no_fire != v.no_fire else num(v.no_fire)
+        out += [f"  METHOD : {method};", f"  ACCU : {accu};", f"  DEFAULT := {no_fire};", "END_DEFUZZIFY", ""]
+    out += ["RULEBLOCK rules", f"  AND : {AND_OUT[spec.and_op]};", f"  OR : {OR_OUT[spec.or_op]};",
+            f"  ACT : {T_NORMS[spec.implication].fcl};"]
     out += [f"  RULE {i} : {r}" for i, r in enumerate(rules, 1)]   # as fuzzylite writes it (no ";")
     out += ["END_RULEBLOCK", "", "END_FUNCTION_BLOCK"]
     return "\n".join(out) + "\n"

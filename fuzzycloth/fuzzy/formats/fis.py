@@ -17,14 +17,20 @@ from __future__ import annotations
 
 import re
 
-from ...errors import suggest
+from ...errors import Location, suggest
 from ...yamlsource import Document
 from ._common import (DEFAULT_POINTS, MATLAB_MFS, MATLAB_OTHER, TO_MATLAB, Builder, Unsupported, apply_extras,
                       extras_of, hedged_term, header_lines, num, number, numbers, read_extras)
 from ._write import push_not, refuse_at, refuse_term
+from ..operators import AGGREGATIONS, IMPLICATIONS, S_NORMS, SUGENO_TERMS, T_NORMS
+from ..operators import WEIGHTED as WEIGHTED_DEFUZZ
 from ..spec import And, Is, Or, atoms
 
 AND = {"min": "min", "prod": "product"}
+IMP = {T_NORMS[k].fis: k for k in IMPLICATIONS if T_NORMS[k].fis}
+AGG = {S_NORMS[k].fis: k for k in AGGREGATIONS if S_NORMS[k].fis}
+WEIGHTED = {m: k for k, (m, _) in WEIGHTED_DEFUZZ.items()}
+SUGENO_MFS = {f.fis: k for k, f in SUGENO_TERMS.items()}
 OR = {"max": "max", "probor": "probsum"}
 DEFUZZ = {"centroid": "centroid", "bisector": "bisector", "mom": "mom", "som": "som", "lom": "lom"}
 _SECTION = re.compile(r"^\[(System|Input(\d+)|Output(\d+)|Rules)\]\s*$")
@@ -132,23 +138,27 @@ def _system(b: Builder, system: dict) -> None:
         b.data["name"] = _unquote(value)
         b.mark(("name",), n, col + (1 if value.startswith("'") else 0))
     typ = _unquote(system.get("Type", ("'mamdani'", 1, 1))[0]).lower()
-    if typ != "mamdani":
+    if typ not in ("mamdani", "sugeno"):
         value, n, col = system["Type"]
-        b.refuse(n, col, f"Type={value}: a {'Takagi-Sugeno' if 'sugeno' in typ else typ} system, which scikit-fuzzy "
-                         "cannot evaluate (it is Mamdani only); the nearest supported is Type='mamdani' with "
-                         "membership functions on the outputs")
-    if "ImpMethod" in system:
-        value, n, col = system["ImpMethod"]
-        if _unquote(value) != "min":
-            what = "product implication" if _unquote(value) == "prod" else f"implication {value}"
-            b.refuse(n, col, f"ImpMethod={value}: {what} has no scikit-fuzzy equivalent (skfuzzy clips the output "
-                             "term at the rule's strength); use ImpMethod='min'")
-    if "AggMethod" in system:
-        value, n, col = system["AggMethod"]
-        if _unquote(value) != "max":
-            b.refuse(n, col, f"AggMethod={value} has no scikit-fuzzy equivalent (skfuzzy aggregates with the "
-                             "maximum); use AggMethod='max'")
+        b.refuse(n, col, f"Type={value}: a .fis system is Type='mamdani' or Type='sugeno'")
+    b.sugeno = typ == "sugeno"
     ops = {}
+    if b.sugeno:
+        # MATLAB's Sugeno output is the weighted average (or sum) over the rules, each rule once,
+        # whatever ImpMethod and AggMethod say (sugfis has only prod and sum): fuzzycloth's
+        # default aggregation of a Sugeno system, sum, says the same
+        b.data["kind"] = "sugeno"
+        b.mark(("kind",), *system["Type"][1:])
+    for key, table, op, default in (("ImpMethod", IMP, "implication", "min"), ("AggMethod", AGG, "aggregation", "max")):
+        if key not in system or b.sugeno:
+            continue
+        value, n, col = system[key]
+        v = _unquote(value)
+        if v not in table:
+            b.refuse(n, col, f"{key}={value}: supported: {', '.join(table)}")
+        if table[v] != default:
+            ops[op] = table[v]
+            b.mark(("operators", op), n, col)
     for key, table, op, nearest in (("AndMethod", AND, "and", "min"), ("OrMethod", OR, "or", "max")):
         if key in system and _unquote(system[key][0]):        # '' (as fuzzylite writes): the default
             value, n, col = system[key]
@@ -164,11 +174,11 @@ def _system(b: Builder, system: dict) -> None:
     if "DefuzzMethod" in system:
         value, n, col = system["DefuzzMethod"]
         v = _unquote(value)
-        if v in ("wtaver", "wtsum"):
-            b.refuse(n, col, f"DefuzzMethod={value} is a Sugeno defuzzification; use 'centroid'")
-        if v not in DEFUZZ:
-            b.refuse(n, col, f"DefuzzMethod={value} is not one scikit-fuzzy has; supported: {', '.join(DEFUZZ)}")
-        b.defuzz = (DEFUZZ[v], n, col)
+        allowed = WEIGHTED if b.sugeno else DEFUZZ
+        if v not in allowed:
+            what = "Sugeno" if b.sugeno else "Mamdani"
+            b.refuse(n, col, f"DefuzzMethod={value} is not a {what} defuzzification; supported: {', '.join(allowed)}")
+        b.defuzz = (v, n, col)
 
 
 def _variable(b: Builder, kind: str, k: int, props: dict) -> str:
@@ -230,6 +240,17 @@ def _variable(b: Builder, kind: str, k: int, props: dict) -> str:
         pcol = col + value.find("[") + 1
         params = [p for p, _ in numbers(b, m.group(3), n, pcol, f"MF{i} '{label}'")]
         tcol = col + value.find(typ)
+        if kind == "outputs" and getattr(b, "sugeno", False):
+            if typ not in SUGENO_MFS:
+                b.refuse(n, tcol, f"'{typ}' on an output of a Sugeno system; its output functions are "
+                                  f"{', '.join(SUGENO_MFS)}")
+            v["terms"][label] = {"shape": SUGENO_MFS[typ], "params": [float(p) for p in params]}
+            b.mark((kind, name, "terms", label), n, col + (1 if value.startswith("'") else 0), key=True)
+            b.mark((kind, name, "terms", label, "params"), n, pcol)
+            labels.append(label)
+            continue
+        if typ in SUGENO_MFS:
+            b.refuse(n, tcol, f"'{typ}' is a Sugeno output function; it needs Type='sugeno'")
         if typ in MATLAB_OTHER:
             b.refuse(n, tcol, f"'{typ}' is {MATLAB_OTHER[typ]}")
         if typ not in MATLAB_MFS:
@@ -377,17 +398,30 @@ def write(spec) -> str:
     if len(defuzz) > 1:
         refuse_at(spec.outputs[1].location, "the outputs are defuzzified differently; a .fis file has one "
                                             "DefuzzMethod for all outputs: write .fll or .fcl instead")
+    if spec.kind == "tsukamoto":
+        refuse_at(Location(spec.source), "a .fis file holds Mamdani and Sugeno systems, not Tsukamoto: write .fll")
+    if spec.kind == "sugeno" and spec.aggregation != "sum":
+        refuse_at(Location(spec.source), f"MATLAB's Sugeno output weighs each rule once (aggregation sum); this file "
+                                         f"joins rules on one term with {spec.aggregation}: write .fll")
+    imp = T_NORMS[spec.implication].fis if spec.kind == "mamdani" else "prod"
+    agg = S_NORMS[spec.aggregation].fis
+    if agg is None:
+        refuse_at(Location(spec.source), f"aggregation {spec.aggregation} has no .fis AggMethod (max, sum, probor): "
+                                         "write .fll or .fcl")
     extras = extras_of(spec)
     out = header_lines(spec, "%", "MATLAB FIS", extras)
-    out += ["[System]", f"Name='{spec.name}'", "Type='mamdani'", "Version=2.0", f"NumInputs={len(spec.inputs)}",
+    out += ["[System]", f"Name='{spec.name}'", f"Type='{spec.kind}'", "Version=2.0", f"NumInputs={len(spec.inputs)}",
             f"NumOutputs={len(spec.outputs)}", f"NumRules={len(spec.rules)}", f"AndMethod='{AND_OUT[spec.and_op]}'",
-            f"OrMethod='{OR_OUT[spec.or_op]}'", "ImpMethod='min'", "AggMethod='max'",
+            f"OrMethod='{OR_OUT[spec.or_op]}'", f"ImpMethod='{imp}'", f"AggMethod='{agg}'",
             f"DefuzzMethod='{defuzz.pop()}'"]
     for kind, vs in (("Input", spec.inputs), ("Output", spec.outputs)):
         for k, v in enumerate(vs, 1):
             out += ["", f"[{kind}{k}]", f"Name='{v.name}'", f"Range=[{num(v.universe[0])} {num(v.universe[1])}]",
                     f"NumMFs={len(v.terms)}"]
             for j, t in enumerate(v.terms, 1):
+                if t.shape in SUGENO_TERMS:
+                    out.append(f"MF{j}='{t.label}':'{SUGENO_TERMS[t.shape].fis}',[{' '.join(num(p) for p in t.params)}]")
+                    continue
                 if t.shape not in TO_MATLAB:
                     refuse_term(spec, v, t, "MATLAB")
                 mf, f = TO_MATLAB[t.shape]

@@ -26,6 +26,7 @@ import re
 
 from ...errors import InputError, suggest
 from ...yamlsource import Document
+from ..operators import S_NORMS, SUGENO_TERMS, T_NORMS, WEIGHTED, default_aggregation
 from ._common import (FL_REFUSED, DEFAULT_POINTS, Builder, Unsupported, apply_extras, extras_of, fuzzylite_rule,
                       fuzzylite_term, header_lines, num, number, numbers, read_extras, TO_FUZZYLITE)
 
@@ -33,7 +34,11 @@ CONJUNCTIONS = {"Minimum": "min", "AlgebraicProduct": "product"}
 DISJUNCTIONS = {"Maximum": "max", "AlgebraicSum": "probsum"}
 DEFUZZIFIERS = {"Centroid": "centroid", "Bisector": "bisector", "MeanOfMaximum": "mom",
                 "SmallestOfMaximum": "som", "LargestOfMaximum": "lom"}
-SUGENO_DEFUZZIFIERS = {"WeightedAverage", "WeightedSum", "WeightedAverageCustom", "WeightedSumCustom"}
+WEIGHTED_CLASSES = {fll: name for name, (_, fll) in WEIGHTED.items()}
+WEIGHTED_TYPES = ("Automatic", "TakagiSugeno", "Tsukamoto")
+IMPLICATIONS = {T_NORMS[k].fll: k for k in T_NORMS}
+AGGREGATIONS = {S_NORMS[k].fll: k for k in S_NORMS}
+SUGENO_CLASSES = {f.fll: k for k, f in SUGENO_TERMS.items()}
 NONE = {"", "none"}
 _KEY = re.compile(r"^(\s*)([A-Za-z][A-Za-z-]*)\s*:(.*)$")
 SECTION_NAMES = ("Engine", "InputVariable", "OutputVariable", "RuleBlock")
@@ -142,10 +147,13 @@ def read(path: str, text: str) -> Document:
                 else:
                     b.mark(("operators", "or"), n, vcol)
             elif key == "implication":
-                if value not in NONE and value != "Minimum":
-                    what = "product implication" if value == "AlgebraicProduct" else f"implication {value}"
-                    b.refuse(n, vcol, f"{what} has no scikit-fuzzy equivalent: skfuzzy always clips the output "
-                                      "term at the rule's strength; use implication: Minimum")
+                if value not in NONE:
+                    if value not in IMPLICATIONS:
+                        b.refuse(n, vcol, f"implication {value[:60]} is not one fuzzycloth evaluates; supported: "
+                                          f"{', '.join(IMPLICATIONS)}")
+                    if IMPLICATIONS[value] != "min":
+                        ops["implication"] = IMPLICATIONS[value]
+                        b.mark(("operators", "implication"), n, vcol)
             elif key == "activation":
                 act = value.split()[0] if value else ""
                 if act not in ("", "none", "General"):
@@ -158,10 +166,54 @@ def read(path: str, text: str) -> Document:
             continue
         b.refuse(n, m.start(2) + 1, f"unknown Engine property '{key}'{_near(key, 'name, description')}; an Engine "
                                     "has a name and a description")
+    _kind(b, ops)
     if ops:
         b.data["operators"] = ops
     apply_extras(b, extras)
     return b.document()
+
+
+def _kind(b: Builder, ops: dict) -> None:
+    """The system's kind from its outputs (fuzzylite's, inferred as its weighted defuzzifiers
+    infer it: Constant and Linear terms make a Takagi-Sugeno output, monotonic ones a Tsukamoto
+    output) and its aggregation (one for all outputs)."""
+    kinds, aggs = {}, {}
+    for name, v in b.data["outputs"].items():
+        weighted = v.get("defuzzify") in WEIGHTED
+        shapes = {t["shape"] for t in v["terms"].values()}
+        sugeno = bool(shapes) and shapes <= set(SUGENO_TERMS)
+        if sugeno and not weighted or (shapes & set(SUGENO_TERMS) and not sugeno):
+            line, col = _where(b, ("outputs", name))
+            b.refuse(line, col, f"output '{name}' mixes Constant/Linear terms with fuzzy sets or has a defuzzifier "
+                                "other than WeightedAverage / WeightedSum; a Takagi-Sugeno output has only "
+                                "Constant and Linear terms and a weighted defuzzifier")
+        kinds[name] = "sugeno" if sugeno else ("tsukamoto" if weighted else "mamdani")
+        if "_aggregation" in v:
+            aggs[name] = v.pop("_aggregation")
+    if len(set(kinds.values())) > 1:
+        name = list(kinds)[1]
+        line, col = _where(b, ("outputs", name))
+        b.refuse(line, col, f"output '{name}' is {kinds[name]} where '{list(kinds)[0]}' is {kinds[list(kinds)[0]]}; "
+                            "one fuzzycloth system has one kind: split the file")
+    kind = next(iter(kinds.values()), "mamdani")
+    if kind != "mamdani":
+        b.data["kind"] = kind
+    given = {a for a, _ in aggs.values() if a is not None}
+    if len(given) > 1:
+        name = list(aggs)[1]
+        b.refuse(*aggs[name][1], f"output '{name}' aggregates with {aggs[name][0]} where another output uses "
+                                  f"{sorted(given - {aggs[name][0]})[0]}; fuzzycloth has one aggregation per system")
+    agg = given.pop() if given else None
+    if agg is not None and agg != default_aggregation(kind):
+        ops["aggregation"] = agg
+        first = next(a for a in aggs.values() if a[0] == agg)
+        b.mark(("operators", "aggregation"), *first[1])
+    elif agg is None and kind != "mamdani":
+        ops.pop("aggregation", None)
+
+
+def _where(b: Builder, keypath) -> tuple[int, int]:
+    return b.key_marks.get(tuple(keypath), (1, 1))
 
 
 def _variable_property(b: Builder, kind: str, name: str, key: str, value: str, n: int, vcol: int,
@@ -189,10 +241,15 @@ def _variable_property(b: Builder, kind: str, name: str, key: str, value: str, n
         b.count_term(n, vcol)
         if label in v["terms"]:
             b.refuse(n, vcol, f"duplicate term '{label}' in '{name}'; term labels must be unique within a variable")
-        if cls in ("Constant", "Linear", "Function") and kind == "outputs":
-            b.refuse(n, vcol + value.find(cls), f"the term {cls} makes '{name}' a Takagi-Sugeno output, which "
-                     "scikit-fuzzy cannot evaluate (it is Mamdani only); the nearest supported is a Mamdani output "
-                     "with Triangle, Trapezoid or Gaussian terms and defuzzifier: Centroid")
+        if cls in SUGENO_CLASSES and kind == "outputs":
+            params = [p for p, _ in numbers(b, rest, n, pcol, f"term '{label}'")]
+            v["terms"][label] = {"shape": SUGENO_CLASSES[cls], "params": [float(p) for p in params]}
+            b.mark(base + ("terms", label), n, vcol, key=True)
+            b.mark(base + ("terms", label, "params"), n, pcol)
+            return
+        if cls == "Function" and kind == "outputs":
+            b.refuse(n, vcol + value.find(cls), f"the term Function (a formula) is not read, since fuzzycloth never "
+                     "evaluates user text; write its formula as Constant or Linear terms")
         if cls in FL_REFUSED:
             b.refuse(n, vcol + value.find(cls), f"term '{label}' of '{name}': the term {cls} has no scikit-fuzzy "
                                                 f"equivalent; the nearest supported is {FL_REFUSED[cls]}")
@@ -208,15 +265,22 @@ def _variable_property(b: Builder, kind: str, name: str, key: str, value: str, n
         allowed = "enabled, range, lock-range, term"
         b.refuse(n, kcol, f"unknown InputVariable property '{key}'{_near(key, allowed)}; inputs have {allowed}")
     elif key in ("aggregation", "accumulation"):
-        if value not in NONE and value != "Maximum":
-            b.refuse(n, vcol, f"{key} {value} has no scikit-fuzzy equivalent: skfuzzy aggregates the rules of an "
-                              "output with the maximum; use aggregation: Maximum")
+        if value not in NONE and value not in AGGREGATIONS:
+            b.refuse(n, vcol, f"{key} {value[:60]} is not one fuzzycloth evaluates; supported: "
+                              f"{', '.join(AGGREGATIONS)} (or none)")
+        v["_aggregation"] = (AGGREGATIONS.get(value), (n, vcol))
     elif key == "defuzzifier":
         parts = value.split()
         cls = parts[0] if parts else ""
-        if cls in SUGENO_DEFUZZIFIERS:
-            b.refuse(n, vcol, f"defuzzifier {cls} belongs to a Takagi-Sugeno or Tsukamoto output, which "
-                              "scikit-fuzzy cannot evaluate; use a Mamdani output with defuzzifier: Centroid")
+        if cls in WEIGHTED_CLASSES:
+            if len(parts) > 2 or (len(parts) == 2 and parts[1] not in WEIGHTED_TYPES):
+                b.refuse(n, vcol, f"defuzzifier {cls} takes at most its type ({', '.join(WEIGHTED_TYPES)})")
+            v["defuzzify"] = WEIGHTED_CLASSES[cls]
+            b.mark(base + ("defuzzify",), n, vcol)
+            return
+        if cls in ("WeightedAverageCustom", "WeightedSumCustom"):
+            b.refuse(n, vcol, f"defuzzifier {cls} (fuzzylite 6's, with the rule block's implication) is not "
+                              "read; use WeightedAverage or WeightedSum")
         if cls not in DEFUZZIFIERS:
             b.refuse(n, vcol, f"defuzzifier '{cls}' is not one scikit-fuzzy has; supported: {', '.join(DEFUZZIFIERS)}")
         v["defuzzify"] = DEFUZZIFIERS[cls]
@@ -233,9 +297,8 @@ def _variable_property(b: Builder, kind: str, name: str, key: str, value: str, n
         b.mark(base + ("points",), n, vcol + len(cls) + 1)
     elif key == "default":
         d = number(b, value, n, vcol, "default", allow_nan=True)
-        if d == d:
-            v["no_fire"] = d
-            b.mark(base + ("no_fire",), n, vcol)
+        v["no_fire"] = d if d == d else "nan"       # nan: NaN where no rule fires, as fuzzylite gives
+        b.mark(base + ("no_fire",), n, vcol)
     elif key in ("lock-previous", "lock-valid"):
         if value.lower() == "true":
             b.refuse(n, vcol, f"{key}: true keeps the previous output where no rule fires, a state scikit-fuzzy "
@@ -255,6 +318,8 @@ DEFUZZ_NAMES = {v: k for k, v in DEFUZZIFIERS.items()}
 
 def term_text(spec, v, t) -> str:
     from ._write import refuse_term
+    if t.shape in SUGENO_TERMS:
+        return f"{SUGENO_TERMS[t.shape].fll} " + " ".join(num(p) for p in t.params)
     if t.shape not in TO_FUZZYLITE:
         refuse_term(spec, v, t, "fuzzylite")
     cls, f = TO_FUZZYLITE[t.shape]
@@ -280,12 +345,14 @@ def write(spec, *, what: str = "FLL") -> str:
                 f"  lock-range: {'true' if v.out_of_range == 'clip' else 'false'}"]
         out += [f"  term: {t.label} {term_text(spec, v, t)}" for t in v.terms]
     for v in spec.outputs:
+        defuzz = (WEIGHTED[v.defuzzify][1] if v.defuzzify in WEIGHTED else f"{DEFUZZ_NAMES[v.defuzzify]} {v.points - 1}")
+        no_fire = "nan" if v.no_fire is None or v.no_fire != v.no_fire else num(v.no_fire)
         out += [f"OutputVariable: {v.name}", "  enabled: true", f"  range: {num(v.universe[0])} {num(v.universe[1])}",
-                "  lock-range: false", "  aggregation: Maximum",
-                f"  defuzzifier: {DEFUZZ_NAMES[v.defuzzify]} {v.points - 1}",
-                f"  default: {num(v.no_fire) if v.no_fire is not None else 'nan'}", "  lock-previous: false"]
+                "  lock-range: false", f"  aggregation: {S_NORMS[spec.aggregation].fll}",
+                f"  defuzzifier: {defuzz}", f"  default: {no_fire}", "  lock-previous: false"]
         out += [f"  term: {t.label} {term_text(spec, v, t)}" for t in v.terms]
     out += ["RuleBlock: rules", "  enabled: true", f"  conjunction: {AND_NAMES[spec.and_op]}",
-            f"  disjunction: {OR_NAMES[spec.or_op]}", "  implication: Minimum", "  activation: General"]
+            f"  disjunction: {OR_NAMES[spec.or_op]}", f"  implication: {T_NORMS[spec.implication].fll}",
+            "  activation: General"]
     out += [f"  rule: {r}" for r in rules]
     return "\n".join(out) + "\n"

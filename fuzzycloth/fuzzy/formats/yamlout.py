@@ -17,7 +17,10 @@ def write(spec) -> str:
            "format: fuzzycloth/rules", "version: 1", f"name: {_q(spec.name)}"]
     if spec.description:
         out.append(f"description: {_q(spec.description)}")
-    out += ["operators:", f"  and: {spec.and_op}", f"  or: {spec.or_op}"]
+    if spec.kind != "mamdani":
+        out.append(f"kind: {spec.kind}")
+    out += ["operators:", f"  and: {spec.and_op}", f"  or: {spec.or_op}", f"  implication: {spec.implication}",
+            f"  aggregation: {spec.aggregation}"]
     for section, vs in (("inputs", spec.inputs), ("outputs", spec.outputs)):
         out.append(f"{section}:")
         for v in vs:
@@ -32,7 +35,7 @@ def write(spec) -> str:
             else:
                 out.append(f"    defuzzify: {v.defuzzify}")
                 if v.no_fire is not None:
-                    out.append(f"    no_fire: {num(v.no_fire)}")
+                    out.append(f"    no_fire: {'nan' if v.no_fire != v.no_fire else num(v.no_fire)}")
             out.append("    terms:")
             for t in v.terms:
                 out.append(f"      {t.label}: {{shape: {t.shape}, params: [{', '.join(num(p) for p in t.params)}]}}")
