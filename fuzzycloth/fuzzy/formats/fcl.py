@@ -6,8 +6,9 @@ Read: one FUNCTION_BLOCK with VAR_INPUT / VAR_OUTPUT, FUZZIFY (RANGE, TERM), DEF
 `RULE n : IF ... THEN ... [WITH w]`). Terms: point lists `(x, y) ...` that form a triangle,
 trapezoid or shoulder; fuzzylite's term classes (`Triangle 0 5 10`, ...); jFuzzyLogic's
 `trian`, `trape`, `gauss`, `gbell`, `sigm`. METHOD COG / COA / MM (MOM) / LM (SOM) /
-RM (LOM); AND MIN / PROD; OR MAX / ASUM; ACT MIN; ACCU MAX; DEFAULT v -> no_fire v (NaN: none).
-Singletons (COGS), product activation, other norms, several rule blocks are refused.
+RM (LOM), COGS (singletons `TERM t := 3.2;`: a Sugeno system, weighted average); AND MIN / PROD;
+OR MAX / ASUM; ACT MIN / PROD; ACCU MAX / ASUM / SUM / BSUM / NSUM; DEFAULT v -> no_fire v (nan:
+NaN where no rule fires). Other norms and several rule blocks are refused.
 """
 from __future__ import annotations
 

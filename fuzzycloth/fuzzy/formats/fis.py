@@ -6,12 +6,15 @@ rows `i1 i2 ..., o1 ... (weight) : connection` (also without the comma): a negat
 NOT, 0 is "don't care" (an output 0: the rule does not conclude on it), connection 1 is AND,
 2 is OR; fractional codes are fuzzylite's hedges (.05 somewhat, .2 very, exact on Gaussians).
 
-Mapped onto scikit-fuzzy exactly: AndMethod min / prod, OrMethod max / probor,
-ImpMethod min, AggMethod max, DefuzzMethod centroid / bisector / mom / som / lom. An output
+AndMethod min / prod, OrMethod max / probor, ImpMethod min / prod, AggMethod max / sum /
+probor, DefuzzMethod centroid / bisector / mom / som / lom; Type='sugeno' with output MFs
+constant [c] / linear [c1 .. cn c0] and DefuzzMethod wtaver / wtsum (MATLAB's Sugeno output weighs
+each rule once: aggregation sum, whatever ImpMethod and AggMethod say). Min implication with max
+aggregation maps onto scikit-fuzzy exactly; the rest is evaluated by fuzzy.pointwise. An output
 is no_fire = the middle of its range, which is what MATLAB's evalfis returns where no rule
 fires. Outputs are sampled on 1001 points (MATLAB's evalfis uses 101 by default: a
-discretisation difference, not a meaning one). Sugeno systems, product implication, other
-aggregations, NOT on a conclusion and custom membership functions are refused.
+discretisation difference, not a meaning one). NOT on a conclusion and custom membership
+functions are refused.
 """
 from __future__ import annotations
 

@@ -6,19 +6,22 @@ lock-previous), one `RuleBlock:` (enabled, conjunction, disjunction, implication
 activation, rule). Mapped onto scikit-fuzzy exactly:
 
 * conjunction Minimum / AlgebraicProduct -> and min / product; disjunction Maximum /
-  AlgebraicSum -> or max / probsum; implication Minimum and aggregation Maximum only (the
-  only ones skfuzzy has); activation General only;
+  AlgebraicSum -> or max / probsum; implication and aggregation: the norms of
+  fuzzy.operators (Minimum / AlgebraicProduct; Maximum, AlgebraicSum, UnboundedSum,
+  BoundedSum, NormalizedSum, ...; one aggregation for all outputs); activation General only;
+* Constant / Linear output terms with WeightedAverage / WeightedSum: a Takagi-Sugeno system;
+  monotonic terms with a weighted defuzzifier: Tsukamoto (as fuzzylite infers the type);
 * defuzzifier Centroid, Bisector, MeanOfMaximum, SmallestOfMaximum, LargestOfMaximum with
   resolution R -> the output universe sampled on R + 1 points (pyfuzzylite's default R is 1000);
-* default V -> no_fire V (nan: no value, so the coverage check requires rules everywhere);
+* default V -> no_fire V (nan: NaN where no rule fires, as fuzzylite gives);
 * input lock-range true -> out_of_range clip (fuzzylite clamps the input, as skfuzzy does);
   false -> out_of_range error (fuzzylite would evaluate the terms beyond the range, which a
   sampled universe cannot);
 * hedges: `not`; `very` / `somewhat` on Gaussian terms (exactly a Gaussian of sigma / sqrt 2,
   sigma * sqrt 2), other hedges refused.
 
-Takagi-Sugeno (Constant, Linear, Function terms; WeightedAverage / WeightedSum), product
-implication, other norms, several rule blocks, disabled parts and lock-previous are refused.
+Function terms (formulas), the Custom weighted defuzzifiers, other norms, several rule blocks,
+disabled parts and lock-previous are refused.
 """
 from __future__ import annotations
 
