@@ -32,6 +32,7 @@ from .operators import S_NORMS, T_NORMS, TSUKAMOTO_INVERSES, sugeno_value
 from .spec import And, Expr, FuzzySystemSpec, Is, Not, Or, Variable
 
 MAMDANI_DEFUZZIFIERS = tuple(DEFUZZIFIERS)
+BLOCK_CELLS = 4_000_000      # floats of one block of Mamdani sets (rows x output points x rules)
 
 
 def _no_fire(o: Variable) -> float:
@@ -151,12 +152,29 @@ def _mamdani(spec, o: Variable, acts, shape) -> np.ndarray:
         return np.full(shape, _no_fire(o))
     cuts = np.stack([np.reshape(a, n) for _, a in pairs], axis=1)       # (n, R)
     terms = np.array([t for t, _ in pairs])
-    X = np.broadcast_to(grid, (n, grid.size))
-    if spec.implication == "min":
-        rows, xs = _cut_crossings(grid, mfs[terms], cuts)
-        X = _merge(grid, rows, xs, n)
-    Y = _aggregated(spec, grid, mfs[terms], cuts, X)
-    y = defuzzify_sets(X, Y, o.defuzzify)
+    y = np.full(n, np.nan)
+    # rows grouped by which rules fire: a rule at 0 adds nothing (imp(0, m) = 0, s(a, 0) = a), and
+    # outside the fired terms' support (plus a grid point each side) the set is 0
+    groups, inverse = np.unique(cuts > 0.0, axis=0, return_inverse=True)
+    inverse = inverse.ravel()
+    for g, active in enumerate(groups):
+        if not active.any():
+            continue                                    # no rule fires: no_fire
+        nz = np.flatnonzero(mfs[terms[active]].max(axis=0) > 0.0)
+        if not nz.size:
+            continue
+        lo, hi = max(nz[0] - 1, 0), min(nz[-1] + 2, grid.size)
+        sub_grid, sub_mfs = grid[lo:hi], mfs[terms[active], lo:hi]
+        members = np.flatnonzero(inverse == g)
+        step = max(1, BLOCK_CELLS // (sub_grid.size * (1 + int(active.sum()))))
+        for start in range(0, members.size, step):      # in blocks: memory stays near BLOCK_CELLS floats
+            rows = members[start:start + step]
+            c = cuts[np.ix_(rows, np.flatnonzero(active))]
+            X = np.broadcast_to(sub_grid, (rows.size, sub_grid.size))
+            if spec.implication == "min":
+                r, xs = _cut_crossings(sub_grid, sub_mfs, c)
+                X = _merge(sub_grid, r, xs, rows.size)
+            y[rows] = defuzzify_sets(X, _aggregated(spec, sub_grid, sub_mfs, c, X), o.defuzzify)
     return np.where(np.isfinite(y), y, _no_fire(o)).reshape(shape)
 
 
