@@ -60,8 +60,9 @@ def system_kind_line(s) -> str:
     from ..fuzzy.operators import skfuzzy_can_hold
     if skfuzzy_can_hold(s):
         return f"{s.kind}, compiled to skfuzzy"
+    from ..fuzzy.operators import why_not_skfuzzy
     return (f"{s.kind}, not compiled to skfuzzy (which is Mamdani only, with min implication and max "
-            "aggregation): evaluated by fuzzycloth's pointwise evaluator")
+            f"aggregation; {why_not_skfuzzy(s)}): evaluated by fuzzycloth's pointwise evaluator")
 
 
 def _rules_json(report, ev) -> dict:

@@ -14,7 +14,7 @@ from skfuzzy import control as ctrl
 
 from ..errors import InputError, Location, Problem
 from .inference import AND_FUNCS, OR_FUNCS
-from .operators import skfuzzy_can_hold
+from .operators import skfuzzy_can_hold, why_not_skfuzzy
 from .spec import And, Expr, FuzzySystemSpec, Is, Not, Or
 
 
@@ -22,10 +22,8 @@ class NotSkfuzzy(InputError):
     """A system skfuzzy's ControlSystem cannot hold."""
 
     def __init__(self, spec: FuzzySystemSpec):
-        why = ("skfuzzy is Mamdani only" if spec.kind != "mamdani" else
-               f"skfuzzy clips each term and takes the maximum; this file asks for {spec.implication} implication "
-               f"and {spec.aggregation} aggregation")
-        super().__init__(Problem(Location(spec.source), f"this {spec.kind} system is not compiled to skfuzzy ({why}): "
+        super().__init__(Problem(Location(spec.source), f"this {spec.kind} system is not compiled to skfuzzy "
+                                 f"({why_not_skfuzzy(spec)}): "
                                  "it is evaluated by fuzzycloth's pointwise evaluator (rules show, rules eval, "
                                  "rules curve, run)"))
 

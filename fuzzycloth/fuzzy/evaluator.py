@@ -51,7 +51,7 @@ from ..signed_cache import BadCacheEntry, checksum, member_header, read_entry, w
 from .inference import Prepared, consequent_values, consequent_values_numpy, consequent_values_plain
 from .probes import DEFAULT_TOLERANCE, SAMPLE_KIND, SKFUZZY_SAMPLE, Deviation, critical_points, probe_points, table_tolerance
 from . import pointwise
-from .operators import skfuzzy_can_hold
+from .operators import skfuzzy_can_hold, why_not_skfuzzy
 from .spec import FuzzySystemSpec
 
 CACHE_VERSION = 5
@@ -151,7 +151,7 @@ class Evaluator:
         # fuzzy.pointwise (memberships exact at the input); none of skfuzzy is built
         self.pointwise = not skfuzzy_can_hold(spec)
         if self.pointwise and build_with == "skfuzzy":
-            raise ValueError(f"skfuzzy cannot hold this {spec.kind} system ({_not_skfuzzy(spec)}): "
+            raise ValueError(f"skfuzzy cannot hold this {spec.kind} system ({why_not_skfuzzy(spec)}): "
                              "it is evaluated by fuzzycloth's pointwise evaluator, not built with skfuzzy")
         if method not in ("auto", "table", "mamdani", "grid"):
             raise ValueError(f"method must be 'auto', 'table', 'mamdani' or 'grid', got {method!r}")
@@ -896,13 +896,6 @@ class Evaluator:
 
 class ExactPathDisagrees(Exception):
     """The exact path missed skfuzzy's own ControlSystemSimulation by more than EXACT_TOLERANCE."""
-
-
-def _not_skfuzzy(spec: FuzzySystemSpec) -> str:
-    """Why skfuzzy cannot hold a system, in a few words."""
-    if spec.kind != "mamdani":
-        return "skfuzzy is Mamdani only"
-    return f"{spec.implication} implication, {spec.aggregation} aggregation: skfuzzy clips and takes the maximum"
 
 
 def _finite_number(v) -> bool:

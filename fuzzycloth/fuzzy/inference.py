@@ -11,6 +11,7 @@ from __future__ import annotations
 import numpy as np
 
 from .membership import SHAPES
+from .operators import S_NORMS, T_NORMS
 from .spec import And, Expr, FuzzySystemSpec, Is, Not, Or
 
 
@@ -37,8 +38,9 @@ class Prepared:
         self.grids = {v.name: _frozen(v.grid) for v in spec.inputs + spec.outputs}
         self.mfs = {(v.name, t.label): _frozen(t.membership(self.grids[v.name]))
                     for v in spec.inputs + spec.outputs for t in v.terms if t.shape in SHAPES}
-        self.and_func = AND_FUNCS[spec.and_op]
-        self.or_func = OR_FUNCS[spec.or_op]
+        # skfuzzy's functions where skfuzzy has the operator; fuzzy.operators' for the others
+        self.and_func = AND_FUNCS.get(spec.and_op) or T_NORMS[spec.and_op].compute
+        self.or_func = OR_FUNCS.get(spec.or_op) or S_NORMS[spec.or_op].compute
 
     def __setstate__(self, state):
         # numpy unpickles arrays writeable: keep them read-only in the receiving process too

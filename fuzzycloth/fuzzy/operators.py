@@ -36,6 +36,17 @@ def _a(x):
 T_NORMS: dict[str, Operator] = {o.name: o for o in (
     Operator("min", lambda a, b: np.fmin(_a(a), _a(b)), "min", "Minimum", "MIN", "minimum (clip)"),
     Operator("product", lambda a, b: _a(a) * _a(b), "prod", "AlgebraicProduct", "PROD", "product (scale)"),
+    Operator("bounded_difference", lambda a, b: np.maximum(0.0, _a(a) + _a(b) - 1.0), None, "BoundedDifference",
+             "BDIF", "bounded difference max(0, a + b - 1)"),
+    Operator("drastic_product", lambda a, b: np.where(np.maximum(a, b) == 1.0, np.minimum(a, b), 0.0), None,
+             "DrasticProduct", None, "drastic product"),
+    Operator("einstein_product", lambda a, b: _a(a) * _a(b) / (2.0 - (_a(a) + _a(b) - _a(a) * _a(b))), None,
+             "EinsteinProduct", None, "Einstein product ab / (2 - (a + b - ab))"),
+    Operator("hamacher_product", lambda a, b: np.where(_a(a) + _a(b) != 0.0, _a(a) * _a(b) / np.where(
+        _a(a) + _a(b) - _a(a) * _a(b) != 0.0, _a(a) + _a(b) - _a(a) * _a(b), 1.0), 0.0), None, "HamacherProduct", None,
+             "Hamacher product ab / (a + b - ab)"),
+    Operator("nilpotent_min", lambda a, b: np.where(_a(a) + _a(b) > 1.0, np.minimum(a, b), 0.0), None,
+             "NilpotentMinimum", None, "nilpotent minimum"),
 )}
 
 # s-norms: 'or' and aggregation
@@ -59,8 +70,9 @@ S_NORMS: dict[str, Operator] = {o.name: o for o in (
              "NilpotentMaximum", None, "nilpotent maximum"),
 )}
 
-AND_OPERATORS = ("min", "product")
-OR_OPERATORS = ("max", "probsum")
+AND_OPERATORS = tuple(T_NORMS)
+OR_OPERATORS = tuple(S_NORMS)
+SKFUZZY_AND, SKFUZZY_OR = ("min", "product"), ("max", "probsum")     # what skfuzzy's rules take
 IMPLICATIONS = tuple(T_NORMS)
 AGGREGATIONS = tuple(S_NORMS)
 
@@ -148,8 +160,23 @@ def default_aggregation(kind: str) -> str:
 
 def skfuzzy_can_hold(spec) -> bool:
     """Whether skfuzzy's ControlSystem means what the spec means: Mamdani, min implication, max
-    aggregation (skfuzzy clips each term at its largest cut and takes the maximum)."""
-    return spec.kind == "mamdani" and spec.implication == "min" and spec.aggregation == "max"
+    aggregation (skfuzzy clips each term at its largest cut and takes the maximum), and the and/or
+    operators its rules are given (min or product, max or probabilistic sum)."""
+    return (spec.kind == "mamdani" and spec.implication == "min" and spec.aggregation == "max"
+            and spec.and_op in SKFUZZY_AND and spec.or_op in SKFUZZY_OR)
+
+
+def why_not_skfuzzy(spec) -> str:
+    """Why skfuzzy cannot hold a system, in a few words ('' when it can)."""
+    if spec.kind != "mamdani":
+        return "skfuzzy is Mamdani only"
+    asked = [f"{what} {name}" for what, name, ok in (
+        ("implication", spec.implication, ("min",)), ("aggregation", spec.aggregation, ("max",)),
+        ("and", spec.and_op, SKFUZZY_AND), ("or", spec.or_op, SKFUZZY_OR)) if name not in ok]
+    if not asked:
+        return ""
+    return ("skfuzzy clips each term, takes the maximum and joins conditions with min/product and "
+            f"max/probsum; this file asks for {', '.join(asked)}")
 
 
 def reduce(op: str, values: list) -> np.ndarray:

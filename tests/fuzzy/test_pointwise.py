@@ -183,8 +183,8 @@ def systems(draw):
         rules.append(Rule(e, (Is("y", draw(st.sampled_from(out.labels))),),
                           weight=draw(st.sampled_from([1.0, 0.5, 0.01]))))
     return FuzzySystemSpec("r", tuple(inputs), (out,), tuple(rules), kind=kind,
-                           and_op=draw(st.sampled_from(["min", "product"])),
-                           or_op=draw(st.sampled_from(["max", "probsum"])),
+                           and_op=draw(st.sampled_from(list(T_NORMS))),
+                           or_op=draw(st.sampled_from(list(S_NORMS))),
                            implication=draw(st.sampled_from(list(T_NORMS))),
                            aggregation=draw(st.sampled_from(list(S_NORMS))))
 

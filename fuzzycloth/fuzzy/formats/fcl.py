@@ -22,8 +22,8 @@ from ._common import (DEFAULT_POINTS, Builder, Unsupported, apply_extras, discre
 
 METHODS = {"COG": "centroid", "COA": "bisector", "MM": "mom", "MOM": "mom", "LM": "som", "SOM": "som",
            "RM": "lom", "LOM": "lom"}
-AND = {"MIN": "min", "PROD": "product"}
-OR = {"MAX": "max", "ASUM": "probsum"}
+AND = {T_NORMS[k].fcl: k for k in T_NORMS if T_NORMS[k].fcl}
+OR = {S_NORMS[k].fcl: k for k in S_NORMS if S_NORMS[k].fcl}
 ACT = {T_NORMS[k].fcl: k for k in T_NORMS if T_NORMS[k].fcl}
 ACCU = {S_NORMS[k].fcl: k for k in S_NORMS if S_NORMS[k].fcl}
 SINGLETONS = "COGS"        # centre of gravity of singletons: the weighted average of constant terms
@@ -173,12 +173,12 @@ def _ruleblock_line(b, word, body, s, n, col, ops) -> None:
     v = (value or "").upper()
     if word == "AND":
         if v not in AND:
-            b.refuse(n, vcol, f"AND : {value} has no scikit-fuzzy equivalent; supported: MIN, PROD (nearest: MIN)")
+            b.refuse(n, vcol, f"AND : {value} is not one fuzzycloth evaluates; supported: {', '.join(AND)}")
         ops["and"] = AND[v]
         b.mark(("operators", "and"), n, vcol)
     elif word == "OR":
         if v not in OR:
-            b.refuse(n, vcol, f"OR : {value} has no scikit-fuzzy equivalent; supported: MAX, ASUM (nearest: MAX)")
+            b.refuse(n, vcol, f"OR : {value} is not one fuzzycloth evaluates; supported: {', '.join(OR)}")
         ops["or"] = OR[v]
         b.mark(("operators", "or"), n, vcol)
     elif word == "ACT":
@@ -324,8 +324,8 @@ def _finish_variable(b: Builder, block, pending) -> None:
 
 # --- writing ---------------------------------------------------------------------------------
 METHOD_OUT = {"centroid": "COG", "bisector": "COA", "mom": "MM", "som": "LM", "lom": "RM"}
-AND_OUT = {"min": "MIN", "product": "PROD"}
-OR_OUT = {"max": "MAX", "probsum": "ASUM"}
+AND_OUT = {k: f for f, k in AND.items()}
+OR_OUT = {k: f for f, k in OR.items()}
 
 
 def write(spec) -> str:
@@ -348,6 +348,10 @@ def write(spec) -> str:
     if spec.kind == "tsukamoto" or (spec.kind == "sugeno" and any(o.defuzzify != "wtaver" for o in spec.outputs)):
         refuse_at(Location(spec.source), f"FCL holds Mamdani systems and Sugeno ones with constant terms and a "
                                          f"weighted average (METHOD : COGS), not this {spec.kind} one: write .fll")
+    for what, name, table in (("and", spec.and_op, AND_OUT), ("or", spec.or_op, OR_OUT)):
+        if name not in table:
+            refuse_at(Location(spec.source), f"'{what}: {name}' has no FCL operator ({', '.join(table.values())}): "
+                                             "write .fll")
     accu = S_NORMS[spec.aggregation].fcl
     if accu is None:
         refuse_at(Location(spec.source), f"aggregation {spec.aggregation} has no FCL ACCU ({', '.join(ACCU)}): "

@@ -29,12 +29,12 @@ from ..operators import AGGREGATIONS, IMPLICATIONS, S_NORMS, SUGENO_TERMS, T_NOR
 from ..operators import WEIGHTED as WEIGHTED_DEFUZZ
 from ..spec import And, Is, Or, atoms
 
-AND = {"min": "min", "prod": "product"}
+AND = {T_NORMS[k].fis: k for k in T_NORMS if T_NORMS[k].fis}
 IMP = {T_NORMS[k].fis: k for k in IMPLICATIONS if T_NORMS[k].fis}
 AGG = {S_NORMS[k].fis: k for k in AGGREGATIONS if S_NORMS[k].fis}
 WEIGHTED = {m: k for k, (m, _) in WEIGHTED_DEFUZZ.items()}
 SUGENO_MFS = {f.fis: k for k, f in SUGENO_TERMS.items()}
-OR = {"max": "max", "probor": "probsum"}
+OR = {S_NORMS[k].fis: k for k in S_NORMS if S_NORMS[k].fis}
 DEFUZZ = {"centroid": "centroid", "bisector": "bisector", "mom": "mom", "som": "som", "lom": "lom"}
 _SECTION = re.compile(r"^\[(System|Input(\d+)|Output(\d+)|Rules)\]\s*$")
 # the keys MATLAB's writefis and fuzzylite's FisExporter write; any other key (a typo such as
@@ -167,7 +167,7 @@ def _system(b: Builder, system: dict) -> None:
             value, n, col = system[key]
             v = _unquote(value)
             if v not in table:
-                b.refuse(n, col, f"{key}={value} has no scikit-fuzzy equivalent; supported: "
+                b.refuse(n, col, f"{key}={value} is not one fuzzycloth evaluates; supported: "
                                  f"{', '.join(table)} (nearest: {nearest})")
             ops[op] = table[v]
             b.mark(("operators", op), n, col)
@@ -372,8 +372,8 @@ def finish(doc: Document) -> Document:
 
 
 # --- writing ---------------------------------------------------------------------------------
-AND_OUT = {"min": "min", "product": "prod"}
-OR_OUT = {"max": "max", "probsum": "probor"}
+AND_OUT = {k: f for f, k in AND.items()}
+OR_OUT = {k: f for f, k in OR.items()}
 
 
 def _flat(e, rule, spec):
@@ -406,6 +406,10 @@ def write(spec) -> str:
     if spec.kind == "sugeno" and spec.aggregation != "sum":
         refuse_at(Location(spec.source), f"MATLAB's Sugeno output weighs each rule once (aggregation sum); this file "
                                          f"joins rules on one term with {spec.aggregation}: write .fll")
+    for what, name, table in (("and", spec.and_op, AND_OUT), ("or", spec.or_op, OR_OUT)):
+        if name not in table:
+            refuse_at(Location(spec.source), f"'{what}: {name}' has no .fis method ({', '.join(table.values())}): "
+                                             "write .fll")
     imp = T_NORMS[spec.implication].fis if spec.kind == "mamdani" else "prod"
     agg = S_NORMS[spec.aggregation].fis
     if agg is None:

@@ -33,8 +33,8 @@ from ..operators import S_NORMS, SUGENO_TERMS, T_NORMS, WEIGHTED, default_aggreg
 from ._common import (FL_REFUSED, DEFAULT_POINTS, Builder, Unsupported, apply_extras, extras_of, fuzzylite_rule,
                       fuzzylite_term, header_lines, num, number, numbers, read_extras, TO_FUZZYLITE)
 
-CONJUNCTIONS = {"Minimum": "min", "AlgebraicProduct": "product"}
-DISJUNCTIONS = {"Maximum": "max", "AlgebraicSum": "probsum"}
+CONJUNCTIONS = {T_NORMS[k].fll: k for k in T_NORMS}
+DISJUNCTIONS = {S_NORMS[k].fll: k for k in S_NORMS}
 DEFUZZIFIERS = {"Centroid": "centroid", "Bisector": "bisector", "MeanOfMaximum": "mom",
                 "SmallestOfMaximum": "som", "LargestOfMaximum": "lom"}
 WEIGHTED_CLASSES = {fll: name for name, (_, fll) in WEIGHTED.items()}
@@ -58,7 +58,7 @@ def _norm(b, value, col, line, allowed: dict, what: str, nearest: str):
     if v in NONE:
         return None
     if v not in allowed:
-        b.refuse(line, col, f"{what} {v} has no scikit-fuzzy equivalent; supported: {', '.join(allowed)} "
+        b.refuse(line, col, f"{what} {v} is not one fuzzycloth evaluates; supported: {', '.join(allowed)} "
                             f"(nearest: {nearest})")
     return allowed[v]
 
@@ -314,8 +314,8 @@ def _variable_property(b: Builder, kind: str, name: str, key: str, value: str, n
 
 
 # --- writing ---------------------------------------------------------------------------------
-AND_NAMES = {"min": "Minimum", "product": "AlgebraicProduct"}
-OR_NAMES = {"max": "Maximum", "probsum": "AlgebraicSum"}
+AND_NAMES = {v: k for k, v in CONJUNCTIONS.items()}
+OR_NAMES = {v: k for k, v in DISJUNCTIONS.items()}
 DEFUZZ_NAMES = {v: k for k, v in DEFUZZIFIERS.items()}
 
 
