@@ -12,6 +12,14 @@ def refuse_at(location: Location, message: str):
     raise InputError(Problem(location, message))
 
 
+def refuse_operators(spec, and_names: dict, or_names: dict, what: str) -> None:
+    """Refuse, located at the file, an and/or operator the target format has no name for."""
+    for key, name, table in (("and", spec.and_op, and_names), ("or", spec.or_op, or_names)):
+        if name not in table:
+            refuse_at(Location(spec.source), f"'{key}: {name}' has no {what} ({', '.join(table.values())}): "
+                                             "write .fll")
+
+
 def refuse_term(spec, v, t, target: str):
     refuse_at(t.location, f"term '{t.label}' of '{v.name}' is a {t.shape}, which {target} has no term for; "
                           "use trimf or trapmf (the same points) instead")

@@ -24,7 +24,7 @@ from ...errors import Location, suggest
 from ...yamlsource import Document
 from ._common import (DEFAULT_POINTS, MATLAB_MFS, MATLAB_OTHER, TO_MATLAB, Builder, Unsupported, apply_extras,
                       extras_of, hedged_term, header_lines, num, number, numbers, read_extras)
-from ._write import push_not, refuse_at, refuse_term
+from ._write import push_not, refuse_at, refuse_operators, refuse_term
 from ..operators import AGGREGATIONS, IMPLICATIONS, S_NORMS, SUGENO_TERMS, T_NORMS
 from ..operators import WEIGHTED as WEIGHTED_DEFUZZ
 from ..spec import And, Is, Or, atoms
@@ -406,10 +406,7 @@ def write(spec) -> str:
     if spec.kind == "sugeno" and spec.aggregation != "sum":
         refuse_at(Location(spec.source), f"MATLAB's Sugeno output weighs each rule once (aggregation sum); this file "
                                          f"joins rules on one term with {spec.aggregation}: write .fll")
-    for what, name, table in (("and", spec.and_op, AND_OUT), ("or", spec.or_op, OR_OUT)):
-        if name not in table:
-            refuse_at(Location(spec.source), f"'{what}: {name}' has no .fis method ({', '.join(table.values())}): "
-                                             "write .fll")
+    refuse_operators(spec, AND_OUT, OR_OUT, ".fis method")
     imp = T_NORMS[spec.implication].fis if spec.kind == "mamdani" else "prod"
     agg = S_NORMS[spec.aggregation].fis
     if agg is None:
