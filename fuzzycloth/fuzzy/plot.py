@@ -42,8 +42,13 @@ def plot_system(spec: FuzzySystemSpec, evaluator: Evaluator, path: str | Path) -
         return ax
     for v in variables:
         ax = next_cell()
-        for t in v.terms:
-            ax.plot(prep.grids[v.name], prep.mfs[(v.name, t.label)], label=t.label, lw=1.4)
+        for j, t in enumerate(v.terms):
+            if (v.name, t.label) in prep.mfs:
+                ax.plot(prep.grids[v.name], prep.mfs[(v.name, t.label)], label=t.label, lw=1.4, color=f"C{j % 10}")
+            elif t.shape == "constant":       # a Sugeno singleton: a stem at its value
+                ax.vlines(t.params[0], 0.0, 1.0, label=f"{t.label} = {t.params[0]:g}", lw=1.4, color=f"C{j % 10}")
+            else:                             # a linear Sugeno term is a function of the inputs, not a set
+                ax.plot([], [], label=f"{t.label}: linear [{', '.join(f'{p:g}' for p in t.params)}]")
         extra = f", defuzzify {v.defuzzify}" if v.kind == "output" else ""
         ax.set_title(f"{v.kind} '{v.name}' ({len(v.terms)} terms{extra})", fontsize=10)
         ax.set_ylim(-0.02, 1.08)

@@ -84,3 +84,10 @@ def test_no_fire_nan_is_refused_where_the_cloth_needs_a_number(tmp_path):
     assert f"{p}:24:3: output 'displacement' says 'no_fire: nan', but a cloth controller needs a number" in r.stderr
     r = _cli("rules", "show", p, "--quiet")     # evaluation accepts it
     assert r.returncode == 0, r.stderr
+
+
+def test_rules_plot_draws_a_sugeno_file(tmp_path):
+    out = tmp_path / "s.png"
+    r = _cli("rules", "plot", SUGENO, "-o", out, "--quiet")
+    assert r.returncode == 0 and "Traceback" not in r.stderr, r.stderr
+    assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
