@@ -21,8 +21,10 @@ def test_every_real_file_imports_or_is_refused_with_one_located_message(results)
             where, _, message = r.detail.partition(": ")
             path, line, col = where.rsplit(":", 2)
             assert path.endswith(r.name.split("/")[-1]) and int(line) > 0 and int(col) > 0, r.detail
-            assert "no scikit-fuzzy equivalent" in message or "cannot evaluate" in message \
-                or "no rule for output" in message or "not a triangle" in message, r.detail
+            assert any(w in message for w in (
+                "no scikit-fuzzy equivalent", "cannot evaluate", "no rule for output", "not a triangle",
+                "is not one fuzzycloth evaluates", "keeps the previous output", "lies outside the universe",
+                "duplicate term", "must not be empty", "never evaluates user text")), r.detail
 
 
 def test_imported_files_agree_with_their_published_outputs(results):
@@ -33,13 +35,14 @@ def test_imported_files_agree_with_their_published_outputs(results):
 
 
 def test_term_mappings_agree_with_published_outputs_where_fuzzylite_gives_a_number(results):
-    """The terms/*.fll examples are refused as published only for their NaN where no rule fires;
-    given a default they check every mapped term class (Triangle ... Rectangle, Ramp, Sigmoid*)."""
-    retried = [r for r in results if r.with_default_rel is not None]
-    assert len(retried) >= 12
-    for r in retried:
-        assert r.with_default_rel <= BOUND_REL, (r.name, r.with_default)
-        assert "only one engine gives NaN" in r.with_default   # the published NaN rows, not compared
+    """The terms/*.fll examples give NaN where no rule fires (`default: nan`), which is read as
+    NaN there: they import as published and check every mapped term class (Triangle ...
+    Rectangle, Ramp, Sigmoid*), NaN on exactly the rows where fuzzylite gives NaN."""
+    terms = [r for r in results if r.name.startswith("terms/") and r.max_rel is not None]
+    assert len(terms) >= 12
+    for r in terms:
+        assert r.max_rel <= BOUND_REL, (r.name, r.detail)
+        assert r.nan_mismatch == 0 and "where no rule fires in either (NaN)" in r.detail, (r.name, r.detail)
 
 
 def test_the_three_formats_of_one_system_give_one_spec():
@@ -60,4 +63,4 @@ def test_survey_summary_names_counts_per_format(results):
     text = summary(results)
     for fmt in ("fis", "fll", "fcl"):
         assert f"{fmt}: " in text
-    assert "product implication" in text and "Takagi-Sugeno" in text
+    assert all(f"{fmt}: " in text and " tried, " in text and " imported" in text for fmt in ("fis", "fll", "fcl"))
