@@ -71,7 +71,11 @@ def construct(message: str) -> str:
                           (r"aggregation|AggMethod|ACCU", "aggregation other than max"),
                           (r"no rule for output", "default NaN where no rule fires"),
                           (r"the term (\w+) has no", None), (r"points are not a triangle", "general Discrete term"),
-                          (r"OrMethod|disjunction|AndMethod|conjunction", "norm without skfuzzy equivalent")]:
+                          (r"OrMethod|disjunction|AndMethod|conjunction", "norm without skfuzzy equivalent"),
+                          (r"RuleBlock", "several rule blocks"), (r"lock-previous", "lock-previous"),
+                          (r"lies outside the universe", "term centre outside the range"),
+                          (r"duplicate term", "duplicate term names"), (r"must not be empty", "input without terms"),
+                          (r"the hedge", "hedge"), (r"Function", "Function term")]:
         m = re.search(pattern, message)
         if m:
             return name or f"{m.group(1)} term"
