@@ -74,7 +74,11 @@ def construct(message: str) -> str:
                           (r"no rule for output", "default NaN where no rule fires"),
                           (r"the term (\w+) has no", None), (r"points are not a triangle", "general Discrete term"),
                           (r"OrMethod|disjunction|AndMethod|conjunction", "norm without skfuzzy equivalent"),
-                          (r"is an output; a condition can only name inputs", "an output in a condition (chained)")]:
+                          (r"is an output; a condition can only name inputs", "an output in a condition (chained)"),
+                          (r"RuleBlock", "several rule blocks"), (r"lock-previous", "lock-previous"),
+                          (r"lies outside the universe", "term centre outside the range"),
+                          (r"duplicate term", "duplicate term names"), (r"must not be empty", "input without terms"),
+                          (r"the hedge", "hedge"), (r"Function", "Function term")]:
         m = re.search(pattern, message)
         if m:
             return name or f"{m.group(1)} term"
