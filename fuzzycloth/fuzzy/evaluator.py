@@ -783,7 +783,9 @@ class Evaluator:
             if self.build_with == "exact" and not self.pointwise:
                 info.setdefault("exact_vs_skfuzzy", {})[o.name] = off / self._ranges[o.name]
         info["held_out_confirms"] = confirms
-        sampling = input_sampling(self.spec, probes)
+        # what sampling the input terms costs against their exact semantics: the skfuzzy path samples
+        # them; the pointwise path (the reference of systems skfuzzy cannot hold) evaluates them exactly
+        sampling = {} if self.pointwise else input_sampling(self.spec, probes)
         return Deviation(max_abs, max_rel, worst, points, self.method, where, counts, bound,
                          {o: b / self._ranges[o] for o, b in bound.items()},
                          {o: d / self._ranges[o] for o, d in sampling.items()})

@@ -534,7 +534,7 @@ def _read_grid_entry(data: bytes, gkey: str, ev, secret: bytes):
         if not np.all(np.isfinite(v)) or v.min() < lo - pad or v.max() > hi + pad:
             raise BadCacheEntry(f"the grid of '{o.name}' leaves its universe [{lo:g}, {hi:g}]")
         values[o.name] = _frozen(v)
-    extra = {k: dev.get(k) for k in ("worst_kind", "probes", "bound", "bound_rel")}
+    extra = {k: dev.get(k) for k in ("worst_kind", "probes", "bound", "bound_rel", "sampling_rel")}
     if not all(isinstance(v, dict) for v in extra.values()) or not isinstance(dev.get("points"), int):
         raise BadCacheEntry("its metadata is not in the expected form")
     deviation = Deviation(max_abs=dev["max_abs"], max_rel=dev["max_rel"], worst_input=dev["worst_input"],

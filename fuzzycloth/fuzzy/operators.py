@@ -113,28 +113,9 @@ def sugeno_value(shape: str, params, xs: list) -> np.ndarray:
     raise KeyError(shape)
 
 
-def _sigmoid_inverse(y, p):
-    b, c = p
-    with np.errstate(all="ignore"):
-        return b + np.log(1.0 / y - 1.0) / -c
-
-
-def _s_inverse(y, p):
-    a, b = p
-    return np.where(y <= 0.5, a + (b - a) * np.sqrt(y / 2.0), b - (b - a) * np.sqrt((1.0 - y) / 2.0))
-
-
-def _z_inverse(y, p):
-    a, b = p
-    return np.where(y <= 0.5, b - (b - a) * np.sqrt(y / 2.0), a + (b - a) * np.sqrt((1.0 - y) / 2.0))
-
-
-# Tsukamoto: the x where a monotonic term's membership equals y (pyfuzzylite's `tsukamoto()`)
-TSUKAMOTO_INVERSES: dict[str, Callable] = {
-    "sigmf": _sigmoid_inverse,
-    "smf": _s_inverse,
-    "zmf": _z_inverse,
-}
+# Tsukamoto: the x where a monotonic term's membership equals y (pyfuzzylite's `tsukamoto()`): the
+# shapes of the registry that carry an inverse (fuzzy.membership.SHAPES, `Shape.inverse`)
+TSUKAMOTO_INVERSES: dict[str, Callable] = {n: s.inverse for n, s in SHAPES.items() if s.inverse is not None}
 
 
 # what a term's `shape:` and an output's `defuzzify:` may name, over all kinds (the schema's

@@ -437,7 +437,9 @@ def _variable(doc: Document, problems: ProblemList, name: str, kind: str, skip: 
                    no_fire=float(v["no_fire"]) if "no_fire" in v else None,
                    out_of_range=v.get("out_of_range", "clip"), unit=v.get("unit"), observe=v.get("observe"),
                    location=doc.at(base, key=True), title=v.get("title", ""))
-    if "no_fire" in v and v["no_fire"] != "nan" and not lo <= v["no_fire"] <= hi:   # nan: NaN where no rule fires
+    # nan: NaN where no rule fires; a Sugeno output's universe samples nothing (its terms are functions
+    # of the inputs), so its no_fire may lie outside it (jFuzzyLogic's DEFAULT := 0 beside singletons 10..100)
+    if "no_fire" in v and v["no_fire"] != "nan" and _system_kind(doc) == "mamdani" and not lo <= v["no_fire"] <= hi:
         problems.error(doc.at(base + ("no_fire",)),
                        f"no_fire {v['no_fire']:g} lies outside the universe [{lo:g}, {hi:g}] of '{name}'")
     if not problems.errors:

@@ -374,13 +374,20 @@ rules:
 
 
 def test_every_shape_has_a_test_and_is_in_the_schema():
-    assert set(VALID) == set(SHAPES)
+    """A shape skfuzzy has a function for is tested against it here; one it has none for (fuzzylite's
+    term classes) against pyfuzzylite's own term, in tests/interop/test_terms.py."""
+    import re
+    from pathlib import Path
+    cases = (Path(__file__).resolve().parents[1] / "interop" / "test_terms.py").read_text()
+    tested_by_fuzzylite = set(re.findall(r'\("([A-Za-z]+)", \[', cases[cases.index("CASES = ["):]))
+    for name, shape in SHAPES.items():
+        assert name in VALID or (shape.fuzzylite and shape.fuzzylite[0] in tested_by_fuzzylite), name
     from fuzzycloth.fuzzy.operators import SUGENO_TERMS   # and the Sugeno output functions
     assert set(load_schema("rules-1")["$defs"]["terms"]["additionalProperties"]["properties"]["shape"]["enum"]) \
         == set(SHAPES) | set(SUGENO_TERMS)
 
 
-@pytest.mark.parametrize("shape", sorted(SHAPES))
+@pytest.mark.parametrize("shape", sorted(VALID))
 def test_every_shape_is_accepted_and_equals_skfuzzy(shape, sk):
     params, reference = VALID[shape]
     spec = load_rules(f"{shape}.yaml", text=ONE_TERM.format(shape=shape, params=params))

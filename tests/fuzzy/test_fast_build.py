@@ -21,13 +21,16 @@ from skfuzzy import control as ctrl
 from fuzzycloth.fuzzy import compile as C
 from fuzzycloth.fuzzy import defuzz_numba
 from fuzzycloth.fuzzy import evaluator as E
+from fuzzycloth.fuzzy.operators import skfuzzy_can_hold
 from fuzzycloth.fuzzy.inference import consequent_values, consequent_values_numpy, consequent_values_plain
 from fuzzycloth.fuzzy.rulefile import load_rules
 from fuzzycloth.fuzzy.spec import And, Is, Not, Or
 
 ROOT = Path(__file__).resolve().parents[2]
 HERE = Path(__file__).resolve().parent
-SHIPPED = sorted((ROOT / "rules").glob("*.yaml"))
+#: the shipped designs skfuzzy can hold (the rest, Sugeno ones, have the pointwise path as their
+#: reference: tests/fuzzy/test_pointwise_evaluator.py)
+SHIPPED = [p for p in sorted((ROOT / "rules").glob("*.yaml")) if skfuzzy_can_hold(load_rules(p))]
 SMALL = HERE / "table_rules" / "flat_cut_at_a_level.yaml"
 GRID = HERE / "grid_rules" / "tipper_small.yaml"
 METHODS = ["centroid", "bisector", "mom", "som", "lom"]

@@ -51,6 +51,14 @@ def gbellmf(x, a, b, c):
     return 1.0 / (1.0 + np.abs((np.asarray(x, dtype=float) - c) / a) ** (2 * b))
 
 
+def gauss2mf(x, s1, c1, s2, c2):
+    """MATLAB's gauss2mf [sigma1 c1 sigma2 c2]: the left Gaussian below c1, the right one above c2, 1 between."""
+    x = np.asarray(x, dtype=float)
+    left = np.where(x < c1, np.exp(-((x - c1) ** 2) / (2 * s1 ** 2)), 1.0)
+    right = np.where(x > c2, np.exp(-((x - c2) ** 2) / (2 * s2 ** 2)), 1.0)
+    return left * right
+
+
 def sigmf(x, a, c):
     return 1.0 / (1.0 + np.exp(-a * (np.asarray(x, dtype=float) - c)))
 
@@ -62,7 +70,7 @@ def points(x, *p):
 
 
 MATLAB = {"trimf": (trimf, 3), "trapmf": (trapmf, 4), "gaussmf": (gaussmf, 2), "gbellmf": (gbellmf, 3),
-          "sigmf": (sigmf, 2)}
+          "sigmf": (sigmf, 2), "gauss2mf": (gauss2mf, 4)}
 # fuzzycloth's spec parameters -> these functions (the .fcl side)
 FROM_SPEC = {"trimf": lambda p: (trimf, p), "trapmf": lambda p: (trapmf, p),
              "gaussmf": lambda p: (gaussmf, (p[1], p[0])), "gbellmf": lambda p: (gbellmf, p),
@@ -75,11 +83,12 @@ class Unreadable(Exception):
 
 # --- a system: what the evaluator needs -----------------------------------------------------------
 class System:
-    def __init__(self, inputs, outputs, rules, and_op, or_op, defuzz):
+    def __init__(self, inputs, outputs, rules, and_op, or_op, defuzz, *, sugeno=False, imp="min", agg="max"):
         self.inputs = inputs      # [(lo, hi, [(f, params)])]
-        self.outputs = outputs    # [(lo, hi, [(f, params)], no_fire)]
+        self.outputs = outputs    # [(lo, hi, [(f, params)], no_fire)]; Sugeno: [(lo, hi, [coefficients], no_fire)]
         self.rules = rules        # [(condition, {output index: term index}, weight)]
         self.and_op, self.or_op, self.defuzz = and_op, or_op, defuzz
+        self.sugeno, self.imp, self.agg = sugeno, imp, agg
 
     def breakpoints(self, k):
         """Parameters of input k's terms that are kinks (feet, peaks, corners, points' x)."""
@@ -98,14 +107,39 @@ class System:
         mu = [[f(x[:, k], *p) for f, p in terms] for k, (_, _, terms) in enumerate(self.inputs)]
         strength = [np.asarray(self._cond(c, mu, len(x))) * w for c, _, w in self.rules]
         out = np.empty((len(x), len(self.outputs)))
+        if self.sugeno:
+            return self._sugeno(x, strength, out)
         for j, (lo, hi, terms, no_fire) in enumerate(self.outputs):
             grid = np.linspace(lo, hi, n_points[j])
             sets = [f(grid, *p) for f, p in terms]
             agg = np.zeros((len(x), grid.size))
             for (c, then, w), s in zip(self.rules, strength):
                 if j in then:
-                    agg = np.maximum(agg, np.minimum(s[:, None], sets[then[j]][None, :]))
+                    cut = (np.minimum(s[:, None], sets[then[j]][None, :]) if self.imp == "min"
+                           else s[:, None] * sets[then[j]][None, :])
+                    agg = (np.maximum(agg, cut) if self.agg == "max" else agg + cut if self.agg == "sum"
+                           else agg + cut - agg * cut)
             out[:, j] = [self._defuzz(grid, row, no_fire) for row in agg]
+        return out
+
+    def _sugeno(self, x, strength, out):
+        """Each output term's firing (its rules' strengths joined by the aggregation: MATLAB's 'sum'
+        is every rule on its own), times its value at x (a constant, or c1 x1 + ... + cn xn + c0),
+        weighted-averaged ('wtaver') or summed ('wtsum')."""
+        for j, (_, _, terms, no_fire) in enumerate(self.outputs):
+            w = np.zeros((len(x), len(terms)))
+            for (c, then, _), s in zip(self.rules, strength):
+                if j in then:
+                    t = then[j]
+                    w[:, t] = (np.maximum(w[:, t], s) if self.agg == "max" else w[:, t] + s if self.agg == "sum"
+                               else w[:, t] + s - w[:, t] * s)
+            z = np.stack([np.full(len(x), c[0]) if len(c) == 1 else x @ np.asarray(c[:-1]) + c[-1] for c in terms], axis=1)
+            total = w.sum(axis=1)
+            num = (w * z).sum(axis=1)
+            if self.defuzz == "wtsum":
+                out[:, j] = np.where(total > 0, num, no_fire)
+            else:
+                out[:, j] = np.where(total > 0, num / np.where(total > 0, total, 1.0), no_fire)
         return out
 
     def _cond(self, c, mu, n):
@@ -154,10 +188,10 @@ def read_fis(text: str) -> System:
             sections[-1][1][k.strip().lower()] = v.strip()
     system = next(d for n, d, _ in sections if n == "system")
     unq = lambda v: v.strip().strip("'").lower()
-    if unq(system.get("type", "'mamdani'")) != "mamdani":
-        raise Unreadable("Sugeno system")
-    if unq(system.get("impmethod", "'min'")) != "min" or unq(system.get("aggmethod", "'max'")) != "max":
-        raise Unreadable("implication or aggregation other than min / max")
+    sugeno = unq(system.get("type", "'mamdani'")) == "sugeno"
+    imp, agg = unq(system.get("impmethod", "'min'")), unq(system.get("aggmethod", "'max'"))
+    if imp not in ("min", "prod") or agg not in ("max", "sum", "probor"):
+        raise Unreadable(f"implication {imp} or aggregation {agg}")
 
     def variable(d):
         lo, hi = (float(v) for v in d["range"].strip("[]").split())
@@ -167,6 +201,9 @@ def read_fis(text: str) -> System:
             if mf is None:
                 break
             m = re.fullmatch(r"'?(.*?)'?\s*:\s*'(\w+)'\s*,\s*\[(.*)\]", mf)
+            if m.group(2) in ("constant", "linear"):      # a Sugeno output: its coefficients
+                terms.append(tuple(float(v) for v in m.group(3).split()))
+                continue
             f, count = MATLAB[m.group(2)]
             terms.append((f, tuple(float(v) for v in m.group(3).split()[:count])))
         return lo, hi, terms
@@ -189,7 +226,7 @@ def read_fis(text: str) -> System:
         rules.append((cond, then, float(weight)))
     defuzz = unq(system.get("defuzzmethod", "'centroid'"))
     return System(ins, outs, rules, unq(system.get("andmethod", "'min'")), unq(system.get("ormethod", "'max'")),
-                  defuzz)
+                  defuzz, sugeno=sugeno, imp="prod" if sugeno else imp, agg="sum" if sugeno else agg)
 
 
 # --- an .fcl file's structure, from the loaded spec --------------------------------------------------
@@ -199,6 +236,9 @@ def from_spec(spec) -> System:
     def terms(v):
         out = []
         for t in v.terms:
+            if t.shape in ("constant", "linear"):      # a Sugeno output: its coefficients
+                out.append(tuple(t.params))
+                continue
             if t.shape not in FROM_SPEC:
                 raise Unreadable(f"term shape {t.shape}")
             out.append(FROM_SPEC[t.shape](tuple(t.params)))
@@ -220,5 +260,9 @@ def from_spec(spec) -> System:
     ins = [(v.universe[0], v.universe[1], terms(v)) for v in spec.inputs]
     outs = [(v.universe[0], v.universe[1], terms(v), v.no_fire if v.no_fire is not None else math.nan)
             for v in spec.outputs]
+    if spec.implication not in ("min", "product") or spec.aggregation not in ("max", "sum", "probsum"):
+        raise Unreadable(f"implication {spec.implication} or aggregation {spec.aggregation}")
     return System(ins, outs, rules, "min" if spec.and_op == "min" else "prod",
-                  "max" if spec.or_op == "max" else "probor", spec.outputs[0].defuzzify)
+                  "max" if spec.or_op == "max" else "probor", spec.outputs[0].defuzzify,
+                  sugeno=spec.kind == "sugeno", imp="min" if spec.implication == "min" else "prod",
+                  agg={"max": "max", "sum": "sum", "probsum": "probor"}[spec.aggregation])

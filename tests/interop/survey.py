@@ -106,10 +106,13 @@ def survey() -> list[Outcome]:
         from fuzzycloth.fuzzy.evaluator import Evaluator
         ev = Evaluator(report.spec)
         cmp = evaluate_file(report.spec, fld, outside="clip", evaluator=ev)
-        exact = evaluate_file(report.spec, fld, outside="clip", evaluator=ExactInputsEvaluator(report.spec))
+        if ev.pointwise:     # Sugeno, Tsukamoto, other operators: already the exact memberships
+            exact = cmp
+        else:
+            exact = evaluate_file(report.spec, fld, outside="clip", evaluator=ExactInputsEvaluator(report.spec))
         results.append(Outcome(fmt, name, "imported", cmp.describe(), max(cmp.max_rel.values()),
                                sum(cmp.nan_mismatch.values()), exact_rel=max(exact.max_rel.values()),
-                               sampling_rel=max(ev.deviation.sampling_rel.values())))
+                               sampling_rel=max(ev.deviation.sampling_rel.values(), default=0.0)))
     return results
 
 

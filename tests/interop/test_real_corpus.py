@@ -18,18 +18,13 @@ from .conftest import DATA, fuzzylite_examples
 from .reference_fis import read_fis, trapmf, trimf
 
 # refused, and for what (the construct the message names)
-REFUSED = {"Maja1211__fuzzy.fis": "Takagi-Sugeno", "yahyanik__Untitled.fis": "Takagi-Sugeno",
-           "MakarenkoElena91__fuzzy.fcl": "COGS defuzzifies singletons",
-           "jcollinaszy__fuzzy.fcl": "COGS defuzzifies singletons",
-           "roszerne__fuzzy.fcl": "no general piecewise-linear (discrete) term",
-           "hjc2000__Untitled.fis": "rules must have at least 1 items",
-           "valeriot90__mamdani.fis": "product implication"}
+REFUSED = {"hjc2000__Untitled.fis": "rules must have at least 1 items"}
 # measured (deviation / output range) just beside a breakpoint, over one grid step (1e-3)
 BESIDE = {"AUVSL__controller.fis": 2.2e-3, "Dyrdak__fuzzy.fis": 0.041, "IamIlker0__fuzzy_controller.fis": 1.2e-3,
           "OzturkVedat__book_sales.fcl": 0.55, "Sudin101__fuzzy.fis": 0.45, "aleexiisscv__fuzzy.fis": 0.020,
           "arsellanur__Untitled.fis": 0.33, "danutel__fuzzy.fcl": 0.019, "jaedson-barbosa__fuzzy.fis": 2.0e-3,
           "julopsalar__Parking.fcl": 6.3e-3, "mdanko__fuzzy.fcl": 0.27, "nurnaff__fuzzy.fis": 4.0e-3,
-          "rein-wxy__fuzzy.fis": 1.2e-3}
+          "rein-wxy__fuzzy.fis": 1.2e-3, "roszerne__fuzzy.fcl": 1.3e-3}
 # on the random rows of a many-input file a row can fall within a grid step of a foot too
 GRID = {"Sudin101__fuzzy.fis": 1.2e-3, "aleexiisscv__fuzzy.fis": 1.0e-3}
 

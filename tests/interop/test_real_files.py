@@ -25,7 +25,8 @@ def test_every_real_file_imports_or_is_refused_with_one_located_message(results)
                 "no scikit-fuzzy equivalent", "cannot evaluate", "no rule for output", "not a triangle",
                 "is not one fuzzycloth evaluates", "keeps the previous output", "lies outside the universe",
                 "duplicate term", "must not be empty", "never evaluates user text",
-                "a condition can only name inputs")), r.detail   # (the last: fuzzylite chains outputs)
+                "a condition can only name inputs",              # fuzzylite chains outputs
+                "a conclusion cannot be hedged")), r.detail
 
 
 def test_imported_files_agree_with_their_published_outputs(results):

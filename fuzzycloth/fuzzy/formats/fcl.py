@@ -13,6 +13,7 @@ NaN where no rule fires). Other norms and several rule blocks are refused.
 """
 from __future__ import annotations
 
+import math
 import re
 
 from ...errors import suggest
@@ -174,6 +175,10 @@ def _ruleblock_line(b, word, body, s, n, col, ops) -> None:
         then = re.search(r"\bTHEN\b", text, re.I)
         if then and "," in text[then.end():]:     # jFuzzyLogic: 'THEN a IS x, b IS y' concludes on both
             text = text[:then.end()] + re.sub(r"\s*,\s*", " and ", text[then.end():])
+        if then:                                  # jFuzzyLogic: 'THEN (a IS x)': a conclusion in parentheses
+            paren = re.fullmatch(r"(\s*)\(([^()]*)\)(\s*(?:WITH\s+\S+)?\s*)", text[then.end():], re.I)
+            if paren:                             # (blanked, not removed: the columns stay the file's)
+                text = text[:then.end()] + paren.group(1) + " " + paren.group(2) + " " + paren.group(3)
         fuzzylite_rule(b, text, n, col + m.end())
         return
     value = _value_after(body, ":")
@@ -289,18 +294,33 @@ def _extent(definition: str) -> list[float]:
     return []
 
 
+def _singleton(definition: str):
+    """The value of a singleton term (`TERM t := 3.2;`), else None."""
+    try:
+        return float(definition)
+    except ValueError:
+        return None
+
+
 def _finish_variable(b: Builder, block, pending) -> None:
     kind, name, line0, _ = block
     v = b.data[kind][name]
     base = (kind, name)
     if pending["range"] is None:
         xs = []
+        singletons = [_singleton(d) for _, d, _, _, _ in pending["terms"]]
         for label, definition, n, lcol, dcol in pending["terms"]:
             xs += _extent(definition)
+        how = "as jFuzzyLogic does"
+        if kind == "outputs" and singletons and all(x is not None and math.isfinite(x) for x in singletons):
+            xs = singletons        # a singleton output: its values (one value: that value +- 0.5)
+            if min(xs) == max(xs):
+                xs = [xs[0] - 0.5, xs[0] + 0.5]
+                how = "its one singleton value +- 0.5"
         if not xs or len(xs) < 2 or min(xs) == max(xs):
             b.refuse(line0, 1, f"'{name}' has no RANGE; give 'RANGE := (low .. high);'")
         v["universe"] = [min(xs), max(xs)]
-        b.warn(line0, 1, f"'{name}' has no RANGE; its universe is taken from its terms, as jFuzzyLogic does: "
+        b.warn(line0, 1, f"'{name}' has no RANGE; its universe is taken from its terms, {how}: "
                          f"[{min(xs):g}, {max(xs):g}]")
     universe = tuple(v["universe"])
     for label, definition, n, lcol, dcol in pending["terms"]:
