@@ -304,6 +304,9 @@ def cmd_eval(args) -> int:
                                  check=check)
     for w in report.warnings:
         print(w, file=sys.stderr)
+    if getattr(args, "exact", False):       # the file's exact semantics, not the built evaluator's table
+        from ..fuzzy.pointwise import ExactEvaluator
+        ev = ExactEvaluator(report.spec)
     out = args.output if args.output else "-"
     if args.grid is not None:
         rows = evaluate_grid(report.spec, args.grid, out, evaluator=ev)
@@ -420,6 +423,9 @@ def _register_rule_files(rs) -> None:
     ev.add_argument("--nan-outside", action="store_true",
                     help="write NaN outputs for rows with an input outside its range (a note counts them)")
     ev.add_argument("-o", "--output", metavar="CSV", help="the CSV file to write (default: standard output)")
+    ev.add_argument("--exact", action="store_true",
+                    help="the file's exact semantics (MATLAB's and fuzzylite's): memberships at the input, no area "
+                         "floor, evaluated point by point instead of by the built (faster, sampled) evaluator")
     ev.add_argument("--quiet", action="store_true", help="no progress bar while the evaluator is built")
     ev.add_argument("--grid-table", action="store_true", help=GRID_TABLE)
     ev.set_defaults(func=cmd_eval)

@@ -370,3 +370,37 @@ def _plain_defuzz(xs, ys, method):
     top = max(ys)
     at = [xv for xv, yv in zip(xs, ys) if yv == top]
     return {"mom": sum(at) / len(at), "som": min(at), "lom": max(at)}[method]
+
+
+class ExactEvaluator:
+    """The pointwise path with an `Evaluator`'s interface (`evaluate`, `spec`, `method`,
+    `deviation`, `out_of_range`): the rule file's exact semantics, MATLAB's and fuzzylite's
+    (memberships at the crisp input, the output sampled on its `points`, no area floor), for
+    `rules eval --exact`. Inputs outside the universe are clipped or refused as the file says."""
+
+    method = "pointwise (exact)"
+    pointwise = True
+
+    def __init__(self, spec: FuzzySystemSpec):
+        self.spec = spec
+        self.deviation = _ExactDeviation()
+
+    def out_of_range(self, name: str) -> str:
+        return self.spec.variable(name).out_of_range
+
+    def evaluate(self, inputs: dict) -> dict:
+        from ..errors import RefusedInput
+        x = {}
+        for v in self.spec.inputs:
+            a = np.asarray(inputs[v.name], dtype=float)
+            if v.out_of_range == "error" and ((a < v.universe[0]) | (a > v.universe[1])).any():
+                raise RefusedInput(f"'{v.name}' outside its universe [{v.universe[0]:g}, {v.universe[1]:g}]")
+            x[v.name] = np.clip(a, *v.universe)
+        with np.errstate(all="ignore"):
+            return evaluate(self.spec, x)
+
+
+class _ExactDeviation:
+    def describe(self, reference: str = "") -> str:
+        return ("the exact semantics (--exact): memberships at the input, each output sampled on its own "
+                "points, no area floor; no table, so no deviation from them")

@@ -28,6 +28,7 @@ class Row:
     beside_dev: float | None = None  # the same on the rows just beside a breakpoint
     bound: float | None = None       # one output-grid step / range
     worst: str = ""                  # where the largest deviation is
+    exact_dev: float | None = None   # the largest of both for `rules eval --exact` (pointwise.ExactEvaluator)
 
     @property
     def max_dev(self):
@@ -90,25 +91,30 @@ def evaluate_one(path: Path, source: str = "") -> Row:
             else from_spec(spec)
     except Unreadable as e:
         return Row(path.name, source, "imported", f"not compared: the plain evaluator has no {e}")
+    from fuzzycloth.fuzzy.pointwise import ExactEvaluator
     x, n_grid = sample(system)
-    ev = Evaluator(spec)
-    ours = ev.evaluate({v.name: x[:, k] for k, v in enumerate(spec.inputs)})
+    inputs = {v.name: x[:, k] for k, v in enumerate(spec.inputs)}
+    ours = Evaluator(spec).evaluate(inputs)
+    exact = ExactEvaluator(spec).evaluate(inputs)
     ref = system.evaluate(x, [o.points for o in spec.outputs])
-    worst, where, bound, on_grid, beside = 0.0, "", 0.0, 0.0, 0.0
+    worst, where, bound, on_grid, beside, exact_dev = 0.0, "", 0.0, 0.0, 0.0, 0.0
+
+    def deviation(a, b, span):
+        dev = np.where(np.isnan(a) & np.isnan(b), 0.0, np.abs(a - b) / span)
+        return np.where(np.isnan(dev), np.inf, dev)
     for j, o in enumerate(spec.outputs):
         span = o.universe[1] - o.universe[0]
         bound = max(bound, 1.0 / (o.points - 1))
         a, b = np.asarray(ours[o.name], dtype=float), ref[:, j]
-        both_nan = np.isnan(a) & np.isnan(b)
-        dev = np.where(both_nan, 0.0, np.abs(a - b) / span)
-        dev = np.where(np.isnan(dev), np.inf, dev)
+        dev = deviation(a, b, span)
+        exact_dev = max(exact_dev, float(deviation(np.asarray(exact[o.name], dtype=float), b, span).max()))
         on_grid, beside = max(on_grid, float(dev[:n_grid].max())), max(beside, float(dev[n_grid:].max(initial=0)))
         i = int(np.argmax(dev))
         if dev[i] > worst or not where:
             worst = float(dev[i])
             at = ", ".join(f"{v.name}={x[i, k]:.6g}" for k, v in enumerate(spec.inputs))
             where = f"{o.name} at {at}: {a[i]:.6g} vs {b[i]:.6g}"
-    return Row(path.name, source, "imported", "", len(x), on_grid, beside, bound, where)
+    return Row(path.name, source, "imported", "", len(x), on_grid, beside, bound, where, exact_dev)
 
 
 def survey() -> list[Row]:
@@ -118,18 +124,19 @@ def survey() -> list[Row]:
 
 def table(rows) -> str:
     out = ["| file | source | status | why / worst point | points | deviation on the grid | beside breakpoints "
-           "| bound |", "|---|---|---|---|---|---|---|---|"]
+           "| --exact, both | bound |", "|---|---|---|---|---|---|---|---|---|"]
     f = lambda v: "" if v is None else f"{v:.3g}"
     for r in rows:
         out.append(f"| {r.name} | {r.source} | {r.status} | {(r.why or r.worst)[:150]} | {r.points or ''} | "
-                   f"{f(r.grid_dev)} | {f(r.beside_dev)} | {f(r.bound)} |")
+                   f"{f(r.grid_dev)} | {f(r.beside_dev)} | {f(r.exact_dev)} | {f(r.bound)} |")
     imported = [r for r in rows if r.status == "imported"]
     grid_ok = [r for r in imported if r.grid_dev is not None and r.grid_dev <= r.bound]
     matched = [r for r in grid_ok if r.beside_dev <= r.bound]
     out.append("")
     out.append(f"{len(rows)} files: {len(imported)} import, {len(rows) - len(imported)} refused; of those imported "
                f"{len(grid_ok)} match the plain evaluator within one output-grid step on the grid, {len(matched)} "
-               "also just beside every breakpoint")
+               "also just beside every breakpoint; with --exact (the exact semantics), "
+               f"{sum(1 for r in imported if r.exact_dev is not None and r.exact_dev <= r.bound)} on both")
     return "\n".join(out)
 
 

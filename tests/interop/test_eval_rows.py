@@ -63,3 +63,48 @@ def test_a_file_that_is_not_a_data_file_is_not_quoted(tmp_path):
         (msg,) = r.stderr.strip().splitlines()
         assert "root:" not in msg and "SECRET" not in msg and "abc123" not in msg and "HOME" not in msg, msg
         assert "the first line is not a header of input names" in msg and "'service'" in msg, msg
+
+
+def test_rules_eval_exact_gives_the_exact_semantics_beside_a_terms_foot(tmp_path):
+    """Just past a triangle's foot (0.0001 beyond 4 on a universe sampled every 0.01) the term is 0
+    in MATLAB's semantics, so only the other rule fires: `--exact` gives that rule's centroid; the
+    sampled evaluator lets the interpolated term fire weakly there, and says how far it is."""
+    rules = tmp_path / "r.fis"
+    rules.write_text("""[System]
+Name='r'
+Type='mamdani'
+NumInputs=1
+NumOutputs=1
+NumRules=2
+AndMethod='min'
+OrMethod='max'
+ImpMethod='min'
+AggMethod='max'
+DefuzzMethod='centroid'
+
+[Input1]
+Name='x'
+Range=[0 10.005]
+NumMFs=2
+MF1='a':'trimf',[0 2 4.00005]
+MF2='b':'trimf',[3 7 10]
+
+[Output1]
+Name='y'
+Range=[0 10]
+NumMFs=2
+MF1='lo':'trimf',[0 1 2]
+MF2='hi':'trimf',[8 9 10]
+
+[Rules]
+1, 1 (1) : 1
+2, 2 (1) : 1
+""")
+    data = tmp_path / "d.csv"
+    data.write_text("x\n4.0001\n")
+    def y(*extra):
+        r = run_cli("rules", "eval", rules, data, "--quiet", *extra)
+        assert r.returncode == 0, r.stderr
+        return float(r.stdout.strip().splitlines()[-1].split(",")[1])
+    assert abs(y("--exact") - 9.0) < 1e-9    # only 'b' fires: the centroid of the symmetric 'hi' clipped at mu_b
+    assert y() < 9.0 - 0.02                 # sampled (8.972): 'a' still fires a little and pulls it towards 'lo'

@@ -93,3 +93,18 @@ def test_the_plain_evaluator_reproduces_fuzzylites_published_outputs():
     ours = system.evaluate(data[:, :2], [1001])[:, 0]
     lo, hi = system.outputs[0][:2]
     assert np.max(np.abs(ours - data[:, 2])) / (hi - lo) < 2e-3
+
+
+# measured with --exact: Sudin101 on its random rows just past one output step (output sampling, not
+# the inputs: the same on the grid); danutel 0.019 beside a point term at 2e-05, the same as the
+# sampled path, so a difference of the two semantics there that is not understood yet
+EXACT_MISSES = {"Sudin101__fuzzy.fis": 1.2e-3, "danutel__fuzzy.fcl": 0.019}
+
+
+@pytest.mark.parametrize("name", [pytest.param(n, marks=pytest.mark.xfail(strict=True, reason=f"measured {EXACT_MISSES[n]:.2g}"))
+                                  if n in EXACT_MISSES else n for n in NAMES if n not in REFUSED])
+def test_rules_eval_exact_matches_the_plain_evaluator_on_the_grid_and_beside_every_breakpoint(name):
+    """`rules eval --exact` (pointwise.ExactEvaluator: memberships at the input, MATLAB's and
+    jFuzzyLogic's semantics) has none of the sampled evaluator's misses beside a term's foot."""
+    r = row(name)
+    assert r.exact_dev is not None and r.exact_dev <= r.bound, (r.exact_dev, r.worst)
