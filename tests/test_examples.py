@@ -189,7 +189,7 @@ def test_tuning_files_are_examples_too(tmp_path):
     assert r.returncode == 0 and "configs/tuning/sanity.yaml: ok (tuning:" in r.stdout, r.stderr
     r = cli("tune", "nosuch", cwd=tmp_path)
     assert r.returncode == 2 and r.stderr.count("\n") == 1 and "Traceback" not in r.stderr
-    assert "no shipped tuning file of that name; shipped tuning files: across_dt, claim_dt003, sanity" in r.stderr
+    assert "no shipped tuning file of that name; shipped tuning files: across_dt, claim_dt003, neighbour_dt003, sanity" in r.stderr
     assert not (tmp_path / "runs").exists()
 
 

@@ -155,7 +155,8 @@ def test_many_rules_are_checked(tmp_path):
     assert line.split(":")[1] == str(head.count("\n") + 2100), line
     line = one_message(check(write(tmp_path, head + "\n".join(rules) + "\n")), "limit skfuzzy_rules",
                        "FUZZYCLOTH_LIMIT_SKFUZZY_RULES", "2100 rules")
-    assert line.split(":")[1] == str(head.count("\n") + 151), line
+    from fuzzycloth.limits import SKFUZZY_RULES
+    assert line.split(":")[1] == str(head.count("\n") + SKFUZZY_RULES.value + 1), line
 
 
 def _six_inputs() -> str:

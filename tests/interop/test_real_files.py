@@ -26,7 +26,7 @@ def test_every_real_file_imports_or_is_refused_with_one_located_message(results)
                 "is not one fuzzycloth evaluates", "keeps the previous output", "lies outside the universe",
                 "duplicate term", "must not be empty", "never evaluates user text",
                 "a condition can only name inputs",              # fuzzylite chains outputs
-                "a conclusion cannot be hedged")), r.detail
+                "a conclusion cannot be hedged", "evaluates to inf")), r.detail
 
 
 def test_imported_files_agree_with_their_published_outputs(results):

@@ -174,9 +174,16 @@ def test_compare_says_why_the_first_ranks_first_and_shows_symplectic_euler_for_s
     assert f"`{other}`" in why and "For scale, symplectic euler on the same cases" in why
     # the sentence quotes the measured numbers of the table
     assert format(float(rows["symplectic_euler"]["error_rms"]), ".3g") in why
-    # the ranking rule: the smaller error ranks first, whatever the outcomes (both usable here)
-    assert float(rows[winner]["error_rms"]) <= float(rows[other]["error_rms"])
-    assert format(float(rows[winner]["error_rms"]), ".3g") in why and "is the smallest" in why
+    # the ranking rule: of the usable runs the smaller error ranks first, whatever their flags; a run
+    # that cannot be used (here tri3_mom, which gains 53 % of the energy exchanged at this length) is
+    # not ranked, and the sentence says so
+    unusable = {"diverged", "unstable", "failed"}
+    if rows[other]["outcome"] in unusable:
+        assert rows[winner]["outcome"] not in unusable and "It is the only ranked design" in why
+        assert f"`{other}` ({rows[other]['outcome']})" in why
+    else:
+        assert float(rows[winner]["error_rms"]) <= float(rows[other]["error_rms"])
+        assert format(float(rows[winner]["error_rms"]), ".3g") in why and "is the smallest" in why
     # one dt: no "largest ok dt" column, which could only repeat that dt
     assert ": largest ok Δt |" not in report and "With one Δt in the study" in report
     # control curves: one panel per design, readable, each design in its own colour

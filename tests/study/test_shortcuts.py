@@ -19,7 +19,9 @@ def test_compare_two_rule_files(tmp_path):
     assert code == 0, err
     rows = _rows(out / "results.csv")
     assert [r["design"] for r in rows] == ["tri3", "tri3_mom", "symplectic_euler", "symplectic_euler_x2"]   # one-step and two-substep symplectic Euler for scale
-    assert all(r["outcome"] in ("ok", "frozen", "saturated", "wrong_speed") and float(r["error_rms"]) > 0 for r in rows)
+    # tri3_mom gains 53 % of the energy exchanged over these 0.1 s (unstable, which outranks its wrong speed)
+    assert all(r["outcome"] in ("ok", "frozen", "saturated", "wrong_speed", "unstable") and float(r["error_rms"]) > 0
+               for r in rows)
     assert all(r["steps"] == "10" for r in rows)
     report = (out / "report.md").read_text()
     assert "Ranking rule" in report and "![control curves](control_curves.png)" in report

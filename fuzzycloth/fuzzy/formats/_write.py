@@ -10,6 +10,12 @@ from ..spec import And, Is, Not, Or
 DUALS = {("min", "max"), ("product", "probsum")}
 
 
+def system_location(spec):
+    """Where a refusal of the whole system (its kind, its operators) points: the first output's
+    name in the source file, whose terms and defuzzifier the format could not hold."""
+    return spec.outputs[0].location if spec.outputs else Location(spec.source)
+
+
 def refuse_at(location: Location, message: str):
     raise InputError(Problem(location, message))
 
@@ -18,7 +24,7 @@ def refuse_operators(spec, and_names: dict, or_names: dict, what: str) -> None:
     """Refuse, located at the file, an and/or operator the target format has no name for."""
     for key, name, table in (("and", spec.and_op, and_names), ("or", spec.or_op, or_names)):
         if name not in table:
-            refuse_at(Location(spec.source), f"'{key}: {name}' has no {what} ({', '.join(table.values())}): "
+            refuse_at(system_location(spec), f"'{key}: {name}' has no {what} ({', '.join(table.values())}): "
                                              "write .fll")
 
 

@@ -392,15 +392,15 @@ def write(spec) -> str:
         out += [f"FUZZIFY {v.name}", f"  RANGE := ({num(v.universe[0])} .. {num(v.universe[1])});"]
         out += [f"  TERM {t.label} := {term_text(spec, v, t)};" for t in v.own_terms]
         out += ["END_FUZZIFY", ""]
-    from ._write import refuse_at, refuse_operators
+    from ._write import refuse_at, refuse_operators, system_location
     from ...errors import Location
     if spec.kind == "tsukamoto" or (spec.kind == "sugeno" and any(o.defuzzify != "wtaver" for o in spec.outputs)):
-        refuse_at(Location(spec.source), f"FCL holds Mamdani systems and Sugeno ones with constant terms and a "
+        refuse_at(system_location(spec), f"FCL holds Mamdani systems and Sugeno ones with constant terms and a "
                                          f"weighted average (METHOD : COGS), not this {spec.kind} one: write .fll")
     refuse_operators(spec, AND_OUT, OR_OUT, "FCL operator")
     accu = S_NORMS[spec.aggregation].fcl
     if accu is None:
-        refuse_at(Location(spec.source), f"aggregation {spec.aggregation} has no FCL ACCU ({', '.join(ACCU)}): "
+        refuse_at(system_location(spec), f"aggregation {spec.aggregation} has no FCL ACCU ({', '.join(ACCU)}): "
                                          "write .fll")
     for v in spec.outputs:
         out += [f"DEFUZZIFY {v.name}", f"  RANGE := ({num(v.universe[0])} .. {num(v.universe[1])});"]

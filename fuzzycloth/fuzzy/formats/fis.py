@@ -25,7 +25,7 @@ from ...errors import Location, suggest
 from ...yamlsource import Document
 from ._common import (DEFAULT_POINTS, MATLAB_MFS, MATLAB_OTHER, TO_MATLAB, Builder, Unsupported, apply_extras,
                       extras_of, header_lines, named, num, number, numbers, read_extras)
-from ._write import push_not, refuse_at, refuse_operators, refuse_term
+from ._write import push_not, refuse_at, refuse_operators, refuse_term, system_location
 from ..operators import AGGREGATIONS, IMPLICATIONS, S_NORMS, SUGENO_TERMS, T_NORMS
 from ..operators import WEIGHTED as WEIGHTED_DEFUZZ
 from ..spec import And, Is, Or, atoms
@@ -418,15 +418,15 @@ def write(spec) -> str:
         refuse_at(spec.outputs[1].location, "the outputs are defuzzified differently; a .fis file has one "
                                             "DefuzzMethod for all outputs: write .fll or .fcl instead")
     if spec.kind == "tsukamoto":
-        refuse_at(Location(spec.source), "a .fis file holds Mamdani and Sugeno systems, not Tsukamoto: write .fll")
+        refuse_at(system_location(spec), "a .fis file holds Mamdani and Sugeno systems, not Tsukamoto: write .fll")
     if spec.kind == "sugeno" and spec.aggregation != "sum":
-        refuse_at(Location(spec.source), f"MATLAB's Sugeno output weighs each rule once (aggregation sum); this file "
+        refuse_at(system_location(spec), f"MATLAB's Sugeno output weighs each rule once (aggregation sum); this file "
                                          f"joins rules on one term with {spec.aggregation}: write .fll")
     refuse_operators(spec, AND_OUT, OR_OUT, ".fis method")
     imp = T_NORMS[spec.implication].fis if spec.kind == "mamdani" else "prod"
     agg = S_NORMS[spec.aggregation].fis
     if agg is None:
-        refuse_at(Location(spec.source), f"aggregation {spec.aggregation} has no .fis AggMethod (max, sum, probor): "
+        refuse_at(system_location(spec), f"aggregation {spec.aggregation} has no .fis AggMethod (max, sum, probor): "
                                          "write .fll or .fcl")
     extras = extras_of(spec)
     out = header_lines(spec, "%", "MATLAB FIS", extras)
