@@ -121,7 +121,7 @@ class BlockRunner:
         self.still_arrays = ((still.still, still.longest) if still is not None
                              else (np.zeros((1, 3), np.int32), np.zeros((1, 3), np.int32)))
         sat = self.sat = ctx.monitor("saturation")
-        self.sat_prm = (sat.scale, sat.lo, sat.hi) if sat is not None else (1.0, 0.0, 0.0)
+        self.sat_prm = (sat.scale, sat.lo, sat.hi) if sat is not None and not sat.per_input else (1.0, 0.0, 0.0)
         # the per-step arrays of a block
         P = len(self.nodes)
         self.sums = np.empty((cap, 8))

@@ -113,26 +113,27 @@ class ObservingWatch:
         seen = observe(self.observes, model, state.x, state.v, state.f_eff)
         return {name: np.asarray(seen[obs], dtype=float) * scale for name, obs, scale, _, _ in self.inputs}
 
+    def beyond_each(self, model, state) -> dict:
+        """{rule input: (N, 3) bool}: where that input lies beyond its operating range at `state`."""
+        x = self.rule_inputs(model, state)
+        with np.errstate(invalid="ignore"):
+            return {name: (x[name] < olo) | (x[name] > ohi) for name, _, _, _, (olo, ohi) in self.inputs}
+
     def beyond_counts(self, model, state, free) -> dict:
         """free: the free nodes (N,) or free components (N, 3)."""
-        x = self.rule_inputs(model, state)
         free = np.asarray(free, dtype=bool)
         free = free[:, None] if free.ndim == 1 else free
-        out = {}
-        with np.errstate(invalid="ignore"):
-            for name, _, _, _, (olo, ohi) in self.inputs:
-                out[name] = int((((x[name] < olo) | (x[name] > ohi)) & free).sum())
-        return out
+        return {name: int((b & free).sum()) for name, b in self.beyond_each(model, state).items()}
 
     def classify_state(self, model, state) -> dict:
         x = self.rule_inputs(model, state)
         shape = next(iter(x.values())).shape
-        clipped, beyond = np.zeros(shape, dtype=bool), np.zeros(shape, dtype=bool)
+        clipped = np.zeros(shape, dtype=bool)
+        beyond = np.logical_or.reduce(list(self.beyond_each(model, state).values()))
         xc = {}
         with np.errstate(invalid="ignore"):
-            for name, _, _, (lo, hi), (olo, ohi) in self.inputs:
+            for name, _, _, (lo, hi), _ in self.inputs:
                 clipped |= (x[name] < lo) | (x[name] > hi)
-                beyond |= (x[name] < olo) | (x[name] > ohi)
                 xc[name] = np.clip(x[name], lo, hi).ravel()
         fired = self._prep.fired(self._prep.activations(xc), self.output)
         no_fire = ~np.asarray(fired, dtype=bool).reshape(shape)

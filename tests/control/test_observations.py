@@ -368,3 +368,18 @@ def test_a_two_input_design_driven_past_its_inputs_is_counted_saturated():
     cold = simulate(_neighbour_scene(steps=30), progress=False).info
     assert cold["saturated_share"] < 0.10 and cold["outcome"] == "ok", cold["outcome_reason"]
     assert "inputs beyond the operating range: effective_force 0.0 %, neighbour_force 0.0 %" in cold["outcome_reason"]
+
+
+def test_a_two_input_design_runs_against_a_reference(tmp_path):
+    """With a solved reference the error is split between the nodes beyond the operating range and
+    the rest, which reads the saturation monitor of every input (it raised AttributeError for a rule
+    base of several inputs: every neighbour_force case of the shipped designs study failed)."""
+    proc = _cli("run", "paper_flag", "-o", tmp_path / "out", "--quiet", "--set", "stepper.dt=0.03",
+                "--set", "stepper.duration=null", "--set", "stepper.steps=12",
+                "--set", "stepper.controller.rules=neighbour_force", "--set", "stepper.controller.input_scale=14",
+                "--set", "outputs.plots=[]", "--set", "outputs.cloth_times=[]", cwd=tmp_path)
+    assert proc.returncode in (0, 1), proc.stderr
+    summary = json.loads((tmp_path / "out" / "summary.json").read_text())
+    text = json.dumps(summary)
+    assert summary["outcome"] != "failed" and "error_rms" in text and "saturated_share" in text
+    assert "error_rms_saturated" in text, sorted(summary)

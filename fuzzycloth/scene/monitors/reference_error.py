@@ -150,8 +150,7 @@ class ReferenceErrorMonitor(Monitor):
         if sat is None or state is None or getattr(state, "f_eff", None) is None:
             return
         free = ~ctx.model.pinned_mask(state.t)
-        u = np.asarray(state.f_eff, dtype=float) * sat.scale
-        beyond = ((u < sat.lo) | (u > sat.hi)).any(axis=1)
+        beyond = sat.beyond_nodes(ctx, state)
         for name, sel in (("saturated", beyond & free), ("not_saturated", ~beyond & free)):
             self.split[name][0] += float(np.dot(d[sel], d[sel]))
             self.split[name][1] += int(sel.sum())

@@ -7,6 +7,8 @@ counted per input, each on its own observation at every step; it is saturated wh
 inputs is, and the share reported is the largest (the reason names each input's)."""
 from __future__ import annotations
 
+import numpy as np
+
 from .. import outcome as O
 from ..record import Outcome
 from . import measure
@@ -47,6 +49,15 @@ class SaturationMonitor(Monitor):
         self.count += int(blk.beyond.sum())           # counted in the block (measure.beyond_count)
         self.total += self._n_free * blk.done
         return None
+
+    def beyond_nodes(self, ctx, state) -> np.ndarray:
+        """(N,) bool: the nodes with a rule input beyond its operating range at `state` (any
+        component; any input of a rule base of several), as the counts above see them."""
+        if self.per_input:
+            return np.logical_or.reduce(list(ctx.built.watch.beyond_each(ctx.model, state).values())).any(axis=1)
+        u = np.asarray(state.f_eff, dtype=float) * self.scale
+        with np.errstate(invalid="ignore"):
+            return ((u < self.lo) | (u > self.hi)).any(axis=1)
 
     def _free_at(self, ctx, t):
         pinned = ctx.model._pinned(t)
