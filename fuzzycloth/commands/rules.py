@@ -61,8 +61,7 @@ def system_kind_line(s) -> str:
     if skfuzzy_can_hold(s):
         return f"{s.kind}, compiled to skfuzzy"
     from ..fuzzy.operators import why_not_skfuzzy
-    return (f"{s.kind}, not compiled to skfuzzy (which is Mamdani only, with min implication and max "
-            f"aggregation; {why_not_skfuzzy(s)}): evaluated by fuzzycloth's pointwise evaluator")
+    return f"{s.kind}, not compiled to skfuzzy ({why_not_skfuzzy(s)}): evaluated by fuzzycloth's pointwise evaluator"
 
 
 def _rules_json(report, ev) -> dict:

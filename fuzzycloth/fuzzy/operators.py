@@ -150,7 +150,7 @@ def skfuzzy_can_hold(spec) -> bool:
 def why_not_skfuzzy(spec) -> str:
     """Why skfuzzy cannot hold a system, in a few words ('' when it can)."""
     if spec.kind != "mamdani":
-        return "skfuzzy is Mamdani only"
+        return "skfuzzy is Mamdani only, with min implication and max aggregation"
     asked = [f"{what} {name}" for what, name, ok in (
         ("implication", spec.implication, ("min",)), ("aggregation", spec.aggregation, ("max",)),
         ("and", spec.and_op, SKFUZZY_AND), ("or", spec.or_op, SKFUZZY_OR)) if name not in ok]

@@ -45,7 +45,8 @@ def test_table_holds_its_bound_against_the_pointwise_reference(variant):
 def test_the_skfuzzy_compiler_refuses_a_system_it_cannot_hold():
     with pytest.raises(NotSkfuzzy) as e:
         compile_spec(load_rules(SUGENO))
-    assert "paper_sugeno.yaml: this sugeno system is not compiled to skfuzzy (skfuzzy is Mamdani only)" in str(e.value)
+    assert ("paper_sugeno.yaml: this sugeno system is not compiled to skfuzzy (skfuzzy is Mamdani only, with min "
+            "implication and max aggregation)") in str(e.value)
     with pytest.raises(InputError, match="this file asks for implication product"):
         compile_spec(replace(load_rules(PAPER), implication="product"))
     with pytest.raises(ValueError, match="not built with skfuzzy"):
@@ -55,8 +56,8 @@ def test_the_skfuzzy_compiler_refuses_a_system_it_cannot_hold():
 def test_rules_show_says_it_is_not_compiled_to_skfuzzy():
     r = _cli("rules", "show", SUGENO, "--quiet")
     assert r.returncode == 0, r.stderr
-    assert ("system: sugeno, not compiled to skfuzzy (which is Mamdani only, with min implication and max "
-            "aggregation; skfuzzy is Mamdani only): evaluated by fuzzycloth's pointwise evaluator") in r.stdout
+    assert ("system: sugeno, not compiled to skfuzzy (skfuzzy is Mamdani only, with min implication and max "
+            "aggregation): evaluated by fuzzycloth's pointwise evaluator") in r.stdout
     assert "max |evaluator - the pointwise reference|" in r.stdout and "claimed bound" in r.stdout
     r = _cli("rules", "explain", SUGENO, "--input", "effective_force=3")
     assert r.returncode == 2 and "Traceback" not in r.stderr
