@@ -419,7 +419,7 @@ def discrete_term(p: list[float], universe) -> tuple[str, list[float]]:
     }
     if ys_t in shapes:
         return shapes[ys_t]()
-    return piecewise_term(list(p[0::2]), list(p[1::2]))     # the file's own points, unsimplified
+    return "discrete", list(p)      # a general piecewise-linear term: the file's own points, unsimplified
 
 
 def simplify_points(xs: list, ys: list) -> tuple[list, list]:
@@ -440,16 +440,6 @@ def simplify_points(xs: list, ys: list) -> tuple[list, list]:
         else:
             k += 1
     return [x for x, _ in pts], [y for _, y in pts]
-
-
-def piecewise_term(xs: list, ys: list) -> tuple[str, list[float]]:
-    """A general piecewise-linear term (points that are no triangle, trapezoid or shoulder): the
-    registry's `discrete` shape (x1 y1 x2 y2 ..., np.interp between the points) where it has one."""
-    if "discrete" in SHAPES:
-        return "discrete", [v for x, y in zip(xs, ys) for v in (x, y)]
-    raise Unsupported(f"these {len(xs)} points are not a triangle, trapezoid or shoulder, and this version has no "
-                      "general piecewise-linear (discrete) term; the nearest supported are Triangle and "
-                      "Trapezoid (points (a,0) (b,1) (c,0) or (a,0) (b,1) (c,1) (d,0))")
 
 
 # --- fuzzylite rule text (FLL and FCL) ----------------------------------------------------------

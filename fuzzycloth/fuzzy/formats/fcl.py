@@ -393,7 +393,6 @@ def write(spec) -> str:
         out += [f"  TERM {t.label} := {term_text(spec, v, t)};" for t in v.own_terms]
         out += ["END_FUZZIFY", ""]
     from ._write import refuse_at, refuse_operators, system_location
-    from ...errors import Location
     if spec.kind == "tsukamoto" or (spec.kind == "sugeno" and any(o.defuzzify != "wtaver" for o in spec.outputs)):
         refuse_at(system_location(spec), f"FCL holds Mamdani systems and Sugeno ones with constant terms and a "
                                          f"weighted average (METHOD : COGS), not this {spec.kind} one: write .fll")

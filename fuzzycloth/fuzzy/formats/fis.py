@@ -21,7 +21,7 @@ from __future__ import annotations
 import re
 
 from ... import limits
-from ...errors import Location, suggest
+from ...errors import suggest
 from ...yamlsource import Document
 from ._common import (DEFAULT_POINTS, MATLAB_MFS, MATLAB_OTHER, TO_MATLAB, Builder, Unsupported, apply_extras,
                       extras_of, header_lines, named, num, number, numbers, read_extras)
