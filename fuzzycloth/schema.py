@@ -27,10 +27,12 @@ _TYPE_NAMES = {
 
 @functools.lru_cache(maxsize=None)
 def load_schema(name: str) -> dict:
+    """A shipped schema, its registries filled. It is read with libyaml's parser where PyYAML has
+    it (the same safe constructors, a third of the time); that it is a valid draft 2020-12 schema
+    is a test (tests/study/test_registries.py), not work done at every start."""
     text = resources.files("fuzzycloth").joinpath("schemas", f"{name}.yaml").read_text(encoding="utf-8")
-    schema = yaml.safe_load(text)
+    schema = yaml.load(text, Loader=getattr(yaml, "CSafeLoader", yaml.SafeLoader))
     _fill_registries(schema)
-    jsonschema.Draft202012Validator.check_schema(schema)
     return schema
 
 

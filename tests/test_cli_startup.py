@@ -1,8 +1,8 @@
 """The CLI imports only what the chosen command needs: building the parser, `--version`, `--help`,
 `COMMAND --help` and `examples` import none of the plant, numba, numpy, scipy, networkx, matplotlib,
-skfuzzy, optuna or dask; `check` of a YAML file imports none of the plant, numba, matplotlib,
-optuna or dask (it does build skfuzzy's system for each output at a few points, by design, so it
-needs skfuzzy). Each command runs in a fresh interpreter through the CLI's own `main`, which then
+skfuzzy, optuna or dask; `check` of a YAML file imports none of them but numpy (it evaluates each
+output at a few points with skfuzzy's arithmetic repeated, fuzzy.skfuzzy_shapes and
+fuzzy.probes.outputs_of, not with skfuzzy itself). Each command runs in a fresh interpreter through the CLI's own `main`, which then
 lists the heavy modules in sys.modules: a property of the imports, not a timing."""
 import json
 import os
@@ -14,8 +14,8 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 HEAVY = ("fuzzycloth.plant", "numba", "numpy", "scipy", "networkx", "matplotlib", "skfuzzy", "optuna", "dask")
-#: what `check` of a rule file may import: skfuzzy builds the file's system at the smoke points
-CHECK_NEEDS = {"numpy", "scipy", "networkx", "skfuzzy"}
+#: what `check` of a YAML file may import: the smoke points' arithmetic is numpy's
+CHECK_NEEDS = {"numpy"}
 
 PROBE = r"""
 import json, sys
@@ -54,4 +54,4 @@ def test_check_of_a_yaml_file_imports_only_what_validation_needs(path):
     seen = imported_by("check", path)
     assert seen <= CHECK_NEEDS, seen - CHECK_NEEDS
     if path.startswith("rules/"):
-        assert "skfuzzy" in seen      # the probe sees what a command does import (the skfuzzy build stage)
+        assert "numpy" in seen        # the probe sees what a command does import (the smoke points)

@@ -5,8 +5,9 @@ writers of fuzzycloth.fuzzy.formats take their maps from here), and its tuning r
 parameters move with a breakpoint, which scale as widths; fuzzycloth.tune). The rule file
 schema's shape enums are filled from it. A new shape is one row of SHAPES.
 
-Each shape skfuzzy has a function for is evaluated by it (skfuzzy.membership), so a rule
-file means exactly what the same skfuzzy code would mean. The shapes of fuzzylite that skfuzzy
+Each shape skfuzzy has a function for is evaluated by skfuzzy's arithmetic (skfuzzy.membership,
+repeated in fuzzy.skfuzzy_shapes and tested equal bit for bit, so that reading a rule file does not
+import skfuzzy and scipy), so a rule file means exactly what the same skfuzzy code would mean. The shapes of fuzzylite that skfuzzy
 lacks (cosine, concave, spike, semiellipse, arc, binary, rectangle, ramp, gaussproduct with
 mean1 > mean2, discrete) have their
 own numpy formula, fuzzylite's (term.py) with its edge cases; skfuzzy's memberships are arrays,
@@ -18,7 +19,8 @@ from dataclasses import dataclass
 from typing import Callable, Sequence
 
 import numpy as np
-import skfuzzy as fuzz
+
+from . import skfuzzy_shapes as fuzz   # skfuzzy.membership's functions, repeated
 
 
 @dataclass(frozen=True)

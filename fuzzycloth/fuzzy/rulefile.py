@@ -179,23 +179,6 @@ def _meaning_beside(doc: Document) -> list[Problem]:
 
 
 # --- the later stages, run once on a few points -------------------------------------------
-def _skfuzzy_compiler():
-    """fuzzy.compile.compile_spec, imported (the first time) without matplotlib: skfuzzy.control
-    imports matplotlib.pyplot for its `.view()`, which fuzzycloth never calls, and a run that
-    asks for no plots must not import it (scene/build.py does the same for the evaluator)."""
-    import sys
-    if "skfuzzy.control" in sys.modules or "matplotlib" in sys.modules:
-        from .compile import compile_spec
-        return compile_spec
-    sys.modules["matplotlib"] = None  # type: ignore[assignment]
-    try:
-        from .compile import compile_spec
-    finally:
-        if "matplotlib" in sys.modules and sys.modules["matplotlib"] is None:
-            del sys.modules["matplotlib"]
-    return compile_spec
-
-
 def smoke_points(spec: FuzzySystemSpec) -> dict[str, np.ndarray]:
     """A few input vectors where every later stage is tried: every corner and the centre of the
     input box for up to three inputs (27 points), and for more the all-low, all-centre and
@@ -223,16 +206,19 @@ def _skfuzzy_budget(spec: FuzzySystemSpec) -> None:
 
 
 def _build_stage(spec: FuzzySystemSpec, problems: ProblemList) -> None:
-    """Build the skfuzzy system each later command builds (`rules show`, `curve`, `run`) and
-    evaluate it where some rule fires at `smoke_points`: a file `check` accepts is one the later
-    commands can use. Anything skfuzzy raises here is refused, located at the output."""
+    """Evaluate each output as skfuzzy's system computes it (each later command builds that system:
+    `rules show`, `curve`, `run`) where some rule fires at `smoke_points`: a file `check` accepts is
+    one the later commands can use. skfuzzy's arithmetic is repeated, not called
+    (`probes.outputs_of`: skfuzzy's sampled input memberships, its aggregation and defuzzification;
+    tests hold it equal to skfuzzy's compute), so checking a file imports neither skfuzzy nor scipy.
+    Anything raised here is refused, located at the output."""
     import warnings
 
     from .inference import Prepared
+    from .probes import outputs_of
     if not skfuzzy_can_hold(spec):
         _pointwise_stage(spec, problems)
         return
-    compile_spec = _skfuzzy_compiler()
     x = smoke_points(spec)
     with warnings.catch_warnings(), np.errstate(all="ignore"):
         warnings.simplefilter("ignore")
@@ -240,22 +226,18 @@ def _build_stage(spec: FuzzySystemSpec, problems: ProblemList) -> None:
         act = prep.activations(x)
         for o in spec.outputs:
             fired = prep.fired(act, o.name)   # every output has a rule (an unused one is refused)
+            if not fired.any():
+                continue
             where = {n: v[fired] for n, v in x.items()}
             try:
-                system = compile_spec(spec, only_outputs=[o.name])
-                if not fired.any():
-                    continue
-                y = system.compute(where, [o.name]).get(o.name)
-                if y is None:
-                    raise RuntimeError("skfuzzy returned no value")
-                y = np.broadcast_to(np.asarray(y, dtype=float), (int(fired.sum()),))
+                y = np.broadcast_to(np.asarray(outputs_of(prep, where)[o.name], dtype=float), (int(fired.sum()),))
                 bad = np.flatnonzero(~np.isfinite(y))
                 if bad.size:
                     at = ", ".join(f"{n} = {v[bad[0]]:g}" for n, v in where.items())
                     problems.error(o.location, f"skfuzzy computes output '{o.name}' as {y[bad[0]]} at {at}; "
                                    "the output's terms and the rule weights must give its set a positive area "
                                    "wherever a rule fires")
-            except Exception as e:  # noqa: BLE001 - whatever skfuzzy raises: refused, not a traceback later
+            except Exception as e:  # noqa: BLE001 - whatever the arithmetic raises: refused, not a traceback later
                 problems.error(o.location, f"skfuzzy cannot build or evaluate output '{o.name}' of this rule file "
                                f"({type(e).__name__}: {limits.excerpt(e, 200)}); the file passes fuzzycloth's "
                                "checks, so this is a gap in them: please report it, and change the terms of "

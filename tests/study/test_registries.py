@@ -66,6 +66,22 @@ def test_no_schema_enum_copies_a_registry_by_hand(name):
             assert enum == list(registry_names(source)), path
 
 
+@pytest.mark.parametrize("name", SCHEMAS)
+def test_every_schema_is_a_valid_schema_and_reads_as_the_pure_python_loader_reads_it(name):
+    import jsonschema
+    schema = load_schema(name)
+    jsonschema.Draft202012Validator.check_schema(schema)
+    text = resources.files("fuzzycloth").joinpath("schemas", f"{name}.yaml").read_text()
+
+    def typed(node):   # values with their types: 1 and 1.0 and True differ
+        if isinstance(node, dict):
+            return {k: typed(v) for k, v in node.items()}
+        if isinstance(node, list):
+            return [typed(v) for v in node]
+        return (type(node).__name__, node)
+    assert typed(yaml.load(text, Loader=yaml.CSafeLoader)) == typed(yaml.safe_load(text))
+
+
 def _strings(path: Path):
     """(line, text) of every string in a module's source (f-strings: their literal parts together)."""
     for node in ast.walk(ast.parse(path.read_text())):
