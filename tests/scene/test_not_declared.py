@@ -110,9 +110,13 @@ def test_scene_without_fuzzy_controller_never_imports_skfuzzy(tmp_path, how, met
 
 @pytest.mark.parametrize("how", ["run_scene", "cli_run", "cli_check"])
 def test_fuzzy_scene_does_import_skfuzzy(tmp_path, how):
-    """Positive control: the probe sees skfuzzy when the scene asks for the fuzzy step."""
+    """Positive control: the probe sees skfuzzy when the scene asks for the fuzzy step (`check` reads
+    the rule file, fuzzycloth.fuzzy, and evaluates it with skfuzzy's arithmetic repeated, not skfuzzy)."""
     mods = imported_after(how, write_scene(tmp_path, method="fuzzy"), tmp_path / "out")
-    assert _top(mods, "skfuzzy")
+    if how == "cli_check":
+        assert _top(mods, "fuzzycloth.fuzzy") and not _top(mods, "skfuzzy")
+    else:
+        assert _top(mods, "skfuzzy")
 
 
 @pytest.mark.parametrize("method, how", [("fuzzy", h) for h in HOWS]
