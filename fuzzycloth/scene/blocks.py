@@ -122,7 +122,7 @@ class BlockRunner:
         self.springs = np.empty((cap, 4))
         self.beyond = np.zeros(cap, dtype=np.int64)
         self.probes = np.empty((cap, len(M.ROW_QUANTITIES), max(P, 1), 3))
-        self.full = np.empty((0, N, 3))      # a memory sink's positions: a fresh array per block, kept by the sink
+        self.full = np.empty((0, N, 3))      # a memory sink's positions: its rows_buffer, block by block
 
     def flags_for(self, ks: np.ndarray) -> np.ndarray:
         flags = np.zeros(len(ks), dtype=np.int64)
@@ -169,8 +169,8 @@ class BlockRunner:
         free = ~pinned
         still, longest = self.still_arrays
         self.springs[:n] = np.nan
-        if self.keep_positions:
-            self.full = np.empty((int(np.count_nonzero(flags & M.STEP_ROW)), model.n_nodes, 3))
+        if self.keep_positions:      # written in place into a memory sink's kept positions
+            self.full = self.ctx.options.sink.rows_buffer(int(np.count_nonzero(flags & M.STEP_ROW)), model.n_nodes)
         done, why = M._watched_steps(
             self.nthr > 1, n, self.mode, x, v, f, xa, va, fa, xb, vb, fb, K._EMPTY_F, K._EMPTY, self.grid, st.offsets,
             pinned, prm, winds, self.tables, self.work, flags,

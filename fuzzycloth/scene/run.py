@@ -95,10 +95,14 @@ def _probe_values(quantities, nodes, prev, s, force):
 class _MemorySink:
     """Keeps every recorded row in memory (simulate())."""
 
-    def __init__(self, quantities, nodes):
+    def __init__(self, quantities, nodes, rows: int = 0):
         self.quantities, self.nodes = quantities, nodes
-        self.times, self.steps, self.positions, self.strain, self.failed = [], [], [], [], []
-        self.probes = {q: [] for q in quantities}
+        self._rows = int(rows)         # how many rows to make room for at first
+        self.times, self.steps, self.strain, self.failed = [], [], [], []
+        # every position in one array the compiled blocks write into (rows_buffer), grown by doubling;
+        # the probe values as chunks of rows ((R, P, 3)), stacked once (`arrays`)
+        self._positions, self._used = None, 0
+        self._probes = {q: [] for q in quantities}
         self.energy = {k: [] for k in ENERGY_COLUMNS}
         self.ref = []
 
@@ -112,11 +116,12 @@ class _MemorySink:
         """A row: step, time, every position x, the probe values (one (P, 3) per quantity), ..."""
         self.times.append(t)
         self.steps.append(step)
-        self.positions.append(x.copy())
+        self.rows_buffer(1, x.shape[0])[0] = x
+        self._used += 1
         self.strain.append(strain)
         self.failed.append(failed)
         for q, v in zip(self.quantities, probes):
-            self.probes[q].append(v)
+            self._probes[q].append(np.asarray(v)[None])
         for k in ENERGY_COLUMNS:
             self.energy[k].append(energy[k])
 
@@ -125,13 +130,33 @@ class _MemorySink:
         probes one (R, P, 3) per quantity, strain (R,), energy ENERGY_COLUMNS -> (R,)."""
         self.times.extend(times.tolist())
         self.steps.extend(steps.tolist())
-        self.positions.extend(positions)
+        buf = self.rows_buffer(len(positions), positions.shape[1])
+        if not np.may_share_memory(buf, positions):     # (a block writes its rows in place)
+            buf[...] = positions
+        self._used += len(positions)
         self.strain.extend(strain.tolist())
         self.failed.extend([False] * len(steps))
         for q, v in zip(self.quantities, probes):
-            self.probes[q].extend(list(v.copy()))
+            self._probes[q].append(v.copy())
         for k in ENERGY_COLUMNS:
             self.energy[k].extend(energy[k].tolist())
+
+    def rows_buffer(self, rows: int, n_nodes: int) -> np.ndarray:
+        """Where the next `rows` rows' positions go, (rows, N, 3): a view of the kept positions that a
+        compiled block writes into (BlockRunner), then hands to values_block."""
+        need = self._used + rows
+        if self._positions is None or need > len(self._positions):
+            have = 0 if self._positions is None else len(self._positions)
+            grown = np.empty((max(need, self._rows, 2 * have), n_nodes, 3))
+            if have:
+                grown[:self._used] = self._positions[:self._used]
+            self._positions = grown
+        return self._positions[self._used:need]
+
+    def arrays(self):
+        """(positions (T, N, 3), {quantity: (T, P, 3)}) of every row kept (np.array([]) of none)."""
+        pos = self._positions[:self._used] if self._used else np.array([])
+        return pos, {q: np.concatenate(v) if v else np.array([]) for q, v in self._probes.items()}
 
     def reference(self, t, x):
         self.ref.append((t, x[self.nodes].copy()))
@@ -463,10 +488,12 @@ def simulate(scene: Scene, *, progress: bool = True, built: Built | None = None,
         cols = built.model.shape[1]
         nodes = [i * cols + j for i, j in scene.data["probes"]["nodes"]]
         quantities = list(scene.data["probes"]["quantities"]) if nodes else []
-        sink = _MemorySink(quantities, nodes)
+        rows = scene.steps // max(1, int(scene.data["outputs"].get("record_every", 1))) + 2
+        sink = _MemorySink(quantities, nodes, rows)
         record, ctx, end = run_monitored(scene, built, RunOptions(track=reference, progress=progress, sink=sink,
                                                                   want=tuple(want)))
         info = _json_safe(record.as_dict())
+        positions, probes = sink.arrays()
         final, failure, secs = end.final, end.failure, end.step_seconds
     err = None
     if info["error_rms"] is not None:
@@ -474,7 +501,7 @@ def simulate(scene: Scene, *, progress: bool = True, built: Built | None = None,
                "final_position": info["error_final"]}
     return RunResult(
         scene=scene, built=built, times=np.array(sink.times), steps=np.array(sink.steps),
-        positions=np.array(sink.positions), probes={q: np.array(v) for q, v in sink.probes.items()},
+        positions=positions, probes=probes,
         max_strain=np.array(sink.strain), energy={k: np.array(v) for k, v in sink.energy.items()},
         step_seconds=secs, failure=failure, final_state=final, peak_strain=float(info["max_strain"]), error=err,
         info=info, record=record)

@@ -50,7 +50,7 @@ def _run(scene, built, blocks):
         record, ctx, end = run_monitored(scene, built, RunOptions(sink=sink, blocks=blocks))
     d = {k: v for k, v in record.as_dict().items() if k not in TIMING}
     rows = {"steps": sink.steps, "times": sink.times, "strain": sink.strain, "failed": sink.failed,
-            "positions": np.array(sink.positions), **{f"probe {q}": np.array(v) for q, v in sink.probes.items()},
+            "positions": sink.arrays()[0], **{f"probe {q}": v for q, v in sink.arrays()[1].items()},
             **{f"energy {k}": np.array(v) for k, v in sink.energy.items()}}
     return d, rows, np.array(end.final.x)
 

@@ -143,6 +143,19 @@ def _row_extensions(x, a0, b0, L, L0, ext):
     return sq
 
 
+@njit(cache=True, boundscheck=False, fastmath={"nnan", "nsz"})
+def _abs_max(ext, L):
+    """max |ext[:L]| (-1 for L = 0) of entries none of which is NaN (the caller knows: their sum of
+    squares is not NaN); no-NaN math lets the loop vectorise (the compare-and-keep loop it replaces
+    cost as much as the lengths)."""
+    e = ext[:L]
+    t = -1.0
+    for j in range(L):
+        u = abs(e[j])
+        t = u if u > t else t
+    return t
+
+
 @njit(cache=True, boundscheck=False)
 def _stencil_spring_pass(x, rows, cols, offs, L0, k, ext):
     """spring_pass of a regular grid's springs (plant.model.GridStencil: per offset (d_row, d_col)
@@ -165,12 +178,21 @@ def _stencil_spring_pass(x, rows, cols, offs, L0, k, ext):
             L = cols - abs(dj)
             a0 = r * cols + (-dj if dj < 0 else 0)
             b0 = a0 + di * cols + dj
-            sq[q] += _row_extensions(x, a0, b0, L, L0[q], ext)
+            row = _row_extensions(x, a0, b0, L, L0[q], ext)
+            sq[q] += row
             t = top[q]
-            for j in range(L):        # (a plain compare: a vectorised max would need no-NaN math, and NaN
-                u = abs(ext[j])       # entries must be passed over; measured no slower)
+            if row == row:            # no NaN extension: the row's largest |ext| by a vectorised max,
+                u = _abs_max(ext, L)  # then the first spring that has it (what the loop below finds)
                 if u > t:
-                    t, ti[q], tj[q] = u, a0 + j, b0 + j
+                    for j in range(L):
+                        if abs(ext[j]) == u:
+                            t, ti[q], tj[q] = u, a0 + j, b0 + j
+                            break
+            else:
+                for j in range(L):    # NaN entries are passed over
+                    u = abs(ext[j])
+                    if u > t:
+                        t, ti[q], tj[q] = u, a0 + j, b0 + j
             top[q] = t
     best, wi, wj, e = -1.0, 0, 0, 0.0
     for q in range(nf):
