@@ -51,10 +51,15 @@ _stencil_sweep_serial = _make_sweep(False)
 _stencil_sweep_parallel = _make_sweep(True)
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, inline="always", _nrt=False)
 def _stencil_sweep(par, mode, src, dst, write_v, write_f, grid, pinned, extra, prm, curve, work):
     """One step of the grid from the state ``src`` (x, v, feff) into ``dst`` (x', v', feff'), by
-    the parallel sweep when ``par``: (refused inputs, non-finite outputs, non-finite inputs)."""
+    the parallel sweep when ``par``: (refused inputs, non-finite outputs, non-finite inputs).
+    Compiled callers pass runtime values, never a constant (True, 1): numba types a constant
+    argument as a literal (Literal[bool](True)) and compiles every callee again for it (measured:
+    a cold compile of the first fuzzy run made each sweep, row pass and block twice). Inlined, so
+    that where ``par`` is a compile-time constant (the blocks of _make_block) numba prunes the
+    other branch and never compiles the sweep it does not call."""
     if par:
         return _stencil_sweep_parallel(mode, src, dst, write_v, write_f, grid, pinned, extra, prm, curve, work)
     return _stencil_sweep_serial(mode, src, dst, write_v, write_f, grid, pinned, extra, prm, curve, work)
@@ -74,8 +79,27 @@ def _pinned_nonfinite(x, v, feff, pinned):
     return False
 
 
-@njit(cache=True, _nrt=False)
 def _stencil_block(par, nsteps, mode, src, dst, tmp, grid, pinned, extra, prm, winds, curve, work):
+    """The block of the parallel sweep when ``par``, else of the serial one (from Python; compiled
+    code calls _stencil_block_serial or _stencil_block_parallel itself)."""
+    block = _stencil_block_parallel if par else _stencil_block_serial
+    return block(nsteps, mode, src, dst, tmp, grid, pinned, extra, prm, winds, curve, work)
+
+
+def _make_block(parallel: bool):
+    """The block kernel of the serial or the parallel sweep, made twice by this factory: ``parallel``
+    is a constant of the compiled code, so a serial block never compiles the parallel sweep (whose
+    compile is the longest of the stencil kernels')."""
+
+    @njit(cache=True, _nrt=False)
+    def block(nsteps, mode, src, dst, tmp, grid, pinned, extra, prm, winds, curve, work):
+        return _block_steps(parallel, nsteps, mode, src, dst, tmp, grid, pinned, extra, prm, winds, curve, work)
+
+    return block
+
+
+@njit(cache=True, inline="always", _nrt=False)
+def _block_steps(par, nsteps, mode, src, dst, tmp, grid, pinned, extra, prm, winds, curve, work):
     """nsteps steps from ``src`` (x, v, feff) into ``dst`` (x_out, v_out, feff_out) (``tmp``: scratch
     of the same shapes), threads over row bands when ``par``; ``grid``, ``curve``, ``work``: the
     bundles of .bundles, ``prm`` the step's parameters (its wind and scan entries are set here
@@ -112,7 +136,7 @@ def _stencil_block(par, nsteps, mode, src, dst, tmp, grid, pinned, extra, prm, w
         lastone = s == nsteps - 1
         p[P_SCAN] = first_scan if s == 0 else SCAN_NONE
         to_out = (nsteps - 1 - s) % 2 == 0
-        write_v = True
+        write_v = nsteps > 0      # True here; a runtime bool (see _stencil_sweep's docstring)
         write_f = lastone or controlled
         # (the four calls written out: src, dst and tmp may be typed apart, so no variable holds them all)
         if s == 0:
@@ -134,6 +158,10 @@ def _stencil_block(par, nsteps, mode, src, dst, tmp, grid, pinned, extra, prm, w
         if bad or nf:
             return s + 1, bad, nf, 0
     return nsteps, 0, 0, 0
+
+
+_stencil_block_serial = _make_block(False)
+_stencil_block_parallel = _make_block(True)
 
 
 

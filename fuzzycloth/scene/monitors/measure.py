@@ -400,77 +400,93 @@ def _probe_force(x, v, n, cols, offs, kk, LL, m, g, w, drag, out):
         out[a] = f
 
 
-@njit(cache=True)
-def _watched_steps(par, n, mode, x, v, f, xa, va, fa, xb, vb, fb, empty, extra, grid, offs, pinned, prm, winds, curve,
-                   work,
-                   flags, limit, ext, still_on, move_tol, force_tol, still, longest, sat_on, free, sat_scale, sat_lo,
-                   sat_hi, nodes, g, wrow, sums, springs, beyond, probes, full):
-    """n steps of a stencil grid (kernels._stencil_block's arithmetic, one step at a time between
-    two buffer sets: A after odd steps, B after even) with the monitors' per-step measures:
-    sums[s] = _node_sums of the step; springs[s] = the spring pass (max |strain|, its nodes, spring
-    energy) where flags[s] has STEP_SPRINGS; the stillness counts advanced in place (still_on);
-    beyond[s] the saturation count (sat_on); and at each STEP_ROW step a row of the probe nodes
-    (ROW_QUANTITIES) and, when full has rows, every position. Returns (steps done, why it
-    stopped: BLOCK_*): it stops before a step that refuses a controller input, makes a non-finite
-    value or (STEP_LIMIT) a strain past the limit, leaving that step to the caller's single step."""
-    cols, _, kk, LL, _, _, mass, m_uniform = grid      # (kernels.bundles.Grid's fields)
-    rows_n = x.shape[0] // cols
-    x0, v0, f0 = x, v, f
-    r = 0
-    w = wrow                  # (1, 3): this step's wind, as the kernels are given it one step per call
-    write = True
-    for s in range(n):
-        if s % 2 == 0:
-            x1, v1, f1 = xa, va, fa
-        else:
-            x1, v1, f1 = xb, vb, fb
-        ws = s if winds.shape[0] > 1 else 0
-        w[0, 0] = winds[ws, 0]
-        w[0, 1] = winds[ws, 1]
-        w[0, 2] = winds[ws, 2]
-        if s == 0:
-            done, bad, nf, nin = _kernels._stencil_block(par, 1, mode, (x0, v0, f0), (x1, v1, f1),
-                                                         (empty, empty, empty), grid, pinned, extra, prm, w, curve,
-                                                         work)
-            if bad or nf or nin:
-                return 0, BLOCK_STEP_FAILS
-        else:
-            prm[P_WIND] = w[0, 0]
-            prm[P_WIND + 1] = w[0, 1]
-            prm[P_WIND + 2] = w[0, 2]
-            prm[P_SCAN] = _kernels.SCAN_NONE
-            bad, nf, nin = _kernels._stencil_sweep(par, mode, (x0, v0, f0), (x1, v1, f1), write, write, grid, pinned,
-                                                   extra, prm, curve, work)
-            if bad or nf:
-                return s, BLOCK_STEP_FAILS
-        fl = flags[s]
-        if fl & STEP_SPRINGS:
-            ms, wi, wj, e = _stencil_spring_pass(x1, rows_n, cols, offs, LL, kk, ext)
-            if fl & STEP_LIMIT and ms > limit:
-                return s, BLOCK_STRAIN
-            springs[s, 0] = ms
-            springs[s, 1] = wi
-            springs[s, 2] = wj
-            springs[s, 3] = e
-        node = _node_sums(x0, x1, v0, v1, mass)      # (sum dx (3), sum v . dx, 2 KE, sum m x (3))
-        for i in range(8):
-            sums[s, i] = node[i]
-        if still_on:
-            _stillness(x0, x1, f0, f1, move_tol, force_tol, still, longest)
-        if sat_on:
-            beyond[s] = _beyond_count(f1, free, sat_scale, sat_lo, sat_hi)
-        if fl & STEP_ROW:
-            for p in range(nodes.shape[0]):
-                nd = nodes[p]
-                m = m_uniform if m_uniform == m_uniform else mass[nd]
-                for a in range(3):
-                    probes[r, 0, p, a] = x1[nd, a]
-                    probes[r, 1, p, a] = v1[nd, a]
-                    probes[r, 2, p, a] = x1[nd, a] - x0[nd, a]
-                    probes[r, 3, p, a] = f1[nd, a]
-                _probe_force(x0, v0, nd, cols, offs, kk, LL, m, g, w[0], prm[P_DRAG], probes[r, 4, p])
-            if full.shape[0] > 0:
-                full[r] = x1
-            r += 1
-        x0, v0, f0 = x1, v1, f1
-    return n, BLOCK_DONE
+def _watched_steps(par, *args):
+    """_watched_steps_serial or _watched_steps_parallel (the stencil sweep they step with), by ``par``."""
+    return (_watched_steps_parallel if par else _watched_steps_serial)(*args)
+
+
+def _make_watched(parallel: bool):
+    """The block kernel of a run (below) for the serial or the parallel sweep, made twice by this
+    factory: ``parallel`` is a constant of the compiled code, so the serial one never compiles the
+    parallel sweep (kernels._make_block)."""
+    par = parallel
+
+    @njit(cache=True)
+    def watched(n, mode, x, v, f, xa, va, fa, xb, vb, fb, empty, extra, grid, offs, pinned, prm, winds, curve, work,
+                flags, limit, ext, still_on, move_tol, force_tol, still, longest, sat_on, free, sat_scale, sat_lo,
+                sat_hi, nodes, g, wrow, sums, springs, beyond, probes, full):
+        """n steps of a stencil grid (kernels._stencil_block's arithmetic, one step at a time between
+        two buffer sets: A after odd steps, B after even) with the monitors' per-step measures:
+        sums[s] = _node_sums of the step; springs[s] = the spring pass (max |strain|, its nodes, spring
+        energy) where flags[s] has STEP_SPRINGS; the stillness counts advanced in place (still_on);
+        beyond[s] the saturation count (sat_on); and at each STEP_ROW step a row of the probe nodes
+        (ROW_QUANTITIES) and, when full has rows, every position. Returns (steps done, why it
+        stopped: BLOCK_*): it stops before a step that refuses a controller input, makes a non-finite
+        value or (STEP_LIMIT) a strain past the limit, leaving that step to the caller's single step."""
+        cols, _, kk, LL, _, _, mass, m_uniform = grid      # (kernels.bundles.Grid's fields)
+        rows_n = x.shape[0] // cols
+        x0, v0, f0 = x, v, f
+        r = 0
+        w = wrow                  # (1, 3): this step's wind, as the kernels are given it one step per call
+        write = n > 0             # True; runtime values, not constants, to the kernels (kernels._stencil_sweep)
+        for s in range(n):
+            if s % 2 == 0:
+                x1, v1, f1 = xa, va, fa
+            else:
+                x1, v1, f1 = xb, vb, fb
+            ws = s if winds.shape[0] > 1 else 0
+            w[0, 0] = winds[ws, 0]
+            w[0, 1] = winds[ws, 1]
+            w[0, 2] = winds[ws, 2]
+            if s == 0:
+                done, bad, nf, nin = _kernels._block_steps(par, min(n, 1), mode, (x0, v0, f0), (x1, v1, f1),
+                                                           (empty, empty, empty), grid, pinned, extra, prm, w, curve,
+                                                           work)
+                if bad or nf or nin:
+                    return 0, BLOCK_STEP_FAILS
+            else:
+                prm[P_WIND] = w[0, 0]
+                prm[P_WIND + 1] = w[0, 1]
+                prm[P_WIND + 2] = w[0, 2]
+                prm[P_SCAN] = _kernels.SCAN_NONE
+                bad, nf, nin = _kernels._stencil_sweep(par, mode, (x0, v0, f0), (x1, v1, f1), write, write, grid,
+                                                       pinned, extra, prm, curve, work)
+                if bad or nf:
+                    return s, BLOCK_STEP_FAILS
+            fl = flags[s]
+            if fl & STEP_SPRINGS:
+                ms, wi, wj, e = _stencil_spring_pass(x1, rows_n, cols, offs, LL, kk, ext)
+                if fl & STEP_LIMIT and ms > limit:
+                    return s, BLOCK_STRAIN
+                springs[s, 0] = ms
+                springs[s, 1] = wi
+                springs[s, 2] = wj
+                springs[s, 3] = e
+            node = _node_sums(x0, x1, v0, v1, mass)      # (sum dx (3), sum v . dx, 2 KE, sum m x (3))
+            for i in range(8):
+                sums[s, i] = node[i]
+            if still_on:
+                _stillness(x0, x1, f0, f1, move_tol, force_tol, still, longest)
+            if sat_on:
+                beyond[s] = _beyond_count(f1, free, sat_scale, sat_lo, sat_hi)
+            if fl & STEP_ROW:
+                for p in range(nodes.shape[0]):
+                    nd = nodes[p]
+                    m = m_uniform if m_uniform == m_uniform else mass[nd]
+                    for a in range(3):
+                        probes[r, 0, p, a] = x1[nd, a]
+                        probes[r, 1, p, a] = v1[nd, a]
+                        probes[r, 2, p, a] = x1[nd, a] - x0[nd, a]
+                        probes[r, 3, p, a] = f1[nd, a]
+                    _probe_force(x0, v0, nd, cols, offs, kk, LL, m, g, w[0], prm[P_DRAG], probes[r, 4, p])
+                if full.shape[0] > 0:
+                    full[r] = x1
+                r += 1
+            x0, v0, f0 = x1, v1, f1
+        return n, BLOCK_DONE
+
+    return watched
+
+
+_watched_steps_serial = _make_watched(False)
+_watched_steps_parallel = _make_watched(True)
