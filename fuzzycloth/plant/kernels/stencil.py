@@ -88,8 +88,8 @@ def _stencil_block(par, nsteps, mode, src, dst, tmp, grid, pinned, extra, prm, w
 
 def _make_block(parallel: bool):
     """The block kernel of the serial or the parallel sweep, made twice by this factory: ``parallel``
-    is a constant of the compiled code, so a serial block never compiles the parallel sweep (whose
-    compile is the longest of the stencil kernels')."""
+    is a constant of the compiled code, so a serial block never compiles the parallel sweep
+    (measured: the first fuzzy run's cold compile 34.5 -> 29.3 s of CPU)."""
 
     @njit(cache=True, _nrt=False)
     def block(nsteps, mode, src, dst, tmp, grid, pinned, extra, prm, winds, curve, work):
