@@ -149,7 +149,7 @@ def bench_two_inputs(path: Path, sk_runs: int, ev_runs: int) -> dict:
                           for o in spec.outputs)}
     if auto.method == "grid":
         grid_s, got = time_evaluator(auto, x, ev_runs)
-        g = auto._grid
+        g = auto.grid_table
         a, b = spec.input_names
         kernel = []
         for _ in range(ev_runs):

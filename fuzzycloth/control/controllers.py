@@ -301,7 +301,7 @@ def observing_controller(ev, observes: dict, output: str | None = None, input_sc
     scales = tuple(float((input_scales or {}).get(k, 1.0)) for k in inputs)
     bound = tuple(observes[k] for k in inputs)
     if getattr(ev, "method", None) == "grid" and len(inputs) == 2:
-        table = ev._grid
+        table = ev.grid_table
         universes = tuple(tuple(float(u) for u in ev.spec.variable(k).universe) for k in inputs)
         return GridController(table.xs, table.ys, table.values[output], bound, universes, scales,
                               float(output_scale), tuple(ev.out_of_range(k) for k in inputs), tuple(inputs), name)

@@ -14,7 +14,7 @@ rules switch abruptly) cannot be followed by grid lines: its miss does not shrin
 cells do, and the refinement stops early when the largest miss, above GRID_BOUND, lies in an
 interval narrower than JUMP_WIDTH of the span.
 
-The deviation bound is measured against skfuzzy as the evaluator's is (`Evaluator._measure`:
+The deviation bound is measured against skfuzzy as the evaluator's is (`deviation.measure`:
 the exact path at every probe, skfuzzy's own `ControlSystemSimulation` at a sample of them;
 `probes.probe_points`): at the bounds, breakpoints, crossings, the floats
 adjacent to each and the corners; at grid-cell centres and edge midpoints (the cells that
@@ -42,6 +42,7 @@ from dataclasses import asdict, dataclass
 import numpy as np
 
 from .. import limits
+from .exact import frozen
 
 GRID_VERSION = 1
 INITIAL_LINES = 33             # uniform lines per input the grid starts from (with the critical points)
@@ -116,12 +117,6 @@ def bilinear_numba(xs, ys, values, qx, qy) -> np.ndarray:
     return out.reshape(shape)
 
 
-def _frozen(a) -> np.ndarray:
-    a = np.array(a, dtype=float)
-    a.setflags(write=False)
-    return a
-
-
 @dataclass(frozen=True, eq=False)
 class GridTable:
     """Every output of a two-input rule base on one rectilinear grid: values[o] (nx, ny) at
@@ -186,7 +181,7 @@ class _Exact:
         if missing:
             mx = np.array([k[0] for k in missing])
             my = np.array([k[1] for k in missing])
-            got = self.ev._mamdani({self.names[0]: mx, self.names[1]: my})
+            got = self.ev.exact.values({self.names[0]: mx, self.names[1]: my})
             cols = np.stack([got[o] for o in self.outputs], axis=1)
             self.known.update(zip(missing, cols))
             self.evaluations += len(missing)
@@ -314,9 +309,9 @@ def measure(ev, table: GridTable, probes: dict, floors: dict, bar=None):
     (`Evaluator.answering_from`), each output's claim raised to at least floors[output] (what the
     refinement left unresolved)."""
     import dataclasses
-    dev, info = ev.answering_from(table, bar).measure(probes)
+    dev, info = ev.answering_from(table).measure(probes, bar)
     bound = {o: max(float(b), floors[o]) for o, b in dev.bound.items()}
-    return (dataclasses.replace(dev, bound=bound, bound_rel={o: b / ev._ranges[o] for o, b in bound.items()}),
+    return (dataclasses.replace(dev, bound=bound, bound_rel={o: b / ev.exact.ranges[o] for o, b in bound.items()}),
             info["held_out_confirms"])
 
 
@@ -326,7 +321,7 @@ def build_grid(ev, held_out: int, progress: bool = False):
     from .probes import SKFUZZY_SAMPLE, probe_points
     from .rulefile import coverage
     spec = ev.spec
-    ranges = ev._ranges
+    ranges = ev.exact.ranges
     tolerances = {o.name: grid_tolerance(o.defuzzify) for o in spec.outputs}
     max_points = int(limits.TABLE_GRID_POINTS.value)
     gaps = coverage(spec)
@@ -381,8 +376,8 @@ def _build_grid(ev, spec, bar, held_out, ranges, tolerances, max_points):
     # what the refinement left above its tolerance (a jump, adjacent floats, a full grid), as a
     # fraction of the output range, against the exact path: the least bound claimed
     left = info["unresolved_tolerances"] * max(tolerances.values())   # never understated
-    values = {o: _frozen(V[k]) for k, o in enumerate(exact.outputs)}
-    table = GridTable((a.name, b.name), _frozen(xs), _frozen(ys), values)
+    values = {o: frozen(V[k]) for k, o in enumerate(exact.outputs)}
+    table = GridTable((a.name, b.name), frozen(xs), frozen(ys), values)
     probes = probe_points(spec, held_out)
     rng = np.random.default_rng(20261217)
     cx, cy = cell_probes(table.xs, table.ys, rng)
@@ -390,7 +385,7 @@ def _build_grid(ev, spec, bar, held_out, ranges, tolerances, max_points):
     bx, by = _cell_points(table.xs, table.ys, bi, bj)
     probes = {"critical": probes["critical"], "cells": {a.name: np.r_[cx, bx], b.name: np.r_[cy, by]},
               "random": probes["random"], "held-out": probes["held-out"]}
-    dead = sum(int(np.count_nonzero(~f)) for x in probes.values() for f in ev._fired(x).values())
+    dead = sum(int(np.count_nonzero(~f)) for x in probes.values() for f in ev.exact.fired(x).values())
     if dead:
         info["refused"] = (f"no rule fires at {dead} of the probe points (output x point): a grid cannot interpolate "
                            "to the edge of a no-fire region; the exact vectorised path is used")
@@ -533,13 +528,13 @@ def _read_grid_entry(data: bytes, gkey: str, ev, secret: bytes):
         pad = 1e-9 * (hi - lo)
         if not np.all(np.isfinite(v)) or v.min() < lo - pad or v.max() > hi + pad:
             raise BadCacheEntry(f"the grid of '{o.name}' leaves its universe [{lo:g}, {hi:g}]")
-        values[o.name] = _frozen(v)
+        values[o.name] = frozen(v)
     extra = {k: dev.get(k) for k in ("worst_kind", "probes", "bound", "bound_rel", "sampling_rel")}
     if not all(isinstance(v, dict) for v in extra.values()) or not isinstance(dev.get("points"), int):
         raise BadCacheEntry("its metadata is not in the expected form")
     deviation = Deviation(max_abs=dev["max_abs"], max_rel=dev["max_rel"], worst_input=dev["worst_input"],
                           points=dev["points"], method="grid", **extra)
-    return GridTable(tuple(spec.input_names), _frozen(xs), _frozen(ys), values), deviation, meta["info"]
+    return GridTable(tuple(spec.input_names), frozen(xs), frozen(ys), values), deviation, meta["info"]
 
 
 def _spot_check(ev, table: GridTable, dev, info) -> None:
@@ -550,19 +545,19 @@ def _spot_check(ev, table: GridTable, dev, info) -> None:
     a, b = table.inputs
     rng = np.random.default_rng(20261218)
     nx, ny = len(table.xs), len(table.ys)
-    bi, bj = bent_cells(table.xs, table.ys, table.values, ev._ranges, SPOT_NODES)
+    bi, bj = bent_cells(table.xs, table.ys, table.values, ev.exact.ranges, SPOT_NODES)
     i = np.r_[0, 0, nx - 1, nx - 1, bi, bi + 1, rng.integers(0, nx, SPOT_NODES)]
     j = np.r_[0, ny - 1, 0, ny - 1, bj, bj + 1, rng.integers(0, ny, SPOT_NODES)]
-    got = ev._mamdani({a: table.xs[i], b: table.ys[j]}, twin=True)
+    got = ev.exact.values({a: table.xs[i], b: table.ys[j]}, twin=True)
     for o, v in table.values.items():
-        slack = 1e-9 * ev._ranges[o]
+        slack = 1e-9 * ev.exact.ranges[o]
         if np.any(np.abs(v[i, j] - got[o]) > slack):
             raise BadCacheEntry(f"output '{o}': a grid node is not the exact path's value there")
         w = dev.worst_input[o]
         x = {a: np.array([float(w[a])]), b: np.array([float(w[b])])}
-        if not ev._fired(x)[o][0]:
+        if not ev.exact.fired(x)[o][0]:
             raise BadCacheEntry(f"output '{o}': no rule fires at its recorded worst input")
-        err = abs(float(table.evaluate(x)[o][0]) - float(ev._mamdani(x, outputs=[o], twin=True)[o][0]))
+        err = abs(float(table.evaluate(x)[o][0]) - float(ev.exact.values(x, outputs=[o], twin=True)[o][0]))
         claimed = float(dev.max_abs[o])
         if abs(err - claimed) > slack + 1e-3 * claimed:
             raise BadCacheEntry(f"output '{o}': the recorded deviation {claimed:.3g} is not what the grid gives at "

@@ -65,7 +65,7 @@ while time.time() - t0 < minutes * 60:
     x = {v.name: pts[:, i].copy() for i, v in enumerate(spec.inputs)}
     prep = Prepared(spec)
     for o in spec.outputs:
-        f = ev._fired(x)[o.name]
+        f = ev.exact.fired(x)[o.name]
         if not f.any(): continue
         xs = {k: a[f] for k, a in x.items()}
         with warnings.catch_warnings(), np.errstate(all="ignore"):

@@ -142,18 +142,19 @@ def test_a_claim_of_only_the_measured_maximum_is_caught(name, monkeypatch):
     skfuzzy's value is decided by a rounding tie, as on the lom file, is left out too: it is
     not a measured maximum; so is the floor of a table's claim, its bisection tolerance, since
     the tables hold their curves' bends as nodes and are now within it on these files.)"""
+    from fuzzycloth.fuzzy import deviation as D
     from fuzzycloth.fuzzy import evaluator as E
+    from fuzzycloth.fuzzy import tables as T
     from fuzzycloth.fuzzy.rulefile import load_rules
-    monkeypatch.setattr(E, "BOUND_MARGIN", 1.0)
-    monkeypatch.setattr(E, "BOUND_FLOOR", 0.0)
-    monkeypatch.setattr(E.Evaluator, "_rounding_tie_step", lambda self, o, nodes: 0.0)
-    sample = E.Evaluator._sample_table
+    monkeypatch.setattr(D, "BOUND_MARGIN", 1.0)
+    monkeypatch.setattr(D, "BOUND_FLOOR", 0.0)
+    monkeypatch.setattr(T, "rounding_tie_step", lambda exact, o, nodes: 0.0)
+    sample = T.sample_table
 
-    def sample_without_floor(self, o, info):
-        table = sample(self, o, info)
-        self._table_floor[o.name] = 0.0
-        return table
-    monkeypatch.setattr(E.Evaluator, "_sample_table", sample_without_floor)
+    def sample_without_floor(exact, o, info, oracle, tolerance):
+        table, _ = sample(exact, o, info, oracle, tolerance)
+        return table, 0.0
+    monkeypatch.setattr(T, "sample_table", sample_without_floor)
     spec = load_rules(Path(__file__).parent / "generated_breakers" / "rules" / f"{name}.yaml")
     ev = E.Evaluator(spec, use_cache=False)
     worst = _dense_deviation(spec, ev)
@@ -211,7 +212,7 @@ def _over_at_recorded_point(path, use_cache=True) -> tuple[dict, dict]:
     spec = load_rules(path)
     ev = Evaluator(spec, use_cache=use_cache)
     x = {rec["input"]: np.array([rec["x"]])}
-    fired = ev._fired(x)
+    fired = ev.exact.fired(x)
     over = {}
     for o in spec.outputs:
         if not fired[o.name][0]:
@@ -227,16 +228,16 @@ def _over_at_recorded_point(path, use_cache=True) -> tuple[dict, dict]:
 def test_the_bends_of_a_centroid_curve_are_what_made_those_tables_sound(monkeypatch):
     """The five centroid tables a dense check found above their claim: skfuzzy's curve bends
     at the input grid points where a sampled membership bends (`input_kinks`) and where a cut
-    level passes a sampled output membership value or another cut level (`_cut_bends`); an
+    level passes a sampled output membership value or another cut level (`tables.cut_bends`); an
     interval holding a bend could pass its midpoint test and miss by ten times the tolerance
     elsewhere. With those points left out of the table's nodes (the evaluator before the
     fix), each file is again over its claim at its recorded point; with them (the test above),
     none is."""
     import numpy as np
 
-    from fuzzycloth.fuzzy import evaluator as E
-    monkeypatch.setattr(E, "input_kinks", lambda v: np.zeros(0))
-    monkeypatch.setattr(E.Evaluator, "_cut_bends", lambda self, o, nodes, info: np.zeros(0))
+    from fuzzycloth.fuzzy import tables as T
+    monkeypatch.setattr(T, "input_kinks", lambda v: np.zeros(0))
+    monkeypatch.setattr(T, "cut_bends", lambda exact, o, nodes, info: np.zeros(0))
     for path in CENTROID_FINDS:
         rec, over = _over_at_recorded_point(path, use_cache=False)   # never cache a crippled table
         assert over, f"{path.stem}: within its claim even without the bends as nodes: the test has no power"
@@ -246,7 +247,7 @@ def test_the_bends_of_a_centroid_curve_are_what_made_those_tables_sound(monkeypa
 def test_recorded_points_where_a_table_exceeded_its_claim_are_within_it(path):
     """The dense check's finds on mom/som/lom/bisector outputs (stress1_36_lom: 190x the claim
     then): skfuzzy's value flickers at isolated inputs (a rounding tie decides whether an
-    inserted crossing point is a maximum, see Evaluator._rounding_tie_step), which no table
+    inserted crossing point is a maximum, see tables.rounding_tie_step), which no table
     follows; the claim now adds the output grid step where such a tie occurs, and auto uses
     the exact Mamdani path where that exceeds TABLE_BOUND. And the centroid finds (1.03-2.4x):
     their tables now hold the curve's bends as nodes (see the test above). At the recorded

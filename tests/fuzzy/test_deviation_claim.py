@@ -24,6 +24,7 @@ from skfuzzy.control.controlsystem import CrispValueCalculator
 
 from fuzzycloth.errors import InputError
 from fuzzycloth.fuzzy import evaluator as E
+from fuzzycloth.fuzzy import tables as T
 from fuzzycloth.fuzzy.rulefile import load_rules
 
 SKF = {   # skfuzzy's own functions, by shape name (not fuzzycloth's table of shapes)
@@ -232,7 +233,7 @@ def _probe(d, rng) -> list[dict]:
 @pytest.fixture
 def small_budget(monkeypatch, tmp_path):
     # a smaller table budget: the claim must hold however the table was cut short
-    monkeypatch.setattr(E, "MAX_EVALUATIONS", 3000)
+    monkeypatch.setattr(T, "MAX_EVALUATIONS", 3000)
     monkeypatch.setenv("FUZZYCLOTH_CACHE", "off")
 
 

@@ -221,7 +221,7 @@ def test_evaluator_arrays_are_read_only(which, paper_evaluator, two_evaluator):
         with pytest.raises(ValueError):
             a.flat[0] = 1.0
     if which == "paper":
-        nodes, values, _ = ev._table["displacement"]
+        nodes, values, _ = ev.curve("displacement")[:3]
         assert any(a is nodes for a in arrays) and any(a is values for a in arrays)
     # a caller may change what it got back without changing the evaluator
     x = np.linspace(-30, 30, 11)
@@ -438,7 +438,7 @@ def test_other_defuzzifiers_within_their_claimed_bound(method, path, sk):
     """Every defuzzifier, both paths: one input is tabulated (auto; the table is kept when its
     bound is within TABLE_BOUND), the Mamdani path is skfuzzy's own arithmetic. Checked at fresh
     random points and just beside every breakpoint and crossing (where mom/som/lom jump)."""
-    from fuzzycloth.fuzzy.evaluator import TABLE_BOUND
+    from fuzzycloth.fuzzy.tables import TABLE_BOUND
     text = PAPER.read_text().replace("defuzzify: centroid", f"defuzzify: {method}")
     spec = load_rules(f"paper_{method}.yaml", text=text)
     ev = Evaluator(spec, held_out=300, method=path, tolerance=1e-5)
@@ -498,7 +498,7 @@ def test_build_progress_bar_only_moves_forward(rules, method, monkeypatch):
     bisection added to the total); it ends full."""
     from tqdm import tqdm
 
-    from fuzzycloth.fuzzy import evaluator as E
+    from fuzzycloth.fuzzy import tables as T
     seen = []
 
     class Recording(tqdm):
@@ -513,7 +513,7 @@ def test_build_progress_bar_only_moves_forward(rules, method, monkeypatch):
 
     def bar(spec, upper):
         return Recording(total=upper, file=open(os.devnull, "w"))
-    monkeypatch.setattr(E, "_build_bar", bar)
+    monkeypatch.setattr(T, "_build_bar", bar)
     ev = Evaluator(load_rules(ROOT / rules), method=method, use_cache=False, held_out=300, progress=True)
     assert len(seen) >= 3
     totals = [t for _, t in seen]

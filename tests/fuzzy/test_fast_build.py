@@ -20,7 +20,10 @@ from skfuzzy import control as ctrl
 
 from fuzzycloth.fuzzy import compile as C
 from fuzzycloth.fuzzy import defuzz_numba
+from fuzzycloth.fuzzy import deviation as D
 from fuzzycloth.fuzzy import evaluator as E
+from fuzzycloth.fuzzy import probes as P
+from fuzzycloth.fuzzy import tables as T
 from fuzzycloth.fuzzy.operators import skfuzzy_can_hold
 from fuzzycloth.fuzzy.inference import consequent_values, consequent_values_numpy, consequent_values_plain
 from fuzzycloth.fuzzy.rulefile import load_rules
@@ -84,9 +87,9 @@ def sample_points(ev, n_random=24, seed=5) -> dict:
     """Random points and critical ones (bounds, breakpoints, crossings, the floats beside
     them), where a rule of every output fires."""
     rng = np.random.default_rng(seed)
-    x = {v.name: np.r_[rng.uniform(*v.universe, n_random), rng.choice(E.critical_points(v), 16)]
+    x = {v.name: np.r_[rng.uniform(*v.universe, n_random), rng.choice(P.critical_points(v), 16)]
          for v in ev.spec.inputs}
-    fired = ev._fired(x)
+    fired = ev.exact.fired(x)
     ok = np.all([fired[o] for o in ev.spec.output_names], axis=0)
     return {k: v[ok] for k, v in x.items()}
 
@@ -95,12 +98,12 @@ def check_against_hand_built(ev, sk):
     x = sample_points(ev)
     assert len(next(iter(x.values()))) >= 20
     ref = sk(hand_built(ev.spec), x)
-    mine, exact = ev.evaluate(x), ev._mamdani(x)
+    mine, exact = ev.evaluate(x), ev.exact.values(x)
     for o in ev.spec.outputs:
         span = o.universe[1] - o.universe[0]
-        assert np.max(np.abs(exact[o.name] - ref[o.name])) <= E.EXACT_TOLERANCE * span, o.name
+        assert np.max(np.abs(exact[o.name] - ref[o.name])) <= D.EXACT_TOLERANCE * span, o.name
         assert np.max(np.abs(mine[o.name] - ref[o.name])) <= ev.deviation.bound[o.name], (o.name, ev.deviation)
-        assert ev.build_info["exact_vs_skfuzzy"][o.name] <= E.EXACT_TOLERANCE
+        assert ev.build_info["exact_vs_skfuzzy"][o.name] <= D.EXACT_TOLERANCE
 
 
 # --- the compiled exact path is skfuzzy's arithmetic ---------------------------------------
@@ -111,9 +114,9 @@ def test_compiled_consequent_equals_skfuzzy_functions_for_every_defuzzifier(path
     spec = load_rules(path)
     ev = E.Evaluator(spec, method="mamdani", use_cache=False, held_out=1)
     x = sample_points(ev, n_random=30)
-    cuts, _ = ev._cuts({k: np.asarray(v) for k, v in x.items()})
+    cuts, _ = ev.exact.cuts({k: np.asarray(v) for k, v in x.items()})
     for o in spec.outputs:
-        grid, mfs, _ = ev._sets[o.name]
+        grid, mfs, _ = ev.exact.sets[o.name]
         c = cuts[o.name][:12]
         assert (np.count_nonzero(c > 0, axis=1) >= 2).any()      # some points fire two terms
         for method in METHODS:
@@ -155,13 +158,13 @@ def test_a_two_input_grid_is_built_fast_and_within_its_bound(sk):
 # --- the same tables as the plain per-node build -------------------------------------------
 @pytest.mark.parametrize("method", METHODS)
 def test_tables_are_those_of_the_per_node_skfuzzy_build(method, monkeypatch):
-    monkeypatch.setattr(E, "MAX_EVALUATIONS", 2000)    # the staircases' bisection, cut short alike in both
+    monkeypatch.setattr(T, "MAX_EVALUATIONS", 2000)    # the staircases' bisection, cut short alike in both
     spec = with_method(load_rules(SMALL), method)
     fast = E.Evaluator(spec, method="table", use_cache=False, held_out=200)
     plain = E.Evaluator(spec, method="table", use_cache=False, held_out=200, build_with="skfuzzy")
     assert fast.build_info["build_with"] == "exact" and plain.build_info["build_with"] == "skfuzzy"
     for o in spec.output_names:
-        (n1, v1, d1), (n2, v2, d2) = fast._table[o], plain._table[o]
+        (n1, v1, d1), (n2, v2, d2) = fast.curve(o)[:3], plain.curve(o)[:3]
         np.testing.assert_array_equal(n1, n2)
         np.testing.assert_array_equal(v1, v2)
         assert d1 == d2
@@ -190,8 +193,8 @@ def test_a_table_build_asks_skfuzzy_for_a_sample_only(counted, path):
     counted.clear()                                      # the rule file's own check evaluates a few points
     ev = E.Evaluator(spec, use_cache=False)
     assert ev.method == "table" and ev.build_info["exact_evaluations"] > 1000
-    assert 0 < sum(counted) <= E.SKFUZZY_SAMPLE
-    assert ev.deviation.probes[E.SAMPLE_KIND] == sum(counted)
+    assert 0 < sum(counted) <= P.SKFUZZY_SAMPLE
+    assert ev.deviation.probes[P.SAMPLE_KIND] == sum(counted)
 
 
 def test_a_grid_build_asks_skfuzzy_for_a_sample_only(counted):
@@ -199,7 +202,7 @@ def test_a_grid_build_asks_skfuzzy_for_a_sample_only(counted):
     counted.clear()
     ev = E.Evaluator(spec, method="grid", use_cache=False)
     assert ev.method == "grid"
-    assert 0 < sum(counted) <= 2 * E.SKFUZZY_SAMPLE      # the exact path's measurement, then the grid's
+    assert 0 < sum(counted) <= 2 * P.SKFUZZY_SAMPLE      # the exact path's measurement, then the grid's
 
 
 def test_an_exact_path_that_misses_skfuzzy_is_refused_for_the_per_node_build(monkeypatch, capsys):
@@ -212,7 +215,7 @@ def test_an_exact_path_that_misses_skfuzzy_is_refused_for_the_per_node_build(mon
     assert ev.build_with == "skfuzzy" and ev.build_info["build_with"] == "skfuzzy"
     assert "the exact path gives y = " in ev.build_info["exact_path_refused"]
     assert "building the evaluator with skfuzzy at every node instead" in capsys.readouterr().err
-    np.testing.assert_array_equal(ev._table["y"][1], good._table["y"][1])
+    np.testing.assert_array_equal(ev.curve("y")[1], good.curve("y")[1])
     assert ev.deviation.bound == good.deviation.bound
 
 
@@ -261,5 +264,5 @@ def test_rules_show_reports_the_same_bound_built_and_loaded(tmp_path):
     assert [r.returncode for r in runs] == [0, 0], runs[0].stderr + runs[1].stderr
     cold, warm = (r.stdout.split("\nevaluator: ")[1] for r in runs)
     assert "exact evaluations" in cold and "built now" in cold and "loaded from the cache" in warm
-    assert f"{E.SAMPLE_KIND} inputs" in cold and "skfuzzy's own values at the sample" in cold
+    assert f"{P.SAMPLE_KIND} inputs" in cold and "skfuzzy's own values at the sample" in cold
     assert cold.splitlines()[1:] == warm.splitlines()[1:]          # the same measured deviation and bound

@@ -23,6 +23,7 @@ from skfuzzy import control as ctrl
 from fuzzycloth import limits
 from fuzzycloth.fuzzy import grid as G
 from fuzzycloth.fuzzy.evaluator import HELD_OUT, Evaluator
+from fuzzycloth.fuzzy.evaluator_cache import cache_key
 from fuzzycloth.signed_cache import cache_dir, checksum, install_secret
 from fuzzycloth.fuzzy.rulefile import load_rules
 
@@ -106,7 +107,7 @@ def test_grid_agrees_with_hand_built_skfuzzy_within_its_claim(smooth, sk):
     bound = ev.deviation.bound["tip"]
     assert ev.deviation.bound_rel["tip"] <= G.GRID_BOUND
     assert ev.deviation.method == "grid" and ev.mamdani_deviation.method == "mamdani"
-    x = unseen_points(ev._grid, 300, seed=4242)
+    x = unseen_points(ev.grid_table, 300, seed=4242)
     got = ev(**x)["tip"]
     ref = sk(tipper_skfuzzy("centroid"), x)["tip"]
     err = np.abs(got - ref)
@@ -114,12 +115,12 @@ def test_grid_agrees_with_hand_built_skfuzzy_within_its_claim(smooth, sk):
     # a grid, not the exact path: the comparison above is of an approximation
     assert err.max() > 1e-9 * 30
     # the evaluator's batch goes through the compiled lookup, equal to the plain one
-    plain = ev._grid.evaluate({k: np.clip(v, 0, 10) for k, v in x.items()}, lookup=G.bilinear_numpy)["tip"]
+    plain = ev.grid_table.evaluate({k: np.clip(v, 0, 10) for k, v in x.items()}, lookup=G.bilinear_numpy)["tip"]
     np.testing.assert_array_equal(got, plain)
 
 
 def test_grid_lines_hold_every_breakpoint(smooth):
-    xs, ys = smooth._grid.xs, smooth._grid.ys
+    xs, ys = smooth.grid_table.xs, smooth.grid_table.ys
     for p in (0.0, 1.0, 3.0, 7.0, 9.0, 10.0):        # the trapmf breakpoints of food
         assert p in ys
     for p in (0.0, 5.0, 10.0):                       # the gaussmf centres of service
@@ -142,7 +143,7 @@ def test_mom_two_inputs_is_refused_and_keeps_the_exact_path(mom, sk):
     # and the refusal is right: the refined grid, looked up where the build measured its worst,
     # misses plain skfuzzy there by the recorded figure, more than GRID_BOUND of the range
     where = refused["worst_input"]["tip"]
-    xs, ys, V, _, _ = G.refine(ev, ev._ranges, {"tip": G.grid_tolerance("mom")},
+    xs, ys, V, _, _ = G.refine(ev, ev.exact.ranges, {"tip": G.grid_tolerance("mom")},
                                  int(limits.TABLE_GRID_POINTS.value))
     p = {k: np.array([v]) for k, v in where.items()}
     miss = abs(G.bilinear_numpy(xs, ys, V[0], p["service"], p["food"])[0] - sk(tipper_skfuzzy("mom"), p)["tip"][0])
@@ -169,7 +170,7 @@ def test_rules_show_says_which_path_and_why(smooth, mom):
 # --- the cache ----------------------------------------------------------------------------
 def _entry(ev) -> Path | None:
     d = cache_dir()
-    return None if d is None else d / f"{G.grid_key(ev._cache_key(HELD_OUT))}.npz"
+    return None if d is None else d / f"{G.grid_key(cache_key(ev, HELD_OUT))}.npz"
 
 
 def test_grid_is_cached_signed_and_checked(smooth, tmp_path, monkeypatch):
@@ -177,12 +178,12 @@ def test_grid_is_cached_signed_and_checked(smooth, tmp_path, monkeypatch):
     if src is None or not src.exists():
         pytest.skip("the evaluator cache is off")
     (tmp_path / "cache").mkdir()
-    for name in ("secret.key", f"{smooth._cache_key(HELD_OUT)}.npz", src.name):   # the key and both entries
+    for name in ("secret.key", f"{cache_key(smooth, HELD_OUT)}.npz", src.name):   # the key and both entries
         shutil.copy2(src.parent / name, tmp_path / "cache" / name)
     monkeypatch.setenv("FUZZYCLOTH_CACHE", str(tmp_path / "cache"))
     again = Evaluator(load_rules(SMOOTH), method="grid")
     assert again.method == "grid" and again.build_info["grid"]["cached"]
-    x = unseen_points(smooth._grid, 50, seed=1)
+    x = unseen_points(smooth.grid_table, 50, seed=1)
     np.testing.assert_array_equal(again(**x)["tip"], smooth(**x)["tip"])
     entry = _entry(again)
     with np.load(entry) as z:
@@ -282,10 +283,10 @@ def test_grid_progress_bar_only_moves_forward(monkeypatch):
 def test_a_grid_evaluator_pickles_and_stays_read_only(smooth):
     import pickle
     again = pickle.loads(pickle.dumps(smooth))
-    x = unseen_points(smooth._grid, 40, seed=3)
+    x = unseen_points(smooth.grid_table, 40, seed=3)
     np.testing.assert_array_equal(again(**x)["tip"], smooth(**x)["tip"])
     assert again.method == "grid"
-    for a in (again._grid.xs, again._grid.ys, *again._grid.values.values()):
+    for a in (again.grid_table.xs, again.grid_table.ys, *again.grid_table.values.values()):
         assert not a.flags.writeable
 
 

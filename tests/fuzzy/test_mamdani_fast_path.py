@@ -22,7 +22,7 @@ def test_grouped_equals_plain(name):
     # include exact no-fire points and term peaks, where several groups meet
     for v in spec.inputs:
         x[v.name][:4] = [v.universe[0], v.universe[1], 0.5 * sum(v.universe), v.universe[0]]
-    fast, plain = ev.evaluate(x), ev._mamdani_plain(x)
+    fast, plain = ev.evaluate(x), ev.exact.plain(x)
     for o in spec.output_names:
         np.testing.assert_allclose(fast[o], plain[o], rtol=0, atol=1e-15)
         assert np.isnan(fast[o]).sum() == np.isnan(plain[o]).sum()

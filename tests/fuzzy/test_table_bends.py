@@ -1,5 +1,5 @@
 """A one-input table holds the points where skfuzzy's control curve bends as nodes
-(`evaluator.input_kinks`, `Evaluator._cut_bends`), so that its bisection tests smooth pieces
+(`tables.input_kinks`, `tables.cut_bends`), so that its bisection tests smooth pieces
 (issue 17 item 3). The five centroid files where a dense check found the table above its claim
 are in tests/fuzz/test_generated.py; here, the pieces."""
 import warnings
@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 from fuzzycloth.fuzzy import evaluator as E
+from fuzzycloth.fuzzy import tables as T
 from fuzzycloth.fuzzy.compile import compile_spec
 from fuzzycloth.fuzzy.rulefile import load_rules
 from fuzzycloth.fuzzy.spec import Term, Variable
@@ -25,13 +26,13 @@ def test_input_kinks_are_the_grid_points_where_a_sampled_membership_bends():
     # a triangle whose corners fall between grid points (step 0.1) bends at the two grid
     # points beside each corner (the sampled slope changes at both), nowhere else
     v = _variable([("trimf", (2.05, 5.05, 8.05))])
-    k = E.input_kinks(v)
+    k = T.input_kinks(v)
     assert np.allclose(k, [2.0, 2.1, 5.0, 5.1, 8.0, 8.1], atol=1e-12), k
     # aligned corners: the grid points at the corners
-    assert np.allclose(E.input_kinks(_variable([("trimf", (2.0, 5.0, 8.0))])), [2.0, 5.0, 8.0])
+    assert np.allclose(T.input_kinks(_variable([("trimf", (2.0, 5.0, 8.0))])), [2.0, 5.0, 8.0])
     # a Gaussian bends at every interior grid point; past MAX_KINKS none is returned
-    assert len(E.input_kinks(_variable([("gaussmf", (5.0, 1.5))]))) == 99
-    assert len(E.input_kinks(_variable([("gaussmf", (5.0, 1.5))], points=E.MAX_KINKS + 10))) == 0
+    assert len(T.input_kinks(_variable([("gaussmf", (5.0, 1.5))]))) == 99
+    assert len(T.input_kinks(_variable([("gaussmf", (5.0, 1.5))], points=T.MAX_KINKS + 10))) == 0
 
 
 def test_a_cut_level_flat_at_a_sampled_membership_value_builds_and_keeps_its_claim():
@@ -58,11 +59,11 @@ def test_cut_bends_are_where_a_cut_level_meets_a_level_or_another_cut():
     o = spec.outputs[0]
     info = {}
     nodes = np.linspace(*spec.inputs[0].universe, 1025)
-    bends = ev._cut_bends(o, nodes, info)
+    bends = T.cut_bends(ev.exact, o, nodes, info)
     assert info["cut_bends"][o.name] > 0 and len(bends) >= info["cut_bends"][o.name]
-    grid, mfs, _ = ev._sets[o.name]
+    grid, mfs, _ = ev.exact.sets[o.name]
     levels = np.unique(mfs[(mfs > 0) & (mfs < 1)])
-    cuts = ev._cuts({spec.inputs[0].name: bends})[0][o.name]         # (n, T)
+    cuts = ev.exact.cuts({spec.inputs[0].name: bends})[0][o.name]         # (n, T)
     # each bend point is within a float step (in the cut) of a level or of another cut
     d_level = np.min(np.abs(cuts[:, :, None] - levels[None, None, :]), axis=2).min(axis=1)
     d_pair = np.min(np.abs(cuts[:, :, None] - cuts[:, None, :]) + np.eye(cuts.shape[1])[None] * 9, axis=(1, 2))

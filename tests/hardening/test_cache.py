@@ -25,6 +25,7 @@ import pytest
 
 from fuzzycloth import signed_cache as C
 from fuzzycloth.fuzzy import evaluator as E
+from fuzzycloth.fuzzy import evaluator_cache as EC
 from fuzzycloth.fuzzy.compile import compile_spec
 from fuzzycloth.fuzzy.rulefile import load_rules
 
@@ -396,10 +397,10 @@ def test_entry_built_by_other_code_is_not_used(pristine, tmp_path, monkeypatch):
     shutil.copy(entry, tmp_path / entry.name)
     shutil.copy(entry.parent / C.SECRET_NAME, tmp_path / C.SECRET_NAME)
     assert E.Evaluator(spec, **KW).build_info["cached"] is True
-    real = E._code_digest()
-    monkeypatch.setattr(E, "_code_digest", lambda: real + "-edited")
+    real = EC.code_digest()
+    monkeypatch.setattr(EC, "code_digest", lambda: real + "-edited")
     other = E.Evaluator(spec, **KW)
     assert other.build_info["cached"] is False and "cache_rejected" not in other.build_info
     assert len(list(tmp_path.glob("*.npz"))) == 2
-    monkeypatch.setattr(E, "_code_digest", lambda: real)
+    monkeypatch.setattr(EC, "code_digest", lambda: real)
     assert E.Evaluator(spec, **KW).build_info["cached"] is True
