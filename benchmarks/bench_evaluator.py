@@ -13,11 +13,11 @@ evaluator's largest deviation from skfuzzy is measured right there on those 864 
 to the deviation it measured itself on its held-out set when it was built. Deviations are
 fractions of the output range.
 
-Targets (issue 2, for rules/paper.yaml): speed-up >= 1000x, deviation <= 1e-6 of the range.
+Targets (for rules/paper.yaml): speed-up >= 1000x, deviation <= 1e-6 of the range.
 The other designs are shown against the same figures for comparison; the exit status is 0
 when rules/paper.yaml meets both targets, 1 otherwise.
 
---builds [FILE ...] prints instead the build times (issue 24's targets: rules/paper.yaml's table
+--builds [FILE ...] prints instead the build times (the targets: rules/paper.yaml's table
 <= 2 s CPU, every shipped one-input design <= 3 s, a two-input grid <= 5 s; a warm read): for
 each file, the CPU and wall time of a cold Evaluator build in an empty temporary FUZZYCLOTH_CACHE
 (a fresh folder per repeat; medians of --repeats; numba's compiled code is loaded first, outside
@@ -125,7 +125,7 @@ TWO_INPUT_FILES = ["tests/fuzzy/grid_rules/tipper_small.yaml", "tests/fuzzy/grid
 
 def bench_two_inputs(path: Path, sk_runs: int, ev_runs: int) -> dict:
     """Two-input evaluation per point, side by side on the same N_INPUTS seeded inputs:
-    skfuzzy's array compute(), the exact vectorised path (Evaluator(method='mamdani')) and the
+    skfuzzy's array compute(), the exact vectorised path (Evaluator(method='exact')) and the
     grid lookup (Evaluator(method='grid'), when it tabulated the rule base; else '-'), each a
     median over its runs; and the grid's deviation from skfuzzy on those inputs."""
     from fuzzycloth.fuzzy.compile import compile_spec
@@ -138,7 +138,7 @@ def bench_two_inputs(path: Path, sk_runs: int, ev_runs: int) -> dict:
     t0 = time.perf_counter()
     auto = Evaluator(spec, method="grid")
     build = time.perf_counter() - t0
-    exact = Evaluator(spec, method="mamdani")
+    exact = Evaluator(spec, method="exact")
     x = seeded_inputs(spec, Prepared(spec), N_INPUTS, SEED)
     sk_s, ref = time_skfuzzy(compile_spec(spec).control_system, x, sk_runs)
     vec_s, vec = time_evaluator(exact, x, max(5, ev_runs // 20))

@@ -1,4 +1,4 @@
-"""ms per controlled step at 18x16 for the Mamdani designs, before and after issue 14 item 3
+"""ms per controlled step at 18x16 for the Mamdani designs, before and after the fused curve lookup
 (every one-input rule base tabulated and looked up inside the compiled step), against a
 symplectic Euler step timed in the same process.
 
@@ -41,7 +41,7 @@ def _child() -> None:
         ev = Evaluator(load_rules(ROOT / "rules" / f"{d}.yaml"))
         methods[d] = ev.method
         steppers[d] = controlled_stepper(controller_from_evaluator(ev, "effective_force", "displacement"))
-    two = Evaluator(load_rules(ROOT / "tests" / "fuzzy" / "good_rules" / "two_inputs.yaml"), method="mamdani")
+    two = Evaluator(load_rules(ROOT / "tests" / "fuzzy" / "good_rules" / "two_inputs.yaml"), method="exact")
     rng = np.random.default_rng(0)
     e, r = rng.uniform(-1, 1, 864), rng.uniform(-2, 2, 864)
 

@@ -57,7 +57,7 @@ def test_version():
     assert r.returncode == 0 and r.stdout.strip() == f"fuzzycloth {__version__}"
 
 
-# -- issue 16 item 7: help and README say what the code does ------------------------------------
+# -- help and README say what the code does ------------------------------------
 import json
 import re
 from pathlib import Path

@@ -220,7 +220,7 @@ def test_paper_finds_its_scene_from_any_folder(tmp_path, monkeypatch):
 
 
 def test_an_edited_copy_wins_by_name_and_by_path_and_the_command_says_so(tmp_path):
-    """Issue 16 item 1: in a folder made by `examples copy`, after an edit, `paper_flag`,
+    """In a folder made by `examples copy`, after an edit, `paper_flag`,
     `configs/paper_flag.yaml`, `paper` and `rules/paper.yaml` all read the edited copies (the
     scene's `rules: ../rules/paper.yaml` the copied rule file), and each command names the file."""
     r = cli("examples", "copy", "paper_flag", "--to", "myflag", cwd=tmp_path)

@@ -1,4 +1,4 @@
-"""Issue 16 item 5: YAML syntax errors, indentation above all, read as one plain message per
+"""YAML syntax errors, indentation above all, read as one plain message per
 mistake that says which way to move the line, located where the mistake is, through the real
 CLI; and over every one-line re-indentation of the shipped rule file and scene, no message
 quotes PyYAML's parser words."""

@@ -16,7 +16,7 @@ for a `LinearController` and for a `CurveController` (a one-input rule base's co
 looked up inside the step); a `GridController` (a two-input rule base's grid table) gets the
 compiled force pass, then one compiled pass over the nodes that observes, looks up and moves
 (control.grid_step); any other controller gets the compiled force and effective force, then
-its own `act`. `controlled_step_reference` is the plain numpy step the fused ones are tested
+its own `act`. `controlled_step_plain` is the plain numpy step the fused ones are tested
 against.
 """
 from __future__ import annotations
@@ -34,8 +34,8 @@ from .controllers import CurveController, GridController, LinearController
 from .observations import observe, observes, single
 
 
-def controlled_step_reference(controller: Controller, model: ClothModel, state: ClothState,
-                              dt: float) -> ClothState:
+def controlled_step_plain(controller: Controller, model: ClothModel, state: ClothState,
+                          dt: float) -> ClothState:
     dt = check_dt(dt)
     check_state(model, state)
     pinned = model.pinned_mask(state.t)
@@ -82,7 +82,7 @@ def _fast_step(controller, model: ClothModel, state: ClothState, dt: float) -> C
         x_new, v_new = state.x + dx, dx / dt
     if refused:   # the plain path raises the controller's own message
         with _kernels.use("numpy"):
-            return controlled_step_reference(controller, model, state, dt)
+            return controlled_step_plain(controller, model, state, dt)
     return ClothState(x=x_new, v=v_new, f_eff=f_eff, t=state.t + dt, step=state.step + 1)
 
 
@@ -92,7 +92,7 @@ def controlled_stepper(controller: Controller):
     def step(model: ClothModel, state: ClothState, dt: float) -> ClothState:
         if _kernels.fast() and isinstance(model, ClothModel) and model.n_springs:
             return _fast_step(controller, model, state, dt)
-        return controlled_step_reference(controller, model, state, dt)
+        return controlled_step_plain(controller, model, state, dt)
 
     step.__name__ = f"controlled_{controller.name}"
     step.controller = controller

@@ -17,7 +17,7 @@ from numba import njit
 
 from .defuzzifiers import DEFUZZIFIERS
 
-METHODS = {n: d.code for n, d in DEFUZZIFIERS.items()}   # the registry's numbers of the defuzzifiers
+DEFUZZIFIER_CODES = {n: d.code for n, d in DEFUZZIFIERS.items()}   # the registry's numbers of the defuzzifiers
 EPS = float(np.finfo(float).eps)
 
 
@@ -102,9 +102,9 @@ def _fmax_eps(v):
 
 
 @njit(cache=True, error_model="numpy")
-def _defuzz(x, y, nu, method, scratch):
-    """skfuzzy.defuzz(x[:nu], y[:nu], method)."""
-    if method >= 2:
+def _defuzz(x, y, nu, defuzzify, scratch):
+    """skfuzzy.defuzz(x[:nu], y[:nu], defuzzify)."""
+    if defuzzify >= 2:
         top = y[0]
         for i in range(1, nu):
             if y[i] > top:
@@ -114,15 +114,15 @@ def _defuzz(x, y, nu, method, scratch):
             if y[i] == top:
                 scratch[k] = x[i]
                 k += 1
-        if method == 2:
+        if defuzzify == 2:
             return _pairwise_sum(scratch, k) / k
         best = scratch[0]
         for i in range(1, k):
-            if (method == 3 and scratch[i] < best) or (method == 4 and scratch[i] > best):
+            if (defuzzify == 3 and scratch[i] < best) or (defuzzify == 4 and scratch[i] > best):
                 best = scratch[i]
         return best
     if nu == 1:
-        return x[0] * y[0] / _fmax_eps(y[0]) if method == 0 else x[0]
+        return x[0] * y[0] / _fmax_eps(y[0]) if defuzzify == 0 else x[0]
     sum_moment_area = 0.0
     sum_area = 0.0
     for i in range(1, nu):
@@ -144,7 +144,7 @@ def _defuzz(x, y, nu, method, scratch):
             sum_moment_area += moment * area
             sum_area += area
             scratch[i - 1] = sum_area
-    if method == 0:
+    if defuzzify == 0:
         return sum_moment_area / _fmax_eps(sum_area)
     half = sum_area / 2.0
     index = 0
@@ -197,7 +197,7 @@ def _crossings(grid, m, c, lo, hi, new, k):
 
 
 @njit(cache=True, error_model="numpy")
-def consequent_kernel(grid, mfs, cuts, method, out):
+def consequent_kernel(grid, mfs, cuts, defuzzify, out):
     """out[r] = skfuzzy's crisp value for the cut levels cuts[r] (T,) of the terms mfs (T, L)
     sampled on grid (L,), for every row r (see the module's text)."""
     n, n_terms = cuts.shape
@@ -262,15 +262,15 @@ def consequent_kernel(grid, mfs, cuts, method, out):
                 if v > level:
                     level = v
             uy[p] = level
-        out[r] = _defuzz(ux, uy, nu, method, scratch)
+        out[r] = _defuzz(ux, uy, nu, defuzzify, scratch)
 
 
-def consequent_values(grid, mfs, cuts, method: str) -> np.ndarray:
+def consequent_values(grid, mfs, cuts, defuzzify: str) -> np.ndarray:
     """skfuzzy's crisp output for each row of cuts (n, T) >= 0 (see `consequent_kernel`)."""
     grid = np.ascontiguousarray(grid, dtype=float)
     mfs = np.ascontiguousarray(mfs, dtype=float).reshape(-1, len(grid))
     cuts = np.ascontiguousarray(cuts, dtype=float).reshape(-1, mfs.shape[0])
     out = np.empty(cuts.shape[0])
     if cuts.shape[0]:
-        consequent_kernel(grid, mfs, cuts, METHODS[method], out)
+        consequent_kernel(grid, mfs, cuts, DEFUZZIFIER_CODES[defuzzify], out)
     return out

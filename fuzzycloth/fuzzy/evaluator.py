@@ -6,7 +6,7 @@ It answers by one of three methods, all built from the skfuzzy system itself:
   of the output range): skfuzzy's control curve sampled on nodes that hold every critical point
   of the input and are bisected down to adjacent floats where interpolation misses
   (fuzzy.tables). Evaluation is `np.interp`.
-* ``mamdani`` (any number of inputs, any defuzzifier): the exact path (fuzzy.exact.ExactPath:
+* ``exact`` (any number of inputs, any defuzzifier): the exact path (fuzzy.exact.ExactPath:
   exact vectorised fuzzification, rule strengths and cut levels, then skfuzzy's own aggregation
   and defuzzification), equal to skfuzzy to rounding on any universe; for a system skfuzzy
   cannot hold (Sugeno, Tsukamoto, other operators), fuzzy.pointwise.
@@ -45,7 +45,8 @@ from .probes import DEFAULT_TOLERANCE, Deviation
 from .spec import FuzzySystemSpec
 
 HELD_OUT = 2000
-METHODS = ("auto", "table", "mamdani", "grid")
+EVALUATOR_METHODS = ("auto", "table", "exact", "grid")
+OLD_SPELLINGS = {"mamdani": "exact"}   # "mamdani" named the exact path, which also answers Sugeno systems
 
 
 class Evaluator:
@@ -63,8 +64,9 @@ class Evaluator:
         if self.pointwise and build_with == "skfuzzy":
             raise ValueError(f"skfuzzy cannot hold this {spec.kind} system ({why_not_skfuzzy(spec)}): "
                              "it is evaluated by fuzzycloth's pointwise evaluator, not built with skfuzzy")
-        if method not in METHODS:
-            raise ValueError(f"method must be 'auto', 'table', 'mamdani' or 'grid', got {method!r}")
+        method = OLD_SPELLINGS.get(method, method)
+        if method not in EVALUATOR_METHODS:
+            raise ValueError(f"method must be 'auto', 'table', 'exact' or 'grid', got {method!r}")
         if out_of_range not in (None, "clip", "error"):
             raise ValueError(f"out_of_range must be 'clip' or 'error', got {out_of_range!r}")
         if method == "table" and len(spec.inputs) != 1:
@@ -74,11 +76,11 @@ class Evaluator:
         self.spec = spec
         self.requested = method
         # auto: one input is tabulated (any defuzzifier) and kept if its measured deviation is
-        # within TABLE_BOUND of the range, else the exact Mamdani path is used, with a note
+        # within TABLE_BOUND of the range, else the exact path is used, with a note
         # grid (two inputs, asked for: its build costs 13-34 s of the exact path, worth it only
         # for many points): the exact path until fuzzy.grid has measured the table's bound
         self.method = "table" if method == "auto" and len(spec.inputs) == 1 else \
-            ("mamdani" if method in ("auto", "grid") else method)
+            ("exact" if method in ("auto", "grid") else method)
         self.tolerance = tolerance
         self.oversample = int(oversample)
         self._policy = {v.name: out_of_range or v.out_of_range for v in spec.inputs}
@@ -106,8 +108,8 @@ class Evaluator:
                 self.build_info["grid_cache_rejected"] = rejected
             if grid is None:
                 self.build_info["grid_refused"] = info.get("refused", "no grid")
-            else:    # answer from the grid; the exact path's deviation stays in mamdani_deviation
-                self.mamdani_deviation, self._grid, self.method, self.deviation = self.deviation, grid, "grid", deviation
+            else:    # answer from the grid; the exact path's deviation stays in exact_deviation
+                self.exact_deviation, self._grid, self.method, self.deviation = self.deviation, grid, "grid", deviation
             self.build_info["grid"] = info
 
     def __setstate__(self, state):
@@ -173,7 +175,7 @@ class Evaluator:
         path. What a table is measured and checked by."""
         trial = copy.copy(self)
         if table is None:
-            trial.method = "mamdani"
+            trial.method = "exact"
         elif isinstance(table, dict):
             trial._table, trial.method = table, "table"
         else:

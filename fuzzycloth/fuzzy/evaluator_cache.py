@@ -29,7 +29,7 @@ from .exact import frozen
 from .probes import Deviation
 from .spec import FuzzySystemSpec
 
-CACHE_VERSION = 5
+CACHE_VERSION = 6              # 6: the exact path's entries record method 'exact' (was 'mamdani')
 MAX_TABLE_POINTS = 200_000     # nodes a cached table may hold (a real one has < MAX_EVALUATIONS + 2000)
 SPOT_CHECKS = 8                # random inputs recomputed with skfuzzy when a cache entry is loaded
 SPOT_BENDS = 24                # and a table's nodes where it bends most
@@ -183,10 +183,10 @@ def read_entry(data: bytes, key: str, spec: FuzzySystemSpec, requested: str, sec
         names = set(zf.namelist())
         base = {"meta.npy", "checksum.npy"}
         # a grid is asked for: this entry is the exact path's (the grid's is beside it, grid.load)
-        allowed = {"table": [base | tables], "mamdani": [base], "grid": [base], "auto": [base | tables, base]}[requested]
+        allowed = {"table": [base | tables], "exact": [base], "grid": [base], "auto": [base | tables, base]}[requested]
         if names not in allowed:
             raise BadCacheEntry(f"it holds {sorted(names)[:6]}, expected {sorted(allowed[0])[:6]}")
-        method = "table" if names == base | tables and len(spec.inputs) == 1 else "mamdani"
+        method = "table" if names == base | tables and len(spec.inputs) == 1 else "exact"
         for member in sorted(names):
             shape, dtype = member_header(zf, member)
             if member in ("meta.npy", "checksum.npy"):

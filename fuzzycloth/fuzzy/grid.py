@@ -1,6 +1,6 @@
 """A two-input rule base as a grid table with bilinear lookup, and its measured bound.
 
-The table is built from the evaluator's exact vectorised Mamdani path (which repeats
+The table is built from the evaluator's exact vectorised path (fuzzy.exact, which repeats
 skfuzzy's arithmetic, `inference.consequent_values`), on a rectilinear grid of the two input
 universes whose lines start as every critical point of each input (the universe bounds, every
 term's breakpoints and centre, every crossing of two terms: `probes.critical_points`, less

@@ -107,11 +107,11 @@ class Prepared:
 # check) and `consequent_values_plain`, the literal per-point version with skfuzzy's own
 # functions, which the tests compare both with.
 
-def consequent_values(grid, mfs, cuts, method: str) -> np.ndarray:
+def consequent_values(grid, mfs, cuts, defuzzify: str) -> np.ndarray:
     """skfuzzy's crisp output for each row of cuts (n, T) >= 0, T the named terms with sampled
     memberships mfs (T, L) on skfuzzy's universe grid (L,): the compiled version."""
     from .defuzz_numba import consequent_values as compiled
-    return compiled(grid, mfs, cuts, method)
+    return compiled(grid, mfs, cuts, defuzzify)
 
 
 def _crossings(grid, mfs, cuts):
@@ -134,7 +134,7 @@ def _crossings(grid, mfs, cuts):
     return np.concatenate(rows_all), np.concatenate(xs_all)
 
 
-def consequent_values_numpy(grid, mfs, cuts, method: str) -> np.ndarray:
+def consequent_values_numpy(grid, mfs, cuts, defuzzify: str) -> np.ndarray:
     """skfuzzy's crisp output for each row of cuts (n, T) >= 0, T the named terms with sampled
     memberships mfs (T, L) on grid (L,), every row with some cut > 0. grid may be a slice of
     the universe outside which every term with a cut > 0 is zero."""
@@ -171,19 +171,19 @@ def consequent_values_numpy(grid, mfs, cuts, method: str) -> np.ndarray:
             vals = np.maximum(vals, np.minimum(cuts[rows, t], np.interp(xs, grid, mfs[t], left=0.0, right=0.0)))
         X[rows, j + rank] = xs
         Y[rows, j + rank] = vals
-    return defuzzify_skfuzzy(X, Y, method)
+    return defuzzify_skfuzzy(X, Y, defuzzify)
 
 
-def defuzzify_skfuzzy(X, Y, method: str) -> np.ndarray:
+def defuzzify_skfuzzy(X, Y, defuzzify: str) -> np.ndarray:
     """skfuzzy.defuzz row by row, with its case distinctions (rectangle, triangles, trapezoid,
     skipped zero segments) and its left-to-right sums. Rows may end in padding: points
     repeating the last x with membership 0 (zero width: skipped, as skfuzzy skips them)."""
-    if method in ("mom", "som", "lom"):
+    if defuzzify in ("mom", "som", "lom"):
         top = Y.max(axis=1, keepdims=True)
         at = Y == top
-        if method == "mom":
+        if defuzzify == "mom":
             return (X * at).sum(axis=1) / at.sum(axis=1)
-        if method == "som":
+        if defuzzify == "som":
             return np.where(at, X, np.inf).min(axis=1)
         return np.where(at, X, -np.inf).max(axis=1)
     x1, x2, y1, y2 = X[:, :-1], X[:, 1:], Y[:, :-1], Y[:, 1:]
@@ -196,15 +196,15 @@ def defuzzify_skfuzzy(X, Y, method: str) -> np.ndarray:
         area = np.where(rect, dx * y1, np.where(up, 0.5 * dx * y2, np.where(down, 0.5 * dx * y1,
                                                                            0.5 * dx * (y1 + y2))))
         area = np.where(skip, 0.0, area)
-        if method == "centroid":
+        if defuzzify == "centroid":
             moment = np.where(rect, 0.5 * (x1 + x2), np.where(
                 up, 2.0 / 3.0 * dx + x1, np.where(
                     down, 1.0 / 3.0 * dx + x1, (2.0 / 3.0 * dx * (y2 + 0.5 * y1)) / (y1 + y2) + x1)))
             ma = np.where(skip, 0.0, moment * area)
             total = np.cumsum(area, axis=1)[:, -1]
             return np.cumsum(ma, axis=1)[:, -1] / np.fmax(total, np.finfo(float).eps)
-        if method != "bisector":
-            raise ValueError(f"unknown defuzzification method {method!r}")
+        if defuzzify != "bisector":
+            raise ValueError(f"unknown defuzzifier {defuzzify!r}")
         run = np.cumsum(area, axis=1)
         total = run[:, -1]
         accum = np.where(skip, 0.0, run)          # skfuzzy leaves a skipped segment's entry at 0
@@ -223,7 +223,7 @@ def defuzzify_skfuzzy(X, Y, method: str) -> np.ndarray:
                                                      np.where((b2 == 0.0) & (b1 != 0.0), u_down, u_gen)))
 
 
-def consequent_values_plain(grid, mfs, cuts, method: str) -> np.ndarray:
+def consequent_values_plain(grid, mfs, cuts, defuzzify: str) -> np.ndarray:
     """The literal version of `consequent_values` and `consequent_values_numpy`: skfuzzy's own
     functions, one point at a time."""
     import skfuzzy as fuzz
@@ -237,5 +237,5 @@ def consequent_values_plain(grid, mfs, cuts, method: str) -> np.ndarray:
         mf = np.zeros_like(universe)
         for t, c in enumerate(row):
             np.maximum(mf, np.minimum(c, fuzz.interp_membership(grid, mfs[t], universe)), mf)
-        out[r] = fuzz.defuzz(universe, mf, method)
+        out[r] = fuzz.defuzz(universe, mf, defuzzify)
     return out

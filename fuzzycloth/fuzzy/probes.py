@@ -1,7 +1,8 @@
 """What the evaluator and its grid tables measure their deviation from skfuzzy with: the probe
 points (`probe_points`: where an evaluation can be worst, `critical_points`, and seeded random
 and held-out points), the record of the measurement (`Deviation`) and the refinement tests of
-a table (`table_tolerance`). fuzzycloth.fuzzy.evaluator builds and measures; fuzzycloth.fuzzy.grid
+a table (`table_tolerance`). fuzzycloth.fuzzy.tables builds an evaluator's tables and
+fuzzycloth.fuzzy.deviation measures them; fuzzycloth.fuzzy.grid
 tabulates two inputs and is measured the same way."""
 from __future__ import annotations
 

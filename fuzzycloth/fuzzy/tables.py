@@ -37,7 +37,7 @@ TABLE_BOUND = 2e-3             # of the output range: auto keeps a table only if
 class Built(NamedTuple):
     """What a build gives the evaluator: its tables ({output: (nodes, values, no-fire
     intervals)}, empty for the exact path), their Deviation, build_info, the evaluation method
-    it answers by ('table' or 'mamdani') and what its reference values came from."""
+    it answers by ('table' or 'exact') and what its reference values came from."""
     table: dict
     deviation: object
     info: dict
@@ -94,7 +94,7 @@ def _build(ev, held_out: int, progress: bool, build_with: str) -> Built:
             if any(t is None for t in table.values()):
                 if ev.requested != "auto":
                     raise ValueError("the table method needs some rule to fire at two or more input values")
-                method, table = "mamdani", {}
+                method, table = "exact", {}
                 info["table_refused"] = "a rule fires at fewer than two input values: nothing to tabulate"
                 deviation = measure(ev.answering_from(None), probes, info, oracle)
             else:
@@ -102,8 +102,8 @@ def _build(ev, held_out: int, progress: bool, build_with: str) -> Built:
                 deviation = measure(ev.answering_from(table), probes, info, oracle, floors)
                 if ev.requested == "auto" and deviation.bound_worst_rel > TABLE_BOUND:
                     info["table_refused"] = (f"the table's deviation bound {deviation.bound_worst_rel:.3g} of "
-                                             f"the range exceeds {TABLE_BOUND:g}: the exact Mamdani path is used")
-                    method, table = "mamdani", {}
+                                             f"the range exceeds {TABLE_BOUND:g}: the exact path is used")
+                    method, table = "exact", {}
                     deviation = measure(ev.answering_from(None), probes, info, oracle)
         else:
             deviation = measure(ev.answering_from(None), probes, info, oracle)

@@ -109,11 +109,11 @@ def forward_euler(model: ClothModel, state: ClothState, dt: float) -> ClothState
     """a = F(x, v, t)/m;  x' = x + v dt (old v);  v' = v + a dt."""
     if _kernels.fast() and isinstance(model, ClothModel) and model.n_springs:
         return _explicit_fast(model, state, dt, False)
-    return forward_euler_reference(model, state, dt)
+    return forward_euler_plain(model, state, dt)
 
 
-def forward_euler_reference(model: ClothModel, state: ClothState, dt: float) -> ClothState:
-    """forward_euler in plain numpy (the kernels' reference)."""
+def forward_euler_plain(model: ClothModel, state: ClothState, dt: float) -> ClothState:
+    """forward_euler in plain numpy (the twin the kernels are tested against)."""
     dt, pinned, anyp, v = _begin(model, state, dt)
     a = _forces.total_force(model, state.x, v, state.t) * model.inv_mass[:, None]
     return _finish(model, state, dt, pinned, anyp, state.x + v * dt, v + a * dt)
@@ -123,11 +123,11 @@ def symplectic_euler(model: ClothModel, state: ClothState, dt: float) -> ClothSt
     """a = F(x, v, t)/m;  v' = v + a dt;  x' = x + v' dt (new v), Eq. 6-8."""
     if _kernels.fast() and isinstance(model, ClothModel) and model.n_springs:
         return _explicit_fast(model, state, dt, True)
-    return symplectic_euler_reference(model, state, dt)
+    return symplectic_euler_plain(model, state, dt)
 
 
-def symplectic_euler_reference(model: ClothModel, state: ClothState, dt: float) -> ClothState:
-    """symplectic_euler in plain numpy (the kernels' reference)."""
+def symplectic_euler_plain(model: ClothModel, state: ClothState, dt: float) -> ClothState:
+    """symplectic_euler in plain numpy (the twin the kernels are tested against)."""
     dt, pinned, anyp, v = _begin(model, state, dt)
     a = _forces.total_force(model, state.x, v, state.t) * model.inv_mass[:, None]
     v_new = v + a * dt
@@ -148,13 +148,13 @@ def implicit_euler(model: ClothModel, state: ClothState, dt: float) -> ClothStat
     damped, which makes the matrix unsymmetric) to a relative residual of
     ``kernels.IMPLICIT_RTOL``, starting from the previous step's ``state.dv``;
     if it does not converge (or the matrix is not positive definite for CG)
-    the step falls back to the sparse LU of :func:`implicit_euler_reference`.
+    the step falls back to the sparse LU of :func:`implicit_euler_plain`.
     The new state carries ``dv`` (the next step's start) and ``solve``
     (:class:`SolveStats`: method, iterations, residual).
     """
     if _kernels.fast() and isinstance(model, ClothModel) and model.n_springs and _kernels.known_terms_only(model):
         return _implicit_fast(model, state, dt)
-    return implicit_euler_reference(model, state, dt)
+    return implicit_euler_plain(model, state, dt)
 
 
 def _implicit_fast(model: ClothModel, state: ClothState, dt: float) -> ClothState:
@@ -165,7 +165,7 @@ def _implicit_fast(model: ClothModel, state: ClothState, dt: float) -> ClothStat
     start = state.dv if state.dv is not None and state.dv.shape == x.shape else None
     dv, iterations, residual, ok = _kernels.implicit_solve(model, rhs, D, G, pinned, start)
     if not ok:
-        out = implicit_euler_reference(model, state, dt)
+        out = implicit_euler_plain(model, state, dt)
         method = "cg" if not model.has_spring_damping else "bicgstab"
         return replace(out, solve=SolveStats(f"{method}->splu", iterations, out.solve.residual))
     v_new = v + dv
@@ -176,8 +176,8 @@ def _implicit_fast(model: ClothModel, state: ClothState, dt: float) -> ClothStat
     return replace(out, dv=dv, solve=SolveStats(method, iterations, residual))
 
 
-def implicit_euler_reference(model: ClothModel, state: ClothState, dt: float) -> ClothState:
-    """implicit_euler with a sparse LU (scipy splu) of the free DOFs' matrix (the reference)."""
+def implicit_euler_plain(model: ClothModel, state: ClothState, dt: float) -> ClothState:
+    """implicit_euler with a sparse LU (scipy splu) of the free DOFs' matrix (the plain twin the kernels are tested against)."""
     dt, pinned, anyp, v = _begin(model, state, dt)
     x = state.x
     f = _forces.total_force(model, x, v, state.t).ravel()

@@ -179,7 +179,7 @@ class Probes:
 
 
 @dataclass(frozen=True)
-class Reference:
+class ReferenceConfig:
     method: str = "none"
     rtol: float = DEFAULT_RTOL
     atol: float = DEFAULT_ATOL
@@ -223,7 +223,7 @@ class Scene:
     initial: Initial
     stepper: StepperConfig
     probes: Probes
-    reference: Reference
+    reference: ReferenceConfig
     outputs: Outputs
     description: str = ""
     sha256: str = ""                     # of the config's text and the overrides
@@ -464,7 +464,7 @@ def _check(doc: Document, overrides) -> Scene:
                         max_strain=max_strain, controller=controller,
                         duration=float(st["duration"]) if "duration" in st else None, substeps=substeps),
         probes=Probes(nodes=tuple(probe_nodes), quantities=tuple(probes.get("quantities", DEFAULT_QUANTITIES))),
-        reference=Reference(ref["method"], float(ref.get("rtol", DEFAULT_RTOL)), float(ref.get("atol", DEFAULT_ATOL))),
+        reference=ReferenceConfig(ref["method"], float(ref.get("rtol", DEFAULT_RTOL)), float(ref.get("atol", DEFAULT_ATOL))),
         outputs=Outputs(plots=tuple(out.get("plots", ())), cloth_times=tuple(cloth_times),
                         animate=bool(out.get("animate", False)), record_every=int(out.get("record_every", 1))),
         sha256=sha, overrides=tuple(overrides), notes=tuple(notes.problems))

@@ -1,4 +1,4 @@
-"""A dense check of the evaluator's claimed bound on grammar-generated rule files (issue 17).
+"""A dense check of the evaluator's claimed bound on grammar-generated rule files.
 
     PYTHONPATH=. FUZZYCLOTH_CACHE=off python -m tests.fuzz.dense_claim_check SEED MINUTES [FOLDER [grid]]
     PYTHONPATH=. FUZZYCLOTH_CACHE=off python -m tests.fuzz.dense_claim_check FILE.yaml ...   (every output printed)

@@ -1,7 +1,7 @@
 """Judging generated files (tests/fuzz/grammar.py): check, then the real later commands.
 
 `judge_rules(text, model, c)` and `judge_scene(text)` return a `Verdict`: what `check` did (the
-harness's Outcome kinds: ok, rejected, traceback, hang, unlocated, ...), and for a file `check`
+harness's FuzzResult kinds: ok, rejected, traceback, hang, unlocated, ...), and for a file `check`
 accepted, whether the later commands (`rules show`, `rules curve`; `run`) could use it, the
 largest evaluator deviation from a plain skfuzzy system over the claimed bound
 (`deviation.bound_rel`), whether the evaluator refused a cache entry it wrote itself, and
@@ -35,7 +35,7 @@ CACHE_REJECTED = "evaluator cache entry"                   # the note of a refus
 
 @dataclass
 class Verdict:
-    check: str                      # the check Outcome's kind
+    check: str                      # the check FuzzResult's kind
     problems: list = field(default_factory=list)   # (kind, detail): traceback, hang, unusable, deviation, ...
     deviation_excess: float = 0.0   # worst (|ev - skfuzzy| / range) - claimed bound (of the range), when > 0
     deviation_ratio: float = 0.0    # worst |ev - skfuzzy| / claimed bound (<= 1 when the claim holds)
@@ -105,7 +105,7 @@ def differential_excess(path: Path, model: dict, c) -> tuple[float, float]:
 
     The claim is `deviation.bound` (what `rules show` prints as the claimed bound), not
     `deviation.max_rel`: that is the largest deviation the evaluator found at its own probe
-    points, a sample maximum, which any point between them may exceed (issue 17: a table's
+    points, a sample maximum, which any point between them may exceed (a table's
     interpolation error is continuous between nodes; x0 = -35.074 in generated_breakers/
     rules/claim_excess_parked_narrow_bell.yaml exceeds it by 1.39e-8 of the range, and is 0.51
     of the bound)."""

@@ -1,4 +1,4 @@
-"""A grammar that writes fuzzycloth rule files and scenes from scratch (issue 17).
+"""A grammar that writes fuzzycloth rule files and scenes from scratch.
 
 Unlike tests/fuzz/mutate.py, which damages the shipped files, this writes new, mostly
 well-formed files: 1-3 inputs, 1-2 outputs, every membership shape with ordinary and

@@ -1,6 +1,6 @@
 """Run one fuzzed input through fuzzycloth in-process and judge the outcome.
 
-The property (issue 9): exit 0, or exit 2 where every stderr line is a located message
+The property: exit 0, or exit 2 where every stderr line is a located message
 (`path:line:col: ...`, or `--set ITEM: ...` for an override), within a time bound, with no
 traceback and nothing written (beside the input, in the working folder or in the source
 tree). A `--set` input is judged through `load_scene`, which is what `run` calls before any
@@ -33,7 +33,7 @@ class Hang(Exception):
 
 
 @dataclass
-class Outcome:
+class FuzzResult:
     kind: str                 # ok | rejected | traceback | hang | unlocated | wrote | memory
     code: int | None
     stdout: str
@@ -64,20 +64,20 @@ def _listing(d: Path) -> set:
     return {str(p.relative_to(d)) for p in d.rglob("*")}
 
 
-def _judge(code, out, err, before, after, extra="") -> Outcome:
+def _judge(code, out, err, before, after, extra="") -> FuzzResult:
     if after != before:
-        return Outcome("wrote", code, out, err, f"new files: {sorted(after - before)[:5]}")
+        return FuzzResult("wrote", code, out, err, f"new files: {sorted(after - before)[:5]}")
     if "Traceback" in err or "Traceback" in out:
-        return Outcome("traceback", code, out, err, extra)
+        return FuzzResult("traceback", code, out, err, extra)
     if code == 0:
-        return Outcome("ok", code, out, err)
+        return FuzzResult("ok", code, out, err)
     if code != 2:
-        return Outcome("traceback", code, out, err, f"exit {code} {extra}")
+        return FuzzResult("traceback", code, out, err, f"exit {code} {extra}")
     lines = [ln for ln in err.splitlines() if ln.strip()]
     bad = [ln for ln in lines if not LOCATED.match(ln)]
     if not lines or bad:
-        return Outcome("unlocated", code, out, err, (bad or ["(no message)"])[0][:300])
-    return Outcome("rejected", code, out, err)
+        return FuzzResult("unlocated", code, out, err, (bad or ["(no message)"])[0][:300])
+    return FuzzResult("rejected", code, out, err)
 
 
 SKIP_DIRS = {".git", "__pycache__", ".hypothesis", ".pytest_cache"}
@@ -163,7 +163,7 @@ def commands(kind: str, path: Path, out: Path, text: str) -> list[list[str]]:
     return argv
 
 
-def check_text(kind: str, text: str, time_bound: int = TIME_BOUND) -> Outcome:
+def check_text(kind: str, text: str, time_bound: int = TIME_BOUND) -> FuzzResult:
     """`text` written as a file of `kind` (rules, scene, study, tune, .fis, .fll, .fcl) beside
     the files it names, through `fuzzycloth check` (and `rules convert` for a foreign rule file
     check accepts) in-process. Nothing may be written outside the output folder of convert
@@ -182,9 +182,9 @@ def check_text(kind: str, text: str, time_bound: int = TIME_BOUND) -> Outcome:
             code, out, err, stop = _cli(argv, work, time_bound)
             err = err.replace(str(tmp), "TMP")
             if stop == "hang":
-                return Outcome("hang", None, out, err, f"{argv[0]}: > {time_bound} s")
+                return FuzzResult("hang", None, out, err, f"{argv[0]}: > {time_bound} s")
             if stop == "memory":
-                return Outcome("memory", None, out, err, argv[0])
+                return FuzzResult("memory", None, out, err, argv[0])
             after = _listing(tmp)
             if code == 0:
                 after = {p for p in after if p != "out" and not p.startswith("out/")}
@@ -194,11 +194,11 @@ def check_text(kind: str, text: str, time_bound: int = TIME_BOUND) -> Outcome:
                 break
         if outcome.good and _tree(ROOT) != source_before:
             changed = sorted(p for p, *_ in _tree(ROOT) ^ source_before)[:5]
-            return Outcome("wrote", outcome.code, outcome.stdout, outcome.stderr, f"source tree changed: {changed}")
+            return FuzzResult("wrote", outcome.code, outcome.stdout, outcome.stderr, f"source tree changed: {changed}")
         return outcome
 
 
-def check_overrides(items: list[str], time_bound: int = TIME_BOUND) -> Outcome:
+def check_overrides(items: list[str], time_bound: int = TIME_BOUND) -> FuzzResult:
     """`load_scene(configs/paper_flag.yaml, items)`, what `run --set ...` does before any work."""
     from fuzzycloth.errors import InputError
     from fuzzycloth.scene.config import load_scene
@@ -218,9 +218,9 @@ def check_overrides(items: list[str], time_bound: int = TIME_BOUND) -> Outcome:
                         print(p, file=err)
                     code = 2
         except Hang:
-            return Outcome("hang", None, out.getvalue(), err.getvalue(), f"> {time_bound} s")
+            return FuzzResult("hang", None, out.getvalue(), err.getvalue(), f"> {time_bound} s")
         except MemoryError:
-            return Outcome("memory", None, "", "")
+            return FuzzResult("memory", None, "", "")
         except Exception:  # noqa: BLE001
             err.write(traceback.format_exc())
             code = 1

@@ -3,7 +3,7 @@
 One input is (signal, delay): a tiny tuning (TINY_TUNING: three triangles on the hanging
 cloth, 0.2 s per case, TRIALS random trials, one worker) is started as a real process in its
 own session; after `delay` seconds its process group gets SIGINT (what Ctrl-C sends) or
-SIGKILL; then the same command runs again to the end. Judged (`Outcome` kinds of
+SIGKILL; then the same command runs again to the end. Judged (`FuzzResult` kinds of
 tests/fuzz/harness.py, plus `broken`):
 
 - traceback: a Python traceback on stderr of either run, or an exit status other than 0
@@ -35,7 +35,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from .harness import Outcome, _listing, _tree
+from .harness import FuzzResult, _listing, _tree
 from .mutate import ROOT, Chooser
 
 TRIALS = 3
@@ -156,7 +156,7 @@ def _store_problems(out: Path) -> list[str]:
     return problems
 
 
-def run_interrupted(params: dict) -> Outcome:
+def run_interrupted(params: dict) -> FuzzResult:
     sig = getattr(signal, params["signal"])
     delay = params["delay_ms"] / 1000
     with tempfile.TemporaryDirectory(prefix="fuzz-tune-") as tmp:
@@ -182,9 +182,9 @@ def run_interrupted(params: dict) -> Outcome:
             _kill_group(first)
         logs.append(f"interrupted run (exit {first.returncode}):\n{e1[-1500:]}")
         if not ended:
-            return Outcome("hang", None, o1, e1, f"{params['signal']} after {delay:.1f} s: no exit in {STOP_BOUND} s")
+            return FuzzResult("hang", None, o1, e1, f"{params['signal']} after {delay:.1f} s: no exit in {STOP_BOUND} s")
         if "Traceback" in e1 or first.returncode not in (0, 130, -signal.SIGKILL):
-            return Outcome("traceback", first.returncode, o1, e1, f"interrupted run: exit {first.returncode}")
+            return FuzzResult("traceback", first.returncode, o1, e1, f"interrupted run: exit {first.returncode}")
         second = _start(argv, work)
         try:
             o2, e2, ended = _wait(second, RESUME_BOUND)
@@ -193,17 +193,17 @@ def run_interrupted(params: dict) -> Outcome:
         logs.append(f"resume (exit {second.returncode}):\n{e2[-1500:]}")
         err = "\n".join(logs).replace(str(tmp), "TMP")
         if not ended:
-            return Outcome("hang", None, o2, err, f"resume: no exit in {RESUME_BOUND} s")
+            return FuzzResult("hang", None, o2, err, f"resume: no exit in {RESUME_BOUND} s")
         if "Traceback" in e2 or second.returncode not in (0, 2):
-            return Outcome("traceback", second.returncode, o2, err, f"resume: exit {second.returncode}")
+            return FuzzResult("traceback", second.returncode, o2, err, f"resume: exit {second.returncode}")
         if second.returncode != 0:
-            return Outcome("broken", 2, o2, err, "the resume refused to continue")
+            return FuzzResult("broken", 2, o2, err, "the resume refused to continue")
         outside = {p for p in _listing(tmp) - before if p != "tuning" and not p.startswith("tuning/")}
         if outside:
-            return Outcome("wrote", 0, o2, err, f"outside the tuning folder: {sorted(outside)[:5]}")
+            return FuzzResult("wrote", 0, o2, err, f"outside the tuning folder: {sorted(outside)[:5]}")
         if _tree(ROOT) != source_before:
-            return Outcome("wrote", 0, o2, err, "the source tree changed")
+            return FuzzResult("wrote", 0, o2, err, "the source tree changed")
         problems = _store_problems(out)
         if problems:
-            return Outcome("broken", 0, o2, err, "; ".join(problems))
-        return Outcome("ok", 0, o2, err, json.dumps(params))
+            return FuzzResult("broken", 0, o2, err, "; ".join(problems))
+        return FuzzResult("ok", 0, o2, err, json.dumps(params))

@@ -1,4 +1,4 @@
-"""The long fuzz run (issue 9): N mutated inputs per format, counted, every breaker kept.
+"""The long fuzz run: N mutated inputs per format, counted, every breaker kept.
 
     PYTHONPATH=. python -m tests.fuzz.long_run --inputs 10000 [--seed 1] [--memory-gb 3]
 
@@ -15,7 +15,7 @@ interrupted tuning that did not resume into a complete, unrepeated, openable sto
 
     PYTHONPATH=. python -m tests.fuzz.long_run --kinds study,tune,fis,fll,fcl --minutes 5 --count 100000
 
-Generated inputs (issue 17: tests/fuzz/grammar.py writes rule files and scenes from scratch):
+Generated inputs (tests/fuzz/grammar.py writes rule files and scenes from scratch):
 
     PYTHONPATH=. python -m tests.fuzz.long_run --generated --rules 5000 --scenes 1000 \
         [--use-every 1] [--minutes 40]
@@ -60,7 +60,7 @@ CLASSES = ["ok", "located", "traceback", "hang", "unlocated", "wrote", "memory",
 
 
 def one_input(kind: str, c: Chooser):
-    """(payload as saved, Outcome) of one input of `kind`."""
+    """(payload as saved, FuzzResult) of one input of `kind`."""
     if kind == "set":
         items = set_items(c)
         return json.dumps(items), check_overrides(items)
@@ -136,8 +136,8 @@ def generated(args) -> int:
                 counts[k] += 1
                 print(f"[{kind} #{i}] {k}: {detail[-400:]}", file=sys.stderr, flush=True)
             if v.problems and not args.no_save:
-                from .harness import Outcome
-                save(kind, text, root=Path(args.save_to), outcome=Outcome(",".join(sorted(v.kinds)), None, "",
+                from .harness import FuzzResult
+                save(kind, text, root=Path(args.save_to), outcome=FuzzResult(",".join(sorted(v.kinds)), None, "",
                                                          "\n".join(d for _, d in v.problems)))
             if (i + 1) % 250 == 0:
                 print(f"{kind}: {i + 1} inputs, {dict(counts)}, {time.time() - t0:.0f} s", file=sys.stderr, flush=True)
@@ -153,7 +153,7 @@ def generated(args) -> int:
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser()
-    ap.add_argument("--generated", action="store_true", help="the grammar's rule files and scenes (issue 17)")
+    ap.add_argument("--generated", action="store_true", help="the grammar's rule files and scenes")
     ap.add_argument("--rules", type=int, default=5000)
     ap.add_argument("--scenes", type=int, default=1000)
     ap.add_argument("--use-every", type=int, default=1)

@@ -1,4 +1,4 @@
-"""The fuzzer in CI (issue 9, item 3): hypothesis, structure-aware, fixed seed, small budget.
+"""The fuzzer in CI: hypothesis, structure-aware, fixed seed, small budget.
 
 Mutated YAML trees and texts of rules/paper.yaml and configs/paper_flag.yaml go through
 `fuzzycloth check` in-process, and mutated `--set` items through `load_scene` (what `run`

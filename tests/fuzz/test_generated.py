@@ -1,4 +1,4 @@
-"""The generated-input fuzzers in CI (issue 17): rule files and scenes written from scratch by
+"""The generated-input fuzzers in CI: rule files and scenes written from scratch by
 tests/fuzz/grammar.py go through `check` and, when accepted, through the real later commands
 (`rules show`, `rules curve`; `run`), in-process, each under a time bound.
 
@@ -133,7 +133,7 @@ def test_generated_breakers_deviation_within_claim(path):
 
 @pytest.mark.parametrize("name", ["claim_excess_parked_narrow_bell", "claim_excess_lom_wide_input"])
 def test_a_claim_of_only_the_measured_maximum_is_caught(name, monkeypatch):
-    """Issue 17 item 3's residual: the generated differential compared the deviation with
+    """A residual of the claim's check: the generated differential compared the deviation with
     `max_rel`, the largest one the evaluator found at its own probe points, which other points
     exceed (by 1.39e-8 and 2.58e-7 of the range on these two files). The claim is the bound,
     BOUND_MARGIN x that maximum. With the margin set to 1 (a claim of only the measured

@@ -116,7 +116,7 @@ def paper_evaluator(paper_spec):
 @pytest.fixture(scope="session")
 def two_evaluator(two_spec):
     from fuzzycloth.fuzzy.evaluator import Evaluator
-    return Evaluator(two_spec, method="mamdani")
+    return Evaluator(two_spec, method="exact")
 
 
 @pytest.fixture(scope="session")

@@ -1,4 +1,4 @@
-"""`check` messages (issue 8 item 7, through the real CLI): problems in line order, one
+"""`check` messages (through the real CLI): problems in line order, one
 message per mistake, unused terms and inputs are warnings (exit 0), a name error inside a
 rule points at the name. The one-mistake files are in bad_rules/ (test_rule_files.py); the
 warning files, each with '# expect:' and '# at:' headers, are in warn_rules/."""

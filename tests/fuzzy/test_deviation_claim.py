@@ -1,4 +1,4 @@
-"""Issue 17 item 3: the evaluator's claimed deviation bound holds where inputs land.
+"""The evaluator's claimed deviation bound holds where inputs land.
 
 Hypothesis writes rule files (1-3 inputs, every shape with degenerate parameters, every
 defuzzifier, coarse and fine universes, and/or/not, weights), the evaluator is built from the
@@ -124,7 +124,7 @@ def rule_files(draw):
         op = draw(st.sampled_from([" and ", " or "]))
         weight = draw(st.sampled_from([1.0, 1.0, 0.5]))
         rules.append((op.join(atoms), out_terms[draw(st.integers(0, len(out_terms) - 1))][0], weight))
-    # every output term named by some rule (a parked term is issue 17 item 1, not this test's)
+    # every output term named by some rule (a parked term is another test's)
     for label, _, _ in out_terms:
         if label not in {r[1] for r in rules}:
             name, _, _, _, tt = inputs[draw(st.integers(0, n_in - 1))]
@@ -250,11 +250,11 @@ def test_deviation_never_exceeds_the_claim(small_budget, d, seed, mamdani):
         spec = load_rules("generated.yaml", text=text)
     except InputError:
         assume(False)
-    # skfuzzy refuses a membership outside [0, 1] (a dsigmf can dip below 0): issue 17 item 2's
+    # skfuzzy refuses a membership outside [0, 1] (a dsigmf can dip below 0): the check's
     # class, which `check` closes; not this test's
     assume(all(0.0 <= t.membership(v.grid).min() and t.membership(v.grid).max() <= 1.0
                for v in spec.inputs + spec.outputs for t in v.terms))
-    ev = E.Evaluator(spec, held_out=150, method="mamdani" if mamdani else "auto", use_cache=False)
+    ev = E.Evaluator(spec, held_out=150, method="exact" if mamdani else "auto", use_cache=False)
     event(f"{len(spec.inputs)} input(s), {spec.outputs[0].defuzzify}, evaluator {ev.method}")
     system, consequent = _plain_skfuzzy(d)
     rng = np.random.default_rng(seed)
@@ -269,5 +269,5 @@ def test_deviation_never_exceeds_the_claim(small_budget, d, seed, mamdani):
             continue
         compared += 1
         assert abs(mine - ref) <= bound, (text, ev.method, p, mine, ref, ev.deviation)
-    if ev.method == "mamdani":      # the exact path: skfuzzy's own arithmetic, to rounding
+    if ev.method == "exact":      # the exact path: skfuzzy's own arithmetic, to rounding
         assert ev.deviation.bound_rel["y"] <= 1e-9, ev.deviation

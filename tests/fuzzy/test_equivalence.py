@@ -106,7 +106,7 @@ def test_evaluator_matches_skfuzzy_on_fresh_inputs(paper_evaluator, paper_inputs
 
 def test_mamdani_path_matches_skfuzzy_within_its_reported_deviation(two_evaluator, two_inputs, two_reference):
     ev = two_evaluator
-    assert ev.method == "mamdani"
+    assert ev.method == "exact"
     got = ev(**two_inputs)
     for name in ("action", "gain"):
         reported = ev.deviation.max_abs[name]

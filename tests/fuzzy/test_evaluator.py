@@ -145,7 +145,7 @@ def test_out_of_range_policy_per_input_from_file(two_evaluator, two_spec, two_sk
     a = two_evaluator(error=5.0, rate=0.3)
     b = two_evaluator(error=1.0, rate=0.3)
     assert _same(a, b)
-    clip_all = Evaluator(two_spec, method="mamdani", out_of_range="clip")
+    clip_all = Evaluator(two_spec, method="exact", out_of_range="clip")
     assert _same(clip_all(error=0.2, rate=3.0), clip_all(error=0.2, rate=2.0))
     ref = sk(two_skfuzzy, {"error": np.array([1.0]), "rate": np.array([0.3])})
     for name in ("action", "gain"):
@@ -312,7 +312,7 @@ def test_two_input_gap_is_reported(sk):
     assert g.intervals == {"x": (0.0, 10.0), "z": (-1.0, 0.0)}
     assert g.example["z"] <= 0.0
     ev = Evaluator(report.spec)
-    assert ev.method == "mamdani"
+    assert ev.method == "exact"
     out = ev(x=np.array([1.0, 5.0, 9.0, 5.0]), z=np.array([-1.0, -0.5, 0.0, 0.5]))["y"]
     assert np.array_equal(out[:3], [0.25, 0.25, 0.25])
     ref = sk(compile_spec(report.spec).control_system, {"x": np.array([5.0]), "z": np.array([0.5])})["y"]
@@ -432,18 +432,26 @@ def test_every_defuzzify_method_compiles_and_skfuzzy_accepts_it(paper_skfuzzy_wi
     assert len({round(v, 9) for v in at5.values()}) == 5, at5
 
 
-@pytest.mark.parametrize("path", ["auto", "mamdani"])
+def test_mamdani_is_the_old_spelling_of_the_exact_path(two_spec):
+    """method="mamdani" (the old name of the exact path, which answers Sugeno systems too) is
+    still accepted, and is the exact path."""
+    old, new = Evaluator(two_spec, method="mamdani"), Evaluator(two_spec, method="exact")
+    assert old.method == new.method == "exact" and old.requested == "exact"
+    assert old.deviation == new.deviation and old.deviation.method == "exact"
+
+
+@pytest.mark.parametrize("path", ["auto", "exact"])
 @pytest.mark.parametrize("method", ["bisector", "mom", "som", "lom"])
 def test_other_defuzzifiers_within_their_claimed_bound(method, path, sk):
     """Every defuzzifier, both paths: one input is tabulated (auto; the table is kept when its
-    bound is within TABLE_BOUND), the Mamdani path is skfuzzy's own arithmetic. Checked at fresh
+    bound is within TABLE_BOUND), the exact path is skfuzzy's own arithmetic. Checked at fresh
     random points and just beside every breakpoint and crossing (where mom/som/lom jump)."""
     from fuzzycloth.fuzzy.tables import TABLE_BOUND
     text = PAPER.read_text().replace("defuzzify: centroid", f"defuzzify: {method}")
     spec = load_rules(f"paper_{method}.yaml", text=text)
     ev = Evaluator(spec, held_out=300, method=path, tolerance=1e-5)
-    if path == "mamdani":
-        assert ev.method == "mamdani" and ev.deviation.bound_rel["displacement"] <= 1e-9
+    if path == "exact":
+        assert ev.method == "exact" and ev.deviation.bound_rel["displacement"] <= 1e-9
     else:
         assert ev.method == "table" and ev.deviation.bound_rel["displacement"] <= TABLE_BOUND, ev.build_info
     rng = np.random.default_rng(9)
@@ -490,7 +498,7 @@ def test_explain_where_no_rule_fires(paper_spec):
     assert not ex.fired["displacement"]
 
 
-# --- the build's progress bar (issue 16 item 7) -------------------------------------------------
+# --- the build's progress bar -------------------------------------------------
 @pytest.mark.parametrize("rules, method", [("tests/hardening/small_rules.yaml", "auto"),
                                            ("tests/fuzzy/good_rules/two_inputs.yaml", "auto")])
 def test_build_progress_bar_only_moves_forward(rules, method, monkeypatch):
@@ -543,7 +551,7 @@ def test_a_rounding_tie_in_skfuzzy_is_in_a_table_claim():
     # the claim covers the table's miss at every scanned input, ties included
     assert table.deviation.bound["y0"] >= np.max(np.abs(table(x) - ref)), (table.deviation.bound, table(x), ref)
     auto = Evaluator(spec, use_cache=False)
-    assert auto.method == "mamdani" and "table_refused" in auto.build_info
+    assert auto.method == "exact" and "table_refused" in auto.build_info
     assert np.array_equal(auto(x), ref)
     ties = np.flatnonzero(np.abs(ref - np.median(ref)) > 900.0)
     if len(ties) == 0:

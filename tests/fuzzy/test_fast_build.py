@@ -112,7 +112,7 @@ def check_against_hand_built(ev, sk):
 def test_compiled_consequent_equals_skfuzzy_functions_for_every_defuzzifier(path):
     """Bit for bit, at random and critical points, including where several terms fire."""
     spec = load_rules(path)
-    ev = E.Evaluator(spec, method="mamdani", use_cache=False, held_out=1)
+    ev = E.Evaluator(spec, method="exact", use_cache=False, held_out=1)
     x = sample_points(ev, n_random=30)
     cuts, _ = ev.exact.cuts({k: np.asarray(v) for k, v in x.items()})
     for o in spec.outputs:
@@ -254,7 +254,7 @@ def test_a_cached_grid_evaluator_is_read_without_skfuzzy(tmp_path, monkeypatch):
     loaded = E.Evaluator(spec, method="grid", held_out=200)
     assert loaded.method == "grid" and loaded.build_info["cached"] and loaded.build_info["grid"]["cached"]
     assert "cache_rejected" not in loaded.build_info and "grid_cache_rejected" not in loaded.build_info
-    assert loaded.deviation == built.deviation and loaded.mamdani_deviation == built.mamdani_deviation
+    assert loaded.deviation == built.deviation and loaded.exact_deviation == built.exact_deviation
 
 
 def test_rules_show_reports_the_same_bound_built_and_loaded(tmp_path):

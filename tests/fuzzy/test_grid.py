@@ -106,7 +106,7 @@ def test_grid_agrees_with_hand_built_skfuzzy_within_its_claim(smooth, sk):
     assert ev.method == "grid", ev.build_info.get("grid_refused")
     bound = ev.deviation.bound["tip"]
     assert ev.deviation.bound_rel["tip"] <= G.GRID_BOUND
-    assert ev.deviation.method == "grid" and ev.mamdani_deviation.method == "mamdani"
+    assert ev.deviation.method == "grid" and ev.exact_deviation.method == "exact"
     x = unseen_points(ev.grid_table, 300, seed=4242)
     got = ev(**x)["tip"]
     ref = sk(tipper_skfuzzy("centroid"), x)["tip"]
@@ -130,7 +130,7 @@ def test_grid_lines_hold_every_breakpoint(smooth):
 # --- a refused rule base --------------------------------------------------------------------
 def test_mom_two_inputs_is_refused_and_keeps_the_exact_path(mom, sk):
     ev = mom
-    assert ev.method == "mamdani"
+    assert ev.method == "exact"
     note = ev.build_info["grid_refused"]
     refused = ev.build_info["grid"]["refused_deviation"]
     assert refused["bound_rel"]["tip"] > G.GRID_BOUND and "exact vectorised path is used" in note
@@ -211,7 +211,7 @@ def test_a_refusal_is_cached_too(mom):
     if entry is None or not entry.exists():
         pytest.skip("the evaluator cache is off")
     again = Evaluator(dataclasses.replace(mom.spec), method="grid")
-    assert again.method == "mamdani" and again.build_info["grid"]["cached"]
+    assert again.method == "exact" and again.build_info["grid"]["cached"]
     assert again.build_info["grid_refused"] == mom.build_info["grid_refused"]
 
 
@@ -243,7 +243,7 @@ rules:
 def test_a_no_fire_region_keeps_the_exact_path():
     spec = load_rules("gapped.yaml", text=GAPPED)
     ev = Evaluator(spec, method="grid", use_cache=False, held_out=100)
-    assert ev.method == "mamdani"
+    assert ev.method == "exact"
     assert ev.build_info["grid_refused"].startswith("no rule of 'y' fires where a in [")
     got = ev(a=np.array([0.5, 0.45, 0.2]), b=np.array([0.3, 0.9, 0.5]))["y"]
     assert got[0] == 0.5 and got[1] == 0.5 and got[2] != 0.5        # no_fire inside the gap only
@@ -294,7 +294,7 @@ def test_auto_keeps_two_inputs_on_the_exact_path_unless_a_grid_is_asked_for():
     """A grid costs seconds of the exact path to build: `auto` does not build one for two
     inputs (a small evaluation would wait for it); `method="grid"` and `--grid-table` do."""
     ev = Evaluator(load_rules(SMOOTH), use_cache=False, held_out=50)
-    assert ev.method == "mamdani" and "grid" not in ev.build_info
+    assert ev.method == "exact" and "grid" not in ev.build_info
     with pytest.raises(ValueError, match="two inputs"):
         Evaluator(load_rules(Path(__file__).parents[1] / "fuzz" / "generated_breakers" / "rules" /
                              "claim_excess_lom_wide_input.yaml"), method="grid")

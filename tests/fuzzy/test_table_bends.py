@@ -1,6 +1,6 @@
 """A one-input table holds the points where skfuzzy's control curve bends as nodes
-(`tables.input_kinks`, `tables.cut_bends`), so that its bisection tests smooth pieces
-(issue 17 item 3). The five centroid files where a dense check found the table above its claim
+(`tables.input_kinks`, `tables.cut_bends`), so that its bisection tests smooth pieces.
+The five centroid files where a dense check found the table above its claim
 are in tests/fuzz/test_generated.py; here, the pieces."""
 import warnings
 from pathlib import Path

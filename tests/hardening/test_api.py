@@ -1,4 +1,4 @@
-"""The Python API holds the same line as the CLI (issue 9, item 6): a wrong type, shape, NaN
+"""The Python API holds the same line as the CLI: a wrong type, shape, NaN
 or inf, or a path where a spec belongs, gets a TypeError or ValueError naming the argument;
 a controller's deliberate refusal is told apart from its bugs."""
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""The evaluator cache is never trusted blindly (issue 9 item 5, issue 17 items 4 and 5).
+"""The evaluator cache is never trusted blindly.
 
 Each test damages a real cache entry in one of the ways the issues list: naively (the HMAC
 no longer matches), forged from public data alone (a checksum recomputed without the
@@ -66,7 +66,7 @@ def _secret(path: Path) -> bytes:
 
 
 def _public_checksum(key: str, meta: str, arrays: dict) -> str:
-    """The checksum as it was built before issue 17: from public data only (sha256)."""
+    """The checksum as it was once built: from public data only (sha256)."""
     h = hashlib.sha256(key.encode())
     h.update(meta.encode())
     for name in sorted(arrays):
@@ -127,7 +127,7 @@ def test_negated_table(cache, capsys, forge):
 
 @pytest.mark.parametrize("forge", ["public", True], ids=["public-checksum", "install-key"])
 def test_two_adjacent_table_values_swapped(cache, capsys, forge):
-    """Issue 17 item 5: a consistent edit. With the checksum recomputed from public data the
+    """A consistent edit. With the checksum recomputed from public data the
     HMAC catches it; even with the install's key the spot check or range checks must."""
     spec, path, ev = cache
     a = _read(path)
@@ -192,7 +192,7 @@ def _in_thread_with_timeout(fn, seconds: float):
 
 
 def test_fifo_entry_does_not_hang(cache, capsys):
-    """Issue 17 item 4: a FIFO in an entry's place hung every load forever."""
+    """A FIFO in an entry's place hung every load forever."""
     spec, path, _ = cache
     path.unlink()
     os.mkfifo(path)
@@ -345,7 +345,7 @@ rules:
 
 
 def test_own_entry_with_a_centroid_of_a_tiny_cut_set_is_used(tmp_path, monkeypatch, capsys):
-    """Issue 17: an entry the evaluator had just written was refused by its own loader ("the
+    """An entry the evaluator had just written was refused by its own loader ("the
     table of 'y0' leaves its universe") and rebuilt on every call. The table samples the float
     just beside a no-fire gap, where the rule fires at ~1e-16: the cut set's area is below eps
     and skfuzzy's centroid, sum(moment * area) / max(area, eps), lands between 0 and the universe."""

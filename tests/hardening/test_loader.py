@@ -1,4 +1,4 @@
-"""A loader and checks that bound their work (issue 9, items 1 and 2), through the real CLI.
+"""A loader and checks that bound their work, through the real CLI.
 
 Each case must end with exit 2 and exactly one located message naming the limit (or exit 0
 where the input is merely large), within the subprocess's time and memory bound: the

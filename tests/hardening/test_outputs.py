@@ -1,4 +1,4 @@
-"""Outputs that cannot mislead (issue 9, item 4), through the real CLI.
+"""Outputs that cannot mislead, through the real CLI.
 
 * a bad -o (an existing file, a folder under a file, an unwritable folder) is one message,
   exit 2, before any work, and nothing is created;

@@ -1,4 +1,4 @@
-"""Issue 17 (hardening, round two): each reproducer through the real CLI.
+"""Hardening, round two: each reproducer through the real CLI.
 
 Items 1, 2, 6, 7, 8 (the test), 9, 10 and 11; items 3-5 are the evaluator's (tests/fuzzy,
 tests/hardening/test_cache.py). Every refusal must be one located line, exit 2, no traceback.

@@ -3,7 +3,7 @@
 Each case is a base scene (`hang`: configs/hanging_cloth.yaml on a 6 x 6 grid, 1 s, no
 reference unless a case asks; `flag`: configs/paper_flag.yaml, no reference; `pluck`: a 4 x 4
 cloth in zero gravity, m = 0.01, structural k = 1e4, one node displaced by 0.05, the energy
-criterion's reproducer of issue 17 item 8), overrides, the label, and a one-line why.
+criterion's reproducer), overrides, the label, and a one-line why.
 `accuracy` (optional) is the accuracy class the case must also carry.
 """
 
@@ -99,7 +99,7 @@ CASES = [
     dict(name="pin released symplectic", scene=hang("stepper.method=symplectic_euler", *PLAIN,
                                                     "pins=[{corner: top_left}, {corner: top_right, release_at: 0.3}]"),
          label="ok", why="after the release the cloth falls; the gravity energy it releases is exchanged, not gained"),
-    dict(name="pluck forward Euler (issue 17 item 8)", scene=pluck(), label="unstable",
+    dict(name="pluck forward Euler", scene=pluck(), label="unstable",
          why="undamped, forward Euler is unstable at every dt: energy 25 -> 1e6 in 100 steps, with no NaN and "
              "no strain limit"),
     dict(name="pluck symplectic", scene=pluck("stepper.method=symplectic_euler"), label="ok",
@@ -112,7 +112,7 @@ CASES = [
     dict(name="pluck symplectic dt 2e-5", scene=pluck("stepper.method=symplectic_euler", "stepper.dt=2e-5",
                                                       "stepper.steps=1000"), label="ok", accuracy="accurate",
          why="omega dt ~ 0.06: symplectic Euler's phase error (omega dt)^2/24 per radian is 1e-4"),
-    # --- issue 12's "wrong physics is ok": the outcome and the accuracy class beside it ---------
+    # --- "wrong physics is ok": the outcome and the accuracy class beside it ---------
     dict(name="stability map symplectic k 10 dt 0.1", scene=stab(10, "stepper.method=symplectic_euler",
                                                                 "stepper.dt=0.1"), label="ok", accuracy="poor",
          why="omega_max dt = 1.76 < 2: stable, but near the limit its fast modes are far off (18 % error)"),
@@ -126,7 +126,7 @@ CASES = [
     dict(name="flag fuzzy dt 0.01 vs reference", scene=("flag", ["stepper.duration=2.0", "probes.nodes=[]",
                                                                  "outputs.plots=[]", "outputs.cloth_times=[]"]),
          label="ok", accuracy="poor", why="the paper's own case: it runs, but its error is half of the flag's own "
-                                          "motion (issue 12: 244x symplectic Euler's over 5 s)"),
+                                          "motion (244x symplectic Euler's over 5 s)"),
     dict(name="flag symplectic dt 0.01 vs reference", scene=("flag", ["stepper.duration=2.0", "probes.nodes=[]",
                                                                       "outputs.plots=[]", "outputs.cloth_times=[]",
                                                                       *PLAIN, "stepper.method=symplectic_euler"]),
@@ -158,7 +158,7 @@ CASES = [
          why="at dt 0.001 the same rule base moves the cloth 10x too fast"),
     dict(name="fuzzy hanging tri5 dt 0.001", scene=hang("stepper.controller.rules=" + str(RULES / "tri5.yaml"),
                                                         "stepper.dt=0.001", "stepper.duration=0.2"),
-         label="wrong_speed", why="issue 12: tri5 at dt 0.001 moves 9.9x real speed (was labelled ok)"),
+         label="wrong_speed", why="tri5 at dt 0.001 moves 9.9x real speed (was labelled ok)"),
     dict(name="fuzzy flag wind 200", scene=flag("forces.wind.force=[200,0,10]", "stepper.duration=2.0"),
          label="frozen", why="the rule inputs leave the universe and no rule fires: most of the flag stops"),
     dict(name="fuzzy flag wind 6", scene=flag("forces.wind.force=[6,0,1]", "stepper.duration=0.5"),
@@ -169,7 +169,7 @@ CASES = [
                                 "not yet past the universe"),
     dict(name="fuzzy hanging thrown 10 m/s dt 0.001", scene=hang("initial.velocity=[0, 10, 0]", "stepper.dt=0.001",
                                                                  "stepper.duration=1.0"), label="frozen",
-         why="issue 12: the cloth never moves as a cloth; components stop for long stretches (was 'saturated, 0 "
+         why="the cloth never moves as a cloth; components stop for long stretches (was 'saturated, 0 "
              "frozen' at 1 s and 'frozen' at 0.95 s)"),
     dict(name="fuzzy hanging dt 0.01", scene=hang(), label="frozen",
          why="at 1 s the cloth hangs with 20 effective forces beyond the universe (+-36), where no rule of the paper's "
@@ -184,7 +184,7 @@ CASES = [
          label="wrong_speed", why="the rule base's gain is dt^2/m of m = 0.3: the 3 kg node moves sqrt(10) = 3.2x "
                                   "too fast, while the others move at 1x (the mean mass would say 1.1x: ok)"),
     dict(name="fuzzy flag dt 0.03", scene=flag("stepper.dt=0.03", "stepper.duration=3.0"), label="frozen",
-         why="issue 12 / paper.md: the fuzzy flag stops from dt 0.015 (frozen wins over its 0.33x speed)"),
+         why="paper.md: the fuzzy flag stops from dt 0.015 (frozen wins over its 0.33x speed)"),
     # --- numerical energy: drag that pushes, a cloth that keeps moving where the exact one settles -
     dict(name="fuzzy tuned across dt flag dt 0.03 5 s",
          scene=flag("stepper.controller.rules=" + str(RULES / "tuned_across_dt.yaml"), "stepper.dt=0.03"),

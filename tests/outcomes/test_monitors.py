@@ -171,7 +171,7 @@ def test_strain_monitor_alone_finds_the_peak_and_stops_past_the_limit():
 
 
 def test_energy_monitor_alone_calls_the_pluck_unstable(tmp_path):
-    """Issue 17 item 8: forward Euler on the undamped pluck, 100 steps: energy 25 -> ~1e6, no NaN,
+    """Forward Euler on the undamped pluck, 100 steps: energy 25 -> ~1e6, no NaN,
     no strain past the limit; the energy balance alone makes it unstable. Symplectic Euler: ok."""
     from fuzzycloth.scene.monitors.energy import EnergyMonitor
     rec, _, _ = _alone(_pluck(tmp_path, "reference.method=none"), EnergyMonitor())

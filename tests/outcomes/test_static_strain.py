@@ -51,7 +51,7 @@ def test_stability_study_limit_is_three_times_the_softest_static_strain():
     doc, default, _ = _stability_limits()
     ks = [a["values"] for g in doc["groups"] if g["name"] == "map" for a in g["axes"] if a.get("name") == "k"][0]
     soft = _static(K(min(ks)))
-    assert soft == pytest.approx(2.055, rel=0.01)             # issue 12: the energy minimisation gives 2.06
+    assert soft == pytest.approx(2.055, rel=0.01)             # the energy minimisation gives 2.06
     assert default == pytest.approx(STRAIN_LIMIT_FACTOR * soft, rel=0.05)
     assert default >= STRAIN_LIMIT_FACTOR * _static(K(180))   # the extremes' cloth is stiffer
 

@@ -1,4 +1,4 @@
-"""What a new user meets with `--set` (issue 8, items 1 and 2), through the real command line
+"""What a new user meets with `--set`, through the real command line
 run from a folder that is not the checkout:
 
 * switching the stepper takes one override: a method that takes no controller ignores the

@@ -210,7 +210,7 @@ def test_run_case_memory_does_not_grow_with_steps(tmp_path):
 
 
 # ---------------------------------------------------------------------------------------------
-# diverged runs (issue 8 item 5)
+# diverged runs
 # ---------------------------------------------------------------------------------------------
 
 @pytest.fixture(scope="module")

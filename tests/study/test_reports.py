@@ -82,7 +82,7 @@ report: {kind: stability}
     assert se["0.002"] == "ok" and se["0.1"] == "diverged"
 
 
-# -- issue 16 items 3, 4 and 6 ---------------------------------------------------------------------
+# -- report details ---------------------------------------------------------------------
 import json
 import os
 import subprocess

@@ -22,7 +22,7 @@ from ..operators import S_NORMS, T_NORMS, default_aggregation
 from ._common import (DEFAULT_POINTS, Builder, Unsupported, apply_extras, discrete_term, extras_of,
                       fuzzylite_rule, fuzzylite_term, header_lines, num, number, numbers, read_extras)
 
-METHODS = {"COG": "centroid", "COA": "bisector", "MM": "mom", "MOM": "mom", "LM": "som", "SOM": "som",
+FCL_DEFUZZIFIERS = {"COG": "centroid", "COA": "bisector", "MM": "mom", "MOM": "mom", "LM": "som", "SOM": "som",
            "RM": "lom", "LOM": "lom"}
 AND = {T_NORMS[k].fcl: k for k in T_NORMS if T_NORMS[k].fcl}
 OR = {S_NORMS[k].fcl: k for k in S_NORMS if S_NORMS[k].fcl}
@@ -249,9 +249,9 @@ def _variable_line(b, block, pending, word, body, s, n, col, rest, rcol) -> None
             v["defuzzify"] = "wtaver"
             b.mark(base + ("defuzzify",), n, vcol)
             return
-        if value not in METHODS:
+        if value not in FCL_DEFUZZIFIERS:
             b.refuse(n, vcol, f"METHOD : {value} is not one scikit-fuzzy has; supported: COG, COA, MM, LM, RM")
-        v["defuzzify"] = METHODS[value]
+        v["defuzzify"] = FCL_DEFUZZIFIERS[value]
         b.mark(base + ("defuzzify",), n, vcol)
     elif kind == "outputs" and word == "ACCU":
         value = _value_after(body, ":") or ""
