@@ -35,7 +35,7 @@ SKF = {   # skfuzzy's own functions, by shape name (not fuzzycloth's table of sh
     "pimf": lambda x, p: fuzz.pimf(x, *p), "smf": lambda x, p: fuzz.smf(x, *p),
     "zmf": lambda x, p: fuzz.zmf(x, *p), "piecemf": lambda x, p: fuzz.piecemf(x, list(p)),
 }
-METHODS = ["centroid", "bisector", "mom", "som", "lom"]
+DEFUZZIFIER_NAMES = ["centroid", "bisector", "mom", "som", "lom"]
 POINTS = [3, 4, 5, 11, 51, 201]
 
 
@@ -112,7 +112,7 @@ def rule_files(draw):
     olo = draw(st.sampled_from([-1.0, 0.0, 5.0]))
     ow = draw(st.sampled_from([0.01, 1.0, 10.0]))
     out_terms = draw(terms(olo, olo + ow, draw(st.integers(1, 3))))
-    method = draw(st.sampled_from(METHODS))
+    method = draw(st.sampled_from(DEFUZZIFIER_NAMES))
     opoints = draw(st.sampled_from(POINTS + [401]))
     rules = []
     for _ in range(draw(st.integers(1, 4))):

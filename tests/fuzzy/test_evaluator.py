@@ -404,13 +404,13 @@ def test_every_shape_is_accepted_and_equals_skfuzzy(shape, sk):
     assert 0.0 <= y[0] <= 0.6
 
 
-METHODS = ["centroid", "bisector", "mom", "som", "lom"]
+DEFUZZIFIER_NAMES = ["centroid", "bisector", "mom", "som", "lom"]
 
 
 def test_schema_offers_every_skfuzzy_defuzzifier():
     from fuzzycloth.fuzzy.operators import WEIGHTED      # and the Sugeno / Tsukamoto weighted ones
     enum = load_schema("rules-1")["$defs"]["output"]["properties"]["defuzzify"]["enum"]
-    assert sorted(enum) == sorted(list(METHODS) + list(WEIGHTED))
+    assert sorted(enum) == sorted(list(DEFUZZIFIER_NAMES) + list(WEIGHTED))
 
 
 def test_every_defuzzify_method_compiles_and_skfuzzy_accepts_it(paper_skfuzzy_with, sk):
@@ -418,7 +418,7 @@ def test_every_defuzzify_method_compiles_and_skfuzzy_accepts_it(paper_skfuzzy_wi
     assert text.count("defuzzify: centroid") == 1
     x = np.array([-30.0, -13.3, 0.0, 5.0, 21.7, 33.0])
     results = {}
-    for method in METHODS:
+    for method in DEFUZZIFIER_NAMES:
         spec = load_rules(f"paper_{method}.yaml", text=text.replace("defuzzify: centroid", f"defuzzify: {method}"))
         system = compile_spec(spec)
         assert system.consequents["displacement"].defuzzify_method == method

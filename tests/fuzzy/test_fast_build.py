@@ -36,7 +36,7 @@ HERE = Path(__file__).resolve().parent
 SHIPPED = [p for p in sorted((ROOT / "rules").glob("*.yaml")) if skfuzzy_can_hold(load_rules(p))]
 SMALL = HERE / "table_rules" / "flat_cut_at_a_level.yaml"
 GRID = HERE / "grid_rules" / "tipper_small.yaml"
-METHODS = ["centroid", "bisector", "mom", "som", "lom"]
+DEFUZZIFIER_NAMES = ["centroid", "bisector", "mom", "som", "lom"]
 
 
 def with_method(spec, method):
@@ -119,7 +119,7 @@ def test_compiled_consequent_equals_skfuzzy_functions_for_every_defuzzifier(path
         grid, mfs, _ = ev.exact.sets[o.name]
         c = cuts[o.name][:12]
         assert (np.count_nonzero(c > 0, axis=1) >= 2).any()      # some points fire two terms
-        for method in METHODS:
+        for method in DEFUZZIFIER_NAMES:
             plain = consequent_values_plain(grid, mfs, c, method)
             np.testing.assert_array_equal(consequent_values(grid, mfs, c, method), plain, err_msg=method)
             np.testing.assert_allclose(consequent_values_numpy(grid, mfs, c, method), plain, rtol=0,
@@ -142,7 +142,7 @@ def test_every_shipped_design_is_built_fast_and_within_its_bound(path, sk):
     check_against_hand_built(E.Evaluator(load_rules(path)), sk)
 
 
-@pytest.mark.parametrize("method", METHODS)
+@pytest.mark.parametrize("method", DEFUZZIFIER_NAMES)
 def test_every_defuzzifier_is_built_fast_and_within_its_bound(method, sk):
     ev = E.Evaluator(with_method(load_rules(ROOT / "rules" / "paper.yaml"), method))
     assert ev.method == "table"
@@ -156,7 +156,7 @@ def test_a_two_input_grid_is_built_fast_and_within_its_bound(sk):
 
 
 # --- the same tables as the plain per-node build -------------------------------------------
-@pytest.mark.parametrize("method", METHODS)
+@pytest.mark.parametrize("method", DEFUZZIFIER_NAMES)
 def test_tables_are_those_of_the_per_node_skfuzzy_build(method, monkeypatch):
     monkeypatch.setattr(T, "MAX_EVALUATIONS", 2000)    # the staircases' bisection, cut short alike in both
     spec = with_method(load_rules(SMALL), method)

@@ -152,10 +152,10 @@ def _run(scene, tmp_path):
     return run_scene(scene, tmp_path / "out", progress=False)
 
 
-METHODS = ["forward_euler", "symplectic_euler", "implicit_euler", "linear", "fuzzy"]
+STEPPING_METHODS = ["forward_euler", "symplectic_euler", "implicit_euler", "linear", "fuzzy"]
 
 
-@pytest.mark.parametrize("method", METHODS)
+@pytest.mark.parametrize("method", STEPPING_METHODS)
 def test_no_wind_no_wind_work(tmp_path, monkeypatch, method):
     from fuzzycloth.plant import Wind
     from fuzzycloth.scene.build import build_model

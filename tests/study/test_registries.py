@@ -168,9 +168,9 @@ def test_shape_facts_agree_with_the_format_maps():
 def test_defuzzifiers_are_the_compiled_and_skfuzzy_ones():
     import numpy as np
     import skfuzzy as fuzz
-    from fuzzycloth.fuzzy.defuzz_numba import METHODS
+    from fuzzycloth.fuzzy.defuzz_numba import DEFUZZIFIER_CODES
     from fuzzycloth.fuzzy.defuzzifiers import DEFUZZIFIERS
-    assert sorted(METHODS.values()) == list(range(len(DEFUZZIFIERS)))
+    assert sorted(DEFUZZIFIER_CODES.values()) == list(range(len(DEFUZZIFIERS)))
     x = np.linspace(0, 1, 11)
     for name in DEFUZZIFIERS:
         fuzz.defuzz(x, np.minimum(1, x + 0.1), name)    # skfuzzy knows each by this name
