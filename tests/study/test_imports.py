@@ -25,6 +25,7 @@ LAYERS = (
     ("study", {"study"}),
     ("tune", {"tune"}),
     ("paper", {"paper"}),
+    ("docs", {"docs"}),                # the README lists written from the registries
     ("commands", {"commands"}),
     ("cli", {"cli", "__main__"}),
 )
@@ -152,3 +153,20 @@ def test_an_upward_import_inside_a_function_is_seen(source, target, monkeypatch,
     assert graph().has_edge("fuzzycloth.fuzzy.formats.evaldata", target)
     with pytest.raises(AssertionError, match="fuzzy imports"):
         test_no_arrow_runs_back_up_the_layers()
+
+
+@pytest.mark.parametrize("module", ["fuzzycloth.fuzzy.grid", "fuzzycloth.fuzzy.tables", "fuzzycloth.fuzzy.deviation",
+                                    "fuzzycloth.fuzzy.evaluator_cache", "fuzzycloth.control.controllers"])
+def test_the_evaluator_is_used_by_its_public_interface(module):
+    """What builds, measures, caches or runs an evaluator reads no private attribute of it and
+    writes none onto it (`ev._grid = ...` was how the grid attached itself)."""
+    bad = []
+    for node in ast.walk(ast.parse(MODULES[module].read_text())):
+        if isinstance(node, ast.Attribute):
+            owner = node.value
+            name = owner.id if isinstance(owner, ast.Name) else owner.attr if isinstance(owner, ast.Attribute) else ""
+            if name in ("ev", "evaluator", "trial") and node.attr.startswith("_"):
+                bad.append(f"line {node.lineno}: {name}.{node.attr}")
+            if name in ("ev", "evaluator") and isinstance(node.ctx, ast.Store):
+                bad.append(f"line {node.lineno}: writes {name}.{node.attr}")
+    assert not bad, bad

@@ -116,6 +116,12 @@ def test_readme_lists_name_exactly_a_registry():
     assert checked >= 4        # the family shapes, defuzzifiers, stepping methods and report kinds at least
 
 
+def test_readme_lists_written_from_registries_are_current():
+    """A README list written from a registry (fuzzycloth.docs) is what the registry gives now."""
+    from fuzzycloth import docs
+    assert not docs.stale(README), "run python -m fuzzycloth.docs README.md"
+
+
 def test_readme_shape_list_is_the_registry_with_its_parameters():
     from fuzzycloth.fuzzy.membership import SHAPES
     start = README.index("Shapes and their parameters")
