@@ -405,12 +405,14 @@ def _record(ctx: RunContext, end: RunEnd) -> RunRecord:
         "springs": model.n_springs,
         "free_components": 3 * int((~model.pinned_mask(end.final.t)).sum()),
     }
-    extras = {}
+    extras, monitored = {}, {}
     for m in ctx.monitors:
         got = dict(m.finish(ctx, end))
         extras.update(got.pop("extras", {}))
+        monitored.update({metric.name: got.pop(metric.name, None) for metric in m.metrics})
         values.update(got)
     values["extras"] = extras
+    values["monitored"] = monitored
     values["thresholds"] = {**O.thresholds(dt, O.force_scale(model)), **ctx.thresholds_extra}
     outcome, values["outcome_reason"] = O.verdict(end.failure, ctx.findings, ctx.notes)
     values["outcome"] = Outcome(outcome)

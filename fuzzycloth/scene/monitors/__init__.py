@@ -3,12 +3,15 @@
 Each monitor is one file with one job (see base.py for the contract); `REGISTRY` lists them in
 the order they observe a step (divergence first: a non-finite state is shown to no other
 monitor; recording last: it writes what the others measured), each with the condition under
-which a scene selects it. Adding a monitor is one file and one line here.
+which a scene selects it. Adding a monitor is one file and one line here; a monitor that measures
+a new record metric declares it (`Monitor.metrics`), and `METRICS`, the one registry of record
+metrics the study and tuning schemas read, holds it beside the RunRecord fields' own.
 """
 from __future__ import annotations
 
 from typing import Callable, NamedTuple
 
+from ..record import FIELD_METRICS
 from .base import AT_END, EVERY_STEP, WHEN_SEEN, Monitor, RunContext, RunEnd, RunOptions
 from .divergence import DivergenceMonitor
 from .pins import PinMonitor
@@ -66,10 +69,17 @@ REGISTRY: list[Registration] = [
 ]
 
 
+#: the record metrics: RunRecord's fields (record.FIELD_METRICS) and those the monitors declare
+METRICS = {**FIELD_METRICS, **{m.name: m for r in REGISTRY for m in getattr(r.make, "metrics", ())}}
+ERROR_METRICS = tuple(n for n, m in METRICS.items() if m.error)
+GOAL_METRICS = tuple(n for n, m in METRICS.items() if m.goal)
+OBJECTIVE_METRICS = tuple(n for n, m in METRICS.items() if m.objective)
+
+
 def monitors_for(scene, built, options: RunOptions) -> list[Monitor]:
     """Fresh monitors for one run: those the scene (and the caller's options) select."""
     return [r.make() for r in REGISTRY if r.selected(scene, built, options)]
 
 
-__all__ = ["AT_END", "EVERY_STEP", "WHEN_SEEN", "Monitor", "REGISTRY", "Registration", "RunContext", "RunEnd", "RunOptions",
-           "monitors_for"]
+__all__ = ["AT_END", "ERROR_METRICS", "EVERY_STEP", "GOAL_METRICS", "METRICS", "OBJECTIVE_METRICS", "WHEN_SEEN",
+           "Monitor", "REGISTRY", "Registration", "RunContext", "RunEnd", "RunOptions", "monitors_for"]
