@@ -9,9 +9,9 @@ Fields are filled by the run engine's monitors (fuzzycloth.scene.monitors): each
 `finish` returns some of them by name; `RunRecord.from_fields` checks that every field it is
 given is a field of the record (a misspelt key fails loudly instead of vanishing). A new monitor
 that measures something the record has no field for returns it under "extras" (a dict merged
-into `RunRecord.extras`), or, for a record metric a study may list, declares it (the monitor's
-`metrics`: the engine keeps its value in `RunRecord.monitored`, flat in `as_dict()`), so adding a
-monitor needs no edit here.
+into `RunRecord.extras`), so adding a monitor needs no edit here. A record metric a study may list
+that no field holds is one row of METRICS naming its monitor (`Metric.monitor`): that monitor
+watches every run and its value is kept in `RunRecord.monitored`, flat in `as_dict()`.
 """
 from __future__ import annotations
 
@@ -146,7 +146,7 @@ class RunRecord:
     omega_max_deformed: Optional[float] = None
     # what a monitor measures beyond these fields (name -> JSON-able value), under "extras"
     extras: dict = field(default_factory=dict)
-    # the record metrics monitors declare (monitors.METRICS beyond FIELD_METRICS), flat in as_dict()
+    # the metrics of METRICS measured by their own monitor (Metric.monitor), flat in as_dict()
     monitored: dict = field(default_factory=dict)
 
     @classmethod
@@ -179,18 +179,19 @@ class RunRecord:
 class Metric:
     """A record field a study may list under `metrics` (a column of results.csv and the report),
     with the roles the study report and tuning give it."""
-    name: str                  # a RunRecord field, one of STUDY_FIELDS, or a monitor's (Monitor.metrics)
+    name: str                  # a RunRecord field, one of STUDY_FIELDS, or what `monitor` measures
     error: bool = False        # an error against the reference: a study report's `error:` may name it
     goal: bool = False         # tuning: a goal may hold it `at_most` a baseline's
     objective: bool = False    # tuning: an objective may minimise or maximise it
+    monitor: str | None = None  # "module:Class" (in fuzzycloth.scene.monitors) of the monitor whose finish
+    #                             returns it, for a metric no RunRecord field holds; it watches every run
 
 
 #: what the study measures around a case's run and stores with its record (fuzzycloth.study.cases)
 STUDY_FIELDS = ("wall_s",)
-#: the record metrics that are fields of RunRecord; with those the monitors declare they are the
-#: one registry of record metrics, fuzzycloth.scene.monitors.METRICS (read by the study and tuning
-#: schemas' enums). A new metric is a monitor's: its `metrics` row and its `finish` value
-FIELD_METRICS: dict[str, Metric] = {m.name: m for m in (
+#: the one registry of record metrics, read by the study and tuning schemas' enums; a new metric
+#: is its monitor's file and one row here naming it (or a RunRecord field a monitor fills)
+METRICS: dict[str, Metric] = {m.name: m for m in (
     Metric("outcome"), Metric("outcome_reason"), Metric("steps"), Metric("steps_requested"),
     Metric("dt", objective=True), Metric("sim_time"), Metric("ms_per_step", goal=True, objective=True),
     Metric("cpu_s"), Metric("cpu_s_per_sim_s", goal=True, objective=True), Metric("max_strain", goal=True, objective=True),
@@ -203,4 +204,6 @@ FIELD_METRICS: dict[str, Metric] = {m.name: m for m in (
     Metric("energy_dissipative_gain_share"), Metric("final_kinetic_energy_reference"), Metric("jitter_rms"),
     Metric("jitter_ratio"),
 )}
-
+ERROR_METRICS = tuple(n for n, m in METRICS.items() if m.error)
+GOAL_METRICS = tuple(n for n, m in METRICS.items() if m.goal)
+OBJECTIVE_METRICS = tuple(n for n, m in METRICS.items() if m.objective)

@@ -45,7 +45,7 @@ from .monitors import EVERY_STEP, WHEN_SEEN, Monitor, RunContext, RunEnd, RunOpt
 from .monitors import measure
 from .monitors.energy import ENERGY_COLUMNS
 from .monitors.strain import DEFAULT_MAX_STRAIN  # noqa: F401  (re-exported)
-from .record import Outcome, RunRecord  # noqa: F401
+from .record import METRICS, Outcome, RunRecord  # noqa: F401
 from .reference import MAX_ERROR_FRAMES, comparison_times, integrator_for, match_steps  # noqa: F401
 ANIMATION_FRAMES = 80          # frames of cloth.gif, chosen before the run
 OUTPUT_NAMES = {"summary.json", "probes.csv", "energy.csv", "probes.png", "energy.png", "strain.png", "cloth.png",
@@ -409,7 +409,7 @@ def _record(ctx: RunContext, end: RunEnd) -> RunRecord:
     for m in ctx.monitors:
         got = dict(m.finish(ctx, end))
         extras.update(got.pop("extras", {}))
-        monitored.update({metric.name: got.pop(metric.name, None) for metric in m.metrics})
+        monitored.update({k: got.pop(k) for k in list(got) if k in METRICS and METRICS[k].monitor})
         values.update(got)
     values["extras"] = extras
     values["monitored"] = monitored

@@ -37,14 +37,14 @@ properties:
   metrics:
     type: array
     minItems: 1
-    items: {x-enum-from: "fuzzycloth.scene.monitors:METRICS"}   # the registry of record metrics
+    items: {x-enum-from: "fuzzycloth.scene.record:METRICS"}   # the registry of record metrics
   report:
     type: object
     additionalProperties: false
     properties:
       kind: {x-enum-from: "fuzzycloth.study.spec:REPORT_KINDS"}
       title: {type: string}
-      error: {x-enum-from: "fuzzycloth.scene.monitors:ERROR_METRICS"}
+      error: {x-enum-from: "fuzzycloth.scene.record:ERROR_METRICS"}
   workers: {type: integer, minimum: 1}
 $defs:
   overrides:

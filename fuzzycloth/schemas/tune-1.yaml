@@ -74,7 +74,7 @@ $defs:
       cases: {enum: [training, validation]}
       where: {type: object, description: "only the cases with these labels, e.g. {scene: hanging_cloth}"}
       outcome: {const: ok, description: "every case is ok"}
-      metric: {x-enum-from: "fuzzycloth.scene.monitors:GOAL_METRICS"}
+      metric: {x-enum-from: "fuzzycloth.scene.record:GOAL_METRICS"}
       at_most: {x-enum-from: "fuzzycloth.methods:TUNE_BASELINES", description: "a baseline on the same cases"}
       factor: {type: number, exclusiveMinimum: 0, description: "metric <= factor x the baseline's (default 1)"}
       aggregate: {enum: [each, median, gmean], description: "each: case by case (default); median/gmean: over the cases"}
@@ -114,6 +114,6 @@ $defs:
     additionalProperties: false
     required: [metric]
     properties:
-      metric: {x-enum-from: "fuzzycloth.scene.monitors:OBJECTIVE_METRICS"}
+      metric: {x-enum-from: "fuzzycloth.scene.record:OBJECTIVE_METRICS"}
       aggregate: {enum: [gmean, mean, median, max, min, max_ok, share_ok]}
       direction: {enum: [minimize, maximize]}

@@ -23,13 +23,13 @@ def registries() -> dict:
     from fuzzycloth.figures import FORMATS as FIGURES
     from fuzzycloth.fuzzy.defuzzifiers import DEFUZZIFIERS
     from fuzzycloth.fuzzy.membership import FAMILY_SHAPES, SHAPES, TUNABLE_SHAPES
-    from fuzzycloth.scene import monitors, record
+    from fuzzycloth.scene import record
     from fuzzycloth.study.spec import REPORT_KINDS
     from fuzzycloth.tune.spec import SAMPLERS
     return {"stepping methods": methods.NAMES, "baselines": methods.BASELINES, "shapes": tuple(SHAPES),
             "family shapes": FAMILY_SHAPES, "tunable shapes": TUNABLE_SHAPES, "defuzzifiers": tuple(DEFUZZIFIERS),
-            "record metrics": tuple(monitors.METRICS), "error metrics": monitors.ERROR_METRICS,
-            "goal metrics": monitors.GOAL_METRICS, "objective metrics": monitors.OBJECTIVE_METRICS,
+            "record metrics": tuple(record.METRICS), "error metrics": record.ERROR_METRICS,
+            "goal metrics": record.GOAL_METRICS, "objective metrics": record.OBJECTIVE_METRICS,
             "report kinds": tuple(REPORT_KINDS), "samplers": tuple(SAMPLERS), "document kinds": tuple(DOCUMENT_KINDS),
             "rule file formats": rule_formats.ALL, "figure formats": tuple(f".{f}" for f in FIGURES),
             "accuracy classes": record.ACCURACY_NAMES}
@@ -146,12 +146,13 @@ def test_every_command_module_is_a_registered_family():
 
 
 def test_every_metric_is_a_record_field():
-    from fuzzycloth.scene.monitors import METRICS, REGISTRY
-    from fuzzycloth.scene.record import STUDY_FIELDS, RunRecord
+    from fuzzycloth.scene.monitors import REGISTRY
+    from fuzzycloth.scene.record import METRICS, STUDY_FIELDS, RunRecord
     from fuzzycloth.study.spec import DEFAULT_METRICS, REPORT_KINDS
-    declared = [m.name for r in REGISTRY for m in getattr(r.make, "metrics", ())]
-    assert len(declared) == len(set(declared)) and not set(declared) & {f.name for f in fields(RunRecord)}
-    known = {f.name for f in fields(RunRecord)} | set(STUDY_FIELDS) | set(declared)
+    measured = {n for n, m in METRICS.items() if m.monitor}    # by their own monitor, which watches every run
+    assert not measured & {f.name for f in fields(RunRecord)}
+    assert measured <= {r.name for r in REGISTRY}
+    known = {f.name for f in fields(RunRecord)} | set(STUDY_FIELDS) | measured
     assert set(METRICS) <= known, set(METRICS) - known
     assert set(DEFAULT_METRICS) <= set(METRICS)
     for k in REPORT_KINDS.values():

@@ -4,14 +4,14 @@ Each monitor is one file with one job (see base.py for the contract); `REGISTRY`
 the order they observe a step (divergence first: a non-finite state is shown to no other
 monitor; recording last: it writes what the others measured), each with the condition under
 which a scene selects it. Adding a monitor is one file and one line here; a monitor that measures
-a new record metric declares it (`Monitor.metrics`), and `METRICS`, the one registry of record
-metrics the study and tuning schemas read, holds it beside the RunRecord fields' own.
+a record metric no RunRecord field holds is instead named by that metric's row of
+fuzzycloth.scene.record.METRICS (`Metric.monitor`) and watches every run.
 """
 from __future__ import annotations
 
 from typing import Callable, NamedTuple
 
-from ..record import FIELD_METRICS
+from ..record import METRICS
 from .base import AT_END, EVERY_STEP, WHEN_SEEN, Monitor, RunContext, RunEnd, RunOptions
 from .divergence import DivergenceMonitor
 from .pins import PinMonitor
@@ -69,11 +69,13 @@ REGISTRY: list[Registration] = [
 ]
 
 
-#: the record metrics: RunRecord's fields (record.FIELD_METRICS) and those the monitors declare
-METRICS = {**FIELD_METRICS, **{m.name: m for r in REGISTRY for m in getattr(r.make, "metrics", ())}}
-ERROR_METRICS = tuple(n for n, m in METRICS.items() if m.error)
-GOAL_METRICS = tuple(n for n, m in METRICS.items() if m.goal)
-OBJECTIVE_METRICS = tuple(n for n, m in METRICS.items() if m.objective)
+def _metric_monitor(where: str):
+    from importlib import import_module
+    module, _, name = where.partition(":")
+    return getattr(import_module(f"{__name__}.{module}"), name)
+
+
+REGISTRY[-1:-1] = [Registration(m.name, _metric_monitor(m.monitor), _always) for m in METRICS.values() if m.monitor]
 
 
 def monitors_for(scene, built, options: RunOptions) -> list[Monitor]:
@@ -81,5 +83,5 @@ def monitors_for(scene, built, options: RunOptions) -> list[Monitor]:
     return [r.make() for r in REGISTRY if r.selected(scene, built, options)]
 
 
-__all__ = ["AT_END", "ERROR_METRICS", "EVERY_STEP", "GOAL_METRICS", "METRICS", "OBJECTIVE_METRICS", "WHEN_SEEN",
-           "Monitor", "REGISTRY", "Registration", "RunContext", "RunEnd", "RunOptions", "monitors_for"]
+__all__ = ["AT_END", "EVERY_STEP", "WHEN_SEEN", "Monitor", "REGISTRY", "Registration", "RunContext", "RunEnd", "RunOptions",
+           "monitors_for"]

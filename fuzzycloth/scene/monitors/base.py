@@ -44,7 +44,6 @@ WHEN_SEEN = -1
 class Monitor:
     name = "monitor"
     every = EVERY_STEP
-    metrics: tuple = ()     # record.Metric rows of the record metrics `finish` returns by name, beyond RunRecord's fields
 
     def next_step(self, k: int) -> Optional[int]:
         """The next step after k at which this monitor must see the state (None: none before the end)."""
