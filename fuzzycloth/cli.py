@@ -1,17 +1,4 @@
-"""The `fuzzycloth` command.
-
-    fuzzycloth check FILE...                     validate rule files and scene configs
-    fuzzycloth rules show FILE                   variables, terms, rules, coverage, evaluator deviation
-    fuzzycloth rules plot FILE -o PNG            membership functions and control surface
-    fuzzycloth rules explain FILE --input N=V    rule firing strengths, output set, crisp value
-    fuzzycloth rules curve FILE -o CSV           the control curve (one input) or grid (two) as CSV
-    fuzzycloth rules convert IN -o OUT           between the rule file formats (by extension)
-    fuzzycloth rules eval RULES (DATA | --grid N) outputs on a CSV / .fld data set or a grid
-    fuzzycloth examples [copy NAME... --to DIR]  the shipped scenes, studies and rule files
-    fuzzycloth run SCENE                         one scene and its outputs
-    fuzzycloth study, compare, sweep             studies: cases over axes, a report
-    fuzzycloth paper                             the seed paper's tables and figures
-    fuzzycloth tune TUNING                       tune a rule file on a study's cases
+"""The `fuzzycloth` command (`fuzzycloth --help` lists its commands).
 
 Each command family is a module of fuzzycloth.commands (listed in commands.FAMILIES); this
 module builds the parser from them and runs the chosen command.

@@ -24,7 +24,24 @@ def shapes() -> str:
     return "\n".join(lines)
 
 
-BLOCKS = {"shapes": shapes}
+def commands() -> str:
+    """Every command and subcommand of the CLI (fuzzycloth.commands' families, in `--help` order),
+    each with its one-line help."""
+    import argparse
+
+    from .cli import build_parser
+
+    def walk(parser, path):
+        for action in parser._actions:
+            if isinstance(action, argparse._SubParsersAction):
+                helps = {a.dest: a.help for a in action._choices_actions}
+                for name, sub in action.choices.items():
+                    yield path + (name,), helps.get(name, "")
+                    yield from walk(sub, path + (name,))
+    return "\n".join(f"- `fuzzycloth {' '.join(path)}`: {text}" for path, text in walk(build_parser(), ()))
+
+
+BLOCKS = {"shapes": shapes, "commands": commands}
 
 
 def _pattern(name: str):

@@ -118,7 +118,9 @@ def test_the_readme_says_at_which_times_a_run_is_compared():
 def _readme_commands():
     text = (ROOT / "README.md").read_text()
     block = text.split("## Commands", 1)[1].split("```sh", 1)[1].split("```", 1)[0]
-    return [l.split("#", 1)[0].strip() for l in block.strip().splitlines() if l.startswith("fuzzycloth")]
+    listed = text.split("<!-- commands:", 1)[1].split("<!-- /commands -->", 1)[0]   # the list fuzzycloth.docs writes
+    named = [l.split("`")[1] for l in listed.splitlines() if l.startswith("- `fuzzycloth ")]
+    return named + [l.split("#", 1)[0].strip() for l in block.strip().splitlines() if l.startswith("fuzzycloth")]
 
 
 def test_the_readme_command_list_names_every_command_and_only_options_that_exist():

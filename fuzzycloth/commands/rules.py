@@ -328,7 +328,7 @@ def cmd_eval(args) -> int:
 
 
 def register(sub) -> None:
-    r = command(sub, "rules", "inspect a rule file: show, plot, explain, curve",
+    r = command(sub, "rules", "inspect, convert and evaluate a rule file",
                 "  fuzzycloth rules show paper\n  fuzzycloth rules plot rules/tri5.yaml -o tri5.png")
     rs = r.add_subparsers(dest="rules_command", required=True, metavar="ACTION")
     rule_file = "the rule file: a path, or a shipped rule file's name (paper, tri5, ...)"

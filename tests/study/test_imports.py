@@ -25,9 +25,9 @@ LAYERS = (
     ("study", {"study"}),
     ("tune", {"tune"}),
     ("paper", {"paper"}),
-    ("docs", {"docs"}),                # the README lists written from the registries
     ("commands", {"commands"}),
     ("cli", {"cli", "__main__"}),
+    ("docs", {"docs"}),                # the README lists written from the registries (and the CLI's parser)
 )
 SIBLINGS = {"plant": "fuzzy", "fuzzy": "plant"}   # the same height: neither imports the other
 #: third-party packages a layer must not import
