@@ -164,7 +164,7 @@ def test_rules_show_says_which_path_and_why(smooth, mom):
     out = show(MOM)
     assert re.search(r"not tabulated: the \d+ x \d+ grid's deviation bound \S+ of the range \('tip': \S+ measured "
                      r"against skfuzzy at service = ", out), out
-    assert "(mamdani;" in out
+    assert "(exact;" in out
 
 
 # --- the cache ----------------------------------------------------------------------------
