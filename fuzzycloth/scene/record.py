@@ -9,7 +9,9 @@ Fields are filled by the run engine's monitors (fuzzycloth.scene.monitors): each
 `finish` returns some of them by name; `RunRecord.from_fields` checks that every field it is
 given is a field of the record (a misspelt key fails loudly instead of vanishing). A new monitor
 that measures something the record has no field for returns it under "extras" (a dict merged
-into `RunRecord.extras`), so adding a monitor needs no edit here.
+into `RunRecord.extras`), so adding a monitor needs no edit here. A record metric a study may list
+that no field holds is one row of METRICS naming its monitor (`Metric.monitor`): that monitor
+watches every run and its value is kept in `RunRecord.monitored`, flat in `as_dict()`.
 """
 from __future__ import annotations
 
@@ -144,6 +146,8 @@ class RunRecord:
     omega_max_deformed: Optional[float] = None
     # what a monitor measures beyond these fields (name -> JSON-able value), under "extras"
     extras: dict = field(default_factory=dict)
+    # the metrics of METRICS measured by their own monitor (Metric.monitor), flat in as_dict()
+    monitored: dict = field(default_factory=dict)
 
     @classmethod
     def from_fields(cls, values: dict) -> "RunRecord":
@@ -161,6 +165,7 @@ class RunRecord:
         """The flat dict summary.json and the study store read (enums as their values; the
         stability extras only when measured, as before)."""
         d = asdict(self)
+        d.update(d.pop("monitored"))
         d["outcome"] = self.outcome.value
         d["accuracy"] = self.accuracy.value if self.accuracy is not None else None
         for k in ("omega_max_rest", "omega_max_deformed"):
@@ -174,16 +179,18 @@ class RunRecord:
 class Metric:
     """A record field a study may list under `metrics` (a column of results.csv and the report),
     with the roles the study report and tuning give it."""
-    name: str                  # a RunRecord field, or one of STUDY_FIELDS
+    name: str                  # a RunRecord field, one of STUDY_FIELDS, or what `monitor` measures
     error: bool = False        # an error against the reference: a study report's `error:` may name it
     goal: bool = False         # tuning: a goal may hold it `at_most` a baseline's
     objective: bool = False    # tuning: an objective may minimise or maximise it
+    monitor: str | None = None  # "module:Class" (in fuzzycloth.scene.monitors) of the monitor whose finish
+    #                             returns it, for a metric no RunRecord field holds; it watches every run
 
 
 #: what the study measures around a case's run and stores with its record (fuzzycloth.study.cases)
 STUDY_FIELDS = ("wall_s",)
 #: the one registry of record metrics, read by the study and tuning schemas' enums; a new metric
-#: is its RunRecord field (filled by a monitor) and one row here
+#: is its monitor's file and one row here naming it (or a RunRecord field a monitor fills)
 METRICS: dict[str, Metric] = {m.name: m for m in (
     Metric("outcome"), Metric("outcome_reason"), Metric("steps"), Metric("steps_requested"),
     Metric("dt", objective=True), Metric("sim_time"), Metric("ms_per_step", goal=True, objective=True),

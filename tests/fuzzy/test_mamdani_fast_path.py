@@ -16,13 +16,13 @@ FILES = ["rules/paper.yaml", "rules/paper_mom.yaml", "rules/paper_bisector.yaml"
 @pytest.mark.parametrize("name", FILES)
 def test_grouped_equals_plain(name):
     spec = load_rules(ROOT / name)
-    ev = Evaluator(spec, method="mamdani", use_cache=False, held_out=50)
+    ev = Evaluator(spec, method="exact", use_cache=False, held_out=50)
     rng = np.random.default_rng(7)
     x = {v.name: rng.uniform(*v.universe, 600) for v in spec.inputs}
     # include exact no-fire points and term peaks, where several groups meet
     for v in spec.inputs:
         x[v.name][:4] = [v.universe[0], v.universe[1], 0.5 * sum(v.universe), v.universe[0]]
-    fast, plain = ev.evaluate(x), ev._mamdani_plain(x)
+    fast, plain = ev.evaluate(x), ev.exact.plain(x)
     for o in spec.output_names:
         np.testing.assert_allclose(fast[o], plain[o], rtol=0, atol=1e-15)
         assert np.isnan(fast[o]).sum() == np.isnan(plain[o]).sum()

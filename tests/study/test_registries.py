@@ -132,6 +132,12 @@ def test_readme_lists_name_exactly_a_registry():
     assert checked >= 4        # the family shapes, defuzzifiers, stepping methods and report kinds at least
 
 
+def test_readme_lists_written_from_registries_are_current():
+    """A README list written from a registry (fuzzycloth.docs) is what the registry gives now."""
+    from fuzzycloth import docs
+    assert not docs.stale(README), "run python -m fuzzycloth.docs README.md"
+
+
 def test_readme_shape_list_is_the_registry_with_its_parameters():
     from fuzzycloth.fuzzy.membership import SHAPES
     start = README.index("Shapes and their parameters")
@@ -156,9 +162,13 @@ def test_every_command_module_is_a_registered_family():
 
 
 def test_every_metric_is_a_record_field():
+    from fuzzycloth.scene.monitors import REGISTRY
     from fuzzycloth.scene.record import METRICS, STUDY_FIELDS, RunRecord
     from fuzzycloth.study.spec import DEFAULT_METRICS, REPORT_KINDS
-    known = {f.name for f in fields(RunRecord)} | set(STUDY_FIELDS)
+    measured = {n for n, m in METRICS.items() if m.monitor}    # by their own monitor, which watches every run
+    assert not measured & {f.name for f in fields(RunRecord)}
+    assert measured <= {r.name for r in REGISTRY}
+    known = {f.name for f in fields(RunRecord)} | set(STUDY_FIELDS) | measured
     assert set(METRICS) <= known, set(METRICS) - known
     assert set(DEFAULT_METRICS) <= set(METRICS)
     for k in REPORT_KINDS.values():
@@ -184,9 +194,9 @@ def test_shape_facts_agree_with_the_format_maps():
 def test_defuzzifiers_are_the_compiled_and_skfuzzy_ones():
     import numpy as np
     import skfuzzy as fuzz
-    from fuzzycloth.fuzzy.defuzz_numba import METHODS
+    from fuzzycloth.fuzzy.defuzz_numba import DEFUZZIFIER_CODES
     from fuzzycloth.fuzzy.defuzzifiers import DEFUZZIFIERS
-    assert sorted(METHODS.values()) == list(range(len(DEFUZZIFIERS)))
+    assert sorted(DEFUZZIFIER_CODES.values()) == list(range(len(DEFUZZIFIERS)))
     x = np.linspace(0, 1, 11)
     for name in DEFUZZIFIERS:
         fuzz.defuzz(x, np.minimum(1, x + 0.1), name)    # skfuzzy knows each by this name

@@ -3,12 +3,15 @@
 Each monitor is one file with one job (see base.py for the contract); `REGISTRY` lists them in
 the order they observe a step (divergence first: a non-finite state is shown to no other
 monitor; recording last: it writes what the others measured), each with the condition under
-which a scene selects it. Adding a monitor is one file and one line here.
+which a scene selects it. Adding a monitor is one file and one line here; a monitor that measures
+a record metric no RunRecord field holds is instead named by that metric's row of
+fuzzycloth.scene.record.METRICS (`Metric.monitor`) and watches every run.
 """
 from __future__ import annotations
 
 from typing import Callable, NamedTuple
 
+from ..record import METRICS
 from .base import AT_END, EVERY_STEP, WHEN_SEEN, Monitor, RunContext, RunEnd, RunOptions
 from .divergence import DivergenceMonitor
 from .pins import PinMonitor
@@ -64,6 +67,15 @@ REGISTRY: list[Registration] = [
     Registration("pins", PinMonitor, lambda scene, built, options: bool(built.model.pinned_mask(0.0).any())),
     Registration("recording", RecordingMonitor, _recording),
 ]
+
+
+def _metric_monitor(where: str):
+    from importlib import import_module
+    module, _, name = where.partition(":")
+    return getattr(import_module(f"{__name__}.{module}"), name)
+
+
+REGISTRY[-1:-1] = [Registration(m.name, _metric_monitor(m.monitor), _always) for m in METRICS.values() if m.monitor]
 
 
 def monitors_for(scene, built, options: RunOptions) -> list[Monitor]:
