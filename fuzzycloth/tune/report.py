@@ -236,7 +236,11 @@ def stability_lines(tuning, result, best) -> list[str]:
            "of 0) the slope that counts is the curve's there, the small-signal slope, not its least-squares gain "
            f"over the middle half of its input range (the stated slope). It moves at its real speed while "
            f"{low:g} ≤ √r ≤ {high:g}. The bound is computed at rest and at the loaded static equilibrium (stretched "
-           "springs are stiffer: a lower bound); a small-signal slope above it amplifies small motions: jitter.", "",
+           "springs are stiffer: a lower bound); a small-signal slope above it amplifies small motions: jitter. A two-input design is read by its "
+           "partial slopes at the operating point (every input 0; in dt²/m for a force, in dt for the velocity) and "
+           "its linearised step (own force, neighbours' force and velocity all enter the step's matrix): the bound is "
+           "the largest factor on all its slopes together at which that step's spectral radius stays at most 1 (where "
+           "an eigenvalue passes −1, and for a velocity input mode by mode), given as the own-force slope it allows.", "",
            "| case | ω_max at rest / loaded (rad/s) | bound r at rest / loaded | small-signal r | stated r | "
            "time scale² | small-signal check | outcome |",
            "|---|---|---|---|---|---|---|---|"]
@@ -268,8 +272,10 @@ def stability_lines(tuning, result, best) -> list[str]:
                 continue
             ts = R.value(row, "time_scale") if row else None
             ok = k["stable_at_rest"] and k["stable_loaded"] is not False
+            slope = _fmt(k["r_small_signal"]) + "".join(f" ({n} {v:.3g})" for n, v in k.get("slopes", {}).items()
+                                                       if n != "effective_force")
             out.append(f"| {label} | {k['omega_rest']:.4g} / {_fmt(k['omega_loaded'], '.4g')} | "
-                       f"{k['r_max_rest']:.3g} / {_fmt(k['r_max_loaded'])} | {k['r_small_signal']:.3g} | "
+                       f"{_fmt(k['r_max_rest'])} / {_fmt(k['r_max_loaded'])} | {slope} | "
                        f"{_fmt(k['r_stated'])} | {_fmt(ts * ts if ts is not None else None)} | "
                        f"{'stable' if ok else '**above the bound**'} | {R.outcome(row) if row else '—'} |")
     return out
