@@ -144,3 +144,26 @@ def test_the_laplacian_smoothing_bound_on_the_loaded_flag():
     assert flip_bound(model, x, DT, _slopes(model, 1.0)) == pytest.approx(0.614, abs=0.001)
     lap = flip_bound(model, x, DT, _slopes(model, 1.0, "force_laplacian", 0.04))
     assert lap == pytest.approx(0.738, abs=0.001) and 0.725 < lap < 0.725 + 0.025
+
+
+def test_rules_show_scene_checks_a_two_input_design():
+    """`rules show --scene` gives a two-input design's slopes and the factor its linearised step
+    allows, at rest and loaded (it used to refuse: 'reads the curve of a one-input rule file')."""
+    import json
+    import os
+    import subprocess
+    import sys
+    small = ["--set", "cloth.grid=[6, 6]", "--set", "probes.nodes=[]", "--set", "stepper.dt=0.03"]
+    run = lambda *extra: subprocess.run(  # noqa: E731
+        [sys.executable, "-m", "fuzzycloth", "rules", "show", "neighbour_force", "--scene", "hanging_cloth", *small,
+         "--quiet", *extra], cwd=ROOT, capture_output=True, text=True, timeout=600,
+        env={**os.environ, "PYTHONPATH": str(ROOT)})
+    r = run()
+    assert r.returncode == 0, r.stderr
+    assert "small-signal slopes at the operating point (every input 0): effective_force " in r.stdout
+    assert "at the loaded equilibrium (ω_max = " in r.stdout and "its linearised step stays stable up to " in r.stdout
+    r = run("--json")
+    assert r.returncode == 0, r.stderr
+    st = json.loads(r.stdout)["stability"]
+    assert set(st["slopes"]) == {"effective_force", "neighbour_force"}
+    assert st["factor_loaded"] <= st["factor_rest"] and st["stable_at_rest"] == (st["factor_rest"] >= 1.0)
