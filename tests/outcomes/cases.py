@@ -10,6 +10,8 @@ criterion's reproducer of issue 17 item 8), overrides, the label, and a one-line
 from pathlib import Path
 
 RULES = Path(__file__).resolve().parents[2] / "rules"
+#: the shipped tunings as they were when these cases were measured (since regenerated in rules/)
+DESIGNS = Path(__file__).resolve().parent / "designs"
 
 PLUCK = """\
 format: fuzzycloth/scene
@@ -187,17 +189,17 @@ CASES = [
          why="issue 12 / paper.md: the fuzzy flag stops from dt 0.015 (frozen wins over its 0.33x speed)"),
     # --- numerical energy: drag that pushes, a cloth that keeps moving where the exact one settles -
     dict(name="fuzzy tuned across dt flag dt 0.03 5 s",
-         scene=flag("stepper.controller.rules=" + str(RULES / "tuned_across_dt.yaml"), "stepper.dt=0.03"),
+         scene=flag("stepper.controller.rules=" + str(DESIGNS / "tuned_across_dt_trial9.yaml"), "stepper.dt=0.03"),
          label="unstable", why="drag can only take energy out, yet its work is +34,000 J: the step moves nodes "
                                "against their own velocity frame after frame, and the flag ends with kinetic "
                                "energy 2,204 where implicit Euler and the exact solution have 4.6 (was 'ok (fair)')"),
     dict(name="fuzzy tuned dt 0.03 flag 10 s",
-         scene=flag("stepper.controller.rules=" + str(RULES / "tuned_dt003.yaml"), "stepper.dt=0.03",
+         scene=flag("stepper.controller.rules=" + str(DESIGNS / "tuned_dt003_trial140.yaml"), "stepper.dt=0.03",
                     "stepper.duration=10.0"),
          label="unstable", why="its small-signal slope is above the step's stability bound: over 10 s the jitter "
                                "grows and drag does positive work worth a fifth of all energy exchanged (was 'ok')"),
     dict(name="fuzzy tuned dt 0.03 flag mass 0.2",
-         scene=flag("stepper.controller.rules=" + str(RULES / "tuned_dt003.yaml"), "stepper.dt=0.03",
+         scene=flag("stepper.controller.rules=" + str(DESIGNS / "tuned_dt003_trial140.yaml"), "stepper.dt=0.03",
                     "cloth.mass=0.2"),
          label="unstable", why="a lighter cloth raises the slope's r dt^2/m past the bound: kinetic energy 209, "
                                "drag work +19,000 J (was 'ok')"),

@@ -15,6 +15,9 @@ HANG = ROOT / "configs" / "hanging_cloth.yaml"
 SMALL = ["cloth.grid=[5, 5]", "stepper.duration=0.5", "reference.method=none", "outputs.plots=[]", "probes.nodes=[]",
          "stepper.method=symplectic_euler", "stepper.controller=null"]
 
+#: rules/tuned_across_dt.yaml as shipped when the issue measured it (trial 9; since regenerated)
+OLD_ACROSS_DT = ROOT / "tests" / "outcomes" / "designs" / "tuned_across_dt_trial9.yaml"
+
 
 def _scene(*sets, path=HANG, base=SMALL):
     from fuzzycloth.scene.config import load_scene
@@ -27,7 +30,7 @@ def test_the_issue_flag_run_is_unstable_through_the_cli(tmp_path):
     out = tmp_path / "out"
     r = subprocess.run([sys.executable, "-m", "fuzzycloth", "run", "paper_flag", "--quiet", "-o", str(out),
                         "--set", "stepper.method=fuzzy",
-                        "--set", f"stepper.controller.rules={ROOT / 'rules' / 'tuned_across_dt.yaml'}",
+                        "--set", f"stepper.controller.rules={OLD_ACROSS_DT}",
                         "--set", "stepper.dt=0.03", "--set", "stepper.duration=5", "--set", "reference.method=none",
                         "--set", "outputs.plots=[]", "--set", "outputs.cloth_times=[]"],
                        cwd=ROOT, capture_output=True, text=True, timeout=600, env={**os.environ, "PYTHONPATH": str(ROOT)})

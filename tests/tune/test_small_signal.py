@@ -12,6 +12,8 @@ import pytest
 ROOT = Path(__file__).resolve().parents[2]
 RULES = ROOT / "rules"
 FLAG = ROOT / "configs" / "paper_flag.yaml"
+#: rules/tuned_dt003.yaml as shipped before it was regenerated (trial 140 of claim_dt003)
+OLD_DT003 = ROOT / "tests" / "outcomes" / "designs" / "tuned_dt003_trial140.yaml"
 
 
 def _check(rules, *sets, loaded=False):
@@ -22,9 +24,9 @@ def _check(rules, *sets, loaded=False):
 
 
 def test_the_dt003_tuning_is_above_the_flags_bound_though_its_stated_slope_is_below():
-    """The shipped dt 0.03 design states a slope of 0.50 (least squares over +-46 N); at the
+    """The dt 0.03 design once shipped states a slope of 0.50 (least squares over +-46 N); at the
     operating point its curve is steeper than the flag's bound at rest (omega_max dt = 2.32)."""
-    c = _check(RULES / "tuned_dt003.yaml", "stepper.dt=0.03")
+    c = _check(OLD_DT003, "stepper.dt=0.03")
     assert c["r_max_rest"] == pytest.approx(0.671, abs=0.002)
     assert c["r_stated"] == pytest.approx(0.50, abs=0.01)
     assert c["r_small_signal"] > 0.8 > c["r_max_rest"]

@@ -2,7 +2,7 @@
 # Base design: rules/paper.yaml
 # Objective: gmean of error_rms over the cases (minimize); non-ok cases count as 10
 # Trial: 25 of 30; score: error_rms gmean 0.00526937
-# Training cases: 1; command: fuzzycloth tune configs/tuning/sanity.yaml -o plots/tuning/sanity --workers 2 --quiet
+# Training cases: 1; command: fuzzycloth tune configs/tuning/sanity.yaml -o plots/tuning/sanity --quiet
 format: fuzzycloth/rules
 version: 1
 name: sanity
