@@ -373,6 +373,9 @@ def _variable(doc: Document, problems: ProblemList, name: str, kind: str, skip: 
             points = int(round(steps)) + 1
     if "terms" not in v and "family" not in v:
         problems.error(doc.at(base, key=True), f"variable '{name}' has no terms; give 'terms' or 'family'")
+    elif kind == "input" and not v.get("terms", {}) and "family" not in v:   # fuzzylite reads such an input
+        problems.warning(doc.at(base, key=True), f"input '{name}' has no terms, so no rule can name it; it is "
+                         "kept (as fuzzylite keeps it) for the linear output terms that take its value")
     terms: list[Term] = []
     seen: dict[str, Location] = {}
     foreign = getattr(doc, "foreign_warnings", None) is not None     # a .fis / .fll / .fcl file
@@ -706,6 +709,8 @@ def _usage(doc: Document, problems: ProblemList, spec: FuzzySystemSpec) -> None:
     for v in spec.inputs + spec.outputs:
         names_used = [t for t in v.terms if (v.name, t.label) in used]
         if not names_used:
+            if v.kind == "input" and not v.terms:
+                continue           # said where it is read: an input without terms
             if v.kind == "input":  # parked while editing: a warning (an unused output is an error)
                 problems.warning(v.location, f"input '{v.name}' is not used by any rule; use it or remove it")
             else:

@@ -48,8 +48,10 @@ $defs:
     maxItems: 2
     description: "[low, high]"
   terms:
-    type: object
+    $ref: "#/$defs/term_map"
     minProperties: 1
+  term_map:
+    type: object
     propertyNames: {$ref: "#/$defs/name"}
     additionalProperties:
       type: object
@@ -62,6 +64,9 @@ $defs:
           type: array
           items: {type: number}
           minItems: 1
+  input_terms:
+    $ref: "#/$defs/term_map"
+    description: "an input may have no terms (fuzzylite reads such a file): no rule names it; a linear output term may use its value"
   family:
     type: object
     additionalProperties: false
@@ -86,7 +91,7 @@ $defs:
       universe: {$ref: "#/$defs/pair"}
       points: {type: integer, minimum: 2, maximum: 1000001}
       resolution: {type: number, exclusiveMinimum: 0}
-      terms: {$ref: "#/$defs/terms"}
+      terms: {$ref: "#/$defs/input_terms"}
       family: {$ref: "#/$defs/family"}
       out_of_range: {enum: [clip, error]}
       unit:

@@ -1,0 +1,103 @@
+"""fuzzylite's constructs beyond one Mamdani or Sugeno rule base (inputs without terms, duplicate
+term names, hedged conclusions, several rule blocks, outputs named in conditions, Function terms,
+lock-previous, infinite Tsukamoto values), each on fuzzylite's own example files: evaluated by
+fuzzycloth and by pyfuzzylite's engine (GPL: a test dependency only) on the rows of the file's
+published .fld outputs, and against those outputs."""
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from fuzzycloth.errors import InputError
+from fuzzycloth.fuzzy import pointwise as pw
+from fuzzycloth.fuzzy.formats.evaldata import evaluate_file
+from fuzzycloth.fuzzy.rulefile import check_rules
+
+from .conftest import fuzzylite_examples
+
+fl = pytest.importorskip("fuzzylite", reason="pyfuzzylite (test extra) is not installed")
+EXAMPLES = fuzzylite_examples()
+BOUND = 1e-3            # of the output range (where the range is 0: absolute)
+
+CONSTRUCTS = {
+    "inputs without terms": ["takagi_sugeno/matlab/slcp1.fll", "takagi_sugeno/matlab/slcpp1.fll",
+                             "takagi_sugeno/matlab/sltbu_fl.fll"],
+}
+FILES = [(c, f) for c, fs in CONSTRUCTS.items() for f in fs]
+
+
+def rows(path: Path):
+    data = np.loadtxt(path.with_suffix(".fld"), skiprows=1, ndmin=2)
+    header = path.with_suffix(".fld").read_text().split("\n", 1)[0].split()
+    return header, data
+
+
+def pyfuzzylite_rows(path: Path, x: dict) -> dict:
+    """pyfuzzylite's engine on the file itself, rows in order (its state carried from row to row)."""
+    engine = fl.FllImporter().from_file(str(path))
+    engine.restart()
+    for v in engine.input_variables:
+        v.value = np.asarray(x[v.name], dtype=float)
+    engine.process()
+    return {v.name: np.atleast_1d(np.asarray(v.value, dtype=float)) for v in engine.output_variables}
+
+
+def _spread(spec, name) -> float:
+    o = spec.variable(name)
+    r = o.universe[1] - o.universe[0]
+    return r if r > 0 else 1.0
+
+
+def _agree(a, b, scale, what):
+    a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
+    assert np.array_equal(np.isnan(a), np.isnan(b)), f"{what}: NaN at different rows"
+    assert np.array_equal(np.isinf(a) & (a > 0), np.isinf(b) & (b > 0)), f"{what}: +inf at different rows"
+    assert np.array_equal(np.isinf(a) & (a < 0), np.isinf(b) & (b < 0)), f"{what}: -inf at different rows"
+    ok = np.isfinite(a)
+    worst = float(np.max(np.abs(a[ok] - b[ok]), initial=0.0)) / scale
+    assert worst <= BOUND, f"{what}: max |difference| = {worst:.3g} of the range"
+
+
+@pytest.mark.parametrize("construct, name", FILES, ids=[f for _, f in FILES])
+def test_fuzzylite_example_imports_and_agrees_with_pyfuzzylite_and_its_published_outputs(construct, name):
+    path = EXAMPLES / name
+    report = check_rules(path)
+    spec = report.spec
+    header, data = rows(path)
+    x = {n: data[:, header.index(n)] for n in spec.input_names}
+    ours = pw.evaluate_rows(spec, x) if hasattr(pw, "evaluate_rows") else pw.evaluate(spec, x)
+    plain = pw.evaluate_plain(spec, x)
+    theirs = pyfuzzylite_rows(path, x)
+    for o in spec.output_names:
+        _agree(ours[o], theirs[o], _spread(spec, o), f"{name} {o} vs pyfuzzylite")
+        _agree(ours[o], data[:, header.index(o)], _spread(spec, o), f"{name} {o} vs the published .fld")
+        _agree(plain[o], ours[o], _spread(spec, o), f"{name} {o}: plain vs fast")
+
+
+def test_an_input_without_terms_is_noted_and_its_value_reaches_the_linear_terms():
+    path = EXAMPLES / "takagi_sugeno/matlab/sltbu_fl.fll"
+    report = check_rules(path)
+    notes = [w.message for w in report.warnings if "has no terms" in w.message]
+    assert len(notes) == 2 and "control1" in notes[0] and "control2" in notes[1]
+    assert not [w for w in report.warnings if "control1' is not used" in w.message]     # said once
+    spec = report.spec
+    base = {"distance": np.array([0.5]), "control1": np.array([0.1]), "control2": np.array([0.2])}
+    moved = dict(base, control2=np.array([0.3]))     # near: control = control2
+    assert pw.evaluate(spec, base)["control"] != pw.evaluate(spec, moved)["control"]
+
+
+def test_a_yaml_input_without_terms_is_a_warning_not_an_error(tmp_path):
+    p = tmp_path / "r.yaml"
+    p.write_text("format: fuzzycloth/rules\nversion: 1\nkind: sugeno\n"
+                 "inputs:\n  a: {universe: [0, 1], terms: {lo: {shape: trimf, params: [0, 0, 1]}, "
+                 "hi: {shape: trimf, params: [0, 1, 1]}}}\n  b: {universe: [0, 1], terms: {}}\n"
+                 "outputs:\n  y: {universe: [0, 1], terms: {p: {shape: linear, params: [0, 2, 0]}, "
+                 "q: {shape: constant, params: [1]}}}\n"
+                 "rules: ['if a is lo then y is p', 'if a is hi then y is q']\n")
+    report = check_rules(p)
+    said = [w for w in report.warnings if "'b'" in w.message]
+    assert len(said) == 1 and "input 'b' has no terms" in said[0].message and said[0].location.line == 6
+    y = pw.evaluate(report.spec, {"a": np.array([0.0]), "b": np.array([0.25])})["y"]
+    assert y[0] == pytest.approx(0.5)
