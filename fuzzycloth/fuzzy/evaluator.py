@@ -175,7 +175,7 @@ class Evaluator:
         self._policy = {v.name: out_of_range or v.out_of_range for v in spec.inputs}
         self._prep = Prepared(spec)
         self._sets = self._build_output_sets()
-        self._ranges = {o.name: o.universe[1] - o.universe[0] for o in spec.outputs}
+        self._ranges = {o.name: o.span for o in spec.outputs}
         key = self._cache_key(held_out)
         cached = self._load(key) if use_cache else None
         if cached is None:

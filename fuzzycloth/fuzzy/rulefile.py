@@ -356,7 +356,13 @@ def _variable(doc: Document, problems: ProblemList, name: str, kind: str, skip: 
                        f"choose another name (not {one_of(KEYWORDS)})")
     lo, hi = v["universe"]
     universe_ok = lo < hi
-    if not universe_ok:
+    if lo == hi and kind == "output" and _system_kind(doc) == "sugeno":
+        # a Takagi-Sugeno output's terms are functions of the inputs: its range is never sampled
+        problems.warning(doc.at(base + ("universe",)), f"the range [{lo:g}, {hi:g}] of '{name}' is empty; a "
+                         "Sugeno output's range is not used in evaluation (as in fuzzylite), and its deviations are "
+                         "stated in absolute terms")
+        universe_ok = True
+    elif not universe_ok:
         problems.error(doc.at(base + ("universe",)), f"universe [{lo:g}, {hi:g}] of '{name}' must have low < high")
         hi = lo + 1.0  # go on checking the rest of the file, but not the terms against this universe
     if "points" in v and "resolution" in v:

@@ -66,6 +66,13 @@ class Variable:
         return self.title or self.name
 
     @property
+    def span(self) -> float:
+        """The scale an output's deviations are stated against: its range, or 1 (absolute) for a
+        Sugeno output whose file gives an empty range (which its evaluation never uses)."""
+        width = self.universe[1] - self.universe[0]
+        return width if width > 0 else 1.0
+
+    @property
     def grid(self) -> np.ndarray:
         return np.linspace(self.universe[0], self.universe[1], self.points)
 

@@ -24,6 +24,7 @@ BOUND = 1e-3            # of the output range (where the range is 0: absolute)
 CONSTRUCTS = {
     "inputs without terms": ["takagi_sugeno/matlab/slcp1.fll", "takagi_sugeno/matlab/slcpp1.fll",
                              "takagi_sugeno/matlab/sltbu_fl.fll"],
+    "duplicate term names": ["takagi_sugeno/matlab/juggler.fll"],
 }
 FILES = [(c, f) for c, fs in CONSTRUCTS.items() for f in fs]
 
@@ -74,6 +75,33 @@ def test_fuzzylite_example_imports_and_agrees_with_pyfuzzylite_and_its_published
         _agree(ours[o], theirs[o], _spread(spec, o), f"{name} {o} vs pyfuzzylite")
         _agree(ours[o], data[:, header.index(o)], _spread(spec, o), f"{name} {o} vs the published .fld")
         _agree(plain[o], ours[o], _spread(spec, o), f"{name} {o}: plain vs fast")
+
+
+@pytest.mark.parametrize("construct, name", FILES, ids=[f for _, f in FILES])
+def test_the_exported_fll_loads_in_pyfuzzylite_and_agrees(construct, name, tmp_path):
+    """fuzzycloth's .fll of the system, read by pyfuzzylite, evaluates as fuzzycloth does; and
+    read back by fuzzycloth it is the same system."""
+    from fuzzycloth.fuzzy.formats import render
+    spec = check_rules(EXAMPLES / name).spec
+    out = tmp_path / "exported.fll"
+    out.write_text(render(spec, ".fll"))
+    header, data = rows(EXAMPLES / name)
+    x = {n: data[:, header.index(n)] for n in spec.input_names}
+    ours = pw.evaluate(spec, x)
+    theirs = pyfuzzylite_rows(out, x)
+    again = pw.evaluate(check_rules(out).spec, x)
+    for o in spec.output_names:
+        _agree(theirs[o], ours[o], _spread(spec, o), f"{name} {o}: pyfuzzylite on the export")
+        _agree(again[o], ours[o], 1e-9 * _spread(spec, o), f"{name} {o}: fuzzycloth on the export")
+
+
+def test_a_repeated_term_label_binds_the_last_term_as_fuzzylite_does():
+    report = check_rules(EXAMPLES / "takagi_sugeno/matlab/juggler.fll")
+    notes = [w for w in report.warnings if "given again" in w.message]
+    assert len(notes) == 1 and notes[0].location.line == 25
+    theta = report.spec.variable("theta")
+    assert theta.term("out1mf").params == (-0.022, -0.5, 1.256)        # the file's last out1mf
+    assert [t.label for t in theta.terms][:2] == ["out1mf_2", "out1mf_3"]
 
 
 def test_an_input_without_terms_is_noted_and_its_value_reaches_the_linear_terms():

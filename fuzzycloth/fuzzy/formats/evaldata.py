@@ -237,7 +237,7 @@ def evaluate_file(rules, data: str, output: str | None = None, *, evaluator=None
     hline = hline or 1
     in_cols, ref_cols = _columns(str(data), header, hline, spec)
     cmp = Comparison()
-    ranges = {o.name: o.universe[1] - o.universe[0] for o in spec.outputs}
+    ranges = {o.name: o.span for o in spec.outputs}
     ctx, fh = (None, None) if output is None else _writer(output)
     ok = False
     try:
@@ -297,7 +297,7 @@ def _exact_difference(spec, x: dict, out: dict, away, cmp: Comparison) -> None:
         both = np.isnan(ours) & np.isnan(ref)
         d = np.where(both | ~keep, 0.0, np.abs(ours - ref))
         d = np.where(np.isnan(d), np.inf, d)       # a value on one side only: as far as can be
-        r = float(d.max(initial=0.0)) / (o.universe[1] - o.universe[0])
+        r = float(d.max(initial=0.0)) / o.span
         cmp.exact_rel[o.name] = max(cmp.exact_rel.get(o.name, 0.0), r)
 
 

@@ -33,7 +33,7 @@ from ...errors import InputError, suggest
 from ...yamlsource import Document
 from ..operators import S_NORMS, SUGENO_TERMS, T_NORMS, WEIGHTED, default_aggregation
 from ._common import (FL_REFUSED, DEFAULT_POINTS, Builder, Unsupported, apply_extras, extras_of, fuzzylite_rule,
-                      fuzzylite_params, fuzzylite_term, header_lines, num, number, numbers, read_extras,
+                      fuzzylite_params, fuzzylite_term, header_lines, identifier, num, number, numbers, read_extras,
                       TO_FUZZYLITE)
 
 CONJUNCTIONS = {T_NORMS[k].fll: k for k in T_NORMS}
@@ -246,7 +246,7 @@ def _variable_property(b: Builder, kind: str, name: str, key: str, value: str, n
         pcol = vcol + (value.find(rest, value.find(cls) + len(cls)) if rest else len(value))
         b.count_term(n, vcol)
         if label in v["terms"]:
-            b.refuse(n, vcol, f"duplicate term '{label}' in '{name}'; term labels must be unique within a variable")
+            _rename_earlier(b, kind, name, label, n, vcol)
         if cls in SUGENO_CLASSES and kind == "outputs":
             params = [p for p, _ in numbers(b, rest, n, pcol, f"term '{label}'")]
             v["terms"][label] = {"shape": SUGENO_CLASSES[cls], "params": [float(p) for p in params]}
@@ -314,6 +314,26 @@ def _variable_property(b: Builder, kind: str, name: str, key: str, value: str, n
     else:
         allowed = "enabled, range, lock-range, aggregation, defuzzifier, default, lock-previous, term"
         b.refuse(n, kcol, f"unknown OutputVariable property '{key}'{_near(key, allowed)}; outputs have {allowed}")
+
+
+def _rename_earlier(b: Builder, kind: str, name: str, label: str, line: int, col: int) -> None:
+    """A term label given again: fuzzylite's rules bind the last term of that name (its rule
+    loader keeps {name: term} over the terms in order, and the published outputs follow it), so
+    the new term takes the label and the earlier one is kept under a fresh identifier, with a note."""
+    terms = b.data[kind][name]["terms"]
+    fresh = identifier(label, set(terms))
+    first = b.key_marks.get((kind, name, "terms", label), (line, col))
+    b.data[kind][name]["terms"] = {(fresh if k == label else k): t for k, t in terms.items()}
+    for marks in (b.key_marks, b.value_marks):
+        for sub in ((), ("params",)):
+            old = (kind, name, "terms", label) + sub
+            if old in marks:
+                marks[(kind, name, "terms", fresh) + sub] = marks.pop(old)
+    said = b.__dict__.setdefault("repeated_labels", set())
+    if (kind, name, label) not in said:      # once per label: a MATLAB export may repeat it nine times
+        said.add((kind, name, label))
+        b.warn(line, col, f"term '{label}' of '{name}' is given again (also at line {first[0]}): rules name the "
+                          f"last one, as fuzzylite binds them; the earlier ones are kept as '{fresh}', ...")
 
 
 # --- writing ---------------------------------------------------------------------------------
