@@ -168,7 +168,10 @@ class Evaluator:
         # within TABLE_BOUND of the range, else the exact Mamdani path is used, with a note
         # grid (two inputs, asked for: its build costs 13-34 s of the exact path, worth it only
         # for many points): the exact path until grid.attach has measured the table's bound
-        self.method = "table" if method == "auto" and len(spec.inputs) == 1 else \
+        # a Tsukamoto output (fuzzylite's) may be infinite where a sigmoid's activation is 1: no
+        # table can follow that, so such a system keeps the exact path
+        tabulate = len(spec.inputs) == 1 and not any(spec.output_kind(o) == "tsukamoto" for o in spec.outputs)
+        self.method = "table" if method == "auto" and tabulate else \
             ("mamdani" if method in ("auto", "grid") else method)
         self.tolerance = tolerance
         self.oversample = int(oversample)
@@ -321,7 +324,7 @@ class Evaluator:
 
     def _cuts(self, x: dict):
         flat = {k: a.ravel() for k, a in x.items()}
-        act = self._prep.activations(flat)
+        act = self._prep.activations(flat) if not self.spec.extended else self._pointwise_cuts(flat)
         n = flat[self.spec.inputs[0].name].size
         cuts = {}
         for o in self.spec.outputs:
@@ -329,6 +332,16 @@ class Evaluator:
             cuts[o.name] = (np.stack([np.broadcast_to(act[(o.name, t)], (n,)) for t in labels], axis=1)
                             if labels else np.zeros((n, 0)))  # (n, T)
         return cuts, n
+
+    def _pointwise_cuts(self, flat: dict) -> dict:
+        """{(output, term): the largest degree a rule gives it}, in fuzzylite's order of rules (a
+        system with blocks, outputs in conditions or hedged conclusions: where its table bends)."""
+        act: dict = {}
+        for rule, ds in zip(self.spec.rules, pointwise.conclusions(self.spec, flat)):
+            for c, d in zip(rule.consequents, ds):
+                key = (c.variable, c.term)
+                act[key] = d if key not in act else np.maximum(act[key], d)
+        return act
 
     def _mamdani(self, x: dict, outputs=None, twin: bool = False) -> dict:
         """skfuzzy's aggregation and defuzzification at every point where some rule fires
@@ -751,7 +764,7 @@ class Evaluator:
                     best[kind] = (0.0, {n: float(x[n][0]) for n in x})
                     continue
                 ref = self._values(o, xs)
-                err = np.abs(mine[kind][o.name][ok] - ref)
+                err = pointwise.difference(mine[kind][o.name][ok], ref)
                 errs[kind] = (xs, err)
                 points += int(ok.sum())
                 k = int(np.argmax(err))
@@ -869,7 +882,7 @@ class Evaluator:
                     raise BadCacheEntry(f"output '{o.name}': no rule fires at its recorded worst input")
                 mine = self.evaluate(xs)[o.name]
                 ref = self._mamdani(xs, outputs=[o.name], twin=True)[o.name]   # no numba, no skfuzzy system
-                err = np.abs(mine - ref)
+                err = pointwise.difference(mine, ref)
                 slack = 1e-9 * self._ranges[o.name]
                 claimed = float(deviation.max_abs[o.name])
                 if not np.all(np.isfinite(err)):

@@ -217,10 +217,11 @@ def parse_consequents(text: str, located=lambda off: None) -> list[Is]:
         out.append(p.atom())
     if p.peek() is not None:
         raise ParseError(f"unexpected '{p.peek()}'; a conclusion is 'var is term' joined by 'and'", p.offset())
-    for atom in out:
+    for k, atom in enumerate(out):
         if atom.negated:
             raise ParseError("a conclusion cannot be negated ('is not')", 0)
-        if atom.hedges:
-            raise ParseError(f"a conclusion cannot be hedged ('is {' '.join(atom.hedges)}'); hedges modify terms of "
-                             "a condition only", 0)
+        if atom.hedges and atom.base is None:
+            raise ParseError("a conclusion names a term ('is any' names none)", 0)
+        if atom.hedges:      # fuzzylite's: the hedges modify the degree the rule gives the term itself
+            out[k] = Is(atom.variable, atom.base, False, atom.location, atom.term_location, atom.hedges, atom.base)
     return out

@@ -144,13 +144,15 @@ def skfuzzy_can_hold(spec) -> bool:
     aggregation (skfuzzy clips each term at its largest cut and takes the maximum), and the and/or
     operators its rules are given (min or product, max or probabilistic sum)."""
     return (spec.kind == "mamdani" and spec.implication == "min" and spec.aggregation == "max"
-            and spec.and_op in SKFUZZY_AND and spec.or_op in SKFUZZY_OR)
+            and spec.and_op in SKFUZZY_AND and spec.or_op in SKFUZZY_OR and not spec.extended)
 
 
 def why_not_skfuzzy(spec) -> str:
     """Why skfuzzy cannot hold a system, in a few words ('' when it can)."""
     if spec.kind != "mamdani":
         return "skfuzzy is Mamdani only, with min implication and max aggregation"
+    if spec.extended:
+        return f"skfuzzy holds one Mamdani rule base; this file uses {spec.extended} (fuzzylite's)"
     asked = [f"{what} {name}" for what, name, ok in (
         ("implication", spec.implication, ("min",)), ("aggregation", spec.aggregation, ("max",)),
         ("and", spec.and_op, SKFUZZY_AND), ("or", spec.or_op, SKFUZZY_OR)) if name not in ok]

@@ -29,6 +29,7 @@ import numpy as np
 
 from .defuzzifiers import DEFUZZIFIERS
 from .operators import S_NORMS, T_NORMS, TSUKAMOTO_INVERSES, sugeno_value
+from .membership import HEDGES, hedged
 from .spec import And, Expr, FuzzySystemSpec, Is, Not, Or, Variable
 
 MAMDANI_DEFUZZIFIERS = tuple(DEFUZZIFIERS)
@@ -39,6 +40,14 @@ def _no_fire(o: Variable) -> float:
     return float(o.no_fire) if o.no_fire is not None else math.nan
 
 
+def difference(a, b) -> np.ndarray:
+    """|a - b|, with the same infinity on both sides (fuzzylite's Tsukamoto value where a sigmoid's
+    activation is 1) 0 rather than NaN."""
+    a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
+    with np.errstate(invalid="ignore"):
+        return np.where(np.isinf(a) & (a == b), 0.0, np.abs(a - b))
+
+
 # --- antecedents -----------------------------------------------------------------------------
 def _membership(spec: FuzzySystemSpec, variable: str, term: str, x) -> np.ndarray:
     t = spec.variable(variable).term(term)
@@ -46,51 +55,98 @@ def _membership(spec: FuzzySystemSpec, variable: str, term: str, x) -> np.ndarra
         return np.asarray(t.membership(np.asarray(x, dtype=float)), dtype=float)
 
 
-def strength(spec: FuzzySystemSpec, e: Expr, x: dict, cache: dict | None = None) -> np.ndarray:
-    """The truth of an antecedent at the crisp inputs x (arrays), memberships exact at x."""
+def strength(spec: FuzzySystemSpec, e: Expr, x: dict, cache: dict | None = None, ops: tuple | None = None,
+             so_far: dict | None = None) -> np.ndarray:
+    """The truth of an antecedent at the crisp inputs x (arrays), memberships exact at x, with the
+    and/or of `ops` (its rule block's; default the system's). An output named in a condition
+    (fuzzylite's chained systems) has, for a term, the degree its rules so far gave that term
+    (`so_far`, {(output, term): degree}; 0 where none did), the atom's hedges applied to it."""
     cache = {} if cache is None else cache
-    and_f, or_f = T_NORMS[spec.and_op].compute, S_NORMS[spec.or_op].compute
+    and_op, or_op = (spec.and_op, spec.or_op) if ops is None else ops[:2]
+    and_f, or_f = T_NORMS[and_op].compute, S_NORMS[or_op].compute
     if isinstance(e, Is):
-        key = (e.variable, e.term)
-        if key not in cache:
-            cache[key] = _membership(spec, e.variable, e.term, x[e.variable])
-        return 1.0 - cache[key] if e.negated else cache[key]
+        if so_far is not None and e.variable in spec.output_names:
+            m = _output_degree(e, so_far)
+        else:
+            key = (e.variable, e.term)
+            if key not in cache:
+                cache[key] = _membership(spec, e.variable, e.term, x[e.variable])
+            m = cache[key]
+        return 1.0 - m if e.negated else m
     if isinstance(e, Not):
-        return 1.0 - strength(spec, e.operand, x, cache)
+        return 1.0 - strength(spec, e.operand, x, cache, ops, so_far)
     if isinstance(e, And):
-        return and_f(strength(spec, e.left, x, cache), strength(spec, e.right, x, cache))
+        return and_f(strength(spec, e.left, x, cache, ops, so_far), strength(spec, e.right, x, cache, ops, so_far))
     if isinstance(e, Or):
-        return or_f(strength(spec, e.left, x, cache), strength(spec, e.right, x, cache))
+        return or_f(strength(spec, e.left, x, cache, ops, so_far), strength(spec, e.right, x, cache, ops, so_far))
     raise TypeError(e)  # pragma: no cover
+
+
+def _output_degree(e: Is, so_far: dict):
+    """fuzzylite's Aggregated.activation_degree: the degree of the term so far, hedges applied."""
+    if e.hedges and e.hedges[-1] == "any":
+        return hedged(np.float64(1.0), e.hedges[:-1])
+    m = so_far.get((e.variable, e.base if e.hedges else e.term), np.float64(0.0))
+    return hedged(np.asarray(m, dtype=float), e.hedges) if e.hedges else m
+
+
+def conclusions(spec: FuzzySystemSpec, x: dict) -> list[list[np.ndarray]]:
+    """Per rule, per conclusion, the degree it gives its term (see `_fire`)."""
+    return [ds for _, ds in _fire(spec, x)]
+
+
+def _fire(spec: FuzzySystemSpec, x: dict) -> list[tuple[np.ndarray, list[np.ndarray]]]:
+    """Per rule, (strength times weight, [the degree each conclusion gives its term]): the rule's strength (its block's
+    operators) times its weight, the conclusion's hedges applied (fuzzylite's Consequent.modify),
+    broadcast to the inputs' shape. Rules are taken in order, so a condition naming an output sees
+    the degrees of the rules before it joined with that output's aggregation (fuzzylite's order)."""
+    shape = np.broadcast_shapes(*(np.shape(v) for v in x.values()))
+    cache: dict = {}
+    so_far: dict | None = {} if spec.chained else None
+    out = []
+    for r in spec.rules:
+        a = np.broadcast_to(strength(spec, r.antecedent, x, cache, spec.operators(r), so_far) * r.weight,
+                            shape).astype(float)
+        degrees = []
+        d = a
+        for k, c in enumerate(r.consequents):
+            # fuzzylite's Consequent.modify hedges the degree it carries on to the next conclusion
+            # too: `then y is very A and z is B` gives B the degree very(a), as its .fld outputs say
+            h = r.conclusion_hedges(k)
+            d = np.asarray(hedged(d, h), dtype=float) if h else d
+            degrees.append(d)
+            if so_far is not None:
+                key = (c.variable, c.term)
+                agg = S_NORMS[spec.output_aggregation(spec.variable(c.variable))].compute
+                so_far[key] = d if key not in so_far else np.asarray(agg(so_far[key], d), dtype=float)
+        out.append((a, degrees))
+    return out
 
 
 def activations(spec: FuzzySystemSpec, x: dict) -> list[np.ndarray]:
     """Every rule's strength times its weight, broadcast to the inputs' shape."""
-    shape = np.broadcast_shapes(*(np.shape(v) for v in x.values()))
-    cache: dict = {}
-    return [np.broadcast_to(strength(spec, r.antecedent, x, cache) * r.weight, shape).astype(float)
-            for r in spec.rules]
+    return [a for a, _ in _fire(spec, x)]
 
 
-def _term_weights(spec: FuzzySystemSpec, o: Variable, acts: list[np.ndarray]) -> dict:
-    """{term label: activation}: the activations of the rules naming each term of o, joined with
-    the aggregation (fuzzylite's grouped terms)."""
-    agg = S_NORMS[spec.aggregation].compute
+def _term_weights(spec: FuzzySystemSpec, o: Variable, degrees: list) -> dict:
+    """{term label: activation}: the degrees the rules give each term of o, joined with o's
+    aggregation (fuzzylite's grouped terms)."""
+    agg = S_NORMS[spec.output_aggregation(o)].compute
     out: dict = {}
-    for rule, a in zip(spec.rules, acts):
-        for c in rule.consequents:
+    for rule, ds in zip(spec.rules, degrees):
+        for c, a in zip(rule.consequents, ds):
             if c.variable == o.name:
                 out[c.term] = a if c.term not in out else np.asarray(agg(out[c.term], a), dtype=float)
     return out
 
 
 def fired(spec: FuzzySystemSpec, x: dict) -> dict:
-    """{output: bool array}: where some rule concluding on it has an activation above 0."""
-    acts = activations(spec, x)
+    """{output: bool array}: where some rule concluding on it gives its term a degree above 0."""
+    degrees = conclusions(spec, x)
     shape = np.broadcast_shapes(*(np.shape(v) for v in x.values()))
     out = {}
     for o in spec.outputs:
-        mine = [a > 0.0 for r, a in zip(spec.rules, acts) if any(c.variable == o.name for c in r.consequents)]
+        mine = [d > 0.0 for r, ds in zip(spec.rules, degrees) for c, d in zip(r.consequents, ds) if c.variable == o.name]
         out[o.name] = np.any(mine, axis=0) if mine else np.zeros(shape, dtype=bool)
     return out
 
@@ -101,22 +157,22 @@ def evaluate(spec: FuzzySystemSpec, inputs: dict, outputs: list[str] | None = No
     caller clips them to the universe when its policy says so)."""
     x = {v.name: np.asarray(inputs[v.name], dtype=float) for v in spec.inputs}
     shape = np.broadcast_shapes(*(np.shape(v) for v in x.values()))
-    acts = activations(spec, x)
+    degrees = conclusions(spec, x)
     xs = [np.broadcast_to(x[v.name], shape) for v in spec.inputs]
     out = {}
     for o in spec.outputs:
         if outputs is not None and o.name not in outputs:
             continue
-        if spec.kind == "mamdani":
-            out[o.name] = _mamdani(spec, o, acts, shape)
+        if spec.output_kind(o) == "mamdani":
+            out[o.name] = _mamdani(spec, o, degrees, shape)
         else:
-            out[o.name] = _weighted(spec, o, _term_weights(spec, o, acts), xs, shape)
+            out[o.name] = _weighted(spec, o, _term_weights(spec, o, degrees), xs, shape)
     return out
 
 
 def _term_values(spec: FuzzySystemSpec, o: Variable, label: str, w: np.ndarray, xs: list) -> np.ndarray:
     t = o.term(label)
-    if spec.kind == "sugeno":
+    if spec.output_kind(o) == "sugeno":
         return np.broadcast_to(sugeno_value(t.shape, t.params, xs), w.shape)
     with np.errstate(all="ignore"):
         return np.asarray(TSUKAMOTO_INVERSES[t.shape](w, t.params), dtype=float)
@@ -135,23 +191,23 @@ def _weighted(spec, o: Variable, weights: dict, xs: list, shape) -> np.ndarray:
     return np.where(fired, y, _no_fire(o))
 
 
-def _consequent_rules(spec, o: Variable, acts):
-    """(term index, activation) of every rule concluding on o, with the sampled term arrays."""
+def _consequent_rules(spec, o: Variable, degrees):
+    """(term index, degree, implication) of every conclusion on o."""
     labels = [t.label for t in o.terms]
-    pairs = [(labels.index(c.term), a) for rule, a in zip(spec.rules, acts)
-             for c in rule.consequents if c.variable == o.name]
-    return pairs
+    return [(labels.index(c.term), d, spec.operators(rule)[2]) for rule, ds in zip(spec.rules, degrees)
+            for c, d in zip(rule.consequents, ds) if c.variable == o.name]
 
 
-def _mamdani(spec, o: Variable, acts, shape) -> np.ndarray:
+def _mamdani(spec, o: Variable, degrees, shape) -> np.ndarray:
     grid = o.grid
     mfs = np.stack([t.membership(grid) for t in o.terms])               # (T, L)
-    pairs = _consequent_rules(spec, o, acts)
+    pairs = _consequent_rules(spec, o, degrees)
     n = int(np.prod(shape)) if shape else 1
     if not pairs:
         return np.full(shape, _no_fire(o))
-    cuts = np.stack([np.reshape(a, n) for _, a in pairs], axis=1)       # (n, R)
-    terms = np.array([t for t, _ in pairs])
+    cuts = np.stack([np.reshape(a, n) for _, a, _ in pairs], axis=1)    # (n, R)
+    terms = np.array([t for t, _, _ in pairs])
+    imps = np.array([imp for _, _, imp in pairs])
     y = np.full(n, np.nan)
     # rows grouped by which rules fire: a rule at 0 adds nothing (imp(0, m) = 0, s(a, 0) = a), and
     # outside the fired terms' support (plus a grid point each side) the set is 0
@@ -171,10 +227,12 @@ def _mamdani(spec, o: Variable, acts, shape) -> np.ndarray:
             rows = members[start:start + step]
             c = cuts[np.ix_(rows, np.flatnonzero(active))]
             X = np.broadcast_to(sub_grid, (rows.size, sub_grid.size))
-            if spec.implication == "min":
-                r, xs = _cut_crossings(sub_grid, sub_mfs, c)
+            live = imps[active]
+            if (live == "min").any():                   # where a clipped term bends: it crosses its cut
+                clip = np.flatnonzero(live == "min")
+                r, xs = _cut_crossings(sub_grid, sub_mfs[clip], c[:, clip])
                 X = _merge(sub_grid, r, xs, rows.size)
-            y[rows] = defuzzify_sets(X, _aggregated(spec, sub_grid, sub_mfs, c, X), o.defuzzify)
+            y[rows] = defuzzify_sets(X, _aggregated(spec, o, sub_grid, sub_mfs, c, X, live), o.defuzzify)
     return np.where(np.isfinite(y), y, _no_fire(o)).reshape(shape)
 
 
@@ -218,16 +276,15 @@ def _merge(grid, rows, xs, n) -> np.ndarray:
     return X
 
 
-def _aggregated(spec, grid, mfs, cuts, X) -> np.ndarray:
+def _aggregated(spec, o, grid, mfs, cuts, X, imps) -> np.ndarray:
     """The aggregated set at the points X (n, W): each rule's sampled term, interpolated at X,
-    cut by its activation, the rules joined with the aggregation."""
-    imp = T_NORMS[spec.implication].compute
-    agg = S_NORMS[spec.aggregation].compute
+    cut by its activation with its block's implication, the rules joined with o's aggregation."""
+    agg = S_NORMS[spec.output_aggregation(o)].compute
     Y = None
     flat = X.reshape(-1)
     for r in range(mfs.shape[0]):
         m = np.interp(flat, grid, mfs[r]).reshape(X.shape)
-        v = np.asarray(imp(cuts[:, r:r + 1], m), dtype=float)
+        v = np.asarray(T_NORMS[imps[r]].compute(cuts[:, r:r + 1], m), dtype=float)
         Y = v if Y is None else np.asarray(agg(Y, v), dtype=float)
     return np.where(np.isnan(X), np.nan, Y)
 
@@ -290,37 +347,62 @@ def evaluate_plain(spec: FuzzySystemSpec, inputs: dict) -> dict:
     out = {o.name: np.empty(n) for o in spec.outputs}
     for i in range(n):
         point = {k: float(v[i]) for k, v in flat.items()}
+        fired = _plain_rules(spec, point)
         for o in spec.outputs:
-            out[o.name][i] = _plain_point(spec, o, point)
+            out[o.name][i] = _plain_point(spec, o, point, fired)
     return {k: v.reshape(shape) for k, v in out.items()}
 
 
-def _plain_truth(spec, e: Expr, point: dict) -> float:
+def _plain_truth(spec, e: Expr, point: dict, rule, so_far: dict) -> float:
+    and_op, or_op, _ = spec.operators(rule)
     if isinstance(e, Is):
-        m = float(spec.variable(e.variable).term(e.term).membership(np.array([point[e.variable]]))[0])
+        if e.variable in spec.output_names:          # a chained system: the term's degree so far
+            if e.hedges and e.hedges[-1] == "any":
+                m = 1.0
+                for h in reversed(e.hedges[:-1]):
+                    m = float(HEDGES[h](np.float64(m)))
+            else:
+                m = so_far.get((e.variable, e.base if e.hedges else e.term), 0.0)
+                for h in reversed(e.hedges):
+                    m = float(HEDGES[h](np.float64(m)))
+        else:
+            m = float(spec.variable(e.variable).term(e.term).membership(np.array([point[e.variable]]))[0])
         return 1.0 - m if e.negated else m
     if isinstance(e, Not):
-        return 1.0 - _plain_truth(spec, e.operand, point)
-    f = T_NORMS[spec.and_op].compute if isinstance(e, And) else S_NORMS[spec.or_op].compute
-    return float(f(_plain_truth(spec, e.left, point), _plain_truth(spec, e.right, point)))
+        return 1.0 - _plain_truth(spec, e.operand, point, rule, so_far)
+    f = T_NORMS[and_op].compute if isinstance(e, And) else S_NORMS[or_op].compute
+    return float(f(_plain_truth(spec, e.left, point, rule, so_far), _plain_truth(spec, e.right, point, rule, so_far)))
 
 
-def _plain_point(spec, o: Variable, point: dict) -> float:
-    agg = S_NORMS[spec.aggregation].compute
-    fired = []                                      # (term, activation) of the rules concluding on o
+def _plain_rules(spec, point: dict) -> list:
+    """(output, term, degree, implication) of every conclusion, rule by rule in order."""
+    so_far: dict = {}
+    out = []
     for rule in spec.rules:
-        for c in rule.consequents:
-            if c.variable == o.name:
-                fired.append((o.term(c.term), _plain_truth(spec, rule.antecedent, point) * rule.weight))
-    if spec.kind != "mamdani":
+        d = _plain_truth(spec, rule.antecedent, point, rule, so_far) * rule.weight
+        for k, c in enumerate(rule.consequents):
+            for h in reversed(rule.conclusion_hedges(k)):     # carried on to the next conclusions
+                d = float(HEDGES[h](np.float64(d)))
+            key = (c.variable, c.term)
+            agg = S_NORMS[spec.output_aggregation(spec.variable(c.variable))].compute
+            so_far[key] = d if key not in so_far else float(agg(so_far[key], d))
+            out.append((c.variable, c.term, d, spec.operators(rule)[2]))
+    return out
+
+
+def _plain_point(spec, o: Variable, point: dict, conclusions: list) -> float:
+    agg = S_NORMS[spec.output_aggregation(o)].compute
+    kind = spec.output_kind(o)
+    fired = [(o.term(term), d, imp) for name, term, d, imp in conclusions if name == o.name]
+    if kind != "mamdani":
         grouped: dict = {}
-        for term, a in fired:
+        for term, a, _ in fired:
             grouped[term.label] = (term, a if term.label not in grouped else float(agg(grouped[term.label][1], a)))
         num = den = 0.0
         xs = [point[v.name] for v in spec.inputs]
         for term, w in grouped.values():
             if w > 0.0:
-                z = (float(sugeno_value(term.shape, term.params, xs)) if spec.kind == "sugeno"
+                z = (float(sugeno_value(term.shape, term.params, xs)) if kind == "sugeno"
                      else float(TSUKAMOTO_INVERSES[term.shape](np.float64(w), term.params)))
                 num += w * z
             den += w
@@ -329,19 +411,18 @@ def _plain_point(spec, o: Variable, point: dict) -> float:
         return num / den if o.defuzzify == "wtaver" else num
     grid = o.grid
     points = set(grid.tolist())
-    sampled = [(term.membership(grid), a) for term, a in fired]
-    if spec.implication == "min":
-        for m, a in sampled:                        # where a clipped term bends: it crosses its cut
+    sampled = [(term.membership(grid), a, imp) for term, a, imp in fired]
+    for m, a, imp in sampled:
+        if imp == "min":                            # where a clipped term bends: it crosses its cut
             for j in range(len(grid) - 1):
                 if a > 0.0 and (m[j] - a) * (m[j + 1] - a) < 0.0:
                     points.add(grid[j] + (a - m[j]) * (grid[j + 1] - grid[j]) / (m[j + 1] - m[j]))
     xs = sorted(points)
-    imp = T_NORMS[spec.implication].compute
     ys = []
     for xv in xs:
         y = None
-        for m, a in sampled:
-            v = float(imp(a, float(np.interp(xv, grid, m))))
+        for m, a, imp in sampled:
+            v = float(T_NORMS[imp].compute(a, float(np.interp(xv, grid, m))))
             y = v if y is None else float(agg(y, v))
         ys.append(0.0 if y is None else y)
     value = _plain_defuzz(xs, ys, o.defuzzify)

@@ -24,7 +24,7 @@ from ..yamlsource import Document, load_document
 from .expressions import KEYWORDS, ParseError, parse_condition, parse_consequents
 from .membership import SHAPES, family_terms
 from .operators import SUGENO_TERMS, default_aggregation, kind_allows, skfuzzy_can_hold
-from .spec import FuzzySystemSpec, Is, Rule, Term, Variable, atoms
+from .spec import Block, FuzzySystemSpec, Is, Rule, Term, Variable, atoms
 
 DEFAULT_POINTS = 1001
 MEMBERSHIP_SLACK = 1e-6   # skfuzzy refuses a membership array past [0, 1] by more than this
@@ -272,8 +272,13 @@ def _pointwise_stage(spec: FuzzySystemSpec, problems: ProblemList) -> None:
         y = evaluate(spec, x)
     for o in spec.outputs:
         bad = np.flatnonzero(alive[o.name] & ~np.isfinite(y[o.name]))
-        if bad.size:
-            at = ", ".join(f"{n} = {v[bad[0]]:g}" for n, v in x.items())
+        at = ", ".join(f"{n} = {v[bad[0]]:g}" for n, v in x.items()) if bad.size else ""
+        if bad.size and spec.output_kind(o) == "tsukamoto" and np.isinf(y[o.name][bad[0]]):
+            # fuzzylite gives inf there too (its .fld outputs say so): a value, not a fault of the file
+            problems.warning(o.location, f"output '{o.name}' is {y[o.name][bad[0]]} at {at}, where a rule fires "
+                             "with activation 1 on a term that reaches 1 only at infinity (a sigmoid), as fuzzylite "
+                             "gives it; a scene refuses such an output")
+        elif bad.size:
             problems.error(o.location, f"output '{o.name}' evaluates to {y[o.name][bad[0]]} at {at} where a rule "
                            "fires; its terms and the rule weights must give a finite value wherever a rule fires"
                            + (" (a Tsukamoto sigmoid reaches its activation 1 only at infinity)"
@@ -330,8 +335,9 @@ def _build(doc: Document, problems: ProblemList, skip: _Skip | None = None) -> F
                            f"'{name}' is already an input (line {doc.at(('inputs', name), key=True).line}); "
                            "every variable needs its own name")
     variables = {v.name: v for v in inputs + outputs}
+    blocks = _blocks(doc)
     rules = tuple(r for i in range(len(d["rules"]))
-                  if i not in left_out.rules and (r := _rule(doc, problems, i, variables)) is not None)
+                  if i not in left_out.rules and (r := _rule(doc, problems, i, variables, blocks)) is not None)
     inputs = _with_hedged_terms(inputs, rules, problems)
     _emit_name_errors(problems)
     ops = d.get("operators", {})
@@ -341,22 +347,29 @@ def _build(doc: Document, problems: ProblemList, skip: _Skip | None = None) -> F
         and_op=ops.get("and", "min"), or_op=ops.get("or", "max"), description=d.get("description", ""),
         kind=kind, implication=ops.get("implication", "min"),
         aggregation=ops.get("aggregation", default_aggregation(kind)),
-        source=doc.path, sha256=hashlib.sha256(doc.text.encode()).hexdigest())
+        source=doc.path, sha256=hashlib.sha256(doc.text.encode()).hexdigest(), blocks=blocks)
     if not problems.errors and skip is None:
         _usage(doc, problems, spec)
     return spec
+
+
+def _blocks(doc: Document) -> tuple[Block, ...]:
+    """The rule blocks after the first, each with its operators (the first block's: the defaults)."""
+    return tuple(Block(name, b.get("and", "min"), b.get("or", "max"), b.get("implication", "min"))
+                 for name, b in doc.data.get("blocks", {}).items())
 
 
 def _variable(doc: Document, problems: ProblemList, name: str, kind: str, skip: _Skip = _Skip()) -> Variable:
     section = "inputs" if kind == "input" else "outputs"
     base = (section, name)
     v = doc.data[section][name]
+    system = _output_kind(doc, name) if kind == "output" else _system_kind(doc)
     if name in KEYWORDS:
         problems.error(doc.at(base, key=True), f"'{name}' is a keyword of the rule language; "
                        f"choose another name (not {one_of(KEYWORDS)})")
     lo, hi = v["universe"]
     universe_ok = lo < hi
-    if lo == hi and kind == "output" and _system_kind(doc) == "sugeno":
+    if lo == hi and kind == "output" and system == "sugeno":
         # a Takagi-Sugeno output's terms are functions of the inputs: its range is never sampled
         problems.warning(doc.at(base + ("universe",)), f"the range [{lo:g}, {hi:g}] of '{name}' is empty; a "
                          "Sugeno output's range is not used in evaluation (as in fuzzylite), and its deviations are "
@@ -385,9 +398,9 @@ def _variable(doc: Document, problems: ProblemList, name: str, kind: str, skip: 
     terms: list[Term] = []
     seen: dict[str, Location] = {}
     foreign = getattr(doc, "foreign_warnings", None) is not None     # a .fis / .fll / .fcl file
-    if "family" in v and kind == "output" and _system_kind(doc) != "mamdani":
-        problems.error(doc.at(base + ("family",), key=True), f"a {_system_kind(doc)} output cannot have a family "
-                       f"of fuzzy sets; give its terms as {one_of(list(kind_allows(_system_kind(doc))[0]))}")
+    if "family" in v and kind == "output" and system != "mamdani":
+        problems.error(doc.at(base + ("family",), key=True), f"a {system} output cannot have a family "
+                       f"of fuzzy sets; give its terms as {one_of(list(kind_allows(system)[0]))}")
     elif "family" in v:
         f = v["family"]
         s0, s1 = f["span"]
@@ -425,7 +438,7 @@ def _variable(doc: Document, problems: ProblemList, name: str, kind: str, skip: 
         if label in KEYWORDS:
             problems.error(key_loc, f"'{label}' is a keyword of the rule language; choose another term name")
         seen[label] = key_loc
-        if misfit or not _kind_allows_shape(doc, problems, base + ("terms", label), kind, t):
+        if misfit or not _kind_allows_shape(doc, problems, base + ("terms", label), kind, t, system):
             misfit = True      # said once per variable: the kind, not each term, is what is wrong
             continue
         if t["shape"] in SUGENO_TERMS:
@@ -445,10 +458,12 @@ def _variable(doc: Document, problems: ProblemList, name: str, kind: str, skip: 
                    defuzzify=defuzzify,
                    no_fire=float(v["no_fire"]) if "no_fire" in v else None,
                    out_of_range=v.get("out_of_range", "clip"), unit=v.get("unit"), observe=v.get("observe"),
-                   location=doc.at(base, key=True), title=v.get("title", ""))
+                   location=doc.at(base, key=True), title=v.get("title", ""),
+                   inference=v["kind"] if v.get("kind", _system_kind(doc)) != _system_kind(doc) else None,
+                   aggregation=v.get("aggregation"), lock_previous=bool(v.get("lock_previous", False)))
     # nan: NaN where no rule fires; a Sugeno output's universe samples nothing (its terms are functions
     # of the inputs), so its no_fire may lie outside it (jFuzzyLogic's DEFAULT := 0 beside singletons 10..100)
-    if "no_fire" in v and v["no_fire"] != "nan" and _system_kind(doc) == "mamdani" and not lo <= v["no_fire"] <= hi:
+    if "no_fire" in v and v["no_fire"] != "nan" and system == "mamdani" and not lo <= v["no_fire"] <= hi:
         problems.error(doc.at(base + ("no_fire",)),
                        f"no_fire {v['no_fire']:g} lies outside the universe [{lo:g}, {hi:g}] of '{name}'")
     if not problems.errors:
@@ -480,10 +495,14 @@ def _system_kind(doc: Document) -> str:
     return doc.data.get("kind", "mamdani")
 
 
-def _kind_allows_shape(doc: Document, problems: ProblemList, path, role: str, t: dict) -> bool:
+def _output_kind(doc: Document, name: str) -> str:
+    """An output's kind: its own `kind` (a hybrid system's), else the system's."""
+    return doc.data["outputs"][name].get("kind", _system_kind(doc))
+
+
+def _kind_allows_shape(doc: Document, problems: ProblemList, path, role: str, t: dict, kind: str) -> bool:
     """Whether a term's shape fits its variable: inputs and Mamdani outputs take membership
     shapes, Sugeno outputs constant or linear functions, Tsukamoto outputs monotonic shapes."""
-    kind = _system_kind(doc)
     allowed = tuple(SHAPES) if role == "input" else kind_allows(kind)[0]
     if t["shape"] in allowed:
         return True
@@ -510,7 +529,7 @@ def _defuzzifier(doc: Document, problems: ProblemList, base, role: str) -> str:
     v = doc.data[base[0]][base[1]]
     if role != "output":
         return "centroid"
-    kind = _system_kind(doc)
+    kind = _output_kind(doc, base[1])
     _, allowed, default = kind_allows(kind)
     name = v.get("defuzzify", default)
     if name not in allowed:
@@ -574,7 +593,7 @@ def _align(text: str, start: int, value: str) -> list[int] | None:
     return out
 
 
-def _rule(doc: Document, problems: ProblemList, i: int, variables: dict) -> Rule | None:
+def _rule(doc: Document, problems: ProblemList, i: int, variables: dict, blocks: tuple = ()) -> Rule | None:
     r = doc.data["rules"][i]
     if isinstance(r, str):
         text = r
@@ -599,6 +618,14 @@ def _rule(doc: Document, problems: ProblemList, i: int, variables: dict) -> Rule
         located_then = [(t, _offset_locator(doc, path + ((k,) if isinstance(r["then"], list) else ())))
                         for k, t in enumerate(thens)]
         weight, name = float(r.get("weight", 1.0)), r.get("name", "")
+    block = 0
+    if isinstance(r, dict) and "block" in r:
+        names = [b.name for b in blocks]
+        if r["block"] not in names:
+            problems.error(doc.at(("rules", i, "block")), f"rule {i + 1}: no rule block '{r['block']}'"
+                           f"{suggest(r['block'], names)}; blocks: {one_of(names) if names else 'none (give blocks:)'}")
+            return None
+        block = names.index(r["block"]) + 1
     ok = True
     try:
         antecedent = parse_condition(cond_text, located_cond)
@@ -617,7 +644,10 @@ def _rule(doc: Document, problems: ProblemList, i: int, variables: dict) -> Rule
     inputs = [n for n, v in variables.items() if v.kind == "input"]
     outputs = [n for n, v in variables.items() if v.kind == "output"]
     for atom in atoms(antecedent):
-        ok &= _check_atom(problems, i, atom, variables, "input", inputs)
+        if atom.variable in outputs:      # fuzzylite's chained systems: the degree the rules so far gave the term
+            ok &= _check_atom(problems, i, atom, variables, "output", outputs, condition=True)
+        else:
+            ok &= _check_atom(problems, i, atom, variables, "input", inputs)
     seen = set()
     for atom in consequents:
         ok &= _check_atom(problems, i, atom, variables, "output", outputs)
@@ -628,7 +658,8 @@ def _rule(doc: Document, problems: ProblemList, i: int, variables: dict) -> Rule
         seen.add(atom.variable)
     if not ok:
         return None
-    return Rule(antecedent, tuple(consequents), weight, name, doc.at(("rules", i)))
+    hedges = tuple(c.hedges for c in consequents) if any(c.hedges for c in consequents) else ()
+    return Rule(antecedent, tuple(consequents), weight, name, doc.at(("rules", i)), hedges, block)
 
 
 def _with_hedged_terms(inputs: tuple, rules: tuple, problems: ProblemList) -> tuple:
@@ -656,12 +687,12 @@ def _with_hedged_terms(inputs: tuple, rules: tuple, problems: ProblemList) -> tu
     return tuple(out)
 
 
-def _check_atom(problems, i, atom: Is, variables, kind, names) -> bool:
+def _check_atom(problems, i, atom: Is, variables, kind, names, condition: bool = False) -> bool:
     """Whether the atom names an existing variable of the right kind and one of its terms. A
     name error is reported once, at its first use (pointing at the name itself), with the other
     rules that repeat it listed (`problems.repeats`, emitted by `_emit_name_errors`)."""
     v = variables.get(atom.variable)
-    where = "condition" if kind == "input" else "conclusion"
+    where = "condition" if kind == "input" or condition else "conclusion"
     if v is None:
         _name_error(problems, ("var", kind, atom.variable), i, atom.location,
                     f"rule {i + 1}: unknown {kind} '{atom.variable}' in the {where}"
@@ -673,7 +704,11 @@ def _check_atom(problems, i, atom: Is, variables, kind, names) -> bool:
         return False
     if not v.labels:
         return False  # already reported: the variable has no (valid) terms
-    if atom.hedges:
+    if atom.hedges and kind == "output":     # hedges on the degree (a conclusion's, or an output's in a condition)
+        if atom.base is None:
+            return True                                   # `any`
+        atom = Is(atom.variable, atom.base, location=atom.location, term_location=atom.term_location)
+    elif atom.hedges:
         if atom.term in v.labels and not v.term(atom.term).hedges:
             _name_error(problems, ("hedged", atom.variable, atom.term), i, atom.term_location or atom.location,
                         f"rule {i + 1}: '{atom.words}' is the hedged term '{atom.term}', a label '{atom.variable}' "
@@ -728,7 +763,7 @@ def _usage(doc: Document, problems: ProblemList, spec: FuzzySystemSpec) -> None:
                                  "use it in a rule or remove it")
     seen: dict = {}
     for r in spec.rules:
-        key = (str(r.antecedent), r.consequents)
+        key = (str(r.antecedent), r.consequents, r.hedges, r.block)
         if key in seen:
             problems.warning(r.location, f"this rule repeats the rule at line {seen[key].line}")
         seen[key] = r.location
@@ -800,6 +835,12 @@ def _dead_sets(spec: FuzzySystemSpec, grids: dict) -> dict:
     for start in range(0, total, block):
         idx = np.unravel_index(np.arange(start, min(total, start + block)), shape)
         x = {n: grids[n][i] for n, i in zip(names, idx)}
+        if spec.extended:      # blocks, chained outputs, hedged conclusions: fuzzylite's order of rules
+            from .pointwise import fired
+            alive = fired(spec, x)
+            for o in spec.outputs:
+                dead[o.name][start:start + block] = ~alive[o.name]
+            continue
         act = prep.activations(x)
         for o in spec.outputs:
             dead[o.name][start:start + block] = ~prep.fired(act, o.name)

@@ -60,6 +60,9 @@ class Variable:
     observe: str | None = None       # inputs only: what of each node a cloth controller feeds it (None: its default)
     location: Location = field(default=Location("<memory>"), compare=False)
     title: str = ""                  # the name as a foreign file spells it, where that is no identifier
+    inference: str | None = None     # outputs only: this output's kind where it differs from the system's
+    aggregation: str | None = None   # outputs only: this output's aggregation where it differs from the system's
+    lock_previous: bool = False      # outputs only: where no rule fires, the previous row's value (fuzzylite's)
 
     @property
     def shown(self) -> str:
@@ -167,11 +170,25 @@ class Rule:
     weight: float = 1.0
     name: str = ""
     location: Location = field(default=Location("<memory>"), compare=False)
+    hedges: tuple[tuple[str, ...], ...] = ()   # per conclusion: hedges on its activation (fuzzylite's), or ()
+    block: int = 0                             # its rule block: 0 the system's operators, k spec.blocks[k - 1]
+
+    def conclusion_hedges(self, k: int) -> tuple[str, ...]:
+        return self.hedges[k] if self.hedges else ()
 
     def __str__(self):
         then = " and ".join(str(c) for c in self.consequents)
         w = f" (weight {self.weight:g})" if self.weight != 1.0 else ""
         return f"if {self.antecedent} then {then}{w}"
+
+
+@dataclass(frozen=True)
+class Block:
+    """A rule block after the first (fuzzylite's RuleBlock): its rules' and/or and implication."""
+    name: str
+    and_op: str = "min"
+    or_op: str = "max"
+    implication: str = "min"
 
 
 @dataclass(frozen=True)
@@ -188,6 +205,37 @@ class FuzzySystemSpec:
     aggregation: str = "max"          # the s-norm joining the rules' sets or terms' weights (fuzzy.operators.S_NORMS)
     source: str = "<memory>"
     sha256: str = ""
+    blocks: tuple[Block, ...] = ()    # rule blocks after the first (Rule.block 1, 2, ...)
+
+    def operators(self, rule: Rule) -> tuple[str, str, str]:
+        """(and, or, implication) of a rule: its block's."""
+        if rule.block:
+            b = self.blocks[rule.block - 1]
+            return b.and_op, b.or_op, b.implication
+        return self.and_op, self.or_op, self.implication
+
+    def output_kind(self, o: Variable) -> str:
+        return o.inference or self.kind
+
+    def output_aggregation(self, o: Variable) -> str:
+        return o.aggregation or self.aggregation
+
+    @property
+    def chained(self) -> bool:
+        """Whether a condition names an output (fuzzylite reads the degree its terms have so far)."""
+        outs = set(self.output_names)
+        return any(a.variable in outs for r in self.rules for a in atoms(r.antecedent))
+
+    @property
+    def extended(self) -> str:
+        """What of fuzzylite's beyond one rule base the system uses ('' for none), in a few words."""
+        used = [what for what, yes in (
+            ("several rule blocks", bool(self.blocks)),
+            ("outputs of several kinds or aggregations", any(o.inference or o.aggregation for o in self.outputs)),
+            ("lock-previous", any(o.lock_previous for o in self.outputs)),
+            ("hedged conclusions", any(r.hedges for r in self.rules)),
+            ("outputs named in conditions", self.chained)) if yes]
+        return ", ".join(used)
 
     def variable(self, name: str) -> Variable:
         for v in self.inputs + self.outputs:

@@ -818,6 +818,15 @@ def _check_controller_rules(doc: Document, p: ProblemList, ctl: ControllerConfig
         else:
             chosen[key] = names[0]
     for o in spec.outputs:     # the cloth needs a number at every node and step
+        named_at = _at(doc, ('stepper', 'controller', 'rules'))
+        if o.name == chosen.get("output") and o.lock_previous:
+            p.error(o.location, f"output '{o.name}' keeps the previous value where no rule fires (lock-previous), "
+                    "a state over rows that a cloth controller, evaluating every node at once, does not keep (the "
+                    f"rule file is named at {named_at}); give lock-previous: false and a no_fire value")
+        if o.name == chosen.get("output") and spec.output_kind(o) == "tsukamoto" and _infinite_somewhere(spec, o):
+            p.error(o.location, f"output '{o.name}' is infinite where a rule fires at activation 1 on a sigmoid (as "
+                    f"fuzzylite gives it), but a cloth controller needs a finite number (the rule file is named at "
+                    f"{named_at}); give the output terms that reach 1 inside the range (SShape, ZShape, Ramp)")
         if o.no_fire is not None and o.no_fire != o.no_fire and o.name == chosen.get("output"):
             p.error(o.location, f"output '{o.name}' says 'no_fire: nan', but a cloth controller needs a number "
                     f"where no rule fires (the rule file is named at {_at(doc, ('stepper', 'controller', 'rules'))}); "
@@ -825,6 +834,21 @@ def _check_controller_rules(doc: Document, p: ProblemList, ctl: ControllerConfig
     p.raise_if_errors()
     observes = tuple(bound) if [o for _, o in bound] != [DEFAULT_OBSERVATION] else None   # None: as before
     return replace(ctl, rules_sha256=sha, spec=spec, observes=observes, **chosen)
+
+
+def _infinite_somewhere(spec, o) -> bool:
+    """Whether a Tsukamoto output is infinite at the corners and centre of the inputs' box (the
+    rule loader's smoke points) or on 257 points along each input."""
+    import numpy as np
+
+    from ..fuzzy.pointwise import evaluate
+    from ..fuzzy.rulefile import smoke_points
+    x = smoke_points(spec)
+    lines = {v.name: np.linspace(*v.universe, 257) for v in spec.inputs}
+    mid = {v.name: np.full(257, 0.5 * (v.universe[0] + v.universe[1])) for v in spec.inputs}
+    with np.errstate(all="ignore"):
+        ys = [evaluate(spec, x)[o.name]] + [evaluate(spec, dict(mid, **{n: g}))[o.name] for n, g in lines.items()]
+    return any(np.isinf(y).any() for y in ys)
 
 
 def _observation_binding(doc: Document, p: ProblemList, ctl: ControllerConfig, spec) -> list:

@@ -21,6 +21,17 @@ properties:
       or: {x-enum-from: "fuzzycloth.fuzzy.operators:OR_OPERATORS"}
       implication: {x-enum-from: "fuzzycloth.fuzzy.operators:IMPLICATIONS", description: "how a rule's strength cuts its term (Mamdani)"}
       aggregation: {x-enum-from: "fuzzycloth.fuzzy.operators:AGGREGATIONS", description: "how the rules on one output are joined"}
+  blocks:
+    type: object
+    description: "rule blocks after the first (fuzzylite's RuleBlock): each its own and/or and implication; a rule says 'block: NAME' (the others are in the first, with 'operators')"
+    propertyNames: {$ref: "#/$defs/name"}
+    additionalProperties:
+      type: object
+      additionalProperties: false
+      properties:
+        and: {x-enum-from: "fuzzycloth.fuzzy.operators:AND_OPERATORS"}
+        or: {x-enum-from: "fuzzycloth.fuzzy.operators:OR_OPERATORS"}
+        implication: {x-enum-from: "fuzzycloth.fuzzy.operators:IMPLICATIONS"}
   inputs:
     type: object
     minProperties: 1
@@ -113,6 +124,15 @@ $defs:
       terms: {$ref: "#/$defs/terms"}
       family: {$ref: "#/$defs/family"}
       defuzzify: {x-enum-from: "fuzzycloth.fuzzy.operators:OUTPUT_DEFUZZIFIERS"}
+      kind:
+        x-enum-from: "fuzzycloth.fuzzy.operators:KINDS"
+        description: "this output's kind where it differs from the system's (fuzzylite's hybrid systems)"
+      aggregation:
+        x-enum-from: "fuzzycloth.fuzzy.operators:AGGREGATIONS"
+        description: "this output's aggregation where it differs from the system's"
+      lock_previous:
+        type: boolean
+        description: "where no rule fires, the previous row's value (fuzzylite's lock-previous; rules eval takes rows in order; a scene refuses it)"
       no_fire:
         anyOf: [{type: number}, {const: nan}]
         description: "the crisp output when no rule fires (nan: not a number there, as fuzzylite's 'default: nan')"
@@ -131,3 +151,4 @@ $defs:
         minItems: 1
       weight: {type: number, exclusiveMinimum: 0, maximum: 1}
       name: {type: string}
+      block: {$ref: "#/$defs/name", description: "the rule block (under 'blocks') whose operators it takes"}

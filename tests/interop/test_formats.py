@@ -119,10 +119,7 @@ REFUSED = [
      ["height 0.5"]),
     (".fll", TIPPER_FLL, "term: cheap Triangle 0.000 5.000 10.000", "term: cheap Triangle 0 inf 10", 17,
      ["infinite foot only on the outside"]),
-    (".fll", TIPPER_FLL, "if service is good then tip is average", "if service is good then tip is very average",
-     26, ["a conclusion cannot be hedged"]),
-    (".fll", TIPPER_FLL, "RuleBlock:\n", "RuleBlock: a\n  rule: if service is poor then tip is cheap\nRuleBlock:\n", 22,
-     ["several rule blocks"]),
+    # (hedged conclusions and several rule blocks are read: tests/interop/test_fuzzylite_constructs.py)
     (".fll", TIPPER_FLL, "lock-previous: false", "lock-previous: true", 16, ["previous output"]),
     (".fll", TIPPER_FLL, "conjunction: Minimum", "conjunction: UnboundedSum", 22, ["UnboundedSum", "EinsteinProduct"]),
     # a misspelled section header reads as a property of the section above; enabled: maybe was

@@ -15,7 +15,7 @@ from fuzzycloth.fuzzy import pointwise as pw
 from fuzzycloth.fuzzy.formats.evaldata import evaluate_file
 from fuzzycloth.fuzzy.rulefile import check_rules
 
-from .conftest import fuzzylite_examples
+from .conftest import canonical, fuzzylite_examples
 
 fl = pytest.importorskip("fuzzylite", reason="pyfuzzylite (test extra) is not installed")
 EXAMPLES = fuzzylite_examples()
@@ -25,6 +25,11 @@ CONSTRUCTS = {
     "inputs without terms": ["takagi_sugeno/matlab/slcp1.fll", "takagi_sugeno/matlab/slcpp1.fll",
                              "takagi_sugeno/matlab/sltbu_fl.fll"],
     "duplicate term names": ["takagi_sugeno/matlab/juggler.fll"],
+    "hedged conclusions": ["takagi_sugeno/octave/sugeno_tip_calculator.fll"],
+    "several rule blocks": ["hybrid/obstacle_avoidance.fll", "hybrid/tipper.fll"],
+    "outputs in conditions": ["mamdani/laundry.fll", "mamdani/simple_dimmer_chained.fll",
+                              "mamdani/simple_dimmer_inverse.fll"],
+    "infinite Tsukamoto values": ["tsukamoto/tsukamoto.fll"],
 }
 FILES = [(c, f) for c, fs in CONSTRUCTS.items() for f in fs]
 
@@ -43,6 +48,14 @@ def pyfuzzylite_rows(path: Path, x: dict) -> dict:
         v.value = np.asarray(x[v.name], dtype=float)
     engine.process()
     return {v.name: np.atleast_1d(np.asarray(v.value, dtype=float)) for v in engine.output_variables}
+
+
+def _same(spec):
+    """The spec as compared across formats (NaN no_fire as None: NaN equals nothing)."""
+    import dataclasses
+    spec = canonical(spec)
+    return dataclasses.replace(spec, outputs=tuple(dataclasses.replace(o, no_fire=None) if o.no_fire != o.no_fire
+                                                   else o for o in spec.outputs))
 
 
 def _spread(spec, name) -> float:
@@ -69,12 +82,13 @@ def test_fuzzylite_example_imports_and_agrees_with_pyfuzzylite_and_its_published
     header, data = rows(path)
     x = {n: data[:, header.index(n)] for n in spec.input_names}
     ours = pw.evaluate_rows(spec, x) if hasattr(pw, "evaluate_rows") else pw.evaluate(spec, x)
-    plain = pw.evaluate_plain(spec, x)
+    some = slice(None, None, 37)            # the plain version, one point at a time, on every 37th row
+    plain = pw.evaluate_plain(spec, {n: v[some] for n, v in x.items()})
     theirs = pyfuzzylite_rows(path, x)
     for o in spec.output_names:
         _agree(ours[o], theirs[o], _spread(spec, o), f"{name} {o} vs pyfuzzylite")
         _agree(ours[o], data[:, header.index(o)], _spread(spec, o), f"{name} {o} vs the published .fld")
-        _agree(plain[o], ours[o], _spread(spec, o), f"{name} {o}: plain vs fast")
+        _agree(plain[o], ours[o][some], 1e-9 * _spread(spec, o), f"{name} {o}: plain vs fast")
 
 
 @pytest.mark.parametrize("construct, name", FILES, ids=[f for _, f in FILES])
@@ -90,6 +104,11 @@ def test_the_exported_fll_loads_in_pyfuzzylite_and_agrees(construct, name, tmp_p
     ours = pw.evaluate(spec, x)
     theirs = pyfuzzylite_rows(out, x)
     again = pw.evaluate(check_rules(out).spec, x)
+    yaml = tmp_path / "exported.yaml"
+    yaml.write_text(render(spec, ".yaml"))
+    back = check_rules(yaml).spec
+    assert _same(back) == _same(check_rules(out).spec)        # fll -> YAML -> spec: the same system
+    assert _same(check_rules(out).spec) == _same(spec)
     for o in spec.output_names:
         _agree(theirs[o], ours[o], _spread(spec, o), f"{name} {o}: pyfuzzylite on the export")
         _agree(again[o], ours[o], 1e-9 * _spread(spec, o), f"{name} {o}: fuzzycloth on the export")
@@ -102,6 +121,41 @@ def test_a_repeated_term_label_binds_the_last_term_as_fuzzylite_does():
     theta = report.spec.variable("theta")
     assert theta.term("out1mf").params == (-0.022, -0.5, 1.256)        # the file's last out1mf
     assert [t.label for t in theta.terms][:2] == ["out1mf_2", "out1mf_3"]
+
+
+def test_a_conclusions_hedges_carry_on_to_the_next_conclusions_as_in_fuzzylite():
+    """fuzzylite's Consequent.modify hedges the degree it passes on: in `then a is extremely L and
+    b is very L and c is L`, c gets very(extremely(s)); its published outputs say so."""
+    spec = check_rules(EXAMPLES / "takagi_sugeno/octave/sugeno_tip_calculator.fll").spec
+    assert spec.rules[0].hedges == (("extremely",), ("very",), ())
+    x = {"FoodQuality": np.array([1.0]), "Service": np.array([1.0])}
+    (a, ds), = pw._fire(spec, x)[:1]
+    from fuzzycloth.fuzzy.membership import hedged
+    assert ds[0] == pytest.approx(hedged(a, ("extremely",)))
+    assert ds[1] == pytest.approx(hedged(hedged(a, ("extremely",)), ("very",)))
+    assert ds[2] == pytest.approx(ds[1])
+
+
+def test_rule_blocks_keep_their_own_operators_and_outputs_their_own_kind():
+    spec = check_rules(EXAMPLES / "hybrid/tipper.fll").spec
+    assert [b.name for b in spec.blocks] == ["takagiSugeno"] and spec.rules[-1].block == 1
+    assert spec.output_kind(spec.variable("tsTip")) == "sugeno" and spec.kind == "mamdani"
+    assert spec.output_aggregation(spec.variable("mTip")) == "max"
+    assert spec.output_aggregation(spec.variable("tsTip")) == "sum"      # fuzzylite's none: UnboundedSum
+    spec = check_rules(EXAMPLES / "hybrid/obstacle_avoidance.fll").spec
+    assert spec.operators(spec.rules[0])[2] == "product" and spec.operators(spec.rules[-1])[2] == "min"
+
+
+def test_an_output_in_a_condition_reads_the_degree_of_the_rules_before_it():
+    spec = check_rules(EXAMPLES / "mamdani/simple_dimmer_chained.fll").spec
+    assert spec.chained
+    x = {"Ambient": np.linspace(0.01, 0.99, 7)}
+    power = {t.label: [] for t in spec.variable("Power").terms}
+    degrees = pw.conclusions(spec, x)
+    for r, ds in zip(spec.rules[:3], degrees[:3]):
+        power[r.consequents[0].term] = ds[0]
+    for r, ds in zip(spec.rules[3:], degrees[3:]):      # if Power is LOW then InversePower is HIGH ...
+        assert np.array_equal(ds[0], power[r.antecedent.term])
 
 
 def test_an_input_without_terms_is_noted_and_its_value_reaches_the_linear_terms():
@@ -129,3 +183,40 @@ def test_a_yaml_input_without_terms_is_a_warning_not_an_error(tmp_path):
     assert len(said) == 1 and "input 'b' has no terms" in said[0].message and said[0].location.line == 6
     y = pw.evaluate(report.spec, {"a": np.array([0.0]), "b": np.array([0.25])})["y"]
     assert y[0] == pytest.approx(0.5)
+
+
+def test_an_infinite_tsukamoto_value_is_a_note_and_a_scene_refuses_it(tmp_path):
+    report = check_rules(EXAMPLES / "tsukamoto/tsukamoto.fll")
+    assert any("'Sigmoids' is inf at X = -10" in w.message for w in report.warnings)
+    y = pw.evaluate(report.spec, {"X": np.array([-10.0, 0.0, 3.0])})["Sigmoids"]
+    assert y[0] == np.inf and np.isfinite(y[2])
+    from .conftest import ROOT, run_cli
+    scene = (ROOT / "configs" / "paper_flag.yaml").read_text().replace(
+        "rules: ../rules/paper.yaml", f"rules: {EXAMPLES / 'tsukamoto/tsukamoto.fll'}").replace(
+        "output: displacement", "output: Sigmoids").replace("input: effective_force", "input: X")
+    (tmp_path / "scene.yaml").write_text(scene)
+    r = run_cli("check", tmp_path / "scene.yaml")
+    assert r.returncode == 2 and "Traceback" not in r.stderr
+    assert "output 'Sigmoids' is infinite where a rule fires" in r.stderr + r.stdout
+    assert "tsukamoto.fll:20:17: output 'Sigmoids' is infinite" in r.stderr
+
+
+@pytest.mark.parametrize("suffix", [".fis", ".fcl"])
+@pytest.mark.parametrize("name", ["hybrid/tipper.fll", "mamdani/laundry.fll",
+                                  "takagi_sugeno/octave/sugeno_tip_calculator.fll"])
+def test_formats_without_words_for_them_refuse_the_constructs_located(name, suffix):
+    from fuzzycloth.fuzzy.formats import render
+    spec = check_rules(EXAMPLES / name).spec
+    with pytest.raises(InputError) as e:
+        render(spec, suffix)
+    p = e.value.problems[0]
+    assert p.location.path == str(EXAMPLES / name) and p.location.line > 1
+    assert "write .fll" in p.message and spec.extended in p.message
+
+
+def test_a_rule_repeated_in_another_block_is_no_repeat(tmp_path):
+    text = (EXAMPLES / "hybrid/obstacle_avoidance.fll").read_text().replace("then tsSteer is right", "then mSteer is right")
+    p = tmp_path / "two.fll"
+    p.write_text(text)
+    report = check_rules(p)
+    assert not [w for w in report.warnings if "repeats" in w.message]

@@ -20,6 +20,15 @@ def refuse_at(location: Location, message: str):
     raise InputError(Problem(location, message))
 
 
+def refuse_extended(spec, target: str) -> None:
+    """Refuse, located at the file, fuzzylite's constructs beyond one rule base (several rule
+    blocks, outputs of several kinds, outputs in conditions, hedged conclusions, lock-previous),
+    which the target format has no words for."""
+    if spec.extended:
+        refuse_at(system_location(spec), f"this system uses {spec.extended}, which {target} cannot say: write .fll "
+                                         "(fuzzylite's own format) or fuzzycloth YAML")
+
+
 def refuse_operators(spec, and_names: dict, or_names: dict, what: str) -> None:
     """Refuse, located at the file, an and/or operator the target format has no name for."""
     for key, name, table in (("and", spec.and_op, and_names), ("or", spec.or_op, or_names)):
@@ -70,7 +79,7 @@ def rule_texts(spec, keyword_case=str.lower) -> list[str]:
     out = []
     for r in spec.rules:
         cond = expression_text(push_not(r.antecedent, False, r, spec))
-        then = " and ".join(f"{c.variable} is {c.term}" for c in r.consequents)
+        then = " and ".join(f"{c.variable} is {c.words}" for c in r.consequents)
         text = f"if {cond} then {then}"
         if r.weight != 1.0:
             from ._common import num

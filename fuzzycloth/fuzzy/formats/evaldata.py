@@ -26,6 +26,7 @@ import numpy as np
 from ... import limits
 from ...errors import InputError, Location, Problem, RefusedInput, one_of
 from ...yamlsource import check_path
+from ..pointwise import difference
 
 BLOCK = 4096
 MAX_GRID_ROWS = 10_000_000
@@ -263,7 +264,7 @@ def evaluate_file(rules, data: str, output: str | None = None, *, evaluator=None
                 nan_o, nan_r = np.isnan(ours), np.isnan(ref)
                 cmp.both_nan[o] = cmp.both_nan.get(o, 0) + int((nan_o & nan_r).sum())
                 cmp.nan_mismatch[o] = cmp.nan_mismatch.get(o, 0) + int((nan_o ^ nan_r).sum())
-                d = np.where(nan_o | nan_r, -1.0, np.abs(ours - ref))
+                d = np.where(nan_o | nan_r, -1.0, difference(ours, ref))   # the same infinity: equal
                 i = int(np.argmax(d))
                 if d[i] >= 0 and d[i] >= cmp.max_abs.get(o, -1.0):
                     cmp.max_abs[o] = float(d[i])
@@ -295,7 +296,7 @@ def _exact_difference(spec, x: dict, out: dict, away, cmp: Comparison) -> None:
         ours, ref = np.asarray(out[o.name], dtype=float), np.asarray(exact[o.name], dtype=float)
         keep = np.ones(ours.shape, dtype=bool) if away is None else ~away
         both = np.isnan(ours) & np.isnan(ref)
-        d = np.where(both | ~keep, 0.0, np.abs(ours - ref))
+        d = np.where(both | ~keep, 0.0, difference(ours, ref))
         d = np.where(np.isnan(d), np.inf, d)       # a value on one side only: as far as can be
         r = float(d.max(initial=0.0)) / o.span
         cmp.exact_rel[o.name] = max(cmp.exact_rel.get(o.name, 0.0), r)

@@ -379,6 +379,8 @@ OR_OUT = {k: f for f, k in OR.items()}
 
 def write(spec) -> str:
     from ._write import rule_texts
+    from ._write import refuse_extended
+    refuse_extended(spec, "an FCL file")
     from .fll import term_text
     rules = rule_texts(spec)
     extras = extras_of(spec, no_fire_in_file=True)

@@ -414,6 +414,8 @@ def _flat(e, rule, spec):
 
 def write(spec) -> str:
     defuzz = {o.defuzzify for o in spec.outputs}
+    from ._write import refuse_extended
+    refuse_extended(spec, "a .fis file")
     if len(defuzz) > 1:
         refuse_at(spec.outputs[1].location, "the outputs are defuzzified differently; a .fis file has one "
                                             "DefuzzMethod for all outputs: write .fll or .fcl instead")

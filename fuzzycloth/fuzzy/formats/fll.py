@@ -72,7 +72,8 @@ def read(path: str, text: str) -> Document:
     extras = read_extras(b, lines, ("#",))
     section = None          # ("engine"|"input"|"output"|"rules", name)
     blocks = 0
-    ops = {}
+    ops = first_ops = {}
+    ops_path = ("operators",)
     engine_seen = False
     for n, raw in enumerate(lines, 1):
         line = raw.split("#", 1)[0].rstrip()
@@ -110,10 +111,12 @@ def read(path: str, text: str) -> Document:
             continue
         if key == "RuleBlock":
             blocks += 1
-            if blocks > 1:
-                b.refuse(n, 1, "a second RuleBlock: several rule blocks have no scikit-fuzzy equivalent (one "
-                               "system, one rule base); merge them into one RuleBlock")
-            section = ("rules", value)
+            if blocks > 1:        # fuzzylite activates the blocks in order, each with its own operators
+                bname = identifier(value or f"block_{blocks}", set(b.data.setdefault("blocks", {})) | {"rules"})
+                b.data["blocks"][bname] = {}
+                b.mark(("blocks", bname), n, 1, key=True)
+                ops, ops_path = b.data["blocks"][bname], ("blocks", bname)
+            section = ("rules", value if blocks == 1 else bname)
             continue
         if section is None:
             b.refuse(n, 1, "a line before the first section (not quoted: the file is not known to be FLL yet); an "
@@ -140,18 +143,21 @@ def read(path: str, text: str) -> Document:
         if where == "rules":
             if key == "rule":
                 fuzzylite_rule(b, value, n, vcol)
+                if blocks > 1:
+                    b.data["rules"][-1]["block"] = section[1]
+                    b.mark(("rules", len(b.data["rules"]) - 1, "block"), n, vcol)
             elif key == "conjunction":
                 ops["and"] = _norm(b, value, vcol, n, CONJUNCTIONS, "conjunction", "Minimum")
                 if ops["and"] is None:
                     ops.pop("and")
                 else:
-                    b.mark(("operators", "and"), n, vcol)
+                    b.mark(ops_path + ("and",), n, vcol)
             elif key == "disjunction":
                 ops["or"] = _norm(b, value, vcol, n, DISJUNCTIONS, "disjunction", "Maximum")
                 if ops["or"] is None:
                     ops.pop("or")
                 else:
-                    b.mark(("operators", "or"), n, vcol)
+                    b.mark(ops_path + ("or",), n, vcol)
             elif key == "implication":
                 if value not in NONE:
                     if value not in IMPLICATIONS:
@@ -159,7 +165,7 @@ def read(path: str, text: str) -> Document:
                                           f"{', '.join(IMPLICATIONS)}")
                     if IMPLICATIONS[value] != "min":
                         ops["implication"] = IMPLICATIONS[value]
-                        b.mark(("operators", "implication"), n, vcol)
+                        b.mark(ops_path + ("implication",), n, vcol)
             elif key == "activation":
                 act = value.split()[0] if value else ""
                 if act not in ("", "none", "General"):
@@ -172,9 +178,9 @@ def read(path: str, text: str) -> Document:
             continue
         b.refuse(n, m.start(2) + 1, f"unknown Engine property '{key}'{_near(key, 'name, description')}; an Engine "
                                     "has a name and a description")
-    _kind(b, ops)
-    if ops:
-        b.data["operators"] = ops
+    _kind(b, first_ops)
+    if first_ops:
+        b.data["operators"] = first_ops
     apply_extras(b, extras)
     return b.document()
 
@@ -196,26 +202,26 @@ def _kind(b: Builder, ops: dict) -> None:
         kinds[name] = "sugeno" if sugeno else ("tsukamoto" if weighted else "mamdani")
         if "_aggregation" in v:
             aggs[name] = v.pop("_aggregation")
-    if len(set(kinds.values())) > 1:
-        name = list(kinds)[1]
-        line, col = _where(b, ("outputs", name))
-        b.refuse(line, col, f"output '{name}' is {kinds[name]} where '{list(kinds)[0]}' is {kinds[list(kinds)[0]]}; "
-                            "one fuzzycloth system has one kind: split the file")
     kind = next(iter(kinds.values()), "mamdani")
     if kind != "mamdani":
         b.data["kind"] = kind
-    given = {a for a, _ in aggs.values() if a is not None}
-    if len(given) > 1:
-        name = list(aggs)[1]
-        b.refuse(*aggs[name][1], f"output '{name}' aggregates with {aggs[name][0]} where another output uses "
-                                  f"{sorted(given - {aggs[name][0]})[0]}; fuzzycloth has one aggregation per system")
-    agg = given.pop() if given else None
-    if agg is not None and agg != default_aggregation(kind):
+    for name, k in kinds.items():          # a hybrid system (fuzzylite's): an output of another kind says so
+        if k != kind:
+            b.data["outputs"][name]["kind"] = k
+            b.mark(("outputs", name, "kind"), *_where(b, ("outputs", name)))
+    # each output's aggregation ('none': fuzzylite's UnboundedSum for weighted outputs); the system
+    # takes the first output's, an output with another says so
+    mine = {name: (aggs.get(name, (None, None))[0] or default_aggregation(kinds[name])) for name in kinds}
+    agg = next(iter(mine.values()), default_aggregation(kind))
+    if agg != default_aggregation(kind):
         ops["aggregation"] = agg
-        first = next(a for a in aggs.values() if a[0] == agg)
-        b.mark(("operators", "aggregation"), *first[1])
-    elif agg is None and kind != "mamdani":
+        b.mark(("operators", "aggregation"), *(aggs.get(next(iter(mine)), (None, None))[1] or (1, 1)))
+    else:
         ops.pop("aggregation", None)
+    for name, a in mine.items():
+        if a != agg:
+            b.data["outputs"][name]["aggregation"] = a
+            b.mark(("outputs", name, "aggregation"), *(aggs.get(name, (None, None))[1] or _where(b, ("outputs", name))))
 
 
 def _where(b: Builder, keypath) -> tuple[int, int]:
@@ -372,11 +378,14 @@ def write(spec, *, what: str = "FLL") -> str:
         defuzz = (WEIGHTED[v.defuzzify][1] if v.defuzzify in WEIGHTED else f"{DEFUZZ_NAMES[v.defuzzify]} {v.points - 1}")
         no_fire = "nan" if v.no_fire is None or v.no_fire != v.no_fire else num(v.no_fire)
         out += [f"OutputVariable: {v.name}", "  enabled: true", f"  range: {num(v.universe[0])} {num(v.universe[1])}",
-                "  lock-range: false", f"  aggregation: {S_NORMS[spec.aggregation].fll}",
-                f"  defuzzifier: {defuzz}", f"  default: {no_fire}", "  lock-previous: false"]
+                "  lock-range: false", f"  aggregation: {S_NORMS[spec.output_aggregation(v)].fll}",
+                f"  defuzzifier: {defuzz}", f"  default: {no_fire}",
+                f"  lock-previous: {'true' if v.lock_previous else 'false'}"]
         out += [f"  term: {t.label} {term_text(spec, v, t)}" for t in v.own_terms]
-    out += ["RuleBlock: rules", "  enabled: true", f"  conjunction: {AND_NAMES[spec.and_op]}",
-            f"  disjunction: {OR_NAMES[spec.or_op]}", f"  implication: {T_NORMS[spec.implication].fll}",
-            "  activation: General"]
-    out += [f"  rule: {r}" for r in rules]
+    blocks = [("rules", spec.and_op, spec.or_op, spec.implication)] + \
+        [(b.name, b.and_op, b.or_op, b.implication) for b in spec.blocks]
+    for k, (name, and_op, or_op, imp) in enumerate(blocks):      # fuzzylite activates them in this order
+        out += [f"RuleBlock: {name}", "  enabled: true", f"  conjunction: {AND_NAMES[and_op]}",
+                f"  disjunction: {OR_NAMES[or_op]}", f"  implication: {T_NORMS[imp].fll}", "  activation: General"]
+        out += [f"  rule: {t}" for t, r in zip(rules, spec.rules) if r.block == k]
     return "\n".join(out) + "\n"

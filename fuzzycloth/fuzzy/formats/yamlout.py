@@ -21,6 +21,9 @@ def write(spec) -> str:
         out.append(f"kind: {spec.kind}")
     out += ["operators:", f"  and: {spec.and_op}", f"  or: {spec.or_op}", f"  implication: {spec.implication}",
             f"  aggregation: {spec.aggregation}"]
+    if spec.blocks:
+        out.append("blocks:")
+        out += [f"  {b.name}: {{and: {b.and_op}, or: {b.or_op}, implication: {b.implication}}}" for b in spec.blocks]
     for section, vs in (("inputs", spec.inputs), ("outputs", spec.outputs)):
         out.append(f"{section}:")
         for v in vs:
@@ -37,16 +40,22 @@ def write(spec) -> str:
                 out.append(f"    out_of_range: {v.out_of_range}")
             else:
                 out.append(f"    defuzzify: {v.defuzzify}")
+                if v.inference:
+                    out.append(f"    kind: {v.inference}")
+                if v.aggregation:
+                    out.append(f"    aggregation: {v.aggregation}")
+                if v.lock_previous:
+                    out.append("    lock_previous: true")
                 if v.no_fire is not None:
                     out.append(f"    no_fire: {'nan' if v.no_fire != v.no_fire else num(v.no_fire)}")
-            out.append("    terms:")
+            out.append("    terms:" if v.own_terms else "    terms: {}")
             for t in v.own_terms:
                 title = f"title: {_q(t.title)}, " if t.title else ""
                 out.append(f"      {t.label}: {{{title}shape: {t.shape}, params: [{', '.join(num(p) for p in t.params)}]}}")
     out.append("rules:")
     for r in spec.rules:
-        then = " and ".join(f"{c.variable} is {c.term}" for c in r.consequents)
-        if r.weight == 1.0 and not r.name:
+        then = " and ".join(f"{c.variable} is {c.words}" for c in r.consequents)
+        if r.weight == 1.0 and not r.name and not r.block:
             out.append(f"  - {_q(f'if {r.antecedent} then {then}')}")
         else:
             item = f"  - {{if: {_q(str(r.antecedent))}, then: {_q(then)}"
@@ -54,5 +63,7 @@ def write(spec) -> str:
                 item += f", weight: {num(r.weight)}"
             if r.name:
                 item += f", name: {_q(r.name)}"
+            if r.block:
+                item += f", block: {spec.blocks[r.block - 1].name}"
             out.append(item + "}")
     return "\n".join(out) + "\n"
