@@ -108,16 +108,25 @@ def cmd_rules_show(args) -> int:
     if s.description:
         print(f"  {s.description.strip()}")
     print(f"operators: and = {s.and_op}, or = {s.or_op}, implication = {s.implication}, aggregation = {s.aggregation}")
+    for k, b in enumerate(s.blocks, 1):
+        mine = [i for i, r in enumerate(s.rules, 1) if r.block == k]
+        print(f"rule block {b.name} (rules {', '.join(map(str, mine))}): and = {b.and_op}, or = {b.or_op}, "
+              f"implication = {b.implication}")
     print(f"system: {system_kind_line(s)}")
     for v in s.inputs + s.outputs:
         extra = ""
         if v.kind == "output":
             extra = f", defuzzify {v.defuzzify}, no_fire {v.no_fire if v.no_fire is not None else 'not set'}"
+            extra += f", {v.inference} (a hybrid system's)" if v.inference else ""
+            extra += f", aggregation {v.aggregation}" if v.aggregation else ""
+            extra += (", lock-previous (rules eval, rows in order: the previous row's value where no rule fires; "
+                      "a scene refuses it)") if v.lock_previous else ""
         else:
             extra = f", out of range: {v.out_of_range}"
         named = f" (in the file: '{v.title}')" if v.title else ""
-        points = f"{v.points} points" + (" (MATLAB samples 101)" if v.kind == "output" and s.kind == "mamdani" else "")
-        if v.kind == "output" and s.kind != "mamdani":
+        mamdani = v.kind == "output" and s.output_kind(v) == "mamdani"
+        points = f"{v.points} points" + (" (MATLAB samples 101)" if mamdani else "")
+        if v.kind == "output" and not mamdani:
             points = "its terms are functions of the inputs, not sampled"
         print(f"\n{v.kind} {v.name}{named}: universe [{v.universe[0]:g}, {v.universe[1]:g}], {points}{extra}")
         for t in v.own_terms:

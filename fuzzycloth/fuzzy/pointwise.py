@@ -41,11 +41,12 @@ def _no_fire(o: Variable) -> float:
 
 
 def difference(a, b) -> np.ndarray:
-    """|a - b|, with the same infinity on both sides (fuzzylite's Tsukamoto value where a sigmoid's
-    activation is 1) 0 rather than NaN."""
+    """|a - b|, 0 rather than NaN where both sides are the same infinity (fuzzylite's Tsukamoto
+    value where a sigmoid's activation is 1) or both NaN (a rule firing at 5e-324, whose set's area
+    underflows to 0); NaN where only one side is."""
     a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
     with np.errstate(invalid="ignore"):
-        return np.where(np.isinf(a) & (a == b), 0.0, np.abs(a - b))
+        return np.where((np.isinf(a) & (a == b)) | (np.isnan(a) & np.isnan(b)), 0.0, np.abs(a - b))
 
 
 # --- antecedents -----------------------------------------------------------------------------

@@ -158,8 +158,18 @@ def _with_default(path: Path, fld: Path):
     return cmp.describe(), max(cmp.max_rel.values())
 
 
+def matching(results) -> list:
+    """The files that import and match their published outputs within BOUND_REL of the range (with
+    the input terms' exact memberships, as fuzzylite evaluates them), NaN on the same rows."""
+    return [r for r in results if r.status == "imported" and r.exact_rel is not None and r.exact_rel <= BOUND_REL
+            and r.nan_mismatch == 0]
+
+
 def summary(results) -> str:
-    lines = []
+    imported = [r for r in results if r.status == "imported"]
+    published = [r for r in imported if r.max_rel is not None]
+    lines = [f"{len(imported)} of {len(results)} files import; {len(matching(results))} of the {len(published)} of "
+             f"those with published outputs match them within {BOUND_REL:g} of the range (exact memberships)"]
     for fmt in ("fis", "fll", "fcl"):
         mine = [r for r in results if r.fmt == fmt]
         imported = [r for r in mine if r.status == "imported"]
@@ -176,7 +186,8 @@ def summary(results) -> str:
         if exact:
             lines.append(f"     with the input terms' exact memberships (not skfuzzy's sampled ones): largest deviation "
                          f"{max(exact):.3g}")
-        lines.append(f"     {len(refused)} refused: " + ", ".join(f"{k} ({v})" for k, v in sorted(why.items())))
+        lines.append(f"     {len(refused)} refused" + (": " if refused else "")
+                     + ", ".join(f"{k} ({v})" for k, v in sorted(why.items())))
         retried = [r for r in refused if r.with_default_rel is not None]
         if retried:
             lines.append(f"     of those refused for NaN where no rule fires, {len(retried)} imported once given a "

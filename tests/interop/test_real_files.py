@@ -4,7 +4,9 @@ import pytest
 
 from fuzzycloth.errors import InputError
 
-from .survey import BOUND_REL, examples_root, files, summary, survey
+from pathlib import Path
+
+from .survey import BOUND_REL, construct, examples_root, files, summary, survey
 
 pytestmark = pytest.mark.skipif(examples_root() is None, reason="pyfuzzylite (test extra) is not installed")
 
@@ -27,6 +29,23 @@ def test_every_real_file_imports_or_is_refused_with_one_located_message(results)
                 "duplicate term", "must not be empty", "never evaluates user text",
                 "a condition can only name inputs",              # fuzzylite chains outputs
                 "a conclusion cannot be hedged", "evaluates to inf")), r.detail
+
+
+def test_how_many_of_fuzzylites_examples_import_and_match(results):
+    """Of fuzzylite's 72 example systems, the count that import and the count that match their
+    published outputs within BOUND_REL (exact memberships, NaN on the same rows); every refusal
+    names a construct the README lists as unsupported."""
+    from .survey import matching
+    assert len(results) == 72
+    imported = [r for r in results if r.status == "imported"]
+    assert len(imported) >= 70, [r.name for r in results if r.status == "refused"]
+    assert len(matching(results)) >= 68, [r.name for r in imported if r not in matching(results)]
+    readme = (Path(__file__).resolve().parents[2] / "README.md").read_text()
+    for r in results:
+        if r.status == "refused":
+            assert construct(r.detail) in ("Function term", "lock-previous"), r.detail
+            assert {"Function term": "`Function` terms", "lock-previous": "`lock-previous`"}[construct(r.detail)] \
+                in readme
 
 
 def test_imported_files_agree_with_their_published_outputs(results):
