@@ -96,6 +96,12 @@ EXCERPT_CHARS = _limit("excerpt_chars", 60, "characters",
                        "Longest piece of a user's value quoted in a message (longer ones are cut with '...').")
 
 # --- budgets: rule files ------------------------------------------------------------------------
+FORMULA_CHARS = _limit("formula_chars", 2_000, "characters",
+                       "Longest formula of a fuzzylite Function term (read into whitelisted numpy operations, "
+                       "never evaluated as code).")
+FORMULA_NODES = _limit("formula_nodes", 1_000, "nodes", "Most numbers, names and operations in one formula.")
+FORMULA_DEPTH = _limit("formula_depth", 200, "levels", "Deepest nesting of operations in one formula (walked "
+                       "without recursion; Python's parser itself stops at 200 nested parentheses).")
 TERMS = _limit("terms", 500, "terms", "Most terms in one rule file (all variables together).")
 RULES = _limit("rules", 10_000, "rules", "Most rules in one rule file.")
 TERM_POINTS = _limit("term_points", 2_000, "points",

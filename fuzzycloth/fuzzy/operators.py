@@ -120,7 +120,7 @@ TSUKAMOTO_INVERSES: dict[str, Callable] = {n: s.inverse for n, s in SHAPES.items
 
 # what a term's `shape:` and an output's `defuzzify:` may name, over all kinds (the schema's
 # enums); which of them a kind allows is checked with the meaning (fuzzy.rulefile)
-TERM_SHAPES = tuple(SHAPES) + tuple(SUGENO_TERMS)
+TERM_SHAPES = tuple(SHAPES) + tuple(SUGENO_TERMS) + ("function",)   # function: fuzzylite's formula term
 OUTPUT_DEFUZZIFIERS = tuple(DEFUZZIFIERS) + tuple(WEIGHTED)
 
 
@@ -130,7 +130,7 @@ def kind_allows(kind: str) -> tuple[tuple, tuple, str]:
         return tuple(SUGENO_TERMS), tuple(WEIGHTED), "wtaver"
     if kind == "tsukamoto":
         return tuple(TSUKAMOTO_INVERSES), tuple(WEIGHTED), "wtaver"
-    return tuple(SHAPES), tuple(DEFUZZIFIERS), "centroid"
+    return tuple(SHAPES) + ("function",), tuple(DEFUZZIFIERS), "centroid"
 
 
 def default_aggregation(kind: str) -> str:

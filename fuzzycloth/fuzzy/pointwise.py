@@ -286,7 +286,9 @@ def _aggregated(spec, o, grid, mfs, cuts, X, imps) -> np.ndarray:
     for r in range(mfs.shape[0]):
         m = np.interp(flat, grid, mfs[r]).reshape(X.shape)
         v = np.asarray(T_NORMS[imps[r]].compute(cuts[:, r:r + 1], m), dtype=float)
-        Y = v if Y is None else np.asarray(agg(Y, v), dtype=float)
+        # from 0, as fuzzylite's Aggregated.membership: s(0, v) = v for a membership in [0, 1]; a
+        # Function term's values below 0 are then lifted to 0 by a max aggregation, as there
+        Y = np.asarray(agg(np.zeros_like(v) if Y is None else Y, v), dtype=float)
     return np.where(np.isnan(X), np.nan, Y)
 
 
@@ -424,7 +426,7 @@ def _plain_point(spec, o: Variable, point: dict, conclusions: list) -> float:
         y = None
         for m, a, imp in sampled:
             v = float(T_NORMS[imp].compute(a, float(np.interp(xv, grid, m))))
-            y = v if y is None else float(agg(y, v))
+            y = float(agg(0.0 if y is None else y, v))       # from 0, as fuzzylite
         ys.append(0.0 if y is None else y)
     value = _plain_defuzz(xs, ys, o.defuzzify)
     return _no_fire(o) if value is None else value

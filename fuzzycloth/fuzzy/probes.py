@@ -98,6 +98,8 @@ def critical_points(v) -> np.ndarray:
     span = hi - lo
     pts = [lo, hi]
     for t in v.terms:
+        if t.shape not in SHAPES:
+            continue                # a Function term: no breakpoints known (its crossings are found below)
         shape = SHAPES[t.shape]
         pts += list((shape.breakpoints or (lambda _: []))(t.params))
         if shape.centre is not None:

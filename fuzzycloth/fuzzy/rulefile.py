@@ -24,7 +24,7 @@ from ..yamlsource import Document, load_document
 from .expressions import KEYWORDS, ParseError, parse_condition, parse_consequents
 from .membership import SHAPES, family_terms
 from .operators import SUGENO_TERMS, default_aggregation, kind_allows, skfuzzy_can_hold
-from .spec import Block, FuzzySystemSpec, Is, Rule, Term, Variable, atoms
+from .spec import FUNCTION, Block, FuzzySystemSpec, Is, Rule, Term, Variable, atoms
 
 DEFAULT_POINTS = 1001
 MEMBERSHIP_SLACK = 1e-6   # skfuzzy refuses a membership array past [0, 1] by more than this
@@ -441,6 +441,14 @@ def _variable(doc: Document, problems: ProblemList, name: str, kind: str, skip: 
         if misfit or not _kind_allows_shape(doc, problems, base + ("terms", label), kind, t, system):
             misfit = True      # said once per variable: the kind, not each term, is what is wrong
             continue
+        if t["shape"] == FUNCTION or "formula" in t:
+            if not _formula_term(doc, problems, base + ("terms", label), t):
+                continue
+            terms.append(Term(label, FUNCTION, (), key_loc, t.get("title", ""), formula=t["formula"]))
+            continue
+        if "params" not in t:
+            problems.error(key_loc, f"term '{label}' of '{name}' needs 'params' (its shape's parameters)")
+            continue
         if t["shape"] in SUGENO_TERMS:
             for msg in _sugeno_params(t, len(doc.data["inputs"])):
                 problems.error(doc.at(base + ("terms", label, "params")), f"term '{label}': {msg}")
@@ -469,10 +477,16 @@ def _variable(doc: Document, problems: ProblemList, name: str, kind: str, skip: 
     if not problems.errors:
         grid = var.grid
         for t in var.terms:
-            if t.shape not in SHAPES:
+            if t.shape not in SHAPES and t.shape != FUNCTION:
                 continue          # a Sugeno output function: no membership
             m = t.membership(grid)
             bad = ~np.isfinite(m) | (m < -MEMBERSHIP_SLACK) | (m > 1.0 + MEMBERSHIP_SLACK)
+            if bad.any() and t.shape == FUNCTION and np.isfinite(m).all():    # fuzzylite takes it as it is
+                k = int(np.argmax(np.maximum(m - 1.0, -m)))
+                problems.warning(t.location, f"term '{t.label}' of '{name}' (a formula) is {m[k]:.6g} at {name} = "
+                                 f"{grid[k]:g}, outside [0, 1] at {int(bad.sum())} of {var.points} points; kept as "
+                                 "fuzzylite keeps it (an aggregated set starts from 0, so a max lifts it to 0 there)")
+                continue
             if bad.any():
                 off = np.where(np.isfinite(m), np.maximum(m - 1.0, -m), np.inf)
                 k = int(np.argmax(off))   # the worst point (a non-number first)
@@ -489,6 +503,23 @@ def _variable(doc: Document, problems: ProblemList, name: str, kind: str, skip: 
                 problems.error(t.location, f"term '{t.label}' of '{name}' is zero everywhere on the universe's "
                                f"{var.points} points; widen it or refine the universe")
     return var
+
+
+def _formula_term(doc: Document, problems: ProblemList, path, t: dict) -> bool:
+    """A Function term (shape function, a formula of x): read by fuzzy.formula's whitelist, never
+    evaluated as code; an error located at the offending piece of the formula otherwise."""
+    from .formula import FormulaError, compiled
+    if t["shape"] != FUNCTION or "formula" not in t or "params" in t:
+        problems.error(doc.at(path, key=True), f"term '{path[-1]}': a formula term is {{shape: function, formula: "
+                       "TEXT}} (no params); other shapes take params, not a formula")
+        return False
+    try:
+        compiled(t["formula"], ("x",))
+    except FormulaError as e:
+        problems.error(_offset_locator(doc, path + ("formula",))(e.offset),
+                       f"term '{path[-1]}': {e.message} (a Function term is a formula of x)")
+        return False
+    return True
 
 
 def _system_kind(doc: Document) -> str:
@@ -796,7 +827,8 @@ def coverage_grid(spec: FuzzySystemSpec) -> dict[str, np.ndarray]:
     budget = coverage_budget(spec)
     extras = {}
     for v in spec.inputs:
-        extra = [p for t in v.terms for p in (SHAPES[t.shape].breakpoints or (lambda _: []))(t.params)]
+        extra = [p for t in v.terms if t.shape in SHAPES
+                 for p in (SHAPES[t.shape].breakpoints or (lambda _: []))(t.params)]
         extras[v.name] = np.clip(np.asarray(extra, dtype=float), *v.universe)
     per = max(2, int(budget ** (1.0 / n)))
     while True:

@@ -9,6 +9,8 @@ import numpy as np
 from ..errors import Location
 from .membership import SHAPES, hedged
 
+FUNCTION = "function"        # fuzzylite's Function term: a formula (fuzzy.formula), not a shape of the registry
+
 
 def _words(hedges: tuple, base: str | None, label: str) -> str:
     return " ".join(hedges + ((base,) if base else ())) if hedges else label
@@ -28,6 +30,7 @@ class Term:
     title: str = ""                  # the name as a foreign file spells it, where that is no identifier
     hedges: tuple[str, ...] = ()      # a derived term `very cold`: its hedges (membership.HEDGES) ...
     base: str | None = None           # ... and the term they modify (None for `any`), whose shape it has
+    formula: str = ""                 # shape 'function' (fuzzylite's Function term): a formula of x
 
     @property
     def shown(self) -> str:
@@ -37,7 +40,12 @@ class Term:
         # a steep sigmoid overflows np.exp to inf, whose membership (0 or 1) is right: no
         # RuntimeWarning may reach the user's terminal among the messages
         with np.errstate(all="ignore"):
-            m = np.asarray(SHAPES[self.shape].evaluate(universe, self.params), dtype=float)
+            if self.shape == FUNCTION:
+                from .formula import compiled
+                m = np.broadcast_to(compiled(self.formula, ("x",)).evaluate({"x": universe}), np.shape(universe))
+                m = np.asarray(m, dtype=float)
+            else:
+                m = np.asarray(SHAPES[self.shape].evaluate(universe, self.params), dtype=float)
             return hedged(m, self.hedges) if self.hedges else m
 
     @property
@@ -234,7 +242,9 @@ class FuzzySystemSpec:
             ("outputs of several kinds or aggregations", any(o.inference or o.aggregation for o in self.outputs)),
             ("lock-previous", any(o.lock_previous for o in self.outputs)),
             ("hedged conclusions", any(r.hedges for r in self.rules)),
-            ("outputs named in conditions", self.chained)) if yes]
+            ("outputs named in conditions", self.chained),
+            ("Function terms", any(t.shape == FUNCTION for v in self.inputs + self.outputs for t in v.terms)))
+            if yes]
         return ", ".join(used)
 
     def variable(self, name: str) -> Variable:

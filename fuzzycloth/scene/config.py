@@ -817,8 +817,13 @@ def _check_controller_rules(doc: Document, p: ProblemList, ctl: ControllerConfig
                     f"with controller.{key} ({one_of(names)})")
         else:
             chosen[key] = names[0]
+    named_at = _at(doc, ('stepper', 'controller', 'rules'))
+    for t in (t for v in spec.inputs + spec.outputs for t in v.terms if t.shape == "function"):
+        p.error(t.location, f"term '{t.label}' is a Function term (a formula), which fuzzycloth evaluates in "
+                "'rules show' and 'rules eval' but a cloth controller does not take (its scaling reads each "
+                f"term's centre; the rule file is named at {named_at}); give the term as a shape")
+        break
     for o in spec.outputs:     # the cloth needs a number at every node and step
-        named_at = _at(doc, ('stepper', 'controller', 'rules'))
         if o.name == chosen.get("output") and o.lock_previous:
             p.error(o.location, f"output '{o.name}' keeps the previous value where no rule fires (lock-previous), "
                     "a state over rows that a cloth controller, evaluating every node at once, does not keep (the "

@@ -15,12 +15,15 @@ from .test_terms import ALL_TERMS_FLL
 
 SEEDS = {".fis": (DATA / "fuzzylite" / "shower.fis").read_text(), ".fll": TIPPER_FLL, ".fll2": ALL_TERMS_FLL,
          ".fcl": (DATA / "fuzzylite" / "shower.fcl").read_text(),
-         ".fcl2": (DATA / "jfuzzylogic" / "tipper.fcl").read_text()}
+         ".fcl2": (DATA / "jfuzzylogic" / "tipper.fcl").read_text(),
+         ".fll3": TIPPER_FLL.replace("term: cheap Triangle 0.000 5.000 10.000",
+                                     "term: cheap Function lt(x, 5) * x / 5 + ge(x, 5) * max(0, (10 - x) / 5)")}
 TOKENS = ["nan", "inf", "-inf", "1e400", "1e-320", "0", "-1", "(", ")", ",", ":", ";", "=", "[", "]", "'", "\0",
           "not", "very", "any", "with", "and", "or", "is", "if", "then", "RULE", "TERM", "END_FUZZIFY",
           "RuleBlock:", "[Rules]", "[Input1]", "MF1=", "Triangle", "Discrete", "\n", " " * 3, "x" * 300,
           "somewhat", "extremely", "seldom", "Cosine", "Concave", "Spike", "SemiEllipse", "Arc", "Binary",
-          "Rectangle", "Ramp", "Trapezoid", "1.2", "-2.4", "0.3", "0.333 inf", "-inf 0"]
+          "Rectangle", "Ramp", "Trapezoid", "1.2", "-2.4", "0.3", "0.333 inf", "-inf 0",
+          "Function", "x", "^", "**", "__import__", "lambda", "sin(", "pow(x, ", "(" * 60, "x.y", "'a'", "eq(x,1)"]
 
 
 @st.composite
@@ -75,3 +78,37 @@ def test_inputs_the_fuzzer_broke():
             check_foreign(f"found{suffix}", text)
         except InputError as e:
             assert e.problems[0].location.line > 0
+
+
+FORMULA_TOKENS = ["x", "1", "0.5", "-", "+", "*", "/", "%", "^", "**", "(", ")", ",", "sin", "lt", "pow", "pi",
+                  "and", "or", "~", "__class__", ".", "lambda", "y", "[", "]", "'", "=", "exp", "1e308", " "]
+
+
+@settings(max_examples=int(os.environ.get("FUZZYCLOTH_FUZZ_EXAMPLES", 300)), deadline=None)
+@given(st.lists(st.sampled_from(FORMULA_TOKENS), max_size=40))
+def test_the_formula_reader_accepts_or_locates_and_never_runs_code(tokens):
+    """Any text gives a Formula whose evaluation is a float array, or one FormulaError with an
+    offset inside the text; nothing but the whitelist is reached (no name lookup, no call of
+    anything outside fuzzylite's function list)."""
+    import numpy as np
+    from fuzzycloth.fuzzy.formula import FUNCTIONS, FormulaError, parse
+    text = " ".join(tokens)
+    try:
+        f = parse(text, ("x",))
+    except FormulaError as e:
+        assert 0 <= e.offset <= len(text), (text, e.offset)
+        return
+    assert f.names <= {"x"}
+    y = f.evaluate({"x": np.linspace(-2, 2, 5)})
+    assert np.asarray(y).dtype == float
+    called = set()
+    stack = [f.tree]
+    while stack:
+        node = stack.pop()
+        if node[0] == "call":
+            called.add(node[1])
+            stack.extend(node[2])
+    known = {fn for _, fn in FUNCTIONS.values()}
+    import fuzzycloth.fuzzy.formula as formula
+    known |= set(formula._BINARY.values()) | set(formula._UNARY.values())
+    assert all(c in known or getattr(c, "__name__", "") == "<lambda>" for c in called)

@@ -30,6 +30,7 @@ CONSTRUCTS = {
     "outputs in conditions": ["mamdani/laundry.fll", "mamdani/simple_dimmer_chained.fll",
                               "mamdani/simple_dimmer_inverse.fll"],
     "infinite Tsukamoto values": ["tsukamoto/tsukamoto.fll"],
+    "Function terms": ["terms/function.fll"],
 }
 FILES = [(c, f) for c, fs in CONSTRUCTS.items() for f in fs]
 
@@ -220,3 +221,67 @@ def test_a_rule_repeated_in_another_block_is_no_repeat(tmp_path):
     p.write_text(text)
     report = check_rules(p)
     assert not [w for w in report.warnings if "repeats" in w.message]
+
+
+# (pyfuzzylite 8 reads no unary '-' (it has '.-' and '~'), fails on min/max of two arrays (np.min(a, b)) and
+# adds two of its comparisons as booleans (True + True = True); fuzzycloth reads '-x', takes min/max
+# elementwise and its comparisons as 1.0 / 0.0: those are not compared here)
+FORMULAS = ["lt(x, 0.333) * (x - 0) / (0.333 - 0) + gt(x, 0.333) * (0.666 - x) / (0.666 - 0.333) + eq(x, 0.333)",
+            "2 * x ^ 2 - 1", "x ^ 2 ^ 0.5", "3 * (x - 1) / 2 - x", "sin(x) / x", "pow(x, 3) % 0.7",
+            "sqrt(abs(x)) * exp(x)", "atan2(x, 0.5) + fmod(x, 0.3) + pi", "le(x, 0.5) * 2 + 0.5 * ge(x, 0.5)",
+            "neq(x, 0.5) * cos(x) + floor(x * 3) - ceil(x) + round(x * 10) / 10", "tanh(x) + log1p(x) + log10(x + 1)",
+            "~x + 1", "x and 1 or 0", "1 - x ^ 3 * 2 / 4 + x % 0.3"]
+
+
+@pytest.mark.parametrize("text", FORMULAS)
+def test_formulas_evaluate_as_pyfuzzylites_function_term(text):
+    from fuzzycloth.fuzzy.formula import parse
+    x = np.linspace(-1.0, 1.0, 401)
+    ours = parse(text, ("x",)).evaluate({"x": x})
+    with np.errstate(all="ignore"):
+        theirs = np.asarray(fl.Function.create("f", text).membership(x), dtype=float)
+    assert np.array_equal(np.isnan(ours), np.isnan(theirs)), text
+    ok = np.isfinite(theirs)
+    assert np.allclose(ours[ok], theirs[ok], rtol=1e-12, atol=1e-12), text
+
+
+@pytest.mark.parametrize("text, offset, words", [
+    ("__import__('os')", 11, "unexpected character"), ("x.real", 0, "'Attribute' is not allowed"),
+    ("2 * y + 1", 4, "unknown name 'y'"), ("1 + sin(x, 1)", 4, "sin takes 1 argument, got 2"),
+    ("foo(x)", 0, "'foo' is not one of fuzzylite's functions"), ("(lambda: 1)()", 7, "unexpected character ':'"),
+    ("sin(x=1)", 5, "unexpected character '='"), ("x[0]", 1, "unexpected character '['"),
+    ("x if x else 1", 0, "'IfExp' is not allowed"), ("1 +", None, "not a formula"),
+])
+def test_formulas_outside_the_whitelist_are_refused_at_the_piece(text, offset, words):
+    from fuzzycloth.fuzzy.formula import FormulaError, parse
+    with pytest.raises(FormulaError) as e:
+        parse(text, ("x",))
+    assert words in e.value.message, e.value.message
+    assert e.value.offset == offset if offset is not None else 0 <= e.value.offset <= len(text)
+
+
+def test_a_formula_is_bounded():
+    from fuzzycloth.fuzzy.formula import FormulaError, parse
+    for text, words in (("x + " * 600 + "x", "formula_chars"), ("~" * 300 + "x", "formula_depth"),
+                        ("*".join(["(x+x+x+x+x+x+x+x+x+x)"] * 90), "formula_nodes"), ("(" * 300 + "x" + ")" * 300, "not a formula")):
+        with pytest.raises(FormulaError) as e:
+            parse(text, ("x",))
+        assert words in e.value.message, e.value.message
+
+
+def test_a_yaml_function_term_is_located_at_its_mistake(tmp_path):
+    p = tmp_path / "f.yaml"
+    p.write_text("format: fuzzycloth/rules\nversion: 1\n"
+                 "inputs:\n  a: {universe: [0, 1], terms: {lo: {shape: trimf, params: [0, 0, 1]}}}\n"
+                 "outputs:\n  y:\n    universe: [0, 1]\n    no_fire: 0\n    terms:\n"
+                 "      p: {shape: function, formula: \"x * z\"}\n"
+                 "rules: ['if a is lo then y is p']\n")
+    with pytest.raises(InputError) as e:
+        check_rules(p)
+    loc = e.value.problems[0].location
+    assert p.read_text().split("\n")[loc.line - 1][loc.col - 1] == "z", loc
+    assert "unknown name 'z'" in e.value.problems[0].message
+    p.write_text(p.read_text().replace("x * z", "min(1, 2 * x)"))
+    spec = check_rules(p).spec
+    assert pw.evaluate(spec, {"a": np.array([0.0])})["y"][0] == pytest.approx(
+        pw.evaluate_plain(spec, {"a": np.array([0.0])})["y"][0])

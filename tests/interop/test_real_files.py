@@ -38,14 +38,13 @@ def test_how_many_of_fuzzylites_examples_import_and_match(results):
     from .survey import matching
     assert len(results) == 72
     imported = [r for r in results if r.status == "imported"]
-    assert len(imported) >= 70, [r.name for r in results if r.status == "refused"]
-    assert len(matching(results)) >= 68, [r.name for r in imported if r not in matching(results)]
+    assert len(imported) >= 71, [r.name for r in results if r.status == "refused"]
+    assert len(matching(results)) >= 69, [r.name for r in imported if r not in matching(results)]
     readme = (Path(__file__).resolve().parents[2] / "README.md").read_text()
     for r in results:
         if r.status == "refused":
-            assert construct(r.detail) in ("Function term", "lock-previous"), r.detail
-            assert {"Function term": "`Function` terms", "lock-previous": "`lock-previous`"}[construct(r.detail)] \
-                in readme
+            assert construct(r.detail) == "lock-previous", r.detail
+            assert "`lock-previous`" in readme
 
 
 def test_imported_files_agree_with_their_published_outputs(results):

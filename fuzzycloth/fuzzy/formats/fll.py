@@ -259,9 +259,11 @@ def _variable_property(b: Builder, kind: str, name: str, key: str, value: str, n
             b.mark(base + ("terms", label), n, vcol, key=True)
             b.mark(base + ("terms", label, "params"), n, pcol)
             return
-        if cls == "Function" and kind == "outputs":
-            b.refuse(n, vcol + value.find(cls), f"the term Function (a formula) is not read, since fuzzycloth never "
-                     "evaluates user text; write its formula as Constant or Linear terms")
+        if cls == "Function":       # a formula of x: read by fuzzy.formula's whitelist, never evaluated as code
+            v["terms"][label] = {"shape": "function", "formula": rest}
+            b.mark(base + ("terms", label), n, vcol, key=True)
+            b.mark(base + ("terms", label, "formula"), n, pcol)
+            return
         if cls in FL_REFUSED:
             b.refuse(n, vcol + value.find(cls), f"term '{label}' of '{name}': the term {cls} has no scikit-fuzzy "
                                                 f"equivalent; the nearest supported is {FL_REFUSED[cls]}")
@@ -350,6 +352,8 @@ DEFUZZ_NAMES = {v: k for k, v in DEFUZZIFIERS.items()}
 
 def term_text(spec, v, t) -> str:
     from ._write import refuse_term
+    if t.shape == "function":
+        return f"Function {t.formula}"
     if t.shape in SUGENO_TERMS:
         return f"{SUGENO_TERMS[t.shape].fll} " + " ".join(num(p) for p in t.params)
     if t.shape not in TO_FUZZYLITE:

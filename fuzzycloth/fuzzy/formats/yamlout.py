@@ -51,6 +51,9 @@ def write(spec) -> str:
             out.append("    terms:" if v.own_terms else "    terms: {}")
             for t in v.own_terms:
                 title = f"title: {_q(t.title)}, " if t.title else ""
+                if t.shape == "function":
+                    out.append(f"      {t.label}: {{{title}shape: function, formula: {_q(t.formula)}}}")
+                    continue
                 out.append(f"      {t.label}: {{{title}shape: {t.shape}, params: [{', '.join(num(p) for p in t.params)}]}}")
     out.append("rules:")
     for r in spec.rules:
