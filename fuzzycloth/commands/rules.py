@@ -312,7 +312,8 @@ def cmd_eval(args) -> int:
                                  check=check)
     for w in report.warnings:
         print(w, file=sys.stderr)
-    if getattr(args, "exact", False):       # the file's exact semantics, not the built evaluator's table
+    locked = any(o.lock_previous for o in report.spec.outputs)
+    if getattr(args, "exact", False) or locked:   # the file's exact semantics (lock-previous: rows in order)
         from ..fuzzy.pointwise import ExactEvaluator
         ev = ExactEvaluator(report.spec)
     out = args.output if args.output else "-"

@@ -126,8 +126,8 @@ OUTPUT_DEFUZZIFIERS = tuple(DEFUZZIFIERS) + tuple(WEIGHTED)
 
 def kind_allows(kind: str) -> tuple[tuple, tuple, str]:
     """(output term shapes, defuzzifiers, default defuzzifier) of a system kind."""
-    if kind == "sugeno":
-        return tuple(SUGENO_TERMS), tuple(WEIGHTED), "wtaver"
+    if kind == "sugeno":      # function: fuzzylite's Function term, a formula of the inputs
+        return tuple(SUGENO_TERMS) + ("function",), tuple(WEIGHTED), "wtaver"
     if kind == "tsukamoto":
         return tuple(TSUKAMOTO_INVERSES), tuple(WEIGHTED), "wtaver"
     return tuple(SHAPES) + ("function",), tuple(DEFUZZIFIERS), "centroid"

@@ -24,13 +24,14 @@ point and one rule at a time; the tests hold one against the other.
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 import numpy as np
 
 from .defuzzifiers import DEFUZZIFIERS
 from .operators import S_NORMS, T_NORMS, TSUKAMOTO_INVERSES, sugeno_value
 from .membership import HEDGES, hedged
-from .spec import And, Expr, FuzzySystemSpec, Is, Not, Or, Variable
+from .spec import FUNCTION, And, Expr, FuzzySystemSpec, Is, Not, Or, Variable
 
 MAMDANI_DEFUZZIFIERS = tuple(DEFUZZIFIERS)
 BLOCK_CELLS = 4_000_000      # floats of one block of Mamdani sets (rows x output points x rules)
@@ -153,37 +154,63 @@ def fired(spec: FuzzySystemSpec, x: dict) -> dict:
 
 
 # --- the fast version ------------------------------------------------------------------------
-def evaluate(spec: FuzzySystemSpec, inputs: dict, outputs: list[str] | None = None) -> dict:
+def evaluate(spec: FuzzySystemSpec, inputs: dict, outputs: list[str] | None = None,
+             previous: dict | None = None) -> dict:
     """{output: array} at the crisp inputs (arrays broadcast together), taken as given (the
-    caller clips them to the universe when its policy says so)."""
+    caller clips them to the universe when its policy says so). Outputs are computed in file
+    order (a Takagi-Sugeno Function term reads the outputs before it). An output with
+    lock-previous takes, where it is NaN, the value of the row before (rows in order, flattened),
+    the first row's from `previous` ({output: value}, updated to the last row's: the state a
+    caller carries from one block of rows to the next); without `previous`, each row alone."""
     x = {v.name: np.asarray(inputs[v.name], dtype=float) for v in spec.inputs}
     shape = np.broadcast_shapes(*(np.shape(v) for v in x.values()))
     degrees = conclusions(spec, x)
     xs = [np.broadcast_to(x[v.name], shape) for v in spec.inputs]
     out = {}
     for o in spec.outputs:
-        if outputs is not None and o.name not in outputs:
-            continue
+        locked = o.lock_previous and previous is not None
+        mine = replace(o, no_fire=None) if locked else o      # NaN where no rule fires, then the row before
         if spec.output_kind(o) == "mamdani":
-            out[o.name] = _mamdani(spec, o, degrees, shape)
+            y = _mamdani(spec, mine, degrees, shape)
         else:
-            out[o.name] = _weighted(spec, o, _term_weights(spec, o, degrees), xs, shape)
-    return out
+            y = _weighted(spec, mine, _term_weights(spec, o, degrees), xs, shape, dict(x, **out))
+        out[o.name] = _lock_previous(y, o, previous) if locked else y
+    return {k: v for k, v in out.items() if outputs is None or k in outputs}
 
 
-def _term_values(spec: FuzzySystemSpec, o: Variable, label: str, w: np.ndarray, xs: list) -> np.ndarray:
+def _lock_previous(y: np.ndarray, o: Variable, previous: dict) -> np.ndarray:
+    """fuzzylite's lock-previous over the rows in order: NaN takes the value before (the last
+    row's of the previous call first), then the default where still NaN."""
+    flat = np.array(y, dtype=float).reshape(-1)
+    last = float(previous.get(o.name, math.nan))
+    for i in range(flat.size):
+        if math.isnan(flat[i]):
+            flat[i] = last
+        else:
+            last = flat[i]
+    if flat.size:
+        previous[o.name] = flat[-1]
+    flat = np.where(np.isnan(flat), _no_fire(o), flat)
+    return flat.reshape(np.shape(y))
+
+
+def _term_values(spec: FuzzySystemSpec, o: Variable, label: str, w: np.ndarray, xs: list,
+                 values: dict | None = None) -> np.ndarray:
     t = o.term(label)
+    if t.shape == FUNCTION:          # fuzzylite's Function: the inputs, the outputs so far, x = the activation
+        from .formula import compiled
+        return np.broadcast_to(compiled(t.formula, spec.formula_names(o)).evaluate(dict(values or {}, x=w)), w.shape)
     if spec.output_kind(o) == "sugeno":
         return np.broadcast_to(sugeno_value(t.shape, t.params, xs), w.shape)
     with np.errstate(all="ignore"):
         return np.asarray(TSUKAMOTO_INVERSES[t.shape](w, t.params), dtype=float)
 
 
-def _weighted(spec, o: Variable, weights: dict, xs: list, shape) -> np.ndarray:
+def _weighted(spec, o: Variable, weights: dict, xs: list, shape, values: dict | None = None) -> np.ndarray:
     num = np.zeros(shape)
     den = np.zeros(shape)
     for label, w in weights.items():
-        z = _term_values(spec, o, label, w, xs)
+        z = _term_values(spec, o, label, w, xs, values)
         num = num + np.where(w > 0.0, w * z, 0.0)
         den = den + w
     fired = den > 0.0
@@ -340,9 +367,9 @@ def _segment_at(x1, w, y1, y2, a):
 
 
 # --- the plain version -----------------------------------------------------------------------
-def evaluate_plain(spec: FuzzySystemSpec, inputs: dict) -> dict:
-    """The obvious version of `evaluate`: one point at a time, rule by rule, in Python floats
-    where it can."""
+def evaluate_plain(spec: FuzzySystemSpec, inputs: dict, previous: dict | None = None) -> dict:
+    """The obvious version of `evaluate`: one point at a time, rule by rule, output by output,
+    in Python floats where it can (`previous`: as `evaluate`'s)."""
     x = {v.name: np.asarray(inputs[v.name], dtype=float) for v in spec.inputs}
     shape = np.broadcast_shapes(*(np.shape(v) for v in x.values()))
     flat = {k: np.broadcast_to(v, shape).reshape(-1) for k, v in x.items()}
@@ -352,7 +379,16 @@ def evaluate_plain(spec: FuzzySystemSpec, inputs: dict) -> dict:
         point = {k: float(v[i]) for k, v in flat.items()}
         fired = _plain_rules(spec, point)
         for o in spec.outputs:
-            out[o.name][i] = _plain_point(spec, o, point, fired)
+            locked = o.lock_previous and previous is not None
+            y = _plain_point(spec, replace(o, no_fire=None) if locked else o, point, fired)
+            if locked:
+                if y != y:
+                    y = previous.get(o.name, math.nan)
+                previous[o.name] = y
+                if y != y:
+                    y = _no_fire(o)
+            out[o.name][i] = y
+            point[o.name] = y              # what a later output's Function term reads
     return {k: v.reshape(shape) for k, v in out.items()}
 
 
@@ -404,9 +440,14 @@ def _plain_point(spec, o: Variable, point: dict, conclusions: list) -> float:
         num = den = 0.0
         xs = [point[v.name] for v in spec.inputs]
         for term, w in grouped.values():
-            if w > 0.0:
+            if w > 0.0 and term.shape == FUNCTION:
+                from .formula import parse
+                names = spec.formula_names(o)
+                z = float(parse(term.formula, names).evaluate({n: point[n] for n in names if n != "x"} | {"x": w}))
+            elif w > 0.0:
                 z = (float(sugeno_value(term.shape, term.params, xs)) if kind == "sugeno"
                      else float(TSUKAMOTO_INVERSES[term.shape](np.float64(w), term.params)))
+            if w > 0.0:
                 num += w * z
             den += w
         if den <= 0.0:
@@ -468,6 +509,10 @@ class ExactEvaluator:
     def __init__(self, spec: FuzzySystemSpec):
         self.spec = spec
         self.deviation = _ExactDeviation()
+        # lock-previous (fuzzylite's): the rows evaluated so far, in order, are the state of the next
+        self.previous: dict | None = {} if any(o.lock_previous for o in spec.outputs) else None
+        if self.previous is not None:
+            self.method = "pointwise (exact), rows in order (lock-previous)"
 
     def out_of_range(self, name: str) -> str:
         return self.spec.variable(name).out_of_range
@@ -481,7 +526,7 @@ class ExactEvaluator:
                 raise RefusedInput(f"'{v.name}' outside its universe [{v.universe[0]:g}, {v.universe[1]:g}]")
             x[v.name] = np.clip(a, *v.universe)
         with np.errstate(all="ignore"):
-            return evaluate(self.spec, x)
+            return evaluate(self.spec, x, previous=self.previous)
 
 
 class _ExactDeviation:

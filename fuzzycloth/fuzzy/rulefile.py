@@ -24,7 +24,7 @@ from ..yamlsource import Document, load_document
 from .expressions import KEYWORDS, ParseError, parse_condition, parse_consequents
 from .membership import SHAPES, family_terms
 from .operators import SUGENO_TERMS, default_aggregation, kind_allows, skfuzzy_can_hold
-from .spec import FUNCTION, Block, FuzzySystemSpec, Is, Rule, Term, Variable, atoms
+from .spec import FUNCTION, Block, FuzzySystemSpec, Is, Rule, Term, Variable, atoms, formula_names
 
 DEFAULT_POINTS = 1001
 MEMBERSHIP_SLACK = 1e-6   # skfuzzy refuses a membership array past [0, 1] by more than this
@@ -278,6 +278,9 @@ def _pointwise_stage(spec: FuzzySystemSpec, problems: ProblemList) -> None:
             problems.warning(o.location, f"output '{o.name}' is {y[o.name][bad[0]]} at {at}, where a rule fires "
                              "with activation 1 on a term that reaches 1 only at infinity (a sigmoid), as fuzzylite "
                              "gives it; a scene refuses such an output")
+        elif bad.size and any(t.shape == FUNCTION for t in o.terms):
+            problems.warning(o.location, f"output '{o.name}' is {y[o.name][bad[0]]} at {at}, where a rule fires: "
+                             "its Function term gives that there (as fuzzylite does); a scene refuses such an output")
         elif bad.size:
             problems.error(o.location, f"output '{o.name}' evaluates to {y[o.name][bad[0]]} at {at} where a rule "
                            "fires; its terms and the rule weights must give a finite value wherever a rule fires"
@@ -442,7 +445,9 @@ def _variable(doc: Document, problems: ProblemList, name: str, kind: str, skip: 
             misfit = True      # said once per variable: the kind, not each term, is what is wrong
             continue
         if t["shape"] == FUNCTION or "formula" in t:
-            if not _formula_term(doc, problems, base + ("terms", label), t):
+            names = ("x",) if kind == "input" or system == "mamdani" else \
+                formula_names(doc.data["inputs"], doc.data["outputs"], name)
+            if not _formula_term(doc, problems, base + ("terms", label), t, names):
                 continue
             terms.append(Term(label, FUNCTION, (), key_loc, t.get("title", ""), formula=t["formula"]))
             continue
@@ -477,7 +482,7 @@ def _variable(doc: Document, problems: ProblemList, name: str, kind: str, skip: 
     if not problems.errors:
         grid = var.grid
         for t in var.terms:
-            if t.shape not in SHAPES and t.shape != FUNCTION:
+            if t.shape not in SHAPES and (t.shape != FUNCTION or (kind == "output" and system != "mamdani")):
                 continue          # a Sugeno output function: no membership
             m = t.membership(grid)
             bad = ~np.isfinite(m) | (m < -MEMBERSHIP_SLACK) | (m > 1.0 + MEMBERSHIP_SLACK)
@@ -505,7 +510,7 @@ def _variable(doc: Document, problems: ProblemList, name: str, kind: str, skip: 
     return var
 
 
-def _formula_term(doc: Document, problems: ProblemList, path, t: dict) -> bool:
+def _formula_term(doc: Document, problems: ProblemList, path, t: dict, names: tuple) -> bool:
     """A Function term (shape function, a formula of x): read by fuzzy.formula's whitelist, never
     evaluated as code; an error located at the offending piece of the formula otherwise."""
     from .formula import FormulaError, compiled
@@ -514,10 +519,10 @@ def _formula_term(doc: Document, problems: ProblemList, path, t: dict) -> bool:
                        "TEXT}} (no params); other shapes take params, not a formula")
         return False
     try:
-        compiled(t["formula"], ("x",))
+        compiled(t["formula"], names)
     except FormulaError as e:
         problems.error(_offset_locator(doc, path + ("formula",))(e.offset),
-                       f"term '{path[-1]}': {e.message} (a Function term is a formula of x)")
+                       f"term '{path[-1]}': {e.message} (a Function term here reads {', '.join(names)})")
         return False
     return True
 

@@ -16,6 +16,12 @@ def _words(hedges: tuple, base: str | None, label: str) -> str:
     return " ".join(hedges + ((base,) if base else ())) if hedges else label
 
 
+def formula_names(inputs, outputs, name: str) -> tuple:
+    """The inputs, the outputs before `name` and x: what a Takagi-Sugeno Function term may read."""
+    outputs = list(outputs)
+    return tuple(inputs) + tuple(outputs[:outputs.index(name)]) + ("x",)
+
+
 def hedged_label(hedges, base: str | None) -> str:
     """The label of the derived term `hedges... base` ('very_cold', 'any')."""
     return "_".join(tuple(hedges) + ((base,) if base else ()))
@@ -221,6 +227,14 @@ class FuzzySystemSpec:
             b = self.blocks[rule.block - 1]
             return b.and_op, b.or_op, b.implication
         return self.and_op, self.or_op, self.implication
+
+    def formula_names(self, v: Variable) -> tuple:
+        """The names a Function term of v reads: x (a fuzzy set's point); for a Takagi-Sugeno output
+        also the inputs and the outputs before it (fuzzylite's engine values, those outputs already
+        computed in this evaluation), x being the term's activation there."""
+        if v.kind != "output" or self.output_kind(v) == "mamdani":
+            return ("x",)
+        return formula_names(self.input_names, self.output_names, v.name)
 
     def output_kind(self, o: Variable) -> str:
         return o.inference or self.kind

@@ -105,7 +105,8 @@ def survey() -> list[Outcome]:
             continue
         from fuzzycloth.fuzzy.evaluator import Evaluator
         ev = Evaluator(report.spec)
-        cmp = evaluate_file(report.spec, fld, outside="clip", evaluator=ev)
+        locked = any(o.lock_previous for o in report.spec.outputs)     # rows in order: rules eval's own evaluator
+        cmp = evaluate_file(report.spec, fld, outside="clip", evaluator=None if locked else ev)
         if ev.pointwise:     # Sugeno, Tsukamoto, other operators: already the exact memberships
             exact = cmp
         else:

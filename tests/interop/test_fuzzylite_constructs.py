@@ -31,6 +31,7 @@ CONSTRUCTS = {
                               "mamdani/simple_dimmer_inverse.fll"],
     "infinite Tsukamoto values": ["tsukamoto/tsukamoto.fll"],
     "Function terms": ["terms/function.fll"],
+    "lock-previous, Takagi-Sugeno Function terms": ["takagi_sugeno/approximation.fll"],
 }
 FILES = [(c, f) for c, fs in CONSTRUCTS.items() for f in fs]
 
@@ -82,14 +83,15 @@ def test_fuzzylite_example_imports_and_agrees_with_pyfuzzylite_and_its_published
     spec = report.spec
     header, data = rows(path)
     x = {n: data[:, header.index(n)] for n in spec.input_names}
-    ours = pw.evaluate_rows(spec, x) if hasattr(pw, "evaluate_rows") else pw.evaluate(spec, x)
+    ours = pw.evaluate(spec, x, previous={})           # rows in order, as pyfuzzylite takes them
     some = slice(None, None, 37)            # the plain version, one point at a time, on every 37th row
-    plain = pw.evaluate_plain(spec, {n: v[some] for n, v in x.items()})
+    plain = pw.evaluate_plain(spec, {n: v[some] for n, v in x.items()}, previous={})
+    fast = pw.evaluate(spec, {n: v[some] for n, v in x.items()}, previous={})
     theirs = pyfuzzylite_rows(path, x)
     for o in spec.output_names:
         _agree(ours[o], theirs[o], _spread(spec, o), f"{name} {o} vs pyfuzzylite")
         _agree(ours[o], data[:, header.index(o)], _spread(spec, o), f"{name} {o} vs the published .fld")
-        _agree(plain[o], ours[o][some], 1e-9 * _spread(spec, o), f"{name} {o}: plain vs fast")
+        _agree(plain[o], fast[o], 1e-9 * _spread(spec, o), f"{name} {o}: plain vs fast")
 
 
 @pytest.mark.parametrize("construct, name", FILES, ids=[f for _, f in FILES])
@@ -102,9 +104,9 @@ def test_the_exported_fll_loads_in_pyfuzzylite_and_agrees(construct, name, tmp_p
     out.write_text(render(spec, ".fll"))
     header, data = rows(EXAMPLES / name)
     x = {n: data[:, header.index(n)] for n in spec.input_names}
-    ours = pw.evaluate(spec, x)
+    ours = pw.evaluate(spec, x, previous={})
     theirs = pyfuzzylite_rows(out, x)
-    again = pw.evaluate(check_rules(out).spec, x)
+    again = pw.evaluate(check_rules(out).spec, x, previous={})
     yaml = tmp_path / "exported.yaml"
     yaml.write_text(render(spec, ".yaml"))
     back = check_rules(yaml).spec
@@ -186,18 +188,25 @@ def test_a_yaml_input_without_terms_is_a_warning_not_an_error(tmp_path):
     assert y[0] == pytest.approx(0.5)
 
 
+def _scene_check(tmp_path, rules: Path, given: str, output: str):
+    """`fuzzycloth check` of the paper's flag scene driven by `rules` (its input and output named):
+    refused, exit 2, without a traceback."""
+    from .conftest import ROOT, run_cli
+    scene = (ROOT / "configs" / "paper_flag.yaml").read_text().replace(
+        "rules: ../rules/paper.yaml", f"rules: {rules}").replace(
+        "output: displacement", f"output: {output}").replace("input: effective_force", f"input: {given}")
+    (tmp_path / "scene.yaml").write_text(scene)
+    r = run_cli("check", tmp_path / "scene.yaml")
+    assert r.returncode == 2 and "Traceback" not in r.stderr, r.stderr
+    return r
+
+
 def test_an_infinite_tsukamoto_value_is_a_note_and_a_scene_refuses_it(tmp_path):
     report = check_rules(EXAMPLES / "tsukamoto/tsukamoto.fll")
     assert any("'Sigmoids' is inf at X = -10" in w.message for w in report.warnings)
     y = pw.evaluate(report.spec, {"X": np.array([-10.0, 0.0, 3.0])})["Sigmoids"]
     assert y[0] == np.inf and np.isfinite(y[2])
-    from .conftest import ROOT, run_cli
-    scene = (ROOT / "configs" / "paper_flag.yaml").read_text().replace(
-        "rules: ../rules/paper.yaml", f"rules: {EXAMPLES / 'tsukamoto/tsukamoto.fll'}").replace(
-        "output: displacement", "output: Sigmoids").replace("input: effective_force", "input: X")
-    (tmp_path / "scene.yaml").write_text(scene)
-    r = run_cli("check", tmp_path / "scene.yaml")
-    assert r.returncode == 2 and "Traceback" not in r.stderr
+    r = _scene_check(tmp_path, EXAMPLES / "tsukamoto/tsukamoto.fll", "X", "Sigmoids")
     assert "output 'Sigmoids' is infinite where a rule fires" in r.stderr + r.stdout
     assert "tsukamoto.fll:20:17: output 'Sigmoids' is infinite" in r.stderr
 
@@ -285,3 +294,26 @@ def test_a_yaml_function_term_is_located_at_its_mistake(tmp_path):
     spec = check_rules(p).spec
     assert pw.evaluate(spec, {"a": np.array([0.0])})["y"][0] == pytest.approx(
         pw.evaluate_plain(spec, {"a": np.array([0.0])})["y"][0])
+
+
+def test_lock_previous_carries_the_rows_before_across_calls_and_a_scene_refuses_it(tmp_path):
+    path = EXAMPLES / "takagi_sugeno/approximation.fll"
+    spec = check_rules(path).spec
+    assert [o.lock_previous for o in spec.outputs] == [True, True, False]
+    x = np.linspace(0.0, 10.0, 41)                  # at 10 no rule fires on outputFx: the row before's value
+    whole = pw.evaluate(spec, {"inputX": x}, previous={})["outputFx"]
+    state: dict = {}
+    halves = np.r_[pw.evaluate(spec, {"inputX": x[:30]}, previous=state)["outputFx"],
+                   pw.evaluate(spec, {"inputX": x[30:]}, previous=state)["outputFx"]]
+    assert np.isfinite(whole[-1]) and whole[-1] == whole[-2] and np.array_equal(halves, whole, equal_nan=True)
+    alone = pw.evaluate(spec, {"inputX": x})["outputFx"]                 # no state: each row alone
+    assert np.isnan(alone[-1]) and np.array_equal(alone[1:-1], whole[1:-1])
+    diff = pw.evaluate(spec, {"inputX": x}, previous={})["diffFx"]      # reads the locked outputFx
+    true = pw.evaluate(spec, {"inputX": x}, previous={})["trueFx"]
+    assert diff[-1] == pytest.approx(abs(whole[-1] - true[-1]))
+    from .conftest import run_cli
+    r = run_cli("rules", "eval", path, path.with_suffix(".fld"), "--clip", "-o", tmp_path / "out.csv")
+    assert r.returncode == 0, r.stderr
+    assert "rows in order (lock-previous)" in (tmp_path / "out.csv").read_text().split("\n")[1]
+    r = _scene_check(tmp_path, path, "inputX", "outputFx")
+    assert "approximation.fll:15:17: output 'outputFx' keeps the previous value" in r.stderr and "lock-previous" in r.stderr

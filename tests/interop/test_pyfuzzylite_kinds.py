@@ -41,8 +41,8 @@ def test_fuzzylites_sugeno_and_tsukamoto_examples_match_their_published_outputs(
 
 def test_how_many_sugeno_and_tsukamoto_examples_import():
     """The count of fuzzylite's Takagi-Sugeno and Tsukamoto examples that import (all refused
-    before Sugeno systems were read): the rest are refused for constructs outside this work
-    (terms skfuzzy lacks, lock-previous, unused inputs without terms, other conjunctions)."""
+    before Sugeno systems were read; 17 before inputs without terms, repeated labels, hedged
+    conclusions, lock-previous, Sugeno Function terms and infinite Tsukamoto values were): all."""
     imported = []
     for p in KIND_FILES:
         try:
@@ -50,7 +50,7 @@ def test_how_many_sugeno_and_tsukamoto_examples_import():
             imported.append(p.stem)
         except InputError:
             pass
-    assert len(KIND_FILES) == 22 and len(imported) >= 12, imported
+    assert len(KIND_FILES) == 22 and len(imported) == 22, sorted(set(p.stem for p in KIND_FILES) - set(imported))
 
 
 def _tsukamoto() -> FuzzySystemSpec:

@@ -38,8 +38,8 @@ def test_how_many_of_fuzzylites_examples_import_and_match(results):
     from .survey import matching
     assert len(results) == 72
     imported = [r for r in results if r.status == "imported"]
-    assert len(imported) >= 71, [r.name for r in results if r.status == "refused"]
-    assert len(matching(results)) >= 69, [r.name for r in imported if r not in matching(results)]
+    assert len(imported) == 72, [r.name for r in results if r.status == "refused"]
+    assert len(matching(results)) >= 70, [r.name for r in imported if r not in matching(results)]
     readme = (Path(__file__).resolve().parents[2] / "README.md").read_text()
     for r in results:
         if r.status == "refused":

@@ -323,8 +323,11 @@ def test_a_hedged_label_the_file_already_has_is_refused_at_the_hedge(tmp_path):
 
 
 def test_hedged_conclusions_and_terms_called_like_hedges():
-    with pytest.raises(InputError, match="a conclusion cannot be hedged"):
-        check_foreign("c.fll", ALL_TERMS_FLL.replace("then z is lo with 0.5", "then z is very lo"))
+    # a hedged conclusion is read (fuzzylite's: the hedge modifies the rule's degree), the term itself unchanged
+    spec = check_foreign("c.fll", ALL_TERMS_FLL.replace("then z is lo with 0.5", "then z is very lo")).spec
+    hedged = [r for r in spec.rules if r.hedges]
+    assert len(hedged) == 1 and hedged[0].hedges == (("very",),) and hedged[0].consequents[0].term == "lo"
+    assert str(hedged[0]).endswith("then z is very lo")
     # a hedge word with no term after it is a term's name
     spec = check_foreign("v.fll", ALL_TERMS_FLL.replace("term: cos ", "term: very ").replace(
         "if x is cos then", "if x is very then")).spec

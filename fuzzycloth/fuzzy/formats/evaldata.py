@@ -370,4 +370,7 @@ def _spec_and_evaluator(rules, evaluator):
     spec = rules if isinstance(rules, FuzzySystemSpec) else load_rules(rules)
     if evaluator is False:   # the spec alone
         return spec, None
+    if evaluator is None and any(o.lock_previous for o in spec.outputs):
+        from ..pointwise import ExactEvaluator       # rows in order: each takes the state of the rows before
+        return spec, ExactEvaluator(spec)
     return spec, evaluator or Evaluator(spec)

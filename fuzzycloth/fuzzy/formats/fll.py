@@ -17,18 +17,22 @@ activation, rule). Mapped onto scikit-fuzzy exactly:
 * input lock-range true -> out_of_range clip (fuzzylite clamps the input, as skfuzzy does);
   false -> out_of_range error (fuzzylite would evaluate the terms beyond the range, which a
   sampled universe cannot);
-* terms: every class of fuzzylite's but Constant, Linear and Function (membership.SHAPES holds
-  the map; infinite Triangle / Trapezoid feet and Binary directions read; a height of 1 only);
+* terms: every class of fuzzylite's (membership.SHAPES holds the map; infinite Triangle /
+  Trapezoid feet and Binary directions read; a height of 1 only); Function: a formula
+  (fuzzy.formula's whitelist, never evaluated as code); a repeated label binds the last term;
 * hedges: `not`, `very`, `somewhat`, `extremely`, `seldom`, `any`, in any number and order, on
-  the terms of conditions (the rule loader derives the hedged term, exactly fuzzylite's formula).
+  the terms of conditions (the rule loader derives the hedged term, exactly fuzzylite's formula)
+  and of conclusions (on the rule's degree, carried on to its later conclusions, as fuzzylite);
+* several RuleBlocks (YAML `blocks:`), outputs of several kinds and aggregations, outputs named
+  in conditions, lock-previous (YAML `lock_previous`).
 
-Function terms (formulas), the Custom weighted defuzzifiers, other norms, several rule blocks,
-disabled parts and lock-previous are refused.
+The Custom weighted defuzzifiers, other norms and disabled parts are refused.
 """
 from __future__ import annotations
 
 import re
 
+from ... import limits
 from ...errors import InputError, suggest
 from ...yamlsource import Document
 from ..operators import S_NORMS, SUGENO_TERMS, T_NORMS, WEIGHTED, default_aggregation
@@ -193,7 +197,8 @@ def _kind(b: Builder, ops: dict) -> None:
     for name, v in b.data["outputs"].items():
         weighted = v.get("defuzzify") in WEIGHTED
         shapes = {t["shape"] for t in v["terms"].values()}
-        sugeno = bool(shapes) and shapes <= set(SUGENO_TERMS)
+        # Constant, Linear and (with a weighted defuzzifier) Function terms: Takagi-Sugeno, as fuzzylite infers it
+        sugeno = bool(shapes) and shapes <= set(SUGENO_TERMS) | ({"function"} if weighted else set())
         if sugeno and not weighted or (shapes & set(SUGENO_TERMS) and not sugeno):
             line, col = _where(b, ("outputs", name))
             b.refuse(line, col, f"output '{name}' mixes Constant/Linear terms with fuzzy sets or has a defuzzifier "
@@ -314,9 +319,11 @@ def _variable_property(b: Builder, kind: str, name: str, key: str, value: str, n
         v["no_fire"] = d if d == d else "nan"       # nan: NaN where no rule fires, as fuzzylite gives
         b.mark(base + ("no_fire",), n, vcol)
     elif key in ("lock-previous", "lock-valid"):
-        if value.lower() == "true":
-            b.refuse(n, vcol, f"{key}: true keeps the previous output where no rule fires, a state scikit-fuzzy "
-                              "does not keep; use lock-previous: false and default: VALUE")
+        if value.lower() not in ("true", "false"):
+            b.refuse(n, vcol, f"{key} takes true or false, got '{limits.excerpt(value)}'")
+        if value.lower() == "true":     # the previous row's value where the output is NaN (rows in order)
+            v["lock_previous"] = True
+            b.mark(base + ("lock_previous",), n, vcol)
     elif key == "lock-range":
         pass
     else:
