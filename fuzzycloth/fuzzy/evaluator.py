@@ -414,9 +414,19 @@ class Evaluator:
     def _fired(self, x: dict) -> dict:
         """Per output: where some rule fires on a term that is not zero on the whole universe
         (elsewhere the evaluator gives no_fire and skfuzzy gives no value); for a pointwise
-        system, where its value is not no_fire because some rule fires."""
+        system, where its value is not no_fire because some rule fires (and gives a set with an
+        area: a rule at 5e-324 whose clipped set underflows to 0 gives no_fire there too)."""
         if self.pointwise:
-            return pointwise.fired(self.spec, {k: np.ravel(v) for k, v in x.items()})
+            flat = {k: np.ravel(v) for k, v in x.items()}
+            alive = pointwise.fired(self.spec, flat)
+            if any(self.spec.output_kind(o) == "mamdani" for o in self.spec.outputs):
+                with np.errstate(all="ignore"):
+                    value = pointwise.evaluate(self.spec, flat, [o.name for o in self.spec.outputs
+                                                                 if self.spec.output_kind(o) == "mamdani"])
+                for name, y in value.items():
+                    o = self.spec.variable(name)
+                    alive[name] = alive[name] & ~((y == o.no_fire) | (np.isnan(y) & (o.no_fire is None or o.no_fire != o.no_fire)))
+            return alive
         cuts, n = self._cuts(x)
         out = {}
         for o in self.spec.outputs:

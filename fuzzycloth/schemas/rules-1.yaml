@@ -68,6 +68,9 @@ $defs:
       type: object
       additionalProperties: false
       required: [shape]
+      if: {properties: {shape: {const: function}}}
+      then: {required: [formula]}
+      else: {required: [params]}
       properties:
         formula: {type: string, description: "shape function (fuzzylite's Function term): a formula of x, e.g. 'lt(x, 0.5) * 2 * x'; fuzzylite's functions and + - * / % ^"}
         title: {type: string, description: "the term's name as another tool's file spells it (any text); the key is the identifier rules use"}

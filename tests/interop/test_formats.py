@@ -120,7 +120,8 @@ REFUSED = [
     (".fll", TIPPER_FLL, "term: cheap Triangle 0.000 5.000 10.000", "term: cheap Triangle 0 inf 10", 17,
      ["infinite foot only on the outside"]),
     # (hedged conclusions and several rule blocks are read: tests/interop/test_fuzzylite_constructs.py)
-    (".fll", TIPPER_FLL, "lock-previous: false", "lock-previous: true", 16, ["previous output"]),
+    # (lock-previous is read: tests/interop/test_fuzzylite_constructs.py)
+    (".fll", TIPPER_FLL, "lock-previous: false", "lock-previous: maybe", 16, ["takes true or false, got 'maybe'"]),
     (".fll", TIPPER_FLL, "conjunction: Minimum", "conjunction: UnboundedSum", 22, ["UnboundedSum", "EinsteinProduct"]),
     # a misspelled section header reads as a property of the section above; enabled: maybe was
     # called "a disabled variable" (both found by a new user)
@@ -128,7 +129,7 @@ REFUSED = [
     (".fll", TIPPER_FLL, "enabled: true", "enabled: maybe", 3, ["enabled takes true or false, got 'maybe'"]),
     (".fcl", TIPPER_FCL, "ACT : MIN;", "ACT : MAX;", 40, ["ACT : MAX", "MIN, PROD, BDIF"]),
     (".fcl", TIPPER_FCL, "METHOD : COG;", "METHOD : COGS;", 29, ["sugeno system cannot have a trimf term",
-                                                             "'constant', 'linear'"]),
+                                                             "'constant', 'function', 'linear'"]),
     (".fcl", TIPPER_FCL, "ACCU : MAX;", "ACCU : MIN;", 33, ["ACCU : MIN", "MAX, ASUM, SUM, BSUM, NSUM"]),
     (".fcl", TIPPER_FCL, "END_FUZZIFY", "END_FUZIFY", 19, ["'END_FUZIFY' (did you mean 'END_FUZZIFY'?)",
                                                           "it has RANGE, TERM, END_FUZZIFY"]),

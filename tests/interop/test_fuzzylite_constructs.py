@@ -317,3 +317,57 @@ def test_lock_previous_carries_the_rows_before_across_calls_and_a_scene_refuses_
     assert "rows in order (lock-previous)" in (tmp_path / "out.csv").read_text().split("\n")[1]
     r = _scene_check(tmp_path, path, "inputX", "outputFx")
     assert "approximation.fll:15:17: output 'outputFx' keeps the previous value" in r.stderr and "lock-previous" in r.stderr
+
+
+def test_a_scene_refuses_a_function_term_located_at_it(tmp_path):
+    r = _scene_check(tmp_path, EXAMPLES / "terms/function.fll", "obstacle", "steer")
+    assert "function.fll:19:9: term 'left' is a Function term" in r.stderr, r.stderr
+
+
+def test_a_scene_binds_an_input_without_terms_like_any_input(tmp_path):
+    """sltbu_fl's control1 and control2 have no terms but enter its linear terms: a scene must say
+    what each input observes (it is refused without), as for any file with several inputs."""
+    r = _scene_check(tmp_path, EXAMPLES / "takagi_sugeno/matlab/sltbu_fl.fll", "distance", "control")
+    assert "'control1'" in r.stderr and "need 'observe'" in r.stderr, r.stderr
+
+
+@pytest.mark.parametrize("name, given", [("mamdani/simple_dimmer_chained.fll", "Ambient"),
+                                         ("terms/function.fll", "obstacle")])
+def test_the_built_table_agrees_with_the_pointwise_path_just_past_the_universes_end(name, given, tmp_path,
+                                                                                     monkeypatch):
+    """A rule firing at 5e-324 gives a set whose area underflows (no value, as in fuzzylite): such a
+    point is no table node, so the table gives the pointwise value just beside it (it gave NaN
+    from 0 up to the next node), and its claimed bound is a number."""
+    from fuzzycloth.fuzzy.evaluator import Evaluator
+    monkeypatch.setenv("FUZZYCLOTH_CACHE", "off")
+    spec = check_rules(EXAMPLES / name).spec
+    ev = Evaluator(spec)
+    # (at 1e-300 the chained dimmer's degrees are subnormal and its exact value moves by 2.5e-4 of
+    # the range, more than the table's bound: not tabulated, not claimed here)
+    x = {given: np.array([1e-12, 1e-9, 1e-6, 0.5, 1 - 1e-12])}
+    ours, exact = ev.evaluate(x), pw.evaluate(spec, x)
+    for o in spec.outputs:
+        assert np.isfinite(ev.deviation.bound[o.name])
+        assert np.all(np.abs(ours[o.name] - exact[o.name]) <= ev.deviation.bound[o.name] + 1e-12), (ours, exact)
+
+
+def test_a_yaml_rule_file_with_an_output_in_a_condition_and_blocks_round_trips(tmp_path):
+    p = tmp_path / "chained.yaml"
+    p.write_text("format: fuzzycloth/rules\nversion: 1\nblocks: {second: {and: product, implication: product}}\n"
+                 "inputs:\n  x:\n    universe: [0, 10]\n    terms:\n      lo: {shape: trimf, params: [-10, 0, 10]}\n"
+                 "      hi: {shape: trimf, params: [0, 10, 20]}\noutputs:\n  y:\n    universe: [0, 1]\n    no_fire: 0\n"
+                 "    terms:\n      lo: {shape: trimf, params: [-1, 0, 1]}\n      hi: {shape: trimf, params: [0, 1, 2]}\n"
+                 "rules:\n  - if x is lo then y is lo\n  - {if: x is hi and y is not lo, then: y is very hi, block: second}\n")
+    spec = check_rules(p).spec
+    assert spec.chained and spec.rules[1].block == 1 and spec.rules[1].hedges == (("very",),)
+    x = {"x": np.linspace(0, 10, 23)}
+    lo = np.clip(1 - x["x"] / 10, 0, 1)
+    hi = x["x"] / 10
+    second = pw.conclusions(spec, x)[1][0]
+    assert np.allclose(second, (hi * (1 - lo)) ** 2)          # product and, not y.lo (the degree so far), very
+    _agree(pw.evaluate(spec, x)["y"], pw.evaluate_plain(spec, x)["y"], 1e-9, "chained YAML: fast vs plain")
+    from fuzzycloth.fuzzy.formats import render
+    for suffix in (".yaml", ".fll"):
+        out = tmp_path / f"back{suffix}"
+        out.write_text(render(spec, suffix))
+        assert _same(check_rules(out).spec) == _same(spec), suffix
