@@ -53,8 +53,9 @@ def difference(a, b) -> np.ndarray:
 # --- antecedents -----------------------------------------------------------------------------
 def _membership(spec: FuzzySystemSpec, variable: str, term: str, x) -> np.ndarray:
     t = spec.variable(variable).term(term)
-    with np.errstate(all="ignore"):
-        return np.asarray(t.membership(np.asarray(x, dtype=float)), dtype=float)
+    a = np.asarray(x, dtype=float)
+    with np.errstate(all="ignore"):   # skfuzzy's functions take 1-d arrays: a grid (rules plot) is flattened
+        return np.asarray(t.membership(a.reshape(-1)), dtype=float).reshape(a.shape)
 
 
 def strength(spec: FuzzySystemSpec, e: Expr, x: dict, cache: dict | None = None, ops: tuple | None = None,

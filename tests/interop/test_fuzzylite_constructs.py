@@ -371,3 +371,20 @@ def test_a_yaml_rule_file_with_an_output_in_a_condition_and_blocks_round_trips(t
         out = tmp_path / f"back{suffix}"
         out.write_text(render(spec, suffix))
         assert _same(check_rules(out).spec) == _same(spec), suffix
+
+
+@pytest.mark.parametrize("name", ["hybrid/tipper.fll", "takagi_sugeno/matlab/tippersg.fll"])
+def test_rules_plot_draws_a_two_input_pointwise_system(name, tmp_path):
+    """The surface of a two-input system evaluated pointwise (a 121 x 121 grid, 2-d arrays: skfuzzy's
+    membership functions take 1-d ones) is drawn, not a traceback (it was, on main, for tippersg)."""
+    from .conftest import run_cli
+    r = run_cli("rules", "plot", EXAMPLES / name, "-o", tmp_path / "p.png", "--quiet")
+    assert r.returncode == 0 and (tmp_path / "p.png").stat().st_size > 0, r.stderr
+    spec = check_rules(EXAMPLES / name).spec
+    a, b = spec.inputs[:2]
+    xa, xb = np.meshgrid(np.linspace(*a.universe, 7), np.linspace(*b.universe, 5))
+    grid = pw.evaluate(spec, {a.name: xa, b.name: xb})
+    flat = pw.evaluate(spec, {a.name: xa.ravel(), b.name: xb.ravel()})
+    for o in spec.output_names:
+        assert grid[o].shape == (5, 7)
+        assert np.array_equal(grid[o].ravel(), flat[o], equal_nan=True)
