@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from . import pointwise
 from .probes import SAMPLE_KIND, SKFUZZY_SAMPLE, Deviation, input_sampling
 
 BOUND_MARGIN = 2.0             # the claimed bound is this times the largest deviation measured
@@ -118,7 +119,7 @@ def measure(ev, probes: dict, info: dict, oracle: Oracle, floors: dict | None = 
                 best[kind] = (0.0, {n: float(x[n][0]) for n in x})
                 continue
             ref = oracle.values(o, xs)
-            err = np.abs(mine[kind][o.name][ok] - ref)
+            err = pointwise.difference(mine[kind][o.name][ok], ref)
             errs[kind] = (xs, err)
             points += int(ok.sum())
             k = int(np.argmax(err))

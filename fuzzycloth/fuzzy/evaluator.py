@@ -79,7 +79,10 @@ class Evaluator:
         # within TABLE_BOUND of the range, else the exact path is used, with a note
         # grid (two inputs, asked for: its build costs 13-34 s of the exact path, worth it only
         # for many points): the exact path until fuzzy.grid has measured the table's bound
-        self.method = "table" if method == "auto" and len(spec.inputs) == 1 else \
+        # a Tsukamoto output (fuzzylite's) may be infinite where a sigmoid's activation is 1: no
+        # table can follow that, so such a system keeps the exact path
+        tabulate = len(spec.inputs) == 1 and not any(spec.output_kind(o) == "tsukamoto" for o in spec.outputs)
+        self.method = "table" if method == "auto" and tabulate else \
             ("exact" if method in ("auto", "grid") else method)
         self.tolerance = tolerance
         self.oversample = int(oversample)

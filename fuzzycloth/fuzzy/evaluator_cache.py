@@ -25,6 +25,7 @@ import numpy as np
 
 from .. import signed_cache
 from ..signed_cache import BadCacheEntry, checksum, member_header
+from . import pointwise
 from .exact import frozen
 from .probes import Deviation
 from .spec import FuzzySystemSpec
@@ -141,7 +142,7 @@ def spot_check(ev, table: dict, deviation: Deviation) -> None:
             raise BadCacheEntry(f"output '{o.name}': no rule fires at its recorded worst input")
         mine = trial.evaluate(xs)[o.name]
         ref = exact.values(xs, outputs=[o.name], twin=True)[o.name]   # no numba, no skfuzzy system
-        err = np.abs(mine - ref)
+        err = pointwise.difference(mine, ref)
         slack = 1e-9 * exact.ranges[o.name]
         claimed = float(deviation.max_abs[o.name])
         if not np.all(np.isfinite(err)):

@@ -34,7 +34,7 @@ class ExactPath:
         self.pointwise = pointwise_path
         self.prepared = Prepared(spec)
         self.sets = self._output_sets()
-        self.ranges = {o.name: o.universe[1] - o.universe[0] for o in spec.outputs}
+        self.ranges = {o.name: o.span for o in spec.outputs}
 
     def __setstate__(self, state):
         # numpy unpickles arrays writeable: keep them read-only in the receiving process too
@@ -66,7 +66,7 @@ class ExactPath:
     def cuts(self, x: dict):
         """({output: (n, T) cut levels of the terms some rule names}, n) at the points x."""
         flat = {k: np.ravel(a) for k, a in x.items()}
-        act = self.prepared.activations(flat)
+        act = self.prepared.activations(flat) if not self.spec.extended else self._pointwise_cuts(flat)
         n = flat[self.spec.inputs[0].name].size
         cuts = {}
         for o in self.spec.outputs:
@@ -74,6 +74,16 @@ class ExactPath:
             cuts[o.name] = (np.stack([np.broadcast_to(act[(o.name, t)], (n,)) for t in labels], axis=1)
                             if labels else np.zeros((n, 0)))  # (n, T)
         return cuts, n
+
+    def _pointwise_cuts(self, flat: dict) -> dict:
+        """{(output, term): the largest degree a rule gives it}, in fuzzylite's order of rules (a
+        system with blocks, outputs in conditions or hedged conclusions: where its table bends)."""
+        act: dict = {}
+        for rule, ds in zip(self.spec.rules, pointwise.conclusions(self.spec, flat)):
+            for c, d in zip(rule.consequents, ds):
+                key = (c.variable, c.term)
+                act[key] = d if key not in act else np.maximum(act[key], d)
+        return act
 
     def values(self, x: dict, outputs=None, twin: bool = False) -> dict:
         """skfuzzy's aggregation and defuzzification at every point where some rule fires
@@ -138,9 +148,19 @@ class ExactPath:
     def fired(self, x: dict) -> dict:
         """Per output: where some rule fires on a term that is not zero on the whole universe
         (elsewhere the evaluator gives no_fire and skfuzzy gives no value); for a pointwise
-        system, where its value is not no_fire because some rule fires."""
+        system, where its value is not no_fire because some rule fires (and gives a set with an
+        area: a rule at 5e-324 whose clipped set underflows to 0 gives no_fire there too)."""
         if self.pointwise:
-            return pointwise.fired(self.spec, {k: np.ravel(v) for k, v in x.items()})
+            flat = {k: np.ravel(v) for k, v in x.items()}
+            alive = pointwise.fired(self.spec, flat)
+            if any(self.spec.output_kind(o) == "mamdani" for o in self.spec.outputs):
+                with np.errstate(all="ignore"):
+                    value = pointwise.evaluate(self.spec, flat, [o.name for o in self.spec.outputs
+                                                                 if self.spec.output_kind(o) == "mamdani"])
+                for name, y in value.items():
+                    o = self.spec.variable(name)
+                    alive[name] = alive[name] & ~((y == o.no_fire) | (np.isnan(y) & (o.no_fire is None or o.no_fire != o.no_fire)))
+            return alive
         cuts, n = self.cuts(x)
         out = {}
         for o in self.spec.outputs:

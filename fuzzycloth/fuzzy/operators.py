@@ -120,17 +120,17 @@ TSUKAMOTO_INVERSES: dict[str, Callable] = {n: s.inverse for n, s in SHAPES.items
 
 # what a term's `shape:` and an output's `defuzzify:` may name, over all kinds (the schema's
 # enums); which of them a kind allows is checked with the meaning (fuzzy.rulefile)
-TERM_SHAPES = tuple(SHAPES) + tuple(SUGENO_TERMS)
+TERM_SHAPES = tuple(SHAPES) + tuple(SUGENO_TERMS) + ("function",)   # function: fuzzylite's formula term
 OUTPUT_DEFUZZIFIERS = tuple(DEFUZZIFIERS) + tuple(WEIGHTED)
 
 
 def kind_allows(kind: str) -> tuple[tuple, tuple, str]:
     """(output term shapes, defuzzifiers, default defuzzifier) of a system kind."""
-    if kind == "sugeno":
-        return tuple(SUGENO_TERMS), tuple(WEIGHTED), "wtaver"
+    if kind == "sugeno":      # function: fuzzylite's Function term, a formula of the inputs
+        return tuple(SUGENO_TERMS) + ("function",), tuple(WEIGHTED), "wtaver"
     if kind == "tsukamoto":
         return tuple(TSUKAMOTO_INVERSES), tuple(WEIGHTED), "wtaver"
-    return tuple(SHAPES), tuple(DEFUZZIFIERS), "centroid"
+    return tuple(SHAPES) + ("function",), tuple(DEFUZZIFIERS), "centroid"
 
 
 def default_aggregation(kind: str) -> str:
@@ -144,13 +144,15 @@ def skfuzzy_can_hold(spec) -> bool:
     aggregation (skfuzzy clips each term at its largest cut and takes the maximum), and the and/or
     operators its rules are given (min or product, max or probabilistic sum)."""
     return (spec.kind == "mamdani" and spec.implication == "min" and spec.aggregation == "max"
-            and spec.and_op in SKFUZZY_AND and spec.or_op in SKFUZZY_OR)
+            and spec.and_op in SKFUZZY_AND and spec.or_op in SKFUZZY_OR and not spec.extended)
 
 
 def why_not_skfuzzy(spec) -> str:
     """Why skfuzzy cannot hold a system, in a few words ('' when it can)."""
     if spec.kind != "mamdani":
         return "skfuzzy is Mamdani only, with min implication and max aggregation"
+    if spec.extended:
+        return f"skfuzzy holds one Mamdani rule base; this file uses {spec.extended} (fuzzylite's)"
     asked = [f"{what} {name}" for what, name, ok in (
         ("implication", spec.implication, ("min",)), ("aggregation", spec.aggregation, ("max",)),
         ("and", spec.and_op, SKFUZZY_AND), ("or", spec.or_op, SKFUZZY_OR)) if name not in ok]

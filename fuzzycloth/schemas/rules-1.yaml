@@ -21,6 +21,17 @@ properties:
       or: {x-enum-from: "fuzzycloth.fuzzy.operators:OR_OPERATORS"}
       implication: {x-enum-from: "fuzzycloth.fuzzy.operators:IMPLICATIONS", description: "how a rule's strength cuts its term (Mamdani)"}
       aggregation: {x-enum-from: "fuzzycloth.fuzzy.operators:AGGREGATIONS", description: "how the rules on one output are joined"}
+  blocks:
+    type: object
+    description: "rule blocks after the first (fuzzylite's RuleBlock): each its own and/or and implication; a rule says 'block: NAME' (the others are in the first, with 'operators')"
+    propertyNames: {$ref: "#/$defs/name"}
+    additionalProperties:
+      type: object
+      additionalProperties: false
+      properties:
+        and: {x-enum-from: "fuzzycloth.fuzzy.operators:AND_OPERATORS"}
+        or: {x-enum-from: "fuzzycloth.fuzzy.operators:OR_OPERATORS"}
+        implication: {x-enum-from: "fuzzycloth.fuzzy.operators:IMPLICATIONS"}
   inputs:
     type: object
     minProperties: 1
@@ -48,20 +59,29 @@ $defs:
     maxItems: 2
     description: "[low, high]"
   terms:
-    type: object
+    $ref: "#/$defs/term_map"
     minProperties: 1
+  term_map:
+    type: object
     propertyNames: {$ref: "#/$defs/name"}
     additionalProperties:
       type: object
       additionalProperties: false
-      required: [shape, params]
+      required: [shape]
+      if: {properties: {shape: {const: function}}}
+      then: {required: [formula]}
+      else: {required: [params]}
       properties:
+        formula: {type: string, description: "shape function (fuzzylite's Function term): a formula of x, e.g. 'lt(x, 0.5) * 2 * x'; fuzzylite's functions and + - * / % ^"}
         title: {type: string, description: "the term's name as another tool's file spells it (any text); the key is the identifier rules use"}
         shape: {x-enum-from: "fuzzycloth.fuzzy.operators:TERM_SHAPES"}
         params:
           type: array
           items: {type: number}
           minItems: 1
+  input_terms:
+    $ref: "#/$defs/term_map"
+    description: "an input may have no terms (fuzzylite reads such a file): no rule names it; a linear output term may use its value"
   family:
     type: object
     additionalProperties: false
@@ -86,7 +106,7 @@ $defs:
       universe: {$ref: "#/$defs/pair"}
       points: {type: integer, minimum: 2, maximum: 1000001}
       resolution: {type: number, exclusiveMinimum: 0}
-      terms: {$ref: "#/$defs/terms"}
+      terms: {$ref: "#/$defs/input_terms"}
       family: {$ref: "#/$defs/family"}
       out_of_range: {enum: [clip, error]}
       unit:
@@ -108,6 +128,15 @@ $defs:
       terms: {$ref: "#/$defs/terms"}
       family: {$ref: "#/$defs/family"}
       defuzzify: {x-enum-from: "fuzzycloth.fuzzy.operators:OUTPUT_DEFUZZIFIERS"}
+      kind:
+        x-enum-from: "fuzzycloth.fuzzy.operators:KINDS"
+        description: "this output's kind where it differs from the system's (fuzzylite's hybrid systems)"
+      aggregation:
+        x-enum-from: "fuzzycloth.fuzzy.operators:AGGREGATIONS"
+        description: "this output's aggregation where it differs from the system's"
+      lock_previous:
+        type: boolean
+        description: "where no rule fires, the previous row's value (fuzzylite's lock-previous; rules eval takes rows in order; a scene refuses it)"
       no_fire:
         anyOf: [{type: number}, {const: nan}]
         description: "the crisp output when no rule fires (nan: not a number there, as fuzzylite's 'default: nan')"
@@ -126,3 +155,4 @@ $defs:
         minItems: 1
       weight: {type: number, exclusiveMinimum: 0, maximum: 1}
       name: {type: string}
+      block: {$ref: "#/$defs/name", description: "the rule block (under 'blocks') whose operators it takes"}

@@ -17,23 +17,27 @@ activation, rule). Mapped onto scikit-fuzzy exactly:
 * input lock-range true -> out_of_range clip (fuzzylite clamps the input, as skfuzzy does);
   false -> out_of_range error (fuzzylite would evaluate the terms beyond the range, which a
   sampled universe cannot);
-* terms: every class of fuzzylite's but Constant, Linear and Function (membership.SHAPES holds
-  the map; infinite Triangle / Trapezoid feet and Binary directions read; a height of 1 only);
+* terms: every class of fuzzylite's (membership.SHAPES holds the map; infinite Triangle /
+  Trapezoid feet and Binary directions read; a height of 1 only); Function: a formula
+  (fuzzy.formula's whitelist, never evaluated as code); a repeated label binds the last term;
 * hedges: `not`, `very`, `somewhat`, `extremely`, `seldom`, `any`, in any number and order, on
-  the terms of conditions (the rule loader derives the hedged term, exactly fuzzylite's formula).
+  the terms of conditions (the rule loader derives the hedged term, exactly fuzzylite's formula)
+  and of conclusions (on the rule's degree, carried on to its later conclusions, as fuzzylite);
+* several RuleBlocks (YAML `blocks:`), outputs of several kinds and aggregations, outputs named
+  in conditions, lock-previous (YAML `lock_previous`).
 
-Function terms (formulas), the Custom weighted defuzzifiers, other norms, several rule blocks,
-disabled parts and lock-previous are refused.
+The Custom weighted defuzzifiers, other norms and disabled parts are refused.
 """
 from __future__ import annotations
 
 import re
 
+from ... import limits
 from ...errors import InputError, suggest
 from ...yamlsource import Document
 from ..operators import S_NORMS, SUGENO_TERMS, T_NORMS, WEIGHTED, default_aggregation
 from ._common import (FL_REFUSED, DEFAULT_POINTS, Builder, Unsupported, apply_extras, extras_of, fuzzylite_rule,
-                      fuzzylite_params, fuzzylite_term, header_lines, num, number, numbers, read_extras,
+                      fuzzylite_params, fuzzylite_term, header_lines, identifier, num, number, numbers, read_extras,
                       TO_FUZZYLITE)
 
 CONJUNCTIONS = {T_NORMS[k].fll: k for k in T_NORMS}
@@ -72,7 +76,8 @@ def read(path: str, text: str) -> Document:
     extras = read_extras(b, lines, ("#",))
     section = None          # ("engine"|"input"|"output"|"rules", name)
     blocks = 0
-    ops = {}
+    ops = first_ops = {}
+    ops_path = ("operators",)
     engine_seen = False
     for n, raw in enumerate(lines, 1):
         line = raw.split("#", 1)[0].rstrip()
@@ -110,10 +115,12 @@ def read(path: str, text: str) -> Document:
             continue
         if key == "RuleBlock":
             blocks += 1
-            if blocks > 1:
-                b.refuse(n, 1, "a second RuleBlock: several rule blocks have no scikit-fuzzy equivalent (one "
-                               "system, one rule base); merge them into one RuleBlock")
-            section = ("rules", value)
+            if blocks > 1:        # fuzzylite activates the blocks in order, each with its own operators
+                bname = identifier(value or f"block_{blocks}", set(b.data.setdefault("blocks", {})) | {"rules"})
+                b.data["blocks"][bname] = {}
+                b.mark(("blocks", bname), n, 1, key=True)
+                ops, ops_path = b.data["blocks"][bname], ("blocks", bname)
+            section = ("rules", value if blocks == 1 else bname)
             continue
         if section is None:
             b.refuse(n, 1, "a line before the first section (not quoted: the file is not known to be FLL yet); an "
@@ -140,18 +147,21 @@ def read(path: str, text: str) -> Document:
         if where == "rules":
             if key == "rule":
                 fuzzylite_rule(b, value, n, vcol)
+                if blocks > 1:
+                    b.data["rules"][-1]["block"] = section[1]
+                    b.mark(("rules", len(b.data["rules"]) - 1, "block"), n, vcol)
             elif key == "conjunction":
                 ops["and"] = _norm(b, value, vcol, n, CONJUNCTIONS, "conjunction", "Minimum")
                 if ops["and"] is None:
                     ops.pop("and")
                 else:
-                    b.mark(("operators", "and"), n, vcol)
+                    b.mark(ops_path + ("and",), n, vcol)
             elif key == "disjunction":
                 ops["or"] = _norm(b, value, vcol, n, DISJUNCTIONS, "disjunction", "Maximum")
                 if ops["or"] is None:
                     ops.pop("or")
                 else:
-                    b.mark(("operators", "or"), n, vcol)
+                    b.mark(ops_path + ("or",), n, vcol)
             elif key == "implication":
                 if value not in NONE:
                     if value not in IMPLICATIONS:
@@ -159,7 +169,7 @@ def read(path: str, text: str) -> Document:
                                           f"{', '.join(IMPLICATIONS)}")
                     if IMPLICATIONS[value] != "min":
                         ops["implication"] = IMPLICATIONS[value]
-                        b.mark(("operators", "implication"), n, vcol)
+                        b.mark(ops_path + ("implication",), n, vcol)
             elif key == "activation":
                 act = value.split()[0] if value else ""
                 if act not in ("", "none", "General"):
@@ -172,9 +182,9 @@ def read(path: str, text: str) -> Document:
             continue
         b.refuse(n, m.start(2) + 1, f"unknown Engine property '{key}'{_near(key, 'name, description')}; an Engine "
                                     "has a name and a description")
-    _kind(b, ops)
-    if ops:
-        b.data["operators"] = ops
+    _kind(b, first_ops)
+    if first_ops:
+        b.data["operators"] = first_ops
     apply_extras(b, extras)
     return b.document()
 
@@ -187,7 +197,8 @@ def _kind(b: Builder, ops: dict) -> None:
     for name, v in b.data["outputs"].items():
         weighted = v.get("defuzzify") in WEIGHTED
         shapes = {t["shape"] for t in v["terms"].values()}
-        sugeno = bool(shapes) and shapes <= set(SUGENO_TERMS)
+        # Constant, Linear and (with a weighted defuzzifier) Function terms: Takagi-Sugeno, as fuzzylite infers it
+        sugeno = bool(shapes) and shapes <= set(SUGENO_TERMS) | ({"function"} if weighted else set())
         if sugeno and not weighted or (shapes & set(SUGENO_TERMS) and not sugeno):
             line, col = _where(b, ("outputs", name))
             b.refuse(line, col, f"output '{name}' mixes Constant/Linear terms with fuzzy sets or has a defuzzifier "
@@ -196,26 +207,26 @@ def _kind(b: Builder, ops: dict) -> None:
         kinds[name] = "sugeno" if sugeno else ("tsukamoto" if weighted else "mamdani")
         if "_aggregation" in v:
             aggs[name] = v.pop("_aggregation")
-    if len(set(kinds.values())) > 1:
-        name = list(kinds)[1]
-        line, col = _where(b, ("outputs", name))
-        b.refuse(line, col, f"output '{name}' is {kinds[name]} where '{list(kinds)[0]}' is {kinds[list(kinds)[0]]}; "
-                            "one fuzzycloth system has one kind: split the file")
     kind = next(iter(kinds.values()), "mamdani")
     if kind != "mamdani":
         b.data["kind"] = kind
-    given = {a for a, _ in aggs.values() if a is not None}
-    if len(given) > 1:
-        name = list(aggs)[1]
-        b.refuse(*aggs[name][1], f"output '{name}' aggregates with {aggs[name][0]} where another output uses "
-                                  f"{sorted(given - {aggs[name][0]})[0]}; fuzzycloth has one aggregation per system")
-    agg = given.pop() if given else None
-    if agg is not None and agg != default_aggregation(kind):
+    for name, k in kinds.items():          # a hybrid system (fuzzylite's): an output of another kind says so
+        if k != kind:
+            b.data["outputs"][name]["kind"] = k
+            b.mark(("outputs", name, "kind"), *_where(b, ("outputs", name)))
+    # each output's aggregation ('none': fuzzylite's UnboundedSum for weighted outputs); the system
+    # takes the first output's, an output with another says so
+    mine = {name: (aggs.get(name, (None, None))[0] or default_aggregation(kinds[name])) for name in kinds}
+    agg = next(iter(mine.values()), default_aggregation(kind))
+    if agg != default_aggregation(kind):
         ops["aggregation"] = agg
-        first = next(a for a in aggs.values() if a[0] == agg)
-        b.mark(("operators", "aggregation"), *first[1])
-    elif agg is None and kind != "mamdani":
+        b.mark(("operators", "aggregation"), *(aggs.get(next(iter(mine)), (None, None))[1] or (1, 1)))
+    else:
         ops.pop("aggregation", None)
+    for name, a in mine.items():
+        if a != agg:
+            b.data["outputs"][name]["aggregation"] = a
+            b.mark(("outputs", name, "aggregation"), *(aggs.get(name, (None, None))[1] or _where(b, ("outputs", name))))
 
 
 def _where(b: Builder, keypath) -> tuple[int, int]:
@@ -246,16 +257,18 @@ def _variable_property(b: Builder, kind: str, name: str, key: str, value: str, n
         pcol = vcol + (value.find(rest, value.find(cls) + len(cls)) if rest else len(value))
         b.count_term(n, vcol)
         if label in v["terms"]:
-            b.refuse(n, vcol, f"duplicate term '{label}' in '{name}'; term labels must be unique within a variable")
+            _rename_earlier(b, kind, name, label, n, vcol)
         if cls in SUGENO_CLASSES and kind == "outputs":
             params = [p for p, _ in numbers(b, rest, n, pcol, f"term '{label}'")]
             v["terms"][label] = {"shape": SUGENO_CLASSES[cls], "params": [float(p) for p in params]}
             b.mark(base + ("terms", label), n, vcol, key=True)
             b.mark(base + ("terms", label, "params"), n, pcol)
             return
-        if cls == "Function" and kind == "outputs":
-            b.refuse(n, vcol + value.find(cls), f"the term Function (a formula) is not read, since fuzzycloth never "
-                     "evaluates user text; write its formula as Constant or Linear terms")
+        if cls == "Function":       # a formula of x: read by fuzzy.formula's whitelist, never evaluated as code
+            v["terms"][label] = {"shape": "function", "formula": rest}
+            b.mark(base + ("terms", label), n, vcol, key=True)
+            b.mark(base + ("terms", label, "formula"), n, pcol)
+            return
         if cls in FL_REFUSED:
             b.refuse(n, vcol + value.find(cls), f"term '{label}' of '{name}': the term {cls} has no scikit-fuzzy "
                                                 f"equivalent; the nearest supported is {FL_REFUSED[cls]}")
@@ -306,14 +319,36 @@ def _variable_property(b: Builder, kind: str, name: str, key: str, value: str, n
         v["no_fire"] = d if d == d else "nan"       # nan: NaN where no rule fires, as fuzzylite gives
         b.mark(base + ("no_fire",), n, vcol)
     elif key in ("lock-previous", "lock-valid"):
-        if value.lower() == "true":
-            b.refuse(n, vcol, f"{key}: true keeps the previous output where no rule fires, a state scikit-fuzzy "
-                              "does not keep; use lock-previous: false and default: VALUE")
+        if value.lower() not in ("true", "false"):
+            b.refuse(n, vcol, f"{key} takes true or false, got '{limits.excerpt(value)}'")
+        if value.lower() == "true":     # the previous row's value where the output is NaN (rows in order)
+            v["lock_previous"] = True
+            b.mark(base + ("lock_previous",), n, vcol)
     elif key == "lock-range":
         pass
     else:
         allowed = "enabled, range, lock-range, aggregation, defuzzifier, default, lock-previous, term"
         b.refuse(n, kcol, f"unknown OutputVariable property '{key}'{_near(key, allowed)}; outputs have {allowed}")
+
+
+def _rename_earlier(b: Builder, kind: str, name: str, label: str, line: int, col: int) -> None:
+    """A term label given again: fuzzylite's rules bind the last term of that name (its rule
+    loader keeps {name: term} over the terms in order, and the published outputs follow it), so
+    the new term takes the label and the earlier one is kept under a fresh identifier, with a note."""
+    terms = b.data[kind][name]["terms"]
+    fresh = identifier(label, set(terms))
+    first = b.key_marks.get((kind, name, "terms", label), (line, col))
+    b.data[kind][name]["terms"] = {(fresh if k == label else k): t for k, t in terms.items()}
+    for marks in (b.key_marks, b.value_marks):
+        for sub in ((), ("params",)):
+            old = (kind, name, "terms", label) + sub
+            if old in marks:
+                marks[(kind, name, "terms", fresh) + sub] = marks.pop(old)
+    said = b.__dict__.setdefault("repeated_labels", set())
+    if (kind, name, label) not in said:      # once per label: a MATLAB export may repeat it nine times
+        said.add((kind, name, label))
+        b.warn(line, col, f"term '{label}' of '{name}' is given again (also at line {first[0]}): rules name the "
+                          f"last one, as fuzzylite binds them; the earlier ones are kept as '{fresh}', ...")
 
 
 # --- writing ---------------------------------------------------------------------------------
@@ -324,6 +359,8 @@ DEFUZZ_NAMES = {v: k for k, v in DEFUZZIFIERS.items()}
 
 def term_text(spec, v, t) -> str:
     from ._write import refuse_term
+    if t.shape == "function":
+        return f"Function {t.formula}"
     if t.shape in SUGENO_TERMS:
         return f"{SUGENO_TERMS[t.shape].fll} " + " ".join(num(p) for p in t.params)
     if t.shape not in TO_FUZZYLITE:
@@ -352,11 +389,14 @@ def write(spec, *, what: str = "FLL") -> str:
         defuzz = (WEIGHTED[v.defuzzify][1] if v.defuzzify in WEIGHTED else f"{DEFUZZ_NAMES[v.defuzzify]} {v.points - 1}")
         no_fire = "nan" if v.no_fire is None or v.no_fire != v.no_fire else num(v.no_fire)
         out += [f"OutputVariable: {v.name}", "  enabled: true", f"  range: {num(v.universe[0])} {num(v.universe[1])}",
-                "  lock-range: false", f"  aggregation: {S_NORMS[spec.aggregation].fll}",
-                f"  defuzzifier: {defuzz}", f"  default: {no_fire}", "  lock-previous: false"]
+                "  lock-range: false", f"  aggregation: {S_NORMS[spec.output_aggregation(v)].fll}",
+                f"  defuzzifier: {defuzz}", f"  default: {no_fire}",
+                f"  lock-previous: {'true' if v.lock_previous else 'false'}"]
         out += [f"  term: {t.label} {term_text(spec, v, t)}" for t in v.own_terms]
-    out += ["RuleBlock: rules", "  enabled: true", f"  conjunction: {AND_NAMES[spec.and_op]}",
-            f"  disjunction: {OR_NAMES[spec.or_op]}", f"  implication: {T_NORMS[spec.implication].fll}",
-            "  activation: General"]
-    out += [f"  rule: {r}" for r in rules]
+    blocks = [("rules", spec.and_op, spec.or_op, spec.implication)] + \
+        [(b.name, b.and_op, b.or_op, b.implication) for b in spec.blocks]
+    for k, (name, and_op, or_op, imp) in enumerate(blocks):      # fuzzylite activates them in this order
+        out += [f"RuleBlock: {name}", "  enabled: true", f"  conjunction: {AND_NAMES[and_op]}",
+                f"  disjunction: {OR_NAMES[or_op]}", f"  implication: {T_NORMS[imp].fll}", "  activation: General"]
+        out += [f"  rule: {t}" for t, r in zip(rules, spec.rules) if r.block == k]
     return "\n".join(out) + "\n"
