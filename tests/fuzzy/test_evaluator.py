@@ -383,8 +383,8 @@ def test_every_shape_has_a_test_and_is_in_the_schema():
     for name, shape in SHAPES.items():
         assert name in VALID or (shape.fuzzylite and shape.fuzzylite[0] in tested_by_fuzzylite), name
     from fuzzycloth.fuzzy.operators import SUGENO_TERMS   # and the Sugeno output functions
-    assert set(load_schema("rules-1")["$defs"]["terms"]["additionalProperties"]["properties"]["shape"]["enum"]) \
-        == set(SHAPES) | set(SUGENO_TERMS)
+    assert set(load_schema("rules-1")["$defs"]["term_map"]["additionalProperties"]["properties"]["shape"]["enum"]) \
+        == set(SHAPES) | set(SUGENO_TERMS) | {"function"}     # and fuzzylite's formula term (fuzzy/formula.py)
 
 
 @pytest.mark.parametrize("shape", sorted(VALID))
