@@ -97,10 +97,10 @@ def spring_forces(model, x: np.ndarray, v: np.ndarray) -> np.ndarray:
         return np.zeros((model.n_nodes, 3))
     if _kernels.fast():
         return _kernels.spring_forces(model, x, v)
-    return spring_forces_reference(model, x, v)
+    return spring_forces_plain(model, x, v)
 
 
-def spring_forces_reference(model, x: np.ndarray, v: np.ndarray) -> np.ndarray:
+def spring_forces_plain(model, x: np.ndarray, v: np.ndarray) -> np.ndarray:
     """The plain numpy :func:`spring_forces` (the reference the kernels are tested against)."""
     if model.n_springs == 0:
         return np.zeros((model.n_nodes, 3))
@@ -118,10 +118,10 @@ def spring_lengths(model, x: np.ndarray) -> np.ndarray:
     costs the (S,) result only)."""
     if _kernels.fast() and model.n_springs:
         return _kernels.spring_lengths(model, x)
-    return spring_lengths_reference(model, x)
+    return spring_lengths_plain(model, x)
 
 
-def spring_lengths_reference(model, x: np.ndarray) -> np.ndarray:
+def spring_lengths_plain(model, x: np.ndarray) -> np.ndarray:
     """The plain numpy :func:`spring_lengths`."""
     if model.n_springs == 0:
         return np.zeros(0)
@@ -266,13 +266,13 @@ def total_force(model, x: np.ndarray, v: np.ndarray, t: float) -> np.ndarray:
     """
     if _kernels.fast() and model.n_springs:
         return _kernels.total_force(model, x, v, t)
-    return total_force_reference(model, x, v, t)
+    return total_force_plain(model, x, v, t)
 
 
-def total_force_reference(model, x: np.ndarray, v: np.ndarray, t: float) -> np.ndarray:
+def total_force_plain(model, x: np.ndarray, v: np.ndarray, t: float) -> np.ndarray:
     """The plain numpy :func:`total_force`."""
     if model.n_springs:
-        f = spring_forces_reference(model, x, v)
+        f = spring_forces_plain(model, x, v)
     else:
         f = np.zeros((model.n_nodes, 3))
     for term in model.forces:

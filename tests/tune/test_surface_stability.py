@@ -55,7 +55,7 @@ def _slopes(model, own, second=None, value=0.0):
 
 @pytest.mark.parametrize("second,value", [("neighbour_force", 0.3), ("force_laplacian", 0.04), ("velocity", -0.2)])
 def test_the_step_matrix_is_the_plain_steps_jacobian(small, second, value):
-    from fuzzycloth.control.stepper import controlled_step_reference
+    from fuzzycloth.control.stepper import controlled_step_plain
     from fuzzycloth.plant import ClothState
     from fuzzycloth.tune.stability import step_matrix
     sc, built = small
@@ -75,7 +75,7 @@ def test_the_step_matrix_is_the_plain_steps_jacobian(small, second, value):
         for sign in (1, -1):
             arrs = [z0.x.copy(), z0.v.copy(), z0.f_eff.copy()]
             arrs[block].ravel()[free[k]] += sign * eps
-            states.append(_flat(model, controlled_step_reference(
+            states.append(_flat(model, controlled_step_plain(
                 ctl, model, ClothState(x=arrs[0], v=arrs[1], f_eff=arrs[2], t=0.0, step=0), DT), free))
         fd[:, col] = (states[0] - states[1]) / (2 * eps)
     assert np.max(np.abs(jac - fd)) <= 1e-6 * max(1.0, np.max(np.abs(fd)))
