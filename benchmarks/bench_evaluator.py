@@ -22,7 +22,7 @@ when rules/paper.yaml meets both targets, 1 otherwise.
 each file, the CPU and wall time of a cold Evaluator build in an empty temporary FUZZYCLOTH_CACHE
 (a fresh folder per repeat; medians of --repeats; numba's compiled code is loaded first, outside
 the timing) and of a warm read of the entry it wrote, with the load average before and after.
-Default files: every rules/*.yaml and the two-input grid files (built with method="grid").
+Default files: every rules/*.yaml and the two-input grid files (built with path="grid").
 
 --two-inputs [FILE ...] prints instead, for two-input rule bases (default: TWO_INPUT_FILES), the
 time per point of skfuzzy's compute(), of the exact vectorised path and of the grid lookup (when
@@ -111,7 +111,7 @@ def bench(path: Path, sk_runs: int, ev_runs: int) -> dict:
     held = ev.deviation.worst_rel
     speed = sk_s / ev_s
     return {
-        "design": path.name, "method": ev.method, "sk_ms": 1e3 * sk_s, "ev_ms": 1e3 * ev_s, "speed": speed,
+        "design": path.name, "path": ev.path, "sk_ms": 1e3 * sk_s, "ev_ms": 1e3 * ev_s, "speed": speed,
         "dev_here": here, "dev_held": held, "held_points": ev.deviation.points,
         "build_s": build, "cached": ev.build_info.get("cached", False),
         "ok": speed >= SPEED_TARGET and here <= DEVIATION_TARGET and held <= DEVIATION_TARGET,
@@ -125,8 +125,8 @@ TWO_INPUT_FILES = ["tests/fuzzy/grid_rules/tipper_small.yaml", "tests/fuzzy/grid
 
 def bench_two_inputs(path: Path, sk_runs: int, ev_runs: int) -> dict:
     """Two-input evaluation per point, side by side on the same N_INPUTS seeded inputs:
-    skfuzzy's array compute(), the exact vectorised path (Evaluator(method='exact')) and the
-    grid lookup (Evaluator(method='grid'), when it tabulated the rule base; else '-'), each a
+    skfuzzy's array compute(), the exact vectorised path (Evaluator(path='exact')) and the
+    grid lookup (Evaluator(path='grid'), when it tabulated the rule base; else '-'), each a
     median over its runs; and the grid's deviation from skfuzzy on those inputs."""
     from fuzzycloth.fuzzy.compile import compile_spec
     from fuzzycloth.fuzzy.evaluator import Evaluator
@@ -136,18 +136,18 @@ def bench_two_inputs(path: Path, sk_runs: int, ev_runs: int) -> dict:
 
     spec = check_rules(path).spec
     t0 = time.perf_counter()
-    auto = Evaluator(spec, method="grid")
+    auto = Evaluator(spec, path="grid")
     build = time.perf_counter() - t0
-    exact = Evaluator(spec, method="exact")
+    exact = Evaluator(spec, path="exact")
     x = seeded_inputs(spec, Prepared(spec), N_INPUTS, SEED)
     sk_s, ref = time_skfuzzy(compile_spec(spec).control_system, x, sk_runs)
     vec_s, vec = time_evaluator(exact, x, max(5, ev_runs // 20))
     row = {"design": path.name, "defuzz": "/".join(sorted({o.defuzzify for o in spec.outputs})),
-           "sk_us": 1e6 * sk_s / N_INPUTS, "vec_us": 1e6 * vec_s / N_INPUTS, "method": auto.method,
+           "sk_us": 1e6 * sk_s / N_INPUTS, "vec_us": 1e6 * vec_s / N_INPUTS, "path": auto.path,
            "build_s": build, "cached": auto.build_info.get("grid", {}).get("cached", False),
            "vec_dev": max(float(np.max(np.abs(vec[o.name] - ref[o.name]))) / (o.universe[1] - o.universe[0])
                           for o in spec.outputs)}
-    if auto.method == "grid":
+    if auto.path == "grid":
         grid_s, got = time_evaluator(auto, x, ev_runs)
         g = auto.grid_table
         a, b = spec.input_names
@@ -178,7 +178,7 @@ def print_two_inputs(files, sk_runs: int, ev_runs: int) -> None:
     for f in files:
         r = bench_two_inputs(Path(f), sk_runs, ev_runs)
         build = f"{r['build_s']:.1f}" + (" (c)" if r["cached"] else "")
-        if r["method"] == "grid":
+        if r["path"] == "grid":
             print(f"{r['design']:<22} {r['defuzz']:<9} {r['sk_us']:>10.1f} {r['vec_us']:>13.2f} {r['grid_us']:>9.4f} "
                   f"{r['kernel_us']:>9.4f} {r['sk_us'] / r['vec_us']:>6.1f}x {r['vec_us'] / r['grid_us']:>8.0f}x "
                   f"{r['sk_us'] / r['grid_us']:>7.0f}x {r['grid_dev']:>9.2e} {r['bound']:>9.2e} {r['lines']:>8} "
@@ -205,7 +205,7 @@ def time_builds(path: Path, repeats: int) -> dict:
     from fuzzycloth.fuzzy.evaluator import Evaluator
     from fuzzycloth.fuzzy.rulefile import load_rules
     spec = load_rules(path)
-    method = "grid" if len(spec.inputs) == 2 else "auto"
+    how = "grid" if len(spec.inputs) == 2 else "auto"
     cold, warm, ev = [], [], None
     for _ in range(repeats):
         d = tempfile.mkdtemp(prefix="fuzzycloth-bench-")
@@ -213,13 +213,13 @@ def time_builds(path: Path, repeats: int) -> dict:
         try:
             for kind, out in (("cold", cold), ("warm", warm)):
                 c0, w0 = time.process_time(), time.perf_counter()
-                ev = Evaluator(spec, method=method)
+                ev = Evaluator(spec, path=how)
                 out.append((time.process_time() - c0, time.perf_counter() - w0))
                 assert ev.build_info.get("cached", False) == (kind == "warm"), (kind, ev.build_info)
         finally:
             shutil.rmtree(d, ignore_errors=True)
     med = lambda rows, i: statistics.median(r[i] for r in rows)  # noqa: E731
-    return {"design": path.name, "method": ev.method, "inputs": len(spec.inputs), "cold_cpu": med(cold, 0),
+    return {"design": path.name, "path": ev.path, "inputs": len(spec.inputs), "cold_cpu": med(cold, 0),
             "cold_wall": med(cold, 1), "warm_cpu": med(warm, 0), "warm_wall": med(warm, 1),
             "bound": ev.deviation.bound_worst_rel}
 
@@ -232,7 +232,7 @@ def print_builds(files, repeats: int) -> int:
         pass
     print(f"evaluator builds, medians of {repeats} (cold: an empty FUZZYCLOTH_CACHE; warm: reading the entry "
           f"it wrote); load average {' '.join(f'{v:.2f}' for v in os.getloadavg())}")
-    head = (f"{'design':<24} {'method':<8} {'cold CPU s':>10} {'cold wall s':>11} {'warm CPU s':>10} "
+    head = (f"{'design':<24} {'path':<8} {'cold CPU s':>10} {'cold wall s':>11} {'warm CPU s':>10} "
             f"{'warm wall s':>11} {'bound':>9}  target")
     print(head)
     print("-" * len(head))
@@ -243,7 +243,7 @@ def print_builds(files, repeats: int) -> int:
             BUILD_TARGETS["grid" if r["inputs"] == 2 else "one-input"]
         met = r["cold_cpu"] <= target
         ok &= met
-        print(f"{r['design']:<24} {r['method']:<8} {r['cold_cpu']:>10.2f} {r['cold_wall']:>11.2f} "
+        print(f"{r['design']:<24} {r['path']:<8} {r['cold_cpu']:>10.2f} {r['cold_wall']:>11.2f} "
               f"{r['warm_cpu']:>10.3f} {r['warm_wall']:>11.3f} {r['bound']:>9.2e}  <= {target:g} s CPU "
               f"{'meets' if met else 'misses'}", flush=True)
     print(f"load average after: {' '.join(f'{v:.2f}' for v in os.getloadavg())}")
@@ -293,7 +293,7 @@ def main(argv=None) -> int:
         return 0
     print(f"targets (rules/{PAPER}): speed-up >= {SPEED_TARGET:g}x, deviation <= {DEVIATION_TARGET:g} of output range")
     print()
-    head = (f"{'design':<20} {'method':<8} {'skfuzzy ms':>11} {'evaluator ms':>13} {'speed-up':>10} "
+    head = (f"{'design':<20} {'path':<8} {'skfuzzy ms':>11} {'evaluator ms':>13} {'speed-up':>10} "
             f"{'dev (864)':>10} {'dev (held-out)':>15} {'build s':>9}  vs the paper targets")
     print(head)
     print("-" * len(head))
@@ -303,7 +303,7 @@ def main(argv=None) -> int:
             r = bench(f, args.sk_runs, args.ev_runs)
             rows.append(r)
             build = f"{r['build_s']:.2f}" + (" (c)" if r["cached"] else "")
-            print(f"{r['design']:<20} {r['method']:<8} {r['sk_ms']:>11.1f} {r['ev_ms']:>13.4f} {r['speed']:>9.0f}x "
+            print(f"{r['design']:<20} {r['path']:<8} {r['sk_ms']:>11.1f} {r['ev_ms']:>13.4f} {r['speed']:>9.0f}x "
                   f"{r['dev_here']:>10.2e} {r['dev_held']:>10.2e} ({r['held_points']}) {build:>9}  "
                   f"{('PASS' if r['ok'] else 'FAIL') if r['design'] == PAPER else ('meets' if r['ok'] else 'misses')}",
                   flush=True)

@@ -26,6 +26,8 @@ DT = 0.01
 
 
 def _child() -> None:
+    import inspect
+
     import numpy as np
 
     from fuzzycloth.control import controlled_stepper, controller_from_evaluator
@@ -36,12 +38,15 @@ def _child() -> None:
     model = build_cloth(18, 16, 1.0, 0.3, fam, origin=(0, 0, 0), axis_i=(1, 0, 0), axis_j=(0, -1, 0),
                         pins=[0, 15], forces=[Gravity((0, -9.81, 0)), Drag(3.0), Wind((2.0, 0.0, 0.1))])
     steppers = {"symplectic": STEPPERS["symplectic_euler"]}
-    methods = {}
+    # a tree from before the evaluator's `method` was renamed `path` knows only the old spelling
+    old = "path" not in inspect.signature(Evaluator).parameters
+    paths = {}
     for d in DESIGNS:
         ev = Evaluator(load_rules(ROOT / "rules" / f"{d}.yaml"))
-        methods[d] = ev.method
+        paths[d] = ev.method if old else ev.path
         steppers[d] = controlled_stepper(controller_from_evaluator(ev, "effective_force", "displacement"))
-    two = Evaluator(load_rules(ROOT / "tests" / "fuzzy" / "good_rules" / "two_inputs.yaml"), method="exact")
+    two = Evaluator(load_rules(ROOT / "tests" / "fuzzy" / "good_rules" / "two_inputs.yaml"),
+                    **{"method" if old else "path": "exact"})
     rng = np.random.default_rng(0)
     e, r = rng.uniform(-1, 1, 864), rng.uniform(-2, 2, 864)
 
@@ -67,7 +72,7 @@ def _child() -> None:
             two(error=e, rate=r)
             t.append(time.perf_counter() - t0)
         res["two_inputs (one evaluator call, 864 inputs)"] = statistics.median(t) * 1e3
-    print(json.dumps({"ms": res, "methods": methods}))
+    print(json.dumps({"ms": res, "paths": paths}))
 
 
 def main(trees) -> None:
@@ -82,7 +87,7 @@ def main(trees) -> None:
     for tree, r in rows:
         sym = r["ms"]["symplectic"]
         for name, ms in r["ms"].items():
-            print(f"| {tree} | {name} | {r['methods'].get(name, '')} | {ms:.4g} | {ms / sym:.3g} |")
+            print(f"| {tree} | {name} | {r['paths'].get(name, '')} | {ms:.4g} | {ms / sym:.3g} |")
 
 
 if __name__ == "__main__":

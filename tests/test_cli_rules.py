@@ -32,7 +32,7 @@ def test_show_prints_no_python_dict_and_json_has_it_all(tmp_path):
     d = json.loads(r.stdout)
     assert d["name"] == "paper" and [v["name"] for v in d["inputs"]] == ["effective_force"]
     assert len(d["rules"]) == 7 and d["outputs"][0]["defuzzify"] == "centroid"
-    assert d["evaluator"]["method"] == "table" and d["evaluator"]["deviation"]["max_rel"]["displacement"] < 1e-6
+    assert d["evaluator"]["path"] == d["evaluator"]["method"] == "table" and d["evaluator"]["deviation"]["max_rel"]["displacement"] < 1e-6
     assert len(d["coverage_gaps"]) == 2
 
 

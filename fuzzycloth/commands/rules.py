@@ -28,21 +28,21 @@ def load_evaluator(path: str, progress: bool = True, grid: bool = False, check=N
     report = check_rules(resolve(path, "rules"))
     if check is not None:
         check(report.spec)
-    method = "grid" if grid and len(report.spec.inputs) == 2 else "auto"
-    return report, Evaluator(report.spec, method=method, progress=progress)
+    path = "grid" if grid and len(report.spec.inputs) == 2 else "auto"
+    return report, Evaluator(report.spec, path=path, progress=progress)
 
 
 def _describe_evaluator(ev) -> str:
     info = ev.build_info
     origin = "loaded from the cache" if info.get("cached") else "built now"
-    if ev.method == "table":
+    if ev.path == "table":
         points = ", ".join(f"{o}: {n} points" for o, n in info.get("table_points", {}).items())
         curve = "the pointwise evaluator's" if ev.pointwise else "skfuzzy's"
         return (f"evaluator: {curve} control curve sampled into a table and interpolated ({points}; "
                 + (f"{info['exact_evaluations']} exact evaluations, " if "exact_evaluations" in info else
                    f"{info.get('skfuzzy_evaluations', 0)} skfuzzy evaluations, ") + f"{info.get('bisection_rounds', 0)} "
                 f"bisection rounds; {origin})")
-    if ev.method == "grid":
+    if ev.path == "grid":
         g = info.get("grid", {})
         return (f"evaluator: a {' x '.join(map(str, g.get('lines', [])))} grid of the exact vectorised path, "
                 f"interpolated bilinearly ({g.get('exact_evaluations', 0)} exact evaluations, {g.get('rounds', 0)} "
@@ -84,7 +84,8 @@ def _rules_json(report, ev) -> dict:
             "rules": [{"text": str(r), "weight": r.weight} for r in s.rules],
             "coverage_gaps": [{"output": g.output, "where": g.describe(), "points": g.points,
                                "intervals": {k: list(v) for k, v in g.intervals.items()}} for g in report.gaps],
-            "evaluator": {"method": ev.method, "build": dict(ev.build_info),
+            "evaluator": {"path": ev.path, "method": ev.path,   # "method": the old key, kept for readers
+                          "build": dict(ev.build_info),
                           "deviation": asdict(ev.deviation), "summary": ev.deviation.describe()}}
 
 

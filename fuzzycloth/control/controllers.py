@@ -174,7 +174,7 @@ def controller_from_evaluator(ev, input: str | None = None, output: str | None =
     output = output or ev.output_names[0]
     name = name or f"fuzzy:{ev.spec.name}"
     lookup = default_lookup() if lookup is None else _checked_lookup(lookup)
-    if getattr(ev, "method", None) == "table" and len(ev.input_names) == 1:
+    if getattr(ev, "path", None) == "table" and len(ev.input_names) == 1:
         nodes, values, dead, no_fire = ev.curve(output)
         universe = tuple(float(u) for u in ev.spec.variable(input).universe)
         tolerance = 0.0
@@ -293,14 +293,14 @@ def observing_controller(ev, observes: dict, output: str | None = None, input_sc
                          output_scale: float = 1.0, name: str | None = None):
     """The controller for a fuzzy evaluator ``ev`` of two or more inputs, input ``k`` fed the
     observation ``observes[k]`` times ``input_scales[k]``: a `GridController` (fused into the
-    compiled step) when ``ev`` has its grid table (method 'grid'), else an `ObservingController`
+    compiled step) when ``ev`` has its grid table (path 'grid'), else an `ObservingController`
     around ``ev.evaluate``. Either gives ``ev.evaluate``'s values at the scaled observations."""
     output = output or ev.output_names[0]
     name = name or f"fuzzy:{ev.spec.name}"
     inputs = list(ev.input_names)
     scales = tuple(float((input_scales or {}).get(k, 1.0)) for k in inputs)
     bound = tuple(observes[k] for k in inputs)
-    if getattr(ev, "method", None) == "grid" and len(inputs) == 2:
+    if getattr(ev, "path", None) == "grid" and len(inputs) == 2:
         table = ev.grid_table
         universes = tuple(tuple(float(u) for u in ev.spec.variable(k).universe) for k in inputs)
         return GridController(table.xs, table.ys, table.values[output], bound, universes, scales,

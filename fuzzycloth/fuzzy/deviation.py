@@ -87,7 +87,7 @@ def measure(ev, probes: dict, info: dict, oracle: Oracle, floors: dict | None = 
     (bounds, breakpoints, crossings and points beside them, every combination for several
     inputs), seeded random points, and a held-out random set that confirms the claim
     (`info['held_out_confirms']`: it does when the held-out set finds no larger one). `ev` is
-    an evaluator (its `evaluate`, `exact`, `method` and `spec`); `floors`: per output, the least
+    an evaluator (its `evaluate`, `exact`, `path` and `spec`); `floors`: per output, the least
     bound it may claim (a table's bisection tolerance, its rounding tie step, its unresolved
     misses).
 
@@ -152,7 +152,7 @@ def measure(ev, probes: dict, info: dict, oracle: Oracle, floors: dict | None = 
     # what sampling the input terms costs against their exact semantics: the skfuzzy path samples
     # them; the pointwise path (the reference of systems skfuzzy cannot hold) evaluates them exactly
     sampling = {} if exact.pointwise else input_sampling(spec, probes)
-    return Deviation(max_abs, max_rel, worst, points, ev.method, where, counts, bound,
+    return Deviation(max_abs, max_rel, worst, points, ev.path, where, counts, bound,
                      {o: b / ranges[o] for o, b in bound.items()},
                      {o: d / ranges[o] for o, d in sampling.items()})
 

@@ -1,6 +1,7 @@
 """A fast, thread-safe evaluator of a compiled fuzzy system, with a measured error bound.
 
-It answers by one of three methods, all built from the skfuzzy system itself:
+It answers by one of three paths (its `path`; `method` is the old spelling), all built from the
+skfuzzy system itself:
 
 * ``table`` (one input, any defuzzifier; auto's choice when its bound is within TABLE_BOUND
   of the output range): skfuzzy's control curve sampled on nodes that hold every critical point
@@ -45,15 +46,20 @@ from .probes import DEFAULT_TOLERANCE, Deviation
 from .spec import FuzzySystemSpec
 
 HELD_OUT = 2000
-EVALUATOR_METHODS = ("auto", "table", "exact", "grid")
-OLD_SPELLINGS = {"mamdani": "exact"}   # "mamdani" named the exact path, which also answers Sugeno systems
+EVALUATOR_PATHS = ("auto", "table", "exact", "grid")
+EVALUATOR_METHODS = EVALUATOR_PATHS     # the old name, still importable
+OLD_PATH_NAMES = {"mamdani": "exact"}  # "mamdani" named the exact path, which also answers Sugeno systems
 
 
 class Evaluator:
-    def __init__(self, spec: FuzzySystemSpec, *, method: str = "auto", tolerance: float = DEFAULT_TOLERANCE,
+    def __init__(self, spec: FuzzySystemSpec, *, path: str | None = None, tolerance: float = DEFAULT_TOLERANCE,
                  oversample: int = 1, out_of_range: str | None = None, use_cache: bool = True,
-                 held_out: int = HELD_OUT, progress: bool = False, build_with: str = "exact"):
-        _check_arguments(spec, method, tolerance, oversample, held_out)
+                 held_out: int = HELD_OUT, progress: bool = False, build_with: str = "exact",
+                 method: str | None = None):
+        """`path`: 'auto' (the default), 'table', 'exact' or 'grid'; `method` is its old
+        spelling, still accepted (give one of the two)."""
+        path = _path_argument(path, method)
+        _check_arguments(spec, path, tolerance, oversample, held_out)
         if build_with not in BUILD_SOURCES:
             raise ValueError(f"build_with must be one of {', '.join(BUILD_SOURCES)}, got {build_with!r}")
         self.build_with = build_with
@@ -64,17 +70,17 @@ class Evaluator:
         if self.pointwise and build_with == "skfuzzy":
             raise ValueError(f"skfuzzy cannot hold this {spec.kind} system ({why_not_skfuzzy(spec)}): "
                              "it is evaluated by fuzzycloth's pointwise evaluator, not built with skfuzzy")
-        method = OLD_SPELLINGS.get(method, method)
-        if method not in EVALUATOR_METHODS:
-            raise ValueError(f"method must be 'auto', 'table', 'exact' or 'grid', got {method!r}")
+        path = OLD_PATH_NAMES.get(path, path)
+        if path not in EVALUATOR_PATHS:
+            raise ValueError(f"path must be 'auto', 'table', 'exact' or 'grid', got {path!r}")
         if out_of_range not in (None, "clip", "error"):
             raise ValueError(f"out_of_range must be 'clip' or 'error', got {out_of_range!r}")
-        if method == "table" and len(spec.inputs) != 1:
-            raise ValueError("the table method needs exactly one input")
-        if method == "grid" and len(spec.inputs) != 2:
-            raise ValueError("the grid method needs exactly two inputs")
+        if path == "table" and len(spec.inputs) != 1:
+            raise ValueError("the table path needs exactly one input")
+        if path == "grid" and len(spec.inputs) != 2:
+            raise ValueError("the grid path needs exactly two inputs")
         self.spec = spec
-        self.requested = method
+        self.requested = path
         # auto: one input is tabulated (any defuzzifier) and kept if its measured deviation is
         # within TABLE_BOUND of the range, else the exact path is used, with a note
         # grid (two inputs, asked for: its build costs 13-34 s of the exact path, worth it only
@@ -82,8 +88,8 @@ class Evaluator:
         # a Tsukamoto output (fuzzylite's) may be infinite where a sigmoid's activation is 1: no
         # table can follow that, so such a system keeps the exact path
         tabulate = len(spec.inputs) == 1 and not any(spec.output_kind(o) == "tsukamoto" for o in spec.outputs)
-        self.method = "table" if method == "auto" and tabulate else \
-            ("exact" if method in ("auto", "grid") else method)
+        self.path = "table" if path == "auto" and tabulate else \
+            ("exact" if path in ("auto", "grid") else path)
         self.tolerance = tolerance
         self.oversample = int(oversample)
         self._policy = {v.name: out_of_range or v.out_of_range for v in spec.inputs}
@@ -95,16 +101,16 @@ class Evaluator:
         if entry is None:
             built = tables.build(self, held_out, progress)
             self._table, self.deviation, self.build_info = built.table, built.deviation, built.info
-            self.method, self.build_with = built.method, built.build_with
+            self.path, self.build_with = built.path, built.build_with
             if use_cache:
                 evaluator_cache.save(key, self._table, self.deviation, self.build_info)
         else:
             self._table, self.deviation, self.build_info = entry
-            self.method = self.deviation.method
+            self.path = self.deviation.path
         self.build_info = dict(self.build_info, cached=entry is not None)
         if rejected:
             self.build_info["cache_rejected"] = rejected
-        if method == "grid":
+        if path == "grid":
             from .grid import choose   # two inputs: a bilinear grid table, where its measured bound allows
             grid, deviation, info, rejected = choose(self, key, held_out, use_cache, progress)
             if rejected:
@@ -112,7 +118,7 @@ class Evaluator:
             if grid is None:
                 self.build_info["grid_refused"] = info.get("refused", "no grid")
             else:    # answer from the grid; the exact path's deviation stays in exact_deviation
-                self.exact_deviation, self._grid, self.method, self.deviation = self.deviation, grid, "grid", deviation
+                self.exact_deviation, self._grid, self.path, self.deviation = self.deviation, grid, "grid", deviation
             self.build_info["grid"] = info
 
     def __setstate__(self, state):
@@ -123,6 +129,11 @@ class Evaluator:
             values.setflags(write=False)
 
     # -- public ---------------------------------------------------------------------------
+    @property
+    def method(self) -> str:
+        """The old spelling of `path` (read-only)."""
+        return self.path
+
     def __call__(self, *args, **inputs):
         """evaluator(x) for one input and one output returns an array like x;
         evaluator(name=array, ...) returns {output: array}."""
@@ -136,9 +147,9 @@ class Evaluator:
 
     def evaluate(self, inputs: dict) -> dict:
         x = self._checked_inputs(inputs)
-        if self.method == "grid":
+        if self.path == "grid":
             return self._grid.evaluate(x)
-        if self.method == "table":
+        if self.path == "table":
             return self._from_table(x)
         return self.exact.values(x)
 
@@ -146,8 +157,8 @@ class Evaluator:
         """(nodes, values, dead, no_fire) of a one-input table evaluator's control curve:
         ``evaluate`` gives np.interp(x, nodes, values) at the clipped input x, and no_fire
         (NaN when the file gives none) where x lies in a closed interval of ``dead``."""
-        if self.method != "table":
-            raise ValueError(f"only a table evaluator has a control curve (this one is {self.method})")
+        if self.path != "table":
+            raise ValueError(f"only a table evaluator has a control curve (this one is {self.path})")
         o = next((o for o in self.spec.outputs if o.name == (output or self.spec.outputs[0].name)), None)
         if o is None:
             raise ValueError(f"no output {output!r}; outputs: {self.spec.output_names}")
@@ -156,9 +167,9 @@ class Evaluator:
 
     @property
     def grid_table(self):
-        """The two-input grid table (fuzzy.grid.GridTable) this evaluator answers from (method
+        """The two-input grid table (fuzzy.grid.GridTable) this evaluator answers from (path
         'grid'), else None."""
-        return self._grid if self.method == "grid" else None
+        return self._grid if self.path == "grid" else None
 
     def out_of_range(self, input: str) -> str:
         """The policy for input values outside the universe: 'clip' or 'error'."""
@@ -178,11 +189,11 @@ class Evaluator:
         path. What a table is measured and checked by."""
         trial = copy.copy(self)
         if table is None:
-            trial.method = "exact"
+            trial.path = "exact"
         elif isinstance(table, dict):
-            trial._table, trial.method = table, "table"
+            trial._table, trial.path = table, "table"
         else:
-            trial._grid, trial.method = table, "grid"
+            trial._grid, trial.path = table, "grid"
         return trial
 
     def measure(self, probes: dict, bar=None) -> tuple[Deviation, dict]:
@@ -253,13 +264,20 @@ def _as_numbers(value, what: str) -> np.ndarray:
     return a.astype(float, copy=False)
 
 
-def _check_arguments(spec, method, tolerance, oversample, held_out) -> None:
+def _path_argument(path, method):
+    """The evaluation path asked for by `path=` or by its old spelling `method=`."""
+    if path is not None and method is not None:
+        raise TypeError("give path= or method= (its old spelling), not both")
+    return path if path is not None else method if method is not None else "auto"
+
+
+def _check_arguments(spec, path, tolerance, oversample, held_out) -> None:
     if not isinstance(spec, FuzzySystemSpec):
         hint = (" (a path: load it first with fuzzycloth.fuzzy.rulefile.load_rules(path))"
                 if isinstance(spec, (str, os.PathLike)) else "")
         raise TypeError(f"spec must be a FuzzySystemSpec{hint}, got {type(spec).__name__}")
-    if not isinstance(method, str):
-        raise TypeError(f"method must be a string, got {type(method).__name__}")
+    if not isinstance(path, str):
+        raise TypeError(f"path must be a string, got {type(path).__name__}")
     for name, value, lo, hi in (("oversample", oversample, 1, 64), ("held_out", held_out, 1, 1_000_000)):
         if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
             raise TypeError(f"{name} must be a whole number, got {value!r}")

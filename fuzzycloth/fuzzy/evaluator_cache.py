@@ -30,16 +30,16 @@ from .exact import frozen
 from .probes import Deviation
 from .spec import FuzzySystemSpec
 
-CACHE_VERSION = 6              # 6: the exact path's entries record method 'exact' (was 'mamdani')
+CACHE_VERSION = 7              # 7: an entry records its evaluation path as 'path' (was 'method')
 MAX_TABLE_POINTS = 200_000     # nodes a cached table may hold (a real one has < MAX_EVALUATIONS + 2000)
 SPOT_CHECKS = 8                # random inputs recomputed with skfuzzy when a cache entry is loaded
 SPOT_BENDS = 24                # and a table's nodes where it bends most
 
 
 def cache_key(ev, held_out: int) -> str:
-    """The key of the evaluator `ev`'s entry (its spec's meaning, requested method, tolerance,
+    """The key of the evaluator `ev`'s entry (its spec's meaning, requested path, tolerance,
     oversampling, held-out count and build source, and `versions()`)."""
-    blob = json.dumps({"spec": meaning(ev.spec), "method": ev.requested, "tol": ev.tolerance,
+    blob = json.dumps({"spec": meaning(ev.spec), "path": ev.requested, "tol": ev.tolerance,
                        "over": ev.oversample, "held": held_out, "build_with": ev.build_with,
                        **versions()}, sort_keys=True)
     return hashlib.sha256(blob.encode()).hexdigest()[:32]
@@ -115,7 +115,7 @@ def spot_check(ev, table: dict, deviation: Deviation) -> None:
     must miss it by the recorded deviation at the worst input, and by no more than the
     recorded bound elsewhere."""
     spec, exact = ev.spec, ev.exact
-    trial = ev.answering_from(table if deviation.method == "table" else None)
+    trial = ev.answering_from(table if deviation.path == "table" else None)
     rng = np.random.default_rng(20261216)
     corners = np.meshgrid(*(np.asarray(v.universe, dtype=float) for v in spec.inputs), indexing="ij")
     x = {v.name: np.r_[c.ravel(), rng.uniform(*v.universe, SPOT_CHECKS)]
@@ -187,7 +187,7 @@ def read_entry(data: bytes, key: str, spec: FuzzySystemSpec, requested: str, sec
         allowed = {"table": [base | tables], "exact": [base], "grid": [base], "auto": [base | tables, base]}[requested]
         if names not in allowed:
             raise BadCacheEntry(f"it holds {sorted(names)[:6]}, expected {sorted(allowed[0])[:6]}")
-        method = "table" if names == base | tables and len(spec.inputs) == 1 else "exact"
+        path = "table" if names == base | tables and len(spec.inputs) == 1 else "exact"
         for member in sorted(names):
             shape, dtype = member_header(zf, member)
             if member in ("meta.npy", "checksum.npy"):
@@ -217,8 +217,8 @@ def read_entry(data: bytes, key: str, spec: FuzzySystemSpec, requested: str, sec
         if not isinstance(w, dict) or sorted(w) != sorted(spec.input_names) or \
                 not all(_finite_number(v) for v in w.values()):
             raise BadCacheEntry(f"the worst input of '{o}' is not a point of the inputs")
-    if not (isinstance(dev.get("points"), int) and 0 <= dev["points"] <= 10 ** 7) or dev.get("method") != method:
-        raise BadCacheEntry("its probe count or method is wrong")
+    if not (isinstance(dev.get("points"), int) and 0 <= dev["points"] <= 10 ** 7) or dev.get("path") != path:
+        raise BadCacheEntry("its probe count or path is wrong")
     extra = {k: dev.get(k) for k in ("worst_kind", "probes", "bound", "bound_rel", "sampling_rel")}
     if not all(isinstance(v, dict) for v in extra.values()):
         raise BadCacheEntry("its metadata is not in the expected form")
@@ -227,9 +227,9 @@ def read_entry(data: bytes, key: str, spec: FuzzySystemSpec, requested: str, sec
         if not (_finite_number(b) and b >= dev["max_abs"][o] and _finite_number(extra["bound_rel"].get(o))):
             raise BadCacheEntry(f"the bound of '{o}' is not a finite number >= its deviation")
     deviation = Deviation(max_abs=dev["max_abs"], max_rel=dev["max_rel"], worst_input=dev["worst_input"],
-                          points=dev["points"], method=dev["method"], **extra)
+                          points=dev["points"], path=dev["path"], **extra)
     table = {}
-    if method == "table":
+    if path == "table":
         lo, hi = spec.inputs[0].universe
         for o in spec.outputs:
             nodes, values = arrays[f"n_{o.name}"], arrays[f"v_{o.name}"]

@@ -44,7 +44,7 @@ import numpy as np
 from .. import limits
 from .exact import frozen
 
-GRID_VERSION = 1
+GRID_VERSION = 2               # 2: an entry's deviation records its evaluation path as 'path' (was 'method')
 INITIAL_LINES = 33             # uniform lines per input the grid starts from (with the critical points)
 GRID_TOLERANCE = 1e-5          # of the output range: the refinement test of centroid grids
 GRID_BOUND = 2e-3              # of the output range: a grid is used only if its measured bound is within this
@@ -502,9 +502,9 @@ def _read_grid_entry(data: bytes, gkey: str, ev, secret: bytes):
         return None, None, meta["info"]
     dev = meta.get("deviation")
     fields = ("max_abs", "max_rel", "worst_input", "bound", "bound_rel")
-    if not isinstance(dev, dict) or dev.get("method") != "grid" or meta.get("inputs") != spec.input_names or \
+    if not isinstance(dev, dict) or dev.get("path") != "grid" or meta.get("inputs") != spec.input_names or \
             not all(isinstance(dev.get(f), dict) and sorted(dev[f]) == sorted(outputs) for f in fields):
-        raise BadCacheEntry("its deviation does not name the outputs, inputs and method")
+        raise BadCacheEntry("its deviation does not name the outputs, inputs and path")
     for o in outputs:
         if not all(isinstance(dev[f][o], (int, float)) and math.isfinite(dev[f][o]) and dev[f][o] >= 0
                    for f in ("max_abs", "max_rel", "bound", "bound_rel")) or dev["bound"][o] < dev["max_abs"][o]:
@@ -533,7 +533,7 @@ def _read_grid_entry(data: bytes, gkey: str, ev, secret: bytes):
     if not all(isinstance(v, dict) for v in extra.values()) or not isinstance(dev.get("points"), int):
         raise BadCacheEntry("its metadata is not in the expected form")
     deviation = Deviation(max_abs=dev["max_abs"], max_rel=dev["max_rel"], worst_input=dev["worst_input"],
-                          points=dev["points"], method="grid", **extra)
+                          points=dev["points"], path="grid", **extra)
     return GridTable(tuple(spec.input_names), frozen(xs), frozen(ys), values), deviation, meta["info"]
 
 

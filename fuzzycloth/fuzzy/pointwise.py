@@ -499,12 +499,12 @@ def _plain_defuzz(xs, ys, method):
 
 
 class ExactEvaluator:
-    """The pointwise path with an `Evaluator`'s interface (`evaluate`, `spec`, `method`,
+    """The pointwise path with an `Evaluator`'s interface (`evaluate`, `spec`, `path`,
     `deviation`, `out_of_range`): the rule file's exact semantics, MATLAB's and fuzzylite's
     (memberships at the crisp input, the output sampled on its `points`, no area floor), for
     `rules eval --exact`. Inputs outside the universe are clipped or refused as the file says."""
 
-    method = "pointwise (exact)"
+    path = "pointwise (exact)"
     pointwise = True
 
     def __init__(self, spec: FuzzySystemSpec):
@@ -513,7 +513,12 @@ class ExactEvaluator:
         # lock-previous (fuzzylite's): the rows evaluated so far, in order, are the state of the next
         self.previous: dict | None = {} if any(o.lock_previous for o in spec.outputs) else None
         if self.previous is not None:
-            self.method = "pointwise (exact), rows in order (lock-previous)"
+            self.path = "pointwise (exact), rows in order (lock-previous)"
+
+    @property
+    def method(self) -> str:
+        """The old spelling of `path`."""
+        return self.path
 
     def out_of_range(self, name: str) -> str:
         return self.spec.variable(name).out_of_range

@@ -29,7 +29,7 @@ class Deviation:
     max_rel: dict              # output -> max_abs / output range
     worst_input: dict          # output -> {input: value} where it happened
     points: int                # probe points compared (where some rule fires), all kinds
-    method: str
+    path: str                  # the evaluator's path measured: 'table', 'exact' or 'grid'
     worst_kind: dict = dataclasses.field(default_factory=dict)   # output -> where the worst was found
     probes: dict = dataclasses.field(default_factory=dict)       # kind of probe -> how many points
     bound: dict = dataclasses.field(default_factory=dict)        # output -> the claimed bound (abs)
@@ -46,6 +46,11 @@ class Deviation:
     # build_info["held_out_confirms"] says it was not confirmed).
 
     @property
+    def method(self) -> str:
+        """The old spelling of `path`."""
+        return self.path
+
+    @property
     def worst_rel(self) -> float:
         return max(self.max_rel.values())
 
@@ -60,7 +65,7 @@ class Deviation:
         kinds = " + ".join(f"{n} {k}" for k, n in self.probes.items()) or f"{self.points}"
         how = ("; skfuzzy's own values at the sample, elsewhere the exact path's, which matched them there"
                if SAMPLE_KIND in self.probes else "")
-        text = (f"max |evaluator - {reference}| over {kinds} inputs ({self.method}; bounds, breakpoints and "
+        text = (f"max |evaluator - {reference}| over {kinds} inputs ({self.path}; bounds, breakpoints and "
                 f"crossings included{how}): " + ", ".join(parts))
         if self.sampling_rel:
             text += ("; input terms are sampled on their universe's points for skfuzzy, which moves the output "

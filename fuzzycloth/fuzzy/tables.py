@@ -36,12 +36,12 @@ TABLE_BOUND = 2e-3             # of the output range: auto keeps a table only if
 
 class Built(NamedTuple):
     """What a build gives the evaluator: its tables ({output: (nodes, values, no-fire
-    intervals)}, empty for the exact path), their Deviation, build_info, the evaluation method
+    intervals)}, empty for the exact path), their Deviation, build_info, the evaluation path
     it answers by ('table' or 'exact') and what its reference values came from."""
     table: dict
     deviation: object
     info: dict
-    method: str
+    path: str
     build_with: str
 
 
@@ -54,7 +54,7 @@ def _build_bar(spec: FuzzySystemSpec, upper: int):
 
 
 def build(ev, held_out: int, progress: bool = False) -> Built:
-    """Build the evaluator `ev` (its `spec`, `exact`, `requested` and starting `method`,
+    """Build the evaluator `ev` (its `spec`, `exact`, `requested` and starting `path`,
     `tolerance`, `build_with`, `answering_from`) from the exact path; should its skfuzzy sample
     disagree, once more from skfuzzy itself (the plain per-node path), with a note on stderr and
     in build_info."""
@@ -69,7 +69,7 @@ def build(ev, held_out: int, progress: bool = False) -> Built:
 
 def _build(ev, held_out: int, progress: bool, build_with: str) -> Built:
     spec = ev.spec
-    method = ev.method
+    path = ev.path
     info: dict = {"build_with": build_with}
     table: dict = {}
     probes = probe_points(spec, held_out)
@@ -82,19 +82,19 @@ def _build(ev, held_out: int, progress: bool, build_with: str) -> Built:
     bar = None
     if progress:
         upper = n_probe * n_out + (SKFUZZY_SAMPLE * n_out if build_with == "exact" else 0)
-        if method == "table":
+        if path == "table":
             upper += n_out * MAX_EVALUATIONS + (n_probe * n_out if ev.requested == "auto" else 0)
         bar = _build_bar(spec, upper)
     oracle = Oracle(ev.exact, build_with, bar)
     try:
-        if method == "table":
+        if path == "table":
             floors = {}
             for o in spec.outputs:
                 table[o.name], floors[o.name] = sample_table(ev.exact, o, info, oracle, ev.tolerance)
             if any(t is None for t in table.values()):
                 if ev.requested != "auto":
-                    raise ValueError("the table method needs some rule to fire at two or more input values")
-                method, table = "exact", {}
+                    raise ValueError("the table path needs some rule to fire at two or more input values")
+                path, table = "exact", {}
                 info["table_refused"] = "a rule fires at fewer than two input values: nothing to tabulate"
                 deviation = measure(ev.answering_from(None), probes, info, oracle)
             else:
@@ -103,7 +103,7 @@ def _build(ev, held_out: int, progress: bool, build_with: str) -> Built:
                 if ev.requested == "auto" and deviation.bound_worst_rel > TABLE_BOUND:
                     info["table_refused"] = (f"the table's deviation bound {deviation.bound_worst_rel:.3g} of "
                                              f"the range exceeds {TABLE_BOUND:g}: the exact path is used")
-                    method, table = "exact", {}
+                    path, table = "exact", {}
                     deviation = measure(ev.answering_from(None), probes, info, oracle)
         else:
             deviation = measure(ev.answering_from(None), probes, info, oracle)
@@ -112,8 +112,8 @@ def _build(ev, held_out: int, progress: bool, build_with: str) -> Built:
             if bar.total > bar.n:
                 bar.update(bar.total - bar.n)   # any budget left unspent
             bar.close()
-    info["method"] = method
-    return Built(table, deviation, info, method, build_with)
+    info["path"] = path
+    return Built(table, deviation, info, path, build_with)
 
 
 def input_kinks(v) -> np.ndarray:

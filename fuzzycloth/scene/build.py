@@ -245,8 +245,8 @@ def _observing_controller(scene: Scene, model: ClothModel, spec, ev):
         controller = observing_controller(ev, bound, ctl.output, scales, out_scale, name=name)
     seen = ", ".join(f"{k} <- {o}" for k, o in ctl.observes)
     grid = ev.build_info.get("grid", {}).get("lines")
-    how = (f"grid {grid[0]} x {grid[1]}, bilinear" if ev.method == "grid" else
-           f"evaluator {ev.method}" + (f"; grid refused: {ev.build_info['grid_refused']}"
+    how = (f"grid {grid[0]} x {grid[1]}, bilinear" if ev.path == "grid" else
+           f"evaluator {ev.path}" + (f"; grid refused: {ev.build_info['grid_refused']}"
                                        if "grid_refused" in ev.build_info else ""))
     return controller, (f"fuzzy controller {ctl.rules} ({spec.name}; inputs {seen}; {how}, max deviation from "
                         f"skfuzzy {ev.deviation.worst_rel:.2g} of range" + (f"; {note}" if note else "") + ")")
@@ -363,7 +363,7 @@ def build_controller(scene: Scene, model: ClothModel, progress: bool = False):
             from ..fuzzy.rulefile import load_rules
             spec = load_rules(ctl.rules)
         if ctl.observes:     # inputs bound to observations: a two-input file's grid table where it holds
-            ev = Evaluator(spec, method="grid" if len(spec.inputs) == 2 else "auto", progress=progress)
+            ev = Evaluator(spec, path="grid" if len(spec.inputs) == 2 else "auto", progress=progress)
             controller, desc = _observing_controller(scene, model, spec, ev)
             return controller, desc, spec
         ev = Evaluator(spec, progress=progress)
@@ -384,7 +384,7 @@ def build_controller(scene: Scene, model: ClothModel, progress: bool = False):
             lookup = (f"; looked up in a uniform resample of {info['cells']} cells ({info['uncovered']} exact), "
                       f"claimed bound {claimed_deviation(ev, fused, ctl.output)[1]:.2g} of range with its "
                       f"deviation added")
-        return controller, (f"fuzzy controller {ctl.rules} ({spec.name}; evaluator {ev.method}, "
+        return controller, (f"fuzzy controller {ctl.rules} ({spec.name}; evaluator {ev.path}, "
                             f"max deviation from skfuzzy {ev.deviation.worst_rel:.2g} of range" + lookup
                             + (f"; {note}" if note else "") + ")"), spec
     return None, "", None

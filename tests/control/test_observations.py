@@ -214,7 +214,7 @@ def test_neighbour_input_of_no_weight_reproduces_the_one_input_run(tmp_path):
     assert type(b.controller) is GridController and b.controller.observes == ("effective_force", "neighbour_force")
     # both tables stand for the same curve, each within its claimed bound of skfuzzy
     bound = claimed_deviation(Evaluator(a.rules), a.controller)[0] + \
-        Evaluator(b.rules, method="grid").deviation.bound["displacement"]
+        Evaluator(b.rules, path="grid").deviation.bound["displacement"]
     step_bound = bound * a.controller.output_scale
     assert b.calibration["ratio"] == pytest.approx(a.calibration["ratio"], rel=1e-3)
     sa, sb = a.state, b.state

@@ -9,7 +9,7 @@ or 2 inputs: the evaluator (built fresh) against skfuzzy (compile_spec) on a den
 output whose deviation exceeds 0.8 of its claimed bound (OVER: above it; the file is written to
 FOLDER, default /tmp, as claim-stress-over-N.yaml), then the counts. Far denser than the
 generated differential's 80 probes. With `grid`, only two-input files, each evaluated with a grid
-table (method="grid"; the exact path where the grid is refused, which is then skipped): it found the stress1_* files in generated_breakers/rules/.
+table (path="grid"; the exact path where the grid is refused, which is then skipped): it found the stress1_* files in generated_breakers/rules/.
 """
 import itertools
 import random
@@ -49,10 +49,10 @@ while time.time() - t0 < minutes * 60:
     if len(spec.inputs) > 2 or (grid and len(spec.inputs) != 2):
         continue
     try:
-        ev = Evaluator(spec, use_cache=False, method="grid" if grid else "auto")
+        ev = Evaluator(spec, use_cache=False, path="grid" if grid else "auto")
     except Exception as e:
         print("build error", e); continue
-    if grid and ev.method != "grid":
+    if grid and ev.path != "grid":
         continue
     n += 1
     axes = []
@@ -78,7 +78,7 @@ while time.time() - t0 < minutes * 60:
         rows.append(ratio)
         tag = "OVER" if rel[k] > ev.deviation.bound_rel[o.name] + 1e-9 else ""
         if ratio > 0.8 or tag or files:
-            print(f"#{n} {name} {ev.method} {len(spec.inputs)}in {o.defuzzify} dense {rel[k]:.3g} bound {ev.deviation.bound_rel[o.name]:.3g} max_rel {ev.deviation.max_rel[o.name]:.3g} ratio {ratio:.3f} at {[float(a[k]) for a in xs.values()]} {tag}", flush=True)
+            print(f"#{n} {name} {ev.path} {len(spec.inputs)}in {o.defuzzify} dense {rel[k]:.3g} bound {ev.deviation.bound_rel[o.name]:.3g} max_rel {ev.deviation.max_rel[o.name]:.3g} ratio {ratio:.3f} at {[float(a[k]) for a in xs.values()]} {tag}", flush=True)
             if tag:
                 open(f"{folder}/claim-stress-over-{n}.yaml", "w").write(text)
 r = np.array(rows)

@@ -116,7 +116,7 @@ def paper_evaluator(paper_spec):
 @pytest.fixture(scope="session")
 def two_evaluator(two_spec):
     from fuzzycloth.fuzzy.evaluator import Evaluator
-    return Evaluator(two_spec, method="exact")
+    return Evaluator(two_spec, path="exact")
 
 
 @pytest.fixture(scope="session")
@@ -137,7 +137,7 @@ def sk():
 
 @pytest.fixture(scope="session")
 def paper_skfuzzy_with():
-    """A factory: the hand-built paper system with a given defuzzification method."""
+    """A factory: the hand-built paper system with a given defuzzifier."""
     return build_paper_skfuzzy
 
 

@@ -254,8 +254,8 @@ def test_deviation_never_exceeds_the_claim(small_budget, d, seed, mamdani):
     # class, which `check` closes; not this test's
     assume(all(0.0 <= t.membership(v.grid).min() and t.membership(v.grid).max() <= 1.0
                for v in spec.inputs + spec.outputs for t in v.terms))
-    ev = E.Evaluator(spec, held_out=150, method="exact" if mamdani else "auto", use_cache=False)
-    event(f"{len(spec.inputs)} input(s), {spec.outputs[0].defuzzify}, evaluator {ev.method}")
+    ev = E.Evaluator(spec, held_out=150, path="exact" if mamdani else "auto", use_cache=False)
+    event(f"{len(spec.inputs)} input(s), {spec.outputs[0].defuzzify}, evaluator {ev.path}")
     system, consequent = _plain_skfuzzy(d)
     rng = np.random.default_rng(seed)
     bound = ev.deviation.bound["y"]
@@ -268,6 +268,6 @@ def test_deviation_never_exceeds_the_claim(small_budget, d, seed, mamdani):
             assert mine == no_fire, (text, p, mine)
             continue
         compared += 1
-        assert abs(mine - ref) <= bound, (text, ev.method, p, mine, ref, ev.deviation)
-    if ev.method == "exact":      # the exact path: skfuzzy's own arithmetic, to rounding
+        assert abs(mine - ref) <= bound, (text, ev.path, p, mine, ref, ev.deviation)
+    if ev.path == "exact":      # the exact path: skfuzzy's own arithmetic, to rounding
         assert ev.deviation.bound_rel["y"] <= 1e-9, ev.deviation

@@ -93,7 +93,7 @@ def test_two_inputs_operators_matter(two_spec, two_inputs, two_reference, sk):
 # --- evaluator == skfuzzy -----------------------------------------------------------------
 def test_evaluator_matches_skfuzzy_on_fresh_inputs(paper_evaluator, paper_inputs, paper_reference, paper_tables):
     ev = paper_evaluator
-    assert ev.method == "table"
+    assert ev.path == "table"
     got = ev(paper_inputs)
     measured = np.max(np.abs(got - paper_reference)) / paper_tables["range"]
     reported = ev.deviation.max_rel["displacement"]
@@ -106,7 +106,7 @@ def test_evaluator_matches_skfuzzy_on_fresh_inputs(paper_evaluator, paper_inputs
 
 def test_mamdani_path_matches_skfuzzy_within_its_reported_deviation(two_evaluator, two_inputs, two_reference):
     ev = two_evaluator
-    assert ev.method == "exact"
+    assert ev.path == "exact"
     got = ev(**two_inputs)
     for name in ("action", "gain"):
         reported = ev.deviation.max_abs[name]

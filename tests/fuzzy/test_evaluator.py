@@ -145,7 +145,7 @@ def test_out_of_range_policy_per_input_from_file(two_evaluator, two_spec, two_sk
     a = two_evaluator(error=5.0, rate=0.3)
     b = two_evaluator(error=1.0, rate=0.3)
     assert _same(a, b)
-    clip_all = Evaluator(two_spec, method="exact", out_of_range="clip")
+    clip_all = Evaluator(two_spec, path="exact", out_of_range="clip")
     assert _same(clip_all(error=0.2, rate=3.0), clip_all(error=0.2, rate=2.0))
     ref = sk(two_skfuzzy, {"error": np.array([1.0]), "rate": np.array([0.3])})
     for name in ("action", "gain"):
@@ -270,7 +270,7 @@ def test_hole_between_triangles_is_reported_with_its_interval(sk):
     assert report.gaps[0].describe() == "x in [4, 6]"
     # the table evaluator honours the gap: no_fire on [4, 6], skfuzzy's value outside it
     ev = Evaluator(report.spec)
-    assert ev.method == "table"
+    assert ev.path == "table"
     x = np.array([4.0, 4.5, 5.0, 6.0])
     assert np.array_equal(ev(x), np.full(4, 0.5))
     outside = np.array([0.0, 2.0, 3.99, 6.01, 8.0, 10.0])
@@ -312,7 +312,7 @@ def test_two_input_gap_is_reported(sk):
     assert g.intervals == {"x": (0.0, 10.0), "z": (-1.0, 0.0)}
     assert g.example["z"] <= 0.0
     ev = Evaluator(report.spec)
-    assert ev.method == "exact"
+    assert ev.path == "exact"
     out = ev(x=np.array([1.0, 5.0, 9.0, 5.0]), z=np.array([-1.0, -0.5, 0.0, 0.5]))["y"]
     assert np.array_equal(out[:3], [0.25, 0.25, 0.25])
     ref = sk(compile_spec(report.spec).control_system, {"x": np.array([5.0]), "z": np.array([0.5])})["y"]
@@ -413,21 +413,21 @@ def test_schema_offers_every_skfuzzy_defuzzifier():
     assert sorted(enum) == sorted(list(DEFUZZIFIER_NAMES) + list(WEIGHTED))
 
 
-def test_every_defuzzify_method_compiles_and_skfuzzy_accepts_it(paper_skfuzzy_with, sk):
+def test_every_defuzzifier_compiles_and_skfuzzy_accepts_it(paper_skfuzzy_with, sk):
     text = PAPER.read_text()
     assert text.count("defuzzify: centroid") == 1
     x = np.array([-30.0, -13.3, 0.0, 5.0, 21.7, 33.0])
     results = {}
-    for method in DEFUZZIFIER_NAMES:
-        spec = load_rules(f"paper_{method}.yaml", text=text.replace("defuzzify: centroid", f"defuzzify: {method}"))
+    for defuzzify in DEFUZZIFIER_NAMES:
+        spec = load_rules(f"paper_{defuzzify}.yaml", text=text.replace("defuzzify: centroid", f"defuzzify: {defuzzify}"))
         system = compile_spec(spec)
-        assert system.consequents["displacement"].defuzzify_method == method
+        assert system.consequents["displacement"].defuzzify_method == defuzzify
         got = sk(system.control_system, {"effective_force": x})["displacement"]
-        want = sk(paper_skfuzzy_with(method), {"effective_force": x})["displacement"]
+        want = sk(paper_skfuzzy_with(defuzzify), {"effective_force": x})["displacement"]
         assert np.all(np.isfinite(got)) and np.all(np.abs(got) <= 0.012)
-        assert np.max(np.abs(got - want)) <= 1e-12, method
-        results[method] = got
-    # the method really reaches skfuzzy: at x = 5 (two rules fire unequally) they differ
+        assert np.max(np.abs(got - want)) <= 1e-12, defuzzify
+        results[defuzzify] = got
+    # the defuzzifier really reaches skfuzzy: at x = 5 (two rules fire unequally) they differ
     at5 = {m: r[3] for m, r in results.items()}
     assert len({round(v, 9) for v in at5.values()}) == 5, at5
 
@@ -435,25 +435,39 @@ def test_every_defuzzify_method_compiles_and_skfuzzy_accepts_it(paper_skfuzzy_wi
 def test_mamdani_is_the_old_spelling_of_the_exact_path(two_spec):
     """method="mamdani" (the old name of the exact path, which answers Sugeno systems too) is
     still accepted, and is the exact path."""
-    old, new = Evaluator(two_spec, method="mamdani"), Evaluator(two_spec, method="exact")
-    assert old.method == new.method == "exact" and old.requested == "exact"
-    assert old.deviation == new.deviation and old.deviation.method == "exact"
+    old, new = Evaluator(two_spec, method="mamdani"), Evaluator(two_spec, path="exact")
+    assert old.path == new.path == "exact" and old.requested == "exact"
+    assert old.deviation == new.deviation and old.deviation.path == "exact"
+
+
+def test_method_is_the_old_spelling_of_path(two_spec):
+    """`method=` (the old keyword) asks for the same path as `path=`, and `.method` (of the
+    evaluator and of its deviation) reads `path`, read-only; giving both keywords is refused."""
+    old, new = Evaluator(two_spec, method="exact"), Evaluator(two_spec, path="exact")
+    assert old.requested == new.requested == "exact" and old.path == new.path == old.method == "exact"
+    assert old.deviation == new.deviation and new.deviation.method == new.deviation.path == "exact"
+    with pytest.raises(AttributeError):
+        new.method = "table"
+    with pytest.raises(TypeError, match="not both"):
+        Evaluator(two_spec, path="exact", method="exact")
+    with pytest.raises(ValueError, match="path must be"):
+        Evaluator(two_spec, method="fast")
 
 
 @pytest.mark.parametrize("path", ["auto", "exact"])
-@pytest.mark.parametrize("method", ["bisector", "mom", "som", "lom"])
-def test_other_defuzzifiers_within_their_claimed_bound(method, path, sk):
+@pytest.mark.parametrize("defuzzify", ["bisector", "mom", "som", "lom"])
+def test_other_defuzzifiers_within_their_claimed_bound(defuzzify, path, sk):
     """Every defuzzifier, both paths: one input is tabulated (auto; the table is kept when its
     bound is within TABLE_BOUND), the exact path is skfuzzy's own arithmetic. Checked at fresh
     random points and just beside every breakpoint and crossing (where mom/som/lom jump)."""
     from fuzzycloth.fuzzy.tables import TABLE_BOUND
-    text = PAPER.read_text().replace("defuzzify: centroid", f"defuzzify: {method}")
-    spec = load_rules(f"paper_{method}.yaml", text=text)
-    ev = Evaluator(spec, held_out=300, method=path, tolerance=1e-5)
+    text = PAPER.read_text().replace("defuzzify: centroid", f"defuzzify: {defuzzify}")
+    spec = load_rules(f"paper_{defuzzify}.yaml", text=text)
+    ev = Evaluator(spec, held_out=300, path=path, tolerance=1e-5)
     if path == "exact":
-        assert ev.method == "exact" and ev.deviation.bound_rel["displacement"] <= 1e-9
+        assert ev.path == "exact" and ev.deviation.bound_rel["displacement"] <= 1e-9
     else:
-        assert ev.method == "table" and ev.deviation.bound_rel["displacement"] <= TABLE_BOUND, ev.build_info
+        assert ev.path == "table" and ev.deviation.bound_rel["displacement"] <= TABLE_BOUND, ev.build_info
     rng = np.random.default_rng(9)
     beside = np.r_[[-31.5, -22.5, -13.5, -4.5, 4.5, 13.5, 22.5, 31.5], np.arange(-27, 28, 9.0)]
     beside = np.r_[beside, np.nextafter(beside, -np.inf), np.nextafter(beside, np.inf), beside + 1e-7, beside - 1e-7]
@@ -499,9 +513,9 @@ def test_explain_where_no_rule_fires(paper_spec):
 
 
 # --- the build's progress bar -------------------------------------------------
-@pytest.mark.parametrize("rules, method", [("tests/hardening/small_rules.yaml", "auto"),
+@pytest.mark.parametrize("rules, path", [("tests/hardening/small_rules.yaml", "auto"),
                                            ("tests/fuzzy/good_rules/two_inputs.yaml", "auto")])
-def test_build_progress_bar_only_moves_forward(rules, method, monkeypatch):
+def test_build_progress_bar_only_moves_forward(rules, path, monkeypatch):
     """Its total never grows and its fraction never falls (it went 51% -> 39% when a table's
     bisection added to the total); it ends full."""
     from tqdm import tqdm
@@ -522,7 +536,7 @@ def test_build_progress_bar_only_moves_forward(rules, method, monkeypatch):
     def bar(spec, upper):
         return Recording(total=upper, file=open(os.devnull, "w"))
     monkeypatch.setattr(T, "_build_bar", bar)
-    ev = Evaluator(load_rules(ROOT / rules), method=method, use_cache=False, held_out=300, progress=True)
+    ev = Evaluator(load_rules(ROOT / rules), path=path, use_cache=False, held_out=300, progress=True)
     assert len(seen) >= 3
     totals = [t for _, t in seen]
     fractions = [n / t for n, t in seen]
@@ -546,12 +560,12 @@ def test_a_rounding_tie_in_skfuzzy_is_in_a_table_claim():
     x = np.union1d(np.linspace(846.9, 847.1, 401), np.nextafter(847.0, [0.0, 2000.0]))
     x = np.union1d(x, [847.0])
     ref = np.ravel(compile_spec(spec).compute({"x0": x}, ["y0"])["y0"])
-    table = Evaluator(spec, method="table", use_cache=False)
+    table = Evaluator(spec, path="table", use_cache=False)
     assert table.build_info["rounding_tie_step"]["y0"] == pytest.approx(0.1)
     # the claim covers the table's miss at every scanned input, ties included
     assert table.deviation.bound["y0"] >= np.max(np.abs(table(x) - ref)), (table.deviation.bound, table(x), ref)
     auto = Evaluator(spec, use_cache=False)
-    assert auto.method == "exact" and "table_refused" in auto.build_info
+    assert auto.path == "exact" and "table_refused" in auto.build_info
     assert np.array_equal(auto(x), ref)
     ties = np.flatnonzero(np.abs(ref - np.median(ref)) > 900.0)
     if len(ties) == 0:

@@ -39,8 +39,8 @@ GRID = HERE / "grid_rules" / "tipper_small.yaml"
 DEFUZZIFIER_NAMES = ["centroid", "bisector", "mom", "som", "lom"]
 
 
-def with_method(spec, method):
-    return dataclasses.replace(spec, outputs=tuple(dataclasses.replace(o, defuzzify=method) for o in spec.outputs))
+def with_defuzzifier(spec, defuzzify):
+    return dataclasses.replace(spec, outputs=tuple(dataclasses.replace(o, defuzzify=defuzzify) for o in spec.outputs))
 
 
 def hand_built(spec) -> ctrl.ControlSystem:
@@ -112,18 +112,18 @@ def check_against_hand_built(ev, sk):
 def test_compiled_consequent_equals_skfuzzy_functions_for_every_defuzzifier(path):
     """Bit for bit, at random and critical points, including where several terms fire."""
     spec = load_rules(path)
-    ev = E.Evaluator(spec, method="exact", use_cache=False, held_out=1)
+    ev = E.Evaluator(spec, path="exact", use_cache=False, held_out=1)
     x = sample_points(ev, n_random=30)
     cuts, _ = ev.exact.cuts({k: np.asarray(v) for k, v in x.items()})
     for o in spec.outputs:
         grid, mfs, _ = ev.exact.sets[o.name]
         c = cuts[o.name][:12]
         assert (np.count_nonzero(c > 0, axis=1) >= 2).any()      # some points fire two terms
-        for method in DEFUZZIFIER_NAMES:
-            plain = consequent_values_plain(grid, mfs, c, method)
-            np.testing.assert_array_equal(consequent_values(grid, mfs, c, method), plain, err_msg=method)
-            np.testing.assert_allclose(consequent_values_numpy(grid, mfs, c, method), plain, rtol=0,
-                                       atol=1e-15 * (o.universe[1] - o.universe[0]), err_msg=method)
+        for defuzzify in DEFUZZIFIER_NAMES:
+            plain = consequent_values_plain(grid, mfs, c, defuzzify)
+            np.testing.assert_array_equal(consequent_values(grid, mfs, c, defuzzify), plain, err_msg=defuzzify)
+            np.testing.assert_allclose(consequent_values_numpy(grid, mfs, c, defuzzify), plain, rtol=0,
+                                       atol=1e-15 * (o.universe[1] - o.universe[0]), err_msg=defuzzify)
 
 
 def test_pairwise_sum_is_numpys():
@@ -142,26 +142,26 @@ def test_every_shipped_design_is_built_fast_and_within_its_bound(path, sk):
     check_against_hand_built(E.Evaluator(load_rules(path)), sk)
 
 
-@pytest.mark.parametrize("method", DEFUZZIFIER_NAMES)
-def test_every_defuzzifier_is_built_fast_and_within_its_bound(method, sk):
-    ev = E.Evaluator(with_method(load_rules(ROOT / "rules" / "paper.yaml"), method))
-    assert ev.method == "table"
+@pytest.mark.parametrize("defuzzify", DEFUZZIFIER_NAMES)
+def test_every_defuzzifier_is_built_fast_and_within_its_bound(defuzzify, sk):
+    ev = E.Evaluator(with_defuzzifier(load_rules(ROOT / "rules" / "paper.yaml"), defuzzify))
+    assert ev.path == "table"
     check_against_hand_built(ev, sk)
 
 
 def test_a_two_input_grid_is_built_fast_and_within_its_bound(sk):
-    ev = E.Evaluator(load_rules(GRID), method="grid")
-    assert ev.method == "grid"
+    ev = E.Evaluator(load_rules(GRID), path="grid")
+    assert ev.path == "grid"
     check_against_hand_built(ev, sk)
 
 
 # --- the same tables as the plain per-node build -------------------------------------------
-@pytest.mark.parametrize("method", DEFUZZIFIER_NAMES)
-def test_tables_are_those_of_the_per_node_skfuzzy_build(method, monkeypatch):
+@pytest.mark.parametrize("defuzzify", DEFUZZIFIER_NAMES)
+def test_tables_are_those_of_the_per_node_skfuzzy_build(defuzzify, monkeypatch):
     monkeypatch.setattr(T, "MAX_EVALUATIONS", 2000)    # the staircases' bisection, cut short alike in both
-    spec = with_method(load_rules(SMALL), method)
-    fast = E.Evaluator(spec, method="table", use_cache=False, held_out=200)
-    plain = E.Evaluator(spec, method="table", use_cache=False, held_out=200, build_with="skfuzzy")
+    spec = with_defuzzifier(load_rules(SMALL), defuzzify)
+    fast = E.Evaluator(spec, path="table", use_cache=False, held_out=200)
+    plain = E.Evaluator(spec, path="table", use_cache=False, held_out=200, build_with="skfuzzy")
     assert fast.build_info["build_with"] == "exact" and plain.build_info["build_with"] == "skfuzzy"
     for o in spec.output_names:
         (n1, v1, d1), (n2, v2, d2) = fast.curve(o)[:3], plain.curve(o)[:3]
@@ -192,7 +192,7 @@ def test_a_table_build_asks_skfuzzy_for_a_sample_only(counted, path):
     spec = load_rules(path)
     counted.clear()                                      # the rule file's own check evaluates a few points
     ev = E.Evaluator(spec, use_cache=False)
-    assert ev.method == "table" and ev.build_info["exact_evaluations"] > 1000
+    assert ev.path == "table" and ev.build_info["exact_evaluations"] > 1000
     assert 0 < sum(counted) <= P.SKFUZZY_SAMPLE
     assert ev.deviation.probes[P.SAMPLE_KIND] == sum(counted)
 
@@ -200,8 +200,8 @@ def test_a_table_build_asks_skfuzzy_for_a_sample_only(counted, path):
 def test_a_grid_build_asks_skfuzzy_for_a_sample_only(counted):
     spec = load_rules(GRID)
     counted.clear()
-    ev = E.Evaluator(spec, method="grid", use_cache=False)
-    assert ev.method == "grid"
+    ev = E.Evaluator(spec, path="grid", use_cache=False)
+    assert ev.path == "grid"
     assert 0 < sum(counted) <= 2 * P.SKFUZZY_SAMPLE      # the exact path's measurement, then the grid's
 
 
@@ -210,7 +210,7 @@ def test_an_exact_path_that_misses_skfuzzy_is_refused_for_the_per_node_build(mon
     good = E.Evaluator(spec, use_cache=False, held_out=200, build_with="skfuzzy")
     compiled = defuzz_numba.consequent_values
     monkeypatch.setattr(defuzz_numba, "consequent_values",
-                        lambda grid, mfs, cuts, method: compiled(grid, mfs, cuts, method) + 1e-9)
+                        lambda grid, mfs, cuts, defuzzify: compiled(grid, mfs, cuts, defuzzify) + 1e-9)
     ev = E.Evaluator(spec, use_cache=False, held_out=200)
     assert ev.build_with == "skfuzzy" and ev.build_info["build_with"] == "skfuzzy"
     assert "the exact path gives y = " in ev.build_info["exact_path_refused"]
@@ -246,13 +246,13 @@ def test_a_cached_grid_evaluator_is_read_without_skfuzzy(tmp_path, monkeypatch):
     not rebuilt (the exact path's entry was refused as unreadable and measured again)."""
     monkeypatch.setenv("FUZZYCLOTH_CACHE", str(tmp_path))
     spec = load_rules(GRID)
-    built = E.Evaluator(spec, method="grid", held_out=200)
+    built = E.Evaluator(spec, path="grid", held_out=200)
 
     def refuse(*args, **kwargs):
         raise AssertionError("a cache read computed with skfuzzy")
     monkeypatch.setattr(C.SkfuzzySystem, "compute", refuse)
-    loaded = E.Evaluator(spec, method="grid", held_out=200)
-    assert loaded.method == "grid" and loaded.build_info["cached"] and loaded.build_info["grid"]["cached"]
+    loaded = E.Evaluator(spec, path="grid", held_out=200)
+    assert loaded.path == "grid" and loaded.build_info["cached"] and loaded.build_info["grid"]["cached"]
     assert "cache_rejected" not in loaded.build_info and "grid_cache_rejected" not in loaded.build_info
     assert loaded.deviation == built.deviation and loaded.exact_deviation == built.exact_deviation
 

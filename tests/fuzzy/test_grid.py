@@ -55,12 +55,12 @@ def tipper_skfuzzy(defuzzify: str) -> ctrl.ControlSystem:
 
 @pytest.fixture(scope="module")
 def smooth():
-    return Evaluator(load_rules(SMOOTH), method="grid")
+    return Evaluator(load_rules(SMOOTH), path="grid")
 
 
 @pytest.fixture(scope="module")
 def mom():
-    return Evaluator(load_rules(MOM), method="grid")
+    return Evaluator(load_rules(MOM), path="grid")
 
 
 def unseen_points(table, n: int, seed: int) -> dict:
@@ -103,10 +103,10 @@ def test_numba_lookup_equals_numpy_lookup():
 # --- a tabulated rule base ------------------------------------------------------------------
 def test_grid_agrees_with_hand_built_skfuzzy_within_its_claim(smooth, sk):
     ev = smooth
-    assert ev.method == "grid", ev.build_info.get("grid_refused")
+    assert ev.path == "grid", ev.build_info.get("grid_refused")
     bound = ev.deviation.bound["tip"]
     assert ev.deviation.bound_rel["tip"] <= G.GRID_BOUND
-    assert ev.deviation.method == "grid" and ev.exact_deviation.method == "exact"
+    assert ev.deviation.path == "grid" and ev.exact_deviation.path == "exact"
     x = unseen_points(ev.grid_table, 300, seed=4242)
     got = ev(**x)["tip"]
     ref = sk(tipper_skfuzzy("centroid"), x)["tip"]
@@ -130,7 +130,7 @@ def test_grid_lines_hold_every_breakpoint(smooth):
 # --- a refused rule base --------------------------------------------------------------------
 def test_mom_two_inputs_is_refused_and_keeps_the_exact_path(mom, sk):
     ev = mom
-    assert ev.method == "exact"
+    assert ev.path == "exact"
     note = ev.build_info["grid_refused"]
     refused = ev.build_info["grid"]["refused_deviation"]
     assert refused["bound_rel"]["tip"] > G.GRID_BOUND and "exact vectorised path is used" in note
@@ -181,8 +181,8 @@ def test_grid_is_cached_signed_and_checked(smooth, tmp_path, monkeypatch):
     for name in ("secret.key", f"{cache_key(smooth, HELD_OUT)}.npz", src.name):   # the key and both entries
         shutil.copy2(src.parent / name, tmp_path / "cache" / name)
     monkeypatch.setenv("FUZZYCLOTH_CACHE", str(tmp_path / "cache"))
-    again = Evaluator(load_rules(SMOOTH), method="grid")
-    assert again.method == "grid" and again.build_info["grid"]["cached"]
+    again = Evaluator(load_rules(SMOOTH), path="grid")
+    assert again.path == "grid" and again.build_info["grid"]["cached"]
     x = unseen_points(smooth.grid_table, 50, seed=1)
     np.testing.assert_array_equal(again(**x)["tip"], smooth(**x)["tip"])
     entry = _entry(again)
@@ -210,8 +210,8 @@ def test_a_refusal_is_cached_too(mom):
     entry = _entry(mom)
     if entry is None or not entry.exists():
         pytest.skip("the evaluator cache is off")
-    again = Evaluator(dataclasses.replace(mom.spec), method="grid")
-    assert again.method == "exact" and again.build_info["grid"]["cached"]
+    again = Evaluator(dataclasses.replace(mom.spec), path="grid")
+    assert again.path == "exact" and again.build_info["grid"]["cached"]
     assert again.build_info["grid_refused"] == mom.build_info["grid_refused"]
 
 
@@ -242,8 +242,8 @@ rules:
 
 def test_a_no_fire_region_keeps_the_exact_path():
     spec = load_rules("gapped.yaml", text=GAPPED)
-    ev = Evaluator(spec, method="grid", use_cache=False, held_out=100)
-    assert ev.method == "exact"
+    ev = Evaluator(spec, path="grid", use_cache=False, held_out=100)
+    assert ev.path == "exact"
     assert ev.build_info["grid_refused"].startswith("no rule of 'y' fires where a in [")
     got = ev(a=np.array([0.5, 0.45, 0.2]), b=np.array([0.3, 0.9, 0.5]))["y"]
     assert got[0] == 0.5 and got[1] == 0.5 and got[2] != 0.5        # no_fire inside the gap only
@@ -271,7 +271,7 @@ def test_grid_progress_bar_only_moves_forward(monkeypatch):
         return b
     monkeypatch.setattr(G, "_grid_bar", bar)
     monkeypatch.setenv(limits.TABLE_GRID_POINTS.env, "3000")       # a small grid: a quick build
-    ev = Evaluator(load_rules(SMOOTH), method="grid", use_cache=False, held_out=200, progress=True)
+    ev = Evaluator(load_rules(SMOOTH), path="grid", use_cache=False, held_out=200, progress=True)
     assert ev.build_info["grid"]["points"] <= 3000 and len(seen) >= 3
     totals = [t for _, t in seen]
     fractions = [n / t for n, t in seen]
@@ -285,16 +285,16 @@ def test_a_grid_evaluator_pickles_and_stays_read_only(smooth):
     again = pickle.loads(pickle.dumps(smooth))
     x = unseen_points(smooth.grid_table, 40, seed=3)
     np.testing.assert_array_equal(again(**x)["tip"], smooth(**x)["tip"])
-    assert again.method == "grid"
+    assert again.path == "grid"
     for a in (again.grid_table.xs, again.grid_table.ys, *again.grid_table.values.values()):
         assert not a.flags.writeable
 
 
 def test_auto_keeps_two_inputs_on_the_exact_path_unless_a_grid_is_asked_for():
     """A grid costs seconds of the exact path to build: `auto` does not build one for two
-    inputs (a small evaluation would wait for it); `method="grid"` and `--grid-table` do."""
+    inputs (a small evaluation would wait for it); `path="grid"` and `--grid-table` do."""
     ev = Evaluator(load_rules(SMOOTH), use_cache=False, held_out=50)
-    assert ev.method == "exact" and "grid" not in ev.build_info
+    assert ev.path == "exact" and "grid" not in ev.build_info
     with pytest.raises(ValueError, match="two inputs"):
         Evaluator(load_rules(Path(__file__).parents[1] / "fuzz" / "generated_breakers" / "rules" /
-                             "claim_excess_lom_wide_input.yaml"), method="grid")
+                             "claim_excess_lom_wide_input.yaml"), path="grid")

@@ -16,7 +16,7 @@ FILES = ["rules/paper.yaml", "rules/paper_mom.yaml", "rules/paper_bisector.yaml"
 @pytest.mark.parametrize("name", FILES)
 def test_grouped_equals_plain(name):
     spec = load_rules(ROOT / name)
-    ev = Evaluator(spec, method="exact", use_cache=False, held_out=50)
+    ev = Evaluator(spec, path="exact", use_cache=False, held_out=50)
     rng = np.random.default_rng(7)
     x = {v.name: rng.uniform(*v.universe, 600) for v in spec.inputs}
     # include exact no-fire points and term peaks, where several groups meet

@@ -33,7 +33,7 @@ def test_table_holds_its_bound_against_the_pointwise_reference(variant):
     spec = load_rules(SUGENO) if variant == "sugeno" else replace(load_rules(PAPER), implication="product",
                                                                    aggregation="sum")
     ev = Evaluator(spec, use_cache=False)
-    assert ev.pointwise and ev.method == "table"
+    assert ev.pointwise and ev.path == "table"
     o = spec.outputs[0]
     x = np.random.default_rng(5).uniform(*spec.inputs[0].universe, 20000)
     ref = pw.evaluate(spec, {spec.inputs[0].name: x})[o.name]

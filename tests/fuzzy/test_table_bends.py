@@ -41,7 +41,7 @@ def test_a_cut_level_flat_at_a_sampled_membership_value_builds_and_keeps_its_cla
     numpy's 'repeats may not contain negative values' (found by the dense check's campaign)."""
     spec = load_rules(HERE / "table_rules" / "flat_cut_at_a_level.yaml")
     ev = E.Evaluator(spec, use_cache=False)
-    assert ev.method == "table"
+    assert ev.path == "table"
     x = np.linspace(0.0, 10.0, 2001)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")

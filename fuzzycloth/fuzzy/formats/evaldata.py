@@ -187,7 +187,7 @@ def _evaluate(ev, path, lines, x: dict) -> dict:
 
 def header_comment(spec, ev, what: str) -> list[str]:
     return [f"# fuzzycloth rules eval of {spec.source} (sha256 {spec.sha256[:16]}) on {what}",
-            f"# evaluator: {ev.method}; deviation bound: {ev.deviation.describe()}"]
+            f"# evaluator: {ev.path}; deviation bound: {ev.deviation.describe()}"]
 
 
 def _writer(output):
