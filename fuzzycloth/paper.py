@@ -71,7 +71,7 @@ class PaperRuns:
     m: float                        # the node mass
     fz: object                      # the fuzzy step on the flag (Table 1, Fig. 9)
     gain: object                    # the rule base's gain / (dt^2/m) at PROBE_F_EFF
-    per_method: list                # Table 1 under each defuzzifier
+    per_defuzzifier: list           # Table 1 under each defuzzifier
     ex: object                      # explicit (symplectic) Euler on the flag (Fig. 9)
     t5: dict                        # ms per step of each stepper (Table 5)
     study: object                   # the stability / work-precision / designs study and its outcome
@@ -106,7 +106,7 @@ def measure(config=None, *, progress: bool = True, quick: bool = False) -> Paper
     gain = fz.built.controller.act(np.c_[probe_f, np.zeros((len(probe_f), 2))], fz.scene.dt)[:, 0] / probe_f / slope
     _phase("Table 1 under each defuzzifier (builds each paper*.yaml evaluator; cached after the first time)",
            progress)
-    per_method = _table1_under_defuzzifiers(config, np.array(PAPER_F_EFF), slope, progress)
+    per_defuzzifier = _table1_under_defuzzifiers(config, np.array(PAPER_F_EFF), slope, progress)
     _phase(f"Fig. 9: explicit (symplectic) Euler on the flag, {duration:g} s", progress)
     ex = simulate(_scene(config, f"stepper.duration={duration}", f"stepper.method={PAPER_EXPLICIT}", "stepper.controller=null",
                          "probes.quantities=[displacement]"), progress=progress)
@@ -123,7 +123,7 @@ def measure(config=None, *, progress: bool = True, quick: bool = False) -> Paper
                                   "probes.quantities=[position]"), progress=progress)
     _phase("frozen components after every step (fuzzy runs)", progress)
     hist = {d: _frozen_history(config, d, duration, progress) for d in ((0.01, 0.03) if quick else (0.01, 0.02, 0.03, 0.05))}
-    return PaperRuns(config, quick, duration, sweep, base, probe, m, fz, gain, per_method, ex, t5, study, outcome,
+    return PaperRuns(config, quick, duration, sweep, base, probe, m, fz, gain, per_defuzzifier, ex, t5, study, outcome,
                      runs, hist)
 
 
@@ -172,11 +172,11 @@ def render(measured: PaperRuns, out_dir: Path) -> Path:
               _md_table(["F_eff"] + [f"{v:g}" for v in probe_f], [["gain / (Δt²/m)"] + [f"{g:.3f}" for g in gain]]),
               "", "Near 0 it is 1.5× too steep, it saturates past 27, and at ±36 (where inputs are clipped) no "
               "rule fires at all.", ""]
-    paper_f_eff, per_method = PAPER_F_EFF, measured.per_method
+    paper_f_eff, per_defuzzifier = PAPER_F_EFF, measured.per_defuzzifier
     def fmt(v):
         return "0" if abs(v) < 5e-5 else f"{v:.4f}"
-    shown = "; ".join(f"{name} ({method}): {fmt(lo)}" + ("" if fmt(lo) == fmt(hi) else f"–{fmt(hi)}")
-                      for name, method, lo, hi in per_method)
+    shown = "; ".join(f"{name} ({defuzzify}): {fmt(lo)}" + ("" if fmt(lo) == fmt(hi) else f"–{fmt(hi)}")
+                      for name, defuzzify, lo, hi in per_defuzzifier)
     summary.append("Table 1 of the paper obeys Eq. 10 (Δx = F_eff Δt²/m) to every printed digit. At its own tiny "
                    "effective forces the paper's rule base gives, as a multiple of that: " + shown +
                    ". No defuzzifier shipped here reproduces the table, so it was not produced by the rule base "
@@ -322,7 +322,7 @@ def render(measured: PaperRuns, out_dir: Path) -> Path:
 
 
 def _table1_under_defuzzifiers(config, f_eff, slope, progress: bool = False):
-    """(file, method, min, max) of displacement / (f_eff dt^2/m) for each paper*.yaml rule file, in
+    """(file, defuzzifier, min, max) of displacement / (f_eff dt^2/m) for each paper*.yaml rule file, in
     one unit system: a file stated in the scene's units (input in force scales, output in
     dt^2/m force scales) is fed f_eff in force scales and its output turned into a displacement
     first, as the run does (fuzzycloth.study.report.control_curve)."""

@@ -320,7 +320,7 @@ def _aggregated(spec, o, grid, mfs, cuts, X, imps) -> np.ndarray:
     return np.where(np.isnan(X), np.nan, Y)
 
 
-def defuzzify_sets(X, Y, method: str) -> np.ndarray:
+def defuzzify_sets(X, Y, defuzzify: str) -> np.ndarray:
     """Defuzzify each row of the piecewise-linear sets (X, Y) (NaN padding at the row ends),
     exactly, with no floor on the area: NaN where the set is zero everywhere."""
     valid = ~np.isnan(X)
@@ -332,10 +332,10 @@ def defuzzify_sets(X, Y, method: str) -> np.ndarray:
     area = 0.5 * dx * (y1z + y2z)
     total = area.sum(axis=1)
     with np.errstate(all="ignore"):
-        if method == "centroid":
+        if defuzzify == "centroid":
             moment = dx * (np.where(seg, x1, 0.0) * (2 * y1z + y2z) + np.where(seg, x2, 0.0) * (y1z + 2 * y2z)) / 6.0
             out = moment.sum(axis=1) / total
-        elif method == "bisector":
+        elif defuzzify == "bisector":
             run = np.cumsum(area, axis=1)
             half = 0.5 * total
             i = np.argmax(run >= half[:, None], axis=1)
@@ -346,14 +346,14 @@ def defuzzify_sets(X, Y, method: str) -> np.ndarray:
             Yv = np.where(valid, Y, -np.inf)
             top = Yv.max(axis=1, keepdims=True)
             at = valid & (Y == top)
-            if method == "mom":
+            if defuzzify == "mom":
                 out = np.where(at, X, 0.0).sum(axis=1) / at.sum(axis=1)
-            elif method == "som":
+            elif defuzzify == "som":
                 out = np.where(at, X, np.inf).min(axis=1)
-            elif method == "lom":
+            elif defuzzify == "lom":
                 out = np.where(at, X, -np.inf).max(axis=1)
             else:
-                raise ValueError(f"unknown defuzzification method {method!r}")
+                raise ValueError(f"unknown defuzzifier {defuzzify!r}")
     return np.where(total > 0.0, out, np.nan)
 
 
@@ -474,18 +474,18 @@ def _plain_point(spec, o: Variable, point: dict, conclusions: list) -> float:
     return _no_fire(o) if value is None else value
 
 
-def _plain_defuzz(xs, ys, method):
+def _plain_defuzz(xs, ys, defuzzify):
     areas = [0.5 * (xs[i + 1] - xs[i]) * (ys[i] + ys[i + 1]) for i in range(len(xs) - 1)]
     total = sum(areas)
     if not total > 0.0:
         return None
-    if method == "centroid":
+    if defuzzify == "centroid":
         moment = 0.0
         for i in range(len(xs) - 1):   # a trapezoid's moment: the integral of x * y(x) over it
             a, b, ya, yb = xs[i], xs[i + 1], ys[i], ys[i + 1]
             moment += (b - a) * (a * (2 * ya + yb) + b * (ya + 2 * yb)) / 6.0
         return moment / total
-    if method == "bisector":
+    if defuzzify == "bisector":
         half, run = 0.5 * total, 0.0
         for i, area in enumerate(areas):
             if run + area >= half:
@@ -495,7 +495,7 @@ def _plain_defuzz(xs, ys, method):
         return xs[-1]
     top = max(ys)
     at = [xv for xv, yv in zip(xs, ys) if yv == top]
-    return {"mom": sum(at) / len(at), "som": min(at), "lom": max(at)}[method]
+    return {"mom": sum(at) / len(at), "som": min(at), "lom": max(at)}[defuzzify]
 
 
 class ExactEvaluator:
