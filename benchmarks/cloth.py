@@ -1,9 +1,9 @@
-"""Cloth step benchmarks (issue 7): one command, one printed table, everything side by side.
+"""Cloth step benchmarks: one command, one printed table, everything side by side.
 
     python -m benchmarks                      # 18x16, 64x64, 128x128, 512x512; memory run of 300 steps
     python -m benchmarks --quick              # 18x16, 64x64, 128x128, fewer repeats, 50-step memory run
     python -m benchmarks --sizes 18x16,128x128 --steppers symplectic,fuzzy
-    python -m benchmarks --memory-steps 10000 # the issue's long run (512x512, in a subprocess)
+    python -m benchmarks --memory-steps 10000 # the long memory run (512x512, in a subprocess)
     python -m benchmarks --cold-jit           # also time numba's compilation from an empty cache
 
 The cloth is the paper's flag topology (structural + shear + bend springs, k = 180, m = 0.3,
@@ -348,7 +348,7 @@ def _fmt_r(r) -> str:
     return "—" if r is None else f"{r[0]:.2f} ({r[1]:.2f})"
 
 
-RUN_STEPS = 1000          # the issue's small-grid target: a 1,000-step run, one call against 1,000 launches
+RUN_STEPS = 1000          # the small-grid target: a 1,000-step run, one call against 1,000 launches
 BLOCKED = ("forward", "symplectic", "fuzzy")
 
 
@@ -432,7 +432,7 @@ def main(argv=None) -> int:
     ap.add_argument("--rounds", type=int, help="interleaved timing rounds per size (default 30, quick 10)")
     ap.add_argument("--quick", action="store_true", help="small sizes, fewer rounds, a short memory run")
     ap.add_argument("--memory-steps", type=int, help="steps of the 512x512 memory run (default 300, quick 50; "
-                                                       "the issue's figure: 10000); 0 skips it")
+                                                       "the target's figure: 10000); 0 skips it")
     ap.add_argument("--no-warp", action="store_true", help="leave out the warp-lang comparison")
     ap.add_argument("--cold-jit", action="store_true", help="also time numba's compilation from an empty cache")
     ap.add_argument("--json", help="also write the measurements to this JSON file")
@@ -579,7 +579,7 @@ def _main(a, ap) -> int:
         results.append(res)
         _print_size(res)
 
-    # the issue's span: 64x64 and up, when at least two such grids were run
+    # the exponent target's span: 64x64 and up, when at least two such grids were run
     fit = {k: ([p for p in v if p[3]] if sum(p[3] for p in v) >= 2 else v) for k, v in fit.items()}
     exps = {k: (fit_exponent([p[0] for p in v], [p[1] for p in v]),
                 fit_exponent([p[0] for p in v], [p[2] for p in v])) for k, v in fit.items() if len(v) >= 2}
@@ -609,7 +609,7 @@ def _main(a, ap) -> int:
                    f"compiling what the cache lacked included: {mem['warmup_peak_mib']:.0f} MiB; RSS after it "
                    f"{mem['after_warmup_mib']:.0f} MiB)" if mem.get("peak_reset") else ""))
     targets = check_targets(results, mem)
-    print(f"\ntargets of issue 14 (medians side by side; load average now "
+    print(f"\nperformance targets (medians side by side; load average now "
           f"{', '.join(f'{x:.1f}' for x in os.getloadavg())} on {ncores} cores):")
     for t in targets:
         print(f"   {'MET    ' if t['met'] else ('NOT MET' if t['met'] is not None else 'n/a    ')}  {t['what']}: {t['figure']}")
@@ -668,7 +668,7 @@ def write_readme(path: Path, table: str) -> None:
 
 
 def check_targets(results, mem) -> list:
-    """Issue 14's targets, each with the measured figure (ratio of medians) and met / not met
+    """The performance targets, each with the measured figure (ratio of medians) and met / not met
     (None when not measured in this run)."""
     out = []
 

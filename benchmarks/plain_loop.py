@@ -1,6 +1,6 @@
-"""The plainest compiled cloth step, for the benchmark's comparison (issue 14's "60-line numba
-loop"): symplectic Euler on the model's spring list: the springs scattered into a force array,
-then one loop over the nodes (gravity, drag, wind, pins). Same interface as warp_cloth.WarpCloth
+"""The plainest compiled cloth step, for the benchmark's comparison (the performance targets'
+"60-line numba loop"): symplectic Euler on the model's spring list: the springs scattered into
+a force array, then one loop over the nodes (gravity, drag, wind, pins). Same interface as warp_cloth.WarpCloth
 (``step(dt)``, ``positions()``)."""
 from __future__ import annotations
 

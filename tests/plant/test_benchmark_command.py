@@ -33,7 +33,7 @@ def test_benchmark_command_prints_the_table(tmp_path):
     # --readme: the block after the marker is the printed table, everything else kept
     doc = readme.read_text()
     block = doc.split("<!-- benchmark-table -->\n```text\n", 1)[1].split("\n```\n", 1)[0]
-    assert "old table" not in doc and "## 6x5" in block and "## 8x8" in block and "targets of issue 14" in block
+    assert "old table" not in doc and "## 6x5" in block and "## 8x8" in block and "performance targets (medians side by side" in block
     assert doc.startswith("# x\n\n## Performance\n\ntext kept\n") and doc.endswith("## Next\n\nkept too\n")
 
 
