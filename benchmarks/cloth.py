@@ -556,7 +556,7 @@ def _main(a, ap) -> int:
             if c.stats:
                 row["iterations"] = statistics.median(s.iterations for s in c.stats)
                 row["residual"] = max(s.residual for s in c.stats)
-                row["solve"] = sorted({s.method for s in c.stats})
+                row["solve"] = sorted({s.solver for s in c.stats})
             res["rows"].append(row)
             if not var:
                 fit.setdefault(name, []).append((model.n_springs, m, min(c.times), rows * cols >= 64 * 64))

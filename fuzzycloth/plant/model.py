@@ -333,16 +333,21 @@ class ClothState:
 class SolveStats:
     """How one implicit step's linear system was solved.
 
-    method:     "cg" / "bicgstab" (block-Jacobi preconditioned, warm-started), "splu",
+    solver:     "cg" / "bicgstab" (block-Jacobi preconditioned, warm-started), "splu",
                 or "cg->splu" when the Krylov solve did not converge and LU took over;
                 "diagonal" when the matrix was the mass matrix.
     iterations: Krylov iterations (0 for splu / diagonal).
     residual:   ||b - A dv|| / ||b|| of the returned dv on the free DOFs (0 when b = 0).
     """
 
-    method: str
+    solver: str
     iterations: int = 0
     residual: float = 0.0
+
+    @property
+    def method(self) -> str:
+        """The old spelling of `solver` ("method" names an integration method)."""
+        return self.solver
 
 
 # ---------------------------------------------------------------------------

@@ -150,7 +150,7 @@ def implicit_euler(model: ClothModel, state: ClothState, dt: float) -> ClothStat
     if it does not converge (or the matrix is not positive definite for CG)
     the step falls back to the sparse LU of :func:`implicit_euler_plain`.
     The new state carries ``dv`` (the next step's start) and ``solve``
-    (:class:`SolveStats`: method, iterations, residual).
+    (:class:`SolveStats`: solver, iterations, residual).
     """
     if _kernels.fast() and isinstance(model, ClothModel) and model.n_springs and _kernels.known_terms_only(model):
         return _implicit_fast(model, state, dt)
@@ -166,14 +166,14 @@ def _implicit_fast(model: ClothModel, state: ClothState, dt: float) -> ClothStat
     dv, iterations, residual, ok = _kernels.implicit_solve(model, rhs, D, G, pinned, start)
     if not ok:
         out = implicit_euler_plain(model, state, dt)
-        method = "cg" if not model.has_spring_damping else "bicgstab"
-        return replace(out, solve=SolveStats(f"{method}->splu", iterations, out.solve.residual))
+        solver = "cg" if not model.has_spring_damping else "bicgstab"
+        return replace(out, solve=SolveStats(f"{solver}->splu", iterations, out.solve.residual))
     v_new = v + dv
     if anyp:
         v_new[pinned] = 0.0
     out = _finish(model, state, dt, pinned, anyp, x + v_new * dt, v_new)
-    method = "cg" if not model.has_spring_damping else "bicgstab"
-    return replace(out, dv=dv, solve=SolveStats(method, iterations, residual))
+    solver = "cg" if not model.has_spring_damping else "bicgstab"
+    return replace(out, dv=dv, solve=SolveStats(solver, iterations, residual))
 
 
 def implicit_euler_plain(model: ClothModel, state: ClothState, dt: float) -> ClothState:
@@ -187,11 +187,11 @@ def implicit_euler_plain(model: ClothModel, state: ClothState, dt: float) -> Clo
     rhs = dt * rhs
     free = np.repeat(~pinned, 3)
     dv = np.zeros(model.n_dofs)
-    method, residual = "diagonal", 0.0
+    solver, residual = "diagonal", 0.0
     if dfdx is None and dfdv is None:
         dv[free] = rhs[free] / model.mass_dofs[free]
     elif free.any():
-        method = "splu"
+        solver = "splu"
         a = sp.diags(model.mass_dofs, format="csr")
         if dfdv is not None:
             a = a - dt * dfdv
@@ -209,7 +209,7 @@ def implicit_euler_plain(model: ClothModel, state: ClothState, dt: float) -> Clo
     if anyp:
         v_new[pinned] = 0.0
     out = _finish(model, state, dt, pinned, anyp, x + v_new * dt, v_new)
-    return replace(out, dv=dv.reshape(-1, 3), solve=SolveStats(method, 0, residual))
+    return replace(out, dv=dv.reshape(-1, 3), solve=SolveStats(solver, 0, residual))
 
 
 # ---------------------------------------------------------------------------

@@ -543,8 +543,8 @@ def test_implicit_krylov_equals_splu(which, dt):
     for t, seed in ((0.0, 0), (0.01, 1)):
         s = _random_state(model, seed, t)
         fast, ref = _both(lambda: STEPPERS["implicit_euler"](model, s, dt))
-        assert fast.solve.method == ("bicgstab" if which == "damped" else "cg"), fast.solve
-        assert ref.solve.method == "splu"
+        assert fast.solve.solver == ("bicgstab" if which == "damped" else "cg"), fast.solve
+        assert ref.solve.solver == ref.solve.method == "splu"
         assert fast.solve.residual <= 10 * K.IMPLICIT_RTOL and fast.solve.iterations > 0
         # dv agrees to the solve's tolerance, relative to |dv| (condition number small here)
         _close(fast.dv, ref.dv, "dv", 1e-8 * max(1.0, float(np.abs(ref.dv).max())))
@@ -573,7 +573,7 @@ def test_implicit_with_unknown_force_term_uses_the_reference():
     model = _model(DAMPED, extra=True)
     with K.use("numba"):
         s = STEPPERS["implicit_euler"](model, _random_state(model, 0), 0.01)
-    assert s.solve.method == "splu"
+    assert s.solve.solver == "splu"
 
 
 # -- parallel = serial, bit for bit --------------------------------------------------------
