@@ -112,7 +112,7 @@ def rule_files(draw):
     olo = draw(st.sampled_from([-1.0, 0.0, 5.0]))
     ow = draw(st.sampled_from([0.01, 1.0, 10.0]))
     out_terms = draw(terms(olo, olo + ow, draw(st.integers(1, 3))))
-    method = draw(st.sampled_from(DEFUZZIFIER_NAMES))
+    defuzzify = draw(st.sampled_from(DEFUZZIFIER_NAMES))
     opoints = draw(st.sampled_from(POINTS + [401]))
     rules = []
     for _ in range(draw(st.integers(1, 4))):
@@ -130,7 +130,7 @@ def rule_files(draw):
             name, _, _, _, tt = inputs[draw(st.integers(0, n_in - 1))]
             rules.append((f"{name} is {tt[draw(st.integers(0, len(tt) - 1))][0]}", label, 1.0))
     and_op, or_op = draw(st.sampled_from(["min", "product"])), draw(st.sampled_from(["max", "probsum"]))
-    return dict(inputs=inputs, out=("y", olo, olo + ow, opoints, out_terms, method), rules=rules,
+    return dict(inputs=inputs, out=("y", olo, olo + ow, opoints, out_terms, defuzzify), rules=rules,
                 and_op=and_op, or_op=or_op)
 
 
@@ -140,9 +140,9 @@ def _text(d) -> str:
     for name, lo, hi, points, tt in d["inputs"]:
         lines += [f"  {name}:", f"    universe: [{lo!r}, {hi!r}]", f"    points: {points}", "    terms:"]
         lines += [f"      {label}: {{shape: {shape}, params: [{', '.join(repr(v) for v in p)}]}}" for label, shape, p in tt]
-    name, lo, hi, points, tt, method = d["out"]
+    name, lo, hi, points, tt, defuzzify = d["out"]
     lines += ["outputs:", f"  {name}:", f"    universe: [{lo!r}, {hi!r}]", f"    points: {points}",
-              f"    defuzzify: {method}", f"    no_fire: {lo + 0.5 * (hi - lo)!r}", "    terms:"]
+              f"    defuzzify: {defuzzify}", f"    no_fire: {lo + 0.5 * (hi - lo)!r}", "    terms:"]
     lines += [f"      {label}: {{shape: {shape}, params: [{', '.join(repr(v) for v in p)}]}}" for label, shape, p in tt]
     lines.append("rules:")
     for ante, term, weight in d["rules"]:
@@ -159,8 +159,8 @@ def _plain_skfuzzy(d):
         for label, shape, p in tt:
             a[label] = SKF[shape](a.universe, p)
         ants[name] = a
-    name, lo, hi, points, tt, method = d["out"]
-    c = ctrl.Consequent(np.linspace(lo, hi, points), name, defuzzify_method=method)
+    name, lo, hi, points, tt, defuzzify = d["out"]
+    c = ctrl.Consequent(np.linspace(lo, hi, points), name, defuzzify_method=defuzzify)
     for label, shape, p in tt:
         c[label] = SKF[shape](c.universe, p)
     and_f = {"min": np.fmin, "product": np.multiply}[d["and_op"]]
