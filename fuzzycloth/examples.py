@@ -20,6 +20,7 @@ A name is looked up in this order:
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 from pathlib import Path
 
 from .errors import InputError, Location, Problem, suggest
@@ -38,7 +39,11 @@ class Example:
     name: str           # file name without .yaml
     relpath: str        # path inside the examples root, e.g. configs/paper_flag.yaml
     path: Path          # where it is on this machine
-    description: str
+
+    @cached_property
+    def description(self) -> str:
+        """Read from the file when first asked (finding an example by name parses no YAML)."""
+        return _describe(self.path)
 
     def as_dict(self) -> dict:
         return {"kind": self.kind, "name": self.name, "relpath": self.relpath, "path": str(self.path),
@@ -81,7 +86,7 @@ def examples(base: Path | None = None) -> list[Example]:
     for kind in KINDS:
         folder = r / FOLDERS[kind]
         for f in sorted(folder.glob("*.yaml")):
-            found.append(Example(kind, f.stem, f.relative_to(r).as_posix(), f, _describe(f)))
+            found.append(Example(kind, f.stem, f.relative_to(r).as_posix(), f))
     return found
 
 

@@ -55,3 +55,18 @@ def test_check_of_a_yaml_file_imports_only_what_validation_needs(path):
     assert seen <= CHECK_NEEDS, seen - CHECK_NEEDS
     if path.startswith("rules/"):
         assert "numpy" in seen        # the probe sees what a command does import (the smoke points)
+
+
+def test_a_warm_rules_show_builds_nothing_and_imports_no_skfuzzy(tmp_path, monkeypatch):
+    """A cached evaluator is read, not rebuilt: the second `rules show` of a file says its table
+    was loaded from the cache and imports none of skfuzzy, scipy, networkx, matplotlib or the plant
+    (its key reads skfuzzy's version from the package metadata)."""
+    monkeypatch.setenv("FUZZYCLOTH_CACHE", str(tmp_path / "cache"))
+    first = imported_by("rules", "show", "rules/tri5.yaml", "--quiet")
+    assert "skfuzzy" in first          # the cold build does use skfuzzy: the probe would see it
+    env = dict(os.environ, PYTHONPATH=str(ROOT))
+    shown = subprocess.run([sys.executable, "-m", "fuzzycloth", "rules", "show", "rules/tri5.yaml", "--quiet"],
+                           cwd=ROOT, env=env, capture_output=True, text=True, timeout=300)
+    assert shown.returncode == 0 and "loaded from the cache" in shown.stdout, shown.stdout[-600:]
+    seen = imported_by("rules", "show", "rules/tri5.yaml", "--quiet")
+    assert not seen & {"skfuzzy", "scipy", "networkx", "matplotlib", "fuzzycloth.plant", "numba"}, seen

@@ -46,9 +46,19 @@ def cache_key(ev, held_out: int) -> str:
 
 
 def versions() -> dict:
-    import skfuzzy
-    return {"skfuzzy": skfuzzy.__version__, "numpy": np.__version__, "cache": CACHE_VERSION,
+    return {"skfuzzy": skfuzzy_version(), "numpy": np.__version__, "cache": CACHE_VERSION,
             "code": code_digest()}
+
+
+def skfuzzy_version() -> str:
+    """The installed scikit-fuzzy's version, read from its metadata (a warm cache read imports
+    no skfuzzy, and through it no scipy or networkx)."""
+    from importlib import metadata
+    try:
+        return metadata.version("scikit-fuzzy")
+    except metadata.PackageNotFoundError:     # a source tree on the path, not installed
+        import skfuzzy
+        return skfuzzy.__version__
 
 
 _CODE_DIGEST: list = []
