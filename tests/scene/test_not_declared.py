@@ -79,10 +79,12 @@ print("MODULES=" + json.dumps(sorted(sys.modules)))
 """
 
 
-def imported_after(how, cfg, out):
+def imported_after(how, cfg, out, cache=None):
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    if cache is not None:
+        env["FUZZYCLOTH_CACHE"] = str(cache)
     proc = subprocess.run([sys.executable, "-c", PROBE, how, str(cfg), str(out)], cwd=ROOT,
-                          capture_output=True, text=True, timeout=300,
-                          env={**os.environ, "PYTHONPATH": str(ROOT)})
+                          capture_output=True, text=True, timeout=300, env=env)
     assert proc.returncode == 0, proc.stderr
     line = next(s for s in proc.stdout.splitlines() if s.startswith("MODULES="))
     return set(json.loads(line[len("MODULES="):]))
@@ -110,11 +112,14 @@ def test_scene_without_fuzzy_controller_never_imports_skfuzzy(tmp_path, how, met
 
 @pytest.mark.parametrize("how", ["run_scene", "cli_run", "cli_check"])
 def test_fuzzy_scene_does_import_skfuzzy(tmp_path, how):
-    """Positive control: the probe sees skfuzzy when the scene asks for the fuzzy step (`check` reads
-    the rule file, fuzzycloth.fuzzy, and evaluates it with skfuzzy's arithmetic repeated, not skfuzzy)."""
-    mods = imported_after(how, write_scene(tmp_path, method="fuzzy"), tmp_path / "out")
+    """Positive control: the probe sees skfuzzy when the scene asks for the fuzzy step and its
+    evaluator is built (an empty evaluator cache here: a cached one is read without skfuzzy);
+    `check` reads the rule file, fuzzycloth.fuzzy, and evaluates it with skfuzzy's arithmetic
+    repeated, not skfuzzy."""
+    mods = imported_after(how, write_scene(tmp_path, method="fuzzy"), tmp_path / "out", cache=tmp_path / "cache")
+    assert _top(mods, "fuzzycloth.fuzzy")
     if how == "cli_check":
-        assert _top(mods, "fuzzycloth.fuzzy") and not _top(mods, "skfuzzy")
+        assert not _top(mods, "skfuzzy")
     else:
         assert _top(mods, "skfuzzy")
 
@@ -122,9 +127,14 @@ def test_fuzzy_scene_does_import_skfuzzy(tmp_path, how):
 @pytest.mark.parametrize("method, how", [("fuzzy", h) for h in HOWS]
                          + [("symplectic_euler", "run_scene"), ("symplectic_euler", "cli_run")])
 def test_run_without_plots_never_imports_matplotlib(tmp_path, how, method):
+    """With its evaluator in the cache (a cold build imports skfuzzy.control, and skfuzzy's control
+    package imports matplotlib for its own plots: the first run of a new rule file pays that)."""
     cfg = write_scene(tmp_path, method=method, plots="", reference="DOP853",
                       quantities="position, force, effective_force")
-    mods = imported_after(how, cfg, tmp_path / "out")
+    cache = tmp_path / "cache"
+    if method == "fuzzy":
+        imported_after("run_scene", cfg, tmp_path / "warm", cache=cache)     # builds the evaluator once
+    mods = imported_after(how, cfg, tmp_path / "out", cache=cache)
     assert not _top(mods, "matplotlib")
     if how != "cli_check":
         assert {p.name for p in (tmp_path / "out").iterdir()} == {"summary.json", "probes.csv", "energy.csv"}
