@@ -99,7 +99,7 @@ class BlockRunner:
         self.nthr, self.work = K._stencil_setup(model)
         self.grid = K._grid(model)
         self.bufs = [np.empty((N, 3), order="F") for _ in range(6)]
-        self.ext = np.empty(st.cols)
+        self.ext = M.spring_pass_buffer(st)
         self.wrow = np.zeros((1, 3))
         ext = K.external(model, 0.0)
         self.g = np.asarray(ext.g, dtype=float).copy()

@@ -399,6 +399,51 @@ def test_any_banding_gives_the_one_band_result_bit_for_bit(monkeypatch, bands, f
     np.testing.assert_allclose(out[1]["symplectic_euler"].x, ref.x, rtol=0, atol=1e-12)
 
 
+SHAPES = {   # (rows, cols, families): small grids the serial sweep steps whole, with rows of every length
+    "7x6 damped": (7, 6, DAMPED), "18x16 undamped": (18, 16, UNDAMPED), "one row": (1, 9, DAMPED),
+    "two columns": (6, 2, DAMPED), "one column": (5, 1, DAMPED), "2x2": (2, 2, UNDAMPED),
+    "structural+shear": (9, 5, {"structural": FamilySpec(50.0, 0.4), "shear": FamilySpec(20.0, 0.2)}),
+}
+
+
+@pytest.mark.parametrize("which", sorted(SHAPES))
+def test_the_whole_grid_pass_and_row_chunks_give_the_row_by_row_result_bit_for_bit(monkeypatch, which):
+    """A small grid in one band has its spring forces computed for the whole grid at once
+    (stencil_rows._grid_forces: one call per offset, the pairs that wrap from a row's end to the
+    next row's start zeroed), and a larger one gathers chunks of rows before integrating them: each
+    gives the row-by-row pass's state bit for bit (single steps, blocks, every mode, pins, a pin
+    release, damping, a gust), and the row-by-row pass the numpy reference's to rounding."""
+    from fuzzycloth.plant.kernels import stencil_rows as SR
+    rows, cols, fam = SHAPES[which]
+    pins = [0] if rows * cols < 4 else [Pin(0), Pin(cols * rows - 1, 0.004)]
+    step, _ = _curve_stepper()
+    out = {}
+    for label, whole, chunk in (("row by row", 0, 1), ("chunks", 0, SR.STENCIL_CHUNK), ("whole", 10**9, 1)):
+        monkeypatch.setattr(SR, "STENCIL_CHUNK", chunk)
+        monkeypatch.setattr(K.stencil, "STENCIL_WHOLE_NODES", whole)
+        model = build_cloth(rows, cols, 0.1, 0.3, fam, pins=pins, forces=_forces())   # fresh buffers per label
+        assert model.stencil is not None
+        monkeypatch.setattr(K.stencil, "_stencil_threads", lambda m: 1)
+        s = _random_state(model, 5)
+        s = replace(s, f_eff=0.1 * s.f_eff)
+        steps = {n: STEPPERS[n] for n in ("forward_euler", "symplectic_euler")}
+        steps["curve"] = step
+        with K.use("numba"):
+            res = {n: advance(f, model, s, 0.001, 6) for n, f in steps.items()}
+            res["one"] = steps["symplectic_euler"](model, s, 0.001)
+            res["force"] = total_force(model, s.x, s.v, 0.0)
+        flat = K._stencil_setup(model)[1][3]
+        assert (flat.shape[-1] > 0) == (label == "whole")
+        out[label] = res
+    for label in ("chunks", "whole"):
+        for n in ("forward_euler", "symplectic_euler", "curve", "one"):
+            _same(out[label][n], out["row by row"][n])
+        assert np.array_equal(out[label]["force"], out["row by row"]["force"])
+    with K.use("numpy"):
+        ref = advance(STEPPERS["symplectic_euler"], model, s, 0.001, 6)
+    np.testing.assert_allclose(out["whole"]["symplectic_euler"].x, ref.x, rtol=0, atol=1e-12)
+
+
 def test_bands_cover_the_rows():
     model = _grid(rows=7)
     for t in (1, 2, 3, 7, 16):

@@ -70,10 +70,12 @@ class CurveTables(NamedTuple):
 
 class Work(NamedTuple):
     """A stencil call's row bands (``bands[t]:bands[t + 1]`` per thread) and per-band buffers:
-    the spring-force ``rings``, the row accumulators ``tmps`` and the per-band ``counts``."""
+    the spring-force ``rings``, the row accumulators ``tmps``, the whole grid's flat force rows
+    ``flats`` (a small grid in one band; else empty) and the per-band ``counts``."""
     bands: np.ndarray
     rings: np.ndarray
     tmps: np.ndarray
+    flats: np.ndarray
     counts: np.ndarray
 
 

@@ -14,7 +14,7 @@ from .finite import _count_nonfinite
 from .scratch import _EMPTY, _EMPTY_F, _NO_PINS, _f, _per_model, _scratch, _scratch_f
 from .stencil_rows import (SCAN_ALL, SCAN_FEFF, SCAN_NONE, STENCIL_CURVE, STENCIL_FORWARD, STENCIL_GATHER,
                            STENCIL_LINEAR, STENCIL_OUTSIDE, STENCIL_PAD, STENCIL_SLOTS, STENCIL_SYMPLECTIC,
-                           _stencil_rows)
+                           STENCIL_WHOLE_NODES, _stencil_rows, stencil_chunk_rows, stencil_flat_pad)
 from .switch import _nb, _parallel, njit, prange
 
 def _make_sweep(parallel: bool):
@@ -27,11 +27,11 @@ def _make_sweep(parallel: bool):
     @njit(cache=True, parallel=parallel, _nrt=parallel)   # NRT off in the serial one (prange needs it)
     def sweep(mode, src, dst, write_v, write_f, grid, pinned, extra, prm, curve, work):
         assert tag >= 0
-        bands, rings, tmps, counts = work
+        bands, rings, tmps, flats, counts = work
         nbands = bands.shape[0] - 1
         for t in loop(nbands):
             b_, nf_, ni_ = _stencil_rows(bands[t], bands[t + 1], mode, src, dst, write_v, write_f, grid, pinned,
-                                         extra, prm, curve, rings[t], tmps[t])
+                                         extra, prm, curve, rings[t], tmps[t], flats[t])
             counts[t, 0] = b_
             counts[t, 1] = nf_
             counts[t, 2] = ni_
@@ -169,15 +169,15 @@ _stencil_block_parallel = _make_block(True)
 
 def _stencil_setup(model):
     """What every stencil call needs besides its arrays: (threads, a :class:`.bundles.Work` as a
-    plain tuple: row bands, force rings, row buffers, per-band counts), the buffers reused from
-    call to call (the tuple too, per model, thread and thread count)."""
+    plain tuple: row bands, force rings, row buffers, flat force rows, per-band counts), the
+    buffers reused from call to call (the tuple too, per model, thread and thread count)."""
     nthr = _stencil_threads(model)
 
     def build():
         bands = _bands(model, nthr)
-        rings, tmps = _stencil_buffers(model, len(bands) - 1)
+        rings, tmps, flats = _stencil_buffers(model, len(bands) - 1)
         counts = np.zeros((len(bands) - 1, 3), dtype=np.int64)
-        return tuple(Work(bands, rings, tmps, counts))
+        return tuple(Work(bands, rings, tmps, flats, counts))
     return nthr, _per_model(model, ("stencil_work", nthr), build)
 
 
@@ -192,10 +192,18 @@ def _grid(model) -> tuple:
 
 def _stencil_buffers(model, nbands):
     """Per band: the ring of spring-force rows (slot per offset, three rows, three components,
-    padded columns) and the row accumulators (three) with the curve's buffer (one)."""
-    cols = model.stencil.cols
+    padded columns) and the accumulators of a chunk of rows (three) with the curve's buffer (one),
+    each stencil_chunk_rows rows long. A grid of at most STENCIL_WHOLE_NODES nodes in one band
+    instead has the whole grid's flat force rows (slot per offset, three components: the rows of
+    _grid_forces) and accumulators of every node; otherwise the flat rows are empty."""
+    st = model.stencil
+    cols, N = st.cols, st.rows * st.cols
+    whole = nbands == 1 and N <= STENCIL_WHOLE_NODES
+    flat = (nbands, STENCIL_SLOTS, 3, stencil_flat_pad(cols) + N) if whole else (nbands, STENCIL_SLOTS, 3, 0)
+    tmp = N if whole else stencil_chunk_rows(cols) * cols
     return (_scratch(model, f"stencil_frows{nbands}", (nbands, STENCIL_SLOTS, 3, 3, cols + 2 * STENCIL_PAD)),
-            _scratch(model, f"stencil_tmp{nbands}", (nbands, 4, cols)))
+            _scratch(model, f"stencil_tmp{nbands}", (nbands, 4, tmp)),
+            _scratch(model, f"stencil_flat{nbands}", flat))
 
 
 

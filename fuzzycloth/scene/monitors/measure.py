@@ -125,21 +125,39 @@ def _step_sums(x0, x1, v0):
     return s, vdx
 
 
-@njit(cache=True, boundscheck=False, fastmath={"reassoc", "nsz"})
-def _row_extensions(x, a0, b0, L, L0, ext):
+#: entries of the spring pass's extension buffer (spring_pass_buffer): the rows of a chunk hold
+#: at most this many springs of one offset
+SPRING_CHUNK = 2048
+
+
+def spring_pass_buffer(stencil) -> np.ndarray:
+    """The extension buffer _stencil_spring_pass takes for a grid: whole rows of at most
+    SPRING_CHUNK entries (one row at least)."""
+    band = max(1, min(stencil.rows, SPRING_CHUNK // stencil.cols))
+    return np.empty(band * stencil.cols)
+
+
+@njit(cache=True, boundscheck=False, fastmath={"nsz"})
+def _extensions(x, a0, b0, L, L0, ext):
     """ext[:L] = |x_j - x_i| - L0 of the L springs i = a0 .., j = b0 .. (contiguous slices of the
-    column-major positions: no index arrays, the loop vectorises); returns their sum of ext^2."""
+    column-major positions: no index arrays, the loop vectorises)."""
     xa0, xa1, xa2 = _kernels._columns(x, a0, L)
     xb0, xb1, xb2 = _kernels._columns(x, b0, L)
     e = ext[:L]
-    sq = 0.0
     for j in range(L):
         d0 = xb0[j] - xa0[j]
         d1 = xb1[j] - xa1[j]
         d2 = xb2[j] - xa2[j]
-        u = np.sqrt(d0 * d0 + d1 * d1 + d2 * d2) - L0
-        e[j] = u
-        sq += u * u
+        e[j] = np.sqrt(d0 * d0 + d1 * d1 + d2 * d2) - L0
+
+
+@njit(cache=True, boundscheck=False, fastmath={"reassoc", "nsz"})
+def _sum_sq(ext, L):
+    """sum ext[:L]^2 (reassociated: the loop vectorises)."""
+    e = ext[:L]
+    sq = 0.0
+    for j in range(L):
+        sq += e[j] * e[j]
     return sq
 
 
@@ -156,42 +174,65 @@ def _abs_max(ext, L):
     return t
 
 
+@njit(cache=True, inline="always")
+def _a_spring(a, cols, c_lo, c_hi):
+    """Whether node a's column is one of an offset's i-end columns c_lo .. c_hi - 1."""
+    c = a % cols
+    return c >= c_lo and c < c_hi
+
+
 @njit(cache=True, boundscheck=False)
 def _stencil_spring_pass(x, rows, cols, offs, L0, k, ext):
     """spring_pass of a regular grid's springs (plant.model.GridStencil: per offset (d_row, d_col)
     one rest length and stiffness): (max |strain|, its spring's i and j nodes, spring energy).
-    Rows in order, every offset of a row before the next row, so the positions are read from
-    memory once (an offset at a time read them six times: measured 2x slower at 512x512). An
+
+    The rows are taken in chunks of whole rows (as many as fill ``ext``: spring_pass_buffer), every
+    offset of a chunk before the next chunk, so the positions are read from memory once (an offset
+    at a time over the whole grid read them six times: measured 2x slower at 512x512). In a chunk,
+    an offset's springs are one contiguous range of i ends (a0 .. a0 + L), so one vectorised loop
+    computes them: with a column offset dj the range also holds the pairs that wrap from a row's
+    end to the next row's start, which are no springs; their entries are set to 0 before the
+    sums and never named. (A loop per row cost 6.8 us a step at 18x16, short rows' overhead.) An
     offset's rest length is uniform, so its largest |strain| is its largest |ext| divided once by
-    that length (division by a positive number keeps the order). NaN extensions are passed over,
-    as spring_pass passes them over."""
+    that length (division by a positive number keeps the order); the first spring of the largest,
+    in row order, is named. NaN extensions are passed over, as spring_pass passes them over."""
     nf = offs.shape[0]
     top = np.full(nf, -1.0)
     ti = np.zeros(nf, dtype=np.int64)
     tj = np.zeros(nf, dtype=np.int64)
     sq = np.zeros(nf)
-    for r in range(rows):
+    band = max(1, ext.shape[0] // cols)
+    for r0 in range(0, rows, band):
+        r1 = min(rows, r0 + band)
         for q in range(nf):
             di, dj = offs[q, 0], offs[q, 1]
-            if r + di >= rows:
+            last = min(r1, rows - di)           # the chunk's rows with springs of this offset: r0 .. last - 1
+            if last <= r0:
                 continue
-            L = cols - abs(dj)
-            a0 = r * cols + (-dj if dj < 0 else 0)
+            c_lo = -dj if dj < 0 else 0         # the i ends' columns c_lo .. c_hi - 1
+            c_hi = cols - dj if dj > 0 else cols
+            a0 = r0 * cols + c_lo
+            L = (last - 1) * cols + c_hi - a0
             b0 = a0 + di * cols + dj
-            row = _row_extensions(x, a0, b0, L, L0[q], ext)
+            _extensions(x, a0, b0, L, L0[q], ext)
+            if dj != 0:                         # the wrapped pairs between the chunk's rows
+                for r in range(r0, last - 1):
+                    for c in range(c_hi, cols + c_lo):
+                        ext[r * cols + c - a0] = 0.0
+            row = _sum_sq(ext, L)
             sq[q] += row
             t = top[q]
-            if row == row:            # no NaN extension: the row's largest |ext| by a vectorised max,
+            if row == row:            # no NaN extension: the largest |ext| by a vectorised max,
                 u = _abs_max(ext, L)  # then the first spring that has it (what the loop below finds)
                 if u > t:
                     for j in range(L):
-                        if abs(ext[j]) == u:
+                        if abs(ext[j]) == u and _a_spring(a0 + j, cols, c_lo, c_hi):
                             t, ti[q], tj[q] = u, a0 + j, b0 + j
                             break
             else:
                 for j in range(L):    # NaN entries are passed over
                     u = abs(ext[j])
-                    if u > t:
+                    if u > t and _a_spring(a0 + j, cols, c_lo, c_hi):
                         t, ti[q], tj[q] = u, a0 + j, b0 + j
             top[q] = t
     best, wi, wj, e = -1.0, 0, 0, 0.0
@@ -303,7 +344,7 @@ def model_spring_pass(model, x):
         if model.n_springs == 0:
             return m, (0, 0), e
         return m, (int(model.spring_i[w]), int(model.spring_j[w])), e
-    ext = np.empty(st.cols)
+    ext = spring_pass_buffer(st)
     m, i, j, e = _stencil_spring_pass(np.asfortranarray(x), st.rows, st.cols, st.offsets, st.rest_length,
                                       st.stiffness, ext)
     return float(m), (int(i), int(j)), float(e)
