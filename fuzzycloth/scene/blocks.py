@@ -27,6 +27,9 @@ from .monitors import measure as M
 MAX_BLOCK = 256
 #: bytes of the recorded positions of a block at most (a memory sink keeps every position)
 MAX_FULL_BYTES = 16 << 20
+#: the stillness counts of a run without the stillness monitor: column-major as the monitor's (a
+#: (1, 3) array would be typed row-major, and the block kernel compiled again for it)
+_NO_COUNTS = np.zeros((2, 3), dtype=np.int32, order="F")
 
 
 def block_mode(stepper, model):
@@ -113,7 +116,7 @@ class BlockRunner:
         still = ctx.monitor("stillness")
         self.still = still
         self.still_arrays = ((still.still, still.longest) if still is not None
-                             else (np.zeros((1, 3), np.int32), np.zeros((1, 3), np.int32)))
+                             else (_NO_COUNTS, _NO_COUNTS))
         sat = self.sat = ctx.monitor("saturation")
         self.sat_prm = (sat.scale, sat.lo, sat.hi) if sat is not None and not sat.per_input else (1.0, 0.0, 0.0)
         # the per-step arrays of a block

@@ -281,16 +281,21 @@ def _node_pass(x0, x1, v0, v1, mass, g):
     return bad, np.array([s0, s1, s2]), vdx, 0.5 * ke, pe
 
 
+@njit(cache=True, boundscheck=False)
+def _stillness_column(x0, x1, f0, f1, move_tol, force_tol, still, longest):
+    """stillness of one component's column (1-D arrays), branch-free: the loop vectorises (the
+    branching loop over nodes and components it replaces cost half a 512x512 step)."""
+    for n in range(x0.shape[0]):
+        moving = (abs(x1[n] - x0[n]) > move_tol) | (abs(f1[n] - f0[n]) <= force_tol)
+        s = np.int32(0) if moving else still[n] + np.int32(1)
+        still[n] = s
+        longest[n] = s if s > longest[n] else longest[n]
+
+
 @njit(cache=True)
 def _stillness(x0, x1, f0, f1, move_tol, force_tol, still, longest):
-    for n in range(x0.shape[0]):
-        for a in range(3):
-            if abs(x1[n, a] - x0[n, a]) > move_tol or abs(f1[n, a] - f0[n, a]) <= force_tol:
-                still[n, a] = 0
-            else:
-                still[n, a] += 1
-                if still[n, a] > longest[n, a]:
-                    longest[n, a] = still[n, a]
+    for a in range(3):
+        _stillness_column(x0[:, a], x1[:, a], f0[:, a], f1[:, a], move_tol, force_tol, still[:, a], longest[:, a])
 
 
 @njit(cache=True)

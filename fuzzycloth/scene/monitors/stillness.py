@@ -28,8 +28,8 @@ class StillnessMonitor(Monitor):
         n = ctx.model.n_nodes
         self.move_tol = O.STILL_REL * float(ctx.scene.data["cloth"]["spacing"])
         self.force_tol = O.FROZEN_FORCE_REL * O.force_scale(ctx.model)
-        self.still = np.zeros((n, 3), dtype=np.int32)
-        self.longest = np.zeros((n, 3), dtype=np.int32)
+        self.still = np.zeros((n, 3), dtype=np.int32, order="F")      # column-major, as the states
+        self.longest = np.zeros((n, 3), dtype=np.int32, order="F")
         self.window = O.still_steps_needed(ctx.dt)
 
     def observe(self, ctx, k, prev, new):
