@@ -170,10 +170,13 @@ class ExactInputs(Prepared):
         return np.where((x >= v.universe[0]) & (x <= v.universe[1]), m, 0.0)
 
 
-def outputs_of(prep: Prepared, x: dict) -> dict:
+def outputs_of(prep: Prepared, x: dict, values=None) -> dict:
     """{output: crisp values} at the (clipped) inputs x from the input memberships of `prep`
     (`Prepared`: skfuzzy's sampled ones; `ExactInputs`: the exact ones), the output side as
-    skfuzzy computes it; no_fire (NaN without one) where no rule fires."""
+    skfuzzy computes it; no_fire (NaN without one) where no rule fires. `values`: the consequent
+    half (inference.consequent_values, compiled, or its numpy twin, the default, which loads no
+    numba: `check` uses it)."""
+    values = values or consequent_values_numpy
     spec = prep.spec
     acts = prep.activations(x)
     n = len(next(iter(x.values())))
@@ -187,7 +190,7 @@ def outputs_of(prep: Prepared, x: dict) -> dict:
             rows = np.flatnonzero((cuts > 0).any(axis=1) & (mfs.max(axis=1) > 0).any())
             for s in range(0, len(rows), 512):
                 r = rows[s:s + 512]
-                y[r] = consequent_values_numpy(grid, mfs, cuts[r], o.defuzzify)
+                y[r] = values(grid, mfs, cuts[r], o.defuzzify)
         out[o.name] = y
     return out
 
@@ -196,10 +199,14 @@ def input_sampling(spec: FuzzySystemSpec, probes: dict, kinds=("critical", "rand
     """output -> the largest |output from the exact input memberships - output from skfuzzy's
     sampled ones| over the probe points (`outputs_of`; where one fires a rule and the other does
     not, the difference from no_fire, or the whole range without one): what sampling the input
-    terms on the universe costs against the terms' exact semantics."""
+    terms on the universe costs against the terms' exact semantics. (Measured in every build: the
+    compiled consequent half, skfuzzy's arithmetic bit for bit; its numpy twin took 1.8 s of the
+    paper design's 2.1 s build.)"""
+    from .inference import consequent_values
     x = {n: np.concatenate([np.clip(probes[k][n], *spec.variable(n).universe) for k in kinds if k in probes])
          for n in spec.input_names}
-    sampled, exact = outputs_of(Prepared(spec), x), outputs_of(ExactInputs(spec), x)
+    sampled = outputs_of(Prepared(spec), x, consequent_values)
+    exact = outputs_of(ExactInputs(spec), x, consequent_values)
     out = {}
     for o in spec.outputs:
         d = np.abs(sampled[o.name] - exact[o.name])
