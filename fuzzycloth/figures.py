@@ -25,6 +25,16 @@ def pyplot():
     return plt
 
 
+def new_figure(**kwargs):
+    """A Figure on its own Agg canvas (matplotlib.figure.Figure's keyword arguments), outside
+    pyplot: no pyplot import, no figure manager, nothing to close; save it with save_png."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+    fig = Figure(**kwargs)
+    FigureCanvasAgg(fig)
+    return fig
+
+
 FORMATS = ("png", "pdf", "svg")
 MIN_FONT_PT = 8.0          # no text in a figure is smaller than this at the figure's own size
 
@@ -93,13 +103,21 @@ def save_png(fig, path, dpi: int = 100) -> Path:
     holds (see `audit`), for the tests that check figures made by the real command line."""
     path = Path(path)
     fmt = path.suffix.lower().lstrip(".")
+    import matplotlib
+    from matplotlib.layout_engine import PlaceHolderLayoutEngine
+    if isinstance(fig.get_layout_engine(), PlaceHolderLayoutEngine):
+        # what fig.tight_layout() leaves behind: it lays out nothing, but savefig would draw the
+        # whole figure once more, unrendered, before the real draw (None, whatever matplotlibrc says)
+        with matplotlib.rc_context({"figure.autolayout": False, "figure.constrained_layout.use": False}):
+            fig.set_layout_engine(None)
     with atomic_path(path) as tmp:
         fig.savefig(tmp, dpi=dpi, format=fmt if fmt in FORMATS else "png")
     log = os.environ.get("FUZZYCLOTH_FIGURE_AUDIT")
     if log:
         with open(log, "a", encoding="utf-8") as fh:
             fh.write(json.dumps({"file": str(path), **audit(fig)}) + "\n")
-    pyplot().close(fig)
+    if getattr(fig.canvas, "manager", None) is not None:     # made by pyplot (new_figure's have none)
+        pyplot().close(fig)
     return path
 
 

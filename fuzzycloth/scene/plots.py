@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 
 from ..atomic import atomic_path
-from ..figures import pyplot as _pyplot
+from ..figures import new_figure
 from ..figures import save_png as _save
 
 PLOT_ROWS = 5000
@@ -85,9 +85,9 @@ def _mark_failure(ax, view, y, label=True):
 
 
 def plot_probes(view, path: Path) -> Path:
-    plt = _pyplot()
     qs = [q for q in view.scene.data["probes"]["quantities"]]
-    fig, axes = plt.subplots(len(qs), 1, figsize=(8, 2.6 * len(qs)), squeeze=False, sharex=True)
+    fig = new_figure(figsize=(8, 2.6 * len(qs)))
+    axes = fig.subplots(len(qs), 1, squeeze=False, sharex=True)
     colors = {"x": "tab:blue", "y": "tab:orange", "z": "tab:green"}
     styles = ["-", "--", ":", "-."]
     for ax, q in zip(axes[:, 0], qs):
@@ -113,10 +113,10 @@ def plot_probes(view, path: Path) -> Path:
 def plot_energy(view, path: Path) -> Path:
     """Changes since t = 0: of each energy, the work of wind and damping, and the balance
     E - E0 - W (how far the stepper conserves energy)."""
-    plt = _pyplot()
     e = view.energy
     t = e["time"]
-    fig, (ax1, ax2) = plt.subplots(2, 1, figsize=(8, 5.8), sharex=True, gridspec_kw={"height_ratios": [2, 1]})
+    fig = new_figure(figsize=(8, 5.8))
+    ax1, ax2 = fig.subplots(2, 1, sharex=True, gridspec_kw={"height_ratios": [2, 1]})
     for key, label in (("kinetic", "ΔE kinetic"), ("spring", "ΔE spring"), ("gravity", "ΔE gravity")):
         ax1.plot(t, e[key] - e[key][0], lw=1.2, label=label)
     for key, label in (("work_wind", "W wind"), ("work_drag", "W drag"), ("work_spring_damping", "W spring damping")):
@@ -136,8 +136,8 @@ def plot_energy(view, path: Path) -> Path:
 
 
 def plot_strain(view, path: Path) -> Path:
-    plt = _pyplot()
-    fig, ax = plt.subplots(figsize=(8, 3.4))
+    fig = new_figure(figsize=(8, 3.4))
+    ax = fig.subplots()
     y = view.cols["max_strain"]
     ax.plot(view.times, y, lw=1.2, label="largest |strain| of any spring")
     _mark_failure(ax, view, y)
@@ -189,9 +189,8 @@ def _set_limits(ax, c, r):
 
 def plot_cloth(view, path: Path) -> Path:
     """One panel per distinct time kept (the cloth_times reached; the failing state last)."""
-    plt = _pyplot()
     items = sorted(view.frames.items())
-    fig = plt.figure(figsize=(4.2 * len(items), 4.4))
+    fig = new_figure(figsize=(4.2 * len(items), 4.4))
     lo = np.min([x.min(axis=0) for _, (_, x) in items], axis=0)
     hi = np.max([x.max(axis=0) for _, (_, x) in items], axis=0)
     c, r = _from_box(lo, hi)
@@ -210,9 +209,8 @@ def plot_cloth(view, path: Path) -> Path:
 
 def animate_cloth(view, sink, path: Path, *, progress: bool = False) -> Path:
     """cloth.gif from the frames streamed to disk during the run (a progress bar while encoding)."""
-    plt = _pyplot()
     from matplotlib.animation import FuncAnimation, PillowWriter
-    fig = plt.figure(figsize=(5, 5))
+    fig = new_figure(figsize=(5, 5))
     ax = fig.add_subplot(projection="3d")
     c, r = _from_box(sink.anim_lo, sink.anim_hi)
     index = sink.anim_index
@@ -236,7 +234,6 @@ def animate_cloth(view, sink, path: Path, *, progress: bool = False) -> Path:
     finally:
         if bar is not None:
             bar.close()
-    plt.close(fig)
     return path
 
 
