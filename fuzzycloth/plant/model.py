@@ -12,12 +12,14 @@ import math
 import numbers
 from dataclasses import dataclass, field
 from functools import cached_property
-from typing import Any, Iterable, Mapping, Optional, Sequence
+from typing import TYPE_CHECKING, Any, Iterable, Mapping, Optional, Sequence
 
-import networkx as nx
 import numpy as np
 
 from .topology import KNOWN_FAMILIES, FamilyLike, check_grid_size, family_specs, grid_edges
+
+if TYPE_CHECKING:
+    import networkx as nx       # imported by ClothModel.graph only: a run never builds a graph
 
 __all__ = [
     "Pin",
@@ -254,6 +256,7 @@ class ClothModel:
         rest_length), since nothing in a simulation needs it."""
         if self.source_graph is not None:
             return self.source_graph
+        import networkx as nx
         rows, cols = self.shape
         g = nx.Graph(shape=(rows, cols), families=self.family_names)
         g.add_nodes_from((k, {"index": divmod(k, cols)}) for k in range(self.n_nodes))

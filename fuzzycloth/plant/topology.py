@@ -20,10 +20,12 @@ from __future__ import annotations
 import math
 import numbers
 from dataclasses import dataclass
-from typing import Mapping, Union
+from typing import TYPE_CHECKING, Mapping, Union
 
-import networkx as nx
 import numpy as np
+
+if TYPE_CHECKING:
+    import networkx as nx       # imported by grid_graph only: a run never builds a graph
 
 __all__ = [
     "FamilySpec",
@@ -160,6 +162,7 @@ def grid_graph(rows: int, cols: int, families: Mapping[str, FamilyLike]) -> nx.G
     """
     rows, cols = check_grid_size(rows, cols)
     specs = family_specs(families)
+    import networkx as nx
 
     g = nx.Graph(shape=(rows, cols), families=tuple(specs))
     ids = np.arange(rows * cols)

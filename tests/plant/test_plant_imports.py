@@ -20,6 +20,21 @@ def test_plant_imports_no_fuzzy_or_plotting():
     assert out.stdout.strip() == ""
 
 
+def test_networkx_is_imported_for_a_spring_graph_only():
+    """A run never builds a graph (the model is frozen from arrays): the plant's import leaves
+    networkx out, and building a graph brings it in (the positive control)."""
+    code = (
+        "import sys; import fuzzycloth.plant as P; from fuzzycloth.plant.topology import grid_graph; "
+        "before = 'networkx' in sys.modules; g = grid_graph(3, 4, {'structural': 1.0}); "
+        "print(before, 'networkx' in sys.modules, g.number_of_edges())"
+    )
+    out = subprocess.run(
+        [sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True, check=True,
+        env={**os.environ, "PYTHONPATH": ROOT},
+    )
+    assert out.stdout.split() == ["False", "True", "17"]
+
+
 def test_public_api_is_exported():
     import fuzzycloth.plant as P
 

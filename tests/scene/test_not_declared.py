@@ -106,8 +106,10 @@ def test_scene_without_fuzzy_controller_never_imports_skfuzzy(tmp_path, how, met
     mods = imported_after(how, cfg, tmp_path / "out")
     assert not _top(mods, "skfuzzy")
     assert not _top(mods, "fuzzycloth.fuzzy")
+    assert not _top(mods, "networkx")                   # nothing in a run builds a spring graph
     if how != "cli_check":
         assert _top(mods, "matplotlib")                 # the plots were drawn in this process
+        assert not _top(mods, "matplotlib.pyplot")      # on the Agg canvas, outside pyplot
 
 
 @pytest.mark.parametrize("how", ["run_scene", "cli_run", "cli_check"])
@@ -145,6 +147,7 @@ def test_plots_or_animation_do_import_matplotlib(tmp_path, plots, how):
     """Positive control: one plot, or --animate alone, is enough to bring matplotlib in."""
     mods = imported_after(how, write_scene(tmp_path, plots=plots, steps=4), tmp_path / "out")
     assert _top(mods, "matplotlib")
+    assert not _top(mods, "matplotlib.pyplot")
 
 
 # ---------------------------------------------------------------------------
