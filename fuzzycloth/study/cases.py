@@ -208,6 +208,15 @@ def execute_warm(spec) -> str:
     return spec.name
 
 
+def preload() -> None:
+    """Import what the worker entry points above import (the run level: the plant, numba,
+    scipy.integrate, the evaluator). The local pool calls it before it starts its processes:
+    forked workers inherit the modules instead of each importing them again."""
+    from ..scene import blocks, reference, run  # noqa: F401
+    from ..scene.build import _evaluator_class
+    _evaluator_class()
+
+
 def probe() -> dict:
     """Worker entry point: what a scheduler's workers run (checked before a study starts)."""
     import fuzzycloth

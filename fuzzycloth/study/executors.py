@@ -118,8 +118,12 @@ class _Pool:
         self.workers = workers
         self.ex = cf.ProcessPoolExecutor(max_workers=workers, initializer=_ignore_sigint)
         self.description = f"{workers} worker process{'es' if workers != 1 else ''}"
+        self._preloaded = False
 
     def submit(self, fn, *args):
+        if not self._preloaded:     # the pool starts its processes at the first task
+            C.preload()
+            self._preloaded = True
         return self.ex.submit(fn, *args)
 
     def share_track(self, path: str, data=None):
