@@ -40,7 +40,7 @@ from .finite import FINITE_SCAN_MIN, _count_nonfinite, all_finite
 from .implicit import IMPLICIT_MAXITER, IMPLICIT_RTOL, implicit_solve, implicit_system
 from .stencil_rows import (SCAN_ALL, SCAN_FEFF, SCAN_NONE, STENCIL_CURVE, STENCIL_FORWARD, STENCIL_GATHER,
                            STENCIL_LINEAR, STENCIL_OUTSIDE, STENCIL_PAD, STENCIL_SLOTS, STENCIL_SYMPLECTIC, _columns,
-                           _controlled_row, _explicit_row, _stencil_rows)
+                           _controlled_row, _explicit_row, _offset_span, _stencil_rows, _zero_wrapped)
 from .stencil import (_bands, _block_steps, _grid, _pin_flags, _slots, _stencil_block, _stencil_setup,
                       _stencil_sweep, _stencil_threads, stencil_steps)
 from .entry import controlled_step, explicit_step, spring_forces, spring_lengths, total_force

@@ -277,6 +277,25 @@ def stencil_flat_pad(cols: int) -> int:
     return 2 * cols + STENCIL_PAD
 
 
+@njit(cache=True, inline="always", _nrt=False)
+def _offset_span(r0, r_end, cols, dj):
+    """The i ends of an offset with column step dj in rows r0 .. r_end - 1 as one contiguous range:
+    (c_lo, c_hi, a0, a1), the i-end columns c_lo .. c_hi - 1 of each row and the range a0 .. a1 - 1
+    of node indices. The range also holds the pairs that wrap from a row's end to the next row's
+    start (_zero_wrapped), which are no springs."""
+    c_lo = -dj if dj < 0 else 0
+    c_hi = cols - dj if dj > 0 else cols
+    return c_lo, c_hi, r0 * cols + c_lo, (r_end - 1) * cols + c_hi
+
+
+@njit(cache=True, inline="always", _nrt=False)
+def _zero_wrapped(seg, a0, r0, r_end, cols, c_lo, c_hi):
+    """seg[i - a0] = 0 for the i of _offset_span's range a0 .. that wrap between rows (no springs)."""
+    for r in range(r0, r_end - 1):
+        for c in range(c_hi, cols + c_lo):
+            seg[r * cols + c - a0] = 0.0
+
+
 @njit(cache=True, boundscheck=False, _nrt=False)
 def _grid_forces(x, v, pinned, rows, cols, offs, kk, LL, cc, damped, zero_pin, flat, acc):
     """acc[a, :N] = the spring forces on every node of the whole grid (component a), with the row
@@ -297,19 +316,13 @@ def _grid_forces(x, v, pinned, rows, cols, offs, kk, LL, cc, damped, zero_pin, f
         if q >= nf or rows - di <= 0:
             fq[:, :] = 0.0
             continue
-        c_lo = -dj if dj < 0 else 0
-        c_hi = cols - dj if dj > 0 else cols
-        a0 = c_lo
-        a1 = (rows - di - 1) * cols + c_hi
+        c_lo, c_hi, a0, a1 = _offset_span(0, rows - di, cols, dj)
         _stencil_row_springs(x, v, pinned, a0, a0 + di * cols + dj, a1 - a0, kk[q], LL[q], cc[q], damped, zero_pin,
                              fq[0, P + a0:P + a1], fq[1, P + a0:P + a1], fq[2, P + a0:P + a1])
         for a in range(3):
             fq[a, :P + a0] = 0.0
             fq[a, P + a1:] = 0.0
-            if dj != 0:
-                for r in range(rows - di - 1):
-                    for c in range(c_hi, cols + c_lo):
-                        fq[a, P + r * cols + c] = 0.0
+            _zero_wrapped(fq[a, P + a0:P + a1], a0, 0, rows - di, cols, c_lo, c_hi)
     o0 = offs[0, 0] * cols + offs[0, 1]
     o1 = offs[1, 0] * cols + offs[1, 1]
     o2 = offs[2, 0] * cols + offs[2, 1]

@@ -209,16 +209,11 @@ def _stencil_spring_pass(x, rows, cols, offs, L0, k, ext):
             last = min(r1, rows - di)           # the chunk's rows with springs of this offset: r0 .. last - 1
             if last <= r0:
                 continue
-            c_lo = -dj if dj < 0 else 0         # the i ends' columns c_lo .. c_hi - 1
-            c_hi = cols - dj if dj > 0 else cols
-            a0 = r0 * cols + c_lo
-            L = (last - 1) * cols + c_hi - a0
+            c_lo, c_hi, a0, a1 = _kernels._offset_span(r0, last, cols, dj)
+            L = a1 - a0
             b0 = a0 + di * cols + dj
             _extensions(x, a0, b0, L, L0[q], ext)
-            if dj != 0:                         # the wrapped pairs between the chunk's rows
-                for r in range(r0, last - 1):
-                    for c in range(c_hi, cols + c_lo):
-                        ext[r * cols + c - a0] = 0.0
+            _kernels._zero_wrapped(ext, a0, r0, last, cols, c_lo, c_hi)
             row = _sum_sq(ext, L)
             sq[q] += row
             t = top[q]
