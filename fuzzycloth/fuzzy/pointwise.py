@@ -456,7 +456,10 @@ def _plain_point(spec, o: Variable, point: dict, conclusions: list) -> float:
         return num / den if o.defuzzify == "wtaver" else num
     grid = o.grid
     points = set(grid.tolist())
-    sampled = [(term.membership(grid), a, imp) for term, a, imp in fired]
+    # a conclusion fires only with a degree above 0, as in `evaluate` (its groups of firing rules): an
+    # unbounded sum under a negation can give a negative degree, which adds nothing (no format but
+    # this one writes a negated compound condition)
+    sampled = [(term.membership(grid), a, imp) for term, a, imp in fired if a > 0.0]
     for m, a, imp in sampled:
         if imp == "min":                            # where a clipped term bends: it crosses its cut
             for j in range(len(grid) - 1):

@@ -195,3 +195,27 @@ def test_fast_equals_plain_on_random_systems(spec, seed):
     x = _inputs(spec, 12, seed)
     with np.errstate(all="ignore"):
         _close(pw.evaluate(spec, x), pw.evaluate_plain(spec, x), spec, tol=1e-9)
+
+
+def test_a_negative_degree_fires_nothing_in_either_evaluator():
+    """A negated unbounded sum gives a rule a negative degree (1 - (a + b) with a + b > 1): that
+    conclusion adds nothing, in `evaluate` and in its plain twin alike, so the system answers as it
+    does without that rule there. (The case hypothesis found: the plain twin aggregated the
+    negative degree and gave -6.07 and no_fire where `evaluate` gave the other rule's centroid.)"""
+    tri = lambda label, a, b, c: Term(label, "trimf", (a, b, c))     # noqa: E731
+    x0 = Variable("x0", "input", (-3.0, -2.0), 21, (tri("t0", -3, -2, -1), tri("t1", -3, -2, -1)))
+    x1 = Variable("x1", "input", (-3.0, -2.0), 21, (tri("t0", -3, -2, -1),))
+    y = Variable("y", "output", (-1.0, 2.0), 11, (tri("o0", -0.5, 0.0, 0.5),), defuzzify="centroid", no_fire=0.5)
+    negated_sum = Rule(Not(Or(Is("x0", "t0"), Is("x1", "t0"))), (Is("y", "o0"),))
+    other = Rule(Not(And(Is("x0", "t0"), Is("x1", "t0"))), (Is("y", "o0"),))
+    spec = FuzzySystemSpec("r", (x0, x1), (y,), (negated_sum, other), kind="mamdani", and_op="min", or_op="sum",
+                           implication="min", aggregation="probsum")
+    alone = replace(spec, rules=(other,))
+    x = _inputs(spec, 12, 0)
+    negative = (x["x0"] + 3.0) + (x["x1"] + 3.0) > 1.0       # the t0 memberships sum past 1
+    assert negative.any() and not negative.all()
+    with np.errstate(all="ignore"):
+        fast, plain = pw.evaluate(spec, x)["y"], pw.evaluate_plain(spec, x)["y"]
+        without = pw.evaluate_plain(alone, x)["y"]
+    _close({"y": fast}, {"y": plain}, spec, tol=1e-9)
+    np.testing.assert_allclose(plain[negative], without[negative], rtol=0, atol=1e-12)
